@@ -1,0 +1,56 @@
+# Identified linear model of the Hitec Skyscout (thesis section 4.1, eqs 4.5-4.8), as data.
+# Source of truth for the linear surrogate plant and the target of the JSBSim fit.
+#
+# The thesis labels the longitudinal state [V, alpha, q, theta] (eq 4.1), but row 3 of A_long is
+# [0 0 0 1] (d x3/dt = x4): the matrices are in the order [V, alpha, theta, q]. Read them so.
+# Inputs are in the thesis's own signs: throttle is thrust in grams-force (Table 4.1: "300 gf"
+# doublet; X_dt = 0.0080 m/s^2 per gf implies a mass of ~1.23 kg), surfaces in radians.
+# L_da < 0: a positive thesis aileron rolls LEFT; the project's aileron_rad > 0 rolls right, so
+# da_thesis = -aileron_rad (see input_sign_to_project). Elevator and rudder signs agree.
+source: "Lee 2015, Development of A* Real-time Path Planning Algorithm of UAV, eqs 4.5-4.8"
+trim:
+  airspeed_mps: 13.0       # cruise speed of the flight tests (thesis 4.2.1, 'Cruise Vel')
+  alt_m: 100.0             # test altitude
+  mass_kg: 1.23            # implied by X_dt = 0.0080 with throttle in gf
+throttle_gf_per_norm: 800.0  # project choice: full throttle = 800 gf static thrust (shared with aircraft/skyscout propulsion)
+longitudinal:
+  state_names: [V, alpha, theta, q]
+  state_units: [m/s, rad, rad, rad/s]
+  input_names: [throttle, elevator]
+  input_units: [gf, rad]
+  A:
+    - [0.0,      25.0414, -9.7545,  0.0]
+    - [-0.4130, -12.0086,  0.9435,  2.2203]
+    - [0.0,       0.0,     0.0,     1.0]
+    - [-0.1204, -23.5155,  0.0,    -0.6636]
+  B:
+    - [0.0080,  10.0711]
+    - [0.0003,   3.2113]
+    - [0.0,      0.0]
+    - [-0.0039, -15.3344]
+lateral:
+  state_names: [beta, phi, p, r]
+  state_units: [rad, rad, rad/s, rad/s]
+  input_names: [aileron, rudder]
+  input_units: [rad, rad]
+  A:
+    - [0.0,      0.7231,  -0.1718,  -1.6319]
+    - [0.0,      0.0,      0.9957,  -0.0942]
+    - [-53.0053, 0.0,    -10.5207,  10.4250]
+    - [7.3627,   0.0,     -3.3925,  -4.8898]
+  B:
+    - [-1.4129,  -1.7054]
+    - [0.0,       0.0]
+    - [-51.1925,  8.2723]
+    - [-9.0546, -13.6097]
+input_sign_to_project:      # thesis input = sign * project command (project units)
+  throttle: 1.0             # gf per gf (the plant converts throttle_norm with throttle_gf_per_norm)
+  elevator: 1.0
+  aileron: -1.0
+  rudder: 1.0
+modes:                      # eigenvalues of the matrices above (checked by tests/unit/test_identified.py)
+  short_period: {wn_radps: 8.11, zeta: 0.76}
+  phugoid: {wn_radps: 1.13, zeta: 0.13}
+  roll_subsidence: {inv_tau_1ps: 10.63}
+  dutch_roll: {wn_radps: 6.10, zeta: 0.36}
+  spiral: {inv_tau_1ps: 0.38}

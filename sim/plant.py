@@ -1,0 +1,60 @@
+"""The one plant interface that both the JSBSim model and the identified linear surrogate implement.
+
+Frames and units as gnc/state.py: local NED at the scenario origin, SI units, radians.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from gnc.state import AircraftState, SurfaceCmd
+
+
+@dataclass(frozen=True, slots=True)
+class InitialCondition:
+    """Where and how a flight starts. Ground is flat at the origin height unless terrain_alt_m says."""
+
+    pos_ne_m: tuple[float, float]
+    alt_m: float  # above the origin (positive up)
+    heading_rad: float  # clockwise from north
+    airspeed_mps: float  # true airspeed
+    origin_lat_deg: float = 37.20
+    origin_lon_deg: float = 126.83
+    origin_alt_m: float = 0.0  # height of the origin above mean sea level
+    terrain_alt_m: float = 0.0  # ground height above the origin (for AGL and ground impact)
+    roll_rad: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class AirSample:
+    """The air the aircraft flies through over one plant step, as the wind model produced it.
+
+    vel_ned_mps is the velocity of the air mass (the direction it blows toward), mean plus
+    turbulence plus gusts. omega_frd_radps is the rotational turbulence (p, q, r of the air)."""
+
+    vel_ned_mps: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    omega_frd_radps: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+
+CALM = AirSample()
+
+
+class Plant(Protocol):
+    """A simulated aircraft. `JsbsimPlant` and `LinearPlant` are the implementations."""
+
+    name: str
+
+    def reset(self, ic: InitialCondition) -> AircraftState:
+        """Trim at the initial condition and return the initial state."""
+        ...
+
+    def step(self, cmd: SurfaceCmd, air: AirSample, dt_s: float) -> AircraftState:
+        """Advance by dt_s [s] (a multiple of the plant's own step) holding cmd and air."""
+        ...
+
+    def trim_cmd(self) -> SurfaceCmd:
+        """The actuator commands that hold the trim found by reset()."""
+        ...

@@ -58,3 +58,40 @@ class Plant(Protocol):
     def trim_cmd(self) -> SurfaceCmd:
         """The actuator commands that hold the trim found by reset()."""
         ...
+
+
+# Flight statuses, as metrics.json reports them (shared/spec/interface.md).
+STATUS_OK = "ok"
+STATUS_NO_PATH = "no_path"
+STATUS_CRASH_GROUND = "crash_ground"
+STATUS_CRASH_OBSTACLE = "crash_obstacle"
+STATUS_NONFINITE = "nonfinite"
+STATUS_TIMEOUT = "timeout"
+STATUS_ENVELOPE = "envelope"  # attitude or airspeed outside the flight envelope
+
+
+@dataclass(frozen=True, slots=True)
+class Envelope:
+    """Limits beyond which a run is ended: JSBSim keeps integrating garbage otherwise."""
+
+    max_roll_rad: float = np.radians(80.0)
+    max_pitch_rad: float = np.radians(60.0)
+    min_airspeed_mps: float = 4.0
+    max_airspeed_mps: float = 40.0
+
+
+def step_fault(cmd: SurfaceCmd, state: AircraftState, ic: InitialCondition,
+               envelope: Envelope = Envelope()) -> str | None:
+    """The status that ends the run after this step, or None while the flight is healthy.
+
+    Called by the loop after every plant step, for both plants, so a NaN command or a ground
+    impact is caught within one step instead of surfacing seconds later as NaN."""
+    if not cmd.is_finite() or not state.is_finite():
+        return STATUS_NONFINITE
+    if state.alt_m - ic.terrain_alt_m <= 0.0:
+        return STATUS_CRASH_GROUND
+    if abs(state.roll_rad) > envelope.max_roll_rad or abs(state.pitch_rad) > envelope.max_pitch_rad:
+        return STATUS_ENVELOPE
+    if not (envelope.min_airspeed_mps <= state.airspeed_mps <= envelope.max_airspeed_mps):
+        return STATUS_ENVELOPE
+    return None

@@ -1,0 +1,21 @@
+# Thesis Fig. 3.12: map I, initial heading 45 deg, k_phi 50.
+name: map1-heading45
+description: "Thesis Fig. 3.12: map I, initial heading 45 deg, k_phi 50."
+origin: {lat_deg: 37.20, lon_deg: 126.83, alt_m: 0.0}   # zero LLH near the Hwaseong test site (thesis 5.2)
+map:
+  extent_ne_m: [[0, 0], [1000, 1000]]
+  no_fly:
+    - {name: hangar-block, polygon_ne_m: [[300, 200], [300, 400], [500, 400], [500, 200]]}
+    - {name: tower, circle: {center_ne_m: [700, 600], radius_m: 80}}
+    - {name: reed-bed, polygon_ne_m: [[620, 80], [620, 260], [760, 260], [760, 80]]}
+    - {name: highway-works, polygon_ne_m: [[250, 600], [150, 800], [400, 820]]}
+start: {pos_ne_m: [100, 100], alt_m: 100, heading_deg: 45, airspeed_mps: 13}
+goal: {pos_ne_m: [900, 900]}
+planner:
+  grid_m: 20                # D_g                            0 < grid_m < search_radius_m
+  search_radius_m: 60       # R_l: successors within n = R_l / D_g cells
+  min_turn_radius_m: 60     # R_m                            > 0
+  heading_bins: 24          # 15 deg ranges (thesis 3.2.2)   4..360
+  k_phi_m_per_rad: 50      # roll-change weight (eq 3.10)   >= 0
+  margin_m: 15              # no-fly zones inflated by this  >= 0
+  time_limit_s: 1.0         # hard planning time limit       > 0

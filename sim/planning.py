@@ -1,0 +1,60 @@
+"""`skyscout plan`: plan a scenario with the modified A* (or the standard baseline), report, draw."""
+
+from __future__ import annotations
+
+import sys
+
+from sim.files import write_json_atomic
+from sim.scenario import Scenario, load_scenario
+from sim.yamlio import InputError
+
+
+def plan_scenario(sc: Scenario, algorithm: str | None = None, heuristic: str | None = None):
+    """Plan sc's start -> goal. Returns a planner.path.PlanResult."""
+    from planner.astar import plan
+    from planner.standard import plan_standard
+
+    algorithm = algorithm or sc.spec.planner.algorithm
+    override = {} if heuristic is None else {"heuristic": heuristic}
+    params = sc.planner_params(**override)
+    goal = sc.goal_ne_m()
+    if goal is None:
+        raise InputError([sc.problem(("goal",), "planning needs a goal section")])
+    if algorithm == "standard":
+        return plan_standard(sc.world(), sc.start_pose(), goal, params)
+    return plan(sc.world(), sc.start_pose(), goal, sc.goal_heading_rad(), params)
+
+
+def summary_line(name: str, result) -> str:
+    if result.status == "ok":
+        return (f"{name}: {result.planner} A* ok: length {result.length_m:.1f} m, cost {result.cost:.1f}, "
+                f"{len(result.segments)} segments, {result.expansions} expansions, "
+                f"{result.plan_time_s * 1e3:.1f} ms")
+    return (f"{name}: {result.planner} A* no path: {result.reason} ({result.expansions} expansions, "
+            f"{result.plan_time_s * 1e3:.1f} ms)")
+
+
+def run_plan_command(args) -> int:
+    sc = load_scenario(args.scenario)
+    result = plan_scenario(sc, args.planner, args.heuristic)
+    print(summary_line(sc.name, result))
+    if getattr(result, "unflyable", ()):
+        print(f"  {len(result.unflyable)} corner(s) of this path cannot be flown with R_min "
+              f"{sc.spec.planner.min_turn_radius_m:g} m")
+    if args.json:
+        write_json_atomic(args.json, result.to_document())
+        print(f"  plan document: {args.json}")
+    if args.png:
+        from sim.plan_plot import draw_plan
+
+        standard = result if result.planner == "standard" else plan_scenario(sc, "standard", args.heuristic)
+        draw_plan(args.png, sc.world(), sc.planner_params(), result if result.planner == "modified" else None,
+                  standard=standard, title=sc.name)
+        print(f"  picture: {args.png}")
+    if args.rrd:
+        from sim.viz import log_plan_recording
+
+        log_plan_recording(args.rrd, sc, result, search_tree=args.search_tree)
+        print(f"  recording: {args.rrd}")
+    sys.stdout.flush()
+    return 0 if result.status == "ok" else 3

@@ -1,0 +1,263 @@
+"""Scenario files (YAML) validated strictly into a frozen Scenario.
+
+Keys carry their units (`_m`, `_mps`, `_s`; `_deg` only here, at the human-facing edge, converted
+once to radians when the domain objects are built). Frames: local NED at `origin`, positions as
+[north, east]; headings clockwise from north. Unknown keys, wrong types, NaN/inf, out-of-range
+values and duplicate keys are errors reported as `file:line: key.path: reason (got value)`.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from sim.yamlio import InputError, LinedDoc, Problem, load_yaml
+
+DEG = math.pi / 180.0
+REPO_ROOT = Path(__file__).resolve().parent.parent
+SCENARIO_DIR = REPO_ROOT / "scenarios"
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False, frozen=True)
+
+
+Vec2 = Annotated[list[float], Field(min_length=2, max_length=2)]
+
+
+class OriginSpec(_Strict):
+    lat_deg: float = Field(37.20, ge=-90, le=90)
+    lon_deg: float = Field(126.83, ge=-180, le=180)
+    alt_m: float = Field(0.0, ge=-500, le=9000)  # height of the origin above mean sea level
+
+
+class CircleSpec(_Strict):
+    center_ne_m: Vec2
+    radius_m: float = Field(gt=0, le=1e5)
+
+
+class ZoneSpec(_Strict):
+    name: str | None = None
+    polygon_ne_m: list[Vec2] | None = None
+    circle: CircleSpec | None = None
+
+    @model_validator(mode="after")
+    def _one_shape(self) -> "ZoneSpec":
+        if (self.polygon_ne_m is None) == (self.circle is None):
+            raise ValueError("a zone has exactly one of polygon_ne_m or circle")
+        return self
+
+
+class MapSpec(_Strict):
+    extent_ne_m: Annotated[list[Vec2], Field(min_length=2, max_length=2)]
+    no_fly: list[ZoneSpec] = []
+    terrain_alt_m: float = Field(0.0, ge=-100, le=5000)  # flat ground height above the origin
+
+    @model_validator(mode="after")
+    def _extent_ordered(self) -> "MapSpec":
+        (n0, e0), (n1, e1) = self.extent_ne_m
+        if not (n1 > n0 and e1 > e0):
+            raise ValueError("extent_ne_m must be [[north_min, east_min], [north_max, east_max]] with max > min")
+        return self
+
+
+class StartSpec(_Strict):
+    pos_ne_m: Vec2
+    alt_m: float = Field(gt=0, le=5000)  # above the origin
+    heading_deg: float = Field(ge=-360, le=360)
+    airspeed_mps: float = Field(13.0, ge=8, le=30)
+
+
+class GoalSpec(_Strict):
+    pos_ne_m: Vec2
+    heading_deg: float | None = Field(None, ge=-360, le=360)
+
+
+class PlannerSpec(_Strict):
+    grid_m: float = Field(20.0, gt=0, le=500)  # D_g
+    search_radius_m: float = Field(60.0, gt=0, le=2000)  # R_l
+    min_turn_radius_m: float = Field(60.0, gt=0, le=2000)  # R_m
+    heading_bins: int = Field(24, ge=4, le=360)
+    k_phi_m_per_rad: float = Field(50.0, ge=0, le=1e4)
+    margin_m: float = Field(15.0, ge=0, le=500)
+    time_limit_s: float = Field(1.0, gt=0, le=120)
+    heuristic: Literal["thesis", "euclidean", "dubins"] = "dubins"
+    shortcut: bool = True
+    algorithm: Literal["modified", "standard"] = "modified"
+
+
+class ScenarioSpec(_Strict):
+    """The whole file. Sections not listed here are errors (unknown keys)."""
+
+    name: str
+    description: str = ""
+    origin: OriginSpec = OriginSpec()
+    map: MapSpec
+    start: StartSpec
+    goal: GoalSpec | None = None
+    planner: PlannerSpec = PlannerSpec()
+    plant: Literal["jsbsim", "linear"] = "jsbsim"
+    duration_s: float = Field(120.0, gt=0, le=7200)
+    seed: int = Field(0, ge=0, le=2**63 - 1)
+
+
+def _reason(err: dict) -> str:
+    kind = err.get("type", "")
+    if kind == "extra_forbidden":
+        return "unknown key"
+    if kind == "missing":
+        return "required key is missing"
+    msg = err.get("msg", "invalid")
+    if msg.startswith("Value error, "):
+        msg = msg[len("Value error, "):]
+    return msg
+
+
+def _problems_from_validation(doc: LinedDoc, exc: ValidationError) -> list[Problem]:
+    out = []
+    for err in exc.errors():
+        loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and p.startswith("function-")))
+        has_value = err.get("type") not in ("missing",) and not isinstance(err.get("input"), dict)
+        out.append(doc.problem(loc, _reason(err), err.get("input"), has_value))
+    return out
+
+
+class Scenario:
+    """A validated scenario: the spec plus the domain objects the planner, GNC and plants take."""
+
+    def __init__(self, spec: ScenarioSpec, source: str = "<scenario>", doc: LinedDoc | None = None):
+        self.spec = spec
+        self.source = source
+        self._doc = doc
+
+    # ----- domain objects (converted once: degrees -> radians) -----
+    @property
+    def name(self) -> str:
+        return self.spec.name
+
+    def world(self):
+        from planner.map import CircleZone, NoFlyMap, PolygonZone
+
+        zones = []
+        for z in self.spec.map.no_fly:
+            if z.polygon_ne_m is not None:
+                zones.append(PolygonZone(np.asarray(z.polygon_ne_m, dtype=float)))
+            else:
+                zones.append(CircleZone(np.asarray(z.circle.center_ne_m, dtype=float), float(z.circle.radius_m)))
+        return NoFlyMap(np.asarray(self.spec.map.extent_ne_m, dtype=float), tuple(zones))
+
+    def planner_params(self, **override):
+        from planner.path import PlannerParams
+
+        p = self.spec.planner
+        kw = dict(grid_m=p.grid_m, search_radius_m=p.search_radius_m, min_turn_radius_m=p.min_turn_radius_m,
+                  heading_bins=p.heading_bins, k_phi_m_per_rad=p.k_phi_m_per_rad, margin_m=p.margin_m,
+                  time_limit_s=p.time_limit_s, airspeed_mps=self.spec.start.airspeed_mps,
+                  heuristic=p.heuristic, shortcut=p.shortcut)
+        kw.update(override)
+        return PlannerParams(**kw)
+
+    def start_pose(self):
+        from planner.path import Pose2D
+
+        s = self.spec.start
+        return Pose2D(np.asarray(s.pos_ne_m, dtype=float), _wrap(s.heading_deg * DEG), 0.0)
+
+    def goal_ne_m(self) -> np.ndarray | None:
+        return None if self.spec.goal is None else np.asarray(self.spec.goal.pos_ne_m, dtype=float)
+
+    def goal_heading_rad(self) -> float | None:
+        g = self.spec.goal
+        return None if g is None or g.heading_deg is None else _wrap(g.heading_deg * DEG)
+
+    def initial_condition(self):
+        from sim.plant import InitialCondition
+
+        s, o = self.spec.start, self.spec.origin
+        return InitialCondition(pos_ne_m=(float(s.pos_ne_m[0]), float(s.pos_ne_m[1])), alt_m=float(s.alt_m),
+                                heading_rad=_wrap(s.heading_deg * DEG), airspeed_mps=float(s.airspeed_mps),
+                                origin_lat_deg=o.lat_deg, origin_lon_deg=o.lon_deg, origin_alt_m=o.alt_m,
+                                terrain_alt_m=self.spec.map.terrain_alt_m)
+
+    def problem(self, loc: tuple, reason: str, value: Any = None, has_value: bool = False) -> Problem:
+        if self._doc is not None:
+            return self._doc.problem(loc, reason, value, has_value)
+        from sim.yamlio import path_str
+        return Problem(self.source, None, path_str(loc), reason, value, has_value)
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _semantic_problems(sc: Scenario) -> list[Problem]:
+    """Checks across keys that a schema cannot express."""
+    spec = sc.spec
+    out: list[Problem] = []
+    p = spec.planner
+    if p.grid_m >= p.search_radius_m:
+        out.append(sc.problem(("planner", "grid_m"), f"must be smaller than planner.search_radius_m ({p.search_radius_m:g})",
+                              p.grid_m, True))
+    world = sc.world()
+    for key, reason in world.problems():
+        out.append(sc.problem(_loc_from_path("map." + key), reason))
+    if any(pr.path.startswith("map.no_fly") for pr in out):
+        return out  # geometry queries on a broken polygon would only add noise
+
+    def check_point(loc: tuple, pos: list[float]) -> None:
+        pt = np.asarray([pos], dtype=float)
+        if not world.inside_extent(pt)[0]:
+            out.append(sc.problem(loc, "outside map.extent_ne_m", pos, True))
+            return
+        c = float(world.clearance_m(pt)[0])
+        if c < 0.0:
+            out.append(sc.problem(loc, "inside a no-fly zone", pos, True))
+        elif c < p.margin_m:
+            out.append(sc.problem(loc, f"within planner.margin_m ({p.margin_m:g} m) of a no-fly zone "
+                                       f"(clearance {c:.1f} m)", pos, True))
+
+    check_point(("start", "pos_ne_m"), spec.start.pos_ne_m)
+    if spec.goal is not None:
+        check_point(("goal", "pos_ne_m"), spec.goal.pos_ne_m)
+    return out
+
+
+def _loc_from_path(path: str) -> tuple:
+    loc: list = []
+    for part in path.replace("]", "").split("."):
+        name, *idx = part.split("[")
+        if name:
+            loc.append(name)
+        loc.extend(int(i) for i in idx)
+    return tuple(loc)
+
+
+def scenario_from_dict(data: Any, source: str = "<scenario>", doc: LinedDoc | None = None) -> Scenario:
+    """Validate already-parsed data (e.g. a campaign's base scenario with overrides)."""
+    if doc is None:
+        doc = LinedDoc(data, {}, source)
+    if not isinstance(data, dict):
+        raise InputError([Problem(source, 1, "", "a scenario file is a mapping of sections", type(data).__name__, True)])
+    try:
+        spec = ScenarioSpec.model_validate(data)
+    except ValidationError as exc:
+        raise InputError(_problems_from_validation(doc, exc)) from None
+    sc = Scenario(spec, source, doc)
+    problems = _semantic_problems(sc)
+    if problems:
+        raise InputError(problems)
+    return sc
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario file. Raises sim.yamlio.InputError listing every problem."""
+    doc = load_yaml(path)
+    return scenario_from_dict(doc.data, str(path), doc)
+
+
+def shipped_scenarios() -> list[Path]:
+    return sorted(SCENARIO_DIR.glob("*.yaml"))

@@ -183,11 +183,29 @@ class Scenario:
                                 origin_lat_deg=o.lat_deg, origin_lon_deg=o.lon_deg, origin_alt_m=o.alt_m,
                                 terrain_alt_m=self.spec.map.terrain_alt_m)
 
+    def raw(self) -> dict:
+        """The validated input as plain data (for campaigns and manifests)."""
+        return self.spec.model_dump(mode="python", exclude_unset=False)
+
+    def with_overrides(self, overrides: dict, source: str | None = None) -> "Scenario":
+        """A new Scenario: overrides deep-merged into this one's data, validated again."""
+        data = _deep_merge(self.raw(), overrides)
+        return scenario_from_dict(data, source or f"{self.source} (+overrides)")
+
     def problem(self, loc: tuple, reason: str, value: Any = None, has_value: bool = False) -> Problem:
         if self._doc is not None:
             return self._doc.problem(loc, reason, value, has_value)
         from sim.yamlio import path_str
         return Problem(self.source, None, path_str(loc), reason, value, has_value)
+
+
+def _deep_merge(base: Any, over: Any) -> Any:
+    if isinstance(base, dict) and isinstance(over, dict):
+        out = dict(base)
+        for k, v in over.items():
+            out[k] = _deep_merge(base[k], v) if k in base else v
+        return out
+    return over
 
 
 def _wrap(a: float) -> float:

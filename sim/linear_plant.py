@@ -1,0 +1,259 @@
+"""The fast surrogate plant: the thesis's identified linear model (eqs 4.5-4.8) plus navigation.
+
+Frames and units as gnc/state.py: local NED, FRD body, SI, radians. The A/B matrices come from
+aircraft/skyscout/identified.yaml; they are perturbations about a wings-level trim and are only
+valid near the identified 13 m/s, but reset() trims at any airspeed/altitude/heading by using the
+same perturbation model about the requested airspeed.
+
+Formulation (exact over one step for the linear part, trapezoidal for the navigation part):
+
+  x_lon = [V - V0, alpha - alpha0, theta - theta0, q], u_lon = [throttle gf, elevator rad, q_air]
+  x_lat = [beta, phi, p, r],                           u_lat = [aileron, rudder, p_air, r_air]
+  x_{k+1} = Ad x_k + Bd u_k, (Ad, Bd) = zero-order hold of (A, B) from one expm per distinct dt.
+
+  Inputs in thesis units: thesis = input_sign_to_project * project command, throttle in gf =
+  (throttle_norm - trim) * throttle_gf_per_norm. The rotational air turbulence (p, q, r of the air)
+  enters only the moment rows, through the rate-damping columns: L_p (p - p_air) etc.
+
+  Wind: V, alpha, beta are relative to the air mass and the model assumes still air. The inertial
+  velocity cannot jump, so when the air velocity w (AirSample.vel_ned_mps) changes by dw between
+  steps, the body-axis air-relative velocity v_rel_frd is replaced by v_rel_frd - frd_from_ned dw
+  and V, alpha, beta are recomputed from it (a mean wind therefore gives no perturbation, only
+  drift; a gust gives airspeed/alpha/beta perturbations). The air velocity seen at the first step
+  after reset() is taken as the air the aircraft was trimmed in.
+
+  Navigation: psi_dot = (q sin phi + r cos phi) / cos theta (Euler kinematics; the linear model
+  has no heading state), ground velocity v_ned = ned_from_frd(phi, theta, psi) v_rel_frd + w with
+  v_rel_frd = V (cos a cos b, sin b, sin a cos b), so the altitude rate is V sin(theta - alpha)
+  when wings level (the flight-path angle) and the track is the heading plus the sideslip.
+  Heading and position are integrated with the trapezoidal rule over each step (at most
+  max_step_s, so the error is O(V omega^2 dt^3), below a micrometre per step at 50 Hz).
+
+  Specific force (accelerometer) in FRD: f = d(v_rel_frd)/dt + omega x v_rel_frd - frd_from_ned g,
+  with the derivatives from the continuous model at the end of the step.
+"""
+
+from __future__ import annotations
+
+import math
+import operator
+from pathlib import Path
+
+import numpy as np
+import scipy.linalg
+import yaml
+
+from gnc.state import AircraftState, SurfaceCmd
+from sim.plant import AirSample, InitialCondition
+
+_IDENTIFIED_YAML = Path(__file__).resolve().parent.parent / "aircraft" / "skyscout" / "identified.yaml"
+_G_MPS2 = 9.80665  # standard gravity; the identified X_theta = -9.7545 is the model's own value
+
+
+def _zoh(a: np.ndarray, b: np.ndarray, dt_s: float) -> tuple[tuple[tuple[float, ...], ...], ...]:
+    """Zero-order-hold discretisation as rows [Ad | Bd] of plain floats."""
+    n, m = b.shape
+    big = np.zeros((n + m, n + m))
+    big[:n, :n] = a
+    big[:n, n:] = b
+    e = scipy.linalg.expm(big * dt_s)
+    return tuple(tuple(float(v) for v in row) for row in np.hstack([e[:n, :n], e[:n, n:]]))
+
+
+def _rows(a: np.ndarray, b: np.ndarray) -> tuple[tuple[float, ...], ...]:
+    return tuple(tuple(float(v) for v in row) for row in np.hstack([a, b]))
+
+
+def _affine(rows, z):
+    """rows @ z for rows of 7 (long) or 8 (lat) floats, plain Python (no numpy per step)."""
+    return [sum(map(operator.mul, r, z)) for r in rows]
+
+
+class LinearPlant:
+    """Identified linear Skyscout model with navigation kinematics; implements sim.plant.Plant.
+
+    model_path: identified.yaml (default: aircraft/skyscout/identified.yaml of this repository).
+    trim_alpha_rad: angle of attack of the trim [rad]; the identified model gives perturbations
+      only, so the absolute alpha (and theta = alpha, level flight) is this value. Set it from the
+      JSBSim trim to compare the plants.
+    trim_throttle_norm, trim_elevator_rad: the commands trim_cmd() reports; inputs are applied as
+      perturbations about them.
+    max_step_s [s]: longest internal step (the linear part is exact for any step; this bounds the
+      navigation integration error)."""
+
+    name = "linear"
+
+    def __init__(self, model_path: str | Path | None = None, trim_alpha_rad: float = 0.05,
+                 trim_throttle_norm: float = 0.25, trim_elevator_rad: float = 0.0,
+                 max_step_s: float = 0.02):
+        path = Path(model_path) if model_path is not None else _IDENTIFIED_YAML
+        with open(path, encoding="utf-8") as f:
+            model = yaml.safe_load(f)
+        sign = model["input_sign_to_project"]
+        gf_per_norm = float(model["throttle_gf_per_norm"])
+        a_lon = np.array(model["longitudinal"]["A"], dtype=float)
+        b_lon = np.array(model["longitudinal"]["B"], dtype=float)
+        a_lat = np.array(model["lateral"]["A"], dtype=float)
+        b_lat = np.array(model["lateral"]["B"], dtype=float)
+        if a_lon.shape != (4, 4) or b_lon.shape != (4, 2) or a_lat.shape != (4, 4) or b_lat.shape != (4, 2):
+            raise ValueError(f"{path}: expected 4x4 A and 4x2 B matrices")
+        # Inputs in project units: throttle_norm perturbation, elevator, aileron, rudder [rad],
+        # then the air's body rates [rad/s] through the damping columns of the moment rows.
+        bl = np.zeros((4, 3))
+        bl[:, 0] = b_lon[:, 0] * float(sign["throttle"]) * gf_per_norm
+        bl[:, 1] = b_lon[:, 1] * float(sign["elevator"])
+        bl[3, 2] = -a_lon[3, 3]
+        bt = np.zeros((4, 4))
+        bt[:, 0] = b_lat[:, 0] * float(sign["aileron"])
+        bt[:, 1] = b_lat[:, 1] * float(sign["rudder"])
+        bt[2:, 2] = -a_lat[2:, 2]
+        bt[2:, 3] = -a_lat[2:, 3]
+        self.a_lon, self.b_lon, self.a_lat, self.b_lat = a_lon, bl, a_lat, bt
+        self._cont_lon = _rows(a_lon, bl)
+        self._cont_lat = _rows(a_lat, bt)
+        self._zoh_cache: dict[float, tuple] = {}
+        self.trim_alpha_rad = float(trim_alpha_rad)
+        self.trim_throttle_norm = float(trim_throttle_norm)
+        self.trim_elevator_rad = float(trim_elevator_rad)
+        self.max_step_s = float(max_step_s)
+        self._ready = False
+
+    def discrete(self, dt_s: float) -> tuple:
+        """(lon rows [Ad|Bd], lat rows [Ad|Bd]) for a step of dt_s [s], cached per dt."""
+        d = self._zoh_cache.get(dt_s)
+        if d is None:
+            d = (_zoh(self.a_lon, self.b_lon, dt_s), _zoh(self.a_lat, self.b_lat, dt_s))
+            self._zoh_cache[dt_s] = d
+        return d
+
+    def trim_cmd(self) -> SurfaceCmd:
+        return SurfaceCmd(0.0, self.trim_elevator_rad, 0.0, self.trim_throttle_norm)
+
+    def reset(self, ic: InitialCondition) -> AircraftState:
+        """Trim wings-level at ic's airspeed, altitude and heading (ic.roll_rad is an initial bank,
+        not a trim: the model needs aileron to hold it)."""
+        if not (ic.airspeed_mps > 0.0 and math.isfinite(ic.airspeed_mps)):
+            raise ValueError(f"airspeed_mps must be positive (got {ic.airspeed_mps!r})")
+        self._v0 = float(ic.airspeed_mps)
+        self._alpha0 = self.trim_alpha_rad
+        self._theta0 = self.trim_alpha_rad  # level flight: gamma = 0
+        self._xlon = [0.0, 0.0, 0.0, 0.0]
+        self._xlat = [0.0, float(ic.roll_rad), 0.0, 0.0]
+        self._psi = float(ic.heading_rad)
+        self._n, self._e = float(ic.pos_ne_m[0]), float(ic.pos_ne_m[1])
+        self._alt = float(ic.alt_m)
+        self._t = 0.0
+        self._w_prev = None
+        self._ready = True
+        self._refresh_kinematics((0.0, 0.0, 0.0))
+        return self._state()
+
+    def _refresh_kinematics(self, w_ned) -> None:
+        """Recompute the rotation, air-relative body velocity, ground velocity and psi_dot."""
+        dv, da, dth, q = self._xlon
+        beta, phi, p, r = self._xlat
+        v = self._v0 + dv
+        alpha = self._alpha0 + da
+        theta = self._theta0 + dth
+        cf, sf = math.cos(phi), math.sin(phi)
+        ct, st = math.cos(theta), math.sin(theta)
+        cp, sp = math.cos(self._psi), math.sin(self._psi)
+        rot = ((ct * cp, sf * st * cp - cf * sp, cf * st * cp + sf * sp),
+               (ct * sp, sf * st * sp + cf * cp, cf * st * sp - sf * cp),
+               (-st, sf * ct, cf * ct))
+        cb = math.cos(beta)
+        u_b = v * math.cos(alpha) * cb
+        v_b = v * math.sin(beta)
+        w_b = v * math.sin(alpha) * cb
+        self._rot = rot
+        self._vrel_frd = (u_b, v_b, w_b)
+        self._vg = tuple(rot[i][0] * u_b + rot[i][1] * v_b + rot[i][2] * w_b + w_ned[i] for i in range(3))
+        self._psi_dot = (q * sf + r * cf) / ct
+
+    def _inject_wind_change(self, dw) -> None:
+        """Keep the inertial velocity continuous across a change dw [m/s, NED] of the air velocity."""
+        rot = self._rot
+        u_b, v_b, w_b = self._vrel_frd
+        u_b -= rot[0][0] * dw[0] + rot[1][0] * dw[1] + rot[2][0] * dw[2]
+        v_b -= rot[0][1] * dw[0] + rot[1][1] * dw[1] + rot[2][1] * dw[2]
+        w_b -= rot[0][2] * dw[0] + rot[1][2] * dw[1] + rot[2][2] * dw[2]
+        v = math.sqrt(u_b * u_b + v_b * v_b + w_b * w_b)
+        self._xlon[0] = v - self._v0
+        self._xlon[1] = math.atan2(w_b, u_b) - self._alpha0
+        self._xlat[0] = math.asin(v_b / v) if v > 0.0 else 0.0
+        self._vrel_frd = (u_b, v_b, w_b)
+
+    def step(self, cmd: SurfaceCmd, air: AirSample, dt_s: float) -> AircraftState:
+        """Advance by dt_s [s] holding cmd and air (in sub-steps of at most max_step_s)."""
+        if not self._ready:
+            raise RuntimeError("LinearPlant.step before reset")
+        if not dt_s > 0.0:
+            raise ValueError(f"dt_s must be positive (got {dt_s!r})")
+        w = air.vel_ned_mps.tolist()
+        if self._w_prev is None:
+            self._w_prev = w
+            self._refresh_kinematics(w)
+        elif w != self._w_prev:
+            self._inject_wind_change([w[i] - self._w_prev[i] for i in range(3)])
+            self._w_prev = w
+        p_air, q_air, r_air = air.omega_frd_radps.tolist()
+        # Throttle saturates physically at [0, 1]; the surfaces are taken as commanded.
+        thr = min(max(cmd.throttle_norm, 0.0), 1.0) - self.trim_throttle_norm
+        u_lon = (thr, cmd.elevator_rad - self.trim_elevator_rad, q_air)
+        u_lat = (cmd.aileron_rad, cmd.rudder_rad, p_air, r_air)
+        n_sub = max(1, math.ceil(dt_s / self.max_step_s - 1e-9))
+        h = dt_s / n_sub
+        lon_rows, lat_rows = self.discrete(h)
+        for _ in range(n_sub):
+            vg0, psid0 = self._vg, self._psi_dot
+            self._xlon = _affine(lon_rows, (*self._xlon, *u_lon))
+            self._xlat = _affine(lat_rows, (*self._xlat, *u_lat))
+            # psi_dot depends on the attitude and rates only, not on psi: the end value is known
+            _, phi1, _, r1 = self._xlat
+            q1 = self._xlon[3]
+            psid1 = (q1 * math.sin(phi1) + r1 * math.cos(phi1)) / math.cos(self._theta0 + self._xlon[2])
+            self._psi += 0.5 * h * (psid0 + psid1)
+            self._refresh_kinematics(w)
+            vg1 = self._vg
+            self._n += 0.5 * h * (vg0[0] + vg1[0])
+            self._e += 0.5 * h * (vg0[1] + vg1[1])
+            self._alt -= 0.5 * h * (vg0[2] + vg1[2])
+        self._t += dt_s
+        self._u_lon, self._u_lat = u_lon, u_lat
+        return self._state()
+
+    def _specific_force(self) -> tuple[float, float, float]:
+        dv, da, dth, q = self._xlon
+        beta, phi, p, r = self._xlat
+        u_lon = getattr(self, "_u_lon", (0.0, 0.0, 0.0))
+        u_lat = getattr(self, "_u_lat", (0.0, 0.0, 0.0, 0.0))
+        vd, ad, _, _ = _affine(self._cont_lon, (*self._xlon, *u_lon))
+        bd = _affine(self._cont_lat[:1], (*self._xlat, *u_lat))[0]
+        v = self._v0 + dv
+        alpha = self._alpha0 + da
+        ca, sa, cb, sb = math.cos(alpha), math.sin(alpha), math.cos(beta), math.sin(beta)
+        u_b, v_b, w_b = self._vrel_frd
+        du = vd * ca * cb - v * sa * cb * ad - v * ca * sb * bd
+        dvb = vd * sb + v * cb * bd
+        dw = vd * sa * cb + v * ca * cb * ad - v * sa * sb * bd
+        g = self._rot[2]
+        return (du + q * w_b - r * v_b - _G_MPS2 * g[0],
+                dvb + r * u_b - p * w_b - _G_MPS2 * g[1],
+                dw + p * v_b - q * u_b - _G_MPS2 * g[2])
+
+    def _state(self) -> AircraftState:
+        dv, da, dth, q = self._xlon
+        beta, phi, p, r = self._xlat
+        psi = math.fmod(self._psi + math.pi, 2.0 * math.pi)
+        psi = (psi + 2.0 * math.pi if psi < 0.0 else psi) - math.pi
+        return AircraftState(
+            t_s=self._t,
+            pos_ned_m=np.array((self._n, self._e, -self._alt)),
+            vel_ned_mps=np.array(self._vg),
+            euler_rad=np.array((phi, self._theta0 + dth, psi)),
+            omega_frd_radps=np.array((p, q, r)),
+            airspeed_mps=self._v0 + dv,
+            alpha_rad=self._alpha0 + da,
+            beta_rad=beta,
+            accel_frd_mps2=np.array(self._specific_force()),
+        )

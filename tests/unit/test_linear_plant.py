@@ -1,0 +1,161 @@
+"""LinearPlant: trim, exact discretisation, project signs, wind through the relative velocity."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import yaml
+
+from gnc.state import SurfaceCmd
+from sim.linear_plant import _IDENTIFIED_YAML, LinearPlant
+from sim.plant import CALM, AirSample, InitialCondition
+
+DT_S = 0.02
+
+
+def _ic(heading_rad=0.0, airspeed_mps=13.0):
+    return InitialCondition(pos_ne_m=(10.0, -20.0), alt_m=100.0, heading_rad=heading_rad,
+                            airspeed_mps=airspeed_mps)
+
+
+def _fly(plant, cmd, n, air=CALM):
+    s = None
+    for _ in range(n):
+        s = plant.step(cmd, air, DT_S)
+    return s
+
+
+def test_trim_holds_without_input_or_wind():
+    # GIVEN a plant trimmed at 13 m/s heading 30 deg WHEN the trim commands are held for 10 s
+    plant = LinearPlant()
+    s0 = plant.reset(_ic(math.radians(30.0)))
+    s = _fly(plant, plant.trim_cmd(), 500)
+    # THEN attitude, rates and airspeed stay constant (1e-9: rounding only, nothing is excited)
+    np.testing.assert_allclose(s.euler_rad, s0.euler_rad, atol=1e-9)
+    np.testing.assert_allclose(s.omega_frd_radps, 0.0, atol=1e-9)
+    assert s.airspeed_mps == pytest.approx(13.0, abs=1e-9)
+    assert s.alt_m == pytest.approx(100.0, abs=1e-9)
+    # and it flew 130 m level along the heading, theta = alpha (1e-6 m: sum of 500 trapezoid steps)
+    d = s.pos_ned_m[:2] - s0.pos_ned_m[:2]
+    np.testing.assert_allclose(d, 130.0 * np.array([math.cos(math.radians(30)), math.sin(math.radians(30))]), atol=1e-6)
+    assert s.t_s == pytest.approx(10.0, abs=1e-9)
+
+
+def test_discrete_eigenvalues_match_identified_continuous_ones():
+    # GIVEN the identified A matrices WHEN discretised for 20 ms
+    plant = LinearPlant()
+    with open(_IDENTIFIED_YAML, encoding="utf-8") as f:
+        model = yaml.safe_load(f)
+    lon, lat = plant.discrete(DT_S)
+    for rows, key in ((lon, "longitudinal"), (lat, "lateral")):
+        ad = np.array(rows)[:, :4]
+        cont = np.linalg.eigvals(np.array(model[key]["A"]))
+        disc = np.linalg.eigvals(ad)
+        # THEN exp(lambda dt) are the discrete eigenvalues (1e-10: expm round-off)
+        np.testing.assert_allclose(np.sort_complex(disc), np.sort_complex(np.exp(cont * DT_S)), atol=1e-10)
+
+
+def test_positive_aileron_rolls_right_and_turns_right():
+    # GIVEN trim WHEN aileron_rad > 0 (project sign: rolls right) is held for 0.3 s
+    plant = LinearPlant()
+    plant.reset(_ic())
+    trim = plant.trim_cmd()
+    s = _fly(plant, SurfaceCmd(0.02, trim.elevator_rad, 0.0, trim.throttle_norm), 15)
+    # THEN roll rate and bank are positive (right wing down) and the heading swings right
+    assert s.omega_frd_radps[0] > 0.0 and s.roll_rad > 0.0
+    s = _fly(plant, SurfaceCmd(0.0, trim.elevator_rad, 0.0, trim.throttle_norm), 50)
+    assert s.heading_rad > 0.0
+
+
+def test_positive_elevator_pitches_nose_down():
+    # GIVEN trim WHEN elevator_rad > 0 (trailing edge down) THEN the pitch rate goes negative
+    plant = LinearPlant()
+    plant.reset(_ic())
+    trim = plant.trim_cmd()
+    s = _fly(plant, SurfaceCmd(0.0, trim.elevator_rad + 0.02, 0.0, trim.throttle_norm), 10)
+    assert s.omega_frd_radps[1] < 0.0 and s.pitch_rad < plant.trim_alpha_rad
+
+
+def test_mean_wind_drifts_without_perturbing_the_air_relative_state():
+    # GIVEN a steady 5 m/s wind toward the east from the first step on
+    plant = LinearPlant()
+    s0 = plant.reset(_ic())
+    air = AirSample(vel_ned_mps=np.array([0.0, 5.0, 0.0]))
+    s = _fly(plant, plant.trim_cmd(), 500, air)
+    # THEN airspeed, alpha and beta are untouched (1e-9: no perturbation at all) and the aircraft
+    # drifted 50 m east over the 10 s (1e-6 m: trapezoid sums)
+    assert s.airspeed_mps == pytest.approx(13.0, abs=1e-9)
+    assert s.beta_rad == pytest.approx(0.0, abs=1e-9)
+    assert s.pos_ned_m[1] - s0.pos_ned_m[1] == pytest.approx(50.0, abs=1e-6)
+    assert s.vel_ned_mps[1] == pytest.approx(5.0, abs=1e-9)
+
+
+def test_headwind_gust_raises_airspeed_and_crosswind_gust_gives_sideslip():
+    # GIVEN level flight north in calm air WHEN the air suddenly moves 2 m/s toward the south
+    plant = LinearPlant()
+    plant.reset(_ic())
+    plant.step(plant.trim_cmd(), CALM, DT_S)
+    s = plant.step(plant.trim_cmd(), AirSample(vel_ned_mps=np.array([-2.0, 0.0, 0.0])), DT_S)
+    # THEN the airspeed rises by about 2 m/s at once (0.1 m/s: one 20 ms step of the response)
+    assert s.airspeed_mps == pytest.approx(15.0, abs=0.1)
+    # WHEN instead an eastward gust hits: the air comes from the left, beta = -atan(2/13) < 0
+    plant.reset(_ic())
+    plant.step(plant.trim_cmd(), CALM, DT_S)
+    s = plant.step(plant.trim_cmd(), AirSample(vel_ned_mps=np.array([0.0, 2.0, 0.0])), DT_S)
+    assert s.beta_rad == pytest.approx(-math.atan2(2.0, 13.0), abs=0.02)  # 0.02 rad: one step of the response
+
+
+def test_specific_force_in_trim_is_minus_gravity_in_body_axes():
+    # GIVEN trim (unaccelerated) THEN the accelerometer reads -g rotated into FRD (1e-9 m/s^2)
+    plant = LinearPlant()
+    s = plant.reset(_ic())
+    th = s.pitch_rad
+    np.testing.assert_allclose(s.accel_frd_mps2, [9.80665 * math.sin(th), 0.0, -9.80665 * math.cos(th)], atol=1e-9)
+
+
+def test_steady_turn_ground_track_is_a_circle_of_radius_v_over_turn_rate():
+    # GIVEN aileron and rudder that hold a steady ~17 deg bank with little sideslip (the steady
+    # solution of the identified lateral model) WHEN settled for 30 s
+    plant = LinearPlant()
+    plant.reset(_ic())
+    trim = plant.trim_cmd()
+    cmd = SurfaceCmd(-0.0234, trim.elevator_rad, -0.0965, trim.throttle_norm)
+    s = _fly(plant, cmd, 1500)
+    assert s.roll_rad > 0.2  # right turn with the project sign
+    psi_dot = s.omega_frd_radps[2] * math.cos(s.roll_rad) / math.cos(s.pitch_rad)  # q = 0 in steady level flight
+    # WHEN a quarter turn more is flown THEN the positions lie on a circle of radius V/psi_dot
+    # (1e-3 relative: the slow spiral mode, tau 2.7 s, has decayed to ~1e-5 but alpha/theta keep V
+    # slightly off the horizontal through the bank)
+    pts = [s.pos_ned_m[:2].copy()]
+    for _ in range(4):
+        s = _fly(plant, cmd, int(0.25 * math.pi / psi_dot / DT_S))
+        pts.append(s.pos_ned_m[:2].copy())
+    pts = np.array(pts)
+    # centre on the right of the velocity, at V/psi_dot
+    v = s.vel_ned_mps[:2]
+    radius = np.hypot(*v) / psi_dot
+    centre = s.pos_ned_m[:2] + radius * np.array([-v[1], v[0]]) / np.hypot(*v)
+    np.testing.assert_allclose(np.hypot(*(pts - centre).T), radius, rtol=1e-3)
+
+
+def test_step_rejects_bad_dt_and_use_before_reset():
+    plant = LinearPlant()
+    with pytest.raises(RuntimeError):
+        plant.step(SurfaceCmd(), CALM, DT_S)
+    plant.reset(_ic())
+    with pytest.raises(ValueError):
+        plant.step(plant.trim_cmd(), CALM, 0.0)
+
+
+def test_long_step_equals_many_short_ones():
+    # GIVEN the same input WHEN stepped once by 0.2 s or ten times by 0.02 s
+    a, b = LinearPlant(), LinearPlant()
+    a.reset(_ic()); b.reset(_ic())
+    cmd = SurfaceCmd(0.01, 0.01, 0.0, 0.3)
+    sa = a.step(cmd, CALM, 0.2)
+    sb = _fly(b, cmd, 10)
+    # THEN the states agree (1e-9: the linear part is exact, sub-steps are the same 20 ms)
+    np.testing.assert_allclose(sa.euler_rad, sb.euler_rad, atol=1e-9)
+    np.testing.assert_allclose(sa.pos_ned_m, sb.pos_ned_m, atol=1e-9)

@@ -1,0 +1,154 @@
+"""PID autopilot (thesis eqs 2.5-2.12): speed on throttle, pitch on elevator, bank on aileron,
+sideslip on rudder, with anti-windup and output limits, commanding around the trim SurfaceCmd.
+
+Angles [rad], rates [rad/s], speeds [m/s]; surface signs as gnc/state.py (aileron_rad > 0 rolls
+right, elevator_rad > 0 noses down, rudder_rad > 0 yaws nose left). Pure: the integrators live in
+PidState and are passed in and returned.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from gnc.state import AircraftState, SurfaceCmd
+
+
+@dataclass(frozen=True, slots=True)
+class AutopilotGains:
+    """Gains and limits, units in the names. Errors are measured minus commanded (thesis).
+
+    Speed (eq 2.6, thesis sign corrected, see speed_hold): speed_kp_norm_per_mps,
+    speed_ki_norm_per_m (throttle per integrated m/s error), speed_on_groundspeed: the thesis
+    holds the GPS ground speed (eq 2.5); False holds the airspeed.
+    Pitch (eq 2.9): pitch_kp (rad elevator per rad), pitch_ki_1ps, pitch_kd_s (per rad/s of q).
+    Bank (eq 2.11): bank_kp, bank_ki_1ps, bank_kd_s (per rad/s of p).
+    Sideslip (eq 2.12): beta_kp (rad rudder per rad beta); the FCC takes it from the uplink.
+    Limits: surfaces +-*_limit_rad about zero, throttle [0, 1]; |integral| of each error is held
+    within *_int_limit (units of error x s), and an integral is frozen while its output saturates
+    in the direction the error would push it (conditional integration)."""
+
+    speed_kp_norm_per_mps: float = 0.08
+    speed_ki_norm_per_m: float = 0.03
+    speed_on_groundspeed: bool = False
+    pitch_kp: float = 0.8
+    pitch_ki_1ps: float = 0.6
+    pitch_kd_s: float = 0.06
+    bank_kp: float = 0.45
+    bank_ki_1ps: float = 0.08
+    bank_kd_s: float = 0.02
+    beta_kp: float = 0.5
+    aileron_limit_rad: float = math.radians(20.0)
+    elevator_limit_rad: float = math.radians(20.0)
+    rudder_limit_rad: float = math.radians(20.0)
+    speed_int_limit_m: float = 20.0
+    pitch_int_limit_rad_s: float = 0.5
+    bank_int_limit_rad_s: float = 0.5
+
+
+@dataclass(frozen=True, slots=True)
+class PidState:
+    """Integrals of the errors (measured - commanded): speed [m], pitch [rad s], bank [rad s]."""
+
+    speed_int_m: float = 0.0
+    pitch_int_rad_s: float = 0.0
+    bank_int_rad_s: float = 0.0
+
+    @staticmethod
+    def zero() -> PidState:
+        return _ZERO
+
+
+_ZERO = PidState()
+
+
+@dataclass(frozen=True, slots=True)
+class AttitudeCmd:
+    """What the guidance asks of the autopilot: bank [rad], pitch [rad], speed [m/s]."""
+
+    roll_cmd_rad: float
+    pitch_cmd_rad: float
+    speed_cmd_mps: float
+
+
+def _clamp(x: float, lo: float, hi: float) -> float:
+    return lo if x < lo else (hi if x > hi else x)
+
+
+def _pi_channel(err: float, integ: float, kp: float, ki: float, extra: float, sign: float, trim: float,
+                lo: float, hi: float, int_limit: float, dt_s: float) -> tuple[float, float]:
+    """One PI(D) channel u = trim + sign (kp e + ki I + extra), clamped to [lo, hi], with the
+    integral I frozen while u saturates in the direction that integrating e would push it."""
+    cand = _clamp(integ + err * dt_s, -int_limit, int_limit)
+    u = trim + sign * (kp * err + ki * cand + extra)
+    if u > hi or u < lo:
+        # integrating would deepen the saturation when the step in I moves u the same way
+        push = sign * ki * (cand - integ)
+        if (u > hi and push > 0.0) or (u < lo and push < 0.0):
+            cand = integ
+            u = trim + sign * (kp * err + ki * cand + extra)
+        u = _clamp(u, lo, hi)
+    return u, cand
+
+
+def speed_hold(speed_mps: float, speed_cmd_mps: float, integ_m: float, kp: float, ki: float,
+               trim_throttle_norm: float, int_limit_m: float, dt_s: float) -> tuple[float, float]:
+    """Throttle [0, 1] and the new integral [m] (thesis eqs 2.5-2.6).
+
+    Eq 2.6 writes delta_t = +kP e_v + kI int(e_v) with e_v = v - v_cmd and kP, kI > 0, which
+    opens the throttle when too fast; the physical law is delta_t = trim - (kP e_v + kI int e_v)."""
+    e = speed_mps - speed_cmd_mps
+    return _pi_channel(e, integ_m, kp, ki, 0.0, -1.0, trim_throttle_norm, 0.0, 1.0, int_limit_m, dt_s)
+
+
+def pitch_hold(theta_rad: float, theta_cmd_rad: float, q_radps: float, integ: float, gains: AutopilotGains,
+               trim_elevator_rad: float, dt_s: float) -> tuple[float, float]:
+    """Elevator [rad] and new integral (thesis eqs 2.8-2.9): de = kP e + kI int e + kD q,
+    e = theta - theta_cmd; elevator > 0 noses down, so a pitch above the command pushes down."""
+    e = theta_rad - theta_cmd_rad
+    lim = gains.elevator_limit_rad
+    return _pi_channel(e, integ, gains.pitch_kp, gains.pitch_ki_1ps, gains.pitch_kd_s * q_radps, 1.0,
+                       trim_elevator_rad, -lim, lim, gains.pitch_int_limit_rad_s, dt_s)
+
+
+def bank_hold(phi_rad: float, phi_cmd_rad: float, p_radps: float, integ: float, gains: AutopilotGains,
+              trim_aileron_rad: float, dt_s: float) -> tuple[float, float]:
+    """Aileron [rad] and new integral (thesis eqs 2.10-2.11). The thesis aileron rolls left when
+    positive (L_da < 0); the project's rolls right, so aileron_rad = -(kP e + kI int e + kD p)."""
+    e = phi_rad - phi_cmd_rad
+    lim = gains.aileron_limit_rad
+    return _pi_channel(e, integ, gains.bank_kp, gains.bank_ki_1ps, gains.bank_kd_s * p_radps, -1.0,
+                       trim_aileron_rad, -lim, lim, gains.bank_int_limit_rad_s, dt_s)
+
+
+def sideslip_hold(beta_rad: float, beta_kp: float, rudder_trim_rad: float, trim_rudder_rad: float,
+                  limit_rad: float) -> float:
+    """Rudder [rad] for a coordinated turn (thesis eq 2.12): dr = -k beta + rudder trim.
+    beta > 0 (air from the right) needs nose right, i.e. rudder < 0 in the project sign."""
+    return _clamp(trim_rudder_rad + rudder_trim_rad - beta_kp * beta_rad, -limit_rad, limit_rad)
+
+
+def control(phi: float, theta: float, p: float, q: float, beta: float, speed_mps: float,
+            roll_cmd_rad: float, pitch_cmd_rad: float, speed_cmd_mps: float, pid: PidState,
+            gains: AutopilotGains, trim: SurfaceCmd, dt_s: float, speed_kp: float, speed_ki: float,
+            beta_kp: float, rudder_trim_rad: float) -> tuple[SurfaceCmd, PidState]:
+    """All four channels from plain floats (the per-step form the FCC uses); angles [rad], rates
+    [rad/s], speeds [m/s]. speed_kp/speed_ki/beta_kp/rudder_trim_rad come from the uplink."""
+    thr, si = speed_hold(speed_mps, speed_cmd_mps, pid.speed_int_m, speed_kp, speed_ki, trim.throttle_norm,
+                         gains.speed_int_limit_m, dt_s)
+    elev, pi_ = pitch_hold(theta, pitch_cmd_rad, q, pid.pitch_int_rad_s, gains, trim.elevator_rad, dt_s)
+    ail, bi = bank_hold(phi, roll_cmd_rad, p, pid.bank_int_rad_s, gains, trim.aileron_rad, dt_s)
+    rud = sideslip_hold(beta, beta_kp, rudder_trim_rad, trim.rudder_rad, gains.rudder_limit_rad)
+    return SurfaceCmd(ail, elev, rud, thr), PidState(si, pi_, bi)
+
+
+def step(state: AircraftState, cmd: AttitudeCmd, pid: PidState, gains: AutopilotGains, trim: SurfaceCmd,
+         dt_s: float, rudder_trim_rad: float = 0.0) -> tuple[SurfaceCmd, PidState]:
+    """Autopilot step from an AircraftState (measured or true) with the gains' own speed and
+    sideslip gains. Returns the surface commands and the new integrators."""
+    phi, theta, _ = state.euler_rad.tolist()
+    p, q, _ = state.omega_frd_radps.tolist()
+    speed = state.groundspeed_mps if gains.speed_on_groundspeed else state.airspeed_mps
+    return control(phi, theta, p, q, state.beta_rad, speed, cmd.roll_cmd_rad, cmd.pitch_cmd_rad,
+                   cmd.speed_cmd_mps, pid, gains, trim, dt_s, gains.speed_kp_norm_per_mps,
+                   gains.speed_ki_norm_per_m, gains.beta_kp, rudder_trim_rad)

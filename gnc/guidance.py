@@ -1,0 +1,378 @@
+"""Guidance laws: flight-path command from height error, L1 lateral guidance on lines and arcs.
+
+Horizontal frame: local NED (north, east) [m]; headings clockwise from north [rad]; signed
+radius, lateral acceleration and bank share one sign: positive = right turn (right wing down).
+Cross-track error is positive when the aircraft is to the right of the path's direction.
+Per-step functions use plain floats and the math module (they run at 50 Hz inside a loop that must
+reach 300x real time); paths are pre-converted once with compile_path().
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+TWO_PI = 2.0 * math.pi
+
+
+@dataclass(frozen=True, slots=True)
+class GuidanceParams:
+    """Guidance gains and limits that the uplink does not carry (L does: OnboardConfig).
+
+    k_gamma_radpm: eq 2.1 gain [rad of flight-path angle per m of height error] (0.005..0.1).
+    gamma_limit_rad: |gamma_cmd| limit [rad] (0..0.35).
+    bank_limit_rad: |phi_cmd| limit [rad] (0..1.05).
+    g_mps2: gravity in eqs 2.3-2.4 [m/s^2].
+    min_groundspeed_mps: below this the L1 law uses the air-relative velocity along the heading
+      (the angle eta is undefined for a zero ground velocity) [m/s].
+    loiter_damping: damping ratio of the PD + centripetal loiter used for R < L/2 (0.5..1).
+    """
+
+    k_gamma_radpm: float = 0.03
+    gamma_limit_rad: float = 0.15
+    bank_limit_rad: float = math.radians(35.0)
+    g_mps2: float = 9.80665
+    min_groundspeed_mps: float = 3.0
+    loiter_damping: float = 0.75
+
+
+@dataclass(frozen=True, slots=True)
+class PathSeg:
+    """One line or arc of a plan, as plain floats for the per-step code (see compile_path).
+
+    Lines: start/end [m], unit tangent (t_n, t_e), length [m].
+    Arcs: centre [m], signed radius [m] (+ = right turn), start heading [rad], swept angle
+    sweep_rad = length / |radius| > 0, length [m]."""
+
+    is_arc: bool
+    start_n: float
+    start_e: float
+    end_n: float
+    end_e: float
+    t_n: float
+    t_e: float
+    center_n: float
+    center_e: float
+    radius_m: float
+    start_heading_rad: float
+    end_heading_rad: float
+    sweep_rad: float
+    length_m: float
+
+
+@dataclass(frozen=True, slots=True)
+class LateralCmd:
+    """Output of the lateral guidance, for the autopilot and for logging.
+
+    bank_cmd_rad (limited), accel_cmd_mps2 (eq 2.2, before the bank limit), target point [m],
+    xte_m (signed, + = right of the path), seg_index (current segment), done (passed the end)."""
+
+    bank_cmd_rad: float
+    accel_cmd_mps2: float
+    target_n_m: float
+    target_e_m: float
+    xte_m: float
+    seg_index: int
+    done: bool
+
+
+def make_line(start_ne_m, end_ne_m) -> PathSeg:
+    """A straight PathSeg from start to end [m] (north, east)."""
+    n0, e0 = float(start_ne_m[0]), float(start_ne_m[1])
+    n1, e1 = float(end_ne_m[0]), float(end_ne_m[1])
+    length = math.hypot(n1 - n0, e1 - e0)
+    if not length > 0.0:
+        raise ValueError("line segment of zero length")
+    tn, te = (n1 - n0) / length, (e1 - e0) / length
+    chi = math.atan2(te, tn)
+    return PathSeg(False, n0, e0, n1, e1, tn, te, math.nan, math.nan, math.nan, chi, chi, 0.0, length)
+
+
+def make_arc(center_ne_m, radius_m: float, start_heading_rad: float, sweep_rad: float) -> PathSeg:
+    """An arc PathSeg about center [m], signed radius [m] (+ right), flown from start heading
+    [rad] through sweep_rad > 0 [rad] (the turn direction is the radius sign)."""
+    cn, ce = float(center_ne_m[0]), float(center_ne_m[1])
+    rho = float(radius_m)
+    if not (abs(rho) > 0.0 and sweep_rad > 0.0):
+        raise ValueError("arc needs a nonzero radius and a positive sweep")
+    h0 = float(start_heading_rad)
+    h1 = h0 + math.copysign(sweep_rad, rho)
+    n0, e0 = arc_point(cn, ce, rho, h0)
+    n1, e1 = arc_point(cn, ce, rho, h1)
+    return PathSeg(True, n0, e0, n1, e1, math.nan, math.nan, cn, ce, rho, h0, _wrap(h1), float(sweep_rad),
+                   abs(rho) * float(sweep_rad))
+
+
+def arc_point(cn: float, ce: float, rho: float, heading_rad: float) -> tuple[float, float]:
+    """Point of the circle (centre, signed radius rho [m]) where the tangent heading is heading_rad:
+    centre + rho (sin h, -cos h) in (north, east)."""
+    return cn + rho * math.sin(heading_rad), ce - rho * math.cos(heading_rad)
+
+
+def compile_path(segments) -> tuple[PathSeg, ...]:
+    """Convert planner segments (duck-typed planner.path.Segment: kind, start_ne_m, end_ne_m,
+    start_heading_rad, end_heading_rad, center_ne_m, radius_m, length_m) to PathSeg, once per plan."""
+    out = []
+    for s in segments:
+        if isinstance(s, PathSeg):
+            out.append(s)
+        elif s.kind == "line":
+            out.append(make_line(s.start_ne_m, s.end_ne_m))
+        elif s.kind == "arc":
+            rho = float(s.radius_m)
+            out.append(make_arc(s.center_ne_m, rho, float(s.start_heading_rad), float(s.length_m) / abs(rho)))
+        else:
+            raise ValueError(f"unknown segment kind {s.kind!r}")
+    return tuple(out)
+
+
+def _wrap(a: float) -> float:
+    w = math.fmod(a + math.pi, TWO_PI)
+    if w < 0.0:
+        w += TWO_PI
+    return w - math.pi if w < TWO_PI else -math.pi
+
+
+def longitudinal_guidance(alt_m: float, alt_cmd_m: float, alpha_rad: float,
+                          params: GuidanceParams) -> tuple[float, float]:
+    """Flight-path and pitch commands (gamma_cmd, theta_cmd) [rad] holding the target height.
+
+    Thesis eq 2.1: gamma_cmd = -k_gamma (h - h_cmd), limited to +-gamma_limit_rad. The pitch
+    command replaces eq 2.7 (theta_cmd = theta - (alpha + gamma_cmd), which is not a pitch
+    attitude): with theta = alpha + gamma (wings level), theta_cmd = alpha + gamma_cmd.
+    alt_m, alt_cmd_m [m] positive up; alpha_rad [rad] (vane)."""
+    g = -params.k_gamma_radpm * (alt_m - alt_cmd_m)
+    lim = params.gamma_limit_rad
+    g = lim if g > lim else (-lim if g < -lim else g)
+    return g, alpha_rad + g
+
+
+def l1_accel(pn: float, pe: float, vn: float, ve: float, tn: float, te: float, l1_m: float) -> float:
+    """Lateral acceleration command [m/s^2] (+ right) toward the target point (tn, te) [m].
+
+    Thesis eq 2.2 / Park, Deyst & How, AIAA-2004-4900, eq (1): a = 2 V^2 / L sin(eta), eta the
+    angle from the ground velocity (vn, ve) [m/s] to the line of sight. L is the guidance distance
+    l1_m (the line of sight has that length whenever the target is an intersection). A target
+    behind the aircraft (|eta| > 90 deg) commands the full 2 V^2 / L toward it."""
+    ln, le = tn - pn, te - pe
+    v2 = vn * vn + ve * ve
+    los = math.sqrt(ln * ln + le * le)
+    if los == 0.0 or v2 == 0.0:
+        return 0.0
+    cross = vn * le - ve * ln  # z of v x los in NED: + when the target is to the right
+    dot = vn * ln + ve * le
+    norm = math.sqrt(v2) * los
+    if dot >= 0.0:
+        s = cross / norm
+    else:
+        s = 1.0 if cross >= 0.0 else -1.0
+    return 2.0 * v2 / l1_m * s
+
+
+def bank_from_accel(accel_mps2: float, params: GuidanceParams) -> float:
+    """Coordinated-turn bank [rad] for a lateral acceleration [m/s^2], limited (thesis eqs 2.3-2.4)."""
+    phi = math.atan(accel_mps2 / params.g_mps2)
+    lim = params.bank_limit_rad
+    return lim if phi > lim else (-lim if phi < -lim else phi)
+
+
+def _line_geometry(seg: PathSeg, pn: float, pe: float) -> tuple[float, float]:
+    """Along-track distance from the start [m] and signed cross-track [m] (+ right) on a line."""
+    dn, de = pn - seg.start_n, pe - seg.start_e
+    return dn * seg.t_n + de * seg.t_e, -dn * seg.t_e + de * seg.t_n
+
+
+def _arc_progress(seg: PathSeg, n: float, e: float) -> float:
+    """Along-arc distance [m] of the projection of (n, e) onto the arc, measured from its start.
+
+    The part of the circle outside the arc is split evenly between "before the start" and
+    "after the end", so the result lies in [-(gap/2), length + gap/2)."""
+    rho = seg.radius_m
+    radial = math.atan2(e - seg.center_e, n - seg.center_n)
+    heading = radial + (0.5 * math.pi if rho > 0.0 else -0.5 * math.pi)
+    ang = (heading - seg.start_heading_rad) * (1.0 if rho > 0.0 else -1.0)
+    margin = 0.5 * (TWO_PI - seg.sweep_rad) if seg.sweep_rad < TWO_PI else 0.0
+    ang = math.fmod(ang + margin, TWO_PI)
+    if ang < 0.0:
+        ang += TWO_PI
+    return (ang - margin) * abs(rho)
+
+
+def along_track(seg: PathSeg, pn: float, pe: float) -> float:
+    """Along-track position [m] of the aircraft's projection on the segment, from its start."""
+    if seg.is_arc:
+        return _arc_progress(seg, pn, pe)
+    return _line_geometry(seg, pn, pe)[0]
+
+
+def cross_track(seg: PathSeg, pn: float, pe: float) -> float:
+    """Signed cross-track error [m] (+ = right of the direction of travel) to the segment's line
+    or circle (the full line / circle, not clipped to the segment)."""
+    if seg.is_arc:
+        d = math.hypot(pn - seg.center_n, pe - seg.center_e)
+        rho = seg.radius_m
+        return (abs(rho) - d) if rho > 0.0 else (d - abs(rho))
+    return _line_geometry(seg, pn, pe)[1]
+
+
+def circle_intersections(seg: PathSeg, pn: float, pe: float, l1_m: float):
+    """Intersections of the circle of radius l1_m about (pn, pe) with the segment's full line or
+    circle, as a list of (along-track distance [m], north [m], east [m]), possibly empty.
+
+    Line: points start + s t with s = a +- sqrt(L^2 - c^2) (a along, c cross-track), replacing
+    thesis eqs 4.9-4.13 (cases swapped and misprinted there). Arc: the two-circle intersection,
+    replacing eqs 4.14-4.21: with D the distance to the centre, the chord foot lies at
+    x = (D^2 + L^2 - R^2) / (2D) from the aircraft toward the centre, half-chord sqrt(L^2 - x^2)."""
+    if not seg.is_arc:
+        a, c = _line_geometry(seg, pn, pe)
+        disc = l1_m * l1_m - c * c
+        if disc < 0.0:
+            return []
+        h = math.sqrt(disc)
+        out = []
+        for s in (a + h, a - h):
+            out.append((s, seg.start_n + s * seg.t_n, seg.start_e + s * seg.t_e))
+        return out
+    r = abs(seg.radius_m)
+    dn, de = seg.center_n - pn, seg.center_e - pe
+    d = math.hypot(dn, de)
+    if d == 0.0 or d > r + l1_m or d < abs(r - l1_m):
+        return []
+    x = (d * d + l1_m * l1_m - r * r) / (2.0 * d)
+    h = math.sqrt(max(l1_m * l1_m - x * x, 0.0))
+    un, ue = dn / d, de / d
+    fn, fe = pn + x * un, pe + x * ue
+    out = []
+    for sgn in (1.0, -1.0):
+        qn, qe = fn - sgn * h * ue, fe + sgn * h * un
+        out.append((_arc_progress(seg, qn, qe), qn, qe))
+    return out
+
+
+def _nearest_point(seg: PathSeg, pn: float, pe: float) -> tuple[float, float]:
+    """Nearest point of the full line / circle: the fallback target when the L1 circle misses it."""
+    if seg.is_arc:
+        dn, de = pn - seg.center_n, pe - seg.center_e
+        d = math.hypot(dn, de)
+        r = abs(seg.radius_m)
+        if d == 0.0:
+            return seg.start_n, seg.start_e
+        return seg.center_n + r * dn / d, seg.center_e + r * de / d
+    a, _ = _line_geometry(seg, pn, pe)
+    return seg.start_n + a * seg.t_n, seg.start_e + a * seg.t_e
+
+
+def _target_on(seg: PathSeg, pn: float, pe: float, l1_m: float, s_min: float, s_max: float):
+    """The intersection furthest along the segment with along-track in [s_min, s_max], or None."""
+    best = None
+    for s, n, e in circle_intersections(seg, pn, pe, l1_m):
+        if s_min <= s <= s_max and (best is None or s > best[0]):
+            best = (s, n, e)
+    return best
+
+
+def follow_path(pn: float, pe: float, vn: float, ve: float, path: tuple[PathSeg, ...], seg_index: int,
+                l1_m: float, params: GuidanceParams, lookahead_segments: int = 4) -> LateralCmd:
+    """L1 path following along a plan of lines and arcs (thesis 4.2.2, eqs 2.2-2.4).
+
+    pn, pe [m] position; vn, ve [m/s] ground velocity (L1 acts on ground velocity, so a steady
+    wind becomes a crab); path from compile_path; seg_index the current segment (memory of the
+    caller); l1_m the guidance distance L [m].
+    Segment switching: advance while the along-track position passes the current segment's end.
+    Target: the intersection of the circle of radius L about the aircraft with the current
+    segment that lies furthest ahead; if that is past the segment end, the furthest intersection
+    within one of the next segments; past the end of the plan, the last segment's continuation
+    (line extended, arc continued); with no intersection at all, the nearest point of the current
+    segment (continuous with the intersection as the circle becomes tangent)."""
+    last = len(path) - 1
+    i = seg_index
+    while i < last and along_track(path[i], pn, pe) >= path[i].length_m:
+        i += 1
+    seg = path[i]
+    done = i == last and along_track(seg, pn, pe) >= seg.length_m
+    xte = cross_track(seg, pn, pe)
+    t = _target_on(seg, pn, pe, l1_m, -math.inf, seg.length_m if i < last else math.inf)
+    if t is None and circle_intersections(seg, pn, pe, l1_m):
+        for j in range(i + 1, min(last, i + lookahead_segments) + 1):
+            t = _target_on(path[j], pn, pe, l1_m, 0.0, path[j].length_m if j < last else math.inf)
+            if t is not None:
+                break
+    if t is None:
+        tn, te = _nearest_point(seg, pn, pe)
+    else:
+        tn, te = t[1], t[2]
+    if vn * vn + ve * ve < params.min_groundspeed_mps ** 2:
+        vn, ve = _heading_fallback(vn, ve, tn - pn, te - pe, params.min_groundspeed_mps)
+    a = l1_accel(pn, pe, vn, ve, tn, te, l1_m)
+    return LateralCmd(bank_from_accel(a, params), a, tn, te, xte, i, done)
+
+
+def _heading_fallback(vn, ve, ln, le, speed):
+    """A velocity of the minimum speed along the current one, or toward the target if it is zero."""
+    v = math.hypot(vn, ve)
+    if v > 0.0:
+        return vn / v * speed, ve / v * speed
+    los = math.hypot(ln, le) or 1.0
+    return ln / los * speed, le / los * speed
+
+
+def loiter(pn: float, pe: float, vn: float, ve: float, center_n: float, center_e: float, radius_m: float,
+           l1_m: float, params: GuidanceParams) -> LateralCmd:
+    """Loiter on the circle about (center_n, center_e) [m] of signed radius radius_m [m]
+    (+ = clockwise seen from above = right turns).
+
+    |R| >= L/2: L1 on the circle (target = intersection ahead; a = 2V^2/L sin(eta) equals V^2/R on
+    the circle, so it flies the circle with zero steady error; Park, Deyst & How 2004).
+    |R| < L/2 (no intersection ahead exists on the circle): PD on the radial error plus the
+    centripetal term, a = dir (V_t^2 / R + K_x e + K_v e_dot), with wn = sqrt(2) V / L (the L1
+    law's own linearised bandwidth), K_x = wn^2, K_v = 2 zeta wn; outside the circle the L1
+    capture toward the nearest point is used when it turns less hard (the ArduPilot scheme)."""
+    seg = PathSeg(True, math.nan, math.nan, math.nan, math.nan, math.nan, math.nan, center_n, center_e,
+                  radius_m, 0.0, 0.0, TWO_PI, TWO_PI * abs(radius_m))
+    if vn * vn + ve * ve < params.min_groundspeed_mps ** 2:
+        vn, ve = _heading_fallback(vn, ve, center_n - pn, center_e - pe, params.min_groundspeed_mps)
+    xte = cross_track(seg, pn, pe)
+    r = abs(radius_m)
+    direction = 1.0 if radius_m > 0.0 else -1.0
+    if r >= 0.5 * l1_m:
+        t = _loiter_target(seg, pn, pe, l1_m)
+        tn, te = t if t is not None else _nearest_point(seg, pn, pe)
+        a = l1_accel(pn, pe, vn, ve, tn, te, l1_m)
+        return LateralCmd(bank_from_accel(a, params), a, tn, te, xte, 0, False)
+    dn, de = pn - center_n, pe - center_e
+    d = math.hypot(dn, de)
+    if d == 0.0:
+        dn, de, d = 1.0, 0.0, 1.0
+    un, ue = dn / d, de / d
+    e_rad = d - r
+    e_dot = vn * un + ve * ue
+    vt = direction * (-vn * ue + ve * un)  # speed along the circle in its direction of travel
+    v = math.hypot(vn, ve)
+    wn = math.sqrt(2.0) * v / l1_m
+    a_circ = direction * (max(vt, 0.0) ** 2 / r + wn * wn * e_rad + 2.0 * params.loiter_damping * wn * e_dot)
+    tn, te = _nearest_point(seg, pn, pe)
+    a = a_circ
+    if e_rad > 0.0:
+        a_cap = l1_accel(pn, pe, vn, ve, tn, te, l1_m)
+        if direction * a_cap < direction * a_circ:
+            a = a_cap
+    return LateralCmd(bank_from_accel(a, params), a, tn, te, xte, 0, False)
+
+
+def _loiter_target(seg: PathSeg, pn: float, pe: float, l1_m: float):
+    """Intersection ahead (in the loiter direction) of the L1 circle with the loiter circle.
+
+    The two intersections sit symmetrically about the aircraft's radial line, so the one ahead
+    is the one with the shorter distance forward along the circle."""
+    pts = circle_intersections(seg, pn, pe, l1_m)
+    if not pts:
+        return None
+    here = _arc_progress(seg, pn, pe)
+    best, best_ahead = None, math.inf
+    for s, n, e in pts:
+        ahead = math.fmod(s - here, seg.length_m)
+        if ahead < 0.0:
+            ahead += seg.length_m
+        if ahead < best_ahead:
+            best, best_ahead = (n, e), ahead
+    return best

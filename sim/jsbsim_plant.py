@@ -1,0 +1,331 @@
+"""The JSBSim Skyscout as a Plant: trims at the initial condition, steps with commands and air.
+
+Frames: local NED at the scenario origin (flat-earth map of geodetic latitude/longitude about
+the origin), body FRD. SI units and radians outside this module; feet, knots and degrees are
+converted here only, by the constants below. Every JSBSim property string is in PROPS.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import jsbsim
+import numpy as np
+
+from gnc.state import AircraftState, SurfaceCmd
+from sim.plant import AirSample, InitialCondition
+
+FT_M = 0.3048  # metres per foot
+LBF_N = 4.4482216152605  # newtons per pound-force
+SLUG_KG = 14.593902937  # kilograms per slug
+DEG_RAD = math.pi / 180.0  # radians per degree
+KT_MPS = 1852.0 / 3600.0  # m/s per knot
+WGS84_A_M = 6378137.0
+WGS84_E2 = 6.69437999014e-3  # first eccentricity squared
+
+AIRCRAFT = "skyscout"
+
+# Every JSBSim property the project reads or writes, by the project's name for it.
+PROPS = {
+    # initial conditions
+    "ic_lat_geod_deg": "ic/lat-geod-deg",
+    "ic_lon_deg": "ic/long-gc-deg",
+    "ic_h_sl_ft": "ic/h-sl-ft",
+    "ic_terrain_ft": "ic/terrain-elevation-ft",
+    "ic_phi_rad": "ic/phi-rad",
+    "ic_theta_rad": "ic/theta-rad",
+    "ic_psi_rad": "ic/psi-true-rad",
+    "ic_u_fps": "ic/u-fps",
+    "ic_v_fps": "ic/v-fps",
+    "ic_w_fps": "ic/w-fps",
+    "ic_p_radps": "ic/p-rad_sec",
+    "ic_q_radps": "ic/q-rad_sec",
+    "ic_r_radps": "ic/r-rad_sec",
+    "ic_vt_fps": "ic/vt-fps",
+    # commands (normalised; the XML flight-control section maps them to radians)
+    "aileron_cmd_norm": "fcs/aileron-cmd-norm",
+    "elevator_cmd_norm": "fcs/elevator-cmd-norm",
+    "rudder_cmd_norm": "fcs/rudder-cmd-norm",
+    "throttle_cmd_norm": "fcs/throttle-cmd-norm",
+    "roll_trim_norm": "fcs/roll-trim-cmd-norm",
+    "pitch_trim_norm": "fcs/pitch-trim-cmd-norm",
+    "yaw_trim_norm": "fcs/yaw-trim-cmd-norm",
+    "aileron_pos_rad": "fcs/aileron-pos-rad",
+    "elevator_pos_rad": "fcs/elevator-pos-rad",
+    "rudder_pos_rad": "fcs/rudder-pos-rad",
+    "max_deflection_rad": "skyscout/fcs/max-deflection-rad",
+    "set_running": "propulsion/set-running",
+    "thrust_lbf": "propulsion/engine/thrust-lbs",
+    "do_simple_trim": "simulation/do_simple_trim",
+    # air
+    "wind_n_fps": "atmosphere/wind-north-fps",
+    "wind_e_fps": "atmosphere/wind-east-fps",
+    "wind_d_fps": "atmosphere/wind-down-fps",
+    "air_p_radps": "skyscout/air/p-rad_sec",
+    "air_q_radps": "skyscout/air/q-rad_sec",
+    "air_r_radps": "skyscout/air/r-rad_sec",
+    "turb_type": "atmosphere/turb-type",
+    "turb_w20_fps": "atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps",
+    "turb_severity": "atmosphere/turbulence/milspec/severity",
+    "random_seed": "simulation/randomseed",
+    "total_wind_n_fps": "atmosphere/total-wind-north-fps",
+    "total_wind_e_fps": "atmosphere/total-wind-east-fps",
+    "total_wind_d_fps": "atmosphere/total-wind-down-fps",
+    "turb_p_radps": "atmosphere/p-turb-rad_sec",
+    "turb_q_radps": "atmosphere/q-turb-rad_sec",
+    "turb_r_radps": "atmosphere/r-turb-rad_sec",
+    # state
+    "t_s": "simulation/sim-time-sec",
+    "lat_geod_rad": "position/lat-geod-rad",
+    "lon_rad": "position/long-gc-rad",
+    "h_sl_ft": "position/h-sl-ft",
+    "terrain_asl_ft": "position/terrain-elevation-asl-ft",
+    "v_north_fps": "velocities/v-north-fps",
+    "v_east_fps": "velocities/v-east-fps",
+    "v_down_fps": "velocities/v-down-fps",
+    "u_fps": "velocities/u-fps",
+    "v_fps": "velocities/v-fps",
+    "w_fps": "velocities/w-fps",
+    "phi_rad": "attitude/phi-rad",
+    "theta_rad": "attitude/theta-rad",
+    "psi_rad": "attitude/psi-rad",
+    "p_radps": "velocities/p-rad_sec",
+    "q_radps": "velocities/q-rad_sec",
+    "r_radps": "velocities/r-rad_sec",
+    "vt_fps": "velocities/vt-fps",
+    "alpha_rad": "aero/alpha-rad",
+    "beta_rad": "aero/beta-rad",
+    "fbx_lbf": "forces/fbx-total-lbs",
+    "fby_lbf": "forces/fby-total-lbs",
+    "fbz_lbf": "forces/fbz-total-lbs",
+    "mass_slug": "inertia/mass-slugs",
+    "udot_fps2": "accelerations/udot-ft_sec2",
+    "vdot_fps2": "accelerations/vdot-ft_sec2",
+    "wdot_fps2": "accelerations/wdot-ft_sec2",
+    "pdot_radps2": "accelerations/pdot-rad_sec2",
+    "qdot_radps2": "accelerations/qdot-rad_sec2",
+    "rdot_radps2": "accelerations/rdot-rad_sec2",
+}
+
+
+def repo_root() -> Path:
+    """The folder holding aircraft/skyscout/ (JSBSim's root for this project)."""
+    return Path(__file__).resolve().parent.parent
+
+
+def open_fdm(dt_s: float, aircraft_root: Path | None = None) -> jsbsim.FGFDMExec:
+    """A fresh, silent FGFDMExec with the Skyscout loaded and its time step set.
+
+    dt_s [s]: integration step; it must divide the 20 ms guidance period."""
+    root = Path(aircraft_root) if aircraft_root is not None else repo_root()
+    jsbsim.FGJSBBase().debug_lvl = 0  # the banner and load messages go to stdout otherwise
+    fdm = jsbsim.FGFDMExec(str(root))
+    fdm.set_debug_level(0)
+    fdm.disable_output()
+    if not fdm.load_model(AIRCRAFT):
+        raise RuntimeError(f"JSBSim could not load {AIRCRAFT} from {root}")
+    fdm.set_dt(dt_s)
+    return fdm
+
+
+def earth_radii_m(lat_rad: float) -> tuple[float, float]:
+    """WGS84 meridian and prime-vertical radii of curvature [m] at geodetic latitude [rad]."""
+    s2 = math.sin(lat_rad) ** 2
+    den = 1.0 - WGS84_E2 * s2
+    return WGS84_A_M * (1.0 - WGS84_E2) / den**1.5, WGS84_A_M / math.sqrt(den)
+
+
+@dataclass(frozen=True, slots=True)
+class LocalMap:
+    """Flat-earth map between geodetic latitude/longitude and north/east about the origin.
+
+    Linear in latitude and longitude with the radii at the origin: exact both ways (the plant
+    writes and reads positions through the same map), within millimetres of the ellipsoid over
+    the project's ~1 km sites."""
+
+    lat0_rad: float
+    lon0_rad: float
+    m_per_rad_lat: float
+    m_per_rad_lon: float
+
+    @staticmethod
+    def at(lat_deg: float, lon_deg: float, alt_sl_m: float) -> "LocalMap":
+        lat0 = lat_deg * DEG_RAD
+        rm, rn = earth_radii_m(lat0)
+        return LocalMap(lat0, lon_deg * DEG_RAD, rm + alt_sl_m, (rn + alt_sl_m) * math.cos(lat0))
+
+    def latlon_rad(self, north_m: float, east_m: float) -> tuple[float, float]:
+        return self.lat0_rad + north_m / self.m_per_rad_lat, self.lon0_rad + east_m / self.m_per_rad_lon
+
+    def north_east_m(self, lat_rad: float, lon_rad: float) -> tuple[float, float]:
+        return (lat_rad - self.lat0_rad) * self.m_per_rad_lat, (lon_rad - self.lon0_rad) * self.m_per_rad_lon
+
+
+@dataclass(frozen=True, slots=True)
+class BuiltinTurbulence:
+    """JSBSim's own Dryden turbulence (Milspec form, turb-type 3), for comparison with sim/wind.py.
+
+    Below 1000 ft AGL only w20_mps sets the intensity; severity >= 1 switches it on (it picks
+    the high-altitude probability-of-exceedance curve). JSBSim evaluates the altitude above sea
+    level, not above ground, so over raised terrain it is too strong (notes/jsbsim.md)."""
+
+    w20_mps: float  # mean wind speed at 20 ft above ground
+    severity: int = 3  # Milspec probability-of-exceedance index 1..7
+    seed: int = 0  # JSBSim's simulation/randomseed
+
+
+def _wrap_pi(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+class JsbsimPlant:
+    """The nonlinear Skyscout in JSBSim, behind the Plant protocol of sim/plant.py.
+
+    reset() builds a fresh FGFDMExec (2-3 ms), so runs never share hidden state and the same
+    initial condition, commands and air give bit-identical trajectories. Air rotation
+    (AirSample.omega_frd_radps) acts through the rate derivatives: JSBSim does not let a user
+    write its turbulence rates, so the XML subtracts skyscout/air/[pqr]-rad_sec from the body
+    rates seen by the aerodynamics (see aircraft/skyscout/skyscout.xml)."""
+
+    name = "jsbsim"
+
+    def __init__(self, dt_s: float = 1.0 / 200.0, aircraft_root: Path | None = None,
+                 builtin_turbulence: BuiltinTurbulence | None = None):
+        if not (0.0 < dt_s <= 0.02):
+            raise ValueError(f"dt_s must be in (0, 0.02] s (got {dt_s})")
+        self.dt_s = float(dt_s)
+        self.aircraft_root = Path(aircraft_root) if aircraft_root is not None else repo_root()
+        self.builtin_turbulence = builtin_turbulence
+        self._fdm: jsbsim.FGFDMExec | None = None
+        self._trim: SurfaceCmd | None = None
+        self._state: AircraftState | None = None
+        self._ic: InitialCondition | None = None
+
+    # --- the Plant protocol -------------------------------------------------------------
+    def reset(self, ic: InitialCondition) -> AircraftState:
+        """Trim in straight (or, with ic.roll_rad, turning) level flight at ic; return the state."""
+        from sim.trim import TrimTarget, trim_fdm  # sim.trim imports this module
+
+        fdm = open_fdm(self.dt_s, self.aircraft_root)
+        self._fdm = fdm
+        self._ic = ic
+        self._map = LocalMap.at(ic.origin_lat_deg, ic.origin_lon_deg, ic.origin_alt_m)
+        lat, lon = self._map.latlon_rad(ic.pos_ne_m[0], ic.pos_ne_m[1])
+        fdm[PROPS["ic_lat_geod_deg"]] = lat / DEG_RAD
+        fdm[PROPS["ic_lon_deg"]] = lon / DEG_RAD
+        fdm[PROPS["ic_h_sl_ft"]] = (ic.origin_alt_m + ic.alt_m) / FT_M
+        fdm[PROPS["ic_terrain_ft"]] = (ic.origin_alt_m + ic.terrain_alt_m) / FT_M
+        if self.builtin_turbulence is not None:
+            bt = self.builtin_turbulence
+            fdm[PROPS["random_seed"]] = int(bt.seed)
+        tp = trim_fdm(fdm, TrimTarget(airspeed_mps=ic.airspeed_mps, heading_rad=ic.heading_rad,
+                                      roll_rad=ic.roll_rad))
+        self._trim = tp.cmd
+        fdm[PROPS["set_running"]] = -1
+        if self.builtin_turbulence is not None:
+            bt = self.builtin_turbulence
+            fdm[PROPS["turb_type"]] = 3  # Milspec Dryden (the class docs' numbering is off by one)
+            fdm[PROPS["turb_w20_fps"]] = bt.w20_mps / FT_M
+            fdm[PROPS["turb_severity"]] = int(bt.severity)
+        self._bind_nodes()
+        self._mass_kg = fdm[PROPS["mass_slug"]] * SLUG_KG
+        self._write_cmd(tp.cmd)
+        self._state = self._read_state()
+        return self._state
+
+    def trim_cmd(self) -> SurfaceCmd:
+        """The commands that hold the trim found by the last reset()."""
+        if self._trim is None:
+            raise RuntimeError("trim_cmd() before reset()")
+        return self._trim
+
+    def step(self, cmd: SurfaceCmd, air: AirSample, dt_s: float) -> AircraftState:
+        """Hold cmd and air for dt_s [s] (a multiple of the plant step) and return the new state.
+
+        air.vel_ned_mps is the total air velocity (toward-direction, NED); air.omega_frd_radps the
+        air rotation in body axes. A non-finite command or air sample is never written to JSBSim:
+        the step returns a NaN state so sim.plant.step_fault reports 'nonfinite' at once."""
+        if self._fdm is None:
+            raise RuntimeError("step() before reset()")
+        n = round(dt_s / self.dt_s)
+        if n < 1 or abs(n * self.dt_s - dt_s) > 1e-9:  # 1 ns: float rounding of dt multiples
+            raise ValueError(f"dt_s {dt_s} is not a multiple of the plant step {self.dt_s}")
+        w = air.vel_ned_mps
+        o = air.omega_frd_radps
+        if not (cmd.is_finite() and math.isfinite(w[0] + w[1] + w[2]) and math.isfinite(o[0] + o[1] + o[2])):
+            return self._nan_state(self._state.t_s + dt_s)
+        self._write_cmd(cmd)
+        ww = self._w_wind
+        ww[0].set_double_value(float(w[0]) / FT_M)
+        ww[1].set_double_value(float(w[1]) / FT_M)
+        ww[2].set_double_value(float(w[2]) / FT_M)
+        ww[3].set_double_value(float(o[0]))
+        ww[4].set_double_value(float(o[1]))
+        ww[5].set_double_value(float(o[2]))
+        run = self._fdm.run
+        for _ in range(n):
+            run()
+        self._state = self._read_state()
+        return self._state
+
+    # --- extras -------------------------------------------------------------------------
+    @property
+    def fdm(self) -> jsbsim.FGFDMExec:
+        """The underlying FGFDMExec (for trim, linearisation and diagnostics in sim/)."""
+        if self._fdm is None:
+            raise RuntimeError("no FDM before reset()")
+        return self._fdm
+
+    def total_wind_ned_mps(self) -> np.ndarray:
+        """Air velocity JSBSim applies (steady + its own turbulence), NED [m/s]."""
+        f = self.fdm
+        return np.array([f[PROPS["total_wind_n_fps"]], f[PROPS["total_wind_e_fps"]],
+                         f[PROPS["total_wind_d_fps"]]]) * FT_M
+
+    # --- internals ----------------------------------------------------------------------
+    def _bind_nodes(self) -> None:
+        pm = self._fdm.get_property_manager()
+        node = pm.get_node
+        self._w_cmd = [node(PROPS[k]) for k in
+                       ("aileron_cmd_norm", "elevator_cmd_norm", "rudder_cmd_norm", "throttle_cmd_norm")]
+        self._w_wind = [node(PROPS[k]) for k in
+                        ("wind_n_fps", "wind_e_fps", "wind_d_fps", "air_p_radps", "air_q_radps", "air_r_radps")]
+        names = ("t_s", "lat_geod_rad", "lon_rad", "h_sl_ft", "v_north_fps", "v_east_fps", "v_down_fps",
+                 "phi_rad", "theta_rad", "psi_rad", "p_radps", "q_radps", "r_radps", "vt_fps",
+                 "alpha_rad", "beta_rad", "fbx_lbf", "fby_lbf", "fbz_lbf")
+        self._r = [node(PROPS[k]).get_double_value for k in names]
+        self._defl_rad = self._fdm[PROPS["max_deflection_rad"]]
+
+    def _write_cmd(self, cmd: SurfaceCmd) -> None:
+        k = 1.0 / self._defl_rad
+        c = self._w_cmd
+        c[0].set_double_value(cmd.aileron_rad * k)
+        c[1].set_double_value(cmd.elevator_rad * k)
+        c[2].set_double_value(cmd.rudder_rad * k)
+        c[3].set_double_value(min(max(cmd.throttle_norm, 0.0), 1.0))
+
+    def _read_state(self) -> AircraftState:
+        (t, lat, lon, h, vn, ve, vd, phi, th, psi, p, q, r, vt, al, be, fx, fy, fz) = [g() for g in self._r]
+        n_m, e_m = self._map.north_east_m(lat, lon)
+        ic = self._ic
+        f = LBF_N / self._mass_kg
+        return AircraftState(
+            t_s=t,
+            pos_ned_m=np.array([n_m, e_m, -(h * FT_M - ic.origin_alt_m)]),
+            vel_ned_mps=np.array([vn * FT_M, ve * FT_M, vd * FT_M]),
+            euler_rad=np.array([phi, th, _wrap_pi(psi)]),
+            omega_frd_radps=np.array([p, q, r]),
+            airspeed_mps=vt * FT_M,
+            alpha_rad=al,
+            beta_rad=be,
+            accel_frd_mps2=np.array([fx * f, fy * f, fz * f]),
+        )
+
+    @staticmethod
+    def _nan_state(t_s: float) -> AircraftState:
+        nan3 = np.full(3, np.nan)
+        return AircraftState(t_s=t_s, pos_ned_m=nan3, vel_ned_mps=nan3, euler_rad=nan3,
+                             omega_frd_radps=nan3, airspeed_mps=float("nan"),
+                             alpha_rad=float("nan"), beta_rad=float("nan"), accel_frd_mps2=nan3)

@@ -108,7 +108,8 @@ def check_value(spec: FieldSpec, value) -> str | None:
     v = float(value)
     if not math.isfinite(v):
         return f"{spec.key}: must be finite (got {value!r})"
-    if not (spec.lo <= v <= spec.hi):
+    tol = 1e-9 * max(1.0, abs(spec.lo), abs(spec.hi))  # degree/radian round trips land 1 ulp outside
+    if not (spec.lo - tol <= v <= spec.hi + tol):
         return f"{spec.key}: out of range [{spec.lo:g}, {spec.hi:g}] (got {value!r})"
     if spec.attr == "loiter_r_m" and abs(v) < MIN_LOITER_RADIUS_M:
         return f"{spec.key}: |radius| must be at least {MIN_LOITER_RADIUS_M:g} m, sign = direction (got {value!r})"

@@ -1,0 +1,595 @@
+"""Rerun recordings of a plan, a flight and a campaign, logged in bulk after the run.
+
+World: local NED logged as `rr.ViewCoordinates.FRD` on "world" (x north, y east, z down; Rerun's
+RIGHT_HAND_Z_DOWN is right-back-down, not NED), so z = -alt_m. Body shapes are in FRD. Time
+series use the timeline "sim_time" (duration, seconds) and whole-column `send_columns`; angles are
+shown in degrees, and every series entity carries its unit in its name. Entity tree: docs/recordings.md.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+import uuid
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from sim.trajectory import COLUMNS, Event, Trajectory
+
+RAD_TO_DEG = 180.0 / math.pi
+APPLICATION_ID = "skyscout"
+TIMELINE = "sim_time"
+
+# Display colours (RGBA); styling only, nothing in the simulation depends on them.
+_GROUND = (150, 150, 150, 255)
+_ZONE = (220, 40, 40, 255)
+_ZONE_INFLATED = (255, 150, 40, 255)
+_PLAN = (40, 200, 80, 255)
+_STANDARD = (200, 120, 255, 255)
+_TRACK = (60, 140, 255, 255)
+_SHADOW = (60, 140, 255, 90)
+_AIRCRAFT = (250, 250, 250, 255)
+_TARGET = (255, 230, 0, 255)
+_WIND = (120, 220, 255, 255)
+_PASS = (60, 200, 90, 200)
+_FAIL = (230, 50, 50, 255)
+_WORST = (255, 0, 200, 255)
+
+
+# --------------------------------------------------------------------------------------------
+# Geometry helpers (pure, vectorised)
+# --------------------------------------------------------------------------------------------
+def ned_points(ne_m: np.ndarray, alt_m) -> np.ndarray:
+    """(K,2) [north, east] [m] at altitude alt_m [m, up] (scalar or (K,)) -> (K,3) NED [m]."""
+    ne = np.asarray(ne_m, dtype=float).reshape(-1, 2)
+    down = -np.broadcast_to(np.asarray(alt_m, dtype=float), (len(ne),))
+    return np.column_stack([ne, down])
+
+
+def quat_xyzw_ned_from_frd(roll_rad: np.ndarray, pitch_rad: np.ndarray, yaw_rad: np.ndarray) -> np.ndarray:
+    """Unit quaternions (N,4) in Rerun's (x, y, z, w) order rotating FRD body vectors into NED.
+
+    Z-Y-X Euler sequence (yaw, then pitch, then roll), the same rotation as gnc.frames.ned_from_frd."""
+    hr, hp, hy = 0.5 * np.asarray(roll_rad), 0.5 * np.asarray(pitch_rad), 0.5 * np.asarray(yaw_rad)
+    cr, sr, cp, sp, cy, sy = np.cos(hr), np.sin(hr), np.cos(hp), np.sin(hp), np.cos(hy), np.sin(hy)
+    return np.column_stack([
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+        cr * cp * cy + sr * sp * sy,
+    ])
+
+
+def circle_ring_ne(center_ne_m, radius_m: float, n_points: int = 72) -> np.ndarray:
+    """Closed ring (n_points+1, 2) [m] around a circle: first point repeated at the end."""
+    a = np.linspace(0.0, 2.0 * math.pi, n_points + 1)
+    c = np.asarray(center_ne_m, dtype=float)
+    return np.column_stack([c[0] + radius_m * np.cos(a), c[1] + radius_m * np.sin(a)])
+
+
+def polygon_ring_ne(vertices_ne_m) -> np.ndarray:
+    """Closed ring (K+1, 2) [m] through a polygon's vertices."""
+    v = np.asarray(vertices_ne_m, dtype=float)
+    return np.vstack([v, v[:1]])
+
+
+def inflated_polygon_ring_ne(vertices_ne_m, margin_m: float, max_step_rad: float = math.pi / 18) -> np.ndarray:
+    """Closed outline (M,2) [m] of a simple polygon grown by margin_m [m] (Minkowski sum with a disc).
+
+    Edges move out by margin_m; convex corners become arcs of radius margin_m about the vertex
+    (sampled at most max_step_rad apart) and reflex corners the meet of the two offset edges.
+    Display geometry: it follows the planner's inflation (distance <= margin_m is blocked)."""
+    v = np.asarray(vertices_ne_m, dtype=float)
+    if margin_m <= 0.0:
+        return polygon_ring_ne(v)
+    x, y = v[:, 0], v[:, 1]
+    area2 = float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+    if area2 < 0.0:  # make the arithmetic (n, e) orientation counter-clockwise
+        v = v[::-1]
+    edge = np.roll(v, -1, axis=0) - v
+    edge /= np.linalg.norm(edge, axis=1, keepdims=True)
+    normal = np.column_stack([edge[:, 1], -edge[:, 0]])  # outward for a counter-clockwise ring
+    out: list[np.ndarray] = []
+    k = len(v)
+    for i in range(k):
+        n_in, n_out = normal[i - 1], normal[i]
+        turn = float(edge[i - 1, 0] * edge[i, 1] - edge[i - 1, 1] * edge[i, 0])
+        if turn >= 0.0:  # convex corner (or straight): arc about the vertex
+            a0 = math.atan2(n_in[1], n_in[0])
+            da = (math.atan2(n_out[1], n_out[0]) - a0) % (2.0 * math.pi)
+            steps = max(1, int(math.ceil(da / max_step_rad)))
+            ang = a0 + da * np.linspace(0.0, 1.0, steps + 1)
+            out.append(v[i] + margin_m * np.column_stack([np.cos(ang), np.sin(ang)]))
+        else:  # reflex corner: the two offset edges meet on the bisector
+            bis = n_in + n_out
+            out.append((v[i] + margin_m * bis / (1.0 + float(n_in @ n_out)))[None, :])
+    ring = np.vstack(out)
+    return np.vstack([ring, ring[:1]])
+
+
+def zone_rings_ne(world, margin_m: float = 0.0) -> list[np.ndarray]:
+    """Closed outlines (K_i, 2) [m] of every no-fly zone of a planner.map.NoFlyMap, grown by margin_m."""
+    rings = []
+    for z in world.zones:
+        if hasattr(z, "radius_m"):
+            rings.append(circle_ring_ne(z.center_ne_m, float(z.radius_m) + margin_m))
+        else:
+            rings.append(inflated_polygon_ring_ne(z.vertices_ne_m, margin_m))
+    return rings
+
+
+def _prism_strips(rings_ne: list[np.ndarray], ground_alt_m: float, top_alt_m: float, n_posts: int = 8) -> list[np.ndarray]:
+    """Each ring on the ground and at top_alt_m, plus vertical posts, as (K,3) NED strips."""
+    strips = []
+    for ring in rings_ne:
+        strips.append(ned_points(ring, ground_alt_m))
+        strips.append(ned_points(ring, top_alt_m))
+        step = max(1, (len(ring) - 1) // n_posts) if len(ring) > 12 else 1
+        for p in ring[:-1:step]:
+            strips.append(ned_points(np.vstack([p, p]), np.array([ground_alt_m, top_alt_m])))
+    return strips
+
+
+def extent_ring_ne(extent_ne_m) -> np.ndarray:
+    (n0, e0), (n1, e1) = np.asarray(extent_ne_m, dtype=float)
+    return np.array([[n0, e0], [n0, e1], [n1, e1], [n1, e0], [n0, e0]])
+
+
+def body_outline_frd(scale: float) -> list[np.ndarray]:
+    """A Skyscout-sized outline (span 1.4 m, length 1.0 m) in the FRD body frame, scaled [m]."""
+    s = float(scale)
+    fuselage = np.array([[0.45, 0, 0], [-0.55, 0, 0]])
+    wing = np.array([[0.12, -0.70, 0], [0.12, 0.70, 0], [-0.08, 0.70, 0], [-0.08, -0.70, 0], [0.12, -0.70, 0]])
+    tail = np.array([[-0.45, -0.25, 0], [-0.45, 0.25, 0], [-0.55, 0.25, 0], [-0.55, -0.25, 0], [-0.45, -0.25, 0]])
+    fin = np.array([[-0.42, 0, 0], [-0.55, 0, -0.22], [-0.55, 0, 0]])  # up is -z in FRD
+    return [p * s for p in (fuselage, wing, tail, fin)]
+
+
+def _drawing_scale(extent_ne_m) -> float:
+    """Body outline magnification: the 1.4 m span drawn ~1.5 % of the map diagonal, at least 1x."""
+    ext = np.asarray(extent_ne_m, dtype=float)
+    diag_m = float(np.hypot(*(ext[1] - ext[0])))
+    return max(1.0, round(0.015 * diag_m / 1.4))
+
+
+def plan_polyline_ne(segments, ds_m: float = 2.0) -> np.ndarray:
+    """The plan as (K,2) [north, east] [m] points, arcs sampled every ds_m [m] (planner.path.sample_path)."""
+    if not segments:
+        return np.zeros((0, 2))
+    from planner.path import sample_path
+
+    pts, _headings = sample_path(segments, ds_m)
+    return pts
+
+
+# --------------------------------------------------------------------------------------------
+# Recording plumbing
+# --------------------------------------------------------------------------------------------
+class _Recording:
+    """A RecordingStream saved to a temporary file, renamed into place once complete."""
+
+    def __init__(self, path, recording_id: str | None, blueprint, name: str):
+        import rerun as rr
+
+        self.rr = rr
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._tmp = self.path.with_name(self.path.name + f".{os.getpid()}.tmp")
+        self.rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id or str(uuid.uuid4()))
+        self.rec.save(self._tmp, default_blueprint=blueprint)
+        self.rec.set_log_time_enabled(False)
+        self.rec.send_recording_name(name)
+
+    def static(self, entity: str, *archetypes) -> None:
+        self.rec.log(entity, *archetypes, static=True)
+
+    def columns(self, entity: str, t_s: np.ndarray, columns) -> None:
+        self.rec.send_columns(entity, indexes=[self.rr.TimeColumn(TIMELINE, duration=t_s)], columns=columns)
+
+    def close(self) -> Path:
+        self.rec.flush()
+        self.rec.disconnect()
+        os.replace(self._tmp, self.path)
+        return self.path
+
+
+def _log_world(r: _Recording, world, margin_m: float, top_alt_m: float, ground_alt_m: float = 0.0,
+               zone_names: list[str] | None = None) -> None:
+    """Coordinates, map extent and the no-fly zones raw and inflated (static)."""
+    rr = r.rr
+    r.static("world", rr.ViewCoordinates.FRD)  # x north, y east, z down: read FRD as N-E-D
+    r.static("world/map/extent", rr.LineStrips3D([ned_points(extent_ring_ne(world.extent_ne_m), ground_alt_m)],
+                                                 colors=[_GROUND], radii=[0.5], labels=["map extent"]))
+    if not world.zones:
+        return
+    names = list(zone_names or [])
+    names += [f"zone {i}" for i in range(len(names), len(world.zones))]
+    for entity, rings, color, suffix in (
+        ("world/map/no_fly", zone_rings_ne(world), _ZONE, ""),
+        ("world/map/no_fly_inflated", zone_rings_ne(world, margin_m), _ZONE_INFLATED, f" +{margin_m:g} m"),
+    ):
+        strips, labels = [], []
+        for name, ring in zip(names, rings):
+            prism = _prism_strips([ring], ground_alt_m, top_alt_m)
+            strips += prism
+            labels += [""] * (len(prism) - 1) + [name + suffix]  # label the last post only
+        r.static(entity, rr.LineStrips3D(strips, colors=[color] * len(strips), radii=[0.6] * len(strips),
+                                         labels=labels, show_labels=False))
+
+
+def _log_plan(r: _Recording, prefix: str, result, alt_m: float, color, t_s: float | None = None,
+              search_tree: bool = False, name: str = "plan") -> None:
+    """A PlanResult under prefix: sampled path, waypoints, turn centres, unflyable corners.
+
+    Static when t_s is None, else logged at sim_time t_s [s] (when it became the active plan)."""
+    rr = r.rr
+
+    def put(entity: str, arch) -> None:
+        if t_s is None:
+            r.static(entity, arch)
+        else:
+            r.rec.set_time(TIMELINE, duration=t_s)
+            r.rec.log(entity, arch)
+
+    segs = tuple(getattr(result, "segments", ()) or ())
+    pts = plan_polyline_ne(segs)
+    label = f"{name}: {getattr(result, 'planner', '')} {result.status}"
+    if len(pts):
+        label += f", {result.length_m:.0f} m"
+        put(f"{prefix}/path", rr.LineStrips3D([ned_points(pts, alt_m)], colors=[color], radii=[1.0], labels=[label]))
+    wps = tuple(getattr(result, "waypoints", ()) or ())
+    if wps:
+        wp_ne = np.array([w.pos_ne_m for w in wps], dtype=float).reshape(-1, 2)
+        wp_labels = [f"wp{i} roll {math.degrees(w.roll_rad):+.0f} deg" for i, w in enumerate(wps)]
+        put(f"{prefix}/waypoints", rr.Points3D(ned_points(wp_ne, alt_m), colors=[color], radii=[2.5],
+                                               labels=wp_labels, show_labels=False))
+    centres = [s.center_ne_m for s in segs if s.kind == "arc" and s.center_ne_m is not None]
+    if centres:
+        c_ne = np.asarray(centres, dtype=float).reshape(-1, 2)
+        put(f"{prefix}/turn_centres", rr.Points3D(ned_points(c_ne, alt_m), colors=[color], radii=[1.5]))
+    corners, reasons = _unflyable_ne(result)
+    if len(corners):
+        put(f"{prefix}/unflyable", rr.Points3D(ned_points(corners, alt_m), colors=[_FAIL], radii=[4.0],
+                                               labels=reasons, show_labels=False))
+    if search_tree:
+        tree = np.asarray(getattr(result, "expanded_ne_m", np.zeros((0, 2))), dtype=float).reshape(-1, 2)
+        if len(tree):
+            order = np.linspace(0.0, 1.0, len(tree))  # early expansions dark, late ones bright
+            colors = np.column_stack([60 + 195 * order, 60 + 120 * order, 255 - 155 * order,
+                                      np.full(len(tree), 200)]).astype(np.uint8)
+            put(f"{prefix}/search_tree", rr.Points3D(ned_points(tree, alt_m), colors=colors, radii=[0.8]))
+
+
+def _unflyable_ne(result) -> tuple[np.ndarray, list[str]]:
+    """Positions (K,2) [m] and reasons of the corners R_min cannot fly (result.unflyable holds
+    (waypoint index, pos_ne_m, reason) per corner)."""
+    items = tuple(getattr(result, "unflyable", ()) or ())
+    pts = np.array([np.asarray(u[1], dtype=float).reshape(2) for u in items]).reshape(-1, 2)
+    return pts, [f"unflyable corner {u[0]}: {u[2]}" for u in items]
+
+
+def _zone_names(sc) -> list[str]:
+    return [z.name or f"zone {i}" for i, z in enumerate(sc.spec.map.no_fly)]
+
+
+def _log_start_goal(r: _Recording, sc, alt_m: float) -> None:
+    rr = r.rr
+    pts = [ned_points(np.asarray(sc.spec.start.pos_ne_m, dtype=float), alt_m)[0]]
+    labels = ["start"]
+    goal = sc.goal_ne_m()
+    if goal is not None:
+        pts.append(ned_points(goal, alt_m)[0])
+        labels.append("goal")
+    r.static("world/plan/start_goal", rr.Points3D(np.array(pts), colors=[_PLAN], radii=[5.0], labels=labels))
+
+
+# --------------------------------------------------------------------------------------------
+# Blueprints
+# --------------------------------------------------------------------------------------------
+# (entity under "series/", display names, callable traj -> (N,K) values). Degrees for display;
+# the unit is in the entity name.
+def _gamma_rad(c: dict) -> np.ndarray:
+    vh = np.hypot(c["vel_n_mps"], c["vel_e_mps"])
+    return np.arctan2(-c["vel_d_mps"], vh)
+
+
+def _course_rad(c: dict) -> np.ndarray:
+    return np.arctan2(c["vel_e_mps"], c["vel_n_mps"])
+
+
+_SERIES = (
+    ("roll_deg", ("roll_cmd", "roll", "nav_roll"),
+     lambda c: np.column_stack([c["roll_cmd_rad"], c["roll_rad"], c["nav_roll_rad"]]) * RAD_TO_DEG),
+    ("pitch_deg", ("pitch_cmd", "pitch", "nav_pitch"),
+     lambda c: np.column_stack([c["pitch_cmd_rad"], c["pitch_rad"], c["nav_pitch_rad"]]) * RAD_TO_DEG),
+    ("flight_path_deg", ("gamma_cmd", "gamma"),
+     lambda c: np.column_stack([c["gamma_cmd_rad"], _gamma_rad(c)]) * RAD_TO_DEG),
+    ("alt_m", ("alt_cmd", "alt", "nav_alt"),
+     lambda c: np.column_stack([c["alt_cmd_m"], c["alt_m"], c["nav_alt_m"]])),
+    ("airspeed_mps", ("airspeed_cmd", "airspeed", "nav_airspeed"),
+     lambda c: np.column_stack([c["airspeed_cmd_mps"], c["airspeed_mps"], c["nav_airspeed_mps"]])),
+    ("heading_deg", ("heading", "nav_heading", "course"),
+     lambda c: np.column_stack([c["heading_rad"], c["nav_heading_rad"], _course_rad(c)]) * RAD_TO_DEG),
+    ("xte_m", ("xte",), lambda c: c["xte_m"][:, None]),
+    ("surfaces_deg", ("aileron", "elevator", "rudder"),
+     lambda c: np.column_stack([c["aileron_rad"], c["elevator_rad"], c["rudder_rad"]]) * RAD_TO_DEG),
+    ("throttle_norm", ("throttle",), lambda c: c["throttle_norm"][:, None]),
+    ("rates_degps", ("p", "q", "r", "nav_p", "nav_q", "nav_r"),
+     lambda c: np.column_stack([c["p_radps"], c["q_radps"], c["r_radps"],
+                                c["nav_p_radps"], c["nav_q_radps"], c["nav_r_radps"]]) * RAD_TO_DEG),
+    ("aero_deg", ("alpha", "beta", "nav_alpha", "nav_beta"),
+     lambda c: np.column_stack([c["alpha_rad"], c["beta_rad"], c["nav_alpha_rad"], c["nav_beta_rad"]]) * RAD_TO_DEG),
+    ("nav_error_m", ("north", "east", "alt"),
+     lambda c: np.column_stack([c["nav_pos_n_m"] - c["pos_n_m"], c["nav_pos_e_m"] - c["pos_e_m"],
+                                c["nav_alt_m"] - c["alt_m"]])),
+    ("wind_mps", ("north", "east", "down"),
+     lambda c: np.column_stack([c["wind_n_mps"], c["wind_e_mps"], c["wind_d_mps"]])),
+    ("guidance_state", ("mission", "segment_index", "plan_id"),
+     lambda c: np.column_stack([c["mission"], c["segment_index"], c["plan_id"]])),
+)
+SERIES_ENTITIES = tuple(f"series/{e}" for e, _, _ in _SERIES)
+_SERIES_COLORS = ((255, 80, 80, 255), (80, 160, 255, 255), (120, 230, 120, 255),
+                  (255, 200, 60, 255), (200, 120, 255, 255), (60, 220, 220, 255))
+_TABS = (
+    ("guidance & control", ("roll_deg", "pitch_deg", "alt_m", "airspeed_mps", "xte_m", "heading_deg")),
+    ("actuators & rates", ("surfaces_deg", "throttle_norm", "rates_degps", "flight_path_deg", "aero_deg")),
+    ("sensors & wind", ("nav_error_m", "wind_mps", "guidance_state")),
+)
+
+
+def flight_blueprint():
+    """3D view (with the event log under it) beside tabs of time-series panels."""
+    import rerun.blueprint as rrb
+
+    tabs = [rrb.Grid(*[rrb.TimeSeriesView(origin=f"series/{e}", name=e) for e in ents], name=title)
+            for title, ents in _TABS]
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Vertical(rrb.Spatial3DView(origin="world", name="world (N-E-D)"),
+                         rrb.Tabs(rrb.TextLogView(origin="events", name="events"),
+                                  rrb.TextDocumentView(origin="summary", name="metrics")),
+                         row_shares=[3, 1]),
+            rrb.Tabs(*tabs),
+            column_shares=[1, 1],
+        ),
+        rrb.TimePanel(timeline=TIMELINE),
+        collapse_panels=False,
+    )
+
+
+def _spatial_blueprint(with_text: bool = True):
+    import rerun.blueprint as rrb
+
+    views = [rrb.Spatial3DView(origin="world", name="world (N-E-D)")]
+    if with_text:
+        views.append(rrb.TextDocumentView(origin="summary", name="summary"))
+        return rrb.Blueprint(rrb.Horizontal(*views, column_shares=[3, 1]))
+    return rrb.Blueprint(views[0])
+
+
+# --------------------------------------------------------------------------------------------
+# Public API
+# --------------------------------------------------------------------------------------------
+def log_plan_recording(path, sc, result, search_tree: bool = False, standard=None) -> Path:
+    """Write a recording of a plan alone (static): map, zones raw and inflated, the plan, the standard
+    A* path when given, and optionally the search tree (expanded nodes, thesis Fig. 3.10).
+
+    path: .rrd file; sc: sim.scenario.Scenario; result/standard: planner.path.PlanResult."""
+    alt_m = float(sc.spec.start.alt_m)
+    r = _Recording(path, None, _spatial_blueprint(), f"{sc.name} plan")
+    rr = r.rr
+    _log_world(r, sc.world(), sc.spec.planner.margin_m, alt_m, zone_names=_zone_names(sc))
+    _log_start_goal(r, sc, alt_m)
+    prefix = "world/plan" if getattr(result, "planner", "modified") != "standard" else "world/standard"
+    _log_plan(r, prefix, result, alt_m, _PLAN if prefix == "world/plan" else _STANDARD, search_tree=search_tree,
+              name=getattr(result, "planner", "plan"))
+    lines = [f"# {sc.name}", "", _plan_line(result)]
+    if standard is not None:
+        _log_plan(r, "world/standard", standard, alt_m, _STANDARD, name="standard")
+        lines.append(_plan_line(standard))
+    r.static("summary", rr.TextDocument("\n\n".join(lines), media_type=rr.MediaType.MARKDOWN))
+    return r.close()
+
+
+def _plan_line(result) -> str:
+    s = f"**{getattr(result, 'planner', 'plan')} A\\***: {result.status}"
+    if result.status == "ok":
+        s += f", length {result.length_m:.1f} m, cost {result.cost:.1f}, {len(result.segments)} segments"
+    else:
+        s += f" ({getattr(result, 'reason', '')})"
+    return s + f", {result.expansions} expansions, {result.plan_time_s * 1e3:.1f} ms"
+
+
+_EVENT_LEVEL = {"mission": "INFO", "uplink": "DEBUG", "uplink_rejected": "WARN", "status": "WARN",
+                "replan": "INFO", "threat": "WARN", "goal": "INFO"}
+
+
+def log_flight_recording(path, sc, traj: Trajectory, plan=None, standard=None, metrics: dict | None = None,
+                         recording_id: str | None = None, extra_plans: list = ()) -> Path:
+    """Write the recording of one flight and return its path.
+
+    path: .rrd file (parent created); sc: Scenario; traj: the flown Trajectory (50 Hz rows);
+    plan/standard: PlanResult or None; metrics: metrics.json content shown as text;
+    recording_id: unique id (a fresh UUID when None); extra_plans: (t_s [s], PlanResult) replans,
+    logged at the sim_time they became active. Everything is logged in whole columns."""
+    r = _Recording(path, recording_id, flight_blueprint(), f"{sc.name} flight")
+    rr = r.rr
+    c = traj.columns
+    n = len(traj)
+    plan_alt_m = float(sc.spec.start.alt_m)
+    world = sc.world()
+    _log_world(r, world, sc.spec.planner.margin_m, plan_alt_m, sc.spec.map.terrain_alt_m, _zone_names(sc))
+    _log_start_goal(r, sc, plan_alt_m)
+    t0_s = float(c["t_s"][0]) if n else 0.0
+    if plan is not None:
+        _log_plan(r, "world/plan", plan, plan_alt_m, _PLAN, t_s=t0_s, name="plan 0")
+    for k, (t_s, p) in enumerate(extra_plans, start=1):
+        _log_plan(r, "world/plan", p, plan_alt_m, _PLAN, t_s=float(t_s), name=f"plan {k}")
+    if standard is not None:
+        _log_plan(r, "world/standard", standard, plan_alt_m, _STANDARD, name="standard")
+    if n:
+        _log_flight_columns(r, traj, _drawing_scale(world.extent_ne_m), sc.spec.map.terrain_alt_m)
+    _log_events(r, traj.events)
+    r.static("summary", rr.TextDocument(_metrics_markdown(sc.name, metrics, plan), media_type=rr.MediaType.MARKDOWN))
+    return r.close()
+
+
+def _log_flight_columns(r: _Recording, traj: Trajectory, body_scale: float, ground_alt_m: float) -> None:
+    rr = r.rr
+    c = traj.columns
+    n = len(traj)
+    t = c["t_s"]
+    pos = np.column_stack([c["pos_n_m"], c["pos_e_m"], -c["alt_m"]])
+    r.static("world/trajectory", rr.LineStrips3D([pos], colors=[_TRACK], radii=[0.8], labels=["flown"]))
+    shadow = pos.copy()
+    shadow[:, 2] = -ground_alt_m
+    r.static("world/trajectory_ground", rr.LineStrips3D([shadow], colors=[_SHADOW], radii=[0.4]))
+    quat = quat_xyzw_ned_from_frd(c["roll_rad"], c["pitch_rad"], c["heading_rad"])
+    r.columns("world/aircraft", t, rr.Transform3D.columns(translation=pos, quaternion=quat))
+    outline = body_outline_frd(body_scale)
+    r.static("world/aircraft/body", rr.LineStrips3D(outline, colors=[_AIRCRAFT] * len(outline), radii=[0.15 * body_scale],
+                                                    labels=[f"aircraft (drawn {body_scale:g}x)"] + [""] * (len(outline) - 1),
+                                                    show_labels=False))
+    target = np.column_stack([c["target_n_m"], c["target_e_m"], -c["alt_m"]])
+    r.static("world/guidance/target", rr.Points3D.from_fields(colors=[_TARGET], radii=[2.0], labels=["x target"]))
+    r.columns("world/guidance/target", t, rr.Points3D.columns(positions=target))
+    # Wind drawn as the drift of 10 s: an arrow from the aircraft of length 10 s * |wind| [m].
+    wind = np.column_stack([c["wind_n_mps"], c["wind_e_mps"], c["wind_d_mps"]]) * 10.0
+    r.static("world/wind", rr.Arrows3D.from_fields(colors=[_WIND], radii=[0.4], labels=["wind x 10 s"]))
+    r.columns("world/wind", t, rr.Arrows3D.columns(vectors=wind, origins=pos))
+    for (entity, names, fn) in _SERIES:
+        values = np.asarray(fn(c), dtype=float)
+        e = f"series/{entity}"
+        r.static(e, rr.SeriesLines(names=list(names), colors=list(_SERIES_COLORS[:len(names)])))
+        r.columns(e, t, rr.Scalars.columns(scalars=values))
+
+
+def _log_events(r: _Recording, events: tuple[Event, ...]) -> None:
+    if not events:
+        return
+    rr = r.rr
+    t = np.array([e.t_s for e in events], dtype=float)
+    text = [f"[{e.kind}] {e.text}" for e in events]
+    level = [_EVENT_LEVEL.get(e.kind, "INFO") for e in events]
+    r.columns("events", t, rr.TextLog.columns(text=text, level=level))
+
+
+def _metrics_markdown(title: str, metrics: dict | None, plan=None) -> str:
+    lines = [f"# {title}", ""]
+    if plan is not None:
+        lines += [_plan_line(plan), ""]
+    if metrics:
+        lines += ["| metric | value |", "|---|---|"]
+        for k, v in metrics.items():
+            lines.append(f"| {k} | {v:.4g} |" if isinstance(v, float) else f"| {k} | {v} |")
+    return "\n".join(lines)
+
+
+@dataclass(frozen=True)
+class CampaignRunView:
+    """One campaign run as the summary recording draws it."""
+
+    run_index: int
+    seed: int
+    passed: bool
+    pos_ne_m: np.ndarray  # (N,2) [north, east] [m]
+    alt_m: np.ndarray  # (N,) [m] up
+    label: str  # e.g. "ok xte_max 7.3 m"
+    worst_rank: int | None = None  # 1 = worst; None when not among the worst runs
+
+
+def log_campaign_recording(path, world, margin_m: float, runs: list[CampaignRunView], title: str) -> Path:
+    """Write a campaign summary: the map and zones, every trajectory coloured pass (green) / fail
+    (red) in one entity (world/runs), the worst runs highlighted and named (world/worst).
+
+    world: planner.map.NoFlyMap; margin_m: inflation [m]; runs: one CampaignRunView per run."""
+    r = _Recording(path, None, _spatial_blueprint(), title)
+    rr = r.rr
+    alts = [float(np.median(v.alt_m)) for v in runs if len(v.alt_m)]
+    top_alt_m = float(np.median(alts)) if alts else 100.0
+    _log_world(r, world, margin_m, top_alt_m)
+    drawn = [v for v in runs if len(v.pos_ne_m)]
+    if drawn:
+        strips = [ned_points(v.pos_ne_m, v.alt_m) for v in drawn]
+        r.static("world/runs", rr.LineStrips3D(
+            strips, colors=[_PASS if v.passed else _FAIL for v in drawn], radii=[0.5] * len(drawn),
+            labels=[f"run {v.run_index} seed {v.seed}: {v.label}" for v in drawn], show_labels=False,
+            class_ids=[1 if v.passed else 0 for v in drawn]))
+    worst = sorted((v for v in drawn if v.worst_rank is not None), key=lambda v: v.worst_rank)
+    if worst:
+        r.static("world/worst", rr.LineStrips3D(
+            [ned_points(v.pos_ne_m, v.alt_m) for v in worst], colors=[_WORST] * len(worst), radii=[1.2] * len(worst),
+            labels=[f"#{v.worst_rank} run {v.run_index} seed {v.seed}: {v.label}" for v in worst], show_labels=True))
+    n_pass = sum(v.passed for v in runs)
+    lines = [f"# {title}", "", f"{n_pass} of {len(runs)} runs passed", ""]
+    if worst:
+        lines += ["| rank | run | seed | result |", "|---|---|---|---|"]
+        lines += [f"| {v.worst_rank} | {v.run_index} | {v.seed} | {v.label} |" for v in worst]
+    r.static("summary", rr.TextDocument("\n".join(lines), media_type=rr.MediaType.MARKDOWN))
+    return r.close()
+
+
+# --------------------------------------------------------------------------------------------
+# Benchmark support
+# --------------------------------------------------------------------------------------------
+def circle_trajectory(n_rows: int, radius_m: float = 120.0, airspeed_mps: float = 13.0, alt_m: float = 100.0,
+                      center_ne_m=(500.0, 500.0), dt_s: float = 0.02) -> Trajectory:
+    """A kinematic steady right turn (coordinated bank, level, no wind) as a full Trajectory.
+
+    Every column is filled consistently: nav_* equal truth, commands equal the held values."""
+    t = np.arange(n_rows) * dt_s
+    w = airspeed_mps / radius_m  # turn rate [rad/s], + = right turn
+    heading = (w * t + math.pi) % (2.0 * math.pi) - math.pi
+    c = np.asarray(center_ne_m, dtype=float)
+    # right turn: the centre lies to the right of the heading, position = C + R (sin h, -cos h)
+    pos_n = c[0] + radius_m * np.sin(heading)
+    pos_e = c[1] - radius_m * np.cos(heading)
+    roll = math.atan(airspeed_mps * w / 9.80665)
+    lead = 0.4  # target point 0.4 rad ahead on the circle
+    cols = {
+        "t_s": t, "pos_n_m": pos_n, "pos_e_m": pos_e, "alt_m": np.full(n_rows, alt_m),
+        "roll_rad": np.full(n_rows, roll), "pitch_rad": np.full(n_rows, 0.03), "heading_rad": heading,
+        "airspeed_mps": np.full(n_rows, airspeed_mps), "vel_n_mps": airspeed_mps * np.cos(heading),
+        "vel_e_mps": airspeed_mps * np.sin(heading), "vel_d_mps": np.zeros(n_rows), "alpha_rad": np.full(n_rows, 0.03),
+        "beta_rad": np.zeros(n_rows), "p_radps": np.zeros(n_rows), "q_radps": np.full(n_rows, w * math.sin(roll)),
+        "r_radps": np.full(n_rows, w * math.cos(roll)),
+        "aileron_rad": np.zeros(n_rows), "elevator_rad": np.full(n_rows, -0.02), "rudder_rad": np.zeros(n_rows),
+        "throttle_norm": np.full(n_rows, 0.55), "roll_cmd_rad": np.full(n_rows, roll), "pitch_cmd_rad": np.full(n_rows, 0.03),
+        "gamma_cmd_rad": np.zeros(n_rows), "airspeed_cmd_mps": np.full(n_rows, airspeed_mps),
+        "alt_cmd_m": np.full(n_rows, alt_m),
+        "target_n_m": c[0] + radius_m * np.sin(heading + lead), "target_e_m": c[1] - radius_m * np.cos(heading + lead),
+        "xte_m": np.zeros(n_rows), "segment_index": np.full(n_rows, -1.0), "mission": np.full(n_rows, 3.0),
+        "plan_id": np.zeros(n_rows),
+        "wind_n_mps": np.zeros(n_rows), "wind_e_mps": np.zeros(n_rows), "wind_d_mps": np.zeros(n_rows),
+    }
+    for name in ("pos_n_m", "pos_e_m", "alt_m", "roll_rad", "pitch_rad", "heading_rad", "airspeed_mps",
+                 "alpha_rad", "beta_rad", "p_radps", "q_radps", "r_radps"):
+        cols["nav_" + name] = cols[name].copy()
+    assert set(cols) == set(COLUMNS), set(COLUMNS) ^ set(cols)
+    events = (Event(0.0, "mission", "mission 3 (loiter)"), Event(float(t[-1]) if n_rows else 0.0, "status", "timeout"))
+    return Trajectory({k: cols[k] for k in COLUMNS}, events)
+
+
+def benchmark_logging(n_rows: int, repeats: int = 5, sc=None, out_dir=None) -> float:
+    """Median wall time [s] of log_flight_recording for an n_rows-row (50 Hz) trajectory.
+
+    sc: the scenario drawn (default: the shipped map1-heading0, planned with the modified A*)."""
+    import tempfile
+
+    from sim.planning import plan_scenario
+    from sim.scenario import SCENARIO_DIR, load_scenario
+
+    sc = sc or load_scenario(SCENARIO_DIR / "map1-heading0.yaml")
+    plan = plan_scenario(sc)
+    traj = circle_trajectory(n_rows)
+    times = []
+    with tempfile.TemporaryDirectory(dir=out_dir) as tmp:
+        for i in range(repeats + 1):  # the first call pays Rerun's one-off start-up; not counted
+            t0 = time.perf_counter()
+            log_flight_recording(Path(tmp) / f"bench{i}.rrd", sc, traj, plan=plan, metrics={"status": "timeout"})
+            if i:
+                times.append(time.perf_counter() - t0)
+    return float(np.median(times))

@@ -103,13 +103,11 @@ class Choice(_Strict):
 
 
 def _number_tag(v: Any) -> str | None:
-    if not isinstance(v, dict):
-        return "<number>"
-    if "uniform" in v:
+    if isinstance(v, Uniform) or (isinstance(v, dict) and "uniform" in v):
         return "<uniform>"
-    if "normal" in v:
+    if isinstance(v, Normal) or (isinstance(v, dict) and "normal" in v):
         return "<normal>"
-    return None
+    return None if isinstance(v, dict) else "<number>"
 
 
 _DIST_ERROR = dict(custom_error_type="distribution",
@@ -122,7 +120,7 @@ Number = Annotated[Annotated[float, Tag("<number>")] | Annotated[Uniform, Tag("<
 
 
 def _choice_tag(v: Any) -> str:
-    return "<choice>" if isinstance(v, dict) else "<value>"
+    return "<choice>" if isinstance(v, (dict, Choice)) else "<value>"
 
 
 def _value_or_choice(value_type: Any, choice_type: type) -> Any:

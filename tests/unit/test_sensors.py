@@ -1,0 +1,258 @@
+"""Sensor suite: ideal = truth, noise / bias / correlation statistics against their parameters,
+rates, latency, quantisation, lags, the barometric and pitot conversions, determinism, bad input."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from gnc.state import AircraftState
+from sim.plant import CALM
+from sim.sensors import (CEP_PER_SIGMA, AhrsParams, AirspeedParams, BaroParams, GpsParams,
+                         GyroParams, SensorParams, SensorReadings, SensorSuite, VaneParams,
+                         isa_altitude_m, isa_density_kgpm3, isa_pressure_pa)
+
+DT = 0.02  # the 50 Hz control step
+IDEAL = SensorParams.ideal()
+
+
+def cruise(t_s: float, north_m: float = 0.0, alt_m: float = 100.0, heading_rad: float = 0.3,
+           airspeed_mps: float = 13.0) -> AircraftState:
+    """Straight level flight north at 13 m/s (ground speed = airspeed)."""
+    return AircraftState(t_s, np.array([north_m, 5.0, -alt_m]), np.array([13.0, 0.0, 0.0]),
+                         np.array([0.02, 0.05, heading_rad]), np.array([0.01, -0.02, 0.03]),
+                         airspeed_mps, 0.06, -0.01, np.array([0.1, 0.0, -9.8]))
+
+
+def run(params: SensorParams, n: int, seed: int = 0, origin_alt_m: float = 0.0, **kw) -> np.ndarray:
+    """(n, 23) readings over n steps of cruise."""
+    s = SensorSuite(params, np.random.default_rng(seed), DT, origin_alt_m=origin_alt_m)
+    return np.asarray([s.measure(cruise(k * DT, north_m=13.0 * k * DT, **kw), CALM)[1]
+                       for k in range(n)])
+
+
+COL = {name: i for i, name in enumerate(SensorReadings._fields)}
+
+
+def only(**subs) -> SensorParams:
+    """Ideal sensors except the ones given."""
+    return dataclasses.replace(IDEAL, **subs)
+
+
+# ---- ideal -----------------------------------------------------------------------------------
+
+def test_ideal_profile_returns_the_truth_itself():
+    s = SensorSuite(IDEAL, np.random.default_rng(0), DT, origin_alt_m=350.0)
+    for k in range(5):
+        truth = cruise(k * DT, alt_m=80.0 + k)
+        nav, rd = s.measure(truth, CALM)
+        assert nav is truth
+        assert rd.gps_pos_n_m == truth.pos_ned_m[0] and rd.baro_alt_m == truth.alt_m
+        assert rd.gyro_q_radps == truth.omega_frd_radps[1] and rd.airspeed_mps == truth.airspeed_mps
+        assert rd.ahrs_heading_rad == truth.heading_rad and rd.alpha_vane_rad == truth.alpha_rad
+        # the FCC's own conversions invert exactly: pressure -> height, q -> airspeed
+        assert isa_altitude_m(rd.baro_pa) - 350.0 == pytest.approx(truth.alt_m, abs=1e-6)
+        assert math.sqrt(2 * rd.diff_pressure_pa / isa_density_kgpm3(350.0 + truth.alt_m)) == \
+            pytest.approx(13.0, rel=1e-12)
+    assert SensorParams.from_profile("ideal").is_ideal and not SensorParams.fcc().is_ideal
+
+
+# ---- GPS -------------------------------------------------------------------------------------
+
+def test_gps_rate_and_latency():
+    # GIVEN a noiseless 5 Hz GPS with 0.1 s latency and no extrapolation
+    p = only(gps=GpsParams(rate_hz=5.0, latency_s=0.1, extrapolate=False))
+    s = SensorSuite(p, np.random.default_rng(0), DT)
+    fix_t, nav_n = [], []
+    for k in range(100):
+        nav, rd = s.measure(cruise(k * DT, north_m=13.0 * k * DT), CALM)
+        fix_t.append(rd.gps_fix_t_s)
+        nav_n.append(nav.pos_ned_m[0])
+    fix_t, t = np.array(fix_t), np.arange(100) * DT
+    # THEN after the primed first fix, each fix arrives 0.1 s after its time of validity,
+    # a new one every 0.2 s, and the position is the truth at the fix time
+    assert np.all(fix_t[:5] == 0.0)
+    new = np.flatnonzero(np.diff(fix_t) > 0) + 1  # steps at which a new fix is released
+    np.testing.assert_allclose(np.diff(t[new]), 0.2, atol=1e-9)
+    np.testing.assert_allclose(t[new] - fix_t[new], 0.1, atol=1e-9)  # released 0.1 s late
+    np.testing.assert_allclose(nav_n, 13.0 * fix_t, atol=1e-9)
+    age = (t - fix_t)[5:]
+    assert age.min() == pytest.approx(0.1, abs=1e-9) and age.max() == pytest.approx(0.28, abs=1e-9)
+
+
+def test_gps_extrapolation_cancels_hold_and_latency_in_straight_flight():
+    p = only(gps=GpsParams(rate_hz=5.0, latency_s=0.1))
+    s = SensorSuite(p, np.random.default_rng(0), DT)
+    for k in range(60):
+        truth = cruise(k * DT, north_m=13.0 * k * DT)
+        nav, _ = s.measure(truth, CALM)
+        assert nav.pos_ned_m[0] == pytest.approx(truth.pos_ned_m[0], abs=1e-9)
+
+
+def test_gps_position_error_is_gauss_markov_with_its_sigma_and_correlation_time():
+    # a 2 s correlation time (same code path as the 60 s default) so 4000 s hold ~2000 of them
+    p = only(gps=GpsParams(rate_hz=5.0, pos_sigma_m=2.0, alt_sigma_m=3.0, pos_corr_time_s=2.0,
+                           extrapolate=False))
+    n = 200_000
+    x = run(p, n, seed=3)
+    fix_t = x[:, COL["gps_fix_t_s"]]
+    _, first = np.unique(fix_t, return_index=True)
+    err_n = (x[first, COL["gps_pos_n_m"]] - 13.0 * fix_t[first])
+    err_h = x[first, COL["gps_alt_m"]] - 100.0
+    assert np.std(err_n) == pytest.approx(2.0, rel=0.05)  # 5 %: ~2000 correlation times
+    assert np.std(err_h) == pytest.approx(3.0, rel=0.05)
+    lag = 10  # fixes: 2 s = one correlation time
+    r = np.corrcoef(err_n[:-lag], err_n[lag:])[0, 1]
+    assert r == pytest.approx(math.exp(-1.0), abs=0.04)  # 0.04: ~3 sigma of the estimate
+
+
+def test_fcc_gps_figures():
+    g = SensorParams.fcc().gps
+    assert g.pos_sigma_m * CEP_PER_SIGMA == pytest.approx(2.5)  # 2.5 m CEP
+    assert (g.rate_hz, g.latency_s, g.pos_corr_time_s, g.vel_sigma_mps) == (5.0, 0.1, 60.0, 0.05)
+
+
+# ---- IMU, AHRS -------------------------------------------------------------------------------
+
+def test_gyro_white_noise_sigma_from_density_and_bandwidth():
+    p = only(gyro=GyroParams(noise_density_radps_rthz=3.4e-4, bandwidth_hz=20.0))
+    x = run(p, 20_000)
+    err = x[:, COL["gyro_p_radps"]] - 0.01
+    assert np.std(err) == pytest.approx(3.4e-4 * math.sqrt(20.0), rel=0.03)  # 3 %: 2e4 samples
+    assert abs(np.corrcoef(err[:-1], err[1:])[0, 1]) < 0.03  # white from sample to sample
+
+
+def test_turn_on_biases_are_constant_in_a_run_and_spread_over_seeds():
+    p = only(gyro=GyroParams(bias_sigma_radps=0.005), baro=BaroParams(bias_sigma_pa=6.0),
+             vanes=VaneParams(bias_sigma_rad=0.02))
+    per_seed = np.array([run(p, 3, seed=s)[:, [COL["gyro_r_radps"], COL["baro_pa"],
+                                               COL["alpha_vane_rad"]]] for s in range(600)])
+    assert np.all(np.ptp(per_seed, axis=1) == 0.0)  # constant within a run
+    b = per_seed[:, 0, :] - [0.03, isa_pressure_pa(100.0), 0.06]
+    np.testing.assert_allclose(np.std(b, axis=0), [0.005, 6.0, 0.02], rtol=0.09)  # 9 %: 600 seeds
+
+
+def test_ahrs_wander_sigma_and_correlation_time_and_heading_wraps():
+    p = only(ahrs=AhrsParams(roll_pitch_sigma_rad=0.02, heading_sigma_rad=0.04, corr_time_s=0.5))
+    n = 60_000
+    x = run(p, n, heading_rad=math.pi - 0.01)  # truth heading next to the wrap
+    e_roll = x[:, COL["ahrs_roll_rad"]] - 0.02
+    hd = x[:, COL["ahrs_heading_rad"]]
+    assert np.all((hd >= -math.pi) & (hd < math.pi))
+    e_hd = (hd - (math.pi - 0.01) + math.pi) % (2 * math.pi) - math.pi
+    assert np.std(e_roll) == pytest.approx(0.02, rel=0.05)  # 5 %: 2400 correlation times
+    assert np.std(e_hd) == pytest.approx(0.04, rel=0.05)
+    lag = 25  # 0.5 s
+    assert np.corrcoef(e_roll[:-lag], e_roll[lag:])[0, 1] == pytest.approx(math.exp(-1), abs=0.04)
+
+
+def test_sample_rate_holds_between_samples():
+    p = only(gyro=GyroParams(rate_hz=10.0, noise_density_radps_rthz=1e-3))
+    x = run(p, 100)[:, COL["gyro_p_radps"]]
+    blocks = x.reshape(20, 5)  # 10 Hz at 50 Hz: new value every 5 steps
+    assert np.all(np.ptp(blocks, axis=1) == 0.0)
+    assert np.all(np.diff(blocks[:, 0]) != 0.0)
+
+
+def test_quantisation_steps():
+    fcc = SensorParams.fcc()
+    x = run(fcc, 500)
+    for col, step in (("baro_pa", fcc.baro.quant_pa), ("gyro_q_radps", fcc.gyro.quant_radps),
+                      ("accel_z_mps2", fcc.accel.quant_mps2), ("diff_pressure_pa", fcc.airspeed.quant_pa),
+                      ("beta_vane_rad", fcc.vanes.quant_rad), ("gps_pos_e_m", fcc.gps.quant_m)):
+        k = x[:, COL[col]] / step
+        np.testing.assert_allclose(k, np.round(k), atol=1e-6, err_msg=col)  # integer counts
+
+
+def test_saturation_at_the_range():
+    p = only(gyro=GyroParams(range_radps=0.015), airspeed=AirspeedParams(range_pa=50.0))
+    x = run(p, 3)
+    assert x[0, COL["gyro_p_radps"]] == 0.01 and x[0, COL["gyro_r_radps"]] == 0.015
+    assert x[0, COL["diff_pressure_pa"]] == 50.0
+
+
+# ---- baro and pitot --------------------------------------------------------------------------
+
+def test_baro_noise_in_height_and_origin_reference():
+    # MS5611 1.2 Pa RMS is ~0.1 m at 100 m above a 500 m origin
+    p = only(baro=BaroParams(noise_pa=1.2))
+    x = run(p, 20_000, origin_alt_m=500.0)
+    h = x[:, COL["baro_alt_m"]]
+    assert np.mean(h) == pytest.approx(100.0, abs=0.01)  # 0.01 m: 3 sigma of the mean
+    dh_dp = 1.0 / (isa_pressure_pa(600.0) - isa_pressure_pa(601.0))
+    assert np.std(h) == pytest.approx(1.2 * dh_dp, rel=0.03)
+    assert 0.09 < 1.2 * dh_dp < 0.12  # the datasheet's ~0.1 m
+
+
+def test_pitot_airspeed_noise_from_dynamic_pressure_noise():
+    p = only(airspeed=AirspeedParams(noise_pa=5.0))
+    x = run(p, 20_000)
+    v = x[:, COL["airspeed_mps"]]
+    rho = isa_density_kgpm3(100.0)
+    assert np.std(v) == pytest.approx(5.0 / (rho * 13.0), rel=0.04)  # dV = dq / (rho V)
+    assert np.mean(v) == pytest.approx(13.0, abs=0.01)  # 0.01 m/s: noise bias ~ s^2/(2V^3 rho^2)
+
+
+def test_pitot_lag_step_response():
+    # GIVEN a 0.1 s lag WHEN the airspeed steps 13 -> 15 m/s THEN after 0.1 s the dynamic
+    # pressure has made 1 - 1/e of the step
+    p = only(airspeed=AirspeedParams(lag_s=0.1))
+    s = SensorSuite(p, np.random.default_rng(0), DT)
+    s.measure(cruise(0.0), CALM)
+    q = [s.measure(cruise(k * DT, airspeed_mps=15.0), CALM)[1].diff_pressure_pa for k in range(1, 6)]
+    rho = isa_density_kgpm3(100.0)
+    q0, q1 = 0.5 * rho * 13**2, 0.5 * rho * 15**2
+    assert (q[-1] - q0) / (q1 - q0) == pytest.approx(1 - math.exp(-1), abs=1e-9)
+
+
+def test_fcc_airspeed_scatter_is_the_in_flight_order():
+    # notes: 0.5-1 m/s in-flight airspeed scatter at low speed (noise + residual offset)
+    rows = np.array([run(SensorParams.fcc(), 50, seed=s)[:, COL["airspeed_mps"]] for s in range(200)])
+    rms = np.sqrt(np.mean((rows[:, 10:] - 13.0) ** 2))
+    assert 0.3 < rms < 1.0
+
+
+# ---- determinism, overrides, bad input -------------------------------------------------------
+
+def test_same_seed_bit_identical_different_seed_different():
+    a, b, c = (run(SensorParams.fcc(), 400, seed=s) for s in (7, 7, 8))
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, c)
+
+
+def test_nav_estimate_is_built_from_the_readings():
+    s = SensorSuite(SensorParams.fcc(), np.random.default_rng(2), DT)
+    for k in range(30):
+        nav, rd = s.measure(cruise(k * DT, north_m=13.0 * k * DT), CALM)
+    assert nav.alt_m == rd.baro_alt_m and nav.airspeed_mps == rd.airspeed_mps
+    assert tuple(nav.euler_rad) == (rd.ahrs_roll_rad, rd.ahrs_pitch_rad, rd.ahrs_heading_rad)
+    assert tuple(nav.omega_frd_radps) == (rd.gyro_p_radps, rd.gyro_q_radps, rd.gyro_r_radps)
+    assert nav.pos_ned_m[0] == pytest.approx(rd.gps_pos_n_m + rd.gps_vel_n_mps * (nav.t_s - rd.gps_fix_t_s))
+    assert nav.is_finite()
+
+
+def test_profile_overrides():
+    p = SensorParams.from_profile("fcc", {"gps": {"rate_hz": 10.0}, "baro": {"noise_pa": 0.0}})
+    assert p.gps.rate_hz == 10.0 and p.gps.latency_s == 0.1 and p.baro.noise_pa == 0.0
+    assert p.gyro == SensorParams.fcc().gyro
+    for bad in ({"lidar": {}}, {"gps": {"rate": 5}}):
+        with pytest.raises(ValueError):
+            SensorParams.from_profile("fcc", bad)
+    with pytest.raises(ValueError):
+        SensorParams.from_profile("perfect")
+
+
+@pytest.mark.parametrize("make", [
+    lambda: GpsParams(pos_sigma_m=-1.0), lambda: GpsParams(rate_hz=0.0),
+    lambda: GpsParams(pos_corr_time_s=0.0), lambda: GyroParams(noise_density_radps_rthz=float("nan")),
+    lambda: GyroParams(range_radps=0.0), lambda: BaroParams(noise_pa=float("inf")),
+    lambda: AhrsParams(corr_time_s=0.0), lambda: VaneParams(lag_s=-0.1),
+    lambda: SensorSuite(only(gyro=GyroParams(rate_hz=100.0)), np.random.default_rng(0), DT),
+    lambda: SensorSuite(IDEAL, np.random.default_rng(0), float("nan")),
+])
+def test_bad_sensor_params_are_rejected(make):
+    with pytest.raises(ValueError):
+        make()

@@ -411,7 +411,18 @@ def campaign_from_doc(doc: LinedDoc, path: Path) -> Campaign:
         except InputError as exc:
             raise InputError([doc.problem(("overrides",), f"makes the base scenario invalid: {p.path}: {p.reason}",
                                           p.value, p.has_value) for p in exc.problems]) from None
-    return Campaign(spec, doc.source, base_path, base.raw())
+    campaign = Campaign(spec, doc.source, base_path, base.raw())
+    # A dispersion the base scenario has no key for would fail every run: say so now, at load.
+    seed0 = run_seeds(spec.master_seed, 1)[0]
+    try:
+        base.with_overrides(draw_overrides(spec, campaign.base_raw, seed0), source=f"{doc.source} run 0")
+    except InputError as exc:
+        structural = [p for p in exc.problems if p.reason in ("unknown key", "required key is missing")
+                      or "Input should be" in p.reason]
+        if structural:
+            raise InputError([doc.problem(("dispersions",), f"run 0's draw does not fit the base scenario: "
+                                          f"{p.path}: {p.reason}", p.value, p.has_value) for p in structural]) from None
+    return campaign
 
 
 def load_campaign(path: str | Path) -> Campaign:

@@ -90,6 +90,129 @@ class PlannerSpec(_Strict):
     algorithm: Literal["modified", "standard"] = "modified"
 
 
+class GustSpec(_Strict):
+    start_s: float = Field(ge=0, le=7200)
+    length_m: float = Field(gt=0, le=5000)  # of air path flown through
+    amplitude_mps: float = Field(ge=-30, le=30)  # peak horizontal speed
+    from_deg: float = Field(0.0, ge=-360, le=360)  # direction the gust blows FROM
+    vertical_mps: float = Field(0.0, ge=-20, le=20)  # peak vertical part, + = updraft
+
+
+class WindSpec(_Strict):
+    """Mean wind, Dryden turbulence (MIL-F-8785C, height above ground), 1-cos gusts."""
+
+    speed_mps: float = Field(0.0, ge=0, le=30)  # mean wind at ref_height_m
+    from_deg: float = Field(0.0, ge=-360, le=360)  # direction it blows FROM, clockwise from north
+    profile: Literal["constant", "log"] = "constant"
+    ref_height_m: float = Field(6.096, gt=0, le=500)  # 20 ft
+    roughness_m: float = Field(0.03, gt=0, le=2)  # z0 of the log law
+    turbulence: Literal["none", "light", "moderate", "severe"] = "none"
+    w20_mps: float | None = Field(None, ge=0, le=40)  # overrides the level's W20
+    model: Literal["project", "jsbsim"] = "project"  # jsbsim = JSBSim's own Milspec (JSBSim plant only)
+    gusts: list[GustSpec] = []
+
+    def params(self):
+        from sim.wind import GustParams, WindParams
+
+        gusts = tuple(GustParams(g.start_s, g.length_m, g.amplitude_mps, _wrap(g.from_deg * DEG), g.vertical_mps)
+                      for g in self.gusts)
+        return WindParams(speed_mps=self.speed_mps, from_rad=_wrap(self.from_deg * DEG), profile=self.profile,
+                          ref_height_m=self.ref_height_m, roughness_m=self.roughness_m,
+                          turbulence=self.turbulence, w20_mps=self.w20_mps, model=self.model, gusts=gusts)
+
+
+class SensorsSpec(_Strict):
+    """`profile` (ideal = truth, fcc = the thesis FCC hardware) plus per-sensor overrides."""
+
+    profile: Literal["ideal", "fcc"] = "ideal"
+    gps: dict[str, float] = {}
+    gyro: dict[str, float] = {}
+    accel: dict[str, float] = {}
+    ahrs: dict[str, float] = {}
+    baro: dict[str, float] = {}
+    airspeed: dict[str, float] = {}
+    vanes: dict[str, float] = {}
+
+    def overrides(self) -> dict:
+        names = ("gps", "gyro", "accel", "ahrs", "baro", "airspeed", "vanes")
+        return {n: dict(getattr(self, n)) for n in names if getattr(self, n)}
+
+    def params(self):
+        from sim.sensors import SensorParams
+
+        return SensorParams.from_profile(self.profile, self.overrides())
+
+
+class MissionSpec(_Strict):
+    """The onboard configuration at take-off (the uplink fields of thesis Table 4.2)."""
+
+    number: int = Field(4, ge=0, le=4)  # 0 manual, 1 bank hold, 2 line north, 3 loiter, 4 A* path
+    target_height_m: float | None = Field(None, ge=10, le=3000)  # default: start.alt_m
+    cruise_airspeed_mps: float | None = Field(None, ge=5, le=40)  # default: start.airspeed_mps
+    target_phi_deg: float = Field(20.0, ge=-60, le=60)  # mission 1 (+ = right)
+    loiter_radius_m: float = Field(100.0, ge=-5000, le=5000)  # missions 3/4; sign = direction (+ clockwise)
+    guidance_l_m: float = Field(50.0, ge=5, le=500)  # L of eq 2.2 (thesis flight tests: 50)
+    rudder_trim_deg: float = Field(0.0, ge=-15, le=15)
+    beta_gain: float = Field(0.5, ge=0, le=10)  # eq 2.12
+    vel_kp: float = Field(0.08, ge=0, le=2)  # throttle per m/s (eq 2.6)
+    vel_ki: float = Field(0.03, ge=0, le=2)  # throttle per m
+
+    @model_validator(mode="after")
+    def _loiter_radius(self) -> "MissionSpec":
+        if abs(self.loiter_radius_m) < 10.0:
+            raise ValueError("mission.loiter_radius_m: |radius| must be at least 10 m (sign = direction)")
+        return self
+
+
+class UplinkSpec(_Strict):
+    """A packet the ground station sends at t_s: the fields as `skyscout uplink encode` takes them."""
+
+    t_s: float = Field(ge=0, le=7200)
+    fields: dict[str, float | int] = {}
+
+
+class BandSpec(_Strict):
+    min: float | None = None
+    max: float | None = None
+    after_s: float = Field(0.0, ge=0)
+    until_s: float | None = Field(None, ge=0)
+
+
+def _gains_model(dc_type, name: str):
+    """A strict pydantic model mirroring a frozen gains dataclass: `_rad` fields become `_deg`."""
+    import dataclasses
+    from pydantic import create_model
+
+    fields = {}
+    for f in dataclasses.fields(dc_type):
+        key, default = f.name, f.default
+        if key.endswith("_rad"):
+            key, default = key[:-4] + "_deg", default / DEG
+        typ = bool if isinstance(default, bool) else float
+        fields[key] = (typ, Field(default) if typ is bool else Field(default, ge=0, le=1e4))
+    return create_model(name, __base__=_Strict, **fields)
+
+
+def _to_dataclass(dc_type, spec: BaseModel):
+    kw = {}
+    for key, value in spec.model_dump().items():
+        if key.endswith("_deg"):
+            kw[key[:-4] + "_rad"] = value * DEG
+        else:
+            kw[key] = value
+    return dc_type(**kw)
+
+
+def _gnc_models():
+    from gnc.autopilot import AutopilotGains
+    from gnc.guidance import GuidanceParams
+
+    return _gains_model(GuidanceParams, "GuidanceSpec"), _gains_model(AutopilotGains, "AutopilotSpec")
+
+
+GuidanceSpec, AutopilotSpec = _gnc_models()
+
+
 class ScenarioSpec(_Strict):
     """The whole file. Sections not listed here are errors (unknown keys)."""
 
@@ -101,8 +224,21 @@ class ScenarioSpec(_Strict):
     goal: GoalSpec | None = None
     planner: PlannerSpec = PlannerSpec()
     plant: Literal["jsbsim", "linear"] = "jsbsim"
+    wind: WindSpec = WindSpec()
+    sensors: SensorsSpec = SensorsSpec()
+    mission: MissionSpec = MissionSpec()
+    guidance: GuidanceSpec = GuidanceSpec()
+    autopilot: AutopilotSpec = AutopilotSpec()
+    uplink: list[UplinkSpec] = []
+    expect: dict[str, BandSpec | bool | str] = {}
     duration_s: float = Field(120.0, gt=0, le=7200)
     seed: int = Field(0, ge=0, le=2**63 - 1)
+
+
+METRIC_KEYS = ("status", "reached_goal", "xte_rms_m", "xte_max_m", "xte_p95_m", "min_clearance_m", "alt_err_rms_m",
+               "alt_err_max_m", "airspeed_err_rms_mps", "bank_saturation_frac", "flight_time_s", "realtime_factor",
+               "bank_err_after_5s_max_deg", "radius_err_rms_m", "replan_count", "replan_time_p50_s",
+               "replan_time_max_s")
 
 
 def _reason(err: dict) -> str:
@@ -192,6 +328,45 @@ class Scenario:
         data = _deep_merge(self.raw(), overrides)
         return scenario_from_dict(data, source or f"{self.source} (+overrides)")
 
+    def guidance_params(self):
+        from gnc.guidance import GuidanceParams
+
+        return _to_dataclass(GuidanceParams, self.spec.guidance)
+
+    def autopilot_gains(self):
+        from gnc.autopilot import AutopilotGains
+
+        return _to_dataclass(AutopilotGains, self.spec.autopilot)
+
+    def onboard_config(self):
+        from gnc.missions import OnboardConfig
+
+        m, s, o = self.spec.mission, self.spec.start, self.spec.origin
+        return OnboardConfig(
+            mission=m.number, guidance_l_m=m.guidance_l_m, rudder_trim_rad=m.rudder_trim_deg * DEG,
+            target_height_m=m.target_height_m if m.target_height_m is not None else s.alt_m,
+            target_phi_rad=m.target_phi_deg * DEG, loiter_r_m=m.loiter_radius_m,
+            zero_lat_deg=o.lat_deg, zero_lon_deg=o.lon_deg, zero_alt_m=o.alt_m, beta_gain=m.beta_gain,
+            cruise_vel_mps=m.cruise_airspeed_mps if m.cruise_airspeed_mps is not None else s.airspeed_mps,
+            vel_kp=m.vel_kp, vel_ki=m.vel_ki)
+
+    def uplink_packets(self) -> list[tuple[float, bytes]]:
+        """Timed packets, encoded as the ground station would send them (fields on top of the
+        configuration in force at take-off)."""
+        from gnc import uplink
+
+        base = uplink.to_json(self.onboard_config())
+        out = []
+        for u in self.spec.uplink:
+            out.append((u.t_s, uplink.encode(uplink.from_json({**base, **u.fields}))))
+        return out
+
+    def expectations(self) -> dict:
+        from sim.metrics import Band
+
+        return {k: (Band(v.min, v.max, v.after_s, v.until_s) if isinstance(v, BandSpec) else v)
+                for k, v in self.spec.expect.items()}
+
     def problem(self, loc: tuple, reason: str, value: Any = None, has_value: bool = False) -> Problem:
         if self._doc is not None:
             return self._doc.problem(loc, reason, value, has_value)
@@ -238,6 +413,37 @@ def _semantic_problems(sc: Scenario) -> list[Problem]:
             out.append(sc.problem(loc, f"within planner.margin_m ({p.margin_m:g} m) of a no-fly zone "
                                        f"(clearance {c:.1f} m)", pos, True))
 
+    try:
+        spec.wind.params()
+    except ValueError as exc:
+        out.append(sc.problem(("wind",), str(exc)))
+    try:
+        spec.sensors.params()
+    except ValueError as exc:
+        out.append(sc.problem(("sensors",), str(exc)))
+    if spec.uplink:
+        from gnc import uplink
+
+        base = uplink.to_json(sc.onboard_config())
+        for i, u in enumerate(spec.uplink):
+            try:
+                uplink.from_json({**base, **u.fields})
+            except uplink.UplinkError as exc:
+                for line in exc.problems:
+                    out.append(sc.problem(("uplink", i, "fields"), line))
+    from sim.metrics import SERIES_NAMES
+    from sim.trajectory import COLUMNS
+
+    known = set(METRIC_KEYS) | set(SERIES_NAMES) | set(COLUMNS) | {c[:-4] + "_deg" for c in COLUMNS if c.endswith("_rad")}
+    for key, want in spec.expect.items():
+        if key not in known:
+            out.append(sc.problem(("expect", key), "unknown metric or channel"))
+        elif isinstance(want, BandSpec) and want.min is None and want.max is None:
+            out.append(sc.problem(("expect", key), "a band needs min or max"))
+        elif not isinstance(want, BandSpec) and key not in ("reached_goal", "status"):
+            out.append(sc.problem(("expect", key), "only reached_goal and status take a plain value", want, True))
+    if spec.mission.number == 4 and spec.goal is None:
+        out.append(sc.problem(("mission", "number"), "mission 4 flies a plan and needs a goal section", 4, True))
     check_point(("start", "pos_ne_m"), spec.start.pos_ne_m)
     if spec.goal is not None:
         check_point(("goal", "pos_ne_m"), spec.goal.pos_ne_m)

@@ -19,3 +19,14 @@ planner:
   k_phi_m_per_rad: 50      # roll-change weight (eq 3.10)   >= 0
   margin_m: 15              # no-fly zones inflated by this  >= 0
   time_limit_s: 1.0         # hard planning time limit       > 0
+mission:
+  number: 4                 # fly the modified A* path, then loiter at the goal
+  loiter_radius_m: 80
+duration_s: 150
+expect:
+  status: ok
+  reached_goal: true
+  xte_rms_m: {max: 2.0}     # targets of issue 4 (calm air, JSBSim)
+  xte_max_m: {max: 5.0}
+  min_clearance_m: {min: 0.0}
+  alt_err_m: {min: -3.0, max: 3.0}

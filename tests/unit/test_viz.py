@@ -1,0 +1,270 @@
+"""Rerun recordings read back (rerun.chunk.RrdReader): entities, the sim_time timeline, values
+equal to the trajectory, plan geometry on the plan, the campaign overlay, and `rerun rrd verify`."""
+
+from __future__ import annotations
+
+import math
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rerun")
+from rerun.chunk import RrdReader  # noqa: E402
+
+from gnc.frames import ned_from_frd  # noqa: E402
+from planner.map import NoFlyMap, PolygonZone  # noqa: E402
+from planner.path import distance_to_path  # noqa: E402
+from sim import viz  # noqa: E402
+from sim.scenario import SCENARIO_DIR, load_scenario  # noqa: E402
+from sim.trajectory import Event, Trajectory  # noqa: E402
+
+NS = 1e-9  # sim_time is stored as a duration in nanoseconds
+# Rerun stores positions as float32: 1000 m coordinates keep ~6e-5 m; 1 mm is a safe bound.
+F32_POS_M = 1e-3
+
+
+def _rgba_u32(c) -> int:
+    r, g, b, a = c
+    return (r << 24) | (g << 16) | (b << 8) | a
+
+
+def _batches(path, entity: str, component: str):
+    chunks = RrdReader(path).stream().filter(content=entity, components=component).to_chunks()
+    return [c.to_record_batch() for c in chunks if not c.is_empty]
+
+
+def _timed(path, entity: str, component: str) -> tuple[np.ndarray, list]:
+    """(times [s], values) of a temporal component, rows in time order."""
+    t, v = [], []
+    for rb in _batches(path, entity, component):
+        t.append(rb.column("sim_time").cast("int64").to_numpy() * NS)
+        v += rb.column(component).to_pylist()
+    t = np.concatenate(t) if t else np.zeros(0)
+    order = np.argsort(t, kind="stable")
+    return t[order], [v[i] for i in order]
+
+
+def _static(path, entity: str, component: str) -> list:
+    rbs = _batches(path, entity, component)
+    assert rbs, f"{entity}:{component} not in the recording"
+    return rbs[-1].column(component).to_pylist()[-1]
+
+
+def _rerun_cli() -> list[str]:
+    exe = shutil.which("rerun")
+    return [exe] if exe else [sys.executable, "-m", "rerun"]
+
+
+@pytest.fixture(scope="module")
+def map1():
+    return load_scenario(SCENARIO_DIR / "map1-heading0.yaml")
+
+
+@pytest.fixture(scope="module")
+def map1_plan(map1):
+    from planner.astar import plan
+
+    res = plan(map1.world(), map1.start_pose(), map1.goal_ne_m(), map1.goal_heading_rad(), map1.planner_params())
+    assert res.status == "ok"
+    return res
+
+
+@pytest.fixture(scope="module")
+def flight(tmp_path_factory, map1, map1_plan):
+    """20 s of map I flown closed loop on the linear plant (1001 rows at 50 Hz), recorded once,
+    with an uplink packet and a replan at 7.5 s added to its events."""
+    from sim.fly import fly_scenario
+
+    result = fly_scenario(map1.with_overrides({"duration_s": 20.0}), plant="linear")
+    traj = result.trajectory
+    events = traj.events + (Event(5.0, "uplink", "packet 3 accepted"), Event(7.5, "replan", "plan 1 active"),
+                            Event(float(traj["t_s"][-1]), "status", result.metrics["status"]))
+    traj = Trajectory(traj.columns, tuple(sorted(events, key=lambda e: e.t_s)))
+    path = tmp_path_factory.mktemp("viz") / "sub" / "flight.rrd"
+    out = viz.log_flight_recording(path, map1, traj, plan=result.plan, metrics=result.metrics,
+                                   recording_id="flight-test-1", extra_plans=[(7.5, map1_plan)])
+    return out, traj
+
+
+def test_flight_recording_has_entities_timeline_id_and_blueprint(flight):
+    # GIVEN a flight recorded in bulk WHEN read back THEN the promised entity tree is there
+    path, traj = flight
+    assert path.exists() and not list(path.parent.glob("*.tmp"))
+    reader = RrdReader(path)
+    (rec,) = reader.recordings()
+    assert rec.recording_id == "flight-test-1" and rec.application_id == "skyscout"
+    assert len(reader.blueprints()) == 1
+    summary = reader.store().summary()
+    for entity in ("/world ", "/world/map/extent", "/world/map/no_fly ", "/world/map/no_fly_inflated", "/world/plan/path",
+                   "/world/plan/waypoints", "/world/plan/turn_centres", "/world/plan/start_goal", "/world/trajectory ",
+                   "/world/aircraft ", "/world/aircraft/body", "/world/guidance/target", "/world/wind", "/events",
+                   "/summary", *(f"/{e} " for e in viz.SERIES_ENTITIES)):
+        assert entity in summary + " ", entity
+    # no wall clock: sim_time is the only timeline
+    schema = str(reader.store().schema())
+    assert "Index(timeline:sim_time)" in schema and "log_time" not in schema
+
+
+def test_world_is_frd_read_as_ned(flight):
+    assert _static(flight[0], "/world", "ViewCoordinates:xyz") == [[5, 3, 2]]  # Forward, Right, Down
+
+
+def test_timeline_spans_trajectory_and_values_equal_columns(flight):
+    # GIVEN the recorded series WHEN read back THEN times are t_s and values are the columns
+    path, traj = flight
+    t, roll = _timed(path, "/series/roll_deg", "Scalars:scalars")
+    np.testing.assert_allclose(t, traj["t_s"], atol=1e-9)  # 1 ns: duration storage resolution
+    roll = np.array(roll)
+    np.testing.assert_allclose(roll[:, 0], np.degrees(traj["roll_cmd_rad"]), rtol=1e-12)
+    np.testing.assert_allclose(roll[:, 1], np.degrees(traj["roll_rad"]), rtol=1e-12)
+    np.testing.assert_allclose(roll[:, 2], np.degrees(traj["nav_roll_rad"]), rtol=1e-12)
+    _, alt = _timed(path, "/series/alt_m", "Scalars:scalars")
+    np.testing.assert_allclose(np.array(alt)[:, 1], traj["alt_m"], rtol=1e-12)
+    _, xte = _timed(path, "/series/xte_m", "Scalars:scalars")
+    np.testing.assert_allclose(np.array(xte)[:, 0], traj["xte_m"], atol=1e-12)
+    names = _static(path, "/series/roll_deg", "SeriesLines:names")
+    assert names == ["roll_cmd", "roll", "nav_roll"]
+
+
+def test_aircraft_pose_is_truth_position_and_attitude(flight):
+    path, traj = flight
+    t, trans = _timed(path, "/world/aircraft", "Transform3D:translation")
+    assert len(t) == len(traj)
+    trans = np.array(trans).reshape(-1, 3)
+    np.testing.assert_allclose(trans[:, 0], traj["pos_n_m"], atol=F32_POS_M)
+    np.testing.assert_allclose(trans[:, 1], traj["pos_e_m"], atol=F32_POS_M)
+    np.testing.assert_allclose(trans[:, 2], -traj["alt_m"], atol=F32_POS_M)  # z is down
+    _, quat = _timed(path, "/world/aircraft", "Transform3D:quaternion")
+    q = np.array(quat).reshape(-1, 4)
+    np.testing.assert_allclose(q, viz.quat_xyzw_ned_from_frd(traj["roll_rad"], traj["pitch_rad"], traj["heading_rad"]),
+                               atol=1e-6)  # float32 storage of unit quaternions
+    _, target = _timed(path, "/world/guidance/target", "Points3D:positions")
+    target = np.array(target).reshape(-1, 3)
+    np.testing.assert_allclose(target[:, :2], np.column_stack([traj["target_n_m"], traj["target_e_m"]]), atol=F32_POS_M)
+
+
+def _quat_to_matrix(q):
+    x, y, z, w = q
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def test_quaternion_is_the_ned_from_frd_rotation_on_random_attitudes():
+    # GIVEN seeded random attitudes THEN the logged quaternion rotates FRD into NED like gnc.frames
+    rng = np.random.default_rng(7)
+    roll = rng.uniform(-math.pi, math.pi, 200)
+    pitch = rng.uniform(-1.5, 1.5, 200)
+    yaw = rng.uniform(-math.pi, math.pi, 200)
+    q = viz.quat_xyzw_ned_from_frd(roll, pitch, yaw)
+    np.testing.assert_allclose(np.linalg.norm(q, axis=1), 1.0, atol=1e-12)
+    for i in range(len(q)):
+        np.testing.assert_allclose(_quat_to_matrix(q[i]), ned_from_frd(roll[i], pitch[i], yaw[i]), atol=1e-12)
+    # heading east, level: the nose (FRD +x) points east in NED
+    q_east = viz.quat_xyzw_ned_from_frd(np.zeros(1), np.zeros(1), np.full(1, math.pi / 2))[0]
+    np.testing.assert_allclose(_quat_to_matrix(q_east) @ [1, 0, 0], [0, 1, 0], atol=1e-12)
+
+
+def test_plan_path_lies_on_plan_from_start_to_goal(flight, map1, map1_plan):
+    path, _ = flight
+    t, strips = _timed(path, "/world/plan/path", "LineStrips3D:strips")
+    # the first plan at the first row, the replan when it became active
+    np.testing.assert_allclose(t, [0.0, 7.5], atol=1e-9)
+    pts = np.array(strips[0][0])
+    assert len(pts) > len(map1_plan.segments) * 3  # arcs are sampled, not drawn as chords
+    assert distance_to_path(map1_plan.segments, pts[:, :2]).max() < F32_POS_M
+    np.testing.assert_allclose(pts[0, :2], map1.spec.start.pos_ne_m, atol=F32_POS_M)
+    np.testing.assert_allclose(pts[-1, :2], map1.spec.goal.pos_ne_m, atol=F32_POS_M)
+    np.testing.assert_allclose(pts[:, 2], -map1.spec.start.alt_m, atol=F32_POS_M)
+    _, centres = _timed(path, "/world/plan/turn_centres", "Points3D:positions")
+    want = [s.center_ne_m for s in map1_plan.segments if s.kind == "arc"]
+    np.testing.assert_allclose(np.array(centres[0])[:, :2], want, atol=F32_POS_M)
+
+
+def test_events_are_a_text_log_at_their_times(flight):
+    path, traj = flight
+    t, text = _timed(path, "/events", "TextLog:text")
+    np.testing.assert_allclose(t, [e.t_s for e in traj.events], atol=1e-9)
+    assert [x[0] for x in text] == [f"[{e.kind}] {e.text}" for e in traj.events]
+    _, level = _timed(path, "/events", "TextLog:level")
+    assert [x[0] for x in level] == ["INFO", "DEBUG", "INFO", "WARN"]
+
+
+def test_zone_outlines_raw_and_inflated_lie_at_their_distance(map1):
+    # GIVEN map I WHEN zones are drawn THEN raw outlines are on the zones and the inflated ones at
+    # exactly margin_m from them (the planner blocks clearance <= margin_m)
+    world, margin = map1.world(), map1.spec.planner.margin_m
+    raw = np.vstack(viz.zone_rings_ne(world))
+    np.testing.assert_allclose(world.clearance_m(raw), 0.0, atol=1e-9)
+    grown = np.vstack(viz.zone_rings_ne(world, margin))
+    np.testing.assert_allclose(world.clearance_m(grown), margin, atol=1e-9)
+
+
+def test_inflated_non_convex_polygon_outline_keeps_the_margin_at_reflex_corners():
+    # an L-shaped zone (one reflex corner) given clockwise; both orientations must grow outward
+    ell = np.array([[0, 0], [0, 300], [100, 300], [100, 100], [300, 100], [300, 0]], dtype=float)
+    world = NoFlyMap(np.array([[-500.0, -500.0], [800.0, 800.0]]), (PolygonZone(ell),))
+    for verts in (ell, ell[::-1]):
+        ring = viz.inflated_polygon_ring_ne(verts, 25.0)
+        np.testing.assert_allclose(world.clearance_m(ring), 25.0, atol=1e-9)
+        # the offset edges meet at (125, 125), not at a rounded corner
+        assert np.linalg.norm(ring - [125.0, 125.0], axis=1).min() < 1e-9
+        assert world.inside_extent(ring).all() and (ring.min(axis=0) >= -25.0 - 1e-9).all()
+
+
+def test_plan_recording_draws_search_tree_only_on_request(tmp_path, map1, map1_plan):
+    with_tree = viz.log_plan_recording(tmp_path / "tree.rrd", map1, map1_plan, search_tree=True)
+    without = viz.log_plan_recording(tmp_path / "plain.rrd", map1, map1_plan)
+    tree = np.array(_static(with_tree, "/world/plan/search_tree", "Points3D:positions"))
+    np.testing.assert_allclose(tree[:, :2], map1_plan.expanded_ne_m, atol=F32_POS_M)
+    assert "search_tree" not in RrdReader(without).store().summary()
+    pts = np.array(_static(without, "/world/plan/path", "LineStrips3D:strips")[0])
+    assert distance_to_path(map1_plan.segments, pts[:, :2]).max() < F32_POS_M
+    assert RrdReader(with_tree).recordings()[0].recording_id != RrdReader(without).recordings()[0].recording_id
+
+
+def _runs(n: int) -> list[viz.CampaignRunView]:
+    rng = np.random.default_rng(3)
+    out = []
+    for i in range(n):
+        traj = viz.circle_trajectory(200, radius_m=80.0 + 10 * i, center_ne_m=(400.0 + rng.normal(0, 5), 500.0))
+        passed = i % 3 != 0
+        out.append(viz.CampaignRunView(run_index=i, seed=1000 + i, passed=passed, pos_ne_m=traj.pos_ne_m(),
+                                       alt_m=traj["alt_m"] + i, label=("ok" if passed else "crash_obstacle") + f" xte {i:.1f} m",
+                                       worst_rank=(i // 3 + 1) if not passed else None))
+    return out
+
+
+def test_campaign_overlay_has_one_strip_per_run_coloured_pass_fail(tmp_path, map1):
+    runs = _runs(7)
+    path = viz.log_campaign_recording(tmp_path / "campaign.rrd", map1.world(), 15.0, runs, "test campaign")
+    strips = _static(path, "/world/runs", "LineStrips3D:strips")
+    assert len(strips) == len(runs)
+    for s, v in zip(strips, runs):
+        s = np.array(s)
+        np.testing.assert_allclose(s[:, :2], v.pos_ne_m, atol=F32_POS_M)
+        np.testing.assert_allclose(s[:, 2], -v.alt_m, atol=F32_POS_M)
+    colors = _static(path, "/world/runs", "LineStrips3D:colors")
+    assert colors == [_rgba_u32(viz._PASS if v.passed else viz._FAIL) for v in runs]
+    worst = _static(path, "/world/worst", "LineStrips3D:labels")
+    assert worst == ["#1 run 0 seed 1000: crash_obstacle xte 0.0 m", "#2 run 3 seed 1003: crash_obstacle xte 3.0 m",
+                     "#3 run 6 seed 1006: crash_obstacle xte 6.0 m"]
+    assert "4 of 7 runs passed" in _static(path, "/summary", "TextDocument:text")[0]
+
+
+def test_empty_flight_still_writes_a_valid_recording(tmp_path, map1):
+    traj = viz.circle_trajectory(0)
+    path = viz.log_flight_recording(tmp_path / "empty.rrd", map1, Trajectory(traj.columns, ()))
+    assert "/world/map/no_fly " in RrdReader(path).store().summary() + " "
+
+
+def test_rerun_rrd_verify_accepts_every_recording(tmp_path, flight, map1, map1_plan):
+    files = [flight[0], viz.log_plan_recording(tmp_path / "p.rrd", map1, map1_plan, search_tree=True),
+             viz.log_campaign_recording(tmp_path / "c.rrd", map1.world(), 15.0, _runs(3), "c")]
+    proc = subprocess.run(_rerun_cli() + ["rrd", "verify", *map(str, files)], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stdout + proc.stderr

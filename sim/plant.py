@@ -88,9 +88,10 @@ def step_fault(cmd: SurfaceCmd, state: AircraftState, ic: InitialCondition,
     impact is caught within one step instead of surfacing seconds later as NaN."""
     if not cmd.is_finite() or not state.is_finite():
         return STATUS_NONFINITE
-    if state.alt_m - ic.terrain_alt_m <= 0.0:
+    if -float(state.pos_ned_m[2]) - ic.terrain_alt_m <= 0.0:
         return STATUS_CRASH_GROUND
-    if abs(state.roll_rad) > envelope.max_roll_rad or abs(state.pitch_rad) > envelope.max_pitch_rad:
+    roll, pitch, _ = state.euler_rad.tolist()
+    if abs(roll) > envelope.max_roll_rad or abs(pitch) > envelope.max_pitch_rad:
         return STATUS_ENVELOPE
     if not (envelope.min_airspeed_mps <= state.airspeed_mps <= envelope.max_airspeed_mps):
         return STATUS_ENVELOPE

@@ -1,0 +1,198 @@
+"""Planner benchmark: plan time, expansions and length of the modified A* on seeded random maps
+(and the shipped scenarios), against the exact Dubins length in free space and OMPL BIT*.
+
+Run: python benchmarks/planner.py [--maps 50] [--bit-maps 10] [--bit-time 5]
+Prints a table and saves it to benchmarks/results/planner.json and planner.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+# this file is named like the package it measures: drop its own folder from the import path
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
+
+from planner import geometry as geo  # noqa: E402
+from planner.astar import plan  # noqa: E402
+from planner.map import Inflated, NoFlyMap, random_map
+from planner.path import PlannerParams, Pose2D, sample_path
+from planner.standard import plan_standard
+
+RESULTS = Path(__file__).resolve().parent / "results"
+
+
+def random_case(seed: int, params: PlannerParams, n_zones: int = 6):
+    """(world, start, goal, goal_heading) for one seeded random 1 km x 1 km map."""
+    rng = np.random.default_rng(seed)
+    start = rng.uniform(60.0, 240.0, 2)
+    goal = rng.uniform(760.0, 940.0, 2)
+    world = random_map(rng, n_zones=n_zones, keep_free=(start, goal), keep_free_m=params.margin_m + params.min_turn_radius_m)
+    h0 = float(rng.uniform(-math.pi, math.pi))
+    gh = float(rng.uniform(-math.pi, math.pi))
+    return world, Pose2D(start, h0), goal, gh
+
+
+def scenario_cases():
+    """Shipped scenarios as (name, world, start, goal, goal_heading, params), when loadable."""
+    out = []
+    root = Path(__file__).resolve().parents[1] / "scenarios"
+    try:
+        from sim.scenario import load_scenario  # the lead's loader, once it exists
+    except Exception:
+        return out
+    for path in sorted(root.glob("*.yaml")):
+        try:
+            sc = load_scenario(path)
+            if sc.goal_ne_m() is None:
+                continue  # a mission without a planned path (bank hold, line, loiter)
+            out.append((path.stem, sc.world(), sc.start_pose(), sc.goal_ne_m(), sc.goal_heading_rad(), sc.planner_params()))
+        except Exception as exc:  # a scenario without a plannable map is reported, not fatal
+            print(f"skip {path.name}: {exc}", file=sys.stderr)
+    return out
+
+
+def bitstar_length(world: NoFlyMap, start: Pose2D, goal, goal_heading, params: PlannerParams, time_s: float, seed: int):
+    """Length [m] of OMPL BIT*'s path on the same inflated zones, or None when ompl is missing."""
+    try:
+        from ompl import base as ob, geometric as og, util as ou
+    except Exception:
+        return None
+    try:
+        ou.setLogLevel(ou.LogLevel.LOG_WARN)
+    except Exception:
+        pass
+    try:
+        ou.RNG.setSeed(seed)
+    except Exception:
+        pass
+    infl = Inflated.build(world, params.margin_m)
+    space = ob.DubinsStateSpace(params.min_turn_radius_m, False)
+    b = ob.RealVectorBounds(2)
+    ext = world.extent_ne_m
+    b.setLow(0, float(ext[0, 0])); b.setHigh(0, float(ext[1, 0]))
+    b.setLow(1, float(ext[0, 1])); b.setHigh(1, float(ext[1, 1]))
+    space.setBounds(b)
+    ss = og.SimpleSetup(space)
+    # OMPL SE2 (x, y, yaw) read as (north, east, heading): both are counter-clockwise from x.
+    ss.setStateValidityChecker(lambda s: bool(infl.free_distance(np.array([[s.getX(), s.getY()]]))[0] >= 0.0))
+    si = ss.getSpaceInformation()
+    si.setStateValidityCheckingResolution(0.001)  # ~1.4 m on a 1 km map: BIT* may still graze
+    st = space.allocState(); st.setX(float(start.pos_ne_m[0])); st.setY(float(start.pos_ne_m[1])); st.setYaw(float(start.heading_rad))
+    gl = space.allocState(); gl.setX(float(goal[0])); gl.setY(float(goal[1])); gl.setYaw(float(goal_heading))
+    ss.setStartAndGoalStates(st, gl)
+    ss.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
+    ss.setPlanner(og.BITstar(si))
+    ok = ss.solve(float(time_s))
+    if not ss.haveExactSolutionPath():
+        return float("nan")
+    return float(ss.getSolutionPath().length())
+
+
+def pct(a, q):
+    return float(np.percentile(a, q)) if len(a) else float("nan")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--maps", type=int, default=50)
+    ap.add_argument("--bit-maps", type=int, default=10)
+    ap.add_argument("--bit-time", type=float, default=5.0)
+    ap.add_argument("--free", type=int, default=50, help="free-space cases against the exact Dubins length")
+    args = ap.parse_args(argv)
+    params = PlannerParams()
+    plan(random_map(np.random.default_rng(0), 0), Pose2D(np.array([100.0, 100.0]), 0.0), np.array([900.0, 900.0]), 0.0, params)  # warm the successor table
+
+    rows = []
+    for seed in range(args.maps):
+        world, start, goal, gh = random_case(seed, params)
+        r = plan(world, start, goal, gh, params)
+        rs = plan_standard(world, start, goal, params)
+        clear = float("nan")
+        if r.status == "ok":
+            pts, _ = sample_path(r.segments, 0.5)
+            clear = float(world.clearance_m(pts).min())
+        rows.append(dict(case=f"random{seed}", status=r.status, time_ms=1e3 * r.plan_time_s, expansions=r.expansions,
+                         length_m=r.length_m, clearance_m=clear, standard_ms=1e3 * rs.plan_time_s, standard_len_m=rs.length_m,
+                         unflyable=len(rs.unflyable)))
+    for name, world, start, goal, gh, sp in scenario_cases():
+        r = plan(world, start, goal, gh, sp)
+        rows.append(dict(case=name, status=r.status, time_ms=1e3 * r.plan_time_s, expansions=r.expansions, length_m=r.length_m))
+
+    # free space: equal to the exact Dubins length
+    free_ratio, free_ratio_k = [], []
+    free_params = dataclasses.replace(params, k_phi_m_per_rad=0.0)
+    rng = np.random.default_rng(11)
+    empty = NoFlyMap(np.array([[0.0, 0.0], [1000.0, 1000.0]]), ())
+    for _ in range(args.free):
+        s, g = rng.uniform(250.0, 750.0, 2), rng.uniform(250.0, 750.0, 2)
+        h0, h1 = rng.uniform(-math.pi, math.pi, 2)
+        d = float(geo.dubins_lengths(s, h0, g, h1, params.min_turn_radius_m))
+        # k_phi = 0: the cost is the length, so the plan must be the shortest Dubins path; with
+        # k_phi > 0 a word with fewer bank reversals may be cheaper yet longer (reported apart)
+        r = plan(empty, Pose2D(s, float(h0)), g, float(h1), free_params)
+        free_ratio.append(r.length_m / d)
+        r = plan(empty, Pose2D(s, float(h0)), g, float(h1), params)
+        free_ratio_k.append(r.length_m / d)
+
+    bit = []
+    for seed in range(args.bit_maps):
+        world, start, goal, gh = random_case(seed, params)
+        r = plan(world, start, goal, gh, params)
+        L = bitstar_length(world, start, goal, gh, params, args.bit_time, seed + 1)
+        if L is None:
+            break
+        bit.append(dict(case=f"random{seed}", astar_m=r.length_m, bitstar_m=L, ratio=r.length_m / L if r.status == "ok" else float("nan")))
+
+    ok = [x for x in rows if x["status"] == "ok" and x["case"].startswith("random")]
+    t = np.array([x["time_ms"] for x in rows if x["case"].startswith("random")])
+    summary = {
+        "params": {k: getattr(params, k) for k in params.__dataclass_fields__},
+        "random_maps": args.maps,
+        "solved": len(ok),
+        "time_ms_p50": pct(t, 50), "time_ms_p95": pct(t, 95), "time_ms_max": float(t.max()) if len(t) else float("nan"),
+        "expansions_p50": pct([x["expansions"] for x in rows[:args.maps]], 50),
+        "expansions_p95": pct([x["expansions"] for x in rows[:args.maps]], 95),
+        "length_m_p50": pct([x["length_m"] for x in ok], 50),
+        "min_clearance_m": float(np.nanmin([x["clearance_m"] for x in ok])) if ok else float("nan"),
+        "standard_ms_p50": pct([x["standard_ms"] for x in rows[:args.maps]], 50),
+        "standard_unflyable_total": int(sum(x.get("unflyable", 0) for x in rows[:args.maps])),
+        "free_space_ratio_max": float(np.max(free_ratio)) if free_ratio else float("nan"),
+        "free_space_ratio_min": float(np.min(free_ratio)) if free_ratio else float("nan"),
+        "free_space_ratio_max_default_kphi": float(np.max(free_ratio_k)) if free_ratio_k else float("nan"),
+        "bitstar_maps": len(bit), "bitstar_time_s": args.bit_time,
+        "bitstar_ratio_p50": pct([b["ratio"] for b in bit], 50), "bitstar_ratio_max": float(np.nanmax([b["ratio"] for b in bit])) if bit else float("nan"),
+    }
+    lines = ["| metric | value | target |", "|---|---|---|"]
+    targets = {"free_space_ratio_max_default_kphi": "(cost, not length, is minimised)", "time_ms_p50": "<= 10", "time_ms_p95": "<= 50", "bitstar_ratio_max": "<= 1.01", "free_space_ratio_max": "<= 1.001", "free_space_ratio_min": ">= 0.999"}
+    for k, v in summary.items():
+        if k == "params":
+            continue
+        lines.append(f"| {k} | {v:.4g} | {targets.get(k, '')} |" if isinstance(v, float) else f"| {k} | {v} | {targets.get(k, '')} |")
+    lines += ["", "| case | status | time ms | expansions | length m |", "|---|---|---|---|---|"]
+    for x in rows:
+        lines.append(f"| {x['case']} | {x['status']} | {x['time_ms']:.1f} | {x['expansions']} | {x['length_m']:.1f} |")
+    if bit:
+        lines += ["", f"| case | modified A* m | BIT* {args.bit_time:g} s m | ratio |", "|---|---|---|---|"]
+        for b in bit:
+            lines.append(f"| {b['case']} | {b['astar_m']:.1f} | {b['bitstar_m']:.1f} | {b['ratio']:.4f} |")
+    text = "\n".join(lines)
+    print(text)
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    (RESULTS / "planner.md").write_text(text + "\n")
+    (RESULTS / "planner.json").write_text(json.dumps({"summary": summary, "cases": rows, "bitstar": bit, "free_space_ratio": free_ratio}, indent=1))
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)  # skip interpreter teardown: the ompl bindings report reference leaks there
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

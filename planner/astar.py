@@ -1,0 +1,553 @@
+"""Modified A* (thesis section 3.2): tangent-arc successors on a lattice, exact headings, G1 paths.
+
+Frame: local horizontal (north, east) [m], heading clockwise from north [rad]; radius and roll
++ = right turn. The lattice is anchored at the start position with spacing grid_m, so the start
+is a lattice point and the successor offsets of a heading bin apply everywhere.
+
+Departures from the thesis, each for a stated reason:
+- successor arcs come from the notes' closed forms (not eqs 3.1-3.8, which carry misprints), and
+  each node keeps its exact continuous arrival heading and roll: consecutive segments are then
+  tangent and no post-processing is needed; the closed set is keyed by (cell, heading bin);
+- the default heuristic is the Dubins length to the goal pose (admissible), not eq. 3.13;
+- every expanded node tries an analytic Dubins connection to the goal (exact goal pose);
+- a shortcut pass replaces chains of segments with shorter clear Dubins pieces.
+"""
+
+from __future__ import annotations
+
+import functools
+import heapq
+import math
+import time
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from planner import geometry as geo
+from planner.map import Inflated, NoFlyMap
+from planner.path import (
+    PlannerParams,
+    PlanResult,
+    Pose2D,
+    Segment,
+    Waypoint,
+    arc_angles,
+    arc_segment,
+    line_segment,
+    path_cost,
+)
+
+G_MPS2 = 9.80665
+
+
+@functools.lru_cache(maxsize=32)
+def successor_offsets(grid_m: float, search_radius_m: float, min_turn_radius_m: float, heading_bins: int, max_sweep_rad: float):
+    """Integer lattice offsets per heading bin that some heading of the bin can reach (thesis
+    Fig. 3.7): |offset| <= n = floor(R_l / D_g) cells per axis, a tangent arc of radius >= R_m
+    (or a straight line) with swept heading <= max_sweep. The exact heading filters them again."""
+    n = int(math.floor(search_radius_m / grid_m + 1e-9))
+    rng = np.arange(-n, n + 1)
+    di, dj = np.meshgrid(rng, rng, indexing="ij")
+    off = np.stack([di.ravel(), dj.ravel()], axis=1)
+    off = off[np.any(off != 0, axis=1)]
+    pts = off * grid_m
+    width = geo.TWO_PI / heading_bins
+    table = []
+    for b in range(heading_bins):
+        ok = np.zeros(len(off), dtype=bool)
+        for chi in np.linspace(b * width, (b + 1) * width, 33):
+            rho, _, sweep, length, straight = geo.tangent_arcs(np.zeros(2), chi, pts)
+            ok |= _feasible(rho, sweep, length, straight, min_turn_radius_m, max_sweep_rad)
+        table.append(off[ok].astype(np.int64))
+    return tuple(table)
+
+
+def _feasible(rho, sweep, length, straight, r_min, max_sweep):
+    # 1e-9 relative: a lattice arc of exactly R_m must not be lost to rounding
+    arc_ok = (~straight) & (np.abs(rho) >= r_min * (1.0 - 1e-9)) & (np.abs(sweep) <= max_sweep + 1e-12)
+    return (straight & (length > 0)) | arc_ok
+
+
+class _Checker:
+    """Clearance of path pieces ("prims"), decided as cheaply as possible, never approximately.
+
+    A prim is a row (n0, e0, h0, rho, L): start [m], heading [rad], signed radius [m] (0 for a
+    line), length [m]. free is the 1-Lipschitz free distance (clearance - margin, extent
+    distance) at the lattice points, so for a point q near lattice point p,
+    free(p) - |q - p| <= free(q) <= free(p) + |q - p|. Stage 1 samples every grid/2 and uses the
+    lattice values; stage 2 samples every FINE_M and computes the free distance there; only
+    pieces still undecided (within FINE_M / 2 of an inflated boundary) get the analytic check."""
+
+    FINE_M = 2.0  # stage-2 spacing [m]: fine enough that the analytic check is rare
+
+    def __init__(self, infl: Inflated, origin, grid_m, ni, nj, free):
+        self.infl, self.origin, self.grid, self.ni, self.nj, self.free = infl, origin, grid_m, ni, nj, free
+        self.ds = 0.5 * grid_m
+
+    @staticmethod
+    def samples(P: np.ndarray, ds: float):
+        """Points (N, 2) [m] every <= ds [m] along each prim, and the prim index of each."""
+        n0, e0, h0, rho, L = P.T
+        ks = np.maximum(1, np.ceil(L / ds)).astype(np.int64) + 1
+        idx = np.repeat(np.arange(len(P)), ks)
+        first = np.cumsum(ks) - ks
+        u = (np.arange(int(ks.sum())) - first[idx]) * (L / (ks - 1))[idx]
+        arc = rho != 0.0
+        r = np.where(arc, rho, 1.0)
+        ai = arc[idx]
+        hs = h0[idx] + np.where(ai, u / r[idx], 0.0)
+        cn, ce = n0 - r * np.sin(h0), e0 + r * np.cos(h0)  # turn centres (unused for lines)
+        qn = np.where(ai, cn[idx] + r[idx] * np.sin(hs), n0[idx] + u * np.cos(hs))
+        qe = np.where(ai, ce[idx] - r[idx] * np.cos(hs), e0[idx] + u * np.sin(hs))
+        return qn, qe, idx
+
+    def coarse(self, P: np.ndarray):
+        """Stage 1: (certainly blocked, undecided) per prim from the lattice field."""
+        qn, qe, idx = self.samples(P, self.ds)
+        ri = (qn - self.origin[0]) / self.grid
+        rj = (qe - self.origin[1]) / self.grid
+        ii = np.clip(np.rint(ri), 0, self.ni - 1).astype(np.int64)
+        jj = np.clip(np.rint(rj), 0, self.nj - 1).astype(np.int64)
+        f = self.free[ii, jj]
+        gap = self.grid * np.hypot(ri - ii, rj - jj)
+        m = len(P)
+        bad = np.bincount(idx, weights=f + gap < 0, minlength=m) > 0
+        # every path point is within ds/2 (along the path) of a sample
+        und = np.bincount(idx, weights=f - gap < 0.5 * self.ds, minlength=m) > 0
+        return bad, und & ~bad
+
+    def fine(self, P: np.ndarray):
+        """Stage 2: (certainly blocked, undecided) per prim from the free distance every FINE_M."""
+        qn, qe, idx = self.samples(P, self.FINE_M)
+        q = np.stack([qn, qe], axis=1)
+        f = self.infl.free_distance_near(q, self.FINE_M)
+        m = len(P)
+        bad = np.bincount(idx, weights=f < 0, minlength=m) > 0
+        und = np.bincount(idx, weights=f < 0.5 * self.FINE_M, minlength=m) > 0
+        return bad, und & ~bad
+
+    def exact(self, P: np.ndarray) -> np.ndarray:
+        """Stage 3: analytic clearance of each prim against the inflated zones and the extent."""
+        ok = np.ones(len(P), dtype=bool)
+        line = P[:, 3] == 0.0
+        if line.any():
+            A = P[line]
+            p0 = A[:, :2]
+            p1 = p0 + A[:, 4:5] * np.stack([np.cos(A[:, 2]), np.sin(A[:, 2])], axis=1)
+            ok[line] = self.infl.lines_clear(p0, p1)
+        if (~line).any():
+            A = P[~line]
+            rho = A[:, 3]
+            c = np.stack([A[:, 0] - rho * np.sin(A[:, 2]), A[:, 1] + rho * np.cos(A[:, 2])], axis=1)
+            phi0 = A[:, 2] - np.sign(rho) * (math.pi / 2)
+            ok[~line] = self.infl.arcs_clear(c, np.abs(rho), phi0, A[:, 4] / rho)
+        return ok
+
+    def refine(self, P: np.ndarray) -> np.ndarray:
+        """Stages 2 and 3 for prims stage 1 left undecided: clear (M,)."""
+        bad, und = self.fine(P)
+        ok = ~bad
+        if und.any():
+            k = np.nonzero(und)[0]
+            ok[k] = self.exact(P[k])
+        return ok
+
+    def prims_clear(self, P: np.ndarray) -> np.ndarray:
+        """Clear (M,) for prims (M, 5)."""
+        bad, und = self.coarse(P)
+        ok = ~bad
+        if und.any():
+            k = np.nonzero(und)[0]
+            ok[k] = self.refine(P[k])
+        return ok
+
+    def words_clear(self, words) -> int:
+        """Index of the first word (list of prim tuples) that is clear, or -1."""
+        prims = [p for w in words for p in w]
+        if not prims:
+            return -1
+        P = np.array(prims, dtype=float)
+        wid = np.repeat(np.arange(len(words)), [len(w) for w in words])
+        bad, und = self.coarse(P)
+        wbad = np.bincount(wid, weights=bad, minlength=len(words)) > 0
+        for k in range(len(words)):
+            if wbad[k] or not words[k]:
+                continue
+            sel = np.nonzero((wid == k) & und)[0]
+            if len(sel) == 0 or self.refine(P[sel]).all():
+                return k
+        return -1
+
+
+def _word_prims(p0, h0: float, pieces, radius_m: float):
+    """Prims (n0, e0, h0, rho, L) of a Dubins word [(sign, length_m), ...] from pose (p0, h0)."""
+    n, e, h = float(p0[0]), float(p0[1]), float(h0)
+    out = []
+    for s, L in pieces:
+        if L <= 1e-9:
+            continue
+        if s == 0:
+            out.append((n, e, h, 0.0, L))
+            n, e = n + L * math.cos(h), e + L * math.sin(h)
+        else:
+            rho = s * radius_m
+            out.append((n, e, h, rho, L))
+            cn, ce = n - rho * math.sin(h), e + rho * math.cos(h)
+            h = h + L / rho
+            n, e = cn + rho * math.sin(h), ce - rho * math.cos(h)
+    return out
+
+
+def _word_pieces(p, h, goal, goal_heading, radius_m, roll_rad=0.0, params=None):
+    """Analytic connections from pose (p, h) to the goal as Dubins pieces, cheapest first.
+
+    Cost as the search (thesis eq. 3.10): length + k_phi * sum |roll change| from roll_rad;
+    without params, shortest first."""
+    if goal_heading is None:
+        words = [((s, turn), (0, tang)) for s, turn, tang in geo.turn_then_straight(p, h, goal, radius_m)]
+    else:
+        words = [w for _, w in geo.dubins_words(p, h, goal, goal_heading, radius_m)]
+    if params is None or params.k_phi_m_per_rad == 0:
+        return words
+    phi = math.atan(params.airspeed_mps**2 / (G_MPS2 * radius_m))
+
+    def cost(w):
+        c, r = 0.0, roll_rad
+        for s, L in w:
+            if L <= 1e-9:
+                continue
+            c += L + params.k_phi_m_per_rad * abs(s * phi - r)
+            r = s * phi
+        return c
+
+    return sorted(words, key=cost)  # stable: equal costs keep the shortest-first order
+
+
+def _pieces_to_segments(p0, h0, pieces, radius_m, airspeed_mps, end_ne_m=None, end_heading=None):
+    """Turn a Dubins word [(sign, length_m), ...] into segments starting at pose (p0, h0)."""
+    segs, p, h = [], np.asarray(p0, dtype=float), float(h0)
+    nz = [(s, L) for s, L in pieces if L > 1e-9]
+    for k, (s, L) in enumerate(nz):
+        last = k == len(nz) - 1
+        end = end_ne_m if last else None
+        if s == 0:
+            sg = line_segment(p, h, L, end_ne_m=end)
+        else:
+            rho = s * radius_m
+            sg = arc_segment(p, h, rho, L / rho, airspeed_mps, end_ne_m=end)
+        if last and end_heading is not None:
+            sg = Segment(sg.kind, sg.start_ne_m, sg.end_ne_m, sg.start_heading_rad, geo.wrap_angle(end_heading) if sg.kind == "arc" else sg.end_heading_rad,
+                         sg.center_ne_m, sg.radius_m, sg.length_m, sg.roll_rad)
+        segs.append(sg)
+        p, h = sg.end_ne_m, sg.end_heading_rad
+    return segs
+
+
+def _heuristic(kind, pts, chi, roll, goal, goal_heading, params) -> np.ndarray:
+    """Estimated remaining cost [m] from poses (K,) to the goal."""
+    if kind == "euclidean":
+        return np.hypot(goal[0] - pts[:, 0], goal[1] - pts[:, 1])
+    if kind == "dubins":
+        if goal_heading is None:
+            return geo.point_lengths_lower_bound(pts, chi, goal, params.min_turn_radius_m)
+        return geo.dubins_lengths(pts, chi, goal, goal_heading, params.min_turn_radius_m)
+    # thesis eq. 3.13: one tangent arc to the goal plus the roll change onto it (not a bound)
+    rho, _, sweep, length, straight = geo.tangent_arcs(pts, chi, goal[None, :])
+    chord = np.hypot(goal[0] - pts[:, 0], goal[1] - pts[:, 1])
+    length = np.where(straight & (length < 0), 0.5 * math.pi * chord, length)  # goal straight behind
+    phi = np.where(straight, 0.0, np.arctan(params.airspeed_mps**2 / (G_MPS2 * np.where(straight, 1.0, rho))))
+    return length + params.k_phi_m_per_rad * np.abs(phi - roll)
+
+
+def grid_distance_to_goal(free: np.ndarray, origin, grid_m: float, goal) -> np.ndarray:
+    """8-connected shortest distance [m] from every lattice point to the goal through lattice
+    points that are free (free >= 0), inf where cut off. free (ni, nj) as the lattice field."""
+    ni, nj = free.shape
+    ok = free >= 0
+    ids = np.arange(ni * nj).reshape(ni, nj)
+    rows, cols, w = [], [], []
+    for di, dj in ((1, 0), (0, 1), (1, 1), (1, -1)):
+        a = ids[max(0, -di):ni - max(0, di), max(0, -dj):nj - max(0, dj)]
+        b = ids[max(0, di):ni - max(0, -di) if di < 0 else ni, max(0, dj):nj - max(0, -dj) if dj < 0 else nj]
+        a = a[: b.shape[0], : b.shape[1]]
+        b = b[: a.shape[0], : a.shape[1]]
+        m = ok.ravel()[a.ravel()] & ok.ravel()[b.ravel()]
+        rows.append(a.ravel()[m])
+        cols.append(b.ravel()[m])
+        w.append(np.full(int(m.sum()), grid_m * math.hypot(di, dj)))
+    # the goal joins the free lattice points around it
+    rel = (np.asarray(goal, dtype=float) - origin) / grid_m
+    i0, j0 = int(math.floor(rel[0])), int(math.floor(rel[1]))
+    gi, gj = [], []
+    for i in range(i0 - 1, i0 + 3):
+        for j in range(j0 - 1, j0 + 3):
+            if 0 <= i < ni and 0 <= j < nj and ok[i, j]:
+                gi.append(ids[i, j])
+                gj.append(grid_m * math.hypot(rel[0] - i, rel[1] - j))
+    n = ni * nj
+    rows.append(np.array(gi, dtype=np.int64))
+    cols.append(np.full(len(gi), n, dtype=np.int64))
+    w.append(np.array(gj, dtype=float) + 1e-9)  # explicit zeros would drop out of the sparse graph
+    g = coo_matrix((np.concatenate(w), (np.concatenate(rows), np.concatenate(cols))), shape=(n + 1, n + 1)).tocsr()
+    d = dijkstra(g, directed=False, indices=n)
+    return d[:n].reshape(ni, nj)
+
+
+def _no_path(reason, t0, expansions=0, expanded=None, planner="modified") -> PlanResult:
+    return PlanResult("no_path", reason, planner, time.perf_counter() - t0, expansions, 0.0, 0.0, (), (), expanded)
+
+
+def endpoint_problems(world: NoFlyMap, start_ne_m, goal_ne_m, margin_m: float, infl: Inflated | None = None) -> list[str]:
+    """Why a start or goal position [m] cannot be planned from/to (outside the map, in a zone)."""
+    infl = Inflated.build(world, margin_m) if infl is None else infl
+    out = []
+    for name, p in (("start", start_ne_m), ("goal", goal_ne_m)):
+        q = np.asarray(p, dtype=float).reshape(1, 2)
+        if not np.isfinite(q).all():
+            out.append(f"{name} position is not finite")
+            continue
+        if infl.extent_distance(q)[0] < 0:
+            out.append(f"{name} is outside the map extent")
+            continue
+        c = infl.signed_clearance(q)[0]
+        if c < 0:
+            out.append(f"{name} is inside a no-fly zone")
+        elif c < margin_m:
+            out.append(f"{name} is within margin_m = {margin_m:g} m of a no-fly zone (clearance {c:.1f} m)")
+    return out
+
+
+def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | None, params: PlannerParams) -> PlanResult:
+    """Plan a G1 line/arc path from the start pose to the goal (pose if goal_heading_rad given).
+
+    world: no-fly map (zones inflated here by params.margin_m); start: pose [m, rad];
+    goal_ne_m (2,) [m]; goal_heading_rad [rad] or None for a free arrival heading.
+    Returns status "ok" with segments and waypoints, or "no_path" with a reason (bad input,
+    time limit, search exhausted). Deterministic: ties are broken by insertion order."""
+    t0 = time.perf_counter()
+    probs = [f"{k}: {r}" for k, r in params.problems() + world.problems()]
+    if probs:
+        return _no_path("; ".join(probs), t0)
+    p_start = np.asarray(start.pos_ne_m, dtype=float).reshape(2)
+    goal = np.asarray(goal_ne_m, dtype=float).reshape(2)
+    infl = Inflated.build(world, params.margin_m)
+    probs = endpoint_problems(world, p_start, goal, params.margin_m, infl)
+    if probs:
+        return _no_path("; ".join(probs), t0)
+    gh = None if goal_heading_rad is None else geo.wrap_angle(goal_heading_rad)
+    grid, R, V, kphi = params.grid_m, params.min_turn_radius_m, params.airspeed_mps, params.k_phi_m_per_rad
+    bins = params.heading_bins
+    binw = geo.TWO_PI / bins
+
+    # lattice anchored at the start, covering the extent
+    ext = infl.extent_ne_m
+    i_lo = int(math.ceil((ext[0, 0] - p_start[0]) / grid - 1e-9))
+    i_hi = int(math.floor((ext[1, 0] - p_start[0]) / grid + 1e-9))
+    j_lo = int(math.ceil((ext[0, 1] - p_start[1]) / grid - 1e-9))
+    j_hi = int(math.floor((ext[1, 1] - p_start[1]) / grid + 1e-9))
+    ni, nj = i_hi - i_lo + 1, j_hi - j_lo + 1
+    origin = p_start + grid * np.array([i_lo, j_lo], dtype=float)
+    gi, gj = np.meshgrid(np.arange(ni), np.arange(nj), indexing="ij")
+    lat_pts = origin + grid * np.stack([gi.ravel(), gj.ravel()], axis=1)
+    # capped at 2 grid cells: beyond that a lattice value only feeds the stage-1 certificate
+    free = infl.free_field(lat_pts, 2.0 * grid).reshape(ni, nj)
+    checker = _Checker(infl, origin, grid, ni, nj, free)
+    gdist = None  # computed on the first expansion the analytic connection does not finish
+    offsets = successor_offsets(grid, params.search_radius_m, R, bins, params.max_sweep_rad)
+
+    # node store (parallel lists); node 0 is the start
+    n_i, n_j, n_h, n_roll, n_g, n_parent, n_seg = [-i_lo], [-j_lo], [geo.wrap_angle(start.heading_rad)], [float(start.roll_rad)], [0.0], [-1], [None]
+
+    def bin_of(h):
+        return int(geo.mod2pi(h) // binw) % bins
+
+    def key_of(i, j, h):
+        return (i * nj + j) * bins + bin_of(h)
+
+    h0 = float(_heuristic(params.heuristic, p_start[None], np.array([n_h[0]]), np.array([n_roll[0]]), goal, gh, params)[0])
+    heap = [(h0, 0.0, 0, 0)]
+    best_g = {key_of(n_i[0], n_j[0], n_h[0]): 0.0}
+    closed = set()
+    expanded = []
+    seq = 1
+    solution = None
+    while heap:
+        if time.perf_counter() - t0 > params.time_limit_s:
+            return _no_path(f"time limit {params.time_limit_s:g} s reached after {len(expanded)} expansions", t0, len(expanded), np.array(expanded).reshape(-1, 2))
+        _, _, _, nid = heapq.heappop(heap)
+        i, j, h, roll, g = n_i[nid], n_j[nid], n_h[nid], n_roll[nid], n_g[nid]
+        k = key_of(i, j, h)
+        if k in closed:
+            continue
+        closed.add(k)
+        p0 = origin + grid * np.array([i, j], dtype=float)
+        expanded.append(p0)
+
+        words = _word_pieces(p0, h, goal, gh, R, roll, params)
+        k_ok = checker.words_clear([_word_prims(p0, h, w, R) for w in words])
+        if k_ok >= 0:
+            solution = (nid, _pieces_to_segments(p0, h, words[k_ok], R, V, end_ne_m=goal, end_heading=gh))
+            break
+
+        off = offsets[bin_of(h)]
+        ii, jj = i + off[:, 0], j + off[:, 1]
+        inb = (ii >= 0) & (ii < ni) & (jj >= 0) & (jj < nj)
+        ii, jj = ii[inb], jj[inb]
+        if len(ii) == 0:
+            continue
+        p1 = origin + grid * np.stack([ii, jj], axis=1).astype(float)
+        rho, ctr, sweep, length, straight = geo.tangent_arcs(p0, h, p1)
+        ok = _feasible(rho, sweep, length, straight, R, params.max_sweep_rad)
+        h1 = h + sweep
+        b1 = (geo.mod2pi(h1) // binw).astype(np.int64) % bins
+        keys = ((ii * nj + jj) * bins + b1).tolist()
+        ok &= np.array([kk not in closed for kk in keys])
+        if not ok.any():
+            continue
+        if ok.any():
+            idx = np.nonzero(ok)[0]
+            P = np.stack([np.full(len(idx), p0[0]), np.full(len(idx), p0[1]), np.full(len(idx), h),
+                          np.where(straight[idx], 0.0, rho[idx]), length[idx]], axis=1)
+            ok[idx] = checker.prims_clear(P)
+        if not ok.any():
+            continue
+        sel = np.nonzero(ok)[0]
+        roll1 = np.where(straight[sel], 0.0, np.arctan(V * V / (G_MPS2 * np.where(straight[sel], 1.0, rho[sel]))))
+        g1 = g + length[sel] + kphi * np.abs(roll1 - roll)
+        hh = _heuristic(params.heuristic, p1[sel], h1[sel], roll1, goal, gh, params)
+        if gdist is None and params.obstacle_aware and params.heuristic != "thesis":
+            gdist = grid_distance_to_goal(free, origin, grid, goal)
+            # cut-off lattice points stay searchable (the grid is coarser than the real gaps), last
+            gdist = np.where(np.isfinite(gdist), gdist, 10.0 * float(np.hypot(*(ext[1] - ext[0]))))
+        if gdist is not None:
+            hh = np.maximum(hh, gdist[ii[sel], jj[sel]])
+        f1 = g1 + params.heuristic_weight * hh
+        for m, s_ in enumerate(sel.tolist()):
+            kk = keys[s_]
+            gm = float(g1[m])
+            if gm >= best_g.get(kk, math.inf):
+                continue
+            best_g[kk] = gm
+            n_i.append(int(ii[s_]))
+            n_j.append(int(jj[s_]))
+            n_h.append(float(h1[s_]))
+            n_roll.append(float(roll1[m]))
+            n_g.append(gm)
+            n_parent.append(nid)
+            n_seg.append((bool(straight[s_]), float(rho[s_]), float(sweep[s_]), float(length[s_]), p1[s_].copy()))
+            heapq.heappush(heap, (float(f1[m]), -gm, seq, len(n_i) - 1))  # ties: deeper first
+            seq += 1
+
+    expanded_arr = np.array(expanded).reshape(-1, 2)
+    if solution is None:
+        return _no_path(f"no collision-free flyable path: search exhausted after {len(expanded)} expansions", t0, len(expanded), expanded_arr)
+
+    # back-track the lattice part, rebuilding each segment from its parent's exact pose
+    nid, tail = solution
+    chain = []
+    while n_parent[nid] >= 0:
+        chain.append(nid)
+        nid = n_parent[nid]
+    segs = []
+    for c in reversed(chain):
+        par = n_parent[c]
+        pp = origin + grid * np.array([n_i[par], n_j[par]], dtype=float)
+        st, rho, sweep, length, pend = n_seg[c]
+        if st:
+            segs.append(line_segment(pp, n_h[par], length, end_ne_m=pend))
+        else:
+            sg = arc_segment(pp, n_h[par], rho, sweep, V, end_ne_m=pend)
+            segs.append(Segment(sg.kind, sg.start_ne_m, sg.end_ne_m, sg.start_heading_rad, geo.wrap_angle(n_h[c]), sg.center_ne_m, sg.radius_m, sg.length_m, sg.roll_rad))
+    segs.extend(tail)
+    start_pose = Pose2D(p_start, geo.wrap_angle(start.heading_rad), float(start.roll_rad))
+    if params.shortcut and chain:  # a lone analytic connection is already the cheapest clear word
+        segs = shortcut(segs, start_pose, goal, gh, checker, params)
+    return _finish(segs, start_pose, goal, gh, params, t0, len(expanded), expanded_arr, "modified")
+
+
+def _word_cost(pieces, roll_in: float, roll_out, params: PlannerParams, radius_m: float) -> float:
+    """Eq. 3.10 cost [m] of Dubins pieces entered at roll_in and left onto roll_out (or None)."""
+    phi = math.atan(params.airspeed_mps**2 / (G_MPS2 * radius_m))
+    c, r = 0.0, roll_in
+    for s, L in pieces:
+        if L <= 1e-9:
+            continue
+        c += L + params.k_phi_m_per_rad * abs(s * phi - r)
+        r = s * phi
+    if roll_out is not None:
+        c += params.k_phi_m_per_rad * abs(roll_out - r)
+    return c
+
+
+def shortcut(segs, start: Pose2D, goal, goal_heading, checker: _Checker, params: PlannerParams):
+    """Replace chains of segments by a cheaper clear Dubins connection between their end poses
+    (greedy, farthest first). Keeps G1 (the poses are exact) and every radius >= R_m."""
+    R, V, kphi = params.min_turn_radius_m, params.airspeed_mps, params.k_phi_m_per_rad
+    out = []
+    i, n = 0, len(segs)
+    while i < n:
+        if out:
+            p_i, h_i, r_in = out[-1].end_ne_m, out[-1].end_heading_rad, out[-1].roll_rad
+        else:
+            p_i, h_i, r_in = start.pos_ne_m, start.heading_rad, start.roll_rad
+        js = np.arange(n, i + 1, -1)  # replace segs[i:j], at least two of them
+        replaced = False
+        if len(js):
+            ends = np.array([segs[j - 1].end_ne_m for j in js])
+            ehead = np.array([segs[j - 1].end_heading_rad for j in js])
+            lb = geo.dubins_lengths(np.broadcast_to(p_i, ends.shape), np.full(len(js), h_i), ends, ehead, R)
+            if goal_heading is None:
+                lb[0] = geo.point_lengths_lower_bound(p_i[None], np.array([h_i]), goal, R)[0]
+            tries = 0
+            for m, j in enumerate(js.tolist()):
+                chain = segs[i:j]
+                r_out = segs[j].roll_rad if j < n else None
+                c_chain = path_cost(chain, r_in, kphi) + (kphi * abs(r_out - chain[-1].roll_rad) if r_out is not None else 0.0)
+                if lb[m] >= c_chain - 1e-6:
+                    continue
+                pj = segs[j - 1].end_ne_m
+                hj = None if (j == n and goal_heading is None) else segs[j - 1].end_heading_rad
+                cands = []
+                for w in _word_pieces(p_i, h_i, pj, hj, R):
+                    c_new = _word_cost(w, r_in, r_out, params, R)
+                    if c_new < c_chain - 1e-6:
+                        cands.append((c_new, len(cands), w))
+                if not cands:
+                    continue
+                cands.sort()
+                tries += 1
+                k_ok = checker.words_clear([_word_prims(p_i, h_i, c[2], R) for c in cands])
+                if k_ok >= 0:
+                    out.extend(_pieces_to_segments(p_i, h_i, cands[k_ok][2], R, V, end_ne_m=pj, end_heading=hj))
+                    i = j
+                    replaced = True
+                if replaced or tries >= params.shortcut_tries:
+                    break
+        if not replaced:
+            out.append(segs[i])
+            i += 1
+    return out
+
+
+def _finish(segs, start: Pose2D, goal, goal_heading, params, t0, expansions, expanded, planner) -> PlanResult:
+    kphi = params.k_phi_m_per_rad
+    end = segs[-1].end_ne_m if segs else start.pos_ne_m
+    miss = float(np.hypot(*(np.asarray(end) - goal)))
+    if miss > params.goal_tolerance_m:
+        return _no_path(f"internal: path ends {miss:.3g} m from the goal (tolerance {params.goal_tolerance_m:g} m)", t0, expansions, expanded, planner)
+    wps = []
+    g, roll = 0.0, start.roll_rad
+    poses = [(start.pos_ne_m, start.heading_rad, start.roll_rad, None)] + [(s.end_ne_m, s.end_heading_rad, s.roll_rad, s.center_ne_m) for s in segs]
+    pts = np.array([p[0] for p in poses])
+    hd = np.array([p[1] for p in poses])
+    rl = np.array([p[2] for p in poses])
+    hh = _heuristic(params.heuristic, pts, hd, rl, goal, goal_heading, params)
+    for k, (p, h, r, c) in enumerate(poses):
+        if k > 0:
+            s = segs[k - 1]
+            g += s.length_m + kphi * abs(s.roll_rad - roll)
+            roll = s.roll_rad
+        wps.append(Waypoint(np.asarray(p, dtype=float).copy(), float(h), float(r), None if c is None else np.asarray(c).copy(), float(g), float(hh[k]) if k < len(poses) - 1 else 0.0))
+    length = float(sum(s.length_m for s in segs))
+    return PlanResult("ok", None, planner, time.perf_counter() - t0, expansions, length, path_cost(segs, start.roll_rad, kphi), tuple(segs), tuple(wps), expanded)

@@ -1,0 +1,256 @@
+"""Plan data: poses, line and arc segments, waypoints (thesis Table 4.3), parameters and results.
+
+Frame: local horizontal (north, east) [m]; heading clockwise from north [rad]; signed radius and
+roll + = right turn. A path is a tuple of segments, each tangent to the next (G1).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from planner import geometry as geo
+
+
+@dataclass(frozen=True, eq=False)
+class Pose2D:
+    """Horizontal pose: position (2,) (north, east) [m], heading [rad], roll [rad] (+ right)."""
+
+    pos_ne_m: np.ndarray
+    heading_rad: float
+    roll_rad: float = 0.0
+
+
+@dataclass(frozen=True, eq=False)
+class Segment:
+    """A straight line or a circular arc of a planned path.
+
+    radius_m is signed (+ right turn) and None for lines, as is center_ne_m. roll_rad is the bank
+    of a coordinated turn at the planning airspeed (thesis eq. 3.12), 0 on lines."""
+
+    kind: str  # "line" | "arc"
+    start_ne_m: np.ndarray
+    end_ne_m: np.ndarray
+    start_heading_rad: float
+    end_heading_rad: float
+    center_ne_m: np.ndarray | None
+    radius_m: float | None
+    length_m: float
+    roll_rad: float
+
+    def point_at(self, s_m: float) -> tuple[np.ndarray, float]:
+        """Position (2,) [m] and heading [rad] at arc length s_m [m] from the start (clamped)."""
+        s = min(max(float(s_m), 0.0), self.length_m)
+        if self.kind == "line":
+            h = self.start_heading_rad
+            return self.start_ne_m + s * np.array([math.cos(h), math.sin(h)]), h
+        h = self.start_heading_rad + s / self.radius_m
+        return geo.arc_pose(self.center_ne_m, self.radius_m, h), geo.wrap_angle(h)
+
+    @property
+    def sweep_rad(self) -> float:
+        """Signed heading change along the segment [rad] (0 for lines)."""
+        return 0.0 if self.kind == "line" else self.length_m / self.radius_m
+
+    def to_document(self) -> dict:
+        return {
+            "kind": self.kind,
+            "start_ne_m": [float(x) for x in self.start_ne_m],
+            "end_ne_m": [float(x) for x in self.end_ne_m],
+            "start_heading_rad": float(self.start_heading_rad),
+            "end_heading_rad": float(self.end_heading_rad),
+            "center_ne_m": None if self.center_ne_m is None else [float(x) for x in self.center_ne_m],
+            "radius_m": None if self.radius_m is None else float(self.radius_m),
+            "length_m": float(self.length_m),
+            "roll_rad": float(self.roll_rad),
+        }
+
+
+def line_segment(start_ne_m, heading_rad: float, length_m: float, end_ne_m=None) -> Segment:
+    """Straight segment from start along heading [rad] for length [m] (end may be given exactly)."""
+    p0 = np.asarray(start_ne_m, dtype=float)
+    h = geo.wrap_angle(heading_rad)
+    p1 = p0 + length_m * np.array([math.cos(h), math.sin(h)]) if end_ne_m is None else np.asarray(end_ne_m, dtype=float)
+    return Segment("line", p0, p1, h, h, None, None, float(length_m), 0.0)
+
+
+def arc_segment(start_ne_m, heading_rad: float, radius_m: float, sweep_rad: float, airspeed_mps: float, end_ne_m=None) -> Segment:
+    """Arc from a pose turning with signed radius [m] through a signed heading change [rad]."""
+    p0 = np.asarray(start_ne_m, dtype=float)
+    c = geo.turn_center(p0, heading_rad, radius_m)
+    h1 = heading_rad + sweep_rad
+    p1 = geo.arc_pose(c, radius_m, h1) if end_ne_m is None else np.asarray(end_ne_m, dtype=float)
+    return Segment(
+        "arc", p0, p1, geo.wrap_angle(heading_rad), geo.wrap_angle(h1), c, float(radius_m),
+        float(abs(radius_m * sweep_rad)), geo.coordinated_roll_rad(radius_m, airspeed_mps),
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class Waypoint:
+    """Thesis Table 4.3: arrival position [m], heading [rad], roll [rad], turn centre [m] of the
+    segment that arrives here (None after a line or at the start), cost g and heuristic h [m]."""
+
+    pos_ne_m: np.ndarray
+    heading_rad: float
+    roll_rad: float
+    center_ne_m: np.ndarray | None
+    g: float
+    h: float
+
+    def to_document(self) -> dict:
+        return {
+            "pos_ne_m": [float(x) for x in self.pos_ne_m],
+            "heading_rad": float(self.heading_rad),
+            "roll_rad": float(self.roll_rad),
+            "center_ne_m": None if self.center_ne_m is None else [float(x) for x in self.center_ne_m],
+            "g": float(self.g),
+            "h": float(self.h),
+        }
+
+
+def sample_path(segments, ds_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Positions (N, 2) [m] and headings (N,) [rad] along the path at spacing <= ds_m [m].
+
+    Includes the start and every segment end; joints appear once."""
+    pts, hds = [], []
+    for k, sg in enumerate(segments):
+        n = max(1, int(math.ceil(sg.length_m / ds_m)))
+        s = np.linspace(0.0, sg.length_m, n + 1)
+        if k > 0:
+            s = s[1:]
+        if sg.kind == "line":
+            h = np.full_like(s, sg.start_heading_rad)
+            p = sg.start_ne_m + s[:, None] * np.array([math.cos(sg.start_heading_rad), math.sin(sg.start_heading_rad)])
+        else:
+            h = sg.start_heading_rad + s / sg.radius_m
+            p = geo.arc_pose(sg.center_ne_m, sg.radius_m, h)
+        pts.append(p)
+        hds.append(geo.wrap_angles(h))
+    if not pts:
+        return np.zeros((0, 2)), np.zeros(0)
+    return np.concatenate(pts), np.concatenate(hds)
+
+
+def arc_angles(sg: Segment) -> tuple[float, float]:
+    """(phi0, dphi): start angle of the radius vector and signed sweep [rad] of an arc segment."""
+    phi0 = sg.start_heading_rad - math.copysign(math.pi / 2, sg.radius_m)
+    return phi0, sg.length_m / sg.radius_m
+
+
+def distance_to_path(segments, pts_ne_m, chunk: int = 4096) -> np.ndarray:
+    """Unsigned distance [m] from points (N, 2) to the nearest point of any segment; arcs exact."""
+    pts = np.atleast_2d(np.asarray(pts_ne_m, dtype=float))
+    lines = [s for s in segments if s.kind == "line"]
+    arcs = [s for s in segments if s.kind == "arc"]
+    la = np.array([s.start_ne_m for s in lines]).reshape(-1, 2)
+    lb = np.array([s.end_ne_m for s in lines]).reshape(-1, 2)
+    ac = np.array([s.center_ne_m for s in arcs]).reshape(-1, 2)
+    ar = np.array([abs(s.radius_m) for s in arcs])
+    ang = np.array([arc_angles(s) for s in arcs]).reshape(-1, 2)
+    out = np.full(pts.shape[0], np.inf)
+    for i in range(0, pts.shape[0], chunk):
+        p = pts[i:i + chunk, None, :]
+        best = np.full(p.shape[0], np.inf)
+        if len(la):
+            best = np.minimum(best, geo.point_segment_distance(p, la[None], lb[None]).min(axis=1))
+        if len(ac):
+            d = geo.point_arc_distance(p, ac[None], ar[None], ang[None, :, 0], ang[None, :, 1])
+            best = np.minimum(best, d.min(axis=1))
+        out[i:i + chunk] = best
+    return out
+
+
+@dataclass(frozen=True)
+class PlannerParams:
+    """Modified A* settings (thesis section 3.2). Lengths [m], angles [rad], time [s], speed [m/s].
+
+    grid_m D_g; search_radius_m R_l (successors within n = R_l / D_g cells); min_turn_radius_m
+    R_m; heading_bins per turn; k_phi_m_per_rad weight of a roll change (eq. 3.10); margin_m the
+    inflation of every zone; airspeed_mps V for the coordinated-turn roll (eq. 3.12); heuristic
+    thesis (eq. 3.13) | euclidean | dubins; shortcut the straight/Dubins post pass;
+    max_sweep_rad the largest heading change of one successor arc; goal_tolerance_m how far
+    [m] the plan's end may lie from the goal (the analytic connection lands within ~1e-9 m, so
+    this only matters as an acceptance bound, checked before returning); heuristic_weight w of
+    weighted A* (f = g + w h: w > 1 trades optimality for far fewer expansions, the shortcut pass
+    recovers most of the length); obstacle_aware takes the heuristic as the max with the
+    8-connected grid distance to the goal around the inflated zones (not a strict lower bound);
+    shortcut_tries bounds the clearance checks the shortcut pass makes per path node."""
+
+    grid_m: float = 20.0
+    search_radius_m: float = 60.0
+    min_turn_radius_m: float = 60.0
+    heading_bins: int = 24
+    k_phi_m_per_rad: float = 50.0
+    margin_m: float = 15.0
+    time_limit_s: float = 1.0
+    airspeed_mps: float = 13.0
+    heuristic: str = "dubins"
+    shortcut: bool = True
+    max_sweep_rad: float = math.pi / 2
+    goal_tolerance_m: float = 1e-6
+    heuristic_weight: float = 2.0
+    obstacle_aware: bool = True
+    shortcut_tries: int = 8
+
+    def problems(self) -> list[tuple[str, str]]:
+        """What is wrong with the parameters as (key path, reason); empty when usable."""
+        out = []
+        for name in ("grid_m", "search_radius_m", "min_turn_radius_m", "time_limit_s", "airspeed_mps", "max_sweep_rad", "goal_tolerance_m"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                out.append((f"planner.{name}", "must be a finite number > 0"))
+        for name in ("k_phi_m_per_rad", "margin_m"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                out.append((f"planner.{name}", "must be a finite number >= 0"))
+        if not (isinstance(self.heading_bins, int) and 4 <= self.heading_bins <= 360):
+            out.append(("planner.heading_bins", "must be an integer in 4..360"))
+        if self.heuristic not in ("thesis", "euclidean", "dubins"):
+            out.append(("planner.heuristic", "must be thesis, euclidean or dubins"))
+        if not out and self.grid_m >= self.search_radius_m:
+            out.append(("planner.grid_m", "must be smaller than search_radius_m (thesis eq. 3.9: R_l > D_g)"))
+        if not out and self.max_sweep_rad >= math.pi:
+            out.append(("planner.max_sweep_rad", "must be < pi"))
+        return out
+
+
+@dataclass(frozen=True, eq=False)
+class PlanResult:
+    """Outcome of a planner run; to_document() gives the plan document of spec/interface.md."""
+
+    status: str  # "ok" | "no_path"
+    reason: str | None
+    planner: str  # "modified" | "standard"
+    plan_time_s: float
+    expansions: int
+    length_m: float
+    cost: float
+    segments: tuple = ()
+    waypoints: tuple = ()
+    expanded_ne_m: np.ndarray | None = None
+    unflyable: tuple = ()  # standard A*: (index, pos_ne_m, reason) per corner R_min cannot fly
+
+    def to_document(self) -> dict:
+        return {
+            "status": self.status,
+            "reason": self.reason,
+            "planner": self.planner,
+            "plan_time_s": float(self.plan_time_s),
+            "expansions": int(self.expansions),
+            "length_m": float(self.length_m),
+            "cost": float(self.cost),
+            "segments": [s.to_document() for s in self.segments],
+            "waypoints": [w.to_document() for w in self.waypoints],
+        }
+
+
+def path_cost(segments, start_roll_rad: float, k_phi_m_per_rad: float) -> float:
+    """Thesis eq. 3.10 summed: length [m] + k_phi * sum |roll change| at every joint [m]."""
+    cost, roll = 0.0, start_roll_rad
+    for s in segments:
+        cost += s.length_m + k_phi_m_per_rad * abs(s.roll_rad - roll)
+        roll = s.roll_rad
+    return cost

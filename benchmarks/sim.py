@@ -1,0 +1,137 @@
+"""Simulation speed report (issue 4 and 6 targets), all ratios measured in this one run.
+
+    python benchmarks/sim.py [--scenario scenarios/map1-heading0.yaml] [--repeat 3]
+
+Prints a table and writes benchmarks/results/sim.json. Measured on one core (the loop is single
+threaded); the median of --repeat runs of each case. Targets:
+  JSBSim closed loop >= 300x real time, and >= 0.5x the rate of bare JSBSim stepping at the same dt;
+  the linear surrogate plant >= 20x faster than the JSBSim plant (plant step and closed loop shown);
+  Rerun logging <= 5 % of a run's wall time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+# This file is named sim.py (the issue's name for it); keep its folder off the import path so
+# `import sim` finds the package, not this script.
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
+
+import numpy as np  # noqa: E402
+
+from sim.fly import fly_scenario  # noqa: E402
+from sim.jsbsim_plant import JsbsimPlant
+from sim.linear_plant import LinearPlant
+from sim.loop import CONTROL_DT_S, FlightSetup, run
+from sim.planning import plan_scenario
+from sim.plant import CALM
+from sim.scenario import load_scenario
+from sim.sensors import SensorParams, SensorSuite
+from sim.wind import WindField, WindParams
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _median(fn, repeat: int) -> float:
+    return statistics.median(fn() for _ in range(repeat))
+
+
+def bare_jsbsim_rtf(sc, sim_s: float) -> float:
+    """Real-time factor of JSBSim alone: fdm.run() at the plant dt, no Python around it."""
+    plant = JsbsimPlant()
+    plant.reset(sc.initial_condition())
+    run_fn = plant.fdm.run
+    n = int(round(sim_s / plant.dt_s))
+    t0 = time.perf_counter()
+    for _ in range(n):
+        run_fn()
+    return sim_s / (time.perf_counter() - t0)
+
+
+def plant_step_rate(plant, sc, n: int = 3000) -> float:
+    """Control steps (20 ms) per second of wall time for plant.step alone (trim commands, calm)."""
+    plant.reset(sc.initial_condition())
+    cmd = plant.trim_cmd()
+    t0 = time.perf_counter()
+    for _ in range(n):
+        plant.step(cmd, CALM, CONTROL_DT_S)
+    return n / (time.perf_counter() - t0)
+
+
+def closed_loop(plant, sc, segments) -> tuple[float, object]:
+    """Real-time factor of the closed loop (calm air, ideal sensors) and its trajectory."""
+    setup = FlightSetup(ic=sc.initial_condition(), onboard=sc.onboard_config(), gains=sc.autopilot_gains(),
+                        guidance=sc.guidance_params(), segments=segments, duration_s=sc.spec.duration_s,
+                        world=sc.world())
+    wind = WindField(WindParams(), np.random.default_rng(0), CONTROL_DT_S)
+    sensors = SensorSuite(SensorParams.ideal(), np.random.default_rng(1), CONTROL_DT_S)
+    out = run(plant, setup, wind, sensors)
+    t = out.trajectory["t_s"]
+    return (t[-1] - t[0]) / out.wall_time_s, out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scenario", type=Path, default=ROOT / "scenarios" / "map1-heading0.yaml")
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args()
+    sc = load_scenario(args.scenario)
+    segments = tuple(plan_scenario(sc).segments)
+    sim_s = sc.spec.duration_s
+
+    rows = []
+    bare = _median(lambda: bare_jsbsim_rtf(sc, sim_s), args.repeat)
+    cl_j = _median(lambda: closed_loop(JsbsimPlant(), sc, segments)[0], args.repeat)
+    cl_l = _median(lambda: closed_loop(LinearPlant(), sc, segments)[0], args.repeat)
+    st_j = _median(lambda: plant_step_rate(JsbsimPlant(), sc), args.repeat)
+    st_l = _median(lambda: plant_step_rate(LinearPlant(), sc), args.repeat)
+    rows += [
+        ("bare JSBSim stepping (dt 1/200 s)", f"{bare:.0f}x real time", "-", ""),
+        ("JSBSim closed loop, 50 Hz GNC", f"{cl_j:.0f}x real time", ">= 300x", "ok" if cl_j >= 300 else "SHORT"),
+        ("closed loop / bare JSBSim", f"{cl_j / bare:.2f}", ">= 0.50", "ok" if cl_j / bare >= 0.5 else "SHORT"),
+        ("linear closed loop", f"{cl_l:.0f}x real time", "-", ""),
+        ("linear / JSBSim closed loop", f"{cl_l / cl_j:.1f}x", "-", ""),
+        ("plant.step, JSBSim (20 ms steps/s)", f"{st_j:.0f}", "-", ""),
+        ("plant.step, linear (20 ms steps/s)", f"{st_l:.0f}", "-", ""),
+        ("linear / JSBSim plant.step", f"{st_l / st_j:.1f}x", ">= 20x", "ok" if st_l / st_j >= 20 else "SHORT"),
+    ]
+    result = {"scenario": str(args.scenario), "sim_s": sim_s, "bare_jsbsim_rtf": bare, "jsbsim_closed_loop_rtf": cl_j,
+              "linear_closed_loop_rtf": cl_l, "jsbsim_step_rate": st_j, "linear_step_rate": st_l}
+    try:
+        from sim.viz import log_flight_recording
+    except ImportError:
+        log_flight_recording = None
+    if log_flight_recording is not None:
+        res = fly_scenario(sc, plant="jsbsim")
+        wall = res.metrics["wall_time_s"]
+        with tempfile.TemporaryDirectory() as tmp:
+            def log_once() -> float:
+                t0 = time.perf_counter()
+                log_flight_recording(Path(tmp) / "f.rrd", sc, res.trajectory, plan=res.plan, metrics=res.metrics,
+                                     recording_id="bench")
+                return time.perf_counter() - t0
+            log_s = _median(log_once, args.repeat)
+        frac = log_s / (wall + log_s)
+        rows.append(("Rerun logging share of a fly run", f"{100 * frac:.1f} % ({log_s * 1e3:.0f} ms of "
+                     f"{(wall + log_s) * 1e3:.0f} ms)", "<= 5 %", "ok" if frac <= 0.05 else "SHORT"))
+        result.update(logging_s=log_s, fly_wall_s=wall, logging_frac=frac)
+
+    w = max(len(r[0]) for r in rows)
+    print(f"skyscout sim benchmark: {args.scenario.name}, {sim_s:g} s flights, median of {args.repeat}")
+    print(f"| {'case':<{w}} | measured | target | |")
+    print(f"|{'-' * (w + 2)}|---|---|---|")
+    for r in rows:
+        print(f"| {r[0]:<{w}} | {r[1]} | {r[2]} | {r[3]} |")
+    out = ROOT / "benchmarks" / "results"
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "sim.json").write_text(json.dumps(result, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()

@@ -425,8 +425,8 @@ class SensorSuite:
         a = math.exp(-ahrs_dt / ah.corr_time_s)
         b = math.sqrt(-math.expm1(-2.0 * ahrs_dt / ah.corr_time_s))
         self._ahrs_c = (a, b * ah.roll_pitch_sigma_rad, b * ah.heading_sigma_rad, ah.noise_rad, ah.quant_rad)
-        self._lag_c = (_lag_coeff(gy.lag_s, dt), _lag_coeff(ac.lag_s, dt), _lag_coeff(ah.lag_s, dt),
-                       _lag_coeff(ba.lag_s, dt), _lag_coeff(asp.lag_s, dt), _lag_coeff(va.lag_s, dt))
+        lag_s = (gy.lag_s,) * 3 + (ac.lag_s,) * 3 + (ah.lag_s,) * 3 + (ba.lag_s, asp.lag_s) + (va.lag_s,) * 2
+        self._lagged = tuple((j, _lag_coeff(x, dt)) for j, x in enumerate(lag_s) if x > 0.0)
         self._gyro_c = (gy.noise_sigma_radps, gy.quant_radps, gy.range_radps)
         self._acc_c = (ac.noise_sigma_mps2, ac.quant_mps2, ac.range_mps2)
         self._baro_c = (ba.noise_pa, ba.quant_pa)
@@ -466,29 +466,22 @@ class SensorSuite:
             i = 0
         n_gps, n_gyro, n_acc, n_ahrs, n_baro, n_as, n_vane = self._n
         # truth, as plain floats
-        om, ac, eu = truth.omega_frd_radps, truth.accel_frd_mps2, truth.euler_rad
-        alt_msl = self._h0 + truth.alt_m
+        pos = truth.pos_ned_m.tolist()  # one call instead of three numpy scalar reads
+        alt_msl = self._h0 - pos[2]
         p_static = isa_pressure_pa(alt_msl)
         V = truth.airspeed_mps
         q_dyn = 0.5 * p_static / (R_AIR_J_PER_KGK * (ISA_T0_K - ISA_LAPSE_K_PER_M * alt_msl)) * V * V
-        u = [float(om[0]), float(om[1]), float(om[2]), float(ac[0]), float(ac[1]), float(ac[2]),
-             float(eu[0]), float(eu[1]), float(eu[2]), p_static, q_dyn, truth.alpha_rad, truth.beta_rad]
-        # first-order lags (heading through a wrapped difference)
-        y = self._lag
-        if y is None:
-            y = self._lag = u
-        else:
-            c_g, c_a, c_h, c_b, c_s, c_v = self._lag_c
-            for j in (0, 1, 2):
-                y[j] += c_g * (u[j] - y[j])
-                y[j + 3] += c_a * (u[j + 3] - y[j + 3])
-            y[6] += c_h * (u[6] - y[6])
-            y[7] += c_h * (u[7] - y[7])
-            y[8] = _wrap(y[8] + c_h * _wrap(u[8] - y[8]))
-            y[9] += c_b * (u[9] - y[9])
-            y[10] += c_s * (u[10] - y[10])
-            y[11] += c_v * (u[11] - y[11])
-            y[12] += c_v * (u[12] - y[12])
+        u = (truth.omega_frd_radps.tolist() + truth.accel_frd_mps2.tolist() + truth.euler_rad.tolist()
+             + [p_static, q_dyn, float(truth.alpha_rad), float(truth.beta_rad)])
+        # first-order lags on the channels that have one (heading through a wrapped difference)
+        prev = self._lag
+        if prev is not None:
+            for j, c in self._lagged:
+                if j == 8:
+                    u[8] = _wrap(prev[8] + c * _wrap(u[8] - prev[8]))
+                else:
+                    u[j] = prev[j] + c * (u[j] - prev[j])
+        self._lag = y = u
         out = self._out
         # GPS: fix sampled now, released n_lat steps later
         if k % n_gps == 0:
@@ -498,13 +491,12 @@ class SensorSuite:
                 gm[0] = a * gm[0] + sp * buf[i]
                 gm[1] = a * gm[1] + sp * buf[i + 1]
                 gm[2] = a * gm[2] + sa * buf[i + 2]
-            pos, vel = truth.pos_ned_m, truth.vel_ned_mps
-            x, e_, h = float(pos[0]) + gm[0], float(pos[1]) + gm[1], -float(pos[2]) + gm[2]
+            vn, ve, vd = truth.vel_ned_mps.tolist()
+            x, e_, h = pos[0] + gm[0], pos[1] + gm[1], -pos[2] + gm[2]
             if qm > 0.0:
                 x, e_, h = floor(x / qm + 0.5) * qm, floor(e_ / qm + 0.5) * qm, floor(h / qm + 0.5) * qm
-            self._fixes.append((k + self._n_gps_lat, (t, x, e_, h, float(vel[0]) + sv * buf[i + 3],
-                                                      float(vel[1]) + sv * buf[i + 4],
-                                                      float(vel[2]) + sv * buf[i + 5])))
+            self._fixes.append((k + self._n_gps_lat, (t, x, e_, h, vn + sv * buf[i + 3],
+                                                      ve + sv * buf[i + 4], vd + sv * buf[i + 5])))
             i += 6
         fixes = self._fixes
         while fixes and fixes[0][0] <= k:
@@ -586,13 +578,14 @@ class SensorSuite:
         return nav, rd
 
     def _readings_of_truth(self, s: AircraftState) -> SensorReadings:
-        pos, vel, om, ac, eu = s.pos_ned_m, s.vel_ned_mps, s.omega_frd_radps, s.accel_frd_mps2, s.euler_rad
-        alt = float(-pos[2])
-        h = self._h0 + alt
-        p = isa_pressure_pa(h)
+        n, e, d = s.pos_ned_m.tolist()
+        vn, ve, vd = s.vel_ned_mps.tolist()
+        p, q, r = s.omega_frd_radps.tolist()
+        ax, ay, az = s.accel_frd_mps2.tolist()
+        ro, pi_, hd = s.euler_rad.tolist()
+        h = self._h0 - d
+        ps = isa_pressure_pa(h)
         V = float(s.airspeed_mps)
-        q = 0.5 * p / (R_AIR_J_PER_KGK * (ISA_T0_K - ISA_LAPSE_K_PER_M * h)) * V * V
-        return SensorReadings(s.t_s, float(pos[0]), float(pos[1]), alt, float(vel[0]), float(vel[1]),
-                              float(vel[2]), s.t_s, float(om[0]), float(om[1]), float(om[2]),
-                              float(ac[0]), float(ac[1]), float(ac[2]), float(eu[0]), float(eu[1]),
-                              float(eu[2]), p, alt, q, V, float(s.alpha_rad), float(s.beta_rad))
+        qd = 0.5 * ps / (R_AIR_J_PER_KGK * (ISA_T0_K - ISA_LAPSE_K_PER_M * h)) * V * V
+        return SensorReadings(s.t_s, n, e, -d, vn, ve, vd, s.t_s, p, q, r, ax, ay, az, ro, pi_, hd,
+                              ps, -d, qd, V, float(s.alpha_rad), float(s.beta_rad))

@@ -203,10 +203,18 @@ class WindField:
     by the distance flown through the air, airspeed * dt_s, so correlation times scale with
     1 / airspeed. Each channel is kept as a unit-variance state in distance normalised by its
     scale length and multiplied by sigma(h AGL), so climbing changes intensity and scale without
-    transients. u, v, w and p are discretised exactly; q = dw/dx and r = -dv/dx (MIL-F-8785C)
-    pass through their first-order lags (4b/pi, 3b/pi in distance) discretised exactly for the
-    input held piecewise-linear between samples, and are applied as body p, q, r, i.e. as if the
-    aircraft flew along the turbulence u axis (the usual approximation of this low-altitude form).
+    transients. u, v, w and p are discretised exactly.
+
+    Rotational turbulence (AirSample.omega_frd_radps) is the air's rotation in body axes, in the
+    convention both plants use: the aerodynamics see body rates minus air rates (as JSBSim's
+    p/q/r-turb). A downward gust growing ahead of the aircraft pitches it down, so
+    q_air = -dw/dx, and a rightward gust growing ahead yaws it left, so r_air = +dv/dx (x along
+    the path; MIL-HDBK-1797 signs, MIL-F-8785C writes the opposite convention). Both pass through
+    the MIL-F-8785C first-order lags (4b/pi and 3b/pi of distance), discretised exactly for the
+    input held piecewise-linear between samples. q is exact for any heading (w is vertical and
+    the field is generated along the path); r uses v across the mean wind, i.e. it is exact when
+    flying along or against the wind (the usual approximation of this low-altitude form).
+    p_air is an independent first-order process with the MIL-F-8785C spectrum.
     """
 
     _BLOCK_STEPS = 1000  # random numbers are drawn 1000 steps at a time (speed)
@@ -226,7 +234,9 @@ class WindField:
         self._turb = params.project_turbulence
         self._rot = self._turb and params.rotational
         self._w20 = params.turbulence_w20_mps
-        self._b = params.wingspan_m
+        self._b = b = params.wingspan_m
+        # sigma_p = sigma_w sqrt(0.8 pi^2 (pi L_w / 4b)^(1/3) / (8 b L_w)) = sigma_w C_b / L_w^(1/3)
+        self._sp_coeff = math.sqrt(0.8 * math.pi**2 * math.cbrt(math.pi / (4.0 * b)) / (8.0 * b))
         self._buf: list[float] = []
         self._i = 0
         # unit-variance filter states, started in their stationary distribution: no warm-up
@@ -319,11 +329,11 @@ class WindField:
             b = self._b
             ap = math.exp(-math.pi * dx / (4.0 * b))
             self._yp = ap * self._yp + math.sqrt(max(1.0 - ap * ap, 0.0)) * nb[i + 5]
-            p = sigma_p_radps(sw, h, b) * self._yp
+            p = sw * self._sp_coeff / math.cbrt(h) * self._yp  # = sigma_p_radps(sw, h, b) * yp
             if self._v_prev is not None and dx > 0.0:
                 ar = math.exp(-math.pi * dx / (3.0 * b))
-                self._q = ap * self._q + (1.0 - ap) * (w - self._w_prev) / dx
-                self._r = ar * self._r - (1.0 - ar) * (v - self._v_prev) / dx
+                self._q = ap * self._q - (1.0 - ap) * (w - self._w_prev) / dx
+                self._r = ar * self._r + (1.0 - ar) * (v - self._v_prev) / dx
             q, r = self._q, self._r
         self._v_prev, self._w_prev = v, w
         return u, v, w, p, q, r

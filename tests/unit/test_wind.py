@@ -168,6 +168,18 @@ def test_rotational_turbulence_rms_matches_mil_f_8785c(light_runs):
                                                         abs=0.03)  # 0.03: ~10^5 time constants
 
 
+def test_rotational_turbulence_signs_follow_the_plants_convention(light_runs):
+    # the plants' aerodynamics see body rates minus air rates, so a downward gust growing along
+    # the path is a nose-down air rotation, q_air = -dw/dx, and a gust to the right of the
+    # turbulence u axis growing along the path is r_air = +dv/dx
+    x = light_runs["100m"]
+    dw = np.diff(x[:, 2])
+    dv = np.diff(x[:, 1] * -1.0)  # from_rad = 0: u points south, so v (its right) points west
+    assert np.corrcoef(x[1:, 4], -dw)[0, 1] > 0.3
+    assert np.corrcoef(x[1:, 5], dv)[0, 1] > 0.3
+    assert abs(np.corrcoef(x[1:, 3], dw)[0, 1]) < 0.02  # p independent of w
+
+
 def test_height_above_ground_not_above_origin_sets_the_turbulence():
     # GIVEN raised terrain: 100 m AGL but 500 m above the origin WHEN sampled THEN the air is
     # bit-identical to 100 m AGL over the origin, and differs from 500 m AGL

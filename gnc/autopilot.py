@@ -26,7 +26,8 @@ class AutopilotGains:
     Sideslip (eq 2.12): beta_kp (rad rudder per rad beta); the FCC takes it from the uplink.
     Limits: surfaces +-*_limit_rad about zero, throttle [0, 1]; |integral| of each error is held
     within *_int_limit (units of error x s), and an integral is frozen while its output saturates
-    in the direction the error would push it (conditional integration)."""
+    in the direction the error would push it (conditional integration). The bank integral also
+    stops while |bank error| >= bank_int_band_rad: integrating a whole roll-in overshoots."""
 
     speed_kp_norm_per_mps: float = 0.08
     speed_ki_norm_per_m: float = 0.03
@@ -37,13 +38,14 @@ class AutopilotGains:
     bank_kp: float = 0.45
     bank_ki_1ps: float = 0.08
     bank_kd_s: float = 0.02
-    beta_kp: float = 0.5
+    beta_kp: float = 1.0
     aileron_limit_rad: float = math.radians(20.0)
     elevator_limit_rad: float = math.radians(20.0)
     rudder_limit_rad: float = math.radians(20.0)
     speed_int_limit_m: float = 20.0
     pitch_int_limit_rad_s: float = 0.5
     bank_int_limit_rad_s: float = 0.5
+    bank_int_band_rad: float = math.radians(5.0)
 
 
 @dataclass(frozen=True, slots=True)
@@ -76,10 +78,11 @@ def _clamp(x: float, lo: float, hi: float) -> float:
 
 
 def _pi_channel(err: float, integ: float, kp: float, ki: float, extra: float, sign: float, trim: float,
-                lo: float, hi: float, int_limit: float, dt_s: float) -> tuple[float, float]:
+                lo: float, hi: float, int_limit: float, dt_s: float, band: float = math.inf) -> tuple[float, float]:
     """One PI(D) channel u = trim + sign (kp e + ki I + extra), clamped to [lo, hi], with the
-    integral I frozen while u saturates in the direction that integrating e would push it."""
-    cand = _clamp(integ + err * dt_s, -int_limit, int_limit)
+    integral I frozen while u saturates in the direction that integrating e would push it, and
+    while |e| >= band (a large step is the proportional path's job; integrating it overshoots)."""
+    cand = _clamp(integ + err * dt_s, -int_limit, int_limit) if -band < err < band else integ
     u = trim + sign * (kp * err + ki * cand + extra)
     if u > hi or u < lo:
         # integrating would deepen the saturation when the step in I moves u the same way
@@ -118,7 +121,7 @@ def bank_hold(phi_rad: float, phi_cmd_rad: float, p_radps: float, integ: float, 
     e = phi_rad - phi_cmd_rad
     lim = gains.aileron_limit_rad
     return _pi_channel(e, integ, gains.bank_kp, gains.bank_ki_1ps, gains.bank_kd_s * p_radps, -1.0,
-                       trim_aileron_rad, -lim, lim, gains.bank_int_limit_rad_s, dt_s)
+                       trim_aileron_rad, -lim, lim, gains.bank_int_limit_rad_s, dt_s, gains.bank_int_band_rad)
 
 
 def sideslip_hold(beta_rad: float, beta_kp: float, rudder_trim_rad: float, trim_rudder_rad: float,

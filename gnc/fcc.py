@@ -28,7 +28,8 @@ class FccMemory:
     mission: the mission flown at the last step (-1 before the first); pid: autopilot
     integrators; seg_index: current plan segment; line: mission 2's line (fixed when the mission
     starts); in_loiter: mission 4 has passed the goal and loiters on (loiter_n_m, loiter_e_m,
-    loiter_r_m); plan_ref/path: the plan object last given and its compiled form."""
+    loiter_r_m); plan_ref/path: the plan object last given and its compiled form; turn_eff:
+    the turn-efficiency estimate of the lateral guidance (guidance.turn_efficiency_update)."""
 
     mission: int = -1
     pid: PidState = PidState()
@@ -40,6 +41,7 @@ class FccMemory:
     loiter_r_m: float = _NAN
     plan_ref: object = None
     path: tuple = ()
+    turn_eff: float = 0.0
 
     @staticmethod
     def initial() -> FccMemory:
@@ -97,6 +99,7 @@ def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, 
     seg_index, line, in_loiter = mem.seg_index, mem.line, mem.in_loiter
     lo_n, lo_e, lo_r = mem.loiter_n_m, mem.loiter_e_m, mem.loiter_r_m
     plan_ref, path = mem.plan_ref, mem.path
+    turn_eff = mem.turn_eff
     if mission != mem.mission:
         seg_index, line, in_loiter, lo_n, lo_e, lo_r = 0, None, False, _NAN, _NAN, _NAN
     if plan_segments is not plan_ref:
@@ -126,16 +129,26 @@ def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, 
                 lo_n, lo_e, lo_r = goal_loiter_center(path, cfg.loiter_r_m)
         if in_loiter:
             lat = guidance.loiter(pn, pe, vn, ve, lo_n, lo_e, lo_r, l1, params)
-            lat = guidance.LateralCmd(lat.bank_cmd_rad, lat.accel_cmd_mps2, lat.target_n_m, lat.target_e_m,
-                                      lat.xte_m, seg_index, True)
-
+    if mission == MISSION_BANK_HOLD:
+        accel, roll_cmd = lat.accel_cmd_mps2, lat.bank_cmd_rad
+    else:
+        if in_loiter:
+            radius = lo_r if mission == MISSION_PLAN and path else cfg.loiter_r_m
+        elif mission == MISSION_PLAN:
+            radius = path[seg_index].radius_m  # NaN on lines: no feedforward, no adaptation
+        else:
+            radius = _NAN
+        turn_eff, ff = guidance.turn_efficiency_update(lat.xte_m, radius, math.hypot(vn, ve), l1, turn_eff, params,
+                                                       dt_s)
+        accel = lat.accel_cmd_mps2 + ff
+        roll_cmd = guidance.bank_from_accel(accel, params)
     gamma_cmd, theta_cmd = guidance.longitudinal_guidance(-pd, cfg.target_height_m, alpha, params)
     speed = math.hypot(vn, ve) if gains.speed_on_groundspeed else nav.airspeed_mps
     v_cmd = cfg.cruise_vel_mps
-    cmd, pid = autopilot.control(phi, theta, p, q, nav.beta_rad, speed, lat.bank_cmd_rad, theta_cmd, v_cmd,
+    cmd, pid = autopilot.control(phi, theta, p, q, nav.beta_rad, speed, roll_cmd, theta_cmd, v_cmd,
                                  pid, gains, trim, dt_s, cfg.vel_kp, cfg.vel_ki, cfg.beta_gain,
                                  cfg.rudder_trim_rad)
-    new_mem = FccMemory(mission, pid, seg_index, line, in_loiter, lo_n, lo_e, lo_r, plan_ref, path)
-    out = FccOutput(mission, lat.bank_cmd_rad, theta_cmd, gamma_cmd, v_cmd, lat.accel_cmd_mps2, lat.target_n_m,
+    new_mem = FccMemory(mission, pid, seg_index, line, in_loiter, lo_n, lo_e, lo_r, plan_ref, path, turn_eff)
+    out = FccOutput(mission, roll_cmd, theta_cmd, gamma_cmd, v_cmd, accel, lat.target_n_m,
                     lat.target_e_m, lat.xte_m, seg_index, in_loiter)
     return cmd, new_mem, out

@@ -26,6 +26,12 @@ class GuidanceParams:
     min_groundspeed_mps: below this the L1 law uses the air-relative velocity along the heading
       (the angle eta is undefined for a zero ground velocity) [m/s].
     loiter_damping: damping ratio of the PD + centripetal loiter used for R < L/2 (0.5..1).
+    turn_adapt_frac: speed of the turn-efficiency estimate (0 = off), see turn_efficiency_update:
+      the fraction of the Routh stability bound 2 zeta wn^3 (wn = sqrt(2) V / L, zeta = 0.707,
+      the linearised L1 loop) used as the estimate's cross-track integral gain, so the same value
+      is safe for any radius, speed and L (0..0.5).
+    turn_adapt_band_m: adapt only while |xte| is below this [m] (no wind-up during capture).
+    turn_adapt_limit: |estimate| limit (dimensionless fraction of V^2/R) (0..0.5).
     """
 
     k_gamma_radpm: float = 0.03
@@ -34,6 +40,9 @@ class GuidanceParams:
     g_mps2: float = 9.80665
     min_groundspeed_mps: float = 3.0
     loiter_damping: float = 0.75
+    turn_adapt_frac: float = 0.3
+    turn_adapt_band_m: float = 10.0
+    turn_adapt_limit: float = 0.4
 
 
 @dataclass(frozen=True, slots=True)
@@ -169,6 +178,33 @@ def l1_accel(pn: float, pe: float, vn: float, ve: float, tn: float, te: float, l
     return 2.0 * v2 / l1_m * s
 
 
+def turn_efficiency_update(xte_m: float, radius_m: float, speed_mps: float, l1_m: float, estimate: float,
+                           params: GuidanceParams, dt_s: float) -> tuple[float, float]:
+    """Updated turn-efficiency estimate and its lateral-acceleration feedforward [m/s^2] (+ right).
+
+    On a circle of signed radius radius_m [m] the L1 law demands V^2/R; an aircraft that turns
+    less per bank than a coordinated turn (the identified model: ~5-15 % less) settles outside
+    the circle. The estimate eta (a fraction of V^2/R) integrates the outward error and adds
+    eta V^2/R sign(R) to the command: a cross-track integrator of gain k_i = eta_rate V^2/R
+    [m/s^2 per m s], with k_i = turn_adapt_frac 2 zeta wn^3 (wn = sqrt(2) V / L, zeta = 0.707:
+    the Routh bound of s^3 + 2 zeta wn s^2 + wn^2 s + k_i). It is a property of the aircraft, so it
+    carries over between arcs of either direction, and is not applied on lines. It plays the role
+    of the small cross-track integrator of the ArduPilot L1 controller, scaled by the curvature.
+    speed_mps: ground speed [m/s]; l1_m: L [m]; a NaN radius or xte (no circle) leaves it as is."""
+    if radius_m != radius_m or radius_m == 0.0 or not speed_mps > 0.0:
+        return estimate, 0.0
+    d = 1.0 if radius_m > 0.0 else -1.0
+    r = abs(radius_m)
+    c = params.turn_adapt_frac
+    if c > 0.0 and -params.turn_adapt_band_m < xte_m < params.turn_adapt_band_m:
+        # k_i = c * sqrt(2) * (sqrt(2) V / L)^3 = 4 c V^3 / L^3; eta_rate = k_i R / V^2
+        rate = 4.0 * c * speed_mps * r / (l1_m * l1_m * l1_m)
+        estimate -= rate * d * xte_m * dt_s
+        lim = params.turn_adapt_limit
+        estimate = lim if estimate > lim else (-lim if estimate < -lim else estimate)
+    return estimate, d * estimate * speed_mps * speed_mps / r
+
+
 def bank_from_accel(accel_mps2: float, params: GuidanceParams) -> float:
     """Coordinated-turn bank [rad] for a lateral acceleration [m/s^2], limited (thesis eqs 2.3-2.4)."""
     phi = math.atan(accel_mps2 / params.g_mps2)
@@ -291,12 +327,15 @@ def follow_path(pn: float, pe: float, vn: float, ve: float, path: tuple[PathSeg,
     seg = path[i]
     done = i == last and along_track(seg, pn, pe) >= seg.length_m
     xte = cross_track(seg, pn, pe)
-    t = _target_on(seg, pn, pe, l1_m, -math.inf, seg.length_m if i < last else math.inf)
-    if t is None and circle_intersections(seg, pn, pe, l1_m):
+    t = _target_on(seg, pn, pe, l1_m, -math.inf, math.inf)
+    if t is not None and i < last and t[0] > seg.length_m:
+        t = None  # the circle leaves the current segment past its end: the target is further on
         for j in range(i + 1, min(last, i + lookahead_segments) + 1):
             t = _target_on(path[j], pn, pe, l1_m, 0.0, path[j].length_m if j < last else math.inf)
             if t is not None:
                 break
+        else:
+            t = (seg.length_m, seg.end_n, seg.end_e)  # short segments all inside the circle
     if t is None:
         tn, te = _nearest_point(seg, pn, pe)
     else:

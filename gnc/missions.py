@@ -50,7 +50,7 @@ class OnboardConfig:
     zero_lat_deg: float = 37.20
     zero_lon_deg: float = 126.83
     zero_alt_m: float = 0.0
-    beta_gain: float = 0.5
+    beta_gain: float = 1.0
     cruise_vel_mps: float = 13.0
     vel_kp: float = 0.08
     vel_ki: float = 0.03

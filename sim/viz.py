@@ -360,14 +360,12 @@ def flight_blueprint():
     )
 
 
-def _spatial_blueprint(with_text: bool = True):
+def _plan_blueprint():
+    """The 3D plan beside its summary text."""
     import rerun.blueprint as rrb
 
-    views = [rrb.Spatial3DView(origin="world", name="world (N-E-D)")]
-    if with_text:
-        views.append(rrb.TextDocumentView(origin="summary", name="summary"))
-        return rrb.Blueprint(rrb.Horizontal(*views, column_shares=[3, 1]))
-    return rrb.Blueprint(views[0])
+    return rrb.Blueprint(rrb.Horizontal(rrb.Spatial3DView(origin="world", name="plan (N-E-D)"),
+                                        rrb.TextDocumentView(origin="summary", name="summary"), column_shares=[3, 1]))
 
 
 # --------------------------------------------------------------------------------------------
@@ -379,7 +377,7 @@ def log_plan_recording(path, sc, result, search_tree: bool = False, standard=Non
 
     path: .rrd file; sc: sim.scenario.Scenario; result/standard: planner.path.PlanResult."""
     alt_m = float(sc.spec.start.alt_m)
-    r = _Recording(path, None, _spatial_blueprint(), f"{sc.name} plan")
+    r = _Recording(path, None, _plan_blueprint(), f"{sc.name} plan")
     rr = r.rr
     _log_world(r, sc.world(), sc.spec.planner.margin_m, alt_m, zone_names=_zone_names(sc))
     _log_start_goal(r, sc, alt_m)
@@ -501,12 +499,16 @@ class CampaignRunView:
     worst_rank: int | None = None  # 1 = worst; None when not among the worst runs
 
 
-def log_campaign_recording(path, world, margin_m: float, runs: list[CampaignRunView], title: str) -> Path:
+def log_campaign_recording(path, world, margin_m: float, runs: list[CampaignRunView], title: str,
+                           plots: tuple = ()) -> Path:
     """Write a campaign summary: the map and zones, every trajectory coloured pass (green) / fail
-    (red) in one entity (world/runs), the worst runs highlighted and named (world/worst).
+    (red) in one entity (world/runs), the worst runs highlighted and named (world/worst), and the
+    campaign's PNG plots (histograms, ECDFs, ...) as images under plots/<name>.
 
-    world: planner.map.NoFlyMap; margin_m: inflation [m]; runs: one CampaignRunView per run."""
-    r = _Recording(path, None, _spatial_blueprint(), title)
+    world: planner.map.NoFlyMap; margin_m: inflation [m]; runs: one CampaignRunView per run;
+    plots: paths of PNG files to embed."""
+    plots = [Path(p) for p in plots]
+    r = _Recording(path, None, _campaign_blueprint([p.stem for p in plots]), title)
     rr = r.rr
     alts = [float(np.median(v.alt_m)) for v in runs if len(v.alt_m)]
     top_alt_m = float(np.median(alts)) if alts else 100.0
@@ -516,8 +518,7 @@ def log_campaign_recording(path, world, margin_m: float, runs: list[CampaignRunV
         strips = [ned_points(v.pos_ne_m, v.alt_m) for v in drawn]
         r.static("world/runs", rr.LineStrips3D(
             strips, colors=[_PASS if v.passed else _FAIL for v in drawn], radii=[0.5] * len(drawn),
-            labels=[f"run {v.run_index} seed {v.seed}: {v.label}" for v in drawn], show_labels=False,
-            class_ids=[1 if v.passed else 0 for v in drawn]))
+            labels=[f"run {v.run_index} seed {v.seed}: {v.label}" for v in drawn], show_labels=False))
     worst = sorted((v for v in drawn if v.worst_rank is not None), key=lambda v: v.worst_rank)
     if worst:
         r.static("world/worst", rr.LineStrips3D(
@@ -528,8 +529,23 @@ def log_campaign_recording(path, world, margin_m: float, runs: list[CampaignRunV
     if worst:
         lines += ["| rank | run | seed | result |", "|---|---|---|---|"]
         lines += [f"| {v.worst_rank} | {v.run_index} | {v.seed} | {v.label} |" for v in worst]
+    lines += ["", "Re-fly one run with its full recording: `skyscout replay DIR --run I --rrd FILE`."]
     r.static("summary", rr.TextDocument("\n".join(lines), media_type=rr.MediaType.MARKDOWN))
+    for p in plots:
+        r.static(f"plots/{p.stem}", rr.EncodedImage(path=p, media_type="image/png"))
     return r.close()
+
+
+def _campaign_blueprint(plot_names: list[str]):
+    """3D overlay and the summary beside tabs of the campaign's plots."""
+    import rerun.blueprint as rrb
+
+    left = rrb.Vertical(rrb.Spatial3DView(origin="world", name="runs (N-E-D)"),
+                        rrb.TextDocumentView(origin="summary", name="summary"), row_shares=[3, 1])
+    if not plot_names:
+        return rrb.Blueprint(left)
+    tabs = rrb.Tabs(*[rrb.Spatial2DView(origin=f"plots/{n}", name=n) for n in plot_names])
+    return rrb.Blueprint(rrb.Horizontal(left, tabs, column_shares=[1, 1]))
 
 
 # --------------------------------------------------------------------------------------------

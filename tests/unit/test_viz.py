@@ -257,10 +257,53 @@ def test_campaign_overlay_has_one_strip_per_run_coloured_pass_fail(tmp_path, map
     assert "4 of 7 runs passed" in _static(path, "/summary", "TextDocument:text")[0]
 
 
-def test_empty_flight_still_writes_a_valid_recording(tmp_path, map1):
-    traj = viz.circle_trajectory(0)
-    path = viz.log_flight_recording(tmp_path / "empty.rrd", map1, Trajectory(traj.columns, ()))
-    assert "/world/map/no_fly " in RrdReader(path).store().summary() + " "
+def test_campaign_recording_embeds_its_plots(tmp_path, map1):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(2, 2))
+    ax.hist([1.0, 2.0, 2.5])
+    png = tmp_path / "xte_max_m.png"
+    fig.savefig(png)
+    plt.close(fig)
+    path = viz.log_campaign_recording(tmp_path / "c.rrd", map1.world(), 15.0, _runs(2), "c", plots=[png])
+    blob = _static(path, "/plots/xte_max_m", "EncodedImage:blob")
+    assert bytes(blob[0]) == png.read_bytes()
+    proc = subprocess.run(_rerun_cli() + ["rrd", "verify", str(path)], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+def test_plan_recording_draws_standard_path_and_its_unflyable_corners(tmp_path, map1, map1_plan):
+    from sim.planning import plan_scenario
+
+    std = plan_scenario(map1, "standard")
+    assert std.unflyable  # map I's 8-connected path has corners R_min cannot fly
+    path = viz.log_plan_recording(tmp_path / "std.rrd", map1, map1_plan, standard=std)
+    pts = np.array(_static(path, "/world/standard/path", "LineStrips3D:strips")[0])
+    assert distance_to_path(std.segments, pts[:, :2]).max() < F32_POS_M
+    corners = np.array(_static(path, "/world/standard/unflyable", "Points3D:positions"))
+    np.testing.assert_allclose(corners[:, :2], [u[1] for u in std.unflyable], atol=F32_POS_M)
+    text = _static(path, "/summary", "TextDocument:text")[0]
+    assert "modified A" in text and "standard A" in text
+
+
+def test_no_path_flight_writes_a_valid_recording_with_the_reason(tmp_path, map1):
+    # GIVEN a plan that ran out of time and a flight of zero rows (what `fly` makes of no_path)
+    from planner.astar import plan
+
+    failed = plan(map1.world(), map1.start_pose(), map1.goal_ne_m(), map1.goal_heading_rad(),
+                  map1.planner_params(time_limit_s=1e-6))
+    assert failed.status == "no_path"
+    path = viz.log_flight_recording(tmp_path / "empty.rrd", map1, Trajectory.from_rows([]), plan=failed,
+                                    metrics={"status": "no_path", "xte_rms_m": None})
+    summary = RrdReader(path).store().summary() + " "
+    assert "/world/map/no_fly " in summary and "/world/plan/path" not in summary and "/series/" not in summary
+    assert "no_path (time limit" in _static(path, "/summary", "TextDocument:text")[0]
+    plan_only = viz.log_plan_recording(tmp_path / "failed_plan.rrd", map1, failed, search_tree=True)
+    assert "no_path (time limit" in _static(plan_only, "/summary", "TextDocument:text")[0]
+    assert "/world/plan/start_goal" in RrdReader(plan_only).store().summary()
 
 
 def test_rerun_rrd_verify_accepts_every_recording(tmp_path, flight, map1, map1_plan):

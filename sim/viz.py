@@ -435,16 +435,20 @@ def log_flight_recording(path, sc, traj: Trajectory, plan=None, standard=None, m
     return r.close()
 
 
-def _log_flight_columns(r: _Recording, traj: Trajectory, body_scale: float, ground_alt_m: float) -> None:
+def _log_flight_columns(r: _Recording, traj: Trajectory, body_scale: float, ground_alt_m: float,
+                        wind_arrow_every: int = 5) -> None:
+    """Track, pose, target point, wind arrows and the time series, each entity in one send.
+
+    wind_arrow_every: draw the wind arrow on every n-th row (10 Hz at 50 Hz rows); the wind time
+    series keeps every row."""
     rr = r.rr
     c = traj.columns
-    n = len(traj)
     t = c["t_s"]
     pos = np.column_stack([c["pos_n_m"], c["pos_e_m"], -c["alt_m"]])
-    r.static("world/trajectory", rr.LineStrips3D([pos], colors=[_TRACK], radii=[0.8], labels=["flown"]))
     shadow = pos.copy()
     shadow[:, 2] = -ground_alt_m
-    r.static("world/trajectory_ground", rr.LineStrips3D([shadow], colors=[_SHADOW], radii=[0.4]))
+    r.static("world/trajectory", rr.LineStrips3D([pos, shadow], colors=[_TRACK, _SHADOW], radii=[0.8, 0.4],
+                                                 labels=["flown", "ground track"], show_labels=False))
     quat = quat_xyzw_ned_from_frd(c["roll_rad"], c["pitch_rad"], c["heading_rad"])
     r.columns("world/aircraft", t, rr.Transform3D.columns(translation=pos, quaternion=quat))
     outline = body_outline_frd(body_scale)
@@ -457,7 +461,8 @@ def _log_flight_columns(r: _Recording, traj: Trajectory, body_scale: float, grou
     # Wind drawn as the drift of 10 s: an arrow from the aircraft of length 10 s * |wind| [m].
     wind = np.column_stack([c["wind_n_mps"], c["wind_e_mps"], c["wind_d_mps"]]) * 10.0
     r.static("world/wind", rr.Arrows3D.from_fields(colors=[_WIND], radii=[0.4], labels=["wind x 10 s"]))
-    r.columns("world/wind", t, rr.Arrows3D.columns(vectors=wind, origins=pos))
+    k = slice(None, None, max(1, int(wind_arrow_every)))
+    r.columns("world/wind", t[k], rr.Arrows3D.columns(vectors=wind[k], origins=pos[k]))
     for (entity, names, fn) in _SERIES:
         values = np.asarray(fn(c), dtype=float)
         e = f"series/{entity}"

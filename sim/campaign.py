@@ -41,6 +41,11 @@ RUN_WALL_TIMEOUT = "wall_timeout"  # the run was killed after the campaign's wal
 RUN_ERROR = "error"  # the run raised an exception
 RUN_BAD_INPUT = "bad_input"  # the dispersed scenario did not validate (e.g. start inside a zone)
 RUN_NONFINITE = "nonfinite"
+# Metrics that measure the computer, not the flight: they differ between identical runs.
+TIMING_METRICS = ("wall_time_s", "realtime_factor", "plan_time_s")
+# Metrics a flight that reports status ok must have finite (xte_* only when it had a plan to follow).
+_MUST_BE_FINITE = ("alt_err_rms_m", "airspeed_err_rms_mps", "bank_saturation_frac", "flight_time_s")
+_XTE_METRICS = ("xte_rms_m", "xte_max_m", "xte_p95_m")
 _OUTCOME_STATUS = {OUTCOME_CRASHED: RUN_WORKER_CRASH, OUTCOME_WALL_TIMEOUT: RUN_WALL_TIMEOUT, OUTCOME_ERROR: RUN_ERROR}
 
 
@@ -123,10 +128,10 @@ def record_from_outcome(spec: CampaignSpec, task: RunTask, outcome: Outcome) -> 
         metrics = dict(outcome.value["metrics"])
         track = outcome.value.get("track")
         status = str(metrics.get("status", "ok"))
-        numbers = [v for v in metrics.values() if isinstance(v, float)]
-        if status == "ok" and not all(math.isfinite(v) for v in numbers):
+        names = _MUST_BE_FINITE + (_XTE_METRICS if metrics.get("plan_status", "ok") == "ok" else ())
+        bad = [k for k in names if k in metrics and not _finite_number(metrics[k])]
+        if status in ("ok", "timeout") and bad:
             status = RUN_NONFINITE  # a flight that reports ok with NaN metrics did not fly a real path
-            bad = sorted(k for k, v in metrics.items() if isinstance(v, float) and not math.isfinite(v))
             rec["error"] = f"non-finite metrics: {', '.join(bad)}"
     else:
         status = _OUTCOME_STATUS[outcome.status]
@@ -264,6 +269,8 @@ class Progress:
                 self.stream.write("\n")
         else:
             why = "" if rec["passed"] else f" ({'; '.join(rec['failed_checks'])})"
+            if rec.get("error"):
+                why += f": {str(rec['error']).strip().splitlines()[-1]}"
             self.stream.write(f"run {rec['index']} {'pass' if rec['passed'] else 'FAIL'} {rec['status']}"
                               f" {rec['wall_time_s']:.1f} s [{self.done}/{self.total}]{why}\n")
         self.stream.flush()
@@ -392,8 +399,7 @@ def run_replay_command(args) -> int:
     recorded = read_run(Path(args.dir), task.index)
     same = None
     if recorded is not None and recorded.get("metrics"):
-        same = all(_same(recorded["metrics"].get(k), v) for k, v in _jsonable(m).items()
-                   if k not in ("wall_time_s", "realtime_factor"))
+        same = all(_same(recorded["metrics"].get(k), v) for k, v in _jsonable(m).items() if k not in TIMING_METRICS)
     print(f"run {task.index} seed {task.seed}: status {m['status']}, xte_max {m.get('xte_max_m')} m"
           + ("" if same is None else f"; metrics {'match' if same else 'DIFFER FROM'} the campaign's record")
           + f"; outputs in {out}")

@@ -154,9 +154,9 @@ def table_rows(records: list[dict]) -> tuple[list[str], list[dict]]:
         row = {"index": r["index"], "seed": r["seed"], "status": r["status"], "passed": r["passed"],
                "run_wall_time_s": r.get("wall_time_s")}
         for k, v in r.get("metrics", {}).items():
-            if k in ("status", "seed"):
-                continue
-            row[k] = v
+            if k in ("status", "seed") or isinstance(v, dict):
+                continue  # nested (e.g. the per-stream seeds) stays in the run's JSON
+            row[k] = "; ".join(map(str, v)) if isinstance(v, list) else v
             if k not in metric_keys:
                 metric_keys.append(k)
         flat: dict = {}

@@ -1,0 +1,95 @@
+"""Campaign throughput on this machine: prints a table against the issue-7 targets.
+
+  python benchmarks/campaign.py [--runs 200] [--subset 40]
+
+Targets: 200 JSBSim runs of a 120 s mission-4 flight (campaigns/map1-wind.yaml) in <= 180 s on 2
+cores; parallel speed-up >= 1.3x over one worker; the linear plant >= 10x the runs per second of
+JSBSim. Every case is a full campaign (process per run, per-run files, report), timed end to end.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+# benchmarks/sim.py (another benchmark) would shadow the `sim` package for a script run from here
+_HERE = str(Path(__file__).resolve().parent)
+sys.path[:] = [p for p in sys.path if str(Path(p or ".").resolve()) != _HERE]
+
+from sim.campaign import make_executor, run_campaign  # noqa: E402
+from sim.campaign_spec import Campaign, load_campaign  # noqa: E402
+from sim.executors import default_workers  # noqa: E402
+
+CAMPAIGN = Path(__file__).resolve().parent.parent / "campaigns" / "map1-wind.yaml"
+
+
+def _variant(base: Campaign, n_runs: int, plant: str) -> Campaign:
+    overrides = dict(base.spec.overrides, plant=plant, duration_s=120.0)
+    spec = base.spec.model_copy(update={"n_runs": n_runs, "overrides": overrides})
+    return Campaign(spec, base.source, base.base_path, base.base_raw)
+
+
+def _time(campaign: Campaign, workers: int, folder: Path) -> tuple[float, dict]:
+    ex = make_executor(workers, None, campaign.spec.wall_limit_s)
+    t0 = time.perf_counter()
+    result = run_campaign(campaign, folder, ex, progress_stream=io.StringIO())
+    wall = time.perf_counter() - t0
+    s = dict(result.summary)
+    # where a run's time goes: the flight itself (fly_scenario) against the whole run process
+    s["flight_s"] = float(np.median([r["metrics"].get("wall_time_s", np.nan) for r in result.records]))
+    s["process_s"] = float(np.median([r["wall_time_s"] for r in result.records]))
+    return wall, s
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=200, help="runs in the full JSBSim campaign")
+    ap.add_argument("--subset", type=int, default=40, help="runs in the speed-up and linear comparisons")
+    args = ap.parse_args()
+    base = load_campaign(CAMPAIGN)
+    cores = default_workers()
+    load_before = os.getloadavg()
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="skyscout-bench-") as tmp:
+        tmp = Path(tmp)
+        full_wall, full = _time(_variant(base, args.runs, "jsbsim"), cores, tmp / "full")
+        rows.append(("JSBSim, full campaign", args.runs, cores, full_wall, full))
+        one_wall, one = _time(_variant(base, args.subset, "jsbsim"), 1, tmp / "one")
+        rows.append(("JSBSim, 1 worker", args.subset, 1, one_wall, one))
+        par_wall, par = _time(_variant(base, args.subset, "jsbsim"), cores, tmp / "par")
+        rows.append((f"JSBSim, {cores} workers", args.subset, cores, par_wall, par))
+        lin_wall, lin = _time(_variant(base, args.subset, "linear"), cores, tmp / "lin")
+        rows.append((f"linear, {cores} workers", args.subset, cores, lin_wall, lin))
+
+    print(f"campaign benchmark: {CAMPAIGN.name}, 120 s mission-4 flights, {cores} cores, python {sys.version.split()[0]}")
+    # other processes on the machine take cores from the workers: say how busy it was
+    print(f"load average (1 min) before {load_before[0]:.2f}, after {os.getloadavg()[0]:.2f}")
+    print()
+    print("| case | runs | workers | wall [s] | runs/s | median fly_scenario [s] | median run process [s] | passed | statuses |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for name, n, w, wall, s in rows:
+        st = ", ".join(f"{k} {v}" for k, v in s["statuses"].items())
+        print(f"| {name} | {n} | {w} | {wall:.1f} | {n / wall:.2f} | {s['flight_s']:.2f} | {s['process_s']:.2f} | "
+              f"{s['n_passed']}/{s['n_runs']} | {st} |")
+    full_target = 180.0 * args.runs / 200.0
+    speedup = one_wall / par_wall
+    lin_ratio = (args.subset / lin_wall) / (args.subset / par_wall)
+    print()
+    print("| target | measured | required | met |")
+    print("|---|---|---|---|")
+    print(f"| {args.runs} JSBSim runs of 120 s | {full_wall:.1f} s | <= {full_target:.0f} s | "
+          f"{'yes' if full_wall <= full_target else 'NO'} |")
+    print(f"| parallel speed-up over 1 worker | {speedup:.2f}x | >= 1.3x | {'yes' if speedup >= 1.3 else 'NO'} |")
+    print(f"| linear / JSBSim runs per second | {lin_ratio:.2f}x | >= 10x | {'yes' if lin_ratio >= 10 else 'NO'} |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -225,51 +225,52 @@ def _log_world(r: _Recording, world, margin_m: float, top_alt_m: float, ground_a
 
 def _log_plan(r: _Recording, prefix: str, result, alt_m: float, color, t_s: float | None = None,
               search_tree: bool = False, name: str = "plan") -> None:
-    """A PlanResult under prefix: sampled path, waypoints, turn centres, unflyable corners.
+    """A planner.path.PlanResult under prefix: sampled path, waypoints, turn centres, unflyable corners.
 
-    Static when t_s is None, else logged at sim_time t_s [s] (when it became the active plan)."""
+    Static when t_s is None, else logged at sim_time t_s [s] (when it became the active plan):
+    then every part is logged, empty where the plan has none, so it replaces the previous plan
+    whole. A timed plan without a path is not drawn (the aircraft keeps flying the old one)."""
     rr = r.rr
-
-    def put(entity: str, arch) -> None:
-        if t_s is None:
-            r.static(entity, arch)
-        else:
-            r.rec.set_time(TIMELINE, duration=t_s)
-            r.rec.log(entity, arch)
-
-    segs = tuple(getattr(result, "segments", ()) or ())
-    pts = plan_polyline_ne(segs)
-    label = f"{name}: {getattr(result, 'planner', '')} {result.status}"
-    if len(pts):
-        label += f", {result.length_m:.0f} m"
-        put(f"{prefix}/path", rr.LineStrips3D([ned_points(pts, alt_m)], colors=[color], radii=[1.0], labels=[label]))
-    wps = tuple(getattr(result, "waypoints", ()) or ())
-    if wps:
+    timed = t_s is not None
+    if timed and result.status != "ok":
+        return
+    parts: list[tuple[str, object]] = []
+    pts = plan_polyline_ne(result.segments)
+    label = f"{name}: {result.planner} A* {result.status}" + (f", {result.length_m:.0f} m" if len(pts) else "")
+    if len(pts) or timed:
+        parts.append(("path", rr.LineStrips3D([ned_points(pts, alt_m)] if len(pts) else [], colors=[color],
+                                              radii=[1.0], labels=[label])))
+    wps = tuple(result.waypoints)
+    if wps or timed:
         wp_ne = np.array([w.pos_ne_m for w in wps], dtype=float).reshape(-1, 2)
         wp_labels = [f"wp{i} roll {math.degrees(w.roll_rad):+.0f} deg" for i, w in enumerate(wps)]
-        put(f"{prefix}/waypoints", rr.Points3D(ned_points(wp_ne, alt_m), colors=[color], radii=[2.5],
-                                               labels=wp_labels, show_labels=False))
-    centres = [s.center_ne_m for s in segs if s.kind == "arc" and s.center_ne_m is not None]
-    if centres:
-        c_ne = np.asarray(centres, dtype=float).reshape(-1, 2)
-        put(f"{prefix}/turn_centres", rr.Points3D(ned_points(c_ne, alt_m), colors=[color], radii=[1.5]))
+        parts.append(("waypoints", rr.Points3D(ned_points(wp_ne, alt_m), colors=[color], radii=[2.5],
+                                               labels=wp_labels, show_labels=False)))
+    centres = np.array([s.center_ne_m for s in result.segments if s.kind == "arc"], dtype=float).reshape(-1, 2)
+    if len(centres) or timed:
+        parts.append(("turn_centres", rr.Points3D(ned_points(centres, alt_m), colors=[color], radii=[1.5])))
     corners, reasons = _unflyable_ne(result)
-    if len(corners):
-        put(f"{prefix}/unflyable", rr.Points3D(ned_points(corners, alt_m), colors=[_FAIL], radii=[4.0],
-                                               labels=reasons, show_labels=False))
-    if search_tree:
-        tree = np.asarray(getattr(result, "expanded_ne_m", np.zeros((0, 2))), dtype=float).reshape(-1, 2)
-        if len(tree):
-            order = np.linspace(0.0, 1.0, len(tree))  # early expansions dark, late ones bright
-            colors = np.column_stack([60 + 195 * order, 60 + 120 * order, 255 - 155 * order,
-                                      np.full(len(tree), 200)]).astype(np.uint8)
-            put(f"{prefix}/search_tree", rr.Points3D(ned_points(tree, alt_m), colors=colors, radii=[0.8]))
+    if len(corners) or timed:
+        parts.append(("unflyable", rr.Points3D(ned_points(corners, alt_m), colors=[_FAIL], radii=[4.0],
+                                               labels=reasons, show_labels=False)))
+    tree = np.zeros((0, 2)) if result.expanded_ne_m is None else np.asarray(result.expanded_ne_m, dtype=float)
+    if search_tree and len(tree):
+        order = np.linspace(0.0, 1.0, len(tree))  # early expansions dark, late ones bright
+        colors = np.column_stack([60 + 195 * order, 60 + 120 * order, 255 - 155 * order,
+                                  np.full(len(tree), 200)]).astype(np.uint8)
+        parts.append(("search_tree", rr.Points3D(ned_points(tree, alt_m), colors=colors, radii=[0.8])))
+    if timed:
+        r.rec.set_time(TIMELINE, duration=float(t_s))
+    for part, arch in parts:
+        r.rec.log(f"{prefix}/{part}", arch, static=not timed)
+    if timed:
+        r.rec.reset_time()
 
 
 def _unflyable_ne(result) -> tuple[np.ndarray, list[str]]:
     """Positions (K,2) [m] and reasons of the corners R_min cannot fly (result.unflyable holds
     (waypoint index, pos_ne_m, reason) per corner)."""
-    items = tuple(getattr(result, "unflyable", ()) or ())
+    items = tuple(result.unflyable)
     pts = np.array([np.asarray(u[1], dtype=float).reshape(2) for u in items]).reshape(-1, 2)
     return pts, [f"unflyable corner {u[0]}: {u[2]}" for u in items]
 
@@ -381,9 +382,9 @@ def log_plan_recording(path, sc, result, search_tree: bool = False, standard=Non
     rr = r.rr
     _log_world(r, sc.world(), sc.spec.planner.margin_m, alt_m, zone_names=_zone_names(sc))
     _log_start_goal(r, sc, alt_m)
-    prefix = "world/plan" if getattr(result, "planner", "modified") != "standard" else "world/standard"
+    prefix = "world/standard" if result.planner == "standard" else "world/plan"
     _log_plan(r, prefix, result, alt_m, _PLAN if prefix == "world/plan" else _STANDARD, search_tree=search_tree,
-              name=getattr(result, "planner", "plan"))
+              name=result.planner)
     lines = [f"# {sc.name}", "", _plan_line(result)]
     if standard is not None:
         _log_plan(r, "world/standard", standard, alt_m, _STANDARD, name="standard")
@@ -393,11 +394,11 @@ def log_plan_recording(path, sc, result, search_tree: bool = False, standard=Non
 
 
 def _plan_line(result) -> str:
-    s = f"**{getattr(result, 'planner', 'plan')} A\\***: {result.status}"
+    s = f"**{result.planner} A\\***: {result.status}"
     if result.status == "ok":
         s += f", length {result.length_m:.1f} m, cost {result.cost:.1f}, {len(result.segments)} segments"
     else:
-        s += f" ({getattr(result, 'reason', '')})"
+        s += f" ({result.reason})"
     return s + f", {result.expansions} expansions, {result.plan_time_s * 1e3:.1f} ms"
 
 

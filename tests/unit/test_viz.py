@@ -85,8 +85,14 @@ def flight(tmp_path_factory, map1, map1_plan):
     traj = Trajectory(traj.columns, tuple(sorted(events, key=lambda e: e.t_s)))
     path = tmp_path_factory.mktemp("viz") / "sub" / "flight.rrd"
     out = viz.log_flight_recording(path, map1, traj, plan=result.plan, metrics=result.metrics,
-                                   recording_id="flight-test-1", extra_plans=[(7.5, map1_plan)])
+                                   recording_id="flight-test-1", extra_plans=[(7.5, _standard(map1))])
     return out, traj
+
+
+def _standard(sc):
+    from sim.planning import plan_scenario
+
+    return plan_scenario(sc, "standard")
 
 
 def test_flight_recording_has_entities_timeline_id_and_blueprint(flight):
@@ -181,9 +187,14 @@ def test_plan_path_lies_on_plan_from_start_to_goal(flight, map1, map1_plan):
     np.testing.assert_allclose(pts[0, :2], map1.spec.start.pos_ne_m, atol=F32_POS_M)
     np.testing.assert_allclose(pts[-1, :2], map1.spec.goal.pos_ne_m, atol=F32_POS_M)
     np.testing.assert_allclose(pts[:, 2], -map1.spec.start.alt_m, atol=F32_POS_M)
-    _, centres = _timed(path, "/world/plan/turn_centres", "Points3D:positions")
+    replan = _standard(map1)
+    assert distance_to_path(replan.segments, np.array(strips[1][0])[:, :2]).max() < F32_POS_M
+    t, centres = _timed(path, "/world/plan/turn_centres", "Points3D:positions")
     want = [s.center_ne_m for s in map1_plan.segments if s.kind == "arc"]
     np.testing.assert_allclose(np.array(centres[0])[:, :2], want, atol=F32_POS_M)
+    # the replan has no arcs: its (empty) centres replace the old ones at 7.5 s
+    np.testing.assert_allclose(t, [0.0, 7.5], atol=1e-9)
+    assert centres[1] == []
 
 
 def test_events_are_a_text_log_at_their_times(flight):

@@ -443,6 +443,7 @@ class SensorSuite:
         self._gm_gps = [g.pos_sigma_m * z[13], g.pos_sigma_m * z[14], g.alt_sigma_m * z[15]]
         self._gm_ahrs = [ah.roll_pitch_sigma_rad * z[16], ah.roll_pitch_sigma_rad * z[17],
                          ah.heading_sigma_rad * z[18]]
+        self._extrapolate = g.extrapolate
         self._fixes: deque = deque()
         self._fix: tuple | None = None  # latest released fix: (t, n, e, alt, vn, ve, vd)
         self._lag: list[float] | None = None  # p q r ax ay az roll pitch heading p_static q_dyn alpha beta
@@ -564,7 +565,7 @@ class SensorSuite:
                 out[11 + j] = floor(x / qs + 0.5) * qs if qs > 0.0 else x
             i += 2
         self._i = i
-        if self.params.gps.extrapolate:
+        if self._extrapolate:
             tau = t - ft
             nn, ne = fn + fvn * tau, fe + fve * tau
         else:

@@ -296,42 +296,64 @@ class WindField:
         return AirSample(np.array((n_, e_, d_)), np.array((p, q, r)))
 
     def _turbulence(self, h: float, dx: float) -> tuple[float, float, float, float, float, float]:
+        """One step of every turbulence channel (the per-step path: plain floats, inlined)."""
         if self._i + 6 > len(self._buf):
             self._buf = self._rng.standard_normal(6 * self._BLOCK_STEPS).tolist()
             self._i = 0
         i = self._i
         self._i = i + 6
-        nb = self._buf
+        n0, n1, n2, n3, n4, n5 = self._buf[i:i + 6]
+        exp, expm1, sqrt = math.exp, math.expm1, math.sqrt
         h = min(max(h, DRYDEN_MIN_AGL_M), DRYDEN_MAX_AGL_M)
         x04 = (0.177 + 0.000823 * (h / FT)) ** 0.4
         sw = 0.1 * self._w20
         suv = sw / x04
-        L_uv = h / (x04 * x04 * x04)
-        # u: first-order Gauss-Markov in distance, exact
-        d = dx / L_uv
-        a = math.exp(-d)
-        self._yu = a * self._yu + math.sqrt(-math.expm1(-2.0 * d)) * nb[i]
-        # v and w: second-order Dryden transverse form, exact (second_order_step)
-        e, l11, l21, l22 = second_order_step(d)
+        # u: first-order Gauss-Markov in distance normalised by L_u, exact
+        d = dx * x04 * x04 * x04 / h  # dx / L_uv
+        e = exp(-d)
+        om = -expm1(-2.0 * d)
+        self._yu = e * self._yu + sqrt(om) * n0
+        # v (same L) and w (L_w = h): second_order_step(d), inlined
+        e2 = e * e
+        q11 = om - e2 * (2.0 * d + 2.0 * d * d)
+        q22 = om + e2 * (2.0 * d - 2.0 * d * d)
         x1, x2 = self._v1, self._v2
-        self._v1 = e * ((1.0 + d) * x1 + d * x2) + l11 * nb[i + 1]
-        self._v2 = e * ((1.0 - d) * x2 - d * x1) + l21 * nb[i + 1] + l22 * nb[i + 2]
-        dw = dx / h
-        e, l11, l21, l22 = second_order_step(dw)
+        if q11 > 0.0:
+            l11 = sqrt(q11)
+            l21 = 2.0 * d * d * e2 / l11
+            l22 = sqrt(max(q22 - l21 * l21, 0.0))
+            self._v1 = e * ((1.0 + d) * x1 + d * x2) + l11 * n1
+            self._v2 = e * ((1.0 - d) * x2 - d * x1) + l21 * n1 + l22 * n2
+        else:  # d ~ 0: standing still in the frozen field
+            self._v1 = e * ((1.0 + d) * x1 + d * x2)
+            self._v2 = e * ((1.0 - d) * x2 - d * x1) + sqrt(max(q22, 0.0)) * n2
+        d = dx / h
+        e = exp(-d)
+        om = -expm1(-2.0 * d)
+        e2 = e * e
+        q11 = om - e2 * (2.0 * d + 2.0 * d * d)
+        q22 = om + e2 * (2.0 * d - 2.0 * d * d)
         x1, x2 = self._w1, self._w2
-        self._w1 = e * ((1.0 + dw) * x1 + dw * x2) + l11 * nb[i + 3]
-        self._w2 = e * ((1.0 - dw) * x2 - dw * x1) + l21 * nb[i + 3] + l22 * nb[i + 4]
+        if q11 > 0.0:
+            l11 = sqrt(q11)
+            l21 = 2.0 * d * d * e2 / l11
+            l22 = sqrt(max(q22 - l21 * l21, 0.0))
+            self._w1 = e * ((1.0 + d) * x1 + d * x2) + l11 * n3
+            self._w2 = e * ((1.0 - d) * x2 - d * x1) + l21 * n3 + l22 * n4
+        else:
+            self._w1 = e * ((1.0 + d) * x1 + d * x2)
+            self._w2 = e * ((1.0 - d) * x2 - d * x1) + sqrt(max(q22, 0.0)) * n4
         u = suv * self._yu
         v = 0.5 * suv * (self._v1 + _SQRT3 * self._v2)
         w = 0.5 * sw * (self._w1 + _SQRT3 * self._w2)
         p = q = r = 0.0
         if self._rot:
             b = self._b
-            ap = math.exp(-math.pi * dx / (4.0 * b))
-            self._yp = ap * self._yp + math.sqrt(max(1.0 - ap * ap, 0.0)) * nb[i + 5]
+            ap = exp(-math.pi * dx / (4.0 * b))
+            self._yp = ap * self._yp + sqrt(max(1.0 - ap * ap, 0.0)) * n5
             p = sw * self._sp_coeff / math.cbrt(h) * self._yp  # = sigma_p_radps(sw, h, b) * yp
             if self._v_prev is not None and dx > 0.0:
-                ar = math.exp(-math.pi * dx / (3.0 * b))
+                ar = exp(-math.pi * dx / (3.0 * b))
                 self._q = ap * self._q - (1.0 - ap) * (w - self._w_prev) / dx
                 self._r = ar * self._r + (1.0 - ar) * (v - self._v_prev) / dx
             q, r = self._q, self._r

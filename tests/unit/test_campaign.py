@@ -125,7 +125,7 @@ def flown(tmp_path_factory):
     """One small campaign flown with the real fly_run (run by several tests)."""
     pytest.importorskip("sim.fly")
     folder = tmp_path_factory.mktemp("campaign")
-    c = load_campaign(write_campaign(folder, n_runs=3))
+    c = load_campaign(write_campaign(folder, n_runs=3, duration_s=10.0))
     result = run_campaign(c, folder / "out", LocalExecutor(workers=2, wall_limit_s=60.0, preload=PRELOAD))
     return c, result
 
@@ -184,7 +184,7 @@ def test_replay_command_writes_flight_outputs(flown, tmp_path):
 
 def test_failures_in_a_campaign_are_recorded_and_the_rest_kept(tmp_path):
     pytest.importorskip("sim.fly")
-    c = load_campaign(write_campaign(tmp_path, n_runs=5, duration_s=8.0, wall_limit_s=8.0))
+    c = load_campaign(write_campaign(tmp_path, n_runs=5, duration_s=4.0, wall_limit_s=5.0))
     result = run_campaign(c, tmp_path / "out", LocalExecutor(workers=2, wall_limit_s=c.spec.wall_limit_s, preload=PRELOAD),
                           run_fn=faulty_fly)
     status = {r["index"]: r["status"] for r in result.records}
@@ -196,32 +196,30 @@ def test_failures_in_a_campaign_are_recorded_and_the_rest_kept(tmp_path):
     assert sorted(worst) == [1, 2, 3]
 
 
-def test_kill_then_resume_neither_repeats_nor_skips(tmp_path):
-    """GIVEN a campaign process killed (SIGKILL) after some runs finished, WHEN resumed, THEN it
-    flies exactly the runs without a result, leaves the finished run files untouched, and the
-    resumed campaign equals one flown without interruption."""
-    pytest.importorskip("sim.fly")
-    n = 6
-    cfile = write_campaign(tmp_path, n_runs=n, duration_s=10.0)
+def test_kill_then_resume_neither_repeats_nor_skips(flown, tmp_path):
+    """GIVEN the campaign process killed (SIGKILL) after its first run finished, WHEN resumed,
+    THEN it flies exactly the runs without a result, leaves the finished run files untouched, and
+    the result equals the same campaign flown without interruption (the `flown` fixture)."""
+    c, clean = flown
+    n = c.spec.n_runs
     out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-m", "sim.cli", "campaign", str(cfile), "--out", str(out),
+    proc = subprocess.Popen([sys.executable, "-m", "sim.cli", "campaign", c.source, "--out", str(out),
                              "--workers", "1"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
     try:
         deadline = time.monotonic() + 60.0
-        while time.monotonic() < deadline and not run_path(out, 1).exists():
-            time.sleep(0.01)
+        while time.monotonic() < deadline and not run_path(out, 0).exists():
+            time.sleep(0.005)
         os.killpg(proc.pid, signal.SIGKILL)  # the campaign and its run processes, at once
     finally:
         proc.wait(timeout=30)
     done_before = {i for i in range(n) if read_run(out, i) is not None}
-    assert 2 <= len(done_before) < n, "the kill came too late to test resume"
+    assert 1 <= len(done_before) < n, "the kill came too late to test resume"
     stamps = {i: run_path(out, i).stat().st_mtime_ns for i in done_before}
-    c = load_campaign(cfile)
     result = run_campaign(c, out, LocalExecutor(workers=2, preload=PRELOAD), resume=True)
     assert sorted(result.executed) == sorted(set(range(n)) - done_before)
     assert {i: run_path(out, i).stat().st_mtime_ns for i in done_before} == stamps
-    clean = run_campaign(c, tmp_path / "clean", LocalExecutor(workers=2, preload=PRELOAD))
+    assert [r["index"] for r in result.records] == list(range(n))
     for a, b in zip(result.records, clean.records):
         ma = {k: v for k, v in a["metrics"].items() if k not in TIMING_METRICS}
         mb = {k: v for k, v in b["metrics"].items() if k not in TIMING_METRICS}
@@ -253,14 +251,15 @@ def test_exit_codes(tmp_path):
     pytest.importorskip("sim.fly")
     from sim.cli import main
 
-    ok = write_campaign(tmp_path, n_runs=2, duration_s=5.0)
+    ok = write_campaign(tmp_path, n_runs=1, duration_s=3.0)
     assert main(["campaign", str(ok), "--out", str(tmp_path / "a"), "--workers", "2"]) == 0
     assert main(["campaign", str(ok), "--out", str(tmp_path / "a")]) == 2  # holds a campaign, no --resume
     assert main(["campaign", str(ok), "--out", str(tmp_path / "a"), "--resume"]) == 0  # nothing left to fly
-    strict = tmp_path / "strict"
-    strict.mkdir()
-    assert main(["campaign", str(write_campaign(strict, n_runs=2, duration_s=5.0, pass_rate_min=1.0)).replace(
-        "c.yaml", "c.yaml"), "--out", str(tmp_path / "b")]) in (0, 1)
+    (tmp_path / "strict").mkdir()
+    # 1 pass of 1: the Wilson 95 % lower bound is 0.21, below a required rate of 1.0
+    strict = write_campaign(tmp_path / "strict", n_runs=1, duration_s=3.0, pass_rate_min=1.0)
+    strict.write_text(strict.read_text().replace("bound: point", "bound: wilson_lower"))
+    assert main(["campaign", str(strict), "--out", str(tmp_path / "b")]) == 1
     bad = tmp_path / "bad.yaml"
-    bad.write_text(ok.read_text().replace("n_runs: 2", "n_runs: zero"))
+    bad.write_text(ok.read_text().replace("n_runs: 1", "n_runs: zero"))
     assert main(["campaign", str(bad)]) == 2

@@ -466,9 +466,23 @@ def _log_flight_columns(r: _Recording, traj: Trajectory, body_scale: float, grou
     r.columns("world/wind", t[k], rr.Arrows3D.columns(vectors=wind[k], origins=pos[k]))
     for (entity, names, fn) in _SERIES:
         values = np.asarray(fn(c), dtype=float)
+        keep = run_endpoints(values)
         e = f"series/{entity}"
         r.static(e, rr.SeriesLines(names=list(names)))  # the viewer picks distinct colours
-        r.columns(e, t, rr.Scalars.columns(scalars=values))
+        r.columns(e, t[keep], rr.Scalars.columns(scalars=values[keep]))
+
+
+def run_endpoints(values: np.ndarray) -> np.ndarray:
+    """Row mask (N,) keeping the first and last row of every run of identical rows of values (N,K).
+
+    Lossless for a line plot: the dropped rows lie on the flat segment between the kept ones.
+    Piecewise-constant series (mission, segment index, calm wind) shrink to their changes."""
+    n = len(values)
+    keep = np.ones(n, dtype=bool)
+    if n > 2:
+        same = np.all(values[1:] == values[:-1], axis=1)  # row i+1 equals row i (NaN never equal)
+        keep[1:-1] = ~(same[:-1] & same[1:])
+    return keep
 
 
 def _log_events(r: _Recording, events: tuple[Event, ...]) -> None:
@@ -596,30 +610,38 @@ def circle_trajectory(n_rows: int, radius_m: float = 120.0, airspeed_mps: float 
 
 
 def benchmark_logging(n_rows: int, repeats: int = 7, sc=None, out_dir=None) -> float:
-    """Wall time [s] of log_flight_recording for an n_rows-row (50 Hz) trajectory, best of repeats.
+    """Wall time [s] of log_flight_recording for an n_rows-row (50 Hz) flight, best of repeats.
 
     The best of several runs is the cost without interference from other processes on the
-    machine (the median is printed by callers that want it: see benchmark_logging_times).
-    sc: the scenario drawn (default: the shipped map1-heading0 with its modified-A* plan)."""
+    machine (benchmark_logging_times gives every repeat). sc: the scenario flown and drawn
+    (default: the shipped map1-heading0 in light turbulence, 5 m/s from the west)."""
     return float(min(benchmark_logging_times(n_rows, repeats, sc, out_dir)))
 
 
-def benchmark_logging_times(n_rows: int, repeats: int = 7, sc=None, out_dir=None) -> list[float]:
-    """Every repeat's wall time [s] of log_flight_recording (plan, world, n_rows rows, metrics)."""
-    import tempfile
-
-    from sim.planning import plan_scenario
+def benchmark_flight(n_rows: int, sc=None):
+    """A real closed-loop flight of n_rows rows on the linear plant (sim.fly.fly_scenario), with
+    sensor noise and turbulence so that no column is artificially constant. Not timed."""
+    from sim.fly import fly_scenario
     from sim.scenario import SCENARIO_DIR, load_scenario
 
-    sc = sc or load_scenario(SCENARIO_DIR / "map1-heading0.yaml")
-    plan = plan_scenario(sc)
-    traj = circle_trajectory(n_rows)
-    metrics = {"status": "timeout", "xte_rms_m": 0.0, "flight_time_s": n_rows * 0.02}
+    base = sc or load_scenario(SCENARIO_DIR / "map1-heading0.yaml").with_overrides(
+        {"wind": {"speed_mps": 5.0, "from_deg": 270.0, "turbulence": "light"}})
+    flight_sc = base.with_overrides({"duration_s": max(n_rows - 1, 1) * 0.02, "plant": "linear"})
+    result = fly_scenario(flight_sc)
+    return flight_sc, result
+
+
+def benchmark_logging_times(n_rows: int, repeats: int = 7, sc=None, out_dir=None) -> list[float]:
+    """Every repeat's wall time [s] of log_flight_recording (world, plan, n_rows rows, metrics)."""
+    import tempfile
+
+    flight_sc, result = benchmark_flight(n_rows, sc)
     times = []
     with tempfile.TemporaryDirectory(dir=out_dir) as tmp:
         for i in range(repeats + 1):  # the first call pays Rerun's one-off start-up: not counted
             t0 = time.perf_counter()
-            log_flight_recording(Path(tmp) / f"bench{i}.rrd", sc, traj, plan=plan, metrics=metrics)
+            log_flight_recording(Path(tmp) / f"bench{i}.rrd", flight_sc, result.trajectory, plan=result.plan,
+                                 metrics=result.metrics)
             if i:
                 times.append(time.perf_counter() - t0)
     return times

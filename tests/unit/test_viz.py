@@ -135,6 +135,37 @@ def test_timeline_spans_trajectory_and_values_equal_columns(flight):
     assert names == ["roll_cmd", "roll", "nav_roll"]
 
 
+def test_piecewise_constant_series_keep_their_steps(flight):
+    # GIVEN mission / segment index / plan id, constant between changes WHEN only run endpoints
+    # are logged THEN a line through the logged points reproduces every row exactly
+    path, traj = flight
+    t, state = _timed(path, "/series/guidance_state", "Scalars:scalars")
+    state = np.array(state)
+    assert len(t) < len(traj) / 10  # a 20 s flight has a handful of segment changes, not 1001 rows
+    want = np.column_stack([traj["mission"], traj["segment_index"], traj["plan_id"]])
+    rows = np.searchsorted(traj["t_s"], t - 1e-7)  # logged times back to row numbers (1 ns storage)
+    np.testing.assert_allclose(traj["t_s"][rows], t, atol=1e-8)
+    for k in range(3):
+        np.testing.assert_array_equal(np.interp(np.arange(len(traj)), rows, state[:, k]), want[:, k])
+
+
+def test_run_endpoints_on_seeded_random_step_signals():
+    rng = np.random.default_rng(11)
+    for _ in range(50):
+        n = int(rng.integers(0, 300))
+        steps = np.cumsum(rng.random((n, 2)) < 0.05, axis=0).astype(float)  # sparse changes
+        steps[rng.random(n) < 0.02, 1] = np.nan  # NaN rows must survive
+        keep = viz.run_endpoints(steps)
+        if n:
+            assert keep[0] and keep[-1]
+        assert np.array_equal(np.isnan(steps).any(axis=1) & ~keep, np.zeros(n, dtype=bool))
+        idx = np.flatnonzero(keep)
+        finite = ~np.isnan(steps).any(axis=1)
+        for k in range(2):
+            rebuilt = np.interp(np.arange(n), idx, steps[idx, k]) if n else np.zeros(0)
+            np.testing.assert_array_equal(rebuilt[finite], steps[finite, k])
+
+
 def test_aircraft_pose_is_truth_position_and_attitude(flight):
     path, traj = flight
     t, trans = _timed(path, "/world/aircraft", "Transform3D:translation")

@@ -364,8 +364,8 @@ def loiter(pn: float, pe: float, vn: float, ve: float, center_n: float, center_e
     the circle, so it flies the circle with zero steady error; Park, Deyst & How 2004).
     |R| < L/2 (no intersection ahead exists on the circle): PD on the radial error plus the
     centripetal term, a = dir (V_t^2 / R + K_x e + K_v e_dot), with wn = sqrt(2) V / L (the L1
-    law's own linearised bandwidth), K_x = wn^2, K_v = 2 zeta wn; outside the circle the L1
-    capture toward the nearest point is used when it turns less hard (the ArduPilot scheme)."""
+    law's own linearised bandwidth), K_x = wn^2, K_v = 2 zeta wn; more than R outside the circle
+    the L1 capture toward the nearest point is used when it turns less hard (as ArduPilot does)."""
     seg = PathSeg(True, math.nan, math.nan, math.nan, math.nan, math.nan, math.nan, center_n, center_e,
                   radius_m, 0.0, 0.0, TWO_PI, TWO_PI * abs(radius_m))
     if vn * vn + ve * ve < params.min_groundspeed_mps ** 2:
@@ -391,7 +391,7 @@ def loiter(pn: float, pe: float, vn: float, ve: float, center_n: float, center_e
     a_circ = direction * (max(vt, 0.0) ** 2 / r + wn * wn * e_rad + 2.0 * params.loiter_damping * wn * e_dot)
     tn, te = _nearest_point(seg, pn, pe)
     a = a_circ
-    if e_rad > 0.0:
+    if e_rad > r:  # well outside: near the circle the nearest point is too close to aim at
         a_cap = l1_accel(pn, pe, vn, ve, tn, te, l1_m)
         if direction * a_cap < direction * a_circ:
             a = a_cap

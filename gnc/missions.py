@@ -30,7 +30,9 @@ class OnboardConfig:
     """The decoded uplink fields (thesis Table 4.2), SI and radians.
 
     mission: 0..4 (see module docstring).
-    guidance_l_m: L1 guidance distance L [m] (thesis: 50 after flight tests).
+    guidance_l_m: L1 guidance distance L [m]. The thesis fixed 50 m from its flight tests; on
+      this project's plants 30 m holds the path targets (XTE max 3.4 m on R = 60 m arcs on the
+      linear plant, 1.2 m on JSBSim, against 9.7 m and 4.8 m at 50 m), hence the default.
     rudder_trim_rad: added to the rudder command [rad].
     target_height_m: height held in automatic missions [m] above the zero-LLH height.
     target_phi_rad: bank held in mission 1 [rad] (+ = right).
@@ -42,7 +44,7 @@ class OnboardConfig:
     formation_k: carried for the packet, unused (formation flight is not part of the thesis)."""
 
     mission: int = MISSION_MANUAL
-    guidance_l_m: float = 50.0
+    guidance_l_m: float = 30.0
     rudder_trim_rad: float = 0.0
     target_height_m: float = 100.0
     target_phi_rad: float = math.radians(20.0)

@@ -1,0 +1,179 @@
+"""gnc.fcc and gnc.missions: the Embedded GNC block flying missions 0-4, on the linear plant for
+the closed-loop bands (thesis 4.2.3), plus mission logic and uplink switching in flight."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from gnc import fcc, uplink
+from gnc.autopilot import AutopilotGains
+from gnc.fcc import FccMemory
+from gnc.guidance import GuidanceParams, compile_path
+from gnc.missions import OnboardConfig, goal_loiter_center, line_north
+from planner.path import arc_segment, line_segment
+from sim.linear_plant import LinearPlant
+from sim.plant import CALM, InitialCondition
+
+DT = 0.02
+GAINS = AutopilotGains()
+PARAMS = GuidanceParams()
+
+
+def _fly(cfg, t_s, ic, plan=None, uplinks=()):
+    """Closed loop FCC + LinearPlant at 50 Hz; uplinks: (time [s], packet bytes) applied in flight.
+    Returns arrays of (t, n, e, alt, roll, roll_cmd, xte, loiter, mission) and the last memory."""
+    plant = LinearPlant()
+    s = plant.reset(ic)
+    trim = plant.trim_cmd()
+    mem = FccMemory.initial()
+    rows, pending = [], list(uplinks)
+    for k in range(int(round(t_s / DT))):
+        while pending and pending[0][0] <= k * DT:
+            cfg, _ = uplink.apply(cfg, pending.pop(0)[1])
+        cmd, mem, out = fcc.step(s, cfg, plan, mem, GAINS, PARAMS, trim, DT)
+        s = plant.step(cmd, CALM, DT)
+        rows.append((s.t_s, s.pos_ned_m[0], s.pos_ned_m[1], s.alt_m, s.roll_rad, out.roll_cmd_rad, out.xte_m,
+                     float(out.loiter), out.mission))
+    return np.array(rows), mem
+
+
+def _ic(n=0.0, e=0.0, heading_deg=0.0):
+    return InitialCondition(pos_ne_m=(n, e), alt_m=100.0, heading_rad=math.radians(heading_deg), airspeed_mps=13.0)
+
+
+def test_manual_mission_holds_trim_and_clears_integrators():
+    plant = LinearPlant()
+    s = plant.reset(_ic())
+    mem = replace(FccMemory.initial(), mission=1)
+    cmd, mem, out = fcc.step(s, OnboardConfig(mission=0), None, mem, GAINS, PARAMS, plant.trim_cmd(), DT)
+    assert cmd == plant.trim_cmd() and mem.mission == 0 and mem.pid.bank_int_rad_s == 0.0
+    assert math.isnan(out.roll_cmd_rad)
+
+
+def test_mission1_bank_error_within_1_deg_5_s_after_the_step():
+    # GIVEN wings-level trim WHEN mission 1 commands 20 deg right bank (thesis Fig. 4.5)
+    r, _ = _fly(OnboardConfig(mission=1, target_phi_rad=math.radians(20.0)), 15.0, _ic())
+    err = np.degrees(r[:, 4] - r[:, 5])
+    # THEN 5 s after the command the bank stays within 1 deg of it (the issue's target) and the
+    # aircraft banks right (positive)
+    assert np.max(np.abs(err[r[:, 0] >= 5.0])) <= 1.0
+    assert r[-1, 4] > 0.0
+    # and the altitude is held within 3 m in the turn
+    assert np.max(np.abs(r[:, 3] - 100.0)) < 3.0
+
+
+@pytest.mark.parametrize("heading_deg", [60.0, -120.0])
+def test_mission2_captures_the_north_line_to_within_1_m(heading_deg):
+    # GIVEN 150 m east of the origin heading 60 deg (away) or -120 deg (toward, southward)
+    r, mem = _fly(OnboardConfig(mission=2), 90.0, _ic(0.0, 150.0, heading_deg))
+    # THEN the line is flown north for a north-ish start and south otherwise (thesis 4.2.3)
+    assert mem.line.t_n == (1.0 if math.cos(math.radians(heading_deg)) >= 0 else -1.0)
+    # and after capture (by 50 s) the cross-track error stays within 1 m
+    assert np.max(np.abs(r[r[:, 0] >= 50.0, 6])) <= 1.0
+    assert np.max(np.abs(r[r[:, 0] >= 50.0, 2])) <= 1.0  # the line is east = 0
+
+
+def test_mission3_loiter_radius_error_rms_within_2_m():
+    # GIVEN the aircraft at the origin (the loiter centre) WHEN mission 3 with R = 100 m
+    r, _ = _fly(OnboardConfig(mission=3, loiter_r_m=100.0), 120.0, _ic())
+    rad = np.hypot(r[:, 1], r[:, 2])
+    settled = r[:, 0] >= 60.0
+    # THEN after capture the radius error RMS is within 2 m (issue target) and it turns right
+    assert np.sqrt(np.mean((rad[settled] - 100.0) ** 2)) <= 2.0
+    assert np.all(r[settled, 4] > 0.0)
+
+
+def _plan():
+    """Line, right 90 deg R 60, line, left 90 deg R 80, line: G1 planner Segments."""
+    l1 = line_segment((0.0, 0.0), 0.0, 150.0)
+    a1 = arc_segment(l1.end_ne_m, 0.0, 60.0, math.pi / 2, 13.0)
+    l2 = line_segment(a1.end_ne_m, math.pi / 2, 150.0)
+    a2 = arc_segment(l2.end_ne_m, math.pi / 2, -80.0, -math.pi / 2, 13.0)
+    l3 = line_segment(a2.end_ne_m, 0.0, 150.0)
+    return (l1, a1, l2, a2, l3)
+
+
+def test_mission4_follows_the_plan_then_loiters_at_the_goal():
+    plan = _plan()
+    length = sum(sg.length_m for sg in plan)
+    r, mem = _fly(OnboardConfig(mission=4, loiter_r_m=70.0), length / 13.0 + 60.0, _ic(), plan)
+    on_plan = r[:, 7] == 0.0
+    xte = r[on_plan, 6]
+    # THEN the path is flown within the issue's bands (RMS 2 m, max 5 m on arcs of R >= 60 m)
+    assert np.sqrt(np.mean(xte ** 2)) <= 2.0 and np.max(np.abs(xte)) <= 5.0
+    # and the goal is reached, after which it loiters on the circle tangent at the goal, turning
+    # left like the plan's last turn
+    assert mem.in_loiter and r[-1, 7] == 1.0
+    cn, ce, rho = goal_loiter_center(compile_path(plan), 70.0)
+    assert rho == -70.0 and (mem.loiter_n_m, mem.loiter_e_m) == (cn, ce)
+    last = r[r[:, 0] >= r[-1, 0] - 20.0]
+    assert np.max(np.abs(np.hypot(last[:, 1] - cn, last[:, 2] - ce) - 70.0)) < 5.0
+    assert np.all(np.abs(r[:, 3] - 100.0) < 3.0)
+
+
+def test_goal_loiter_circle_is_tangent_to_the_arrival_heading():
+    path = compile_path(_plan())
+    cn, ce, rho = goal_loiter_center(path, 50.0)
+    g = path[-1]
+    # the centre is |R| from the goal, perpendicular to the arrival heading (north), on the left
+    assert math.hypot(cn - g.end_n, ce - g.end_e) == pytest.approx(50.0)
+    assert (cn, ce) == pytest.approx((g.end_n, g.end_e - 50.0))
+
+
+def test_mission2_line_direction_follows_the_heading_at_mission_start():
+    assert line_north(math.radians(80.0)).t_n == 1.0
+    assert line_north(math.radians(100.0)).t_n == -1.0
+
+
+def test_uplink_switches_missions_in_flight_and_a_bad_packet_changes_nothing():
+    # GIVEN mission 1 WHEN at 10 s a valid packet selects mission 3 and at 20 s a corrupted
+    # packet (mission 9) arrives
+    good = uplink.encode(OnboardConfig(mission=3, loiter_r_m=100.0))
+    bad = bytearray(good)
+    bad[4] = 9
+    r, mem = _fly(OnboardConfig(mission=1), 30.0, _ic(), uplinks=((10.0, good), (20.0, bytes(bad))))
+    # THEN mission 1 until 10 s, mission 3 afterwards, also after the bad packet
+    assert set(r[r[:, 0] < 10.0 - DT, 8]) == {1.0}
+    assert set(r[r[:, 0] > 10.0 + DT, 8]) == {3.0}
+    assert mem.mission == 3
+
+
+def test_the_plan_is_compiled_once_and_recompiled_when_replaced():
+    plant = LinearPlant()
+    s = plant.reset(_ic())
+    plan = _plan()
+    cfg = OnboardConfig(mission=4)
+    _, mem, _ = fcc.step(s, cfg, plan, FccMemory.initial(), GAINS, PARAMS, plant.trim_cmd(), DT)
+    compiled = mem.path
+    _, mem, _ = fcc.step(s, cfg, plan, mem, GAINS, PARAMS, plant.trim_cmd(), DT)
+    assert mem.path is compiled
+    _, mem, _ = fcc.step(s, cfg, plan[2:], mem, GAINS, PARAMS, plant.trim_cmd(), DT)
+    assert mem.path is not compiled and len(mem.path) == 3 and mem.seg_index == 0
+
+
+@pytest.mark.jsbsim
+def test_same_gains_hold_mission1_and_mission3_on_jsbsim():
+    jsbsim_plant = pytest.importorskip("sim.jsbsim_plant")
+    # GIVEN the JSBSim Skyscout and the very gains tuned on the linear plant
+    for cfg, t_s in ((OnboardConfig(mission=1, target_phi_rad=math.radians(20.0)), 12.0),
+                     (OnboardConfig(mission=3, loiter_r_m=100.0), 90.0)):
+        plant = jsbsim_plant.JsbsimPlant()
+        s = plant.reset(_ic())
+        trim = plant.trim_cmd()
+        mem = FccMemory.initial()
+        rows = []
+        for _ in range(int(round(t_s / DT))):
+            cmd, mem, out = fcc.step(s, cfg, None, mem, GAINS, PARAMS, trim, DT)
+            s = plant.step(cmd, CALM, DT)
+            rows.append((s.t_s, s.roll_rad, out.roll_cmd_rad, math.hypot(s.pos_ned_m[0], s.pos_ned_m[1])))
+        r = np.array(rows)
+        if cfg.mission == 1:
+            # THEN the bank error 5 s after the step is within 1 deg (issue target)
+            assert np.max(np.abs(np.degrees(r[r[:, 0] >= 5.0, 1] - r[r[:, 0] >= 5.0, 2]))) <= 1.0
+        else:
+            # THEN the loiter radius error RMS after capture is within 2 m (issue target)
+            assert np.sqrt(np.mean((r[r[:, 0] >= 50.0, 3] - 100.0) ** 2)) <= 2.0

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.trajectory import COLUMNS, Event, Trajectory
+from sim.trajectory import Event, Trajectory
 
 RAD_TO_DEG = 180.0 / math.pi
 APPLICATION_ID = "skyscout"
@@ -291,10 +291,10 @@ def _log_start_goal(r: _Recording, sc, alt_m: float) -> None:
 
 
 # --------------------------------------------------------------------------------------------
-# Blueprints
+# Time series (thesis-figure panels) and blueprints
 # --------------------------------------------------------------------------------------------
-# (entity under "series/", display names, callable traj -> (N,K) values). Degrees for display;
-# the unit is in the entity name.
+# (entity under "series/", display names, columns -> (N,K) values). Degrees for display; the
+# unit is in the entity name.
 def _gamma_rad(c: dict) -> np.ndarray:
     vh = np.hypot(c["vel_n_mps"], c["vel_e_mps"])
     return np.arctan2(-c["vel_d_mps"], vh)
@@ -571,44 +571,6 @@ def _campaign_blueprint(plot_names: list[str]):
 # --------------------------------------------------------------------------------------------
 # Benchmark support
 # --------------------------------------------------------------------------------------------
-def circle_trajectory(n_rows: int, radius_m: float = 120.0, airspeed_mps: float = 13.0, alt_m: float = 100.0,
-                      center_ne_m=(500.0, 500.0), dt_s: float = 0.02) -> Trajectory:
-    """A kinematic steady right turn (coordinated bank, level, no wind) as a full Trajectory.
-
-    Every column is filled consistently: nav_* equal truth, commands equal the held values."""
-    t = np.arange(n_rows) * dt_s
-    w = airspeed_mps / radius_m  # turn rate [rad/s], + = right turn
-    heading = (w * t + math.pi) % (2.0 * math.pi) - math.pi
-    c = np.asarray(center_ne_m, dtype=float)
-    # right turn: the centre lies to the right of the heading, position = C + R (sin h, -cos h)
-    pos_n = c[0] + radius_m * np.sin(heading)
-    pos_e = c[1] - radius_m * np.cos(heading)
-    roll = math.atan(airspeed_mps * w / 9.80665)
-    lead = 0.4  # target point 0.4 rad ahead on the circle
-    cols = {
-        "t_s": t, "pos_n_m": pos_n, "pos_e_m": pos_e, "alt_m": np.full(n_rows, alt_m),
-        "roll_rad": np.full(n_rows, roll), "pitch_rad": np.full(n_rows, 0.03), "heading_rad": heading,
-        "airspeed_mps": np.full(n_rows, airspeed_mps), "vel_n_mps": airspeed_mps * np.cos(heading),
-        "vel_e_mps": airspeed_mps * np.sin(heading), "vel_d_mps": np.zeros(n_rows), "alpha_rad": np.full(n_rows, 0.03),
-        "beta_rad": np.zeros(n_rows), "p_radps": np.zeros(n_rows), "q_radps": np.full(n_rows, w * math.sin(roll)),
-        "r_radps": np.full(n_rows, w * math.cos(roll)),
-        "aileron_rad": np.zeros(n_rows), "elevator_rad": np.full(n_rows, -0.02), "rudder_rad": np.zeros(n_rows),
-        "throttle_norm": np.full(n_rows, 0.55), "roll_cmd_rad": np.full(n_rows, roll), "pitch_cmd_rad": np.full(n_rows, 0.03),
-        "gamma_cmd_rad": np.zeros(n_rows), "airspeed_cmd_mps": np.full(n_rows, airspeed_mps),
-        "alt_cmd_m": np.full(n_rows, alt_m),
-        "target_n_m": c[0] + radius_m * np.sin(heading + lead), "target_e_m": c[1] - radius_m * np.cos(heading + lead),
-        "xte_m": np.zeros(n_rows), "segment_index": np.full(n_rows, -1.0), "mission": np.full(n_rows, 3.0),
-        "plan_id": np.zeros(n_rows),
-        "wind_n_mps": np.zeros(n_rows), "wind_e_mps": np.zeros(n_rows), "wind_d_mps": np.zeros(n_rows),
-    }
-    for name in ("pos_n_m", "pos_e_m", "alt_m", "roll_rad", "pitch_rad", "heading_rad", "airspeed_mps",
-                 "alpha_rad", "beta_rad", "p_radps", "q_radps", "r_radps"):
-        cols["nav_" + name] = cols[name].copy()
-    assert set(cols) == set(COLUMNS), set(COLUMNS) ^ set(cols)
-    events = (Event(0.0, "mission", "mission 3 (loiter)"), Event(float(t[-1]) if n_rows else 0.0, "status", "timeout"))
-    return Trajectory({k: cols[k] for k in COLUMNS}, events)
-
-
 def benchmark_logging(n_rows: int, repeats: int = 7, sc=None, out_dir=None) -> float:
     """Wall time [s] of log_flight_recording for an n_rows-row (50 Hz) flight, best of repeats.
 

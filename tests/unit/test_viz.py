@@ -271,13 +271,16 @@ def test_plan_recording_draws_search_tree_only_on_request(tmp_path, map1, map1_p
 
 
 def _runs(n: int) -> list[viz.CampaignRunView]:
+    """n loiter tracks of 200 points around (400, 500) m, every third one failed."""
     rng = np.random.default_rng(3)
     out = []
     for i in range(n):
-        traj = viz.circle_trajectory(200, radius_m=80.0 + 10 * i, center_ne_m=(400.0 + rng.normal(0, 5), 500.0))
+        a = np.linspace(0.0, 2.0 * math.pi, 200)
+        radius_m = 80.0 + 10 * i
+        pos = np.column_stack([400.0 + rng.normal(0, 5) + radius_m * np.sin(a), 500.0 - radius_m * np.cos(a)])
         passed = i % 3 != 0
-        out.append(viz.CampaignRunView(run_index=i, seed=1000 + i, passed=passed, pos_ne_m=traj.pos_ne_m(),
-                                       alt_m=traj["alt_m"] + i, label=("ok" if passed else "crash_obstacle") + f" xte {i:.1f} m",
+        out.append(viz.CampaignRunView(run_index=i, seed=1000 + i, passed=passed, pos_ne_m=pos,
+                                       alt_m=np.full(200, 100.0 + i), label=("ok" if passed else "crash_obstacle") + f" xte {i:.1f} m",
                                        worst_rank=(i // 3 + 1) if not passed else None))
     return out
 

@@ -40,6 +40,7 @@ class FlightSetup:
     world: object = None  # planner.map.NoFlyMap, for the zone check (un-inflated zones)
     envelope: Envelope = field(default_factory=Envelope)
     dt_s: float = CONTROL_DT_S
+    threats: object = None  # sim.threats.ThreatSetup: pop-up zones and in-flight replanning, or None
 
 
 @dataclass(frozen=True)
@@ -47,6 +48,7 @@ class LoopOutcome:
     trajectory: Trajectory
     status: str
     wall_time_s: float
+    monitor: object = None  # the sim.threats.ThreatMonitor of the flight (replans, known zones), or None
 
 
 def run(plant: Plant, setup: FlightSetup, wind: WindField, sensors: SensorSuite) -> LoopOutcome:
@@ -63,7 +65,8 @@ def run(plant: Plant, setup: FlightSetup, wind: WindField, sensors: SensorSuite)
     status = STATUS_OK
     n_steps = int(round(setup.duration_s / dt))
     terrain = ic.terrain_alt_m
-    zones = setup.world is not None and bool(setup.world.zones)
+    monitor = setup.threats.start(setup.segments) if setup.threats is not None else None
+    zones = monitor is not None or (setup.world is not None and bool(setup.world.zones))
     for k in range(n_steps + 1):
         t = k * dt
         while pending and pending[0][0] <= t + 1e-9:
@@ -79,12 +82,14 @@ def run(plant: Plant, setup: FlightSetup, wind: WindField, sensors: SensorSuite)
         pos = truth.pos_ned_m
         air = wind.sample(t, pos, -pos[2] - terrain, truth.airspeed_mps)
         nav, _readings = sensors.measure(truth, air)
+        if monitor is not None:  # may switch the plan: the new one starts with the stretch being flown
+            segments = monitor.step(t, nav, mem.seg_index, segments, events) or None
         cmd, mem, out = fcc.step(nav, cfg, segments, mem, setup.gains, setup.guidance, trim, dt)
         rows.append(_row(t, truth, cmd, out, air, nav, cfg))
         if k == n_steps:
             break
         if zones and k % _ZONE_CHECK_STEPS == 0 and k:
-            hit = _first_zone_entry(setup.world, rows[-_ZONE_CHECK_STEPS:])
+            hit = _first_zone_entry(setup.world if monitor is None else monitor.known_world(), rows[-_ZONE_CHECK_STEPS:])
             if hit is not None:
                 del rows[len(rows) - _ZONE_CHECK_STEPS + hit + 1:]
                 status = STATUS_CRASH_OBSTACLE
@@ -96,7 +101,7 @@ def run(plant: Plant, setup: FlightSetup, wind: WindField, sensors: SensorSuite)
             break
     if status == STATUS_OK and zones:
         tail = len(rows) % _ZONE_CHECK_STEPS or _ZONE_CHECK_STEPS
-        hit = _first_zone_entry(setup.world, rows[-tail:])
+        hit = _first_zone_entry(setup.world if monitor is None else monitor.known_world(), rows[-tail:])
         if hit is not None:
             del rows[len(rows) - tail + hit + 1:]
             status = STATUS_CRASH_OBSTACLE
@@ -104,7 +109,7 @@ def run(plant: Plant, setup: FlightSetup, wind: WindField, sensors: SensorSuite)
     if status != STATUS_OK:
         events.append(Event(t_end, "status", f"run ended: {status}"))
     traj = Trajectory.from_rows(rows, events)
-    return LoopOutcome(traj, status, time.perf_counter() - wall0)
+    return LoopOutcome(traj, status, time.perf_counter() - wall0, monitor)
 
 
 def _first_zone_entry(world, rows: list[tuple]) -> int | None:

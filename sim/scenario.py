@@ -88,6 +88,7 @@ class PlannerSpec(_Strict):
     heuristic: Literal["thesis", "euclidean", "dubins"] = "dubins"
     shortcut: bool = True
     algorithm: Literal["modified", "standard"] = "modified"
+    wind_aware: Literal["none", "radius", "trochoid"] = "none"  # plan for the known mean wind (planner.wind)
 
 
 class GustSpec(_Strict):
@@ -164,6 +165,43 @@ class MissionSpec(_Strict):
         return self
 
 
+class OnPathSpec(_Strict):
+    ahead_m: float = Field(gt=0, le=1e5)  # centre this far ahead along the plan flown when it appears
+    radius_m: float = Field(gt=0, le=1e4)
+    lateral_m: float = Field(0.0, ge=-1e4, le=1e4)  # + = right of the plan's heading
+
+
+class ThreatZoneSpec(_Strict):
+    """A pop-up zone: exactly one of polygon_ne_m, circle, on_path."""
+
+    name: str | None = None
+    polygon_ne_m: list[Vec2] | None = None
+    circle: CircleSpec | None = None
+    on_path: OnPathSpec | None = None
+    appear_s: float = Field(0.0, ge=0, le=7200)  # exists (and is known) from this time
+    detect_range_m: float | None = Field(None, gt=0, le=1e5)  # known only within this range of it
+
+    @model_validator(mode="after")
+    def _one_shape(self) -> "ThreatZoneSpec":
+        if sum(x is not None for x in (self.polygon_ne_m, self.circle, self.on_path)) != 1:
+            raise ValueError("a threat has exactly one of polygon_ne_m, circle or on_path")
+        return self
+
+
+class ReplanSpec(_Strict):
+    budget_s: float = Field(0.1, gt=0, le=10)  # hard wall-time budget of one replan
+    commit_margin_m: float = Field(30.0, ge=0, le=1000)  # committed point: speed * budget + this ahead
+    min_gain_m: float = Field(20.0, ge=0, le=1e4)  # hysteresis: a clear plan is replaced only by one
+    min_gain_frac: float = Field(0.05, ge=0, le=1)  #   cheaper by max(min_gain_m, min_gain_frac * cost)
+    loiter_radius_m: float | None = Field(None, gt=0, le=2000)  # fallback loiter (default planner R_m)
+    retry_s: float = Field(1.0, gt=0, le=60)  # a failed replan is retried this often
+
+
+class ThreatsSpec(_Strict):
+    zones: list[ThreatZoneSpec] = []
+    replan: ReplanSpec = ReplanSpec()
+
+
 class UplinkSpec(_Strict):
     """A packet the ground station sends at t_s: the fields as `skyscout uplink encode` takes them."""
 
@@ -230,6 +268,7 @@ class ScenarioSpec(_Strict):
     guidance: GuidanceSpec = GuidanceSpec()
     autopilot: AutopilotSpec = AutopilotSpec()
     uplink: list[UplinkSpec] = []
+    threats: ThreatsSpec | None = None  # pop-up zones and in-flight replanning (sim.threats)
     expect: dict[str, BandSpec | bool | str] = {}
     duration_s: float = Field(120.0, gt=0, le=7200)
     seed: int = Field(0, ge=0, le=2**63 - 1)
@@ -296,6 +335,31 @@ class Scenario:
                   heuristic=p.heuristic, shortcut=p.shortcut)
         kw.update(override)
         return PlannerParams(**kw)
+
+    def threat_setup(self, planner=None):
+        """The sim.threats.ThreatSetup of the threats section (None without one)."""
+        from planner.map import CircleZone, PolygonZone
+        from planner.replan import ReplanParams
+        from sim.threats import OnPath, Threat, ThreatSetup
+
+        t = self.spec.threats
+        if t is None or self.spec.goal is None:
+            return None
+        threats = []
+        for i, z in enumerate(t.zones):
+            zone = on_path = None
+            if z.polygon_ne_m is not None:
+                zone = PolygonZone(np.asarray(z.polygon_ne_m, dtype=float))
+            elif z.circle is not None:
+                zone = CircleZone(np.asarray(z.circle.center_ne_m, dtype=float), float(z.circle.radius_m))
+            else:
+                on_path = OnPath(z.on_path.ahead_m, z.on_path.radius_m, z.on_path.lateral_m)
+            threats.append(Threat(z.name or f"threat{i}", zone, on_path, z.appear_s, z.detect_range_m))
+        r = t.replan
+        rp = ReplanParams(budget_s=r.budget_s, commit_margin_m=r.commit_margin_m, min_gain_m=r.min_gain_m,
+                          min_gain_frac=r.min_gain_frac, loiter_radius_m=r.loiter_radius_m, retry_s=r.retry_s)
+        return ThreatSetup(tuple(threats), self.world(), self.goal_ne_m(), self.goal_heading_rad(),
+                           self.planner_params(), rp, planner)
 
     def start_pose(self):
         from planner.path import Pose2D
@@ -444,6 +508,17 @@ def _semantic_problems(sc: Scenario) -> list[Problem]:
             out.append(sc.problem(("expect", key), "only reached_goal and status take a plain value", want, True))
     if spec.mission.number == 4 and spec.goal is None:
         out.append(sc.problem(("mission", "number"), "mission 4 flies a plan and needs a goal section", 4, True))
+    if spec.threats is not None:
+        from planner.map import NoFlyMap
+        from sim.threats import Threat  # noqa: F401  (the domain objects exist)
+
+        fixed = [(i, z) for i, z in enumerate(spec.threats.zones) if z.on_path is None]
+        shapes = [ZoneSpec(polygon_ne_m=z.polygon_ne_m, circle=z.circle) for _, z in fixed]
+        probe = Scenario(spec.model_copy(update={"map": spec.map.model_copy(update={"no_fly": shapes})}), sc.source)
+        for key, reason in probe.world().problems():
+            k = int(key.split("[")[1].split("]")[0])
+            rest = key.split("]", 1)[1].lstrip(".")
+            out.append(sc.problem(("threats", "zones", fixed[k][0]) + _loc_from_path(rest), reason))
     check_point(("start", "pos_ne_m"), spec.start.pos_ne_m)
     if spec.goal is not None:
         check_point(("goal", "pos_ne_m"), spec.goal.pos_ne_m)

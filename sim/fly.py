@@ -34,6 +34,7 @@ class FlightResult:
     plan: object  # planner.path.PlanResult or None (missions 0-3)
     standard: object  # the standard A* plan for comparison, or None
     failures: tuple[str, ...]  # expectations that did not hold
+    replans: tuple = ()  # (t_s, PlanResult) of every plan switched to in flight (sim.threats)
 
     @property
     def passed(self) -> bool:
@@ -82,7 +83,7 @@ def fly_scenario(sc: Scenario, plant: str | None = None, seed: int | None = None
 
     setup = FlightSetup(ic=sc.initial_condition(), onboard=sc.onboard_config(), gains=sc.autopilot_gains(),
                         guidance=gparams, segments=segments, duration_s=spec.duration_s,
-                        uplinks=tuple(sc.uplink_packets()), world=sc.world())
+                        uplinks=tuple(sc.uplink_packets()), world=sc.world(), threats=sc.threat_setup())
     turb_seed = int(streams["jsbsim_turbulence"].generate_state(1)[0] % 2**31)
     the_plant = make_plant(plant_name, sc, turb_seed)
     wind = WindField(spec.wind.params(), np.random.default_rng(streams["wind"]), CONTROL_DT_S)
@@ -93,6 +94,9 @@ def fly_scenario(sc: Scenario, plant: str | None = None, seed: int | None = None
     status = outcome.status
     mission = traj["mission"]
     xte = M.cross_track_m(traj, mission, segments, abs(setup.onboard.loiter_r_m), _loiter_centers(traj, setup))
+    monitor = outcome.monitor
+    if monitor is not None:  # each row against the plan active then
+        xte = monitor.cross_track_m(traj, setup.onboard.loiter_r_m)
     if spec.mission.number == 4:
         path_mask = (mission == 4) & (traj["segment_index"] >= 0)
         if status == STATUS_OK and not (traj["segment_index"] < 0).any():
@@ -112,10 +116,15 @@ def fly_scenario(sc: Scenario, plant: str | None = None, seed: int | None = None
                                bank_limit_rad=gparams.bank_limit_rad,
                                wall_time_s=time.perf_counter() - wall0, seed=seed, extra=extra)
     metrics["realtime_factor"] = metrics["flight_time_s"] / outcome.wall_time_s if outcome.wall_time_s > 0 else math.inf
+    if monitor is not None:  # replans, and clearance to each pop-up zone from when it was known
+        metrics.update(monitor.metrics(traj))
+        if metrics["threat_min_clearance_m"] is not None:
+            metrics["min_clearance_m"] = min(metrics["min_clearance_m"], metrics["threat_min_clearance_m"])
     failures = tuple(M.check_expectations(sc.expectations(), metrics, traj, xte))
     metrics["expectations_held"] = not failures
     metrics["expectation_failures"] = list(failures)
-    return FlightResult(sc, plant_name, seed, metrics, traj, plan, standard, failures)
+    return FlightResult(sc, plant_name, seed, metrics, traj, plan, standard, failures,
+                        tuple(monitor.flown_plans()) if monitor is not None else ())
 
 
 def _loiter_centers(traj: Trajectory, setup: FlightSetup) -> np.ndarray:
@@ -176,7 +185,8 @@ def write_flight_outputs(result: FlightResult, out_dir: str | Path, rrd: str | P
         from sim.viz import log_flight_recording
 
         log_flight_recording(rrd, result.scenario, result.trajectory, plan=result.plan, standard=result.standard,
-                             metrics=result.metrics, recording_id=f"{result.scenario.name}-seed{result.seed}")
+                             metrics=result.metrics, recording_id=f"{result.scenario.name}-seed{result.seed}",
+                             extra_plans=list(result.replans))
     write_json_atomic(out / "metrics.json", result.metrics)  # last: its presence means the run is complete
     return out
 

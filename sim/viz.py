@@ -110,15 +110,18 @@ def inflated_polygon_ring_ne(vertices_ne_m, margin_m: float, max_step_rad: float
     return np.vstack([ring, ring[:1]])
 
 
+def zone_ring_ne(zone, margin_m: float = 0.0) -> np.ndarray:
+    """Closed outline (K,2) [m] of a planner.map CircleZone or PolygonZone grown by margin_m [m]."""
+    from planner.map import CircleZone
+
+    if isinstance(zone, CircleZone):
+        return circle_ring_ne(zone.center_ne_m, float(zone.radius_m) + margin_m)
+    return inflated_polygon_ring_ne(zone.vertices_ne_m, margin_m)
+
+
 def zone_rings_ne(world, margin_m: float = 0.0) -> list[np.ndarray]:
     """Closed outlines (K_i, 2) [m] of every no-fly zone of a planner.map.NoFlyMap, grown by margin_m."""
-    rings = []
-    for z in world.zones:
-        if hasattr(z, "radius_m"):
-            rings.append(circle_ring_ne(z.center_ne_m, float(z.radius_m) + margin_m))
-        else:
-            rings.append(inflated_polygon_ring_ne(z.vertices_ne_m, margin_m))
-    return rings
+    return [zone_ring_ne(z, margin_m) for z in world.zones]
 
 
 def _prism_strips(ring_ne: np.ndarray, ground_alt_m: float, top_alt_m: float, n_posts: int = 8) -> list[np.ndarray]:
@@ -211,16 +214,23 @@ def _log_world(r: _Recording, world, margin_m: float, top_alt_m: float, ground_a
         return
     names = list(zone_names or [])
     names += [f"zone {i}" for i in range(len(names), len(world.zones))]
-    for entity, rings, color, suffix in (
-        ("world/map/no_fly", zone_rings_ne(world), _ZONE, ""),
-        ("world/map/no_fly_inflated", zone_rings_ne(world, margin_m), _ZONE_INFLATED, f" +{margin_m:g} m"),
-    ):
+    for entity, arch in _zone_archetypes(rr, "world/map/no_fly", world.zones, names, margin_m, ground_alt_m, top_alt_m):
+        r.static(entity, arch)
+
+
+def _zone_archetypes(rr, prefix: str, zones, names: list[str], margin_m: float, ground_alt_m: float,
+                     top_alt_m: float) -> list[tuple[str, object]]:
+    """(entity, LineStrips3D) for zones raw (prefix) and inflated (prefix + "_inflated") as prisms."""
+    out = []
+    for entity, margin, color, suffix in ((prefix, 0.0, _ZONE, ""),
+                                          (prefix + "_inflated", margin_m, _ZONE_INFLATED, f" +{margin_m:g} m")):
         strips, labels = [], []
-        for name, ring in zip(names, rings):
-            strips += _prism_strips(ring, ground_alt_m, top_alt_m)
+        for name, zone in zip(names, zones):
+            strips += _prism_strips(zone_ring_ne(zone, margin), ground_alt_m, top_alt_m)
             labels += ["", name + suffix]
-        r.static(entity, rr.LineStrips3D(strips, colors=[color] * len(strips), radii=[0.6] * len(strips),
-                                         labels=labels, show_labels=False))
+        out.append((entity, rr.LineStrips3D(strips, colors=[color] * len(strips), radii=[0.6] * len(strips),
+                                            labels=labels, show_labels=False)))
+    return out
 
 
 def _log_plan(r: _Recording, prefix: str, result, alt_m: float, color, t_s: float | None = None,
@@ -232,6 +242,7 @@ def _log_plan(r: _Recording, prefix: str, result, alt_m: float, color, t_s: floa
     whole. A timed plan without a path is not drawn (the aircraft keeps flying the old one)."""
     rr = r.rr
     timed = t_s is not None
+    result = _as_plan(result)
     if timed and result.status != "ok":
         return
     parts: list[tuple[str, object]] = []
@@ -265,6 +276,29 @@ def _log_plan(r: _Recording, prefix: str, result, alt_m: float, color, t_s: floa
         r.rec.log(f"{prefix}/{part}", arch, static=not timed)
     if timed:
         r.rec.reset_time()
+
+
+@dataclass(frozen=True)
+class _SegmentsPlan:
+    """A bare segment sequence (e.g. a ThreatMonitor timeline entry) seen as a PlanResult."""
+
+    segments: tuple
+    planner: str = "replan"
+    status: str = "ok"
+    waypoints: tuple = ()
+    unflyable: tuple = ()
+    expanded_ne_m: np.ndarray | None = None
+
+    @property
+    def length_m(self) -> float:
+        return float(sum(s.length_m for s in self.segments))
+
+
+def _as_plan(plan):
+    """A planner.path.PlanResult as is; a sequence of planner.path.Segment wrapped as a plan."""
+    if isinstance(plan, (tuple, list)):
+        return _SegmentsPlan(tuple(plan))
+    return plan
 
 
 def _unflyable_ne(result) -> tuple[np.ndarray, list[str]]:
@@ -407,13 +441,15 @@ _EVENT_LEVEL = {"mission": "INFO", "uplink": "DEBUG", "uplink_rejected": "WARN",
 
 
 def log_flight_recording(path, sc, traj: Trajectory, plan=None, standard=None, metrics: dict | None = None,
-                         recording_id: str | None = None, extra_plans: list = ()) -> Path:
+                         recording_id: str | None = None, extra_plans: list = (), threats: list = ()) -> Path:
     """Write the recording of one flight and return its path.
 
     path: .rrd file (parent created); sc: Scenario; traj: the flown Trajectory (50 Hz rows);
     plan/standard: PlanResult or None; metrics: metrics.json content shown as text;
-    recording_id: unique id (a fresh UUID when None); extra_plans: (t_s [s], PlanResult) replans,
-    logged at the sim_time they became active. Everything is logged in whole columns."""
+    recording_id: unique id (a fresh UUID when None); extra_plans: (t_s [s], PlanResult or
+    segments) replans, logged at the sim_time they became active (ThreatMonitor.timeline[1:]);
+    threats: (t_s [s], name, zone) pop-up zones as they became known (ThreatMonitor.known),
+    drawn raw and inflated from that time on. Time series are logged in whole columns."""
     r = _Recording(path, recording_id, flight_blueprint(), f"{sc.name} flight")
     rr = r.rr
     c = traj.columns
@@ -429,11 +465,25 @@ def log_flight_recording(path, sc, traj: Trajectory, plan=None, standard=None, m
         _log_plan(r, "world/plan", p, plan_alt_m, _PLAN, t_s=float(t_s), name=f"plan {k}")
     if standard is not None:
         _log_plan(r, "world/standard", standard, plan_alt_m, _STANDARD, name="standard")
+    _log_threats(r, threats, sc.spec.planner.margin_m, sc.spec.map.terrain_alt_m, plan_alt_m)
     if n:
         _log_flight_columns(r, traj, _drawing_scale(world.extent_ne_m), sc.spec.map.terrain_alt_m)
     _log_events(r, traj.events)
     r.static("summary", rr.TextDocument(_metrics_markdown(sc.name, metrics, plan), media_type=rr.MediaType.MARKDOWN))
     return r.close()
+
+
+def _log_threats(r: _Recording, threats, margin_m: float, ground_alt_m: float, top_alt_m: float) -> None:
+    """Pop-up zones on world/map/threats(_inflated): at each t_s, every zone known by then."""
+    known_names, known_zones = [], []
+    for t_s, name, zone in sorted(threats, key=lambda k: k[0]):
+        known_names.append(str(name))
+        known_zones.append(zone)
+        r.rec.set_time(TIMELINE, duration=float(t_s))
+        for entity, arch in _zone_archetypes(r.rr, "world/map/threats", known_zones, known_names, margin_m,
+                                             ground_alt_m, top_alt_m):
+            r.rec.log(entity, arch)
+    r.rec.reset_time()
 
 
 def _log_flight_columns(r: _Recording, traj: Trajectory, body_scale: float, ground_alt_m: float,

@@ -15,7 +15,7 @@ pytest.importorskip("rerun")
 from rerun.chunk import RrdReader  # noqa: E402
 
 from gnc.frames import ned_from_frd  # noqa: E402
-from planner.map import NoFlyMap, PolygonZone  # noqa: E402
+from planner.map import CircleZone, NoFlyMap, PolygonZone  # noqa: E402
 from planner.path import distance_to_path  # noqa: E402
 from sim import viz  # noqa: E402
 from sim.scenario import SCENARIO_DIR, load_scenario  # noqa: E402
@@ -85,8 +85,14 @@ def flight(tmp_path_factory, map1, map1_plan):
     traj = Trajectory(traj.columns, tuple(sorted(events, key=lambda e: e.t_s)))
     path = tmp_path_factory.mktemp("viz") / "sub" / "flight.rrd"
     out = viz.log_flight_recording(path, map1, traj, plan=result.plan, metrics=result.metrics,
-                                   recording_id="flight-test-1", extra_plans=[(7.5, _standard(map1))])
+                                   recording_id="flight-test-1",
+                                   extra_plans=[(7.5, _standard(map1)), (12.0, tuple(map1_plan.segments))],
+                                   threats=[(7.5, "popup", POPUP), (15.0, "popup-2", POPUP_2)])
     return out, traj
+
+
+POPUP = CircleZone(np.array([600.0, 300.0]), 40.0)
+POPUP_2 = PolygonZone(np.array([[800.0, 400.0], [800.0, 450.0], [850.0, 450.0]]))
 
 
 def _standard(sc):
@@ -210,8 +216,8 @@ def test_quaternion_is_the_ned_from_frd_rotation_on_random_attitudes():
 def test_plan_path_lies_on_plan_from_start_to_goal(flight, map1, map1_plan):
     path, _ = flight
     t, strips = _timed(path, "/world/plan/path", "LineStrips3D:strips")
-    # the first plan at the first row, the replan when it became active
-    np.testing.assert_allclose(t, [0.0, 7.5], atol=1e-9)
+    # the first plan at the first row, each replan when it became active
+    np.testing.assert_allclose(t, [0.0, 7.5, 12.0], atol=1e-9)
     pts = np.array(strips[0][0])
     assert len(pts) > len(map1_plan.segments) * 3  # arcs are sampled, not drawn as chords
     assert distance_to_path(map1_plan.segments, pts[:, :2]).max() < F32_POS_M
@@ -223,9 +229,25 @@ def test_plan_path_lies_on_plan_from_start_to_goal(flight, map1, map1_plan):
     t, centres = _timed(path, "/world/plan/turn_centres", "Points3D:positions")
     want = [s.center_ne_m for s in map1_plan.segments if s.kind == "arc"]
     np.testing.assert_allclose(np.array(centres[0])[:, :2], want, atol=F32_POS_M)
-    # the replan has no arcs: its (empty) centres replace the old ones at 7.5 s
-    np.testing.assert_allclose(t, [0.0, 7.5], atol=1e-9)
+    # the standard replan has no arcs: its (empty) centres replace the old ones at 7.5 s; the
+    # third plan (bare segments, as the threat monitor keeps them) brings them back at 12 s
+    np.testing.assert_allclose(t, [0.0, 7.5, 12.0], atol=1e-9)
     assert centres[1] == []
+    np.testing.assert_allclose(np.array(centres[2])[:, :2], want, atol=F32_POS_M)
+    assert distance_to_path(map1_plan.segments, np.array(strips[2][0])[:, :2]).max() < F32_POS_M
+
+
+def test_popup_zones_appear_when_known_raw_and_inflated(flight, map1):
+    path, _ = flight
+    margin = map1.spec.planner.margin_m
+    for entity, want_m in (("/world/map/threats", 0.0), ("/world/map/threats_inflated", margin)):
+        t, strips = _timed(path, entity, "LineStrips3D:strips")
+        np.testing.assert_allclose(t, [7.5, 15.0], atol=1e-9)
+        assert [len(s) for s in strips] == [2, 4]  # two strips (ground, top) per known zone
+        for k, zone in enumerate((POPUP, POPUP_2)):
+            ring = np.array(strips[1][2 * k])[:, :2]  # the ground ring at 15 s
+            world = NoFlyMap(map1.world().extent_ne_m, (zone,))
+            np.testing.assert_allclose(world.clearance_m(ring), want_m, atol=F32_POS_M)
 
 
 def test_events_are_a_text_log_at_their_times(flight):

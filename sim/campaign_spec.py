@@ -184,8 +184,17 @@ class SensorDispersion(_Strict):
     profile: _value_or_choice(Literal["ideal", "fcc"], ProfileChoice) | None = None  # type: ignore[valid-type]
 
 
+class ThreatDispersion(_Strict):
+    """Applied to every zone of the base scenario's threats section (sim.threats)."""
+
+    appear_s: Number | None = None  # when each pop-up zone appears [s]
+    ahead_m: Number | None = None  # on_path zones: distance ahead along the plan [m]
+    lateral_m: Number | None = None  # on_path zones: offset right of the plan [m]
+
+
 class Dispersions(_Strict):
     wind: WindDispersion | None = None
+    threats: ThreatDispersion | None = None
     start: StartDispersion | None = None
     sensors: SensorDispersion | None = None
     plant: _value_or_choice(Literal["jsbsim", "linear"], PlantChoice) | None = None  # type: ignore[valid-type]
@@ -331,6 +340,20 @@ def draw_overrides(spec: CampaignSpec, base_raw: dict, run_seed: int) -> dict:
         out["sensors"] = _merge(out.get("sensors", {}), {"profile": _pick(d.sensors.profile, "sensors.profile", run_seed)})
     if d.plant is not None:
         out["plant"] = _pick(d.plant, "plant", run_seed)
+    if d.threats is not None and base_raw.get("threats"):
+        th = _merge(base_raw["threats"], out.get("threats", {}))
+        zones = []
+        for k, z in enumerate(th.get("zones", [])):
+            z = json.loads(json.dumps(z))
+            if d.threats.appear_s is not None:
+                z["appear_s"] = max(0.0, float(_pick(d.threats.appear_s, f"threats.{k}.appear_s", run_seed)))
+            for key in ("ahead_m", "lateral_m"):
+                dist = getattr(d.threats, key)
+                if dist is not None and z.get("on_path") is not None:
+                    v = float(_pick(dist, f"threats.{k}.{key}", run_seed))
+                    z["on_path"][key] = max(1e-3, v) if key == "ahead_m" else v
+            zones.append(z)
+        out["threats"] = {**th, "zones": zones}
     return out
 
 

@@ -70,10 +70,12 @@ def bitstar_length(world: NoFlyMap, start: Pose2D, goal, goal_heading, params: P
         ou.setLogLevel(ou.LogLevel.LOG_WARN)
     except Exception:
         pass
-    try:
-        ou.RNG.setSeed(seed)
-    except Exception:
-        pass
+    if not getattr(bitstar_length, "_seeded", False):  # OMPL accepts one seed per process
+        try:
+            ou.RNG.setSeed(seed)
+        except Exception:
+            pass
+        bitstar_length._seeded = True
     infl = Inflated.build(world, params.margin_m)
     space = ob.DubinsStateSpace(params.min_turn_radius_m, False)
     b = ob.RealVectorBounds(2)
@@ -156,6 +158,8 @@ def main(argv=None) -> int:
     t = np.array([x["time_ms"] for x in rows if x["case"].startswith("random")])
     summary = {
         "params": {k: getattr(params, k) for k in params.__dataclass_fields__},
+        "load_average_1min": os.getloadavg()[0],  # other work on the machine inflates every time
+        "cpu_count": os.cpu_count(),
         "random_maps": args.maps,
         "solved": len(ok),
         "time_ms_p50": pct(t, 50), "time_ms_p95": pct(t, 95), "time_ms_max": float(t.max()) if len(t) else float("nan"),

@@ -365,18 +365,25 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
     def key_of(i, j, h):
         return (i * nj + j) * bins + bin_of(h)
 
+    n_hv = []
     h0 = float(_heuristic(params.heuristic, p_start[None], np.array([n_h[0]]), np.array([n_roll[0]]), goal, gh, params)[0])
+    n_hv.append(h0)
     heap = [(h0, 0.0, 0, 0)]
     best_g = {key_of(n_i[0], n_j[0], n_h[0]): 0.0}
     closed = set()
     expanded = []
     seq = 1
     solution = None
+    best_cost, solution, polish_left = math.inf, None, params.polish_expansions
     while heap:
         if time.perf_counter() - t0 > params.time_limit_s:
+            if solution is not None:
+                break  # the hard limit ends the polish: return the best path found so far
             return _no_path(f"time limit {params.time_limit_s:g} s reached after {len(expanded)} expansions", t0, len(expanded), np.array(expanded).reshape(-1, 2))
         _, _, _, nid = heapq.heappop(heap)
         i, j, h, roll, g = n_i[nid], n_j[nid], n_h[nid], n_roll[nid], n_g[nid]
+        if g + n_hv[nid] >= best_cost - 1e-9:
+            continue  # cannot beat the incumbent
         k = key_of(i, j, h)
         if k in closed:
             continue
@@ -384,32 +391,51 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
         p0 = origin + grid * np.array([i, j], dtype=float)
         expanded.append(p0)
 
-        words = _word_pieces(p0, h, goal, gh, R, roll, params)
-        k_ok = checker.words_clear([_word_prims(p0, h, w, R) for w in words])
-        if k_ok >= 0:
-            solution = (nid, _pieces_to_segments(p0, h, words[k_ok], R, V, end_ne_m=goal, end_heading=gh))
-            break
+        words = [w for w in _word_pieces(p0, h, goal, gh, R, roll, params) if g + _word_cost(w, roll, None, params, R) < best_cost - 1e-9]
+        wprims = [_word_prims(p0, h, w, R) for w in words]
 
         off = offsets[bin_of(h)]
         ii, jj = i + off[:, 0], j + off[:, 1]
         inb = (ii >= 0) & (ii < ni) & (jj >= 0) & (jj < nj)
         ii, jj = ii[inb], jj[inb]
-        if len(ii) == 0:
-            continue
         p1 = origin + grid * np.stack([ii, jj], axis=1).astype(float)
-        rho, ctr, sweep, length, straight = geo.tangent_arcs(p0, h, p1)
+        rho, _, sweep, length, straight = geo.tangent_arcs(p0, h, p1)
         ok = _feasible(rho, sweep, length, straight, R, params.max_sweep_rad)
         h1 = h + sweep
         b1 = (geo.mod2pi(h1) // binw).astype(np.int64) % bins
         keys = ((ii * nj + jj) * bins + b1).tolist()
-        ok &= np.array([kk not in closed for kk in keys])
-        if not ok.any():
+        ok &= np.array([kk not in closed for kk in keys], dtype=bool)
+        idx = np.nonzero(ok)[0]
+        # one stage-1 pass over the successor arcs and every analytic connection
+        S = np.stack([np.full(len(idx), p0[0]), np.full(len(idx), p0[1]), np.full(len(idx), h),
+                      np.where(straight[idx], 0.0, rho[idx]), length[idx]], axis=1)
+        flat = [p for w in wprims for p in w]
+        P = np.vstack([S, np.array(flat, dtype=float).reshape(-1, 5)])
+        if len(P) == 0:
             continue
-        if ok.any():
-            idx = np.nonzero(ok)[0]
-            P = np.stack([np.full(len(idx), p0[0]), np.full(len(idx), p0[1]), np.full(len(idx), h),
-                          np.where(straight[idx], 0.0, rho[idx]), length[idx]], axis=1)
-            ok[idx] = checker.prims_clear(P)
+        bad, und = checker.coarse(P)
+        ns = len(idx)
+        start_k = ns
+        for k, w in enumerate(wprims):
+            sl = slice(start_k, start_k + len(w))
+            start_k += len(w)
+            if not w or bad[sl].any():
+                continue
+            u = np.nonzero(und[sl])[0] + sl.start
+            if len(u) == 0 or checker.refine(P[u]).all():
+                best_cost, solution = g + _word_cost(words[k], roll, None, params, R), (nid, words[k])
+                break
+        if solution is not None:
+            polish_left -= 1
+            if polish_left < 0:
+                break
+        if ns == 0:
+            continue
+        s_ok = ~bad[:ns]
+        u = np.nonzero(und[:ns])[0]
+        if len(u):
+            s_ok[u] = checker.refine(S[u])
+        ok[idx] = s_ok
         if not ok.any():
             continue
         sel = np.nonzero(ok)[0]
@@ -426,7 +452,7 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
         for m, s_ in enumerate(sel.tolist()):
             kk = keys[s_]
             gm = float(g1[m])
-            if gm >= best_g.get(kk, math.inf):
+            if gm >= best_g.get(kk, math.inf) or gm + float(hh[m]) >= best_cost - 1e-9:
                 continue
             best_g[kk] = gm
             n_i.append(int(ii[s_]))
@@ -435,6 +461,7 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
             n_roll.append(float(roll1[m]))
             n_g.append(gm)
             n_parent.append(nid)
+            n_hv.append(float(hh[m]))
             n_seg.append((bool(straight[s_]), float(rho[s_]), float(sweep[s_]), float(length[s_]), p1[s_].copy()))
             heapq.heappush(heap, (float(f1[m]), -gm, seq, len(n_i) - 1))  # ties: deeper first
             seq += 1
@@ -444,7 +471,9 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
         return _no_path(f"no collision-free flyable path: search exhausted after {len(expanded)} expansions", t0, len(expanded), expanded_arr)
 
     # back-track the lattice part, rebuilding each segment from its parent's exact pose
-    nid, tail = solution
+    nid, word = solution
+    p_sol = origin + grid * np.array([n_i[nid], n_j[nid]], dtype=float)
+    tail = _pieces_to_segments(p_sol, n_h[nid], word, R, V, end_ne_m=goal, end_heading=gh)
     chain = []
     while n_parent[nid] >= 0:
         chain.append(nid)
@@ -530,8 +559,21 @@ def shortcut(segs, start: Pose2D, goal, goal_heading, checker: _Checker, params:
     return out
 
 
+def merge_lines(segs):
+    """Join consecutive collinear line segments (same heading, shared end point) into one."""
+    out = []
+    for s in segs:
+        if out and s.kind == "line" and out[-1].kind == "line" and s.start_heading_rad == out[-1].end_heading_rad:
+            a = out[-1]
+            out[-1] = line_segment(a.start_ne_m, a.start_heading_rad, a.length_m + s.length_m, end_ne_m=s.end_ne_m)
+        else:
+            out.append(s)
+    return out
+
+
 def _finish(segs, start: Pose2D, goal, goal_heading, params, t0, expansions, expanded, planner) -> PlanResult:
     kphi = params.k_phi_m_per_rad
+    segs = merge_lines(segs)
     end = segs[-1].end_ne_m if segs else start.pos_ne_m
     miss = float(np.hypot(*(np.asarray(end) - goal)))
     if miss > params.goal_tolerance_m:

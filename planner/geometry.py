@@ -68,7 +68,7 @@ def tangent_arcs(p0_ne_m, chi_rad, p1_ne_m):
     cs = np.where(straight, 1.0, c)
     rho = np.where(straight, np.inf, chord2 / (2.0 * cs))
     sweep = np.where(straight, 0.0, 2.0 * np.arctan2(c, a))
-    length = np.where(straight, a, np.abs(rho * sweep))
+    length = np.where(straight, a, np.abs(np.where(straight, 0.0, rho) * sweep))
     rfin = np.where(straight, np.nan, rho)
     center = np.stack([p0[..., 0] - rfin * st, p0[..., 1] + rfin * ct], axis=-1)
     return rho, center, sweep, length, straight

@@ -78,6 +78,8 @@ def line_segment(start_ne_m, heading_rad: float, length_m: float, end_ne_m=None)
 
 def arc_segment(start_ne_m, heading_rad: float, radius_m: float, sweep_rad: float, airspeed_mps: float, end_ne_m=None) -> Segment:
     """Arc from a pose turning with signed radius [m] through a signed heading change [rad]."""
+    if sweep_rad * radius_m < 0:
+        raise ValueError("an arc's sweep carries its radius's sign (+ right turn)")
     p0 = np.asarray(start_ne_m, dtype=float)
     c = geo.turn_center(p0, heading_rad, radius_m)
     h1 = heading_rad + sweep_rad
@@ -177,6 +179,8 @@ class PlannerParams:
     weighted A* (f = g + w h: w > 1 trades optimality for far fewer expansions, the shortcut pass
     recovers most of the length); obstacle_aware takes the heuristic as the max with the
     8-connected grid distance to the goal around the inflated zones (not a strict lower bound);
+    polish_expansions how many more nodes are expanded after the first complete path, looking for
+    a cheaper one (nodes that cannot beat it are pruned; the time limit also ends it);
     shortcut_tries bounds the clearance checks the shortcut pass makes per path node."""
 
     grid_m: float = 20.0
@@ -194,6 +198,7 @@ class PlannerParams:
     heuristic_weight: float = 2.0
     obstacle_aware: bool = True
     shortcut_tries: int = 8
+    polish_expansions: int = 30
 
     def problems(self) -> list[tuple[str, str]]:
         """What is wrong with the parameters as (key path, reason); empty when usable."""

@@ -22,12 +22,13 @@ from planner.path import PlannerParams, PlanResult, Pose2D, Waypoint, line_segme
 _MOVES = np.array([[1, 0], [1, 1], [0, 1], [-1, 1], [-1, 0], [-1, -1], [0, -1], [1, -1]], dtype=np.int64)
 
 
-def unflyable_corners(points: np.ndarray, start_heading_rad: float, radius_m: float) -> tuple:
+def unflyable_corners(points: np.ndarray, start_heading_rad: float, radius_m: float, infl: Inflated | None = None) -> tuple:
     """Corners of a polyline (K, 2) [m] that no aircraft with turn radius radius_m [m] can fly.
 
-    A corner turning by D needs a tangent fillet: R tan(|D|/2) [m] of straight leg on each side,
-    shared with the corner at the leg's other end. The start counts as a corner when the first
-    leg leaves in another direction than start_heading_rad (there is no leg before it).
+    A corner turning by D is flown as a tangent fillet of radius R: it needs R tan(|D|/2) [m] of
+    straight leg on each side (shared with the corner at the leg's other end), and, when infl is
+    given, the fillet arc must be clear of the inflated zones. The start counts as a corner
+    when the first leg leaves in another direction than start_heading_rad (no leg before it).
     Returns ((index, pos_ne_m, reason), ...)."""
     out = []
     k = len(points)
@@ -41,20 +42,26 @@ def unflyable_corners(points: np.ndarray, start_heading_rad: float, radius_m: fl
     for v in range(1, k - 1):
         turns[v] = geo.wrap_angle(heads[v] - heads[v - 1])
     turning = np.abs(turns) > 1e-9
-    for v in range(k - 1):
+    if turning[0]:
+        out.append((0, points[0].copy(), f"start heading differs from the first leg by {math.degrees(abs(turns[0])):.0f} deg: no leg before the start to turn on"))
+    for v in range(1, k - 1):
         if not turning[v]:
             continue
         d = abs(turns[v])
         need = radius_m * math.tan(min(d, math.pi - 1e-9) / 2.0)
-        if v == 0:
-            avail = lens[0] / (2.0 if turning[1] else 1.0)
-            out.append((0, points[0].copy(), f"start heading differs from the first leg by {math.degrees(d):.0f} deg: no leg before the start to turn on"))
-            continue
         a = lens[v - 1] / (2.0 if turning[v - 1] else 1.0)
         b = lens[v] / (2.0 if v + 1 < k - 1 and turning[v + 1] else 1.0)
         avail = min(a, b)
         if need > avail + 1e-9:
             out.append((v, points[v].copy(), f"turn of {math.degrees(d):.0f} deg needs {need:.1f} m of straight leg each side for R = {radius_m:g} m, has {avail:.1f} m"))
+            continue
+        if infl is not None:
+            rho = math.copysign(radius_m, turns[v])
+            t0 = points[v] - need * np.array([math.cos(heads[v - 1]), math.sin(heads[v - 1])])
+            c = geo.turn_center(t0, float(heads[v - 1]), rho)
+            phi0 = float(heads[v - 1]) - math.copysign(math.pi / 2, rho)
+            if not infl.arcs_clear(c[None], np.array([radius_m]), np.array([phi0]), np.array([turns[v]]))[0]:
+                out.append((v, points[v].copy(), f"the R = {radius_m:g} m fillet of this {math.degrees(d):.0f} deg turn enters an inflated no-fly zone"))
     return tuple(out)
 
 
@@ -173,5 +180,5 @@ def plan_standard(world: NoFlyMap, start: Pose2D, goal_ne_m, params: PlannerPara
     for s in segs:
         g += s.length_m
         wps.append(Waypoint(s.end_ne_m.copy(), s.end_heading_rad, 0.0, None, g, float(np.hypot(*(goal - s.end_ne_m)))))
-    bad = unflyable_corners(pts, geo.wrap_angle(start.heading_rad), params.min_turn_radius_m)
+    bad = unflyable_corners(pts, geo.wrap_angle(start.heading_rad), params.min_turn_radius_m, infl)
     return PlanResult("ok", None, "standard", time.perf_counter() - t0, len(expanded), total, total, tuple(segs), tuple(wps), expanded_arr, bad)

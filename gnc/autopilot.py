@@ -135,14 +135,25 @@ def control(phi: float, theta: float, p: float, q: float, beta: float, speed_mps
             roll_cmd_rad: float, pitch_cmd_rad: float, speed_cmd_mps: float, pid: PidState,
             gains: AutopilotGains, trim: SurfaceCmd, dt_s: float, speed_kp: float, speed_ki: float,
             beta_kp: float, rudder_trim_rad: float) -> tuple[SurfaceCmd, PidState]:
-    """All four channels from plain floats (the per-step form the FCC uses); angles [rad], rates
-    [rad/s], speeds [m/s]. speed_kp/speed_ki/beta_kp/rudder_trim_rad come from the uplink."""
-    thr, si = speed_hold(speed_mps, speed_cmd_mps, pid.speed_int_m, speed_kp, speed_ki, trim.throttle_norm,
-                         gains.speed_int_limit_m, dt_s)
-    elev, pi_ = pitch_hold(theta, pitch_cmd_rad, q, pid.pitch_int_rad_s, gains, trim.elevator_rad, dt_s)
-    ail, bi = bank_hold(phi, roll_cmd_rad, p, pid.bank_int_rad_s, gains, trim.aileron_rad, dt_s)
-    rud = sideslip_hold(beta, beta_kp, rudder_trim_rad, trim.rudder_rad, gains.rudder_limit_rad)
+    """All four channels from plain floats; angles [rad], rates [rad/s], speeds [m/s].
+    speed_kp/speed_ki/beta_kp/rudder_trim_rad come from the uplink in the FCC."""
+    ail, elev, rud, thr, si, pi_, bi = control_core(
+        phi, theta, p, q, beta, speed_mps, roll_cmd_rad, pitch_cmd_rad, speed_cmd_mps, pid.speed_int_m,
+        pid.pitch_int_rad_s, pid.bank_int_rad_s, gains, trim, dt_s, speed_kp, speed_ki, beta_kp, rudder_trim_rad)
     return SurfaceCmd(ail, elev, rud, thr), PidState(si, pi_, bi)
+
+
+def control_core(phi, theta, p, q, beta, speed_mps, roll_cmd_rad, pitch_cmd_rad, speed_cmd_mps, speed_int_m,
+                 pitch_int_rad_s, bank_int_rad_s, gains: AutopilotGains, trim: SurfaceCmd, dt_s, speed_kp,
+                 speed_ki, beta_kp, rudder_trim_rad):
+    """control() as a plain tuple (aileron, elevator, rudder [rad], throttle [0, 1], then the three
+    new integrals), for the 50 Hz path (no objects per step)."""
+    thr, si = speed_hold(speed_mps, speed_cmd_mps, speed_int_m, speed_kp, speed_ki, trim.throttle_norm,
+                         gains.speed_int_limit_m, dt_s)
+    elev, pi_ = pitch_hold(theta, pitch_cmd_rad, q, pitch_int_rad_s, gains, trim.elevator_rad, dt_s)
+    ail, bi = bank_hold(phi, roll_cmd_rad, p, bank_int_rad_s, gains, trim.aileron_rad, dt_s)
+    rud = sideslip_hold(beta, beta_kp, rudder_trim_rad, trim.rudder_rad, gains.rudder_limit_rad)
+    return ail, elev, rud, thr, si, pi_, bi
 
 
 def step(state: AircraftState, cmd: AttitudeCmd, pid: PidState, gains: AutopilotGains, trim: SurfaceCmd,

@@ -320,6 +320,14 @@ def follow_path(pn: float, pe: float, vn: float, ve: float, path: tuple[PathSeg,
     within one of the next segments; past the end of the plan, the last segment's continuation
     (line extended, arc continued); with no intersection at all, the nearest point of the current
     segment (continuous with the intersection as the circle becomes tangent)."""
+    a, tn, te, xte, i, done = follow_path_core(pn, pe, vn, ve, path, seg_index, l1_m, params, lookahead_segments)
+    return LateralCmd(bank_from_accel(a, params), a, tn, te, xte, i, done)
+
+
+def follow_path_core(pn: float, pe: float, vn: float, ve: float, path: tuple[PathSeg, ...], seg_index: int,
+                     l1_m: float, params: GuidanceParams, lookahead_segments: int = 4):
+    """follow_path as a plain tuple (accel [m/s^2], target n, e [m], xte [m], seg_index, done), for
+    the 50 Hz path (no object per step)."""
     last = len(path) - 1
     i = seg_index
     while i < last and along_track(path[i], pn, pe) >= path[i].length_m:
@@ -342,8 +350,7 @@ def follow_path(pn: float, pe: float, vn: float, ve: float, path: tuple[PathSeg,
         tn, te = t[1], t[2]
     if vn * vn + ve * ve < params.min_groundspeed_mps ** 2:
         vn, ve = _heading_fallback(vn, ve, tn - pn, te - pe, params.min_groundspeed_mps)
-    a = l1_accel(pn, pe, vn, ve, tn, te, l1_m)
-    return LateralCmd(bank_from_accel(a, params), a, tn, te, xte, i, done)
+    return l1_accel(pn, pe, vn, ve, tn, te, l1_m), tn, te, xte, i, done
 
 
 def _heading_fallback(vn, ve, ln, le, speed):
@@ -366,8 +373,24 @@ def loiter(pn: float, pe: float, vn: float, ve: float, center_n: float, center_e
     centripetal term, a = dir (V_t^2 / R + K_x e + K_v e_dot), with wn = sqrt(2) V / L (the L1
     law's own linearised bandwidth), K_x = wn^2, K_v = 2 zeta wn; more than R outside the circle
     the L1 capture toward the nearest point is used when it turns less hard (as ArduPilot does)."""
-    seg = PathSeg(True, math.nan, math.nan, math.nan, math.nan, math.nan, math.nan, center_n, center_e,
-                  radius_m, 0.0, 0.0, TWO_PI, TWO_PI * abs(radius_m))
+    a, tn, te, xte = loiter_core(pn, pe, vn, ve, make_circle((center_n, center_e), radius_m), l1_m, params)
+    return LateralCmd(bank_from_accel(a, params), a, tn, te, xte, 0, False)
+
+
+def make_circle(center_ne_m, radius_m: float) -> PathSeg:
+    """A full loiter circle as a PathSeg (centre [m], signed radius [m], + = clockwise)."""
+    r = float(radius_m)
+    if not abs(r) > 0.0:
+        raise ValueError("loiter circle needs a nonzero radius")
+    cn, ce = float(center_ne_m[0]), float(center_ne_m[1])
+    n0, e0 = arc_point(cn, ce, r, 0.0)
+    return PathSeg(True, n0, e0, n0, e0, math.nan, math.nan, cn, ce, r, 0.0, 0.0, TWO_PI, TWO_PI * abs(r))
+
+
+def loiter_core(pn: float, pe: float, vn: float, ve: float, circle: PathSeg, l1_m: float, params: GuidanceParams):
+    """loiter as a plain tuple (accel [m/s^2], target n, e [m], xte [m]) on a make_circle circle."""
+    center_n, center_e, radius_m = circle.center_n, circle.center_e, circle.radius_m
+    seg = circle
     if vn * vn + ve * ve < params.min_groundspeed_mps ** 2:
         vn, ve = _heading_fallback(vn, ve, center_n - pn, center_e - pe, params.min_groundspeed_mps)
     xte = cross_track(seg, pn, pe)
@@ -376,8 +399,7 @@ def loiter(pn: float, pe: float, vn: float, ve: float, center_n: float, center_e
     if r >= 0.5 * l1_m:
         t = _loiter_target(seg, pn, pe, l1_m)
         tn, te = t if t is not None else _nearest_point(seg, pn, pe)
-        a = l1_accel(pn, pe, vn, ve, tn, te, l1_m)
-        return LateralCmd(bank_from_accel(a, params), a, tn, te, xte, 0, False)
+        return l1_accel(pn, pe, vn, ve, tn, te, l1_m), tn, te, xte
     dn, de = pn - center_n, pe - center_e
     d = math.hypot(dn, de)
     if d == 0.0:
@@ -395,7 +417,7 @@ def loiter(pn: float, pe: float, vn: float, ve: float, center_n: float, center_e
         a_cap = l1_accel(pn, pe, vn, ve, tn, te, l1_m)
         if direction * a_cap < direction * a_circ:
             a = a_cap
-    return LateralCmd(bank_from_accel(a, params), a, tn, te, xte, 0, False)
+    return a, tn, te, xte
 
 
 def _loiter_target(seg: PathSeg, pn: float, pe: float, l1_m: float):

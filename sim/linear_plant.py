@@ -43,11 +43,14 @@ import numpy as np
 import scipy.linalg
 import yaml
 
+from gnc.fcc import frozen_maker
 from gnc.state import AircraftState, SurfaceCmd
 from sim.plant import AirSample, InitialCondition
 
 _IDENTIFIED_YAML = Path(__file__).resolve().parent.parent / "aircraft" / "skyscout" / "identified.yaml"
 _G_MPS2 = 9.80665  # standard gravity; the identified X_theta = -9.7545 is the model's own value
+_TWO_PI = 2.0 * math.pi
+_make_state = frozen_maker(AircraftState)  # AircraftState(...) positionally, ~2.5x faster
 
 
 def _zoh(a: np.ndarray, b: np.ndarray, dt_s: float) -> tuple[tuple[tuple[float, ...], ...], ...]:
@@ -184,7 +187,10 @@ class LinearPlant:
         self._vrel_frd = (u_b, v_b, w_b)
 
     def step(self, cmd: SurfaceCmd, air: AirSample, dt_s: float) -> AircraftState:
-        """Advance by dt_s [s] holding cmd and air (in sub-steps of at most max_step_s)."""
+        """Advance by dt_s [s] holding cmd and air (in sub-steps of at most max_step_s).
+
+        Written out in plain floats (no numpy, no helper calls per sub-step): it runs at 50 Hz
+        in Monte-Carlo campaigns."""
         if not self._ready:
             raise RuntimeError("LinearPlant.step before reset")
         if not dt_s > 0.0:
@@ -194,33 +200,84 @@ class LinearPlant:
             self._w_prev = w
             self._refresh_kinematics(w)
         elif w != self._w_prev:
-            self._inject_wind_change([w[i] - self._w_prev[i] for i in range(3)])
+            wp = self._w_prev
+            self._inject_wind_change((w[0] - wp[0], w[1] - wp[1], w[2] - wp[2]))
             self._w_prev = w
+        wn, we, wd = w
         p_air, q_air, r_air = air.omega_frd_radps.tolist()
         # Throttle saturates physically at [0, 1]; the surfaces are taken as commanded.
-        thr = min(max(cmd.throttle_norm, 0.0), 1.0) - self.trim_throttle_norm
-        u_lon = (thr, cmd.elevator_rad - self.trim_elevator_rad, q_air)
-        u_lat = (cmd.aileron_rad, cmd.rudder_rad, p_air, r_air)
-        n_sub = max(1, math.ceil(dt_s / self.max_step_s - 1e-9))
+        thr = cmd.throttle_norm
+        thr = (0.0 if thr < 0.0 else (1.0 if thr > 1.0 else thr)) - self.trim_throttle_norm
+        el = cmd.elevator_rad - self.trim_elevator_rad
+        ai, ru = cmd.aileron_rad, cmd.rudder_rad
+        n_sub = 1 if dt_s <= self.max_step_s else math.ceil(dt_s / self.max_step_s - 1e-9)
         h = dt_s / n_sub
-        lon_rows, lat_rows = self.discrete(h)
+        (l0, l1, l2, l3), (t0, t1, t2, t3) = self.discrete(h)
+        x0, x1, x2, x3 = self._xlon
+        y0, y1, y2, y3 = self._xlat
+        v0, alpha0, theta0 = self._v0, self._alpha0, self._theta0
+        psi, pn, pe, alt = self._psi, self._n, self._e, self._alt
+        vg0n, vg0e, vg0d = self._vg
+        psid0 = self._psi_dot
+        half = 0.5 * h
         for _ in range(n_sub):
-            vg0, psid0 = self._vg, self._psi_dot
-            self._xlon = _affine(lon_rows, (*self._xlon, *u_lon))
-            self._xlat = _affine(lat_rows, (*self._xlat, *u_lat))
-            # psi_dot depends on the attitude and rates only, not on psi: the end value is known
-            _, phi1, _, r1 = self._xlat
-            q1 = self._xlon[3]
-            psid1 = (q1 * math.sin(phi1) + r1 * math.cos(phi1)) / math.cos(self._theta0 + self._xlon[2])
-            self._psi += 0.5 * h * (psid0 + psid1)
-            self._refresh_kinematics(w)
-            vg1 = self._vg
-            self._n += 0.5 * h * (vg0[0] + vg1[0])
-            self._e += 0.5 * h * (vg0[1] + vg1[1])
-            self._alt -= 0.5 * h * (vg0[2] + vg1[2])
+            x0, x1, x2, x3 = (
+                l0[0] * x0 + l0[1] * x1 + l0[2] * x2 + l0[3] * x3 + l0[4] * thr + l0[5] * el + l0[6] * q_air,
+                l1[0] * x0 + l1[1] * x1 + l1[2] * x2 + l1[3] * x3 + l1[4] * thr + l1[5] * el + l1[6] * q_air,
+                l2[0] * x0 + l2[1] * x1 + l2[2] * x2 + l2[3] * x3 + l2[4] * thr + l2[5] * el + l2[6] * q_air,
+                l3[0] * x0 + l3[1] * x1 + l3[2] * x2 + l3[3] * x3 + l3[4] * thr + l3[5] * el + l3[6] * q_air)
+            y0, y1, y2, y3 = (
+                t0[0] * y0 + t0[1] * y1 + t0[2] * y2 + t0[3] * y3 + t0[4] * ai + t0[5] * ru + t0[6] * p_air + t0[7] * r_air,
+                t1[0] * y0 + t1[1] * y1 + t1[2] * y2 + t1[3] * y3 + t1[4] * ai + t1[5] * ru + t1[6] * p_air + t1[7] * r_air,
+                t2[0] * y0 + t2[1] * y1 + t2[2] * y2 + t2[3] * y3 + t2[4] * ai + t2[5] * ru + t2[6] * p_air + t2[7] * r_air,
+                t3[0] * y0 + t3[1] * y1 + t3[2] * y2 + t3[3] * y3 + t3[4] * ai + t3[5] * ru + t3[6] * p_air + t3[7] * r_air)
+            # kinematics at the end of the sub-step (psi_dot needs no psi, so the trapezoid closes)
+            v = v0 + x0
+            alpha = alpha0 + x1
+            theta = theta0 + x2
+            cf, sf = math.cos(y1), math.sin(y1)
+            ct, st = math.cos(theta), math.sin(theta)
+            psid1 = (x3 * sf + y3 * cf) / ct
+            psi += half * (psid0 + psid1)
+            cp, sp = math.cos(psi), math.sin(psi)
+            cb = math.cos(y0)
+            u_b = v * math.cos(alpha) * cb
+            v_b = v * math.sin(y0)
+            w_b = v * math.sin(alpha) * cb
+            r00, r01, r02 = ct * cp, sf * st * cp - cf * sp, cf * st * cp + sf * sp
+            r10, r11, r12 = ct * sp, sf * st * sp + cf * cp, cf * st * sp - sf * cp
+            r20, r21, r22 = -st, sf * ct, cf * ct
+            vg1n = r00 * u_b + r01 * v_b + r02 * w_b + wn
+            vg1e = r10 * u_b + r11 * v_b + r12 * w_b + we
+            vg1d = r20 * u_b + r21 * v_b + r22 * w_b + wd
+            pn += half * (vg0n + vg1n)
+            pe += half * (vg0e + vg1e)
+            alt -= half * (vg0d + vg1d)
+            vg0n, vg0e, vg0d, psid0 = vg1n, vg1e, vg1d, psid1
+        self._xlon = [x0, x1, x2, x3]
+        self._xlat = [y0, y1, y2, y3]
+        self._psi, self._n, self._e, self._alt = psi, pn, pe, alt
+        self._vg = (vg0n, vg0e, vg0d)
+        self._psi_dot = psid0
+        self._rot = ((r00, r01, r02), (r10, r11, r12), (r20, r21, r22))
+        self._vrel_frd = (u_b, v_b, w_b)
         self._t += dt_s
-        self._u_lon, self._u_lat = u_lon, u_lat
-        return self._state()
+        self._u_lon, self._u_lat = (thr, el, q_air), (ai, ru, p_air, r_air)
+        # specific force from the continuous model at the end of the step (see module docstring)
+        c0, c1 = self._cont_lon[0], self._cont_lon[1]
+        c4 = self._cont_lat[0]
+        vd = c0[0] * x0 + c0[1] * x1 + c0[2] * x2 + c0[3] * x3 + c0[4] * thr + c0[5] * el + c0[6] * q_air
+        ad = c1[0] * x0 + c1[1] * x1 + c1[2] * x2 + c1[3] * x3 + c1[4] * thr + c1[5] * el + c1[6] * q_air
+        bd = (c4[0] * y0 + c4[1] * y1 + c4[2] * y2 + c4[3] * y3 + c4[4] * ai + c4[5] * ru + c4[6] * p_air
+              + c4[7] * r_air)
+        ca, sa, sb = math.cos(alpha), math.sin(alpha), math.sin(y0)
+        fx = vd * ca * cb - v * sa * cb * ad - v * ca * sb * bd + x3 * w_b - y3 * v_b - _G_MPS2 * r20
+        fy = vd * sb + v * cb * bd + y3 * u_b - y2 * w_b - _G_MPS2 * r21
+        fz = vd * sa * cb + v * ca * cb * ad - v * sa * sb * bd + y2 * v_b - x3 * u_b - _G_MPS2 * r22
+        wpsi = math.fmod(psi + math.pi, _TWO_PI)
+        wpsi = (wpsi + _TWO_PI if wpsi < 0.0 else wpsi) - math.pi
+        buf = np.array((pn, pe, -alt, vg0n, vg0e, vg0d, y1, theta, wpsi, y2, x3, y3, fx, fy, fz))
+        return _make_state(self._t, buf[0:3], buf[3:6], buf[6:9], buf[9:12], v, alpha, y0, buf[12:15])
 
     def _specific_force(self) -> tuple[float, float, float]:
         dv, da, dth, q = self._xlon

@@ -193,8 +193,14 @@ class _Recording:
     def static(self, entity: str, *archetypes) -> None:
         self.rec.log(entity, *archetypes, static=True)
 
-    def columns(self, entity: str, t_s: np.ndarray, columns) -> None:
-        self.rec.send_columns(entity, indexes=[self.rr.TimeColumn(TIMELINE, duration=t_s)], columns=columns)
+    def time_column(self, t_s: np.ndarray):
+        """sim_time index column for times t_s [s] (build once, reuse across sends)."""
+        return self.rr.TimeColumn(TIMELINE, duration=t_s)
+
+    def columns(self, entity: str, t_s, columns) -> None:
+        """Whole columns at times t_s [s] (an array or a time_column())."""
+        index = t_s if isinstance(t_s, self.rr.TimeColumn) else self.time_column(t_s)
+        self.rec.send_columns(entity, indexes=[index], columns=columns)
 
     def close(self) -> Path:
         self.rec.flush()
@@ -495,20 +501,21 @@ def _log_flight_columns(r: _Recording, traj: Trajectory, body_scale: float, grou
     rr = r.rr
     c = traj.columns
     t = c["t_s"]
+    t_all = r.time_column(t)
     pos = np.column_stack([c["pos_n_m"], c["pos_e_m"], -c["alt_m"]])
     shadow = pos.copy()
     shadow[:, 2] = -ground_alt_m
     r.static("world/trajectory", rr.LineStrips3D([pos, shadow], colors=[_TRACK, _SHADOW], radii=[0.8, 0.4],
                                                  labels=["flown", "ground track"], show_labels=False))
     quat = quat_xyzw_ned_from_frd(c["roll_rad"], c["pitch_rad"], c["heading_rad"])
-    r.columns("world/aircraft", t, rr.Transform3D.columns(translation=pos, quaternion=quat))
+    r.columns("world/aircraft", t_all, rr.Transform3D.columns(translation=pos, quaternion=quat))
     outline = body_outline_frd(body_scale)
     r.static("world/aircraft/body", rr.LineStrips3D(outline, colors=[_AIRCRAFT] * len(outline), radii=[0.15 * body_scale],
                                                     labels=[f"aircraft (drawn {body_scale:g}x)"] + [""] * (len(outline) - 1),
                                                     show_labels=False))
     target = np.column_stack([c["target_n_m"], c["target_e_m"], -c["alt_m"]])
     r.static("world/guidance/target", rr.Points3D.from_fields(colors=[_TARGET], radii=[2.0], labels=["x target"]))
-    r.columns("world/guidance/target", t, rr.Points3D.columns(positions=target))
+    r.columns("world/guidance/target", t_all, rr.Points3D.columns(positions=target))
     # Wind drawn as the drift of 10 s: an arrow from the aircraft of length 10 s * |wind| [m].
     wind = np.column_stack([c["wind_n_mps"], c["wind_e_mps"], c["wind_d_mps"]]) * 10.0
     r.static("world/wind", rr.Arrows3D.from_fields(colors=[_WIND], radii=[0.4], labels=["wind x 10 s"]))
@@ -519,7 +526,10 @@ def _log_flight_columns(r: _Recording, traj: Trajectory, body_scale: float, grou
         keep = run_endpoints(values)
         e = f"series/{entity}"
         r.static(e, rr.SeriesLines(names=list(names)))  # the viewer picks distinct colours
-        r.columns(e, t[keep], rr.Scalars.columns(scalars=values[keep]))
+        if keep.all():
+            r.columns(e, t_all, rr.Scalars.columns(scalars=values))
+        else:
+            r.columns(e, t[keep], rr.Scalars.columns(scalars=values[keep]))
 
 
 def run_endpoints(values: np.ndarray) -> np.ndarray:

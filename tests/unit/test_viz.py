@@ -120,6 +120,20 @@ def test_flight_recording_has_entities_timeline_id_and_blueprint(flight):
     assert "Index(timeline:sim_time)" in schema and "log_time" not in schema
 
 
+def test_default_blueprint_has_the_3d_view_beside_every_series_panel(flight):
+    reader = RrdReader(flight[0])
+    (bp,) = reader.blueprints()
+    views = {}
+    for chunk in reader.stream(store=bp).to_chunks():
+        rb = chunk.to_record_batch()
+        if "ViewBlueprint:space_origin" in rb.schema.names:
+            kind = rb.column("ViewBlueprint:class_identifier").to_pylist()[0][0]
+            views.setdefault(kind, set()).add(rb.column("ViewBlueprint:space_origin").to_pylist()[0][0])
+    assert views["3D"] == {"world"}
+    assert views["TimeSeries"] == {e for e in viz.SERIES_ENTITIES}
+    assert views["TextLog"] == {"events"} and views["TextDocument"] == {"summary"}
+
+
 def test_world_is_frd_read_as_ned(flight):
     assert _static(flight[0], "/world", "ViewCoordinates:xyz") == [[5, 3, 2]]  # Forward, Right, Down
 

@@ -75,7 +75,8 @@ def map1_plan(map1):
 @pytest.fixture(scope="module")
 def flight(tmp_path_factory, map1, map1_plan):
     """20 s of map I flown closed loop on the linear plant (1001 rows at 50 Hz), recorded once,
-    with an uplink packet and a replan at 7.5 s added to its events."""
+    with an uplink and a replan event added, replans at 7.5 s (the standard A* plan) and 12 s (the
+    first plan's bare segments), and pop-up zones known at 7.5 s and 15 s."""
     from sim.fly import fly_scenario
 
     result = fly_scenario(map1.with_overrides({"duration_s": 20.0}), plant="linear")

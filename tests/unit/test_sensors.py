@@ -54,6 +54,7 @@ def test_ideal_profile_returns_the_truth_itself():
         assert rd.gyro_q_radps == truth.omega_frd_radps[1] and rd.airspeed_mps == truth.airspeed_mps
         assert rd.ahrs_heading_rad == truth.heading_rad and rd.alpha_vane_rad == truth.alpha_rad
         # the FCC's own conversions invert exactly: pressure -> height, q -> airspeed
+        # 1e-6 m: ISA pow round trip
         assert isa_altitude_m(rd.baro_pa) - 350.0 == pytest.approx(truth.alt_m, abs=1e-6)
         assert math.sqrt(2 * rd.diff_pressure_pa / isa_density_kgpm3(350.0 + truth.alt_m)) == \
             pytest.approx(13.0, rel=1e-12)
@@ -76,10 +77,11 @@ def test_gps_rate_and_latency():
     # a new one every 0.2 s, and the position is the truth at the fix time
     assert np.all(fix_t[:5] == 0.0)
     new = np.flatnonzero(np.diff(fix_t) > 0) + 1  # steps at which a new fix is released
-    np.testing.assert_allclose(np.diff(t[new]), 0.2, atol=1e-9)
+    np.testing.assert_allclose(np.diff(t[new]), 0.2, atol=1e-9)  # 1e-9 s: rounding of k * dt
     np.testing.assert_allclose(t[new] - fix_t[new], 0.1, atol=1e-9)  # released 0.1 s late
-    np.testing.assert_allclose(nav_n, 13.0 * fix_t, atol=1e-9)
+    np.testing.assert_allclose(nav_n, 13.0 * fix_t, atol=1e-9)  # 1e-9 m: rounding
     age = (t - fix_t)[5:]
+    # 1e-9 s: rounding
     assert age.min() == pytest.approx(0.1, abs=1e-9) and age.max() == pytest.approx(0.28, abs=1e-9)
 
 
@@ -89,7 +91,7 @@ def test_gps_extrapolation_cancels_hold_and_latency_in_straight_flight():
     for k in range(60):
         truth = cruise(k * DT, north_m=13.0 * k * DT)
         nav, _ = s.measure(truth, CALM)
-        assert nav.pos_ned_m[0] == pytest.approx(truth.pos_ned_m[0], abs=1e-9)
+        assert nav.pos_ned_m[0] == pytest.approx(truth.pos_ned_m[0], abs=1e-9)  # 1e-9 m: rounding
 
 
 def test_gps_position_error_is_gauss_markov_with_its_sigma_and_correlation_time():
@@ -103,7 +105,7 @@ def test_gps_position_error_is_gauss_markov_with_its_sigma_and_correlation_time(
     err_n = (x[first, COL["gps_pos_n_m"]] - 13.0 * fix_t[first])
     err_h = x[first, COL["gps_alt_m"]] - 100.0
     assert np.std(err_n) == pytest.approx(2.0, rel=0.05)  # 5 %: ~2000 correlation times
-    assert np.std(err_h) == pytest.approx(3.0, rel=0.05)
+    assert np.std(err_h) == pytest.approx(3.0, rel=0.05)  # 5 %: ~2000 correlation times
     lag = 10  # fixes: 2 s = one correlation time
     r = np.corrcoef(err_n[:-lag], err_n[lag:])[0, 1]
     assert r == pytest.approx(math.exp(-1.0), abs=0.04)  # 0.04: ~3 sigma of the estimate
@@ -144,7 +146,7 @@ def test_ahrs_wander_sigma_and_correlation_time_and_heading_wraps():
     assert np.all((hd >= -math.pi) & (hd < math.pi))
     e_hd = (hd - (math.pi - 0.01) + math.pi) % (2 * math.pi) - math.pi
     assert np.std(e_roll) == pytest.approx(0.02, rel=0.05)  # 5 %: 2400 correlation times
-    assert np.std(e_hd) == pytest.approx(0.04, rel=0.05)
+    assert np.std(e_hd) == pytest.approx(0.04, rel=0.05)  # 5 %: 2400 correlation times
     lag = 25  # 0.5 s
     assert np.corrcoef(e_roll[:-lag], e_roll[lag:])[0, 1] == pytest.approx(math.exp(-1), abs=0.04)
 
@@ -183,7 +185,7 @@ def test_baro_noise_in_height_and_origin_reference():
     h = x[:, COL["baro_alt_m"]]
     assert np.mean(h) == pytest.approx(100.0, abs=0.01)  # 0.01 m: 3 sigma of the mean
     dh_dp = 1.0 / (isa_pressure_pa(600.0) - isa_pressure_pa(601.0))
-    assert np.std(h) == pytest.approx(1.2 * dh_dp, rel=0.03)
+    assert np.std(h) == pytest.approx(1.2 * dh_dp, rel=0.03)  # 3 %: 2e4 white samples
     assert 0.09 < 1.2 * dh_dp < 0.12  # the datasheet's ~0.1 m
 
 
@@ -205,7 +207,7 @@ def test_pitot_lag_step_response():
     q = [s.measure(cruise(k * DT, airspeed_mps=15.0), CALM)[1].diff_pressure_pa for k in range(1, 6)]
     rho = isa_density_kgpm3(100.0)
     q0, q1 = 0.5 * rho * 13**2, 0.5 * rho * 15**2
-    assert (q[-1] - q0) / (q1 - q0) == pytest.approx(1 - math.exp(-1), abs=1e-9)
+    assert (q[-1] - q0) / (q1 - q0) == pytest.approx(1 - math.exp(-1), abs=1e-9)  # 1e-9: the lag is exact
 
 
 def test_fcc_airspeed_scatter_is_the_in_flight_order():

@@ -45,6 +45,7 @@ def test_mean_wind_blows_away_from_its_from_direction(from_deg):
     # GIVEN 5 m/s of calm mean wind from from_deg WHEN sampled THEN the air moves toward from+180
     v = fly(WindParams.from_deg(from_deg=from_deg, speed_mps=5.0), 3)[-1]
     f = math.radians(from_deg)
+    # 1e-12 m/s: rounding of cos/sin
     np.testing.assert_allclose(v[:3], [-5.0 * math.cos(f), -5.0 * math.sin(f), 0.0], atol=1e-12)
     np.testing.assert_array_equal(v[3:], 0.0)
 
@@ -52,23 +53,23 @@ def test_mean_wind_blows_away_from_its_from_direction(from_deg):
 def test_wind_from_270_pushes_east():
     v = fly(WindParams.from_deg(from_deg=270, speed_mps=5.0), 1)[0]
     assert v[1] == pytest.approx(5.0, abs=1e-12)  # east
-    assert v[0] == pytest.approx(0.0, abs=1e-12)
+    assert v[0] == pytest.approx(0.0, abs=1e-12)  # 1e-12 m/s: rounding
 
 
 def test_log_profile_follows_the_log_law():
     p = WindParams(speed_mps=5.0, profile="log", ref_height_m=6.096, roughness_m=0.03)
     f = WindField(p, np.random.default_rng(0), DT)
-    assert f.mean_speed_mps(6.096) == pytest.approx(5.0, rel=1e-12)
+    assert f.mean_speed_mps(6.096) == pytest.approx(5.0, rel=1e-12)  # rel 1e-12: rounding of the logs
     # u(h1)/u(h2) = ln(h1/z0)/ln(h2/z0), independent of the reference
     assert f.mean_speed_mps(100.0) / f.mean_speed_mps(50.0) == pytest.approx(
-        math.log(100 / 0.03) / math.log(50 / 0.03), rel=1e-12)
+        math.log(100 / 0.03) / math.log(50 / 0.03), rel=1e-12)  # rel 1e-12: rounding
     hs = np.linspace(0.05, 300.0, 200)
     us = [f.mean_speed_mps(h) for h in hs]
     assert np.all(np.diff(us) > 0.0)  # stronger with height
     assert f.mean_speed_mps(0.02) == 0.0  # below the roughness length: no wind
     # and sample() uses it at the height AGL
     v = fly(p, 1, alt_agl_m=100.0)[0]
-    assert np.hypot(v[0], v[1]) == pytest.approx(f.mean_speed_mps(100.0), rel=1e-12)
+    assert np.hypot(v[0], v[1]) == pytest.approx(f.mean_speed_mps(100.0), rel=1e-12)  # rel 1e-12: rounding
 
 
 # ---- Dryden scales and statistics ------------------------------------------------------------
@@ -79,7 +80,7 @@ def test_dryden_scales_match_mil_f_8785c_at_100_m():
         s = dryden_low_altitude(100.0, w20_kt * KT)
         assert s.sigma_u_mps == pytest.approx(sigma_u, abs=0.01)  # 0.01 m/s: notes' rounding
         assert s.sigma_v_mps == s.sigma_u_mps
-        assert s.sigma_w_mps == pytest.approx(0.1 * w20_kt * KT, rel=1e-12)
+        assert s.sigma_w_mps == pytest.approx(0.1 * w20_kt * KT, rel=1e-12)  # rel 1e-12: rounding
         assert s.L_u_m == pytest.approx(263.0, abs=1.0)  # 1 m: notes' rounding
         assert s.L_w_m == 100.0
     # outside 10..1000 ft the edge values hold
@@ -96,6 +97,7 @@ def test_second_order_step_is_the_exact_discretisation():
         Phi = M[2:, 2:].T
         Q = Phi @ M[:2, 2:]
         e, l11, l21, l22 = second_order_step(d)
+        # 1e-10: expm rounding
         np.testing.assert_allclose(e * np.array([[1 + d, d], [-d, 1 - d]]), Phi, rtol=1e-10, atol=1e-14)
         L = np.array([[l11, 0.0], [l21, l22]])
         np.testing.assert_allclose(L @ L.T, Q, rtol=1e-6, atol=1e-15)  # 1e-6: expm's rounding at d^3
@@ -121,8 +123,8 @@ def test_dryden_sigmas_within_10_percent_of_the_spec(light_runs, run):
     x = light_runs[run]
     # no mean wind: from_rad = 0, so u points south (toward), v west, w down
     assert np.std(x[:, 0]) == pytest.approx(s.sigma_u_mps, rel=0.10)
-    assert np.std(x[:, 1]) == pytest.approx(s.sigma_v_mps, rel=0.10)
-    assert np.std(x[:, 2]) == pytest.approx(s.sigma_w_mps, rel=0.10)
+    assert np.std(x[:, 1]) == pytest.approx(s.sigma_v_mps, rel=0.10)  # 10 %: the spec band
+    assert np.std(x[:, 2]) == pytest.approx(s.sigma_w_mps, rel=0.10)  # 10 %: the spec band
     assert abs(np.mean(x[:, 2])) < 0.1 * s.sigma_w_mps  # zero-mean turbulence
 
 
@@ -159,9 +161,9 @@ def test_rotational_turbulence_rms_matches_mil_f_8785c(light_runs):
                         * phi_t(w, sw, L), 0, np.inf, limit=400)[0])
     sr = math.sqrt(quad(lambda w: (w / V) ** 2 / (1 + (3 * b * w / (math.pi * V)) ** 2)
                         * phi_t(w, sv, s.L_v_m), 0, np.inf, limit=400)[0])
-    assert np.std(x[:, 3]) == pytest.approx(sigma_p_radps(sw, L, b), rel=0.10)
-    assert np.std(x[:, 4]) == pytest.approx(sq, rel=0.10)
-    assert np.std(x[:, 5]) == pytest.approx(sr, rel=0.10)
+    assert np.std(x[:, 3]) == pytest.approx(sigma_p_radps(sw, L, b), rel=0.10)  # 10 %: the spec band
+    assert np.std(x[:, 4]) == pytest.approx(sq, rel=0.10)  # 10 %: against the numeric integral
+    assert np.std(x[:, 5]) == pytest.approx(sr, rel=0.10)  # of the MIL-F-8785C r spectrum
     # roll-rate turbulence is a first-order process with time constant 4b / (pi V)
     lag = round(4 * b / (math.pi * V) / DT)
     assert autocorr(x[:, 3], lag)[lag] == pytest.approx(math.exp(-lag * DT * math.pi * V / (4 * b)),
@@ -202,6 +204,7 @@ def test_jsbsim_model_leaves_only_mean_and_gusts():
     p = WindParams.from_deg(from_deg=90, speed_mps=4.0, turbulence="severe", model="jsbsim")
     assert p.turbulence_w20_mps == pytest.approx(45 * KT)  # what the plant is given
     x = fly(p, 500)
+    # 1e-12 m/s: rounding
     np.testing.assert_allclose(x, np.tile([0.0, -4.0, 0.0, 0, 0, 0], (500, 1)), atol=1e-12)
     assert WindParams(turbulence="light", w20_mps=3.0).turbulence_w20_mps == 3.0
 
@@ -218,9 +221,9 @@ def test_one_minus_cosine_gust_shape():
     s = V * (t - 1.0)  # distance flown into the gust
     inside = (s >= 0) & (s < 60.0)
     expect = np.where(inside, 0.5 * (1 - np.cos(2 * np.pi * s / 60.0)), 0.0)
-    np.testing.assert_allclose(x[:, 0], 3.0 * expect, atol=1e-9)
+    np.testing.assert_allclose(x[:, 0], 3.0 * expect, atol=1e-9)  # 1e-9 m/s: distance summed
     np.testing.assert_allclose(x[:, 2], -2.0 * expect, atol=1e-9)  # updraft = negative down
-    np.testing.assert_allclose(x[:, 1], 0.0, atol=1e-12)
+    np.testing.assert_allclose(x[:, 1], 0.0, atol=1e-12)  # 1e-12 m/s: rounding
     # the peak is the amplitude (to the sampling of the shape, 1e-3 m/s) and it lasts 60 m / V
     assert x[:, 0].max() == pytest.approx(3.0, abs=1e-3)
     active = t[x[:, 0] > 0]

@@ -599,6 +599,11 @@ def log_campaign_recording(path, world, margin_m: float, runs: list[CampaignRunV
         r.static("world/runs", rr.LineStrips3D(
             strips, colors=[_PASS if v.passed else _FAIL for v in drawn], radii=[0.5] * len(drawn),
             labels=[f"run {v.run_index} seed {v.seed}: {v.label}" for v in drawn], show_labels=False))
+        # where each run ended (a crash shows as a red dot on the zone or the ground)
+        ends = np.array([ned_points(v.pos_ne_m[-1], v.alt_m[-1])[0] for v in drawn])
+        r.static("world/run_ends", rr.Points3D(ends, colors=[_PASS if v.passed else _FAIL for v in drawn],
+                                               radii=[2.0], labels=[f"run {v.run_index}: {v.label}" for v in drawn],
+                                               show_labels=False))
     worst = sorted((v for v in drawn if v.worst_rank is not None), key=lambda v: v.worst_rank)
     if worst:
         r.static("world/worst", rr.LineStrips3D(

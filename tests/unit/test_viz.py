@@ -333,6 +333,9 @@ def test_campaign_overlay_has_one_strip_per_run_coloured_pass_fail(tmp_path, map
         np.testing.assert_allclose(s[:, 2], -v.alt_m, atol=F32_POS_M)
     colors = _static(path, "/world/runs", "LineStrips3D:colors")
     assert colors == [_rgba_u32(viz._PASS if v.passed else viz._FAIL) for v in runs]
+    ends = np.array(_static(path, "/world/run_ends", "Points3D:positions"))
+    np.testing.assert_allclose(ends[:, :2], [v.pos_ne_m[-1] for v in runs], atol=F32_POS_M)
+    assert _static(path, "/world/run_ends", "Points3D:colors") == colors
     worst = _static(path, "/world/worst", "LineStrips3D:labels")
     assert worst == ["#1 run 0 seed 1000: crash_obstacle xte 0.0 m", "#2 run 3 seed 1003: crash_obstacle xte 3.0 m",
                      "#3 run 6 seed 1006: crash_obstacle xte 6.0 m"]

@@ -36,7 +36,10 @@ class ReplanParams:
       by more than max(min_gain_m, min_gain_frac * current cost) (no flipping between routes);
     loiter_radius_m: radius of the fallback loiter circle (None: the planner's R_m);
     loiter_loops: full circles in one loiter plan (re-issued before they run out);
-    retry_s: how often a failed replan (loitering, or no fallback) is retried [s]."""
+    retry_s: how often a failed replan (loitering, or no fallback) is retried [s];
+    repair: try a local detour around the blocked stretch (planner.replan.repair) before a
+      search; search_share: the fraction of the remaining budget given to the search as its
+      time limit (its final shortcut pass runs past the limit)."""
 
     budget_s: float = 0.1
     commit_margin_m: float = 30.0
@@ -46,6 +49,8 @@ class ReplanParams:
     loiter_radius_m: float | None = None
     loiter_loops: int = 3
     retry_s: float = 1.0
+    repair: bool = True
+    search_share: float = 0.6
 
     def problems(self) -> list[tuple[str, str]]:
         out = []
@@ -207,6 +212,94 @@ def loiter_segments(infl: Inflated, pose: Pose2D, radius_m: float, loops: int, a
     return ()
 
 
+# ---- local repair -----------------------------------------------------------------------------
+def word_segments(p0_ne_m, h0_rad: float, pieces, radius_m: float, airspeed_mps: float) -> tuple:
+    """Segments of a Dubins word [(turn sign, length_m), ...] flown from pose (p0 [m], h0 [rad])."""
+    segs, p, h = [], np.asarray(p0_ne_m, dtype=float), float(h0_rad)
+    for sign, length in pieces:
+        if length <= 1e-9:
+            continue
+        sg = line_segment(p, h, length) if sign == 0 else arc_segment(p, h, sign * radius_m, length / (sign * radius_m), airspeed_mps)
+        segs.append(sg)
+        p, h = sg.end_ne_m, sg.end_heading_rad
+    return tuple(segs)
+
+
+def _cut(segments: tuple, s_m: float) -> tuple[Pose2D, tuple]:
+    """Pose [m, rad, rad] at s_m [m] along segments and the segments after it."""
+    s = s_m
+    for j, sg in enumerate(segments):
+        if s <= sg.length_m:
+            _, second = split_segment(sg, s)
+            p, h = sg.point_at(s)
+            return Pose2D(p, h, sg.roll_rad), ((second,) if second is not None else ()) + segments[j + 1:]
+        s -= sg.length_m
+    last = segments[-1]
+    return Pose2D(np.asarray(last.end_ne_m, dtype=float), last.end_heading_rad, last.roll_rad), ()
+
+
+def _certain(infl: Inflated, segs: tuple, ds_m: float = 2.0) -> int:
+    """Sampled verdict on segments: -1 certainly blocked, 1 certainly clear, 0 undecided.
+
+    free_distance is 1-Lipschitz and every path point lies within ds_m / 2 of a sample."""
+    pts, _ = sample_path(segs, ds_m)
+    f = infl.free_distance(pts)
+    if (f < -1e-6).any():  # 1e-6 m: rounding on a boundary the piece was planned to touch
+        return -1
+    return 1 if f.min() >= 0.5 * ds_m else 0
+
+
+def repair(infl: Inflated, start: Pose2D, rest: tuple, params: PlannerParams, max_checks: int = 10) -> tuple | None:
+    """A detour around the blocked part of `rest` (the plan after the committed point `start`):
+    Dubins pieces of radius R_m to a via pose beside the blocked stretch (offset along its normal,
+    plan heading) and on to a rejoin pose on the plan beyond it, shortest first, the first clear
+    one. Returns the segments from start to the goal, or None. Keeps the route of the plan
+    (consistent replans), at a few clearance checks instead of a search."""
+    if not rest:
+        return None
+    pts, _ = sample_path(rest, 2.0)
+    free = infl.free_distance(pts)
+    bad = np.nonzero(free < -1e-6)[0]  # 1e-6 m: the plan may touch the inflated boundary it was planned on
+    if len(bad) == 0:
+        return None
+    total = float(sum(sg.length_m for sg in rest))
+    s_pts = np.interp(np.arange(len(pts)), [0, len(pts) - 1], [0.0, total])  # near enough: ranks only
+    s_a, s_b = float(s_pts[bad[0]]), float(s_pts[bad[-1]])
+    R, V = params.min_turn_radius_m, params.airspeed_mps
+    width = max(s_b - s_a, 2.0)
+    mid_pose, _ = _cut(rest, 0.5 * (s_a + s_b))
+    n = np.array([-math.sin(mid_pose.heading_rad), math.cos(mid_pose.heading_rad)])
+    joins = [(s_b + extra, *_cut(rest, s_b + extra)) for extra in (1.5 * R, 3.0 * R, 6.0 * R) if s_b + extra < total]
+    cands = []
+    for d in (0.5, 0.8, 1.2, 1.7, 2.4):
+        for side in (1.0, -1.0):
+            via = mid_pose.pos_ne_m + side * (d * width + infl.margin_m) * n
+            w1 = geo.dubins_words(start.pos_ne_m, start.heading_rad, via, mid_pose.heading_rad, R)
+            if not w1:
+                continue
+            l1 = sum(L for _, L in w1[0][1])
+            for s_j, join, after in joins:
+                w2 = geo.dubins_words(via, mid_pose.heading_rad, join.pos_ne_m, join.heading_rad, R)
+                if w2:
+                    cands.append((l1 + sum(L for _, L in w2[0][1]) + total - s_j, len(cands), via, w1[0][1], w2[0][1], after))
+    cands.sort(key=lambda c: (c[0], c[1]))
+    for _, _, via, p1, p2, after in cands[:max_checks]:
+        segs = word_segments(start.pos_ne_m, start.heading_rad, p1, R, V)
+        segs += word_segments(via, mid_pose.heading_rad, p2, R, V)
+        if not segs:
+            continue
+        # `after` (beyond the blocked stretch) had every 2 m sample free: by the 1-Lipschitz free
+        # distance it keeps >= margin - 1 m from every zone; the old plan was exact-checked there
+        if _clear(infl, segs):
+            return segs + after
+    return None
+
+
+def _clear(infl: Inflated, segs: tuple) -> bool:
+    verdict = _certain(infl, segs) if segs else 1
+    return verdict == 1 or (verdict == 0 and bool(segments_clear(infl, segs).all()))
+
+
 # ---- the decision -----------------------------------------------------------------------------
 @dataclass(frozen=True, eq=False)
 class ReplanDecision:
@@ -285,10 +378,22 @@ def replan(world: NoFlyMap, segments, seg_index: int, pos_ne_m, speed_mps: float
         act = "keep" if to_goal and segments_clear(infl, commit.ahead).all() else "none"
         return ReplanDecision(act, segs, None, None, commit, margin, "the plan ends within the committed stretch",
                               time.perf_counter() - t0)
+    if not rest_clear and to_goal and rp.repair:
+        fixed = repair(infl, commit.pose, commit.rest, params)
+        if fixed is not None:
+            full = commit.committed + fixed
+            elapsed = time.perf_counter() - t0
+            flown = _flown_result(full, None, full[0].roll_rad, params, elapsed, "repair")
+            return ReplanDecision("switch", full, None, flown, commit, margin, "current plan blocked: local detour",
+                                  elapsed)
     left = rp.budget_s - (time.perf_counter() - t0)
     new = None
     if left > 0.0:
-        p = dataclasses.replace(params, margin_m=margin, time_limit_s=left)
+        # the search's limit is checked per expansion; its last steps (shortcut pass) run past it
+        over = {"margin_m": margin, "time_limit_s": rp.search_share * left}
+        if hasattr(params, "polish_expansions"):  # in flight the first plan found is taken: half the time
+            over["polish_expansions"] = 0
+        p = dataclasses.replace(params, **over)
         new = planner(world, commit.pose, goal, goal_heading_rad, p)
     found = new is not None and new.status == "ok"
     elapsed = time.perf_counter() - t0

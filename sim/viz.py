@@ -522,14 +522,30 @@ def _log_flight_columns(r: _Recording, traj: Trajectory, body_scale: float, grou
     k = slice(None, None, max(1, int(wind_arrow_every)))
     r.columns("world/wind", t[k], rr.Arrows3D.columns(vectors=wind[k], origins=pos[k]))
     for (entity, names, fn) in _SERIES:
-        values = np.asarray(fn(c), dtype=float)
+        values, names = merge_equal_columns(np.asarray(fn(c), dtype=float), names)
         keep = run_endpoints(values)
         e = f"series/{entity}"
-        r.static(e, rr.SeriesLines(names=list(names)))  # the viewer picks distinct colours
+        r.static(e, rr.SeriesLines(names=names))  # the viewer picks distinct colours
         if keep.all():
             r.columns(e, t_all, rr.Scalars.columns(scalars=values))
         else:
             r.columns(e, t[keep], rr.Scalars.columns(scalars=values[keep]))
+
+
+def merge_equal_columns(values: np.ndarray, names) -> tuple[np.ndarray, list[str]]:
+    """Drop columns of values (N,K) identical to an earlier one, naming the kept one for both
+    ("roll = nav_roll"): with ideal sensors every reading equals the truth, and one line says so."""
+    kept: list[int] = []
+    labels: list[str] = []
+    for j in range(values.shape[1]):
+        for k, i in enumerate(kept):
+            if np.array_equal(values[:, i], values[:, j], equal_nan=True):
+                labels[k] += f" = {names[j]}"
+                break
+        else:
+            kept.append(j)
+            labels.append(names[j])
+    return (values if len(kept) == values.shape[1] else values[:, kept]), labels
 
 
 def run_endpoints(values: np.ndarray) -> np.ndarray:

@@ -74,12 +74,13 @@ def map1_plan(map1):
 
 @pytest.fixture(scope="module")
 def flight(tmp_path_factory, map1, map1_plan):
-    """20 s of map I flown closed loop on the linear plant (1001 rows at 50 Hz), recorded once,
+    """20 s of map I flown closed loop on the linear plant with the thesis FCC's sensors (1001 rows
+    at 50 Hz), recorded once,
     with an uplink and a replan event added, replans at 7.5 s (the standard A* plan) and 12 s (the
     first plan's bare segments), and pop-up zones known at 7.5 s and 15 s."""
     from sim.fly import fly_scenario
 
-    result = fly_scenario(map1.with_overrides({"duration_s": 20.0}), plant="linear")
+    result = fly_scenario(map1.with_overrides({"duration_s": 20.0, "sensors": {"profile": "fcc"}}), plant="linear")
     traj = result.trajectory
     events = traj.events + (Event(5.0, "uplink", "packet 3 accepted"), Event(7.5, "replan", "plan 1 active"),
                             Event(float(traj["t_s"][-1]), "status", result.metrics["status"]))
@@ -153,7 +154,23 @@ def test_timeline_spans_trajectory_and_values_equal_columns(flight):
     _, xte = _timed(path, "/series/xte_m", "Scalars:scalars")
     np.testing.assert_allclose(np.array(xte)[:, 0], traj["xte_m"], atol=1e-12)
     names = _static(path, "/series/roll_deg", "SeriesLines:names")
-    assert names == ["roll_cmd", "roll", "nav_roll"]
+    assert names == ["roll_cmd", "roll", "nav_roll"]  # noisy sensors: the reading is its own line
+
+
+def test_ideal_sensor_readings_share_the_truth_line(tmp_path, map1):
+    # GIVEN ideal sensors (readings equal truth) WHEN recorded THEN one line carries both names
+    from sim.fly import fly_scenario
+
+    result = fly_scenario(map1.with_overrides({"duration_s": 4.0, "sensors": {"profile": "ideal"}}), plant="linear")
+    traj = result.trajectory
+    np.testing.assert_array_equal(traj["nav_roll_rad"], traj["roll_rad"])
+    path = viz.log_flight_recording(tmp_path / "ideal.rrd", map1, traj, plan=result.plan)
+    assert _static(path, "/series/roll_deg", "SeriesLines:names") == ["roll_cmd", "roll = nav_roll"]
+    _, roll = _timed(path, "/series/roll_deg", "Scalars:scalars")
+    np.testing.assert_allclose(np.array(roll)[:, 1], np.degrees(traj["roll_rad"]), rtol=1e-12)
+    values, names = viz.merge_equal_columns(np.array([[1.0, 1.0, np.nan, 2.0], [3.0, 3.0, np.nan, np.nan]]),
+                                            ["a", "b", "c", "d"])
+    assert names == ["a = b", "c", "d"] and values.shape == (2, 3)
 
 
 def test_piecewise_constant_series_keep_their_steps(flight):

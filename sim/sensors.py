@@ -33,18 +33,19 @@ DEG = math.pi / 180.0
 
 
 def isa_pressure_pa(alt_msl_m: float) -> float:
-    """ISA static pressure [Pa] at a height above mean sea level [m] (troposphere)."""
-    return ISA_P0_PA * (1.0 - ISA_LAPSE_K_PER_M * alt_msl_m / ISA_T0_K) ** _ISA_EXP
+    """ISA static pressure [Pa] at a height above mean sea level [m] (troposphere law, 0 Pa
+    from 44.3 km up so a runaway state never raises)."""
+    return ISA_P0_PA * max(1.0 - ISA_LAPSE_K_PER_M * alt_msl_m / ISA_T0_K, 0.0) ** _ISA_EXP
 
 
 def isa_altitude_m(pressure_pa: float) -> float:
-    """ISA pressure altitude [m] above mean sea level for a static pressure [Pa]."""
-    return ISA_T0_K / ISA_LAPSE_K_PER_M * (1.0 - (pressure_pa / ISA_P0_PA) ** (1.0 / _ISA_EXP))
+    """ISA pressure altitude [m] above mean sea level for a static pressure [Pa] (>= 0)."""
+    return ISA_T0_K / ISA_LAPSE_K_PER_M * (1.0 - (max(pressure_pa, 0.0) / ISA_P0_PA) ** (1.0 / _ISA_EXP))
 
 
 def isa_density_kgpm3(alt_msl_m: float) -> float:
-    """ISA air density [kg/m^3] at a height above mean sea level [m]."""
-    return isa_pressure_pa(alt_msl_m) / (R_AIR_J_PER_KGK * (ISA_T0_K - ISA_LAPSE_K_PER_M * alt_msl_m))
+    """ISA air density [kg/m^3] at a height above mean sea level [m] (troposphere law)."""
+    return isa_pressure_pa(alt_msl_m) / (R_AIR_J_PER_KGK * max(ISA_T0_K - ISA_LAPSE_K_PER_M * alt_msl_m, 1.0))
 
 
 def _check(prefix: str, obj) -> None:
@@ -463,7 +464,8 @@ class SensorSuite:
         t = truth.t_s
         buf, i = self._buf, self._i
         if i + self._MAX_NORMALS_PER_STEP > len(buf):
-            buf = self._buf = self._rng.standard_normal(self._MAX_NORMALS_PER_STEP * self._BLOCK_STEPS).tolist()
+            n = self._MAX_NORMALS_PER_STEP * self._BLOCK_STEPS
+            buf = self._buf = self._rng.standard_normal(n).tolist()
             i = 0
         n_gps, n_gyro, n_acc, n_ahrs, n_baro, n_as, n_vane = self._n
         # truth, as plain floats
@@ -471,7 +473,7 @@ class SensorSuite:
         alt_msl = self._h0 - pos[2]
         p_static = isa_pressure_pa(alt_msl)
         V = truth.airspeed_mps
-        q_dyn = 0.5 * p_static / (R_AIR_J_PER_KGK * (ISA_T0_K - ISA_LAPSE_K_PER_M * alt_msl)) * V * V
+        q_dyn = 0.5 * p_static / (R_AIR_J_PER_KGK * max(ISA_T0_K - ISA_LAPSE_K_PER_M * alt_msl, 1.0)) * V * V
         u = (truth.omega_frd_radps.tolist() + truth.accel_frd_mps2.tolist() + truth.euler_rad.tolist()
              + [p_static, q_dyn, float(truth.alpha_rad), float(truth.beta_rad)])
         # first-order lags on the channels that have one (heading through a wrapped difference)
@@ -554,7 +556,8 @@ class SensorSuite:
             x = y[10] + self._b_as + s * buf[i]
             x = -lim if x < -lim else (lim if x > lim else x)
             out[10] = x = floor(x / qs + 0.5) * qs if qs > 0.0 else x
-            out[13] = math.sqrt(2.0 * max(x, 0.0) / isa_density_kgpm3(baro_alt + self._h0))
+            # density floor: a runaway state far above the troposphere must not divide by zero
+            out[13] = math.sqrt(2.0 * max(x, 0.0) / max(isa_density_kgpm3(baro_alt + self._h0), 1e-6))
             i += 1
         # vanes
         if k % n_vane == 0:
@@ -587,6 +590,6 @@ class SensorSuite:
         h = self._h0 - d
         ps = isa_pressure_pa(h)
         V = float(s.airspeed_mps)
-        qd = 0.5 * ps / (R_AIR_J_PER_KGK * (ISA_T0_K - ISA_LAPSE_K_PER_M * h)) * V * V
+        qd = 0.5 * ps / (R_AIR_J_PER_KGK * max(ISA_T0_K - ISA_LAPSE_K_PER_M * h, 1.0)) * V * V
         return SensorReadings(s.t_s, n, e, -d, vn, ve, vd, s.t_s, p, q, r, ax, ay, az, ro, pi_, hd,
                               ps, -d, qd, V, float(s.alpha_rad), float(s.beta_rad))

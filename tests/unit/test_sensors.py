@@ -247,6 +247,16 @@ def test_profile_overrides():
         SensorParams.from_profile("perfect")
 
 
+@pytest.mark.parametrize("alt_m", [-500.0, 0.0, 12_000.0, 60_000.0])
+def test_any_finite_state_gives_finite_readings(alt_m):
+    # a diverging plant state is caught by the loop's fault check after the step; until then
+    # the sensors must neither raise nor invent NaN (ISA beyond its range is clamped)
+    s = SensorSuite(SensorParams.fcc(), np.random.default_rng(0), DT)
+    for k in range(3):
+        nav, rd = s.measure(cruise(k * DT, alt_m=alt_m, airspeed_mps=60.0), CALM)
+        assert nav.is_finite() and np.isfinite(rd).all()
+
+
 @pytest.mark.parametrize("make", [
     lambda: GpsParams(pos_sigma_m=-1.0), lambda: GpsParams(rate_hz=0.0),
     lambda: GpsParams(pos_corr_time_s=0.0), lambda: GyroParams(noise_density_radps_rthz=float("nan")),

@@ -652,33 +652,34 @@ def _campaign_blueprint(plot_names: list[str]):
 # --------------------------------------------------------------------------------------------
 # Benchmark support
 # --------------------------------------------------------------------------------------------
-def benchmark_logging(n_rows: int, repeats: int = 7, sc=None, out_dir=None) -> float:
+def benchmark_logging(n_rows: int, repeats: int = 7, sc=None, out_dir=None, sensors: str = "ideal") -> float:
     """Wall time [s] of log_flight_recording for an n_rows-row (50 Hz) flight, best of repeats.
 
     The best of several runs is the cost without interference from other processes on the
     machine (benchmark_logging_times gives every repeat). sc: the scenario flown and drawn
-    (default: the shipped map1-heading0 in light turbulence, 5 m/s from the west)."""
-    return float(min(benchmark_logging_times(n_rows, repeats, sc, out_dir)))
+    (default: the shipped map1-heading0 in light turbulence, 5 m/s from the west); sensors:
+    "ideal" (readings = truth, the scenario default) or "fcc" (every reading its own series)."""
+    return float(min(benchmark_logging_times(n_rows, repeats, sc, out_dir, sensors)))
 
 
-def benchmark_flight(n_rows: int, sc=None):
-    """A real closed-loop flight of n_rows rows on the linear plant (sim.fly.fly_scenario), with
-    sensor noise and turbulence so that no column is artificially constant. Not timed."""
+def benchmark_flight(n_rows: int, sc=None, sensors: str = "ideal"):
+    """A real closed-loop flight of n_rows rows on the linear plant (sim.fly.fly_scenario), in
+    turbulence so that no column is artificially constant. Returns (scenario, FlightResult)."""
     from sim.fly import fly_scenario
     from sim.scenario import SCENARIO_DIR, load_scenario
 
     base = sc or load_scenario(SCENARIO_DIR / "map1-heading0.yaml").with_overrides(
         {"wind": {"speed_mps": 5.0, "from_deg": 270.0, "turbulence": "light"}})
-    flight_sc = base.with_overrides({"duration_s": max(n_rows - 1, 1) * 0.02, "plant": "linear"})
-    result = fly_scenario(flight_sc)
-    return flight_sc, result
+    flight_sc = base.with_overrides({"duration_s": max(n_rows - 1, 1) * 0.02, "plant": "linear",
+                                     "sensors": {"profile": sensors}})
+    return flight_sc, fly_scenario(flight_sc)
 
 
-def benchmark_logging_times(n_rows: int, repeats: int = 7, sc=None, out_dir=None) -> list[float]:
+def benchmark_logging_times(n_rows: int, repeats: int = 7, sc=None, out_dir=None, sensors: str = "ideal") -> list[float]:
     """Every repeat's wall time [s] of log_flight_recording (world, plan, n_rows rows, metrics)."""
     import tempfile
 
-    flight_sc, result = benchmark_flight(n_rows, sc)
+    flight_sc, result = benchmark_flight(n_rows, sc, sensors)
     times = []
     with tempfile.TemporaryDirectory(dir=out_dir) as tmp:
         for i in range(repeats + 1):  # the first call pays Rerun's one-off start-up: not counted

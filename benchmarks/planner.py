@@ -116,13 +116,15 @@ def main(argv=None) -> int:
     rows = []
     for seed in range(args.maps):
         world, start, goal, gh = random_case(seed, params)
+        c0 = time.thread_time()
         r = plan(world, start, goal, gh, params)
+        cpu_ms = 1e3 * (time.thread_time() - c0)  # less sensitive than wall time to other load
         rs = plan_standard(world, start, goal, params)
         clear = float("nan")
         if r.status == "ok":
             pts, _ = sample_path(r.segments, 0.5)
             clear = float(world.clearance_m(pts).min())
-        rows.append(dict(case=f"random{seed}", status=r.status, time_ms=1e3 * r.plan_time_s, expansions=r.expansions,
+        rows.append(dict(case=f"random{seed}", status=r.status, time_ms=1e3 * r.plan_time_s, cpu_ms=cpu_ms, expansions=r.expansions,
                          length_m=r.length_m, clearance_m=clear, standard_ms=1e3 * rs.plan_time_s, standard_len_m=rs.length_m,
                          unflyable=len(rs.unflyable)))
     for name, world, start, goal, gh, sp in scenario_cases():
@@ -163,6 +165,7 @@ def main(argv=None) -> int:
         "random_maps": args.maps,
         "solved": len(ok),
         "time_ms_p50": pct(t, 50), "time_ms_p95": pct(t, 95), "time_ms_max": float(t.max()) if len(t) else float("nan"),
+        "cpu_ms_p50": pct([x["cpu_ms"] for x in rows[:args.maps]], 50), "cpu_ms_p95": pct([x["cpu_ms"] for x in rows[:args.maps]], 95),
         "expansions_p50": pct([x["expansions"] for x in rows[:args.maps]], 50),
         "expansions_p95": pct([x["expansions"] for x in rows[:args.maps]], 95),
         "length_m_p50": pct([x["length_m"] for x in ok], 50),
@@ -176,7 +179,7 @@ def main(argv=None) -> int:
         "bitstar_ratio_p50": pct([b["ratio"] for b in bit], 50), "bitstar_ratio_max": float(np.nanmax([b["ratio"] for b in bit])) if bit else float("nan"),
     }
     lines = ["| metric | value | target |", "|---|---|---|"]
-    targets = {"free_space_ratio_max_default_kphi": "(cost, not length, is minimised)", "time_ms_p50": "<= 10", "time_ms_p95": "<= 50", "bitstar_ratio_max": "<= 1.01", "free_space_ratio_max": "<= 1.001", "free_space_ratio_min": ">= 0.999"}
+    targets = {"cpu_ms_p50": "(thread CPU time)", "free_space_ratio_max_default_kphi": "(cost, not length, is minimised)", "time_ms_p50": "<= 10", "time_ms_p95": "<= 50", "bitstar_ratio_max": "<= 1.01", "free_space_ratio_max": "<= 1.001", "free_space_ratio_min": ">= 0.999"}
     for k, v in summary.items():
         if k == "params":
             continue

@@ -145,12 +145,19 @@ class _Checker:
         return ok
 
     def refine(self, P: np.ndarray) -> np.ndarray:
-        """Stages 2 and 3 for prims stage 1 left undecided: clear (M,)."""
-        bad, und = self.fine(P)
-        ok = ~bad
-        if und.any():
-            k = np.nonzero(und)[0]
-            ok[k] = self.exact(P[k])
+        """Stages 2 and 3 for prims stage 1 left undecided: clear (M,). Lines go straight to
+        the analytic check (cheaper than sampling a long line); arcs are sampled first."""
+        ok = np.ones(len(P), dtype=bool)
+        line = P[:, 3] == 0.0
+        if line.any():
+            ok[line] = self.exact(P[line])
+        arc = np.nonzero(~line)[0]
+        if len(arc):
+            bad, und = self.fine(P[arc])
+            ok[arc] = ~bad
+            if und.any():
+                k = arc[und]
+                ok[k] = self.exact(P[k])
         return ok
 
     def prims_clear(self, P: np.ndarray) -> np.ndarray:
@@ -365,9 +372,10 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
     def key_of(i, j, h):
         return (i * nj + j) * bins + bin_of(h)
 
-    n_hv = []
+    n_hv, n_dub = [], []  # heuristic used, and its obstacle-blind part [m]
     h0 = float(_heuristic(params.heuristic, p_start[None], np.array([n_h[0]]), np.array([n_roll[0]]), goal, gh, params)[0])
     n_hv.append(h0)
+    n_dub.append(h0)
     heap = [(h0, 0.0, 0, 0)]
     best_g = {key_of(n_i[0], n_j[0], n_h[0]): 0.0}
     closed = set()
@@ -391,7 +399,13 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
         p0 = origin + grid * np.array([i, j], dtype=float)
         expanded.append(p0)
 
-        words = [w for w in _word_pieces(p0, h, goal, gh, R, roll, params) if g + _word_cost(w, roll, None, params, R) < best_cost - 1e-9]
+        # the analytic connection is skipped where the grid distance around the zones is clearly
+        # longer than the connection itself: the connection must then cross a zone (the grid
+        # distance exceeds the true detour by at most 8.3 % plus a cell or two)
+        if gdist is not None and gdist[i, j] > 1.0833 * n_dub[nid] + 2.0 * grid:
+            words = []
+        else:
+            words = [w for w in _word_pieces(p0, h, goal, gh, R, roll, params) if g + _word_cost(w, roll, None, params, R) < best_cost - 1e-9]
         wprims = [_word_prims(p0, h, w, R) for w in words]
 
         off = offsets[bin_of(h)]
@@ -404,7 +418,7 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
         h1 = h + sweep
         b1 = (geo.mod2pi(h1) // binw).astype(np.int64) % bins
         keys = ((ii * nj + jj) * bins + b1).tolist()
-        ok &= np.array([kk not in closed for kk in keys], dtype=bool)
+        ok &= np.fromiter((kk not in closed for kk in keys), dtype=bool, count=len(keys))
         idx = np.nonzero(ok)[0]
         # one stage-1 pass over the successor arcs and every analytic connection
         S = np.stack([np.full(len(idx), p0[0]), np.full(len(idx), p0[1]), np.full(len(idx), h),
@@ -442,28 +456,33 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
         roll1 = np.where(straight[sel], 0.0, np.arctan(V * V / (G_MPS2 * np.where(straight[sel], 1.0, rho[sel]))))
         g1 = g + length[sel] + kphi * np.abs(roll1 - roll)
         hh = _heuristic(params.heuristic, p1[sel], h1[sel], roll1, goal, gh, params)
+        hblind = hh
         if gdist is None and params.obstacle_aware and params.heuristic != "thesis":
             gdist = grid_distance_to_goal(free, origin, grid, goal)
             # cut-off lattice points stay searchable (the grid is coarser than the real gaps), last
             gdist = np.where(np.isfinite(gdist), gdist, 10.0 * float(np.hypot(*(ext[1] - ext[0]))))
         if gdist is not None:
             hh = np.maximum(hh, gdist[ii[sel], jj[sel]])
-        f1 = g1 + params.heuristic_weight * hh
+        f1 = (g1 + params.heuristic_weight * hh).tolist()
+        g1l, hhl, hbl, r1l = g1.tolist(), hh.tolist(), hblind.tolist(), roll1.tolist()
+        iil, jjl, h1l = ii[sel].tolist(), jj[sel].tolist(), h1[sel].tolist()
+        stl, rhol, swl, lnl = straight[sel].tolist(), rho[sel].tolist(), sweep[sel].tolist(), length[sel].tolist()
         for m, s_ in enumerate(sel.tolist()):
             kk = keys[s_]
-            gm = float(g1[m])
-            if gm >= best_g.get(kk, math.inf) or gm + float(hh[m]) >= best_cost - 1e-9:
+            gm = g1l[m]
+            if gm >= best_g.get(kk, math.inf) or gm + hhl[m] >= best_cost - 1e-9:
                 continue
             best_g[kk] = gm
-            n_i.append(int(ii[s_]))
-            n_j.append(int(jj[s_]))
-            n_h.append(float(h1[s_]))
-            n_roll.append(float(roll1[m]))
+            n_i.append(iil[m])
+            n_j.append(jjl[m])
+            n_h.append(h1l[m])
+            n_roll.append(r1l[m])
             n_g.append(gm)
             n_parent.append(nid)
-            n_hv.append(float(hh[m]))
-            n_seg.append((bool(straight[s_]), float(rho[s_]), float(sweep[s_]), float(length[s_]), p1[s_].copy()))
-            heapq.heappush(heap, (float(f1[m]), -gm, seq, len(n_i) - 1))  # ties: deeper first
+            n_hv.append(hhl[m])
+            n_dub.append(hbl[m])
+            n_seg.append((stl[m], rhol[m], swl[m], lnl[m]))
+            heapq.heappush(heap, (f1[m], -gm, seq, len(n_i) - 1))  # ties: deeper first
             seq += 1
 
     expanded_arr = np.array(expanded).reshape(-1, 2)
@@ -482,7 +501,8 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
     for c in reversed(chain):
         par = n_parent[c]
         pp = origin + grid * np.array([n_i[par], n_j[par]], dtype=float)
-        st, rho, sweep, length, pend = n_seg[c]
+        st, rho, sweep, length = n_seg[c]
+        pend = origin + grid * np.array([n_i[c], n_j[c]], dtype=float)
         if st:
             segs.append(line_segment(pp, n_h[par], length, end_ne_m=pend))
         else:

@@ -195,7 +195,7 @@ class PlannerParams:
     shortcut: bool = True
     max_sweep_rad: float = math.pi / 2
     goal_tolerance_m: float = 1e-6
-    heuristic_weight: float = 2.0
+    heuristic_weight: float = 1.5
     obstacle_aware: bool = True
     shortcut_tries: int = 8
     polish_expansions: int = 30

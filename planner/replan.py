@@ -415,8 +415,13 @@ def replan(world: NoFlyMap, segments, seg_index: int, pos_ne_m, speed_mps: float
         return ReplanDecision("keep", segs, new, None, commit, margin, "current plan still clear; no new plan in time",
                               time.perf_counter() - t0)
     radius = rp.loiter_radius_m if rp.loiter_radius_m is not None else params.min_turn_radius_m
-    loiter = loiter_segments(infl, commit.pose, radius, rp.loiter_loops, params.airspeed_mps)
     why = "no plan in time" if new is None or new.status == "ok" else f"no plan: {new.reason}"
+    for m in (margin, 0.5 * margin, 0.0):  # a zone close ahead may leave only a tighter circle clear
+        loiter = loiter_segments(infl if m == margin else Inflated.build(world, m), commit.pose, radius,
+                                 rp.loiter_loops, params.airspeed_mps)
+        if loiter:
+            margin = m
+            break
     if loiter:
         full = commit.committed + loiter
         flown = _flown_result(full, None, full[0].roll_rad, params, time.perf_counter() - t0, "loiter")

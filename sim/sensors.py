@@ -507,24 +507,26 @@ class SensorSuite:
         if self._fix is None:  # first call: the receiver was already running
             self._fix = fixes.popleft()[1]
         ft, fn, fe, falt, fvn, fve, fvd = self._fix
-        # gyro, accelerometer: clip(quantise(lagged + bias + noise))
+        # gyro, accelerometer: clip(quantise(lagged + bias + noise)), unrolled (per-step path)
         if k % n_gyro == 0:
             s, qs, lim = self._gyro_c
-            b = self._b_gyro
-            for j in (0, 1, 2):
-                x = y[j] + b[j] + s * buf[i + j]
-                if qs > 0.0:
-                    x = floor(x / qs + 0.5) * qs
-                out[j] = -lim if x < -lim else (lim if x > lim else x)
+            b0, b1, b2 = self._b_gyro
+            x0, x1, x2 = y[0] + b0 + s * buf[i], y[1] + b1 + s * buf[i + 1], y[2] + b2 + s * buf[i + 2]
+            if qs > 0.0:
+                x0, x1, x2 = floor(x0 / qs + 0.5) * qs, floor(x1 / qs + 0.5) * qs, floor(x2 / qs + 0.5) * qs
+            out[0] = -lim if x0 < -lim else (lim if x0 > lim else x0)
+            out[1] = -lim if x1 < -lim else (lim if x1 > lim else x1)
+            out[2] = -lim if x2 < -lim else (lim if x2 > lim else x2)
             i += 3
         if k % n_acc == 0:
             s, qs, lim = self._acc_c
-            b = self._b_acc
-            for j in (0, 1, 2):
-                x = y[j + 3] + b[j] + s * buf[i + j]
-                if qs > 0.0:
-                    x = floor(x / qs + 0.5) * qs
-                out[j + 3] = -lim if x < -lim else (lim if x > lim else x)
+            b0, b1, b2 = self._b_acc
+            x0, x1, x2 = y[3] + b0 + s * buf[i], y[4] + b1 + s * buf[i + 1], y[5] + b2 + s * buf[i + 2]
+            if qs > 0.0:
+                x0, x1, x2 = floor(x0 / qs + 0.5) * qs, floor(x1 / qs + 0.5) * qs, floor(x2 / qs + 0.5) * qs
+            out[3] = -lim if x0 < -lim else (lim if x0 > lim else x0)
+            out[4] = -lim if x1 < -lim else (lim if x1 > lim else x1)
+            out[5] = -lim if x2 < -lim else (lim if x2 > lim else x2)
             i += 3
         # AHRS: lagged truth + bias + Gauss-Markov wander + white noise, quantised
         if k % n_ahrs == 0:
@@ -534,13 +536,13 @@ class SensorSuite:
                 gm[0] = a * gm[0] + srp * buf[i]
                 gm[1] = a * gm[1] + srp * buf[i + 1]
                 gm[2] = a * gm[2] + shd * buf[i + 2]
-            b = self._b_ahrs
-            for j in (0, 1, 2):
-                x = y[j + 6] + b[j] + gm[j] + sn * buf[i + 3 + j]
-                if qs > 0.0:
-                    x = floor(x / qs + 0.5) * qs
-                out[j + 6] = x
-            out[8] = _wrap(out[8])
+            b0, b1, b2 = self._b_ahrs
+            x0 = y[6] + b0 + gm[0] + sn * buf[i + 3]
+            x1 = y[7] + b1 + gm[1] + sn * buf[i + 4]
+            x2 = y[8] + b2 + gm[2] + sn * buf[i + 5]
+            if qs > 0.0:
+                x0, x1, x2 = floor(x0 / qs + 0.5) * qs, floor(x1 / qs + 0.5) * qs, floor(x2 / qs + 0.5) * qs
+            out[6], out[7], out[8] = x0, x1, _wrap(x2)
             i += 6
         # barometer: static pressure + bias + noise, quantised, to height above the origin
         if k % n_baro == 0:
@@ -562,10 +564,11 @@ class SensorSuite:
         # vanes
         if k % n_vane == 0:
             s, qs = self._vane_c
-            b = self._b_vane
-            for j in (0, 1):
-                x = y[11 + j] + b[j] + s * buf[i + j]
-                out[11 + j] = floor(x / qs + 0.5) * qs if qs > 0.0 else x
+            b0, b1 = self._b_vane
+            x0, x1 = y[11] + b0 + s * buf[i], y[12] + b1 + s * buf[i + 1]
+            if qs > 0.0:
+                x0, x1 = floor(x0 / qs + 0.5) * qs, floor(x1 / qs + 0.5) * qs
+            out[11], out[12] = x0, x1
             i += 2
         self._i = i
         if self._extrapolate:
@@ -573,9 +576,9 @@ class SensorSuite:
             nn, ne = fn + fvn * tau, fe + fve * tau
         else:
             nn, ne = fn, fe
-        nav = AircraftState(t, np.array((nn, ne, -baro_alt)), np.array((fvn, fve, fvd)),
-                            np.array(out[6:9]), np.array(out[0:3]), out[13], out[11], out[12],
-                            np.array(out[3:6]))
+        # one array, five non-overlapping views: a third of the cost of five small arrays
+        v = np.array([nn, ne, -baro_alt, fvn, fve, fvd] + out[6:9] + out[0:6])
+        nav = AircraftState(t, v[0:3], v[3:6], v[6:9], v[9:12], out[13], out[11], out[12], v[12:15])
         rd = SensorReadings(t, fn, fe, falt, fvn, fve, fvd, ft, out[0], out[1], out[2], out[3], out[4],
                             out[5], out[6], out[7], out[8], baro_pa, baro_alt, out[10], out[13],
                             out[11], out[12])

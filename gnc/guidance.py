@@ -34,7 +34,7 @@ class GuidanceParams:
     turn_adapt_limit: |estimate| limit (dimensionless fraction of V^2/R) (0..0.5).
     """
 
-    k_gamma_radpm: float = 0.03
+    k_gamma_radpm: float = 0.05
     gamma_limit_rad: float = 0.15
     bank_limit_rad: float = math.radians(35.0)
     g_mps2: float = 9.80665

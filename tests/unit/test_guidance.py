@@ -187,9 +187,9 @@ def test_l1_accel_magnitude_identity_on_random_geometry():
 
 
 def test_longitudinal_guidance_climbs_below_target_and_limits():
-    # GIVEN 5 m below the target height THEN a positive (climbing) flight-path command k*5
-    g, th = gd.longitudinal_guidance(95.0, 100.0, 0.05, P)
-    assert g == pytest.approx(P.k_gamma_radpm * 5.0)
+    # GIVEN 2 m below the target height THEN a positive (climbing) flight-path command k*2
+    g, th = gd.longitudinal_guidance(98.0, 100.0, 0.05, P)
+    assert 0.0 < g < P.gamma_limit_rad and g == pytest.approx(P.k_gamma_radpm * 2.0)
     # and the pitch command is alpha + gamma (corrected eq 2.7)
     assert th == pytest.approx(0.05 + g)
     # far above: limited descent

@@ -515,7 +515,12 @@ def _log_flight_columns(r: _Recording, traj: Trajectory, body_scale: float, grou
                                                     show_labels=False))
     target = np.column_stack([c["target_n_m"], c["target_e_m"], -c["alt_m"]])
     r.static("world/guidance/target", rr.Points3D.from_fields(colors=[_TARGET], radii=[2.0], labels=["x target"]))
-    r.columns("world/guidance/target", t_all, rr.Points3D.columns(positions=target))
+    # no target point (bank-hold mission): an empty row, so the last target does not linger
+    has_target = np.isfinite(target).all(axis=1)
+    target_cols = rr.Points3D.columns(positions=target[has_target])
+    if not has_target.all():
+        target_cols = target_cols.partition(has_target.astype(np.int64))
+    r.columns("world/guidance/target", t_all, target_cols)
     # Wind drawn as the drift of 10 s: an arrow from the aircraft of length 10 s * |wind| [m].
     wind = np.column_stack([c["wind_n_mps"], c["wind_e_mps"], c["wind_d_mps"]]) * 10.0
     r.static("world/wind", rr.Arrows3D.from_fields(colors=[_WIND], radii=[0.4], labels=["wind x 10 s"]))

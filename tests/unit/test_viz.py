@@ -221,6 +221,22 @@ def test_aircraft_pose_is_truth_position_and_attitude(flight):
     np.testing.assert_allclose(target[:, :2], np.column_stack([traj["target_n_m"], traj["target_e_m"]]), atol=F32_POS_M)
 
 
+def test_target_point_is_cleared_where_guidance_has_none(tmp_path, map1, flight):
+    # GIVEN a flight whose guidance target disappears at 10 s (e.g. an uplink switching to the
+    # bank-hold mission, which has none) THEN those rows log no point instead of a stale one
+    _, traj = flight
+    cols = dict(traj.columns)
+    gone = traj["t_s"] >= 10.0
+    for k in ("target_n_m", "target_e_m"):
+        cols[k] = np.where(gone, np.nan, traj[k])
+    path = viz.log_flight_recording(tmp_path / "t.rrd", map1, Trajectory(cols, traj.events))
+    t, pts = _timed(path, "/world/guidance/target", "Points3D:positions")
+    assert len(t) == len(traj)
+    assert all(p == [] for p, g in zip(pts, gone) if g)
+    kept = np.array([p[0] for p, g in zip(pts, gone) if not g])
+    np.testing.assert_allclose(kept[:, 0], traj["target_n_m"][~gone], atol=F32_POS_M)
+
+
 def _quat_to_matrix(q):
     x, y, z, w = q
     return np.array([

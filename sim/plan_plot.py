@@ -46,11 +46,12 @@ def _zone_outline(z) -> np.ndarray:
     return np.vstack([v, v[:1]])
 
 
-def draw_plan(path_png, world: NoFlyMap, params: PlannerParams, result: PlanResult, standard: PlanResult | None = None, title: str = "") -> None:
+def draw_plan(path_png, world: NoFlyMap, params: PlannerParams, result: PlanResult | None, standard: PlanResult | None = None, title: str = "") -> None:
     """Write a PNG of the plan to path_png (directories must exist).
 
-    world: the map; params: planner settings (margin); result: the modified A* plan;
-    standard: the 8-connected A* plan drawn beside it, with its unflyable corners."""
+    world: the map; params: planner settings (margin); result: the modified A* plan (None to
+    draw the standard one alone); standard: the 8-connected A* plan drawn beside it, with its
+    unflyable corners."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -64,15 +65,20 @@ def draw_plan(path_png, world: NoFlyMap, params: PlannerParams, result: PlanResu
         ax.fill(raw[:, 1], raw[:, 0], color="tab:red", alpha=0.35, lw=0, label="no-fly zone" if k == 0 else None)
         inf = _inflated_outline(z, params.margin_m)
         ax.plot(inf[:, 1], inf[:, 0], color="tab:red", lw=0.8, ls="--", label=f"inflated by {params.margin_m:g} m" if k == 0 else None)
-    if result.expanded_ne_m is not None and len(result.expanded_ne_m):
-        e = result.expanded_ne_m
+    shown = result if result is not None else standard
+    if shown is not None and shown.expanded_ne_m is not None and len(shown.expanded_ne_m):
+        e = shown.expanded_ne_m
         ax.plot(e[:, 1], e[:, 0], ".", color="0.6", ms=2, label=f"expanded ({len(e)})")
     if standard is not None and standard.status == "ok":
         pts = np.array([standard.segments[0].start_ne_m] + [s.end_ne_m for s in standard.segments])
         ax.plot(pts[:, 1], pts[:, 0], color="tab:orange", lw=1.2, label=f"standard A* {standard.length_m:.0f} m")
         for k, (_, pos, _) in enumerate(standard.unflyable):
             ax.plot(pos[1], pos[0], "x", color="tab:orange", ms=8, mew=2, label=f"unflyable corner ({len(standard.unflyable)})" if k == 0 else None)
-    if result.status == "ok" and result.segments:
+    if standard is not None and standard.status == "ok" and standard.segments:
+        s0 = standard.segments[0]
+        ax.plot(s0.start_ne_m[1], s0.start_ne_m[0], "ks", ms=6, label="start" if result is None else None)
+        ax.plot(standard.segments[-1].end_ne_m[1], standard.segments[-1].end_ne_m[0], "k*", ms=10, label="goal" if result is None else None)
+    if result is not None and result.status == "ok" and result.segments:
         p, _ = sample_path(result.segments, 1.0)
         ax.plot(p[:, 1], p[:, 0], color="tab:blue", lw=2, label=f"modified A* {result.length_m:.0f} m")
         c = np.array([s.center_ne_m for s in result.segments if s.kind == "arc"]).reshape(-1, 2)
@@ -91,8 +97,11 @@ def draw_plan(path_png, world: NoFlyMap, params: PlannerParams, result: PlanResu
     ax.set_aspect("equal")
     ax.set_xlabel("east [m]")
     ax.set_ylabel("north [m]")
-    status = "" if result.status == "ok" else f" ({result.status}: {result.reason})"
-    ax.set_title((title + " " if title else "") + f"{result.planner} A*, {1e3 * result.plan_time_s:.1f} ms, {result.expansions} expansions{status}", fontsize=9)
+    if shown is not None:
+        status = "" if shown.status == "ok" else f" ({shown.status}: {shown.reason})"
+        ax.set_title((title + " " if title else "") + f"{shown.planner} A*, {1e3 * shown.plan_time_s:.1f} ms, {shown.expansions} expansions{status}", fontsize=9)
+    else:
+        ax.set_title(title, fontsize=9)
     ax.legend(loc="upper left", fontsize=7, framealpha=0.8)
     ax.grid(True, lw=0.3)
     fig.tight_layout()

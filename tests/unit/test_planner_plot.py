@@ -23,3 +23,6 @@ def test_draw_plan_writes_a_png(tmp_path):
     bad = plan(world, Pose2D(np.array([400.0, 300.0]), 0.0), goal, None, p)
     draw_plan(tmp_path / "bad.png", world, p, bad)
     assert (tmp_path / "bad.png").stat().st_size > 10_000
+    # the CLI draws a standard-only plan with result=None
+    draw_plan(tmp_path / "std.png", world, p, None, standard=s, title="standard")
+    assert (tmp_path / "std.png").stat().st_size > 10_000

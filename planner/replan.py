@@ -386,15 +386,23 @@ def replan(world: NoFlyMap, segments, seg_index: int, pos_ne_m, speed_mps: float
             flown = _flown_result(full, None, full[0].roll_rad, params, elapsed, "repair")
             return ReplanDecision("switch", full, None, flown, commit, margin, "current plan blocked: local detour",
                                   elapsed)
-    left = rp.budget_s - (time.perf_counter() - t0)
     new = None
-    if left > 0.0:
+    # A zone close ahead of the committed point can leave no way round at the full margin: the
+    # search is then exhausted at once, and is repeated with half the margin, then none.
+    for m in (margin, 0.5 * margin, 0.0) if rest_clear is False else (margin,):
+        left = rp.budget_s - (time.perf_counter() - t0)
+        if left <= 0.0:
+            break
         # the search's limit is checked per expansion; its last steps (shortcut pass) run past it
-        over = {"margin_m": margin, "time_limit_s": rp.search_share * left}
+        over = {"margin_m": m, "time_limit_s": rp.search_share * left}
         if hasattr(params, "polish_expansions"):  # in flight the first plan found is taken: half the time
             over["polish_expansions"] = 0
-        p = dataclasses.replace(params, **over)
-        new = planner(world, commit.pose, goal, goal_heading_rad, p)
+        new = planner(world, commit.pose, goal, goal_heading_rad, dataclasses.replace(params, **over))
+        if new.status == "ok" or (new.reason or "").startswith("time limit"):
+            margin = m if new.status == "ok" else margin
+            break
+        if m == 0.0:
+            break
     found = new is not None and new.status == "ok"
     elapsed = time.perf_counter() - t0
     if found and elapsed > rp.budget_s:

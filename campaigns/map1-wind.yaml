@@ -11,6 +11,7 @@ wall_limit_s: 300                         # per run; a hung run is killed and re
 overrides:                                # fixed for every run (scenario keys)
   plant: jsbsim
   duration_s: 120
+  sensors: {profile: fcc}                 # thesis FCC sensors; noise and turn-on biases from each run's seed
 dispersions:
   wind:
     speed_mps: {uniform: [0.0, 6.5]}      # 0..0.5 Va at 13 m/s

@@ -387,23 +387,26 @@ def replay_task(out_dir: Path, index: int) -> RunTask:
 
 
 def run_replay_command(args) -> int:
-    """`skyscout replay DIR --run I [--rrd FILE] [--out DIR]`: exit codes as `fly`."""
-    from sim.fly import fly_scenario, write_flight_outputs
+    """`skyscout replay DIR --run I [--rrd FILE] [--out DIR]`: outputs and exit codes as `fly`."""
+    from sim.fly import fly_scenario, summary, write_flight_outputs
 
     task = replay_task(Path(args.dir), args.run)
     sc = run_scenario(task)
     result = fly_scenario(sc, seed=task.seed)
     out = Path(args.out) if args.out else Path(args.dir) / "replay" / f"run_{task.index:05d}"
     write_flight_outputs(result, out, rrd=args.rrd)
-    m = result.metrics
+    print(f"run {task.index} seed {task.seed}: " + summary(result))
     recorded = read_run(Path(args.dir), task.index)
-    same = None
     if recorded is not None and recorded.get("metrics"):
-        same = all(_same(recorded["metrics"].get(k), v) for k, v in _jsonable(m).items() if k not in TIMING_METRICS)
-    print(f"run {task.index} seed {task.seed}: status {m['status']}, xte_max {m.get('xte_max_m')} m"
-          + ("" if same is None else f"; metrics {'match' if same else 'DIFFER FROM'} the campaign's record")
-          + f"; outputs in {out}")
-    return 0 if m.get("expectations_held", True) and m["status"] == "ok" else 1
+        differ = [k for k, v in _jsonable(result.metrics).items()
+                  if k not in TIMING_METRICS and not _same(recorded["metrics"].get(k), v)]
+        print("  metrics match the campaign's record" if not differ else
+              f"  metrics DIFFER from the campaign's record: {', '.join(differ)} (code or dependencies changed "
+              f"since the campaign? compare manifest.json's git revision and versions)")
+    for line in result.failures:
+        print(f"  FAILED {line}")
+    print(f"  outputs: {out}" + (f"; recording: {args.rrd}" if args.rrd else ""))
+    return 0 if result.passed and result.metrics["status"] == "ok" else 1
 
 
 def _same(a: Any, b: Any) -> bool:

@@ -8,6 +8,19 @@ in the scenario's own keys, so a run is "base scenario + overrides + seed" and n
 Per-run seeds come from numpy SeedSequence(master_seed).spawn(n_runs); each dispersed quantity is
 drawn from its own stream derived from the run seed and the quantity's name, so run i's draw does
 not depend on n_runs, on the other runs, or on which other quantities are dispersed.
+
+Keys (campaigns/map1-wind.yaml is a full example). A number is a constant; a distribution is
+{uniform: [low, high]}, {normal: [mean, sigma], clip: [low, high]} or, for names and counts,
+{choice: [...], weights: [...]}.
+  name, description, base (scenario file, relative to this file), n_runs, master_seed,
+  wall_limit_s (per run), worst_n, overrides (scenario keys fixed for every run),
+  dispersions.wind: speed_mps, from_deg, turbulence, gusts {count, start_s, length_m,
+    amplitude_mps, from_deg}
+  dispersions.start: north_offset_m, east_offset_m, heading_offset_deg (added to the base start)
+  dispersions.sensors.profile, dispersions.plant
+  criteria.run: statuses, reached_goal, expectations_held, bands {metric: {min, max}}
+  criteria.campaign: pass_rate_min, bound (wilson_lower | point), confidence,
+    percentiles [{metric, percentile, min, max}]
 """
 
 from __future__ import annotations

@@ -145,6 +145,7 @@ def test_campaign_writes_every_output(flown):
     s = json.loads((out / "summary.json").read_text())
     assert s["n_runs"] == 3 and "p95" in s["percentiles"]["xte_max_m"] and len(s["worst_runs"]) == 3
     assert (out / "plots" / "trajectories.png").is_file()
+    assert s["recording"] == "campaign.rrd" and (out / "campaign.rrd").stat().st_size > 1000
     assert not list(out.glob("runs/.*"))  # no temp files left behind by the atomic writes
 
 

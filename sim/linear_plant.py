@@ -115,6 +115,7 @@ class LinearPlant:
         self._cont_lon = _rows(a_lon, bl)
         self._cont_lat = _rows(a_lat, bt)
         self._zoh_cache: dict[float, tuple] = {}
+        self._step_cache: dict[float, np.ndarray] = {}
         self.trim_alpha_rad = float(trim_alpha_rad)
         self.trim_throttle_norm = float(trim_throttle_norm)
         self.trim_elevator_rad = float(trim_elevator_rad)
@@ -128,6 +129,24 @@ class LinearPlant:
             d = (_zoh(self.a_lon, self.b_lon, dt_s), _zoh(self.a_lat, self.b_lat, dt_s))
             self._zoh_cache[dt_s] = d
         return d
+
+    def _step_matrix(self, dt_s: float) -> np.ndarray:
+        """The one (11, 15) matrix of a sub-step: z = [x_lon, x_lat, u_lon, u_lat] (4+4+3+4) maps to
+        [x_lon', x_lat', V_dot', alpha_dot', beta_dot'], the last three being the continuous
+        derivatives at the END of the step: A x' + B u = (A Ad) x + (A Bd + B) u. One numpy product
+        per sub-step is ~3x cheaper than the same 105 multiply-adds in Python."""
+        m = self._step_cache.get(dt_s)
+        if m is None:
+            lon, lat = (np.array(r) for r in self.discrete(dt_s))
+            m = np.zeros((11, 15))
+            m[0:4, 0:4], m[0:4, 8:11] = lon[:, :4], lon[:, 4:]
+            m[4:8, 4:8], m[4:8, 11:15] = lat[:, :4], lat[:, 4:]
+            m[8:10, 0:4] = self.a_lon[0:2] @ lon[:, :4]
+            m[8:10, 8:11] = self.a_lon[0:2] @ lon[:, 4:] + self.b_lon[0:2]
+            m[10, 4:8] = self.a_lat[0] @ lat[:, :4]
+            m[10, 11:15] = self.a_lat[0] @ lat[:, 4:] + self.b_lat[0]
+            self._step_cache[dt_s] = m
+        return m
 
     def trim_cmd(self) -> SurfaceCmd:
         return SurfaceCmd(0.0, self.trim_elevator_rad, 0.0, self.trim_throttle_norm)
@@ -189,8 +208,8 @@ class LinearPlant:
     def step(self, cmd: SurfaceCmd, air: AirSample, dt_s: float) -> AircraftState:
         """Advance by dt_s [s] holding cmd and air (in sub-steps of at most max_step_s).
 
-        Written out in plain floats (no numpy, no helper calls per sub-step): it runs at 50 Hz
-        in Monte-Carlo campaigns."""
+        Written out in plain floats around one numpy product per sub-step (_step_matrix): it
+        runs at 50 Hz in Monte-Carlo campaigns."""
         if not self._ready:
             raise RuntimeError("LinearPlant.step before reset")
         if not dt_s > 0.0:
@@ -212,7 +231,7 @@ class LinearPlant:
         ai, ru = cmd.aileron_rad, cmd.rudder_rad
         n_sub = 1 if dt_s <= self.max_step_s else math.ceil(dt_s / self.max_step_s - 1e-9)
         h = dt_s / n_sub
-        (l0, l1, l2, l3), (t0, t1, t2, t3) = self.discrete(h)
+        dot = self._step_matrix(h).dot
         x0, x1, x2, x3 = self._xlon
         y0, y1, y2, y3 = self._xlat
         v0, alpha0, theta0 = self._v0, self._alpha0, self._theta0
@@ -221,16 +240,8 @@ class LinearPlant:
         psid0 = self._psi_dot
         half = 0.5 * h
         for _ in range(n_sub):
-            x0, x1, x2, x3 = (
-                l0[0] * x0 + l0[1] * x1 + l0[2] * x2 + l0[3] * x3 + l0[4] * thr + l0[5] * el + l0[6] * q_air,
-                l1[0] * x0 + l1[1] * x1 + l1[2] * x2 + l1[3] * x3 + l1[4] * thr + l1[5] * el + l1[6] * q_air,
-                l2[0] * x0 + l2[1] * x1 + l2[2] * x2 + l2[3] * x3 + l2[4] * thr + l2[5] * el + l2[6] * q_air,
-                l3[0] * x0 + l3[1] * x1 + l3[2] * x2 + l3[3] * x3 + l3[4] * thr + l3[5] * el + l3[6] * q_air)
-            y0, y1, y2, y3 = (
-                t0[0] * y0 + t0[1] * y1 + t0[2] * y2 + t0[3] * y3 + t0[4] * ai + t0[5] * ru + t0[6] * p_air + t0[7] * r_air,
-                t1[0] * y0 + t1[1] * y1 + t1[2] * y2 + t1[3] * y3 + t1[4] * ai + t1[5] * ru + t1[6] * p_air + t1[7] * r_air,
-                t2[0] * y0 + t2[1] * y1 + t2[2] * y2 + t2[3] * y3 + t2[4] * ai + t2[5] * ru + t2[6] * p_air + t2[7] * r_air,
-                t3[0] * y0 + t3[1] * y1 + t3[2] * y2 + t3[3] * y3 + t3[4] * ai + t3[5] * ru + t3[6] * p_air + t3[7] * r_air)
+            x0, x1, x2, x3, y0, y1, y2, y3, vd, ad, bd = dot(np.array(
+                (x0, x1, x2, x3, y0, y1, y2, y3, thr, el, q_air, ai, ru, p_air, r_air))).tolist()
             # kinematics at the end of the sub-step (psi_dot needs no psi, so the trapezoid closes)
             v = v0 + x0
             alpha = alpha0 + x1
@@ -262,14 +273,7 @@ class LinearPlant:
         self._rot = ((r00, r01, r02), (r10, r11, r12), (r20, r21, r22))
         self._vrel_frd = (u_b, v_b, w_b)
         self._t += dt_s
-        self._u_lon, self._u_lat = (thr, el, q_air), (ai, ru, p_air, r_air)
         # specific force from the continuous model at the end of the step (see module docstring)
-        c0, c1 = self._cont_lon[0], self._cont_lon[1]
-        c4 = self._cont_lat[0]
-        vd = c0[0] * x0 + c0[1] * x1 + c0[2] * x2 + c0[3] * x3 + c0[4] * thr + c0[5] * el + c0[6] * q_air
-        ad = c1[0] * x0 + c1[1] * x1 + c1[2] * x2 + c1[3] * x3 + c1[4] * thr + c1[5] * el + c1[6] * q_air
-        bd = (c4[0] * y0 + c4[1] * y1 + c4[2] * y2 + c4[3] * y3 + c4[4] * ai + c4[5] * ru + c4[6] * p_air
-              + c4[7] * r_air)
         ca, sa, sb = math.cos(alpha), math.sin(alpha), math.sin(y0)
         fx = vd * ca * cb - v * sa * cb * ad - v * ca * sb * bd + x3 * w_b - y3 * v_b - _G_MPS2 * r20
         fy = vd * sb + v * cb * bd + y3 * u_b - y2 * w_b - _G_MPS2 * r21

@@ -285,6 +285,35 @@ def circle_intersections(seg: PathSeg, pn: float, pe: float, l1_m: float):
     return out
 
 
+def forward_intersection(seg: PathSeg, pn: float, pe: float, l1_m: float):
+    """The intersection of the L1 circle with the segment's full line or circle that lies ahead
+    in the segment's direction of travel, as (along-track [m], north, east), or None.
+
+    Line: s = a + sqrt(L^2 - c^2). Circle: of the two intersections, symmetric about the line
+    from the aircraft to the centre (unit u), the one ahead for a turn of sign d is
+    f - d h perp(u), perp(u) = (-u_e, u_n), f the chord foot (see circle_intersections)."""
+    if not seg.is_arc:
+        a, c = _line_geometry(seg, pn, pe)
+        disc = l1_m * l1_m - c * c
+        if disc < 0.0:
+            return None
+        s = a + math.sqrt(disc)
+        return s, seg.start_n + s * seg.t_n, seg.start_e + s * seg.t_e
+    rho = seg.radius_m
+    r = abs(rho)
+    dn, de = seg.center_n - pn, seg.center_e - pe
+    d = math.sqrt(dn * dn + de * de)
+    if d == 0.0 or d > r + l1_m or d < abs(r - l1_m):
+        return None
+    x = (d * d + l1_m * l1_m - r * r) / (2.0 * d)
+    hh = l1_m * l1_m - x * x
+    h = math.sqrt(hh) if hh > 0.0 else 0.0
+    un, ue = dn / d, de / d
+    sgn = h if rho > 0.0 else -h
+    qn, qe = pn + x * un + sgn * ue, pe + x * ue - sgn * un
+    return _arc_progress(seg, qn, qe), qn, qe
+
+
 def _nearest_point(seg: PathSeg, pn: float, pe: float) -> tuple[float, float]:
     """Nearest point of the full line / circle: the fallback target when the L1 circle misses it."""
     if seg.is_arc:
@@ -335,7 +364,7 @@ def follow_path_core(pn: float, pe: float, vn: float, ve: float, path: tuple[Pat
     seg = path[i]
     done = i == last and along_track(seg, pn, pe) >= seg.length_m
     xte = cross_track(seg, pn, pe)
-    t = _target_on(seg, pn, pe, l1_m, -math.inf, math.inf)
+    t = forward_intersection(seg, pn, pe, l1_m)
     if t is not None and i < last and t[0] > seg.length_m:
         t = None  # the circle leaves the current segment past its end: the target is further on
         for j in range(i + 1, min(last, i + lookahead_segments) + 1):
@@ -421,19 +450,6 @@ def loiter_core(pn: float, pe: float, vn: float, ve: float, circle: PathSeg, l1_
 
 
 def _loiter_target(seg: PathSeg, pn: float, pe: float, l1_m: float):
-    """Intersection ahead (in the loiter direction) of the L1 circle with the loiter circle.
-
-    The two intersections sit symmetrically about the aircraft's radial line, so the one ahead
-    is the one with the shorter distance forward along the circle."""
-    pts = circle_intersections(seg, pn, pe, l1_m)
-    if not pts:
-        return None
-    here = _arc_progress(seg, pn, pe)
-    best, best_ahead = None, math.inf
-    for s, n, e in pts:
-        ahead = math.fmod(s - here, seg.length_m)
-        if ahead < 0.0:
-            ahead += seg.length_m
-        if ahead < best_ahead:
-            best, best_ahead = (n, e), ahead
-    return best
+    """Intersection ahead (in the loiter direction) of the L1 circle with the loiter circle."""
+    t = forward_intersection(seg, pn, pe, l1_m)
+    return None if t is None else (t[1], t[2])

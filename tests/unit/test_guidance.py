@@ -77,6 +77,8 @@ def test_target_point_lies_on_the_path_at_distance_l_ahead():
         assert math.hypot(t[1] - pn, t[2] - pe) == pytest.approx(l1, rel=1e-9)
         assert math.hypot(t[1] - 100.0, t[2] - 50.0) == pytest.approx(120.0, rel=1e-9)
         assert t[0] > gd.along_track(arc, pn, pe)
+        # and the closed-form forward intersection picks the same point (1e-9 m)
+        assert gd.forward_intersection(arc, pn, pe, l1) == pytest.approx(t, abs=1e-9)
 
 
 def test_far_from_the_line_the_target_is_the_nearest_point_and_the_turn_is_toward_it():

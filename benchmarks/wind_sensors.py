@@ -2,21 +2,29 @@
 
 Prints a table in microseconds per call (best of several repeats of CPU time, so other load on
 the machine inflates it less) and the share of the 60 us control-step budget (>= 300x real time).
-Run: python benchmarks/wind_sensors.py [--steps N]
+With --jsbsim-compare S it also flies the JSBSim plant in a loiter at 100 m for S seconds with
+JSBSim's own Milspec turbulence (light) and compares its statistics with sim/wind.py's spec.
+Run: python benchmarks/wind_sensors.py [--steps N] [--jsbsim-compare 3000]
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import sys
 import time
+from pathlib import Path
 
-import numpy as np
+# Scripts in this folder are named like the packages (sim.py, gnc.py): keep the folder off the
+# import path so `import gnc` / `import sim` find the packages.
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
-from gnc.state import AircraftState
-from sim.plant import CALM
-from sim.sensors import SensorParams, SensorSuite
-from sim.wind import GustParams, WindField, WindParams
+import numpy as np  # noqa: E402
+
+from gnc.state import AircraftState  # noqa: E402
+from sim.plant import CALM  # noqa: E402
+from sim.sensors import SensorParams, SensorSuite  # noqa: E402
+from sim.wind import GustParams, WindField, WindParams  # noqa: E402
 
 DT_S = 0.02
 BUDGET_US = 60.0  # whole control step incl. JSBSim for >= 300x real time (20 ms / 300 ~ 66 us)
@@ -67,10 +75,69 @@ def sensor_case(params: SensorParams, states: list[AircraftState]):
     return run
 
 
+def integral_scale_s(x: np.ndarray, dt_s: float) -> float:
+    """Integral of the normalised autocorrelation up to its first zero crossing [s]."""
+    x = x - x.mean()
+    n = len(x)
+    f = np.fft.rfft(x, 2 * n)
+    m = min(n // 4, 20_000)
+    r = np.fft.irfft(f * np.conj(f))[:m] / np.arange(n, n - m, -1)
+    r = r / r[0]
+    z = int(np.argmax(r < 0.0)) if (r < 0.0).any() else m
+    return float(r[:z].sum() * dt_s)
+
+
+def jsbsim_compare(duration_s: float) -> None:
+    """JSBSim's Milspec turbulence (light, 100 m, 13 m/s loiter) against the MIL-F-8785C spec."""
+    import sim.fly as fly
+    from sim.jsbsim_plant import JsbsimPlant
+    from sim.scenario import load_scenario
+    from sim.wind import KT, dryden_low_altitude, sigma_p_radps
+
+    rows: list[tuple] = []
+
+    class RecordingPlant(JsbsimPlant):
+        def step(self, cmd, air, dt_s):
+            s = super().step(cmd, air, dt_s)
+            f = self.fdm
+            rows.append((*self.total_wind_ned_mps(), f["atmosphere/p-turb-rad_sec"],
+                         f["atmosphere/q-turb-rad_sec"], f["atmosphere/r-turb-rad_sec"], s.alt_m))
+            return s
+
+    root = Path(__file__).resolve().parents[1]
+    sc = load_scenario(root / "scenarios" / "mission3-loiter-r100.yaml").with_overrides(
+        {"duration_s": duration_s, "wind": {"turbulence": "light", "model": "jsbsim"}})
+    make = fly.make_plant
+    # the scenario's own plant, with its turbulence settings, recording JSBSim's total wind
+    fly.make_plant = lambda name, scen, seed: RecordingPlant(
+        builtin_turbulence=make(name, scen, seed).builtin_turbulence)
+    try:
+        fly.fly_scenario(sc, plant="jsbsim", seed=1)
+    finally:
+        fly.make_plant = make
+    x = np.asarray(rows)
+    s = dryden_low_altitude(100.0, 15 * KT)
+    V = sc.spec.start.airspeed_mps
+    # integral time scales of the Dryden forms: L_u / V (longitudinal), L / 2V (transverse)
+    theory = ((s.sigma_u_mps, s.L_u_m / V), (s.sigma_v_mps, s.L_v_m / (2 * V)),
+              (s.sigma_w_mps, s.L_w_m / (2 * V)))
+    print(f"\n# JSBSim Milspec (light) vs MIL-F-8785C, {duration_s:.0f} s loiter at "
+          f"{x[:, 6].min():.0f}..{x[:, 6].max():.0f} m, {V} m/s")
+    print("| channel | spec sigma | JSBSim sigma | spec integral scale s | JSBSim integral scale s |")
+    print("|---|---:|---:|---:|---:|")
+    for j, (name, (sig, T)) in enumerate(zip(("north (u)", "east (v)", "down (w)"), theory)):
+        T_jsb = integral_scale_s(x[:, j], DT_S)
+        print(f"| {name} | {sig:.3f} | {x[:, j].std():.3f} | {T:.2f} | {T_jsb:.2f} |")
+    sp = sigma_p_radps(s.sigma_w_mps, s.L_w_m, 1.7)
+    pqr = ", ".join(f"{x[:, j].std():.3f}" for j in (3, 4, 5))
+    print(f"| p, q, r [rad/s] | p {sp:.3f} | {pqr} | | |")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--steps", type=int, default=20_000)
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--jsbsim-compare", type=float, default=0.0, metavar="SECONDS")
     a = ap.parse_args()
     n = a.steps
     states = cruise_states(n)
@@ -95,6 +162,8 @@ def main() -> None:
         print(f"| {name} | {cpu:.2f} | {wall:.2f} | {100 * cpu / BUDGET_US:.0f} % |")
     both = rows["wind: light Dryden + rotational"] + rows["sensors: fcc"]
     print(f"| light wind + fcc sensors (sum) | {both:.2f} | | {100 * both / BUDGET_US:.0f} % |")
+    if a.jsbsim_compare > 0:
+        jsbsim_compare(a.jsbsim_compare)
 
 
 if __name__ == "__main__":

@@ -197,6 +197,9 @@ def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, 
                     cn, ce, rho = goal_loiter_center(path, cfg.loiter_r_m)
                     ctx = MissionContext(ctx.line, guidance.make_circle((cn, ce), rho), ctx.plan_ref, path)
             if in_loiter:
+                if ctx.circle is None or abs(ctx.circle.radius_m) != abs(cfg.loiter_r_m):  # new loiter R
+                    cn, ce, rho = goal_loiter_center(path, cfg.loiter_r_m)
+                    ctx = MissionContext(ctx.line, guidance.make_circle((cn, ce), rho), ctx.plan_ref, path)
                 a, tn, te, xte = guidance.loiter_core(pn, pe, vn, ve, ctx.circle, l1, params)
                 radius = ctx.circle.radius_m
         turn_eff, ff = guidance.turn_efficiency_update(xte, radius, math.sqrt(vn * vn + ve * ve), l1, turn_eff,

@@ -177,3 +177,50 @@ def test_same_gains_hold_mission1_and_mission3_on_jsbsim():
         else:
             # THEN the loiter radius error RMS after capture is within 2 m (issue target)
             assert np.sqrt(np.mean((r[r[:, 0] >= 50.0, 3] - 100.0) ** 2)) <= 2.0
+
+
+def test_integrators_carry_over_between_automatic_missions_but_not_from_manual():
+    plant = LinearPlant()
+    s = plant.reset(_ic())
+    trim = plant.trim_cmd()
+    mem = FccMemory.initial()
+    for _ in range(100):  # 2 s of mission 1: the bank integral builds up
+        cmd, mem, _ = fcc.step(s, OnboardConfig(mission=1), None, mem, GAINS, PARAMS, trim, DT)
+        s = plant.step(cmd, CALM, DT)
+    before = mem.pid
+    assert before.bank_int_rad_s != 0.0
+    # WHEN switching to mission 3 THEN the integrals continue from where they were (bumpless)
+    _, mem3, _ = fcc.step(s, OnboardConfig(mission=3), None, mem, GAINS, PARAMS, trim, DT)
+    assert abs(mem3.pid.bank_int_rad_s - before.bank_int_rad_s) <= abs(math.radians(5.0)) * DT
+    # WHEN going through manual THEN they restart from zero
+    _, mem0, _ = fcc.step(s, OnboardConfig(mission=0), None, mem, GAINS, PARAMS, trim, DT)
+    _, mem1, _ = fcc.step(s, OnboardConfig(mission=1), None, mem0, GAINS, PARAMS, trim, DT)
+    assert abs(mem1.pid.bank_int_rad_s) <= math.radians(5.0) * DT
+
+
+def test_a_stationary_nav_solution_still_gives_finite_commands():
+    # GIVEN zero ground velocity (e.g. a headwind equal to the airspeed) THEN the L1 law falls back
+    # to the heading and every command stays finite
+    plant = LinearPlant()
+    s = plant.reset(_ic())
+    s = replace(s, vel_ned_mps=np.zeros(3))
+    for mission in (2, 3, 4):
+        cmd, _, out = fcc.step(s, OnboardConfig(mission=mission), _plan(), FccMemory.initial(), GAINS, PARAMS,
+                               plant.trim_cmd(), DT)
+        assert cmd.is_finite() and math.isfinite(out.roll_cmd_rad)
+
+
+def test_a_new_loiter_radius_applies_to_the_goal_loiter():
+    plan = _plan()
+    plant = LinearPlant()
+    s = plant.reset(_ic())
+    # GIVEN mission 4 already loitering at the goal with R = 70 m
+    ctx_path = compile_path(plan)
+    mem = replace(FccMemory.initial(), mission=4, in_loiter=True, seg_index=len(plan) - 1,
+                  ctx=fcc.MissionContext(None, None, plan, ctx_path))
+    _, mem, _ = fcc.step(s, OnboardConfig(mission=4, loiter_r_m=70.0), plan, mem, GAINS, PARAMS, plant.trim_cmd(), DT)
+    assert mem.loiter_r_m == -70.0
+    # WHEN the uplink changes loiter R to 120 m THEN the circle is rebuilt, tangent at the goal
+    _, mem, _ = fcc.step(s, OnboardConfig(mission=4, loiter_r_m=120.0), plan, mem, GAINS, PARAMS, plant.trim_cmd(), DT)
+    assert mem.loiter_r_m == -120.0
+    assert (mem.loiter_n_m, mem.loiter_e_m) == pytest.approx(goal_loiter_center(ctx_path, 120.0)[:2])

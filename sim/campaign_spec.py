@@ -17,6 +17,7 @@ Keys (campaigns/map1-wind.yaml is a full example). A number is a constant; a dis
   dispersions.wind: speed_mps, from_deg, turbulence, gusts {count, start_s, length_m,
     amplitude_mps, from_deg}
   dispersions.start: north_offset_m, east_offset_m, heading_offset_deg (added to the base start)
+  dispersions.threats: appear_s, ahead_m, lateral_m (each base threats.zones entry)
   dispersions.sensors.profile, dispersions.plant
   criteria.run: statuses, reached_goal, expectations_held, bands {metric: {min, max}}
   criteria.campaign: pass_rate_min, bound (wilson_lower | point), confidence,
@@ -448,6 +449,15 @@ def campaign_from_doc(doc: LinedDoc, path: Path) -> Campaign:
             raise InputError([doc.problem(("overrides",), f"makes the base scenario invalid: {p.path}: {p.reason}",
                                           p.value, p.has_value) for p in exc.problems]) from None
     campaign = Campaign(spec, doc.source, base_path, base.raw())
+    t = spec.dispersions.threats
+    if t is not None:
+        zones = ((_merge(campaign.base_raw.get("threats") or {}, spec.overrides.get("threats", {}))).get("zones") or [])
+        if not zones:
+            raise InputError([doc.problem(("dispersions", "threats"), "the base scenario has no threats.zones to disperse")])
+        if any(getattr(t, k) is not None for k in ("ahead_m", "lateral_m")) and \
+                not any(z.get("on_path") is not None for z in zones):
+            raise InputError([doc.problem(("dispersions", "threats"), "ahead_m and lateral_m apply to "
+                                          "on_path zones and the base scenario has none")])
     # A dispersion the base scenario has no key for would fail every run: say so now, at load.
     seed0 = run_seeds(spec.master_seed, 1)[0]
     try:

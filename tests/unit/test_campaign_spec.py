@@ -53,7 +53,9 @@ def test_shipped_campaigns_validate_and_disperse_wind(path):
     assert c.spec.n_runs >= 100  # a campaign worth its name; the thesis-site ones are 200 runs
     assert c.base_path.is_file()
     o = draw_overrides(c.spec, c.base_raw, c.seeds()[0])
-    assert "wind" in o and "start" in o
+    assert "wind" in o
+    if path.name.endswith("-wind.yaml"):  # the thesis-site wind campaigns also disperse the start
+        assert "start" in o and "gusts" in o["wind"]
 
 
 def test_good_campaign_loads(tmp_path):
@@ -156,3 +158,9 @@ def test_config_hash_tracks_the_campaign_and_the_base(tmp_path):
     assert c1.config_hash() == load_campaign(_write(tmp_path, GOOD)).config_hash()
     assert c1.config_hash() != c2.config_hash()
     assert isinstance(CampaignSpec.model_validate(c1.spec.model_dump(mode="json"), strict=False), CampaignSpec)
+
+
+def test_threat_dispersion_needs_threat_zones_in_the_base(tmp_path):
+    text = GOOD.replace("  start: {north", "  threats: {appear_s: {uniform: [5, 40]}}\n  start: {north")
+    problems = _problems(tmp_path, text)
+    assert any("c.yaml:" in p and "dispersions.threats" in p and "no threats.zones" in p for p in problems), problems

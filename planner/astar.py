@@ -8,9 +8,16 @@ Departures from the thesis, each for a stated reason:
 - successor arcs come from the notes' closed forms (not eqs 3.1-3.8, which carry misprints), and
   each node keeps its exact continuous arrival heading and roll: consecutive segments are then
   tangent and no post-processing is needed; the closed set is keyed by (cell, heading bin);
-- the default heuristic is the Dubins length to the goal pose (admissible), not eq. 3.13;
-- every expanded node tries an analytic Dubins connection to the goal (exact goal pose);
-- a shortcut pass replaces chains of segments with shorter clear Dubins pieces.
+- the default heuristic is the Dubins length to the goal pose (admissible), not eq. 3.13, taken
+  as the max with an 8-connected grid distance around the inflated zones (obstacle_aware) and
+  weighted by heuristic_weight: both trade strict optimality for far fewer expansions;
+- every expanded node tries an analytic Dubins connection to the goal (exact goal pose) unless
+  the grid distance shows it must cross a zone; the first clear one is not returned at once:
+  polish_expansions more nodes are expanded, pruned against it, looking for a cheaper one;
+- a shortcut pass replaces chains of segments with cheaper clear Dubins pieces.
+Clearance: every piece is decided by the lattice free-distance field (1-Lipschitz bounds), then
+fine samples with exact distances, then the analytic arc/segment distance; never by samples
+alone, so a returned path keeps >= margin_m from every un-inflated zone everywhere.
 """
 
 from __future__ import annotations
@@ -32,7 +39,6 @@ from planner.path import (
     Pose2D,
     Segment,
     Waypoint,
-    arc_angles,
     arc_segment,
     line_segment,
     path_cost,

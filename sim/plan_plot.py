@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from planner.map import CircleZone, NoFlyMap, PolygonZone
+from planner.map import CircleZone, NoFlyMap
 from planner.path import PlannerParams, PlanResult, sample_path
 
 

@@ -77,17 +77,18 @@ class LinearPlant:
 
     model_path: identified.yaml (default: aircraft/skyscout/identified.yaml of this repository).
     trim_alpha_rad: angle of attack of the trim [rad]; the identified model gives perturbations
-      only, so the absolute alpha (and theta = alpha, level flight) is this value. Set it from the
-      JSBSim trim to compare the plants.
+      only, so the absolute alpha (and theta = alpha, level flight) is this value.
     trim_throttle_norm, trim_elevator_rad: the commands trim_cmd() reports; inputs are applied as
       perturbations about them.
+    The defaults are the JSBSim Skyscout's trim at 13 m/s, 100 m (alpha 4.2 deg, throttle 0.40,
+    elevator -5.0 deg), so both plants report the same absolute attitude and command levels.
     max_step_s [s]: longest internal step (the linear part is exact for any step; this bounds the
       navigation integration error)."""
 
     name = "linear"
 
-    def __init__(self, model_path: str | Path | None = None, trim_alpha_rad: float = 0.05,
-                 trim_throttle_norm: float = 0.25, trim_elevator_rad: float = 0.0,
+    def __init__(self, model_path: str | Path | None = None, trim_alpha_rad: float = 0.0737,
+                 trim_throttle_norm: float = 0.397, trim_elevator_rad: float = -0.0873,
                  max_step_s: float = 0.02):
         path = Path(model_path) if model_path is not None else _IDENTIFIED_YAML
         with open(path, encoding="utf-8") as f:

@@ -56,6 +56,42 @@ def test_wind_from_270_pushes_east():
     assert v[0] == pytest.approx(0.0, abs=1e-12)  # 1e-12 m/s: rounding
 
 
+def _wind_seen_by(plant, wind: WindParams, seconds: float = 4.0) -> np.ndarray:
+    """(n, 3) ground velocity minus air-relative velocity [m/s, NED] along a trim flight north
+    through the wind field: the wind the plant actually applied, step by step."""
+    from gnc.frames import ned_from_frd
+    from sim.plant import InitialCondition
+
+    ic = InitialCondition(pos_ne_m=(0.0, 0.0), alt_m=100.0, heading_rad=0.0, airspeed_mps=13.0)
+    s = plant.reset(ic)
+    cmd = plant.trim_cmd()
+    f = WindField(wind, np.random.default_rng(0), DT)
+    out = []
+    for k in range(int(seconds / DT)):
+        s = plant.step(cmd, f.sample(k * DT, s.pos_ned_m, s.alt_m, s.airspeed_mps), DT)
+        a, b, V = s.alpha_rad, s.beta_rad, s.airspeed_mps
+        v_rel_frd = V * np.array([math.cos(a) * math.cos(b), math.sin(b), math.sin(a) * math.cos(b)])
+        out.append(s.vel_ned_mps - ned_from_frd(*s.euler_rad) @ v_rel_frd)
+    return np.array(out)
+
+
+def test_wind_from_270_pushes_the_linear_plant_east():
+    from sim.linear_plant import LinearPlant
+
+    w = _wind_seen_by(LinearPlant(), WindParams.from_deg(from_deg=270, speed_mps=5.0))
+    np.testing.assert_allclose(w, np.tile([0.0, 5.0, 0.0], (len(w), 1)), atol=1e-9)  # 1e-9 m/s: rounding
+
+
+@pytest.mark.jsbsim
+def test_wind_from_270_pushes_the_jsbsim_plant_east():
+    pytest.importorskip("jsbsim")
+    from sim.jsbsim_plant import JsbsimPlant
+
+    w = _wind_seen_by(JsbsimPlant(), WindParams.from_deg(from_deg=270, speed_mps=5.0))
+    # 1e-9 m/s: rounding of JSBSim's ft/s state read back in one frame
+    np.testing.assert_allclose(w, np.tile([0.0, 5.0, 0.0], (len(w), 1)), atol=1e-9)
+
+
 def test_log_profile_follows_the_log_law():
     p = WindParams(speed_mps=5.0, profile="log", ref_height_m=6.096, roughness_m=0.03)
     f = WindField(p, np.random.default_rng(0), DT)

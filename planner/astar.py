@@ -394,59 +394,80 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
             if solution is not None:
                 break  # the hard limit ends the polish: return the best path found so far
             return _no_path(f"time limit {params.time_limit_s:g} s reached after {len(expanded)} expansions", t0, len(expanded), np.array(expanded).reshape(-1, 2))
-        _, _, _, nid = heapq.heappop(heap)
-        i, j, h, roll, g = n_i[nid], n_j[nid], n_h[nid], n_roll[nid], n_g[nid]
-        if g + n_hv[nid] >= best_cost - 1e-9:
-            continue  # cannot beat the incumbent
-        k = key_of(i, j, h)
-        if k in closed:
+        # pop the best `batch` open nodes and expand them together (one vectorised pass)
+        batch = []
+        while heap and len(batch) < params.batch:
+            _, _, _, nid = heapq.heappop(heap)
+            if n_g[nid] + n_hv[nid] >= best_cost - 1e-9:
+                continue  # cannot beat the incumbent
+            k = key_of(n_i[nid], n_j[nid], n_h[nid])
+            if k in closed:
+                continue
+            closed.add(k)
+            batch.append(nid)
+        if not batch:
             continue
-        closed.add(k)
-        p0 = origin + grid * np.array([i, j], dtype=float)
-        expanded.append(p0)
+        nb = len(batch)
+        bi = np.array([n_i[x] for x in batch], dtype=np.int64)
+        bj = np.array([n_j[x] for x in batch], dtype=np.int64)
+        bh = np.array([n_h[x] for x in batch])
+        bp = origin + grid * np.stack([bi, bj], axis=1).astype(float)
+        expanded.extend(bp)
 
-        # the analytic connection is skipped where the grid distance around the zones is clearly
-        # longer than the connection itself: the connection must then cross a zone (the grid
-        # distance exceeds the true detour by at most 8.3 % plus a cell or two)
-        if gdist is not None and gdist[i, j] > 1.0833 * n_dub[nid] + 2.0 * grid:
-            words = []
-        else:
-            words = [w for w in _word_pieces(p0, h, goal, gh, R, roll, params) if g + _word_cost(w, roll, None, params, R) < best_cost - 1e-9]
-        wprims = [_word_prims(p0, h, w, R) for w in words]
+        # analytic connections; skipped where the grid distance around the zones is clearly
+        # longer than the connection itself, so it must cross a zone (the grid distance exceeds
+        # the true detour by at most 8.3 % plus a cell or two)
+        words_b, wprims = [], []
+        for q, nid in enumerate(batch):
+            g, roll, h = n_g[nid], n_roll[nid], n_h[nid]
+            if gdist is not None and gdist[n_i[nid], n_j[nid]] > 1.0833 * n_dub[nid] + 2.0 * grid:
+                ws = []
+            else:
+                ws = [w for w in _word_pieces(bp[q], h, goal, gh, R, roll, params) if g + _word_cost(w, roll, None, params, R) < best_cost - 1e-9]
+            words_b.append(ws)
+            wprims.append([_word_prims(bp[q], h, w, R) for w in ws])
 
-        off = offsets[bin_of(h)]
-        ii, jj = i + off[:, 0], j + off[:, 1]
+        # successors of every node of the batch
+        offs = [offsets[bin_of(n_h[x])] for x in batch]
+        owner = np.repeat(np.arange(nb), [len(o) for o in offs])
+        off = np.concatenate(offs)
+        ii, jj = bi[owner] + off[:, 0], bj[owner] + off[:, 1]
         inb = (ii >= 0) & (ii < ni) & (jj >= 0) & (jj < nj)
-        ii, jj = ii[inb], jj[inb]
+        ii, jj, owner = ii[inb], jj[inb], owner[inb]
         p1 = origin + grid * np.stack([ii, jj], axis=1).astype(float)
-        rho, _, sweep, length, straight = geo.tangent_arcs(p0, h, p1)
+        h0 = bh[owner]
+        rho, _, sweep, length, straight = geo.tangent_arcs(bp[owner], h0, p1)
         ok = _feasible(rho, sweep, length, straight, R, params.max_sweep_rad)
-        h1 = h + sweep
+        h1 = h0 + sweep
         b1 = (geo.mod2pi(h1) // binw).astype(np.int64) % bins
         keys = ((ii * nj + jj) * bins + b1).tolist()
         ok &= np.fromiter((kk not in closed for kk in keys), dtype=bool, count=len(keys))
         idx = np.nonzero(ok)[0]
-        # one stage-1 pass over the successor arcs and every analytic connection
-        S = np.stack([np.full(len(idx), p0[0]), np.full(len(idx), p0[1]), np.full(len(idx), h),
+        # one stage-1 pass over all successor arcs and all analytic connections
+        S = np.stack([bp[owner[idx], 0], bp[owner[idx], 1], h0[idx],
                       np.where(straight[idx], 0.0, rho[idx]), length[idx]], axis=1)
-        flat = [p for w in wprims for p in w]
+        flat = [p for wp in wprims for w in wp for p in w]
         P = np.vstack([S, np.array(flat, dtype=float).reshape(-1, 5)])
         if len(P) == 0:
             continue
         bad, und = checker.coarse(P)
         ns = len(idx)
         start_k = ns
-        for k, w in enumerate(wprims):
-            sl = slice(start_k, start_k + len(w))
-            start_k += len(w)
-            if not w or bad[sl].any():
-                continue
-            u = np.nonzero(und[sl])[0] + sl.start
-            if len(u) == 0 or checker.refine(P[u]).all():
-                best_cost, solution = g + _word_cost(words[k], roll, None, params, R), (nid, words[k])
-                break
+        for q, nid in enumerate(batch):
+            found = False
+            for k, w in enumerate(wprims[q]):
+                sl = slice(start_k, start_k + len(w))
+                start_k += len(w)
+                if found or not w or bad[sl].any():
+                    continue
+                u = np.nonzero(und[sl])[0] + sl.start
+                if len(u) == 0 or checker.refine(P[u]).all():
+                    c = n_g[nid] + _word_cost(words_b[q][k], n_roll[nid], None, params, R)
+                    if c < best_cost - 1e-9:
+                        best_cost, solution = c, (nid, words_b[q][k])
+                    found = True
         if solution is not None:
-            polish_left -= 1
+            polish_left -= nb
             if polish_left < 0:
                 break
         if ns == 0:
@@ -459,8 +480,11 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
         if not ok.any():
             continue
         sel = np.nonzero(ok)[0]
+        own = owner[sel]
+        roll0 = np.array([n_roll[x] for x in batch])[own]
+        g0 = np.array([n_g[x] for x in batch])[own]
         roll1 = np.where(straight[sel], 0.0, np.arctan(V * V / (G_MPS2 * np.where(straight[sel], 1.0, rho[sel]))))
-        g1 = g + length[sel] + kphi * np.abs(roll1 - roll)
+        g1 = g0 + length[sel] + kphi * np.abs(roll1 - roll0)
         hh = _heuristic(params.heuristic, p1[sel], h1[sel], roll1, goal, gh, params)
         hblind = hh
         if gdist is None and params.obstacle_aware and params.heuristic != "thesis":
@@ -473,6 +497,7 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
         g1l, hhl, hbl, r1l = g1.tolist(), hh.tolist(), hblind.tolist(), roll1.tolist()
         iil, jjl, h1l = ii[sel].tolist(), jj[sel].tolist(), h1[sel].tolist()
         stl, rhol, swl, lnl = straight[sel].tolist(), rho[sel].tolist(), sweep[sel].tolist(), length[sel].tolist()
+        parl = [batch[q] for q in own.tolist()]
         for m, s_ in enumerate(sel.tolist()):
             kk = keys[s_]
             gm = g1l[m]
@@ -484,7 +509,7 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
             n_h.append(h1l[m])
             n_roll.append(r1l[m])
             n_g.append(gm)
-            n_parent.append(nid)
+            n_parent.append(parl[m])
             n_hv.append(hhl[m])
             n_dub.append(hbl[m])
             n_seg.append((stl[m], rhol[m], swl[m], lnl[m]))

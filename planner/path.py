@@ -181,6 +181,7 @@ class PlannerParams:
     8-connected grid distance to the goal around the inflated zones (not a strict lower bound);
     polish_expansions how many more nodes are expanded after the first complete path, looking for
     a cheaper one (nodes that cannot beat it are pruned; the time limit also ends it);
+    batch how many open nodes are expanded together in one vectorised pass (1 = plain A*);
     shortcut_tries bounds the clearance checks the shortcut pass makes per path node."""
 
     grid_m: float = 20.0
@@ -199,6 +200,7 @@ class PlannerParams:
     obstacle_aware: bool = True
     shortcut_tries: int = 8
     polish_expansions: int = 30
+    batch: int = 4
 
     def problems(self) -> list[tuple[str, str]]:
         """What is wrong with the parameters as (key path, reason); empty when usable."""

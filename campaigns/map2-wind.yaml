@@ -3,14 +3,14 @@
 # (shared/notes/wind-sensors-reliability.md): mean wind 0..0.5 Va, any direction, turbulence
 # none/light/moderate, a 1-cos gust, start position +/-20 m and heading +/-30 deg.
 name: map2-wind
-description: "Map II, mission 4 under dispersed wind: 200 JSBSim runs of 120 s."
+description: "Map II, mission 4 under dispersed wind: 200 JSBSim runs of up to 200 s."
 base: ../scenarios/map2-heading30.yaml     # relative to this file
 n_runs: 200                               # 1..1e6
 master_seed: 20150602                     # 0..2^63-1; run seeds = SeedSequence(master).spawn(n)
 wall_limit_s: 300                         # per run; a hung run is killed and recorded
 overrides:                                # fixed for every run (scenario keys)
   plant: jsbsim
-  duration_s: 120
+  duration_s: 200                         # a 6.5 m/s headwind needs ~190 s for the ~1.2 km path
   sensors: {profile: fcc}                 # thesis FCC sensors; noise and turn-on biases from each run's seed
 dispersions:
   wind:

@@ -232,7 +232,7 @@ class DaskExecutor:
                                "(pip install 'skyscout[dask]')") from exc
         self.wall_limit_s = wall_limit_s
         self._own_client = not isinstance(address, Client)
-        self.client = Client(address, timeout="20s") if self._own_client else address
+        self.client = Client(address, timeout="10s") if self._own_client else address
         self.address = getattr(self.client.scheduler, "address", str(address))
 
     def describe(self) -> str:

@@ -203,10 +203,19 @@ class _Recording:
         self.rec.send_columns(entity, indexes=[index], columns=columns)
 
     def close(self) -> Path:
+        """Finish the file and move it into place."""
         self.rec.flush()
         self.rec.disconnect()
         os.replace(self._tmp, self.path)
         return self.path
+
+    def __enter__(self) -> "_Recording":
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is not None:  # a failed recording leaves no partial file behind
+            self.rec.disconnect()
+            self._tmp.unlink(missing_ok=True)
 
 
 def _log_world(r: _Recording, world, margin_m: float, top_alt_m: float, ground_alt_m: float = 0.0,
@@ -418,19 +427,19 @@ def log_plan_recording(path, sc, result, search_tree: bool = False, standard=Non
 
     path: .rrd file; sc: sim.scenario.Scenario; result/standard: planner.path.PlanResult."""
     alt_m = float(sc.spec.start.alt_m)
-    r = _Recording(path, None, _plan_blueprint(), f"{sc.name} plan")
-    rr = r.rr
-    _log_world(r, sc.world(), sc.spec.planner.margin_m, alt_m, zone_names=_zone_names(sc))
-    _log_start_goal(r, sc, alt_m)
-    prefix = "world/standard" if result.planner == "standard" else "world/plan"
-    _log_plan(r, prefix, result, alt_m, _PLAN if prefix == "world/plan" else _STANDARD, search_tree=search_tree,
-              name=result.planner)
-    lines = [f"# {sc.name}", "", _plan_line(result)]
-    if standard is not None:
-        _log_plan(r, "world/standard", standard, alt_m, _STANDARD, name="standard")
-        lines.append(_plan_line(standard))
-    r.static("summary", rr.TextDocument("\n\n".join(lines), media_type=rr.MediaType.MARKDOWN))
-    return r.close()
+    with _Recording(path, None, _plan_blueprint(), f"{sc.name} plan") as r:
+        rr = r.rr
+        _log_world(r, sc.world(), sc.spec.planner.margin_m, alt_m, zone_names=_zone_names(sc))
+        _log_start_goal(r, sc, alt_m)
+        prefix = "world/standard" if result.planner == "standard" else "world/plan"
+        _log_plan(r, prefix, result, alt_m, _PLAN if prefix == "world/plan" else _STANDARD, search_tree=search_tree,
+                  name=result.planner)
+        lines = [f"# {sc.name}", "", _plan_line(result)]
+        if standard is not None:
+            _log_plan(r, "world/standard", standard, alt_m, _STANDARD, name="standard")
+            lines.append(_plan_line(standard))
+        r.static("summary", rr.TextDocument("\n\n".join(lines), media_type=rr.MediaType.MARKDOWN))
+        return r.close()
 
 
 def _plan_line(result) -> str:
@@ -456,27 +465,27 @@ def log_flight_recording(path, sc, traj: Trajectory, plan=None, standard=None, m
     segments) replans, logged at the sim_time they became active (ThreatMonitor.timeline[1:]);
     threats: (t_s [s], name, zone) pop-up zones as they became known (ThreatMonitor.known),
     drawn raw and inflated from that time on. Time series are logged in whole columns."""
-    r = _Recording(path, recording_id, flight_blueprint(), f"{sc.name} flight")
-    rr = r.rr
-    c = traj.columns
-    n = len(traj)
-    plan_alt_m = float(sc.spec.start.alt_m)
-    world = sc.world()
-    _log_world(r, world, sc.spec.planner.margin_m, plan_alt_m, sc.spec.map.terrain_alt_m, _zone_names(sc))
-    _log_start_goal(r, sc, plan_alt_m)
-    t0_s = float(c["t_s"][0]) if n else 0.0
-    if plan is not None:
-        _log_plan(r, "world/plan", plan, plan_alt_m, _PLAN, t_s=t0_s, name="plan 0")
-    for k, (t_s, p) in enumerate(extra_plans, start=1):
-        _log_plan(r, "world/plan", p, plan_alt_m, _PLAN, t_s=float(t_s), name=f"plan {k}")
-    if standard is not None:
-        _log_plan(r, "world/standard", standard, plan_alt_m, _STANDARD, name="standard")
-    _log_threats(r, threats, sc.spec.planner.margin_m, sc.spec.map.terrain_alt_m, plan_alt_m)
-    if n:
-        _log_flight_columns(r, traj, _drawing_scale(world.extent_ne_m), sc.spec.map.terrain_alt_m)
-    _log_events(r, traj.events)
-    r.static("summary", rr.TextDocument(_metrics_markdown(sc.name, metrics, plan), media_type=rr.MediaType.MARKDOWN))
-    return r.close()
+    with _Recording(path, recording_id, flight_blueprint(), f"{sc.name} flight") as r:
+        rr = r.rr
+        c = traj.columns
+        n = len(traj)
+        plan_alt_m = float(sc.spec.start.alt_m)
+        world = sc.world()
+        _log_world(r, world, sc.spec.planner.margin_m, plan_alt_m, sc.spec.map.terrain_alt_m, _zone_names(sc))
+        _log_start_goal(r, sc, plan_alt_m)
+        t0_s = float(c["t_s"][0]) if n else 0.0
+        if plan is not None:
+            _log_plan(r, "world/plan", plan, plan_alt_m, _PLAN, t_s=t0_s, name="plan 0")
+        for k, (t_s, p) in enumerate(extra_plans, start=1):
+            _log_plan(r, "world/plan", p, plan_alt_m, _PLAN, t_s=float(t_s), name=f"plan {k}")
+        if standard is not None:
+            _log_plan(r, "world/standard", standard, plan_alt_m, _STANDARD, name="standard")
+        _log_threats(r, threats, sc.spec.planner.margin_m, sc.spec.map.terrain_alt_m, plan_alt_m)
+        if n:
+            _log_flight_columns(r, traj, _drawing_scale(world.extent_ne_m), sc.spec.map.terrain_alt_m)
+        _log_events(r, traj.events)
+        r.static("summary", rr.TextDocument(_metrics_markdown(sc.name, metrics, plan), media_type=rr.MediaType.MARKDOWN))
+        return r.close()
 
 
 def _log_threats(r: _Recording, threats, margin_m: float, ground_alt_m: float, top_alt_m: float) -> None:
@@ -609,37 +618,37 @@ def log_campaign_recording(path, world, margin_m: float, runs: list[CampaignRunV
     world: planner.map.NoFlyMap; margin_m: inflation [m]; runs: one CampaignRunView per run;
     plots: paths of PNG files to embed."""
     plots = [Path(p) for p in plots]
-    r = _Recording(path, None, _campaign_blueprint([p.stem for p in plots]), title)
-    rr = r.rr
-    alts = [float(np.median(v.alt_m)) for v in runs if len(v.alt_m)]
-    top_alt_m = float(np.median(alts)) if alts else 100.0
-    _log_world(r, world, margin_m, top_alt_m)
-    drawn = [v for v in runs if len(v.pos_ne_m)]
-    if drawn:
-        strips = [ned_points(v.pos_ne_m, v.alt_m) for v in drawn]
-        r.static("world/runs", rr.LineStrips3D(
-            strips, colors=[_PASS if v.passed else _FAIL for v in drawn], radii=[0.5] * len(drawn),
-            labels=[f"run {v.run_index} seed {v.seed}: {v.label}" for v in drawn], show_labels=False))
-        # where each run ended (a crash shows as a red dot on the zone or the ground)
-        ends = np.array([ned_points(v.pos_ne_m[-1], v.alt_m[-1])[0] for v in drawn])
-        r.static("world/run_ends", rr.Points3D(ends, colors=[_PASS if v.passed else _FAIL for v in drawn],
-                                               radii=[2.0], labels=[f"run {v.run_index}: {v.label}" for v in drawn],
-                                               show_labels=False))
-    worst = sorted((v for v in drawn if v.worst_rank is not None), key=lambda v: v.worst_rank)
-    if worst:
-        r.static("world/worst", rr.LineStrips3D(
-            [ned_points(v.pos_ne_m, v.alt_m) for v in worst], colors=[_WORST] * len(worst), radii=[1.2] * len(worst),
-            labels=[f"#{v.worst_rank} run {v.run_index} seed {v.seed}: {v.label}" for v in worst], show_labels=True))
-    n_pass = sum(v.passed for v in runs)
-    lines = [f"# {title}", "", f"{n_pass} of {len(runs)} runs passed", ""]
-    if worst:
-        lines += ["| rank | run | seed | result |", "|---|---|---|---|"]
-        lines += [f"| {v.worst_rank} | {v.run_index} | {v.seed} | {v.label} |" for v in worst]
-    lines += ["", "Re-fly one run with its full recording: `skyscout replay DIR --run I --rrd FILE`."]
-    r.static("summary", rr.TextDocument("\n".join(lines), media_type=rr.MediaType.MARKDOWN))
-    for p in plots:
-        r.static(f"plots/{p.stem}", rr.EncodedImage(path=p, media_type="image/png"))
-    return r.close()
+    with _Recording(path, None, _campaign_blueprint([p.stem for p in plots]), title) as r:
+        rr = r.rr
+        alts = [float(np.median(v.alt_m)) for v in runs if len(v.alt_m)]
+        top_alt_m = float(np.median(alts)) if alts else 100.0
+        _log_world(r, world, margin_m, top_alt_m)
+        drawn = [v for v in runs if len(v.pos_ne_m)]
+        if drawn:
+            strips = [ned_points(v.pos_ne_m, v.alt_m) for v in drawn]
+            r.static("world/runs", rr.LineStrips3D(
+                strips, colors=[_PASS if v.passed else _FAIL for v in drawn], radii=[0.5] * len(drawn),
+                labels=[f"run {v.run_index} seed {v.seed}: {v.label}" for v in drawn], show_labels=False))
+            # where each run ended (a crash shows as a red dot on the zone or the ground)
+            ends = np.array([ned_points(v.pos_ne_m[-1], v.alt_m[-1])[0] for v in drawn])
+            r.static("world/run_ends", rr.Points3D(ends, colors=[_PASS if v.passed else _FAIL for v in drawn],
+                                                   radii=[2.0], labels=[f"run {v.run_index}: {v.label}" for v in drawn],
+                                                   show_labels=False))
+        worst = sorted((v for v in drawn if v.worst_rank is not None), key=lambda v: v.worst_rank)
+        if worst:
+            r.static("world/worst", rr.LineStrips3D(
+                [ned_points(v.pos_ne_m, v.alt_m) for v in worst], colors=[_WORST] * len(worst), radii=[1.2] * len(worst),
+                labels=[f"#{v.worst_rank} run {v.run_index} seed {v.seed}: {v.label}" for v in worst], show_labels=True))
+        n_pass = sum(v.passed for v in runs)
+        lines = [f"# {title}", "", f"{n_pass} of {len(runs)} runs passed", ""]
+        if worst:
+            lines += ["| rank | run | seed | result |", "|---|---|---|---|"]
+            lines += [f"| {v.worst_rank} | {v.run_index} | {v.seed} | {v.label} |" for v in worst]
+        lines += ["", "Re-fly one run with its full recording: `skyscout replay DIR --run I --rrd FILE`."]
+        r.static("summary", rr.TextDocument("\n".join(lines), media_type=rr.MediaType.MARKDOWN))
+        for p in plots:
+            r.static(f"plots/{p.stem}", rr.EncodedImage(path=p, media_type="image/png"))
+        return r.close()
 
 
 def _campaign_blueprint(plot_names: list[str]):

@@ -424,6 +424,16 @@ def test_no_path_flight_writes_a_valid_recording_with_the_reason(tmp_path, map1)
     assert "/world/plan/start_goal" in RrdReader(plan_only).store().summary()
 
 
+def test_a_failed_recording_leaves_no_file(tmp_path, map1, flight):
+    # GIVEN a trajectory without its guidance columns (an old CSV, say) WHEN recording fails
+    # THEN neither the recording nor its temporary file is left behind
+    _, traj = flight
+    cols = {k: v for k, v in traj.columns.items() if k not in ("target_n_m", "target_e_m")}
+    with pytest.raises(KeyError):
+        viz.log_flight_recording(tmp_path / "bad.rrd", map1, Trajectory(cols, ()))
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_rerun_rrd_verify_accepts_every_recording(tmp_path, flight, map1, map1_plan):
     files = [flight[0], viz.log_plan_recording(tmp_path / "p.rrd", map1, map1_plan, search_tree=True),
              viz.log_campaign_recording(tmp_path / "c.rrd", map1.world(), 15.0, _runs(3), "c")]

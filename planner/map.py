@@ -30,18 +30,37 @@ class CircleZone:
     radius_m: float
 
 
+def _orient(p, q, r) -> float:
+    return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
+
+
+def _on_segment(p, q, r) -> bool:
+    """r (collinear with p-q) lies within the closed segment p-q."""
+    return min(p[0], q[0]) <= r[0] <= max(p[0], q[0]) and min(p[1], q[1]) <= r[1] <= max(p[1], q[1])
+
+
+def _segments_cross(a, b, c, d) -> bool:
+    o1, o2, o3, o4 = _orient(a, b, c), _orient(a, b, d), _orient(c, d, a), _orient(c, d, b)
+    if o1 * o2 < 0 and o3 * o4 < 0:
+        return True
+    return ((o1 == 0 and _on_segment(a, b, c)) or (o2 == 0 and _on_segment(a, b, d))
+            or (o3 == 0 and _on_segment(c, d, a)) or (o4 == 0 and _on_segment(c, d, b)))
+
+
 def _polygon_self_intersects(v: np.ndarray) -> bool:
-    k = len(v)
-    a, b = v, np.roll(v, -1, axis=0)
+    """Non-adjacent edges meet, or adjacent edges fold back onto each other (plain floats: the
+    polygons are small and this runs on every plan)."""
+    pts = [tuple(map(float, p)) for p in v]
+    k = len(pts)
+    edges = [(pts[i], pts[(i + 1) % k]) for i in range(k)]
     for i in range(k):
-        for j in range(i + 1, k):
-            if j == i + 1 or (i == 0 and j == k - 1):
+        for j in range(i + 2, k):
+            if i == 0 and j == k - 1:
                 continue  # neighbours share a vertex
-            if geo.segments_intersect(a[i], b[i], a[j], b[j]):
+            if _segments_cross(*edges[i], *edges[j]):
                 return True
-    # adjacent edges folding back onto each other (collinear overlap) also make it non-simple
     for i in range(k):
-        p, q, r = v[i - 1], v[i], v[(i + 1) % k]
+        p, q, r = pts[i - 1], pts[i], pts[(i + 1) % k]
         cross = (q[0] - p[0]) * (r[1] - q[1]) - (q[1] - p[1]) * (r[0] - q[0])
         dot = (q[0] - p[0]) * (r[0] - q[0]) + (q[1] - p[1]) * (r[1] - q[1])
         if cross == 0 and dot < 0:

@@ -39,6 +39,14 @@ def test_bad_zones_are_listed_with_their_key_path(zone, key, words):
     assert any(k == key and words in reason for k, reason in probs), probs
 
 
+def test_concave_polygon_is_fine_and_a_pentagram_is_not():
+    ell = PolygonZone(np.array([[0.0, 0.0], [0.0, 200.0], [60.0, 200.0], [60.0, 60.0], [200.0, 60.0], [200.0, 0.0]]) + 300)
+    assert _problems(ell) == []
+    a = np.pi / 2 + np.arange(5) * 4 * np.pi / 5  # every second vertex of a pentagon
+    star = PolygonZone(500 + 100 * np.stack([np.cos(a), np.sin(a)], axis=1))
+    assert _problems(star) == [("no_fly[0].polygon_ne_m", "self-intersecting polygon")]
+
+
 def test_bad_extent_is_listed():
     assert NoFlyMap(np.array([[0.0, 0.0], [0.0, 1000.0]]), ()).problems()[0][0] == "map.extent_ne_m"
 

@@ -78,6 +78,26 @@ def test_fly_recording_matches_trajectory_csv_and_verifies(tmp_path, short_map1)
     _verify(rrd)
 
 
+def test_popup_threat_replan_shows_in_the_recording_when_it_happened(tmp_path):
+    # GIVEN map I with a zone popping up on the path at 20 s (thesis ch. 6) WHEN flown 40 s
+    # THEN the recording switches the drawn plan at the replan's time and logs the events
+    data = yaml.safe_load((SCENARIO_DIR / "map1-popup.yaml").read_text())
+    data.update(duration_s=40.0, plant="linear")
+    data.pop("expect", None)
+    scenario = tmp_path / "popup.yaml"
+    scenario.write_text(yaml.safe_dump(data))
+    rrd = tmp_path / "out" / "popup.rrd"
+    assert main(["fly", str(scenario), "--out", str(tmp_path / "out"), "--rrd", str(rrd)]) in (0, 1)
+    t_plan, strips = _timed(rrd, "/world/plan/path", "LineStrips3D:strips")
+    t_ev, text = _timed(rrd, "/events", "TextLog:text")
+    switches = [t for t, x in zip(t_ev, text) if x[0].startswith("[replan] switch")]
+    assert switches and t_plan[0] == 0.0
+    np.testing.assert_allclose(t_plan[1:], switches, atol=1e-9)
+    assert any(x[0].startswith("[threat]") for x in text)
+    assert not np.array_equal(np.array(strips[0][0]), np.array(strips[1][0]))  # a different route
+    _verify(rrd)
+
+
 def test_plan_recording_with_search_tree_verifies(tmp_path, short_map1):
     rrd = tmp_path / "plan.rrd"
     assert main(["plan", str(short_map1), "--rrd", str(rrd), "--search-tree"]) == 0

@@ -63,10 +63,10 @@
   -->
   <mass_balance>
     <!-- FIT-BEGIN inertia -->
-    <ixx unit="KG*M2"> 0.150 </ixx>
-    <iyy unit="KG*M2"> 0.080 </iyy>
-    <izz unit="KG*M2"> 0.215 </izz>
-    <ixz unit="KG*M2"> 0.000 </ixz>
+    <ixx unit="KG*M2"> 0.10842193 </ixx>
+    <iyy unit="KG*M2"> 0.069467792 </iyy>
+    <izz unit="KG*M2"> 0.15120627 </izz>
+    <ixz unit="KG*M2"> -0.02 </ixz>
     <!-- FIT-END inertia -->
     <emptywt unit="KG"> 1.230 </emptywt>
     <location name="CG" unit="M">
@@ -124,7 +124,7 @@
     <engine file="skyscout_motor">
       <feed>0</feed>
       <thruster file="skyscout_direct">
-        <location unit="M"> <x> 0.45 </x> <y> 0.0 </y> <z> 0.0 </z> </location>
+        <location unit="M"> <x> 0.45 </x> <y> 0.0 </y> <z> 0.064508202 </z> </location>
         <orient unit="DEG"> <roll> 0.0 </roll> <pitch> 0.0 </pitch> <yaw> 0.0 </yaw> </orient>
       </thruster>
     </engine>
@@ -194,8 +194,9 @@
     Aerodynamics: stability-derivative model about the CG.
       CL = (1 - sigma) (CL0 + CLa alpha) + sigma 2 sign(alpha) sin^2(alpha) cos(alpha)
            + CLq q c/2V + CLde de
-      sigma(alpha): smooth stall blend (stall at alpha_stall = 12 deg, CLmax ~ 1.3, a foam wing
-      at Re ~ 1.5e5) (Beard and McLain, Small Unmanned Aircraft, 2012,
+      sigma(alpha): smooth stall blend (stall at alpha_stall = 14 deg, CLmax ~ 1.05 with the fitted
+      CL0/CLa: stall speed ~8 m/s at 1.23 kg; a sharp blend so that the lift curve is linear to
+      10 deg) (Beard and McLain, Small Unmanned Aircraft, 2012,
       eq. 4.10) from the attached lift line to a flat plate, stall at +/- alpha_stall.
       CD = CD0 + K (CL0 + CLa alpha)^2 + CDbeta beta^2 (parabolic polar; its growth past the
       stall is close to the flat plate's 2 sin^2 alpha up to 30 deg)
@@ -210,35 +211,35 @@
   <aerodynamics>
     <!-- FGTrim searches alpha here: past the stall the lift curve turns over and the bracket
          [-5, 20] deg has the same wdot sign at both ends at 10 m/s -->
-    <alphalimits unit="DEG"> <min> -5.0 </min> <max> 11.0 </max> </alphalimits>
+    <alphalimits unit="DEG"> <min> -5.0 </min> <max> 13.0 </max> </alphalimits>
     <!-- FIT-BEGIN aero -->
-    <property value="0.2500">skyscout/aero/CL0</property>
-    <property value="5.2000">skyscout/aero/CLa</property>
-    <property value="6.0000">skyscout/aero/CLq</property>
-    <property value="0.3000">skyscout/aero/CLde</property>
-    <property value="0.0500">skyscout/aero/CD0</property>
-    <property value="0.0470">skyscout/aero/K</property>
-    <property value="0.0200">skyscout/aero/Cm0</property>
-    <property value="-0.3500">skyscout/aero/Cma</property>
-    <property value="-6.0000">skyscout/aero/Cmq</property>
-    <property value="-0.2500">skyscout/aero/Cmde</property>
-    <property value="-0.3000">skyscout/aero/CYb</property>
-    <property value="0.0000">skyscout/aero/CYp</property>
-    <property value="0.1500">skyscout/aero/CYr</property>
-    <property value="0.1500">skyscout/aero/CYdr</property>
-    <property value="-0.1500">skyscout/aero/Clb</property>
-    <property value="-0.4600">skyscout/aero/Clp</property>
-    <property value="0.2000">skyscout/aero/Clr</property>
-    <property value="0.1500">skyscout/aero/Clda</property>
-    <property value="0.0200">skyscout/aero/Cldr</property>
-    <property value="0.0300">skyscout/aero/Cnb</property>
-    <property value="-0.0500">skyscout/aero/Cnp</property>
-    <property value="-0.1500">skyscout/aero/Cnr</property>
-    <property value="-0.0100">skyscout/aero/Cnda</property>
-    <property value="-0.0550">skyscout/aero/Cndr</property>
+    <property value="0.1000001">skyscout/aero/CL0</property>
+    <property value="4">skyscout/aero/CLa</property>
+    <property value="2">skyscout/aero/CLq</property>
+    <property value="0.12929501">skyscout/aero/CLde</property>
+    <property value="0.09">skyscout/aero/CD0</property>
+    <property value="0.07">skyscout/aero/K</property>
+    <property value="0.034458705">skyscout/aero/Cm0</property>
+    <property value="-0.33418605">skyscout/aero/Cma</property>
+    <property value="-6.5918098">skyscout/aero/Cmq</property>
+    <property value="-0.2">skyscout/aero/Cmde</property>
+    <property value="-0.11291722">skyscout/aero/CYb</property>
+    <property value="0.19999997">skyscout/aero/CYp</property>
+    <property value="2.6761466e-10">skyscout/aero/CYr</property>
+    <property value="0.05">skyscout/aero/CYdr</property>
+    <property value="-0.11542802">skyscout/aero/Clb</property>
+    <property value="-0.3">skyscout/aero/Clp</property>
+    <property value="0.17666876">skyscout/aero/Clr</property>
+    <property value="0.10137529">skyscout/aero/Clda</property>
+    <property value="0.027455257">skyscout/aero/Cldr</property>
+    <property value="0.042152363">skyscout/aero/Cnb</property>
+    <property value="-0.15">skyscout/aero/Cnp</property>
+    <property value="-0.23733378">skyscout/aero/Cnr</property>
+    <property value="0.0069484215">skyscout/aero/Cnda</property>
+    <property value="-0.04349113">skyscout/aero/Cndr</property>
     <!-- FIT-END aero -->
-    <property value="0.2100">skyscout/aero/alpha_stall_rad</property>
-    <property value="40.0">skyscout/aero/stall_blend_per_rad</property>
+    <property value="0.2440">skyscout/aero/alpha_stall_rad</property>
+    <property value="60.0">skyscout/aero/stall_blend_per_rad</property>
     <property value="0.1000">skyscout/aero/CDb</property>
 
     <!--

@@ -389,6 +389,7 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
     seq = 1
     solution = None
     best_cost, solution, polish_left = math.inf, None, params.polish_expansions
+    shortest_from_start = min((_word_length(w) for w in _word_pieces(p_start, n_h[0], goal, gh, R)), default=math.inf)
     while heap:
         if time.perf_counter() - t0 > params.time_limit_s:
             if solution is not None:
@@ -465,6 +466,10 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
                     c = n_g[nid] + _word_cost(words_b[q][k], n_roll[nid], None, params, R)
                     if c < best_cost - 1e-9:
                         best_cost, solution = c, (nid, words_b[q][k])
+                        if nid == 0 and _word_length(words_b[q][k]) <= shortest_from_start + 1e-9:
+                            # the shortest path of all is clear: nothing is shorter, and a
+                            # cheaper one could only save bank changes, so it is not polished
+                            polish_left = 0
                     found = True
         if solution is not None:
             polish_left -= nb
@@ -544,6 +549,11 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
     if params.shortcut and chain:  # a lone analytic connection is already the cheapest clear word
         segs = shortcut(segs, start_pose, goal, gh, checker, params)
     return _finish(segs, start_pose, goal, gh, params, t0, len(expanded), expanded_arr, "modified")
+
+
+def _word_length(pieces) -> float:
+    """Length [m] of Dubins pieces."""
+    return sum(L for _, L in pieces)
 
 
 def _word_cost(pieces, roll_in: float, roll_out, params: PlannerParams, radius_m: float) -> float:

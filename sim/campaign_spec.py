@@ -37,13 +37,15 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, ValidationError, model_validator
 
+from sim.scenario import METRIC_KEYS
 from sim.yamlio import InputError, LinedDoc, Problem, load_yaml
 
-# The metrics a per-run band or a campaign percentile limit may name (sim/fly.py metrics.json).
-BAND_METRICS = (
-    "xte_rms_m", "xte_max_m", "xte_p95_m", "min_clearance_m", "alt_err_rms_m", "airspeed_err_rms_mps",
-    "bank_saturation_frac", "flight_time_s", "wall_time_s", "realtime_factor",
-)
+# The metrics a per-run band or a campaign percentile limit may name: those a scenario's expect:
+# may name (sim/scenario.py METRIC_KEYS) plus the rest of metrics.json's numbers.
+BAND_METRICS = tuple(dict.fromkeys(
+    [k for k in METRIC_KEYS if k not in ("status", "reached_goal")]
+    + ["wall_time_s", "plan_length_m", "plan_time_s", "replan_switch_count", "replan_loiter_count",
+       "replan_fail_count", "threats_entered", "threat_min_clearance_m"]))
 FLIGHT_STATUSES = ("ok", "no_path", "crash_ground", "crash_obstacle", "nonfinite", "timeout", "envelope")
 
 

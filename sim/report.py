@@ -21,7 +21,7 @@ import numpy as np
 from sim.campaign_spec import BAND_METRICS, CampaignSpec
 from sim.files import write_bytes_atomic, write_json_atomic, write_text_atomic
 
-PERCENTILE_METRICS = ("xte_rms_m", "xte_max_m", "xte_p95_m", "alt_err_rms_m", "airspeed_err_rms_mps")
+PERCENTILE_METRICS = ("xte_rms_m", "xte_max_m", "xte_p95_m", "alt_err_rms_m", "alt_err_max_m", "airspeed_err_rms_mps")
 PLOT_METRICS = ("xte_max_m", "xte_rms_m", "alt_err_rms_m", "min_clearance_m", "bank_saturation_frac")
 _FLOWN = ("ok", "crash_ground", "crash_obstacle", "nonfinite", "timeout", "envelope")
 

@@ -36,7 +36,7 @@ class AutopilotGains:
     pitch_ki_1ps: float = 0.6
     pitch_kd_s: float = 0.06
     bank_kp: float = 0.45
-    bank_ki_1ps: float = 0.15
+    bank_ki_1ps: float = 0.25
     bank_kd_s: float = 0.02
     beta_kp: float = 1.0
     aileron_limit_rad: float = math.radians(20.0)

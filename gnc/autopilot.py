@@ -27,7 +27,11 @@ class AutopilotGains:
     Limits: surfaces +-*_limit_rad about zero, throttle [0, 1]; |integral| of each error is held
     within *_int_limit (units of error x s), and an integral is frozen while its output saturates
     in the direction the error would push it (conditional integration). The bank integral also
-    stops while |bank error| >= bank_int_band_rad: integrating a whole roll-in overshoots."""
+    stops while |bank error| >= bank_int_band_rad: integrating a whole roll-in overshoots.
+
+    The defaults were tuned on the linear plant and checked unchanged on JSBSim (L = 30 m, beta
+    gain 1.0, 13 m/s): mission 1 bank error 5 s after a 20 deg step 0.10 deg (linear) / 0.09 deg
+    (JSBSim), and with beta gain 0.5 0.17 / 0.43 deg; see the GNC report for the path figures."""
 
     speed_kp_norm_per_mps: float = 0.08
     speed_ki_norm_per_m: float = 0.03

@@ -23,8 +23,9 @@ class GuidanceParams:
     gamma_limit_rad: |gamma_cmd| limit [rad] (0..0.35).
     bank_limit_rad: |phi_cmd| limit [rad] (0..1.05).
     g_mps2: gravity in eqs 2.3-2.4 [m/s^2].
-    min_groundspeed_mps: below this the L1 law uses the air-relative velocity along the heading
-      (the angle eta is undefined for a zero ground velocity) [m/s].
+    min_groundspeed_mps: below this ground speed the L1 law uses a velocity of this magnitude
+      along the ground track (toward the target if the track is undefined), since the angle eta
+      is undefined for a zero ground velocity [m/s].
     loiter_damping: damping ratio of the PD + centripetal loiter used for R < L/2 (0.5..1).
     turn_adapt_frac: speed of the turn-efficiency estimate (0 = off), see turn_efficiency_update:
       the fraction of the Routh stability bound 2 zeta wn^3 (wn = sqrt(2) V / L, zeta = 0.707,

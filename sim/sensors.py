@@ -279,7 +279,9 @@ class SensorParams:
 
         GPS 2.5 m CEP, 0.05 m/s, 5 Hz, 0.1 s latency, 60 s correlation; gyro 3.4e-4 rad/s/rtHz,
         0.3 deg/s residual bias after power-on calibration, +/-500 deg/s 16-bit; accel 4e-3
-        m/s^2/rtHz, 20 mg bias, +/-4 g 16-bit; MS5611 1.2 Pa RMS (0.012 mbar, OSR 4096,
+        m/s^2/rtHz, 20 mg bias, +/-4 g 16-bit; both behind the chip's 20 Hz low-pass
+        (DLPF_CFG 4: 8.3 / 8.5 ms delay, modelled as a first-order lag), which the AHRS,
+        integrating the gyro, inherits; MS5611 1.2 Pa RMS (0.012 mbar, OSR 4096,
         ~0.1 m), 0.01 mbar LSB, 6 Pa (~0.5 m) reference drift; MPXV7002 +/-2 kPa, 5 Pa noise and
         5 Pa residual offset (~0.3 m/s each at 13 m/s, in-flight scatter 0.5-1 m/s), 1 V/kPa
         read by the STM32's 12-bit ADC through a 5 V -> 3.3 V divider (LSB 5 V / 4096 = 1.22 Pa),
@@ -290,14 +292,14 @@ class SensorParams:
             gps=GpsParams(rate_hz=5.0, latency_s=0.1, pos_sigma_m=2.5 / CEP_PER_SIGMA,
                           alt_sigma_m=3.5, pos_corr_time_s=60.0, vel_sigma_mps=0.05, quant_m=0.01),
             gyro=GyroParams(rate_hz=50.0, noise_density_radps_rthz=3.4e-4, bandwidth_hz=20.0,
-                            bias_sigma_radps=0.3 * DEG, quant_radps=1000.0 * DEG / 65536.0,
+                            bias_sigma_radps=0.3 * DEG, lag_s=0.0083, quant_radps=1000.0 * DEG / 65536.0,
                             range_radps=500.0 * DEG),
             accel=AccelParams(rate_hz=50.0, noise_density_mps2_rthz=4e-3, bandwidth_hz=20.0,
-                              bias_sigma_mps2=0.020 * 9.80665, quant_mps2=8.0 * 9.80665 / 65536.0,
-                              range_mps2=4.0 * 9.80665),
+                              bias_sigma_mps2=0.020 * 9.80665, lag_s=0.0085,
+                              quant_mps2=8.0 * 9.80665 / 65536.0, range_mps2=4.0 * 9.80665),
             ahrs=AhrsParams(rate_hz=50.0, roll_pitch_sigma_rad=1.0 * DEG, heading_sigma_rad=2.0 * DEG,
                             corr_time_s=5.0, roll_pitch_bias_sigma_rad=0.5 * DEG,
-                            heading_bias_sigma_rad=2.0 * DEG, noise_rad=0.1 * DEG, lag_s=0.0,
+                            heading_bias_sigma_rad=2.0 * DEG, noise_rad=0.1 * DEG, lag_s=0.0083,
                             quant_rad=0.01 * DEG),
             baro=BaroParams(rate_hz=50.0, noise_pa=1.2, bias_sigma_pa=6.0, quant_pa=1.0),
             airspeed=AirspeedParams(rate_hz=50.0, noise_pa=5.0, bias_sigma_pa=5.0, lag_s=0.05,
@@ -365,17 +367,21 @@ def _wrap(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
-def _lag_coeff(lag_s: float, dt_s: float) -> float:
-    """Weight of the new input in y += k (u - y): exact first-order lag, input held over dt_s."""
-    return 1.0 if lag_s == 0.0 else -math.expm1(-dt_s / lag_s)
+def _lag_coeffs(lag_s: float, dt_s: float) -> tuple[float, float]:
+    """(b, c) of the exact first-order lag for an input linear between samples (first-order
+    hold: the truth is a smooth signal sampled each step, not a staircase):
+    y_k = y_{k-1} + b (u_{k-1} - y_{k-1}) + c (u_k - u_{k-1}), b = 1 - e^(-dt/tau),
+    c = 1 - (tau/dt) b. A ramp comes out exactly lag_s late; lag_s -> 0 gives y = u."""
+    b = -math.expm1(-dt_s / lag_s)
+    return b, 1.0 - lag_s / dt_s * b
 
 
 class SensorSuite:
     """Seeded sensor models; call measure() once per control step in time order.
 
     Each sensor is sampled every round(1 / (rate_hz dt_s)) steps (rate None = every step) and
-    held in between; lags run every step (physical, before sampling; exact for an input held
-    over the step); turn-on biases and the Gauss-Markov errors' stationary starts are drawn at
+    held in between; lags run every step (physical, before sampling; exact for the truth
+    linear between steps, see _lag_coeffs); turn-on biases and the Gauss-Markov errors' stationary starts are drawn at
     construction. Per sample: value = quantise(clip(lagged truth + bias + noise)). The first
     call primes the GPS with a fix at that time (the receiver ran before the flight).
     Navigation estimate: horizontal position and velocity from GPS, altitude from the baro,
@@ -427,7 +433,7 @@ class SensorSuite:
         b = math.sqrt(-math.expm1(-2.0 * ahrs_dt / ah.corr_time_s))
         self._ahrs_c = (a, b * ah.roll_pitch_sigma_rad, b * ah.heading_sigma_rad, ah.noise_rad, ah.quant_rad)
         lag_s = (gy.lag_s,) * 3 + (ac.lag_s,) * 3 + (ah.lag_s,) * 3 + (ba.lag_s, asp.lag_s) + (va.lag_s,) * 2
-        self._lagged = tuple((j, _lag_coeff(x, dt)) for j, x in enumerate(lag_s) if x > 0.0)
+        self._lagged = tuple((j, *_lag_coeffs(x, dt)) for j, x in enumerate(lag_s) if x > 0.0)
         self._gyro_c = (gy.noise_sigma_radps, gy.quant_radps, gy.range_radps)
         self._acc_c = (ac.noise_sigma_mps2, ac.quant_mps2, ac.range_mps2)
         self._baro_c = (ba.noise_pa, ba.quant_pa)
@@ -447,7 +453,9 @@ class SensorSuite:
         self._extrapolate = g.extrapolate
         self._fixes: deque = deque()
         self._fix: tuple | None = None  # latest released fix: (t, n, e, alt, vn, ve, vd)
-        self._lag: list[float] | None = None  # p q r ax ay az roll pitch heading p_static q_dyn alpha beta
+        # lag inputs and outputs: p q r ax ay az roll pitch heading p_static q_dyn alpha beta
+        self._lag_in: list[float] | None = None
+        self._lag: list[float] | None = None
         self._out: list[float] = [0.0] * 14  # held outputs, same order + airspeed
 
     def measure(self, truth: AircraftState, air: AirSample) -> tuple[AircraftState, SensorReadings]:
@@ -476,15 +484,19 @@ class SensorSuite:
         q_dyn = 0.5 * p_static / (R_AIR_J_PER_KGK * max(ISA_T0_K - ISA_LAPSE_K_PER_M * alt_msl, 1.0)) * V * V
         u = (truth.omega_frd_radps.tolist() + truth.accel_frd_mps2.tolist() + truth.euler_rad.tolist()
              + [p_static, q_dyn, float(truth.alpha_rad), float(truth.beta_rad)])
-        # first-order lags on the channels that have one (heading through a wrapped difference)
-        prev = self._lag
-        if prev is not None:
-            for j, c in self._lagged:
+        # first-order lags on the channels that have one (heading through wrapped differences)
+        py, pu = self._lag, self._lag_in
+        self._lag_in = u
+        if py is None:
+            y = u
+        else:
+            y = u[:]
+            for j, b, c in self._lagged:
                 if j == 8:
-                    u[8] = _wrap(prev[8] + c * _wrap(u[8] - prev[8]))
+                    y[8] = _wrap(py[8] + b * _wrap(pu[8] - py[8]) + c * _wrap(u[8] - pu[8]))
                 else:
-                    u[j] = prev[j] + c * (u[j] - prev[j])
-        self._lag = y = u
+                    y[j] = py[j] + b * (pu[j] - py[j]) + c * (u[j] - pu[j])
+        self._lag = y
         out = self._out
         # GPS: fix sampled now, released n_lat steps later
         if k % n_gps == 0:

@@ -198,16 +198,25 @@ def test_pitot_airspeed_noise_from_dynamic_pressure_noise():
     assert np.mean(v) == pytest.approx(13.0, abs=0.01)  # 0.01 m/s: noise bias ~ s^2/(2V^3 rho^2)
 
 
-def test_pitot_lag_step_response():
-    # GIVEN a 0.1 s lag WHEN the airspeed steps 13 -> 15 m/s THEN after 0.1 s the dynamic
-    # pressure has made 1 - 1/e of the step
-    p = only(airspeed=AirspeedParams(lag_s=0.1))
+@pytest.mark.parametrize("lag_s", [0.0083, 0.05, 0.3])
+def test_vane_lag_delays_a_ramp_by_exactly_the_lag(lag_s):
+    # GIVEN a first-order lag WHEN alpha ramps THEN the output settles to the ramp, lag_s late
+    # (shorter or longer than the 20 ms step alike: the truth is linear between samples)
+    p = only(vanes=VaneParams(lag_s=lag_s))
+    s = SensorSuite(p, np.random.default_rng(0), DT)
+    rate = 0.1  # rad/s
+    out = []
+    for k in range(200):
+        truth = dataclasses.replace(cruise(k * DT), alpha_rad=rate * k * DT)
+        out.append(s.measure(truth, CALM)[1].alpha_vane_rad)
+    t_end = 199 * DT
+    # 1e-7 rad: what is left of the start-up transient, 0.1 lag_s e^(-4 s / lag_s)
+    assert out[-1] == pytest.approx(rate * (t_end - lag_s), abs=1e-7)
+    # and a step is smoothed, not passed: the first output after it is below the new value
     s = SensorSuite(p, np.random.default_rng(0), DT)
     s.measure(cruise(0.0), CALM)
-    q = [s.measure(cruise(k * DT, airspeed_mps=15.0), CALM)[1].diff_pressure_pa for k in range(1, 6)]
-    rho = isa_density_kgpm3(100.0)
-    q0, q1 = 0.5 * rho * 13**2, 0.5 * rho * 15**2
-    assert (q[-1] - q0) / (q1 - q0) == pytest.approx(1 - math.exp(-1), abs=1e-9)  # 1e-9: the lag is exact
+    first = s.measure(dataclasses.replace(cruise(DT), alpha_rad=0.16), CALM)[1].alpha_vane_rad
+    assert 0.06 < first < 0.16
 
 
 def test_fcc_airspeed_scatter_is_the_in_flight_order():

@@ -209,8 +209,9 @@ class WindField:
     convention both plants use: the aerodynamics see body rates minus air rates (as JSBSim's
     p/q/r-turb). A downward gust growing ahead of the aircraft pitches it down, so
     q_air = -dw/dx, and a rightward gust growing ahead yaws it left, so r_air = +dv/dx (x along
-    the path; the specifications' variants differ in these two signs, so they are fixed here
-    by the plants' convention, as JSBSim's own Milspec model has them). Both pass through
+    the path; these follow from the rigid-body kinematics and the plants' convention, as in
+    Etkin's q_g = -dw_g/dx, r_g = dv_g/dx; JSBSim's Milspec code adds +dw/dx to its q-turb).
+    Both pass through
     the MIL-F-8785C first-order lags (4b/pi and 3b/pi of distance), discretised exactly for the
     input held piecewise-linear between samples. q is exact for any heading (w is vertical and
     the field is generated along the path); r uses v across the mean wind, i.e. it is exact when

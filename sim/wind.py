@@ -9,7 +9,7 @@ One seeded generator per field; the same seed and call sequence give a bit-ident
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np

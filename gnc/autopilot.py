@@ -152,11 +152,18 @@ def control_core(phi, theta, p, q, beta, speed_mps, roll_cmd_rad, pitch_cmd_rad,
                  speed_ki, beta_kp, rudder_trim_rad):
     """control() as a plain tuple (aileron, elevator, rudder [rad], throttle [0, 1], then the three
     new integrals), for the 50 Hz path (no objects per step)."""
-    thr, si = speed_hold(speed_mps, speed_cmd_mps, speed_int_m, speed_kp, speed_ki, trim.throttle_norm,
-                         gains.speed_int_limit_m, dt_s)
-    elev, pi_ = pitch_hold(theta, pitch_cmd_rad, q, pitch_int_rad_s, gains, trim.elevator_rad, dt_s)
-    ail, bi = bank_hold(phi, roll_cmd_rad, p, bank_int_rad_s, gains, trim.aileron_rad, dt_s)
-    rud = sideslip_hold(beta, beta_kp, rudder_trim_rad, trim.rudder_rad, gains.rudder_limit_rad)
+    # the channels of speed_hold, pitch_hold, bank_hold and sideslip_hold, without their wrappers
+    thr, si = _pi_channel(speed_mps - speed_cmd_mps, speed_int_m, speed_kp, speed_ki, 0.0, -1.0, trim.throttle_norm,
+                          0.0, 1.0, gains.speed_int_limit_m, dt_s)
+    lim = gains.elevator_limit_rad
+    elev, pi_ = _pi_channel(theta - pitch_cmd_rad, pitch_int_rad_s, gains.pitch_kp, gains.pitch_ki_1ps,
+                            gains.pitch_kd_s * q, 1.0, trim.elevator_rad, -lim, lim, gains.pitch_int_limit_rad_s, dt_s)
+    lim = gains.aileron_limit_rad
+    ail, bi = _pi_channel(phi - roll_cmd_rad, bank_int_rad_s, gains.bank_kp, gains.bank_ki_1ps, gains.bank_kd_s * p,
+                          -1.0, trim.aileron_rad, -lim, lim, gains.bank_int_limit_rad_s, dt_s, gains.bank_int_band_rad)
+    lim = gains.rudder_limit_rad
+    rud = trim.rudder_rad + rudder_trim_rad - beta_kp * beta
+    rud = -lim if rud < -lim else (lim if rud > lim else rud)
     return ail, elev, rud, thr, si, pi_, bi
 
 

@@ -252,6 +252,17 @@ def cross_track(seg: PathSeg, pn: float, pe: float) -> float:
     return _line_geometry(seg, pn, pe)[1]
 
 
+def _geometry(seg: PathSeg, pn: float, pe: float) -> tuple[float, float]:
+    """(along_track, cross_track) of the segment in one pass [m]."""
+    if seg.is_arc:
+        rho = seg.radius_m
+        dn, de = pn - seg.center_n, pe - seg.center_e
+        d = math.sqrt(dn * dn + de * de)
+        return _arc_progress(seg, pn, pe), (abs(rho) - d) if rho > 0.0 else (d + rho)
+    dn, de = pn - seg.start_n, pe - seg.start_e
+    return dn * seg.t_n + de * seg.t_e, -dn * seg.t_e + de * seg.t_n
+
+
 def circle_intersections(seg: PathSeg, pn: float, pe: float, l1_m: float):
     """Intersections of the circle of radius l1_m about (pn, pe) with the segment's full line or
     circle, as a list of (along-track distance [m], north [m], east [m]), possibly empty.
@@ -286,13 +297,14 @@ def circle_intersections(seg: PathSeg, pn: float, pe: float, l1_m: float):
     return out
 
 
-def forward_intersection(seg: PathSeg, pn: float, pe: float, l1_m: float):
+def forward_intersection(seg: PathSeg, pn: float, pe: float, l1_m: float, with_along: bool = True):
     """The intersection of the L1 circle with the segment's full line or circle that lies ahead
     in the segment's direction of travel, as (along-track [m], north, east), or None.
 
     Line: s = a + sqrt(L^2 - c^2). Circle: of the two intersections, symmetric about the line
     from the aircraft to the centre (unit u), the one ahead for a turn of sign d is
-    f - d h perp(u), perp(u) = (-u_e, u_n), f the chord foot (see circle_intersections)."""
+    f - d h perp(u), perp(u) = (-u_e, u_n), f the chord foot (see circle_intersections).
+    with_along=False skips the along-track of an arc point (NaN; a loiter does not need it)."""
     if not seg.is_arc:
         a, c = _line_geometry(seg, pn, pe)
         disc = l1_m * l1_m - c * c
@@ -312,7 +324,7 @@ def forward_intersection(seg: PathSeg, pn: float, pe: float, l1_m: float):
     un, ue = dn / d, de / d
     sgn = h if rho > 0.0 else -h
     qn, qe = pn + x * un + sgn * ue, pe + x * ue - sgn * un
-    return _arc_progress(seg, qn, qe), qn, qe
+    return (_arc_progress(seg, qn, qe) if with_along else math.nan), qn, qe
 
 
 def _nearest_point(seg: PathSeg, pn: float, pe: float) -> tuple[float, float]:
@@ -360,12 +372,22 @@ def follow_path_core(pn: float, pe: float, vn: float, ve: float, path: tuple[Pat
     the 50 Hz path (no object per step)."""
     last = len(path) - 1
     i = seg_index
-    while i < last and along_track(path[i], pn, pe) >= path[i].length_m:
-        i += 1
     seg = path[i]
-    done = i == last and along_track(seg, pn, pe) >= seg.length_m
-    xte = cross_track(seg, pn, pe)
-    t = forward_intersection(seg, pn, pe, l1_m)
+    s_al, xte = _geometry(seg, pn, pe)
+    while i < last and s_al >= seg.length_m:
+        i += 1
+        seg = path[i]
+        s_al, xte = _geometry(seg, pn, pe)
+    done = i == last and s_al >= seg.length_m
+    if seg.is_arc:
+        t = forward_intersection(seg, pn, pe, l1_m)
+    else:  # the line's forward intersection from the along/cross-track just computed
+        disc = l1_m * l1_m - xte * xte
+        if disc >= 0.0:
+            st = s_al + math.sqrt(disc)
+            t = (st, seg.start_n + st * seg.t_n, seg.start_e + st * seg.t_e)
+        else:
+            t = None
     if t is not None and i < last and t[0] > seg.length_m:
         t = None  # the circle leaves the current segment past its end: the target is further on
         for j in range(i + 1, min(last, i + lookahead_segments) + 1):
@@ -423,15 +445,15 @@ def loiter_core(pn: float, pe: float, vn: float, ve: float, circle: PathSeg, l1_
     seg = circle
     if vn * vn + ve * ve < params.min_groundspeed_mps ** 2:
         vn, ve = _heading_fallback(vn, ve, center_n - pn, center_e - pe, params.min_groundspeed_mps)
-    xte = cross_track(seg, pn, pe)
     r = abs(radius_m)
+    dn, de = pn - center_n, pe - center_e
+    d = math.sqrt(dn * dn + de * de)
+    xte = (r - d) if radius_m > 0.0 else (d - r)
     direction = 1.0 if radius_m > 0.0 else -1.0
     if r >= 0.5 * l1_m:
-        t = _loiter_target(seg, pn, pe, l1_m)
-        tn, te = t if t is not None else _nearest_point(seg, pn, pe)
+        t = forward_intersection(seg, pn, pe, l1_m, False)
+        tn, te = (t[1], t[2]) if t is not None else _nearest_point(seg, pn, pe)
         return l1_accel(pn, pe, vn, ve, tn, te, l1_m), tn, te, xte
-    dn, de = pn - center_n, pe - center_e
-    d = math.hypot(dn, de)
     if d == 0.0:
         dn, de, d = 1.0, 0.0, 1.0
     un, ue = dn / d, de / d
@@ -448,9 +470,3 @@ def loiter_core(pn: float, pe: float, vn: float, ve: float, circle: PathSeg, l1_
         if direction * a_cap < direction * a_circ:
             a = a_cap
     return a, tn, te, xte
-
-
-def _loiter_target(seg: PathSeg, pn: float, pe: float, l1_m: float):
-    """Intersection ahead (in the loiter direction) of the L1 circle with the loiter circle."""
-    t = forward_intersection(seg, pn, pe, l1_m)
-    return None if t is None else (t[1], t[2])

@@ -36,7 +36,9 @@ UNMATCHABLE = {
     ("long", "A", 0, 1): "X_alpha = +25: physical (L - dD/dalpha) qS/m ~ +5; 25 needs five times the lift",
     ("long", "A", 1, 2): "alpha-dot/theta = 0.94: in level flight d(alpha-dot)/d(theta) = -(g/V) sin(gamma0) = 0",
     ("long", "A", 1, 3): "alpha-dot/q = 2.22: a rigid body gives 1 - qS c CLq/(2 m V^2) ~ 0.9-1.0",
-    ("long", "A", 3, 0): "M_V = -0.12: zero for speed-independent coefficients and constant thrust",
+    ("long", "A", 3, 0): "M_V = -0.12: with speed-independent coefficients and constant thrust M_V comes only "
+                         "from the aero moment (~V^2) that balances the thrust moment: +2 zT T/(V Iyy) > 0 "
+                         "for a thrust line zT above the CG",
     ("long", "A", 3, 3): "M_q = -0.66: with alpha-dot/q ~ 1 the short period wn^2 ~ (Z_a/V) M_q - M_a; "
                          "wn 8.1 at zeta 0.76 with M_a -23.5 needs M_q ~ -3 to -5 (the identified model "
                          "gets it from alpha-dot/q = 2.22)",
@@ -46,10 +48,21 @@ UNMATCHABLE = {
     ("lat", "A", 0, 2): "beta-dot/p = -0.17: a rigid body gives +sin(alpha0) + Y_p/(mV) ~ 0",
     ("lat", "A", 0, 3): "beta-dot/r = -1.63: a rigid body gives -cos(alpha0) + Y_r/(mV) ~ -1",
     ("lat", "A", 1, 3): "phi-dot/r = -0.094: tan(theta0) > 0 in level cruise (theta0 = alpha0 > 0)",
-    ("lat", "A", 2, 3): "L_r = 10.4 needs Cl_r ~ 0.33 (wing ~CL/4 = 0.1 plus fin); the bound is 0.30, "
-                        "and matching the spiral (L_b N_r - L_r N_b) then moves L_beta",
+    ("lat", "A", 2, 3): "L_r = 10.4 needs Cl_r ~ 0.33, three times the wing's ~CL/4 = 0.1 plus fin; with "
+                        "L_r weighted fully the fit reached L_r -17 % only by pushing L_beta -14 % and "
+                        "N_r +15 % (spiral ~ L_b N_r - L_r N_b), so it keeps Cl_r = 0.18",
     ("lat", "B", 0, 0): "Y_da = -1.4: ailerons make almost no side force",
     ("lat", "B", 0, 1): "Y_dr = -1.7: a trailing-edge-left rudder pushes the tail right, so Y_dr > 0",
+}
+
+
+# Doublet channels that miss the target, and why.
+DOUBLET_NOTES = {
+    "throttle": "the identified pitch response to thrust comes from M_dt = -0.0039 with M_V = -0.12 and "
+                "the unphysical alpha-dot/theta; the JSBSim thrust line sits 6.5 cm above the CG "
+                "(M_dt -0.009), which with constant thrust gives M_V = +0.48 and so the phugoid its "
+                "frequency; fitting M_dt instead cost the short period (-14 %) and M_alpha (-17 %). "
+                "A 300 gf doublet is also 75 % of the trim thrust: far from linear",
 }
 
 
@@ -204,6 +217,7 @@ def run(json_out: Path | None = None, png_out: Path | None = None) -> dict:
         for o in d.outputs:
             e = fit.nrmse(resp[o], xref[:, fit._OUT_INDEX[d.block][o]])
             doublets.append({"input": d.name, "channel": o, "nrmse": e, "ok": bool(e <= NRMSE_TOL),
+                             "why": DOUBLET_NOTES.get(d.name, "") if e > NRMSE_TOL else "",
                              "peak_identified": float(np.max(np.abs(xref[:, fit._OUT_INDEX[d.block][o]]))),
                              "peak_jsbsim": float(np.max(np.abs(resp[o])))})
     s, c = tp.state, tp.controls
@@ -270,6 +284,9 @@ def format_table(report: dict) -> str:
     for r in report["doublets"]:
         L.append(f"  {r['input']:8s} -> {r['channel']:5s} {100 * r['nrmse']:5.1f}%   (peak id {r['peak_identified']:.3f}, "
                  f"JSBSim {r['peak_jsbsim']:.3f})  {'yes' if r['ok'] else 'NO'}")
+    whys = sorted({(r["input"], r["why"]) for r in report["doublets"] if r["why"]})
+    for inp, why in whys:
+        L.append(f"    {inp}: {why}")
     L.append("")
     sm = report["summary"]
     L.append(f"Bounds: {sm['bounds_inside']}/{sm['bounds_total']} coefficients inside their physical bounds; "

@@ -388,6 +388,12 @@ class Weights:
     freq: float = 0.15
     # derivatives given a lower weight, by factor: see CONFLICTS
     deriv_factor: tuple[tuple[str, float], ...] = (("M_q", 0.05), ("L_r", 0.2), ("M_dt", 0.0))
+    # mode residuals in the order of _mode_residuals, by factor. The short-period damping is
+    # held less tightly (0.6): with alpha-dot/q ~ 1, wn^2 ~ (Z_a/V) M_q - M_a while the trace
+    # -(Z_a/V + M_q) = 2 zeta wn; CLa has its lower bound, so a little more damping (zeta 0.80,
+    # inside +/-0.05) is what lets wn and M_alpha both sit inside their 10 % bands. Weight 1
+    # gave wn -9 % with M_alpha -11 %; 0.3 gave M_alpha -7 % with zeta +0.09.
+    mode_factor: tuple[float, ...] = (1.0, 0.6, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
 
 
 _FREQ_RADPS = np.logspace(-0.5, 1.5, 16)
@@ -457,7 +463,7 @@ class Problem:
         r = [_outside(t.elevator_rad, -TRIM_ELEVATOR_MAX_RAD, TRIM_ELEVATOR_MAX_RAD) / math.radians(0.5),
              _outside(t.alpha_rad, *TRIM_ALPHA_RANGE_RAD) / math.radians(0.5),
              _outside(t.throttle_norm, *TRIM_THROTTLE_RANGE) / 0.02]
-        r += [self.w.modes * _band(v) for v in _mode_residuals(modes(Al, At), self.mi)]
+        r += [self.w.modes * f * _band(v) for f, v in zip(self.w.mode_factor, _mode_residuals(modes(Al, At), self.mi))]
         idm = self.idm
         for name in DERIVS_ALL:
             v, vi = derivative_value(name, Al, Bl, At, Bt), derivative_value(name, idm.A_long, idm.B_long, idm.A_lat, idm.B_lat)

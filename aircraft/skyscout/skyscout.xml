@@ -63,9 +63,9 @@
   -->
   <mass_balance>
     <!-- FIT-BEGIN inertia -->
-    <ixx unit="KG*M2"> 0.10842193 </ixx>
-    <iyy unit="KG*M2"> 0.069467792 </iyy>
-    <izz unit="KG*M2"> 0.15120627 </izz>
+    <ixx unit="KG*M2"> 0.10842652 </ixx>
+    <iyy unit="KG*M2"> 0.069342291 </iyy>
+    <izz unit="KG*M2"> 0.1511035 </izz>
     <ixz unit="KG*M2"> -0.02 </ixz>
     <!-- FIT-END inertia -->
     <emptywt unit="KG"> 1.230 </emptywt>
@@ -124,7 +124,7 @@
     <engine file="skyscout_motor">
       <feed>0</feed>
       <thruster file="skyscout_direct">
-        <location unit="M"> <x> 0.45 </x> <y> 0.0 </y> <z> 0.064508202 </z> </location>
+        <location unit="M"> <x> 0.45 </x> <y> 0.0 </y> <z> 0.06465674 </z> </location>
         <orient unit="DEG"> <roll> 0.0 </roll> <pitch> 0.0 </pitch> <yaw> 0.0 </yaw> </orient>
       </thruster>
     </engine>
@@ -213,30 +213,30 @@
          [-5, 20] deg has the same wdot sign at both ends at 10 m/s -->
     <alphalimits unit="DEG"> <min> -5.0 </min> <max> 13.0 </max> </alphalimits>
     <!-- FIT-BEGIN aero -->
-    <property value="0.1000001">skyscout/aero/CL0</property>
-    <property value="4">skyscout/aero/CLa</property>
+    <property value="0.1069223">skyscout/aero/CL0</property>
+    <property value="4.1113256">skyscout/aero/CLa</property>
     <property value="2">skyscout/aero/CLq</property>
-    <property value="0.12929501">skyscout/aero/CLde</property>
+    <property value="0.29570136">skyscout/aero/CLde</property>
     <property value="0.09">skyscout/aero/CD0</property>
     <property value="0.07">skyscout/aero/K</property>
-    <property value="0.034458705">skyscout/aero/Cm0</property>
-    <property value="-0.33418605">skyscout/aero/Cma</property>
-    <property value="-6.5918098">skyscout/aero/Cmq</property>
+    <property value="0.035081596">skyscout/aero/Cm0</property>
+    <property value="-0.32690047">skyscout/aero/Cma</property>
+    <property value="-6.684797">skyscout/aero/Cmq</property>
     <property value="-0.2">skyscout/aero/Cmde</property>
-    <property value="-0.11291722">skyscout/aero/CYb</property>
-    <property value="0.19999997">skyscout/aero/CYp</property>
-    <property value="2.6761466e-10">skyscout/aero/CYr</property>
+    <property value="-0.10567258">skyscout/aero/CYb</property>
+    <property value="0.2">skyscout/aero/CYp</property>
+    <property value="1.2306445e-09">skyscout/aero/CYr</property>
     <property value="0.05">skyscout/aero/CYdr</property>
-    <property value="-0.11542802">skyscout/aero/Clb</property>
-    <property value="-0.3">skyscout/aero/Clp</property>
-    <property value="0.17666876">skyscout/aero/Clr</property>
-    <property value="0.10137529">skyscout/aero/Clda</property>
-    <property value="0.027455257">skyscout/aero/Cldr</property>
-    <property value="0.042152363">skyscout/aero/Cnb</property>
+    <property value="-0.11544287">skyscout/aero/Clb</property>
+    <property value="-0.30000002">skyscout/aero/Clp</property>
+    <property value="0.17628998">skyscout/aero/Clr</property>
+    <property value="0.10137626">skyscout/aero/Clda</property>
+    <property value="0.027430892">skyscout/aero/Cldr</property>
+    <property value="0.042133978">skyscout/aero/Cnb</property>
     <property value="-0.15">skyscout/aero/Cnp</property>
-    <property value="-0.23733378">skyscout/aero/Cnr</property>
-    <property value="0.0069484215">skyscout/aero/Cnda</property>
-    <property value="-0.04349113">skyscout/aero/Cndr</property>
+    <property value="-0.23743209">skyscout/aero/Cnr</property>
+    <property value="0.0069324384">skyscout/aero/Cnda</property>
+    <property value="-0.043459494">skyscout/aero/Cndr</property>
     <!-- FIT-END aero -->
     <property value="0.2440">skyscout/aero/alpha_stall_rad</property>
     <property value="60.0">skyscout/aero/stall_blend_per_rad</property>

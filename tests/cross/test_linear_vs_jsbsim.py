@@ -1,0 +1,72 @@
+"""LinearPlant (identified model) against JsbsimPlant (fitted nonlinear model) near trim, with
+small 3-2-1-1 doublets through the same Plant interface and project sign conventions."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("jsbsim")
+linear_plant = pytest.importorskip("sim.linear_plant")
+
+from gnc.state import SurfaceCmd  # noqa: E402
+from sim.fit import nrmse  # noqa: E402
+from sim.jsbsim_plant import JsbsimPlant  # noqa: E402
+from sim.plant import CALM, InitialCondition  # noqa: E402
+
+pytestmark = pytest.mark.jsbsim
+
+DT = 0.02  # s
+AMP = math.radians(1.0)  # small: both models near their linear range
+
+
+def _3211(t: float, unit_s: float) -> float:
+    k = (t - 0.5) / unit_s
+    if k < 0:
+        return 0.0
+    for lim, v in ((3, 1.0), (5, -1.0), (6, 1.0), (7, -1.0)):
+        if k < lim:
+            return v
+    return 0.0
+
+
+def _fly(plant, surface: str, unit_s: float, n: int):
+    ic = InitialCondition(pos_ne_m=(0.0, 0.0), alt_m=100.0, heading_rad=0.3, airspeed_mps=13.0)
+    s0 = plant.reset(ic)
+    c0 = plant.trim_cmd()
+    out = [np.zeros(6)]
+    for k in range(n):
+        u = AMP * _3211(k * DT, unit_s)
+        cmd = SurfaceCmd(c0.aileron_rad + (u if surface == "aileron" else 0.0),
+                         c0.elevator_rad + (u if surface == "elevator" else 0.0),
+                         c0.rudder_rad + (u if surface == "rudder" else 0.0), c0.throttle_norm)
+        s = plant.step(cmd, CALM, DT)
+        out.append(np.array([*(s.omega_frd_radps - s0.omega_frd_radps), s.roll_rad - s0.roll_rad,
+                             s.pitch_rad - s0.pitch_rad, s.alt_m - s0.alt_m]))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("surface,unit_s,channels", [
+    ("elevator", 0.5, {"q": 1, "theta": 4}),
+    ("aileron", 0.25, {"p": 0, "phi": 3, "r": 2}),
+    ("rudder", 0.25, {"p": 0, "phi": 3, "r": 2}),
+])
+def test_small_doublet_responses_agree(surface, unit_s, channels):
+    """GIVEN both plants trimmed at 13 m/s WHEN the same 1 deg 3-2-1-1 is applied about each
+    one's trim THEN rates and attitudes agree to NRMSE <= 15 % over 10 s (the fidelity target),
+    with the same signs (correlation > 0.9)."""
+    lin = _fly(linear_plant.LinearPlant(), surface, unit_s, 500)
+    nl = _fly(JsbsimPlant(), surface, unit_s, 500)
+    for name, k in channels.items():
+        assert nrmse(nl[:, k], lin[:, k]) <= 0.15, name
+        assert np.corrcoef(nl[:, k], lin[:, k])[0, 1] > 0.9, name
+
+
+def test_altitude_stays_together_after_an_elevator_doublet():
+    """The climb after a 1 deg elevator 3-2-1-1 agrees within 1 m over 5 s (the phugoid of the
+    two models differs by ~4 % in frequency and 0.03 in damping)."""
+    lin = _fly(linear_plant.LinearPlant(), "elevator", 0.5, 250)
+    nl = _fly(JsbsimPlant(), "elevator", 0.5, 250)
+    np.testing.assert_allclose(nl[:, 5], lin[:, 5], atol=1.0)  # 1 m: linearisation over 5 s

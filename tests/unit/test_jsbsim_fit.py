@@ -1,0 +1,158 @@
+"""The fitted JSBSim Skyscout against the identified model: linearisation, modes, derivatives,
+bounds, doublets; the analytic fit model against JSBSim's own linearisation."""
+
+from __future__ import annotations
+
+import math
+import shutil
+
+import numpy as np
+import pytest
+
+jsbsim = pytest.importorskip("jsbsim")
+
+from sim import fidelity, fit  # noqa: E402
+from sim.jsbsim_plant import PROPS, JsbsimPlant, repo_root  # noqa: E402
+from sim.linearize import linearize, linearize_builtin, to_thesis_inputs  # noqa: E402
+from sim.plant import InitialCondition  # noqa: E402
+from sim.trim import TrimError, TrimTarget, trim_fdm  # noqa: E402
+
+pytestmark = pytest.mark.jsbsim
+
+
+@pytest.fixture(scope="module")
+def trimmed():
+    idm = fit.load_identified()
+    p = JsbsimPlant()
+    p.reset(fidelity.identified_ic(idm))
+    tp = trim_fdm(p.fdm, TrimTarget(idm.airspeed_mps))
+    lm = linearize(p.fdm, tp)
+    return idm, p, tp, lm
+
+
+def test_time_advances_after_fglinearization(trimmed):
+    """Regression: FGLinearization leaves dt = 0 and run() then stops advancing time."""
+    _, p, _, _ = trimmed
+    fdm = p.fdm
+    dt = fdm.get_delta_t()
+    t0 = fdm[PROPS["t_s"]]
+    linearize_builtin(fdm)
+    fdm.run()
+    assert fdm.get_delta_t() == dt
+    assert fdm[PROPS["t_s"]] == pytest.approx(t0 + dt, abs=1e-12)
+
+
+def test_finite_differences_agree_with_fglinearization(trimmed):
+    """GIVEN the same trim THEN the project's finite-difference linearisation and JSBSim's
+    FGLinearization agree entry by entry (1e-3 of the block's largest entry: FGLinearization's
+    own step is coarser than ours)."""
+    _, p, tp, lm = trimmed
+    from sim.trim import set_ic
+
+    set_ic(p.fdm, tp.state, tp.controls)
+    p.fdm.run()
+    b = linearize_builtin(p.fdm)
+    for mine, theirs in ((lm.A_long, b.A_long), (lm.B_long, b.B_long), (lm.A_lat, b.A_lat), (lm.B_lat, b.B_lat)):
+        np.testing.assert_allclose(mine, theirs, atol=1e-3 * np.max(np.abs(theirs)))
+
+
+def test_analytic_fit_model_matches_jsbsim_linearisation(trimmed):
+    """The fit runs on the analytic model: it must be the XML's physics (5e-4 of the largest
+    entry: JSBSim's atmosphere and gravity differ from the analytic constants by ~1e-4)."""
+    idm, _, tp, lm = trimmed
+    Al, Bl, At, Bt, t = fit.linear_model(fit.read_xml_params(), fit.Airframe(), idm.airspeed_mps)
+    assert t.alpha_rad == pytest.approx(tp.state.alpha_rad, abs=1e-4)
+    assert t.throttle_norm == pytest.approx(tp.controls.throttle_norm, abs=1e-4)
+    for mine, theirs in ((Al, lm.A_long), (Bl, lm.B_long), (At, lm.A_lat), (Bt, lm.B_lat)):
+        np.testing.assert_allclose(mine, theirs, atol=5e-4 * np.max(np.abs(theirs)))
+
+
+def test_all_five_modes_within_targets(trimmed):
+    """Frequencies / inverse time constants within 10 %, damping ratios within 0.05."""
+    idm, _, _, lm = trimmed
+    m = fit.modes(lm.A_long, lm.A_lat)
+    mi = fit.modes(idm.A_long, idm.A_lat)
+    for v, vi in ((m.sp_wn, mi.sp_wn), (m.ph_wn, mi.ph_wn), (m.roll_inv_tau, mi.roll_inv_tau),
+                  (m.dr_wn, mi.dr_wn), (m.spiral_inv_tau, mi.spiral_inv_tau)):
+        assert v == pytest.approx(vi, rel=0.10)
+    for v, vi in ((m.sp_zeta, mi.sp_zeta), (m.ph_zeta, mi.ph_zeta), (m.dr_zeta, mi.dr_zeta)):
+        assert v == pytest.approx(vi, abs=0.05)
+    assert m.sp_wn > 7.0  # rad/s: the prototype reached 6.2 of 8.1
+
+
+def test_moment_derivatives(trimmed):
+    """Nine of the eleven named derivatives within 10 %. M_q and L_r are physically unmatchable
+    (fidelity.UNMATCHABLE says why) but keep their physical sign."""
+    idm, _, _, lm = trimmed
+    t = to_thesis_inputs(lm, idm.throttle_gf_per_norm, idm.sign)
+    for name in fit.DERIVS:
+        v = fit.derivative_value(name, t.A_long, t.B_long, t.A_lat, t.B_lat)
+        vi = fit.derivative_value(name, idm.A_long, idm.B_long, idm.A_lat, idm.B_lat)
+        if name in ("M_q", "L_r"):
+            blk, i, j, mat = fit.DERIVS[name]
+            assert (blk, mat, i, j) in fidelity.UNMATCHABLE
+            assert math.copysign(1.0, v) == math.copysign(1.0, vi)
+        else:
+            assert v == pytest.approx(vi, rel=0.10), name
+
+
+def test_every_coefficient_inside_its_bound_and_inertias_consistent():
+    p = fit.read_xml_params()
+    for n, (lo, hi, _) in fit.BOUNDS.items():
+        tol = 1e-5 * (hi - lo)  # the XML stores 8 significant digits
+        assert lo - tol <= p[n] <= hi + tol, n
+    ixx, iyy = p["Ixx"], p["Iyy"]
+    izz = p["Izz_frac"] * (ixx + iyy)
+    assert izz <= ixx + iyy and ixx <= iyy + izz and iyy <= ixx + izz  # triangle inequalities
+    assert abs(p["Ixz"]) < 0.5 * (izz - ixx) + 0.02  # principal axes tilted by less than ~30 deg
+
+
+def test_xml_write_read_roundtrip(tmp_path):
+    """write_xml_params then read_xml_params gives the values back, and JSBSim loads the result."""
+    shutil.copytree(repo_root() / "aircraft", tmp_path / "aircraft")
+    xml = tmp_path / "aircraft" / "skyscout" / "skyscout.xml"
+    p = fit.read_xml_params(xml)
+    q = {k: v * (1.01 if k != "CYr" else 1.0) + (0.001 if k == "CYr" else 0.0) for k, v in p.items()}
+    fit.write_xml_params(q, xml)
+    back = fit.read_xml_params(xml)
+    for k in q:
+        assert back[k] == pytest.approx(q[k], rel=1e-7, abs=1e-12), k
+    plant = JsbsimPlant(aircraft_root=tmp_path)
+    plant.reset(InitialCondition(pos_ne_m=(0.0, 0.0), alt_m=100.0, heading_rad=0.0, airspeed_mps=13.0))
+    assert plant.fdm["skyscout/aero/Cmq"] == pytest.approx(q["Cmq"], rel=1e-7)
+
+
+@pytest.mark.parametrize("name", ["elevator", "aileron", "rudder"])
+def test_3211_doublets_nrmse_within_15_percent(name):
+    """Thesis Table 4.1 3-2-1-1 inputs through the nonlinear JSBSim plant against the identified
+    model: NRMSE <= 15 % for the judged channels over 10 s."""
+    idm = fit.load_identified()
+    d = next(x for x in fit.DOUBLETS if x.name == name)
+    resp = fidelity._fly_doublet(d, idm)
+    A, B = (idm.A_long, idm.B_long) if d.block == "long" else (idm.A_lat, idm.B_lat)
+    _, xref = fit.linear_response(A, B, d)
+    for o in d.outputs:
+        assert fit.nrmse(resp[o], xref[:, fit._OUT_INDEX[d.block][o]]) <= 0.15, o
+
+
+def test_stall_limits_the_trimmable_speed():
+    """Physically plausible beyond the trim point: 10 m/s trims below the stall angle (CLmax ~1.05
+    gives a 1 g stall near 8.5 m/s), 7 m/s does not."""
+    p = JsbsimPlant()
+    p.reset(InitialCondition(pos_ne_m=(0.0, 0.0), alt_m=100.0, heading_rad=0.0, airspeed_mps=10.0))
+    assert p.fdm[PROPS["alpha_rad"]] < fit.Airframe().alpha_stall_rad
+    with pytest.raises(TrimError):
+        p.reset(InitialCondition(pos_ne_m=(0.0, 0.0), alt_m=100.0, heading_rad=0.0, airspeed_mps=7.0))
+
+
+def test_surface_commands_saturate_at_the_deflection_limit():
+    p = JsbsimPlant()
+    p.reset(InitialCondition(pos_ne_m=(0.0, 0.0), alt_m=100.0, heading_rad=0.0, airspeed_mps=13.0))
+    c = p.trim_cmd()
+    from gnc.state import SurfaceCmd
+
+    p.step(SurfaceCmd(1.0, -1.0, 1.0, c.throttle_norm), __import__("sim.plant", fromlist=["CALM"]).CALM, 0.2)
+    lim = p.fdm[PROPS["max_deflection_rad"]]
+    assert p.fdm[PROPS["aileron_pos_rad"]] == pytest.approx(lim)
+    assert p.fdm[PROPS["elevator_pos_rad"]] == pytest.approx(-lim)
+    assert p.fdm[PROPS["rudder_pos_rad"]] == pytest.approx(lim)

@@ -60,7 +60,7 @@ def _time_fcc(mission: int, n: int, plan) -> float:
     gains, params = AutopilotGains(), GuidanceParams()
     step = fcc.step
     best = math.inf
-    for _ in range(3):
+    for _ in range(5):
         t0 = time.perf_counter()
         for s, mem in states:
             step(s, cfg, plan, mem, gains, params, trim, DT_S)
@@ -72,7 +72,7 @@ def _time_plant(plant, n: int) -> float:
     plant.reset(IC)
     cmd = plant.trim_cmd()
     best = math.inf
-    for _ in range(3):
+    for _ in range(5):
         plant.reset(IC)
         t0 = time.perf_counter()
         for _ in range(n):

@@ -118,7 +118,8 @@ def judge_run(spec: CampaignSpec, status: str, metrics: dict) -> list[str]:
 def record_from_outcome(spec: CampaignSpec, task: RunTask, outcome: Outcome) -> tuple[dict, dict | None]:
     """The run file's content (and the track, when there is one) for an executor outcome."""
     rec: dict[str, Any] = {"index": task.index, "seed": task.seed, "overrides": task.overrides,
-                           "outcome": outcome.status, "wall_time_s": outcome.wall_time_s, "error": outcome.error}
+                           "outcome": outcome.status, "wall_time_s": outcome.wall_time_s, "error": outcome.error,
+                           "log": log_path(Path("."), task.index).name if outcome.log.strip() else None}
     track = None
     metrics: dict = {}
     if outcome.status == OUTCOME_DONE and "bad_input" in outcome.value:
@@ -135,6 +136,8 @@ def record_from_outcome(spec: CampaignSpec, task: RunTask, outcome: Outcome) -> 
             rec["error"] = f"non-finite metrics: {', '.join(bad)}"
     else:
         status = _OUTCOME_STATUS[outcome.status]
+        if rec["log"]:
+            rec["error"] = f"{outcome.error} (its output and Python stack: runs/{rec['log']})"
     rec["status"] = status
     rec["metrics"] = metrics
     rec["failed_checks"] = judge_run(spec, status, metrics)
@@ -151,8 +154,14 @@ def track_path(out_dir: Path, index: int) -> Path:
     return out_dir / "runs" / f"run_{index:05d}.npz"
 
 
-def write_run(out_dir: Path, rec: dict, track: dict | None) -> None:
-    """The track first, then the JSON: a run counts as done only once its JSON exists."""
+def log_path(out_dir: Path, index: int) -> Path:
+    return out_dir / "runs" / f"run_{index:05d}.log"
+
+
+def write_run(out_dir: Path, rec: dict, track: dict | None, log: str = "") -> None:
+    """The log and track first, then the JSON: a run counts as done only once its JSON exists."""
+    if log.strip():
+        write_bytes_atomic(log_path(out_dir, rec["index"]), log.encode("utf-8"))
     if track:
         buf = io.BytesIO()
         np.savez(buf, **track)
@@ -320,7 +329,7 @@ def run_campaign(campaign: Campaign, out_dir: Path, executor, resume: bool = Fal
     executed = []
     for outcome in executor.run(run_fn, ((i, t) for i, t in tasks.items())):
         rec, track = record_from_outcome(spec, tasks[outcome.index], outcome)
-        write_run(out_dir, rec, track)
+        write_run(out_dir, rec, track, outcome.log)
         executed.append(outcome.index)
         progress.update(rec)
     records = [r for r in (read_run(out_dir, i) for i in range(spec.n_runs)) if r is not None]

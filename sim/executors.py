@@ -16,12 +16,14 @@ Both yield Outcomes in completion order; callers sort by index.
 
 from __future__ import annotations
 
+import faulthandler
 import multiprocessing as mp
 import os
 import pickle
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 import traceback
 from collections import deque
@@ -33,6 +35,7 @@ OUTCOME_DONE = "done"
 OUTCOME_ERROR = "error"  # the task raised; error holds the traceback
 OUTCOME_CRASHED = "crashed"  # the process died without a result (signal or exit code)
 OUTCOME_WALL_TIMEOUT = "wall_timeout"  # killed after the wall-clock limit
+LOG_TAIL_BYTES = 20_000  # of a task's stdout/stderr kept in its Outcome
 
 
 @dataclass(frozen=True)
@@ -42,6 +45,7 @@ class Outcome:
     value: Any = None  # the task's return value when status is done
     error: str | None = None
     wall_time_s: float = 0.0
+    log: str = ""  # the tail of what the task wrote to stdout/stderr (a crash's Python traceback too)
 
 
 def default_workers() -> int:
@@ -62,8 +66,18 @@ def _describe_exit(code: int | None) -> str:
     return f"exited with code {code} without a result"
 
 
-def _child_main(conn, fn: Callable[[Any], Any], arg: Any) -> None:
-    """Entry point of one task's process: run fn(arg), send ("done", value) or ("error", tb)."""
+def _child_main(conn, fn: Callable[[Any], Any], arg: Any, log_path: str) -> None:
+    """Entry point of one task's process: run fn(arg), send ("done", value) or ("error", tb).
+
+    stdout and stderr go to log_path; faulthandler writes the Python stack there on a segfault."""
+    fd = os.open(log_path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os.dup2(fd, 1)
+    os.dup2(fd, 2)
+    os.close(fd)
+    faulthandler.enable(file=sys.stderr)
+    faulthandler.register(signal.SIGUSR1, file=sys.stderr, all_threads=True)  # where a hung task is stuck
     try:
         try:
             msg = (OUTCOME_DONE, fn(arg))
@@ -83,7 +97,19 @@ class _Running:
     proc: Any
     conn: Any
     start: float
+    log_path: str
     msg: tuple | None = None
+
+    def take_log(self) -> str:
+        try:
+            with open(self.log_path, "rb") as fh:
+                fh.seek(0, os.SEEK_END)
+                fh.seek(max(0, fh.tell() - LOG_TAIL_BYTES))
+                text = fh.read().decode("utf-8", "replace")
+            os.unlink(self.log_path)
+        except OSError:
+            return ""
+        return text
 
 
 class LocalExecutor:
@@ -110,23 +136,25 @@ class LocalExecutor:
         (a module-level function) so the child can find it."""
         pending = deque(tasks)
         running: dict[int, _Running] = {}
-        try:
-            while pending or running:
-                while pending and len(running) < self.workers:
-                    index, arg = pending.popleft()
-                    running[index] = self._start(fn, index, arg)
-                yield from self._collect(running)
-        finally:
-            for r in running.values():  # interrupted (Ctrl-C, generator closed): leave no orphans
-                _kill(r.proc)
-                r.conn.close()
+        with tempfile.TemporaryDirectory(prefix="skyscout-logs-") as log_dir:
+            try:
+                while pending or running:
+                    while pending and len(running) < self.workers:
+                        index, arg = pending.popleft()
+                        running[index] = self._start(fn, index, arg, os.path.join(log_dir, f"task_{index}.log"))
+                    yield from self._collect(running)
+            finally:
+                for r in running.values():  # interrupted (Ctrl-C, generator closed): leave no orphans
+                    _kill(r.proc)
+                    r.conn.close()
 
-    def _start(self, fn, index: int, arg: Any) -> _Running:
+    def _start(self, fn, index: int, arg: Any, log_path: str) -> _Running:
         recv, send = self._ctx.Pipe(duplex=False)
-        proc = self._ctx.Process(target=_child_main, args=(send, fn, arg), name=f"skyscout-task-{index}", daemon=True)
+        proc = self._ctx.Process(target=_child_main, args=(send, fn, arg, log_path), name=f"skyscout-task-{index}",
+                                 daemon=True)
         proc.start()
         send.close()  # the child holds the only write end: EOF on recv means it is gone
-        return _Running(index, proc, recv, time.monotonic())
+        return _Running(index, proc, recv, time.monotonic(), log_path)
 
     def _collect(self, running: dict[int, _Running]) -> Iterator[Outcome]:
         now = time.monotonic()
@@ -154,18 +182,30 @@ class LocalExecutor:
                 wall = now - r.start
                 r.conn.close()
                 del running[index]
+                log = r.take_log()
                 if r.msg is not None and r.msg[0] == OUTCOME_DONE:
-                    yield Outcome(index, OUTCOME_DONE, value=r.msg[1], wall_time_s=wall)
+                    yield Outcome(index, OUTCOME_DONE, value=r.msg[1], wall_time_s=wall, log=log)
                 elif r.msg is not None and r.msg[0] == OUTCOME_ERROR:
-                    yield Outcome(index, OUTCOME_ERROR, error=r.msg[1], wall_time_s=wall)
+                    yield Outcome(index, OUTCOME_ERROR, error=r.msg[1], wall_time_s=wall, log=log)
                 else:
-                    yield Outcome(index, OUTCOME_CRASHED, error=_describe_exit(r.proc.exitcode), wall_time_s=wall)
+                    yield Outcome(index, OUTCOME_CRASHED, error=_describe_exit(r.proc.exitcode), wall_time_s=wall,
+                                  log=log)
             elif now - r.start >= self.wall_limit_s:
+                _dump_stack(r.proc)
                 _kill(r.proc)
                 r.conn.close()
                 del running[index]
                 yield Outcome(index, OUTCOME_WALL_TIMEOUT, error=f"killed after the wall-clock limit of {self.wall_limit_s:g} s",
-                              wall_time_s=now - r.start)
+                              wall_time_s=now - r.start, log=r.take_log())
+
+
+def _dump_stack(proc, wait_s: float = 0.2) -> None:
+    """Ask a hung child for its Python stack (faulthandler on SIGUSR1) before it is killed."""
+    try:
+        os.kill(proc.pid, signal.SIGUSR1)
+    except (OSError, TypeError):
+        return
+    proc.join(timeout=wait_s)
 
 
 def _kill(proc) -> None:
@@ -182,28 +222,27 @@ def run_isolated(fn: Callable[[Any], Any], arg: Any, index: int, wall_limit_s: f
     children. The child gets this process's sys.path so fn resolves as it does here."""
     payload = pickle.dumps(list(sys.path)) + pickle.dumps((fn, arg))
     start = time.monotonic()
-    proc = subprocess.Popen([sys.executable, "-m", "sim.executors"], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE)
+    proc = subprocess.Popen([sys.executable, "-X", "faulthandler", "-m", "sim.executors"], stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     try:
         out, err = proc.communicate(payload, timeout=wall_limit_s)
     except subprocess.TimeoutExpired:
         proc.kill()
-        proc.communicate()
+        _, err = proc.communicate()
         return Outcome(index, OUTCOME_WALL_TIMEOUT, error=f"killed after the wall-clock limit of {wall_limit_s:g} s",
-                       wall_time_s=time.monotonic() - start)
+                       wall_time_s=time.monotonic() - start, log=err[-LOG_TAIL_BYTES:].decode("utf-8", "replace"))
     wall = time.monotonic() - start
+    log = err[-LOG_TAIL_BYTES:].decode("utf-8", "replace")
     if proc.returncode == 0 and out:
         try:
             status, value = pickle.loads(out)
         except Exception:  # noqa: BLE001 - a truncated result is a crash of the child
             status, value = None, None
         if status == OUTCOME_DONE:
-            return Outcome(index, OUTCOME_DONE, value=value, wall_time_s=wall)
+            return Outcome(index, OUTCOME_DONE, value=value, wall_time_s=wall, log=log)
         if status == OUTCOME_ERROR:
-            return Outcome(index, OUTCOME_ERROR, error=value, wall_time_s=wall)
-    tail = err.decode("utf-8", "replace").strip().splitlines()[-3:]
-    detail = _describe_exit(proc.returncode) + (f": {' / '.join(tail)}" if tail else "")
-    return Outcome(index, OUTCOME_CRASHED, error=detail, wall_time_s=wall)
+            return Outcome(index, OUTCOME_ERROR, error=value, wall_time_s=wall, log=log)
+    return Outcome(index, OUTCOME_CRASHED, error=_describe_exit(proc.returncode), wall_time_s=wall, log=log)
 
 
 def _subprocess_main() -> None:

@@ -60,7 +60,9 @@ def test_local_executor_isolates_every_kind_of_failure():
     assert sorted(out) == list(range(10))
     assert out[1].status == OUTCOME_CRASHED and "SIGSEGV" in out[1].error
     assert out[2].status == OUTCOME_CRASHED and "SIGABRT" in out[2].error
+    assert "fault_task" in out[1].log and "Segmentation fault" in out[1].log  # faulthandler's stack
     assert out[3].status == OUTCOME_WALL_TIMEOUT and out[3].wall_time_s >= 2.0
+    assert "fault_task" in out[3].log  # where the hung task was stuck when it was killed
     assert out[4].status == OUTCOME_ERROR and "ValueError: bad run" in out[4].error
     assert out[5].status == OUTCOME_CRASHED and "code 3" in out[5].error
     good = [0, 6, 7, 8, 9]
@@ -192,6 +194,8 @@ def test_failures_in_a_campaign_are_recorded_and_the_rest_kept(tmp_path):
     assert status[1] == RUN_WORKER_CRASH and status[2] == RUN_WALL_TIMEOUT and status[3] == RUN_NONFINITE
     assert status[0] in ("ok", "timeout") and status[4] in ("ok", "timeout")
     assert not any(read_run(result.out_dir, i)["passed"] for i in (1, 2, 3))
+    assert "faulty_fly" in (result.out_dir / "runs" / "run_00001.log").read_text()  # the segfault's stack
+    assert "run_00001.log" in read_run(result.out_dir, 1)["error"]
     assert result.summary["statuses"][RUN_WORKER_CRASH] == 1
     worst = [w["index"] for w in result.summary["worst_runs"][:3]]
     assert sorted(worst) == [1, 2, 3]

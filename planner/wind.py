@@ -33,11 +33,14 @@ class WindPlan:
 
     wind_ne_mps: air velocity over the ground (north, east) [m/s], |W| < airspeed; mode: none |
     radius | trochoid; bank_rad: the bank [rad] turns may need (None: that of the planner's R_m
-    at its airspeed in still air, atan(Va^2 / (g R_m)), so R_m keeps its meaning)."""
+    at its airspeed in still air, atan(Va^2 / (g R_m)), so R_m keeps its meaning); lead_in_m: a
+    straight [m] flown from the start before the first turn when clear (guidance cannot step the
+    bank from wings level: its look-ahead L is the distance it needs to settle), 0 for none."""
 
     wind_ne_mps: tuple = (0.0, 0.0)
     mode: str = "none"
     bank_rad: float | None = None
+    lead_in_m: float = 0.0
 
     def problems(self, airspeed_mps: float) -> list[tuple[str, str]]:
         out = []
@@ -151,10 +154,11 @@ def _clear(infl: Inflated, segs) -> bool:
 
 
 def trochoid_corners(segments, infl: Inflated, airspeed_mps: float, wind_ne, bank_rad: float,
-                     min_radius_m: float = 0.0) -> tuple:
+                     min_radius_m: float = 0.0, shorter_only: bool = True) -> tuple:
     """The plan with each line - turn - line corner (turns of one direction) re-flown as a
-    trochoid_turn that joins the same two lines, where that is clear of infl and keeps both
-    lines' pieces of non-negative length; other corners are kept as they are."""
+    trochoid_turn that joins the same two lines, where that is clear of infl, keeps both lines'
+    pieces of non-negative length and (shorter_only) is shorter; other corners are kept as they
+    are. (A tighter turn is longer at a corner: it cuts less of it.)"""
     segs = list(segments)
     out: list = []
     i = 0
@@ -171,7 +175,8 @@ def trochoid_corners(segments, infl: Inflated, airspeed_mps: float, wind_ne, ban
             same = arcs and all(math.copysign(1.0, a.radius_m) == math.copysign(1.0, arcs[0].radius_m) for a in arcs)
             if j < len(segs) and same and sum(abs(a.sweep_rad) for a in arcs) < geo.TWO_PI - 1e-6:
                 line_b = segs[j]
-                done = _try_corner(out, pending, arcs, line_b, infl, airspeed_mps, wind_ne, bank_rad, min_radius_m)
+                done = _try_corner(out, pending, arcs, line_b, infl, airspeed_mps, wind_ne, bank_rad, min_radius_m,
+                                   shorter_only)
                 if done is not None:
                     pending = done
                     i = j
@@ -192,7 +197,7 @@ def trochoid_corners(segments, infl: Inflated, airspeed_mps: float, wind_ne, ban
     return tuple(out)
 
 
-def _try_corner(out: list, pending, arcs, line_b: Segment, infl, va, wind_ne, bank_rad, min_radius_m):
+def _try_corner(out: list, pending, arcs, line_b: Segment, infl, va, wind_ne, bank_rad, min_radius_m, shorter_only):
     """Append line A's piece and a trochoid turn onto line B to out; return line B's new pending
     piece, or None (out untouched) when the corner cannot be re-flown."""
     a0, ha, _ = pending
@@ -216,19 +221,43 @@ def _try_corner(out: list, pending, arcs, line_b: Segment, infl, va, wind_ne, ba
     piece = (line_segment(a0, ha, float(u)),) if u > 1e-9 else ()
     # line B now starts at the turn's end: before its old start (v < 0) that stretch is new
     back = (line_segment(turn[-1].end_ne_m, hb, float(-v)),) if v < -1e-9 else ()
-    if not _clear(infl, piece + turn + back):
+    # only a shorter corner is taken: lengths [m] from a0 to the later of the two joins on line B
+    old_len = float(np.dot(pending[2] - a0, ta))
+    old_len += sum(a.length_m for a in arcs) + max(v, 0.0)
+    new_len = u + sum(t.length_m for t in turn) + max(-v, 0.0)
+    if (shorter_only and new_len >= old_len - 1e-6) or not _clear(infl, piece + turn + back):
         return None
     out.extend(piece + turn)
     return (np.asarray(turn[-1].end_ne_m, dtype=float), hb, np.asarray(line_b.end_ne_m, dtype=float))
 
 
 # ---- the planner --------------------------------------------------------------------------------
+def _plan_with_lead_in(world, start: Pose2D, goal_ne_m, goal_heading_rad, params: PlannerParams, lead_in_m: float,
+                       planner) -> tuple[tuple, PlanResult]:
+    """(lead-in segments, plan from their end): a straight lead_in_m [m] first when it is clear
+    and a plan exists from its end, else no lead-in."""
+    if lead_in_m > 0.0:
+        from planner.replan import segments_clear
+
+        line = line_segment(start.pos_ne_m, start.heading_rad, lead_in_m)
+        if segments_clear(Inflated.build(world, params.margin_m), (line,)).all():
+            res = planner(world, Pose2D(line.end_ne_m, start.heading_rad, 0.0), goal_ne_m, goal_heading_rad, params)
+            if res.status == "ok":
+                return (line,), res
+    return (), planner(world, start, goal_ne_m, goal_heading_rad, params)
+
+
 def plan_in_wind(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | None, params: PlannerParams,
                  wind: WindPlan, planner=None) -> PlanResult:
     """planner.astar.plan (or `planner`) made wind-aware as wind.mode says (see the module doc).
 
-    "radius" plans with R_m raised to ground_turn_radius_m(Va, |W|, bank); "trochoid" then
-    re-flies its corners as trochoid_corners. Same arguments and result as astar.plan."""
+    "radius": R_m raised to ground_turn_radius_m(Va, |W|, bank) (and R_l by as much).
+    "trochoid": the still-air plan (R_m) with every corner re-flown as a trochoid_turn, when all
+    its corners can be (clear, and no arc left that needs more than the bank) and it is shorter
+    than the radius plan; else the radius plan with its shorter trochoid corners. A turn in the
+    still-air plan that trochoid_corners cannot re-fly (the first one from the start pose, S-bends)
+    needs its own bank in the wind: the lead-in straight makes the first one a corner too.
+    Same arguments and result as astar.plan; the arcs' roll_rad is the bank they need at most."""
     if planner is None:
         from planner.astar import plan as planner
     if wind.mode == "none":
@@ -237,18 +266,37 @@ def plan_in_wind(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: fl
     if probs:
         return PlanResult("no_path", "; ".join(f"{k}: {r}" for k, r in probs), "modified", 0.0, 0, 0.0, 0.0)
     w = tuple(float(x) for x in wind.wind_ne_mps)
+    va = params.airspeed_mps
     bank = planned_bank_rad(params) if wind.bank_rad is None else wind.bank_rad
-    r_wind = max(params.min_turn_radius_m, ground_turn_radius_m(params.airspeed_mps, math.hypot(*w), bank))
-    base = planner(world, start, goal_ne_m, goal_heading_rad, dataclasses.replace(params, min_turn_radius_m=r_wind))
-    if base.status != "ok":
-        return base
-    segs = tuple(dataclasses.replace(s, roll_rad=math.copysign(bank, s.radius_m)) if s.kind == "arc" else s
-                 for s in base.segments)
+    infl = Inflated.build(world, params.margin_m)
+    r_wind = max(params.min_turn_radius_m, ground_turn_radius_m(va, math.hypot(*w), bank))
+    # successors reach R_l: it grows with the radius, or wide turns find no lattice points to reach
+    scale = r_wind / params.min_turn_radius_m
+    p_wind = dataclasses.replace(params, min_turn_radius_m=r_wind, search_radius_m=params.search_radius_m * scale)
+
+    def banked(segs):
+        return tuple(dataclasses.replace(s, roll_rad=math.copysign(bank, s.radius_m)) if s.kind == "arc" else s
+                     for s in segs)
+
+    lead, base = _plan_with_lead_in(world, start, goal_ne_m, goal_heading_rad, p_wind, wind.lead_in_m, planner)
+    cands = []
+    if base.status == "ok":
+        segs = lead + banked(base.segments)
+        if wind.mode == "trochoid":
+            segs = trochoid_corners(segs, infl, va, w, bank, params.min_turn_radius_m)
+        cands.append((segs, base))
     if wind.mode == "trochoid":
-        segs = trochoid_corners(segs, Inflated.build(world, params.margin_m), params.airspeed_mps, w, bank,
-                                params.min_turn_radius_m)
+        lead2, blind = _plan_with_lead_in(world, start, goal_ne_m, goal_heading_rad, params, wind.lead_in_m, planner)
+        if blind.status == "ok":
+            segs = trochoid_corners(lead2 + tuple(blind.segments), infl, va, w, bank, params.min_turn_radius_m,
+                                    shorter_only=False)
+            if float(plan_bank_profile(segs, va, w).max()) <= bank + 1e-6:  # 1e-6 rad: rounding of the radii
+                cands.append((segs, blind))
+    if not cands:
+        return base
+    segs, src = min(cands, key=lambda c: sum(s.length_m for s in c[0]))
     from planner.replan import _flown_result
 
-    res = _flown_result(segs, base, start.roll_rad, params, base.plan_time_s, base.planner)
+    res = _flown_result(segs, src, start.roll_rad, params, base.plan_time_s, src.planner)
     return dataclasses.replace(res, cost=path_cost(segs, start.roll_rad, params.k_phi_m_per_rad),
-                               expanded_ne_m=base.expanded_ne_m)
+                               expanded_ne_m=src.expanded_ne_m)

@@ -89,6 +89,7 @@ class PlannerSpec(_Strict):
     shortcut: bool = True
     algorithm: Literal["modified", "standard"] = "modified"
     wind_aware: Literal["none", "radius", "trochoid"] = "none"  # plan for the known mean wind (planner.wind)
+    wind_bank_deg: float = Field(20.0, gt=0, le=60)  # bank wind-aware turns may need (guidance limit less room)
 
 
 class GustSpec(_Strict):
@@ -336,6 +337,30 @@ class Scenario:
         kw.update(override)
         return PlannerParams(**kw)
 
+    def wind_plan(self):
+        """planner.wind.WindPlan: the mean wind at the start height (the known wind) and the mode."""
+        import numpy as np_
+        from planner.wind import WindPlan, wind_from
+        from sim.wind import WindField
+
+        w, p = self.spec.wind, self.spec.planner
+        field = WindField(w.params(), np_.random.default_rng(0), 0.02)  # only its mean profile is used
+        speed = field.mean_speed_mps(self.spec.start.alt_m - self.spec.map.terrain_alt_m)
+        # lead-in: guidance needs about its look-ahead L of straight to settle on a bank from wings level
+        return WindPlan(wind_from(speed, _wrap(w.from_deg * DEG)), p.wind_aware, p.wind_bank_deg * DEG,
+                        self.spec.mission.guidance_l_m)
+
+    def planner_fn(self):
+        """plan(world, start, goal, heading, params) -> PlanResult as the scenario plans (wind-aware or not)."""
+        import functools
+
+        from planner.astar import plan
+        from planner.wind import plan_in_wind
+
+        if self.spec.planner.wind_aware == "none":
+            return plan
+        return functools.partial(plan_in_wind, wind=self.wind_plan())
+
     def threat_setup(self, planner=None):
         """The sim.threats.ThreatSetup of the threats section (None without one)."""
         from planner.map import CircleZone, PolygonZone
@@ -359,7 +384,7 @@ class Scenario:
         rp = ReplanParams(budget_s=r.budget_s, commit_margin_m=r.commit_margin_m, min_gain_m=r.min_gain_m,
                           min_gain_frac=r.min_gain_frac, loiter_radius_m=r.loiter_radius_m, retry_s=r.retry_s)
         return ThreatSetup(tuple(threats), self.world(), self.goal_ne_m(), self.goal_heading_rad(),
-                           self.planner_params(), rp, planner)
+                           self.planner_params(), rp, planner if planner is not None else self.planner_fn())
 
     def start_pose(self):
         from planner.path import Pose2D

@@ -107,6 +107,20 @@ def test_headwind_gust_raises_airspeed_and_crosswind_gust_gives_sideslip():
     assert s.beta_rad == pytest.approx(-math.atan2(2.0, 13.0), abs=0.02)  # 0.02 rad: one step of the response
 
 
+def test_updraft_raises_the_angle_of_attack():
+    # GIVEN level flight in calm air WHEN the air starts rising at 2 m/s (vel_ned down = -2)
+    plant = LinearPlant()
+    s0 = plant.reset(_ic())
+    plant.step(plant.trim_cmd(), CALM, DT_S)
+    s = plant.step(plant.trim_cmd(), AirSample(vel_ned_mps=np.array([0.0, 0.0, -2.0])), DT_S)
+    # THEN alpha jumps by atan(2/13), less at most one 20 ms step of decay at the model's own
+    # alpha rate (Z_alpha = -12 1/s: a factor exp(-0.24) = 0.79)
+    jump = math.atan2(2.0, 13.0)
+    assert 0.78 * jump < s.alpha_rad - s0.alpha_rad <= jump
+    # and the inertial velocity did not jump (the air moved, not the aircraft; 0.05 m/s: one step)
+    assert s.vel_ned_mps[2] == pytest.approx(0.0, abs=0.05)
+
+
 def test_specific_force_in_trim_is_minus_gravity_in_body_axes():
     # GIVEN trim (unaccelerated) THEN the accelerometer reads -g rotated into FRD (1e-9 m/s^2)
     plant = LinearPlant()

@@ -153,7 +153,8 @@ class Inflated:
     """A NoFlyMap compiled into flat arrays for exact checks against the zones grown by margin_m.
 
     A piece of path is clear when it stays inside the extent and its distance to every
-    un-inflated zone is >= margin_m (touching the inflated boundary is allowed)."""
+    un-inflated zone is >= margin_m (touching the inflated boundary is allowed; a zero margin is
+    checked as 1e-6 m so that crossing an edge, at distance 0, is never clear)."""
 
     extent_ne_m: np.ndarray  # (2, 2)
     margin_m: float
@@ -165,6 +166,8 @@ class Inflated:
     poly_radius: np.ndarray  # (P,) bounding-circle radius
     circ_center: np.ndarray  # (C, 2)
     circ_radius: np.ndarray  # (C,)
+
+    MIN_MARGIN_M = 1e-6  # [m] smallest margin checked (see build)
 
     @staticmethod
     def build(world: NoFlyMap, margin_m: float) -> "Inflated":
@@ -190,7 +193,9 @@ class Inflated:
 
         return Inflated(
             extent_ne_m=np.asarray(world.extent_ne_m, dtype=float),
-            margin_m=float(margin_m),
+            # a piece crossing an edge has distance 0 to it: with no margin it would pass the
+            # distance test, so the margin is never below a micrometre
+            margin_m=max(float(margin_m), Inflated.MIN_MARGIN_M),
             edge_a=arr(ea, (-1, 2)),
             edge_b=arr(eb, (-1, 2)),
             edge_poly=np.asarray(ep, dtype=int),

@@ -73,6 +73,16 @@ def test_path_invariants_on_seeded_random_maps(k):
     _check_path(world, start, goal, gh, plan(world, start, goal, gh, PARAMS))
 
 
+def test_zero_margin_never_crosses_a_zone():
+    """Regression: with margin 0 a line crossing an edge has distance 0 >= 0 and passed."""
+    p = dataclasses.replace(PARAMS, margin_m=0.0)
+    for world, start, goal, gh in CASES[:4]:
+        r = plan(world, start, goal, gh, p)
+        _check_path(world, start, goal, gh, r, p)
+        pts, _ = sample_path(r.segments, 0.5)
+        assert world.clearance_m(pts).min() > 0.0
+
+
 @pytest.mark.parametrize("heuristic", ["thesis", "euclidean"])
 def test_other_heuristics_give_valid_paths(heuristic):
     world, start, goal, gh = CASES[0]

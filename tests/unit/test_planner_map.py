@@ -123,6 +123,15 @@ def test_exact_line_and_arc_checks_agree_with_dense_sampling():
     assert n_clear > 50 and n_blocked > 50  # both outcomes were exercised
 
 
+def test_zero_margin_crossing_is_blocked_and_touching_free_space_is_not():
+    world = NoFlyMap(EXT, (SQUARE,))
+    infl = Inflated.build(world, 0.0)
+    assert not infl.lines_clear(np.array([[300.0, 450.0]]), np.array([[600.0, 450.0]]))[0]  # straight through
+    # an arc that enters the square and leaves it again
+    assert not infl.arcs_clear(np.array([[450.0, 300.0]]), np.array([150.0]), np.array([0.8]), np.array([1.8]))[0]
+    assert infl.lines_clear(np.array([[300.0, 300.0]]), np.array([[600.0, 300.0]]))[0]  # 100 m clear of it
+
+
 def test_piece_deep_inside_a_zone_is_blocked():
     # a short line entirely inside a big polygon touches no edge: only the inside test sees it
     world = NoFlyMap(EXT, (PolygonZone(np.array([[100.0, 100.0], [100.0, 900.0], [900.0, 900.0], [900.0, 100.0]])),))

@@ -112,11 +112,11 @@ def test_updraft_raises_the_angle_of_attack():
     plant = LinearPlant()
     s0 = plant.reset(_ic())
     plant.step(plant.trim_cmd(), CALM, DT_S)
-    s = plant.step(plant.trim_cmd(), AirSample(vel_ned_mps=np.array([0.0, 0.0, -2.0])), DT_S)
-    # THEN alpha jumps by atan(2/13), less at most one 20 ms step of decay at the model's own
-    # alpha rate (Z_alpha = -12 1/s: a factor exp(-0.24) = 0.79)
+    s = plant.step(plant.trim_cmd(), AirSample(vel_ned_mps=np.array([0.0, 0.0, -2.0])), 0.002)
+    # THEN alpha jumps by atan(2/13), less what the short period removes in the 2 ms step
+    # (alpha decays at ~12 1/s in the identified model: 3 % allowed)
     jump = math.atan2(2.0, 13.0)
-    assert 0.78 * jump < s.alpha_rad - s0.alpha_rad <= jump
+    assert 0.97 * jump < s.alpha_rad - s0.alpha_rad <= jump
     # and the inertial velocity did not jump (the air moved, not the aircraft; 0.05 m/s: one step)
     assert s.vel_ned_mps[2] == pytest.approx(0.0, abs=0.05)
 

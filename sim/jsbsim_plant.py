@@ -202,6 +202,8 @@ class JsbsimPlant:
         self._trim: SurfaceCmd | None = None
         self._state: AircraftState | None = None
         self._ic: InitialCondition | None = None
+        self._last_dt_s = -1.0
+        self._n_sub = 0
 
     # --- the Plant protocol -------------------------------------------------------------
     def reset(self, ic: InitialCondition) -> AircraftState:
@@ -249,12 +251,17 @@ class JsbsimPlant:
         the step returns a NaN state so sim.plant.step_fault reports 'nonfinite' at once."""
         if self._fdm is None:
             raise RuntimeError("step() before reset()")
-        n = round(dt_s / self.dt_s)
-        if n < 1 or abs(n * self.dt_s - dt_s) > 1e-9:  # 1 ns: float rounding of dt multiples
-            raise ValueError(f"dt_s {dt_s} is not a multiple of the plant step {self.dt_s}")
+        if dt_s != self._last_dt_s:
+            n = round(dt_s / self.dt_s)
+            if n < 1 or abs(n * self.dt_s - dt_s) > 1e-9:  # 1 ns: float rounding of dt multiples
+                raise ValueError(f"dt_s {dt_s} is not a multiple of the plant step {self.dt_s}")
+            self._last_dt_s, self._n_sub = dt_s, n
+        n = self._n_sub
         w = air.vel_ned_mps
         o = air.omega_frd_radps
-        if not (cmd.is_finite() and math.isfinite(w[0] + w[1] + w[2]) and math.isfinite(o[0] + o[1] + o[2])):
+        # a NaN or inf anywhere makes the sum non-finite (inf - inf is NaN): one test per vector
+        if not math.isfinite(cmd.aileron_rad + cmd.elevator_rad + cmd.rudder_rad + cmd.throttle_norm
+                             + w[0] + w[1] + w[2] + o[0] + o[1] + o[2]):
             return self._nan_state(self._state.t_s + dt_s)
         self._write_cmd(cmd)
         ww = self._w_wind
@@ -308,20 +315,15 @@ class JsbsimPlant:
 
     def _read_state(self) -> AircraftState:
         (t, lat, lon, h, vn, ve, vd, phi, th, psi, p, q, r, vt, al, be, fx, fy, fz) = [g() for g in self._r]
-        n_m, e_m = self._map.north_east_m(lat, lon)
-        ic = self._ic
+        mp = self._map
         f = LBF_N / self._mass_kg
-        return AircraftState(
-            t_s=t,
-            pos_ned_m=np.array([n_m, e_m, -(h * FT_M - ic.origin_alt_m)]),
-            vel_ned_mps=np.array([vn * FT_M, ve * FT_M, vd * FT_M]),
-            euler_rad=np.array([phi, th, _wrap_pi(psi)]),
-            omega_frd_radps=np.array([p, q, r]),
-            airspeed_mps=vt * FT_M,
-            alpha_rad=al,
-            beta_rad=be,
-            accel_frd_mps2=np.array([fx * f, fy * f, fz * f]),
-        )
+        # one allocation, five views: np.array calls dominate the cost of a plant step here
+        a = np.array(((lat - mp.lat0_rad) * mp.m_per_rad_lat, (lon - mp.lon0_rad) * mp.m_per_rad_lon,
+                      self._ic.origin_alt_m - h * FT_M, vn * FT_M, ve * FT_M, vd * FT_M,
+                      phi, th, (psi + math.pi) % (2.0 * math.pi) - math.pi, p, q, r, fx * f, fy * f, fz * f))
+        return AircraftState(t_s=t, pos_ned_m=a[0:3], vel_ned_mps=a[3:6], euler_rad=a[6:9],
+                             omega_frd_radps=a[9:12], airspeed_mps=vt * FT_M, alpha_rad=al, beta_rad=be,
+                             accel_frd_mps2=a[12:15])
 
     @staticmethod
     def _nan_state(t_s: float) -> AircraftState:

@@ -189,3 +189,21 @@ def test_step_rejects_dt_not_a_multiple_of_the_plant_step():
     p.reset(_ic())
     with pytest.raises(ValueError):
         p.step(p.trim_cmd(), CALM, 0.0123)
+
+
+def test_plain_jsbsim_script_with_the_shipped_ic_file():
+    """GIVEN only plain JSBSim calls: load the model and aircraft/skyscout/ic_cruise.xml, run the
+    IC, trim THEN it trims level at 13 m/s over the test site with the project trim's throttle."""
+    from sim.trim import TrimTarget, trim_fdm
+
+    fdm = open_fdm(1 / 200)
+    fdm.load_ic("ic_cruise", True)
+    fdm.run_ic()
+    assert fdm[PROPS["lat_geod_rad"]] == pytest.approx(math.radians(37.2), abs=1e-9)
+    fdm[PROPS["throttle_cmd_norm"]] = 0.3
+    fdm.run()
+    fdm[PROPS["do_simple_trim"]] = 1
+    assert fdm["flight-path/gamma-deg"] == pytest.approx(0.0, abs=0.01)  # deg: level
+    thr = fdm[PROPS["throttle_cmd_norm"]]
+    tp = trim_fdm(fdm, TrimTarget(13.0))
+    assert thr == pytest.approx(tp.controls.throttle_norm, abs=2e-3)  # FGTrim's own tolerance

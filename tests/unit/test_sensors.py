@@ -95,10 +95,10 @@ def test_gps_extrapolation_cancels_hold_and_latency_in_straight_flight():
 
 
 def test_gps_position_error_is_gauss_markov_with_its_sigma_and_correlation_time():
-    # a 2 s correlation time (same code path as the 60 s default) so 4000 s hold ~2000 of them
-    p = only(gps=GpsParams(rate_hz=5.0, pos_sigma_m=2.0, alt_sigma_m=3.0, pos_corr_time_s=2.0,
+    # a 1 s correlation time (same code path as the 60 s default) so 2000 s hold ~2000 of them
+    p = only(gps=GpsParams(rate_hz=5.0, pos_sigma_m=2.0, alt_sigma_m=3.0, pos_corr_time_s=1.0,
                            extrapolate=False))
-    n = 200_000
+    n = 100_000
     x = run(p, n, seed=3)
     fix_t = x[:, COL["gps_fix_t_s"]]
     _, first = np.unique(fix_t, return_index=True)
@@ -106,7 +106,7 @@ def test_gps_position_error_is_gauss_markov_with_its_sigma_and_correlation_time(
     err_h = x[first, COL["gps_alt_m"]] - 100.0
     assert np.std(err_n) == pytest.approx(2.0, rel=0.05)  # 5 %: ~2000 correlation times
     assert np.std(err_h) == pytest.approx(3.0, rel=0.05)  # 5 %: ~2000 correlation times
-    lag = 10  # fixes: 2 s = one correlation time
+    lag = 5  # fixes: 1 s = one correlation time
     r = np.corrcoef(err_n[:-lag], err_n[lag:])[0, 1]
     assert r == pytest.approx(math.exp(-1.0), abs=0.04)  # 0.04: ~3 sigma of the estimate
 

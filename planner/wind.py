@@ -154,11 +154,12 @@ def _clear(infl: Inflated, segs) -> bool:
 
 
 def trochoid_corners(segments, infl: Inflated, airspeed_mps: float, wind_ne, bank_rad: float,
-                     min_radius_m: float = 0.0, shorter_only: bool = True) -> tuple:
+                     min_radius_m: float = 0.0, shorter_only: bool = True, lead_in_m: float = 0.0) -> tuple:
     """The plan with each line - turn - line corner (turns of one direction) re-flown as a
     trochoid_turn that joins the same two lines, where that is clear of infl, keeps both lines'
     pieces of non-negative length and (shorter_only) is shorter; other corners are kept as they
-    are. (A tighter turn is longer at a corner: it cuts less of it.)"""
+    are. (A tighter turn is longer at a corner: it cuts less of it.) A first line from the start
+    keeps at least lead_in_m [m] before its turn."""
     segs = list(segments)
     out: list = []
     i = 0
@@ -176,7 +177,7 @@ def trochoid_corners(segments, infl: Inflated, airspeed_mps: float, wind_ne, ban
             if j < len(segs) and same and sum(abs(a.sweep_rad) for a in arcs) < geo.TWO_PI - 1e-6:
                 line_b = segs[j]
                 done = _try_corner(out, pending, arcs, line_b, infl, airspeed_mps, wind_ne, bank_rad, min_radius_m,
-                                   shorter_only)
+                                   shorter_only, lead_in_m if not out else 0.0)
                 if done is not None:
                     pending = done
                     i = j
@@ -197,7 +198,8 @@ def trochoid_corners(segments, infl: Inflated, airspeed_mps: float, wind_ne, ban
     return tuple(out)
 
 
-def _try_corner(out: list, pending, arcs, line_b: Segment, infl, va, wind_ne, bank_rad, min_radius_m, shorter_only):
+def _try_corner(out: list, pending, arcs, line_b: Segment, infl, va, wind_ne, bank_rad, min_radius_m, shorter_only,
+                min_u_m=0.0):
     """Append line A's piece and a trochoid turn onto line B to out; return line B's new pending
     piece, or None (out untouched) when the corner cannot be re-flown."""
     a0, ha, _ = pending
@@ -214,7 +216,7 @@ def _try_corner(out: list, pending, arcs, line_b: Segment, infl, va, wind_ne, ba
         return None  # parallel lines: the join is not unique
     b0 = np.asarray(line_b.start_ne_m, dtype=float)
     u, v = np.linalg.solve(m, b0 - a0 - d)
-    if u < 0.0 or v > line_b.length_m:
+    if u < min_u_m or v > line_b.length_m:
         return None  # the turn would start before line A or end beyond line B
     p_turn = a0 + u * ta
     turn = trochoid_turn(p_turn, ha, hb, direction, va, wind_ne, bank_rad, min_radius_m)
@@ -283,13 +285,13 @@ def plan_in_wind(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: fl
     if base.status == "ok":
         segs = lead + banked(base.segments)
         if wind.mode == "trochoid":
-            segs = trochoid_corners(segs, infl, va, w, bank, params.min_turn_radius_m)
+            segs = trochoid_corners(segs, infl, va, w, bank, params.min_turn_radius_m, lead_in_m=wind.lead_in_m if lead else 0.0)
         cands.append((segs, base))
     if wind.mode == "trochoid":
         lead2, blind = _plan_with_lead_in(world, start, goal_ne_m, goal_heading_rad, params, wind.lead_in_m, planner)
         if blind.status == "ok":
             segs = trochoid_corners(lead2 + tuple(blind.segments), infl, va, w, bank, params.min_turn_radius_m,
-                                    shorter_only=False)
+                                    shorter_only=False, lead_in_m=wind.lead_in_m if lead2 else 0.0)
             if float(plan_bank_profile(segs, va, w).max()) <= bank + 1e-6:  # 1e-6 rad: rounding of the radii
                 cands.append((segs, blind))
     if not cands:

@@ -120,8 +120,8 @@ def test_wind_aware_plans_hold_their_bank_where_the_wind_blind_one_exceeds_the_l
         segs = res.segments
         assert max(np.hypot(*(a.end_ne_m - b.start_ne_m)) for a, b in zip(segs, segs[1:])) < 1e-6
         np.testing.assert_allclose(segs[-1].end_ne_m, goal, atol=1e-6)
-        # the lead-in: a straight from the start (a re-flown first corner may begin on it)
-        assert segs[0].kind == "line" and segs[0].length_m > 10.0
+        # the lead-in: a straight from the start before the first turn
+        assert segs[0].kind == "line" and segs[0].length_m >= 50.0 - 1e-9
         np.testing.assert_allclose(segs[0].start_ne_m, start.pos_ne_m, atol=0)
 
 

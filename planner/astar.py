@@ -571,8 +571,12 @@ def _word_cost(pieces, roll_in: float, roll_out, params: PlannerParams, radius_m
 
 
 def shortcut(segs, start: Pose2D, goal, goal_heading, checker: _Checker, params: PlannerParams):
-    """Replace chains of segments by a cheaper clear Dubins connection between their end poses
-    (greedy, farthest first). Keeps G1 (the poses are exact) and every radius >= R_m."""
+    """Replace chains of segments by a cheaper clear Dubins connection between their end poses.
+    Keeps G1 (the poses are exact) and every radius >= R_m.
+
+    From each pose: first the farthest chains (up to shortcut_tries of them, down to the goal),
+    then, if none was clear, chains growing from the next-but-one pose until two in a row fail
+    (the weaving of lattice arcs is local); the longest clear and cheaper one is taken."""
     R, V, kphi = params.min_turn_radius_m, params.airspeed_mps, params.k_phi_m_per_rad
     out = []
     i, n = 0, len(segs)
@@ -582,39 +586,61 @@ def shortcut(segs, start: Pose2D, goal, goal_heading, checker: _Checker, params:
         else:
             p_i, h_i, r_in = start.pos_ne_m, start.heading_rad, start.roll_rad
         js = np.arange(n, i + 1, -1)  # replace segs[i:j], at least two of them
-        replaced = False
+        lb = {}
         if len(js):
             ends = np.array([segs[j - 1].end_ne_m for j in js])
             ehead = np.array([segs[j - 1].end_heading_rad for j in js])
-            lb = geo.dubins_lengths(np.broadcast_to(p_i, ends.shape), np.full(len(js), h_i), ends, ehead, R)
+            lbs = geo.dubins_lengths(np.broadcast_to(p_i, ends.shape), np.full(len(js), h_i), ends, ehead, R)
             if goal_heading is None:
-                lb[0] = geo.point_lengths_lower_bound(p_i[None], np.array([h_i]), goal, R)[0]
-            tries = 0
-            for m, j in enumerate(js.tolist()):
-                chain = segs[i:j]
-                r_out = segs[j].roll_rad if j < n else None
-                c_chain = path_cost(chain, r_in, kphi) + (kphi * abs(r_out - chain[-1].roll_rad) if r_out is not None else 0.0)
-                if lb[m] >= c_chain - 1e-6:
-                    continue
-                pj = segs[j - 1].end_ne_m
-                hj = None if (j == n and goal_heading is None) else segs[j - 1].end_heading_rad
-                cands = []
-                for w in _word_pieces(p_i, h_i, pj, hj, R):
-                    c_new = _word_cost(w, r_in, r_out, params, R)
-                    if c_new < c_chain - 1e-6:
-                        cands.append((c_new, len(cands), w))
-                if not cands:
-                    continue
-                cands.sort()
-                tries += 1
-                k_ok = checker.words_clear([_word_prims(p_i, h_i, c[2], R) for c in cands])
-                if k_ok >= 0:
-                    out.extend(_pieces_to_segments(p_i, h_i, cands[k_ok][2], R, V, end_ne_m=pj, end_heading=hj))
-                    i = j
-                    replaced = True
-                if replaced or tries >= params.shortcut_tries:
-                    break
-        if not replaced:
+                lbs[0] = geo.point_lengths_lower_bound(p_i[None], np.array([h_i]), goal, R)[0]
+            lb = dict(zip(js.tolist(), lbs.tolist()))
+
+        def attempt(j):
+            """(tried, replacement segments or None) for the chain segs[i:j]."""
+            chain = segs[i:j]
+            r_out = segs[j].roll_rad if j < n else None
+            c_chain = path_cost(chain, r_in, kphi) + (kphi * abs(r_out - chain[-1].roll_rad) if r_out is not None else 0.0)
+            if lb[j] >= c_chain - 1e-6:
+                return False, None
+            pj = segs[j - 1].end_ne_m
+            hj = None if (j == n and goal_heading is None) else segs[j - 1].end_heading_rad
+            cands = []
+            for w in _word_pieces(p_i, h_i, pj, hj, R):
+                c_new = _word_cost(w, r_in, r_out, params, R)
+                if c_new < c_chain - 1e-6:
+                    cands.append((c_new, len(cands), w))
+            if not cands:
+                return False, None
+            cands.sort()
+            k_ok = checker.words_clear([_word_prims(p_i, h_i, c[2], R) for c in cands])
+            if k_ok < 0:
+                return True, None
+            return True, _pieces_to_segments(p_i, h_i, cands[k_ok][2], R, V, end_ne_m=pj, end_heading=hj)
+
+        best = None
+        tries = 0
+        for j in js.tolist():
+            tried, rep = attempt(j)
+            tries += tried
+            if rep is not None:
+                best = (j, rep)
+                break
+            if tries >= params.shortcut_tries:
+                break
+        if best is None and len(js):
+            misses = 0
+            for j in range(i + 2, int(js[0]) + 1):
+                tried, rep = attempt(j)
+                if rep is not None:
+                    best, misses = (j, rep), 0
+                elif tried:
+                    misses += 1
+                    if misses >= 2:
+                        break
+        if best is not None:
+            out.extend(best[1])
+            i = best[0]
+        else:
             out.append(segs[i])
             i += 1
     return out

@@ -198,7 +198,7 @@ class PlannerParams:
     goal_tolerance_m: float = 1e-6
     heuristic_weight: float = 1.5
     obstacle_aware: bool = True
-    shortcut_tries: int = 8
+    shortcut_tries: int = 3
     polish_expansions: int = 30
     batch: int = 4
 

@@ -192,3 +192,15 @@ def test_successor_offsets_rotate_with_the_heading_bin():
     # heading north (bin 0): straight ahead (1, 0) is reachable, straight behind is not
     s0 = {(int(n), int(e)) for n, e in t[0]}
     assert (1, 0) in s0 and (-1, 0) not in s0 and (0, 1) not in s0
+
+
+def test_shortcut_never_costs_more_and_removes_weaving():
+    # GIVEN the same search with and without the shortcut pass THEN the pass never raises the
+    # cost, and on these maps it removes bank reversals of the lattice arcs somewhere
+    better = 0
+    for world, start, goal, gh in CASES[:5]:
+        a = plan(world, start, goal, gh, PARAMS)
+        b = plan(world, start, goal, gh, dataclasses.replace(PARAMS, shortcut=False))
+        assert a.cost <= b.cost + 1e-9
+        better += a.cost < b.cost - 1.0  # 1 m of cost: a real, not a rounding, improvement
+    assert better >= 1

@@ -85,8 +85,11 @@ def _mode_rows(m: fit.Modes, mi: fit.Modes) -> list[dict]:
         else:
             err, ok = (v - vi) / abs(vi), abs(v - vi) <= FREQ_TOL_REL * abs(vi)
             tol = f"+/-{100 * FREQ_TOL_REL:.0f}%"
-        rows.append({"mode": mode, "quantity": q, "jsbsim": v, "identified": vi, "error": err,
-                     "tolerance": tol, "ok": bool(ok)})
+        row = {"mode": mode, "quantity": q, "jsbsim": v, "identified": vi, "error": err,
+               "tolerance": tol, "ok": bool(ok)}
+        if q == "inv_tau_1ps":
+            row.update(tau_s_jsbsim=1.0 / v, tau_s_identified=1.0 / vi)
+        rows.append(row)
     return rows
 
 
@@ -262,8 +265,9 @@ def format_table(report: dict) -> str:
     L.append("Modes                          JSBSim  identified   error     tol    ok")
     for r in report["modes"]:
         err = f"{r['error']:+.3f}" if r["quantity"] == "zeta" else f"{100 * r['error']:+.1f}%"
+        tau = (f"   (tau {r['tau_s_jsbsim']:.3f} s vs {r['tau_s_identified']:.3f} s)" if "tau_s_jsbsim" in r else "")
         L.append(f"  {r['mode']:16s} {r['quantity']:11s} {r['jsbsim']:7.3f} {r['identified']:9.3f} {err:>9s} {r['tolerance']:>7s}  "
-                 f"{'yes' if r['ok'] else 'NO'}")
+                 f"{'yes' if r['ok'] else 'NO'}{tau}")
     L.append("")
     L.append("Moment-row derivatives (thesis units/signs)  JSBSim  identified  error   ok")
     for r in report["derivatives"]:

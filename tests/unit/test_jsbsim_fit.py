@@ -156,3 +156,18 @@ def test_surface_commands_saturate_at_the_deflection_limit():
     assert p.fdm[PROPS["aileron_pos_rad"]] == pytest.approx(lim)
     assert p.fdm[PROPS["elevator_pos_rad"]] == pytest.approx(-lim)
     assert p.fdm[PROPS["rudder_pos_rad"]] == pytest.approx(lim)
+
+
+def test_xml_holds_the_fit_optimum():
+    """Regression: the XML must hold the result of `python -m sim.fit --write`, not hand edits.
+    Three more least-squares steps from the XML values lower the fit cost by < 1 %."""
+    from scipy.optimize import least_squares
+
+    prob = fit.Problem(fit.load_identified(), fit.Airframe())
+    p = fit.read_xml_params()
+    lo = np.array([fit.BOUNDS[n][0] for n in fit.NAMES])
+    hi = np.array([fit.BOUNDS[n][1] for n in fit.NAMES])
+    x0 = np.clip(np.array([p[n] for n in fit.NAMES]), lo + 1e-9, hi - 1e-9)
+    c0 = 0.5 * float(np.sum(prob.residuals(x0) ** 2))
+    res = least_squares(prob.residuals, x0, bounds=(lo, hi), x_scale=hi - lo, max_nfev=3, diff_step=1e-6)
+    assert res.cost >= 0.99 * c0

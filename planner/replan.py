@@ -38,7 +38,8 @@ class ReplanParams:
     loiter_loops: full circles in one loiter plan (re-issued before they run out);
     retry_s: how often a failed replan (loitering, or no fallback) is retried [s];
     repair: try a local detour around the blocked stretch (planner.replan.repair) before a
-      search; search_share: the fraction of the remaining budget given to the search as its
+      search (its turns of repair_radius_m, None: the planner's R_m; in wind, the ground radius
+      the wind-aware planner uses); search_share: the fraction of the remaining budget given to the search as its
       time limit (its final shortcut pass runs past the limit)."""
 
     budget_s: float = 0.1
@@ -50,6 +51,7 @@ class ReplanParams:
     loiter_loops: int = 3
     retry_s: float = 1.0
     repair: bool = True
+    repair_radius_m: float | None = None
     search_share: float = 0.6
 
     def problems(self) -> list[tuple[str, str]]:
@@ -249,7 +251,8 @@ def _certain(infl: Inflated, segs: tuple, ds_m: float = 2.0) -> int:
     return 1 if f.min() >= 0.5 * ds_m else 0
 
 
-def repair(infl: Inflated, start: Pose2D, rest: tuple, params: PlannerParams, max_checks: int = 10) -> tuple | None:
+def repair(infl: Inflated, start: Pose2D, rest: tuple, params: PlannerParams, max_checks: int = 10,
+           radius_m: float | None = None) -> tuple | None:
     """A detour around the blocked part of `rest` (the plan after the committed point `start`):
     Dubins pieces of radius R_m to a via pose beside the blocked stretch (offset along its normal,
     plan heading) and on to a rejoin pose on the plan beyond it, shortest first, the first clear
@@ -265,7 +268,7 @@ def repair(infl: Inflated, start: Pose2D, rest: tuple, params: PlannerParams, ma
     total = float(sum(sg.length_m for sg in rest))
     s_pts = np.interp(np.arange(len(pts)), [0, len(pts) - 1], [0.0, total])  # near enough: ranks only
     s_a, s_b = float(s_pts[bad[0]]), float(s_pts[bad[-1]])
-    R, V = params.min_turn_radius_m, params.airspeed_mps
+    R, V = (params.min_turn_radius_m if radius_m is None else radius_m), params.airspeed_mps
     width = max(s_b - s_a, 2.0)
     mid_pose, _ = _cut(rest, 0.5 * (s_a + s_b))
     n = np.array([-math.sin(mid_pose.heading_rad), math.cos(mid_pose.heading_rad)])
@@ -379,7 +382,7 @@ def replan(world: NoFlyMap, segments, seg_index: int, pos_ne_m, speed_mps: float
         return ReplanDecision(act, segs, None, None, commit, margin, "the plan ends within the committed stretch",
                               time.perf_counter() - t0)
     if not rest_clear and to_goal and rp.repair:
-        fixed = repair(infl, commit.pose, commit.rest, params)
+        fixed = repair(infl, commit.pose, commit.rest, params, radius_m=rp.repair_radius_m)
         if fixed is not None:
             full = commit.committed + fixed
             elapsed = time.perf_counter() - t0

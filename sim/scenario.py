@@ -381,8 +381,17 @@ class Scenario:
                 on_path = OnPath(z.on_path.ahead_m, z.on_path.radius_m, z.on_path.lateral_m)
             threats.append(Threat(z.name or f"threat{i}", zone, on_path, z.appear_s, z.detect_range_m))
         r = t.replan
+        turn_r = None  # in a known wind, detours and loiters turn at the wind-aware ground radius
+        if self.spec.planner.wind_aware != "none":
+            from planner.wind import ground_turn_radius_m
+
+            wp = self.wind_plan()
+            turn_r = max(self.spec.planner.min_turn_radius_m, ground_turn_radius_m(
+                self.spec.start.airspeed_mps, float(np.hypot(*wp.wind_ne_mps)), wp.bank_rad))
         rp = ReplanParams(budget_s=r.budget_s, commit_margin_m=r.commit_margin_m, min_gain_m=r.min_gain_m,
-                          min_gain_frac=r.min_gain_frac, loiter_radius_m=r.loiter_radius_m, retry_s=r.retry_s)
+                          min_gain_frac=r.min_gain_frac,
+                          loiter_radius_m=r.loiter_radius_m if r.loiter_radius_m is not None else turn_r,
+                          retry_s=r.retry_s, repair_radius_m=turn_r)
         return ThreatSetup(tuple(threats), self.world(), self.goal_ne_m(), self.goal_heading_rad(),
                            self.planner_params(), rp, planner if planner is not None else self.planner_fn())
 

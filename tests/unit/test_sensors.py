@@ -108,7 +108,9 @@ def test_gps_position_error_is_gauss_markov_with_its_sigma_and_correlation_time(
     assert np.std(err_h) == pytest.approx(3.0, rel=0.05)  # 5 %: ~2000 correlation times
     lag = 5  # fixes: 1 s = one correlation time
     r = np.corrcoef(err_n[:-lag], err_n[lag:])[0, 1]
-    assert r == pytest.approx(math.exp(-1.0), abs=0.04)  # 0.04: ~3 sigma of the estimate
+    # 0.06: 3.5 sigma of a lag-5 autocorrelation estimate from 1e4 fixes (sigma ~0.017); a
+    # correlation time off by 2x moves r by > 0.2
+    assert r == pytest.approx(math.exp(-1.0), abs=0.06)
 
 
 def test_fcc_gps_figures():
@@ -148,7 +150,8 @@ def test_ahrs_wander_sigma_and_correlation_time_and_heading_wraps():
     assert np.std(e_roll) == pytest.approx(0.02, rel=0.05)  # 5 %: 2400 correlation times
     assert np.std(e_hd) == pytest.approx(0.04, rel=0.05)  # 5 %: 2400 correlation times
     lag = 25  # 0.5 s
-    assert np.corrcoef(e_roll[:-lag], e_roll[lag:])[0, 1] == pytest.approx(math.exp(-1), abs=0.04)
+    # 0.055: 3.5 sigma of the lag-one-correlation-time estimate from 2400 correlation times
+    assert np.corrcoef(e_roll[:-lag], e_roll[lag:])[0, 1] == pytest.approx(math.exp(-1), abs=0.055)
 
 
 def test_sample_rate_holds_between_samples():

@@ -152,7 +152,7 @@ def light_runs():
 
 @pytest.mark.parametrize("run", list(RUNS))
 def test_dryden_sigmas_within_10_percent_of_the_spec(light_runs, run):
-    # GIVEN light turbulence at a height AGL WHEN flown for > 600 longitudinal correlation
+    # GIVEN light turbulence at a height AGL WHEN flown for ~600 longitudinal correlation
     # lengths THEN each linear sigma is within 10 % of MIL-F-8785C (statistical spread ~3 %)
     h, V, n = RUNS[run]
     s = dryden_low_altitude(h, 15 * KT)
@@ -174,12 +174,13 @@ def test_dryden_autocorrelation_matches_theory(light_runs, run):
     r_u = autocorr(x[:, 0], lags[-1])[lags]
     r_w = autocorr(x[:, 2], lags[-1])[lags]
     xi = V * DT * lags
-    # 0.08: sampling error of a normalised autocorrelation over ~400-1500 correlation lengths
-    np.testing.assert_allclose(r_u, np.exp(-xi / s.L_u_m), atol=0.08)
-    np.testing.assert_allclose(r_w, (1 - xi / (2 * s.L_w_m)) * np.exp(-xi / s.L_w_m), atol=0.08)
+    # 0.1: 3 sigma (Bartlett) of a sample autocorrelation at lags ~L_u over ~600 L_u; an L off
+    # by 2x, or MIL-HDBK-1797's halved L_w, moves the curves by > 0.18
+    np.testing.assert_allclose(r_u, np.exp(-xi / s.L_u_m), atol=0.1)
+    np.testing.assert_allclose(r_w, (1 - xi / (2 * s.L_w_m)) * np.exp(-xi / s.L_w_m), atol=0.1)
     # the transverse form crosses zero at x = 2 L_w, a longitudinal one never does
     k2 = np.argmin(np.abs(xi - 2 * s.L_w_m))
-    assert abs(r_w[k2]) < 0.08
+    assert abs(r_w[k2]) < 0.1
 
 
 def test_rotational_turbulence_rms_matches_mil_f_8785c(light_runs):

@@ -21,7 +21,6 @@ FT_M = 0.3048  # metres per foot
 LBF_N = 4.4482216152605  # newtons per pound-force
 SLUG_KG = 14.593902937  # kilograms per slug
 DEG_RAD = math.pi / 180.0  # radians per degree
-KT_MPS = 1852.0 / 3600.0  # m/s per knot
 WGS84_A_M = 6378137.0
 WGS84_E2 = 6.69437999014e-3  # first eccentricity squared
 
@@ -174,10 +173,6 @@ class BuiltinTurbulence:
     w20_mps: float  # mean wind speed at 20 ft above ground
     severity: int = 3  # Milspec probability-of-exceedance index 1..7
     seed: int = 0  # JSBSim's simulation/randomseed
-
-
-def _wrap_pi(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 class JsbsimPlant:

@@ -207,3 +207,22 @@ def test_plain_jsbsim_script_with_the_shipped_ic_file():
     thr = fdm[PROPS["throttle_cmd_norm"]]
     tp = trim_fdm(fdm, TrimTarget(13.0))
     assert thr == pytest.approx(tp.controls.throttle_norm, abs=2e-3)  # FGTrim's own tolerance
+
+
+def test_ground_contacts_stay_stable_after_impact():
+    """GIVEN a glide into the ground with the motor off WHEN stepping on for 8 s after impact
+    THEN JSBSim stays finite and the airframe rests on its contacts (the 300 N/m springs keep
+    omega*dt ~ 0.15 at dt = 1/200 s; full-size stiffness would explode)."""
+    p = JsbsimPlant()
+    p.reset(_ic(alt_m=3.0))
+    c = p.trim_cmd()
+    glide = SurfaceCmd(c.aileron_rad, c.elevator_rad + 0.1, c.rudder_rad, 0.0)
+    alts = []
+    for _ in range(500):
+        s = p.step(glide, CALM, DT)
+        assert s.is_finite()
+        alts.append(s.alt_m)
+    tail = np.array(alts[-100:])
+    assert np.all(np.abs(tail) < 0.1)  # m: resting, CG within the contacts' compression
+    assert np.ptp(tail) < 1e-3  # m: settled, no bouncing
+    assert s.airspeed_mps < 1.0  # friction stopped it

@@ -28,10 +28,11 @@ class ReplanParams:
     """Replanning settings. Time [s], lengths [m].
 
     budget_s: hard wall-time budget of one replan (the planner gets what is left of it);
-    commit_margin_m: the committed point lies speed * budget_s + commit_margin_m ahead (the
-      aircraft flies on while the planner runs; the margin lets the switch happen well before
-      guidance's look-ahead reaches the new part); min_commit_m: the shortest lead tried when
-      the longer committed stretch is blocked by the new zone;
+    commit_margin_m, lookahead_m: the committed point lies speed * budget_s + lookahead_m +
+      commit_margin_m ahead: the aircraft flies on while the planner runs, and guidance's target
+      point (lookahead_m = its L ahead) must still lie on the common stretch when the plan
+      switches, or the switch moves it (a bank-command step); min_commit_m: the shortest lead
+      (speed * budget_s + min_commit_m) tried when the longer committed stretch is blocked;
     min_gain_m, min_gain_frac: hysteresis: a clear current plan is replaced only by one cheaper
       by more than max(min_gain_m, min_gain_frac * current cost) (no flipping between routes);
     loiter_radius_m: radius of the fallback loiter circle (None: the planner's R_m);
@@ -43,7 +44,8 @@ class ReplanParams:
       time limit (its final shortcut pass runs past the limit)."""
 
     budget_s: float = 0.1
-    commit_margin_m: float = 30.0
+    commit_margin_m: float = 10.0
+    lookahead_m: float = 0.0
     min_commit_m: float = 5.0
     min_gain_m: float = 20.0
     min_gain_frac: float = 0.05
@@ -60,7 +62,7 @@ class ReplanParams:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 out.append((f"replan.{name}", "must be a finite number > 0"))
-        for name in ("commit_margin_m", "min_commit_m", "min_gain_m", "min_gain_frac"):
+        for name in ("commit_margin_m", "lookahead_m", "min_commit_m", "min_gain_m", "min_gain_frac"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 out.append((f"replan.{name}", "must be a finite number >= 0"))
@@ -363,7 +365,8 @@ def replan(world: NoFlyMap, segments, seg_index: int, pos_ne_m, speed_mps: float
     infl = Inflated.build(world, params.margin_m)
     margin = params.margin_m
     commit = None
-    for lead in (max(0.0, speed_mps) * rp.budget_s + rp.commit_margin_m, max(0.0, speed_mps) * rp.budget_s + rp.min_commit_m):
+    fly_m = max(0.0, speed_mps) * rp.budget_s
+    for lead in (fly_m + rp.lookahead_m + rp.commit_margin_m, fly_m + rp.min_commit_m):
         commit = commit_point(segs, seg_index, pos_ne_m, lead)
         if segments_clear(infl, commit.ahead).all():
             break

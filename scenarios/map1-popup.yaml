@@ -29,7 +29,7 @@ threats:
     - {name: popup-sam, on_path: {ahead_m: 250, radius_m: 50}, appear_s: 20}   # 0..7200 s
   replan:
     budget_s: 0.1           # hard wall-time budget of one replan   0..10 s
-    commit_margin_m: 30     # committed point = speed * budget + this ahead
+    commit_margin_m: 10     # committed point = speed * budget + guidance L + this ahead
 duration_s: 170
 expect:
   status: ok

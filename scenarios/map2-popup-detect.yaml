@@ -31,7 +31,7 @@ threats:
     - {name: uncertain-region, circle: {center_ne_m: [611, 380], radius_m: 45}, detect_range_m: 200}   # known within 200 m
   replan:
     budget_s: 0.1           # hard wall-time budget of one replan   0..10 s
-    commit_margin_m: 30     # committed point = speed * budget + this ahead
+    commit_margin_m: 10     # committed point = speed * budget + guidance L + this ahead
 duration_s: 170
 expect:
   status: ok

@@ -134,7 +134,7 @@ def test_zone_on_the_path_switches_to_a_clear_g1_plan_that_keeps_the_committed_s
     # up to the committed point the new plan is the old one
     pts, _ = sample_path(d.commit.ahead, 1.0)
     assert distance_to_path(res.segments, pts).max() < 1e-6
-    assert d.commit.lead_m >= 13.0 * 2.0 + 30.0 - 1e-9
+    assert d.commit.lead_m >= 13.0 * 2.0 + ReplanParams().commit_margin_m - 1e-9
 
 
 def test_zone_off_the_path_keeps_the_very_same_plan(map_plan):
@@ -197,10 +197,10 @@ def test_zone_over_the_committed_stretch_shortens_the_commitment(map_plan):
     world, goal, res = map_plan
     k, pos = _aircraft_at(res.segments, 100.0)
     # 30 m left of the plan (a straight line here), 70 m ahead: the 20 m zone's 15 m margin
-    # crosses the plan 52 m ahead, inside the 56 m lead (budget 2 s) but beyond the shortest one
+    # crosses the plan 52 m ahead, inside the 86 m lead (budget 2 s, L 50 m) but beyond the shortest
     assert res.segments[k].kind == "line"
     w2 = _popup(world, res.segments, k, pos, ahead_m=70.0, radius_m=20.0, left_m=30.0)
-    d = replan(w2, res.segments, k, pos, 13.0, goal, None, PARAMS, ReplanParams(budget_s=2.0))
+    d = replan(w2, res.segments, k, pos, 13.0, goal, None, PARAMS, ReplanParams(budget_s=2.0, lookahead_m=50.0))
     assert d.commit.lead_m == pytest.approx(13.0 * 2.0 + 5.0)
     assert d.action == "switch", d.reason
     pts, _ = sample_path(d.segments[len(d.commit.committed):], 1.0)
@@ -209,7 +209,9 @@ def test_zone_over_the_committed_stretch_shortens_the_commitment(map_plan):
 
 def test_switch_has_no_guidance_transient(map_plan):
     """Guidance on the new plan (from segment 0) gives the same command as on the old one at the
-    switch: the new plan starts with the old plan's current segment."""
+    switch: the new plan starts with the old plan's current segment, and the committed point lies
+    beyond guidance's look-ahead L. Regression: with a lead shorter than L (31 m against 50 m) the
+    target point jumped onto the new part and the bank command stepped by 0.9 deg in flight."""
     world, goal, res = map_plan
     params = GuidanceParams()
     old_path = guidance.compile_path(res.segments)
@@ -217,7 +219,8 @@ def test_switch_has_no_guidance_transient(map_plan):
     for s_air in (60.0, 400.0, 650.0):
         k, pos = _aircraft_at(res.segments, s_air)
         d = replan(_popup(world, res.segments, k, pos), res.segments, k, pos, 13.0, goal, None, PARAMS,
-                   ReplanParams(budget_s=2.0))
+                   ReplanParams(budget_s=2.0, lookahead_m=50.0))  # 2 s: no load-dependent timeout
+        assert d.action == "switch"
         new_path = guidance.compile_path(d.segments)
         for _ in range(5):  # off the path by a few metres, any velocity close to the path's heading
             h = res.segments[k].point_at(along_segment_m(res.segments[k], pos))[1] + rng.uniform(-0.3, 0.3)

@@ -191,7 +191,7 @@ class ThreatZoneSpec(_Strict):
 
 class ReplanSpec(_Strict):
     budget_s: float = Field(0.1, gt=0, le=10)  # hard wall-time budget of one replan
-    commit_margin_m: float = Field(30.0, ge=0, le=1000)  # committed point: speed * budget + this ahead
+    commit_margin_m: float = Field(10.0, ge=0, le=1000)  # committed point: speed * budget + L + this ahead
     min_gain_m: float = Field(20.0, ge=0, le=1e4)  # hysteresis: a clear plan is replaced only by one
     min_gain_frac: float = Field(0.05, ge=0, le=1)  #   cheaper by max(min_gain_m, min_gain_frac * cost)
     loiter_radius_m: float | None = Field(None, gt=0, le=2000)  # fallback loiter (default planner R_m)
@@ -389,6 +389,7 @@ class Scenario:
             turn_r = max(self.spec.planner.min_turn_radius_m, ground_turn_radius_m(
                 self.spec.start.airspeed_mps, float(np.hypot(*wp.wind_ne_mps)), wp.bank_rad))
         rp = ReplanParams(budget_s=r.budget_s, commit_margin_m=r.commit_margin_m, min_gain_m=r.min_gain_m,
+                          lookahead_m=self.spec.mission.guidance_l_m,
                           min_gain_frac=r.min_gain_frac,
                           loiter_radius_m=r.loiter_radius_m if r.loiter_radius_m is not None else turn_r,
                           retry_s=r.retry_s, repair_radius_m=turn_r)

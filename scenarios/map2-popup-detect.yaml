@@ -1,8 +1,8 @@
 # Map II (thesis Fig. 4.14) with an uncertain region (thesis chapter 6): a 45 m zone sits on the
-# planned path but becomes known only when the aircraft is within 200 m of its edge; the aircraft
+# planned path but becomes known only when the aircraft is within 150 m of its edge; the aircraft
 # replans from a committed point ahead and flies around it to the goal.
 name: map2-popup-detect
-description: "Map II, mission 4, a 45 m zone on the path known only within 200 m of it."
+description: "Map II, mission 4, a 45 m zone on the path known only within 150 m of it."
 origin: {lat_deg: 37.20, lon_deg: 126.83, alt_m: 0.0}   # zero LLH near the Hwaseong test site (thesis 5.2)
 map:
   extent_ne_m: [[0, 0], [1000, 1000]]
@@ -28,7 +28,8 @@ mission:
   loiter_radius_m: 80
 threats:
   zones:
-    - {name: uncertain-region, circle: {center_ne_m: [611, 380], radius_m: 45}, detect_range_m: 200}   # known within 200 m
+    # placed at t = 5 s on the plan 450 m ahead (wherever the planner routes), seen only from 150 m
+    - {name: uncertain-region, on_path: {ahead_m: 450, radius_m: 45}, appear_s: 5, detect_range_m: 150}
   replan:
     budget_s: 0.1           # hard wall-time budget of one replan   0..10 s
     commit_margin_m: 10     # committed point = speed * budget + guidance L + this ahead

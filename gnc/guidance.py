@@ -168,14 +168,16 @@ def l1_accel(pn: float, pe: float, vn: float, ve: float, tn: float, te: float, l
     v2 = vn * vn + ve * ve
     los = math.sqrt(ln * ln + le * le)
     if los == 0.0 or v2 == 0.0:
-        return 0.0
+        return 0.0 if los == los and v2 == v2 else math.nan
     cross = vn * le - ve * ln  # z of v x los in NED: + when the target is to the right
     dot = vn * ln + ve * le
     norm = math.sqrt(v2) * los
     if dot >= 0.0:
         s = cross / norm
-    else:
+    elif dot < 0.0:
         s = 1.0 if cross >= 0.0 else -1.0
+    else:  # NaN geometry (a failed navigation input): propagate it so the run's fault check sees it
+        return math.nan
     return 2.0 * v2 / l1_m * s
 
 

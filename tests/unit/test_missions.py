@@ -224,3 +224,39 @@ def test_a_new_loiter_radius_applies_to_the_goal_loiter():
     _, mem, _ = fcc.step(s, OnboardConfig(mission=4, loiter_r_m=120.0), plan, mem, GAINS, PARAMS, plant.trim_cmd(), DT)
     assert mem.loiter_r_m == -120.0
     assert (mem.loiter_n_m, mem.loiter_e_m) == pytest.approx(goal_loiter_center(ctx_path, 120.0)[:2])
+
+
+def test_commands_stay_finite_and_within_limits_for_random_states():
+    # GIVEN seeded random navigation states over the site (any attitude, rates, speeds, memory
+    # carried along) for every mission
+    rng = np.random.default_rng(7)
+    plant = LinearPlant()
+    base = plant.reset(_ic())
+    trim = plant.trim_cmd()
+    plan = _plan()
+    for mission in (1, 2, 3, 4):
+        mem = FccMemory.initial()
+        cfg = OnboardConfig(mission=mission, loiter_r_m=float(rng.choice([-1, 1]) * rng.uniform(10, 300)))
+        for _ in range(300):
+            nav = replace(base, pos_ned_m=rng.uniform([-1500, -1500, -300], [1500, 1500, -5]),
+                          vel_ned_mps=rng.uniform(-25, 25, 3), euler_rad=rng.uniform([-1, -0.8, -3.14], [1, 0.8, 3.14]),
+                          omega_frd_radps=rng.uniform(-2, 2, 3), airspeed_mps=float(rng.uniform(4, 35)),
+                          alpha_rad=float(rng.uniform(-0.3, 0.4)), beta_rad=float(rng.uniform(-0.3, 0.3)))
+            cmd, mem, out = fcc.step(nav, cfg, plan, mem, GAINS, PARAMS, trim, DT)
+            # THEN every command is finite and inside its limit, the bank command within the bank limit
+            assert cmd.is_finite()
+            assert abs(cmd.aileron_rad) <= GAINS.aileron_limit_rad and abs(cmd.elevator_rad) <= GAINS.elevator_limit_rad
+            assert abs(cmd.rudder_rad) <= GAINS.rudder_limit_rad and 0.0 <= cmd.throttle_norm <= 1.0
+            assert abs(out.roll_cmd_rad) <= PARAMS.bank_limit_rad
+            assert 0 <= mem.seg_index < len(plan)
+
+
+def test_a_non_finite_nav_solution_gives_non_finite_commands_without_raising():
+    # GIVEN a NaN position (a failed sensor) THEN no exception, and the command is non-finite so
+    # that sim.plant.step_fault ends the run as 'nonfinite' within the step
+    plant = LinearPlant()
+    s = replace(plant.reset(_ic()), pos_ned_m=np.array([np.nan, 0.0, -100.0]))
+    for mission in (2, 3, 4):
+        cmd, _, _ = fcc.step(s, OnboardConfig(mission=mission), _plan(), FccMemory.initial(), GAINS, PARAMS,
+                             plant.trim_cmd(), DT)
+        assert not cmd.is_finite()

@@ -112,6 +112,7 @@ class WindSpec(_Strict):
     w20_mps: float | None = Field(None, ge=0, le=40)  # overrides the level's W20
     model: Literal["project", "jsbsim"] = "project"  # jsbsim = JSBSim's own Milspec (JSBSim plant only)
     gusts: list[GustSpec] = []
+    rotational: bool = True  # p, q, r of the air (MIL-F-8785C rotational turbulence)
 
     def params(self):
         from sim.wind import GustParams, WindParams
@@ -120,20 +121,21 @@ class WindSpec(_Strict):
                       for g in self.gusts)
         return WindParams(speed_mps=self.speed_mps, from_rad=_wrap(self.from_deg * DEG), profile=self.profile,
                           ref_height_m=self.ref_height_m, roughness_m=self.roughness_m,
-                          turbulence=self.turbulence, w20_mps=self.w20_mps, model=self.model, gusts=gusts)
+                          turbulence=self.turbulence, w20_mps=self.w20_mps, model=self.model, gusts=gusts,
+                          rotational=self.rotational)
 
 
 class SensorsSpec(_Strict):
     """`profile` (ideal = truth, fcc = the thesis FCC hardware) plus per-sensor overrides."""
 
     profile: Literal["ideal", "fcc"] = "ideal"
-    gps: dict[str, float] = {}
-    gyro: dict[str, float] = {}
-    accel: dict[str, float] = {}
-    ahrs: dict[str, float] = {}
-    baro: dict[str, float] = {}
-    airspeed: dict[str, float] = {}
-    vanes: dict[str, float] = {}
+    gps: dict[str, float | bool | None] = {}
+    gyro: dict[str, float | bool | None] = {}
+    accel: dict[str, float | bool | None] = {}
+    ahrs: dict[str, float | bool | None] = {}
+    baro: dict[str, float | bool | None] = {}
+    airspeed: dict[str, float | bool | None] = {}
+    vanes: dict[str, float | bool | None] = {}
 
     def overrides(self) -> dict:
         names = ("gps", "gyro", "accel", "ahrs", "baro", "airspeed", "vanes")

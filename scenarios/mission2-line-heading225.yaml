@@ -7,7 +7,7 @@ map:
 start: {pos_ne_m: [300, 200], alt_m: 100, heading_deg: 225, airspeed_mps: 13}
 mission:
   number: 2
-  guidance_l_m: 50            # 5..500
+  guidance_l_m: 30            # 5..500 (tuned; the thesis flew 50)
 duration_s: 90
 expect:
   status: ok

@@ -147,19 +147,30 @@ class SensorsSpec(_Strict):
         return SensorParams.from_profile(self.profile, self.overrides())
 
 
+def _onboard_defaults():
+    from gnc.missions import OnboardConfig
+
+    return OnboardConfig()
+
+
+_OB = _onboard_defaults()
+
+
 class MissionSpec(_Strict):
-    """The onboard configuration at take-off (the uplink fields of thesis Table 4.2)."""
+    """The onboard configuration at take-off (the uplink fields of thesis Table 4.2).
+
+    Defaults are gnc.missions.OnboardConfig's (the tuned onboard defaults), in YAML units."""
 
     number: int = Field(4, ge=0, le=4)  # 0 manual, 1 bank hold, 2 line north, 3 loiter, 4 A* path
     target_height_m: float | None = Field(None, ge=10, le=3000)  # default: start.alt_m
     cruise_airspeed_mps: float | None = Field(None, ge=5, le=40)  # default: start.airspeed_mps
-    target_phi_deg: float = Field(20.0, ge=-60, le=60)  # mission 1 (+ = right)
-    loiter_radius_m: float = Field(100.0, ge=-5000, le=5000)  # missions 3/4; sign = direction (+ clockwise)
-    guidance_l_m: float = Field(50.0, ge=5, le=500)  # L of eq 2.2 (thesis flight tests: 50)
-    rudder_trim_deg: float = Field(0.0, ge=-15, le=15)
-    beta_gain: float = Field(0.5, ge=0, le=10)  # eq 2.12
-    vel_kp: float = Field(0.08, ge=0, le=2)  # throttle per m/s (eq 2.6)
-    vel_ki: float = Field(0.03, ge=0, le=2)  # throttle per m
+    target_phi_deg: float = Field(round(_OB.target_phi_rad / DEG, 9), ge=-60, le=60)  # mission 1 (+ = right)
+    loiter_radius_m: float = Field(_OB.loiter_r_m, ge=-5000, le=5000)  # missions 3/4; sign = direction (+ clockwise)
+    guidance_l_m: float = Field(_OB.guidance_l_m, ge=5, le=500)  # L of eq 2.2 (thesis flight tests: 50)
+    rudder_trim_deg: float = Field(round(_OB.rudder_trim_rad / DEG, 9), ge=-15, le=15)
+    beta_gain: float = Field(_OB.beta_gain, ge=0, le=10)  # eq 2.12
+    vel_kp: float = Field(_OB.vel_kp, ge=0, le=2)  # throttle per m/s (eq 2.6)
+    vel_ki: float = Field(_OB.vel_ki, ge=0, le=2)  # throttle per m
 
     @model_validator(mode="after")
     def _loiter_radius(self) -> "MissionSpec":

@@ -59,7 +59,7 @@ UNMATCHABLE = {
 # Doublet channels that miss the target, and why.
 DOUBLET_NOTES = {
     "throttle": "the identified pitch response to thrust comes from M_dt = -0.0039 with M_V = -0.12 and "
-                "the unphysical alpha-dot/theta; the JSBSim thrust line sits 6.5 cm above the CG "
+                "the unphysical alpha-dot/theta; the JSBSim thrust line sits ~6 cm above the CG "
                 "(M_dt -0.009), which with constant thrust gives M_V = +0.48 and so the phugoid its "
                 "frequency; fitting M_dt instead cost the short period (-14 %) and M_alpha (-17 %). "
                 "A 300 gf doublet is also 75 % of the trim thrust: far from linear",

@@ -57,7 +57,8 @@ BOUNDS: dict[str, tuple[float, float, str]] = {
     "Iyy": (0.05, 0.13, "EasyStar 0.033 scaled by m l^2 (length 0.87 -> 1.2 m): 0.085 +/- 50 %"),
     "Izz_frac": (0.85, 1.00, "Izz / (Ixx + Iyy): 1 for a flat plate; keeps the triangle inequality"),
     "zT": (0.00, 0.08, "thrust line height above the CG [m]: the pusher motor sits on the pod above the wing"),
-    "Ixz": (-0.02, 0.02, "XML <ixz> (= -integral x z dm): principal axes within ~10 deg of the body axes"),
+    "Ixz": (-0.008, 0.008, "XML <ixz> (= -integral x z dm): motor high and aft, battery low and forward, "
+                          "fin high on the boom sum to ~0.006; principal axes within ~10 deg of the body axes"),
 }
 NAMES = tuple(BOUNDS)
 
@@ -86,8 +87,8 @@ class Airframe:
     rho_kgpm3: float = 1.21329  # ISA at 100 m (JSBSim's standard atmosphere)
     g_mps2: float = 9.7989  # normal gravity at 37.2 N, 100 m (Somigliana, free-air corrected)
     thrust_max_n: float = 800.0 * 9.80665e-3
-    alpha_stall_rad: float = 0.244
-    stall_blend_per_rad: float = 60.0
+    alpha_stall_rad: float = 0.262
+    stall_blend_per_rad: float = 100.0
     CDb: float = 0.10
 
 

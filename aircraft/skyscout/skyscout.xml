@@ -63,10 +63,10 @@
   -->
   <mass_balance>
     <!-- FIT-BEGIN inertia -->
-    <ixx unit="KG*M2"> 0.10842652 </ixx>
-    <iyy unit="KG*M2"> 0.069342291 </iyy>
-    <izz unit="KG*M2"> 0.1511035 </izz>
-    <ixz unit="KG*M2"> -0.02 </ixz>
+    <ixx unit="KG*M2"> 0.10351509 </ixx>
+    <iyy unit="KG*M2"> 0.068225826 </iyy>
+    <izz unit="KG*M2"> 0.14597978 </izz>
+    <ixz unit="KG*M2"> -0.008 </ixz>
     <!-- FIT-END inertia -->
     <emptywt unit="KG"> 1.230 </emptywt>
     <location name="CG" unit="M">
@@ -124,7 +124,7 @@
     <engine file="skyscout_motor">
       <feed>0</feed>
       <thruster file="skyscout_direct">
-        <location unit="M"> <x> 0.45 </x> <y> 0.0 </y> <z> 0.06465674 </z> </location>
+        <location unit="M"> <x> 0.45 </x> <y> 0.0 </y> <z> 0.062901718 </z> </location>
         <orient unit="DEG"> <roll> 0.0 </roll> <pitch> 0.0 </pitch> <yaw> 0.0 </yaw> </orient>
       </thruster>
     </engine>
@@ -194,9 +194,9 @@
     Aerodynamics: stability-derivative model about the CG.
       CL = (1 - sigma) (CL0 + CLa alpha) + sigma 2 sign(alpha) sin^2(alpha) cos(alpha)
            + CLq q c/2V + CLde de
-      sigma(alpha): smooth stall blend (stall at alpha_stall = 14 deg, CLmax ~ 1.05 with the fitted
-      CL0/CLa: stall speed ~8 m/s at 1.23 kg; a sharp blend so that the lift curve is linear to
-      10 deg) (Beard and McLain, Small Unmanned Aircraft, 2012,
+      sigma(alpha): smooth stall blend (stall at alpha_stall = 15 deg, CLmax ~ 1.15 with the fitted
+      CL0/CLa: 1 g stall near 8.5 m/s at 1.23 kg with the trim elevator's down-load; a sharp
+      blend, so that the lift curve is linear to 13 deg) (Beard and McLain, Small Unmanned Aircraft, 2012,
       eq. 4.10) from the attached lift line to a flat plate, stall at +/- alpha_stall.
       CD = CD0 + K (CL0 + CLa alpha)^2 + CDbeta beta^2 (parabolic polar; its growth past the
       stall is close to the flat plate's 2 sin^2 alpha up to 30 deg)
@@ -211,35 +211,35 @@
   <aerodynamics>
     <!-- FGTrim searches alpha here: past the stall the lift curve turns over and the bracket
          [-5, 20] deg has the same wdot sign at both ends at 10 m/s -->
-    <alphalimits unit="DEG"> <min> -5.0 </min> <max> 13.0 </max> </alphalimits>
+    <alphalimits unit="DEG"> <min> -5.0 </min> <max> 14.0 </max> </alphalimits>
     <!-- FIT-BEGIN aero -->
-    <property value="0.1069223">skyscout/aero/CL0</property>
-    <property value="4.1113256">skyscout/aero/CLa</property>
+    <property value="0.1">skyscout/aero/CL0</property>
+    <property value="4.1171751">skyscout/aero/CLa</property>
     <property value="2">skyscout/aero/CLq</property>
-    <property value="0.29570136">skyscout/aero/CLde</property>
+    <property value="0.49010936">skyscout/aero/CLde</property>
     <property value="0.09">skyscout/aero/CD0</property>
     <property value="0.07">skyscout/aero/K</property>
-    <property value="0.035081596">skyscout/aero/Cm0</property>
-    <property value="-0.32690047">skyscout/aero/Cma</property>
-    <property value="-6.684797">skyscout/aero/Cmq</property>
+    <property value="0.036735963">skyscout/aero/Cm0</property>
+    <property value="-0.321056">skyscout/aero/Cma</property>
+    <property value="-6.5470422">skyscout/aero/Cmq</property>
     <property value="-0.2">skyscout/aero/Cmde</property>
-    <property value="-0.10567258">skyscout/aero/CYb</property>
+    <property value="-0.28454646">skyscout/aero/CYb</property>
     <property value="0.2">skyscout/aero/CYp</property>
-    <property value="1.2306445e-09">skyscout/aero/CYr</property>
+    <property value="2.2988234e-10">skyscout/aero/CYr</property>
     <property value="0.05">skyscout/aero/CYdr</property>
-    <property value="-0.11544287">skyscout/aero/Clb</property>
-    <property value="-0.30000002">skyscout/aero/Clp</property>
-    <property value="0.17628998">skyscout/aero/Clr</property>
-    <property value="0.10137626">skyscout/aero/Clda</property>
-    <property value="0.027430892">skyscout/aero/Cldr</property>
-    <property value="0.042133978">skyscout/aero/Cnb</property>
+    <property value="-0.11116783">skyscout/aero/Clb</property>
+    <property value="-0.3">skyscout/aero/Clp</property>
+    <property value="0.14772082">skyscout/aero/Clr</property>
+    <property value="0.099185561">skyscout/aero/Clda</property>
+    <property value="0.023630965">skyscout/aero/Cldr</property>
+    <property value="0.029362579">skyscout/aero/Cnb</property>
     <property value="-0.15">skyscout/aero/Cnp</property>
-    <property value="-0.23743209">skyscout/aero/Cnr</property>
-    <property value="0.0069324384">skyscout/aero/Cnda</property>
-    <property value="-0.043459494">skyscout/aero/Cndr</property>
+    <property value="-0.2049701">skyscout/aero/Cnr</property>
+    <property value="0.0175344">skyscout/aero/Cnda</property>
+    <property value="-0.039642318">skyscout/aero/Cndr</property>
     <!-- FIT-END aero -->
-    <property value="0.2440">skyscout/aero/alpha_stall_rad</property>
-    <property value="60.0">skyscout/aero/stall_blend_per_rad</property>
+    <property value="0.2620">skyscout/aero/alpha_stall_rad</property>
+    <property value="100.0">skyscout/aero/stall_blend_per_rad</property>
     <property value="0.1000">skyscout/aero/CDb</property>
 
     <!--

@@ -104,7 +104,8 @@ def test_every_coefficient_inside_its_bound_and_inertias_consistent():
     ixx, iyy = p["Ixx"], p["Iyy"]
     izz = p["Izz_frac"] * (ixx + iyy)
     assert izz <= ixx + iyy and ixx <= iyy + izz and iyy <= ixx + izz  # triangle inequalities
-    assert abs(p["Ixz"]) < 0.5 * (izz - ixx) + 0.02  # principal axes tilted by less than ~30 deg
+    tilt_rad = 0.5 * math.atan2(2 * abs(p["Ixz"]), izz - ixx)
+    assert tilt_rad < math.radians(12.0)  # principal x axis near the body x axis
 
 
 def test_xml_write_read_roundtrip(tmp_path):

@@ -292,6 +292,11 @@ def format_table(report: dict) -> str:
     for inp, why in whys:
         L.append(f"    {inp}: {why}")
     L.append("")
+    L.append("Fitted coefficients and their physical bounds (sim/fit.py BOUNDS has the sources)")
+    for r in report["bounds"]:
+        flag = "on bound" if r["on_bound"] else ("OUTSIDE" if not r["inside"] else "")
+        L.append(f"  {r['name']:9s} {r['value']:9.4f}  [{r['lower']:8.3f}, {r['upper']:8.3f}]  {flag}")
+    L.append("")
     sm = report["summary"]
     L.append(f"Bounds: {sm['bounds_inside']}/{sm['bounds_total']} coefficients inside their physical bounds; "
              f"on a bound: {', '.join(sm['on_bound']) or 'none'}")

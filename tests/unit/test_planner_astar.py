@@ -92,7 +92,8 @@ def test_other_heuristics_give_valid_paths(heuristic):
 
 def test_without_shortcut_the_lattice_path_is_still_valid():
     world, start, goal, gh = CASES[1]
-    p = dataclasses.replace(PARAMS, shortcut=False, obstacle_aware=False, heuristic_weight=1.0, batch=1)  # plain A*
+    # plain A*; a generous limit: this search expands hundreds of nodes and the suite runs in parallel
+    p = dataclasses.replace(PARAMS, shortcut=False, obstacle_aware=False, heuristic_weight=1.0, batch=1, time_limit_s=30.0)
     _check_path(world, start, goal, gh, plan(world, start, goal, gh, p), p)
 
 

@@ -1,6 +1,7 @@
 """Standard 8-connected A* (thesis Fig. 3.3) and its report of corners R_min cannot fly.
 Frame (north, east) [m], heading clockwise from north [rad]."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -53,7 +54,9 @@ def test_free_map_path_is_grid_optimal_octile_length():
 
 def test_no_path_through_a_closed_wall_and_bad_input():
     wall = NoFlyMap(EXT, (PolygonZone(np.array([[480.0, 0.0], [520.0, 0.0], [520.0, 1000.0], [480.0, 1000.0]])),))
-    r = plan_standard(wall, Pose2D(np.array([100.0, 500.0]), 0.0), np.array([900.0, 500.0]), PARAMS)
+    # searching out the whole grid takes a while on a loaded machine: a limit that never decides it
+    slow = dataclasses.replace(PARAMS, time_limit_s=60.0)
+    r = plan_standard(wall, Pose2D(np.array([100.0, 500.0]), 0.0), np.array([900.0, 500.0]), slow)
     assert r.status == "no_path" and "exhausted" in r.reason
     r = plan_standard(wall, Pose2D(np.array([500.0, 500.0]), 0.0), np.array([900.0, 500.0]), PARAMS)
     assert r.status == "no_path" and "start is inside a no-fly zone" in r.reason

@@ -182,7 +182,7 @@ class PlannerParams:
     polish_expansions how many more nodes are expanded after the first complete path, looking for
     a cheaper one (nodes that cannot beat it are pruned; the time limit also ends it);
     batch how many open nodes are expanded together in one vectorised pass (1 = plain A*);
-    shortcut_tries bounds the clearance checks the shortcut pass makes per path node."""
+    shortcut_tries how many of the farthest chains the shortcut pass tries from each pose."""
 
     grid_m: float = 20.0
     search_radius_m: float = 60.0
@@ -215,6 +215,12 @@ class PlannerParams:
                 out.append((f"planner.{name}", "must be a finite number >= 0"))
         if not (isinstance(self.heading_bins, int) and 4 <= self.heading_bins <= 360):
             out.append(("planner.heading_bins", "must be an integer in 4..360"))
+        if not (isinstance(self.heuristic_weight, (int, float)) and math.isfinite(self.heuristic_weight) and self.heuristic_weight >= 1.0):
+            out.append(("planner.heuristic_weight", "must be a finite number >= 1"))
+        for name, lo in (("polish_expansions", 0), ("batch", 1), ("shortcut_tries", 0)):
+            v = getattr(self, name)
+            if not (isinstance(v, int) and v >= lo):
+                out.append((f"planner.{name}", f"must be an integer >= {lo}"))
         if self.heuristic not in ("thesis", "euclidean", "dubins"):
             out.append(("planner.heuristic", "must be thesis, euclidean or dubins"))
         if not out and self.grid_m >= self.search_radius_m:

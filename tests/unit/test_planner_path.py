@@ -90,7 +90,8 @@ def test_path_cost_counts_every_roll_change():
     assert path_cost(segs, 0.0, 50.0) == pytest.approx(sum(s.length_m for s in segs) + 50.0 * (phi + 2 * phi))
 
 
-@pytest.mark.parametrize("field, value", [("grid_m", 0.0), ("min_turn_radius_m", -1.0), ("grid_m", 60.0), ("heuristic", "astar"), ("heading_bins", 2), ("margin_m", math.nan)])
+@pytest.mark.parametrize("field, value", [("grid_m", 0.0), ("min_turn_radius_m", -1.0), ("grid_m", 60.0), ("heuristic", "astar"), ("heading_bins", 2), ("margin_m", math.nan),
+                                          ("heuristic_weight", 0.5), ("batch", 0), ("polish_expansions", -1)])
 def test_bad_params_are_listed(field, value):
     p = PlannerParams(**{field: value})
     assert any(k.startswith("planner.") for k, _ in p.problems())

@@ -35,6 +35,7 @@ class FlightResult:
     standard: object  # the standard A* plan for comparison, or None
     failures: tuple[str, ...]  # expectations that did not hold
     replans: tuple = ()  # (t_s, PlanResult) of every plan switched to in flight (sim.threats)
+    threats: tuple = ()  # (t_s, name, zone) of every pop-up zone, from when it became known
 
     @property
     def passed(self) -> bool:
@@ -125,7 +126,8 @@ def fly_scenario(sc: Scenario, plant: str | None = None, seed: int | None = None
     metrics["expectations_held"] = not failures
     metrics["expectation_failures"] = list(failures)
     return FlightResult(sc, plant_name, seed, metrics, traj, plan, standard, failures,
-                        tuple(monitor.flown_plans()) if monitor is not None else ())
+                        tuple(monitor.flown_plans()) if monitor is not None else (),
+                        tuple(monitor.known) if monitor is not None else ())
 
 
 def _loiter_centers(traj: Trajectory, setup: FlightSetup) -> np.ndarray:
@@ -185,9 +187,15 @@ def write_flight_outputs(result: FlightResult, out_dir: str | Path, rrd: str | P
     if rrd is not None:
         from sim.viz import log_flight_recording
 
-        log_flight_recording(rrd, result.scenario, result.trajectory, plan=result.plan, standard=result.standard,
-                             metrics=result.metrics, recording_id=f"{result.scenario.name}-seed{result.seed}",
-                             extra_plans=list(result.replans))
+        from sim.planning import plan_scenario
+
+        standard = result.standard
+        if standard is None and result.scenario.spec.goal is not None:
+            standard = plan_scenario(result.scenario, "standard")  # shown beside the flown plan
+        log_flight_recording(rrd, result.scenario, result.trajectory, plan=result.plan, standard=standard,
+                             metrics=result.metrics,
+                             recording_id=f"{result.scenario.name}-{result.plant}-seed{result.seed}",
+                             extra_plans=list(result.replans), threats=result.threats)
     write_json_atomic(out / "metrics.json", result.metrics)  # last: its presence means the run is complete
     return out
 

@@ -54,7 +54,8 @@ def run_plan_command(args) -> int:
     if args.rrd:
         from sim.viz import log_plan_recording
 
-        log_plan_recording(args.rrd, sc, result, search_tree=args.search_tree)
+        standard = result if result.planner == "standard" else plan_scenario(sc, "standard", args.heuristic)
+        log_plan_recording(args.rrd, sc, result, search_tree=args.search_tree, standard=standard)
         print(f"  recording: {args.rrd}")
     sys.stdout.flush()
     return 0 if result.status == "ok" else 3

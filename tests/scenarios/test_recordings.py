@@ -74,7 +74,7 @@ def test_fly_recording_matches_trajectory_csv_and_verifies(tmp_path, short_map1)
     pts = np.array(strips[0][0])
     assert distance_to_path(plan.segments, pts[:, :2]).max() < F32_POS_M
     (rec,) = RrdReader(rrd).recordings()
-    assert rec.recording_id == f"{sc.name}-seed{sc.spec.seed}"
+    assert rec.recording_id == f"{sc.name}-linear-seed{sc.spec.seed}"
     _verify(rrd)
 
 

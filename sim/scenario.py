@@ -15,7 +15,7 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from sim.yamlio import InputError, LinedDoc, Problem, load_yaml
+from sim.yamlio import InputError, LinedDoc, Problem, load_yaml, problems_from_validation
 
 DEG = math.pi / 180.0
 REPO_ROOT = Path(__file__).resolve().parent.parent
@@ -292,27 +292,6 @@ METRIC_KEYS = ("status", "reached_goal", "xte_rms_m", "xte_max_m", "xte_p95_m", 
                "alt_err_max_m", "airspeed_err_rms_mps", "bank_saturation_frac", "flight_time_s", "realtime_factor",
                "bank_err_after_5s_max_deg", "radius_err_rms_m", "replan_count", "replan_time_p50_s",
                "replan_time_max_s")
-
-
-def _reason(err: dict) -> str:
-    kind = err.get("type", "")
-    if kind == "extra_forbidden":
-        return "unknown key"
-    if kind == "missing":
-        return "required key is missing"
-    msg = err.get("msg", "invalid")
-    if msg.startswith("Value error, "):
-        msg = msg[len("Value error, "):]
-    return msg
-
-
-def _problems_from_validation(doc: LinedDoc, exc: ValidationError) -> list[Problem]:
-    out = []
-    for err in exc.errors():
-        loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and p.startswith("function-")))
-        has_value = err.get("type") not in ("missing",) and not isinstance(err.get("input"), dict)
-        out.append(doc.problem(loc, _reason(err), err.get("input"), has_value))
-    return out
 
 
 class Scenario:
@@ -592,7 +571,7 @@ def scenario_from_dict(data: Any, source: str = "<scenario>", doc: LinedDoc | No
     try:
         spec = ScenarioSpec.model_validate(data)
     except ValidationError as exc:
-        raise InputError(_problems_from_validation(doc, exc)) from None
+        raise InputError(problems_from_validation(doc, exc)) from None
     sc = Scenario(spec, source, doc)
     problems = _semantic_problems(sc)
     if problems:

@@ -153,3 +153,26 @@ def parse_yaml(text: str, source: str = "<string>") -> LinedDoc:
     if problems:
         raise InputError(problems)
     return LinedDoc(data, lines, source)
+
+
+def _pydantic_reason(err: dict) -> str:
+    kind = err.get("type", "")
+    if kind == "extra_forbidden":
+        return "unknown key"
+    if kind == "missing":
+        return "required key is missing"
+    msg = err.get("msg", "invalid")
+    return msg[len("Value error, "):] if msg.startswith("Value error, ") else msg
+
+
+def problems_from_validation(doc: LinedDoc, exc) -> list[Problem]:
+    """A pydantic ValidationError as located problems, one per error (all at once)."""
+    out = []
+    for err in exc.errors():
+        # pydantic adds validator and union-branch names to the location; users never wrote them
+        loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and (
+            p.startswith("function-") or p.startswith("<") or p == "[key]")))
+        kind = err.get("type")
+        has_value = kind != "missing" and (kind == "value_error" or not isinstance(err.get("input"), dict))
+        out.append(doc.problem(loc, _pydantic_reason(err), err.get("input"), has_value))
+    return out

@@ -580,7 +580,41 @@ def main(argv: list[str] | None = None) -> int:
     if a.write:
         write_xml_params(p)
         print("written to", _xml_path())
+        trim = write_identified_trim()
+        print("JSBSim trim written to identified.yaml jsbsim_trim:", trim)
     return 0
+
+
+_TRIM_BEGIN = "# jsbsim_trim: written by `python -m sim.fit --write`"
+
+
+def jsbsim_trim_at_identified_point() -> dict[str, float]:
+    """The fitted JSBSim model's trim at the identified trim point (alpha, pitch [rad], throttle,
+    elevator [rad]), so that the linear surrogate can report the same absolute levels."""
+    from sim.jsbsim_plant import JsbsimPlant
+    from sim.plant import InitialCondition
+
+    idm = load_identified()
+    plant = JsbsimPlant()
+    s = plant.reset(InitialCondition(pos_ne_m=(0.0, 0.0), alt_m=idm.alt_m, heading_rad=0.0,
+                                     airspeed_mps=idm.airspeed_mps))
+    c = plant.trim_cmd()
+    return {"alpha_rad": round(s.alpha_rad, 6), "pitch_rad": round(s.pitch_rad, 6),
+            "throttle_norm": round(c.throttle_norm, 6), "elevator_rad": round(c.elevator_rad, 6)}
+
+
+def write_identified_trim(path: Path | None = None) -> dict[str, float]:
+    """Add (or refresh) the jsbsim_trim block at the end of identified.yaml; nothing else changes."""
+    path = path or repo_root() / "aircraft" / "skyscout" / "identified.yaml"
+    t = jsbsim_trim_at_identified_point()
+    s = Path(path).read_text()
+    if _TRIM_BEGIN in s:
+        s = s[: s.index(_TRIM_BEGIN)].rstrip("\n") + "\n"
+    block = (f"{_TRIM_BEGIN} (the fitted JSBSim Skyscout's\n"
+             "# trim at the trim point above, for plants that report absolute attitude and command levels)\n"
+             "jsbsim_trim:\n" + "".join(f"  {k}: {v}\n" for k, v in t.items()))
+    Path(path).write_text(s + block)
+    return t
 
 
 if __name__ == "__main__":

@@ -54,3 +54,10 @@ modes:                      # eigenvalues of the matrices above (checked by test
   roll_subsidence: {inv_tau_1ps: 10.63}
   dutch_roll: {wn_radps: 6.10, zeta: 0.36}
   spiral: {inv_tau_1ps: 0.38}
+# jsbsim_trim: written by `python -m sim.fit --write` (the fitted JSBSim Skyscout's
+# trim at the trim point above, for plants that report absolute attitude and command levels)
+jsbsim_trim:
+  alpha_rad: 0.08537
+  pitch_rad: 0.08537
+  throttle_norm: 0.410261
+  elevator_rad: -0.139839

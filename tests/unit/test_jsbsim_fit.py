@@ -172,3 +172,14 @@ def test_xml_holds_the_fit_optimum():
     c0 = 0.5 * float(np.sum(prob.residuals(x0) ** 2))
     res = least_squares(prob.residuals, x0, bounds=(lo, hi), x_scale=hi - lo, max_nfev=3, diff_step=1e-6)
     assert res.cost >= 0.99 * c0
+
+
+def test_identified_yaml_carries_the_current_jsbsim_trim():
+    """Regression: identified.yaml jsbsim_trim (read by plants that report absolute levels) must
+    be refreshed with the XML; `python -m sim.fit --write` does both."""
+    import yaml
+
+    d = yaml.safe_load((repo_root() / "aircraft" / "skyscout" / "identified.yaml").read_text())
+    now = fit.jsbsim_trim_at_identified_point()
+    for k, v in now.items():
+        assert d["jsbsim_trim"][k] == pytest.approx(v, abs=1e-5), k  # 1e-5: the file keeps 6 decimals

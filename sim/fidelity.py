@@ -61,7 +61,8 @@ DOUBLET_NOTES = {
     "throttle": "the identified pitch response to thrust comes from M_dt = -0.0039 with M_V = -0.12 and "
                 "the unphysical alpha-dot/theta; the JSBSim thrust line sits ~6 cm above the CG "
                 "(M_dt -0.009), which with constant thrust gives M_V = +0.48 and so the phugoid its "
-                "frequency; fitting M_dt instead cost the short period (-14 %) and M_alpha (-17 %). "
+                "frequency; fitting M_dt instead (thrust line 4.4 cm) met the throttle doublet but cost the short "
+                "period (wn -12 %) and M_alpha (-11 %). "
                 "A 300 gf doublet is also 75 % of the trim thrust: far from linear",
 }
 

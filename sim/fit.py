@@ -366,9 +366,10 @@ DERIVS = {
 
 
 # Further derivatives reported, without a target. M_dt (q-dot per gf of thrust) is set by the
-# thrust-line height above the CG; weighting it (0.5) matched the throttle doublet (NRMSE 8-10 %)
-# but lost the short period (wn -14 %) and M_alpha (-17 %): the thrust-line height is also what
-# gives the phugoid its frequency (M_V > 0, see fidelity.UNMATCHABLE), so it is left free.
+# thrust-line height above the CG; weighting it matched the throttle doublet (weight 0.2: analytic
+# NRMSE q 12 %, theta 15 %, thrust line 4.4 cm) but lost the short period (wn -12 %) and M_alpha
+# (-11 %); at 0.35, wn -14 % and M_alpha -13 %. The thrust-line height is also what gives the
+# phugoid its frequency (M_V > 0, see fidelity.UNMATCHABLE), so it is left free.
 EXTRA_DERIVS = {"M_dt": ("long", 3, 0, "B")}
 DERIVS_ALL = {**DERIVS, **EXTRA_DERIVS}
 

@@ -43,8 +43,13 @@ def _time(campaign: Campaign, workers: int, folder: Path) -> tuple[float, dict]:
     wall = time.perf_counter() - t0
     s = dict(result.summary)
     # where a run's time goes: the flight itself (fly_scenario) against the whole run process
-    s["flight_s"] = float(np.median([r["metrics"].get("wall_time_s", np.nan) for r in result.records]))
+    s["flight_s"] = float(np.nanmedian([r["metrics"].get("wall_time_s", np.nan) for r in result.records]))
     s["process_s"] = float(np.median([r["wall_time_s"] for r in result.records]))
+    cpu = np.array([np.nan if r.get("cpu_time_s") is None else r["cpu_time_s"] for r in result.records])
+    s["cpu_s"] = float(np.nanmedian(cpu))
+    s["cpu_total_s"] = float(np.nansum(cpu))
+    s["errors"] = sorted({str(r["error"]).strip().splitlines()[-1] for r in result.records
+                          if r["status"] in ("error", "worker_crash", "wall_timeout", "bad_input") and r.get("error")})
     return wall, s
 
 
@@ -72,12 +77,16 @@ def main() -> int:
     # other processes on the machine take cores from the workers: say how busy it was
     print(f"load average (1 min) before {load_before[0]:.2f}, after {os.getloadavg()[0]:.2f}")
     print()
-    print("| case | runs | workers | wall [s] | runs/s | median fly_scenario [s] | median run process [s] | passed | statuses |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| case | runs | workers | wall [s] | runs/s | median fly_scenario wall [s] | median run process wall [s] "
+          "| median run CPU [s] | passed | statuses |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for name, n, w, wall, s in rows:
         st = ", ".join(f"{k} {v}" for k, v in s["statuses"].items())
         print(f"| {name} | {n} | {w} | {wall:.1f} | {n / wall:.2f} | {s['flight_s']:.2f} | {s['process_s']:.2f} | "
-              f"{s['n_passed']}/{s['n_runs']} | {st} |")
+              f"{s['cpu_s']:.2f} | {s['n_passed']}/{s['n_runs']} | {st} |")
+    for name, _, _, _, s in rows:
+        for err in s["errors"]:
+            print(f"  {name}: failed run: {err}")
     full_target = 180.0 * args.runs / 200.0
     speedup = one_wall / par_wall
     lin_ratio = (args.subset / lin_wall) / (args.subset / par_wall)
@@ -88,6 +97,11 @@ def main() -> int:
           f"{'yes' if full_wall <= full_target else 'NO'} |")
     print(f"| parallel speed-up over 1 worker | {speedup:.2f}x | >= 1.3x | {'yes' if speedup >= 1.3 else 'NO'} |")
     print(f"| linear / JSBSim runs per second | {lin_ratio:.2f}x | >= 10x | {'yes' if lin_ratio >= 10 else 'NO'} |")
+    # Wall time depends on what else the machine runs; CPU time per run much less so.
+    print()
+    print(f"CPU per run (median): JSBSim {par['cpu_s']:.2f} s, linear {lin['cpu_s']:.2f} s "
+          f"(linear/JSBSim CPU ratio {par['cpu_s'] / lin['cpu_s']:.2f}x); the full campaign used "
+          f"{full['cpu_total_s']:.0f} CPU s, i.e. >= {full['cpu_total_s'] / cores:.0f} s of wall on {cores} idle cores")
     return 0
 
 

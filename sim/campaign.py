@@ -118,7 +118,8 @@ def judge_run(spec: CampaignSpec, status: str, metrics: dict) -> list[str]:
 def record_from_outcome(spec: CampaignSpec, task: RunTask, outcome: Outcome) -> tuple[dict, dict | None]:
     """The run file's content (and the track, when there is one) for an executor outcome."""
     rec: dict[str, Any] = {"index": task.index, "seed": task.seed, "overrides": task.overrides,
-                           "outcome": outcome.status, "wall_time_s": outcome.wall_time_s, "error": outcome.error,
+                           "outcome": outcome.status, "wall_time_s": outcome.wall_time_s,
+                           "cpu_time_s": outcome.cpu_time_s, "error": outcome.error,
                            "log": log_path(Path("."), task.index).name if outcome.log.strip() else None}
     track = None
     metrics: dict = {}

@@ -46,6 +46,7 @@ class Outcome:
     error: str | None = None
     wall_time_s: float = 0.0
     log: str = ""  # the tail of what the task wrote to stdout/stderr (a crash's Python traceback too)
+    cpu_time_s: float | None = None  # CPU time the task's process used (None when it died)
 
 
 def default_workers() -> int:
@@ -80,13 +81,13 @@ def _child_main(conn, fn: Callable[[Any], Any], arg: Any, log_path: str) -> None
     faulthandler.register(signal.SIGUSR1, file=sys.stderr, all_threads=True)  # where a hung task is stuck
     try:
         try:
-            msg = (OUTCOME_DONE, fn(arg))
+            msg = (OUTCOME_DONE, fn(arg), time.process_time())
         except BaseException:  # noqa: BLE001 - everything a task raises is its own failure
-            msg = (OUTCOME_ERROR, traceback.format_exc())
+            msg = (OUTCOME_ERROR, traceback.format_exc(), time.process_time())
         try:
             conn.send(msg)
         except Exception:  # noqa: BLE001 - e.g. an unpicklable result
-            conn.send((OUTCOME_ERROR, traceback.format_exc()))
+            conn.send((OUTCOME_ERROR, traceback.format_exc(), time.process_time()))
     finally:
         conn.close()
 
@@ -184,9 +185,9 @@ class LocalExecutor:
                 del running[index]
                 log = r.take_log()
                 if r.msg is not None and r.msg[0] == OUTCOME_DONE:
-                    yield Outcome(index, OUTCOME_DONE, value=r.msg[1], wall_time_s=wall, log=log)
+                    yield Outcome(index, OUTCOME_DONE, value=r.msg[1], wall_time_s=wall, log=log, cpu_time_s=r.msg[2])
                 elif r.msg is not None and r.msg[0] == OUTCOME_ERROR:
-                    yield Outcome(index, OUTCOME_ERROR, error=r.msg[1], wall_time_s=wall, log=log)
+                    yield Outcome(index, OUTCOME_ERROR, error=r.msg[1], wall_time_s=wall, log=log, cpu_time_s=r.msg[2])
                 else:
                     yield Outcome(index, OUTCOME_CRASHED, error=_describe_exit(r.proc.exitcode), wall_time_s=wall,
                                   log=log)
@@ -235,13 +236,13 @@ def run_isolated(fn: Callable[[Any], Any], arg: Any, index: int, wall_limit_s: f
     log = err[-LOG_TAIL_BYTES:].decode("utf-8", "replace")
     if proc.returncode == 0 and out:
         try:
-            status, value = pickle.loads(out)
+            status, value, cpu = pickle.loads(out)
         except Exception:  # noqa: BLE001 - a truncated result is a crash of the child
-            status, value = None, None
+            status, value, cpu = None, None, None
         if status == OUTCOME_DONE:
-            return Outcome(index, OUTCOME_DONE, value=value, wall_time_s=wall, log=log)
+            return Outcome(index, OUTCOME_DONE, value=value, wall_time_s=wall, log=log, cpu_time_s=cpu)
         if status == OUTCOME_ERROR:
-            return Outcome(index, OUTCOME_ERROR, error=value, wall_time_s=wall, log=log)
+            return Outcome(index, OUTCOME_ERROR, error=value, wall_time_s=wall, log=log, cpu_time_s=cpu)
     return Outcome(index, OUTCOME_CRASHED, error=_describe_exit(proc.returncode), wall_time_s=wall, log=log)
 
 
@@ -252,10 +253,10 @@ def _subprocess_main() -> None:
     sys.stdout = sys.stderr  # anything the task prints must not corrupt the result stream
     try:
         fn, arg = pickle.load(stdin)
-        msg = (OUTCOME_DONE, fn(arg))
+        msg = (OUTCOME_DONE, fn(arg), time.process_time())
         data = pickle.dumps(msg)
     except BaseException:  # noqa: BLE001
-        data = pickle.dumps((OUTCOME_ERROR, traceback.format_exc()))
+        data = pickle.dumps((OUTCOME_ERROR, traceback.format_exc(), time.process_time()))
     out.write(data)
     out.flush()
 

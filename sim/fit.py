@@ -20,7 +20,7 @@ import numpy as np
 import yaml
 from scipy.optimize import least_squares
 
-from sim.jsbsim_plant import repo_root
+from sim.jsbsim_plant import PROPS, repo_root
 
 # Physical bounds of every fitted parameter, with where they come from. Coefficients are per
 # radian, rate derivatives per unit of the non-dimensional rate (q c/2V, p b/2V, r b/2V), about
@@ -491,7 +491,8 @@ class Problem:
 def read_xml_params(xml: Path | None = None) -> dict[str, float]:
     """The current coefficient and inertia values in skyscout.xml."""
     s = (xml or _xml_path()).read_text()
-    p = {n: float(re.search(rf'<property value="([^"]+)">skyscout/aero/{n}</property>', s).group(1))
+    pre = PROPS["aero_coeff_prefix"]
+    p = {n: float(re.search(rf'<property value="([^"]+)">{pre}{n}</property>', s).group(1))
          for n in AERO_NAMES}
     inert = {k: float(re.search(rf"<{k} unit=\"KG\*M2\">\s*([-0-9.eE+]+)\s*</{k}>", s).group(1))
              for k in ("ixx", "iyy", "izz", "ixz")}
@@ -507,8 +508,9 @@ def write_xml_params(p: dict[str, float], xml: Path | None = None) -> None:
     path = xml or _xml_path()
     s = path.read_text()
     for n in AERO_NAMES:
-        s, k = re.subn(rf'<property value="[^"]+">skyscout/aero/{n}</property>',
-                       f'<property value="{p[n]:.8g}">skyscout/aero/{n}</property>', s)
+        pre = PROPS["aero_coeff_prefix"]
+        s, k = re.subn(rf'<property value="[^"]+">{pre}{n}</property>',
+                       f'<property value="{p[n]:.8g}">{pre}{n}</property>', s)
         assert k == 1, n
     izz = p["Izz_frac"] * (p["Ixx"] + p["Iyy"])
     for k, v in (("ixx", p["Ixx"]), ("iyy", p["Iyy"]), ("izz", izz), ("ixz", p["Ixz"])):

@@ -55,6 +55,7 @@ PROPS = {
     "elevator_pos_rad": "fcs/elevator-pos-rad",
     "rudder_pos_rad": "fcs/rudder-pos-rad",
     "max_deflection_rad": "skyscout/fcs/max-deflection-rad",
+    "aero_coeff_prefix": "skyscout/aero/",  # + a fit coefficient name, e.g. skyscout/aero/Cmq
     "set_running": "propulsion/set-running",
     "thrust_lbf": "propulsion/engine/thrust-lbs",
     "do_simple_trim": "simulation/do_simple_trim",
@@ -77,6 +78,7 @@ PROPS = {
     "turb_r_radps": "atmosphere/r-turb-rad_sec",
     # state
     "t_s": "simulation/sim-time-sec",
+    "gamma_rad": "flight-path/gamma-rad",
     "lat_geod_rad": "position/lat-geod-rad",
     "lon_rad": "position/long-gc-rad",
     "h_sl_ft": "position/h-sl-ft",

@@ -120,7 +120,7 @@ def test_xml_write_read_roundtrip(tmp_path):
         assert back[k] == pytest.approx(q[k], rel=1e-7, abs=1e-12), k
     plant = JsbsimPlant(aircraft_root=tmp_path)
     plant.reset(InitialCondition(pos_ne_m=(0.0, 0.0), alt_m=100.0, heading_rad=0.0, airspeed_mps=13.0))
-    assert plant.fdm["skyscout/aero/Cmq"] == pytest.approx(q["Cmq"], rel=1e-7)
+    assert plant.fdm[PROPS["aero_coeff_prefix"] + "Cmq"] == pytest.approx(q["Cmq"], rel=1e-7)
 
 
 @pytest.mark.parametrize("name", ["elevator", "aileron", "rudder"])

@@ -203,7 +203,7 @@ def test_plain_jsbsim_script_with_the_shipped_ic_file():
     fdm[PROPS["throttle_cmd_norm"]] = 0.3
     fdm.run()
     fdm[PROPS["do_simple_trim"]] = 1
-    assert fdm["flight-path/gamma-deg"] == pytest.approx(0.0, abs=0.01)  # deg: level
+    assert fdm[PROPS["gamma_rad"]] == pytest.approx(0.0, abs=2e-4)  # rad: level
     thr = fdm[PROPS["throttle_cmd_norm"]]
     tp = trim_fdm(fdm, TrimTarget(13.0))
     assert thr == pytest.approx(tp.controls.throttle_norm, abs=2e-3)  # FGTrim's own tolerance

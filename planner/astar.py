@@ -153,6 +153,9 @@ class _Checker:
     def refine(self, P: np.ndarray) -> np.ndarray:
         """Stages 2 and 3 for prims stage 1 left undecided: clear (M,). Lines go straight to
         the analytic check (cheaper than sampling a long line); arcs are sampled first."""
+        import os
+        if os.environ.get("EXACT"):
+            return self.exact(P)
         ok = np.ones(len(P), dtype=bool)
         line = P[:, 3] == 0.0
         if line.any():
@@ -274,20 +277,27 @@ def _heuristic(kind, pts, chi, roll, goal, goal_heading, params) -> np.ndarray:
 
 
 def grid_distance_to_goal(free: np.ndarray, origin, grid_m: float, goal) -> np.ndarray:
-    """8-connected shortest distance [m] from every lattice point to the goal through lattice
-    points that are free (free >= 0), inf where cut off. free (ni, nj) as the lattice field."""
+    """16-connected shortest distance [m] from every lattice point to the goal through lattice
+    points that are free (free >= 0), inf where cut off. free (ni, nj) as the lattice field.
+
+    Moves: the 8 neighbours and the 8 knight moves (a knight move also needs the two cells its
+    line passes between to be free). A straight line is then followed to within 2.7 %
+    (8-connected: 8.2 %), so the field ranks the two sides of a zone correctly far more often."""
     ni, nj = free.shape
     ok = free >= 0
     ids = np.arange(ni * nj).reshape(ni, nj)
     rows, cols, w = [], [], []
-    for di, dj in ((1, 0), (0, 1), (1, 1), (1, -1)):
-        a = ids[max(0, -di):ni - max(0, di), max(0, -dj):nj - max(0, dj)]
-        b = ids[max(0, di):ni - max(0, -di) if di < 0 else ni, max(0, dj):nj - max(0, -dj) if dj < 0 else nj]
-        a = a[: b.shape[0], : b.shape[1]]
-        b = b[: a.shape[0], : a.shape[1]]
-        m = ok.ravel()[a.ravel()] & ok.ravel()[b.ravel()]
-        rows.append(a.ravel()[m])
-        cols.append(b.ravel()[m])
+    for di, dj in ((1, 0), (0, 1), (1, 1), (1, -1), (2, 1), (1, 2), (2, -1), (1, -2)):
+        i0, i1 = 0, ni - di  # di >= 1 always
+        j0, j1 = max(0, -dj), nj - max(0, dj)
+        if i1 <= i0 or j1 <= j0:
+            continue
+        m = ok[i0:i1, j0:j1] & ok[i0 + di:i1 + di, j0 + dj:j1 + dj]
+        if abs(di) + abs(dj) == 3:
+            for si, sj in ((di // 2, dj // 2), (-(-di // 2), -(-dj // 2))):  # floor and ceil of the midpoint
+                m &= ok[i0 + si:i1 + si, j0 + sj:j1 + sj]
+        rows.append(ids[i0:i1, j0:j1][m])
+        cols.append(ids[i0 + di:i1 + di, j0 + dj:j1 + dj][m])
         w.append(np.full(int(m.sum()), grid_m * math.hypot(di, dj)))
     # the goal joins the free lattice points around it
     rel = (np.asarray(goal, dtype=float) - origin) / grid_m
@@ -395,6 +405,10 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
             if solution is not None:
                 break  # the hard limit ends the polish: return the best path found so far
             return _no_path(f"time limit {params.time_limit_s:g} s reached after {len(expanded)} expansions", t0, len(expanded), np.array(expanded).reshape(-1, 2))
+        if params.max_expansions is not None and len(expanded) >= params.max_expansions:
+            if solution is not None:
+                break
+            return _no_path(f"work limit {params.max_expansions} expansions reached", t0, len(expanded), np.array(expanded).reshape(-1, 2))
         # pop the best `batch` open nodes and expand them together (one vectorised pass)
         batch = []
         while heap and len(batch) < params.batch:

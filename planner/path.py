@@ -200,6 +200,7 @@ class PlannerParams:
     obstacle_aware: bool = True
     shortcut_tries: int = 3
     polish_expansions: int = 30
+    max_expansions: int | None = None  # deterministic work limit beside time_limit_s (simulation: reproducible)
     batch: int = 4
 
     def problems(self) -> list[tuple[str, str]]:

@@ -41,7 +41,10 @@ class ReplanParams:
     repair: try a local detour around the blocked stretch (planner.replan.repair) before a
       search (its turns of repair_radius_m, None: the planner's R_m; in wind, the ground radius
       the wind-aware planner uses); search_share: the fraction of the remaining budget given to the search as its
-      time limit (its final shortcut pass runs past the limit)."""
+      time limit (its final shortcut pass runs past the limit);
+      budget_expansions: when set, the budget is this many search expansions instead of wall
+      time, so a simulated flight replans identically however loaded the machine is (its wall
+      time is still measured and reported against budget_s)."""
 
     budget_s: float = 0.1
     commit_margin_m: float = 10.0
@@ -55,6 +58,7 @@ class ReplanParams:
     repair: bool = True
     repair_radius_m: float | None = None
     search_share: float = 0.6
+    budget_expansions: int | None = None
 
     def problems(self) -> list[tuple[str, str]]:
         out = []
@@ -396,11 +400,15 @@ def replan(world: NoFlyMap, segments, seg_index: int, pos_ne_m, speed_mps: float
     # A zone close ahead of the committed point can leave no way round at the full margin: the
     # search is then exhausted at once, and is repeated with half the margin, then none.
     for m in (margin, 0.5 * margin, 0.0) if rest_clear is False else (margin,):
-        left = rp.budget_s - (time.perf_counter() - t0)
-        if left <= 0.0:
-            break
-        # the search's limit is checked per expansion; its last steps (shortcut pass) run past it
-        over = {"margin_m": m, "time_limit_s": rp.search_share * left}
+        if rp.budget_expansions is None:
+            left = rp.budget_s - (time.perf_counter() - t0)
+            if left <= 0.0:
+                break
+            # the search's limit is checked per expansion; its last steps (shortcut pass) run past it
+            over = {"margin_m": m, "time_limit_s": rp.search_share * left}
+        else:  # deterministic work budget; the wall limit is only a safety net far above it
+            over = {"margin_m": m, "max_expansions": rp.budget_expansions,
+                    "time_limit_s": max(1.0, 20.0 * rp.budget_s)}
         if hasattr(params, "polish_expansions"):  # in flight the first plan found is taken: half the time
             over["polish_expansions"] = 0
         new = planner(world, commit.pose, goal, goal_heading_rad, dataclasses.replace(params, **over))
@@ -411,7 +419,7 @@ def replan(world: NoFlyMap, segments, seg_index: int, pos_ne_m, speed_mps: float
             break
     found = new is not None and new.status == "ok"
     elapsed = time.perf_counter() - t0
-    if found and elapsed > rp.budget_s:
+    if found and elapsed > rp.budget_s and rp.budget_expansions is None:
         found = False  # the planner's own limit is checked per expansion; the budget is hard
     if found:
         full = commit.committed + tuple(new.segments)

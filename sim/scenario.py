@@ -209,6 +209,10 @@ class ReplanSpec(_Strict):
     min_gain_frac: float = Field(0.05, ge=0, le=1)  #   cheaper by max(min_gain_m, min_gain_frac * cost)
     loiter_radius_m: float | None = Field(None, gt=0, le=2000)  # fallback loiter (default planner R_m)
     retry_s: float = Field(1.0, gt=0, le=60)  # a failed replan is retried this often
+    # The simulated search is limited by work (expansions), not the wall clock, so flights and
+    # campaign replays are bit-identical on a loaded machine; 200 expansions fit 0.1 s on this
+    # class of CPU (benchmarks/replan.py measures the wall time against budget_s).
+    budget_expansions: int | None = Field(200, ge=1, le=10**6)
 
 
 class ThreatsSpec(_Strict):
@@ -384,7 +388,8 @@ class Scenario:
                           lookahead_m=self.spec.mission.guidance_l_m,
                           min_gain_frac=r.min_gain_frac,
                           loiter_radius_m=r.loiter_radius_m if r.loiter_radius_m is not None else turn_r,
-                          retry_s=r.retry_s, repair_radius_m=turn_r)
+                          retry_s=r.retry_s, repair_radius_m=turn_r,
+                          budget_expansions=r.budget_expansions)
         return ThreatSetup(tuple(threats), self.world(), self.goal_ne_m(), self.goal_heading_rad(),
                            self.planner_params(), rp, planner if planner is not None else self.planner_fn())
 

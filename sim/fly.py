@@ -76,8 +76,7 @@ def fly_scenario(sc: Scenario, plant: str | None = None, seed: int | None = None
     plan = standard = None
     segments: tuple = ()
     if spec.goal is not None:
-        plan = plan_scenario(sc) if spec.planner.wind_aware == "none" else sc.planner_fn()(
-            sc.world(), sc.start_pose(), sc.goal_ne_m(), sc.goal_heading_rad(), sc.planner_params())
+        plan = plan_scenario(sc)  # wind-aware when the scenario's planner section says so
         segments = tuple(plan.segments) if plan.status == "ok" else ()
     gparams = sc.guidance_params()
     if spec.mission.number == 4 and (plan is None or plan.status != "ok"):

@@ -80,19 +80,25 @@ class LinearPlant:
       only, so the absolute alpha (and theta = alpha, level flight) is this value.
     trim_throttle_norm, trim_elevator_rad: the commands trim_cmd() reports; inputs are applied as
       perturbations about them.
-    The defaults are the JSBSim Skyscout's trim at 13 m/s, 100 m (alpha 4.2 deg, throttle 0.40,
-    elevator -5.0 deg), so both plants report the same absolute attitude and command levels.
+    The defaults are the JSBSim Skyscout's trim at 13 m/s, 100 m as identified.yaml's jsbsim_trim
+    records it, so both plants report the same absolute attitude and command levels.
     max_step_s [s]: longest internal step (the linear part is exact for any step; this bounds the
       navigation integration error)."""
 
     name = "linear"
 
-    def __init__(self, model_path: str | Path | None = None, trim_alpha_rad: float = 0.0737,
-                 trim_throttle_norm: float = 0.397, trim_elevator_rad: float = -0.0873,
+    def __init__(self, model_path: str | Path | None = None, trim_alpha_rad: float | None = None,
+                 trim_throttle_norm: float | None = None, trim_elevator_rad: float | None = None,
                  max_step_s: float = 0.02):
         path = Path(model_path) if model_path is not None else _IDENTIFIED_YAML
         with open(path, encoding="utf-8") as f:
             model = yaml.safe_load(f)
+        # Trim levels default to the fitted JSBSim Skyscout's (identified.yaml jsbsim_trim, kept
+        # current by `python -m sim.fit --write`), so both plants agree on absolute levels.
+        jt = model.get("jsbsim_trim", {})
+        trim_alpha_rad = float(jt.get("alpha_rad", 0.0)) if trim_alpha_rad is None else trim_alpha_rad
+        trim_throttle_norm = float(jt.get("throttle_norm", 0.4)) if trim_throttle_norm is None else trim_throttle_norm
+        trim_elevator_rad = float(jt.get("elevator_rad", 0.0)) if trim_elevator_rad is None else trim_elevator_rad
         sign = model["input_sign_to_project"]
         gf_per_norm = float(model["throttle_gf_per_norm"])
         a_lon = np.array(model["longitudinal"]["A"], dtype=float)

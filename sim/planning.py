@@ -11,7 +11,6 @@ from sim.yamlio import InputError
 
 def plan_scenario(sc: Scenario, algorithm: str | None = None, heuristic: str | None = None):
     """Plan sc's start -> goal. Returns a planner.path.PlanResult."""
-    from planner.astar import plan
     from planner.standard import plan_standard
 
     algorithm = algorithm or sc.spec.planner.algorithm
@@ -22,7 +21,7 @@ def plan_scenario(sc: Scenario, algorithm: str | None = None, heuristic: str | N
         raise InputError([sc.problem(("goal",), "planning needs a goal section")])
     if algorithm == "standard":
         return plan_standard(sc.world(), sc.start_pose(), goal, params)
-    return plan(sc.world(), sc.start_pose(), goal, sc.goal_heading_rad(), params)
+    return sc.planner_fn()(sc.world(), sc.start_pose(), goal, sc.goal_heading_rad(), params)
 
 
 def summary_line(name: str, result) -> str:

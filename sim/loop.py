@@ -67,6 +67,8 @@ def run(plant: Plant, setup: FlightSetup, wind: WindField, sensors: SensorSuite)
     terrain = ic.terrain_alt_m
     monitor = setup.threats.start(setup.segments) if setup.threats is not None else None
     zones = monitor is not None or (setup.world is not None and bool(setup.world.zones))
+    ideal_sensors = sensors.ideal
+    zone_check = _ZoneCheck()
     for k in range(n_steps + 1):
         t = k * dt
         while pending and pending[0][0] <= t + 1e-9:
@@ -81,7 +83,9 @@ def run(plant: Plant, setup: FlightSetup, wind: WindField, sensors: SensorSuite)
                 cfg = new_cfg
         pos = truth.pos_ned_m
         air = wind.sample(t, pos, -pos[2] - terrain, truth.airspeed_mps)
-        nav, _readings = sensors.measure(truth, air)
+        # Ideal sensors return the truth itself; skipping the call saves building readings that
+        # the loop does not log (it logs the nav_* estimate).
+        nav = truth if ideal_sensors else sensors.measure(truth, air)[0]
         if monitor is not None:  # may switch the plan: the new one starts with the stretch being flown
             segments = monitor.step(t, nav, mem.seg_index, segments, events) or None
         cmd, mem, out = fcc.step(nav, cfg, segments, mem, setup.gains, setup.guidance, trim, dt)
@@ -89,7 +93,7 @@ def run(plant: Plant, setup: FlightSetup, wind: WindField, sensors: SensorSuite)
         if k == n_steps:
             break
         if zones and k % _ZONE_CHECK_STEPS == 0 and k:
-            hit = _first_zone_entry(setup.world if monitor is None else monitor.known_world(), rows[-_ZONE_CHECK_STEPS:])
+            hit = zone_check.first_entry(setup.world, monitor, rows[-_ZONE_CHECK_STEPS:])
             if hit is not None:
                 del rows[len(rows) - _ZONE_CHECK_STEPS + hit + 1:]
                 status = STATUS_CRASH_OBSTACLE
@@ -101,7 +105,7 @@ def run(plant: Plant, setup: FlightSetup, wind: WindField, sensors: SensorSuite)
             break
     if status == STATUS_OK and zones:
         tail = len(rows) % _ZONE_CHECK_STEPS or _ZONE_CHECK_STEPS
-        hit = _first_zone_entry(setup.world if monitor is None else monitor.known_world(), rows[-tail:])
+        hit = zone_check.first_entry(setup.world, monitor, rows[-tail:])
         if hit is not None:
             del rows[len(rows) - tail + hit + 1:]
             status = STATUS_CRASH_OBSTACLE
@@ -112,23 +116,42 @@ def run(plant: Plant, setup: FlightSetup, wind: WindField, sensors: SensorSuite)
     return LoopOutcome(traj, status, time.perf_counter() - wall0, monitor)
 
 
-def _first_zone_entry(world, rows: list[tuple]) -> int | None:
-    pts = np.array([(r[1], r[2]) for r in rows])
-    inside = world.clearance_m(pts) < 0.0
-    return int(np.argmax(inside)) if inside.any() else None
+class _ZoneCheck:
+    """First row inside a zone known at check time; the compiled zones are rebuilt only when the
+    known map changes (a pop-up threat), not at every check."""
+
+    def __init__(self):
+        self._key, self._inflated = None, None
+
+    def first_entry(self, world, monitor, rows: list[tuple]) -> int | None:
+        from planner.map import Inflated
+
+        key = -1 if monitor is None else len(monitor.known)
+        if key != self._key:
+            self._inflated = Inflated.build(world if monitor is None else monitor.known_world(), 0.0)
+            self._key = key
+        pts = np.array([(r[1], r[2]) for r in rows])
+        inside = self._inflated.signed_clearance(pts) < 0.0
+        return int(np.argmax(inside)) if inside.any() else None
 
 
 def _row(t, s, cmd, out, air, nav, cfg) -> tuple:
-    """One trajectory row in sim.trajectory.COLUMNS order."""
-    p, v, e, w = s.pos_ned_m, s.vel_ned_mps, s.euler_rad, s.omega_frd_radps
-    np_, ne, nw = nav.pos_ned_m, nav.euler_rad, nav.omega_frd_radps
-    a = air.vel_ned_mps
+    """One trajectory row in sim.trajectory.COLUMNS order (plain floats: tolist() is one call
+    where element indexing makes a numpy scalar per value)."""
+    pn, pe, pd = s.pos_ned_m.tolist()
+    vn, ve, vd = s.vel_ned_mps.tolist()
+    roll, pitch, yaw = s.euler_rad.tolist()
+    p, q, r = s.omega_frd_radps.tolist()
+    wn, we, wd = air.vel_ned_mps.tolist()
+    if nav is s:
+        nav_part = (pn, pe, -pd, roll, pitch, yaw, s.airspeed_mps, s.alpha_rad, s.beta_rad, p, q, r)
+    else:
+        qn, qe, qd = nav.pos_ned_m.tolist()
+        nav_part = (qn, qe, -qd, *nav.euler_rad.tolist(), nav.airspeed_mps, nav.alpha_rad, nav.beta_rad,
+                    *nav.omega_frd_radps.tolist())
     seg = -1 if (out.loiter or out.mission != 4) else out.seg_index
-    return (t, p[0], p[1], -p[2], e[0], e[1], e[2], s.airspeed_mps,
-            v[0], v[1], v[2], s.alpha_rad, s.beta_rad, w[0], w[1], w[2],
+    return (t, pn, pe, -pd, roll, pitch, yaw, s.airspeed_mps, vn, ve, vd, s.alpha_rad, s.beta_rad, p, q, r,
             cmd.aileron_rad, cmd.elevator_rad, cmd.rudder_rad, cmd.throttle_norm,
             out.roll_cmd_rad, out.pitch_cmd_rad, out.gamma_cmd_rad, out.airspeed_cmd_mps, cfg.target_height_m,
             out.target_n_m, out.target_e_m, out.xte_m, seg, out.mission, 0,
-            a[0], a[1], a[2],
-            np_[0], np_[1], -np_[2], ne[0], ne[1], ne[2], nav.airspeed_mps, nav.alpha_rad, nav.beta_rad,
-            nw[0], nw[1], nw[2])
+            wn, we, wd) + nav_part

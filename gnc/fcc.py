@@ -62,7 +62,10 @@ class FccMemory:
     mission: the mission flown at the last step (-1 before the first); seg_index: current plan
     segment; speed_int_m, pitch_int_rad_s, bank_int_rad_s: autopilot integrals (PidState);
     turn_eff: turn-efficiency estimate of the lateral guidance (guidance.turn_efficiency_update);
-    in_loiter: loitering (mission 3, or mission 4 past the goal); ctx: MissionContext."""
+    in_loiter: loitering (mission 3, or mission 4 past the goal); ctx: MissionContext;
+    gps_vn_mps, gps_ve_mps: the GPS velocity last seen (a change marks a new fix);
+    air0_n_mps, air0_e_mps: the horizontal air-relative velocity at that fix's time of validity;
+    dpos_n_m, dpos_e_m: position correction accumulated since then (see propagate_gps)."""
 
     mission: int = -1
     seg_index: int = 0
@@ -72,6 +75,12 @@ class FccMemory:
     turn_eff: float = 0.0
     in_loiter: bool = False
     ctx: MissionContext = _NO_CONTEXT
+    gps_vn_mps: float = _NAN
+    gps_ve_mps: float = _NAN
+    air0_n_mps: float = 0.0
+    air0_e_mps: float = 0.0
+    dpos_n_m: float = 0.0
+    dpos_e_m: float = 0.0
 
     @staticmethod
     def initial() -> FccMemory:
@@ -127,6 +136,34 @@ _make_cmd = frozen_maker(SurfaceCmd)
 _MANUAL_OUT = FccOutput(MISSION_MANUAL, _NAN, _NAN, _NAN, _NAN, _NAN, _NAN, _NAN, _NAN, 0, False)
 
 
+def propagate_gps(vn: float, ve: float, psi: float, psi_dot: float, airspeed: float, mem: FccMemory,
+                  latency_s: float, dt_s: float) -> tuple[float, float, float, float, float, float, float, float]:
+    """Ground velocity [m/s] and position correction [m] (north, east) brought from the latest GPS
+    fix to now, and the new memory entries (gps_vn, gps_ve, air0_n, air0_e, dpos_n, dpos_e).
+
+    A GPS velocity is held between fixes (5 Hz) and is latency_s old when it arrives, so in a turn
+    its direction lags the aircraft's by psi_dot (latency + hold), up to ~5 deg at 0.3 rad/s: the
+    L1 angle eta (thesis eq 2.2) sees that lag directly. In a steady wind the ground velocity
+    changes only by its air-relative part, so v_now = v_fix + Va (u(psi_now) - u(psi_fix)), with
+    u(psi) = (cos psi, sin psi), the fix's heading psi_fix = psi - psi_dot latency when it
+    arrives (the remembered air velocity from then on; AHRS heading bias cancels in the
+    difference). The navigation position is extrapolated with the fix velocity (sim.sensors), so
+    the position is corrected by the integral of v_now - v_fix since the time of validity:
+    0.5 latency (v_now - v_fix) at arrival (a linear growth), then (v_now - v_fix) dt each step.
+    A new fix is recognised by a changed velocity (the receiver's noise makes each fix differ).
+    psi [rad] heading, psi_dot [rad/s] its rate, airspeed [m/s]; latency_s, dt_s [s]."""
+    c, s = math.cos(psi), math.sin(psi)
+    if vn != mem.gps_vn_mps or ve != mem.gps_ve_mps:
+        p0 = psi - psi_dot * latency_s
+        a0n, a0e = airspeed * math.cos(p0), airspeed * math.sin(p0)
+        dvn, dve = airspeed * c - a0n, airspeed * s - a0e
+        half = 0.5 * latency_s
+        return vn + dvn, ve + dve, half * dvn, half * dve, vn, ve, a0n, a0e
+    a0n, a0e = mem.air0_n_mps, mem.air0_e_mps
+    dvn, dve = airspeed * c - a0n, airspeed * s - a0e
+    return (vn + dvn, ve + dve, mem.dpos_n_m + dvn * dt_s, mem.dpos_e_m + dve * dt_s, vn, ve, a0n, a0e)
+
+
 def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, gains: AutopilotGains,
          params: GuidanceParams, trim: SurfaceCmd, dt_s: float) -> tuple[SurfaceCmd, FccMemory, FccOutput]:
     """One 50 Hz step of guidance and control.
@@ -150,13 +187,23 @@ def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, 
     pn, pe, pd = nav.pos_ned_m.tolist()
     vn, ve, _ = nav.vel_ned_mps.tolist()
     phi, theta, psi = nav.euler_rad.tolist()
-    p, q, _ = nav.omega_frd_radps.tolist()
+    p, q, r = nav.omega_frd_radps.tolist()
 
     if mem.mission > MISSION_MANUAL:
         si, pi_, bi = mem.speed_int_m, mem.pitch_int_rad_s, mem.bank_int_rad_s
     else:
         si = pi_ = bi = 0.0  # integrators were not running in manual flight
     seg_index, in_loiter, turn_eff = mem.seg_index, mem.in_loiter, mem.turn_eff
+    if params.gps_propagate:
+        sf, cf = math.sin(phi), math.cos(phi)
+        psi_dot = (q * sf + r * cf) / math.cos(theta)  # Euler kinematics
+        vn, ve, dpn, dpe, gvn, gve, a0n, a0e = propagate_gps(vn, ve, psi, psi_dot, nav.airspeed_mps, mem,
+                                                             params.gps_latency_s, dt_s)
+        pn += dpn
+        pe += dpe
+    else:
+        dpn = dpe = a0n = a0e = 0.0
+        gvn, gve = vn, ve
     if mission != mem.mission:
         seg_index, in_loiter = 0, False
         ctx = MissionContext(plan_ref=ctx.plan_ref, path=ctx.path)
@@ -166,7 +213,8 @@ def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, 
         ctx = MissionContext(ctx.line, None, plan_segments, path)
     path = ctx.path
 
-    l1 = cfg.guidance_l_m
+    vg = math.sqrt(vn * vn + ve * ve)
+    l1 = guidance.scheduled_l1_m(cfg.guidance_l_m, vg, cfg.cruise_vel_mps, params)
     radius = _NAN  # the circle being flown, for the turn-efficiency estimate
     if mission == MISSION_BANK_HOLD:
         lim = params.bank_limit_rad
@@ -202,7 +250,7 @@ def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, 
                     ctx = MissionContext(ctx.line, guidance.make_circle((cn, ce), rho), ctx.plan_ref, path)
                 a, tn, te, xte = guidance.loiter_core(pn, pe, vn, ve, ctx.circle, l1, params)
                 radius = ctx.circle.radius_m
-        turn_eff, ff = guidance.turn_efficiency_update(xte, radius, math.sqrt(vn * vn + ve * ve), l1, turn_eff,
+        turn_eff, ff = guidance.turn_efficiency_update(xte, radius, vg, l1, turn_eff,
                                                        params, dt_s)
         accel = a + ff
         roll_cmd = guidance.bank_from_accel(accel, params)
@@ -213,6 +261,6 @@ def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, 
     ail, elev, rud, thr, si, pi_, bi = control_core(
         phi, theta, p, q, nav.beta_rad, speed, roll_cmd, theta_cmd, v_cmd, si, pi_, bi, gains, trim, dt_s,
         cfg.vel_kp, cfg.vel_ki, cfg.beta_gain, cfg.rudder_trim_rad)
-    new_mem = _make_memory(mission, seg_index, si, pi_, bi, turn_eff, in_loiter, ctx)
+    new_mem = _make_memory(mission, seg_index, si, pi_, bi, turn_eff, in_loiter, ctx, gvn, gve, a0n, a0e, dpn, dpe)
     out = _make_output(mission, roll_cmd, theta_cmd, gamma_cmd, v_cmd, accel, tn, te, xte, seg_index, in_loiter)
     return _make_cmd(ail, elev, rud, thr), new_mem, out

@@ -33,6 +33,14 @@ class GuidanceParams:
       is safe for any radius, speed and L (0..0.5).
     turn_adapt_band_m: adapt only while |xte| is below this [m] (no wind-up during capture).
     turn_adapt_limit: |estimate| limit (dimensionless fraction of V^2/R) (0..0.5).
+    l1_speed_schedule: scale L with the ground speed, L = L_cfg Vg / V_cruise (see
+      scheduled_l1_m), so the L1 loop keeps the period it was tuned with in calm air.
+    l1_speed_ratio_min, l1_speed_ratio_max: limits of Vg / V_cruise in that scaling.
+    gps_latency_s: the GPS receiver's latency [s] (fix released this long after its time of
+      validity), for the FCC's propagation of the held GPS velocity (gnc.fcc.propagate_gps);
+      0 with ideal sensors, 0.1 for the fcc profile's receiver (0..1).
+    gps_propagate: propagate the GPS velocity and position between fixes with the air-relative
+      velocity change (gnc.fcc.propagate_gps); False uses the navigation solution as given.
     """
 
     k_gamma_radpm: float = 0.05
@@ -44,6 +52,11 @@ class GuidanceParams:
     turn_adapt_frac: float = 0.3
     turn_adapt_band_m: float = 10.0
     turn_adapt_limit: float = 0.4
+    l1_speed_schedule: bool = True
+    l1_speed_ratio_min: float = 0.5
+    l1_speed_ratio_max: float = 2.0
+    gps_latency_s: float = 0.0
+    gps_propagate: bool = True
 
 
 @dataclass(frozen=True, slots=True)
@@ -206,6 +219,25 @@ def turn_efficiency_update(xte_m: float, radius_m: float, speed_mps: float, l1_m
         lim = params.turn_adapt_limit
         estimate = lim if estimate > lim else (-lim if estimate < -lim else estimate)
     return estimate, d * estimate * speed_mps * speed_mps / r
+
+
+def scheduled_l1_m(l1_cfg_m: float, groundspeed_mps: float, cruise_airspeed_mps: float,
+                   params: GuidanceParams) -> float:
+    """Guidance distance L [m] for the current ground speed [m/s].
+
+    Linearised on a line the L1 law has wn = sqrt(2) V / L and zeta = 0.707 (Park, Deyst & How,
+    AIAA-2004-4900, sec. 2.2): a fixed L makes the loop faster in a tailwind (V = Va + W) and
+    slower in a headwind, and the bank loop's lag then leaves a tailwind loop underdamped.
+    ArduPilot's L1 controller keeps the period instead, L1 = zeta T Vg / pi. Here the uplinked L
+    is the distance at the cruise airspeed (where it was tuned, calm air: Vg = Va), so
+    L = L_cfg Vg / V_cruise with Vg / V_cruise held within [ratio_min, ratio_max]; the period
+    T = pi L_cfg / (zeta V_cruise) then holds in any steady wind."""
+    if not params.l1_speed_schedule or not cruise_airspeed_mps > 0.0:
+        return l1_cfg_m
+    r = groundspeed_mps / cruise_airspeed_mps
+    lo, hi = params.l1_speed_ratio_min, params.l1_speed_ratio_max
+    r = lo if r < lo else (hi if r > hi else r)  # a NaN speed stays NaN: the command then is NaN and the fault check sees it
+    return l1_cfg_m * r
 
 
 def bank_from_accel(accel_mps2: float, params: GuidanceParams) -> float:

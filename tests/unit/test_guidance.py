@@ -227,3 +227,23 @@ def test_compile_path_keeps_the_planner_geometry():
     assert path[1].length_m == pytest.approx(60.0 * math.pi / 2)
     with pytest.raises(ValueError):
         make_line((0.0, 0.0), (0.0, 0.0))
+
+
+def test_scheduled_l1_keeps_the_linearised_l1_frequency_over_ground_speed():
+    # GIVEN L = 30 m tuned at the 13 m/s cruise airspeed
+    l_cfg, v_cruise = 30.0, 13.0
+    # WHEN the ground speed is the cruise speed THEN L is the configured one
+    assert gd.scheduled_l1_m(l_cfg, v_cruise, v_cruise, P) == pytest.approx(l_cfg, rel=1e-12)
+    # WHEN a 5 m/s head- or tailwind changes the ground speed THEN wn = sqrt(2) Vg / L (Park, Deyst &
+    # How 2004) equals its calm-air value (1e-12: rounding only)
+    wn_calm = math.sqrt(2.0) * v_cruise / l_cfg
+    for vg in (8.0, 13.0, 18.0, 21.5):
+        l1 = gd.scheduled_l1_m(l_cfg, vg, v_cruise, P)
+        assert math.sqrt(2.0) * vg / l1 == pytest.approx(wn_calm, rel=1e-12)
+    # THEN the ratio is clamped at both ends, and the schedule can be switched off
+    assert gd.scheduled_l1_m(l_cfg, 1.0, v_cruise, P) == pytest.approx(l_cfg * P.l1_speed_ratio_min)
+    assert gd.scheduled_l1_m(l_cfg, 60.0, v_cruise, P) == pytest.approx(l_cfg * P.l1_speed_ratio_max)
+    off = GuidanceParams(l1_speed_schedule=False)
+    assert gd.scheduled_l1_m(l_cfg, 18.0, v_cruise, off) == l_cfg
+    # THEN a NaN ground speed gives a NaN L (a failed navigation input is not hidden)
+    assert math.isnan(gd.scheduled_l1_m(l_cfg, math.nan, v_cruise, P))

@@ -260,3 +260,59 @@ def test_a_non_finite_nav_solution_gives_non_finite_commands_without_raising():
         cmd, _, _ = fcc.step(s, OnboardConfig(mission=mission), _plan(), FccMemory.initial(), GAINS, PARAMS,
                              plant.trim_cmd(), DT)
         assert not cmd.is_finite()
+
+
+def _turn_in_wind(t_s, va, psi0, psi_dot, wind_ne):
+    """Heading, ground velocity and position of a steady turn in a steady wind (closed form)."""
+    psi = psi0 + psi_dot * t_s
+    vn, ve = va * math.cos(psi) + wind_ne[0], va * math.sin(psi) + wind_ne[1]
+    pn = va / psi_dot * (math.sin(psi) - math.sin(psi0)) + wind_ne[0] * t_s
+    pe = -va / psi_dot * (math.cos(psi) - math.cos(psi0)) + wind_ne[1] * t_s
+    return psi, vn, ve, pn, pe
+
+
+@pytest.mark.parametrize("wind_ne", [(0.0, 0.0), (5.0, 0.0), (-3.5, 3.5)])
+def test_gps_propagation_removes_the_fix_hold_and_latency_in_a_turn(wind_ne):
+    # GIVEN a 0.3 rad/s turn at 13 m/s airspeed in a steady wind, seen through a 5 Hz GPS whose fixes
+    # arrive 0.1 s after their time of validity, the position extrapolated with the fix velocity
+    # (as sim.sensors does), and a true heading and airspeed
+    va, psi_dot, lat, dt = 13.0, 0.3, 0.1, 0.02
+    mem = FccMemory.initial()
+    raw_err, est_err, raw_pos, est_pos = [], [], [], []
+    for k in range(25, 500):
+        t = k * dt
+        t_fix = math.floor(round((t - lat) / 0.2, 9)) * 0.2  # newest fix released by t
+        _, fvn, fve, fpn, fpe = _turn_in_wind(t_fix, va, 0.2, psi_dot, wind_ne)
+        psi, vn, ve, pn, pe = _turn_in_wind(t, va, 0.2, psi_dot, wind_ne)
+        nav_pn, nav_pe = fpn + fvn * (t - t_fix), fpe + fve * (t - t_fix)
+        # WHEN the FCC propagates the held fix with the heading change
+        evn, eve, dpn, dpe, *rest = fcc.propagate_gps(fvn, fve, psi, psi_dot, va, mem, lat, dt)
+        mem = replace(mem, gps_vn_mps=rest[0], gps_ve_mps=rest[1], air0_n_mps=rest[2], air0_e_mps=rest[3],
+                      dpos_n_m=dpn, dpos_e_m=dpe)
+        raw_err.append(math.hypot(fvn - vn, fve - ve))
+        est_err.append(math.hypot(evn - vn, eve - ve))
+        raw_pos.append(math.hypot(nav_pn - pn, nav_pe - pe))
+        est_pos.append(math.hypot(nav_pn + dpn - pn, nav_pe + dpe - pe))
+    # THEN the velocity is the current one (1e-9 m/s: exact for a steady turn, rounding only)
+    # where the held fix was up to Va psi_dot 0.3 s = 1.2 m/s off
+    assert max(raw_err) > 0.9
+    assert max(est_err) < 1e-9
+    # THEN the straight-line extrapolation's position error (0.5 a tau^2: 0.15 m here) is cut to
+    # the residual of integrating the correction in 20 ms steps (7 mm measured; 0.01 m bound)
+    assert max(raw_pos) > 0.12
+    assert max(est_pos) < 0.01
+
+
+def test_gps_propagation_with_a_new_fix_every_step_and_no_latency_is_the_identity():
+    # GIVEN ideal sensors: the velocity changes every step and has no latency
+    mem = FccMemory.initial()
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        vn, ve = rng.normal(0.0, 10.0, 2)
+        psi, psi_dot = rng.uniform(-math.pi, math.pi), rng.normal(0.0, 0.3)
+        evn, eve, dpn, dpe, *rest = fcc.propagate_gps(vn, ve, psi, psi_dot, 13.0, mem, 0.0, DT)
+        mem = replace(mem, gps_vn_mps=rest[0], gps_ve_mps=rest[1], air0_n_mps=rest[2], air0_e_mps=rest[3],
+                      dpos_n_m=dpn, dpos_e_m=dpe)
+        # THEN the navigation solution is used as given (1e-12 m/s: the heading's cos/sin round trip)
+        assert (evn, eve) == pytest.approx((vn, ve), abs=1e-12)
+        assert (dpn, dpe) == (0.0, 0.0)

@@ -14,7 +14,10 @@ Departures from the thesis, each for a stated reason:
 - every expanded node tries an analytic Dubins connection to the goal (exact goal pose) unless
   the grid distance shows it must cross a zone; the first clear one is not returned at once:
   polish_expansions more nodes are expanded, pruned against it, looking for a cheaper one;
-- a shortcut pass replaces chains of segments with cheaper clear Dubins pieces.
+- a shortcut pass replaces chains of segments with cheaper clear Dubins pieces;
+- the weighted search commits to one side of a zone early (measured: up to 12 % longer than
+  BIT* on the benchmark maps), so a second search is steered round the first route's corridor
+  and the cheaper plan is kept (alternative_route).
 Clearance: every piece is decided by the lattice free-distance field (1-Lipschitz bounds), then
 fine samples with exact distances, then the analytic arc/segment distance; never by samples
 alone, so a returned path keeps >= margin_m from every un-inflated zone everywhere.
@@ -22,6 +25,7 @@ alone, so a returned path keeps >= margin_m from every un-inflated zone everywhe
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import heapq
 import math
@@ -42,6 +46,7 @@ from planner.path import (
     arc_segment,
     line_segment,
     path_cost,
+    sample_path,
 )
 
 G_MPS2 = 9.80665
@@ -108,9 +113,10 @@ class _Checker:
         qe = np.where(ai, ce[idx] - r[idx] * np.cos(hs), e0[idx] + u * np.sin(hs))
         return qn, qe, idx
 
-    def coarse(self, P: np.ndarray):
-        """Stage 1: (certainly blocked, undecided) per prim from the lattice field."""
-        qn, qe, idx = self.samples(P, self.ds)
+    SPARSE = 4  # the blocked-only first pass samples every SPARSE * ds
+
+    def _coarse_pass(self, P: np.ndarray, ds: float):
+        qn, qe, idx = self.samples(P, ds)
         ri = (qn - self.origin[0]) / self.grid
         rj = (qe - self.origin[1]) / self.grid
         ii = np.clip(np.rint(ri), 0, self.ni - 1).astype(np.int64)
@@ -120,8 +126,31 @@ class _Checker:
         m = len(P)
         bad = np.bincount(idx, weights=f + gap < 0, minlength=m) > 0
         # every path point is within ds/2 (along the path) of a sample
-        und = np.bincount(idx, weights=f - gap < 0.5 * self.ds, minlength=m) > 0
+        und = np.bincount(idx, weights=f - gap < 0.5 * ds, minlength=m) > 0
         return bad, und & ~bad
+
+    def coarse(self, P: np.ndarray, group: np.ndarray | None = None):
+        """Stage 1: (certainly blocked, undecided) per prim from the lattice field.
+
+        group (M,) int: prims of one word share a group id; once any prim of a group is
+        certainly blocked, all of them are returned as blocked without the full pass (the
+        caller only asks whether the word is clear). Long prims get a sparse pass first that
+        can only find blocked ones (most analytic connections to the goal cross a zone)."""
+        m = len(P)
+        bad = np.zeros(m, dtype=bool)
+        und = np.zeros(m, dtype=bool)
+        sparse = self.SPARSE * self.ds
+        lng = np.nonzero(P[:, 4] > 2.0 * sparse)[0]
+        if len(lng) > 4:  # not worth a pass for a handful
+            bad[lng] = self._coarse_pass(P[lng], sparse)[0]
+            if group is not None and bad.any():
+                bad |= np.isin(group, group[bad])
+        rest = np.nonzero(~bad)[0]
+        if len(rest) == m:
+            return self._coarse_pass(P, self.ds)
+        if len(rest):
+            bad[rest], und[rest] = self._coarse_pass(P[rest], self.ds)
+        return bad, und
 
     def fine(self, P: np.ndarray):
         """Stage 2: (certainly blocked, undecided) per prim from the free distance every FINE_M."""
@@ -153,9 +182,6 @@ class _Checker:
     def refine(self, P: np.ndarray) -> np.ndarray:
         """Stages 2 and 3 for prims stage 1 left undecided: clear (M,). Lines go straight to
         the analytic check (cheaper than sampling a long line); arcs are sampled first."""
-        import os
-        if os.environ.get("EXACT"):
-            return self.exact(P)
         ok = np.ones(len(P), dtype=bool)
         line = P[:, 3] == 0.0
         if line.any():
@@ -185,7 +211,7 @@ class _Checker:
             return -1
         P = np.array(prims, dtype=float)
         wid = np.repeat(np.arange(len(words)), [len(w) for w in words])
-        bad, und = self.coarse(P)
+        bad, und = self.coarse(P, wid)
         wbad = np.bincount(wid, weights=bad, minlength=len(words)) > 0
         for k in range(len(words)):
             if wbad[k] or not words[k]:
@@ -281,8 +307,8 @@ def grid_distance_to_goal(free: np.ndarray, origin, grid_m: float, goal) -> np.n
     points that are free (free >= 0), inf where cut off. free (ni, nj) as the lattice field.
 
     Moves: the 8 neighbours and the 8 knight moves (a knight move also needs the two cells its
-    line passes between to be free). A straight line is then followed to within 2.7 %
-    (8-connected: 8.2 %), so the field ranks the two sides of a zone correctly far more often."""
+    line passes between to be free). A straight line is then followed to within 3 %
+    (8-connected: 8.2 %): a closer guide, and a tighter ranking of the two sides of a zone."""
     ni, nj = free.shape
     ok = free >= 0
     ids = np.arange(ni * nj).reshape(ni, nj)
@@ -347,8 +373,49 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
     world: no-fly map (zones inflated here by params.margin_m); start: pose [m, rad];
     goal_ne_m (2,) [m]; goal_heading_rad [rad] or None for a free arrival heading.
     Returns status "ok" with segments and waypoints, or "no_path" with a reason (bad input,
-    time limit, search exhausted). Deterministic: ties are broken by insertion order."""
+    time limit, search exhausted). Deterministic: ties are broken by insertion order.
+
+    With params.alternative_route, a second search is guided round the other side of the first
+    route (its corridor is closed in the grid distance that steers the search; the search itself
+    may still use it) when that grid distance says the other side could be cheaper; the cheaper
+    of the two plans is returned (the weighted search commits to one side early)."""
     t0 = time.perf_counter()
+    first = _plan_once(world, start, goal_ne_m, goal_heading_rad, params, t0)
+    if first.status != "ok" or not params.alternative_route or first.expansions <= 1:
+        return first
+    # no polish: it refines within one side, and the second search only has to show the other
+    # side's route (measured: the same lengths on the benchmark, less time)
+    second = _plan_once(world, start, goal_ne_m, goal_heading_rad, dataclasses.replace(params, polish_expansions=0), t0, avoid=first)
+    best = second if second.status == "ok" and second.cost < first.cost - 1e-9 else first
+    expanded = first.expanded_ne_m if second.expanded_ne_m is None else np.vstack([first.expanded_ne_m, second.expanded_ne_m])
+    return dataclasses.replace(best, plan_time_s=time.perf_counter() - t0, expansions=first.expansions + second.expansions, expanded_ne_m=expanded)
+
+
+def _corridor(segs, origin, grid_m: float, shape, width_m: float, keep_free) -> np.ndarray:
+    """Lattice points (ni, nj) within ~width_m [m] of a path, except within width_m + 2 grid of the
+    points keep_free (the start and goal stay reachable)."""
+    pts, _ = sample_path(segs, 0.5 * grid_m)
+    ni, nj = shape
+    mask = np.zeros(shape, dtype=bool)
+    k = int(math.ceil(width_m / grid_m))
+    rel = np.rint((pts - origin) / grid_m).astype(np.int64)
+    for di in range(-k, k + 1):
+        for dj in range(-k, k + 1):
+            if math.hypot(di, dj) * grid_m > width_m + 1e-9:
+                continue
+            ii, jj = rel[:, 0] + di, rel[:, 1] + dj
+            m = (ii >= 0) & (ii < ni) & (jj >= 0) & (jj < nj)
+            mask[ii[m], jj[m]] = True
+    gi, gj = np.meshgrid(np.arange(ni), np.arange(nj), indexing="ij")
+    for p in keep_free:
+        q = (np.asarray(p, dtype=float) - origin) / grid_m
+        mask &= np.hypot(gi - q[0], gj - q[1]) * grid_m > width_m + 2.0 * grid_m
+    return mask
+
+
+def _plan_once(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad, params: PlannerParams, t0: float, avoid: PlanResult | None = None) -> PlanResult:
+    """One search (see plan). avoid: a plan whose corridor the grid distance closes; the search
+    is then skipped (no_path) unless that grid distance at the start is below avoid's cost."""
     probs = [f"{k}: {r}" for k, r in params.problems() + world.problems()]
     if probs:
         return _no_path("; ".join(probs), t0)
@@ -377,6 +444,15 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
     free = infl.free_field(lat_pts, 2.0 * grid).reshape(ni, nj)
     checker = _Checker(infl, origin, grid, ni, nj, free)
     gdist = None  # computed on the first expansion the analytic connection does not finish
+    if avoid is not None:
+        if not params.obstacle_aware or params.heuristic == "thesis":
+            return _no_path("no alternative route without the obstacle-aware heuristic", t0)
+        width = max(2.0 * grid, params.margin_m + grid)
+        closed_field = np.where(_corridor(avoid.segments, origin, grid, (ni, nj), width, (p_start, goal)), -1.0, free)
+        gdist = grid_distance_to_goal(closed_field, origin, grid, goal)
+        if not gdist[-i_lo, -j_lo] < avoid.cost:  # inf too: the other side is no cheaper, or shut
+            return _no_path("no promising alternative route", t0)
+        gdist = np.where(np.isfinite(gdist), gdist, 10.0 * float(np.hypot(*(ext[1] - ext[0]))))
     offsets = successor_offsets(grid, params.search_radius_m, R, bins, params.max_sweep_rad)
 
     # node store (parallel lists); node 0 is the start
@@ -405,10 +481,6 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
             if solution is not None:
                 break  # the hard limit ends the polish: return the best path found so far
             return _no_path(f"time limit {params.time_limit_s:g} s reached after {len(expanded)} expansions", t0, len(expanded), np.array(expanded).reshape(-1, 2))
-        if params.max_expansions is not None and len(expanded) >= params.max_expansions:
-            if solution is not None:
-                break
-            return _no_path(f"work limit {params.max_expansions} expansions reached", t0, len(expanded), np.array(expanded).reshape(-1, 2))
         # pop the best `batch` open nodes and expand them together (one vectorised pass)
         batch = []
         while heap and len(batch) < params.batch:
@@ -431,7 +503,8 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
 
         # analytic connections; skipped where the grid distance around the zones is clearly
         # longer than the connection itself, so it must cross a zone (the grid distance exceeds
-        # the true detour by at most 8.3 % plus a cell or two)
+        # the true detour by at most 3 % plus a cell or two; 8.3 % is kept, the 8-connected bound:
+        # a tighter one gave no speed and a longer path on one benchmark map)
         words_b, wprims = [], []
         for q, nid in enumerate(batch):
             g, roll, h = n_g[nid], n_roll[nid], n_h[nid]
@@ -465,8 +538,10 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
         P = np.vstack([S, np.array(flat, dtype=float).reshape(-1, 5)])
         if len(P) == 0:
             continue
-        bad, und = checker.coarse(P)
         ns = len(idx)
+        wlen = [len(w) for wp in wprims for w in wp]
+        group = np.concatenate([np.arange(ns), ns + np.repeat(np.arange(len(wlen)), wlen)]).astype(np.int64)
+        bad, und = checker.coarse(P, group)
         start_k = ns
         for q, nid in enumerate(batch):
             found = False

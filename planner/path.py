@@ -182,7 +182,9 @@ class PlannerParams:
     polish_expansions how many more nodes are expanded after the first complete path, looking for
     a cheaper one (nodes that cannot beat it are pruned; the time limit also ends it);
     batch how many open nodes are expanded together in one vectorised pass (1 = plain A*);
-    shortcut_tries how many of the farthest chains the shortcut pass tries from each pose."""
+    shortcut_tries how many of the farthest chains the shortcut pass tries from each pose;
+    alternative_route a second search round the other side of the first route's corridor when
+    the grid distance says it may be cheaper (the cheaper plan is kept; up to twice the time)."""
 
     grid_m: float = 20.0
     search_radius_m: float = 60.0
@@ -202,6 +204,7 @@ class PlannerParams:
     polish_expansions: int = 30
     max_expansions: int | None = None  # deterministic work limit beside time_limit_s (simulation: reproducible)
     batch: int = 4
+    alternative_route: bool = True
 
     def problems(self) -> list[tuple[str, str]]:
         """What is wrong with the parameters as (key path, reason); empty when usable."""

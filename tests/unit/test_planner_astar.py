@@ -205,3 +205,80 @@ def test_shortcut_never_costs_more_and_removes_weaving():
         assert a.cost <= b.cost + 1e-9
         better += a.cost < b.cost - 1.0  # 1 m of cost: a real, not a rounding, improvement
     assert better >= 1
+
+
+def test_grid_distance_follows_straight_lines_within_the_knight_move_bound():
+    """16-connected: in open space the grid distance lies between the straight-line distance and
+    3 % above it (8-connected moves give up to 8.2 %); cut-off points are inf."""
+    from planner.astar import grid_distance_to_goal
+
+    free = np.ones((41, 41))
+    free[:, 30] = -1.0  # a wall: everything beyond it is cut off
+    goal = np.array([400.3, 200.7])
+    d = grid_distance_to_goal(free, np.zeros(2), 20.0, goal)
+    gi, gj = np.meshgrid(np.arange(41), np.arange(41), indexing="ij")
+    e = np.hypot(20.0 * gi - goal[0], 20.0 * gj - goal[1])
+    assert np.isinf(d[:, 30:]).all()
+    near = d[:, :30]
+    assert (near >= e[:, :30] - 1e-6).all()  # 1e-6 m: the goal's join weights carry 1e-9 m
+    far = e[:, :30] > 100.0  # beyond the goal's own cell the move set sets the bound
+    assert (near[far] <= 1.03 * e[:, :30][far]).all()
+    assert (near[far] / e[:, :30][far]).max() > 1.01  # a lattice metric, not a copy of e
+
+
+def _benchmark_case(seed):
+    """A random map as benchmarks/planner.py draws it (seeds 0 and 9 there were the worst)."""
+    rng = np.random.default_rng(seed)
+    start = rng.uniform(60.0, 240.0, 2)
+    goal = rng.uniform(760.0, 940.0, 2)
+    world = random_map(rng, n_zones=6, keep_free=(start, goal), keep_free_m=PARAMS.margin_m + PARAMS.min_turn_radius_m)
+    return world, Pose2D(start, float(rng.uniform(-math.pi, math.pi))), goal, float(rng.uniform(-math.pi, math.pi))
+
+
+def test_alternative_route_never_costs_more_and_finds_the_other_side():
+    """The second search round the first route's corridor is kept only when cheaper: never a
+    worse cost, a valid path either way, and on maps where the first search took the wrong side
+    of a zone a clearly cheaper plan (seed 9: 1472 -> 1279 m of cost, measured)."""
+    one = dataclasses.replace(PARAMS, alternative_route=False, time_limit_s=20.0)
+    two = dataclasses.replace(PARAMS, time_limit_s=20.0)  # generous: the suite runs on a loaded machine
+    gains = []
+    for seed in (0, 9, 11):
+        world, start, goal, gh = _benchmark_case(seed)
+        a, b = plan(world, start, goal, gh, one), plan(world, start, goal, gh, two)
+        _check_path(world, start, goal, gh, b)
+        assert b.cost <= a.cost + 1e-9
+        assert b.expansions > a.expansions  # the second search ran (its count is included)
+        gains.append(a.cost - b.cost)
+    assert max(gains) > 0.05 * 1000.0  # > 50 m of cost on at least one 1 km map
+
+
+def test_coarse_check_is_sound_with_word_groups():
+    """Stage 1 with word groups: a prim it calls clear is clear by the analytic check, and every
+    word it calls blocked has a prim the analytic check blocks (seeded random words)."""
+    from planner.astar import _Checker, _word_pieces, _word_prims
+    from planner.map import Inflated
+
+    rng = np.random.default_rng(5)
+    world, start, goal, gh = _benchmark_case(3)
+    infl = Inflated.build(world, PARAMS.margin_m)
+    grid = PARAMS.grid_m
+    ni = nj = int(1000.0 // grid) + 1
+    gi, gj = np.meshgrid(np.arange(ni), np.arange(nj), indexing="ij")
+    lat = grid * np.stack([gi.ravel(), gj.ravel()], axis=1).astype(float)
+    checker = _Checker(infl, np.zeros(2), grid, ni, nj, infl.free_field(lat, 2.0 * grid).reshape(ni, nj))
+    words = []
+    while len(words) < 60:
+        p = rng.uniform(50.0, 950.0, 2)
+        if infl.free_distance(p[None])[0] < 0:
+            continue
+        h = rng.uniform(-math.pi, math.pi)
+        ws = _word_pieces(p, h, rng.uniform(50.0, 950.0, 2), rng.uniform(-math.pi, math.pi), PARAMS.min_turn_radius_m)
+        words.append(_word_prims(p, h, ws[0], PARAMS.min_turn_radius_m))  # the shortest word
+    P = np.array([pr for w in words for pr in w])
+    group = np.repeat(np.arange(len(words)), [len(w) for w in words])
+    bad, und = checker.coarse(P, group)
+    exact = checker.exact(P)
+    assert exact[~bad & ~und].all()
+    word_blocked = np.bincount(group, weights=~exact, minlength=len(words)) > 0
+    assert word_blocked[np.unique(group[bad])].all()
+    assert bad.any() and (~bad & ~und).any()  # both verdicts occur: the corpus exercises the check

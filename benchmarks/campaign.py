@@ -56,7 +56,9 @@ def _time(campaign: Campaign, workers: int, folder: Path) -> tuple[float, dict]:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=200, help="runs in the full JSBSim campaign")
-    ap.add_argument("--subset", type=int, default=40, help="runs in the speed-up and linear comparisons")
+    ap.add_argument("--subset", type=int, default=20, help="runs in the speed-up and linear comparisons")
+    ap.add_argument("--rounds", type=int, default=3,
+                    help="the comparisons alternate this many times; the best of each is kept (a shared machine)")
     args = ap.parse_args()
     base = load_campaign(CAMPAIGN)
     cores = default_workers()
@@ -66,12 +68,17 @@ def main() -> int:
         tmp = Path(tmp)
         full_wall, full = _time(_variant(base, args.runs, "jsbsim"), cores, tmp / "full")
         rows.append(("JSBSim, full campaign", args.runs, cores, full_wall, full))
-        one_wall, one = _time(_variant(base, args.subset, "jsbsim"), 1, tmp / "one")
-        rows.append(("JSBSim, 1 worker", args.subset, 1, one_wall, one))
-        par_wall, par = _time(_variant(base, args.subset, "jsbsim"), cores, tmp / "par")
-        rows.append((f"JSBSim, {cores} workers", args.subset, cores, par_wall, par))
-        lin_wall, lin = _time(_variant(base, args.subset, "linear"), cores, tmp / "lin")
-        rows.append((f"linear, {cores} workers", args.subset, cores, lin_wall, lin))
+        best: dict[str, tuple[float, dict]] = {}
+        cases = (("one", "jsbsim", 1), ("par", "jsbsim", cores), ("lin", "linear", cores))
+        for k in range(args.rounds):  # alternate the cases so a burst of load hits them alike
+            for key, plant, workers in cases:
+                wall, s = _time(_variant(base, args.subset, plant), workers, tmp / f"{key}{k}")
+                if key not in best or wall < best[key][0]:
+                    best[key] = (wall, s)
+        (one_wall, one), (par_wall, par), (lin_wall, lin) = best["one"], best["par"], best["lin"]
+        rows.append((f"JSBSim, 1 worker (best of {args.rounds})", args.subset, 1, one_wall, one))
+        rows.append((f"JSBSim, {cores} workers (best of {args.rounds})", args.subset, cores, par_wall, par))
+        rows.append((f"linear, {cores} workers (best of {args.rounds})", args.subset, cores, lin_wall, lin))
 
     print(f"campaign benchmark: {CAMPAIGN.name}, 120 s mission-4 flights, {cores} cores, python {sys.version.split()[0]}")
     # other processes on the machine take cores from the workers: say how busy it was

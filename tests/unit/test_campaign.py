@@ -268,3 +268,33 @@ def test_exit_codes(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text(ok.read_text().replace("n_runs: 1", "n_runs: zero"))
     assert main(["campaign", str(bad)]) == 2
+
+
+class _Stream:
+    def __init__(self, tty: bool):
+        self.tty, self.text = tty, ""
+
+    def isatty(self) -> bool:
+        return self.tty
+
+    def write(self, s: str) -> None:
+        self.text += s
+
+    def flush(self) -> None:
+        pass
+
+
+def test_progress_is_a_bar_on_a_terminal_and_lines_otherwise():
+    from sim.campaign import Progress
+
+    recs = [{"index": i, "passed": i != 1, "status": "ok" if i != 1 else "worker_crash", "wall_time_s": 1.0,
+             "failed_checks": [] if i != 1 else ["status worker_crash"], "error": None} for i in range(3)]
+    tty, plain = _Stream(True), _Stream(False)
+    for stream in (tty, plain):
+        p = Progress(4, 1, stream)  # one run already done (a resume)
+        for r in recs:
+            p.update(r)
+    assert tty.text.count("\r") == 3 and "4/4" in tty.text and tty.text.endswith("\n") and "failed 1" in tty.text
+    lines = plain.text.splitlines()
+    assert len(lines) == 3 and "\r" not in plain.text
+    assert lines[1].startswith("run 1 FAIL worker_crash") and "[3/4]" in lines[1]

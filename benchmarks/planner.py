@@ -111,6 +111,7 @@ def main(argv=None) -> int:
     ap.add_argument("--free", type=int, default=50, help="free-space cases against the exact Dubins length")
     args = ap.parse_args(argv)
     params = PlannerParams()
+    load_start = os.getloadavg()[0]
     plan(random_map(np.random.default_rng(0), 0), Pose2D(np.array([100.0, 100.0]), 0.0), np.array([900.0, 900.0]), 0.0, params)  # warm the successor table
 
     rows = []
@@ -128,8 +129,9 @@ def main(argv=None) -> int:
                          length_m=r.length_m, clearance_m=clear, standard_ms=1e3 * rs.plan_time_s, standard_len_m=rs.length_m,
                          unflyable=len(rs.unflyable)))
     for name, world, start, goal, gh, sp in scenario_cases():
+        c0 = time.thread_time()
         r = plan(world, start, goal, gh, sp)
-        rows.append(dict(case=name, status=r.status, time_ms=1e3 * r.plan_time_s, expansions=r.expansions, length_m=r.length_m))
+        rows.append(dict(case=name, status=r.status, time_ms=1e3 * r.plan_time_s, cpu_ms=1e3 * (time.thread_time() - c0), expansions=r.expansions, length_m=r.length_m))
 
     # free space: equal to the exact Dubins length
     free_ratio, free_ratio_k = [], []
@@ -156,11 +158,24 @@ def main(argv=None) -> int:
             break
         bit.append(dict(case=f"random{seed}", astar_m=r.length_m, bitstar_m=L, ratio=r.length_m / L if r.status == "ok" else float("nan")))
 
+    # the same maps without the second search round the other side (alternative_route=False)
+    one = dataclasses.replace(params, alternative_route=False)
+    ab_cpu, ab_wall, ab_len = [], [], []
+    for seed in range(args.maps):
+        world, start, goal, gh = random_case(seed, params)
+        c0 = time.thread_time()
+        r = plan(world, start, goal, gh, one)
+        ab_cpu.append(1e3 * (time.thread_time() - c0))
+        ab_wall.append(1e3 * r.plan_time_s)
+        ab_len.append(r.length_m)
+    ab_ratio = [ab_len[int(b["case"][6:])] / b["bitstar_m"] for b in bit if int(b["case"][6:]) < len(ab_len)]
+
     ok = [x for x in rows if x["status"] == "ok" and x["case"].startswith("random")]
     t = np.array([x["time_ms"] for x in rows if x["case"].startswith("random")])
     summary = {
         "params": {k: getattr(params, k) for k in params.__dataclass_fields__},
-        "load_average_1min": os.getloadavg()[0],  # other work on the machine inflates every time
+        "load_average_1min_start": load_start,  # other work on the machine inflates every time
+        "load_average_1min": os.getloadavg()[0],
         "cpu_count": os.cpu_count(),
         "random_maps": args.maps,
         "solved": len(ok),
@@ -177,16 +192,20 @@ def main(argv=None) -> int:
         "free_space_ratio_max_default_kphi": float(np.max(free_ratio_k)) if free_ratio_k else float("nan"),
         "bitstar_maps": len(bit), "bitstar_time_s": args.bit_time,
         "bitstar_ratio_p50": pct([b["ratio"] for b in bit], 50), "bitstar_ratio_max": float(np.nanmax([b["ratio"] for b in bit])) if bit else float("nan"),
+        "no_alternative_time_ms_p50": pct(ab_wall, 50), "no_alternative_time_ms_p95": pct(ab_wall, 95),
+        "no_alternative_cpu_ms_p50": pct(ab_cpu, 50), "no_alternative_cpu_ms_p95": pct(ab_cpu, 95),
+        "no_alternative_length_m_p50": pct(ab_len, 50),
+        "no_alternative_bitstar_ratio_max": float(np.nanmax(ab_ratio)) if ab_ratio else float("nan"),
     }
     lines = ["| metric | value | target |", "|---|---|---|"]
-    targets = {"cpu_ms_p50": "(thread CPU time)", "free_space_ratio_max_default_kphi": "(cost, not length, is minimised)", "time_ms_p50": "<= 10", "time_ms_p95": "<= 50", "bitstar_ratio_max": "<= 1.01", "free_space_ratio_max": "<= 1.001", "free_space_ratio_min": ">= 0.999"}
+    targets = {"cpu_ms_p50": "(thread CPU time)", "free_space_ratio_max_default_kphi": "(cost, not length, is minimised)", "time_ms_p50": "<= 10", "time_ms_p95": "<= 50", "bitstar_ratio_max": "<= 1.01", "free_space_ratio_max": "<= 1.001", "free_space_ratio_min": ">= 0.999", "no_alternative_time_ms_p50": "(alternative_route=False)"}
     for k, v in summary.items():
         if k == "params":
             continue
         lines.append(f"| {k} | {v:.4g} | {targets.get(k, '')} |" if isinstance(v, float) else f"| {k} | {v} | {targets.get(k, '')} |")
-    lines += ["", "| case | status | time ms | expansions | length m |", "|---|---|---|---|---|"]
+    lines += ["", "| case | status | time ms | cpu ms | expansions | length m |", "|---|---|---|---|---|---|"]
     for x in rows:
-        lines.append(f"| {x['case']} | {x['status']} | {x['time_ms']:.1f} | {x['expansions']} | {x['length_m']:.1f} |")
+        lines.append(f"| {x['case']} | {x['status']} | {x['time_ms']:.1f} | {x.get('cpu_ms', float('nan')):.1f} | {x['expansions']} | {x['length_m']:.1f} |")
     if bit:
         lines += ["", f"| case | modified A* m | BIT* {args.bit_time:g} s m | ratio |", "|---|---|---|---|"]
         for b in bit:

@@ -380,12 +380,15 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
     may still use it) when that grid distance says the other side could be cheaper; the cheaper
     of the two plans is returned (the weighted search commits to one side early)."""
     t0 = time.perf_counter()
-    first = _plan_once(world, start, goal_ne_m, goal_heading_rad, params, t0)
+    su = _setup(world, start, goal_ne_m, goal_heading_rad, params, t0)
+    if isinstance(su, PlanResult):
+        return su
+    first = _plan_once(start, params, t0, su)
     if first.status != "ok" or not params.alternative_route or first.expansions <= 1:
         return first
     # no polish: it refines within one side, and the second search only has to show the other
     # side's route (measured: the same lengths on the benchmark, less time)
-    second = _plan_once(world, start, goal_ne_m, goal_heading_rad, dataclasses.replace(params, polish_expansions=0), t0, avoid=first)
+    second = _plan_once(start, dataclasses.replace(params, polish_expansions=0), t0, su, avoid=first)
     best = second if second.status == "ok" and second.cost < first.cost - 1e-9 else first
     expanded = first.expanded_ne_m if second.expanded_ne_m is None else np.vstack([first.expanded_ne_m, second.expanded_ne_m])
     return dataclasses.replace(best, plan_time_s=time.perf_counter() - t0, expansions=first.expansions + second.expansions, expanded_ne_m=expanded)
@@ -413,9 +416,25 @@ def _corridor(segs, origin, grid_m: float, shape, width_m: float, keep_free) -> 
     return mask
 
 
-def _plan_once(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad, params: PlannerParams, t0: float, avoid: PlanResult | None = None) -> PlanResult:
-    """One search (see plan). avoid: a plan whose corridor the grid distance closes; the search
-    is then skipped (no_path) unless that grid distance at the start is below avoid's cost."""
+@dataclasses.dataclass(frozen=True, eq=False)
+class _Setup:
+    """What both searches of one plan share: endpoints, inflated map, lattice and its checker."""
+
+    p_start: np.ndarray  # (2,) [m]
+    goal: np.ndarray  # (2,) [m]
+    goal_heading: float | None  # [rad], wrapped
+    infl: Inflated
+    i_lo: int  # lattice index offsets of the extent's corner: the start is (-i_lo, -j_lo)
+    j_lo: int
+    ni: int
+    nj: int
+    origin: np.ndarray  # (2,) [m], lattice point (0, 0)
+    free: np.ndarray  # (ni, nj) free distance [m] at the lattice points, capped
+    checker: _Checker
+
+
+def _setup(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad, params: PlannerParams, t0: float):
+    """_Setup for a plan, or a no_path PlanResult naming what is wrong with the input."""
     probs = [f"{k}: {r}" for k, r in params.problems() + world.problems()]
     if probs:
         return _no_path("; ".join(probs), t0)
@@ -426,10 +445,7 @@ def _plan_once(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad, para
     if probs:
         return _no_path("; ".join(probs), t0)
     gh = None if goal_heading_rad is None else geo.wrap_angle(goal_heading_rad)
-    grid, R, V, kphi = params.grid_m, params.min_turn_radius_m, params.airspeed_mps, params.k_phi_m_per_rad
-    bins = params.heading_bins
-    binw = geo.TWO_PI / bins
-
+    grid = params.grid_m
     # lattice anchored at the start, covering the extent
     ext = infl.extent_ne_m
     i_lo = int(math.ceil((ext[0, 0] - p_start[0]) / grid - 1e-9))
@@ -442,7 +458,20 @@ def _plan_once(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad, para
     lat_pts = origin + grid * np.stack([gi.ravel(), gj.ravel()], axis=1)
     # capped at 2 grid cells: beyond that a lattice value only feeds the stage-1 certificate
     free = infl.free_field(lat_pts, 2.0 * grid).reshape(ni, nj)
-    checker = _Checker(infl, origin, grid, ni, nj, free)
+    return _Setup(p_start, goal, gh, infl, i_lo, j_lo, ni, nj, origin, free, _Checker(infl, origin, grid, ni, nj, free))
+
+
+def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup, avoid: PlanResult | None = None) -> PlanResult:
+    """One search (see plan). avoid: a plan whose corridor the grid distance closes; the search
+    is then skipped (no_path) unless that grid distance at the start is below avoid's cost, and
+    gets at most avoid's expansion count (measured on the benchmark: every cheaper other side
+    was found within it; the searches that took longer found nothing cheaper)."""
+    p_start, goal, gh, infl = su.p_start, su.goal, su.goal_heading, su.infl
+    i_lo, j_lo, ni, nj, origin, free, checker = su.i_lo, su.j_lo, su.ni, su.nj, su.origin, su.free, su.checker
+    grid, R, V, kphi = params.grid_m, params.min_turn_radius_m, params.airspeed_mps, params.k_phi_m_per_rad
+    bins = params.heading_bins
+    binw = geo.TWO_PI / bins
+    ext = infl.extent_ne_m
     gdist = None  # computed on the first expansion the analytic connection does not finish
     if avoid is not None:
         if not params.obstacle_aware or params.heuristic == "thesis":
@@ -477,6 +506,8 @@ def _plan_once(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad, para
     best_cost, solution, polish_left = math.inf, None, params.polish_expansions
     shortest_from_start = min((_word_length(w) for w in _word_pieces(p_start, n_h[0], goal, gh, R)), default=math.inf)
     while heap:
+        if avoid is not None and len(expanded) >= avoid.expansions:
+            return _no_path(f"the alternative route needs more than the first search's {avoid.expansions} expansions", t0, len(expanded), np.array(expanded).reshape(-1, 2))
         if time.perf_counter() - t0 > params.time_limit_s:
             if solution is not None:
                 break  # the hard limit ends the polish: return the best path found so far

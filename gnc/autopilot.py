@@ -30,8 +30,12 @@ class AutopilotGains:
     stops while |bank error| >= bank_int_band_rad: integrating a whole roll-in overshoots.
 
     The defaults were tuned on the linear plant and checked unchanged on JSBSim (L = 30 m, beta
-    gain 1.0, 13 m/s): mission 1 bank error 5 s after a 20 deg step 0.10 deg (linear) / 0.09 deg
-    (JSBSim), and with beta gain 0.5 0.17 / 0.43 deg; see the GNC report for the path figures."""
+    gain 1.0, 13 m/s). bank_kp 1.0 (was 0.45): the bank loop's lag is what leaves the L1 loop
+    underdamped in a tailwind and lets roll turbulence through; on JSBSim with fcc sensors, 5 m/s
+    wind from 8 directions, mission 4 on maps I and II, the worst XTE max went 7.3 -> 6.7 m (light
+    turbulence) and 9.9 -> 9.0 m (moderate) against 0.7, and 8.6 -> 6.7 m (light) against 0.45
+    (benchmarks/wind_flights.py); a 35 deg bank step overshoots 0.01 deg and is within 0.5 deg 5 s
+    after it on both plants."""
 
     speed_kp_norm_per_mps: float = 0.08
     speed_ki_norm_per_m: float = 0.03
@@ -39,7 +43,7 @@ class AutopilotGains:
     pitch_kp: float = 0.8
     pitch_ki_1ps: float = 0.6
     pitch_kd_s: float = 0.06
-    bank_kp: float = 0.45
+    bank_kp: float = 1.0
     bank_ki_1ps: float = 0.25
     bank_kd_s: float = 0.02
     beta_kp: float = 1.0

@@ -21,7 +21,10 @@ class GuidanceParams:
 
     k_gamma_radpm: eq 2.1 gain [rad of flight-path angle per m of height error] (0.005..0.1).
     gamma_limit_rad: |gamma_cmd| limit [rad] (0..0.35).
-    bank_limit_rad: |phi_cmd| limit [rad] (0..1.05).
+    bank_limit_rad: |phi_cmd| limit [rad] (0..1.05). 40 deg: a wind-blind R = 60 m corner flown
+      at 18 m/s ground speed (5 m/s tailwind) needs 29 deg steady, and turbulence and the roll-in
+      need the rest (35 deg saturated there, 5 % of the flight); a steady 45 deg bank on JSBSim
+      costs 8.5 m of height at 13 m/s where 35 deg costs 1.3 m.
     g_mps2: gravity in eqs 2.3-2.4 [m/s^2].
     min_groundspeed_mps: below this ground speed the L1 law uses a velocity of this magnitude
       along the ground track (toward the target if the track is undefined), since the angle eta
@@ -45,7 +48,7 @@ class GuidanceParams:
 
     k_gamma_radpm: float = 0.05
     gamma_limit_rad: float = 0.15
-    bank_limit_rad: float = math.radians(35.0)
+    bank_limit_rad: float = math.radians(40.0)
     g_mps2: float = 9.80665
     min_groundspeed_mps: float = 3.0
     loiter_damping: float = 0.75

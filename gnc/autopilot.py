@@ -32,9 +32,9 @@ class AutopilotGains:
     The defaults were tuned on the linear plant and checked unchanged on JSBSim (L = 30 m, beta
     gain 1.0, 13 m/s). bank_kp 1.0 (was 0.45): the bank loop's lag is what leaves the L1 loop
     underdamped in a tailwind and lets roll turbulence through; on JSBSim with fcc sensors, 5 m/s
-    wind from 8 directions, mission 4 on maps I and II, the worst XTE max went 7.3 -> 6.7 m (light
-    turbulence) and 9.9 -> 9.0 m (moderate) against 0.7, and 8.6 -> 6.7 m (light) against 0.45
-    (benchmarks/wind_flights.py); a 35 deg bank step overshoots 0.01 deg and is within 0.5 deg 5 s
+    wind from 8 directions, mission 4 on maps I and II, seed 0, bank limit 40 deg, the worst XTE
+    max is 9.7 / 7.4 / 6.7 m in light turbulence and 16.6 / 10.0 / 9.0 m in moderate for bank_kp
+    0.45 / 0.7 / 1.0 (benchmarks/wind_flights.py); a 35 deg bank step overshoots 0.01 deg and is within 0.5 deg 5 s
     after it on both plants."""
 
     speed_kp_norm_per_mps: float = 0.08

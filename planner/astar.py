@@ -98,20 +98,19 @@ class _Checker:
 
     @staticmethod
     def samples(P: np.ndarray, ds: float):
-        """Points (N, 2) [m] every <= ds [m] along each prim, and the prim index of each."""
+        """Points (N, 2) [m] every <= ds [m] along each prim, and the prim index of each.
+
+        One formula for arcs and lines: after arc length u the chord is u sinc(u k / 2) along
+        heading h0 + u k / 2, with curvature k = 1 / rho (0 on a line)."""
         n0, e0, h0, rho, L = P.T
         ks = np.maximum(1, np.ceil(L / ds)).astype(np.int64) + 1
         idx = np.repeat(np.arange(len(P)), ks)
         first = np.cumsum(ks) - ks
         u = (np.arange(int(ks.sum())) - first[idx]) * (L / (ks - 1))[idx]
-        arc = rho != 0.0
-        r = np.where(arc, rho, 1.0)
-        ai = arc[idx]
-        hs = h0[idx] + np.where(ai, u / r[idx], 0.0)
-        cn, ce = n0 - r * np.sin(h0), e0 + r * np.cos(h0)  # turn centres (unused for lines)
-        qn = np.where(ai, cn[idx] + r[idx] * np.sin(hs), n0[idx] + u * np.cos(hs))
-        qe = np.where(ai, ce[idx] - r[idx] * np.cos(hs), e0[idx] + u * np.sin(hs))
-        return qn, qe, idx
+        half = u * (0.5 / np.where(rho != 0.0, rho, np.inf))[idx]
+        chord = u * np.sinc(half * (1.0 / math.pi))
+        ang = h0[idx] + half
+        return n0[idx] + chord * np.cos(ang), e0[idx] + chord * np.sin(ang), idx
 
     SPARSE = 4  # the blocked-only first pass samples every SPARSE * ds
 
@@ -144,7 +143,7 @@ class _Checker:
         if len(lng) > 4:  # not worth a pass for a handful
             bad[lng] = self._coarse_pass(P[lng], sparse)[0]
             if group is not None and bad.any():
-                bad |= np.isin(group, group[bad])
+                bad |= (np.bincount(group[bad], minlength=int(group.max()) + 1) > 0)[group]
         rest = np.nonzero(~bad)[0]
         if len(rest) == m:
             return self._coarse_pass(P, self.ds)

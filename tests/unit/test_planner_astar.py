@@ -282,3 +282,31 @@ def test_coarse_check_is_sound_with_word_groups():
     word_blocked = np.bincount(group, weights=~exact, minlength=len(words)) > 0
     assert word_blocked[np.unique(group[bad])].all()
     assert bad.any() and (~bad & ~und).any()  # both verdicts occur: the corpus exercises the check
+
+
+def test_checker_samples_lie_on_their_prims_and_cover_them():
+    """Stage-1 samples of seeded arcs and lines: on the piece (to 1e-9 m), first and last at its
+    ends, consecutive samples no farther apart along it than the spacing."""
+    from planner.astar import _Checker
+    from planner.path import arc_segment, line_segment
+
+    rng = np.random.default_rng(2)
+    prims, segs = [], []
+    for _ in range(40):
+        p, h, L = rng.uniform(0.0, 1000.0, 2), rng.uniform(-math.pi, math.pi), rng.uniform(1.0, 600.0)
+        if rng.random() < 0.3:
+            prims.append((p[0], p[1], h, 0.0, L))
+            segs.append(line_segment(p, h, L))
+        else:
+            rho = rng.choice([-1.0, 1.0]) * rng.uniform(60.0, 3000.0)
+            L = min(L, 1.9 * math.pi * abs(rho))
+            prims.append((p[0], p[1], h, rho, L))
+            segs.append(arc_segment(p, h, rho, L / rho, 13.0))
+    qn, qe, idx = _Checker.samples(np.array(prims), 10.0)
+    q = np.stack([qn, qe], axis=1)
+    for k, sg in enumerate(segs):
+        mine = q[idx == k]
+        assert distance_to_path((sg,), mine).max() < 1e-9  # 1e-9 m: closed forms agree
+        np.testing.assert_allclose(mine[0], sg.start_ne_m, atol=1e-9)
+        np.testing.assert_allclose(mine[-1], sg.end_ne_m, atol=1e-6)  # 1e-6 m: arc end from the sweep
+        assert np.hypot(*np.diff(mine, axis=0).T).max() <= 10.0 + 1e-9  # chords <= arc steps <= ds

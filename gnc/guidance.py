@@ -20,7 +20,10 @@ class GuidanceParams:
     """Guidance gains and limits that the uplink does not carry (L does: OnboardConfig).
 
     k_gamma_radpm: eq 2.1 gain [rad of flight-path angle per m of height error] (0.005..0.1).
-    gamma_limit_rad: |gamma_cmd| limit [rad] (0..0.35).
+    gamma_limit_rad: |gamma_cmd| limit [rad] (0..0.35). 0.25 rad (14 deg): gamma_cmd is flown
+      relative to the air (theta_cmd = alpha + gamma_cmd), so holding height in a vertical gust
+      w needs |gamma| = w / V: 13 deg for a 2-sigma moderate-turbulence updraft (3 m/s at 13 m/s);
+      with 0.15 rad the height error reached 36 m in moderate turbulence (19 m with 0.25).
     bank_limit_rad: |phi_cmd| limit [rad] (0..1.05). 40 deg: a wind-blind R = 60 m corner flown
       at 18 m/s ground speed (5 m/s tailwind) needs 29 deg steady, and turbulence and the roll-in
       need the rest (35 deg saturated there, 5 % of the flight); a steady 45 deg bank on JSBSim
@@ -47,7 +50,7 @@ class GuidanceParams:
     """
 
     k_gamma_radpm: float = 0.05
-    gamma_limit_rad: float = 0.15
+    gamma_limit_rad: float = 0.25
     bank_limit_rad: float = math.radians(40.0)
     g_mps2: float = 9.80665
     min_groundspeed_mps: float = 3.0

@@ -101,12 +101,14 @@ DUBINS_WORDS = {
 _WORD_ORDER = ("RSR", "LSL", "RSL", "LSR", "RLR", "LRL")
 
 
-def _dubins_normalised(alpha, beta, d):
+def _dubins_normalised(alpha, beta, d, ccc: bool = True):
     """Normalised Dubins pieces (t, p, q) of the six words (order _WORD_ORDER), vectorised.
 
     Arithmetic frame: start at the origin with angle alpha, goal at (d, 0) with angle beta, unit
     turn radius, counter-clockwise positive ('ccw' below = heading grows = a right turn here).
-    Returns an array (6, 3, ...) with NaN where a word does not exist."""
+    Returns an array (6, 3, ...) with NaN where a word does not exist; with ccc=False the two
+    turn-turn-turn words are left NaN (callers that only need the shortest may do so where
+    d > 4: Shkel and Lumelsky's long-path case, where a CSC word is always shortest)."""
     sa, ca, sb, cb = np.sin(alpha), np.cos(alpha), np.sin(beta), np.cos(beta)
     cab = np.cos(alpha - beta)
     d2 = d * d
@@ -130,6 +132,9 @@ def _dubins_normalised(alpha, beta, d):
         p = np.sqrt(p2)
         th = np.arctan2(ca + cb, d - sa - sb) - np.arctan2(2.0, p)
         out.append((mod2pi(alpha - th), p, mod2pi(beta - th)))
+        if not ccc:
+            nan = np.full(np.shape(p), np.nan)
+            return np.array(out + [(nan, nan, nan)] * 2)
         # ccw-cw-ccw
         tmp = (6.0 - d2 + 2.0 * cab + 2.0 * d * (sb - sa)) / 8.0
         p = mod2pi(TWO_PI - np.arccos(tmp))
@@ -157,7 +162,7 @@ def dubins_lengths(p0_ne_m, chi0_rad, p1_ne_m, chi1_rad, radius_m: float) -> np.
 
     p0/p1 (2,) or (K,2) [m], headings [rad], radius_m > 0 the minimum turn radius [m]."""
     alpha, beta, d = _dubins_setup(p0_ne_m, chi0_rad, p1_ne_m, chi1_rad, radius_m)
-    tpq = _dubins_normalised(alpha, beta, d)
+    tpq = _dubins_normalised(alpha, beta, d, ccc=bool(np.any(d <= 4.0)))  # see _dubins_normalised
     tot = tpq.sum(axis=1)
     return np.nanmin(tot, axis=0) * radius_m
 

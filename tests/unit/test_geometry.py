@@ -195,3 +195,22 @@ def test_arc_bbox_contains_and_touches_the_arc():
         q = _arc_samples(c[k], r[k], phi0[k], dphi[k])
         np.testing.assert_allclose(q.min(axis=0), lo[k], atol=r[k] * 2e-6)  # sampling of the extreme points
         np.testing.assert_allclose(q.max(axis=0), hi[k], atol=r[k] * 2e-6)
+
+
+def test_dubins_lengths_skip_turn_turn_turn_words_only_where_they_cannot_be_shortest():
+    """Beyond 4 R a CSC word is always shortest (Shkel and Lumelsky's long-path case), so the
+    vectorised length leaves the CCC words out there; batches just beyond 4 R, where CCC words
+    still exist, and batches inside it, where they win, match the min over every word."""
+    rng = np.random.default_rng(3)
+    for lo, hi in ((4.0001, 4.6), (2.0, 4.0)):
+        d = R * rng.uniform(lo, hi, 400)
+        ang = rng.uniform(-math.pi, math.pi, 400)
+        p0 = rng.uniform(-400, 400, (400, 2))
+        p1 = p0 + d[:, None] * np.stack([np.cos(ang), np.sin(ang)], axis=1)
+        h0, h1 = rng.uniform(-math.pi, math.pi, (2, 400))
+        got = geo.dubins_lengths(p0, h0, p1, h1, R)
+        every = [geo.dubins_words(p0[k], h0[k], p1[k], h1[k], R) for k in range(400)]
+        want = np.array([sum(L for _, L in w[0][1]) for w in every])
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-9)
+        ccc_exists = sum(any(n in ("RLR", "LRL") for n, _ in w) for w in every)
+        assert ccc_exists > 50  # the corpus does hold CCC words (so leaving them out is tested)

@@ -245,24 +245,24 @@ def _word_pieces(p, h, goal, goal_heading, radius_m, roll_rad=0.0, params=None):
 
     Cost as the search (thesis eq. 3.10): length + k_phi * sum |roll change| from roll_rad;
     without params, shortest first."""
-    if goal_heading is None:
-        words = [((s, turn), (0, tang)) for s, turn, tang in geo.turn_then_straight(p, h, goal, radius_m)]
-    else:
-        words = [w for _, w in geo.dubins_words(p, h, goal, goal_heading, radius_m)]
     if params is None or params.k_phi_m_per_rad == 0:
-        return words
-    phi = math.atan(params.airspeed_mps**2 / (G_MPS2 * radius_m))
+        return _shortest_words(p, h, goal, goal_heading, radius_m)
+    return [w for _, w in _words_by_cost(p, h, goal, goal_heading, radius_m, roll_rad, params)]
 
-    def cost(w):
-        c, r = 0.0, roll_rad
-        for s, L in w:
-            if L <= 1e-9:
-                continue
-            c += L + params.k_phi_m_per_rad * abs(s * phi - r)
-            r = s * phi
-        return c
 
-    return sorted(words, key=cost)  # stable: equal costs keep the shortest-first order
+def _shortest_words(p, h, goal, goal_heading, radius_m):
+    if goal_heading is None:
+        return [((s, turn), (0, tang)) for s, turn, tang in geo.turn_then_straight(p, h, goal, radius_m)]
+    return [w for _, w in geo.dubins_words(p, h, goal, goal_heading, radius_m)]
+
+
+def _words_by_cost(p, h, goal, goal_heading, radius_m, roll_rad, params):
+    """[(eq. 3.10 cost [m] from roll_rad, pieces)] of the analytic connections, cheapest first
+    (stable: equal costs keep the shortest-first order)."""
+    words = _shortest_words(p, h, goal, goal_heading, radius_m)
+    out = [(_word_cost(w, roll_rad, None, params, radius_m), w) for w in words]
+    out.sort(key=lambda cw: cw[0])
+    return out
 
 
 def _pieces_to_segments(p0, h0, pieces, radius_m, airspeed_mps, end_ne_m=None, end_heading=None):
@@ -535,13 +535,15 @@ def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup, avoi
         # longer than the connection itself, so it must cross a zone (the grid distance exceeds
         # the true detour by at most 3 % plus a cell or two; 8.3 % is kept, the 8-connected bound:
         # a tighter one gave no speed and a longer path on one benchmark map)
-        words_b, wprims = [], []
+        words_b, wprims, costs_b = [], [], []
         for q, nid in enumerate(batch):
             g, roll, h = n_g[nid], n_roll[nid], n_h[nid]
             if gdist is not None and gdist[n_i[nid], n_j[nid]] > 1.0833 * n_dub[nid] + 2.0 * grid:
                 ws = []
             else:
-                ws = [w for w in _word_pieces(bp[q], h, goal, gh, R, roll, params) if g + _word_cost(w, roll, None, params, R) < best_cost - 1e-9]
+                ws = [(c, w) for c, w in _words_by_cost(bp[q], h, goal, gh, R, roll, params) if g + c < best_cost - 1e-9]
+            costs_b.append([c for c, _ in ws])
+            ws = [w for _, w in ws]
             words_b.append(ws)
             wprims.append([_word_prims(bp[q], h, w, R) for w in ws])
 
@@ -582,7 +584,7 @@ def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup, avoi
                     continue
                 u = np.nonzero(und[sl])[0] + sl.start
                 if len(u) == 0 or checker.refine(P[u]).all():
-                    c = n_g[nid] + _word_cost(words_b[q][k], n_roll[nid], None, params, R)
+                    c = n_g[nid] + costs_b[q][k]
                     if c < best_cost - 1e-9:
                         best_cost, solution = c, (nid, words_b[q][k])
                         if nid == 0 and _word_length(words_b[q][k]) <= shortest_from_start + 1e-9:

@@ -297,9 +297,9 @@ class Inflated:
         edges = None
         if len(self.poly_radius):
             gap = np.hypot(*np.maximum(np.abs(self.poly_center - mid) - half, 0.0).T) - self.poly_radius
-            polys = np.nonzero(gap < reach)[0]
-            if len(polys):
-                edges = np.nonzero(np.isin(self.edge_poly, polys))[0]
+            near = gap < reach
+            if near.any():
+                edges = np.nonzero(near[self.edge_poly])[0]
         circs = None
         if len(self.circ_radius):
             gap = np.hypot(*np.maximum(np.abs(self.circ_center - mid) - half, 0.0).T) - self.circ_radius

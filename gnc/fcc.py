@@ -174,7 +174,9 @@ def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, 
     (FccMemory.initial() at the start); gains, params: autopilot gains and guidance parameters
     (the uplink's speed gains, beta gain, rudder trim and L take precedence over the
     corresponding entries of gains); trim: the trim surface commands (Plant.trim_cmd()); dt_s [s].
-    Mission 0 (manual) holds trim and clears the integrators. Mission 4 without a plan loiters
+    The uplinked L is scaled with the ground speed (guidance.scheduled_l1_m), and the GPS
+    velocity and position are propagated from the latest fix (propagate_gps) when
+    params.gps_propagate is set. Mission 0 (manual) holds trim and clears the integrators. Mission 4 without a plan loiters
     about the origin as mission 3 does. A new mission starts from its beginning; the integrators
     carry over between automatic missions (bumpless)."""
     mission = cfg.mission

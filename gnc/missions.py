@@ -32,7 +32,9 @@ class OnboardConfig:
     mission: 0..4 (see module docstring).
     guidance_l_m: L1 guidance distance L [m]. The thesis fixed 50 m from its flight tests; on
       this project's plants 30 m holds the path targets (XTE max 3.4 m on R = 60 m arcs on the
-      linear plant, 1.2 m on JSBSim, against 9.7 m and 4.8 m at 50 m), hence the default.
+      linear plant, 1.2 m on JSBSim, against 9.7 m and 4.8 m at 50 m), hence the default. It is
+      the distance at the cruise airspeed: the FCC flies L Vg / V_cruise (constant L1 period,
+      gnc.guidance.scheduled_l1_m) unless GuidanceParams.l1_speed_schedule is off.
     rudder_trim_rad: added to the rudder command [rad].
     target_height_m: height held in automatic missions [m] above the zero-LLH height.
     target_phi_rad: bank held in mission 1 [rad] (+ = right).

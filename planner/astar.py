@@ -376,8 +376,9 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
 
     With params.alternative_route, a second search is guided round the other side of the first
     route (its corridor is closed in the grid distance that steers the search; the search itself
-    may still use it) when that grid distance says the other side could be cheaper; the cheaper
-    of the two plans is returned (the weighted search commits to one side early)."""
+    may still use it) when that grid distance says the other side could be cheaper, with at most
+    the first search's expansion count; the cheaper of the two plans is returned (the weighted
+    search commits to one side early). expansions and plan_time_s count both searches."""
     t0 = time.perf_counter()
     su = _setup(world, start, goal_ne_m, goal_heading_rad, params, t0)
     if isinstance(su, PlanResult):

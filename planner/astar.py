@@ -575,16 +575,21 @@ def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup, avoi
         wlen = [len(w) for wp in wprims for w in wp]
         group = np.concatenate([np.arange(ns), ns + np.repeat(np.arange(len(wlen)), wlen)]).astype(np.int64)
         bad, und = checker.coarse(P, group)
+        # one refine for everything stage 1 left open (words past a node's first clear one are
+        # checked along: the same plans, simpler; measured no faster or slower)
+        clear = ~bad
+        u = np.nonzero(und)[0]
+        if len(u):
+            clear[u] = checker.refine(P[u])
         start_k = ns
         for q, nid in enumerate(batch):
             found = False
             for k, w in enumerate(wprims[q]):
                 sl = slice(start_k, start_k + len(w))
                 start_k += len(w)
-                if found or not w or bad[sl].any():
+                if found or not w:
                     continue
-                u = np.nonzero(und[sl])[0] + sl.start
-                if len(u) == 0 or checker.refine(P[u]).all():
+                if clear[sl].all():
                     c = n_g[nid] + costs_b[q][k]
                     if c < best_cost - 1e-9:
                         best_cost, solution = c, (nid, words_b[q][k])
@@ -599,11 +604,7 @@ def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup, avoi
                 break
         if ns == 0:
             continue
-        s_ok = ~bad[:ns]
-        u = np.nonzero(und[:ns])[0]
-        if len(u):
-            s_ok[u] = checker.refine(S[u])
-        ok[idx] = s_ok
+        ok[idx] = clear[:ns]
         if not ok.any():
             continue
         sel = np.nonzero(ok)[0]

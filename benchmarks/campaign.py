@@ -53,6 +53,18 @@ def _time(campaign: Campaign, workers: int, folder: Path) -> tuple[float, dict]:
     return wall, s
 
 
+def _time_report(campaign: Campaign, folder: Path) -> float:
+    """Wall time of writing the report again for a finished campaign (part of every campaign's wall)."""
+    from sim.campaign import read_manifest, read_run
+    from sim.report import write_report
+
+    m = read_manifest(folder)
+    records = [read_run(folder, i) for i in range(campaign.spec.n_runs)]
+    t0 = time.perf_counter()
+    write_report(folder, campaign.spec, records, m["base_scenario"], m["base_file"])
+    return time.perf_counter() - t0
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=200, help="runs in the full JSBSim campaign")
@@ -66,8 +78,10 @@ def main() -> int:
     rows = []
     with tempfile.TemporaryDirectory(prefix="skyscout-bench-") as tmp:
         tmp = Path(tmp)
-        full_wall, full = _time(_variant(base, args.runs, "jsbsim"), cores, tmp / "full")
+        full_campaign = _variant(base, args.runs, "jsbsim")
+        full_wall, full = _time(full_campaign, cores, tmp / "full")
         rows.append(("JSBSim, full campaign", args.runs, cores, full_wall, full))
+        report_s = _time_report(full_campaign, tmp / "full")
         best: dict[str, tuple[float, dict]] = {}
         cases = (("one", "jsbsim", 1), ("par", "jsbsim", cores), ("lin", "linear", cores))
         for k in range(args.rounds):  # alternate the cases so a burst of load hits them alike
@@ -106,6 +120,7 @@ def main() -> int:
     print(f"| linear / JSBSim runs per second | {lin_ratio:.2f}x | >= 10x | {'yes' if lin_ratio >= 10 else 'NO'} |")
     # Wall time depends on what else the machine runs; CPU time per run much less so.
     print()
+    print(f"report (metrics.csv/.parquet, summary.json, plots, campaign.rrd) of {args.runs} runs: {report_s:.1f} s")
     print(f"CPU per run (median): JSBSim {par['cpu_s']:.2f} s, linear {lin['cpu_s']:.2f} s "
           f"(linear/JSBSim CPU ratio {par['cpu_s'] / lin['cpu_s']:.2f}x); the full campaign used "
           f"{full['cpu_total_s']:.0f} CPU s, i.e. >= {full['cpu_total_s'] / cores:.0f} s of wall on {cores} idle cores")

@@ -7,6 +7,7 @@ converted here only, by the constants below. Every JSBSim property string is in 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -14,6 +15,7 @@ from pathlib import Path
 import jsbsim
 import numpy as np
 
+from gnc.frames import ned_from_frd
 from gnc.state import AircraftState, SurfaceCmd
 from sim.plant import AirSample, InitialCondition
 
@@ -228,11 +230,34 @@ class JsbsimPlant:
             fdm[PROPS["turb_type"]] = 3  # Milspec Dryden (the class docs' numbering is off by one)
             fdm[PROPS["turb_w20_fps"]] = bt.w20_mps / FT_M
             fdm[PROPS["turb_severity"]] = int(bt.severity)
+        wind = ic.wind_ned_mps
+        if any(wind):
+            self._start_in_wind(np.asarray(wind, dtype=float))
         self._bind_nodes()
         self._mass_kg = fdm[PROPS["mass_slug"]] * SLUG_KG
         self._write_cmd(tp.cmd)
         self._state = self._read_state()
+        if any(wind):
+            # vt/alpha/beta are JSBSim outputs of the next run(); until then report the trim's
+            self._state = dataclasses.replace(self._state, airspeed_mps=tp.state.airspeed_mps,
+                                              alpha_rad=tp.state.alpha_rad, beta_rad=tp.state.beta_rad)
         return self._state
+
+    def _start_in_wind(self, wind_ned_mps: np.ndarray) -> None:
+        """Fly the still-air trim in a steady wind: same air-relative state, ground velocity + wind.
+
+        JSBSim's ic/u,v,w-fps are ground-relative and run_ic() clears the atmosphere's wind, so
+        the wind's body components are added to the trimmed body velocity, the IC is run again,
+        and the wind is written after it (the aerodynamics see it from the first run() on)."""
+        fdm = self._fdm
+        phi, theta, psi = fdm[PROPS["ic_phi_rad"]], fdm[PROPS["ic_theta_rad"]], fdm[PROPS["ic_psi_rad"]]
+        w_frd = ned_from_frd(phi, theta, psi).T @ wind_ned_mps
+        for key, dw in zip(("ic_u_fps", "ic_v_fps", "ic_w_fps"), w_frd):
+            fdm[PROPS[key]] = fdm[PROPS[key]] + dw / FT_M
+        fdm.run_ic()
+        fdm[PROPS["set_running"]] = -1
+        for key, w in zip(("wind_n_fps", "wind_e_fps", "wind_d_fps"), wind_ned_mps):
+            fdm[PROPS[key]] = w / FT_M
 
     def trim_cmd(self) -> SurfaceCmd:
         """The commands that hold the trim found by the last reset()."""

@@ -26,6 +26,9 @@ class InitialCondition:
     origin_alt_m: float = 0.0  # height of the origin above mean sea level
     terrain_alt_m: float = 0.0  # ground height above the origin (for AGL and ground impact)
     roll_rad: float = 0.0
+    # Mean wind at the start (the velocity of the air mass, NED, toward-direction): both plants
+    # start trimmed in it, so a flight in wind does not begin with a wind step.
+    wind_ned_mps: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True, slots=True)

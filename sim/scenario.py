@@ -413,7 +413,19 @@ class Scenario:
         return InitialCondition(pos_ne_m=(float(s.pos_ne_m[0]), float(s.pos_ne_m[1])), alt_m=float(s.alt_m),
                                 heading_rad=_wrap(s.heading_deg * DEG), airspeed_mps=float(s.airspeed_mps),
                                 origin_lat_deg=o.lat_deg, origin_lon_deg=o.lon_deg, origin_alt_m=o.alt_m,
-                                terrain_alt_m=self.spec.map.terrain_alt_m)
+                                terrain_alt_m=self.spec.map.terrain_alt_m, wind_ned_mps=self.mean_wind_ned_mps())
+
+    def mean_wind_ned_mps(self) -> tuple[float, float, float]:
+        """The mean wind at the start height (air-mass velocity, NED): what the plants trim in."""
+        w = self.spec.wind
+        if w.speed_mps == 0.0:
+            return (0.0, 0.0, 0.0)
+        from sim.wind import WindField
+
+        field = WindField(w.params(), np.random.default_rng(0), 0.02)  # only its mean profile is used
+        speed = field.mean_speed_mps(self.spec.start.alt_m - self.spec.map.terrain_alt_m)
+        toward = w.from_deg * DEG + math.pi
+        return (speed * math.cos(toward), speed * math.sin(toward), 0.0)
 
     def raw(self) -> dict:
         """The validated input as plain data (for campaigns and manifests)."""

@@ -226,3 +226,23 @@ def test_ground_contacts_stay_stable_after_impact():
     assert np.all(np.abs(tail) < 0.1)  # m: resting, CG within the contacts' compression
     assert np.ptp(tail) < 1e-3  # m: settled, no bouncing
     assert s.airspeed_mps < 1.0  # friction stopped it
+
+
+@pytest.mark.jsbsim
+@pytest.mark.parametrize("wind_ned_mps", [(-5.0, 0.0, 0.0), (3.0, -4.0, 0.0)])
+def test_reset_in_a_steady_wind_starts_trimmed_in_it(wind_ned_mps):
+    """Regression: JSBSim used to be trimmed in still air, so a mean wind arrived as a step at
+    t = 0 (a 5 m/s tailwind cost 2.7 m/s of airspeed and 7 m of height)."""
+    plant = JsbsimPlant()
+    ic = InitialCondition((0.0, 0.0), 100.0, 0.0, 13.0, wind_ned_mps=wind_ned_mps)
+    s0 = plant.reset(ic)
+    air = AirSample(np.array(wind_ned_mps, dtype=float))
+    cmd = plant.trim_cmd()
+    s = s0
+    for _ in range(250):  # 5 s open loop at the trim commands
+        s = plant.step(cmd, air, 0.02)
+    assert s0.airspeed_mps == pytest.approx(13.0, abs=1e-6)
+    assert s.airspeed_mps == pytest.approx(13.0, abs=0.05)  # 5 cm/s: trim residual over 5 s
+    assert s.alt_m == pytest.approx(100.0, abs=0.1)  # 10 cm
+    # ground velocity = air-relative velocity (13 m/s north) + wind
+    np.testing.assert_allclose(s.vel_ned_mps[:2], np.array([13.0, 0.0]) + np.array(wind_ned_mps[:2]), atol=0.05)

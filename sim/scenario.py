@@ -357,6 +357,17 @@ class Scenario:
             return plan
         return functools.partial(plan_in_wind, wind=self.wind_plan())
 
+    def _lookahead_m(self) -> float:
+        """Guidance's L at the highest ground speed the mean wind gives (L is scheduled with
+        ground speed in flight), so a replan's committed point stays beyond the target point."""
+        gp = self.guidance_params()
+        l_m = self.spec.mission.guidance_l_m
+        if not gp.l1_speed_schedule:
+            return l_m
+        va = self.spec.start.airspeed_mps
+        ratio = (va + math.hypot(*self.mean_wind_ned_mps()[:2])) / va
+        return l_m * min(max(ratio, gp.l1_speed_ratio_min), gp.l1_speed_ratio_max)
+
     def threat_setup(self, planner=None):
         """The sim.threats.ThreatSetup of the threats section (None without one)."""
         from planner.map import CircleZone, PolygonZone
@@ -385,7 +396,7 @@ class Scenario:
             turn_r = max(self.spec.planner.min_turn_radius_m, ground_turn_radius_m(
                 self.spec.start.airspeed_mps, float(np.hypot(*wp.wind_ne_mps)), wp.bank_rad))
         rp = ReplanParams(budget_s=r.budget_s, commit_margin_m=r.commit_margin_m, min_gain_m=r.min_gain_m,
-                          lookahead_m=self.spec.mission.guidance_l_m,
+                          lookahead_m=self._lookahead_m(),
                           min_gain_frac=r.min_gain_frac,
                           loiter_radius_m=r.loiter_radius_m if r.loiter_radius_m is not None else turn_r,
                           retry_s=r.retry_s, repair_radius_m=turn_r,
@@ -437,9 +448,17 @@ class Scenario:
         return scenario_from_dict(data, source or f"{self.source} (+overrides)")
 
     def guidance_params(self):
+        """GuidanceParams; unless the file sets guidance.gps_latency_s, the FCC is told the GPS
+        latency of the sensors it flies with (0 for ideal sensors)."""
+        import dataclasses
+
         from gnc.guidance import GuidanceParams
 
-        return _to_dataclass(GuidanceParams, self.spec.guidance)
+        gp = _to_dataclass(GuidanceParams, self.spec.guidance)
+        if "gps_latency_s" not in self.spec.guidance.model_fields_set:
+            sp = self.spec.sensors.params()
+            gp = dataclasses.replace(gp, gps_latency_s=0.0 if sp.is_ideal else float(sp.gps.latency_s))
+        return gp
 
     def autopilot_gains(self):
         from gnc.autopilot import AutopilotGains

@@ -388,7 +388,12 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
         return first
     # no polish: it refines within one side, and the second search only has to show the other
     # side's route (measured: the same lengths on the benchmark, less time)
-    second = _plan_once(start, dataclasses.replace(params, polish_expansions=0), t0, su, avoid=first)
+    p2 = dataclasses.replace(params, polish_expansions=0)
+    if params.max_expansions is not None:  # the work limit holds for both searches together
+        if first.expansions >= params.max_expansions:
+            return first
+        p2 = dataclasses.replace(p2, max_expansions=params.max_expansions - first.expansions)
+    second = _plan_once(start, p2, t0, su, avoid=first)
     best = second if second.status == "ok" and second.cost < first.cost - 1e-9 else first
     expanded = first.expanded_ne_m if second.expanded_ne_m is None else np.vstack([first.expanded_ne_m, second.expanded_ne_m])
     return dataclasses.replace(best, plan_time_s=time.perf_counter() - t0, expansions=first.expansions + second.expansions, expanded_ne_m=expanded)
@@ -512,6 +517,10 @@ def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup, avoi
             if solution is not None:
                 break  # the hard limit ends the polish: return the best path found so far
             return _no_path(f"time limit {params.time_limit_s:g} s reached after {len(expanded)} expansions", t0, len(expanded), np.array(expanded).reshape(-1, 2))
+        if params.max_expansions is not None and len(expanded) >= params.max_expansions:
+            if solution is not None:
+                break
+            return _no_path(f"work limit {params.max_expansions} expansions reached", t0, len(expanded), np.array(expanded).reshape(-1, 2))
         # pop the best `batch` open nodes and expand them together (one vectorised pass)
         batch = []
         while heap and len(batch) < params.batch:

@@ -201,7 +201,7 @@ class PlannerParams:
     heuristic_weight: float = 1.5
     obstacle_aware: bool = True
     shortcut_tries: int = 3
-    polish_expansions: int = 30
+    polish_expansions: int = 100
     max_expansions: int | None = None  # deterministic work limit beside time_limit_s (simulation: reproducible)
     batch: int = 4
     alternative_route: bool = True

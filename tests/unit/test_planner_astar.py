@@ -310,3 +310,17 @@ def test_checker_samples_lie_on_their_prims_and_cover_them():
         np.testing.assert_allclose(mine[0], sg.start_ne_m, atol=1e-9)
         np.testing.assert_allclose(mine[-1], sg.end_ne_m, atol=1e-6)  # 1e-6 m: arc end from the sweep
         assert np.hypot(*np.diff(mine, axis=0).T).max() <= 10.0 + 1e-9  # chords <= arc steps <= ds
+
+
+def test_work_limit_bounds_both_searches_together():
+    """max_expansions (the simulation's reproducible budget) caps the expansions of the first and
+    the alternative search together, to within one batch; without a path it says so."""
+    world, start, goal, gh = _benchmark_case(0)  # needs ~80 + ~60 expansions unlimited
+    free = plan(world, start, goal, gh, dataclasses.replace(PARAMS, time_limit_s=20.0))
+    assert free.status == "ok" and free.expansions > 100
+    for cap in (100, 130):
+        r = plan(world, start, goal, gh, dataclasses.replace(PARAMS, time_limit_s=20.0, max_expansions=cap))
+        assert r.status == "ok"
+        assert r.expansions <= cap + 2 * (PARAMS.batch - 1)  # each search may finish its batch
+    r = plan(world, start, goal, gh, dataclasses.replace(PARAMS, max_expansions=4))
+    assert r.status == "no_path" and r.reason.startswith("work limit 4 expansions")

@@ -377,8 +377,9 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
     With params.alternative_route, a second search is guided round the other side of the first
     route (its corridor is closed in the grid distance that steers the search; the search itself
     may still use it) when that grid distance says the other side could be cheaper, with at most
-    the first search's expansion count; the cheaper of the two plans is returned (the weighted
-    search commits to one side early). expansions and plan_time_s count both searches."""
+    1.5 x the expansions the first search took to its first path; the cheaper plan is returned
+    (the weighted search commits to one side early). expansions and plan_time_s count both
+    searches, first_path_expansions is that of the search whose plan is returned."""
     t0 = time.perf_counter()
     su = _setup(world, start, goal_ne_m, goal_heading_rad, params, t0)
     if isinstance(su, PlanResult):
@@ -469,8 +470,9 @@ def _setup(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad, params: 
 def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup, avoid: PlanResult | None = None) -> PlanResult:
     """One search (see plan). avoid: a plan whose corridor the grid distance closes; the search
     is then skipped (no_path) unless that grid distance at the start is below avoid's cost, and
-    gets at most avoid's expansion count (measured on the benchmark: every cheaper other side
-    was found within it; the searches that took longer found nothing cheaper)."""
+    gets at most 1.5 times the expansions avoid's search took to its first path (measured on
+    the benchmark: every cheaper other side was found within it; the searches that took longer
+    found nothing cheaper)."""
     p_start, goal, gh, infl = su.p_start, su.goal, su.goal_heading, su.infl
     i_lo, j_lo, ni, nj, origin, free, checker = su.i_lo, su.j_lo, su.ni, su.nj, su.origin, su.free, su.checker
     grid, R, V, kphi = params.grid_m, params.min_turn_radius_m, params.airspeed_mps, params.k_phi_m_per_rad
@@ -478,7 +480,11 @@ def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup, avoi
     binw = geo.TWO_PI / bins
     ext = infl.extent_ne_m
     gdist = None  # computed on the first expansion the analytic connection does not finish
+    first_found = 0
     if avoid is not None:
+        # 1.5 x what the first search needed for its first path (measured: 1.0 lost a cheaper
+        # side on one benchmark map, 1.5 and 2.0 gave the same plans as no limit)
+        budget = min(avoid.expansions, int(math.ceil(1.5 * avoid.first_path_expansions)))
         if not params.obstacle_aware or params.heuristic == "thesis":
             return _no_path("no alternative route without the obstacle-aware heuristic", t0)
         width = max(2.0 * grid, params.margin_m + grid)
@@ -511,8 +517,8 @@ def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup, avoi
     best_cost, solution, polish_left = math.inf, None, params.polish_expansions
     shortest_from_start = min((_word_length(w) for w in _word_pieces(p_start, n_h[0], goal, gh, R)), default=math.inf)
     while heap:
-        if avoid is not None and len(expanded) >= avoid.expansions:
-            return _no_path(f"the alternative route needs more than the first search's {avoid.expansions} expansions", t0, len(expanded), np.array(expanded).reshape(-1, 2))
+        if avoid is not None and len(expanded) >= budget:
+            return _no_path(f"the alternative route needs more than {budget} expansions", t0, len(expanded), np.array(expanded).reshape(-1, 2))
         if time.perf_counter() - t0 > params.time_limit_s:
             if solution is not None:
                 break  # the hard limit ends the polish: return the best path found so far
@@ -601,6 +607,8 @@ def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup, avoi
                 if clear[sl].all():
                     c = n_g[nid] + costs_b[q][k]
                     if c < best_cost - 1e-9:
+                        if solution is None:
+                            first_found = len(expanded)
                         best_cost, solution = c, (nid, words_b[q][k])
                         if nid == 0 and _word_length(words_b[q][k]) <= shortest_from_start + 1e-9:
                             # the shortest path of all is clear: nothing is shorter, and a
@@ -680,7 +688,7 @@ def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup, avoi
     start_pose = Pose2D(p_start, geo.wrap_angle(start.heading_rad), float(start.roll_rad))
     if params.shortcut and chain:  # a lone analytic connection is already the cheapest clear word
         segs = shortcut(segs, start_pose, goal, gh, checker, params)
-    return _finish(segs, start_pose, goal, gh, params, t0, len(expanded), expanded_arr, "modified")
+    return dataclasses.replace(_finish(segs, start_pose, goal, gh, params, t0, len(expanded), expanded_arr, "modified"), first_path_expansions=first_found)
 
 
 def _word_length(pieces) -> float:

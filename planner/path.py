@@ -249,6 +249,7 @@ class PlanResult:
     waypoints: tuple = ()
     expanded_ne_m: np.ndarray | None = None
     unflyable: tuple = ()  # standard A*: (index, pos_ne_m, reason) per corner R_min cannot fly
+    first_path_expansions: int = 0  # modified A*: expansions when its first complete path was found (then polished)
 
     def to_document(self) -> dict:
         return {

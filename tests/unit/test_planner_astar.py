@@ -248,6 +248,9 @@ def test_alternative_route_never_costs_more_and_finds_the_other_side():
         _check_path(world, start, goal, gh, b)
         assert b.cost <= a.cost + 1e-9
         assert b.expansions > a.expansions  # the second search ran (its count is included)
+        assert 0 < a.first_path_expansions < a.expansions  # the rest polished the first path
+        # the second search's budget: 1.5 x the first one's expansions to its first path, + a batch
+        assert b.expansions - a.expansions <= math.ceil(1.5 * a.first_path_expansions) + PARAMS.batch
         gains.append(a.cost - b.cost)
     assert max(gains) > 0.05 * 1000.0  # > 50 m of cost on at least one 1 km map
 

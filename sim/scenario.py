@@ -418,11 +418,21 @@ class Scenario:
         return None if g is None or g.heading_deg is None else _wrap(g.heading_deg * DEG)
 
     def initial_condition(self):
+        """The start: start.heading_deg is the ground course the aircraft is established on (the
+        direction the plan starts in); in a mean wind its heading is crabbed into the wind."""
         from sim.plant import InitialCondition
 
         s, o = self.spec.start, self.spec.origin
+        course = _wrap(s.heading_deg * DEG)
+        wn, we, _ = self.mean_wind_ned_mps()
+        cross = -wn * math.sin(course) + we * math.cos(course)  # wind component to the right of the course
+        if abs(cross) >= s.airspeed_mps:
+            raise InputError([self.problem(("wind", "speed_mps"), "the crosswind at the start exceeds "
+                                           "start.airspeed_mps: the aircraft cannot hold the start course",
+                                           self.spec.wind.speed_mps, True)])
+        heading = _wrap(course - math.asin(cross / s.airspeed_mps))
         return InitialCondition(pos_ne_m=(float(s.pos_ne_m[0]), float(s.pos_ne_m[1])), alt_m=float(s.alt_m),
-                                heading_rad=_wrap(s.heading_deg * DEG), airspeed_mps=float(s.airspeed_mps),
+                                heading_rad=heading, airspeed_mps=float(s.airspeed_mps),
                                 origin_lat_deg=o.lat_deg, origin_lon_deg=o.lon_deg, origin_alt_m=o.alt_m,
                                 terrain_alt_m=self.spec.map.terrain_alt_m, wind_ned_mps=self.mean_wind_ned_mps())
 

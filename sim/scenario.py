@@ -579,6 +579,11 @@ def _semantic_problems(sc: Scenario) -> list[Problem]:
             out.append(sc.problem(("expect", key), "a band needs min or max"))
         elif not isinstance(want, BandSpec) and key not in ("reached_goal", "status"):
             out.append(sc.problem(("expect", key), "only reached_goal and status take a plain value", want, True))
+    if not any(pr.path.startswith("wind") for pr in out):
+        try:
+            sc.initial_condition()
+        except InputError as exc:
+            out.extend(exc.problems)
     if spec.mission.number == 4 and spec.goal is None:
         out.append(sc.problem(("mission", "number"), "mission 4 flies a plan and needs a goal section", 4, True))
     if spec.threats is not None:

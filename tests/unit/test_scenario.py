@@ -6,6 +6,7 @@ import math
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from sim.scenario import load_scenario, shipped_scenarios
@@ -107,3 +108,16 @@ def test_unreadable_and_malformed_files(tmp_path):
     empty = _write(tmp_path, "")
     with pytest.raises(InputError):
         load_scenario(empty)
+
+
+def test_start_course_is_held_in_a_crosswind(tmp_path):
+    """GIVEN a 5 m/s wind from the east and a start course north WHEN the initial condition is
+    built THEN the heading is crabbed right by asin(5/13) so the ground track runs north."""
+    text = GOOD + "wind: {speed_mps: 5.0, from_deg: 90}\n"
+    ic = load_scenario(_write(tmp_path, text)).initial_condition()
+    assert ic.heading_rad == pytest.approx(math.asin(5.0 / 13.0), abs=1e-12)
+    ground = 13.0 * np.array([math.cos(ic.heading_rad), math.sin(ic.heading_rad)]) + np.array(ic.wind_ned_mps[:2])
+    assert ground[1] == pytest.approx(0.0, abs=1e-9) and ground[0] > 0.0
+    too_windy = GOOD + "wind: {speed_mps: 14.0, from_deg: 90}\n"
+    problems = _problems(tmp_path, too_windy)
+    assert any("wind.speed_mps" in p and "crosswind" in p for p in problems), problems

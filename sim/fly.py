@@ -82,7 +82,11 @@ def fly_scenario(sc: Scenario, plant: str | None = None, seed: int | None = None
     if spec.mission.number == 4 and (plan is None or plan.status != "ok"):
         return _no_path_result(sc, plant_name, seed, plan, time.perf_counter() - wall0)
 
-    setup = FlightSetup(ic=sc.initial_condition(), onboard=sc.onboard_config(), gains=sc.autopilot_gains(),
+    onboard = sc.onboard_config()
+    if segments and abs(onboard.loiter_r_m) > abs(spec.mission.loiter_radius_m):
+        onboard = _clear_goal_loiter(onboard, segments, sc.world(), spec.planner.margin_m,
+                                     abs(spec.mission.loiter_radius_m))
+    setup = FlightSetup(ic=sc.initial_condition(), onboard=onboard, gains=sc.autopilot_gains(),
                         guidance=gparams, segments=segments, duration_s=spec.duration_s,
                         uplinks=tuple(sc.uplink_packets()), world=sc.world(), threats=sc.threat_setup())
     turb_seed = int(streams["jsbsim_turbulence"].generate_state(1)[0] % 2**31)
@@ -127,6 +131,25 @@ def fly_scenario(sc: Scenario, plant: str | None = None, seed: int | None = None
     return FlightResult(sc, plant_name, seed, metrics, traj, plan, standard, failures,
                         tuple(monitor.flown_plans()) if monitor is not None else (),
                         tuple(monitor.known) if monitor is not None else ())
+
+
+def _clear_goal_loiter(onboard, segments, world, margin_m: float, min_radius_m: float):
+    """The largest goal-loiter radius, from the wind-aware one down to the scenario's own, whose
+    circle keeps margin_m [m] from every zone (the circle grown for the wind must not reach a
+    zone the plan avoided). The scenario's radius is kept when no larger one is clear."""
+    import dataclasses
+
+    from gnc import guidance
+    from gnc.missions import goal_loiter_center
+
+    path = guidance.compile_path(segments)
+    ang = np.linspace(0.0, 2.0 * np.pi, 181)
+    for r in np.linspace(abs(onboard.loiter_r_m), min_radius_m, 12):
+        cn, ce, rho = goal_loiter_center(path, float(r))
+        pts = np.column_stack([cn + abs(rho) * np.cos(ang), ce + abs(rho) * np.sin(ang)])
+        if not world.zones or float(np.min(world.clearance_m(pts))) >= margin_m:
+            return dataclasses.replace(onboard, loiter_r_m=math.copysign(float(r), onboard.loiter_r_m))
+    return dataclasses.replace(onboard, loiter_r_m=math.copysign(min_radius_m, onboard.loiter_r_m))
 
 
 def _loiter_centers(traj: Trajectory, setup: FlightSetup) -> np.ndarray:

@@ -430,7 +430,9 @@ class Scenario:
             raise InputError([self.problem(("wind", "speed_mps"), "the crosswind at the start exceeds "
                                            "start.airspeed_mps: the aircraft cannot hold the start course",
                                            self.spec.wind.speed_mps, True)])
-        heading = _wrap(course - math.asin(cross / s.airspeed_mps))
+        from planner.wind import air_heading_rad
+
+        heading = _wrap(air_heading_rad(course, s.airspeed_mps, (wn, we)))
         return InitialCondition(pos_ne_m=(float(s.pos_ne_m[0]), float(s.pos_ne_m[1])), alt_m=float(s.alt_m),
                                 heading_rad=heading, airspeed_mps=float(s.airspeed_mps),
                                 origin_lat_deg=o.lat_deg, origin_lon_deg=o.lon_deg, origin_alt_m=o.alt_m,
@@ -479,10 +481,19 @@ class Scenario:
         from gnc.missions import OnboardConfig
 
         m, s, o = self.spec.mission, self.spec.start, self.spec.origin
+        loiter_r_m = m.loiter_radius_m
+        if self.spec.planner.wind_aware != "none":
+            # the goal loiter is part of the flight the wind-aware plan must fly within the bank
+            # budget: its ground radius grows to (Va + W)^2 / (g tan phi), direction kept
+            from planner.wind import ground_turn_radius_m
+
+            need = ground_turn_radius_m(s.airspeed_mps, math.hypot(*self.mean_wind_ned_mps()[:2]),
+                                        self.spec.planner.wind_bank_deg * DEG)
+            loiter_r_m = math.copysign(max(abs(loiter_r_m), need), loiter_r_m)
         return OnboardConfig(
             mission=m.number, guidance_l_m=m.guidance_l_m, rudder_trim_rad=m.rudder_trim_deg * DEG,
             target_height_m=m.target_height_m if m.target_height_m is not None else s.alt_m,
-            target_phi_rad=m.target_phi_deg * DEG, loiter_r_m=m.loiter_radius_m,
+            target_phi_rad=m.target_phi_deg * DEG, loiter_r_m=loiter_r_m,
             zero_lat_deg=o.lat_deg, zero_lon_deg=o.lon_deg, zero_alt_m=o.alt_m, beta_gain=m.beta_gain,
             cruise_vel_mps=m.cruise_airspeed_mps if m.cruise_airspeed_mps is not None else s.airspeed_mps,
             vel_kp=m.vel_kp, vel_ki=m.vel_ki)

@@ -38,7 +38,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, ValidationError, model_validator
 
 from sim.scenario import METRIC_KEYS
-from sim.yamlio import InputError, LinedDoc, Problem, load_yaml
+from sim.yamlio import InputError, LinedDoc, Problem, load_yaml, problems_from_validation
 
 # The metrics a per-run band or a campaign percentile limit may name: those a scenario's expect:
 # may name (sim/scenario.py METRIC_KEYS) plus the rest of metrics.json's numbers.
@@ -406,29 +406,6 @@ def _plain(x: Any) -> Any:
     return json.loads(json.dumps(x, default=lambda o: o.item() if hasattr(o, "item") else str(o)))
 
 
-def _reason(err: dict) -> str:
-    kind = err.get("type", "")
-    if kind == "extra_forbidden":
-        return "unknown key"
-    if kind == "missing":
-        return "required key is missing"
-    msg = err.get("msg", "invalid")
-    if msg.startswith("Value error, "):
-        msg = msg[len("Value error, "):]
-    return msg
-
-
-def _problems(doc: LinedDoc, exc: ValidationError) -> list[Problem]:
-    out = []
-    for err in exc.errors():
-        loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and (
-            p.startswith("function-") or p.startswith("<") or p == "[key]")))
-        kind = err.get("type")
-        has_value = kind != "missing" and (kind == "value_error" or not isinstance(err.get("input"), dict))
-        out.append(doc.problem(loc, _reason(err), err.get("input"), has_value))
-    return out
-
-
 def campaign_from_doc(doc: LinedDoc, path: Path) -> Campaign:
     from sim.scenario import load_scenario
 
@@ -438,7 +415,7 @@ def campaign_from_doc(doc: LinedDoc, path: Path) -> Campaign:
     try:
         spec = CampaignSpec.model_validate(data)
     except ValidationError as exc:
-        raise InputError(_problems(doc, exc)) from None
+        raise InputError(problems_from_validation(doc, exc)) from None
     base_path = (path.parent / spec.base).resolve()
     if not base_path.is_file():
         raise InputError([doc.problem(("base",), "no such scenario file (paths are relative to the campaign file)",

@@ -366,6 +366,21 @@ def endpoint_problems(world: NoFlyMap, start_ne_m, goal_ne_m, margin_m: float, i
     return out
 
 
+def start_lattice(p_start, extent_ne_m, grid_m: float):
+    """The grid of spacing grid_m [m] through the start that covers the extent: its origin
+    (the (0, 0) cell), the start's offset (it is cell (-i_lo, -j_lo)), shape ni x nj, and the
+    (ni * nj, 2) cell positions [m] in C order."""
+    ext = extent_ne_m
+    i_lo = int(math.ceil((ext[0, 0] - p_start[0]) / grid_m - 1e-9))  # 1e-9: cells on the edge count
+    i_hi = int(math.floor((ext[1, 0] - p_start[0]) / grid_m + 1e-9))
+    j_lo = int(math.ceil((ext[0, 1] - p_start[1]) / grid_m - 1e-9))
+    j_hi = int(math.floor((ext[1, 1] - p_start[1]) / grid_m + 1e-9))
+    ni, nj = i_hi - i_lo + 1, j_hi - j_lo + 1
+    origin = p_start + grid_m * np.array([i_lo, j_lo], dtype=float)
+    gi, gj = np.meshgrid(np.arange(ni), np.arange(nj), indexing="ij")
+    return origin, i_lo, j_lo, ni, nj, origin + grid_m * np.stack([gi.ravel(), gj.ravel()], axis=1)
+
+
 def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | None, params: PlannerParams) -> PlanResult:
     """Plan a G1 line/arc path from the start pose to the goal (pose if goal_heading_rad given).
 
@@ -453,15 +468,7 @@ def _setup(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad, params: 
     gh = None if goal_heading_rad is None else geo.wrap_angle(goal_heading_rad)
     grid = params.grid_m
     # lattice anchored at the start, covering the extent
-    ext = infl.extent_ne_m
-    i_lo = int(math.ceil((ext[0, 0] - p_start[0]) / grid - 1e-9))
-    i_hi = int(math.floor((ext[1, 0] - p_start[0]) / grid + 1e-9))
-    j_lo = int(math.ceil((ext[0, 1] - p_start[1]) / grid - 1e-9))
-    j_hi = int(math.floor((ext[1, 1] - p_start[1]) / grid + 1e-9))
-    ni, nj = i_hi - i_lo + 1, j_hi - j_lo + 1
-    origin = p_start + grid * np.array([i_lo, j_lo], dtype=float)
-    gi, gj = np.meshgrid(np.arange(ni), np.arange(nj), indexing="ij")
-    lat_pts = origin + grid * np.stack([gi.ravel(), gj.ravel()], axis=1)
+    origin, i_lo, j_lo, ni, nj, lat_pts = start_lattice(p_start, infl.extent_ne_m, grid)
     # capped at 2 grid cells: beyond that a lattice value only feeds the stage-1 certificate
     free = infl.free_field(lat_pts, 2.0 * grid).reshape(ni, nj)
     return _Setup(p_start, goal, gh, infl, i_lo, j_lo, ni, nj, origin, free, _Checker(infl, origin, grid, ni, nj, free))

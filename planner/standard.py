@@ -15,7 +15,7 @@ import time
 import numpy as np
 
 from planner import geometry as geo
-from planner.astar import endpoint_problems
+from planner.astar import endpoint_problems, start_lattice
 from planner.map import Inflated, NoFlyMap
 from planner.path import PlannerParams, PlanResult, Pose2D, Waypoint, line_segment
 
@@ -85,15 +85,8 @@ def plan_standard(world: NoFlyMap, start: Pose2D, goal_ne_m, params: PlannerPara
         return fail("; ".join(probs))
     infl = Inflated.build(world, params.margin_m)
     grid = params.grid_m
-    ext = infl.extent_ne_m
-    i_lo = int(math.ceil((ext[0, 0] - p_start[0]) / grid - 1e-9))
-    i_hi = int(math.floor((ext[1, 0] - p_start[0]) / grid + 1e-9))
-    j_lo = int(math.ceil((ext[0, 1] - p_start[1]) / grid - 1e-9))
-    j_hi = int(math.floor((ext[1, 1] - p_start[1]) / grid + 1e-9))
-    ni, nj = i_hi - i_lo + 1, j_hi - j_lo + 1
-    origin = p_start + grid * np.array([i_lo, j_lo], dtype=float)
-    gi, gj = np.meshgrid(np.arange(ni), np.arange(nj), indexing="ij")
-    free = (infl.free_distance(origin + grid * np.stack([gi.ravel(), gj.ravel()], axis=1)) >= 0).reshape(ni, nj)
+    origin, i_lo, j_lo, ni, nj, cells = start_lattice(p_start, infl.extent_ne_m, grid)
+    free = (infl.free_distance(cells) >= 0).reshape(ni, nj)
 
     goal_id = ni * nj
     s_id = (-i_lo) * nj + (-j_lo)

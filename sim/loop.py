@@ -68,6 +68,7 @@ def run(plant: Plant, setup: FlightSetup, wind: WindField, sensors: SensorSuite)
     monitor = setup.threats.start(setup.segments) if setup.threats is not None else None
     zones = monitor is not None or (setup.world is not None and bool(setup.world.zones))
     ideal_sensors = sensors.ideal
+    plan_id = 0  # 0: the plan flown from the start; +1 at every in-flight plan switch
     zone_check = _ZoneCheck()
     for k in range(n_steps + 1):
         t = k * dt
@@ -87,9 +88,12 @@ def run(plant: Plant, setup: FlightSetup, wind: WindField, sensors: SensorSuite)
         # the loop does not log (it logs the nav_* estimate).
         nav = truth if ideal_sensors else sensors.measure(truth, air)[0]
         if monitor is not None:  # may switch the plan: the new one starts with the stretch being flown
-            segments = monitor.step(t, nav, mem.seg_index, segments, events) or None
+            new_segments = monitor.step(t, nav, mem.seg_index, segments, events) or None
+            if new_segments is not segments:
+                plan_id += 1
+            segments = new_segments
         cmd, mem, out = fcc.step(nav, cfg, segments, mem, setup.gains, setup.guidance, trim, dt)
-        rows.append(_row(t, truth, cmd, out, air, nav, cfg))
+        rows.append(_row(t, truth, cmd, out, air, nav, cfg, plan_id))
         if k == n_steps:
             break
         if zones and k % _ZONE_CHECK_STEPS == 0 and k:
@@ -135,7 +139,7 @@ class _ZoneCheck:
         return int(np.argmax(inside)) if inside.any() else None
 
 
-def _row(t, s, cmd, out, air, nav, cfg) -> tuple:
+def _row(t, s, cmd, out, air, nav, cfg, plan_id: int) -> tuple:
     """One trajectory row in sim.trajectory.COLUMNS order (plain floats: tolist() is one call
     where element indexing makes a numpy scalar per value)."""
     pn, pe, pd = s.pos_ned_m.tolist()
@@ -153,5 +157,5 @@ def _row(t, s, cmd, out, air, nav, cfg) -> tuple:
     return (t, pn, pe, -pd, roll, pitch, yaw, s.airspeed_mps, vn, ve, vd, s.alpha_rad, s.beta_rad, p, q, r,
             cmd.aileron_rad, cmd.elevator_rad, cmd.rudder_rad, cmd.throttle_norm,
             out.roll_cmd_rad, out.pitch_cmd_rad, out.gamma_cmd_rad, out.airspeed_cmd_mps, cfg.target_height_m,
-            out.target_n_m, out.target_e_m, out.xte_m, seg, out.mission, 0,
+            out.target_n_m, out.target_e_m, out.xte_m, seg, out.mission, plan_id,
             wn, we, wd) + nav_part

@@ -6,6 +6,9 @@ goal reached, no zone entered, altitude within 3 m); this test only flies and re
 
 from __future__ import annotations
 
+from pathlib import Path
+
+import numpy as np
 import pytest
 
 from sim.fly import fly_scenario
@@ -22,3 +25,16 @@ def test_scenario_holds_its_bands(path):
     assert sc.spec.expect, f"{path.name} has no expect: section: a scenario must say what it checks"
     assert result.metrics["status"] == "ok", result.metrics
     assert not result.failures, "\n".join(result.failures)
+
+
+@pytest.mark.jsbsim
+def test_plan_id_counts_the_in_flight_plan_switches():
+    """trajectory.csv's plan_id is 0 on the take-off plan and steps by one at every replan that
+    switched the plan (it was a constant 0 column before)."""
+    sc = load_scenario(Path(__file__).resolve().parents[2] / "scenarios" / "map1-popup.yaml")
+    result = fly_scenario(sc)
+    plan_id = result.trajectory["plan_id"]
+    assert plan_id[0] == 0
+    steps = np.diff(plan_id)
+    assert set(np.unique(steps)) <= {0.0, 1.0}
+    assert plan_id[-1] == len(result.replans) >= 1

@@ -227,8 +227,10 @@ def summary(result: FlightResult) -> str:
     def f(key, unit="", fmt=".2f"):
         v = m.get(key)
         return "n/a" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{v:{fmt}}{unit}"
+    goal = "" if result.scenario.spec.goal is None else (
+        f"goal {'reached' if m['reached_goal'] else 'not reached'}, ")
     return (f"{result.scenario.name} [{result.plant}, seed {result.seed}]: {m['status']}, "
-            f"goal {'reached' if m['reached_goal'] else 'not reached'}, XTE rms {f('xte_rms_m', ' m')} "
+            f"{goal}XTE rms {f('xte_rms_m', ' m')} "
             f"max {f('xte_max_m', ' m')}, clearance {f('min_clearance_m', ' m', '.1f')}, "
             f"alt err rms {f('alt_err_rms_m', ' m')}, {f('flight_time_s', ' s', '.1f')} flown at "
             f"{f('realtime_factor', 'x', '.0f')} real time")

@@ -37,7 +37,7 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, ValidationError, model_validator
 
-from sim.scenario import METRIC_KEYS
+from sim.scenario import METRIC_KEYS, deep_merge
 from sim.yamlio import InputError, LinedDoc, Problem, load_yaml, problems_from_validation
 
 # The metrics a per-run band or a campaign percentile limit may name: those a scenario's expect:
@@ -338,10 +338,10 @@ def draw_overrides(spec: CampaignSpec, base_raw: dict, run_seed: int) -> dict:
                  "amplitude_mps": draw_number(g.amplitude_mps, rng),
                  "from_deg": draw_number(g.from_deg, rng) % 360.0}
                 for _ in range(count)]
-        out["wind"] = _merge(out.get("wind", {}), wind)
+        out["wind"] = deep_merge(out.get("wind", {}), wind)
     if d.start is not None:
         s = d.start
-        base_start = _merge(base_raw.get("start", {}), out.get("start", {}))
+        base_start = deep_merge(base_raw.get("start", {}), out.get("start", {}))
         start: dict = {}
         if s.north_offset_m is not None or s.east_offset_m is not None:
             dn = float(_pick(s.north_offset_m, "start.north_offset_m", run_seed) or 0.0)
@@ -351,13 +351,13 @@ def draw_overrides(spec: CampaignSpec, base_raw: dict, run_seed: int) -> dict:
         if s.heading_offset_deg is not None:
             dh = float(_pick(s.heading_offset_deg, "start.heading_offset_deg", run_seed))
             start["heading_deg"] = _wrap_deg(float(base_start["heading_deg"]) + dh)
-        out["start"] = _merge(out.get("start", {}), start)
+        out["start"] = deep_merge(out.get("start", {}), start)
     if d.sensors is not None and d.sensors.profile is not None:
-        out["sensors"] = _merge(out.get("sensors", {}), {"profile": _pick(d.sensors.profile, "sensors.profile", run_seed)})
+        out["sensors"] = deep_merge(out.get("sensors", {}), {"profile": _pick(d.sensors.profile, "sensors.profile", run_seed)})
     if d.plant is not None:
         out["plant"] = _pick(d.plant, "plant", run_seed)
     if d.threats is not None and base_raw.get("threats"):
-        th = _merge(base_raw["threats"], out.get("threats", {}))
+        th = deep_merge(base_raw["threats"], out.get("threats", {}))
         zones = []
         for k, z in enumerate(th.get("zones", [])):
             z = json.loads(json.dumps(z))
@@ -371,15 +371,6 @@ def draw_overrides(spec: CampaignSpec, base_raw: dict, run_seed: int) -> dict:
             zones.append(z)
         out["threats"] = {**th, "zones": zones}
     return out
-
-
-def _merge(base: Any, over: Any) -> Any:
-    if isinstance(base, dict) and isinstance(over, dict):
-        res = dict(base)
-        for k, v in over.items():
-            res[k] = _merge(base[k], v) if k in base else v
-        return res
-    return over
 
 
 # ----- loading ---------------------------------------------------------------------------------
@@ -430,7 +421,7 @@ def campaign_from_doc(doc: LinedDoc, path: Path) -> Campaign:
     campaign = Campaign(spec, doc.source, base_path, base.raw())
     t = spec.dispersions.threats
     if t is not None:
-        zones = ((_merge(campaign.base_raw.get("threats") or {}, spec.overrides.get("threats", {}))).get("zones") or [])
+        zones = ((deep_merge(campaign.base_raw.get("threats") or {}, spec.overrides.get("threats", {}))).get("zones") or [])
         if not zones:
             raise InputError([doc.problem(("dispersions", "threats"), "the base scenario has no threats.zones to disperse")])
         if any(getattr(t, k) is not None for k in ("ahead_m", "lateral_m")) and \

@@ -456,7 +456,7 @@ class Scenario:
 
     def with_overrides(self, overrides: dict, source: str | None = None) -> "Scenario":
         """A new Scenario: overrides deep-merged into this one's data, validated again."""
-        data = _deep_merge(self.raw(), overrides)
+        data = deep_merge(self.raw(), overrides)
         return scenario_from_dict(data, source or f"{self.source} (+overrides)")
 
     def guidance_params(self):
@@ -522,11 +522,12 @@ class Scenario:
         return Problem(self.source, None, path_str(loc), reason, value, has_value)
 
 
-def _deep_merge(base: Any, over: Any) -> Any:
+def deep_merge(base: Any, over: Any) -> Any:
+    """over's keys replace base's, recursively into mappings (lists are replaced whole)."""
     if isinstance(base, dict) and isinstance(over, dict):
         out = dict(base)
         for k, v in over.items():
-            out[k] = _deep_merge(base[k], v) if k in base else v
+            out[k] = deep_merge(base[k], v) if k in base else v
         return out
     return over
 

@@ -206,6 +206,14 @@ class Inflated:
             circ_radius=arr(cr, (-1,)),
         )
 
+    def kernel_args(self) -> tuple:
+        """The zones as planner.kernels takes them: (extent, margin_m, edge_a, edge_b, poly_start,
+        poly_center, poly_radius, circ_center, circ_radius), contiguous float64 / int64."""
+        f = lambda a: np.ascontiguousarray(a, dtype=float)  # noqa: E731
+        return (f(self.extent_ne_m), float(self.margin_m), f(self.edge_a.reshape(-1, 2)), f(self.edge_b.reshape(-1, 2)),
+                np.ascontiguousarray(self.poly_start, dtype=np.int64), f(self.poly_center.reshape(-1, 2)),
+                f(self.poly_radius), f(self.circ_center.reshape(-1, 2)), f(self.circ_radius))
+
     # ---- points ------------------------------------------------------------------------
     def _inside_polygons(self, pts: np.ndarray, edges: np.ndarray | None = None) -> np.ndarray:
         """(N, P') even-odd inside test against the polygons owning `edges` (all when None)."""

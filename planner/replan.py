@@ -359,6 +359,9 @@ def replan(world: NoFlyMap, segments, seg_index: int, pos_ne_m, speed_mps: float
     (margin_m, R_m, k_phi ...); rp: replanning settings; planner: plan(world, start, goal, heading,
     params) -> PlanResult (default planner.astar.plan; the wind-aware one can be given).
     Deterministic except where the time budget cuts the search."""
+    from planner import kernels
+
+    kernels.warm_up()  # the compiled planner loads once per process, outside the budget
     t0 = time.perf_counter()
     if planner is None:
         from planner.astar import plan as planner

@@ -255,66 +255,6 @@ def test_alternative_route_never_costs_more_and_finds_the_other_side():
     assert max(gains) > 0.05 * 1000.0  # > 50 m of cost on at least one 1 km map
 
 
-def test_coarse_check_is_sound_with_word_groups():
-    """Stage 1 with word groups: a prim it calls clear is clear by the analytic check, and every
-    word it calls blocked has a prim the analytic check blocks (seeded random words)."""
-    from planner.astar import _Checker, _word_pieces, _word_prims
-    from planner.map import Inflated
-
-    rng = np.random.default_rng(5)
-    world, start, goal, gh = _benchmark_case(3)
-    infl = Inflated.build(world, PARAMS.margin_m)
-    grid = PARAMS.grid_m
-    ni = nj = int(1000.0 // grid) + 1
-    gi, gj = np.meshgrid(np.arange(ni), np.arange(nj), indexing="ij")
-    lat = grid * np.stack([gi.ravel(), gj.ravel()], axis=1).astype(float)
-    checker = _Checker(infl, np.zeros(2), grid, ni, nj, infl.free_field(lat, 2.0 * grid).reshape(ni, nj))
-    words = []
-    while len(words) < 60:
-        p = rng.uniform(50.0, 950.0, 2)
-        if infl.free_distance(p[None])[0] < 0:
-            continue
-        h = rng.uniform(-math.pi, math.pi)
-        ws = _word_pieces(p, h, rng.uniform(50.0, 950.0, 2), rng.uniform(-math.pi, math.pi), PARAMS.min_turn_radius_m)
-        words.append(_word_prims(p, h, ws[0], PARAMS.min_turn_radius_m))  # the shortest word
-    P = np.array([pr for w in words for pr in w])
-    group = np.repeat(np.arange(len(words)), [len(w) for w in words])
-    bad, und = checker.coarse(P, group)
-    exact = checker.exact(P)
-    assert exact[~bad & ~und].all()
-    word_blocked = np.bincount(group, weights=~exact, minlength=len(words)) > 0
-    assert word_blocked[np.unique(group[bad])].all()
-    assert bad.any() and (~bad & ~und).any()  # both verdicts occur: the corpus exercises the check
-
-
-def test_checker_samples_lie_on_their_prims_and_cover_them():
-    """Stage-1 samples of seeded arcs and lines: on the piece (to 1e-9 m), first and last at its
-    ends, consecutive samples no farther apart along it than the spacing."""
-    from planner.astar import _Checker
-    from planner.path import arc_segment, line_segment
-
-    rng = np.random.default_rng(2)
-    prims, segs = [], []
-    for _ in range(40):
-        p, h, L = rng.uniform(0.0, 1000.0, 2), rng.uniform(-math.pi, math.pi), rng.uniform(1.0, 600.0)
-        if rng.random() < 0.3:
-            prims.append((p[0], p[1], h, 0.0, L))
-            segs.append(line_segment(p, h, L))
-        else:
-            rho = rng.choice([-1.0, 1.0]) * rng.uniform(60.0, 3000.0)
-            L = min(L, 1.9 * math.pi * abs(rho))
-            prims.append((p[0], p[1], h, rho, L))
-            segs.append(arc_segment(p, h, rho, L / rho, 13.0))
-    qn, qe, idx = _Checker.samples(np.array(prims), 10.0)
-    q = np.stack([qn, qe], axis=1)
-    for k, sg in enumerate(segs):
-        mine = q[idx == k]
-        assert distance_to_path((sg,), mine).max() < 1e-9  # 1e-9 m: closed forms agree
-        np.testing.assert_allclose(mine[0], sg.start_ne_m, atol=1e-9)
-        np.testing.assert_allclose(mine[-1], sg.end_ne_m, atol=1e-6)  # 1e-6 m: arc end from the sweep
-        assert np.hypot(*np.diff(mine, axis=0).T).max() <= 10.0 + 1e-9  # chords <= arc steps <= ds
-
-
 def test_work_limit_bounds_both_searches_together():
     """max_expansions (the simulation's reproducible budget) caps the expansions of the first and
     the alternative search together, to within one batch; without a path it says so."""

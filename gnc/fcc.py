@@ -10,32 +10,16 @@ loop around JSBSim has about 60 us per control step.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 from gnc import guidance
 from gnc.autopilot import AutopilotGains, PidState, control_core
 from gnc.guidance import GuidanceParams, PathSeg
 from gnc.missions import (MISSION_BANK_HOLD, MISSION_LINE_NORTH, MISSION_LOITER, MISSION_MANUAL, MISSION_PLAN,
                           OnboardConfig, goal_loiter_center, line_north)
-from gnc.state import AircraftState, SurfaceCmd
+from gnc.state import AircraftState, SurfaceCmd, frozen_maker, state_floats
 
 _NAN = math.nan
-
-
-def frozen_maker(cls):
-    """A positional constructor for a frozen slots dataclass that sets the slots directly.
-
-    Same object as cls(*values) (the dataclass __init__ of these classes only assigns), about 2.5x
-    faster, which matters for the three objects built every 20 ms step."""
-    names = [f.name for f in fields(cls)]
-    ns = {"_new": object.__new__, "_cls": cls}
-    body = [f"def make({', '.join(names)}):", "    o = _new(_cls)"]
-    for n in names:
-        ns[f"_set_{n}"] = cls.__dict__[n].__set__
-        body.append(f"    _set_{n}(o, {n})")
-    body.append("    return o")
-    exec("\n".join(body), ns)  # noqa: S102 - generated from the dataclass's own field names
-    return ns["make"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -186,10 +170,7 @@ def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, 
             return trim, mem, _MANUAL_OUT
         return trim, FccMemory(MISSION_MANUAL, ctx=MissionContext(plan_ref=plan_segments)), _MANUAL_OUT
 
-    pn, pe, pd = nav.pos_ned_m.tolist()
-    vn, ve, _ = nav.vel_ned_mps.tolist()
-    phi, theta, psi = nav.euler_rad.tolist()
-    p, q, r = nav.omega_frd_radps.tolist()
+    pn, pe, pd, vn, ve, _, phi, theta, psi, p, q, r = nav.floats or state_floats(nav)
 
     if mem.mission > MISSION_MANUAL:
         si, pi_, bi = mem.speed_int_m, mem.pitch_int_rad_s, mem.bank_int_rad_s

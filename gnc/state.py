@@ -12,9 +12,33 @@ Surface sign conventions (stated once, here):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import MISSING, dataclass, field, fields
 
 import numpy as np
+
+
+def frozen_maker(cls):
+    """A positional constructor for a frozen slots dataclass that sets the slots directly.
+
+    Same object as cls(*values) for a class whose __init__ only assigns (no __post_init__, every
+    init field given), about 2.5x faster: the FCC, the plants and the sensors build their states
+    and commands with it every 20 ms step. Fields with init=False and a plain default come last,
+    as optional parameters (AircraftState.floats)."""
+    init = [f.name for f in fields(cls) if f.init]
+    extra = [f for f in fields(cls) if not f.init]
+    if any(f.default is MISSING for f in extra):
+        raise TypeError(f"{cls.__name__}: an init=False field without a plain default")
+    ns = {"_new": object.__new__, "_cls": cls}
+    params = init + [f"{f.name}=_default_{f.name}" for f in extra]
+    body = [f"def make({', '.join(params)}):", "    o = _new(_cls)"]
+    for f in extra:
+        ns[f"_default_{f.name}"] = f.default
+    for n in init + [f.name for f in extra]:
+        ns[f"_set_{n}"] = cls.__dict__[n].__set__
+        body.append(f"    _set_{n}(o, {n})")
+    body.append("    return o")
+    exec("\n".join(body), ns)  # noqa: S102 - generated from the dataclass's own field names
+    return ns["make"]
 
 
 def _vec3(x) -> np.ndarray:
@@ -35,6 +59,11 @@ class AircraftState:
     alpha_rad: float = 0.0  # angle of attack
     beta_rad: float = 0.0  # sideslip, positive = air from the right
     accel_frd_mps2: np.ndarray = field(default_factory=lambda: np.zeros(3))  # specific force
+    # The twelve values of pos_ned_m, vel_ned_mps, euler_rad, omega_frd_radps as Python floats, in
+    # that order, when whoever built the state had them (the plants, the sensors), else None; the
+    # per-step consumers read them instead of converting the arrays again (state_floats). Not an
+    # __init__ argument, so dataclasses.replace() drops it instead of copying stale values.
+    floats: tuple | None = field(default=None, init=False, repr=False, compare=False)
 
     @property
     def alt_m(self) -> float:
@@ -64,9 +93,19 @@ class AircraftState:
     def is_finite(self) -> bool:
         # One sum is non-finite iff some term is (NaN or inf propagate); this runs every step, and
         # plain float sums cost a tenth of per-array np.isfinite(...).all() calls.
-        total = (sum(self.pos_ned_m.tolist()) + sum(self.vel_ned_mps.tolist()) + sum(self.euler_rad.tolist())
-                 + sum(self.omega_frd_radps.tolist()) + self.airspeed_mps + self.alpha_rad + self.beta_rad)
-        return math.isfinite(total)
+        f = self.floats
+        if f is None:
+            f = self.pos_ned_m.tolist() + self.vel_ned_mps.tolist() + self.euler_rad.tolist() + self.omega_frd_radps.tolist()
+        return math.isfinite(sum(f) + self.airspeed_mps + self.alpha_rad + self.beta_rad)
+
+
+def state_floats(s: AircraftState) -> tuple:
+    """(pn, pe, pd, vn, ve, vd, roll, pitch, yaw, p, q, r) of s as Python floats: its cached
+    AircraftState.floats, or converted from the arrays."""
+    f = s.floats
+    if f is None:
+        f = tuple(s.pos_ned_m.tolist() + s.vel_ned_mps.tolist() + s.euler_rad.tolist() + s.omega_frd_radps.tolist())
+    return f
 
 
 @dataclass(frozen=True, slots=True)

@@ -16,7 +16,7 @@ import jsbsim
 import numpy as np
 
 from gnc.frames import ned_from_frd
-from gnc.state import AircraftState, SurfaceCmd
+from gnc.state import AircraftState, SurfaceCmd, frozen_maker
 from sim.plant import AirSample, InitialCondition
 
 FT_M = 0.3048  # metres per foot
@@ -27,6 +27,7 @@ WGS84_A_M = 6378137.0
 WGS84_E2 = 6.69437999014e-3  # first eccentricity squared
 
 AIRCRAFT = "skyscout"
+_make_state = frozen_maker(AircraftState)  # AircraftState(...) positionally, ~2.5x faster
 
 # Every JSBSim property the project reads or writes, by the project's name for it.
 PROPS = {
@@ -270,7 +271,9 @@ class JsbsimPlant:
 
         air.vel_ned_mps is the total air velocity (toward-direction, NED); air.omega_frd_radps the
         air rotation in body axes. A non-finite command or air sample is never written to JSBSim:
-        the step returns a NaN state so sim.plant.step_fault reports 'nonfinite' at once."""
+        the step returns a NaN state so sim.plant.step_fault reports 'nonfinite' at once. A sample
+        is a value (its arrays are not changed after it is made): handed again as the same object,
+        as a calm field does every step, it is not written again."""
         if self._fdm is None:
             raise RuntimeError("step() before reset()")
         if dt_s != self._last_dt_s:
@@ -278,23 +281,31 @@ class JsbsimPlant:
             if n < 1 or abs(n * self.dt_s - dt_s) > 1e-9:  # 1 ns: float rounding of dt multiples
                 raise ValueError(f"dt_s {dt_s} is not a multiple of the plant step {self.dt_s}")
             self._last_dt_s, self._n_sub = dt_s, n
-        n = self._n_sub
-        w = air.vel_ned_mps
-        o = air.omega_frd_radps
+        a, e, r, t = cmd.aileron_rad, cmd.elevator_rad, cmd.rudder_rad, cmd.throttle_norm
         # a NaN or inf anywhere makes the sum non-finite (inf - inf is NaN): one test per vector
-        if not math.isfinite(cmd.aileron_rad + cmd.elevator_rad + cmd.rudder_rad + cmd.throttle_norm
-                             + w[0] + w[1] + w[2] + o[0] + o[1] + o[2]):
+        if not math.isfinite(a + e + r + t):
             return self._nan_state(self._state.t_s + dt_s)
-        self._write_cmd(cmd)
-        ww = self._w_wind
-        ww[0].set_double_value(float(w[0]) / FT_M)
-        ww[1].set_double_value(float(w[1]) / FT_M)
-        ww[2].set_double_value(float(w[2]) / FT_M)
-        ww[3].set_double_value(float(o[0]))
-        ww[4].set_double_value(float(o[1]))
-        ww[5].set_double_value(float(o[2]))
+        if air is not self._air:  # a calm or steady wind field hands the same sample every step
+            wn, we, wd = air.vel_ned_mps.tolist()
+            op, oq, or_ = air.omega_frd_radps.tolist()
+            if not math.isfinite(wn + we + wd + op + oq + or_):
+                return self._nan_state(self._state.t_s + dt_s)
+            sw = self._set_wind
+            sw[0](wn / FT_M)
+            sw[1](we / FT_M)
+            sw[2](wd / FT_M)
+            sw[3](op)
+            sw[4](oq)
+            sw[5](or_)
+            self._air = air
+        k = self._cmd_scale
+        sa, se, sr, st = self._set_cmd
+        sa(a * k)
+        se(e * k)
+        sr(r * k)
+        st(min(max(t, 0.0), 1.0))
         run = self._fdm.run
-        for _ in range(n):
+        for _ in range(self._n_sub):
             run()
         self._state = self._read_state()
         return self._state
@@ -315,37 +326,42 @@ class JsbsimPlant:
 
     # --- internals ----------------------------------------------------------------------
     def _bind_nodes(self) -> None:
+        """Property nodes of everything step() writes and reads: a node's bound get/set method
+        costs ~30 ns where fdm[name] parses the name each time (~0.1 us read, ~0.45 us write)."""
         pm = self._fdm.get_property_manager()
         node = pm.get_node
-        self._w_cmd = [node(PROPS[k]) for k in
-                       ("aileron_cmd_norm", "elevator_cmd_norm", "rudder_cmd_norm", "throttle_cmd_norm")]
-        self._w_wind = [node(PROPS[k]) for k in
-                        ("wind_n_fps", "wind_e_fps", "wind_d_fps", "air_p_radps", "air_q_radps", "air_r_radps")]
+        self._set_cmd = tuple(node(PROPS[k]).set_double_value for k in
+                              ("aileron_cmd_norm", "elevator_cmd_norm", "rudder_cmd_norm", "throttle_cmd_norm"))
+        self._set_wind = tuple(node(PROPS[k]).set_double_value for k in
+                               ("wind_n_fps", "wind_e_fps", "wind_d_fps", "air_p_radps", "air_q_radps", "air_r_radps"))
+        self._air = None  # the AirSample last written (reset() wrote the start wind by name)
         names = ("t_s", "lat_geod_rad", "lon_rad", "h_sl_ft", "v_north_fps", "v_east_fps", "v_down_fps",
                  "phi_rad", "theta_rad", "psi_rad", "p_radps", "q_radps", "r_radps", "vt_fps",
                  "alpha_rad", "beta_rad", "fbx_lbf", "fby_lbf", "fbz_lbf")
-        self._r = [node(PROPS[k]).get_double_value for k in names]
+        self._r = tuple(node(PROPS[k]).get_double_value for k in names)
         self._defl_rad = self._fdm[PROPS["max_deflection_rad"]]
+        self._cmd_scale = 1.0 / self._defl_rad
 
     def _write_cmd(self, cmd: SurfaceCmd) -> None:
-        k = 1.0 / self._defl_rad
-        c = self._w_cmd
-        c[0].set_double_value(cmd.aileron_rad * k)
-        c[1].set_double_value(cmd.elevator_rad * k)
-        c[2].set_double_value(cmd.rudder_rad * k)
-        c[3].set_double_value(min(max(cmd.throttle_norm, 0.0), 1.0))
+        k = self._cmd_scale
+        sa, se, sr, st = self._set_cmd
+        sa(cmd.aileron_rad * k)
+        se(cmd.elevator_rad * k)
+        sr(cmd.rudder_rad * k)
+        st(min(max(cmd.throttle_norm, 0.0), 1.0))
 
     def _read_state(self) -> AircraftState:
-        (t, lat, lon, h, vn, ve, vd, phi, th, psi, p, q, r, vt, al, be, fx, fy, fz) = [g() for g in self._r]
+        (g_t, g_lat, g_lon, g_h, g_vn, g_ve, g_vd, g_phi, g_th, g_psi, g_p, g_q, g_r, g_vt, g_al, g_be,
+         g_fx, g_fy, g_fz) = self._r
         mp = self._map
         f = LBF_N / self._mass_kg
+        v = ((g_lat() - mp.lat0_rad) * mp.m_per_rad_lat, (g_lon() - mp.lon0_rad) * mp.m_per_rad_lon,
+             self._ic.origin_alt_m - g_h() * FT_M, g_vn() * FT_M, g_ve() * FT_M, g_vd() * FT_M,
+             g_phi(), g_th(), (g_psi() + math.pi) % (2.0 * math.pi) - math.pi, g_p(), g_q(), g_r(),
+             g_fx() * f, g_fy() * f, g_fz() * f)
         # one allocation, five views: np.array calls dominate the cost of a plant step here
-        a = np.array(((lat - mp.lat0_rad) * mp.m_per_rad_lat, (lon - mp.lon0_rad) * mp.m_per_rad_lon,
-                      self._ic.origin_alt_m - h * FT_M, vn * FT_M, ve * FT_M, vd * FT_M,
-                      phi, th, (psi + math.pi) % (2.0 * math.pi) - math.pi, p, q, r, fx * f, fy * f, fz * f))
-        return AircraftState(t_s=t, pos_ned_m=a[0:3], vel_ned_mps=a[3:6], euler_rad=a[6:9],
-                             omega_frd_radps=a[9:12], airspeed_mps=vt * FT_M, alpha_rad=al, beta_rad=be,
-                             accel_frd_mps2=a[12:15])
+        a = np.array(v)
+        return _make_state(g_t(), a[0:3], a[3:6], a[6:9], a[9:12], g_vt() * FT_M, g_al(), g_be(), a[12:15], v[:12])
 
     @staticmethod
     def _nan_state(t_s: float) -> AircraftState:

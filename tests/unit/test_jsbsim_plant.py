@@ -99,6 +99,32 @@ def test_same_inputs_give_bit_identical_runs():
     assert np.ptp(a[:, 3]) > 1e-3  # the run is not trivially constant
 
 
+def test_one_air_sample_held_over_steps_flies_as_fresh_copies_do():
+    """GIVEN an air sequence in which the same AirSample object is handed for several steps (the
+    plant then skips rewriting it) WHEN flown THEN the trajectory is bit-identical to flying a
+    fresh copy every step; and each state's cached floats are its array values."""
+    samples = [AirSample(np.array([1.0, -2.0, 0.1]), np.array([0.01, 0.0, -0.01])),
+               AirSample(np.array([0.0, 3.0, -0.2]), np.array([0.0, 0.02, 0.0]))]
+
+    def run(copy: bool):
+        p = JsbsimPlant()
+        p.reset(_ic())
+        out = []
+        for k in range(60):
+            air = samples[(k // 10) % 2]  # the same object for 10 steps, then the other one
+            if copy:
+                air = AirSample(air.vel_ned_mps.copy(), air.omega_frd_radps.copy())
+            s = p.step(p.trim_cmd(), air, DT)
+            assert s.floats == tuple(np.concatenate([s.pos_ned_m, s.vel_ned_mps, s.euler_rad,
+                                                     s.omega_frd_radps]).tolist())
+            out.append(np.concatenate([s.pos_ned_m, s.vel_ned_mps, s.euler_rad, s.omega_frd_radps]))
+        return np.array(out), p.total_wind_ned_mps()
+
+    (a, wa), (b, wb) = run(False), run(True)
+    assert np.array_equal(a, b)
+    np.testing.assert_allclose(wa, samples[1].vel_ned_mps, atol=1e-9)  # the last sample is what JSBSim has
+
+
 def test_builtin_turbulence_moves_the_air():
     """GIVEN builtin Milspec turbulence THEN JSBSim's total wind varies; without it, it is the
     steady wind we wrote."""

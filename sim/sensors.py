@@ -17,7 +17,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from gnc.state import AircraftState
+from gnc.state import AircraftState, frozen_maker
 from sim.plant import AirSample
 
 # ISA troposphere (ICAO Doc 7488), for the barometer and the pitot's density.
@@ -30,6 +30,7 @@ _ISA_EXP = 9.80665 / (R_AIR_J_PER_KGK * ISA_LAPSE_K_PER_M)  # 5.2559
 # Circular error probable -> per-axis sigma of a circular Gaussian: CEP = sqrt(2 ln 2) sigma.
 CEP_PER_SIGMA = math.sqrt(2.0 * math.log(2.0))
 DEG = math.pi / 180.0
+_make_state = frozen_maker(AircraftState)  # AircraftState(...) positionally, ~2.5x faster
 
 
 def isa_pressure_pa(alt_msl_m: float) -> float:
@@ -589,8 +590,9 @@ class SensorSuite:
         else:
             nn, ne = fn, fe
         # one array, five non-overlapping views: a third of the cost of five small arrays
-        v = np.array([nn, ne, -baro_alt, fvn, fve, fvd] + out[6:9] + out[0:6])
-        nav = AircraftState(t, v[0:3], v[3:6], v[6:9], v[9:12], out[13], out[11], out[12], v[12:15])
+        vals = [nn, ne, -baro_alt, fvn, fve, fvd] + out[6:9] + out[0:6]
+        v = np.array(vals)
+        nav = _make_state(t, v[0:3], v[3:6], v[6:9], v[9:12], out[13], out[11], out[12], v[12:15], tuple(vals[:12]))
         rd = SensorReadings(t, fn, fe, falt, fvn, fve, fvd, ft, out[0], out[1], out[2], out[3], out[4],
                             out[5], out[6], out[7], out[8], baro_pa, baro_alt, out[10], out[13],
                             out[11], out[12])

@@ -256,6 +256,7 @@ class WindField:
         self._gust_x = [0.0] * len(self._gusts)
         self._gust_live = [True] * len(self._gusts)
         self._calm = not self._turb and not self._gusts
+        self._calm_u, self._calm_air = math.nan, None  # NaN: no sample yet (and never equal)
 
     def mean_speed_mps(self, alt_agl_m: float) -> float:
         """Mean wind speed at a height above ground [m] (log law or constant)."""
@@ -275,7 +276,14 @@ class WindField:
         U = self.mean_speed_mps(alt_agl_m)
         tn, te = self._tn, self._te
         if self._calm:
-            return AirSample(np.array((U * tn, U * te, 0.0)), np.zeros(3))
+            # the same (read-only) sample while the mean wind is unchanged: no arrays per step,
+            # and the plant need not write an air it already has (always so for a constant profile)
+            if U != self._calm_u:
+                vel = np.array((U * tn, U * te, 0.0))
+                omega = np.zeros(3)
+                vel.flags.writeable = omega.flags.writeable = False
+                self._calm_u, self._calm_air = U, AirSample(vel, omega)
+            return self._calm_air
         dx = max(airspeed_mps, 0.0) * self.dt_s
         u = v = w = p = q = r = 0.0
         if self._turb:

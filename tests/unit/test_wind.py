@@ -92,6 +92,24 @@ def test_wind_from_270_pushes_the_jsbsim_plant_east():
     np.testing.assert_allclose(w, np.tile([0.0, 5.0, 0.0], (len(w), 1)), atol=1e-9)
 
 
+def test_calm_field_hands_one_read_only_sample_while_the_mean_wind_holds():
+    """GIVEN no turbulence and no gusts THEN a constant profile returns the same read-only sample
+    every step (the JSBSim plant then skips rewriting it), and a log profile a new one when the
+    height changes the mean wind, with the values of a fresh computation."""
+    f = WindField(WindParams.from_deg(from_deg=270.0, speed_mps=5.0), np.random.default_rng(0), DT)
+    pos = np.array([0.0, 0.0, -100.0])
+    a = f.sample(0.0, pos, 100.0, 13.0)
+    b = f.sample(DT, pos, 80.0, 13.0)
+    assert a is b
+    assert not a.vel_ned_mps.flags.writeable and not a.omega_frd_radps.flags.writeable
+    np.testing.assert_allclose(a.vel_ned_mps, [0.0, 5.0, 0.0], atol=1e-12)
+    g = WindField(WindParams.from_deg(from_deg=270.0, speed_mps=5.0, profile="log"), np.random.default_rng(0), DT)
+    c, d, e = g.sample(0.0, pos, 100.0, 13.0), g.sample(DT, pos, 100.0, 13.0), g.sample(2 * DT, pos, 50.0, 13.0)
+    assert c is d and d is not e
+    assert e.vel_ned_mps[1] == pytest.approx(g.mean_speed_mps(50.0), rel=1e-12)
+    assert e.vel_ned_mps[1] < c.vel_ned_mps[1]
+
+
 def test_log_profile_follows_the_log_law():
     p = WindParams(speed_mps=5.0, profile="log", ref_height_m=6.096, roughness_m=0.03)
     f = WindField(p, np.random.default_rng(0), DT)

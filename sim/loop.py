@@ -7,6 +7,7 @@ flown since, and the run is cut at the first sample inside a zone. Local NED, SI
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -16,6 +17,7 @@ from gnc import fcc, uplink
 from gnc.autopilot import AutopilotGains
 from gnc.guidance import GuidanceParams
 from gnc.missions import OnboardConfig
+from gnc.state import state_floats
 from sim.plant import (STATUS_CRASH_OBSTACLE, STATUS_OK, Envelope, InitialCondition, Plant,
                        step_fault)
 from sim.sensors import SensorSuite
@@ -82,8 +84,8 @@ def run(plant: Plant, setup: FlightSetup, wind: WindField, sensors: SensorSuite)
                     events.append(Event(t, "mission", f"mission {cfg.mission} -> {new_cfg.mission}"))
                 events.append(Event(t, "uplink", f"packet accepted: {uplink.to_json(new_cfg)}"))
                 cfg = new_cfg
-        pos = truth.pos_ned_m
-        air = wind.sample(t, pos, -pos[2] - terrain, truth.airspeed_mps)
+        pd = (truth.floats or state_floats(truth))[2]
+        air = wind.sample(t, truth.pos_ned_m, -pd - terrain, truth.airspeed_mps)
         # Ideal sensors return the truth itself; skipping the call saves building readings that
         # the loop does not log (it logs the nav_* estimate).
         nav = truth if ideal_sensors else sensors.measure(truth, air)[0]
@@ -122,10 +124,17 @@ def run(plant: Plant, setup: FlightSetup, wind: WindField, sensors: SensorSuite)
 
 class _ZoneCheck:
     """First row inside a zone known at check time; the compiled zones are rebuilt only when the
-    known map changes (a pop-up threat), not at every check."""
+    known map changes (a pop-up threat), not at every check.
+
+    The signed clearance is 1-Lipschitz in position, so rows that all lie closer to the last
+    exactly checked point than its clearance cannot be inside a zone: far from the zones a check
+    costs a few distances instead of the exact clearance of every row."""
+
+    _SLACK_M = 1e-3  # [m] kept from the bound: round-off of the clearance is ~1e-12 m
 
     def __init__(self):
         self._key, self._inflated = None, None
+        self._ref = None  # (north, east, clearance) of the last row checked exactly, or None
 
     def first_entry(self, world, monitor, rows: list[tuple]) -> int | None:
         from planner.map import Inflated
@@ -133,26 +142,33 @@ class _ZoneCheck:
         key = -1 if monitor is None else len(monitor.known)
         if key != self._key:
             self._inflated = Inflated.build(world if monitor is None else monitor.known_world(), 0.0)
-            self._key = key
+            self._key, self._ref = key, None
+        if self._ref is not None:
+            n0, e0, c0 = self._ref
+            reach = c0 - self._SLACK_M
+            hypot = math.hypot
+            # a NaN distance fails the test and falls through to the exact check
+            if all(hypot(r[1] - n0, r[2] - e0) < reach for r in rows):
+                return None
         pts = np.array([(r[1], r[2]) for r in rows])
-        inside = self._inflated.signed_clearance(pts) < 0.0
-        return int(np.argmax(inside)) if inside.any() else None
+        clearance = self._inflated.signed_clearance(pts)
+        inside = clearance < 0.0
+        if inside.any():
+            return int(np.argmax(inside))
+        self._ref = (float(pts[-1, 0]), float(pts[-1, 1]), float(clearance[-1]))
+        return None
 
 
 def _row(t, s, cmd, out, air, nav, cfg, plan_id: int) -> tuple:
-    """One trajectory row in sim.trajectory.COLUMNS order (plain floats: tolist() is one call
-    where element indexing makes a numpy scalar per value)."""
-    pn, pe, pd = s.pos_ned_m.tolist()
-    vn, ve, vd = s.vel_ned_mps.tolist()
-    roll, pitch, yaw = s.euler_rad.tolist()
-    p, q, r = s.omega_frd_radps.tolist()
+    """One trajectory row in sim.trajectory.COLUMNS order, of plain floats (the states' cached
+    floats where they have them: element indexing makes a numpy scalar per value)."""
+    pn, pe, pd, vn, ve, vd, roll, pitch, yaw, p, q, r = s.floats or state_floats(s)
     wn, we, wd = air.vel_ned_mps.tolist()
     if nav is s:
         nav_part = (pn, pe, -pd, roll, pitch, yaw, s.airspeed_mps, s.alpha_rad, s.beta_rad, p, q, r)
     else:
-        qn, qe, qd = nav.pos_ned_m.tolist()
-        nav_part = (qn, qe, -qd, *nav.euler_rad.tolist(), nav.airspeed_mps, nav.alpha_rad, nav.beta_rad,
-                    *nav.omega_frd_radps.tolist())
+        qn, qe, qd, _, _, _, qroll, qpitch, qyaw, qp, qq, qr = nav.floats or state_floats(nav)
+        nav_part = (qn, qe, -qd, qroll, qpitch, qyaw, nav.airspeed_mps, nav.alpha_rad, nav.beta_rad, qp, qq, qr)
     seg = -1 if (out.loiter or out.mission != 4) else out.seg_index
     return (t, pn, pe, -pd, roll, pitch, yaw, s.airspeed_mps, vn, ve, vd, s.alpha_rad, s.beta_rad, p, q, r,
             cmd.aileron_rad, cmd.elevator_rad, cmd.rudder_rad, cmd.throttle_norm,

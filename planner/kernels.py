@@ -31,6 +31,7 @@ STRAIGHT_REL = 1e-9  # as planner.geometry.STRAIGHT_REL
 
 # prim status from check_prims
 CLEAR, BLOCKED, UNDECIDED = 0, 1, 2
+SPARSE = 4  # check_prims' first pass on long prims looks at every SPARSE-th stage-1 sample
 
 
 @njit(cache=True, nogil=True)
@@ -105,15 +106,16 @@ def check_prims(P, group, origin, grid_m, free, fine_m, extent, margin_m, edge_a
                 poly_center, poly_radius, circ_center, circ_radius):
     """Status per prim (M,): CLEAR, BLOCKED or UNDECIDED (needs the analytic check).
 
-    Stage 1: samples every grid/2 against the lattice free field (1-Lipschitz bounds); stage 2,
-    for prims stage 1 leaves open: samples every fine_m with the exact free distance. A sample
-    with negative free distance proves a prim blocked; all samples at >= half their spacing prove
-    it clear. group (M,): prims of one word share an id and are contiguous; once one of them is
+    Stage 1: samples every <= grid/2 against the lattice free field (1-Lipschitz bounds); stage
+    2, round the stage-1 samples it leaves open: samples every <= fine_m with the exact free
+    distance. A sample with negative free distance proves a prim blocked; a sample whose free
+    distance is >= half the sample spacing proves the stretch within half a spacing of it clear. group (M,): prims of one word share an id and are contiguous; once one of them is
     blocked all of them are (the caller asks whether the word is clear)."""
     m = P.shape[0]
     out = np.zeros(m, dtype=np.int8)
     ni, nj = free.shape
     ds = 0.5 * grid_m
+    und = np.empty(max(1, int(math.ceil(P[:, 4].max() / ds)) + 1) if m else 1, dtype=np.int64)
     k = 0
     while k < m:
         # the contiguous run of this group
@@ -122,12 +124,34 @@ def check_prims(P, group, origin, grid_m, free, fine_m, extent, margin_m, edge_a
         while stop < m and group[stop] == g:
             stop += 1
         blocked = False
+        # a sparse pass over the whole group that can only find it blocked (most analytic
+        # connections to the goal cross a zone somewhere: found at a quarter of the work)
         for q in range(k, stop):
+            n0, e0, h0, rho, L = P[q, 0], P[q, 1], P[q, 2], P[q, 3], P[q, 4]
+            ns = max(1, int(math.ceil(L / ds))) + 1
+            if ns < 4 * SPARSE:
+                continue
+            inv = 0.0 if rho == 0.0 else 1.0 / rho
+            step = L / (ns - 1)
+            for s in range(SPARSE // 2, ns, SPARSE):
+                qn, qe = _sample(n0, e0, h0, inv, s * step)
+                ri = (qn - origin[0]) / grid_m
+                rj = (qe - origin[1]) / grid_m
+                ii = min(max(int(np.rint(ri)), 0), ni - 1)
+                jj = min(max(int(np.rint(rj)), 0), nj - 1)
+                if free[ii, jj] + grid_m * math.hypot(ri - ii, rj - jj) < 0.0:
+                    blocked = True
+                    break
+            if blocked:
+                break
+        for q in range(k, stop):
+            if blocked:
+                break
             n0, e0, h0, rho, L = P[q, 0], P[q, 1], P[q, 2], P[q, 3], P[q, 4]
             inv = 0.0 if rho == 0.0 else 1.0 / rho
             ns = max(1, int(math.ceil(L / ds))) + 1
             step = L / (ns - 1)
-            und = False
+            nu = 0  # stage-1 samples left undecided
             for s in range(ns):
                 qn, qe = _sample(n0, e0, h0, inv, s * step)
                 ri = (qn - origin[0]) / grid_m
@@ -139,27 +163,33 @@ def check_prims(P, group, origin, grid_m, free, fine_m, extent, margin_m, edge_a
                 if f + gap < 0.0:
                     blocked = True
                     break
-                if f - gap < 0.5 * ds:
-                    und = True
+                if f - gap < 0.5 * step:
+                    und[nu] = s
+                    nu += 1
             if blocked:
                 break
-            if not und:
-                continue  # CLEAR
-            ns = max(1, int(math.ceil(L / fine_m))) + 1
-            step = L / (ns - 1)
-            und = False
-            for s in range(ns):
-                qn, qe = _sample(n0, e0, h0, inv, s * step)
-                f = free_distance_point(qn, qe, fine_m, extent, margin_m, edge_a, edge_b, poly_start,
-                                        poly_center, poly_radius, circ_center, circ_radius)
-                if f < 0.0:
-                    blocked = True
+            # stage 1 proves clear the stretch within step / 2 of each decided sample; the
+            # stretches round the undecided ones are sampled again every <= fine_m
+            left = False
+            for a in range(nu):
+                u0 = max(0.0, (und[a] - 0.5) * step)
+                u1 = min(L, (und[a] + 0.5) * step)
+                nf = max(1, int(math.ceil((u1 - u0) / fine_m))) + 1
+                fs = (u1 - u0) / (nf - 1)
+                for t in range(nf):
+                    qn, qe = _sample(n0, e0, h0, inv, u0 + t * fs)
+                    f = free_distance_point(qn, qe, fine_m, extent, margin_m, edge_a, edge_b, poly_start,
+                                            poly_center, poly_radius, circ_center, circ_radius)
+                    if f < 0.0:
+                        blocked = True
+                        break
+                    if f < 0.5 * fs:
+                        left = True
+                if blocked:
                     break
-                if f < 0.5 * fine_m:
-                    und = True
             if blocked:
                 break
-            if und:
+            if left:
                 out[q] = UNDECIDED
         if blocked:
             for q in range(k, stop):

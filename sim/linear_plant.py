@@ -22,8 +22,24 @@ Formulation (exact over one step for the linear part, trapezoidal for the naviga
   drift; a gust gives airspeed/alpha/beta perturbations). The air velocity seen at the first step
   after reset() is taken as the air the aircraft was trimmed in.
 
-  Navigation: psi_dot = (q sin phi + r cos phi) / cos theta (Euler kinematics; the linear model
-  has no heading state), ground velocity v_ned = ned_from_frd(phi, theta, psi) v_rel_frd + w with
+  Body rates and heading (the turn kinematics). The longitudinal model's rate state is the pitch
+  attitude rate: its theta row is theta_dot = q, which is the body pitch rate only wings level,
+  where it was identified. In a bank the body rates follow from the Euler kinematics,
+      theta_dot = q_b cos phi - r sin phi,   psi_dot = (q_b sin phi + r cos phi) / cos theta,
+  with r the lateral model's body yaw rate, so
+      psi_dot = (r + theta_dot sin phi) / (cos phi cos theta),
+      q_b     = theta_dot / cos phi + r tan phi          (the pitch rate the gyro sees in a turn),
+  and (p, q_b, r) is what the plant reports. An earlier version used the longitudinal state as
+  q_b in psi_dot = (q sin phi + r cos phi) / cos theta; in a steady turn that state is 0, so the
+  heading turned at r cos phi / cos theta instead of r / (cos phi cos theta), short by cos^2 phi
+  (12 % at 20 deg bank): at mission 1's 20 deg the surrogate turned at 0.75 of g tan(phi) / V
+  while its own yaw rate r (0.214 rad/s) was within 5 % of JSBSim's (0.224), and JSBSim turned at
+  0.88. The identified numbers are untouched; the longitudinal model still knows nothing of the
+  bank (no load factor: a turn needs no extra alpha or elevator here), and the phi row is used as
+  identified (0.9957 p - 0.0942 r) rather than the Euler phi_dot. cos phi -> 0 at 90 deg bank is
+  the Euler singularity; the flight envelope (sim.plant.Envelope) ends a run at 80 deg.
+
+  Navigation: ground velocity v_ned = ned_from_frd(phi, theta, psi) v_rel_frd + w with
   v_rel_frd = V (cos a cos b, sin b, sin a cos b), so the altitude rate is V sin(theta - alpha)
   when wings level (the flight-path angle) and the track is the heading plus the sideslip.
   Heading and position are integrated with the trapezoidal rule over each step (at most
@@ -197,7 +213,8 @@ class LinearPlant:
         self._rot = rot
         self._vrel_frd = (u_b, v_b, w_b)
         self._vg = tuple(rot[i][0] * u_b + rot[i][1] * v_b + rot[i][2] * w_b + w_ned[i] for i in range(3))
-        self._psi_dot = (q * sf + r * cf) / ct
+        self._psi_dot = (r + q * sf) / (ct * cf)
+        self._q_body = (q + r * sf) / cf
 
     def _inject_wind_change(self, dw) -> None:
         """Keep the inertial velocity continuous across a change dw [m/s, NED] of the air velocity."""
@@ -255,7 +272,7 @@ class LinearPlant:
             theta = theta0 + x2
             cf, sf = math.cos(y1), math.sin(y1)
             ct, st = math.cos(theta), math.sin(theta)
-            psid1 = (x3 * sf + y3 * cf) / ct
+            psid1 = (y3 + x3 * sf) / (ct * cf)
             psi += half * (psid0 + psid1)
             cp, sp = math.cos(psi), math.sin(psi)
             cb = math.cos(y0)
@@ -280,14 +297,16 @@ class LinearPlant:
         self._rot = ((r00, r01, r02), (r10, r11, r12), (r20, r21, r22))
         self._vrel_frd = (u_b, v_b, w_b)
         self._t += dt_s
+        qb = (x3 + y3 * sf) / cf  # body pitch rate (module docstring: turn kinematics)
+        self._q_body = qb
         # specific force from the continuous model at the end of the step (see module docstring)
         ca, sa, sb = math.cos(alpha), math.sin(alpha), math.sin(y0)
-        fx = vd * ca * cb - v * sa * cb * ad - v * ca * sb * bd + x3 * w_b - y3 * v_b - _G_MPS2 * r20
+        fx = vd * ca * cb - v * sa * cb * ad - v * ca * sb * bd + qb * w_b - y3 * v_b - _G_MPS2 * r20
         fy = vd * sb + v * cb * bd + y3 * u_b - y2 * w_b - _G_MPS2 * r21
-        fz = vd * sa * cb + v * ca * cb * ad - v * sa * sb * bd + y2 * v_b - x3 * u_b - _G_MPS2 * r22
+        fz = vd * sa * cb + v * ca * cb * ad - v * sa * sb * bd + y2 * v_b - qb * u_b - _G_MPS2 * r22
         wpsi = math.fmod(psi + math.pi, _TWO_PI)
         wpsi = (wpsi + _TWO_PI if wpsi < 0.0 else wpsi) - math.pi
-        buf = np.array((pn, pe, -alt, vg0n, vg0e, vg0d, y1, theta, wpsi, y2, x3, y3, fx, fy, fz))
+        buf = np.array((pn, pe, -alt, vg0n, vg0e, vg0d, y1, theta, wpsi, y2, qb, y3, fx, fy, fz))
         return _make_state(self._t, buf[0:3], buf[3:6], buf[6:9], buf[9:12], v, alpha, y0, buf[12:15])
 
     def _specific_force(self) -> tuple[float, float, float]:
@@ -301,6 +320,7 @@ class LinearPlant:
         alpha = self._alpha0 + da
         ca, sa, cb, sb = math.cos(alpha), math.sin(alpha), math.cos(beta), math.sin(beta)
         u_b, v_b, w_b = self._vrel_frd
+        q = self._q_body
         du = vd * ca * cb - v * sa * cb * ad - v * ca * sb * bd
         dvb = vd * sb + v * cb * bd
         dw = vd * sa * cb + v * ca * cb * ad - v * sa * sb * bd
@@ -319,7 +339,7 @@ class LinearPlant:
             pos_ned_m=np.array((self._n, self._e, -self._alt)),
             vel_ned_mps=np.array(self._vg),
             euler_rad=np.array((phi, self._theta0 + dth, psi)),
-            omega_frd_radps=np.array((p, q, r)),
+            omega_frd_radps=np.array((p, self._q_body, r)),
             airspeed_mps=self._v0 + dv,
             alpha_rad=self._alpha0 + da,
             beta_rad=beta,

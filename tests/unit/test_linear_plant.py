@@ -138,7 +138,9 @@ def test_steady_turn_ground_track_is_a_circle_of_radius_v_over_turn_rate():
     cmd = SurfaceCmd(-0.0234, trim.elevator_rad, -0.0965, trim.throttle_norm)
     s = _fly(plant, cmd, 1500)
     assert s.roll_rad > 0.2  # right turn with the project sign
-    psi_dot = s.omega_frd_radps[2] * math.cos(s.roll_rad) / math.cos(s.pitch_rad)  # q = 0 in steady level flight
+    phi, theta, _ = s.euler_rad
+    _, q, r = s.omega_frd_radps
+    psi_dot = (q * math.sin(phi) + r * math.cos(phi)) / math.cos(theta)  # Euler kinematics, body rates
     # WHEN a quarter turn more is flown THEN the positions lie on a circle of radius V/psi_dot
     # (1e-3 relative: the slow spiral mode, tau 2.7 s, has decayed to ~1e-5 but alpha/theta keep V
     # slightly off the horizontal through the bank)
@@ -152,6 +154,63 @@ def test_steady_turn_ground_track_is_a_circle_of_radius_v_over_turn_rate():
     radius = np.hypot(*v) / psi_dot
     centre = s.pos_ned_m[:2] + radius * np.array([-v[1], v[0]]) / np.hypot(*v)
     np.testing.assert_allclose(np.hypot(*(pts - centre).T), radius, rtol=1e-3)
+
+
+def _zero_sideslip_turn_surfaces(phi_rad: float) -> tuple[float, float]:
+    """Aileron and rudder [rad, project signs] that hold bank phi_rad at beta = 0: the steady
+    solution of the identified lateral model (beta-dot = phi-dot = p-dot = r-dot = 0)."""
+    with open(_IDENTIFIED_YAML, encoding="utf-8") as f:
+        model = yaml.safe_load(f)
+    a = np.array(model["lateral"]["A"])
+    b = np.array(model["lateral"]["B"]) * [model["input_sign_to_project"]["aileron"],
+                                           model["input_sign_to_project"]["rudder"]]
+    p, r, ail, rud = np.linalg.solve(np.column_stack([a[:, 2], a[:, 3], b[:, 0], b[:, 1]]), -a[:, 1] * phi_rad)
+    return float(ail), float(rud)
+
+
+@pytest.mark.parametrize("bank_deg", [-20.0, 10.0, 20.0, 30.0])
+def test_zero_sideslip_steady_turn_is_near_the_coordinated_rate(bank_deg):
+    """Regression: the heading used to turn at r cos(phi)/cos(theta) (the longitudinal rate state,
+    0 in a steady turn, was taken as the body pitch rate), 12 % short of r/(cos phi cos theta) at
+    20 deg bank. GIVEN the surfaces that hold the bank at zero sideslip WHEN settled for 30 s THEN
+    the heading turns at g tan(phi)/V within 1-7 %: a rigid body at beta = 0 without side force turns
+    at exactly that rate; the identified beta row (gravity term 0.7231 = 0.96 g cos(theta0)/V, and the
+    side-force entries Y_r, Y_da, Y_dr of fidelity.UNMATCHABLE) makes it 0.94-0.98 of it."""
+    plant = LinearPlant()
+    plant.reset(_ic())
+    trim = plant.trim_cmd()
+    ail, rud = _zero_sideslip_turn_surfaces(math.radians(bank_deg))
+    cmd = SurfaceCmd(ail, trim.elevator_rad, rud, trim.throttle_norm)
+    s = _fly(plant, cmd, 1500)
+    psi0 = s.heading_rad
+    s = _fly(plant, cmd, 100)
+    psi_dot = math.remainder(s.heading_rad - psi0, 2.0 * math.pi) / (100 * DT_S)
+    assert s.roll_rad == pytest.approx(math.radians(bank_deg), abs=1e-3)  # the steady solution holds
+    assert s.beta_rad == pytest.approx(0.0, abs=1e-4)
+    ratio = psi_dot / (9.80665 * math.tan(s.roll_rad) / s.airspeed_mps)
+    assert 0.93 <= ratio <= 0.99
+
+
+def test_reported_body_rates_satisfy_the_euler_kinematics_in_a_bank():
+    # GIVEN a steady 25 deg bank and a pitch and roll manoeuvre on top of it
+    plant = LinearPlant()
+    plant.reset(_ic())
+    trim = plant.trim_cmd()
+    ail, rud = _zero_sideslip_turn_surfaces(math.radians(25.0))
+    _fly(plant, SurfaceCmd(ail, trim.elevator_rad, rud, trim.throttle_norm), 500)
+    states = [plant.step(SurfaceCmd(ail + 0.01 * math.sin(0.2 * k), trim.elevator_rad - 0.02 * math.cos(0.15 * k),
+                                    rud, trim.throttle_norm), CALM, DT_S) for k in range(100)]
+    assert min(abs(s.roll_rad) for s in states) > math.radians(15)
+    # THEN the attitude changes between steps match the body rates the plant reports through
+    # theta-dot = q cos phi - r sin phi and psi-dot = (q sin phi + r cos phi)/cos theta (central
+    # difference of 20 ms steps: the residual is O(dt^2 * rate''), below 2e-3 rad/s here)
+    for a, b, c in zip(states, states[1:], states[2:]):
+        phi, theta, _ = b.euler_rad
+        _, q, r = b.omega_frd_radps
+        theta_dot = (c.pitch_rad - a.pitch_rad) / (2 * DT_S)
+        psi_dot = math.remainder(c.heading_rad - a.heading_rad, 2 * math.pi) / (2 * DT_S)
+        assert theta_dot == pytest.approx(q * math.cos(phi) - r * math.sin(phi), abs=2e-3)
+        assert psi_dot == pytest.approx((q * math.sin(phi) + r * math.cos(phi)) / math.cos(theta), abs=2e-3)
 
 
 def test_step_rejects_bad_dt_and_use_before_reset():

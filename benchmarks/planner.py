@@ -1,7 +1,7 @@
 """Planner benchmark: plan time, expansions and length of the modified A* on seeded random maps
 (and the shipped scenarios), against the exact Dubins length in free space and OMPL BIT*.
 
-Run: python benchmarks/planner.py [--maps 50] [--bit-maps 10] [--bit-time 5]
+Run: python benchmarks/planner.py [--maps 50] [--bit-maps 40] [--bit-time 5] (BIT* takes ~4 min)
 Prints a table and saves it to benchmarks/results/planner.json and planner.md.
 """
 
@@ -22,6 +22,7 @@ import numpy as np
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
 from planner import geometry as geo  # noqa: E402
+from planner import kernels  # noqa: E402
 from planner.astar import plan  # noqa: E402
 from planner.map import Inflated, NoFlyMap, random_map
 from planner.path import PlannerParams, Pose2D, sample_path
@@ -106,12 +107,17 @@ def pct(a, q):
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--maps", type=int, default=50)
-    ap.add_argument("--bit-maps", type=int, default=10)
+    ap.add_argument("--bit-maps", type=int, default=40)
     ap.add_argument("--bit-time", type=float, default=5.0)
     ap.add_argument("--free", type=int, default=50, help="free-space cases against the exact Dubins length")
     args = ap.parse_args(argv)
     params = PlannerParams()
     load_start = os.getloadavg()[0]
+    # the compiled kernels load (or compile, the first time on a machine) once per process:
+    # plan() does it before its clock starts; shown here apart
+    t_load = time.perf_counter()
+    kernels.warm_up()
+    kernel_load_s = time.perf_counter() - t_load
     plan(random_map(np.random.default_rng(0), 0), Pose2D(np.array([100.0, 100.0]), 0.0), np.array([900.0, 900.0]), 0.0, params)  # warm the successor table
 
     rows = []
@@ -156,7 +162,10 @@ def main(argv=None) -> int:
         L = bitstar_length(world, start, goal, gh, params, args.bit_time, seed + 1)
         if L is None:
             break
-        bit.append(dict(case=f"random{seed}", astar_m=r.length_m, bitstar_m=L, ratio=r.length_m / L if r.status == "ok" else float("nan")))
+        # BIT* minimises length; the planner length + k_phi |roll change|: with k_phi 0 both minimise length
+        r0 = plan(world, start, goal, gh, dataclasses.replace(params, k_phi_m_per_rad=0.0))
+        bit.append(dict(case=f"random{seed}", astar_m=r.length_m, bitstar_m=L, ratio=r.length_m / L if r.status == "ok" else float("nan"),
+                        astar_kphi0_m=r0.length_m, ratio_kphi0=r0.length_m / L if r0.status == "ok" else float("nan")))
 
     # the same maps without the second search round the other side (alternative_route=False)
     one = dataclasses.replace(params, alternative_route=False)
@@ -177,6 +186,7 @@ def main(argv=None) -> int:
         "load_average_1min_start": load_start,  # other work on the machine inflates every time
         "load_average_1min": os.getloadavg()[0],
         "cpu_count": os.cpu_count(),
+        "kernel_load_s": kernel_load_s,
         "random_maps": args.maps,
         "solved": len(ok),
         "time_ms_p50": pct(t, 50), "time_ms_p95": pct(t, 95), "time_ms_max": float(t.max()) if len(t) else float("nan"),
@@ -192,13 +202,16 @@ def main(argv=None) -> int:
         "free_space_ratio_max_default_kphi": float(np.max(free_ratio_k)) if free_ratio_k else float("nan"),
         "bitstar_maps": len(bit), "bitstar_time_s": args.bit_time,
         "bitstar_ratio_p50": pct([b["ratio"] for b in bit], 50), "bitstar_ratio_max": float(np.nanmax([b["ratio"] for b in bit])) if bit else float("nan"),
+        "bitstar_maps_over_1.01": int(sum(b["ratio"] > 1.01 for b in bit)),
+        "bitstar_ratio_kphi0_p50": pct([b["ratio_kphi0"] for b in bit], 50),
+        "bitstar_ratio_kphi0_max": float(np.nanmax([b["ratio_kphi0"] for b in bit])) if bit else float("nan"),
         "no_alternative_time_ms_p50": pct(ab_wall, 50), "no_alternative_time_ms_p95": pct(ab_wall, 95),
         "no_alternative_cpu_ms_p50": pct(ab_cpu, 50), "no_alternative_cpu_ms_p95": pct(ab_cpu, 95),
         "no_alternative_length_m_p50": pct(ab_len, 50),
         "no_alternative_bitstar_ratio_max": float(np.nanmax(ab_ratio)) if ab_ratio else float("nan"),
     }
     lines = ["| metric | value | target |", "|---|---|---|"]
-    targets = {"cpu_ms_p50": "(thread CPU time)", "free_space_ratio_max_default_kphi": "(cost, not length, is minimised)", "time_ms_p50": "<= 10", "time_ms_p95": "<= 50", "bitstar_ratio_max": "<= 1.01", "free_space_ratio_max": "<= 1.001", "free_space_ratio_min": ">= 0.999", "no_alternative_time_ms_p50": "(alternative_route=False)"}
+    targets = {"kernel_load_s": "(once per process, outside plan time)", "cpu_ms_p50": "(thread CPU time)", "free_space_ratio_max_default_kphi": "(cost, not length, is minimised)", "time_ms_p50": "<= 10", "time_ms_p95": "<= 50", "bitstar_ratio_max": "<= 1.01", "bitstar_ratio_kphi0_max": "(k_phi 0: both minimise length)", "free_space_ratio_max": "<= 1.001", "free_space_ratio_min": ">= 0.999", "no_alternative_time_ms_p50": "(alternative_route=False)"}
     for k, v in summary.items():
         if k == "params":
             continue
@@ -207,9 +220,9 @@ def main(argv=None) -> int:
     for x in rows:
         lines.append(f"| {x['case']} | {x['status']} | {x['time_ms']:.1f} | {x.get('cpu_ms', float('nan')):.1f} | {x['expansions']} | {x['length_m']:.1f} |")
     if bit:
-        lines += ["", f"| case | modified A* m | BIT* {args.bit_time:g} s m | ratio |", "|---|---|---|---|"]
+        lines += ["", f"| case | modified A* m | BIT* {args.bit_time:g} s m | ratio | k_phi 0: A* m | ratio |", "|---|---|---|---|---|---|"]
         for b in bit:
-            lines.append(f"| {b['case']} | {b['astar_m']:.1f} | {b['bitstar_m']:.1f} | {b['ratio']:.4f} |")
+            lines.append(f"| {b['case']} | {b['astar_m']:.1f} | {b['bitstar_m']:.1f} | {b['ratio']:.4f} | {b['astar_kphi0_m']:.1f} | {b['ratio_kphi0']:.4f} |")
     text = "\n".join(lines)
     print(text)
     RESULTS.mkdir(parents=True, exist_ok=True)

@@ -20,6 +20,7 @@ from gnc.missions import (MISSION_BANK_HOLD, MISSION_LINE_NORTH, MISSION_LOITER,
 from gnc.state import AircraftState, SurfaceCmd, frozen_maker, state_floats
 
 _NAN = math.nan
+_INF = math.inf
 
 
 @dataclass(frozen=True, slots=True)
@@ -171,22 +172,37 @@ def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, 
         return trim, FccMemory(MISSION_MANUAL, ctx=MissionContext(plan_ref=plan_segments)), _MANUAL_OUT
 
     pn, pe, pd, vn, ve, _, phi, theta, psi, p, q, r = nav.floats or state_floats(nav)
-
+    airspeed = nav.airspeed_mps
+    # The laws below are those of propagate_gps, gnc.guidance (scheduled_l1_m,
+    # turn_efficiency_update, bank_from_accel, longitudinal_guidance) and gnc.autopilot
+    # (speed_hold, pitch_hold, bank_hold, sideslip_hold), written out in the same arithmetic:
+    # a call per law cost a fifth of the loop's budget around JSBSim. tests/unit/test_fcc_laws.py
+    # holds this step to the composition of those functions bit for bit.
     if mem.mission > MISSION_MANUAL:
         si, pi_, bi = mem.speed_int_m, mem.pitch_int_rad_s, mem.bank_int_rad_s
     else:
         si = pi_ = bi = 0.0  # integrators were not running in manual flight
     seg_index, in_loiter, turn_eff = mem.seg_index, mem.in_loiter, mem.turn_eff
-    if params.gps_propagate:
-        sf, cf = math.sin(phi), math.cos(phi)
-        psi_dot = (q * sf + r * cf) / math.cos(theta)  # Euler kinematics
-        vn, ve, dpn, dpe, gvn, gve, a0n, a0e = propagate_gps(vn, ve, psi, psi_dot, nav.airspeed_mps, mem,
-                                                             params.gps_latency_s, dt_s)
+    gvn, gve = vn, ve
+    if params.gps_propagate:  # propagate_gps
+        psi_dot = (q * math.sin(phi) + r * math.cos(phi)) / math.cos(theta)  # Euler kinematics
+        c, s = math.cos(psi), math.sin(psi)
+        if vn != mem.gps_vn_mps or ve != mem.gps_ve_mps:
+            latency = params.gps_latency_s
+            p0 = psi - psi_dot * latency
+            a0n, a0e = airspeed * math.cos(p0), airspeed * math.sin(p0)
+            dvn, dve = airspeed * c - a0n, airspeed * s - a0e
+            half = 0.5 * latency
+            dpn, dpe = half * dvn, half * dve
+        else:
+            a0n, a0e = mem.air0_n_mps, mem.air0_e_mps
+            dvn, dve = airspeed * c - a0n, airspeed * s - a0e
+            dpn, dpe = mem.dpos_n_m + dvn * dt_s, mem.dpos_e_m + dve * dt_s
+        vn, ve = vn + dvn, ve + dve
         pn += dpn
         pe += dpe
     else:
         dpn = dpe = a0n = a0e = 0.0
-        gvn, gve = vn, ve
     if mission != mem.mission:
         seg_index, in_loiter = 0, False
         ctx = MissionContext(plan_ref=ctx.plan_ref, path=ctx.path)
@@ -197,8 +213,12 @@ def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, 
     path = ctx.path
 
     vg = math.sqrt(vn * vn + ve * ve)
-    l1 = guidance.scheduled_l1_m(cfg.guidance_l_m, vg, cfg.cruise_vel_mps, params)
-    radius = _NAN  # the circle being flown, for the turn-efficiency estimate
+    v_cmd = cfg.cruise_vel_mps
+    l1 = cfg.guidance_l_m
+    if params.l1_speed_schedule and v_cmd > 0.0:  # scheduled_l1_m
+        ratio = vg / v_cmd
+        lo, hi = params.l1_speed_ratio_min, params.l1_speed_ratio_max
+        l1 *= lo if ratio < lo else (hi if ratio > hi else ratio)
     if mission == MISSION_BANK_HOLD:
         lim = params.bank_limit_rad
         t = cfg.target_phi_rad
@@ -206,6 +226,7 @@ def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, 
         accel = params.g_mps2 * math.tan(roll_cmd)
         tn = te = xte = _NAN
     else:
+        radius = _NAN  # the circle being flown, for the turn-efficiency estimate
         if mission == MISSION_LINE_NORTH:
             if ctx.line is None:
                 ctx = MissionContext(line_north(psi), ctx.circle, ctx.plan_ref, ctx.path)
@@ -233,17 +254,92 @@ def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, 
                     ctx = MissionContext(ctx.line, guidance.make_circle((cn, ce), rho), ctx.plan_ref, path)
                 a, tn, te, xte = guidance.loiter_core(pn, pe, vn, ve, ctx.circle, l1, params)
                 radius = ctx.circle.radius_m
-        turn_eff, ff = guidance.turn_efficiency_update(xte, radius, vg, l1, turn_eff,
-                                                       params, dt_s)
-        accel = a + ff
-        roll_cmd = guidance.bank_from_accel(accel, params)
+        # turn_efficiency_update: no feedforward and no adaptation without a circle (NaN radius)
+        if radius != radius or radius == 0.0 or not vg > 0.0:
+            accel = a + 0.0
+        else:
+            d = 1.0 if radius > 0.0 else -1.0
+            rr = abs(radius)
+            k = params.turn_adapt_frac
+            band = params.turn_adapt_band_m
+            if k > 0.0 and -band < xte < band:
+                turn_eff -= 4.0 * k * vg * rr / (l1 * l1 * l1) * d * xte * dt_s
+                lim = params.turn_adapt_limit
+                turn_eff = lim if turn_eff > lim else (-lim if turn_eff < -lim else turn_eff)
+            accel = a + d * turn_eff * vg * vg / rr
+        roll_cmd = math.atan(accel / params.g_mps2)  # bank_from_accel
+        lim = params.bank_limit_rad
+        roll_cmd = lim if roll_cmd > lim else (-lim if roll_cmd < -lim else roll_cmd)
 
-    gamma_cmd, theta_cmd = guidance.longitudinal_guidance(-pd, cfg.target_height_m, nav.alpha_rad, params)
-    speed = math.sqrt(vn * vn + ve * ve) if gains.speed_on_groundspeed else nav.airspeed_mps
-    v_cmd = cfg.cruise_vel_mps
-    ail, elev, rud, thr, si, pi_, bi = control_core(
-        phi, theta, p, q, nav.beta_rad, speed, roll_cmd, theta_cmd, v_cmd, si, pi_, bi, gains, trim, dt_s,
-        cfg.vel_kp, cfg.vel_ki, cfg.beta_gain, cfg.rudder_trim_rad)
+    gamma_cmd = -params.k_gamma_radpm * (-pd - cfg.target_height_m)  # longitudinal_guidance
+    lim = params.gamma_limit_rad
+    gamma_cmd = lim if gamma_cmd > lim else (-lim if gamma_cmd < -lim else gamma_cmd)
+    theta_cmd = nav.alpha_rad + gamma_cmd
+    speed = vg if gains.speed_on_groundspeed else airspeed
+
+    # speed_hold: throttle = trim - (kP e + kI int e), in [0, 1]
+    e = speed - v_cmd
+    kp, ki = cfg.vel_kp, cfg.vel_ki
+    trim_u = trim.throttle_norm
+    if -_INF < e < _INF:  # the channel's band is infinite: this only keeps a NaN error out
+        cand = si + e * dt_s
+        lim = gains.speed_int_limit_m
+        cand = -lim if cand < -lim else (lim if cand > lim else cand)
+    else:
+        cand = si
+    thr = trim_u - (kp * e + ki * cand + 0.0)
+    if thr > 1.0 or thr < 0.0:
+        push = -ki * (cand - si)  # integrating would deepen the saturation: freeze the integral
+        if (thr > 1.0 and push > 0.0) or (thr < 0.0 and push < 0.0):
+            cand = si
+            thr = trim_u - (kp * e + ki * cand + 0.0)
+        thr = 0.0 if thr < 0.0 else (1.0 if thr > 1.0 else thr)
+    si = cand
+    # pitch_hold: elevator = trim + kP e + kI int e + kD q
+    e = theta - theta_cmd
+    kp, ki = gains.pitch_kp, gains.pitch_ki_1ps
+    trim_u = trim.elevator_rad
+    extra = gains.pitch_kd_s * q
+    hi = gains.elevator_limit_rad
+    if -_INF < e < _INF:
+        cand = pi_ + e * dt_s
+        lim = gains.pitch_int_limit_rad_s
+        cand = -lim if cand < -lim else (lim if cand > lim else cand)
+    else:
+        cand = pi_
+    elev = trim_u + (kp * e + ki * cand + extra)
+    if elev > hi or elev < -hi:
+        push = ki * (cand - pi_)
+        if (elev > hi and push > 0.0) or (elev < -hi and push < 0.0):
+            cand = pi_
+            elev = trim_u + (kp * e + ki * cand + extra)
+        elev = -hi if elev < -hi else (hi if elev > hi else elev)
+    pi_ = cand
+    # bank_hold: aileron = trim - (kP e + kI int e + kD p); no integration while |e| >= band
+    e = phi - roll_cmd
+    kp, ki = gains.bank_kp, gains.bank_ki_1ps
+    trim_u = trim.aileron_rad
+    extra = gains.bank_kd_s * p
+    hi = gains.aileron_limit_rad
+    band = gains.bank_int_band_rad
+    if -band < e < band:
+        cand = bi + e * dt_s
+        lim = gains.bank_int_limit_rad_s
+        cand = -lim if cand < -lim else (lim if cand > lim else cand)
+    else:
+        cand = bi
+    ail = trim_u - (kp * e + ki * cand + extra)
+    if ail > hi or ail < -hi:
+        push = -ki * (cand - bi)
+        if (ail > hi and push > 0.0) or (ail < -hi and push < 0.0):
+            cand = bi
+            ail = trim_u - (kp * e + ki * cand + extra)
+        ail = -hi if ail < -hi else (hi if ail > hi else ail)
+    bi = cand
+    # sideslip_hold
+    hi = gains.rudder_limit_rad
+    rud = trim.rudder_rad + cfg.rudder_trim_rad - cfg.beta_gain * nav.beta_rad
+    rud = -hi if rud < -hi else (hi if rud > hi else rud)
     new_mem = _make_memory(mission, seg_index, si, pi_, bi, turn_eff, in_loiter, ctx, gvn, gve, a0n, a0e, dpn, dpe)
     out = _make_output(mission, roll_cmd, theta_cmd, gamma_cmd, v_cmd, accel, tn, te, xte, seg_index, in_loiter)
     return _make_cmd(ail, elev, rud, thr), new_mem, out

@@ -342,8 +342,8 @@ def _log_start_goal(r: _Recording, sc, alt_m: float) -> None:
 # --------------------------------------------------------------------------------------------
 # Time series (thesis-figure panels) and blueprints
 # --------------------------------------------------------------------------------------------
-# (entity under "series/", display names, columns -> (N,K) values). Degrees for display; the
-# unit is in the entity name.
+# (entity under "series/", factor to display units, lines as (name, trajectory column or
+# function of the columns)). Degrees for display; the unit is in the entity name.
 def _gamma_rad(c: dict) -> np.ndarray:
     vh = np.hypot(c["vel_n_mps"], c["vel_e_mps"])
     return np.arctan2(-c["vel_d_mps"], vh)
@@ -353,35 +353,48 @@ def _course_rad(c: dict) -> np.ndarray:
     return np.arctan2(c["vel_e_mps"], c["vel_n_mps"])
 
 
+def _nav_error(key: str, truth: str):
+    return lambda c: c[key] - c[truth]
+
+
 _SERIES = (
-    ("roll_deg", ("roll_cmd", "roll", "nav_roll"),
-     lambda c: np.column_stack([c["roll_cmd_rad"], c["roll_rad"], c["nav_roll_rad"]]) * RAD_TO_DEG),
-    ("pitch_deg", ("pitch_cmd", "pitch", "nav_pitch", "gamma_cmd", "gamma"),
-     lambda c: np.column_stack([c["pitch_cmd_rad"], c["pitch_rad"], c["nav_pitch_rad"], c["gamma_cmd_rad"],
-                                _gamma_rad(c)]) * RAD_TO_DEG),
-    ("alt_m", ("alt_cmd", "alt", "nav_alt"),
-     lambda c: np.column_stack([c["alt_cmd_m"], c["alt_m"], c["nav_alt_m"]])),
-    ("airspeed_mps", ("airspeed_cmd", "airspeed", "nav_airspeed"),
-     lambda c: np.column_stack([c["airspeed_cmd_mps"], c["airspeed_mps"], c["nav_airspeed_mps"]])),
-    ("heading_deg", ("heading", "nav_heading", "course"),
-     lambda c: np.column_stack([c["heading_rad"], c["nav_heading_rad"], _course_rad(c)]) * RAD_TO_DEG),
-    ("xte_m", ("xte",), lambda c: c["xte_m"][:, None]),
-    ("surfaces_deg", ("aileron", "elevator", "rudder"),
-     lambda c: np.column_stack([c["aileron_rad"], c["elevator_rad"], c["rudder_rad"]]) * RAD_TO_DEG),
-    ("throttle_norm", ("throttle",), lambda c: c["throttle_norm"][:, None]),
-    ("rates_degps", ("p", "q", "r", "nav_p", "nav_q", "nav_r"),
-     lambda c: np.column_stack([c["p_radps"], c["q_radps"], c["r_radps"],
-                                c["nav_p_radps"], c["nav_q_radps"], c["nav_r_radps"]]) * RAD_TO_DEG),
-    ("aero_deg", ("alpha", "beta", "nav_alpha", "nav_beta"),
-     lambda c: np.column_stack([c["alpha_rad"], c["beta_rad"], c["nav_alpha_rad"], c["nav_beta_rad"]]) * RAD_TO_DEG),
-    ("nav_error_m", ("north", "east", "alt"),
-     lambda c: np.column_stack([c["nav_pos_n_m"] - c["pos_n_m"], c["nav_pos_e_m"] - c["pos_e_m"],
-                                c["nav_alt_m"] - c["alt_m"]])),
-    ("wind_mps", ("north", "east", "down"),
-     lambda c: np.column_stack([c["wind_n_mps"], c["wind_e_mps"], c["wind_d_mps"]])),
-    ("guidance_state", ("mission", "segment_index", "plan_id"),
-     lambda c: np.column_stack([c["mission"], c["segment_index"], c["plan_id"]])),
+    ("roll_deg", RAD_TO_DEG, (("roll_cmd", "roll_cmd_rad"), ("roll", "roll_rad"), ("nav_roll", "nav_roll_rad"))),
+    ("pitch_deg", RAD_TO_DEG, (("pitch_cmd", "pitch_cmd_rad"), ("pitch", "pitch_rad"), ("nav_pitch", "nav_pitch_rad"),
+                               ("gamma_cmd", "gamma_cmd_rad"), ("gamma", _gamma_rad))),
+    ("alt_m", 1.0, (("alt_cmd", "alt_cmd_m"), ("alt", "alt_m"), ("nav_alt", "nav_alt_m"))),
+    ("airspeed_mps", 1.0, (("airspeed_cmd", "airspeed_cmd_mps"), ("airspeed", "airspeed_mps"),
+                           ("nav_airspeed", "nav_airspeed_mps"))),
+    ("heading_deg", RAD_TO_DEG, (("heading", "heading_rad"), ("nav_heading", "nav_heading_rad"), ("course", _course_rad))),
+    ("xte_m", 1.0, (("xte", "xte_m"),)),
+    ("surfaces_deg", RAD_TO_DEG, (("aileron", "aileron_rad"), ("elevator", "elevator_rad"), ("rudder", "rudder_rad"))),
+    ("throttle_norm", 1.0, (("throttle", "throttle_norm"),)),
+    ("rates_degps", RAD_TO_DEG, (("p", "p_radps"), ("q", "q_radps"), ("r", "r_radps"),
+                                 ("nav_p", "nav_p_radps"), ("nav_q", "nav_q_radps"), ("nav_r", "nav_r_radps"))),
+    ("aero_deg", RAD_TO_DEG, (("alpha", "alpha_rad"), ("beta", "beta_rad"), ("nav_alpha", "nav_alpha_rad"),
+                              ("nav_beta", "nav_beta_rad"))),
+    ("nav_error_m", 1.0, (("north", _nav_error("nav_pos_n_m", "pos_n_m")), ("east", _nav_error("nav_pos_e_m", "pos_e_m")),
+                          ("alt", _nav_error("nav_alt_m", "alt_m")))),
+    ("wind_mps", 1.0, (("north", "wind_n_mps"), ("east", "wind_e_mps"), ("down", "wind_d_mps"))),
+    ("guidance_state", 1.0, (("mission", "mission"), ("segment_index", "segment_index"), ("plan_id", "plan_id"))),
 )
+
+
+def series_values(columns: dict, scale: float, lines) -> tuple[np.ndarray, list[str]]:
+    """One panel's values (N,K) in display units and the names of its lines (an entry of _SERIES).
+
+    A line identical to an earlier one over the whole flight (a reading equal to the truth) is
+    dropped and named with it, as merge_equal_columns does."""
+    cols = [np.asarray(columns[src] if isinstance(src, str) else src(columns), dtype=float) for _, src in lines]
+    kept, labels = _merge_equal(cols, [name for name, _ in lines])
+    values = np.empty((len(cols[0]), len(kept)))
+    for j, i in enumerate(kept):
+        if scale == 1.0:
+            values[:, j] = cols[i]
+        else:
+            np.multiply(cols[i], scale, out=values[:, j])
+    return values, labels
+
+
 SERIES_ENTITIES = tuple(f"series/{e}" for e, _, _ in _SERIES)
 _TABS = (
     ("guidance & control", ("roll_deg", "pitch_deg", "alt_m", "airspeed_mps", "xte_m", "heading_deg")),
@@ -535,31 +548,58 @@ def _log_flight_columns(r: _Recording, traj: Trajectory, body_scale: float, grou
     r.static("world/wind", rr.Arrows3D.from_fields(colors=[_WIND], radii=[0.4], labels=["wind x 10 s"]))
     k = slice(None, None, max(1, int(wind_arrow_every)))
     r.columns("world/wind", t[k], rr.Arrows3D.columns(vectors=wind[k], origins=pos[k]))
-    for (entity, names, fn) in _SERIES:
-        values, names = merge_equal_columns(np.asarray(fn(c), dtype=float), names)
+    for entity, scale, lines in _SERIES:
+        values, names = series_values(c, scale, lines)
         keep = run_endpoints(values)
         e = f"series/{entity}"
         r.static(e, rr.SeriesLines(names=names))  # the viewer picks distinct colours
         if keep.all():
-            r.columns(e, t_all, rr.Scalars.columns(scalars=values))
+            r.columns(e, t_all, [_scalars_column(rr, values)])
         else:
-            r.columns(e, t[keep], rr.Scalars.columns(scalars=values[keep]))
+            r.columns(e, t[keep], [_scalars_column(rr, values[keep])])
+
+
+def _scalars_column(rr, values: np.ndarray):
+    """Scalars column of values (M,K): row i is the K instances at the i-th time. Built from the
+    array without copies (rr.Scalars.columns copies and converts every value)."""
+    import pyarrow as pa
+
+    m, k = values.shape
+    flat = pa.array(np.ascontiguousarray(values).reshape(-1))
+    return rr.ComponentColumn(rr.Scalars.descriptor_scalars(), rr.components.ScalarBatch(flat),
+                              offsets=np.arange(0, m * k + 1, k, dtype=np.int32))
 
 
 def merge_equal_columns(values: np.ndarray, names) -> tuple[np.ndarray, list[str]]:
     """Drop columns of values (N,K) identical to an earlier one, naming the kept one for both
     ("roll = nav_roll"): with ideal sensors every reading equals the truth, and one line says so."""
+    kept, labels = _merge_equal([values[:, j] for j in range(values.shape[1])], names)
+    return (values if len(kept) == values.shape[1] else values[:, kept]), labels
+
+
+def _merge_equal(cols: list[np.ndarray], names) -> tuple[list[int], list[str]]:
+    """Indices of the columns (each (N,)) not identical to an earlier one, and their names with
+    the names of their copies ("roll = nav_roll"). NaN equals NaN."""
     kept: list[int] = []
     labels: list[str] = []
-    for j in range(values.shape[1]):
+    # first values as Python floats: most pairs differ there, so few need the whole-column compare
+    head = [float(col[0]) if len(col) else 0.0 for col in cols]
+    for j, col in enumerate(cols):
         for k, i in enumerate(kept):
-            if np.array_equal(values[:, i], values[:, j], equal_nan=True):
+            a, b = head[i], head[j]
+            if (a == b or (a != a and b != b)) and _same_column(cols[i], col):
                 labels[k] += f" = {names[j]}"
                 break
         else:
             kept.append(j)
             labels.append(names[j])
-    return (values if len(kept) == values.shape[1] else values[:, kept]), labels
+    return kept, labels
+
+
+def _same_column(a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether two columns are identical, NaN equal to NaN."""
+    eq = a == b
+    return bool(eq.all() or (eq | (np.isnan(a) & np.isnan(b))).all())
 
 
 def run_endpoints(values: np.ndarray) -> np.ndarray:
@@ -569,9 +609,14 @@ def run_endpoints(values: np.ndarray) -> np.ndarray:
     Piecewise-constant series (mission, segment index, calm wind) shrink to their changes."""
     n = len(values)
     keep = np.ones(n, dtype=bool)
-    if n > 2:
-        same = np.all(values[1:] == values[:-1], axis=1)  # row i+1 equals row i (NaN never equal)
-        keep[1:-1] = ~(same[:-1] & same[1:])
+    if n <= 2:
+        return keep
+    same = np.ones(n - 1, dtype=bool)  # row i+1 equals row i (NaN never equal)
+    for k in range(values.shape[1]):
+        same &= values[1:, k] == values[:-1, k]
+        if not same.any():  # a noisy column: no row repeats, nothing to drop
+            return keep
+    keep[1:-1] = ~(same[:-1] & same[1:])
     return keep
 
 

@@ -157,6 +157,57 @@ def test_timeline_spans_trajectory_and_values_equal_columns(flight):
     assert names == ["roll_cmd", "roll", "nav_roll"]  # noisy sensors: the reading is its own line
 
 
+def _expected_series(c: dict) -> dict[str, dict[str, np.ndarray]]:
+    """Every panel's lines in display units, written out here independently of sim.viz."""
+    deg = np.degrees
+    return {
+        "roll_deg": {"roll_cmd": deg(c["roll_cmd_rad"]), "roll": deg(c["roll_rad"]), "nav_roll": deg(c["nav_roll_rad"])},
+        "pitch_deg": {"pitch_cmd": deg(c["pitch_cmd_rad"]), "pitch": deg(c["pitch_rad"]),
+                      "nav_pitch": deg(c["nav_pitch_rad"]), "gamma_cmd": deg(c["gamma_cmd_rad"]),
+                      "gamma": deg(np.arctan2(-c["vel_d_mps"], np.hypot(c["vel_n_mps"], c["vel_e_mps"])))},
+        "alt_m": {"alt_cmd": c["alt_cmd_m"], "alt": c["alt_m"], "nav_alt": c["nav_alt_m"]},
+        "airspeed_mps": {"airspeed_cmd": c["airspeed_cmd_mps"], "airspeed": c["airspeed_mps"],
+                         "nav_airspeed": c["nav_airspeed_mps"]},
+        "heading_deg": {"heading": deg(c["heading_rad"]), "nav_heading": deg(c["nav_heading_rad"]),
+                        "course": deg(np.arctan2(c["vel_e_mps"], c["vel_n_mps"]))},
+        "xte_m": {"xte": c["xte_m"]},
+        "surfaces_deg": {"aileron": deg(c["aileron_rad"]), "elevator": deg(c["elevator_rad"]),
+                         "rudder": deg(c["rudder_rad"])},
+        "throttle_norm": {"throttle": c["throttle_norm"]},
+        "rates_degps": {k: deg(c[f"{k}_radps"]) for k in ("p", "q", "r", "nav_p", "nav_q", "nav_r")},
+        "aero_deg": {k: deg(c[f"{k}_rad"]) for k in ("alpha", "beta", "nav_alpha", "nav_beta")},
+        "nav_error_m": {"north": c["nav_pos_n_m"] - c["pos_n_m"], "east": c["nav_pos_e_m"] - c["pos_e_m"],
+                        "alt": c["nav_alt_m"] - c["alt_m"]},
+        "wind_mps": {"north": c["wind_n_mps"], "east": c["wind_e_mps"], "down": c["wind_d_mps"]},
+        "guidance_state": {"mission": c["mission"], "segment_index": c["segment_index"], "plan_id": c["plan_id"]},
+    }
+
+
+def test_every_series_line_reads_back_as_its_trajectory_columns(flight):
+    # GIVEN the fcc-sensor flight in calm air WHEN each panel is read back THEN its lines carry
+    # every expected name in order, and every name's column is its line at every row (a line
+    # named "a = b" stands for identical columns; constant runs rebuilt from their logged ends)
+    path, traj = flight
+    expected = _expected_series(traj.columns)
+    assert set(expected) == {e.removeprefix("series/") for e in viz.SERIES_ENTITIES}
+    rows_all = np.arange(len(traj))
+    merged = 0
+    for entity, lines in expected.items():
+        labels = _static(path, f"/series/{entity}", "SeriesLines:names")
+        assert [n for label in labels for n in label.split(" = ")] == list(lines), entity
+        t, values = _timed(path, f"/series/{entity}", "Scalars:scalars")
+        values = np.array(values, dtype=float)
+        rows = np.searchsorted(traj["t_s"], t - 1e-7)  # logged times back to row numbers (1 ns storage)
+        np.testing.assert_allclose(traj["t_s"][rows], t, atol=1e-8)
+        assert values.shape == (len(t), len(labels)), entity
+        for k, label in enumerate(labels):
+            got = np.interp(rows_all, rows, values[:, k]) if len(t) < len(traj) else values[:, k]
+            for name in label.split(" = "):
+                np.testing.assert_allclose(got, lines[name], rtol=1e-12, atol=1e-12, err_msg=f"{entity}:{name}")
+            merged += label.count(" = ")
+    assert merged <= 2  # calm air: only the wind components are equal (all zero)
+
+
 def test_ideal_sensor_readings_share_the_truth_line(tmp_path, map1):
     # GIVEN ideal sensors (readings equal truth) WHEN recorded THEN one line carries both names
     from sim.fly import fly_scenario

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from gnc import guidance
 from gnc.autopilot import AutopilotGains, PidState, control_core
@@ -40,8 +41,7 @@ class MissionContext:
 _NO_CONTEXT = MissionContext()
 
 
-@dataclass(frozen=True, slots=True)
-class FccMemory:
+class FccMemory(NamedTuple):
     """Everything the FCC remembers between steps.
 
     mission: the mission flown at the last step (-1 before the first); seg_index: current plan
@@ -50,7 +50,10 @@ class FccMemory:
     in_loiter: loitering (mission 3, or mission 4 past the goal); ctx: MissionContext;
     gps_vn_mps, gps_ve_mps: the GPS velocity last seen (a change marks a new fix);
     air0_n_mps, air0_e_mps: the horizontal air-relative velocity at that fix's time of validity;
-    dpos_n_m, dpos_e_m: position correction accumulated since then (see propagate_gps)."""
+    dpos_n_m, dpos_e_m: position correction accumulated since then (see propagate_gps).
+    An immutable NamedTuple, like FccOutput, rather than a frozen dataclass: a new one is made
+    every 20 ms step, in ~0.1 us against ~0.75 us for the 14-field dataclass (sim.sensors'
+    SensorReadings for the same reason); change fields with mem._replace(...)."""
 
     mission: int = -1
     seg_index: int = 0
@@ -96,11 +99,11 @@ class FccMemory:
         return self.ctx.circle.radius_m if self.ctx.circle is not None else _NAN
 
 
-@dataclass(frozen=True, slots=True)
-class FccOutput:
+class FccOutput(NamedTuple):
     """What the FCC decided this step, for logging: commands [rad, m/s], lateral acceleration
     command [m/s^2], target point [m] (NaN without one), cross-track error [m] (+ right of the
-    path, NaN without a path), current segment, and whether it is loitering."""
+    path, NaN without a path), current segment, and whether it is loitering. A NamedTuple for
+    the per-step cost (see FccMemory)."""
 
     mission: int
     roll_cmd_rad: float
@@ -115,8 +118,7 @@ class FccOutput:
     loiter: bool
 
 
-_make_memory = frozen_maker(FccMemory)
-_make_output = frozen_maker(FccOutput)
+_new_tuple = tuple.__new__  # FccMemory/FccOutput from a tuple of every field, skipping the generated __new__
 _make_cmd = frozen_maker(SurfaceCmd)
 _MANUAL_OUT = FccOutput(MISSION_MANUAL, _NAN, _NAN, _NAN, _NAN, _NAN, _NAN, _NAN, _NAN, 0, False)
 
@@ -340,6 +342,8 @@ def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, 
     hi = gains.rudder_limit_rad
     rud = trim.rudder_rad + cfg.rudder_trim_rad - cfg.beta_gain * nav.beta_rad
     rud = -hi if rud < -hi else (hi if rud > hi else rud)
-    new_mem = _make_memory(mission, seg_index, si, pi_, bi, turn_eff, in_loiter, ctx, gvn, gve, a0n, a0e, dpn, dpe)
-    out = _make_output(mission, roll_cmd, theta_cmd, gamma_cmd, v_cmd, accel, tn, te, xte, seg_index, in_loiter)
+    new_mem = _new_tuple(FccMemory, (mission, seg_index, si, pi_, bi, turn_eff, in_loiter, ctx, gvn, gve, a0n, a0e,
+                                     dpn, dpe))
+    out = _new_tuple(FccOutput, (mission, roll_cmd, theta_cmd, gamma_cmd, v_cmd, accel, tn, te, xte, seg_index,
+                                 in_loiter))
     return _make_cmd(ail, elev, rud, thr), new_mem, out

@@ -154,11 +154,10 @@ def _fly(cfgs, gains, params, n_steps, seed, cached_floats=True, wind_ne_mps=(2.
         plan_arg = plan if k < n_steps - 400 else short  # a plan switch late in the flight
         ca, mem_a, oa = fcc.step(nav, cfg, plan_arg, mem_a, gains, params, TRIM, DT)
         cb, mem_b, ob = reference_step(nav, cfg, plan_arg, mem_b, gains, params, TRIM, DT)
-        a = dataclasses.astuple(ca) + tuple(getattr(oa, f.name) for f in dataclasses.fields(oa))
-        b = dataclasses.astuple(cb) + tuple(getattr(ob, f.name) for f in dataclasses.fields(ob))
-        ma = tuple(getattr(mem_a, f.name) for f in dataclasses.fields(mem_a))
-        mb = tuple(getattr(mem_b, f.name) for f in dataclasses.fields(mem_b))
-        same = all(x == y or (x != x and y != y) for x, y in zip(a + ma, b + mb))
+        a = dataclasses.astuple(ca) + tuple(oa) + tuple(mem_a)
+        b = dataclasses.astuple(cb) + tuple(ob) + tuple(mem_b)
+        same = type(oa) is type(ob) and type(mem_a) is type(mem_b) and all(
+            x == y or (x != x and y != y) for x, y in zip(a, b))
         if not same:
             diffs.append(k)
             mem_b = mem_a  # keep the chains together to count every differing step once

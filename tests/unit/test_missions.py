@@ -48,7 +48,7 @@ def _ic(n=0.0, e=0.0, heading_deg=0.0):
 def test_manual_mission_holds_trim_and_clears_integrators():
     plant = LinearPlant()
     s = plant.reset(_ic())
-    mem = replace(FccMemory.initial(), mission=1)
+    mem = FccMemory.initial()._replace(mission=1)
     cmd, mem, out = fcc.step(s, OnboardConfig(mission=0), None, mem, GAINS, PARAMS, plant.trim_cmd(), DT)
     assert cmd == plant.trim_cmd() and mem.mission == 0 and mem.pid.bank_int_rad_s == 0.0
     assert math.isnan(out.roll_cmd_rad)
@@ -216,8 +216,8 @@ def test_a_new_loiter_radius_applies_to_the_goal_loiter():
     s = plant.reset(_ic())
     # GIVEN mission 4 already loitering at the goal with R = 70 m
     ctx_path = compile_path(plan)
-    mem = replace(FccMemory.initial(), mission=4, in_loiter=True, seg_index=len(plan) - 1,
-                  ctx=fcc.MissionContext(None, None, plan, ctx_path))
+    mem = FccMemory.initial()._replace(mission=4, in_loiter=True, seg_index=len(plan) - 1,
+                                       ctx=fcc.MissionContext(None, None, plan, ctx_path))
     _, mem, _ = fcc.step(s, OnboardConfig(mission=4, loiter_r_m=70.0), plan, mem, GAINS, PARAMS, plant.trim_cmd(), DT)
     assert mem.loiter_r_m == -70.0
     # WHEN the uplink changes loiter R to 120 m THEN the circle is rebuilt, tangent at the goal
@@ -287,8 +287,8 @@ def test_gps_propagation_removes_the_fix_hold_and_latency_in_a_turn(wind_ne):
         nav_pn, nav_pe = fpn + fvn * (t - t_fix), fpe + fve * (t - t_fix)
         # WHEN the FCC propagates the held fix with the heading change
         evn, eve, dpn, dpe, *rest = fcc.propagate_gps(fvn, fve, psi, psi_dot, va, mem, lat, dt)
-        mem = replace(mem, gps_vn_mps=rest[0], gps_ve_mps=rest[1], air0_n_mps=rest[2], air0_e_mps=rest[3],
-                      dpos_n_m=dpn, dpos_e_m=dpe)
+        mem = mem._replace(gps_vn_mps=rest[0], gps_ve_mps=rest[1], air0_n_mps=rest[2], air0_e_mps=rest[3],
+                           dpos_n_m=dpn, dpos_e_m=dpe)
         raw_err.append(math.hypot(fvn - vn, fve - ve))
         est_err.append(math.hypot(evn - vn, eve - ve))
         raw_pos.append(math.hypot(nav_pn - pn, nav_pe - pe))
@@ -311,8 +311,8 @@ def test_gps_propagation_with_a_new_fix_every_step_and_no_latency_is_the_identit
         vn, ve = rng.normal(0.0, 10.0, 2)
         psi, psi_dot = rng.uniform(-math.pi, math.pi), rng.normal(0.0, 0.3)
         evn, eve, dpn, dpe, *rest = fcc.propagate_gps(vn, ve, psi, psi_dot, 13.0, mem, 0.0, DT)
-        mem = replace(mem, gps_vn_mps=rest[0], gps_ve_mps=rest[1], air0_n_mps=rest[2], air0_e_mps=rest[3],
-                      dpos_n_m=dpn, dpos_e_m=dpe)
+        mem = mem._replace(gps_vn_mps=rest[0], gps_ve_mps=rest[1], air0_n_mps=rest[2], air0_e_mps=rest[3],
+                           dpos_n_m=dpn, dpos_e_m=dpe)
         # THEN the navigation solution is used as given (1e-12 m/s: the heading's cos/sin round trip)
         assert (evn, eve) == pytest.approx((vn, ve), abs=1e-12)
         assert (dpn, dpe) == (0.0, 0.0)

@@ -186,7 +186,7 @@ class _Recording:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._tmp = self.path.with_name(self.path.name + f".{os.getpid()}.tmp")
         self.rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id or str(uuid.uuid4()))
-        self.rec.save(self._tmp, default_blueprint=blueprint)
+        _save_with_default_blueprint(rr, self.rec, self._tmp, blueprint)
         self.rec.set_log_time_enabled(False)
         self.rec.send_recording_name(name)
 
@@ -216,6 +216,44 @@ class _Recording:
         if exc_type is not None:  # a failed recording leaves no partial file behind
             self.rec.disconnect()
             self._tmp.unlink(missing_ok=True)
+        self.rec = None
+        _free_dropped_streams(self.rr)
+
+
+def _save_with_default_blueprint(rr, rec, path: Path, blueprint) -> None:
+    """rec.save(path, default_blueprint=blueprint), then close the stream the blueprint went through.
+
+    Rerun 0.41 turns a blueprint into data through a stream of its own whose memory sink keeps
+    that stream alive, so rec.save(..., default_blueprint=...) leaves it behind for good (with
+    the data stream it pins: 4 threads and ~5 MB per recording). Closing it once the file sink
+    has taken its content lets _free_dropped_streams release both. Falls back to the plain call
+    if the SDK's internals are not the ones of 0.41."""
+    try:
+        from rerun_bindings import new_blueprint, save
+
+        stream = rr.RecordingStream._from_native(new_blueprint(
+            application_id=APPLICATION_ID, make_default=False, make_thread_default=False, default_enabled=True))
+        stream.set_time("blueprint", sequence=0)
+        blueprint.to_blueprint()._log_to_stream(stream)
+        storage = stream.memory_recording().storage
+    except (ImportError, AttributeError, TypeError):
+        rec.save(path, default_blueprint=blueprint)
+        return
+    save(path=str(path), default_blueprint=storage, recording=rec.to_native())
+    stream.disconnect()
+
+
+def _free_dropped_streams(rr) -> None:
+    """Release recording streams no longer referenced from Python (Rerun keeps every stream until
+    it sweeps them, which only rr.init() does), keeping the caller's global recording if any."""
+    try:
+        from rerun_bindings import flush_and_cleanup_orphaned_recordings
+    except ImportError:
+        return
+    current = rr.get_global_data_recording()
+    flush_and_cleanup_orphaned_recordings()  # it also unsets the global recording
+    if current is not None:
+        rr.set_global_data_recording(current)
 
 
 def _log_world(r: _Recording, world, margin_m: float, top_alt_m: float, ground_alt_m: float = 0.0,

@@ -4,6 +4,7 @@ equal to the trajectory, plan geometry on the plan, the campaign overlay, and `r
 from __future__ import annotations
 
 import math
+import os
 import shutil
 import subprocess
 import sys
@@ -473,6 +474,29 @@ def test_no_path_flight_writes_a_valid_recording_with_the_reason(tmp_path, map1)
     plan_only = viz.log_plan_recording(tmp_path / "failed_plan.rrd", map1, failed, search_tree=True)
     assert "no_path (time limit" in _static(plan_only, "/summary", "TextDocument:text")[0]
     assert "/world/plan/start_goal" in RrdReader(plan_only).store().summary()
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self/task"), reason="counts threads through /proc (Linux)")
+def test_recordings_release_their_streams_and_keep_the_global_recording(tmp_path, map1, flight):
+    """Regression: every recording left its stream and its blueprint's stream alive (Rerun 0.41
+    keeps streams until rr.init() sweeps them, and never frees a blueprint's stream): 4 threads
+    and ~5 MB per flight, without bound in a long process (tests, notebooks, benchmark loops)."""
+    import rerun as rr
+
+    _, traj = flight
+    user = rr.RecordingStream("someone_else", recording_id="user")
+    previous = rr.get_global_data_recording()
+    rr.set_global_data_recording(user)
+    try:
+        viz.log_flight_recording(tmp_path / "warm.rrd", map1, traj)  # Rerun starts its shared threads
+        threads = len(os.listdir("/proc/self/task"))
+        for i in range(5):
+            viz.log_flight_recording(tmp_path / f"f{i}.rrd", map1, traj)
+        assert len(os.listdir("/proc/self/task")) - threads <= 1  # was +20
+        assert rr.get_global_data_recording().get_recording_id() == "user"  # the sweep unsets it
+    finally:
+        rr.set_global_data_recording(previous)
+    assert len(RrdReader(tmp_path / "f4.rrd").blueprints()) == 1
 
 
 def test_a_failed_recording_leaves_no_file(tmp_path, map1, flight):

@@ -5,7 +5,8 @@
 Prints a table and writes benchmarks/results/sim.json. Measured on one core (the loop is single
 threaded); the median of --repeat runs of each case. Targets:
   JSBSim closed loop >= 300x real time, and >= 0.5x the rate of bare JSBSim stepping at the same dt;
-  the linear surrogate plant >= 20x faster than the JSBSim plant (plant step and closed loop shown);
+  the linear surrogate plant >= 20x faster than the JSBSim plant (plant step and closed loop shown;
+  also the per-aircraft step of LinearPlantBatch, 1000 aircraft in lockstep, for Monte-Carlo);
   Rerun logging <= 5 % of a run's wall time.
 """
 
@@ -27,7 +28,7 @@ import numpy as np  # noqa: E402
 
 from sim.fly import fly_scenario  # noqa: E402
 from sim.jsbsim_plant import JsbsimPlant
-from sim.linear_plant import LinearPlant
+from sim.linear_plant import LinearPlant, LinearPlantBatch
 from sim.loop import CONTROL_DT_S, FlightSetup, run
 from sim.planning import plan_scenario
 from sim.plant import CALM
@@ -64,6 +65,20 @@ def plant_step_rate(plant, sc, n: int = 3000) -> float:
     return n / (time.perf_counter() - t0)
 
 
+def batch_step_rate(sc, n_aircraft: int = 1000, n: int = 200) -> float:
+    """Aircraft-steps (20 ms) per second of wall time for LinearPlantBatch.step over n_aircraft
+    aircraft in lockstep (trim commands, calm): the per-aircraft cost of a Monte-Carlo batch."""
+    batch = LinearPlantBatch()
+    batch.reset([sc.initial_condition()] * n_aircraft)
+    t = batch.trim_cmd()
+    cmd = np.tile([t.aileron_rad, t.elevator_rad, t.rudder_rad, t.throttle_norm], (n_aircraft, 1))
+    batch.step(cmd, None, None, CONTROL_DT_S)  # compile or load the kernel outside the timing
+    t0 = time.perf_counter()
+    for _ in range(n):
+        batch.step(cmd, None, None, CONTROL_DT_S)
+    return n * n_aircraft / (time.perf_counter() - t0)
+
+
 def closed_loop(plant, sc, segments) -> tuple[float, object]:
     """Real-time factor of the closed loop (calm air, ideal sensors) and its trajectory."""
     setup = FlightSetup(ic=sc.initial_condition(), onboard=sc.onboard_config(), gains=sc.autopilot_gains(),
@@ -91,6 +106,7 @@ def main() -> None:
     cl_l = _median(lambda: closed_loop(LinearPlant(), sc, segments)[0], args.repeat)
     st_j = _median(lambda: plant_step_rate(JsbsimPlant(), sc), args.repeat)
     st_l = _median(lambda: plant_step_rate(LinearPlant(), sc), args.repeat)
+    st_b = _median(lambda: batch_step_rate(sc), args.repeat)
     rows += [
         ("bare JSBSim stepping (dt 1/200 s)", f"{bare:.0f}x real time", "-", ""),
         ("JSBSim closed loop, 50 Hz GNC", f"{cl_j:.0f}x real time", ">= 300x", "ok" if cl_j >= 300 else "SHORT"),
@@ -100,9 +116,13 @@ def main() -> None:
         ("plant.step, JSBSim (20 ms steps/s)", f"{st_j:.0f}", "-", ""),
         ("plant.step, linear (20 ms steps/s)", f"{st_l:.0f}", "-", ""),
         ("linear / JSBSim plant.step", f"{st_l / st_j:.1f}x", ">= 20x", "ok" if st_l / st_j >= 20 else "SHORT"),
+        ("LinearPlantBatch.step, 1000 aircraft (aircraft-steps/s)", f"{st_b:.0f}", "-", ""),
+        ("linear batch per aircraft / JSBSim plant.step", f"{st_b / st_j:.1f}x", ">= 20x",
+         "ok" if st_b / st_j >= 20 else "SHORT"),
     ]
     result = {"scenario": str(args.scenario), "sim_s": sim_s, "bare_jsbsim_rtf": bare, "jsbsim_closed_loop_rtf": cl_j,
-              "linear_closed_loop_rtf": cl_l, "jsbsim_step_rate": st_j, "linear_step_rate": st_l}
+              "linear_closed_loop_rtf": cl_l, "jsbsim_step_rate": st_j, "linear_step_rate": st_l,
+              "linear_batch_aircraft_step_rate": st_b}
     try:
         from sim.viz import log_flight_recording
     except ImportError:

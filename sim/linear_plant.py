@@ -47,29 +47,74 @@ Formulation (exact over one step for the linear part, trapezoidal for the naviga
 
   Specific force (accelerometer) in FRD: f = d(v_rel_frd)/dt + omega x v_rel_frd - frd_from_ned g,
   with the derivatives from the continuous model at the end of the step.
+
+Implementation: one compiled kernel (_advance, numba @njit) advances one aircraft's state vector
+(layout S_*) by a step; LinearPlant calls it for one aircraft and LinearPlantBatch for N aircraft in
+lockstep (Monte-Carlo), so both run the same arithmetic. Without numba the kernel runs as plain
+Python with the same results, ~25x slower (~50 us per 20 ms step here).
 """
 
 from __future__ import annotations
 
 import math
-import operator
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 import scipy.linalg
 import yaml
 
-from gnc.fcc import frozen_maker
-from gnc.state import AircraftState, SurfaceCmd
+from gnc.state import AircraftState, SurfaceCmd, frozen_maker
 from sim.plant import AirSample, InitialCondition
+
+try:
+    from numba import njit
+except ImportError:  # the same kernel as plain Python: the same numbers, ~25x slower per step
+    def njit(*args, **kwargs):
+        return args[0] if args and callable(args[0]) else (lambda f: f)
 
 _IDENTIFIED_YAML = Path(__file__).resolve().parent.parent / "aircraft" / "skyscout" / "identified.yaml"
 _G_MPS2 = 9.80665  # standard gravity; the identified X_theta = -9.7545 is the model's own value
 _TWO_PI = 2.0 * math.pi
 _make_state = frozen_maker(AircraftState)  # AircraftState(...) positionally, ~2.5x faster
 
+# State vector of one aircraft (float64): the linear states, navigation, the air seen last, the
+# trim it flies about. Kept in one array so the kernel and the batch share one layout.
+S_XLON = 0  # 0..3: V - V0 [m/s], alpha - alpha0 [rad], theta - theta0 [rad], theta_dot [rad/s]
+S_XLAT = 4  # 4..7: beta [rad], phi [rad], p [rad/s], r [rad/s]
+S_PSI, S_N, S_E, S_ALT, S_T = 8, 9, 10, 11, 12  # heading (unwrapped) [rad], north, east, alt [m], t [s]
+S_VG = 13  # 13..15: ground velocity NED at the end of the last step [m/s]
+S_PSID = 16  # heading rate at the end of the last step [rad/s]
+S_W = 17  # 17..19: air velocity NED seen at the last step [m/s]
+S_WSEEN = 20  # 1.0 once a step has seen the air (the first air is the trim air)
+S_V0, S_ALPHA0, S_THETA0, S_THR0, S_EL0 = 21, 22, 23, 24, 25  # trim: V0, alpha0, theta0, throttle, elevator
+N_S = 26
+# Outputs of a step (float64), the AircraftState fields in order.
+OUT_COLUMNS = ("pos_n_m", "pos_e_m", "pos_d_m", "vel_n_mps", "vel_e_mps", "vel_d_mps",
+               "roll_rad", "pitch_rad", "heading_rad", "p_radps", "q_radps", "r_radps",
+               "accel_x_mps2", "accel_y_mps2", "accel_z_mps2", "airspeed_mps", "alpha_rad", "beta_rad", "t_s")
+N_OUT = len(OUT_COLUMNS)
 
-def _zoh(a: np.ndarray, b: np.ndarray, dt_s: float) -> tuple[tuple[tuple[float, ...], ...], ...]:
+
+# Per process, so that every plant of a campaign worker or a test session shares them: the
+# parsed model file (by path, size and mtime) and the discretisations (by matrices and dt). A
+# scipy expm pair costs ~1-20 ms (a few thousand 20 ms steps) on a loaded machine.
+_MODEL_CACHE: dict[tuple, dict] = {}
+_ZOH_CACHE: dict[tuple, tuple] = {}
+
+
+def _load_model(path: Path) -> dict:
+    st = path.stat()
+    key = (str(path.resolve()), st.st_size, st.st_mtime_ns)
+    model = _MODEL_CACHE.get(key)
+    if model is None:
+        with open(path, encoding="utf-8") as f:
+            model = yaml.safe_load(f)
+        _MODEL_CACHE[key] = model
+    return model
+
+
+def _zoh(a: np.ndarray, b: np.ndarray, dt_s: float) -> tuple[tuple[float, ...], ...]:
     """Zero-order-hold discretisation as rows [Ad | Bd] of plain floats."""
     n, m = b.shape
     big = np.zeros((n + m, n + m))
@@ -79,19 +124,162 @@ def _zoh(a: np.ndarray, b: np.ndarray, dt_s: float) -> tuple[tuple[tuple[float, 
     return tuple(tuple(float(v) for v in row) for row in np.hstack([e[:n, :n], e[:n, n:]]))
 
 
-def _rows(a: np.ndarray, b: np.ndarray) -> tuple[tuple[float, ...], ...]:
-    return tuple(tuple(float(v) for v in row) for row in np.hstack([a, b]))
+@njit(cache=True)
+def _outputs(s, vd, ad, bd, out):
+    """Write the AircraftState values of state s into out (OUT_COLUMNS), with the continuous
+    derivatives V_dot, alpha_dot, beta_dot for the specific force. Also stores the ground velocity
+    (air seen last included) and the heading rate of s."""
+    x0, x1, x2, x3 = s[0], s[1], s[2], s[3]
+    y0, y1, y2, y3 = s[4], s[5], s[6], s[7]
+    v = s[S_V0] + x0
+    alpha = s[S_ALPHA0] + x1
+    theta = s[S_THETA0] + x2
+    psi = s[S_PSI]
+    cf, sf = math.cos(y1), math.sin(y1)
+    ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
+    ca, sa = math.cos(alpha), math.sin(alpha)
+    cb, sb = math.cos(y0), math.sin(y0)
+    u_b = v * ca * cb
+    v_b = v * sb
+    w_b = v * sa * cb
+    r00, r01, r02 = ct * cp, sf * st * cp - cf * sp, cf * st * cp + sf * sp
+    r10, r11, r12 = ct * sp, sf * st * sp + cf * cp, cf * st * sp - sf * cp
+    r20, r21, r22 = -st, sf * ct, cf * ct
+    vgn = r00 * u_b + r01 * v_b + r02 * w_b + s[S_W]
+    vge = r10 * u_b + r11 * v_b + r12 * w_b + s[S_W + 1]
+    vgd = r20 * u_b + r21 * v_b + r22 * w_b + s[S_W + 2]
+    s[S_VG], s[S_VG + 1], s[S_VG + 2] = vgn, vge, vgd
+    s[S_PSID] = (y3 + x3 * sf) / (ct * cf)
+    qb = (x3 + y3 * sf) / cf  # body pitch rate (module docstring: turn kinematics)
+    wpsi = np.fmod(psi + math.pi, _TWO_PI)  # C fmod, as math.fmod (which numba lacks)
+    if wpsi < 0.0:
+        wpsi += _TWO_PI
+    out[0], out[1], out[2] = s[S_N], s[S_E], -s[S_ALT]
+    out[3], out[4], out[5] = vgn, vge, vgd
+    out[6], out[7], out[8] = y1, theta, wpsi - math.pi
+    out[9], out[10], out[11] = y2, qb, y3
+    out[12] = vd * ca * cb - v * sa * cb * ad - v * ca * sb * bd + qb * w_b - y3 * v_b - _G_MPS2 * r20
+    out[13] = vd * sb + v * cb * bd + y3 * u_b - y2 * w_b - _G_MPS2 * r21
+    out[14] = vd * sa * cb + v * ca * cb * ad - v * sa * sb * bd + y2 * v_b - qb * u_b - _G_MPS2 * r22
+    out[15], out[16], out[17], out[18] = v, alpha, y0, s[S_T]
+    # the twelve AircraftState.floats, then t_s, airspeed, alpha, beta
+    return (out[0], out[1], out[2], vgn, vge, vgd, y1, theta, out[8], y2, qb, y3, s[S_T], v, alpha, y0)
 
 
-def _affine(rows, z):
-    """rows @ z for rows of 7 (long) or 8 (lat) floats, plain Python (no numpy per step)."""
-    return [sum(map(operator.mul, r, z)) for r in rows]
+@njit(cache=True)
+def _observe(s, c, out):
+    """Outputs of s at rest (inputs at trim, no air rates): c holds the continuous V, alpha, beta
+    rows over z = [x_lon, x_lat] (3 x 8)."""
+    d = np.zeros(3)
+    for j in range(3):
+        acc = 0.0
+        for i in range(8):
+            acc += c[j, i] * s[i]
+        d[j] = acc
+    return _outputs(s, d[0], d[1], d[2], out)
+
+
+@njit(cache=True)
+def _inject_wind_change(s, dwn, dwe, dwd):
+    """Keep the inertial velocity continuous across a change of the air velocity by dw [m/s, NED]:
+    v_rel_frd -= frd_from_ned dw, then V, alpha, beta from it (module docstring: wind)."""
+    v = s[S_V0] + s[0]
+    alpha = s[S_ALPHA0] + s[1]
+    theta = s[S_THETA0] + s[2]
+    beta, phi, psi = s[4], s[5], s[S_PSI]
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
+    cb = math.cos(beta)
+    u_b = v * math.cos(alpha) * cb
+    v_b = v * math.sin(beta)
+    w_b = v * math.sin(alpha) * cb
+    u_b -= ct * cp * dwn + ct * sp * dwe - st * dwd
+    v_b -= (sf * st * cp - cf * sp) * dwn + (sf * st * sp + cf * cp) * dwe + sf * ct * dwd
+    w_b -= (cf * st * cp + sf * sp) * dwn + (cf * st * sp - sf * cp) * dwe + cf * ct * dwd
+    v = math.sqrt(u_b * u_b + v_b * v_b + w_b * w_b)
+    s[0] = v - s[S_V0]
+    s[1] = math.atan2(w_b, u_b) - s[S_ALPHA0]
+    s[4] = math.asin(v_b / v) if v > 0.0 else 0.0
+
+
+@njit(cache=True)
+def _advance(s, m, thr, el, ai, ru, w, o, n_sub, h, out):
+    """Advance one aircraft's state s (S_*) by n_sub sub-steps of h [s] holding the commands
+    (project units: throttle_norm, elevator, aileron, rudder [rad]) and the air (w: velocity NED
+    [m/s], o: body rates [rad/s]); m is the (11, 15) sub-step matrix (LinearPlant._step_matrix).
+    Writes the state's outputs into out (OUT_COLUMNS; out[0:11] is scratch until then) and returns
+    them as floats: the twelve of AircraftState.floats, then t_s, airspeed_mps, alpha_rad, beta_rad."""
+    wn, we, wd = w[0], w[1], w[2]
+    pa, qa, ra = o[0], o[1], o[2]
+    if s[S_WSEEN] == 0.0:  # the first air seen is the trim air: drift, no perturbation
+        s[S_W], s[S_W + 1], s[S_W + 2], s[S_WSEEN] = wn, we, wd, 1.0
+        s[S_VG] += wn
+        s[S_VG + 1] += we
+        s[S_VG + 2] += wd
+    elif wn != s[S_W] or we != s[S_W + 1] or wd != s[S_W + 2]:
+        _inject_wind_change(s, wn - s[S_W], we - s[S_W + 1], wd - s[S_W + 2])
+        s[S_W], s[S_W + 1], s[S_W + 2] = wn, we, wd
+    # Throttle saturates physically at [0, 1]; the surfaces are taken as commanded.
+    thr = (0.0 if thr < 0.0 else (1.0 if thr > 1.0 else thr)) - s[S_THR0]
+    el = el - s[S_EL0]
+    x0, x1, x2, x3 = s[0], s[1], s[2], s[3]
+    y0, y1, y2, y3 = s[4], s[5], s[6], s[7]
+    v0, alpha0, theta0 = s[S_V0], s[S_ALPHA0], s[S_THETA0]
+    psi, pn, pe, alt = s[S_PSI], s[S_N], s[S_E], s[S_ALT]
+    vg0n, vg0e, vg0d, psid0 = s[S_VG], s[S_VG + 1], s[S_VG + 2], s[S_PSID]
+    half = 0.5 * h
+    vd = ad = bd = 0.0
+    for _ in range(n_sub):
+        for j in range(11):
+            out[j] = (m[j, 0] * x0 + m[j, 1] * x1 + m[j, 2] * x2 + m[j, 3] * x3
+                      + m[j, 4] * y0 + m[j, 5] * y1 + m[j, 6] * y2 + m[j, 7] * y3
+                      + m[j, 8] * thr + m[j, 9] * el + m[j, 10] * qa
+                      + m[j, 11] * ai + m[j, 12] * ru + m[j, 13] * pa + m[j, 14] * ra)
+        x0, x1, x2, x3 = out[0], out[1], out[2], out[3]
+        y0, y1, y2, y3 = out[4], out[5], out[6], out[7]
+        vd, ad, bd = out[8], out[9], out[10]
+        # kinematics at the end of the sub-step (psi_dot needs no psi, so the trapezoid closes)
+        v = v0 + x0
+        alpha = alpha0 + x1
+        theta = theta0 + x2
+        cf, sf = math.cos(y1), math.sin(y1)
+        ct, st = math.cos(theta), math.sin(theta)
+        psid1 = (y3 + x3 * sf) / (ct * cf)
+        psi += half * (psid0 + psid1)
+        cp, sp = math.cos(psi), math.sin(psi)
+        cb = math.cos(y0)
+        u_b = v * math.cos(alpha) * cb
+        v_b = v * math.sin(y0)
+        w_b = v * math.sin(alpha) * cb
+        vg1n = ct * cp * u_b + (sf * st * cp - cf * sp) * v_b + (cf * st * cp + sf * sp) * w_b + wn
+        vg1e = ct * sp * u_b + (sf * st * sp + cf * cp) * v_b + (cf * st * sp - sf * cp) * w_b + we
+        vg1d = -st * u_b + sf * ct * v_b + cf * ct * w_b + wd
+        pn += half * (vg0n + vg1n)
+        pe += half * (vg0e + vg1e)
+        alt -= half * (vg0d + vg1d)
+        vg0n, vg0e, vg0d, psid0 = vg1n, vg1e, vg1d, psid1
+    s[0], s[1], s[2], s[3] = x0, x1, x2, x3
+    s[4], s[5], s[6], s[7] = y0, y1, y2, y3
+    s[S_PSI], s[S_N], s[S_E], s[S_ALT] = psi, pn, pe, alt
+    s[S_T] += n_sub * h
+    return _outputs(s, vd, ad, bd, out)
+
+
+@njit(cache=True)
+def _advance_batch(s, m, cmd, air_vel, air_omega, n_sub, h, out):
+    """_advance for every row: s (N, N_S), cmd (N, 4) [aileron, elevator, rudder, throttle] as
+    SurfaceCmd, air_vel/air_omega (N, 3), out (N, N_OUT)."""
+    for i in range(s.shape[0]):
+        _advance(s[i], m, cmd[i, 3], cmd[i, 1], cmd[i, 0], cmd[i, 2], air_vel[i], air_omega[i], n_sub, h, out[i])
 
 
 class LinearPlant:
     """Identified linear Skyscout model with navigation kinematics; implements sim.plant.Plant.
 
-    model_path: identified.yaml (default: aircraft/skyscout/identified.yaml of this repository).
+    model_path: identified.yaml (default: aircraft/skyscout/identified.yaml of this repository);
+      or model: the same document as a dict (e.g. sim.fidelity.jsbsim_linearised_model()).
     trim_alpha_rad: angle of attack of the trim [rad]; the identified model gives perturbations
       only, so the absolute alpha (and theta = alpha, level flight) is this value.
     trim_throttle_norm, trim_elevator_rad: the commands trim_cmd() reports; inputs are applied as
@@ -105,10 +293,12 @@ class LinearPlant:
 
     def __init__(self, model_path: str | Path | None = None, trim_alpha_rad: float | None = None,
                  trim_throttle_norm: float | None = None, trim_elevator_rad: float | None = None,
-                 max_step_s: float = 0.02):
+                 max_step_s: float = 0.02, model: dict | None = None):
         path = Path(model_path) if model_path is not None else _IDENTIFIED_YAML
-        with open(path, encoding="utf-8") as f:
-            model = yaml.safe_load(f)
+        if model is None:
+            model = _load_model(path)  # read only: shared by the plants of this process
+        else:
+            path = "model"
         # Trim levels default to the fitted JSBSim Skyscout's (identified.yaml jsbsim_trim, kept
         # current by `python -m sim.fit --write`), so both plants agree on absolute levels.
         jt = model.get("jsbsim_trim", {})
@@ -135,29 +325,35 @@ class LinearPlant:
         bt[2:, 2] = -a_lat[2:, 2]
         bt[2:, 3] = -a_lat[2:, 3]
         self.a_lon, self.b_lon, self.a_lat, self.b_lat = a_lon, bl, a_lat, bt
-        self._cont_lon = _rows(a_lon, bl)
-        self._cont_lat = _rows(a_lat, bt)
+        # continuous V, alpha, beta rows over [x_lon, x_lat] (the specific force at rest)
+        self._cont = np.zeros((3, 8))
+        self._cont[0:2, 0:4] = a_lon[0:2]
+        self._cont[2, 4:8] = a_lat[0]
         self._zoh_cache: dict[float, tuple] = {}
         self._step_cache: dict[float, np.ndarray] = {}
         self.trim_alpha_rad = float(trim_alpha_rad)
         self.trim_throttle_norm = float(trim_throttle_norm)
         self.trim_elevator_rad = float(trim_elevator_rad)
         self.max_step_s = float(max_step_s)
-        self._ready = False
+        self._dt_s = None  # the dt of the last step and its (matrix, sub-steps, sub-step)
+        self._s = None
 
     def discrete(self, dt_s: float) -> tuple:
         """(lon rows [Ad|Bd], lat rows [Ad|Bd]) for a step of dt_s [s], cached per dt."""
         d = self._zoh_cache.get(dt_s)
         if d is None:
-            d = (_zoh(self.a_lon, self.b_lon, dt_s), _zoh(self.a_lat, self.b_lat, dt_s))
+            key = (self.a_lon.tobytes(), self.b_lon.tobytes(), self.a_lat.tobytes(), self.b_lat.tobytes(), dt_s)
+            d = _ZOH_CACHE.get(key)
+            if d is None:
+                d = (_zoh(self.a_lon, self.b_lon, dt_s), _zoh(self.a_lat, self.b_lat, dt_s))
+                _ZOH_CACHE[key] = d
             self._zoh_cache[dt_s] = d
         return d
 
     def _step_matrix(self, dt_s: float) -> np.ndarray:
         """The one (11, 15) matrix of a sub-step: z = [x_lon, x_lat, u_lon, u_lat] (4+4+3+4) maps to
         [x_lon', x_lat', V_dot', alpha_dot', beta_dot'], the last three being the continuous
-        derivatives at the END of the step: A x' + B u = (A Ad) x + (A Bd + B) u. One numpy product
-        per sub-step is ~3x cheaper than the same 105 multiply-adds in Python."""
+        derivatives at the END of the step: A x' + B u = (A Ad) x + (A Bd + B) u."""
         m = self._step_cache.get(dt_s)
         if m is None:
             lon, lat = (np.array(r) for r in self.discrete(dt_s))
@@ -171,177 +367,110 @@ class LinearPlant:
             self._step_cache[dt_s] = m
         return m
 
+    def _plan_step(self, dt_s: float) -> tuple:
+        """(sub-step matrix, number of sub-steps, sub-step [s]) for a step of dt_s [s]."""
+        if not dt_s > 0.0:
+            raise ValueError(f"dt_s must be positive (got {dt_s!r})")
+        n_sub = 1 if dt_s <= self.max_step_s else math.ceil(dt_s / self.max_step_s - 1e-9)
+        h = dt_s / n_sub
+        return self._step_matrix(h), n_sub, h
+
     def trim_cmd(self) -> SurfaceCmd:
         return SurfaceCmd(0.0, self.trim_elevator_rad, 0.0, self.trim_throttle_norm)
+
+    def _initial_vector(self, ic: InitialCondition) -> np.ndarray:
+        if not (ic.airspeed_mps > 0.0 and math.isfinite(ic.airspeed_mps)):
+            raise ValueError(f"airspeed_mps must be positive (got {ic.airspeed_mps!r})")
+        s = np.zeros(N_S)
+        s[S_XLAT + 1] = float(ic.roll_rad)
+        s[S_PSI] = float(ic.heading_rad)
+        s[S_N], s[S_E] = float(ic.pos_ne_m[0]), float(ic.pos_ne_m[1])
+        s[S_ALT] = float(ic.alt_m)
+        s[S_V0] = float(ic.airspeed_mps)
+        s[S_ALPHA0] = s[S_THETA0] = self.trim_alpha_rad  # level flight: gamma = 0
+        s[S_THR0], s[S_EL0] = self.trim_throttle_norm, self.trim_elevator_rad
+        return s
 
     def reset(self, ic: InitialCondition) -> AircraftState:
         """Trim wings-level at ic's airspeed, altitude and heading (ic.roll_rad is an initial bank,
         not a trim: the model needs aileron to hold it)."""
-        if not (ic.airspeed_mps > 0.0 and math.isfinite(ic.airspeed_mps)):
-            raise ValueError(f"airspeed_mps must be positive (got {ic.airspeed_mps!r})")
-        self._v0 = float(ic.airspeed_mps)
-        self._alpha0 = self.trim_alpha_rad
-        self._theta0 = self.trim_alpha_rad  # level flight: gamma = 0
-        self._xlon = [0.0, 0.0, 0.0, 0.0]
-        self._xlat = [0.0, float(ic.roll_rad), 0.0, 0.0]
-        self._psi = float(ic.heading_rad)
-        self._n, self._e = float(ic.pos_ne_m[0]), float(ic.pos_ne_m[1])
-        self._alt = float(ic.alt_m)
-        self._t = 0.0
-        self._w_prev = None
-        self._ready = True
-        self._refresh_kinematics((0.0, 0.0, 0.0))
-        return self._state()
-
-    def _refresh_kinematics(self, w_ned) -> None:
-        """Recompute the rotation, air-relative body velocity, ground velocity and psi_dot."""
-        dv, da, dth, q = self._xlon
-        beta, phi, p, r = self._xlat
-        v = self._v0 + dv
-        alpha = self._alpha0 + da
-        theta = self._theta0 + dth
-        cf, sf = math.cos(phi), math.sin(phi)
-        ct, st = math.cos(theta), math.sin(theta)
-        cp, sp = math.cos(self._psi), math.sin(self._psi)
-        rot = ((ct * cp, sf * st * cp - cf * sp, cf * st * cp + sf * sp),
-               (ct * sp, sf * st * sp + cf * cp, cf * st * sp - sf * cp),
-               (-st, sf * ct, cf * ct))
-        cb = math.cos(beta)
-        u_b = v * math.cos(alpha) * cb
-        v_b = v * math.sin(beta)
-        w_b = v * math.sin(alpha) * cb
-        self._rot = rot
-        self._vrel_frd = (u_b, v_b, w_b)
-        self._vg = tuple(rot[i][0] * u_b + rot[i][1] * v_b + rot[i][2] * w_b + w_ned[i] for i in range(3))
-        self._psi_dot = (r + q * sf) / (ct * cf)
-        self._q_body = (q + r * sf) / cf
-
-    def _inject_wind_change(self, dw) -> None:
-        """Keep the inertial velocity continuous across a change dw [m/s, NED] of the air velocity."""
-        rot = self._rot
-        u_b, v_b, w_b = self._vrel_frd
-        u_b -= rot[0][0] * dw[0] + rot[1][0] * dw[1] + rot[2][0] * dw[2]
-        v_b -= rot[0][1] * dw[0] + rot[1][1] * dw[1] + rot[2][1] * dw[2]
-        w_b -= rot[0][2] * dw[0] + rot[1][2] * dw[1] + rot[2][2] * dw[2]
-        v = math.sqrt(u_b * u_b + v_b * v_b + w_b * w_b)
-        self._xlon[0] = v - self._v0
-        self._xlon[1] = math.atan2(w_b, u_b) - self._alpha0
-        self._xlat[0] = math.asin(v_b / v) if v > 0.0 else 0.0
-        self._vrel_frd = (u_b, v_b, w_b)
+        s = self._initial_vector(ic)
+        out = np.empty(N_OUT)
+        r = _observe(s, self._cont, out)
+        self._s = s
+        return _make_state(r[12], out[0:3], out[3:6], out[6:9], out[9:12], r[13], r[14], r[15], out[12:15], r[:12])
 
     def step(self, cmd: SurfaceCmd, air: AirSample, dt_s: float) -> AircraftState:
-        """Advance by dt_s [s] holding cmd and air (in sub-steps of at most max_step_s).
-
-        Written out in plain floats around one numpy product per sub-step (_step_matrix): it
-        runs at 50 Hz in Monte-Carlo campaigns."""
-        if not self._ready:
+        """Advance by dt_s [s] holding cmd and air (in sub-steps of at most max_step_s)."""
+        if dt_s != self._dt_s:
+            self._plan = self._plan_step(dt_s)
+            self._dt_s = dt_s
+        if self._s is None:
             raise RuntimeError("LinearPlant.step before reset")
-        if not dt_s > 0.0:
-            raise ValueError(f"dt_s must be positive (got {dt_s!r})")
-        w = air.vel_ned_mps.tolist()
-        if self._w_prev is None:
-            self._w_prev = w
-            self._refresh_kinematics(w)
-        elif w != self._w_prev:
-            wp = self._w_prev
-            self._inject_wind_change((w[0] - wp[0], w[1] - wp[1], w[2] - wp[2]))
-            self._w_prev = w
-        wn, we, wd = w
-        p_air, q_air, r_air = air.omega_frd_radps.tolist()
-        # Throttle saturates physically at [0, 1]; the surfaces are taken as commanded.
-        thr = cmd.throttle_norm
-        thr = (0.0 if thr < 0.0 else (1.0 if thr > 1.0 else thr)) - self.trim_throttle_norm
-        el = cmd.elevator_rad - self.trim_elevator_rad
-        ai, ru = cmd.aileron_rad, cmd.rudder_rad
-        n_sub = 1 if dt_s <= self.max_step_s else math.ceil(dt_s / self.max_step_s - 1e-9)
-        h = dt_s / n_sub
-        dot = self._step_matrix(h).dot
-        x0, x1, x2, x3 = self._xlon
-        y0, y1, y2, y3 = self._xlat
-        v0, alpha0, theta0 = self._v0, self._alpha0, self._theta0
-        psi, pn, pe, alt = self._psi, self._n, self._e, self._alt
-        vg0n, vg0e, vg0d = self._vg
-        psid0 = self._psi_dot
-        half = 0.5 * h
-        for _ in range(n_sub):
-            x0, x1, x2, x3, y0, y1, y2, y3, vd, ad, bd = dot(np.array(
-                (x0, x1, x2, x3, y0, y1, y2, y3, thr, el, q_air, ai, ru, p_air, r_air))).tolist()
-            # kinematics at the end of the sub-step (psi_dot needs no psi, so the trapezoid closes)
-            v = v0 + x0
-            alpha = alpha0 + x1
-            theta = theta0 + x2
-            cf, sf = math.cos(y1), math.sin(y1)
-            ct, st = math.cos(theta), math.sin(theta)
-            psid1 = (y3 + x3 * sf) / (ct * cf)
-            psi += half * (psid0 + psid1)
-            cp, sp = math.cos(psi), math.sin(psi)
-            cb = math.cos(y0)
-            u_b = v * math.cos(alpha) * cb
-            v_b = v * math.sin(y0)
-            w_b = v * math.sin(alpha) * cb
-            r00, r01, r02 = ct * cp, sf * st * cp - cf * sp, cf * st * cp + sf * sp
-            r10, r11, r12 = ct * sp, sf * st * sp + cf * cp, cf * st * sp - sf * cp
-            r20, r21, r22 = -st, sf * ct, cf * ct
-            vg1n = r00 * u_b + r01 * v_b + r02 * w_b + wn
-            vg1e = r10 * u_b + r11 * v_b + r12 * w_b + we
-            vg1d = r20 * u_b + r21 * v_b + r22 * w_b + wd
-            pn += half * (vg0n + vg1n)
-            pe += half * (vg0e + vg1e)
-            alt -= half * (vg0d + vg1d)
-            vg0n, vg0e, vg0d, psid0 = vg1n, vg1e, vg1d, psid1
-        self._xlon = [x0, x1, x2, x3]
-        self._xlat = [y0, y1, y2, y3]
-        self._psi, self._n, self._e, self._alt = psi, pn, pe, alt
-        self._vg = (vg0n, vg0e, vg0d)
-        self._psi_dot = psid0
-        self._rot = ((r00, r01, r02), (r10, r11, r12), (r20, r21, r22))
-        self._vrel_frd = (u_b, v_b, w_b)
-        self._t += dt_s
-        qb = (x3 + y3 * sf) / cf  # body pitch rate (module docstring: turn kinematics)
-        self._q_body = qb
-        # specific force from the continuous model at the end of the step (see module docstring)
-        ca, sa, sb = math.cos(alpha), math.sin(alpha), math.sin(y0)
-        fx = vd * ca * cb - v * sa * cb * ad - v * ca * sb * bd + qb * w_b - y3 * v_b - _G_MPS2 * r20
-        fy = vd * sb + v * cb * bd + y3 * u_b - y2 * w_b - _G_MPS2 * r21
-        fz = vd * sa * cb + v * ca * cb * ad - v * sa * sb * bd + y2 * v_b - qb * u_b - _G_MPS2 * r22
-        wpsi = math.fmod(psi + math.pi, _TWO_PI)
-        wpsi = (wpsi + _TWO_PI if wpsi < 0.0 else wpsi) - math.pi
-        buf = np.array((pn, pe, -alt, vg0n, vg0e, vg0d, y1, theta, wpsi, y2, qb, y3, fx, fy, fz))
-        return _make_state(self._t, buf[0:3], buf[3:6], buf[6:9], buf[9:12], v, alpha, y0, buf[12:15])
+        m, n_sub, h = self._plan
+        out = np.empty(N_OUT)
+        r = _advance(self._s, m, cmd.throttle_norm, cmd.elevator_rad, cmd.aileron_rad, cmd.rudder_rad,
+                     air.vel_ned_mps, air.omega_frd_radps, n_sub, h, out)
+        # the state's arrays are views of this step's own out
+        return _make_state(r[12], out[0:3], out[3:6], out[6:9], out[9:12], r[13], r[14], r[15], out[12:15], r[:12])
 
-    def _specific_force(self) -> tuple[float, float, float]:
-        dv, da, dth, q = self._xlon
-        beta, phi, p, r = self._xlat
-        u_lon = getattr(self, "_u_lon", (0.0, 0.0, 0.0))
-        u_lat = getattr(self, "_u_lat", (0.0, 0.0, 0.0, 0.0))
-        vd, ad, _, _ = _affine(self._cont_lon, (*self._xlon, *u_lon))
-        bd = _affine(self._cont_lat[:1], (*self._xlat, *u_lat))[0]
-        v = self._v0 + dv
-        alpha = self._alpha0 + da
-        ca, sa, cb, sb = math.cos(alpha), math.sin(alpha), math.cos(beta), math.sin(beta)
-        u_b, v_b, w_b = self._vrel_frd
-        q = self._q_body
-        du = vd * ca * cb - v * sa * cb * ad - v * ca * sb * bd
-        dvb = vd * sb + v * cb * bd
-        dw = vd * sa * cb + v * ca * cb * ad - v * sa * sb * bd
-        g = self._rot[2]
-        return (du + q * w_b - r * v_b - _G_MPS2 * g[0],
-                dvb + r * u_b - p * w_b - _G_MPS2 * g[1],
-                dw + p * v_b - q * u_b - _G_MPS2 * g[2])
 
-    def _state(self) -> AircraftState:
-        dv, da, dth, q = self._xlon
-        beta, phi, p, r = self._xlat
-        psi = math.fmod(self._psi + math.pi, 2.0 * math.pi)
-        psi = (psi + 2.0 * math.pi if psi < 0.0 else psi) - math.pi
-        return AircraftState(
-            t_s=self._t,
-            pos_ned_m=np.array((self._n, self._e, -self._alt)),
-            vel_ned_mps=np.array(self._vg),
-            euler_rad=np.array((phi, self._theta0 + dth, psi)),
-            omega_frd_radps=np.array((p, self._q_body, r)),
-            airspeed_mps=self._v0 + dv,
-            alpha_rad=self._alpha0 + da,
-            beta_rad=beta,
-            accel_frd_mps2=np.array(self._specific_force()),
-        )
+class LinearPlantBatch:
+    """N identified-model aircraft stepped in lockstep (Monte-Carlo), each exactly as one
+    LinearPlant with the same arguments: the same kernel (_advance) runs over the rows.
+
+    reset(ics) trims one aircraft per InitialCondition; step(cmd, air_vel_ned_mps,
+    air_omega_frd_radps, dt_s) takes (N, 4) commands [aileron_rad, elevator_rad, rudder_rad,
+    throttle_norm] (SurfaceCmd order) and the (N, 3) air velocity NED [m/s] and body rates [rad/s]
+    (None: calm), and returns a new (N, N_OUT) array of OUT_COLUMNS; state(out, i) is aircraft i's
+    AircraftState."""
+
+    name = "linear-batch"
+
+    def __init__(self, model_path: str | Path | None = None, **kwargs):
+        self._one = LinearPlant(model_path, **kwargs)
+        self._dt_s = None
+        self._s = None
+
+    def trim_cmd(self) -> SurfaceCmd:
+        return self._one.trim_cmd()
+
+    @property
+    def n(self) -> int:
+        return 0 if self._s is None else self._s.shape[0]
+
+    def reset(self, ics: Sequence[InitialCondition]) -> np.ndarray:
+        s = np.array([self._one._initial_vector(ic) for ic in ics], dtype=float).reshape(-1, N_S)
+        out = np.empty((s.shape[0], N_OUT))
+        for i in range(s.shape[0]):
+            _observe(s[i], self._one._cont, out[i])
+        self._s = s
+        return out
+
+    def step(self, cmd: np.ndarray, air_vel_ned_mps: np.ndarray | None, air_omega_frd_radps: np.ndarray | None,
+             dt_s: float) -> np.ndarray:
+        if self._s is None:
+            raise RuntimeError("LinearPlantBatch.step before reset")
+        if dt_s != self._dt_s:
+            self._plan = self._one._plan_step(dt_s)
+            self._dt_s = dt_s
+        n = self._s.shape[0]
+        shape = (n, 3)
+        cmd = np.ascontiguousarray(cmd, dtype=float)
+        if cmd.shape != (n, 4):
+            raise ValueError(f"cmd must be ({n}, 4) (got {cmd.shape})")
+        air_vel = np.zeros(shape) if air_vel_ned_mps is None else np.ascontiguousarray(air_vel_ned_mps, dtype=float)
+        air_omega = np.zeros(shape) if air_omega_frd_radps is None else np.ascontiguousarray(air_omega_frd_radps, dtype=float)
+        if air_vel.shape != shape or air_omega.shape != shape:
+            raise ValueError(f"air arrays must be ({n}, 3)")
+        m, n_sub, h = self._plan
+        out = np.empty((n, N_OUT))
+        _advance_batch(self._s, m, cmd, air_vel, air_omega, n_sub, h, out)
+        return out
+
+    @staticmethod
+    def state(out: np.ndarray, i: int) -> AircraftState:
+        """Aircraft i's AircraftState from a step's (or reset's) output (a copy of its row)."""
+        o = np.array(out[i], dtype=float)
+        f = o.tolist()
+        return _make_state(f[18], o[0:3], o[3:6], o[6:9], o[9:12], f[15], f[16], f[17], o[12:15], tuple(f[:12]))

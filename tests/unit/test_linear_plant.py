@@ -1,15 +1,22 @@
-"""LinearPlant: trim, exact discretisation, project signs, wind through the relative velocity."""
+"""LinearPlant: trim, exact discretisation, project signs, wind through the relative velocity, turn
+kinematics; LinearPlantBatch against single plants; the kernel without numba."""
 
 from __future__ import annotations
 
+import ast
 import math
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 
 from gnc.state import SurfaceCmd
-from sim.linear_plant import _IDENTIFIED_YAML, LinearPlant
+from sim.linear_plant import _IDENTIFIED_YAML, LinearPlant, LinearPlantBatch
 from sim.plant import CALM, AirSample, InitialCondition
 
 DT_S = 0.02
@@ -232,3 +239,109 @@ def test_long_step_equals_many_short_ones():
     # THEN the states agree (1e-9: the linear part is exact, sub-steps are the same 20 ms)
     np.testing.assert_allclose(sa.euler_rad, sb.euler_rad, atol=1e-9)
     np.testing.assert_allclose(sa.pos_ned_m, sb.pos_ned_m, atol=1e-9)
+
+
+def _batch_case(n: int):
+    """n different aircraft: initial conditions, seeded command sequences and air (calm, mean
+    wind, gusting wind with air rates) per aircraft."""
+    rng = np.random.default_rng(7)
+    ics = [InitialCondition(pos_ne_m=(10.0 * i, -5.0 * i), alt_m=100.0 + i, heading_rad=-3.0 + 1.3 * i,
+                            airspeed_mps=11.0 + 0.7 * i, roll_rad=0.05 * (i - 2)) for i in range(n)]
+    cmds = rng.normal(0.0, 0.02, (300, n, 4))
+    air_vel = np.zeros((300, n, 3))
+    air_vel[:, 1] = [3.0, -2.0, 0.0]  # a mean wind
+    air_vel[:, 2:] = rng.normal(0.0, 1.0, (300, max(n - 2, 0), 3))  # gusts every step
+    air_omega = np.zeros((300, n, 3))
+    air_omega[:, 2:] = rng.normal(0.0, 0.05, (300, max(n - 2, 0), 3))
+    return ics, cmds, air_vel, air_omega
+
+
+def _as_vector(s) -> np.ndarray:
+    return np.concatenate([s.pos_ned_m, s.vel_ned_mps, s.euler_rad, s.omega_frd_radps, s.accel_frd_mps2,
+                           [s.airspeed_mps, s.alpha_rad, s.beta_rad, s.t_s]])
+
+
+def test_batch_matches_single_plants():
+    # GIVEN 5 aircraft with different initial conditions, commands and air (a step of 50 ms with
+    # sub-steps among the 20 ms ones) WHEN flown by one LinearPlantBatch and by 5 LinearPlants
+    n = 5
+    ics, cmds, air_vel, air_omega = _batch_case(n)
+    batch = LinearPlantBatch()
+    singles = [LinearPlant() for _ in range(n)]
+    out = batch.reset(ics)
+    for i, (p, ic) in enumerate(zip(singles, ics)):
+        np.testing.assert_allclose(out[i], _as_vector(p.reset(ic)), rtol=0, atol=1e-12)
+    trim = singles[0].trim_cmd()
+    trim_v = np.array([trim.aileron_rad, trim.elevator_rad, trim.rudder_rad, trim.throttle_norm])
+    for k in range(300):
+        dt = 0.05 if k == 150 else DT_S
+        u = trim_v + cmds[k]
+        out = batch.step(u, air_vel[k], air_omega[k], dt)
+        for i, p in enumerate(singles):
+            s = p.step(SurfaceCmd(*u[i]), AirSample(air_vel[k, i].copy(), air_omega[k, i].copy()), dt)
+            # THEN every output of every aircraft agrees (1e-12: the same kernel, the same arithmetic)
+            np.testing.assert_allclose(out[i], _as_vector(s), rtol=0, atol=1e-12)
+            if k == 299:
+                b = LinearPlantBatch.state(out, i)
+                assert b.floats == s.floats and b.t_s == s.t_s and b.airspeed_mps == s.airspeed_mps
+    assert np.ptp(out[:, 0]) > 100.0  # the aircraft did fly apart (the case is not degenerate)
+
+
+def test_batch_trim_holds():
+    # GIVEN 4 aircraft trimmed at different airspeeds and headings WHEN the trim is held for 10 s
+    ics = [InitialCondition(pos_ne_m=(0.0, 0.0), alt_m=100.0, heading_rad=h, airspeed_mps=v)
+           for h, v in ((0.0, 13.0), (1.0, 11.0), (-2.5, 15.0), (3.1, 13.0))]
+    batch = LinearPlantBatch()
+    out0 = batch.reset(ics)
+    t = batch.trim_cmd()
+    u = np.tile([t.aileron_rad, t.elevator_rad, t.rudder_rad, t.throttle_norm], (4, 1))
+    for _ in range(500):
+        out = batch.step(u, None, None, DT_S)
+    # THEN attitude, rates, airspeed and altitude stay put (1e-9: rounding) and each flew V*10 s
+    np.testing.assert_allclose(out[:, 6:12], out0[:, 6:12], atol=1e-9)
+    np.testing.assert_allclose(out[:, 15], [13.0, 11.0, 15.0, 13.0], atol=1e-9)
+    np.testing.assert_allclose(out[:, 2], -100.0, atol=1e-9)
+    np.testing.assert_allclose(np.hypot(out[:, 0], out[:, 1]), 10.0 * out[:, 15], rtol=1e-9)
+
+
+def test_batch_rejects_bad_shapes_and_use_before_reset():
+    batch = LinearPlantBatch()
+    with pytest.raises(RuntimeError):
+        batch.step(np.zeros((1, 4)), None, None, DT_S)
+    batch.reset([_ic(), _ic()])
+    with pytest.raises(ValueError):
+        batch.step(np.zeros((3, 4)), None, None, DT_S)
+    with pytest.raises(ValueError):
+        batch.step(np.zeros((2, 4)), np.zeros((2, 2)), None, DT_S)
+    with pytest.raises(ValueError):
+        batch.step(np.zeros((2, 4)), None, None, -DT_S)
+
+
+def test_plain_python_kernel_gives_the_compiled_numbers():
+    """The kernel without numba (NUMBA_DISABLE_JIT=1: what a machine without numba runs) gives the
+    numbers of the compiled one (1e-10: libm and LLVM may round sin/cos differently in the last ulp)."""
+    code = textwrap.dedent("""
+        import numpy as np
+        from gnc.state import SurfaceCmd
+        from sim.linear_plant import LinearPlant
+        from sim.plant import AirSample, InitialCondition
+        p = LinearPlant()
+        p.reset(InitialCondition(pos_ne_m=(1.0, 2.0), alt_m=100.0, heading_rad=0.4, airspeed_mps=13.0))
+        t = p.trim_cmd()
+        rows = []
+        for k in range(200):
+            air = AirSample(np.array([0.5 * np.sin(0.1 * k), 1.0, 0.1]), np.array([0.01, -0.01, 0.0]))
+            s = p.step(SurfaceCmd(0.02 * np.sin(0.05 * k), t.elevator_rad, 0.01, t.throttle_norm), air, 0.02)
+            rows.append([*s.pos_ned_m, *s.vel_ned_mps, *s.euler_rad, *s.omega_frd_radps, *s.accel_frd_mps2,
+                         s.airspeed_mps, s.alpha_rad, s.beta_rad])
+        print(repr(np.array(rows).tolist()))
+    """)
+    root = Path(__file__).resolve().parents[2]
+    runs = []
+    for disable in ("1", "0"):
+        env = dict(os.environ, NUMBA_DISABLE_JIT=disable, PYTHONPATH=str(root))
+        res = subprocess.run([sys.executable, "-c", code], env=env, cwd=root, capture_output=True, text=True,
+                             timeout=300)
+        assert res.returncode == 0, res.stderr
+        runs.append(np.array(ast.literal_eval(res.stdout.strip())))
+    np.testing.assert_allclose(runs[0], runs[1], rtol=0, atol=1e-10)

@@ -189,6 +189,28 @@ def _bode(lm, idm, png: Path) -> None:
     plt.close(fig)
 
 
+def jsbsim_linearised_model() -> dict:
+    """identified.yaml's document with its A and B replaced by the JSBSim Skyscout's own
+    linearisation at the identified trim (identified state order, thesis input units and signs).
+
+    LinearPlant(model=...) then flies JSBSim's linear model through the surrogate's kinematics and
+    navigation: set against JSBSim this measures the surrogate's formulation alone, apart from the
+    differences between the identified and the JSBSim aircraft (tests/cross)."""
+    import yaml
+
+    path = fit.repo_root() / "aircraft" / "skyscout" / "identified.yaml"
+    doc = yaml.safe_load(path.read_text())
+    idm = fit.load_identified(path)
+    plant = JsbsimPlant()
+    plant.reset(identified_ic(idm))
+    tp = trim_fdm(plant.fdm, TrimTarget(airspeed_mps=idm.airspeed_mps))
+    lm = to_thesis_inputs(linearize(plant.fdm, tp), idm.throttle_gf_per_norm, idm.sign)
+    doc["source"] = "JSBSim Skyscout linearised at the identified trim (sim.fidelity.jsbsim_linearised_model)"
+    doc["longitudinal"]["A"], doc["longitudinal"]["B"] = lm.A_long.tolist(), lm.B_long.tolist()
+    doc["lateral"]["A"], doc["lateral"]["B"] = lm.A_lat.tolist(), lm.B_lat.tolist()
+    return doc
+
+
 def run(json_out: Path | None = None, png_out: Path | None = None) -> dict:
     """Compare JSBSim with the identified model; return the report (and write JSON/PNG if asked)."""
     idm = fit.load_identified()

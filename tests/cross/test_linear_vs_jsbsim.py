@@ -1,9 +1,11 @@
 """LinearPlant (identified model) against JsbsimPlant (fitted nonlinear model) near trim, with
-small 3-2-1-1 doublets through the same Plant interface and project sign conventions."""
+small 3-2-1-1 doublets through the same Plant interface and project sign conventions; the
+surrogate's formulation flown with JSBSim's own linear model; missions 1 and 3 against JSBSim."""
 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,6 +20,7 @@ from sim.plant import CALM, InitialCondition  # noqa: E402
 
 pytestmark = pytest.mark.jsbsim
 
+ROOT = Path(__file__).resolve().parents[2]
 DT = 0.02  # s
 AMP = math.radians(1.0)  # small: both models near their linear range
 
@@ -70,3 +73,39 @@ def test_altitude_stays_together_after_an_elevator_doublet():
     lin = _fly(linear_plant.LinearPlant(), "elevator", 0.5, 250)
     nl = _fly(JsbsimPlant(), "elevator", 0.5, 250)
     np.testing.assert_allclose(nl[:, 5], lin[:, 5], atol=1.0)  # 1 m: linearisation over 5 s
+
+
+def _fly_shipped(monkeypatch, name: str, plant: str, model: dict | None = None):
+    from sim import fly
+    from sim.scenario import load_scenario
+
+    if model is not None:
+        monkeypatch.setattr(fly, "make_plant", lambda *_: linear_plant.LinearPlant(model=model))
+    return fly.fly_scenario(load_scenario(ROOT / "scenarios" / name), plant=plant).metrics
+
+
+@pytest.mark.parametrize("name", ["map1-heading0.yaml", "map2-heading30.yaml"])
+def test_surrogate_formulation_flies_jsbsims_linear_model_like_jsbsim(monkeypatch, name):
+    """Regression for the turn kinematics (sim/linear_plant.py docstring): the surrogate flown with
+    JSBSim's OWN linearisation must fly mission 4 like JSBSim. GIVEN the shipped map flight (calm,
+    ideal sensors) WHEN flown by JSBSim and by LinearPlant(model=JSBSim's linear model) THEN XTE
+    RMS and max agree within 20 % (the issue-4 band; measured 0.92-1.02; the old kinematics gave
+    1.47-1.54 on map I). What is left between the identified surrogate and JSBSim is then the
+    difference of the two aircraft (identified vs fitted matrices), not the surrogate's formulation."""
+    from sim.fidelity import jsbsim_linearised_model
+
+    js = _fly_shipped(monkeypatch, name, "jsbsim")
+    lin = _fly_shipped(monkeypatch, name, "linear", jsbsim_linearised_model())
+    assert js["status"] == lin["status"] == "ok"
+    for k in ("xte_rms_m", "xte_max_m"):
+        assert 0.8 <= lin[k] / js[k] <= 1.2, (k, lin[k], js[k])
+
+
+@pytest.mark.parametrize("name,figure", [("mission1-bank-hold.yaml", "bank_err_after_5s_max_deg"),
+                                         ("mission3-loiter-r100.yaml", "radius_err_rms_m")])
+def test_identified_surrogate_flies_missions_1_and_3_within_20_percent_of_jsbsim(monkeypatch, name, figure):
+    """Issue 4: the identified surrogate's mission 1 bank error and mission 3 radius error are
+    within 20 % of JSBSim's (measured 0.92 and 0.92)."""
+    js = _fly_shipped(monkeypatch, name, "jsbsim")
+    lin = _fly_shipped(monkeypatch, name, "linear")
+    assert 0.8 <= lin[figure] / js[figure] <= 1.2, (lin[figure], js[figure])

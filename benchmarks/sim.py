@@ -91,6 +91,16 @@ def closed_loop(plant, sc, segments) -> tuple[float, object]:
     return (t[-1] - t[0]) / out.wall_time_s, out
 
 
+def _rerun_import_s() -> float:
+    """Wall time [s] of `import rerun` in a fresh interpreter that has numpy already."""
+    import subprocess
+
+    code = ("import time, numpy; t = time.perf_counter(); import rerun, rerun.blueprint; "
+            "print(time.perf_counter() - t)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return float(out.stdout.split()[-1])
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", type=Path, default=ROOT / "scenarios" / "map1-heading0.yaml")
@@ -128,19 +138,48 @@ def main() -> None:
     except ImportError:
         log_flight_recording = None
     if log_flight_recording is not None:
-        res = fly_scenario(sc, plant="jsbsim")
-        wall = res.metrics["wall_time_s"]
+        from sim.fly import write_flight_outputs
+
+        flights = [fly_scenario(sc, plant="jsbsim") for _ in range(args.repeat)]
+        res = flights[-1]
+        wall = statistics.median(f.metrics["wall_time_s"] for f in flights)  # plan and fly
+        standard = plan_scenario(sc, "standard")  # `fly --rrd` draws it beside the flown plan
         with tempfile.TemporaryDirectory() as tmp:
-            def log_once() -> float:
+            def log_once() -> tuple[float, float]:
+                """Wall and CPU time [s] (CPU: every thread, Rerun encodes and writes in its own)."""
+                t0, c0 = time.perf_counter(), time.process_time()
+                log_flight_recording(Path(tmp) / "f.rrd", sc, res.trajectory, plan=res.plan, standard=standard,
+                                     metrics=res.metrics, recording_id="bench")
+                return time.perf_counter() - t0, time.process_time() - c0
+
+            def timed(fn) -> float:
                 t0 = time.perf_counter()
-                log_flight_recording(Path(tmp) / "f.rrd", sc, res.trajectory, plan=res.plan, metrics=res.metrics,
-                                     recording_id="bench")
+                fn()
                 return time.perf_counter() - t0
-            log_s = _median(log_once, args.repeat)
+
+            log_once()  # the first call imports Rerun (a once-per-process cost, shown on its own row)
+            samples = [log_once() for _ in range(args.repeat)]
+            log_s = statistics.median(w for w, _ in samples)
+            log_cpu_s = statistics.median(c for _, c in samples)
+            standard_s = _median(lambda: timed(lambda: plan_scenario(sc, "standard")), args.repeat)
+            outputs_s = _median(lambda: timed(lambda: write_flight_outputs(res, Path(tmp) / "out")), args.repeat)
+        import_s = _median(_rerun_import_s, args.repeat)
         frac = log_s / (wall + log_s)
         rows.append(("Rerun logging share of a fly run", f"{100 * frac:.1f} % ({log_s * 1e3:.0f} ms of "
-                     f"{(wall + log_s) * 1e3:.0f} ms)", "<= 5 %", "ok" if frac <= 0.05 else "SHORT"))
-        result.update(logging_s=log_s, fly_wall_s=wall, logging_frac=frac)
+                     f"{(wall + log_s) * 1e3:.0f} ms; CPU {log_cpu_s * 1e3:.0f} ms)", "<= 5 %",
+                     "ok" if frac <= 0.05 else "SHORT"))
+        # the whole in-process `fly --rrd`: plan and fly, write the outputs, plan the standard A*
+        # path the recording shows, log; --rrd costs the last two
+        whole_s = wall + outputs_s + standard_s + log_s
+        frac_whole = (standard_s + log_s) / whole_s
+        rows.append(("--rrd share of a whole fly run (+ outputs, standard A*)",
+                     f"{100 * frac_whole:.1f} % ({(standard_s + log_s) * 1e3:.0f} ms of {whole_s * 1e3:.0f} ms; "
+                     f"standard A* {standard_s * 1e3:.0f} ms, outputs {outputs_s * 1e3:.0f} ms)", "<= 5 %",
+                     "ok" if frac_whole <= 0.05 else "SHORT"))
+        rows.append(("import rerun, once per process", f"{import_s * 1e3:.0f} ms", "-", ""))
+        result.update(logging_s=log_s, logging_cpu_s=log_cpu_s, fly_wall_s=wall, logging_frac=frac,
+                      standard_plan_s=standard_s, outputs_s=outputs_s, whole_fly_run_s=whole_s,
+                      rrd_frac_of_whole_run=frac_whole, rerun_import_s=import_s)
 
     w = max(len(r[0]) for r in rows)
     print(f"skyscout sim benchmark: {args.scenario.name}, {sim_s:g} s flights, median of {args.repeat}")

@@ -413,7 +413,11 @@ def follow_path_core(pn: float, pe: float, vn: float, ve: float, path: tuple[Pat
     last = len(path) - 1
     i = seg_index
     seg = path[i]
-    s_al, xte = _geometry(seg, pn, pe)
+    if seg.is_arc:
+        s_al, xte = _geometry(seg, pn, pe)
+    else:  # _geometry of a line, written out (the 50 Hz path)
+        dn, de = pn - seg.start_n, pe - seg.start_e
+        s_al, xte = dn * seg.t_n + de * seg.t_e, -dn * seg.t_e + de * seg.t_n
     while i < last and s_al >= seg.length_m:
         i += 1
         seg = path[i]
@@ -442,7 +446,21 @@ def follow_path_core(pn: float, pe: float, vn: float, ve: float, path: tuple[Pat
         tn, te = t[1], t[2]
     if vn * vn + ve * ve < params.min_groundspeed_mps ** 2:
         vn, ve = _heading_fallback(vn, ve, tn - pn, te - pe, params.min_groundspeed_mps)
-    return l1_accel(pn, pe, vn, ve, tn, te, l1_m), tn, te, xte, i, done
+    # l1_accel(pn, pe, vn, ve, tn, te, l1_m), written out
+    ln, le = tn - pn, te - pe
+    v2 = vn * vn + ve * ve
+    los = math.sqrt(ln * ln + le * le)
+    if los == 0.0 or v2 == 0.0:
+        return (0.0 if los == los and v2 == v2 else math.nan), tn, te, xte, i, done
+    cross = vn * le - ve * ln
+    dot = vn * ln + ve * le
+    if dot >= 0.0:
+        sin_eta = cross / (math.sqrt(v2) * los)
+    elif dot < 0.0:
+        sin_eta = 1.0 if cross >= 0.0 else -1.0
+    else:
+        return math.nan, tn, te, xte, i, done
+    return 2.0 * v2 / l1_m * sin_eta, tn, te, xte, i, done
 
 
 def _heading_fallback(vn, ve, ln, le, speed):
@@ -491,9 +509,32 @@ def loiter_core(pn: float, pe: float, vn: float, ve: float, circle: PathSeg, l1_
     xte = (r - d) if radius_m > 0.0 else (d - r)
     direction = 1.0 if radius_m > 0.0 else -1.0
     if r >= 0.5 * l1_m:
-        t = forward_intersection(seg, pn, pe, l1_m, False)
-        tn, te = (t[1], t[2]) if t is not None else _nearest_point(seg, pn, pe)
-        return l1_accel(pn, pe, vn, ve, tn, te, l1_m), tn, te, xte
+        # forward_intersection(seg, pn, pe, l1_m, False) and l1_accel, written out (the 50 Hz path)
+        cn, ce = center_n - pn, center_e - pe
+        dc = math.sqrt(cn * cn + ce * ce)
+        if dc == 0.0 or dc > r + l1_m or dc < abs(r - l1_m):
+            tn, te = _nearest_point(seg, pn, pe)
+        else:
+            x = (dc * dc + l1_m * l1_m - r * r) / (2.0 * dc)
+            hh = l1_m * l1_m - x * x
+            h = math.sqrt(hh) if hh > 0.0 else 0.0
+            un, ue = cn / dc, ce / dc
+            sgn = h if radius_m > 0.0 else -h
+            tn, te = pn + x * un + sgn * ue, pe + x * ue - sgn * un
+        ln, le = tn - pn, te - pe
+        v2 = vn * vn + ve * ve
+        los = math.sqrt(ln * ln + le * le)
+        if los == 0.0 or v2 == 0.0:
+            return (0.0 if los == los and v2 == v2 else math.nan), tn, te, xte
+        cross = vn * le - ve * ln
+        dot = vn * ln + ve * le
+        if dot >= 0.0:
+            sin_eta = cross / (math.sqrt(v2) * los)
+        elif dot < 0.0:
+            sin_eta = 1.0 if cross >= 0.0 else -1.0
+        else:
+            return math.nan, tn, te, xte
+        return 2.0 * v2 / l1_m * sin_eta, tn, te, xte
     if d == 0.0:
         dn, de, d = 1.0, 0.0, 1.0
     un, ue = dn / d, de / d

@@ -247,3 +247,27 @@ def test_scheduled_l1_keeps_the_linearised_l1_frequency_over_ground_speed():
     assert gd.scheduled_l1_m(l_cfg, 18.0, v_cruise, off) == l_cfg
     # THEN a NaN ground speed gives a NaN L (a failed navigation input is not hidden)
     assert math.isnan(gd.scheduled_l1_m(l_cfg, math.nan, v_cruise, P))
+
+
+def test_path_and_loiter_cores_fly_the_l1_law_of_their_own_target_bit_for_bit():
+    """follow_path_core and loiter_core write l1_accel and the loiter's forward intersection out
+    for speed: GIVEN random positions and velocities around a plan and a circle THEN their
+    command is exactly l1_accel toward the target they return, and the loiter's target is
+    forward_intersection's (or the nearest point when the L1 circle misses the loiter circle)."""
+    rng = np.random.default_rng(5)
+    path = gd.compile_path(_plan())
+    circle = gd.make_circle((50.0, -30.0), -80.0)
+    for _ in range(2000):
+        pn, pe = rng.uniform(-150.0, 450.0, 2)
+        vn, ve = rng.normal(0.0, 8.0, 2)
+        l1 = rng.uniform(20.0, 70.0)
+        i = int(rng.integers(0, len(path)))
+        a, tn, te, _, _, _ = gd.follow_path_core(pn, pe, vn, ve, path, i, l1, P)
+        if vn * vn + ve * ve >= P.min_groundspeed_mps ** 2:
+            assert a == gd.l1_accel(pn, pe, vn, ve, tn, te, l1)
+        a, tn, te, _ = gd.loiter_core(pn, pe, vn, ve, circle, l1, P)
+        t = gd.forward_intersection(circle, pn, pe, l1, False)
+        want = (t[1], t[2]) if t is not None else gd._nearest_point(circle, pn, pe)
+        assert (tn, te) == want
+        if vn * vn + ve * ve >= P.min_groundspeed_mps ** 2:
+            assert a == gd.l1_accel(pn, pe, vn, ve, tn, te, l1)

@@ -421,34 +421,57 @@ def _inside_poly(qn, qe, edge_a, edge_b, s, e):
 def exact_prim(n0, e0, h0, rho, L, extent, margin_m, edge_a, edge_b, poly_start, poly_center, poly_radius,
                circ_center, circ_radius):
     """Analytic clearance of one prim against the inflated zones and the extent (stage 3)."""
+    if rho == 0.0:
+        return exact_line(n0, e0, n0 + L * math.cos(h0), e0 + L * math.sin(h0), extent, margin_m, edge_a, edge_b,
+                          poly_start, poly_center, poly_radius, circ_center, circ_radius)
+    return _exact_arc(n0, e0, h0, rho, L, extent, margin_m, edge_a, edge_b, poly_start, poly_center, poly_radius,
+                      circ_center, circ_radius)
+
+
+@njit(cache=True, nogil=True)
+def exact_line(n0, e0, n1, e1, extent, margin_m, edge_a, edge_b, poly_start, poly_center, poly_radius, circ_center,
+               circ_radius):
+    """Analytic clearance of the segment (n0, e0)-(n1, e1) [m] (Inflated.lines_clear)."""
+    for pn, pe in ((n0, e0), (n1, e1)):
+        if not (pn >= extent[0, 0] and pn <= extent[1, 0] and pe >= extent[0, 1] and pe <= extent[1, 1]):
+            return False
+    return _exact_piece(n0, e0, n1, e1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, min(n0, n1), max(n0, n1), min(e0, e1),
+                        max(e0, e1), margin_m, edge_a, edge_b, poly_start, poly_center, poly_radius, circ_center,
+                        circ_radius)
+
+
+@njit(cache=True, nogil=True)
+def _exact_arc(n0, e0, h0, rho, L, extent, margin_m, edge_a, edge_b, poly_start, poly_center, poly_radius,
+           circ_center, circ_radius):
+    cn, ce = n0 - rho * math.sin(h0), e0 + rho * math.cos(h0)
+    r = abs(rho)
+    phi0 = h0 - (1.0 if rho > 0 else -1.0) * (math.pi / 2)
+    dphi = L / rho
+    phi1 = phi0 + dphi
+    an, bn = cn + r * math.cos(phi0), cn + r * math.cos(phi1)
+    ae, be = ce + r * math.sin(phi0), ce + r * math.sin(phi1)
+    lo_n, hi_n, lo_e, hi_e = min(an, bn), max(an, bn), min(ae, be), max(ae, be)
+    if _in_arc(0.0, phi0, dphi):
+        hi_n = max(hi_n, cn + r)
+    if _in_arc(math.pi, phi0, dphi):
+        lo_n = min(lo_n, cn - r)
+    if _in_arc(math.pi / 2, phi0, dphi):
+        hi_e = max(hi_e, ce + r)
+    if _in_arc(-math.pi / 2, phi0, dphi):
+        lo_e = min(lo_e, ce - r)
+    if not (lo_n >= extent[0, 0] and lo_e >= extent[0, 1] and hi_n <= extent[1, 0] and hi_e <= extent[1, 1]):
+        return False
+    return _exact_piece(n0, e0, 0.0, 0.0, rho, cn, ce, r, phi0, dphi, lo_n, hi_n, lo_e, hi_e, margin_m, edge_a, edge_b,
+                    poly_start, poly_center, poly_radius, circ_center, circ_radius)
+
+
+@njit(cache=True, nogil=True)
+def _exact_piece(n0, e0, n1, e1, rho, cn, ce, r, phi0, dphi, lo_n, hi_n, lo_e, hi_e, margin_m, edge_a, edge_b,
+                 poly_start, poly_center, poly_radius, circ_center, circ_radius):
+    """The zone part of the analytic check of a line (rho 0: n0, e0 to n1, e1) or an arc (centre,
+    radius, start angle, sweep), with its bounding box lo..hi [m]."""
     npoly = poly_start.shape[0]
     ne = edge_a.shape[0]
-    n1 = e1 = cn = ce = r = phi0 = dphi = 0.0
-    if rho == 0.0:
-        n1, e1 = n0 + L * math.cos(h0), e0 + L * math.sin(h0)
-        for pn, pe in ((n0, e0), (n1, e1)):
-            if not (pn >= extent[0, 0] and pn <= extent[1, 0] and pe >= extent[0, 1] and pe <= extent[1, 1]):
-                return False
-        lo_n, hi_n, lo_e, hi_e = min(n0, n1), max(n0, n1), min(e0, e1), max(e0, e1)
-    else:
-        cn, ce = n0 - rho * math.sin(h0), e0 + rho * math.cos(h0)
-        r = abs(rho)
-        phi0 = h0 - (1.0 if rho > 0 else -1.0) * (math.pi / 2)
-        dphi = L / rho
-        phi1 = phi0 + dphi
-        an, bn = cn + r * math.cos(phi0), cn + r * math.cos(phi1)
-        ae, be = ce + r * math.sin(phi0), ce + r * math.sin(phi1)
-        lo_n, hi_n, lo_e, hi_e = min(an, bn), max(an, bn), min(ae, be), max(ae, be)
-        if _in_arc(0.0, phi0, dphi):
-            hi_n = max(hi_n, cn + r)
-        if _in_arc(math.pi, phi0, dphi):
-            lo_n = min(lo_n, cn - r)
-        if _in_arc(math.pi / 2, phi0, dphi):
-            hi_e = max(hi_e, ce + r)
-        if _in_arc(-math.pi / 2, phi0, dphi):
-            lo_e = min(lo_e, ce - r)
-        if not (lo_n >= extent[0, 0] and lo_e >= extent[0, 1] and hi_n <= extent[1, 0] and hi_e <= extent[1, 1]):
-            return False
     mid_n, mid_e = 0.5 * (lo_n + hi_n), 0.5 * (lo_e + hi_e)
     half_n, half_e = 0.5 * (hi_n - lo_n), 0.5 * (hi_e - lo_e)
     for k in range(npoly):
@@ -1041,6 +1064,82 @@ def search(origin, grid_m, free, fine_m, extent, margin_m, edge_a, edge_b, poly_
             n_h[:nn], n_parent[:nn], n_st[:nn], n_rho[:nn], n_sweep[:nn], n_len[:nn])
 
 
+# ------------------------------------------------------------------------------------------------
+# The standard 8-connected grid A* (planner/standard.py)
+# ------------------------------------------------------------------------------------------------
+_MOVES8 = np.array([[1, 0], [1, 1], [0, 1], [-1, 1], [-1, 0], [-1, -1], [0, -1], [1, -1]], dtype=np.int64)
+
+
+@njit(cache=True)
+def grid_astar(origin, grid_m, ok, extent, margin_m, edge_a, edge_b, poly_start, poly_center, poly_radius,
+               circ_center, circ_radius, i_start, j_start, goal, t0, time_limit_s):
+    """8-connected A* over the lattice points ok (ni, nj) to the goal position (standard.py).
+
+    Moves cost their length, each checked analytically; the heuristic is the straight-line
+    distance; the goal joins from any node within one diagonal cell by a clear straight leg; ties
+    deeper first, then first pushed. Returns (code OK / EXHAUSTED / TIME_LIMIT, parent (n + 1,)
+    with the goal as node n, expanded (E, 2) [m])."""
+    ni, nj = ok.shape
+    n = ni * nj
+    gbest = np.full(n + 1, np.inf)
+    parent = np.full(n + 1, -1, dtype=np.int64)
+    closed = np.zeros(n + 1, dtype=np.bool_)
+    cap = 9 * (n + 1) + 9
+    hk = np.empty(cap)
+    hg = np.empty(cap)
+    hq = np.empty(cap)
+    hv = np.empty(cap, dtype=np.int64)
+    expanded = np.empty((n, 2))
+    n_exp = 0
+    s_id = i_start * nj + j_start
+    gbest[s_id] = 0.0
+    p0n, p0e = origin[0] + grid_m * i_start, origin[1] + grid_m * j_start
+    size = _hpush3(hk, hg, hq, hv, 0, math.hypot(goal[0] - p0n, goal[1] - p0e), 0.0, 0.0, s_id)
+    seq = 1
+    diag = grid_m * math.sqrt(2.0) + 1e-9
+    while size > 0:
+        with objmode(now="float64"):
+            now = time.perf_counter()
+        if now - t0 > time_limit_s:
+            return TIME_LIMIT, parent, expanded[:n_exp]
+        nid, size = _hpop3(hk, hg, hq, hv, size)
+        if closed[nid]:
+            continue
+        closed[nid] = True
+        if nid == n:
+            return OK, parent, expanded[:n_exp]
+        i, j = nid // nj, nid % nj
+        p0n, p0e = origin[0] + grid_m * i, origin[1] + grid_m * j
+        expanded[n_exp, 0], expanded[n_exp, 1] = p0n, p0e
+        n_exp += 1
+        g = gbest[nid]
+        for m in range(9):
+            if m < 8:
+                i1, j1 = i + _MOVES8[m, 0], j + _MOVES8[m, 1]
+                if i1 < 0 or i1 >= ni or j1 < 0 or j1 >= nj or not ok[i1, j1]:
+                    continue
+                c = i1 * nj + j1
+                if closed[c]:
+                    continue
+                p1n, p1e = origin[0] + grid_m * i1, origin[1] + grid_m * j1
+            else:
+                if not math.hypot(goal[0] - p0n, goal[1] - p0e) <= diag:
+                    continue
+                c = n
+                p1n, p1e = goal[0], goal[1]
+            if not exact_line(p0n, p0e, p1n, p1e, extent, margin_m, edge_a, edge_b, poly_start, poly_center,
+                              poly_radius, circ_center, circ_radius):
+                continue
+            gn = g + math.hypot(p1n - p0n, p1e - p0e)
+            if gn >= gbest[c]:
+                continue
+            gbest[c] = gn
+            parent[c] = nid
+            size = _hpush3(hk, hg, hq, hv, size, gn + math.hypot(goal[0] - p1n, goal[1] - p1e), -gn, float(seq), c)
+            seq += 1
+    return EXHAUSTED, parent, expanded[:n_exp]
+
+
 _WARM = False
 
 
@@ -1073,4 +1172,5 @@ def warm_up() -> None:
     search(np.zeros(2), 20.0, free, 2.0, *zones, off, np.zeros(1, dtype=np.int64), np.ones(1, dtype=np.int64), 1, 0, 0,
            0.0, 0.0, 0.0, goal, True, 0.0, 60.0, 13.0, 50.0, 1.5, HEUR_DUBINS, 1.5, gd, 1, 0, 4, 10, -1, math.inf, 0.0,
            math.inf)
+    grid_astar(np.zeros(2), 20.0, free >= 0, *zones, 0, 0, goal, 0.0, math.inf)
     _WARM = True

@@ -8,19 +8,16 @@ exactly against the inflated zones. The path is straight legs with heading jumps
 
 from __future__ import annotations
 
-import heapq
 import math
 import time
 
 import numpy as np
 
 from planner import geometry as geo
+from planner import kernels
 from planner.astar import endpoint_problems, start_lattice
 from planner.map import Inflated, NoFlyMap
 from planner.path import PlannerParams, PlanResult, Pose2D, Waypoint, line_segment
-
-_MOVES = np.array([[1, 0], [1, 1], [0, 1], [-1, 1], [-1, 0], [-1, -1], [0, -1], [1, -1]], dtype=np.int64)
-
 
 def unflyable_corners(points: np.ndarray, start_heading_rad: float, radius_m: float, infl: Inflated | None = None) -> tuple:
     """Corners of a polyline (K, 2) [m] that no aircraft with turn radius radius_m [m] can fly.
@@ -70,7 +67,9 @@ def plan_standard(world: NoFlyMap, start: Pose2D, goal_ne_m, params: PlannerPara
 
     world: no-fly map (inflated by params.margin_m); start: pose [m, rad]; goal (2,) [m]. Moves
     cost their length; the heuristic is the straight-line distance. The goal joins from any
-    lattice node within one diagonal cell by a clear straight leg."""
+    lattice node within one diagonal cell by a clear straight leg. The search is compiled
+    (planner.kernels.grid_astar)."""
+    kernels.warm_up()  # once per process, before the clock starts
     t0 = time.perf_counter()
 
     def fail(reason, exp=0, expanded=None):
@@ -86,67 +85,23 @@ def plan_standard(world: NoFlyMap, start: Pose2D, goal_ne_m, params: PlannerPara
     infl = Inflated.build(world, params.margin_m)
     grid = params.grid_m
     origin, i_lo, j_lo, ni, nj, cells = start_lattice(p_start, infl.extent_ne_m, grid)
-    free = (infl.free_distance(cells) >= 0).reshape(ni, nj)
-
+    kargs = infl.kernel_args()
+    # the cap only bounds positive values: the sign, all the search needs, is exact
+    free = (kernels.free_field(np.ascontiguousarray(cells, dtype=float), grid, *kargs) >= 0).reshape(ni, nj)
     goal_id = ni * nj
-    s_id = (-i_lo) * nj + (-j_lo)
-    gbest = {s_id: 0.0}
-    parent = {s_id: -1}
-    heap = [(float(np.hypot(*(goal - p_start))), 0.0, 0, s_id)]
-    closed = set()
-    expanded = []
-    seq = 1
-    found = False
-    while heap:
-        if time.perf_counter() - t0 > params.time_limit_s:
-            return fail(f"time limit {params.time_limit_s:g} s reached after {len(expanded)} expansions", len(expanded), np.array(expanded).reshape(-1, 2))
-        _, _, _, nid = heapq.heappop(heap)
-        if nid in closed:
-            continue
-        closed.add(nid)
-        if nid == goal_id:
-            found = True
-            break
-        i, j = divmod(nid, nj)
-        p0 = origin + grid * np.array([i, j], dtype=float)
-        expanded.append(p0)
-        g = gbest[nid]
-        ii, jj = i + _MOVES[:, 0], j + _MOVES[:, 1]
-        inb = (ii >= 0) & (ii < ni) & (jj >= 0) & (jj < nj)
-        ii, jj = ii[inb], jj[inb]
-        inb = free[ii, jj]
-        ii, jj = ii[inb], jj[inb]
-        ids = ii * nj + jj
-        keep = np.array([x not in closed for x in ids.tolist()], dtype=bool)
-        ii, jj, ids = ii[keep], jj[keep], ids[keep]
-        p1 = origin + grid * np.stack([ii, jj], axis=1).astype(float)
-        cand = [(ids, p1)]
-        if np.hypot(*(goal - p0)) <= grid * math.sqrt(2.0) + 1e-9:
-            cand.append((np.array([goal_id]), goal[None]))
-        for cid, cp in cand:
-            if len(cid) == 0:
-                continue
-            ok = infl.lines_clear(np.repeat(p0[None], len(cid), axis=0), cp)
-            step = np.hypot(cp[:, 0] - p0[0], cp[:, 1] - p0[1])
-            for m in np.nonzero(ok)[0].tolist():
-                c = int(cid[m])
-                gn = g + float(step[m])
-                if gn >= gbest.get(c, math.inf):
-                    continue
-                gbest[c] = gn
-                parent[c] = nid
-                hn = float(np.hypot(*(goal - cp[m])))
-                heapq.heappush(heap, (gn + hn, -gn, seq, c))
-                seq += 1
-    expanded_arr = np.array(expanded).reshape(-1, 2)
-    if not found:
-        return fail(f"no collision-free grid path: search exhausted after {len(expanded)} expansions", len(expanded), expanded_arr)
+    code, parent, expanded_arr = kernels.grid_astar(np.ascontiguousarray(origin, dtype=float), float(grid), free, *kargs,
+                                                    -i_lo, -j_lo, goal, t0, params.time_limit_s)
+    if code == kernels.TIME_LIMIT:
+        return fail(f"time limit {params.time_limit_s:g} s reached after {len(expanded_arr)} expansions", len(expanded_arr), expanded_arr)
+    if code != kernels.OK:
+        return fail(f"no collision-free grid path: search exhausted after {len(expanded_arr)} expansions", len(expanded_arr), expanded_arr)
+    expanded = expanded_arr
 
     chain = []
     nid = goal_id
     while nid >= 0:
         chain.append(nid)
-        nid = parent[nid]
+        nid = int(parent[nid])
     pts = []
     for c in reversed(chain):
         if c == goal_id:

@@ -1,6 +1,6 @@
-"""The planner's search as it was before it was compiled: numpy stages of the clearance check,
-the scipy grid distance and the Python search loop (planner/astar.py at the commit before
-planner/kernels.py). Kept here as the oracle that tests/unit/test_planner_kernels.py holds the
+"""The planner's searches as they were before they were compiled: numpy stages of the clearance
+check, the scipy grid distance, the Python search loop (planner/astar.py at the commit before
+planner/kernels.py) and the Python standard A* (planner/standard.py). Kept here as the oracle that tests/unit/test_planner_kernels.py holds the
 compiled search equal to, step for step; not used by the package."""
 
 from __future__ import annotations
@@ -33,7 +33,9 @@ from planner.astar import (
     successor_offsets,
 )
 from planner.map import Inflated, NoFlyMap
-from planner.path import PlannerParams, PlanResult, Pose2D, Segment, arc_segment, line_segment
+from planner.standard import unflyable_corners
+from planner.astar import endpoint_problems, start_lattice
+from planner.path import PlannerParams, PlanResult, Pose2D, Waypoint, Segment, arc_segment, line_segment
 
 
 class ReferenceChecker:
@@ -502,3 +504,118 @@ def _words_by_cost(p, h, goal, goal_heading, radius_m, roll_rad, params):
     out = [(_word_cost(w, roll_rad, None, params, radius_m), w) for w in words]
     out.sort(key=lambda cw: cw[0])
     return out
+
+
+_MOVES = np.array([[1, 0], [1, 1], [0, 1], [-1, 1], [-1, 0], [-1, -1], [0, -1], [1, -1]], dtype=np.int64)
+
+
+def plan_standard_reference(world: NoFlyMap, start: Pose2D, goal_ne_m, params: PlannerParams) -> PlanResult:
+    """8-connected A* from the start position to the goal position (headings ignored).
+
+    world: no-fly map (inflated by params.margin_m); start: pose [m, rad]; goal (2,) [m]. Moves
+    cost their length; the heuristic is the straight-line distance. The goal joins from any
+    lattice node within one diagonal cell by a clear straight leg. (The Python search.)"""
+    t0 = time.perf_counter()
+
+    def fail(reason, exp=0, expanded=None):
+        return PlanResult("no_path", reason, "standard", time.perf_counter() - t0, exp, 0.0, 0.0, (), (), expanded)
+
+    probs = [f"{k}: {r}" for k, r in params.problems() + world.problems()]
+    p_start = np.asarray(start.pos_ne_m, dtype=float).reshape(2)
+    goal = np.asarray(goal_ne_m, dtype=float).reshape(2)
+    if not probs:
+        probs = endpoint_problems(world, p_start, goal, params.margin_m)
+    if probs:
+        return fail("; ".join(probs))
+    infl = Inflated.build(world, params.margin_m)
+    grid = params.grid_m
+    origin, i_lo, j_lo, ni, nj, cells = start_lattice(p_start, infl.extent_ne_m, grid)
+    free = (infl.free_distance(cells) >= 0).reshape(ni, nj)
+
+    goal_id = ni * nj
+    s_id = (-i_lo) * nj + (-j_lo)
+    gbest = {s_id: 0.0}
+    parent = {s_id: -1}
+    heap = [(float(np.hypot(*(goal - p_start))), 0.0, 0, s_id)]
+    closed = set()
+    expanded = []
+    seq = 1
+    found = False
+    while heap:
+        if time.perf_counter() - t0 > params.time_limit_s:
+            return fail(f"time limit {params.time_limit_s:g} s reached after {len(expanded)} expansions", len(expanded), np.array(expanded).reshape(-1, 2))
+        _, _, _, nid = heapq.heappop(heap)
+        if nid in closed:
+            continue
+        closed.add(nid)
+        if nid == goal_id:
+            found = True
+            break
+        i, j = divmod(nid, nj)
+        p0 = origin + grid * np.array([i, j], dtype=float)
+        expanded.append(p0)
+        g = gbest[nid]
+        ii, jj = i + _MOVES[:, 0], j + _MOVES[:, 1]
+        inb = (ii >= 0) & (ii < ni) & (jj >= 0) & (jj < nj)
+        ii, jj = ii[inb], jj[inb]
+        inb = free[ii, jj]
+        ii, jj = ii[inb], jj[inb]
+        ids = ii * nj + jj
+        keep = np.array([x not in closed for x in ids.tolist()], dtype=bool)
+        ii, jj, ids = ii[keep], jj[keep], ids[keep]
+        p1 = origin + grid * np.stack([ii, jj], axis=1).astype(float)
+        cand = [(ids, p1)]
+        if np.hypot(*(goal - p0)) <= grid * math.sqrt(2.0) + 1e-9:
+            cand.append((np.array([goal_id]), goal[None]))
+        for cid, cp in cand:
+            if len(cid) == 0:
+                continue
+            ok = infl.lines_clear(np.repeat(p0[None], len(cid), axis=0), cp)
+            step = np.hypot(cp[:, 0] - p0[0], cp[:, 1] - p0[1])
+            for m in np.nonzero(ok)[0].tolist():
+                c = int(cid[m])
+                gn = g + float(step[m])
+                if gn >= gbest.get(c, math.inf):
+                    continue
+                gbest[c] = gn
+                parent[c] = nid
+                hn = float(np.hypot(*(goal - cp[m])))
+                heapq.heappush(heap, (gn + hn, -gn, seq, c))
+                seq += 1
+    expanded_arr = np.array(expanded).reshape(-1, 2)
+    if not found:
+        return fail(f"no collision-free grid path: search exhausted after {len(expanded)} expansions", len(expanded), expanded_arr)
+
+    chain = []
+    nid = goal_id
+    while nid >= 0:
+        chain.append(nid)
+        nid = parent[nid]
+    pts = []
+    for c in reversed(chain):
+        if c == goal_id:
+            pts.append(goal.copy())
+        else:
+            i, j = divmod(c, nj)
+            pts.append(origin + grid * np.array([i, j], dtype=float))
+    pts = np.array(pts)
+    # merge collinear moves into legs
+    keep = [0]
+    for v in range(1, len(pts) - 1):
+        a, b = pts[v] - pts[keep[-1]], pts[v + 1] - pts[v]
+        if abs(a[0] * b[1] - a[1] * b[0]) > 1e-9 * max(1.0, np.hypot(*a) * np.hypot(*b)) or a @ b <= 0:
+            keep.append(v)
+    keep.append(len(pts) - 1)
+    pts = pts[keep]
+    segs = []
+    for a, b in zip(pts[:-1], pts[1:]):
+        d = b - a
+        segs.append(line_segment(a, math.atan2(d[1], d[0]), float(np.hypot(*d)), end_ne_m=b))
+    wps, g = [], 0.0
+    total = float(sum(s.length_m for s in segs))
+    wps.append(Waypoint(pts[0].copy(), geo.wrap_angle(start.heading_rad), 0.0, None, 0.0, float(np.hypot(*(goal - pts[0])))))
+    for s in segs:
+        g += s.length_m
+        wps.append(Waypoint(s.end_ne_m.copy(), s.end_heading_rad, 0.0, None, g, float(np.hypot(*(goal - s.end_ne_m)))))
+    bad = unflyable_corners(pts, geo.wrap_angle(start.heading_rad), params.min_turn_radius_m, infl)
+    return PlanResult("ok", None, "standard", time.perf_counter() - t0, len(expanded), total, total, tuple(segs), tuple(wps), expanded_arr, bad)

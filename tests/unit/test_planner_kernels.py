@@ -13,7 +13,8 @@ from planner import kernels
 from planner.astar import _Checker, plan, start_lattice
 from planner.map import Inflated, random_map
 from planner.path import PlannerParams, Pose2D, arc_segment, distance_to_path, line_segment
-from planner_reference import ReferenceChecker, grid_distance_reference, plan_reference
+from planner.standard import plan_standard
+from planner_reference import ReferenceChecker, grid_distance_reference, plan_reference, plan_standard_reference
 
 PARAMS = dataclasses.replace(PlannerParams(), time_limit_s=30.0)  # the suite runs on a loaded machine
 
@@ -171,3 +172,15 @@ def test_work_limit_matches_the_reference():
     a, b = plan(world, start, goal, gh, p), plan_reference(world, start, goal, gh, p)
     _same_plan(a, b)
     assert a.expansions <= 12 + p.batch
+
+
+@pytest.mark.parametrize("seed", [0, 3, 8])
+def test_compiled_standard_astar_takes_the_reference_steps(seed):
+    """The 8-connected baseline: same expansions, same legs, same unflyable corners."""
+    world, start, goal, _ = _case(seed)
+    a, b = plan_standard(world, start, goal, PARAMS), plan_standard_reference(world, start, goal, PARAMS)
+    assert a.status == b.status == "ok"
+    assert a.expansions == b.expansions
+    assert a.length_m == pytest.approx(b.length_m, rel=1e-12)
+    np.testing.assert_allclose([s.end_ne_m for s in a.segments], [s.end_ne_m for s in b.segments], atol=1e-9)
+    assert [u[0] for u in a.unflyable] == [u[0] for u in b.unflyable]

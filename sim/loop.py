@@ -72,6 +72,8 @@ def run(plant: Plant, setup: FlightSetup, wind: WindField, sensors: SensorSuite)
     ideal_sensors = sensors.ideal
     plan_id = 0  # 0: the plan flown from the start; +1 at every in-flight plan switch
     zone_check = _ZoneCheck()
+    gains, guidance, envelope = setup.gains, setup.guidance, setup.envelope
+    fcc_step, plant_step, sample, append = fcc.step, plant.step, wind.sample, rows.append  # per-step calls
     for k in range(n_steps + 1):
         t = k * dt
         while pending and pending[0][0] <= t + 1e-9:
@@ -85,7 +87,7 @@ def run(plant: Plant, setup: FlightSetup, wind: WindField, sensors: SensorSuite)
                 events.append(Event(t, "uplink", f"packet accepted: {uplink.to_json(new_cfg)}"))
                 cfg = new_cfg
         pd = (truth.floats or state_floats(truth))[2]
-        air = wind.sample(t, truth.pos_ned_m, -pd - terrain, truth.airspeed_mps)
+        air = sample(t, truth.pos_ned_m, -pd - terrain, truth.airspeed_mps)
         # Ideal sensors return the truth itself; skipping the call saves building readings that
         # the loop does not log (it logs the nav_* estimate).
         nav = truth if ideal_sensors else sensors.measure(truth, air)[0]
@@ -94,8 +96,8 @@ def run(plant: Plant, setup: FlightSetup, wind: WindField, sensors: SensorSuite)
             if new_segments is not segments:
                 plan_id += 1
             segments = new_segments
-        cmd, mem, out = fcc.step(nav, cfg, segments, mem, setup.gains, setup.guidance, trim, dt)
-        rows.append(_row(t, truth, cmd, out, air, nav, cfg, plan_id))
+        cmd, mem, out = fcc_step(nav, cfg, segments, mem, gains, guidance, trim, dt)
+        append(_row(t, truth, cmd, out, air, nav, cfg, plan_id))
         if k == n_steps:
             break
         if zones and k % _ZONE_CHECK_STEPS == 0 and k:
@@ -104,8 +106,8 @@ def run(plant: Plant, setup: FlightSetup, wind: WindField, sensors: SensorSuite)
                 del rows[len(rows) - _ZONE_CHECK_STEPS + hit + 1:]
                 status = STATUS_CRASH_OBSTACLE
                 break
-        truth = plant.step(cmd, air, dt)
-        fault = step_fault(cmd, truth, ic, setup.envelope)
+        truth = plant_step(cmd, air, dt)
+        fault = step_fault(cmd, truth, ic, envelope)
         if fault is not None:
             status = fault
             break

@@ -8,6 +8,7 @@ then commands, guidance internals, air and the sensor readings the FCC consumed 
 from __future__ import annotations
 
 import io
+import itertools
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -48,12 +49,11 @@ class Trajectory:
 
     @staticmethod
     def from_rows(rows: list[tuple], events: list[Event] = ()) -> "Trajectory":
-        if rows:
-            data = np.asarray(rows, dtype=float)
-        else:
-            data = np.zeros((0, len(COLUMNS)))
-        if data.shape[1] != len(COLUMNS):
-            raise ValueError(f"rows have {data.shape[1]} values, COLUMNS has {len(COLUMNS)}")
+        m = len(COLUMNS)
+        if sum(map(len, rows)) != len(rows) * m:
+            raise ValueError(f"rows have {next(len(r) for r in rows if len(r) != m)} values, COLUMNS has {m}")
+        # one pass over the values: np.asarray of a list of tuples discovers shape and type per row
+        data = np.fromiter(itertools.chain.from_iterable(rows), dtype=float, count=len(rows) * m).reshape(-1, m)
         return Trajectory({name: data[:, i].copy() for i, name in enumerate(COLUMNS)}, tuple(events))
 
     def __len__(self) -> int:

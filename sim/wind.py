@@ -257,6 +257,9 @@ class WindField:
         self._gust_live = [True] * len(self._gusts)
         self._calm = not self._turb and not self._gusts
         self._calm_u, self._calm_air = math.nan, None  # NaN: no sample yet (and never equal)
+        self._steady = self._calm and not self._log  # the same air at every height and time
+        if self._steady:
+            self._calm_sample(params.speed_mps)
 
     def mean_speed_mps(self, alt_agl_m: float) -> float:
         """Mean wind speed at a height above ground [m] (log law or constant)."""
@@ -273,16 +276,15 @@ class WindField:
         frozen along the air path, so only distance flown matters); alt_agl_m [m] height above
         the ground, which sets the log profile and the Dryden scales (AGL, not above the
         origin); airspeed_mps [m/s] true airspeed, how fast the field is flown through."""
+        if self._steady:
+            return self._calm_air
         U = self.mean_speed_mps(alt_agl_m)
         tn, te = self._tn, self._te
         if self._calm:
             # the same (read-only) sample while the mean wind is unchanged: no arrays per step,
             # and the plant need not write an air it already has (always so for a constant profile)
             if U != self._calm_u:
-                vel = np.array((U * tn, U * te, 0.0))
-                omega = np.zeros(3)
-                vel.flags.writeable = omega.flags.writeable = False
-                self._calm_u, self._calm_air = U, AirSample(vel, omega)
+                self._calm_sample(U)
             return self._calm_air
         dx = max(airspeed_mps, 0.0) * self.dt_s
         u = v = w = p = q = r = 0.0
@@ -304,6 +306,13 @@ class WindField:
             d_ += gd * s
             self._gust_x[k] = x + dx
         return AirSample(np.array((n_, e_, d_)), np.array((p, q, r)))
+
+    def _calm_sample(self, U: float) -> None:
+        """Make the read-only sample of a calm field whose mean wind is U [m/s]."""
+        vel = np.array((U * self._tn, U * self._te, 0.0))
+        omega = np.zeros(3)
+        vel.flags.writeable = omega.flags.writeable = False
+        self._calm_u, self._calm_air = U, AirSample(vel, omega)
 
     def _turbulence(self, h: float, dx: float) -> tuple[float, float, float, float, float, float]:
         """One step of every turbulence channel (the per-step path: plain floats, inlined)."""

@@ -21,7 +21,7 @@ from gnc.missions import (MISSION_BANK_HOLD, MISSION_LINE_NORTH, MISSION_LOITER,
 from gnc.state import AircraftState, SurfaceCmd, frozen_maker, state_floats
 
 _NAN = math.nan
-_INF = math.inf
+_sin, _cos, _tan, _atan, _sqrt = math.sin, math.cos, math.tan, math.atan, math.sqrt
 
 
 @dataclass(frozen=True, slots=True)
@@ -187,12 +187,12 @@ def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, 
     seg_index, in_loiter, turn_eff = mem.seg_index, mem.in_loiter, mem.turn_eff
     gvn, gve = vn, ve
     if params.gps_propagate:  # propagate_gps
-        psi_dot = (q * math.sin(phi) + r * math.cos(phi)) / math.cos(theta)  # Euler kinematics
-        c, s = math.cos(psi), math.sin(psi)
+        psi_dot = (q * _sin(phi) + r * _cos(phi)) / _cos(theta)  # Euler kinematics
+        c, s = _cos(psi), _sin(psi)
         if vn != mem.gps_vn_mps or ve != mem.gps_ve_mps:
             latency = params.gps_latency_s
             p0 = psi - psi_dot * latency
-            a0n, a0e = airspeed * math.cos(p0), airspeed * math.sin(p0)
+            a0n, a0e = airspeed * _cos(p0), airspeed * _sin(p0)
             dvn, dve = airspeed * c - a0n, airspeed * s - a0e
             half = 0.5 * latency
             dpn, dpe = half * dvn, half * dve
@@ -214,7 +214,7 @@ def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, 
         ctx = MissionContext(ctx.line, None, plan_segments, path)
     path = ctx.path
 
-    vg = math.sqrt(vn * vn + ve * ve)
+    vg = _sqrt(vn * vn + ve * ve)
     v_cmd = cfg.cruise_vel_mps
     l1 = cfg.guidance_l_m
     if params.l1_speed_schedule and v_cmd > 0.0:  # scheduled_l1_m
@@ -225,7 +225,7 @@ def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, 
         lim = params.bank_limit_rad
         t = cfg.target_phi_rad
         roll_cmd = lim if t > lim else (-lim if t < -lim else t)
-        accel = params.g_mps2 * math.tan(roll_cmd)
+        accel = params.g_mps2 * _tan(roll_cmd)
         tn = te = xte = _NAN
     else:
         radius = _NAN  # the circle being flown, for the turn-efficiency estimate
@@ -269,7 +269,7 @@ def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, 
                 lim = params.turn_adapt_limit
                 turn_eff = lim if turn_eff > lim else (-lim if turn_eff < -lim else turn_eff)
             accel = a + d * turn_eff * vg * vg / rr
-        roll_cmd = math.atan(accel / params.g_mps2)  # bank_from_accel
+        roll_cmd = _atan(accel / params.g_mps2)  # bank_from_accel
         lim = params.bank_limit_rad
         roll_cmd = lim if roll_cmd > lim else (-lim if roll_cmd < -lim else roll_cmd)
 
@@ -283,7 +283,7 @@ def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, 
     e = speed - v_cmd
     kp, ki = cfg.vel_kp, cfg.vel_ki
     trim_u = trim.throttle_norm
-    if -_INF < e < _INF:  # the channel's band is infinite: this only keeps a NaN error out
+    if e - e == 0.0:  # the channel's band is infinite: this only keeps a NaN or inf error out
         cand = si + e * dt_s
         lim = gains.speed_int_limit_m
         cand = -lim if cand < -lim else (lim if cand > lim else cand)
@@ -303,7 +303,7 @@ def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, 
     trim_u = trim.elevator_rad
     extra = gains.pitch_kd_s * q
     hi = gains.elevator_limit_rad
-    if -_INF < e < _INF:
+    if e - e == 0.0:
         cand = pi_ + e * dt_s
         lim = gains.pitch_int_limit_rad_s
         cand = -lim if cand < -lim else (lim if cand > lim else cand)

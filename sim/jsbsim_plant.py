@@ -27,6 +27,8 @@ WGS84_A_M = 6378137.0
 WGS84_E2 = 6.69437999014e-3  # first eccentricity squared
 
 AIRCRAFT = "skyscout"
+_PI, _TWO_PI = math.pi, 2.0 * math.pi
+_array, _FLOAT = np.array, np.float64
 _make_state = frozen_maker(AircraftState)  # AircraftState(...) positionally, ~2.5x faster
 
 # Every JSBSim property the project reads or writes, by the project's name for it.
@@ -236,6 +238,9 @@ class JsbsimPlant:
             self._start_in_wind(np.asarray(wind, dtype=float))
         self._bind_nodes()
         self._mass_kg = fdm[PROPS["mass_slug"]] * SLUG_KG
+        mp = self._map  # the per-step conversions of _read_state, as plain floats
+        self._conv = (mp.lat0_rad, mp.m_per_rad_lat, mp.lon0_rad, mp.m_per_rad_lon, ic.origin_alt_m,
+                      LBF_N / self._mass_kg)
         self._write_cmd(tp.cmd)
         self._state = self._read_state()
         if any(wind):
@@ -353,14 +358,13 @@ class JsbsimPlant:
     def _read_state(self) -> AircraftState:
         (g_t, g_lat, g_lon, g_h, g_vn, g_ve, g_vd, g_phi, g_th, g_psi, g_p, g_q, g_r, g_vt, g_al, g_be,
          g_fx, g_fy, g_fz) = self._r
-        mp = self._map
-        f = LBF_N / self._mass_kg
-        v = ((g_lat() - mp.lat0_rad) * mp.m_per_rad_lat, (g_lon() - mp.lon0_rad) * mp.m_per_rad_lon,
-             self._ic.origin_alt_m - g_h() * FT_M, g_vn() * FT_M, g_ve() * FT_M, g_vd() * FT_M,
-             g_phi(), g_th(), (g_psi() + math.pi) % (2.0 * math.pi) - math.pi, g_p(), g_q(), g_r(),
+        lat0, m_lat, lon0, m_lon, alt0, f = self._conv
+        v = ((g_lat() - lat0) * m_lat, (g_lon() - lon0) * m_lon, alt0 - g_h() * FT_M,
+             g_vn() * FT_M, g_ve() * FT_M, g_vd() * FT_M,
+             g_phi(), g_th(), (g_psi() + _PI) % _TWO_PI - _PI, g_p(), g_q(), g_r(),
              g_fx() * f, g_fy() * f, g_fz() * f)
         # one allocation, five views: np.array calls dominate the cost of a plant step here
-        a = np.array(v)
+        a = _array(v, _FLOAT)
         return _make_state(g_t(), a[0:3], a[3:6], a[6:9], a[9:12], g_vt() * FT_M, g_al(), g_be(), a[12:15], v[:12])
 
     @staticmethod

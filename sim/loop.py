@@ -166,14 +166,17 @@ def _row(t, s, cmd, out, air, nav, cfg, plan_id: int) -> tuple:
     floats where they have them: element indexing makes a numpy scalar per value)."""
     pn, pe, pd, vn, ve, vd, roll, pitch, yaw, p, q, r = s.floats or state_floats(s)
     wn, we, wd = air.vel_ned_mps.tolist()
-    if nav is s:
-        nav_part = (pn, pe, -pd, roll, pitch, yaw, s.airspeed_mps, s.alpha_rad, s.beta_rad, p, q, r)
-    else:
-        qn, qe, qd, _, _, _, qroll, qpitch, qyaw, qp, qq, qr = nav.floats or state_floats(nav)
-        nav_part = (qn, qe, -qd, qroll, qpitch, qyaw, nav.airspeed_mps, nav.alpha_rad, nav.beta_rad, qp, qq, qr)
+    alt, va, alpha, beta = -pd, s.airspeed_mps, s.alpha_rad, s.beta_rad
     seg = -1 if (out.loiter or out.mission != 4) else out.seg_index
-    return (t, pn, pe, -pd, roll, pitch, yaw, s.airspeed_mps, vn, ve, vd, s.alpha_rad, s.beta_rad, p, q, r,
+    if nav is s:  # ideal sensors: the FCC used the truth
+        return (t, pn, pe, alt, roll, pitch, yaw, va, vn, ve, vd, alpha, beta, p, q, r,
+                cmd.aileron_rad, cmd.elevator_rad, cmd.rudder_rad, cmd.throttle_norm,
+                out.roll_cmd_rad, out.pitch_cmd_rad, out.gamma_cmd_rad, out.airspeed_cmd_mps, cfg.target_height_m,
+                out.target_n_m, out.target_e_m, out.xte_m, seg, out.mission, plan_id,
+                wn, we, wd, pn, pe, alt, roll, pitch, yaw, va, alpha, beta, p, q, r)
+    qn, qe, qd, _, _, _, qroll, qpitch, qyaw, qp, qq, qr = nav.floats or state_floats(nav)
+    return (t, pn, pe, alt, roll, pitch, yaw, va, vn, ve, vd, alpha, beta, p, q, r,
             cmd.aileron_rad, cmd.elevator_rad, cmd.rudder_rad, cmd.throttle_norm,
             out.roll_cmd_rad, out.pitch_cmd_rad, out.gamma_cmd_rad, out.airspeed_cmd_mps, cfg.target_height_m,
             out.target_n_m, out.target_e_m, out.xte_m, seg, out.mission, plan_id,
-            wn, we, wd) + nav_part
+            wn, we, wd, qn, qe, -qd, qroll, qpitch, qyaw, nav.airspeed_mps, nav.alpha_rad, nav.beta_rad, qp, qq, qr)

@@ -4,11 +4,13 @@ Trims JSBSim at the identified trim point (13 m/s, 100 m), linearises it (SI, id
 order, thesis input units and signs), and compares modes, moment-row derivatives and every
 matrix entry; flies the thesis Table 4.1 identification inputs through the nonlinear JSBSim
 plant and compares p, q, r, phi, theta with the identified model's response (NRMSE); checks
-every fitted coefficient against its physical bound (sim/fit.py BOUNDS); draws Bode plots.
+every fitted coefficient against its physical bound (sim/fit.py BOUNDS); draws Bode plots; says
+which sideslip (beta_dot) row the linear surrogate flies and whether its stored copy is current.
 """
 
 from __future__ import annotations
 
+import inspect
 import json
 import math
 from pathlib import Path
@@ -18,6 +20,7 @@ import numpy as np
 from gnc.state import SurfaceCmd
 from sim import fit
 from sim.jsbsim_plant import JsbsimPlant
+from sim.linear_plant import PHYSICAL_SIDESLIP_KEY
 from sim.linearize import LAT_STATES, LONG_STATES, linearize, linearize_builtin, to_thesis_inputs
 from sim.plant import CALM, InitialCondition
 from sim.trim import TrimTarget, trim_fdm
@@ -208,7 +211,34 @@ def jsbsim_linearised_model() -> dict:
     doc["source"] = "JSBSim Skyscout linearised at the identified trim (sim.fidelity.jsbsim_linearised_model)"
     doc["longitudinal"]["A"], doc["longitudinal"]["B"] = lm.A_long.tolist(), lm.B_long.tolist()
     doc["lateral"]["A"], doc["lateral"]["B"] = lm.A_lat.tolist(), lm.B_lat.tolist()
+    # its own beta_dot row as the physical one, so either sideslip_row flies JSBSim's model; this
+    # section is what `python -m sim.fit --write` stores in identified.yaml
+    s = tp.state
+    doc[PHYSICAL_SIDESLIP_KEY] = {
+        "source": doc["source"], "A": lm.A_lat[0].tolist(), "B": lm.B_lat[0].tolist(),
+        "trim": {"airspeed_mps": round(s.airspeed_mps, 6), "alt_m": idm.alt_m,
+                 "alpha_rad": round(s.alpha_rad, 6), "pitch_rad": round(s.pitch_rad, 6)}}
     return doc
+
+
+def _surrogate_row(lm) -> dict:
+    """Which beta_dot row the linear surrogate flies by default, and whether the stored physical
+    row (identified.yaml physical_sideslip_row) is this linearisation's."""
+    import yaml
+
+    from sim.linear_plant import REGENERATE_CMD, LinearPlant, sideslip_equation
+
+    default = inspect.signature(LinearPlant).parameters["sideslip_row"].default
+    path = fit.repo_root() / "aircraft" / "skyscout" / "identified.yaml"
+    try:
+        a, b = sideslip_equation(yaml.safe_load(path.read_text()), "physical", path)
+        diff = float(max(np.max(np.abs(a - lm.A_lat[0])), np.max(np.abs(b - lm.B_lat[0]))))
+    except ValueError:
+        a = b = None
+        diff = None
+    return {"sideslip_row": default, "stored_A": None if a is None else a.tolist(),
+            "stored_B": None if b is None else b.tolist(), "jsbsim_A": lm.A_lat[0].tolist(),
+            "jsbsim_B": lm.B_lat[0].tolist(), "stored_max_abs_diff": diff, "regenerate": REGENERATE_CMD}
 
 
 def run(json_out: Path | None = None, png_out: Path | None = None) -> dict:
@@ -248,6 +278,7 @@ def run(json_out: Path | None = None, png_out: Path | None = None) -> dict:
                              "peak_jsbsim": float(np.max(np.abs(resp[o])))})
     s, c = tp.state, tp.controls
     report = {
+        "surrogate": _surrogate_row(lm),
         "trim": {"airspeed_mps": s.airspeed_mps, "alt_m": idm.alt_m, "alpha_rad": s.alpha_rad,
                  "pitch_rad": s.pitch_rad, "throttle_norm": c.throttle_norm,
                  "elevator_rad": tp.cmd.elevator_rad, "max_residual": float(np.max(np.abs(tp.residual)))},
@@ -319,6 +350,18 @@ def format_table(report: dict) -> str:
     for r in report["bounds"]:
         flag = "on bound" if r["on_bound"] else ("OUTSIDE" if not r["inside"] else "")
         L.append(f"  {r['name']:9s} {r['value']:9.4f}  [{r['lower']:8.3f}, {r['upper']:8.3f}]  {flag}")
+    L.append("")
+    sg = report["surrogate"]
+    L.append(f"Linear surrogate (sim.linear_plant.LinearPlant): flies the {sg['sideslip_row']} sideslip row by default: "
+             "d(beta)/dt of A_lat and B_lat as the JSBSim column above, every other row as the identified column "
+             "(sideslip_row='identified' flies the identified d(beta)/dt row too)")
+    if sg["stored_max_abs_diff"] is None:
+        L.append(f"  identified.yaml has no physical_sideslip_row: regenerate it with `{sg['regenerate']}`")
+    else:
+        stale = sg["stored_max_abs_diff"] > 1e-6  # the file keeps 8 significant digits of O(1) entries
+        L.append(f"  physical row (identified.yaml physical_sideslip_row) A {' '.join(f'{v:.4f}' for v in sg['stored_A'])}, "
+                 f"B {' '.join(f'{v:.4f}' for v in sg['stored_B'])}; against this linearisation max |diff| "
+                 f"{sg['stored_max_abs_diff']:.1e}" + (f"  STALE: run `{sg['regenerate']}`" if stale else ""))
     L.append("")
     sm = report["summary"]
     L.append(f"Bounds: {sm['bounds_inside']}/{sm['bounds_total']} coefficients inside their physical bounds; "

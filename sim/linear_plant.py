@@ -48,6 +48,23 @@ Formulation (exact over one step for the linear part, trapezoidal for the naviga
   Specific force (accelerometer) in FRD: f = d(v_rel_frd)/dt + omega x v_rel_frd - frd_from_ned g,
   with the derivatives from the continuous model at the end of the step.
 
+  Sideslip equation (sideslip_row). The identified beta_dot row (lateral A row 0 and B row 0,
+  the side-force equation) is one no rigid aircraft has (sim.fidelity.UNMATCHABLE): no side force
+  from sideslip (Y_beta = 0), -1.63 on r where a rigid body gives ~ -cos(alpha0), an aileron side
+  force (-1.41) and a rudder side force of the wrong sign (-1.71). In a roll-in the aileron alone
+  slews the sideslip: 0.41 deg and 0.53 m/s^2 of lateral specific force within 0.1 s of a 5 deg
+  step (~1.6 deg, ~2 m/s^2 at the autopilot's 20 deg limit) with hardly any yaw, where JSBSim
+  makes 0.04 deg and 0.08 m/s^2. The track (heading plus sideslip) the surrogate integrates from
+  it is not one an aircraft flies: on mission 4 (maps I and II) it gave 1.48-1.87x JSBSim's XTE
+  RMS, while the surrogate flown with JSBSim's own linear model matches JSBSim (0.92-1.02x). The
+  default "physical" therefore takes the beta_dot row from the fitted rigid-body model, the
+  JSBSim Skyscout linearised at the identified trim, stored in identified.yaml
+  physical_sideslip_row (written by `python -m sim.fit --write`; nothing runs JSBSim here): XTE
+  RMS 1.01-1.11x, max 0.84-1.12x. The moment rows (p_dot, r_dot), the phi row and the whole
+  longitudinal model stay as identified. "identified" flies the thesis's row exactly. (The JSBSim
+  moments were fitted to the identified model's doublet responses, sideslip row included, so the
+  small-doublet responses are closer with "identified": rudder 3-2-1-1 roll rate NRMSE 1 % vs 7 %.)
+
 Implementation: one compiled kernel (_advance, numba @njit) advances one aircraft's state vector
 (layout S_*) by a step; LinearPlant calls it for one aircraft and LinearPlantBatch for N aircraft in
 lockstep (Monte-Carlo), so both run the same arithmetic. Without numba the kernel runs as plain
@@ -74,6 +91,9 @@ except ImportError:  # the same kernel as plain Python: the same numbers, ~25x s
         return args[0] if args and callable(args[0]) else (lambda f: f)
 
 _IDENTIFIED_YAML = Path(__file__).resolve().parent.parent / "aircraft" / "skyscout" / "identified.yaml"
+SIDESLIP_ROWS = ("physical", "identified")  # LinearPlant(sideslip_row=...): module docstring
+PHYSICAL_SIDESLIP_KEY = "physical_sideslip_row"  # the identified.yaml section of the physical row
+REGENERATE_CMD = "python -m sim.fit --write"  # writes that section (and jsbsim_trim)
 _G_MPS2 = 9.80665  # standard gravity; the identified X_theta = -9.7545 is the model's own value
 _TWO_PI = 2.0 * math.pi
 _make_state = frozen_maker(AircraftState)  # AircraftState(...) positionally, ~2.5x faster
@@ -112,6 +132,28 @@ def _load_model(path: Path) -> dict:
             model = yaml.safe_load(f)
         _MODEL_CACHE[key] = model
     return model
+
+
+def sideslip_equation(model: dict, sideslip_row: str, source: str | Path = "model") -> tuple[np.ndarray, np.ndarray]:
+    """The beta_dot row the surrogate flies: (A row over [beta, phi, p, r] [1/s], B row over
+    [aileron (thesis sign), rudder] [1/s per rad]), thesis input units as the lateral B.
+
+    sideslip_row: "physical" (model's physical_sideslip_row section) or "identified" (row 0 of the
+    model's lateral A and B). source names the model in error messages."""
+    if sideslip_row == "identified":
+        return (np.array(model["lateral"]["A"][0], dtype=float), np.array(model["lateral"]["B"][0], dtype=float))
+    if sideslip_row != "physical":
+        raise ValueError(f"sideslip_row must be one of {', '.join(SIDESLIP_ROWS)} (got {sideslip_row!r})")
+    sec = model.get(PHYSICAL_SIDESLIP_KEY)
+    if not isinstance(sec, dict) or "A" not in sec or "B" not in sec:
+        raise ValueError(f"{source}: no {PHYSICAL_SIDESLIP_KEY} section (the beta_dot row of the fitted JSBSim "
+                         f"Skyscout's linearisation, which LinearPlant flies by default); regenerate it with "
+                         f"`{REGENERATE_CMD}`, or pass sideslip_row='identified'")
+    a, b = np.array(sec["A"], dtype=float), np.array(sec["B"], dtype=float)
+    if a.shape != (4,) or b.shape != (2,) or not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+        raise ValueError(f"{source}: {PHYSICAL_SIDESLIP_KEY} needs A: 4 and B: 2 finite numbers "
+                         f"(got A {sec['A']!r}, B {sec['B']!r}); regenerate it with `{REGENERATE_CMD}`")
+    return a, b
 
 
 def _zoh(a: np.ndarray, b: np.ndarray, dt_s: float) -> tuple[tuple[float, ...], ...]:
@@ -280,6 +322,8 @@ class LinearPlant:
 
     model_path: identified.yaml (default: aircraft/skyscout/identified.yaml of this repository);
       or model: the same document as a dict (e.g. sim.fidelity.jsbsim_linearised_model()).
+    sideslip_row: "physical" (default: the beta_dot row of the fitted rigid-body model, the
+      model's physical_sideslip_row) or "identified" (the thesis's row exactly); module docstring.
     trim_alpha_rad: angle of attack of the trim [rad]; the identified model gives perturbations
       only, so the absolute alpha (and theta = alpha, level flight) is this value.
     trim_throttle_norm, trim_elevator_rad: the commands trim_cmd() reports; inputs are applied as
@@ -293,7 +337,7 @@ class LinearPlant:
 
     def __init__(self, model_path: str | Path | None = None, trim_alpha_rad: float | None = None,
                  trim_throttle_norm: float | None = None, trim_elevator_rad: float | None = None,
-                 max_step_s: float = 0.02, model: dict | None = None):
+                 max_step_s: float = 0.02, model: dict | None = None, sideslip_row: str = "physical"):
         path = Path(model_path) if model_path is not None else _IDENTIFIED_YAML
         if model is None:
             model = _load_model(path)  # read only: shared by the plants of this process
@@ -313,6 +357,8 @@ class LinearPlant:
         b_lat = np.array(model["lateral"]["B"], dtype=float)
         if a_lon.shape != (4, 4) or b_lon.shape != (4, 2) or a_lat.shape != (4, 4) or b_lat.shape != (4, 2):
             raise ValueError(f"{path}: expected 4x4 A and 4x2 B matrices")
+        a_lat[0], b_lat[0] = sideslip_equation(model, sideslip_row, path)
+        self.sideslip_row = sideslip_row
         # Inputs in project units: throttle_norm perturbation, elevator, aileron, rudder [rad],
         # then the air's body rates [rad/s] through the damping columns of the moment rows.
         bl = np.zeros((4, 3))
@@ -417,7 +463,8 @@ class LinearPlant:
 
 class LinearPlantBatch:
     """N identified-model aircraft stepped in lockstep (Monte-Carlo), each exactly as one
-    LinearPlant with the same arguments: the same kernel (_advance) runs over the rows.
+    LinearPlant with the same arguments (sideslip_row included): the same kernel (_advance) runs
+    over the rows.
 
     reset(ics) trims one aircraft per InitialCondition; step(cmd, air_vel_ned_mps,
     air_omega_frd_radps, dt_s) takes (N, 4) commands [aileron_rad, elevator_rad, rudder_rad,
@@ -427,8 +474,9 @@ class LinearPlantBatch:
 
     name = "linear-batch"
 
-    def __init__(self, model_path: str | Path | None = None, **kwargs):
-        self._one = LinearPlant(model_path, **kwargs)
+    def __init__(self, model_path: str | Path | None = None, sideslip_row: str = "physical", **kwargs):
+        self._one = LinearPlant(model_path, sideslip_row=sideslip_row, **kwargs)
+        self.sideslip_row = sideslip_row
         self._dt_s = None
         self._s = None
 

@@ -61,3 +61,15 @@ jsbsim_trim:
   pitch_rad: 0.08537
   throttle_norm: 0.410261
   elevator_rad: -0.139839
+# physical_sideslip_row: written by `python -m sim.fit --write` from the fitted JSBSim
+# Skyscout (sim.fidelity.jsbsim_linearised_model(): skyscout.xml trimmed wings level at the trim point
+# above and linearised by finite differences, sim.linearize). The beta_dot (side-force) row over the
+# lateral states [beta, phi, p, r] (A) and the thesis's inputs [aileron (thesis sign), rudder] (B),
+# which sim.linear_plant.LinearPlant flies by default (sideslip_row='physical') instead of row 0 of
+# lateral A and B above: that row is one no rigid aircraft has (sim.fidelity.UNMATCHABLE). The other
+# rows (moments, phi) and the longitudinal model stay as identified.
+physical_sideslip_row:
+  source: "JSBSim Skyscout linearised at the identified trim (sim.fidelity.jsbsim_linearised_model)"
+  trim: {airspeed_mps: 13.0, alt_m: 100.0, alpha_rad: 0.08537, pitch_rad: 0.08537}
+  A: [-0.74789084, 0.75102178, 0.11042001, -0.99635819]  # d(beta)/dt per beta, phi [1/s]; per p, r [-]
+  B: [0.0, 0.096175649]  # d(beta)/dt per aileron, rudder [1/s per rad]

@@ -1,6 +1,7 @@
 """LinearPlant (identified model) against JsbsimPlant (fitted nonlinear model) near trim, with
 small 3-2-1-1 doublets through the same Plant interface and project sign conventions; the
-surrogate's formulation flown with JSBSim's own linear model; missions 1 and 3 against JSBSim."""
+surrogate's formulation flown with JSBSim's own linear model; the default surrogate (physical
+sideslip row, sim/linear_plant.py docstring) on missions 1, 3 and 4 against JSBSim."""
 
 from __future__ import annotations
 
@@ -51,20 +52,25 @@ def _fly(plant, surface: str, unit_s: float, n: int):
     return np.array(out)
 
 
+@pytest.mark.parametrize("sideslip_row,min_corr", [("identified", 0.9), ("physical", 0.85)])
 @pytest.mark.parametrize("surface,unit_s,channels", [
     ("elevator", 0.5, {"q": 1, "theta": 4}),
     ("aileron", 0.25, {"p": 0, "phi": 3, "r": 2}),
     ("rudder", 0.25, {"p": 0, "phi": 3, "r": 2}),
 ])
-def test_small_doublet_responses_agree(surface, unit_s, channels):
+def test_small_doublet_responses_agree(surface, unit_s, channels, sideslip_row, min_corr):
     """GIVEN both plants trimmed at 13 m/s WHEN the same 1 deg 3-2-1-1 is applied about each
     one's trim THEN rates and attitudes agree to NRMSE <= 15 % over 10 s (the fidelity target),
-    with the same signs (correlation > 0.9)."""
-    lin = _fly(linear_plant.LinearPlant(), surface, unit_s, 500)
+    with the same signs (correlation > min_corr). The JSBSim moments were fitted to the identified
+    model's doublet responses, its sideslip row included, so the surrogate with the identified row
+    is closest here (NRMSE <= 7 %, correlation >= 0.94); with the physical row the rudder 3-2-1-1's
+    roll rate drifts most (NRMSE 7 %, correlation 0.895; every other channel >= 0.96): 0.85
+    still fails a response of the wrong sign or shape."""
+    lin = _fly(linear_plant.LinearPlant(sideslip_row=sideslip_row), surface, unit_s, 500)
     nl = _fly(JsbsimPlant(), surface, unit_s, 500)
     for name, k in channels.items():
         assert nrmse(nl[:, k], lin[:, k]) <= 0.15, name
-        assert np.corrcoef(nl[:, k], lin[:, k])[0, 1] > 0.9, name
+        assert np.corrcoef(nl[:, k], lin[:, k])[0, 1] > min_corr, name
 
 
 def test_altitude_stays_together_after_an_elevator_doublet():
@@ -103,9 +109,24 @@ def test_surrogate_formulation_flies_jsbsims_linear_model_like_jsbsim(monkeypatc
 
 @pytest.mark.parametrize("name,figure", [("mission1-bank-hold.yaml", "bank_err_after_5s_max_deg"),
                                          ("mission3-loiter-r100.yaml", "radius_err_rms_m")])
-def test_identified_surrogate_flies_missions_1_and_3_within_20_percent_of_jsbsim(monkeypatch, name, figure):
-    """Issue 4: the identified surrogate's mission 1 bank error and mission 3 radius error are
-    within 20 % of JSBSim's (measured 0.92 and 0.92)."""
+def test_surrogate_flies_missions_1_and_3_within_20_percent_of_jsbsim(monkeypatch, name, figure):
+    """Issue 4: the default surrogate's (physical sideslip row) mission 1 bank error and mission 3
+    radius error are within 20 % of JSBSim's (measured 0.94 and 0.97; the identified row 0.92 and
+    0.92)."""
     js = _fly_shipped(monkeypatch, name, "jsbsim")
     lin = _fly_shipped(monkeypatch, name, "linear")
     assert 0.8 <= lin[figure] / js[figure] <= 1.2, (lin[figure], js[figure])
+
+
+@pytest.mark.parametrize("name", ["map1-heading0.yaml", "map2-heading30.yaml"])
+def test_surrogate_flies_mission_4_within_20_percent_of_jsbsim(monkeypatch, name):
+    """Issue 4: the default surrogate (physical sideslip row, sim/linear_plant.py docstring) flies
+    the planned path of map I (heading 0) and map II (heading 30) within 20 % of JSBSim's XTE RMS
+    and max (measured 1.01 / 0.84 and 1.11 / 1.12). Regression for the identified sideslip row as
+    the default: it gives 1.57 / 1.32 and 1.87 / 1.92 (its aileron and rudder side forces make
+    sideslip, and so track, that no rigid aircraft makes)."""
+    js = _fly_shipped(monkeypatch, name, "jsbsim")
+    lin = _fly_shipped(monkeypatch, name, "linear")
+    assert js["status"] == lin["status"] == "ok" and js["reached_goal"] and lin["reached_goal"]
+    for k in ("xte_rms_m", "xte_max_m"):
+        assert 0.8 <= lin[k] / js[k] <= 1.2, (k, lin[k], js[k])

@@ -183,3 +183,56 @@ def test_identified_yaml_carries_the_current_jsbsim_trim():
     now = fit.jsbsim_trim_at_identified_point()
     for k, v in now.items():
         assert d["jsbsim_trim"][k] == pytest.approx(v, abs=1e-5), k  # 1e-5: the file keeps 6 decimals
+
+
+def test_identified_yaml_carries_the_current_physical_sideslip_row(trimmed):
+    """Regression: the beta_dot row the linear surrogate flies by default (identified.yaml
+    physical_sideslip_row, loaded by sim.linear_plant without running JSBSim) must be the fitted
+    JSBSim Skyscout's linearisation at the identified trim; `python -m sim.fit --write` refreshes it
+    with the XML. Tolerance 1e-6 [1/s, or 1/s per rad]: the file keeps 8 significant digits of O(1)
+    entries (< 1e-8) and stores the finite-difference rounding of absent terms (< 1e-9) as 0."""
+    import yaml
+
+    from sim.linear_plant import LinearPlant, sideslip_equation
+
+    idm, _, tp, lm = trimmed
+    lt = to_thesis_inputs(lm, idm.throttle_gf_per_norm, idm.sign)
+    d = yaml.safe_load((repo_root() / "aircraft" / "skyscout" / "identified.yaml").read_text())
+    a, b = sideslip_equation(d, "physical")
+    np.testing.assert_allclose(a, lt.A_lat[0], rtol=0, atol=1e-6)
+    np.testing.assert_allclose(b, lt.B_lat[0], rtol=0, atol=1e-6)
+    # taken at the identified trim, as the section says
+    tr = d["physical_sideslip_row"]["trim"]
+    assert tr["airspeed_mps"] == pytest.approx(idm.airspeed_mps, abs=1e-6) and tr["alt_m"] == idm.alt_m
+    assert tr["alpha_rad"] == pytest.approx(tp.state.alpha_rad, abs=1e-6)
+    # and the plant flies exactly these numbers (project signs in its B)
+    plant = LinearPlant()
+    np.testing.assert_array_equal(plant.a_lat[0], a)
+    np.testing.assert_array_equal(plant.b_lat[0, :2], b * [idm.sign["aileron"], idm.sign["rudder"]])
+
+
+def test_writing_the_physical_sideslip_row_changes_nothing_else(tmp_path):
+    """`python -m sim.fit --write` writes physical_sideslip_row and jsbsim_trim into identified.yaml:
+    each writer adds or refreshes its own section and leaves every other line as it was."""
+    import yaml
+
+    src = repo_root() / "aircraft" / "skyscout" / "identified.yaml"
+    text = src.read_text()
+    path = tmp_path / "identified.yaml"
+    # GIVEN the file without the section WHEN it is written THEN it is appended, all else equal
+    i = text.index(fit._SIDESLIP_BEGIN)
+    j = text.index("physical_sideslip_row:\n", i)
+    k = j + text[j:].index("\n  B:")
+    k = k + 1 + text[k + 1:].index("\n") + 1
+    without = text[:i] + text[k:]
+    path.write_text(without)
+    row = fit.write_physical_sideslip_row(path)
+    got = path.read_text()
+    assert got.startswith(without.rstrip("\n") + "\n")
+    doc = yaml.safe_load(got)
+    assert doc["physical_sideslip_row"]["A"] == row["A"] and doc["physical_sideslip_row"]["B"] == row["B"]
+    # WHEN written again, and the trim block after it THEN nothing changes (both are idempotent
+    # and the trim writer keeps the section)
+    fit.write_physical_sideslip_row(path)
+    fit.write_identified_trim(path)
+    assert yaml.safe_load(path.read_text()) == doc

@@ -1,5 +1,6 @@
 """LinearPlant: trim, exact discretisation, project signs, wind through the relative velocity, turn
-kinematics; LinearPlantBatch against single plants; the kernel without numba."""
+kinematics, the selectable sideslip equation; LinearPlantBatch against single plants; the kernel
+without numba."""
 
 from __future__ import annotations
 
@@ -16,7 +17,12 @@ import pytest
 import yaml
 
 from gnc.state import SurfaceCmd
-from sim.linear_plant import _IDENTIFIED_YAML, LinearPlant, LinearPlantBatch
+from sim.linear_plant import (
+    _IDENTIFIED_YAML,
+    PHYSICAL_SIDESLIP_KEY,
+    LinearPlant,
+    LinearPlantBatch,
+)
 from sim.plant import CALM, AirSample, InitialCondition
 
 DT_S = 0.02
@@ -50,11 +56,19 @@ def test_trim_holds_without_input_or_wind():
     assert s.t_s == pytest.approx(10.0, abs=1e-9)
 
 
-def test_discrete_eigenvalues_match_identified_continuous_ones():
-    # GIVEN the identified A matrices WHEN discretised for 20 ms
-    plant = LinearPlant()
+def _model() -> dict:
     with open(_IDENTIFIED_YAML, encoding="utf-8") as f:
-        model = yaml.safe_load(f)
+        return yaml.safe_load(f)
+
+
+@pytest.mark.parametrize("sideslip_row", ["physical", "identified"])
+def test_discrete_eigenvalues_match_identified_continuous_ones(sideslip_row):
+    # GIVEN the identified A matrices (lateral row 0 the physical one, or the identified one)
+    # WHEN discretised for 20 ms
+    plant = LinearPlant(sideslip_row=sideslip_row)
+    model = _model()
+    if sideslip_row == "physical":
+        model["lateral"]["A"][0] = model[PHYSICAL_SIDESLIP_KEY]["A"]
     lon, lat = plant.discrete(DT_S)
     for rows, key in ((lon, "longitudinal"), (lat, "lateral")):
         ad = np.array(rows)[:, :4]
@@ -163,30 +177,30 @@ def test_steady_turn_ground_track_is_a_circle_of_radius_v_over_turn_rate():
     np.testing.assert_allclose(np.hypot(*(pts - centre).T), radius, rtol=1e-3)
 
 
-def _zero_sideslip_turn_surfaces(phi_rad: float) -> tuple[float, float]:
+def _zero_sideslip_turn_surfaces(plant: LinearPlant, phi_rad: float) -> tuple[float, float]:
     """Aileron and rudder [rad, project signs] that hold bank phi_rad at beta = 0: the steady
-    solution of the identified lateral model (beta-dot = phi-dot = p-dot = r-dot = 0)."""
-    with open(_IDENTIFIED_YAML, encoding="utf-8") as f:
-        model = yaml.safe_load(f)
-    a = np.array(model["lateral"]["A"])
-    b = np.array(model["lateral"]["B"]) * [model["input_sign_to_project"]["aileron"],
-                                           model["input_sign_to_project"]["rudder"]]
+    solution of the plant's lateral model (beta-dot = phi-dot = p-dot = r-dot = 0)."""
+    a, b = plant.a_lat, plant.b_lat  # b columns: aileron, rudder [rad, project signs], air rates
     p, r, ail, rud = np.linalg.solve(np.column_stack([a[:, 2], a[:, 3], b[:, 0], b[:, 1]]), -a[:, 1] * phi_rad)
     return float(ail), float(rud)
 
 
 @pytest.mark.parametrize("bank_deg", [-20.0, 10.0, 20.0, 30.0])
-def test_zero_sideslip_steady_turn_is_near_the_coordinated_rate(bank_deg):
+@pytest.mark.parametrize("sideslip_row,band", [("identified", (0.93, 0.99)), ("physical", (0.96, 1.03))])
+def test_zero_sideslip_steady_turn_is_near_the_coordinated_rate(bank_deg, sideslip_row, band):
     """Regression: the heading used to turn at r cos(phi)/cos(theta) (the longitudinal rate state,
     0 in a steady turn, was taken as the body pitch rate), 12 % short of r/(cos phi cos theta) at
-    20 deg bank. GIVEN the surfaces that hold the bank at zero sideslip WHEN settled for 30 s THEN
-    the heading turns at g tan(phi)/V within 1-7 %: a rigid body at beta = 0 without side force turns
-    at exactly that rate; the identified beta row (gravity term 0.7231 = 0.96 g cos(theta0)/V, and the
-    side-force entries Y_r, Y_da, Y_dr of fidelity.UNMATCHABLE) makes it 0.94-0.98 of it."""
-    plant = LinearPlant()
+    20 deg bank (3 % at 10 deg). GIVEN the surfaces that hold the bank at zero sideslip WHEN settled
+    for 30 s THEN the heading turns near g tan(phi)/V, the rate of a rigid body at beta = 0 without
+    side force. The identified beta row (gravity term 0.7231 = 0.96 g cos(theta0)/V, and the
+    side-force entries Y_r, Y_da, Y_dr of fidelity.UNMATCHABLE) makes it 0.94-0.98 of it; the
+    physical row 0.975-1.016: its rudder side force (Y_dr 0.096 with the rudder that balances the
+    yaw) takes ~4 % off, the linear gravity term (g/V) phi instead of sin phi adds phi/sin(phi) - 1
+    (2 % at 20 deg, 5 % at 30 deg)."""
+    plant = LinearPlant(sideslip_row=sideslip_row)
     plant.reset(_ic())
     trim = plant.trim_cmd()
-    ail, rud = _zero_sideslip_turn_surfaces(math.radians(bank_deg))
+    ail, rud = _zero_sideslip_turn_surfaces(plant, math.radians(bank_deg))
     cmd = SurfaceCmd(ail, trim.elevator_rad, rud, trim.throttle_norm)
     s = _fly(plant, cmd, 1500)
     psi0 = s.heading_rad
@@ -195,7 +209,7 @@ def test_zero_sideslip_steady_turn_is_near_the_coordinated_rate(bank_deg):
     assert s.roll_rad == pytest.approx(math.radians(bank_deg), abs=1e-3)  # the steady solution holds
     assert s.beta_rad == pytest.approx(0.0, abs=1e-4)
     ratio = psi_dot / (9.80665 * math.tan(s.roll_rad) / s.airspeed_mps)
-    assert 0.93 <= ratio <= 0.99
+    assert band[0] <= ratio <= band[1]
 
 
 def test_reported_body_rates_satisfy_the_euler_kinematics_in_a_bank():
@@ -203,7 +217,7 @@ def test_reported_body_rates_satisfy_the_euler_kinematics_in_a_bank():
     plant = LinearPlant()
     plant.reset(_ic())
     trim = plant.trim_cmd()
-    ail, rud = _zero_sideslip_turn_surfaces(math.radians(25.0))
+    ail, rud = _zero_sideslip_turn_surfaces(plant, math.radians(25.0))
     _fly(plant, SurfaceCmd(ail, trim.elevator_rad, rud, trim.throttle_norm), 500)
     states = [plant.step(SurfaceCmd(ail + 0.01 * math.sin(0.2 * k), trim.elevator_rad - 0.02 * math.cos(0.15 * k),
                                     rud, trim.throttle_norm), CALM, DT_S) for k in range(100)]
@@ -218,6 +232,80 @@ def test_reported_body_rates_satisfy_the_euler_kinematics_in_a_bank():
         psi_dot = math.remainder(c.heading_rad - a.heading_rad, 2 * math.pi) / (2 * DT_S)
         assert theta_dot == pytest.approx(q * math.cos(phi) - r * math.sin(phi), abs=2e-3)
         assert psi_dot == pytest.approx((q * math.sin(phi) + r * math.cos(phi)) / math.cos(theta), abs=2e-3)
+
+
+def test_identified_sideslip_row_is_the_thesis_row_bit_for_bit():
+    # GIVEN identified.yaml WHEN the plant is built with sideslip_row="identified"
+    model = _model()
+    sign = model["input_sign_to_project"]
+    plant = LinearPlant(sideslip_row="identified")
+    # THEN its lateral A and B (project signs) are the thesis's numbers exactly, every row
+    np.testing.assert_array_equal(plant.a_lat, np.array(model["lateral"]["A"]))
+    np.testing.assert_array_equal(plant.b_lat[:, :2], np.array(model["lateral"]["B"]) * [sign["aileron"], sign["rudder"]])
+    np.testing.assert_array_equal(plant.a_lon, np.array(model["longitudinal"]["A"]))
+    assert plant.sideslip_row == "identified"
+
+
+def test_physical_sideslip_row_replaces_only_the_beta_equation():
+    # GIVEN the default plant and the identified one
+    model = _model()
+    sign = model["input_sign_to_project"]
+    phys, ident = LinearPlant(), LinearPlant(sideslip_row="identified")
+    assert phys.sideslip_row == "physical"
+    # THEN row 0 (beta_dot) is identified.yaml's physical_sideslip_row, exactly as stored
+    row = model[PHYSICAL_SIDESLIP_KEY]
+    np.testing.assert_array_equal(phys.a_lat[0], row["A"])
+    np.testing.assert_array_equal(phys.b_lat[0, :2], np.array(row["B"]) * [sign["aileron"], sign["rudder"]])
+    # and every other number is the identified one: the phi, p, r rows, the air-rate columns of
+    # the moment rows and the whole longitudinal model
+    np.testing.assert_array_equal(phys.a_lat[1:], ident.a_lat[1:])
+    np.testing.assert_array_equal(phys.b_lat[1:], ident.b_lat[1:])
+    np.testing.assert_array_equal(phys.a_lon, ident.a_lon)
+    np.testing.assert_array_equal(phys.b_lon, ident.b_lon)
+    # the physical row is a rigid body's: side force opposes sideslip, beta_dot/r ~ -cos(alpha0),
+    # no aileron side force, a rudder side force of the right sign (TE-left pushes the tail right)
+    assert row["A"][0] < 0.0
+    assert row["A"][3] == pytest.approx(-math.cos(model["jsbsim_trim"]["alpha_rad"]), abs=0.05)
+    assert row["B"][0] == pytest.approx(0.0, abs=1e-6) and row["B"][1] > 0.0
+    assert not np.array_equal(phys.a_lat[0], ident.a_lat[0])
+
+
+def test_aileron_roll_in_makes_no_sudden_sideslip_with_the_physical_row():
+    """The identified beta row's aileron side force (-1.41, fidelity.UNMATCHABLE) slews the sideslip
+    at the first instant of a roll-in. GIVEN trim WHEN a 5 deg aileron step is held for 0.1 s THEN
+    with the physical row |beta| < 0.1 deg and the lateral specific force < 0.15 m/s^2 (JSBSim:
+    0.04 deg, 0.08 m/s^2; beta builds only through the roll rate and bank), where the identified
+    row gives 0.41 deg and 0.53 m/s^2."""
+    got = {}
+    for row in ("physical", "identified"):
+        plant = LinearPlant(sideslip_row=row)
+        plant.reset(_ic())
+        t = plant.trim_cmd()
+        s = _fly(plant, SurfaceCmd(math.radians(5.0), t.elevator_rad, 0.0, t.throttle_norm), 5)
+        got[row] = (abs(math.degrees(s.beta_rad)), abs(s.accel_frd_mps2[1]))
+        assert s.roll_rad > 0.0
+    assert got["physical"][0] < 0.1 and got["physical"][1] < 0.15
+    assert got["identified"][0] > 0.3 and got["identified"][1] > 0.4
+
+
+def test_missing_physical_section_is_a_clear_error(tmp_path):
+    # GIVEN an identified.yaml without the physical_sideslip_row section
+    model = _model()
+    del model[PHYSICAL_SIDESLIP_KEY]
+    path = tmp_path / "identified.yaml"
+    path.write_text(yaml.safe_dump(model))
+    # WHEN the default plant (or batch) is built THEN the error names the file and the command
+    for make in (LinearPlant, LinearPlantBatch):
+        with pytest.raises(ValueError, match=r"identified\.yaml.*physical_sideslip_row.*python -m sim\.fit --write"):
+            make(path)
+    # and the identified row needs no such section
+    assert LinearPlant(path, sideslip_row="identified").sideslip_row == "identified"
+    bad = dict(model, **{PHYSICAL_SIDESLIP_KEY: {"A": [1.0, 2.0], "B": [0.0, 0.1]}})
+    path.write_text(yaml.safe_dump(bad))
+    with pytest.raises(ValueError, match="A: 4 and B: 2"):
+        LinearPlant(path)
+    with pytest.raises(ValueError, match="sideslip_row must be one of physical, identified"):
+        LinearPlant(sideslip_row="jsbsim")
 
 
 def test_step_rejects_bad_dt_and_use_before_reset():
@@ -261,13 +349,16 @@ def _as_vector(s) -> np.ndarray:
                            [s.airspeed_mps, s.alpha_rad, s.beta_rad, s.t_s]])
 
 
-def test_batch_matches_single_plants():
+@pytest.mark.parametrize("sideslip_row", ["physical", "identified"])
+def test_batch_matches_single_plants(sideslip_row):
     # GIVEN 5 aircraft with different initial conditions, commands and air (a step of 50 ms with
     # sub-steps among the 20 ms ones) WHEN flown by one LinearPlantBatch and by 5 LinearPlants
+    # with the same sideslip row
     n = 5
     ics, cmds, air_vel, air_omega = _batch_case(n)
-    batch = LinearPlantBatch()
-    singles = [LinearPlant() for _ in range(n)]
+    batch = LinearPlantBatch(sideslip_row=sideslip_row)
+    assert batch.sideslip_row == sideslip_row
+    singles = [LinearPlant(sideslip_row=sideslip_row) for _ in range(n)]
     out = batch.reset(ics)
     for i, (p, ic) in enumerate(zip(singles, ics)):
         np.testing.assert_allclose(out[i], _as_vector(p.reset(ic)), rtol=0, atol=1e-12)

@@ -9,7 +9,8 @@ t>=10 s" leaves out the start, where JSBSim meets the mean wind as a step (it is
 air; the linear plant starts trimmed in the wind).
 Issue 4: the calm shipped scenarios of missions 1-4 on both plants; the linear surrogate's figures
 should be within 20 % of JSBSim's: mission 1 bank error 5 s after the step, mission 2 XTE after
-capture (t >= 45 s, as its scenario bands), mission 3 radius error, mission 4 XTE RMS / max.
+capture (t >= 45 s, as its scenario bands), mission 3 radius error, mission 4 XTE RMS / max; the
+surrogate flies its default physical sideslip row, with the thesis's identified row beside it.
 Run: python benchmarks/wind_flights.py [--seeds 0 1 2] [--workers 2] [--only wind|surrogate]
 """
 
@@ -68,13 +69,23 @@ def _path_xte_max(r, mask) -> float | None:
     return float(np.max([abs(guidance.cross_track(path[i], a, b)) for i, a, b in zip(seg, pn, pe)]))
 
 
-def surrogate_case(args: tuple) -> tuple[dict, dict]:
-    from sim.fly import fly_scenario
+def surrogate_case(args: tuple) -> tuple[tuple, tuple, tuple]:
+    """Figures of JSBSim, the default surrogate (physical sideslip row) and the surrogate with the
+    thesis's identified sideslip row (sim/linear_plant.py docstring), for one calm flight."""
+    from sim import fly
+    from sim.linear_plant import LinearPlant
     from sim.scenario import load_scenario
 
     (name,) = args
     sc = load_scenario(ROOT / "scenarios" / name)
-    return tuple(_figures(fly_scenario(sc, plant=p)) for p in ("jsbsim", "linear"))
+    figs = [_figures(fly.fly_scenario(sc, plant=p)) for p in ("jsbsim", "linear")]
+    make = fly.make_plant
+    fly.make_plant = lambda *_: LinearPlant(sideslip_row="identified")  # this worker process only
+    try:
+        figs.append(_figures(fly.fly_scenario(sc, plant="linear")))
+    finally:
+        fly.make_plant = make
+    return tuple(figs)
 
 
 def _figures(r) -> tuple[str, float, float | None]:
@@ -132,16 +143,22 @@ def wind_table(seeds, workers: int, extra: dict) -> bool:
 def surrogate_table(workers: int) -> None:
     with ProcessPoolExecutor(workers) as ex:
         results = list(ex.map(surrogate_case, [(n,) for n in SURROGATE]))
-    print("Issue 4: calm shipped scenarios, linear surrogate against JSBSim")
-    print("| scenario | figure | JSBSim | linear | ratio | within 20 % |")
-    print("|---|---|---|---|---|---|")
-    for name, (fj, fl) in zip(SURROGATE, results):
-        what = fj[0]
-        ratios = [b / a if a else math.nan for a, b in zip(fj[1:], fl[1:]) if a is not None]
-        ok = all(abs(r - 1.0) <= 0.2 for r in ratios)
-        js = " / ".join(_f(v, ".3f") for v in fj[1:] if v is not None)
-        ls = " / ".join(_f(v, ".3f") for v in fl[1:] if v is not None)
-        print(f"| {name[:-5]} | {what} | {js} | {ls} | {' / '.join(_f(r) for r in ratios)} | {'yes' if ok else 'no'} |")
+    print("Issue 4: calm shipped scenarios, linear surrogate against JSBSim (linear: the default physical "
+          "sideslip row; identified: the thesis's row)")
+    print("| scenario | figure | JSBSim | linear | ratio | within 20 % | linear identified | ratio identified |")
+    print("|---|---|---|---|---|---|---|---|")
+
+    def vals(f):
+        return " / ".join(_f(v, ".3f") for v in f[1:] if v is not None)
+
+    def ratios(fj, fl):
+        return [b / a if a else math.nan for a, b in zip(fj[1:], fl[1:]) if a is not None]
+
+    for name, (fj, fl, fi) in zip(SURROGATE, results):
+        r, ri = ratios(fj, fl), ratios(fj, fi)
+        ok = all(abs(x - 1.0) <= 0.2 for x in r)
+        print(f"| {name[:-5]} | {fj[0]} | {vals(fj)} | {vals(fl)} | {' / '.join(_f(x) for x in r)} | "
+              f"{'yes' if ok else 'no'} | {vals(fi)} | {' / '.join(_f(x) for x in ri)} |")
 
 
 def main() -> None:

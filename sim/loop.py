@@ -21,7 +21,7 @@ from gnc.state import state_floats
 from sim.plant import (STATUS_CRASH_OBSTACLE, STATUS_OK, Envelope, InitialCondition, Plant,
                        step_fault)
 from sim.sensors import SensorSuite
-from sim.trajectory import Event, Trajectory
+from sim.trajectory import Event, Trajectory, rows_array
 from sim.wind import WindField
 
 CONTROL_DT_S = 0.02  # thesis FCC: guidance and control at 50 Hz
@@ -63,7 +63,10 @@ def run(plant: Plant, setup: FlightSetup, wind: WindField, sensors: SensorSuite)
     segments = setup.segments or None
     pending = sorted(setup.uplinks, key=lambda u: u[0])
     events = [Event(0.0, "mission", f"mission {cfg.mission} at take-off")]
+    # rows since the last zone check; the checked ones are moved into float arrays (blocks), so
+    # the 50 Hz row tuples die young instead of piling up for the garbage collector to traverse
     rows: list[tuple] = []
+    blocks: list[np.ndarray] = []
     status = STATUS_OK
     n_steps = int(round(setup.duration_s / dt))
     terrain = ic.terrain_alt_m
@@ -100,27 +103,31 @@ def run(plant: Plant, setup: FlightSetup, wind: WindField, sensors: SensorSuite)
         append(_row(t, truth, cmd, out, air, nav, cfg, plan_id))
         if k == n_steps:
             break
-        if zones and k % _ZONE_CHECK_STEPS == 0 and k:
-            hit = zone_check.first_entry(setup.world, monitor, rows[-_ZONE_CHECK_STEPS:])
-            if hit is not None:
-                del rows[len(rows) - _ZONE_CHECK_STEPS + hit + 1:]
-                status = STATUS_CRASH_OBSTACLE
-                break
+        if k % _ZONE_CHECK_STEPS == 0 and k:
+            if zones:
+                hit = zone_check.first_entry(setup.world, monitor, rows)
+                if hit is not None:
+                    del rows[hit + 1:]
+                    status = STATUS_CRASH_OBSTACLE
+                    break
+            blocks.append(rows_array(rows))
+            rows.clear()
         truth = plant_step(cmd, air, dt)
         fault = step_fault(cmd, truth, ic, envelope)
         if fault is not None:
             status = fault
             break
-    if status == STATUS_OK and zones:
-        tail = len(rows) % _ZONE_CHECK_STEPS or _ZONE_CHECK_STEPS
-        hit = zone_check.first_entry(setup.world, monitor, rows[-tail:])
+    if status == STATUS_OK and zones and rows:  # the rows since the last check
+        hit = zone_check.first_entry(setup.world, monitor, rows)
         if hit is not None:
-            del rows[len(rows) - tail + hit + 1:]
+            del rows[hit + 1:]
             status = STATUS_CRASH_OBSTACLE
-    t_end = rows[-1][0] if rows else 0.0
+    blocks.append(rows_array(rows))
+    data = np.concatenate(blocks)
+    t_end = float(data[-1, 0]) if len(data) else 0.0
     if status != STATUS_OK:
         events.append(Event(t_end, "status", f"run ended: {status}"))
-    traj = Trajectory.from_rows(rows, events)
+    traj = Trajectory.from_array(data, events)
     return LoopOutcome(traj, status, time.perf_counter() - wall0, monitor)
 
 

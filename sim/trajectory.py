@@ -33,6 +33,15 @@ NAV_COLUMNS = (
 COLUMNS = TRUTH_COLUMNS + COMMAND_COLUMNS + GUIDANCE_COLUMNS + AIR_COLUMNS + NAV_COLUMNS
 
 
+def rows_array(rows: list[tuple]) -> np.ndarray:
+    """Rows (tuples of len(COLUMNS) numbers) as an (n, len(COLUMNS)) float array, in one pass over
+    the values (np.asarray of a list of tuples discovers shape and type per row)."""
+    m = len(COLUMNS)
+    if sum(map(len, rows)) != len(rows) * m:
+        raise ValueError(f"rows have {next(len(r) for r in rows if len(r) != m)} values, COLUMNS has {m}")
+    return np.fromiter(itertools.chain.from_iterable(rows), dtype=float, count=len(rows) * m).reshape(-1, m)
+
+
 @dataclass(frozen=True, slots=True)
 class Event:
     """Something that happened at a time: a mission change, an uplink packet, a replan, the end."""
@@ -49,11 +58,13 @@ class Trajectory:
 
     @staticmethod
     def from_rows(rows: list[tuple], events: list[Event] = ()) -> "Trajectory":
-        m = len(COLUMNS)
-        if sum(map(len, rows)) != len(rows) * m:
-            raise ValueError(f"rows have {next(len(r) for r in rows if len(r) != m)} values, COLUMNS has {m}")
-        # one pass over the values: np.asarray of a list of tuples discovers shape and type per row
-        data = np.fromiter(itertools.chain.from_iterable(rows), dtype=float, count=len(rows) * m).reshape(-1, m)
+        return Trajectory.from_array(rows_array(rows), events)
+
+    @staticmethod
+    def from_array(data: np.ndarray, events: list[Event] = ()) -> "Trajectory":
+        """From an (n, len(COLUMNS)) array of rows in COLUMNS order."""
+        if data.ndim != 2 or data.shape[1] != len(COLUMNS):
+            raise ValueError(f"rows have {data.shape[-1]} values, COLUMNS has {len(COLUMNS)}")
         return Trajectory({name: data[:, i].copy() for i, name in enumerate(COLUMNS)}, tuple(events))
 
     def __len__(self) -> int:

@@ -47,7 +47,7 @@ def make_plant(name: str, sc: Scenario, turbulence_seed: int):
     if name == "linear":
         from sim.linear_plant import LinearPlant
 
-        return LinearPlant()
+        return LinearPlant(sideslip_row=sc.spec.linear_sideslip_row)
     from sim.jsbsim_plant import BuiltinTurbulence, JsbsimPlant
 
     w = sc.spec.wind

@@ -280,6 +280,9 @@ class ScenarioSpec(_Strict):
     goal: GoalSpec | None = None
     planner: PlannerSpec = PlannerSpec()
     plant: Literal["jsbsim", "linear"] = "jsbsim"
+    # the linear surrogate's sideslip equation (sim.linear_plant): the fitted rigid body's, or the
+    # thesis's identified one (unphysical: kept for comparison with the thesis)
+    linear_sideslip_row: Literal["physical", "identified"] = "physical"
     wind: WindSpec = WindSpec()
     sensors: SensorsSpec = SensorsSpec()
     mission: MissionSpec = MissionSpec()

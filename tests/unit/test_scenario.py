@@ -73,6 +73,7 @@ CORPUS = [
     ("radius_m: 80", "radius_m: -80", 6, "map.no_fly[1].circle.radius_m", "greater than 0"),
     ("heading_deg: 0,", "heading_deg: '0',", 7, "start.heading_deg", "valid number"),
     ("name: t\n", "", 1, "name", "required key is missing"),
+    ("name: t\n", "name: t\nlinear_sideslip_row: thesis\n", 2, "linear_sideslip_row", "physical"),
 ]
 
 
@@ -121,3 +122,13 @@ def test_start_course_is_held_in_a_crosswind(tmp_path):
     too_windy = GOOD + "wind: {speed_mps: 14.0, from_deg: 90}\n"
     problems = _problems(tmp_path, too_windy)
     assert any("wind.speed_mps" in p and "crosswind" in p for p in problems), problems
+
+
+def test_linear_sideslip_row_reaches_the_surrogate(tmp_path):
+    """The scenario key picks the surrogate's sideslip equation; the default is the physical one."""
+    from sim.fly import make_plant
+
+    sc = load_scenario(_write(tmp_path, GOOD + "plant: linear\n"))
+    assert make_plant("linear", sc, 0).sideslip_row == "physical"
+    sc = load_scenario(_write(tmp_path, GOOD + "plant: linear\nlinear_sideslip_row: identified\n"))
+    assert make_plant("linear", sc, 0).sideslip_row == "identified"

@@ -21,7 +21,7 @@ from gnc.state import state_floats
 from sim.plant import (STATUS_CRASH_OBSTACLE, STATUS_OK, Envelope, InitialCondition, Plant,
                        step_fault)
 from sim.sensors import SensorSuite
-from sim.trajectory import Event, Trajectory, rows_array
+from sim.trajectory import Event, Trajectory, pack_rows
 from sim.wind import WindField
 
 CONTROL_DT_S = 0.02  # thesis FCC: guidance and control at 50 Hz
@@ -63,10 +63,10 @@ def run(plant: Plant, setup: FlightSetup, wind: WindField, sensors: SensorSuite)
     segments = setup.segments or None
     pending = sorted(setup.uplinks, key=lambda u: u[0])
     events = [Event(0.0, "mission", f"mission {cfg.mission} at take-off")]
-    # rows since the last zone check; the checked ones are moved into float arrays (blocks), so
+    # rows since the last zone check; the checked ones are packed into float64 bytes (blocks), so
     # the 50 Hz row tuples die young instead of piling up for the garbage collector to traverse
     rows: list[tuple] = []
-    blocks: list[np.ndarray] = []
+    blocks: list[bytes] = []
     status = STATUS_OK
     n_steps = int(round(setup.duration_s / dt))
     terrain = ic.terrain_alt_m
@@ -110,7 +110,7 @@ def run(plant: Plant, setup: FlightSetup, wind: WindField, sensors: SensorSuite)
                     del rows[hit + 1:]
                     status = STATUS_CRASH_OBSTACLE
                     break
-            blocks.append(rows_array(rows))
+            blocks.append(pack_rows(rows))
             rows.clear()
         truth = plant_step(cmd, air, dt)
         fault = step_fault(cmd, truth, ic, envelope)
@@ -122,12 +122,11 @@ def run(plant: Plant, setup: FlightSetup, wind: WindField, sensors: SensorSuite)
         if hit is not None:
             del rows[hit + 1:]
             status = STATUS_CRASH_OBSTACLE
-    blocks.append(rows_array(rows))
-    data = np.concatenate(blocks)
-    t_end = float(data[-1, 0]) if len(data) else 0.0
-    if status != STATUS_OK:
+    blocks.append(pack_rows(rows))
+    if status != STATUS_OK:  # the last row kept: the first inside a zone, or the step before a fault
+        t_end = rows[-1][0] if rows else t
         events.append(Event(t_end, "status", f"run ended: {status}"))
-    traj = Trajectory.from_array(data, events)
+    traj = Trajectory.from_packed(b"".join(blocks), events)
     return LoopOutcome(traj, status, time.perf_counter() - wall0, monitor)
 
 

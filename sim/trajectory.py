@@ -8,7 +8,7 @@ then commands, guidance internals, air and the sensor readings the FCC consumed 
 from __future__ import annotations
 
 import io
-import itertools
+import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -33,13 +33,18 @@ NAV_COLUMNS = (
 COLUMNS = TRUTH_COLUMNS + COMMAND_COLUMNS + GUIDANCE_COLUMNS + AIR_COLUMNS + NAV_COLUMNS
 
 
-def rows_array(rows: list[tuple]) -> np.ndarray:
-    """Rows (tuples of len(COLUMNS) numbers) as an (n, len(COLUMNS)) float array, in one pass over
-    the values (np.asarray of a list of tuples discovers shape and type per row)."""
-    m = len(COLUMNS)
-    if sum(map(len, rows)) != len(rows) * m:
-        raise ValueError(f"rows have {next(len(r) for r in rows if len(r) != m)} values, COLUMNS has {m}")
-    return np.fromiter(itertools.chain.from_iterable(rows), dtype=float, count=len(rows) * m).reshape(-1, m)
+_PACK_ROW = struct.Struct(f"{len(COLUMNS)}d").pack
+
+
+def pack_rows(rows: list[tuple]) -> bytes:
+    """Rows (tuples of len(COLUMNS) numbers) as packed native float64, row after row.
+
+    struct packs a row of Python floats in a third of the time numpy takes to convert it."""
+    try:
+        return b"".join([_PACK_ROW(*r) for r in rows])
+    except struct.error:
+        bad = next(len(r) for r in rows if len(r) != len(COLUMNS))
+        raise ValueError(f"rows have {bad} values, COLUMNS has {len(COLUMNS)}") from None
 
 
 @dataclass(frozen=True, slots=True)
@@ -58,14 +63,13 @@ class Trajectory:
 
     @staticmethod
     def from_rows(rows: list[tuple], events: list[Event] = ()) -> "Trajectory":
-        return Trajectory.from_array(rows_array(rows), events)
+        return Trajectory.from_packed(pack_rows(rows), events)
 
     @staticmethod
-    def from_array(data: np.ndarray, events: list[Event] = ()) -> "Trajectory":
-        """From an (n, len(COLUMNS)) array of rows in COLUMNS order."""
-        if data.ndim != 2 or data.shape[1] != len(COLUMNS):
-            raise ValueError(f"rows have {data.shape[-1]} values, COLUMNS has {len(COLUMNS)}")
-        return Trajectory({name: data[:, i].copy() for i, name in enumerate(COLUMNS)}, tuple(events))
+    def from_packed(data: bytes, events: list[Event] = ()) -> "Trajectory":
+        """From rows packed by pack_rows (blocks of them joined)."""
+        a = np.frombuffer(data, dtype=np.float64).reshape(-1, len(COLUMNS))
+        return Trajectory({name: a[:, i].copy() for i, name in enumerate(COLUMNS)}, tuple(events))
 
     def __len__(self) -> int:
         return len(self.columns["t_s"])

@@ -91,9 +91,8 @@ def run(plant: Plant, setup: FlightSetup, wind: WindField, sensors: SensorSuite)
                 cfg = new_cfg
         pd = (truth.floats or state_floats(truth))[2]
         air = sample(t, truth.pos_ned_m, -pd - terrain, truth.airspeed_mps)
-        # Ideal sensors return the truth itself; skipping the call saves building readings that
-        # the loop does not log (it logs the nav_* estimate).
-        nav = truth if ideal_sensors else sensors.measure(truth, air)[0]
+        # Ideal sensors return the truth itself; the loop logs the nav_* estimate, not the readings.
+        nav = truth if ideal_sensors else sensors.measure(truth, air, readings=False)[0]
         if monitor is not None:  # may switch the plan: the new one starts with the stretch being flown
             new_segments = monitor.step(t, nav, mem.seg_index, segments, events) or None
             if new_segments is not segments:

@@ -459,16 +459,19 @@ class SensorSuite:
         self._lag: list[float] | None = None
         self._out: list[float] = [0.0] * 14  # held outputs, same order + airspeed
 
-    def measure(self, truth: AircraftState, air: AirSample) -> tuple[AircraftState, SensorReadings]:
+    def measure(self, truth: AircraftState, air: AirSample, readings: bool = True
+                ) -> tuple[AircraftState, SensorReadings | None]:
         """The navigation estimate and the raw readings at this step.
 
         truth: the plant's state (its airspeed, alpha and beta already include the air);
         air: the wind model's sample for this step (not used by the present sensor models,
-        passed so a model of air-driven effects has it). Ideal sensors return `truth` itself."""
+        passed so a model of air-driven effects has it). Ideal sensors return `truth` itself.
+        readings=False skips building the readings (None instead): the same estimate and the
+        same random stream, for a caller that does not log them."""
         k = self._k
         self._k = k + 1
         if self.ideal:
-            return truth, self._readings_of_truth(truth)
+            return truth, (self._readings_of_truth(truth) if readings else None)
         floor = math.floor
         t = truth.t_s
         buf, i = self._buf, self._i
@@ -593,6 +596,8 @@ class SensorSuite:
         vals = [nn, ne, -baro_alt, fvn, fve, fvd] + out[6:9] + out[0:6]
         v = np.array(vals)
         nav = _make_state(t, v[0:3], v[3:6], v[6:9], v[9:12], out[13], out[11], out[12], v[12:15], tuple(vals[:12]))
+        if not readings:
+            return nav, None
         rd = SensorReadings(t, fn, fe, falt, fvn, fve, fvd, ft, out[0], out[1], out[2], out[3], out[4],
                             out[5], out[6], out[7], out[8], baro_pa, baro_alt, out[10], out[13],
                             out[11], out[12])

@@ -248,6 +248,24 @@ def test_nav_estimate_is_built_from_the_readings():
     assert nav.is_finite()
 
 
+def test_without_readings_the_estimate_and_the_stream_are_the_same():
+    """measure(..., readings=False) (what the loop calls) gives the same navigation states, with
+    their cached floats, as the full call, step after step."""
+    a = SensorSuite(SensorParams.fcc(), np.random.default_rng(4), DT)
+    b = SensorSuite(SensorParams.fcc(), np.random.default_rng(4), DT)
+    for k in range(300):
+        truth = cruise(k * DT, north_m=13.0 * k * DT)
+        na, rd = a.measure(truth, CALM)
+        nb, none = b.measure(truth, CALM, readings=False)
+        assert none is None and rd is not None
+        for f in ("pos_ned_m", "vel_ned_mps", "euler_rad", "omega_frd_radps", "accel_frd_mps2"):
+            np.testing.assert_array_equal(getattr(na, f), getattr(nb, f))
+        assert (na.t_s, na.airspeed_mps, na.alpha_rad, na.beta_rad) == (nb.t_s, nb.airspeed_mps, nb.alpha_rad,
+                                                                         nb.beta_rad)
+        assert na.floats == nb.floats == tuple(np.concatenate([nb.pos_ned_m, nb.vel_ned_mps, nb.euler_rad,
+                                                               nb.omega_frd_radps]).tolist())
+
+
 def test_profile_overrides():
     p = SensorParams.from_profile("fcc", {"gps": {"rate_hz": 10.0}, "baro": {"noise_pa": 0.0}})
     assert p.gps.rate_hz == 10.0 and p.gps.latency_s == 0.1 and p.baro.noise_pa == 0.0

@@ -2,9 +2,10 @@
 
 Mission logic, guidance (eqs 2.1-2.4, 4.2.2) and autopilot (eqs 2.5-2.12) at 50 Hz. Inputs and
 outputs in the local NED frame, SI, radians. All memory is explicit (FccMemory in, FccMemory out).
-The per-step path uses plain floats and the math module, and builds its three result objects
-with frozen_maker (the generated __init__ of a frozen dataclass costs ~0.3 us per field): the whole
-loop around JSBSim has about 60 us per control step.
+The per-step path uses plain floats and the math module, writes the laws out instead of calling
+them (tests/unit/test_fcc_laws.py holds it to the public functions), and builds its command with
+frozen_maker and its memory and output NamedTuples with tuple.__new__: the whole loop around
+JSBSim costs ~16 us per 20 ms control step (benchmarks/sim.py).
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 from gnc import guidance
-from gnc.autopilot import AutopilotGains, PidState, control_core
+from gnc.autopilot import AutopilotGains, PidState
 from gnc.guidance import GuidanceParams, PathSeg
 from gnc.missions import (MISSION_BANK_HOLD, MISSION_LINE_NORTH, MISSION_LOITER, MISSION_MANUAL, MISSION_PLAN,
                           OnboardConfig, goal_loiter_center, line_north)

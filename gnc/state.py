@@ -95,7 +95,8 @@ class AircraftState:
         # plain float sums cost a tenth of per-array np.isfinite(...).all() calls.
         f = self.floats
         if f is None:
-            f = self.pos_ned_m.tolist() + self.vel_ned_mps.tolist() + self.euler_rad.tolist() + self.omega_frd_radps.tolist()
+            f = (self.pos_ned_m.tolist() + self.vel_ned_mps.tolist() + self.euler_rad.tolist()
+                 + self.omega_frd_radps.tolist())
         return math.isfinite(sum(f) + self.airspeed_mps + self.alpha_rad + self.beta_rad)
 
 

@@ -120,7 +120,7 @@ def test_one_air_sample_held_over_steps_flies_as_fresh_copies_do():
             out.append(np.concatenate([s.pos_ned_m, s.vel_ned_mps, s.euler_rad, s.omega_frd_radps]))
         return np.array(out), p.total_wind_ned_mps()
 
-    (a, wa), (b, wb) = run(False), run(True)
+    (a, wa), (b, _) = run(False), run(True)
     assert np.array_equal(a, b)
     np.testing.assert_allclose(wa, samples[1].vel_ned_mps, atol=1e-9)  # the last sample is what JSBSim has
 

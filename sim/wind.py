@@ -30,6 +30,8 @@ TurbulenceLevel = Literal["none", "light", "moderate", "severe"]
 TurbulenceModel = Literal["project", "jsbsim"]
 
 _SQRT3 = math.sqrt(3.0)
+_NO_ROTATION = np.zeros(3)  # the air rotation of every calm sample (read-only, shared)
+_NO_ROTATION.flags.writeable = False
 _TWO_PI = 2.0 * math.pi
 
 
@@ -310,9 +312,8 @@ class WindField:
     def _calm_sample(self, U: float) -> None:
         """Make the read-only sample of a calm field whose mean wind is U [m/s]."""
         vel = np.array((U * self._tn, U * self._te, 0.0))
-        omega = np.zeros(3)
-        vel.flags.writeable = omega.flags.writeable = False
-        self._calm_u, self._calm_air = U, AirSample(vel, omega)
+        vel.flags.writeable = False
+        self._calm_u, self._calm_air = U, AirSample(vel, _NO_ROTATION)
 
     def _turbulence(self, h: float, dx: float) -> tuple[float, float, float, float, float, float]:
         """One step of every turbulence channel (the per-step path: plain floats, inlined)."""

@@ -28,7 +28,8 @@ WGS84_E2 = 6.69437999014e-3  # first eccentricity squared
 
 AIRCRAFT = "skyscout"
 _PI, _TWO_PI = math.pi, 2.0 * math.pi
-_array, _FLOAT = np.array, np.float64
+_fromiter, _FLOAT = np.fromiter, np.float64
+_POS, _VEL, _EUL, _OMG, _ACC = (slice(i, i + 3) for i in range(0, 15, 3))  # the state's views of one array
 _make_state = frozen_maker(AircraftState)  # AircraftState(...) positionally, ~2.5x faster
 
 # Every JSBSim property the project reads or writes, by the project's name for it.
@@ -363,9 +364,9 @@ class JsbsimPlant:
              g_vn() * FT_M, g_ve() * FT_M, g_vd() * FT_M,
              g_phi(), g_th(), (g_psi() + _PI) % _TWO_PI - _PI, g_p(), g_q(), g_r(),
              g_fx() * f, g_fy() * f, g_fz() * f)
-        # one allocation, five views: np.array calls dominate the cost of a plant step here
-        a = _array(v, _FLOAT)
-        return _make_state(g_t(), a[0:3], a[3:6], a[6:9], a[9:12], g_vt() * FT_M, g_al(), g_be(), a[12:15], v[:12])
+        # one allocation, five views: numpy calls dominate the cost of a plant step here
+        a = _fromiter(v, _FLOAT, 15)
+        return _make_state(g_t(), a[_POS], a[_VEL], a[_EUL], a[_OMG], g_vt() * FT_M, g_al(), g_be(), a[_ACC], v[:12])
 
     @staticmethod
     def _nan_state(t_s: float) -> AircraftState:

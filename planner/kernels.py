@@ -276,40 +276,36 @@ def _turn_then_straight(pn, pe, chi, gn, ge, radius_m, out):
 
 
 @njit(cache=True, nogil=True)
+def dubins_shortest(n0, e0, chi0, n1, e1, chi1, radius_m, tpq):
+    """Shortest Dubins length [m] from pose 0 to pose 1 (tpq: a (6, 3) scratch array)."""
+    dn, de = n1 - n0, e1 - e0
+    theta = math.atan2(de, dn)
+    dubins_tpq(_mod2pi(chi0 - theta), _mod2pi(chi1 - theta), math.hypot(dn, de) / radius_m, tpq)
+    best = math.inf
+    for w in range(6):
+        t = tpq[w, 0] + tpq[w, 1] + tpq[w, 2]
+        if t < best:  # NaN (no such word) compares False
+            best = t
+    return best * radius_m
+
+
+@njit(cache=True, nogil=True)
 def dubins_lengths(pts, chi, goal, goal_heading, radius_m):
     """Shortest Dubins length [m] from poses (K,) to the goal pose (geometry.dubins_lengths)."""
-    k = pts.shape[0]
-    out = np.empty(k)
+    out = np.empty(pts.shape[0])
     tpq = np.empty((6, 3))
-    for i in range(k):
-        dn, de = goal[0] - pts[i, 0], goal[1] - pts[i, 1]
-        theta = math.atan2(de, dn)
-        dubins_tpq(_mod2pi(chi[i] - theta), _mod2pi(goal_heading - theta), math.hypot(dn, de) / radius_m, tpq)
-        best = math.inf
-        for w in range(6):
-            t = tpq[w, 0] + tpq[w, 1] + tpq[w, 2]
-            if t < best:  # NaN compares False
-                best = t
-        out[i] = best * radius_m
+    for i in range(pts.shape[0]):
+        out[i] = dubins_shortest(pts[i, 0], pts[i, 1], chi[i], goal[0], goal[1], goal_heading, radius_m, tpq)
     return out
 
 
 @njit(cache=True, nogil=True)
 def dubins_lengths_between(p0, chi0, p1, chi1, radius_m):
     """Shortest Dubins length [m] from pose p0 (2,), chi0 to each pose p1 (K, 2), chi1 (K,)."""
-    k = p1.shape[0]
-    out = np.empty(k)
+    out = np.empty(p1.shape[0])
     tpq = np.empty((6, 3))
-    for i in range(k):
-        dn, de = p1[i, 0] - p0[0], p1[i, 1] - p0[1]
-        theta = math.atan2(de, dn)
-        dubins_tpq(_mod2pi(chi0 - theta), _mod2pi(chi1[i] - theta), math.hypot(dn, de) / radius_m, tpq)
-        best = math.inf
-        for w in range(6):
-            t = tpq[w, 0] + tpq[w, 1] + tpq[w, 2]
-            if t < best:
-                best = t
-        out[i] = best * radius_m
+    for i in range(p1.shape[0]):
+        out[i] = dubins_shortest(p0[0], p0[1], chi0, p1[i, 0], p1[i, 1], chi1[i], radius_m, tpq)
     return out
 
 
@@ -631,15 +627,7 @@ def _heur(kind, pn, pe, chi, roll, goal, has_gh, gh, r_min, v_mps, kphi, tpq, tt
         return math.hypot(goal[0] - pn, goal[1] - pe)
     if kind == HEUR_DUBINS:
         if has_gh:
-            dn, de = goal[0] - pn, goal[1] - pe
-            theta = math.atan2(de, dn)
-            dubins_tpq(_mod2pi(chi - theta), _mod2pi(gh - theta), math.hypot(dn, de) / r_min, tpq)
-            best = math.inf
-            for w in range(6):
-                t = tpq[w, 0] + tpq[w, 1] + tpq[w, 2]
-                if t < best:
-                    best = t
-            return best * r_min
+            return dubins_shortest(pn, pe, chi, goal[0], goal[1], gh, r_min, tpq)
         _turn_then_straight(pn, pe, chi, goal[0], goal[1], r_min, tts)
         if np.isnan(tts[0, 0]) or np.isnan(tts[1, 0]):
             return math.hypot(goal[0] - pn, goal[1] - pe)

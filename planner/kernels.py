@@ -766,6 +766,29 @@ def _node_words(pn, pe, h, roll, goal, has_gh, gh, r_min, phi_turn, kphi, tpq, t
     return nwords
 
 
+@njit(cache=True, nogil=True)
+def _word_clear(pn, pe, h, sign, lens, r_min, origin, grid_m, free, fine_m, extent, margin_m, edge_a, edge_b,
+                poly_start, poly_center, poly_radius, circ_center, circ_radius, buf):
+    """True when every piece (sign (3,), length (3,) [m]; pieces <= 1e-9 m skipped) of the word
+    from pose (pn, pe, h) is clear; stops at the first blocked one."""
+    n, e, hh = pn, pe, h
+    for j in range(3):
+        L = lens[j]
+        if L <= 1e-9:
+            continue
+        rho = float(sign[j]) * r_min
+        if not _prim_clear(n, e, hh, rho, L, origin, grid_m, free, fine_m, extent, margin_m, edge_a, edge_b,
+                           poly_start, poly_center, poly_radius, circ_center, circ_radius, buf):
+            return False
+        if sign[j] == 0:
+            n, e = n + L * math.cos(hh), e + L * math.sin(hh)
+        else:
+            cn, ce = n - rho * math.sin(hh), e + rho * math.cos(hh)
+            hh = hh + L / rho
+            n, e = cn + rho * math.sin(hh), ce - rho * math.cos(hh)
+    return True
+
+
 @njit(cache=True)
 def cheaper_clear_word(pn, pe, h, roll_in, goal, has_gh, gh, has_roll_out, roll_out, max_cost, r_min, v_mps, kphi,
                        origin, grid_m, free, fine_m, extent, margin_m, edge_a, edge_b, poly_start, poly_center,
@@ -789,26 +812,11 @@ def cheaper_clear_word(pn, pe, h, roll_in, goal, has_gh, gh, has_roll_out, roll_
         if not wcost[a] < max_cost - 1e-6:
             continue
         ncand += 1
-        n, e, hh = pn, pe, h
-        ok = True
         npieces = 0
         for j in range(3):
-            L = wlen[a, j]
-            if L <= 1e-9:
-                continue
-            npieces += 1
-            sg = wsign[a, j]
-            rho = float(sg) * r_min
-            if not _prim_clear(n, e, hh, rho, L, origin, grid_m, free, fine_m, extent, margin_m, edge_a, edge_b,
-                               poly_start, poly_center, poly_radius, circ_center, circ_radius, buf):
-                ok = False
-                break
-            if sg == 0:
-                n, e = n + L * math.cos(hh), e + L * math.sin(hh)
-            else:
-                cn, ce = n - rho * math.sin(hh), e + rho * math.cos(hh)
-                hh = hh + L / rho
-                n, e = cn + rho * math.sin(hh), ce - rho * math.cos(hh)
+            npieces += wlen[a, j] > 1e-9
+        ok = _word_clear(pn, pe, h, wsign[a], wlen[a], r_min, origin, grid_m, free, fine_m, extent, margin_m, edge_a,
+                         edge_b, poly_start, poly_center, poly_radius, circ_center, circ_radius, buf)
         if ok and npieces > 0:
             return ncand, True, wsign[a].copy(), wlen[a].copy()
     return ncand, False, np.zeros(3, dtype=np.int64), np.zeros(3)
@@ -942,24 +950,9 @@ def search(origin, grid_m, free, fine_m, extent, margin_m, edge_a, edge_b, poly_
                 n_work += npieces
                 if found or npieces == 0:
                     continue
-                # walk the pieces, each checked
-                n, e, hh = pn, pe, n_h[nid]
-                ok = True
-                for j in range(3):
-                    L = wlen[a, j]
-                    if L <= 1e-9:
-                        continue
-                    s = wsign[a, j]
-                    rho = float(s) * r_min
-                    if ok and not _prim_clear(n, e, hh, rho, L, origin, grid_m, free, fine_m, extent, margin_m, edge_a,
-                                              edge_b, poly_start, poly_center, poly_radius, circ_center, circ_radius, buf):
-                        ok = False
-                    if s == 0:
-                        n, e = n + L * math.cos(hh), e + L * math.sin(hh)
-                    else:
-                        cn, ce = n - rho * math.sin(hh), e + rho * math.cos(hh)
-                        hh = hh + L / rho
-                        n, e = cn + rho * math.sin(hh), ce - rho * math.cos(hh)
+                ok = _word_clear(pn, pe, n_h[nid], wsign[a], wlen[a], r_min, origin, grid_m, free, fine_m, extent,
+                                 margin_m, edge_a, edge_b, poly_start, poly_center, poly_radius, circ_center,
+                                 circ_radius, buf)
                 if not ok:
                     continue
                 found = True

@@ -62,13 +62,11 @@ def successor_offsets(grid_m: float, search_radius_m: float, min_turn_radius_m: 
     off = off[np.any(off != 0, axis=1)]
     pts = off * grid_m
     width = geo.TWO_PI / heading_bins
-    table = []
-    for b in range(heading_bins):
-        ok = np.zeros(len(off), dtype=bool)
-        for chi in np.linspace(b * width, (b + 1) * width, 33):
-            rho, _, sweep, length, straight = geo.tangent_arcs(np.zeros(2), chi, pts)
-            ok |= _feasible(rho, sweep, length, straight, min_turn_radius_m, max_sweep_rad)
-        table.append(off[ok].astype(np.int64))
+    # 33 headings across each bin, all bins and offsets in one pass: (bins, 33, offsets)
+    chi = (np.arange(heading_bins)[:, None] + np.linspace(0.0, 1.0, 33)[None, :]) * width
+    rho, _, sweep, length, straight = geo.tangent_arcs(np.zeros(2), chi.reshape(-1, 1), pts[None, :, :])
+    ok = _feasible(rho, sweep, length, straight, min_turn_radius_m, max_sweep_rad).reshape(heading_bins, 33, -1).any(axis=1)
+    table = [off[ok[b]].astype(np.int64) for b in range(heading_bins)]
     return tuple(table)
 
 
@@ -176,7 +174,7 @@ def _heuristic(kind, pts, chi, roll, goal, goal_heading, params) -> np.ndarray:
         return np.hypot(goal[0] - pts[:, 0], goal[1] - pts[:, 1])
     if kind == "dubins":
         pts = np.ascontiguousarray(pts, dtype=float).reshape(-1, 2)
-        chi = np.ascontiguousarray(np.broadcast_to(np.asarray(chi, dtype=float), (len(pts),)))
+        chi = np.array(np.broadcast_to(np.asarray(chi, dtype=float), (len(pts),)))  # writable: one compiled signature
         goal = np.ascontiguousarray(goal, dtype=float)
         if goal_heading is None:
             return kernels.point_lengths_lower_bound(pts, chi, goal, params.min_turn_radius_m)

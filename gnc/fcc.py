@@ -2,19 +2,24 @@
 
 Mission logic, guidance (eqs 2.1-2.4, 4.2.2) and autopilot (eqs 2.5-2.12) at 50 Hz. Inputs and
 outputs in the local NED frame, SI, radians. All memory is explicit (FccMemory in, FccMemory out).
-The per-step path uses plain floats and the math module, writes the laws out instead of calling
-them (tests/unit/test_fcc_laws.py holds it to the public functions), and builds its command with
-frozen_maker and its memory and output NamedTuples with tuple.__new__: the whole loop around
-JSBSim costs ~16 us per 20 ms control step (benchmarks/sim.py).
+step() does the mission logic in Python and the per-step laws in one compiled call
+(gnc.kernels.step_kernel); _step_python states the same laws in plain Python, with the math module,
+and flies the steps the kernel hands back (non-finite values, the rare geometry that needs
+math.hypot) or every step without numba. tests/unit/test_fcc_laws.py holds both to the public
+functions of gnc.guidance and gnc.autopilot bit for bit. The results are built as a SurfaceCmd
+(frozen_maker) and NamedTuples (tuple.__new__): the loop around JSBSim costs ~13 us per 20 ms
+control step (benchmarks/sim.py).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields
 from typing import NamedTuple
 
-from gnc import guidance
+import numpy as np
+
+from gnc import guidance, kernels
 from gnc.autopilot import AutopilotGains, PidState
 from gnc.guidance import GuidanceParams, PathSeg
 from gnc.missions import (MISSION_BANK_HOLD, MISSION_LINE_NORTH, MISSION_LOITER, MISSION_MANUAL, MISSION_PLAN,
@@ -37,6 +42,21 @@ class MissionContext:
     circle: PathSeg | None = None
     plan_ref: object = None
     path: tuple = ()
+    # line, circle and path as gnc.kernels segment rows, made once with the context
+    line_rows: np.ndarray = field(init=False, repr=False, compare=False)
+    circle_rows: np.ndarray = field(init=False, repr=False, compare=False)
+    path_rows: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "line_rows", _segment_rows(() if self.line is None else (self.line,)))
+        object.__setattr__(self, "circle_rows", _segment_rows(() if self.circle is None else (self.circle,)))
+        object.__setattr__(self, "path_rows", _segment_rows(self.path))
+
+
+def _segment_rows(segs) -> np.ndarray:
+    """PathSegs as an (n, 14) float array of their fields in order (gnc.kernels.SEG_*)."""
+    rows = [[float(getattr(sg, f.name)) for f in fields(PathSeg)] for sg in segs]
+    return np.array(rows, dtype=np.float64).reshape(-1, len(fields(PathSeg)))
 
 
 _NO_CONTEXT = MissionContext()
@@ -164,9 +184,115 @@ def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, 
     corresponding entries of gains); trim: the trim surface commands (Plant.trim_cmd()); dt_s [s].
     The uplinked L is scaled with the ground speed (guidance.scheduled_l1_m), and the GPS
     velocity and position are propagated from the latest fix (propagate_gps) when
-    params.gps_propagate is set. Mission 0 (manual) holds trim and clears the integrators. Mission 4 without a plan loiters
-    about the origin as mission 3 does. A new mission starts from its beginning; the integrators
-    carry over between automatic missions (bumpless)."""
+    params.gps_propagate is set. Mission 0 (manual) holds trim and clears the integrators. Mission 4
+    without a plan loiters about the origin as mission 3 does. A new mission starts from its
+    beginning; the integrators carry over between automatic missions (bumpless)."""
+    mission = cfg.mission
+    ctx = mem.ctx
+    if mission == MISSION_MANUAL:
+        if mem.mission == MISSION_MANUAL and ctx.plan_ref is plan_segments:
+            return trim, mem, _MANUAL_OUT
+        return trim, FccMemory(MISSION_MANUAL, ctx=MissionContext(plan_ref=plan_segments)), _MANUAL_OUT
+    K = _constants(cfg, gains, params, trim) if _kernel is not None else None
+    if K is None:
+        return _step_python(nav, cfg, plan_segments, mem, gains, params, trim, dt_s)
+    # the mission logic of _step_python, then its laws in one compiled call
+    pn, pe, pd, vn, ve, _, phi, theta, psi, p, q, r = nav.floats or state_floats(nav)
+    seg_index, in_loiter = mem.seg_index, mem.in_loiter
+    if mission != mem.mission:
+        seg_index, in_loiter = 0, False
+        ctx = MissionContext(plan_ref=ctx.plan_ref, path=ctx.path)
+    if plan_segments is not ctx.plan_ref:
+        path = guidance.compile_path(plan_segments) if plan_segments else ()
+        seg_index, in_loiter = 0, False
+        ctx = MissionContext(ctx.line, None, plan_segments, path)
+    path = ctx.path
+    follows_plan = False
+    if mission == MISSION_BANK_HOLD:
+        mode, rows, k_seg = kernels.MODE_BANK, ctx.path_rows, seg_index
+    elif mission == MISSION_LINE_NORTH:
+        if ctx.line is None:
+            ctx = MissionContext(line_north(psi), ctx.circle, ctx.plan_ref, ctx.path)
+        mode, rows, k_seg = kernels.MODE_PATH, ctx.line_rows, 0
+    elif mission == MISSION_LOITER or not path:
+        in_loiter = True
+        c = ctx.circle
+        if c is None or c.radius_m != cfg.loiter_r_m or c.center_n != 0.0 or c.center_e != 0.0:
+            ctx = MissionContext(ctx.line, guidance.make_circle((0.0, 0.0), cfg.loiter_r_m), ctx.plan_ref, ctx.path)
+        mode, rows, k_seg = kernels.MODE_LOITER, ctx.circle_rows, seg_index
+    elif in_loiter:
+        if ctx.circle is None or abs(ctx.circle.radius_m) != abs(cfg.loiter_r_m):  # new loiter R
+            cn, ce, rho = goal_loiter_center(path, cfg.loiter_r_m)
+            ctx = MissionContext(ctx.line, guidance.make_circle((cn, ce), rho), ctx.plan_ref, path)
+        mode, rows, k_seg = kernels.MODE_LOITER, ctx.circle_rows, seg_index
+    else:
+        mode, rows, k_seg, follows_plan = kernels.MODE_PATH, ctx.path_rows, seg_index, True
+    if mem.mission > MISSION_MANUAL:
+        si, pi_, bi = mem.speed_int_m, mem.pitch_int_rad_s, mem.bank_int_rad_s
+    else:
+        si = pi_ = bi = 0.0  # integrators were not running in manual flight
+    args = (pn, pe, pd, vn, ve, phi, theta, psi, p, q, r, nav.airspeed_mps, nav.alpha_rad, nav.beta_rad, si, pi_, bi,
+            mem.turn_eff, mem.gps_vn_mps, mem.gps_ve_mps, mem.air0_n_mps, mem.air0_e_mps, mem.dpos_n_m, mem.dpos_e_m)
+    res = _kernel(mode, *args, k_seg, K, rows, dt_s)
+    if follows_plan:
+        seg_index = res[22]
+        if res[23] and res[0] == kernels.OK:  # past the plan's end: the goal loiter from this step on
+            in_loiter = True
+            cn, ce, rho = goal_loiter_center(path, cfg.loiter_r_m)
+            ctx = MissionContext(ctx.line, guidance.make_circle((cn, ce), rho), ctx.plan_ref, path)
+            res = _kernel(kernels.MODE_LOITER, *args, seg_index, K, ctx.circle_rows, dt_s)
+    if res[0] != kernels.OK:
+        return _step_python(nav, cfg, plan_segments, mem, gains, params, trim, dt_s)
+    (_, ail, elev, rud, thr, si, pi_, bi, turn_eff, gvn, gve, a0n, a0e, dpn, dpe, roll_cmd, theta_cmd, gamma_cmd, accel,
+     tn, te, xte, _, _) = res
+    new_mem = _new_tuple(FccMemory, (mission, seg_index, si, pi_, bi, turn_eff, in_loiter, ctx, gvn, gve, a0n, a0e,
+                                     dpn, dpe))
+    out = _new_tuple(FccOutput, (mission, roll_cmd, theta_cmd, gamma_cmd, cfg.cruise_vel_mps, accel, tn, te, xte,
+                                 seg_index, in_loiter))
+    return _make_cmd(ail, elev, rud, thr), new_mem, out
+
+
+_kernel = kernels.step_kernel if kernels.AVAILABLE else None  # None: numba missing, Python only
+_K_MEMO: list = [None]  # (cfg, gains, params, trim, constants) of the last configuration flown
+
+
+def _constants(cfg: OnboardConfig, gains: AutopilotGains, params: GuidanceParams, trim: SurfaceCmd):
+    """The configuration as gnc.kernels' constants vector (K_* entries), or None when an entry is
+    not finite (the Python statement then flies every step). Memoised on the objects' identity (a
+    pure function of immutable inputs; the memo holds them, so an id is never reused)."""
+    m = _K_MEMO[0]
+    if m is not None and m[0] is cfg and m[1] is gains and m[2] is params and m[3] is trim:
+        return m[4]
+    k = np.empty(kernels.N_CONSTANTS)
+    for i, v in ((kernels.K_L, cfg.guidance_l_m), (kernels.K_VCMD, cfg.cruise_vel_mps),
+                 (kernels.K_HCMD, cfg.target_height_m), (kernels.K_PHI_T, cfg.target_phi_rad),
+                 (kernels.K_VKP, cfg.vel_kp), (kernels.K_VKI, cfg.vel_ki), (kernels.K_BETA_K, cfg.beta_gain),
+                 (kernels.K_RUD_TRIM, cfg.rudder_trim_rad), (kernels.K_PROPAGATE, bool(params.gps_propagate)),
+                 (kernels.K_LATENCY, params.gps_latency_s), (kernels.K_SCHEDULE, bool(params.l1_speed_schedule)),
+                 (kernels.K_RATIO_MIN, params.l1_speed_ratio_min), (kernels.K_RATIO_MAX, params.l1_speed_ratio_max),
+                 (kernels.K_BANK_LIM, params.bank_limit_rad), (kernels.K_G, params.g_mps2),
+                 (kernels.K_MIN_GS2, params.min_groundspeed_mps ** 2), (kernels.K_TA_FRAC, params.turn_adapt_frac),
+                 (kernels.K_TA_BAND, params.turn_adapt_band_m), (kernels.K_TA_LIM, params.turn_adapt_limit),
+                 (kernels.K_K_GAMMA, params.k_gamma_radpm), (kernels.K_GAMMA_LIM, params.gamma_limit_rad),
+                 (kernels.K_SPEED_GS, bool(gains.speed_on_groundspeed)), (kernels.K_SI_LIM, gains.speed_int_limit_m),
+                 (kernels.K_PKP, gains.pitch_kp), (kernels.K_PKI, gains.pitch_ki_1ps),
+                 (kernels.K_PKD, gains.pitch_kd_s),
+                 (kernels.K_E_LIM, gains.elevator_limit_rad), (kernels.K_PI_LIM, gains.pitch_int_limit_rad_s),
+                 (kernels.K_BKP, gains.bank_kp), (kernels.K_BKI, gains.bank_ki_1ps), (kernels.K_BKD, gains.bank_kd_s),
+                 (kernels.K_A_LIM, gains.aileron_limit_rad), (kernels.K_BI_LIM, gains.bank_int_limit_rad_s),
+                 (kernels.K_B_BAND, gains.bank_int_band_rad), (kernels.K_R_LIM, gains.rudder_limit_rad),
+                 (kernels.K_TRIM_A, trim.aileron_rad), (kernels.K_TRIM_E, trim.elevator_rad),
+                 (kernels.K_TRIM_R, trim.rudder_rad), (kernels.K_TRIM_T, trim.throttle_norm)):
+        k[i] = float(v)
+    k = k if np.isfinite(k).all() else None
+    _K_MEMO[0] = (cfg, gains, params, trim, k)
+    return k
+
+
+def _step_python(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, gains: AutopilotGains,
+                 params: GuidanceParams, trim: SurfaceCmd, dt_s: float) -> tuple[SurfaceCmd, FccMemory, FccOutput]:
+    """step() in Python: the statement of every law that gnc.kernels.step_kernel compiles, and the
+    step for what the kernel hands back (non-finite values, the geometry that needs math.hypot)."""
     mission = cfg.mission
     ctx = mem.ctx
     if mission == MISSION_MANUAL:

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gnc import fcc, uplink
+from gnc import kernels as gnc_kernels
 from gnc.autopilot import AutopilotGains
 from gnc.guidance import GuidanceParams
 from gnc.missions import OnboardConfig
@@ -55,6 +56,7 @@ class LoopOutcome:
 
 def run(plant: Plant, setup: FlightSetup, wind: WindField, sensors: SensorSuite) -> LoopOutcome:
     """Fly setup on plant through wind, with the FCC fed by sensors. Returns the whole trajectory."""
+    gnc_kernels.warm_up()  # once per process, before the clock: the FCC's compiled laws
     wall0 = time.perf_counter()
     ic, dt = setup.ic, setup.dt_s
     truth = plant.reset(ic)

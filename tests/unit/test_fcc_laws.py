@@ -128,7 +128,7 @@ _make_state = frozen_maker(AircraftState)
 
 
 def _fly(cfgs, gains, params, n_steps, seed, cached_floats=True, wind_ne_mps=(2.0, -3.0), gps_every=10,
-         nan_at=-1):
+         nan_at=-1, step=fcc.step):
     """Both FCCs on one kinematic aircraft (coordinated turns, first-order attitude and speed
     response, a steady wind, noisy held "GPS" velocity): returns the steps where they differ."""
     rng = np.random.default_rng(seed)
@@ -152,7 +152,7 @@ def _fly(cfgs, gains, params, n_steps, seed, cached_floats=True, wind_ne_mps=(2.
         nav = _make_state(k * DT, arr[0:3], arr[3:6], arr[6:9], arr[9:12], v + rng.normal(0.0, 0.2),
                           theta - 0.03, rng.normal(0.0, 0.01), arr[12:15], floats if cached_floats else None)
         plan_arg = plan if k < n_steps - 400 else short  # a plan switch late in the flight
-        ca, mem_a, oa = fcc.step(nav, cfg, plan_arg, mem_a, gains, params, TRIM, DT)
+        ca, mem_a, oa = step(nav, cfg, plan_arg, mem_a, gains, params, TRIM, DT)
         cb, mem_b, ob = reference_step(nav, cfg, plan_arg, mem_b, gains, params, TRIM, DT)
         a = dataclasses.astuple(ca) + tuple(oa) + tuple(mem_a)
         b = dataclasses.astuple(cb) + tuple(ob) + tuple(mem_b)
@@ -190,9 +190,10 @@ def _missions(k):
     return OnboardConfig(mission=4, guidance_l_m=40.0, loiter_r_m=15.0)  # R < L/2: the PD loiter
 
 
-@pytest.mark.parametrize("case", ["default", "latency", "no_propagation", "tight_limits", "groundspeed",
-                                  "no_floats", "nan_input"])
-def test_step_equals_the_composition_of_the_public_laws(case):
+CASES = ["default", "latency", "no_propagation", "tight_limits", "groundspeed", "no_floats", "nan_input"]
+
+
+def _case(case):
     gains, params = AutopilotGains(), GuidanceParams()
     kw = {}
     if case == "latency":
@@ -212,5 +213,46 @@ def test_step_equals_the_composition_of_the_public_laws(case):
         kw = dict(cached_floats=False)
     elif case == "nan_input":
         kw = dict(nan_at=1000)
+    return gains, params, kw
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_step_equals_the_composition_of_the_public_laws(case):
+    """fcc.step: the compiled laws (gnc.kernels) with the Python statement for what they hand back."""
+    gains, params, kw = _case(case)
     diffs = _fly(_missions, gains, params, 7600, seed=3, **kw)
     assert diffs == [], f"{len(diffs)} steps differ, first at step {diffs[0]}"
+
+
+@pytest.mark.parametrize("case", ["default", "tight_limits", "nan_input"])
+def test_the_python_statement_alone_equals_the_composition_too(case):
+    """fcc._step_python: what flies every step without numba, and the kernel's fallback."""
+    gains, params, kw = _case(case)
+    diffs = _fly(_missions, gains, params, 7600, seed=3, step=fcc._step_python, **kw)
+    assert diffs == [], f"{len(diffs)} steps differ, first at step {diffs[0]}"
+
+
+def test_without_numba_the_step_is_the_python_statement(monkeypatch):
+    monkeypatch.setattr(fcc, "_kernel", None)
+    gains, params, kw = _case("default")
+    assert _fly(_missions, gains, params, 3000, seed=3, **kw) == []
+
+
+def test_the_kernel_flies_the_common_steps(monkeypatch):
+    """The compiled laws must carry lines, arcs and the L1 loiter themselves (else the step is only
+    as fast as the Python statement): over mission 4 (the plan, then the goal loiter) few steps
+    reach the Python statement, which still takes the first step (no GPS fix yet) and look-ahead
+    targets on arcs (5 % here)."""
+    if fcc._kernel is None:
+        pytest.skip("numba not installed")
+    calls = []
+    python_step = fcc._step_python
+
+    def counted(*a):
+        calls.append(1)
+        return python_step(*a)
+
+    monkeypatch.setattr(fcc, "_step_python", counted)
+    gains, params, _ = _case("default")
+    assert _fly(_missions, gains, params, 4000, seed=3) == []
+    assert 1 <= len(calls) < 0.1 * 4000

@@ -15,6 +15,9 @@ Departures from the thesis, each for a stated reason:
   the grid distance shows it must cross a zone; the first clear one is not returned at once:
   polish_expansions more nodes are expanded, pruned against it, looking for a cheaper one;
 - a shortcut pass replaces chains of segments with cheaper clear Dubins pieces;
+- from the start only, a fan of minimum-radius-turn-then-straight successors to the lattice
+  points within start_fan_m: tangent arcs to lattice points cannot turn tightly, and the start
+  heading is arbitrary (measured: the worst BIT* length ratio on 60 maps 1.11 -> 1.05 alone);
 - the weighted search commits to one side of a zone early (measured: up to 12 % longer than
   BIT* on the benchmark maps), so a second search is steered round the first route's corridor
   and the cheaper plan is kept (alternative_route).
@@ -378,12 +381,13 @@ def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup, avoi
     h0 = float(_heuristic(params.heuristic, p_start[None], np.array([h_start]), np.array([roll_start]), goal, gh, params)[0])
     shortest_from_start = min((_word_length(w) for w in _word_pieces(p_start, h_start, goal, gh, R)), default=math.inf)
     (code, n_exp, first_found, best_cost, sol_node, sol_sign, sol_len, expanded, n_i, n_j, n_h, n_parent, n_st, n_rho,
-     n_sweep, n_len) = kernels.search(
+     n_sweep, n_len, n_line) = kernels.search(
         checker.origin, grid, checker.free, checker.FINE_M, *checker.kargs, off_flat, off_start, off_count,
         params.heading_bins, -i_lo, -j_lo, h_start, roll_start, h0, goal, gh is not None, 0.0 if gh is None else gh, R, V,
         params.k_phi_m_per_rad, params.max_sweep_rad, _HEUR_CODE[params.heuristic], params.heuristic_weight,
         np.ascontiguousarray(gdist, dtype=float), gmode, params.polish_expansions, params.batch,
-        -1 if params.max_expansions is None else params.max_expansions, budget, shortest_from_start, t0, params.time_limit_s)
+        -1 if params.max_expansions is None else params.max_expansions, budget, shortest_from_start, t0, params.time_limit_s,
+        int(math.floor(params.start_fan_m / grid + 1e-9)))
     if code == kernels.BUDGET:
         return _no_path(f"the alternative route needs more than {budget} expansions", t0, n_exp, expanded)
     if code == kernels.TIME_LIMIT:
@@ -407,7 +411,11 @@ def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup, avoi
         par = int(n_parent[c])
         pp = origin + grid * np.array([n_i[par], n_j[par]], dtype=float)
         pend = origin + grid * np.array([n_i[c], n_j[c]], dtype=float)
-        if n_st[c]:
+        if n_line[c] > 0.0:  # a start-fan successor: minimum-radius turn, then straight
+            arc = arc_segment(pp, float(n_h[par]), float(n_rho[c]), float(n_sweep[c]), V)
+            segs.append(arc)
+            segs.append(line_segment(arc.end_ne_m, arc.end_heading_rad, float(n_line[c]), end_ne_m=pend))
+        elif n_st[c]:
             segs.append(line_segment(pp, float(n_h[par]), float(n_len[c]), end_ne_m=pend))
         else:
             sg = arc_segment(pp, float(n_h[par]), float(n_rho[c]), float(n_sweep[c]), V, end_ne_m=pend)

@@ -833,7 +833,7 @@ def _grow(a, n):
 def search(origin, grid_m, free, fine_m, extent, margin_m, edge_a, edge_b, poly_start, poly_center, poly_radius,
            circ_center, circ_radius, off, off_start, off_count, bins, i_start, j_start, h_start, roll_start, h_start_cost,
            goal, has_gh, gh, r_min, v_mps, kphi, max_sweep, heur_kind, heur_weight, gdist, gdist_mode,
-           polish_expansions, batch_size, max_expansions, budget, shortest_from_start, t0, time_limit_s):
+           polish_expansions, batch_size, max_expansions, budget, shortest_from_start, t0, time_limit_s, fan_cells):
     """The modified A* search of astar._plan_once, step for step (same order, same ties).
 
     gdist (ni, nj) [m]: the obstacle-aware grid distance (non-finite values already replaced);
@@ -843,7 +843,10 @@ def search(origin, grid_m, free, fine_m, extent, margin_m, edge_a, edge_b, poly_
 
     Returns (code, expansions, first_found, best_cost, sol_node, sol_sign (3,), sol_len (3,) [m],
     expanded (E, 2) [m], and the node store n_i, n_j, n_h, n_parent, n_straight, n_rho, n_sweep,
-    n_len) with code OK when a path was found, else EXHAUSTED, TIME_LIMIT, WORK_LIMIT or BUDGET."""
+    n_len, n_line) with code OK when a path was found, else EXHAUSTED, TIME_LIMIT, WORK_LIMIT or
+    BUDGET. fan_cells > 0 adds the start fan: from the start node, a minimum-radius turn then a
+    straight line to every lattice point within fan_cells cells (n_line > 0: that straight [m]
+    after a turn of n_sweep on radius n_rho); 0 is the reference search."""
     ni, nj = free.shape
     binw = TWO_PI / bins
     nkeys = ni * nj * bins
@@ -859,6 +862,7 @@ def search(origin, grid_m, free, fine_m, extent, margin_m, edge_a, edge_b, poly_
     n_hv = np.empty(cap)
     n_dub = np.empty(cap)
     n_st = np.empty(cap, dtype=np.bool_)
+    n_line = np.zeros(cap)  # > 0: a start-fan successor, turn of n_sweep then this much straight
     n_rho = np.empty(cap)
     n_sweep = np.empty(cap)
     n_len = np.empty(cap)
@@ -896,6 +900,14 @@ def search(origin, grid_m, free, fine_m, extent, margin_m, edge_a, edge_b, poly_
     wcost = np.empty(6)
     wlens = np.empty(6)
     order = np.empty(6, dtype=np.int64)
+    ncand = off_count.max() + 2 * (2 * fan_cells + 1) ** 2
+    c_i = np.empty(ncand, dtype=np.int64)
+    c_j = np.empty(ncand, dtype=np.int64)
+    c_rho = np.empty(ncand)
+    c_sweep = np.empty(ncand)
+    c_len = np.empty(ncand)
+    c_st = np.empty(ncand, dtype=np.bool_)
+    c_line = np.empty(ncand)
     code = EXHAUSTED
     while hsize > 0:
         if budget >= 0 and n_exp >= budget:
@@ -979,6 +991,7 @@ def search(origin, grid_m, free, fine_m, extent, margin_m, edge_a, edge_b, poly_
             bi, bj = n_i[nid], n_j[nid]
             p0n, p0e = origin[0] + grid_m * bi, origin[1] + grid_m * bj
             kb = int(_mod2pi(h0) // binw) % bins
+            nc = 0  # candidates (c_i, c_j, c_rho, c_sweep, c_len, c_st, c_line) of this node
             for o in range(off_start[kb], off_start[kb] + off_count[kb]):
                 i1, j1 = bi + off[o, 0], bj + off[o, 1]
                 if i1 < 0 or i1 >= ni or j1 < 0 or j1 >= nj:
@@ -999,19 +1012,54 @@ def search(origin, grid_m, free, fine_m, extent, margin_m, edge_a, edge_b, poly_
                     length = abs(rho * sweep)
                     if not (abs(rho) >= r_min * (1.0 - 1e-9) and abs(sweep) <= max_sweep + 1e-12):
                         continue
+                c_i[nc], c_j[nc], c_rho[nc], c_sweep[nc], c_len[nc], c_st[nc], c_line[nc] = i1, j1, rho, sweep, length, straight, 0.0
+                nc += 1
+            if nid == 0 and fan_cells > 0:
+                # the start fan: a minimum-radius turn, then straight, to the lattice points around
+                # the start (the tangent arcs cannot turn tightly; the start heading is arbitrary)
+                for di in range(-fan_cells, fan_cells + 1):
+                    for dj in range(-fan_cells, fan_cells + 1):
+                        i1, j1 = bi + di, bj + dj
+                        if i1 < 0 or i1 >= ni or j1 < 0 or j1 >= nj or (di == 0 and dj == 0):
+                            continue
+                        _turn_then_straight(p0n, p0e, h0, origin[0] + grid_m * i1, origin[1] + grid_m * j1, r_min, tts)
+                        for w in range(2):
+                            turn, tang = tts[w, 0], tts[w, 1]
+                            if np.isnan(turn) or turn <= 1e-9 or tang <= 1e-9:
+                                continue  # a plain arc or line: the lattice successors have it
+                            sgn = 1.0 if w == 0 else -1.0
+                            c_i[nc], c_j[nc], c_rho[nc], c_sweep[nc] = i1, j1, sgn * r_min, sgn * turn / r_min
+                            c_len[nc], c_st[nc], c_line[nc] = turn + tang, False, tang
+                            nc += 1
+            for m in range(nc):
+                i1, j1, rho, sweep, length, straight, line = c_i[m], c_j[m], c_rho[m], c_sweep[m], c_len[m], c_st[m], c_line[m]
                 h1 = h0 + sweep
                 key = (i1 * nj + j1) * bins + int(_mod2pi(h1) // binw) % bins
                 if closed[key]:
                     continue
                 ns += 1
-                if not _prim_clear(p0n, p0e, h0, rho, length, origin, grid_m, free, fine_m, extent, margin_m, edge_a,
-                                   edge_b, poly_start, poly_center, poly_radius, circ_center, circ_radius, buf):
-                    continue
+                if line == 0.0:
+                    if not _prim_clear(p0n, p0e, h0, rho, length, origin, grid_m, free, fine_m, extent, margin_m, edge_a,
+                                       edge_b, poly_start, poly_center, poly_radius, circ_center, circ_radius, buf):
+                        continue
+                    roll1 = 0.0 if straight else math.atan(v_mps * v_mps / (_G * rho))
+                    g1 = n_g[nid] + length + kphi * abs(roll1 - n_roll[nid])
+                else:  # turn then straight: two pieces, level at the end
+                    turn = length - line
+                    if not _prim_clear(p0n, p0e, h0, rho, turn, origin, grid_m, free, fine_m, extent, margin_m, edge_a,
+                                       edge_b, poly_start, poly_center, poly_radius, circ_center, circ_radius, buf):
+                        continue
+                    cn, ce = p0n - rho * st, p0e + rho * ct
+                    if not _prim_clear(cn + rho * math.sin(h1), ce - rho * math.cos(h1), h1, 0.0, line, origin, grid_m,
+                                       free, fine_m, extent, margin_m, edge_a, edge_b, poly_start, poly_center,
+                                       poly_radius, circ_center, circ_radius, buf):
+                        continue
+                    phi = math.copysign(phi_turn, rho)
+                    roll1 = 0.0
+                    g1 = n_g[nid] + length + kphi * (abs(phi - n_roll[nid]) + abs(phi))
                 # (the reference switches the grid distance on here, before any push)
                 if gdist_mode == 1:
                     g_on = True
-                roll1 = 0.0 if straight else math.atan(v_mps * v_mps / (_G * rho))
-                g1 = n_g[nid] + length + kphi * abs(roll1 - n_roll[nid])
                 pn1, pe1 = origin[0] + grid_m * i1, origin[1] + grid_m * j1
                 hb = _heur(heur_kind, pn1, pe1, h1, roll1, goal, has_gh, gh, r_min, v_mps, kphi, tpq, tts)
                 hh = max(hb, gdist[i1, j1]) if g_on else hb
@@ -1023,9 +1071,10 @@ def search(origin, grid_m, free, fine_m, extent, margin_m, edge_a, edge_b, poly_
                     n_i, n_j, n_h, n_roll, n_g = _grow(n_i, m2), _grow(n_j, m2), _grow(n_h, m2), _grow(n_roll, m2), _grow(n_g, m2)
                     n_parent, n_hv, n_dub = _grow(n_parent, m2), _grow(n_hv, m2), _grow(n_dub, m2)
                     n_st, n_rho, n_sweep, n_len = _grow(n_st, m2), _grow(n_rho, m2), _grow(n_sweep, m2), _grow(n_len, m2)
+                    n_line = _grow(n_line, m2)
                 n_i[nn], n_j[nn], n_h[nn], n_roll[nn], n_g[nn], n_parent[nn] = i1, j1, h1, roll1, g1, nid
                 n_hv[nn], n_dub[nn] = hh, hb
-                n_st[nn], n_rho[nn], n_sweep[nn], n_len[nn] = straight, rho, sweep, length
+                n_st[nn], n_rho[nn], n_sweep[nn], n_len[nn], n_line[nn] = straight, rho, sweep, length, line
                 if hsize == hk.shape[0]:
                     hk, hg, hq, hv = _grow(hk, 2 * hsize), _grow(hg, 2 * hsize), _grow(hq, 2 * hsize), _grow(hv, 2 * hsize)
                 hsize = _hpush3(hk, hg, hq, hv, hsize, g1 + heur_weight * hh, -g1, float(seq), nn)
@@ -1042,7 +1091,7 @@ def search(origin, grid_m, free, fine_m, extent, margin_m, edge_a, edge_b, poly_
     if code == EXHAUSTED and have_sol:
         code = OK
     return (code, n_exp, first_found, best_cost, sol_node, sol_sign, sol_len, expanded[:n_exp], n_i[:nn], n_j[:nn],
-            n_h[:nn], n_parent[:nn], n_st[:nn], n_rho[:nn], n_sweep[:nn], n_len[:nn])
+            n_h[:nn], n_parent[:nn], n_st[:nn], n_rho[:nn], n_sweep[:nn], n_len[:nn], n_line[:nn])
 
 
 # ------------------------------------------------------------------------------------------------
@@ -1152,6 +1201,6 @@ def warm_up() -> None:
     off = np.array([[1, 0]], dtype=np.int64)
     search(np.zeros(2), 20.0, free, 2.0, *zones, off, np.zeros(1, dtype=np.int64), np.ones(1, dtype=np.int64), 1, 0, 0,
            0.0, 0.0, 0.0, goal, True, 0.0, 60.0, 13.0, 50.0, 1.5, HEUR_DUBINS, 1.5, gd, 1, 0, 4, 10, -1, math.inf, 0.0,
-           math.inf)
+           math.inf, 2)
     grid_astar(np.zeros(2), 20.0, free >= 0, *zones, 0, 0, goal, 0.0, math.inf)
     _WARM = True

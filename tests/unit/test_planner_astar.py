@@ -267,3 +267,20 @@ def test_work_limit_bounds_both_searches_together():
         assert r.expansions <= cap + 2 * (PARAMS.batch - 1)  # each search may finish its batch
     r = plan(world, start, goal, gh, dataclasses.replace(PARAMS, max_expansions=4))
     assert r.status == "no_path" and r.reason.startswith("work limit 4 expansions")
+
+
+def test_start_fan_turns_tightly_where_the_lattice_cannot():
+    """From the start, a minimum-radius turn then a straight line: on the benchmark maps where the
+    start heading points away from the route BIT* takes (seeds 25 and 37, measured 1257 -> 1170 m
+    and 1218 -> 1118 m), the plan is clearly shorter and cheaper with the fan than without, and a
+    valid path either way, starting with a turn of exactly R_min and then a line."""
+    off = dataclasses.replace(PARAMS, start_fan_m=0.0, time_limit_s=20.0)
+    on = dataclasses.replace(PARAMS, time_limit_s=20.0)
+    for seed in (25, 37):
+        world, start, goal, gh = _benchmark_case(seed)
+        a, b = plan(world, start, goal, gh, off), plan(world, start, goal, gh, on)
+        _check_path(world, start, goal, gh, a, off)
+        _check_path(world, start, goal, gh, b, on)
+        assert b.cost < a.cost - 30.0 and b.length_m < a.length_m - 30.0
+        s0, s1 = b.segments[0], b.segments[1]
+        assert s0.kind == "arc" and abs(abs(s0.radius_m) - PARAMS.min_turn_radius_m) < 1e-9 and s1.kind == "line"

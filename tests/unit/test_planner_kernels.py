@@ -16,7 +16,8 @@ from planner.path import PlannerParams, Pose2D, arc_segment, distance_to_path, l
 from planner.standard import plan_standard
 from planner_reference import ReferenceChecker, grid_distance_reference, plan_reference, plan_standard_reference
 
-PARAMS = dataclasses.replace(PlannerParams(), time_limit_s=30.0)  # the suite runs on a loaded machine
+# the reference is the search without the start fan; the suite runs on a loaded machine
+PARAMS = dataclasses.replace(PlannerParams(), time_limit_s=30.0, start_fan_m=0.0)
 
 
 def _case(seed, with_heading=True):

@@ -107,7 +107,9 @@ def map1():
 def test_wind_aware_plans_hold_their_bank_where_the_wind_blind_one_exceeds_the_limit(map1, from_deg):
     params = PlannerParams()
     start, goal = Pose2D(np.array([100.0, 100.0]), 0.0), np.array([900.0, 900.0])
-    w = wind_from(8.0, math.radians(from_deg))
+    # 9 m/s: the wind-blind plan's turns then need more than the guidance limit downwind from
+    # either direction (at 8 m/s from 270 deg its sharpest turn needs 34.6-34.9 deg, measured)
+    w = wind_from(9.0, math.radians(from_deg))
     bank = math.radians(20.0)
     blind = plan_in_wind(map1, start, goal, None, params, WindPlan(w, "none"))
     assert plan_bank_profile(blind.segments, VA, w).max() > math.radians(35.0)  # the guidance limit

@@ -1,7 +1,7 @@
 """Planner benchmark: plan time, expansions and length of the modified A* on seeded random maps
 (and the shipped scenarios), against the exact Dubins length in free space and OMPL BIT*.
 
-Run: python benchmarks/planner.py [--maps 50] [--bit-maps 40] [--bit-time 5] (BIT* takes ~4 min)
+Run: python benchmarks/planner.py [--maps 50] [--bit-maps 60] [--bit-time 5] (BIT* takes ~6 min)
 Prints a table and saves it to benchmarks/results/planner.json and planner.md.
 """
 
@@ -107,7 +107,7 @@ def pct(a, q):
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--maps", type=int, default=50)
-    ap.add_argument("--bit-maps", type=int, default=40)
+    ap.add_argument("--bit-maps", type=int, default=60)
     ap.add_argument("--bit-time", type=float, default=5.0)
     ap.add_argument("--free", type=int, default=50, help="free-space cases against the exact Dubins length")
     args = ap.parse_args(argv)

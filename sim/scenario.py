@@ -87,6 +87,7 @@ class PlannerSpec(_Strict):
     time_limit_s: float = Field(1.0, gt=0, le=120)
     heuristic: Literal["thesis", "euclidean", "dubins"] = "dubins"
     shortcut: bool = True
+    start_fan_m: float = Field(100.0, ge=0, le=1000)  # min-radius turn + straight from the start (0: off)
     algorithm: Literal["modified", "standard"] = "modified"
     wind_aware: Literal["none", "radius", "trochoid"] = "none"  # plan for the known mean wind (planner.wind)
     wind_bank_deg: float = Field(20.0, gt=0, le=60)  # bank wind-aware turns may need (guidance limit less room)
@@ -332,7 +333,7 @@ class Scenario:
         kw = dict(grid_m=p.grid_m, search_radius_m=p.search_radius_m, min_turn_radius_m=p.min_turn_radius_m,
                   heading_bins=p.heading_bins, k_phi_m_per_rad=p.k_phi_m_per_rad, margin_m=p.margin_m,
                   time_limit_s=p.time_limit_s, airspeed_mps=self.spec.start.airspeed_mps,
-                  heuristic=p.heuristic, shortcut=p.shortcut)
+                  heuristic=p.heuristic, shortcut=p.shortcut, start_fan_m=p.start_fan_m)
         kw.update(override)
         return PlannerParams(**kw)
 

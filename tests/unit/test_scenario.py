@@ -74,6 +74,7 @@ CORPUS = [
     ("heading_deg: 0,", "heading_deg: '0',", 7, "start.heading_deg", "valid number"),
     ("name: t\n", "", 1, "name", "required key is missing"),
     ("name: t\n", "name: t\nlinear_sideslip_row: thesis\n", 2, "linear_sideslip_row", "physical"),
+    ("  search_radius_m: 60\n", "  search_radius_m: 60\n  start_fan_m: -5\n", 12, "planner.start_fan_m", "greater than or equal to 0"),
 ]
 
 
@@ -132,3 +133,10 @@ def test_linear_sideslip_row_reaches_the_surrogate(tmp_path):
     assert make_plant("linear", sc, 0).sideslip_row == "physical"
     sc = load_scenario(_write(tmp_path, GOOD + "plant: linear\nlinear_sideslip_row: identified\n"))
     assert make_plant("linear", sc, 0).sideslip_row == "identified"
+
+
+def test_planner_start_fan_reaches_the_planner(tmp_path):
+    sc = load_scenario(_write(tmp_path, GOOD))
+    assert sc.planner_params().start_fan_m == 100.0
+    sc = load_scenario(_write(tmp_path, GOOD + "  start_fan_m: 0\n"))
+    assert sc.planner_params().start_fan_m == 0.0

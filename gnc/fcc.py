@@ -22,8 +22,7 @@ import numpy as np
 from gnc import guidance, kernels
 from gnc.autopilot import AutopilotGains, PidState
 from gnc.guidance import GuidanceParams, PathSeg
-from gnc.missions import (MISSION_BANK_HOLD, MISSION_LINE_NORTH, MISSION_LOITER, MISSION_MANUAL, MISSION_PLAN,
-                          OnboardConfig, goal_loiter_center, line_north)
+from gnc.missions import (MISSION_BANK_HOLD, MISSION_LINE_NORTH, MISSION_LOITER, MISSION_MANUAL, OnboardConfig, goal_loiter_center, line_north)
 from gnc.state import AircraftState, SurfaceCmd, frozen_maker, state_floats
 
 _NAN = math.nan
@@ -198,14 +197,7 @@ def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, 
         return _step_python(nav, cfg, plan_segments, mem, gains, params, trim, dt_s)
     # the mission logic of _step_python, then its laws in one compiled call
     pn, pe, pd, vn, ve, _, phi, theta, psi, p, q, r = nav.floats or state_floats(nav)
-    seg_index, in_loiter = mem.seg_index, mem.in_loiter
-    if mission != mem.mission:
-        seg_index, in_loiter = 0, False
-        ctx = MissionContext(plan_ref=ctx.plan_ref, path=ctx.path)
-    if plan_segments is not ctx.plan_ref:
-        path = guidance.compile_path(plan_segments) if plan_segments else ()
-        seg_index, in_loiter = 0, False
-        ctx = MissionContext(ctx.line, None, plan_segments, path)
+    seg_index, in_loiter, ctx = _mission_context(mission, plan_segments, mem, ctx)
     path = ctx.path
     follows_plan = False
     if mission == MISSION_BANK_HOLD:
@@ -289,6 +281,20 @@ def _constants(cfg: OnboardConfig, gains: AutopilotGains, params: GuidanceParams
     return k
 
 
+def _mission_context(mission: int, plan_segments, mem: FccMemory, ctx: MissionContext):
+    """(seg_index, in_loiter, ctx) for this step: the memory's, restarted at the first segment
+    when the mission changed or a new plan arrived (whose compiled path the context then holds)."""
+    seg_index, in_loiter = mem.seg_index, mem.in_loiter
+    if mission != mem.mission:
+        seg_index, in_loiter = 0, False
+        ctx = MissionContext(plan_ref=ctx.plan_ref, path=ctx.path)
+    if plan_segments is not ctx.plan_ref:
+        path = guidance.compile_path(plan_segments) if plan_segments else ()
+        seg_index, in_loiter = 0, False
+        ctx = MissionContext(ctx.line, None, plan_segments, path)
+    return seg_index, in_loiter, ctx
+
+
 def _step_python(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, gains: AutopilotGains,
                  params: GuidanceParams, trim: SurfaceCmd, dt_s: float) -> tuple[SurfaceCmd, FccMemory, FccOutput]:
     """step() in Python: the statement of every law that gnc.kernels.step_kernel compiles, and the
@@ -311,7 +317,7 @@ def _step_python(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: Fcc
         si, pi_, bi = mem.speed_int_m, mem.pitch_int_rad_s, mem.bank_int_rad_s
     else:
         si = pi_ = bi = 0.0  # integrators were not running in manual flight
-    seg_index, in_loiter, turn_eff = mem.seg_index, mem.in_loiter, mem.turn_eff
+    turn_eff = mem.turn_eff
     gvn, gve = vn, ve
     if params.gps_propagate:  # propagate_gps
         psi_dot = (q * _sin(phi) + r * _cos(phi)) / _cos(theta)  # Euler kinematics
@@ -332,13 +338,7 @@ def _step_python(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: Fcc
         pe += dpe
     else:
         dpn = dpe = a0n = a0e = 0.0
-    if mission != mem.mission:
-        seg_index, in_loiter = 0, False
-        ctx = MissionContext(plan_ref=ctx.plan_ref, path=ctx.path)
-    if plan_segments is not ctx.plan_ref:
-        path = guidance.compile_path(plan_segments) if plan_segments else ()
-        seg_index, in_loiter = 0, False
-        ctx = MissionContext(ctx.line, None, plan_segments, path)
+    seg_index, in_loiter, ctx = _mission_context(mission, plan_segments, mem, ctx)
     path = ctx.path
 
     vg = _sqrt(vn * vn + ve * ve)

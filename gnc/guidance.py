@@ -446,21 +446,7 @@ def follow_path_core(pn: float, pe: float, vn: float, ve: float, path: tuple[Pat
         tn, te = t[1], t[2]
     if vn * vn + ve * ve < params.min_groundspeed_mps ** 2:
         vn, ve = _heading_fallback(vn, ve, tn - pn, te - pe, params.min_groundspeed_mps)
-    # l1_accel(pn, pe, vn, ve, tn, te, l1_m), written out
-    ln, le = tn - pn, te - pe
-    v2 = vn * vn + ve * ve
-    los = math.sqrt(ln * ln + le * le)
-    if los == 0.0 or v2 == 0.0:
-        return (0.0 if los == los and v2 == v2 else math.nan), tn, te, xte, i, done
-    cross = vn * le - ve * ln
-    dot = vn * ln + ve * le
-    if dot >= 0.0:
-        sin_eta = cross / (math.sqrt(v2) * los)
-    elif dot < 0.0:
-        sin_eta = 1.0 if cross >= 0.0 else -1.0
-    else:
-        return math.nan, tn, te, xte, i, done
-    return 2.0 * v2 / l1_m * sin_eta, tn, te, xte, i, done
+    return l1_accel(pn, pe, vn, ve, tn, te, l1_m), tn, te, xte, i, done
 
 
 def _heading_fallback(vn, ve, ln, le, speed):
@@ -509,7 +495,7 @@ def loiter_core(pn: float, pe: float, vn: float, ve: float, circle: PathSeg, l1_
     xte = (r - d) if radius_m > 0.0 else (d - r)
     direction = 1.0 if radius_m > 0.0 else -1.0
     if r >= 0.5 * l1_m:
-        # forward_intersection(seg, pn, pe, l1_m, False) and l1_accel, written out (the 50 Hz path)
+        # forward_intersection(seg, pn, pe, l1_m, False), written out (the 50 Hz path)
         cn, ce = center_n - pn, center_e - pe
         dc = math.sqrt(cn * cn + ce * ce)
         if dc == 0.0 or dc > r + l1_m or dc < abs(r - l1_m):
@@ -521,20 +507,7 @@ def loiter_core(pn: float, pe: float, vn: float, ve: float, circle: PathSeg, l1_
             un, ue = cn / dc, ce / dc
             sgn = h if radius_m > 0.0 else -h
             tn, te = pn + x * un + sgn * ue, pe + x * ue - sgn * un
-        ln, le = tn - pn, te - pe
-        v2 = vn * vn + ve * ve
-        los = math.sqrt(ln * ln + le * le)
-        if los == 0.0 or v2 == 0.0:
-            return (0.0 if los == los and v2 == v2 else math.nan), tn, te, xte
-        cross = vn * le - ve * ln
-        dot = vn * ln + ve * le
-        if dot >= 0.0:
-            sin_eta = cross / (math.sqrt(v2) * los)
-        elif dot < 0.0:
-            sin_eta = 1.0 if cross >= 0.0 else -1.0
-        else:
-            return math.nan, tn, te, xte
-        return 2.0 * v2 / l1_m * sin_eta, tn, te, xte
+        return l1_accel(pn, pe, vn, ve, tn, te, l1_m), tn, te, xte
     if d == 0.0:
         dn, de, d = 1.0, 0.0, 1.0
     un, ue = dn / d, de / d

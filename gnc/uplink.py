@@ -9,7 +9,6 @@ packet and its JSON form; OnboardConfig holds radians. Float32 limits the zero L
 
 from __future__ import annotations
 
-import math
 import struct
 from dataclasses import fields as dc_fields
 

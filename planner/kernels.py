@@ -710,6 +710,13 @@ def _hpop3(hk, hg, hq, hv, size):
 
 
 @njit(cache=True, nogil=True)
+def _word_scratch():
+    """The scratch arrays _node_words fills: (tpq, tts, wsign, wlen, wcost, wlens, order)."""
+    return (np.empty((6, 3)), np.empty((2, 3)), np.empty((6, 3), dtype=np.int64), np.empty((6, 3)), np.empty(6),
+            np.empty(6), np.empty(6, dtype=np.int64))
+
+
+@njit(cache=True, nogil=True)
 def _node_words(pn, pe, h, roll, goal, has_gh, gh, r_min, phi_turn, kphi, tpq, tts, wsign, wlen, wcost, wlens, order,
                 has_roll_out=False, roll_out=0.0):
     """The analytic connections from one pose into wsign/wlen (W, 3), cheapest first (ordered by
@@ -797,13 +804,7 @@ def cheaper_clear_word(pn, pe, h, roll_in, goal, has_gh, gh, has_roll_out, roll_
     whose eq. 3.10 cost from roll_in (onto roll_out when given) is < max_cost - 1e-6 (the
     shortcut pass's test, astar.shortcut). Returns (n_candidates, found, sign (3,), len (3,) [m])."""
     phi_turn = math.atan(v_mps * v_mps / (_G * r_min))
-    tpq = np.empty((6, 3))
-    tts = np.empty((2, 3))
-    wsign = np.empty((6, 3), dtype=np.int64)
-    wlen = np.empty((6, 3))
-    wcost = np.empty(6)
-    wlens = np.empty(6)
-    order = np.empty(6, dtype=np.int64)
+    tpq, tts, wsign, wlen, wcost, wlens, order = _word_scratch()
     buf = np.empty((1, 5))
     nw = _node_words(pn, pe, h, roll_in, goal, has_gh, gh, r_min, phi_turn, kphi, tpq, tts, wsign, wlen, wcost, wlens,
                      order, has_roll_out, roll_out)
@@ -893,13 +894,7 @@ def search(origin, grid_m, free, fine_m, extent, margin_m, edge_a, edge_b, poly_
     phi_turn = math.atan(v_mps * v_mps / (_G * r_min))
     batch = np.empty(batch_size, dtype=np.int64)
     buf = np.empty((1, 5))
-    tpq = np.empty((6, 3))
-    tts = np.empty((2, 3))
-    wsign = np.empty((6, 3), dtype=np.int64)
-    wlen = np.empty((6, 3))
-    wcost = np.empty(6)
-    wlens = np.empty(6)
-    order = np.empty(6, dtype=np.int64)
+    tpq, tts, wsign, wlen, wcost, wlens, order = _word_scratch()
     ncand = off_count.max() + 2 * (2 * fan_cells + 1) ** 2
     c_i = np.empty(ncand, dtype=np.int64)
     c_j = np.empty(ncand, dtype=np.int64)

@@ -178,7 +178,7 @@ def plan_polyline_ne(segments, ds_m: float = 2.0) -> np.ndarray:
 class _Recording:
     """A RecordingStream saved to a temporary file, renamed into place once complete."""
 
-    def __init__(self, path, recording_id: str | None, blueprint, name: str):
+    def __init__(self, path, recording_id: str | None, blueprint: "_Blueprint", name: str):
         import rerun as rr
 
         self.rr = rr
@@ -221,26 +221,74 @@ class _Recording:
 
 
 def _save_with_default_blueprint(rr, rec, path: Path, blueprint) -> None:
-    """rec.save(path, default_blueprint=blueprint), then close the stream the blueprint went through.
+    """rec.save(path, default_blueprint=...) for blueprint, a _Blueprint, through a stream closed after.
 
     Rerun 0.41 turns a blueprint into data through a stream of its own whose memory sink keeps
     that stream alive, so rec.save(..., default_blueprint=...) leaves it behind for good (with
     the data stream it pins: 4 threads and ~5 MB per recording). Closing it once the file sink
-    has taken its content lets _free_dropped_streams release both. Falls back to the plain call
-    if the SDK's internals are not the ones of 0.41."""
+    has taken its content lets _free_dropped_streams release both. The blueprint's chunks are
+    built once per process (_blueprint_chunks) and re-sent to each recording: building them is
+    ~4 ms of Python per recording. Falls back to the plain call if the SDK's internals are not
+    the ones of 0.41."""
     try:
-        from rerun_bindings import new_blueprint, save
+        from rerun_bindings import save
 
-        stream = rr.RecordingStream._from_native(new_blueprint(
-            application_id=APPLICATION_ID, make_default=False, make_thread_default=False, default_enabled=True))
-        stream.set_time("blueprint", sequence=0)
-        blueprint.to_blueprint()._log_to_stream(stream)
+        chunks = _blueprint_chunks(rr, blueprint)
+        stream = _new_blueprint_stream(rr)
         storage = stream.memory_recording().storage
-    except (ImportError, AttributeError, TypeError):
-        rec.save(path, default_blueprint=blueprint)
+        rr.send_chunks(chunks, recording=stream)
+    except (ImportError, AttributeError, TypeError, ValueError, OSError):
+        rec.save(path, default_blueprint=blueprint.make())
         return
     save(path=str(path), default_blueprint=storage, recording=rec.to_native())
     stream.disconnect()
+
+
+@dataclass(frozen=True)
+class _Blueprint:
+    """A default blueprint by name and arguments (the cache key) and the function that builds it."""
+
+    key: tuple
+    factory: object  # callable(*args) -> rerun.blueprint.Blueprint
+
+    def make(self):
+        return self.factory(*self.key[1:])
+
+
+_BLUEPRINT_CHUNKS: dict[tuple, list] = {}
+
+
+def _new_blueprint_stream(rr):
+    from rerun_bindings import new_blueprint
+
+    return rr.RecordingStream._from_native(new_blueprint(
+        application_id=APPLICATION_ID, make_default=False, make_thread_default=False, default_enabled=True))
+
+
+def _blueprint_chunks(rr, blueprint: _Blueprint) -> list:
+    """The chunks (rerun.chunk.Chunk) of a blueprint, built once per process and key: logged to a
+    blueprint stream in memory, written out and read back (Rerun 0.41 has no in-memory reader)."""
+    chunks = _BLUEPRINT_CHUNKS.get(blueprint.key)
+    if chunks is not None:
+        return chunks
+    import tempfile
+
+    from rerun.chunk import RrdReader
+
+    stream = _new_blueprint_stream(rr)
+    stream.set_time("blueprint", sequence=0)
+    blueprint.make().to_blueprint()._log_to_stream(stream)
+    data = stream.memory_recording().storage.concat_as_bytes()  # (no disconnect: it would leave data behind)
+    with tempfile.TemporaryDirectory(prefix="skyscout-blueprint-") as tmp:
+        f = Path(tmp) / "blueprint.rbl"
+        f.write_bytes(data)
+        reader = RrdReader(f)
+        (store,) = reader.blueprints()
+        chunks = reader.stream(store=store).to_chunks()
+    if len(_BLUEPRINT_CHUNKS) >= 16:  # campaign blueprints vary with their plots: keep a few
+        _BLUEPRINT_CHUNKS.pop(next(iter(_BLUEPRINT_CHUNKS)))
+    _BLUEPRINT_CHUNKS[blueprint.key] = chunks
+    return chunks
 
 
 def _free_dropped_streams(rr) -> None:
@@ -478,7 +526,7 @@ def log_plan_recording(path, sc, result, search_tree: bool = False, standard=Non
 
     path: .rrd file; sc: sim.scenario.Scenario; result/standard: planner.path.PlanResult."""
     alt_m = float(sc.spec.start.alt_m)
-    with _Recording(path, None, _plan_blueprint(), f"{sc.name} plan") as r:
+    with _Recording(path, None, _Blueprint(("plan",), _plan_blueprint), f"{sc.name} plan") as r:
         rr = r.rr
         _log_world(r, sc.world(), sc.spec.planner.margin_m, alt_m, zone_names=_zone_names(sc))
         _log_start_goal(r, sc, alt_m)
@@ -516,7 +564,7 @@ def log_flight_recording(path, sc, traj: Trajectory, plan=None, standard=None, m
     segments) replans, logged at the sim_time they became active (ThreatMonitor.timeline[1:]);
     threats: (t_s [s], name, zone) pop-up zones as they became known (ThreatMonitor.known),
     drawn raw and inflated from that time on. Time series are logged in whole columns."""
-    with _Recording(path, recording_id, flight_blueprint(), f"{sc.name} flight") as r:
+    with _Recording(path, recording_id, _Blueprint(("flight",), flight_blueprint), f"{sc.name} flight") as r:
         rr = r.rr
         c = traj.columns
         n = len(traj)
@@ -701,7 +749,8 @@ def log_campaign_recording(path, world, margin_m: float, runs: list[CampaignRunV
     world: planner.map.NoFlyMap; margin_m: inflation [m]; runs: one CampaignRunView per run;
     plots: paths of PNG files to embed."""
     plots = [Path(p) for p in plots]
-    with _Recording(path, None, _campaign_blueprint([p.stem for p in plots]), title) as r:
+    with _Recording(path, None, _Blueprint(("campaign", tuple(p.stem for p in plots)), _campaign_blueprint),
+                    title) as r:
         rr = r.rr
         alts = [float(np.median(v.alt_m)) for v in runs if len(v.alt_m)]
         top_alt_m = float(np.median(alts)) if alts else 100.0

@@ -7,7 +7,9 @@ threaded); the median of --repeat runs of each case. Targets:
   JSBSim closed loop >= 300x real time, and >= 0.5x the rate of bare JSBSim stepping at the same dt;
   the linear surrogate plant >= 20x faster than the JSBSim plant (plant step and closed loop shown;
   also the per-aircraft step of LinearPlantBatch, 1000 aircraft in lockstep, for Monte-Carlo);
-  Rerun logging <= 5 % of a run's wall time.
+  Rerun logging <= 5 % of a run's wall time: `skyscout fly --rrd` against `skyscout fly`, whole
+  commands alternated (--cli-pairs pairs), where a writer process (sim.recorder) does the
+  recording on the second core; also logging in the command's own process, for comparison.
 """
 
 from __future__ import annotations
@@ -101,10 +103,27 @@ def _rerun_import_s() -> float:
     return float(out.stdout.split()[-1])
 
 
+def cli_fly_wall_s(scenario: Path, rrd: bool, out_dir: Path) -> float:
+    """Wall time [s] of a whole `skyscout fly` command (interpreter start to exit), with or without --rrd."""
+    import subprocess
+
+    out = out_dir / ("rrd" if rrd else "plain")
+    argv = [sys.executable, "-m", "sim.cli", "fly", str(scenario), "--out", str(out)]
+    if rrd:
+        argv += ["--rrd", str(out / "flight.rrd")]
+    t0 = time.perf_counter()
+    proc = subprocess.run(argv, capture_output=True, text=True, cwd=ROOT)
+    wall = time.perf_counter() - t0
+    if proc.returncode not in (0, 1) or (rrd and not (out / "flight.rrd").exists()):
+        raise RuntimeError(f"skyscout fly failed ({proc.returncode}): {proc.stderr.strip()}")
+    return wall
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", type=Path, default=ROOT / "scenarios" / "map1-heading0.yaml")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--cli-pairs", type=int, default=7, help="`fly` / `fly --rrd` command pairs")
     args = ap.parse_args()
     sc = load_scenario(args.scenario)
     segments = tuple(plan_scenario(sc).segments)
@@ -165,21 +184,34 @@ def main() -> None:
             outputs_s = _median(lambda: timed(lambda: write_flight_outputs(res, Path(tmp) / "out")), args.repeat)
         import_s = _median(_rerun_import_s, args.repeat)
         frac = log_s / (wall + log_s)
-        rows.append(("Rerun logging share of a fly run", f"{100 * frac:.1f} % ({log_s * 1e3:.0f} ms of "
-                     f"{(wall + log_s) * 1e3:.0f} ms; CPU {log_cpu_s * 1e3:.0f} ms)", "<= 5 %",
-                     "ok" if frac <= 0.05 else "SHORT"))
+        # the target: whole commands, alternated so that drifts in machine load hit both alike
+        with tempfile.TemporaryDirectory() as tmp:
+            cli_fly_wall_s(args.scenario, True, Path(tmp))  # page caches and numba's cache warm
+            pairs = [(cli_fly_wall_s(args.scenario, False, Path(tmp)), cli_fly_wall_s(args.scenario, True, Path(tmp)))
+                     for _ in range(args.cli_pairs)]
+        plain_s = statistics.median(p for p, _ in pairs)
+        rrd_s = statistics.median(r for _, r in pairs)
+        extra_s = statistics.median(r - p for p, r in pairs)
+        cli_frac = extra_s / rrd_s
+        rows.append(("`skyscout fly --rrd` over `skyscout fly`, whole command",
+                     f"{100 * cli_frac:+.1f} % ({extra_s * 1e3:+.0f} ms of {rrd_s * 1e3:.0f} ms; without --rrd "
+                     f"{plain_s * 1e3:.0f} ms; median of {len(pairs)} pairs)", "<= 5 %",
+                     "ok" if cli_frac <= 0.05 else "SHORT"))
+        rows.append(("logging in the same process, share of plan + flight + logging",
+                     f"{100 * frac:.1f} % ({log_s * 1e3:.0f} ms of {(wall + log_s) * 1e3:.0f} ms; "
+                     f"CPU {log_cpu_s * 1e3:.0f} ms)", "-", ""))
         # the whole in-process `fly --rrd`: plan and fly, write the outputs, plan the standard A*
         # path the recording shows, log; --rrd costs the last two
         whole_s = wall + outputs_s + standard_s + log_s
         frac_whole = (standard_s + log_s) / whole_s
-        rows.append(("--rrd share of a whole fly run (+ outputs, standard A*)",
+        rows.append(("same, of the in-process run with outputs and the standard A*",
                      f"{100 * frac_whole:.1f} % ({(standard_s + log_s) * 1e3:.0f} ms of {whole_s * 1e3:.0f} ms; "
-                     f"standard A* {standard_s * 1e3:.0f} ms, outputs {outputs_s * 1e3:.0f} ms)", "<= 5 %",
-                     "ok" if frac_whole <= 0.05 else "SHORT"))
-        rows.append(("import rerun, once per process", f"{import_s * 1e3:.0f} ms", "-", ""))
+                     f"standard A* {standard_s * 1e3:.0f} ms, outputs {outputs_s * 1e3:.0f} ms)", "-", ""))
+        rows.append(("import rerun, once per process (in the writer: overlapped)", f"{import_s * 1e3:.0f} ms", "-", ""))
         result.update(logging_s=log_s, logging_cpu_s=log_cpu_s, fly_wall_s=wall, logging_frac=frac,
                       standard_plan_s=standard_s, outputs_s=outputs_s, whole_fly_run_s=whole_s,
-                      rrd_frac_of_whole_run=frac_whole, rerun_import_s=import_s)
+                      rrd_frac_of_whole_run=frac_whole, rerun_import_s=import_s, cli_fly_s=plain_s,
+                      cli_fly_rrd_s=rrd_s, cli_rrd_extra_s=extra_s, cli_rrd_frac=cli_frac)
 
     w = max(len(r[0]) for r in rows)
     print(f"skyscout sim benchmark: {args.scenario.name}, {sim_s:g} s flights, median of {args.repeat}")

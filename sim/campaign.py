@@ -398,13 +398,21 @@ def replay_task(out_dir: Path, index: int) -> RunTask:
 
 def run_replay_command(args) -> int:
     """`skyscout replay DIR --run I [--rrd FILE] [--out DIR]`: outputs and exit codes as `fly`."""
-    from sim.fly import fly_scenario, summary, write_flight_outputs
+    from contextlib import nullcontext
 
-    task = replay_task(Path(args.dir), args.run)
-    sc = run_scenario(task)
-    result = fly_scenario(sc, seed=task.seed)
-    out = Path(args.out) if args.out else Path(args.dir) / "replay" / f"run_{task.index:05d}"
-    write_flight_outputs(result, out, rrd=args.rrd)
+    from sim.fly import fly_scenario, summary, write_flight_outputs
+    from sim.recorder import RecordingError, RecordingWriter
+
+    with RecordingWriter() if args.rrd else nullcontext() as writer:  # warms up while the run is flown
+        task = replay_task(Path(args.dir), args.run)
+        sc = run_scenario(task)
+        result = fly_scenario(sc, seed=task.seed)
+        out = Path(args.out) if args.out else Path(args.dir) / "replay" / f"run_{task.index:05d}"
+        try:
+            write_flight_outputs(result, out, rrd=args.rrd, writer=writer)
+            recording_error = None
+        except RecordingError as exc:
+            recording_error = exc
     print(f"run {task.index} seed {task.seed}: " + summary(result))
     recorded = read_run(Path(args.dir), task.index)
     if recorded is not None and recorded.get("metrics"):
@@ -415,7 +423,11 @@ def run_replay_command(args) -> int:
               f"since the campaign? compare manifest.json's git revision and versions)")
     for line in result.failures:
         print(f"  FAILED {line}")
-    print(f"  outputs: {out}" + (f"; recording: {args.rrd}" if args.rrd else ""))
+    print(f"  outputs: {out}" + (f"; recording: {args.rrd}" if args.rrd and recording_error is None else ""))
+    sys.stdout.flush()
+    if recording_error is not None:
+        sys.stderr.write(f"--rrd: could not write the recording: {recording_error} (got {str(args.rrd)!r})\n")
+        return 1
     return 0 if result.passed and result.metrics["status"] == "ok" else 1
 
 

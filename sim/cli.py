@@ -82,9 +82,36 @@ def _build_parser() -> argparse.ArgumentParser:
     return p
 
 
+# the output options of each command, and whether each names a folder (True) or a file
+_OUTPUTS = {
+    "plan": (("json", False), ("png", False), ("rrd", False)),
+    "fly": (("out", True), ("rrd", False)),
+    "replay": (("out", True), ("rrd", False)),
+    "campaign": (("out", True),),
+    "fidelity": (("json", False), ("png", False)),
+}
+
+
+def _check_outputs(args) -> None:
+    """Every output option names a place that can be written: checked before any work starts,
+    so an unwritable --rrd or --out is bad input (exit 2), not a failure after the flight."""
+    from sim.files import output_path_problem
+
+    problems = []
+    for name, is_dir in _OUTPUTS.get(args.command, ()):
+        value = getattr(args, name, None)
+        if value is not None:
+            reason = output_path_problem(value, is_dir=is_dir)
+            if reason is not None:
+                problems.append(Problem(f"--{name}", None, "", reason, str(value), True))
+    if problems:
+        raise InputError(problems)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _build_parser().parse_args(argv)
     try:
+        _check_outputs(args)
         if args.command == "plan":
             from sim.planning import run_plan_command
 

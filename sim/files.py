@@ -54,3 +54,29 @@ def write_text_atomic(path: str | Path, text: str) -> Path:
 
 def write_json_atomic(path: str | Path, obj: Any) -> Path:
     return write_text_atomic(path, json.dumps(_jsonable(obj), indent=2, sort_keys=False) + "\n")
+
+
+def output_path_problem(path: str | Path, is_dir: bool = False) -> str | None:
+    """Why path cannot be written as a file (or created as a folder, is_dir), None when it can.
+
+    Checked without side effects before a command starts its work: a folder where a file is
+    wanted or the reverse, a parent that is a file, or a nearest existing folder in which a file
+    cannot be created (permissions, a read-only or virtual file system)."""
+    path = Path(path)
+    if path.exists():
+        if is_dir and not path.is_dir():
+            return "is a file, not a folder"
+        if not is_dir and path.is_dir():
+            return "is a folder, not a file"
+    folder = path if is_dir else path.parent
+    folder = Path(os.path.abspath(folder))
+    while not folder.exists():
+        folder = folder.parent
+    if not folder.is_dir():
+        return f"{folder} is a file, not a folder"
+    try:
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as exc:
+        return f"cannot write in {folder} ({exc.strerror or exc})"
+    return None

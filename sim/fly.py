@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 import sys
 import time
+from contextlib import nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -199,27 +200,57 @@ def _no_path_result(sc: Scenario, plant_name: str, seed: int, plan, wall_s: floa
     return FlightResult(sc, plant_name, seed, metrics, traj, plan, None, failures)
 
 
-def write_flight_outputs(result: FlightResult, out_dir: str | Path, rrd: str | Path | None = None) -> Path:
-    """DIR/metrics.json, DIR/trajectory.csv, DIR/plan.json (+ the recording), each atomically."""
+def write_flight_outputs(result: FlightResult, out_dir: str | Path, rrd: str | Path | None = None,
+                         writer=None) -> Path:
+    """DIR/metrics.json, DIR/trajectory.csv, DIR/plan.json (+ the recording rrd), each atomically.
+
+    writer: a sim.recorder.RecordingWriter started with the command, which writes the recording
+    on another core while the files are written here (without one it is logged here). If the
+    recording cannot be written, every other output is still written, metrics.json last, and
+    then sim.recorder.RecordingError says why."""
+    from sim.recorder import RecordingError
+
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    job = None
+    if rrd is not None:
+        job = _recording_job(result, rrd)
+        if writer is not None:
+            writer.submit("log_flight_recording", **job)
     result.trajectory.write_csv(out / "trajectory.csv")
     if result.plan is not None:
         write_json_atomic(out / "plan.json", result.plan.to_document())
-    if rrd is not None:
-        from sim.viz import log_flight_recording
+    error = None
+    if job is not None:
+        try:
+            if writer is not None:
+                writer.wait()
+            else:
+                from sim.viz import log_flight_recording
 
-        from sim.planning import plan_scenario
-
-        standard = result.standard
-        if standard is None and result.scenario.spec.goal is not None:
-            standard = plan_scenario(result.scenario, "standard")  # shown beside the flown plan
-        log_flight_recording(rrd, result.scenario, result.trajectory, plan=result.plan, standard=standard,
-                             metrics=result.metrics,
-                             recording_id=f"{result.scenario.name}-{result.plant}-seed{result.seed}",
-                             extra_plans=list(result.replans), threats=result.threats)
+                try:
+                    log_flight_recording(**job)
+                except OSError as exc:
+                    raise RecordingError(exc.strerror or str(exc)) from exc
+        except RecordingError as exc:
+            error = exc
     write_json_atomic(out / "metrics.json", result.metrics)  # last: its presence means the run is complete
+    if error is not None:
+        raise error
     return out
+
+
+def _recording_job(result: FlightResult, rrd: str | Path) -> dict:
+    """log_flight_recording's arguments for a flight (the standard A* path drawn beside the plan)."""
+    from sim.planning import plan_scenario
+    from sim.viz import RecordingScene
+
+    standard = result.standard
+    if standard is None and result.scenario.spec.goal is not None:
+        standard = plan_scenario(result.scenario, "standard")
+    return dict(path=Path(rrd), sc=RecordingScene.of(result.scenario), traj=result.trajectory, plan=result.plan, standard=standard,
+                metrics=result.metrics, recording_id=f"{result.scenario.name}-{result.plant}-seed{result.seed}",
+                extra_plans=list(result.replans), threats=list(result.threats))
 
 
 def summary(result: FlightResult) -> str:
@@ -237,14 +268,25 @@ def summary(result: FlightResult) -> str:
 
 
 def run_fly_command(args) -> int:
-    sc = load_scenario(args.scenario)
-    result = fly_scenario(sc, plant=args.plant, seed=args.seed)
-    out = args.out or Path("out") / sc.name
-    write_flight_outputs(result, out, rrd=args.rrd)
+    from sim.recorder import RecordingError, RecordingWriter
+
+    # the writer starts first: Rerun's import and the blueprint overlap the load, plan and flight
+    with RecordingWriter() if args.rrd else nullcontext() as writer:
+        sc = load_scenario(args.scenario)
+        result = fly_scenario(sc, plant=args.plant, seed=args.seed)
+        out = args.out or Path("out") / sc.name
+        try:
+            write_flight_outputs(result, out, rrd=args.rrd, writer=writer)
+            recording_error = None
+        except RecordingError as exc:
+            recording_error = exc
     print(summary(result))
     for line in result.failures:
         print(f"  FAILED {line}")
     print(f"  outputs: {out}/metrics.json, trajectory.csv" + (", plan.json" if result.plan is not None else "")
-          + (f"; recording: {args.rrd}" if args.rrd else ""))
+          + (f"; recording: {args.rrd}" if args.rrd and recording_error is None else ""))
     sys.stdout.flush()
+    if recording_error is not None:
+        sys.stderr.write(f"--rrd: could not write the recording: {recording_error} (got {str(args.rrd)!r})\n")
+        return 1
     return 0 if result.passed and result.metrics["status"] == STATUS_OK else 1

@@ -34,27 +34,42 @@ def summary_line(name: str, result) -> str:
 
 
 def run_plan_command(args) -> int:
-    sc = load_scenario(args.scenario)
-    result = plan_scenario(sc, args.planner, args.heuristic)
-    print(summary_line(sc.name, result))
-    if getattr(result, "unflyable", ()):
-        print(f"  {len(result.unflyable)} corner(s) of this path cannot be flown with R_min "
-              f"{sc.spec.planner.min_turn_radius_m:g} m")
-    if args.json:
-        write_json_atomic(args.json, result.to_document())
-        print(f"  plan document: {args.json}")
-    if args.png:
-        from sim.plan_plot import draw_plan
+    from contextlib import nullcontext
 
-        standard = result if result.planner == "standard" else plan_scenario(sc, "standard", args.heuristic)
-        draw_plan(args.png, sc.world(), sc.planner_params(), result if result.planner == "modified" else None,
-                  standard=standard, title=sc.name)
-        print(f"  picture: {args.png}")
-    if args.rrd:
-        from sim.viz import log_plan_recording
+    from sim.recorder import RecordingError, RecordingWriter
 
-        standard = result if result.planner == "standard" else plan_scenario(sc, "standard", args.heuristic)
-        log_plan_recording(args.rrd, sc, result, search_tree=args.search_tree, standard=standard)
-        print(f"  recording: {args.rrd}")
+    # the recording writer starts first: Rerun's import overlaps the load and the plan
+    with RecordingWriter() if args.rrd else nullcontext() as writer:
+        sc = load_scenario(args.scenario)
+        result = plan_scenario(sc, args.planner, args.heuristic)
+        standard = None
+        if args.png or args.rrd:
+            standard = result if result.planner == "standard" else plan_scenario(sc, "standard", args.heuristic)
+        if args.rrd:  # written while the document and the picture are
+            from sim.viz import RecordingScene
+
+            writer.submit("log_plan_recording", path=args.rrd, sc=RecordingScene.of(sc), result=result,
+                          search_tree=args.search_tree, standard=standard)
+        print(summary_line(sc.name, result))
+        if getattr(result, "unflyable", ()):
+            print(f"  {len(result.unflyable)} corner(s) of this path cannot be flown with R_min "
+                  f"{sc.spec.planner.min_turn_radius_m:g} m")
+        if args.json:
+            write_json_atomic(args.json, result.to_document())
+            print(f"  plan document: {args.json}")
+        if args.png:
+            from sim.plan_plot import draw_plan
+
+            draw_plan(args.png, sc.world(), sc.planner_params(), result if result.planner == "modified" else None,
+                      standard=standard, title=sc.name)
+            print(f"  picture: {args.png}")
+        if args.rrd:
+            try:
+                writer.wait()
+            except RecordingError as exc:
+                sys.stdout.flush()
+                sys.stderr.write(f"--rrd: could not write the recording: {exc} (got {str(args.rrd)!r})\n")
+                return 1
+            print(f"  recording: {args.rrd}")
     sys.stdout.flush()
     return 0 if result.status == "ok" else 3

@@ -410,15 +410,41 @@ def _unflyable_ne(result) -> tuple[np.ndarray, list[str]]:
     return pts, [f"unflyable corner {u[0]}: {u[2]}" for u in items]
 
 
-def _zone_names(sc) -> list[str]:
-    return [z.name or f"zone {i}" for i, z in enumerate(sc.spec.map.no_fly)]
+@dataclass(frozen=True)
+class RecordingScene:
+    """What a recording draws of a scenario, without the scenario's validation machinery (pydantic),
+    so that the writer process (sim.recorder) need not import it.
+
+    world: planner.map.NoFlyMap; start_ne_m / goal_ne_m: [north, east] [m] (goal None without
+    one); start_alt_m, terrain_alt_m: [m] up; margin_m: the planner's zone inflation [m]."""
+
+    name: str
+    world: object
+    margin_m: float
+    start_ne_m: tuple[float, float]
+    start_alt_m: float
+    goal_ne_m: tuple[float, float] | None
+    terrain_alt_m: float
+    zone_names: tuple[str, ...]
+
+    @classmethod
+    def of(cls, sc) -> "RecordingScene":
+        """The scene of a sim.scenario.Scenario (a RecordingScene is returned as it is)."""
+        if isinstance(sc, cls):
+            return sc
+        goal = sc.goal_ne_m()
+        return cls(name=sc.name, world=sc.world(), margin_m=float(sc.spec.planner.margin_m),
+                   start_ne_m=tuple(float(v) for v in sc.spec.start.pos_ne_m), start_alt_m=float(sc.spec.start.alt_m),
+                   goal_ne_m=None if goal is None else tuple(float(v) for v in np.asarray(goal).reshape(2)),
+                   terrain_alt_m=float(sc.spec.map.terrain_alt_m),
+                   zone_names=tuple(z.name or f"zone {i}" for i, z in enumerate(sc.spec.map.no_fly)))
 
 
-def _log_start_goal(r: _Recording, sc, alt_m: float) -> None:
+def _log_start_goal(r: _Recording, scene: RecordingScene, alt_m: float) -> None:
     rr = r.rr
-    pts = [ned_points(np.asarray(sc.spec.start.pos_ne_m, dtype=float), alt_m)[0]]
+    pts = [ned_points(np.asarray(scene.start_ne_m, dtype=float), alt_m)[0]]
     labels = ["start"]
-    goal = sc.goal_ne_m()
+    goal = scene.goal_ne_m
     if goal is not None:
         pts.append(ned_points(goal, alt_m)[0])
         labels.append("goal")
@@ -524,21 +550,33 @@ def log_plan_recording(path, sc, result, search_tree: bool = False, standard=Non
     """Write a recording of a plan alone (static): map, zones raw and inflated, the plan, the standard
     A* path when given, and optionally the search tree (expanded nodes, thesis Fig. 3.10).
 
-    path: .rrd file; sc: sim.scenario.Scenario; result/standard: planner.path.PlanResult."""
-    alt_m = float(sc.spec.start.alt_m)
-    with _Recording(path, None, _Blueprint(("plan",), _plan_blueprint), f"{sc.name} plan") as r:
+    path: .rrd file; sc: sim.scenario.Scenario or its RecordingScene; result/standard:
+    planner.path.PlanResult."""
+    scene = RecordingScene.of(sc)
+    alt_m = scene.start_alt_m
+    with _Recording(path, None, _Blueprint(("plan",), _plan_blueprint), f"{scene.name} plan") as r:
         rr = r.rr
-        _log_world(r, sc.world(), sc.spec.planner.margin_m, alt_m, zone_names=_zone_names(sc))
-        _log_start_goal(r, sc, alt_m)
+        _log_world(r, scene.world, scene.margin_m, alt_m, zone_names=list(scene.zone_names))
+        _log_start_goal(r, scene, alt_m)
         prefix = "world/standard" if result.planner == "standard" else "world/plan"
         _log_plan(r, prefix, result, alt_m, _PLAN if prefix == "world/plan" else _STANDARD, search_tree=search_tree,
                   name=result.planner)
-        lines = [f"# {sc.name}", "", _plan_line(result)]
+        lines = [f"# {scene.name}", "", _plan_line(result)]
         if standard is not None:
             _log_plan(r, "world/standard", standard, alt_m, _STANDARD, name="standard")
             lines.append(_plan_line(standard))
         r.static("summary", rr.TextDocument("\n\n".join(lines), media_type=rr.MediaType.MARKDOWN))
         return r.close()
+
+
+def warm_up() -> None:
+    """Import Rerun and build the flight and plan blueprints, so that the first recording of a
+    process costs what later ones do (the writer process of sim.recorder calls it at start-up)."""
+    import rerun as rr
+    import rerun.blueprint  # noqa: F401 - imported by every blueprint
+
+    _blueprint_chunks(rr, _Blueprint(("flight",), flight_blueprint))
+    _blueprint_chunks(rr, _Blueprint(("plan",), _plan_blueprint))
 
 
 def _plan_line(result) -> str:
@@ -558,20 +596,21 @@ def log_flight_recording(path, sc, traj: Trajectory, plan=None, standard=None, m
                          recording_id: str | None = None, extra_plans: list = (), threats: list = ()) -> Path:
     """Write the recording of one flight and return its path.
 
-    path: .rrd file (parent created); sc: Scenario; traj: the flown Trajectory (50 Hz rows);
+    path: .rrd file (parent created); sc: Scenario (or its RecordingScene); traj: the flown Trajectory (50 Hz rows);
     plan/standard: PlanResult or None; metrics: metrics.json content shown as text;
     recording_id: unique id (a fresh UUID when None); extra_plans: (t_s [s], PlanResult or
     segments) replans, logged at the sim_time they became active (ThreatMonitor.timeline[1:]);
     threats: (t_s [s], name, zone) pop-up zones as they became known (ThreatMonitor.known),
     drawn raw and inflated from that time on. Time series are logged in whole columns."""
-    with _Recording(path, recording_id, _Blueprint(("flight",), flight_blueprint), f"{sc.name} flight") as r:
+    scene = RecordingScene.of(sc)
+    with _Recording(path, recording_id, _Blueprint(("flight",), flight_blueprint), f"{scene.name} flight") as r:
         rr = r.rr
         c = traj.columns
         n = len(traj)
-        plan_alt_m = float(sc.spec.start.alt_m)
-        world = sc.world()
-        _log_world(r, world, sc.spec.planner.margin_m, plan_alt_m, sc.spec.map.terrain_alt_m, _zone_names(sc))
-        _log_start_goal(r, sc, plan_alt_m)
+        plan_alt_m = scene.start_alt_m
+        world = scene.world
+        _log_world(r, world, scene.margin_m, plan_alt_m, scene.terrain_alt_m, list(scene.zone_names))
+        _log_start_goal(r, scene, plan_alt_m)
         t0_s = float(c["t_s"][0]) if n else 0.0
         if plan is not None:
             _log_plan(r, "world/plan", plan, plan_alt_m, _PLAN, t_s=t0_s, name="plan 0")
@@ -579,11 +618,12 @@ def log_flight_recording(path, sc, traj: Trajectory, plan=None, standard=None, m
             _log_plan(r, "world/plan", p, plan_alt_m, _PLAN, t_s=float(t_s), name=f"plan {k}")
         if standard is not None:
             _log_plan(r, "world/standard", standard, plan_alt_m, _STANDARD, name="standard")
-        _log_threats(r, threats, sc.spec.planner.margin_m, sc.spec.map.terrain_alt_m, plan_alt_m)
+        _log_threats(r, threats, scene.margin_m, scene.terrain_alt_m, plan_alt_m)
         if n:
-            _log_flight_columns(r, traj, _drawing_scale(world.extent_ne_m), sc.spec.map.terrain_alt_m)
+            _log_flight_columns(r, traj, _drawing_scale(world.extent_ne_m), scene.terrain_alt_m)
         _log_events(r, traj.events)
-        r.static("summary", rr.TextDocument(_metrics_markdown(sc.name, metrics, plan), media_type=rr.MediaType.MARKDOWN))
+        r.static("summary", rr.TextDocument(_metrics_markdown(scene.name, metrics, plan),
+                                            media_type=rr.MediaType.MARKDOWN))
         return r.close()
 
 

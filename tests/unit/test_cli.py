@@ -69,6 +69,26 @@ def test_bad_arguments_exit_2_in_one_line(argv):
     assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
 
 
+@pytest.mark.parametrize("command", ["fly", "plan", "replay"])
+def test_unwritable_outputs_are_bad_input_before_any_work(tmp_path, command):
+    # GIVEN an --rrd under a file and an --out that is a file WHEN the command starts THEN one
+    # line per option, exit 2, no traceback, and nothing flown or written
+    (tmp_path / "a_file").write_text("x")
+    rrd = tmp_path / "a_file" / "f.rrd"
+    argv = {"fly": ["fly", str(MAP1), "--out", str(tmp_path / "a_file"), "--rrd", str(rrd)],
+            "plan": ["plan", str(MAP1), "--rrd", str(rrd), "--json", str(tmp_path)],
+            "replay": ["replay", str(tmp_path / "no_campaign"), "--run", "0", "--out", str(tmp_path / "a_file"),
+                       "--rrd", str(rrd)]}[command]
+    proc = _cli(*argv)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 2, lines
+    assert any(line.startswith("--rrd: ") and f"a_file is a file, not a folder (got '{rrd}')" in line
+               for line in lines), lines
+    assert any(line.startswith(("--out: ", "--json: ")) for line in lines), lines
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
+
+
 def test_missing_file_is_bad_input(tmp_path):
     proc = _cli("fly", str(tmp_path / "nope.yaml"))
     assert proc.returncode == 2 and "cannot read file" in proc.stderr and "Traceback" not in proc.stderr

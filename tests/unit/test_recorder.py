@@ -1,0 +1,116 @@
+"""The recording writer process behind `--rrd`: the same file as logging in-process, errors as
+one line with every other output kept, and a fallback when the writer is gone."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+pytest.importorskip("rerun")
+from rerun.chunk import RrdReader  # noqa: E402
+
+from sim import viz  # noqa: E402
+from sim.files import output_path_problem  # noqa: E402
+from sim.fly import fly_scenario, write_flight_outputs  # noqa: E402
+from sim.recorder import RecordingError, RecordingWriter  # noqa: E402
+from sim.scenario import SCENARIO_DIR, load_scenario  # noqa: E402
+
+
+def _rerun(*args: str) -> subprocess.CompletedProcess:
+    exe = shutil.which("rerun")
+    cmd = ([exe] if exe else [sys.executable, "-m", "rerun"]) + list(args)
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=60)
+
+
+@pytest.fixture(scope="module")
+def flight():
+    """A 12 s flight of map I on the linear plant."""
+    sc = load_scenario(SCENARIO_DIR / "map1-heading0.yaml").with_overrides({"duration_s": 12.0, "plant": "linear"})
+    return fly_scenario(sc)
+
+
+def _job(flight, path) -> dict:
+    return dict(path=path, sc=flight.scenario, traj=flight.trajectory, plan=flight.plan, metrics=flight.metrics,
+                recording_id="recorder-test")
+
+
+def test_writer_process_writes_what_logging_in_process_writes(tmp_path, flight):
+    here = viz.log_flight_recording(**_job(flight, tmp_path / "here.rrd"))
+    with RecordingWriter() as writer:
+        writer.submit("log_flight_recording", **_job(flight, tmp_path / "there.rrd"))
+        there = writer.wait()
+        assert not writer.in_process  # the writer process wrote it
+    assert there == tmp_path / "there.rrd"
+    proc = _rerun("rrd", "compare", str(here), str(there))
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert len(RrdReader(there).blueprints()) == 1
+    assert _rerun("rrd", "verify", str(there)).returncode == 0
+
+
+def test_writer_reports_an_unwritable_path_in_one_line_and_keeps_going(tmp_path, flight):
+    (tmp_path / "a_file").write_text("x")
+    with RecordingWriter() as writer:
+        writer.submit("log_flight_recording", **_job(flight, tmp_path / "a_file" / "f.rrd"))
+        with pytest.raises(RecordingError) as err:
+            writer.wait()
+        assert "\n" not in str(err.value) and "a_file" in str(err.value)  # the OS reason and the place
+        assert not list(tmp_path.glob("**/*.rrd*"))  # nothing half-written
+        writer.submit("log_flight_recording", **_job(flight, tmp_path / "ok.rrd"))
+        assert writer.wait().exists() and not writer.in_process
+
+
+def test_a_dead_writer_falls_back_to_logging_in_process(tmp_path, flight):
+    with RecordingWriter() as writer:
+        writer._proc.kill()
+        writer._proc.wait()
+        writer.submit("log_flight_recording", **_job(flight, tmp_path / "f.rrd"))
+        path = writer.wait()
+        assert writer.in_process
+    assert _rerun("rrd", "verify", str(path)).returncode == 0
+
+
+def test_writer_dying_mid_job_still_gives_the_recording(tmp_path, flight):
+    with RecordingWriter() as writer:
+        writer.submit("log_flight_recording", **_job(flight, tmp_path / "f.rrd"))
+        writer._proc.kill()  # before (or while) it logs
+        path = writer.wait()
+    assert _rerun("rrd", "verify", str(path)).returncode == 0
+
+
+def test_writer_refuses_unknown_jobs_and_two_at_once(tmp_path, flight):
+    with RecordingWriter() as writer:
+        with pytest.raises(ValueError, match="unknown recording job"):
+            writer.submit("os.remove", path="x")
+        writer.submit("log_flight_recording", **_job(flight, tmp_path / "f.rrd"))
+        with pytest.raises(RuntimeError):
+            writer.submit("log_flight_recording", **_job(flight, tmp_path / "g.rrd"))
+        writer.wait()
+
+
+def test_a_failed_recording_keeps_every_other_output(tmp_path, flight):
+    (tmp_path / "a_file").write_text("x")
+    out = tmp_path / "out"
+    with RecordingWriter() as writer, pytest.raises(RecordingError):
+        write_flight_outputs(flight, out, rrd=tmp_path / "a_file" / "f.rrd", writer=writer)
+    assert json.loads((out / "metrics.json").read_text())["status"] == flight.metrics["status"]
+    assert (out / "trajectory.csv").stat().st_size > 0 and (out / "plan.json").exists()
+    # the same without a writer (logged in this process)
+    with pytest.raises(RecordingError):
+        write_flight_outputs(flight, tmp_path / "out2", rrd=tmp_path / "a_file" / "g.rrd")
+    assert (tmp_path / "out2" / "metrics.json").exists()
+
+
+def test_output_path_problems(tmp_path):
+    (tmp_path / "a_file").write_text("x")
+    assert output_path_problem(tmp_path / "new" / "deeper" / "f.rrd") is None
+    assert output_path_problem(tmp_path / "new" / "dir", is_dir=True) is None
+    assert output_path_problem(tmp_path / "a_file") is None  # overwritten, like every output
+    assert output_path_problem(tmp_path, is_dir=False) == "is a folder, not a file"
+    assert output_path_problem(tmp_path / "a_file", is_dir=True) == "is a file, not a folder"
+    assert output_path_problem(tmp_path / "a_file" / "f.rrd").endswith("a_file is a file, not a folder")
+    if sys.platform.startswith("linux"):
+        assert output_path_problem("/proc/skyscout/f.rrd").startswith("cannot write in /proc")

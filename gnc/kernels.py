@@ -186,6 +186,27 @@ def _loiter(pn, pe, vn, ve, circle, l1_m, min_gs2):
     return OK, _l1_accel(pn, pe, vn, ve, tn, te, l1_m), tn, te, xte
 
 
+def _pi_channel(e, integ, integrate, kp, ki, extra, trim_u, sign, lo, hi, int_lim, dt_s):
+    """One PI(D) channel of the autopilot: u = trim_u + sign * (kp e + ki I + extra) within
+    [lo, hi]. The integrator I steps by e dt (clipped to +-int_lim) when integrate; the step is
+    undone (anti-windup) when u saturates and the step pushes further into the limit. Returns
+    (u, I). The arithmetic of gnc.autopilot's speed, pitch and bank holds, bit for bit (sign -1
+    gives trim - (...) exactly)."""
+    if integrate:
+        cand = integ + e * dt_s
+        cand = -int_lim if cand < -int_lim else (int_lim if cand > int_lim else cand)
+    else:
+        cand = integ
+    u = trim_u + sign * (kp * e + ki * cand + extra)
+    if u > hi or u < lo:
+        push = sign * ki * (cand - integ)
+        if (u > hi and push > 0.0) or (u < lo and push < 0.0):
+            cand = integ
+            u = trim_u + sign * (kp * e + ki * cand + extra)
+        u = lo if u < lo else (hi if u > hi else u)
+    return u, cand
+
+
 def step_kernel(mode, pn, pe, pd, vn, ve, phi, theta, psi, p, q, r, airspeed, alpha, beta,
                 si, pi_, bi, turn_eff, gps_vn, gps_ve, air0_n, air0_e, dpos_n, dpos_e, seg_index, K, path, dt_s):
     """One FCC step of the automatic missions, as gnc.fcc._step_python computes it after its
@@ -267,65 +288,17 @@ def step_kernel(mode, pn, pe, pd, vn, ve, phi, theta, psi, p, q, r, airspeed, al
     gamma_cmd = lim if gamma_cmd > lim else (-lim if gamma_cmd < -lim else gamma_cmd)
     theta_cmd = alpha + gamma_cmd
     speed = vg if K[K_SPEED_GS] != 0.0 else airspeed
-    # speed_hold
-    e = speed - v_cmd
-    kp, ki = K[K_VKP], K[K_VKI]
-    trim_u = K[K_TRIM_T]
-    if e - e == 0.0:
-        cand = si + e * dt_s
-        lim = K[K_SI_LIM]
-        cand = -lim if cand < -lim else (lim if cand > lim else cand)
-    else:
-        cand = si
-    thr = trim_u - (kp * e + ki * cand + 0.0)
-    if thr > 1.0 or thr < 0.0:
-        push = -ki * (cand - si)
-        if (thr > 1.0 and push > 0.0) or (thr < 0.0 and push < 0.0):
-            cand = si
-            thr = trim_u - (kp * e + ki * cand + 0.0)
-        thr = 0.0 if thr < 0.0 else (1.0 if thr > 1.0 else thr)
-    si = cand
-    # pitch_hold
-    e = theta - theta_cmd
-    kp, ki = K[K_PKP], K[K_PKI]
-    trim_u = K[K_TRIM_E]
-    extra = K[K_PKD] * q
+    e = speed - v_cmd  # speed_hold: throttle in [0, 1]
+    thr, si = _pi_channel(e, si, e - e == 0.0, K[K_VKP], K[K_VKI], 0.0, K[K_TRIM_T], -1.0, 0.0, 1.0,
+                          K[K_SI_LIM], dt_s)
+    e = theta - theta_cmd  # pitch_hold
     hi = K[K_E_LIM]
-    if e - e == 0.0:
-        cand = pi_ + e * dt_s
-        lim = K[K_PI_LIM]
-        cand = -lim if cand < -lim else (lim if cand > lim else cand)
-    else:
-        cand = pi_
-    elev = trim_u + (kp * e + ki * cand + extra)
-    if elev > hi or elev < -hi:
-        push = ki * (cand - pi_)
-        if (elev > hi and push > 0.0) or (elev < -hi and push < 0.0):
-            cand = pi_
-            elev = trim_u + (kp * e + ki * cand + extra)
-        elev = -hi if elev < -hi else (hi if elev > hi else elev)
-    pi_ = cand
-    # bank_hold
-    e = phi - roll_cmd
-    kp, ki = K[K_BKP], K[K_BKI]
-    trim_u = K[K_TRIM_A]
-    extra = K[K_BKD] * p
-    hi = K[K_A_LIM]
-    band = K[K_B_BAND]
-    if -band < e < band:
-        cand = bi + e * dt_s
-        lim = K[K_BI_LIM]
-        cand = -lim if cand < -lim else (lim if cand > lim else cand)
-    else:
-        cand = bi
-    ail = trim_u - (kp * e + ki * cand + extra)
-    if ail > hi or ail < -hi:
-        push = -ki * (cand - bi)
-        if (ail > hi and push > 0.0) or (ail < -hi and push < 0.0):
-            cand = bi
-            ail = trim_u - (kp * e + ki * cand + extra)
-        ail = -hi if ail < -hi else (hi if ail > hi else ail)
-    bi = cand
+    elev, pi_ = _pi_channel(e, pi_, e - e == 0.0, K[K_PKP], K[K_PKI], K[K_PKD] * q, K[K_TRIM_E], 1.0, -hi, hi,
+                            K[K_PI_LIM], dt_s)
+    e = phi - roll_cmd  # bank_hold: integrates only within the band
+    hi, band = K[K_A_LIM], K[K_B_BAND]
+    ail, bi = _pi_channel(e, bi, -band < e < band, K[K_BKP], K[K_BKI], K[K_BKD] * p, K[K_TRIM_A], -1.0, -hi, hi,
+                          K[K_BI_LIM], dt_s)
     # sideslip_hold
     hi = K[K_R_LIM]
     rud = K[K_TRIM_R] + K[K_RUD_TRIM] - K[K_BETA_K] * beta
@@ -341,6 +314,7 @@ if AVAILABLE:  # compiled in call order: each kernel calls the compiled form of 
     _l1_accel = _compiled(_l1_accel)
     _follow = _compiled(_follow)
     _loiter = _compiled(_loiter)
+    _pi_channel = _compiled(_pi_channel)
     step_kernel = _compiled(step_kernel)
 _WARM = False
 

@@ -184,16 +184,26 @@ def second_order_step(d: float) -> tuple[float, float, float, float]:
     x+ = Phi x + chol(Q) n with Phi = e^-d [[1 + d, d], [-d, 1 - d]] and Q = I - Phi Phi^T
     (exact for a stationary Gauss-Markov state). Returns (e^-d, l11, l21, l22) of chol(Q)."""
     e = math.exp(-d)
+    return (e, *_dryden_chol(d, e, -math.expm1(-2.0 * d)))  # 1 - e^-2d without cancellation
+
+
+def _dryden_chol(d: float, e: float, om: float) -> tuple[float, float, float]:
+    """(l11, l21, l22) of chol(Q) for second_order_step(d), given e = e^-d and om = 1 - e^-2d."""
     e2 = e * e
-    om = -math.expm1(-2.0 * d)  # 1 - e^-2d without cancellation
     q11 = om - e2 * (2.0 * d + 2.0 * d * d)
     q22 = om + e2 * (2.0 * d - 2.0 * d * d)
-    q12 = 2.0 * d * d * e2
     if q11 <= 0.0:  # d ~ 0: standing still in the frozen field
-        return e, 0.0, 0.0, math.sqrt(max(q22, 0.0))
+        return 0.0, 0.0, math.sqrt(max(q22, 0.0))
     l11 = math.sqrt(q11)
-    l21 = q12 / l11
-    return e, l11, l21, math.sqrt(max(q22 - l21 * l21, 0.0))
+    l21 = 2.0 * d * d * e2 / l11
+    return l11, l21, math.sqrt(max(q22 - l21 * l21, 0.0))
+
+
+def _dryden_advance(x1: float, x2: float, d: float, e: float, om: float, n_a: float, n_b: float) -> tuple[float, float]:
+    """The v/w shaping filter's state (x1, x2) one step d on (x+ = Phi x + chol(Q) [n_a, n_b] of
+    second_order_step; e = e^-d, om = 1 - e^-2d), driven by the unit normals n_a, n_b."""
+    l11, l21, l22 = _dryden_chol(d, e, om)
+    return e * ((1.0 + d) * x1 + d * x2) + l11 * n_a, e * ((1.0 - d) * x2 - d * x1) + l21 * n_a + l22 * n_b
 
 
 class WindField:
@@ -333,36 +343,11 @@ class WindField:
         e = exp(-d)
         om = -expm1(-2.0 * d)
         self._yu = e * self._yu + sqrt(om) * n0
-        # v (same L) and w (L_w = h): second_order_step(d), inlined
-        e2 = e * e
-        q11 = om - e2 * (2.0 * d + 2.0 * d * d)
-        q22 = om + e2 * (2.0 * d - 2.0 * d * d)
-        x1, x2 = self._v1, self._v2
-        if q11 > 0.0:
-            l11 = sqrt(q11)
-            l21 = 2.0 * d * d * e2 / l11
-            l22 = sqrt(max(q22 - l21 * l21, 0.0))
-            self._v1 = e * ((1.0 + d) * x1 + d * x2) + l11 * n1
-            self._v2 = e * ((1.0 - d) * x2 - d * x1) + l21 * n1 + l22 * n2
-        else:  # d ~ 0: standing still in the frozen field
-            self._v1 = e * ((1.0 + d) * x1 + d * x2)
-            self._v2 = e * ((1.0 - d) * x2 - d * x1) + sqrt(max(q22, 0.0)) * n2
+        # v (same L) and w (L_w = h): the second-order filter of second_order_step
+        self._v1, self._v2 = _dryden_advance(self._v1, self._v2, d, e, om, n1, n2)
         d = dx / h
         e = exp(-d)
-        om = -expm1(-2.0 * d)
-        e2 = e * e
-        q11 = om - e2 * (2.0 * d + 2.0 * d * d)
-        q22 = om + e2 * (2.0 * d - 2.0 * d * d)
-        x1, x2 = self._w1, self._w2
-        if q11 > 0.0:
-            l11 = sqrt(q11)
-            l21 = 2.0 * d * d * e2 / l11
-            l22 = sqrt(max(q22 - l21 * l21, 0.0))
-            self._w1 = e * ((1.0 + d) * x1 + d * x2) + l11 * n3
-            self._w2 = e * ((1.0 - d) * x2 - d * x1) + l21 * n3 + l22 * n4
-        else:
-            self._w1 = e * ((1.0 + d) * x1 + d * x2)
-            self._w2 = e * ((1.0 - d) * x2 - d * x1) + sqrt(max(q22, 0.0)) * n4
+        self._w1, self._w2 = _dryden_advance(self._w1, self._w2, d, e, -expm1(-2.0 * d), n3, n4)
         u = suv * self._yu
         v = 0.5 * suv * (self._v1 + _SQRT3 * self._v2)
         w = 0.5 * sw * (self._w1 + _SQRT3 * self._w2)

@@ -400,14 +400,14 @@ def run_replay_command(args) -> int:
     """`skyscout replay DIR --run I [--rrd FILE] [--out DIR]`: outputs and exit codes as `fly`."""
     from contextlib import nullcontext
 
-    from sim.fly import fly_scenario, summary, write_flight_outputs
+    from sim.fly import default_output_folder, fly_scenario, summary, write_flight_outputs
     from sim.recorder import RecordingError, RecordingWriter
 
     with RecordingWriter() if args.rrd else nullcontext() as writer:  # warms up while the run is flown
         task = replay_task(Path(args.dir), args.run)
         sc = run_scenario(task)
         result = fly_scenario(sc, seed=task.seed)
-        out = Path(args.out) if args.out else Path(args.dir) / "replay" / f"run_{task.index:05d}"
+        out = Path(args.out) if args.out else default_output_folder(Path(args.dir) / "replay" / f"run_{task.index:05d}")
         try:
             write_flight_outputs(result, out, rrd=args.rrd, writer=writer)
             recording_error = None

@@ -208,30 +208,28 @@ def write_flight_outputs(result: FlightResult, out_dir: str | Path, rrd: str | P
     on another core while the files are written here (without one it is logged here). If the
     recording cannot be written, every other output is still written, metrics.json last, and
     then sim.recorder.RecordingError says why."""
-    from sim.recorder import RecordingError
+    from sim.recorder import RecordingError, error_reason, run_in_process
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    job = None
+    job = error = None
     if rrd is not None:
-        job = _recording_job(result, rrd)
-        if writer is not None:
-            writer.submit("log_flight_recording", **job)
+        try:
+            job = _recording_job(result, rrd)
+        except Exception as exc:  # noqa: BLE001 - reported as one line; the other outputs still come
+            error = RecordingError(error_reason(exc))
+        else:
+            if writer is not None:
+                writer.submit("log_flight_recording", **job)
     result.trajectory.write_csv(out / "trajectory.csv")
     if result.plan is not None:
         write_json_atomic(out / "plan.json", result.plan.to_document())
-    error = None
     if job is not None:
         try:
             if writer is not None:
                 writer.wait()
             else:
-                from sim.viz import log_flight_recording
-
-                try:
-                    log_flight_recording(**job)
-                except OSError as exc:
-                    raise RecordingError(exc.strerror or str(exc)) from exc
+                run_in_process("log_flight_recording", job)
         except RecordingError as exc:
             error = exc
     write_json_atomic(out / "metrics.json", result.metrics)  # last: its presence means the run is complete
@@ -267,6 +265,17 @@ def summary(result: FlightResult) -> str:
             f"{f('realtime_factor', 'x', '.0f')} real time")
 
 
+def default_output_folder(out: Path) -> Path:
+    """out, once checked like an --out option (InputError, exit 2, if it cannot be written)."""
+    from sim.files import output_path_problem
+    from sim.yamlio import InputError, Problem
+
+    reason = output_path_problem(out, is_dir=True)
+    if reason is not None:
+        raise InputError([Problem("--out", None, "", f"the default output folder {reason}; give --out", str(out), True)])
+    return out
+
+
 def run_fly_command(args) -> int:
     from sim.recorder import RecordingError, RecordingWriter
 
@@ -274,7 +283,7 @@ def run_fly_command(args) -> int:
     with RecordingWriter() if args.rrd else nullcontext() as writer:
         sc = load_scenario(args.scenario)
         result = fly_scenario(sc, plant=args.plant, seed=args.seed)
-        out = args.out or Path("out") / sc.name
+        out = args.out or default_output_folder(Path("out") / sc.name)
         try:
             write_flight_outputs(result, out, rrd=args.rrd, writer=writer)
             recording_error = None

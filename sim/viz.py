@@ -175,6 +175,11 @@ def plan_polyline_ne(segments, ds_m: float = 2.0) -> np.ndarray:
 # --------------------------------------------------------------------------------------------
 # Recording plumbing
 # --------------------------------------------------------------------------------------------
+def temporary_path(path: Path, pid: int) -> Path:
+    """Where process pid writes the recording path until it is complete (then renamed into place)."""
+    return path.with_name(f"{path.name}.{pid}.tmp")
+
+
 class _Recording:
     """A RecordingStream saved to a temporary file, renamed into place once complete."""
 
@@ -184,7 +189,7 @@ class _Recording:
         self.rr = rr
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._tmp = self.path.with_name(self.path.name + f".{os.getpid()}.tmp")
+        self._tmp = temporary_path(self.path, os.getpid())
         self.rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id or str(uuid.uuid4()))
         _save_with_default_blueprint(rr, self.rec, self._tmp, blueprint)
         self.rec.set_log_time_enabled(False)

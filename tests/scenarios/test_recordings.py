@@ -50,10 +50,27 @@ def short_map1(tmp_path_factory):
     return path
 
 
-def test_fly_recording_matches_trajectory_csv_and_verifies(tmp_path, short_map1):
+@pytest.fixture
+def writer_waits(monkeypatch):
+    """in_process of every RecordingWriter.wait() (False: the writer process wrote the file)."""
+    from sim.recorder import RecordingWriter
+
+    seen, wait = [], RecordingWriter.wait
+
+    def spy(self):
+        path = wait(self)
+        seen.append(self.in_process)
+        return path
+
+    monkeypatch.setattr(RecordingWriter, "wait", spy)
+    return seen
+
+
+def test_fly_recording_matches_trajectory_csv_and_verifies(tmp_path, short_map1, writer_waits):
     out, rrd = tmp_path / "out", tmp_path / "out" / "flight.rrd"
     code = main(["fly", str(short_map1), "--out", str(out), "--rrd", str(rrd)])
     assert code in (0, 1)
+    assert writer_waits == [False]  # written by the writer process, not the fallback
     traj = Trajectory.read_csv(out / "trajectory.csv")
     t, roll = _timed(rrd, "/series/roll_deg", "Scalars:scalars")
     np.testing.assert_allclose(t, traj["t_s"], rtol=CSV_REL, atol=1e-9)
@@ -98,9 +115,10 @@ def test_popup_threat_replan_shows_in_the_recording_when_it_happened(tmp_path):
     _verify(rrd)
 
 
-def test_plan_recording_with_search_tree_verifies(tmp_path, short_map1):
+def test_plan_recording_with_search_tree_verifies(tmp_path, short_map1, writer_waits):
     rrd = tmp_path / "plan.rrd"
     assert main(["plan", str(short_map1), "--rrd", str(rrd), "--search-tree"]) == 0
+    assert writer_waits == [False]
     summary = RrdReader(rrd).store().summary()
     for entity in ("/world/plan/path", "/world/plan/search_tree", "/world/map/no_fly_inflated"):
         assert entity in summary

@@ -4,9 +4,13 @@ one line with every other output kept, and a fallback when the writer is gone.""
 from __future__ import annotations
 
 import json
+import os
+import pickle
 import shutil
+import signal
 import subprocess
 import sys
+import time
 
 import pytest
 
@@ -15,7 +19,7 @@ from rerun.chunk import RrdReader  # noqa: E402
 
 from sim import viz  # noqa: E402
 from sim.files import output_path_problem  # noqa: E402
-from sim.fly import fly_scenario, write_flight_outputs  # noqa: E402
+from sim.fly import _recording_job, fly_scenario, write_flight_outputs  # noqa: E402
 from sim.recorder import RecordingError, RecordingWriter  # noqa: E402
 from sim.scenario import SCENARIO_DIR, load_scenario  # noqa: E402
 
@@ -75,10 +79,83 @@ def test_a_dead_writer_falls_back_to_logging_in_process(tmp_path, flight):
 
 def test_writer_dying_mid_job_still_gives_the_recording(tmp_path, flight):
     with RecordingWriter() as writer:
+        pid = writer._proc.pid
         writer.submit("log_flight_recording", **_job(flight, tmp_path / "f.rrd"))
-        writer._proc.kill()  # before (or while) it logs
+        deadline = time.monotonic() + 30.0
+        while not (tmp_path / f"f.rrd.{pid}.tmp").exists():  # killed while its file is open
+            assert time.monotonic() < deadline, "the writer never started the file"
+            time.sleep(0.001)
+        writer._proc.kill()
         path = writer.wait()
+        assert writer.in_process
     assert _rerun("rrd", "verify", str(path)).returncode == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f.rrd"]  # the writer's temporary file removed
+
+
+def test_the_real_payload_is_written_by_the_writer_without_pydantic(tmp_path, flight):
+    # GIVEN what `fly --rrd` hands over (the scene, not the scenario) THEN the writer writes it
+    # itself, and unpickling it needs nothing the writer has not imported (no pydantic, no numba)
+    job = _recording_job(flight, tmp_path / "f.rrd")
+    with RecordingWriter() as writer:
+        writer.submit("log_flight_recording", **job)
+        assert writer.wait().exists() and not writer.in_process
+    (tmp_path / "job.pkl").write_bytes(pickle.dumps(job, protocol=pickle.HIGHEST_PROTOCOL))
+    code = ("import pickle, sys; import planner.map, planner.path, sim.trajectory, sim.viz; "
+            f"pickle.loads(open({str(tmp_path / 'job.pkl')!r}, 'rb').read()); "
+            "print(sorted(m for m in ('pydantic', 'numba', 'jsbsim', 'sim.scenario') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-P", "-c", code], capture_output=True, text=True, timeout=60,
+                         env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]"
+
+
+def test_unpicklable_data_is_logged_here_and_the_writer_stays_usable(tmp_path, flight):
+    with RecordingWriter() as writer:
+        job = _job(flight, tmp_path / "f.rrd")
+        job["metrics"] = {**flight.metrics, "note": lambda: None}  # a lambda does not pickle
+        writer.submit("log_flight_recording", **job)
+        assert writer.wait().exists() and writer.in_process
+        writer.submit("log_flight_recording", **_job(flight, tmp_path / "g.rrd"))
+        assert writer.wait().exists() and not writer.in_process  # no half request left in the pipe
+
+
+@pytest.mark.skipif(not hasattr(signal, "SIGSTOP"), reason="needs SIGSTOP")
+def test_a_stuck_writer_is_stopped_after_its_timeout(tmp_path, flight):
+    with RecordingWriter(timeout_s=1.0) as writer:
+        proc = writer._proc
+        os.kill(proc.pid, signal.SIGSTOP)
+        t0 = time.monotonic()
+        writer.submit("log_flight_recording", **_job(flight, tmp_path / "f.rrd"))
+        path = writer.wait()
+        assert writer.in_process and time.monotonic() - t0 < 20.0
+        assert proc.poll() is not None  # killed
+    assert _rerun("rrd", "verify", str(path)).returncode == 0
+
+
+def test_stray_output_on_the_writers_stdout_is_not_taken_for_a_reply(tmp_path, flight, monkeypatch):
+    # a sitecustomize that prints runs before the writer can guard its stdout
+    site = tmp_path / "site"
+    site.mkdir()
+    (site / "sitecustomize.py").write_text("print('hello from sitecustomize')\n")
+    monkeypatch.setenv("PYTHONPATH", str(site))
+    out = tmp_path / "out"
+    with RecordingWriter() as writer:
+        writer.submit("log_flight_recording", **_job(flight, out / "f.rrd"))
+        path = writer.wait()
+        assert writer.in_process  # the garbled reply stopped the writer
+    assert _rerun("rrd", "verify", str(path)).returncode == 0
+    assert sorted(p.name for p in out.iterdir()) == ["f.rrd"]
+
+
+def test_leaving_on_an_exception_stops_the_writer_and_leaves_no_temporary_file(tmp_path, flight):
+    with pytest.raises(KeyboardInterrupt):
+        with RecordingWriter() as writer:
+            proc = writer._proc
+            writer.submit("log_flight_recording", **_job(flight, tmp_path / "f.rrd"))
+            time.sleep(0.05)
+            raise KeyboardInterrupt
+    assert proc.poll() is not None
+    assert not list(tmp_path.glob("*.tmp"))
 
 
 def test_writer_refuses_unknown_jobs_and_two_at_once(tmp_path, flight):
@@ -112,5 +189,12 @@ def test_output_path_problems(tmp_path):
     assert output_path_problem(tmp_path, is_dir=False) == "is a folder, not a file"
     assert output_path_problem(tmp_path / "a_file", is_dir=True) == "is a file, not a folder"
     assert output_path_problem(tmp_path / "a_file" / "f.rrd").endswith("a_file is a file, not a folder")
+    assert output_path_problem(tmp_path / "a_file" / ".." / "f.rrd").endswith("a_file is a file, not a folder")
+    assert "longer than the file system allows" in output_path_problem(tmp_path / ("x" * 250))
+    assert output_path_problem(tmp_path / ("x" * 300) / "f.rrd").startswith("cannot be used")  # no traceback
+    (tmp_path / "dangling").symlink_to(tmp_path / "nowhere")
+    assert output_path_problem(tmp_path / "dangling", is_dir=True) == "is a broken symbolic link"
+    assert output_path_problem(tmp_path / "dangling" / "f.rrd").endswith("dangling is a broken symbolic link")
     if sys.platform.startswith("linux"):
         assert output_path_problem("/proc/skyscout/f.rrd").startswith("cannot write in /proc")
+        assert output_path_problem("/dev/null") == "is not a regular file (a device or a pipe)"

@@ -8,8 +8,8 @@ threaded); the median of --repeat runs of each case. Targets:
   the linear surrogate plant >= 20x faster than the JSBSim plant (plant step and closed loop shown;
   also the per-aircraft step of LinearPlantBatch, 1000 aircraft in lockstep, for Monte-Carlo);
   Rerun logging <= 5 % of a run's wall time: `skyscout fly --rrd` against `skyscout fly`, whole
-  commands alternated (--cli-pairs pairs), where a writer process (sim.recorder) does the
-  recording on the second core; also logging in the command's own process, for comparison.
+  commands, where a writer process (sim.recorder) does the recording on the second core
+  (--cli-pairs rounds of plain, rrd, rrd, plain); also logging in the command's own process.
 """
 
 from __future__ import annotations
@@ -123,7 +123,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", type=Path, default=ROOT / "scenarios" / "map1-heading0.yaml")
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--cli-pairs", type=int, default=7, help="`fly` / `fly --rrd` command pairs")
+    ap.add_argument("--cli-pairs", type=int, default=8,
+                    help="rounds of `fly`, `fly --rrd`, `fly --rrd`, `fly` commands")
     args = ap.parse_args()
     sc = load_scenario(args.scenario)
     segments = tuple(plan_scenario(sc).segments)
@@ -184,19 +185,27 @@ def main() -> None:
             outputs_s = _median(lambda: timed(lambda: write_flight_outputs(res, Path(tmp) / "out")), args.repeat)
         import_s = _median(_rerun_import_s, args.repeat)
         frac = log_s / (wall + log_s)
-        # the target: whole commands, alternated so that drifts in machine load hit both alike
+        # the target: whole commands in rounds of plain, rrd, rrd, plain, so that drifts in machine
+        # load hit both alike; the extra time is the median over rounds of (rrd - plain) per round
         with tempfile.TemporaryDirectory() as tmp:
             cli_fly_wall_s(args.scenario, True, Path(tmp))  # page caches and numba's cache warm
-            pairs = [(cli_fly_wall_s(args.scenario, False, Path(tmp)), cli_fly_wall_s(args.scenario, True, Path(tmp)))
-                     for _ in range(args.cli_pairs)]
-        plain_s = statistics.median(p for p, _ in pairs)
-        rrd_s = statistics.median(r for _, r in pairs)
-        extra_s = statistics.median(r - p for p, r in pairs)
+            rounds = []
+            for _ in range(args.cli_pairs):
+                a = cli_fly_wall_s(args.scenario, False, Path(tmp))
+                b = cli_fly_wall_s(args.scenario, True, Path(tmp))
+                c = cli_fly_wall_s(args.scenario, True, Path(tmp))
+                d = cli_fly_wall_s(args.scenario, False, Path(tmp))
+                rounds.append(((a + d) / 2, (b + c) / 2))
+        plain_s = statistics.median(p for p, _ in rounds)
+        rrd_s = statistics.median(r for _, r in rounds)
+        extras = sorted(r - p for p, r in rounds)
+        extra_s = statistics.median(extras)
+        q1, _, q3 = statistics.quantiles(extras, n=4) if len(extras) > 1 else (extra_s, 0, extra_s)
         cli_frac = extra_s / rrd_s
         rows.append(("`skyscout fly --rrd` over `skyscout fly`, whole command",
-                     f"{100 * cli_frac:+.1f} % ({extra_s * 1e3:+.0f} ms of {rrd_s * 1e3:.0f} ms; without --rrd "
-                     f"{plain_s * 1e3:.0f} ms; median of {len(pairs)} pairs)", "<= 5 %",
-                     "ok" if cli_frac <= 0.05 else "SHORT"))
+                     f"{100 * cli_frac:+.1f} % ({extra_s * 1e3:+.0f} ms of {rrd_s * 1e3:.0f} ms, quartiles "
+                     f"{q1 * 1e3:+.0f} / {q3 * 1e3:+.0f} ms; without --rrd {plain_s * 1e3:.0f} ms; "
+                     f"{len(rounds)} rounds of 4 commands)", "<= 5 %", "ok" if cli_frac <= 0.05 else "SHORT"))
         rows.append(("logging in the same process, share of plan + flight + logging",
                      f"{100 * frac:.1f} % ({log_s * 1e3:.0f} ms of {(wall + log_s) * 1e3:.0f} ms; "
                      f"CPU {log_cpu_s * 1e3:.0f} ms)", "-", ""))
@@ -211,7 +220,8 @@ def main() -> None:
         result.update(logging_s=log_s, logging_cpu_s=log_cpu_s, fly_wall_s=wall, logging_frac=frac,
                       standard_plan_s=standard_s, outputs_s=outputs_s, whole_fly_run_s=whole_s,
                       rrd_frac_of_whole_run=frac_whole, rerun_import_s=import_s, cli_fly_s=plain_s,
-                      cli_fly_rrd_s=rrd_s, cli_rrd_extra_s=extra_s, cli_rrd_frac=cli_frac)
+                      cli_fly_rrd_s=rrd_s, cli_rrd_extra_s=extra_s, cli_rrd_frac=cli_frac,
+                      cli_rounds_s=rounds)
 
     w = max(len(r[0]) for r in rows)
     print(f"skyscout sim benchmark: {args.scenario.name}, {sim_s:g} s flights, median of {args.repeat}")

@@ -398,21 +398,15 @@ def replay_task(out_dir: Path, index: int) -> RunTask:
 
 def run_replay_command(args) -> int:
     """`skyscout replay DIR --run I [--rrd FILE] [--out DIR]`: outputs and exit codes as `fly`."""
-    from contextlib import nullcontext
+    from sim.fly import default_output_folder, fly_scenario, summary, write_command_outputs
+    from sim.recorder import report_failed_recording, writer_for
 
-    from sim.fly import default_output_folder, fly_scenario, summary, write_flight_outputs
-    from sim.recorder import RecordingError, RecordingWriter
-
-    with RecordingWriter() if args.rrd else nullcontext() as writer:  # warms up while the run is flown
+    with writer_for(args.rrd) as writer:  # warms up while the run is flown
         task = replay_task(Path(args.dir), args.run)
         sc = run_scenario(task)
         result = fly_scenario(sc, seed=task.seed)
         out = Path(args.out) if args.out else default_output_folder(Path(args.dir) / "replay" / f"run_{task.index:05d}")
-        try:
-            write_flight_outputs(result, out, rrd=args.rrd, writer=writer)
-            recording_error = None
-        except RecordingError as exc:
-            recording_error = exc
+        recording_error = write_command_outputs(result, out, args.rrd, writer)
     print(f"run {task.index} seed {task.seed}: " + summary(result))
     recorded = read_run(Path(args.dir), task.index)
     if recorded is not None and recorded.get("metrics"):
@@ -424,10 +418,8 @@ def run_replay_command(args) -> int:
     for line in result.failures:
         print(f"  FAILED {line}")
     print(f"  outputs: {out}" + (f"; recording: {args.rrd}" if args.rrd and recording_error is None else ""))
-    sys.stdout.flush()
     if recording_error is not None:
-        sys.stderr.write(f"--rrd: could not write the recording: {recording_error} (got {str(args.rrd)!r})\n")
-        return 1
+        return report_failed_recording(args.rrd, recording_error)
     return 0 if result.passed and result.metrics["status"] == "ok" else 1
 
 

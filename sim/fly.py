@@ -9,7 +9,6 @@ from __future__ import annotations
 import math
 import sys
 import time
-from contextlib import nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -276,19 +275,26 @@ def default_output_folder(out: Path) -> Path:
     return out
 
 
+def write_command_outputs(result: FlightResult, out: Path, rrd, writer):
+    """write_flight_outputs for a command: the RecordingError if the recording failed, else None."""
+    from sim.recorder import RecordingError
+
+    try:
+        write_flight_outputs(result, out, rrd=rrd, writer=writer)
+    except RecordingError as exc:
+        return exc
+    return None
+
+
 def run_fly_command(args) -> int:
-    from sim.recorder import RecordingError, RecordingWriter
+    from sim.recorder import report_failed_recording, writer_for
 
     # the writer starts first: Rerun's import and the blueprint overlap the load, plan and flight
-    with RecordingWriter() if args.rrd else nullcontext() as writer:
+    with writer_for(args.rrd) as writer:
         sc = load_scenario(args.scenario)
         result = fly_scenario(sc, plant=args.plant, seed=args.seed)
         out = args.out or default_output_folder(Path("out") / sc.name)
-        try:
-            write_flight_outputs(result, out, rrd=args.rrd, writer=writer)
-            recording_error = None
-        except RecordingError as exc:
-            recording_error = exc
+        recording_error = write_command_outputs(result, out, args.rrd, writer)
     print(summary(result))
     for line in result.failures:
         print(f"  FAILED {line}")
@@ -296,6 +302,5 @@ def run_fly_command(args) -> int:
           + (f"; recording: {args.rrd}" if args.rrd and recording_error is None else ""))
     sys.stdout.flush()
     if recording_error is not None:
-        sys.stderr.write(f"--rrd: could not write the recording: {recording_error} (got {str(args.rrd)!r})\n")
-        return 1
+        return report_failed_recording(args.rrd, recording_error)
     return 0 if result.passed and result.metrics["status"] == STATUS_OK else 1

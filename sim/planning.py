@@ -34,12 +34,10 @@ def summary_line(name: str, result) -> str:
 
 
 def run_plan_command(args) -> int:
-    from contextlib import nullcontext
-
-    from sim.recorder import RecordingError, RecordingWriter
+    from sim.recorder import RecordingError, report_failed_recording, writer_for
 
     # the recording writer starts first: Rerun's import overlaps the load and the plan
-    with RecordingWriter() if args.rrd else nullcontext() as writer:
+    with writer_for(args.rrd) as writer:
         sc = load_scenario(args.scenario)
         result = plan_scenario(sc, args.planner, args.heuristic)
         standard = None
@@ -67,9 +65,7 @@ def run_plan_command(args) -> int:
             try:
                 writer.wait()
             except RecordingError as exc:
-                sys.stdout.flush()
-                sys.stderr.write(f"--rrd: could not write the recording: {exc} (got {str(args.rrd)!r})\n")
-                return 1
+                return report_failed_recording(args.rrd, exc)
             print(f"  recording: {args.rrd}")
     sys.stdout.flush()
     return 0 if result.status == "ok" else 3

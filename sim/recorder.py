@@ -209,6 +209,20 @@ class RecordingWriter:
         self.close()
 
 
+def writer_for(rrd):
+    """A RecordingWriter when a command has an --rrd (rrd not None), else a do-nothing context."""
+    from contextlib import nullcontext
+
+    return RecordingWriter() if rrd is not None else nullcontext()
+
+
+def report_failed_recording(rrd, error: RecordingError) -> int:
+    """Say on stderr, in one line, that the recording rrd could not be written; the exit code (1)."""
+    sys.stdout.flush()
+    sys.stderr.write(f"--rrd: could not write the recording: {error} (got {str(rrd)!r})\n")
+    return 1
+
+
 _EXITING: list[subprocess.Popen] = []  # closed writers not yet reaped
 
 

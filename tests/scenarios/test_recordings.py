@@ -130,3 +130,21 @@ def _verify(path) -> None:
     cmd = ([exe] if exe else [sys.executable, "-m", "rerun"]) + ["rrd", "verify", str(path)]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+def test_a_recording_failing_after_the_flight_is_one_line_and_exit_1(tmp_path, short_map1, monkeypatch, capsys):
+    # GIVEN a disk that fills up while the recording is written WHEN `fly --rrd` THEN the flight's
+    # outputs are all there, one `--rrd:` line says why, exit 1, no traceback
+    from sim.recorder import RecordingError, RecordingWriter
+
+    def full_disk(self):
+        RecordingWriter._stop(self, self._job)
+        self._job = None
+        raise RecordingError("No space left on device")
+
+    monkeypatch.setattr(RecordingWriter, "wait", full_disk)
+    out = tmp_path / "out"
+    assert main(["fly", str(short_map1), "--out", str(out), "--rrd", str(out / "f.rrd")]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"--rrd: could not write the recording: No space left on device (got '{out / 'f.rrd'}')"]
+    assert {p.name for p in out.iterdir()} == {"metrics.json", "trajectory.csv", "plan.json"}

@@ -12,4 +12,5 @@ duration_s: 30
 expect:
   status: ok
   roll_err_deg: {min: -1.0, max: 1.0, after_s: 5}     # target: bank error <= 1 deg 5 s after the command
+  roll_deg: {min: 19.0, max: 21.0, after_s: 5}        # and the bank is the uplinked 20 deg, not just the FCC's command
   alt_err_m: {min: -3.0, max: 3.0}

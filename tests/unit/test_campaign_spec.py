@@ -157,7 +157,8 @@ def test_config_hash_tracks_the_campaign_and_the_base(tmp_path):
     c2 = load_campaign(_write(tmp_path, GOOD.replace("master_seed: 7", "master_seed: 8")))
     assert c1.config_hash() == load_campaign(_write(tmp_path, GOOD)).config_hash()
     assert c1.config_hash() != c2.config_hash()
-    assert isinstance(CampaignSpec.model_validate(c1.spec.model_dump(mode="json"), strict=False), CampaignSpec)
+    # the spec survives its own JSON form (what the manifest stores) unchanged
+    assert CampaignSpec.model_validate(c1.spec.model_dump(mode="json"), strict=False) == c1.spec
 
 
 def test_threat_dispersion_needs_threat_zones_in_the_base(tmp_path):

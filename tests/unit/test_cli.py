@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import pytest
+import yaml
 
 from sim.cli import main
 
@@ -38,6 +39,13 @@ def test_standard_planner_reports_unflyable_corners(tmp_path, capsys):
     doc = json.loads((tmp_path / "p.json").read_text())
     assert doc["planner"] == "standard"
     assert all(s["kind"] == "line" for s in doc["segments"])
+    # the 8-connected path turns 45 or 90 deg at its corners: R_min cannot fly some, and it says so
+    from sim.planning import plan_scenario
+    from sim.scenario import load_scenario
+
+    n = len(plan_scenario(load_scenario(MAP1), "standard").unflyable)
+    assert n > 0
+    assert f"  {n} corner(s) of this path cannot be flown with R_min" in capsys.readouterr().out
 
 
 def test_no_path_exits_3(tmp_path):
@@ -112,8 +120,14 @@ def test_fly_linear_writes_outputs_and_exit_reflects_expectations(tmp_path):
     out = tmp_path / "run"
     code = main(["fly", str(ROOT / "scenarios" / "mission3-loiter-r100.yaml"), "--plant", "linear", "--out", str(out)])
     metrics = json.loads((out / "metrics.json").read_text())
-    assert code == (0 if metrics["expectations_held"] else 1)
-    header = (out / "trajectory.csv").read_text().splitlines()[0].split(",")
+    # the shipped loiter holds its bands on the surrogate: a clean flight of the whole duration
+    assert code == 0 and metrics["expectations_held"] is True and metrics["status"] == "ok"
+    assert metrics["flight_time_s"] == pytest.approx(yaml.safe_load(
+        (ROOT / "scenarios" / "mission3-loiter-r100.yaml").read_text())["duration_s"], abs=0.021)
+    assert 0.0 <= metrics["radius_err_rms_m"] <= 2.0 and metrics["alt_err_rms_m"] < 1.0
+    lines = (out / "trajectory.csv").read_text().splitlines()
+    assert len(lines) - 1 == round(metrics["flight_time_s"] / 0.02) + 1  # a row per 50 Hz step, both ends
+    header = lines[0].split(",")
     assert header[:8] == ["t_s", "pos_n_m", "pos_e_m", "alt_m", "roll_rad", "pitch_rad", "heading_rad", "airspeed_mps"]
     for key in ("status", "reached_goal", "xte_rms_m", "xte_max_m", "xte_p95_m", "min_clearance_m", "alt_err_rms_m",
                 "airspeed_err_rms_mps", "bank_saturation_frac", "flight_time_s", "wall_time_s", "realtime_factor",

@@ -14,7 +14,7 @@ from gnc.autopilot import AutopilotGains
 from gnc.fcc import FccMemory
 from gnc.guidance import GuidanceParams, compile_path
 from gnc.missions import OnboardConfig, goal_loiter_center, line_north
-from planner.path import arc_segment, line_segment
+from planner.path import arc_segment, distance_to_path, line_segment
 from sim.linear_plant import LinearPlant
 from sim.plant import CALM, InitialCondition
 
@@ -57,11 +57,11 @@ def test_manual_mission_holds_trim_and_clears_integrators():
 def test_mission1_bank_error_within_1_deg_5_s_after_the_step():
     # GIVEN wings-level trim WHEN mission 1 commands 20 deg right bank (thesis Fig. 4.5)
     r, _ = _fly(OnboardConfig(mission=1, target_phi_rad=math.radians(20.0)), 15.0, _ic())
-    err = np.degrees(r[:, 4] - r[:, 5])
-    # THEN 5 s after the command the bank stays within 1 deg of it (the issue's target) and the
-    # aircraft banks right (positive)
-    assert np.max(np.abs(err[r[:, 0] >= 5.0])) <= 1.0
-    assert r[-1, 4] > 0.0
+    # THEN the FCC commands the uplinked bank itself (within the 30 deg limit) and, 5 s after the
+    # command, the aircraft's bank stays within 1 deg of the target (the issue's target): right
+    # wing down, positive
+    np.testing.assert_allclose(np.degrees(r[:, 5]), 20.0, atol=1e-9)
+    assert np.max(np.abs(np.degrees(r[r[:, 0] >= 5.0, 4]) - 20.0)) <= 1.0
     # and the altitude is held within 3 m in the turn
     assert np.max(np.abs(r[:, 3] - 100.0)) < 3.0
 
@@ -102,9 +102,12 @@ def test_mission4_follows_the_plan_then_loiters_at_the_goal():
     length = sum(sg.length_m for sg in plan)
     r, mem = _fly(OnboardConfig(mission=4, loiter_r_m=70.0), length / 13.0 + 60.0, _ic(), plan)
     on_plan = r[:, 7] == 0.0
-    xte = r[on_plan, 6]
-    # THEN the path is flown within the issue's bands (RMS 2 m, max 5 m on arcs of R >= 60 m)
-    assert np.sqrt(np.mean(xte ** 2)) <= 2.0 and np.max(np.abs(xte)) <= 5.0
+    # THEN the truth position keeps to the planned path (not the FCC's own cross-track figure)
+    # within the issue's bands (RMS 2 m, max 5 m on arcs of R >= 60 m), and the FCC's figure agrees
+    dist = distance_to_path(plan, r[on_plan][:, 1:3])
+    assert np.sqrt(np.mean(dist ** 2)) <= 2.0 and np.max(dist) <= 5.0
+    # (to 0.2 m: at a segment change the FCC measures from the active segment, not the nearest)
+    np.testing.assert_allclose(np.abs(r[on_plan, 6]), dist, atol=0.2)
     # and the goal is reached, after which it loiters on the circle tangent at the goal, turning
     # left like the plan's last turn
     assert mem.in_loiter and r[-1, 7] == 1.0
@@ -172,8 +175,9 @@ def test_same_gains_hold_mission1_and_mission3_on_jsbsim():
             rows.append((s.t_s, s.roll_rad, out.roll_cmd_rad, math.hypot(s.pos_ned_m[0], s.pos_ned_m[1])))
         r = np.array(rows)
         if cfg.mission == 1:
-            # THEN the bank error 5 s after the step is within 1 deg (issue target)
-            assert np.max(np.abs(np.degrees(r[r[:, 0] >= 5.0, 1] - r[r[:, 0] >= 5.0, 2]))) <= 1.0
+            # THEN 5 s after the step the bank is within 1 deg of the uplinked target (issue target)
+            np.testing.assert_allclose(np.degrees(r[:, 2]), 20.0, atol=1e-9)
+            assert np.max(np.abs(np.degrees(r[r[:, 0] >= 5.0, 1]) - 20.0)) <= 1.0
         else:
             # THEN the loiter radius error RMS after capture is within 2 m (issue target)
             assert np.sqrt(np.mean((r[r[:, 0] >= 50.0, 3] - 100.0) ** 2)) <= 2.0

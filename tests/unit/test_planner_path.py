@@ -81,6 +81,19 @@ def test_plan_document_keys_and_json():
     assert doc["segments"][0]["center_ne_m"] is None and doc["segments"][0]["radius_m"] is None
     assert doc["segments"][1]["radius_m"] == pytest.approx(60.0)
     assert set(doc["waypoints"][0]) == {"pos_ne_m", "heading_rad", "roll_rad", "center_ne_m", "g", "h"}
+    # and the values are the plan's own, in SI units (radians, metres): the document round-trips
+    for d, sg in zip(doc["segments"], segs):
+        assert d["kind"] == sg.kind and d["start_ne_m"] == list(sg.start_ne_m) and d["end_ne_m"] == list(sg.end_ne_m)
+        assert (d["start_heading_rad"], d["end_heading_rad"]) == (sg.start_heading_rad, sg.end_heading_rad)
+        assert d["length_m"] == sg.length_m and d["roll_rad"] == sg.roll_rad
+    assert doc["segments"][1]["center_ne_m"] == list(segs[1].center_ne_m)
+    assert doc["segments"][1]["end_heading_rad"] == pytest.approx(0.5, abs=1e-12)  # radians, not degrees
+    assert doc["segments"][0]["end_ne_m"] == [10.0, 0.0] and doc["segments"][0]["length_m"] == 10.0
+    assert sum(d["length_m"] for d in doc["segments"]) == pytest.approx(10.0 + 60.0 * 0.5, abs=1e-9)
+    assert (doc["length_m"], doc["cost"], doc["expansions"], doc["status"]) == (40.0, 50.0, 3, "ok")
+    for d, w in zip(doc["waypoints"], wps):
+        assert d["pos_ne_m"] == list(w.pos_ne_m) and (d["heading_rad"], d["roll_rad"], d["g"], d["h"]) == (
+            w.heading_rad, w.roll_rad, w.g, w.h)
 
 
 def test_path_cost_counts_every_roll_change():
@@ -94,7 +107,8 @@ def test_path_cost_counts_every_roll_change():
                                           ("heuristic_weight", 0.5), ("batch", 0), ("polish_expansions", -1)])
 def test_bad_params_are_listed(field, value):
     p = PlannerParams(**{field: value})
-    assert any(k.startswith("planner.") for k, _ in p.problems())
+    # THEN the problem names the field at fault (grid_m 60 is too coarse for R_min 60 m)
+    assert f"planner.{field}" in [k for k, _ in p.problems()], p.problems()
 
 
 def test_default_params_are_fine():

@@ -189,8 +189,12 @@ def test_tiny_budget_never_returns_a_late_plan(map_plan):
     k, pos = _aircraft_at(res.segments, 60.0)
     w2 = _popup(world, res.segments, k, pos)
     d = replan(w2, res.segments, k, pos, 13.0, goal, None, PARAMS, ReplanParams(budget_s=1e-5, repair=False))
-    assert d.action in ("loiter", "none")
-    assert d.plan is None or d.plan.status != "ok" or d.action != "switch"
+    # THEN no plan comes back from a search cut at 10 us (a late plan would be a plan found after
+    # its budget), and with the current plan blocked the aircraft is sent to a clear loiter that
+    # starts with the committed stretch of the current plan
+    assert d.plan is None and d.action == "loiter" and d.reason == "no plan in time"
+    assert d.segments is not res.segments and d.segments[0] is res.segments[k]
+    assert any(sg.kind == "arc" for sg in d.segments[1:])
 
 
 def test_zone_over_the_committed_stretch_shortens_the_commitment(map_plan):

@@ -42,8 +42,19 @@ def _problems(tmp_path: Path, text: str) -> list[str]:
 @pytest.mark.parametrize("path", shipped_scenarios(), ids=lambda p: p.name)
 def test_shipped_scenarios_validate(path):
     sc = load_scenario(path)
-    assert sc.name
-    assert sc.goal_ne_m() is not None or sc.spec.plant in ("jsbsim", "linear")
+    # GIVEN a shipped file THEN its name is the file's, and its mission is what the name says:
+    # missionN-* fly mission N without a goal; the map scenarios plan (mission 4) to a goal
+    # inside the map, from a start outside every inflated zone
+    assert sc.name == path.stem
+    if path.name.startswith("mission"):
+        assert sc.spec.mission.number == int(path.name[len("mission")]) and sc.goal_ne_m() is None
+    else:
+        assert sc.spec.mission.number == 4
+        goal = np.asarray(sc.goal_ne_m())
+        (n0, e0), (n1, e1) = np.asarray(sc.world().extent_ne_m)
+        assert n0 < goal[0] < n1 and e0 < goal[1] < e1
+        start = np.asarray(sc.spec.start.pos_ne_m, dtype=float)
+        assert sc.world().clearance_m(start[None, :])[0] > sc.spec.planner.margin_m
 
 
 def test_good_scenario_converts_degrees_once(tmp_path):
@@ -91,7 +102,9 @@ def test_bad_input_is_located(tmp_path, old, new, line, path, reason):
 def test_every_problem_reported_at_once(tmp_path):
     text = GOOD.replace("  grid_m: 20\n", "  grid_m: -1\n  bogus: 1\n").replace("alt_m: 100", "alt_m: .nan")
     problems = _problems(tmp_path, text)
-    assert len(problems) >= 3, problems
+    # THEN all three, each at its line and key, in one report
+    assert [p.split(": ")[0].rsplit(":", 1)[1] + " " + p.split(": ")[1] for p in problems] == [
+        "7 start.alt_m", "10 planner.grid_m", "11 planner.bogus"], problems
 
 
 def test_exponent_floats_and_yaml12_booleans():

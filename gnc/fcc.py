@@ -20,7 +20,7 @@ from typing import NamedTuple
 import numpy as np
 
 from gnc import guidance, kernels
-from gnc.autopilot import AutopilotGains, PidState
+from gnc.autopilot import AutopilotGains, PidState, _pi_channel
 from gnc.guidance import GuidanceParams, PathSeg
 from gnc.missions import (MISSION_BANK_HOLD, MISSION_LINE_NORTH, MISSION_LOITER, MISSION_MANUAL, OnboardConfig, goal_loiter_center, line_north)
 from gnc.state import AircraftState, SurfaceCmd, frozen_maker, state_floats
@@ -309,10 +309,11 @@ def _step_python(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: Fcc
     pn, pe, pd, vn, ve, _, phi, theta, psi, p, q, r = nav.floats or state_floats(nav)
     airspeed = nav.airspeed_mps
     # The laws below are those of propagate_gps, gnc.guidance (scheduled_l1_m,
-    # turn_efficiency_update, bank_from_accel, longitudinal_guidance) and gnc.autopilot
-    # (speed_hold, pitch_hold, bank_hold, sideslip_hold), written out in the same arithmetic:
-    # a call per law cost a fifth of the loop's budget around JSBSim. tests/unit/test_fcc_laws.py
-    # holds this step to the composition of those functions bit for bit.
+    # turn_efficiency_update, bank_from_accel, longitudinal_guidance) and gnc.autopilot's
+    # sideslip_hold, written out in the same arithmetic (a call per law cost a fifth of the loop's
+    # budget around JSBSim before the kernel flew the common steps); the PI channels call
+    # gnc.autopilot's own. tests/unit/test_fcc_laws.py holds this step to the composition of those
+    # functions bit for bit.
     if mem.mission > MISSION_MANUAL:
         si, pi_, bi = mem.speed_int_m, mem.pitch_int_rad_s, mem.bank_int_rad_s
     else:
@@ -406,65 +407,16 @@ def _step_python(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: Fcc
     theta_cmd = nav.alpha_rad + gamma_cmd
     speed = vg if gains.speed_on_groundspeed else airspeed
 
-    # speed_hold: throttle = trim - (kP e + kI int e), in [0, 1]
-    e = speed - v_cmd
-    kp, ki = cfg.vel_kp, cfg.vel_ki
-    trim_u = trim.throttle_norm
-    if e - e == 0.0:  # the channel's band is infinite: this only keeps a NaN or inf error out
-        cand = si + e * dt_s
-        lim = gains.speed_int_limit_m
-        cand = -lim if cand < -lim else (lim if cand > lim else cand)
-    else:
-        cand = si
-    thr = trim_u - (kp * e + ki * cand + 0.0)
-    if thr > 1.0 or thr < 0.0:
-        push = -ki * (cand - si)  # integrating would deepen the saturation: freeze the integral
-        if (thr > 1.0 and push > 0.0) or (thr < 0.0 and push < 0.0):
-            cand = si
-            thr = trim_u - (kp * e + ki * cand + 0.0)
-        thr = 0.0 if thr < 0.0 else (1.0 if thr > 1.0 else thr)
-    si = cand
-    # pitch_hold: elevator = trim + kP e + kI int e + kD q
-    e = theta - theta_cmd
-    kp, ki = gains.pitch_kp, gains.pitch_ki_1ps
-    trim_u = trim.elevator_rad
-    extra = gains.pitch_kd_s * q
+    # the autopilot's channels (gnc.autopilot speed_hold, pitch_hold, bank_hold): throttle in [0, 1]
+    # from the uplinked speed gains; elevator; aileron, not integrating while |e| >= the band
+    thr, si = _pi_channel(speed - v_cmd, si, cfg.vel_kp, cfg.vel_ki, 0.0, -1.0, trim.throttle_norm, 0.0, 1.0,
+                          gains.speed_int_limit_m, dt_s)
     hi = gains.elevator_limit_rad
-    if e - e == 0.0:
-        cand = pi_ + e * dt_s
-        lim = gains.pitch_int_limit_rad_s
-        cand = -lim if cand < -lim else (lim if cand > lim else cand)
-    else:
-        cand = pi_
-    elev = trim_u + (kp * e + ki * cand + extra)
-    if elev > hi or elev < -hi:
-        push = ki * (cand - pi_)
-        if (elev > hi and push > 0.0) or (elev < -hi and push < 0.0):
-            cand = pi_
-            elev = trim_u + (kp * e + ki * cand + extra)
-        elev = -hi if elev < -hi else (hi if elev > hi else elev)
-    pi_ = cand
-    # bank_hold: aileron = trim - (kP e + kI int e + kD p); no integration while |e| >= band
-    e = phi - roll_cmd
-    kp, ki = gains.bank_kp, gains.bank_ki_1ps
-    trim_u = trim.aileron_rad
-    extra = gains.bank_kd_s * p
+    elev, pi_ = _pi_channel(theta - theta_cmd, pi_, gains.pitch_kp, gains.pitch_ki_1ps, gains.pitch_kd_s * q, 1.0,
+                            trim.elevator_rad, -hi, hi, gains.pitch_int_limit_rad_s, dt_s)
     hi = gains.aileron_limit_rad
-    band = gains.bank_int_band_rad
-    if -band < e < band:
-        cand = bi + e * dt_s
-        lim = gains.bank_int_limit_rad_s
-        cand = -lim if cand < -lim else (lim if cand > lim else cand)
-    else:
-        cand = bi
-    ail = trim_u - (kp * e + ki * cand + extra)
-    if ail > hi or ail < -hi:
-        push = -ki * (cand - bi)
-        if (ail > hi and push > 0.0) or (ail < -hi and push < 0.0):
-            cand = bi
-            ail = trim_u - (kp * e + ki * cand + extra)
-        ail = -hi if ail < -hi else (hi if ail > hi else ail)
-    bi = cand
+    ail, bi = _pi_channel(phi - roll_cmd, bi, gains.bank_kp, gains.bank_ki_1ps, gains.bank_kd_s * p, -1.0,
+                          trim.aileron_rad, -hi, hi, gains.bank_int_limit_rad_s, dt_s, gains.bank_int_band_rad)
     # sideslip_hold
     hi = gains.rudder_limit_rad
     rud = trim.rudder_rad + cfg.rudder_trim_rad - cfg.beta_gain * nav.beta_rad

@@ -99,3 +99,87 @@ def test_bank_integral_waits_for_the_roll_in():
     assert pid.bank_int_rad_s == 0.0
     _, pid = ap.step(_state(), AttitudeCmd(math.radians(2), 0.05, 13.0), PidState.zero(), GAINS, TRIM, DT)
     assert pid.bank_int_rad_s == pytest.approx(-math.radians(2) * DT)
+
+
+def test_small_errors_give_the_pid_law_exactly():
+    """GIVEN small seeded errors, rates and prior integrals (no saturation, inside the bank band)
+    THEN each channel is exactly its law, errors measured - commanded (gnc/autopilot.py):
+    throttle = trim - (kp e_V + ki I_V'), elevator = trim + (kp e_th + ki I_th' + kd q),
+    aileron = trim - (kp e_phi + ki I_phi' + kd p), rudder = trim - beta_kp beta, with
+    I' = I + e dt. Gains are drawn too, so a gain used in the wrong channel or scaled shows."""
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        g = AutopilotGains(speed_kp_norm_per_mps=rng.uniform(0.02, 0.2), speed_ki_norm_per_m=rng.uniform(0.01, 0.1),
+                           pitch_kp=rng.uniform(0.3, 1.5), pitch_ki_1ps=rng.uniform(0.1, 1.0),
+                           pitch_kd_s=rng.uniform(0.01, 0.2), bank_kp=rng.uniform(0.3, 1.5),
+                           bank_ki_1ps=rng.uniform(0.1, 1.0), bank_kd_s=rng.uniform(0.01, 0.2),
+                           beta_kp=rng.uniform(0.2, 2.0))
+        e_v, e_th, e_phi = rng.uniform(-0.5, 0.5), rng.uniform(-0.02, 0.02), rng.uniform(-0.05, 0.05)
+        p, q, beta = rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2), rng.uniform(-0.05, 0.05)
+        pid = PidState(rng.uniform(-1, 1), rng.uniform(-0.02, 0.02), rng.uniform(-0.02, 0.02))
+        cmd = AttitudeCmd(rng.uniform(-0.5, 0.5), rng.uniform(-0.1, 0.1), 13.0)
+        st = _state(phi=cmd.roll_cmd_rad + e_phi, theta=cmd.pitch_cmd_rad + e_th, p=p, q=q, beta=beta,
+                    airspeed=13.0 + e_v)
+        out, new = ap.step(st, cmd, pid, g, TRIM, DT)
+        # the errors as the autopilot forms them (theta - theta_cmd rounds differently from e_th)
+        e_v, e_th, e_phi = st.airspeed_mps - 13.0, st.euler_rad[1] - cmd.pitch_cmd_rad, st.euler_rad[0] - cmd.roll_cmd_rad
+        i_v, i_th, i_phi = pid.speed_int_m + e_v * DT, pid.pitch_int_rad_s + e_th * DT, pid.bank_int_rad_s + e_phi * DT
+        assert new.speed_int_m == pytest.approx(i_v, abs=1e-15)
+        assert new.pitch_int_rad_s == pytest.approx(i_th, abs=1e-15)
+        assert new.bank_int_rad_s == pytest.approx(i_phi, abs=1e-15)
+        # 1e-14: float rounding of three products and sums of size < 1
+        assert out.throttle_norm == pytest.approx(
+            TRIM.throttle_norm - (g.speed_kp_norm_per_mps * e_v + g.speed_ki_norm_per_m * i_v), abs=1e-14)
+        assert out.elevator_rad == pytest.approx(
+            TRIM.elevator_rad + (g.pitch_kp * e_th + g.pitch_ki_1ps * i_th + g.pitch_kd_s * q), abs=1e-14)
+        assert out.aileron_rad == pytest.approx(
+            TRIM.aileron_rad - (g.bank_kp * e_phi + g.bank_ki_1ps * i_phi + g.bank_kd_s * p), abs=1e-14)
+        assert out.rudder_rad == pytest.approx(TRIM.rudder_rad - g.beta_kp * beta, abs=1e-14)
+        assert 0.0 < out.throttle_norm < 1.0 and abs(out.aileron_rad) < g.aileron_limit_rad  # unsaturated
+        assert abs(out.elevator_rad) < g.elevator_limit_rad
+
+
+def test_default_gains_give_the_pid_law_exactly():
+    """The same identities at the default gains (the tuned values AutopilotGains documents), one
+    channel at a time, numbers written out: e_th = 0.01 rad, q = 0.1 rad/s ->
+    elevator = trim + 0.8 * 0.01 + 0.6 * 0.01 * 0.02 + 0.06 * 0.1."""
+    base = AttitudeCmd(0.0, 0.05, 13.0)
+    cmd, _ = ap.step(_state(theta=0.06, q=0.1), base, PidState.zero(), GAINS, TRIM, DT)
+    assert cmd.elevator_rad == pytest.approx(TRIM.elevator_rad + 0.8 * 0.01 + 0.6 * 0.01 * DT + 0.06 * 0.1, abs=1e-12)
+    assert (cmd.aileron_rad, cmd.rudder_rad, cmd.throttle_norm) == (TRIM.aileron_rad, TRIM.rudder_rad,
+                                                                    TRIM.throttle_norm)
+    cmd, _ = ap.step(_state(phi=0.02, p=-0.1), base, PidState.zero(), GAINS, TRIM, DT)
+    assert cmd.aileron_rad == pytest.approx(TRIM.aileron_rad - (1.0 * 0.02 + 0.25 * 0.02 * DT - 0.02 * 0.1), abs=1e-12)
+    assert cmd.elevator_rad == TRIM.elevator_rad
+    cmd, _ = ap.step(_state(airspeed=12.5), base, PidState(speed_int_m=-2.0), GAINS, TRIM, DT)
+    assert cmd.throttle_norm == pytest.approx(TRIM.throttle_norm + 0.08 * 0.5 + 0.03 * (2.0 + 0.5 * DT), abs=1e-12)
+    cmd, _ = ap.step(_state(beta=0.05), base, PidState.zero(), GAINS, TRIM, DT)
+    assert cmd.rudder_rad == pytest.approx(TRIM.rudder_rad - 1.0 * 0.05, abs=1e-12)
+    # 8 deg of bank error: beyond the 5 deg integration band but not saturated (|aileron| < 20 deg),
+    # so the integral is held by the band alone and the prior integral still acts
+    e = math.radians(8.0)
+    cmd, pid = ap.step(_state(phi=e), base, PidState(bank_int_rad_s=0.1), GAINS, TRIM, DT)
+    assert pid.bank_int_rad_s == 0.1
+    assert cmd.aileron_rad == pytest.approx(TRIM.aileron_rad - (1.0 * e + 0.25 * 0.1), abs=1e-12)
+    assert abs(cmd.aileron_rad) < GAINS.aileron_limit_rad
+
+
+def test_control_core_is_the_four_hold_functions():
+    """control_core inlines speed_hold, pitch_hold, bank_hold and sideslip_hold: on seeded random
+    inputs, saturated or not, inside the bank band or beyond it, it gives their numbers bit for bit."""
+    rng = np.random.default_rng(8)
+    for _ in range(500):
+        phi, theta, p, q, beta = rng.uniform(-1, 1), rng.uniform(-0.6, 0.6), rng.uniform(-3, 3), rng.uniform(-3, 3), \
+            rng.uniform(-0.5, 0.5)
+        speed, roll_c, pitch_c, speed_c = rng.uniform(5, 25), rng.uniform(-0.8, 0.8), rng.uniform(-0.3, 0.3), \
+            rng.uniform(10, 16)
+        si, pi_, bi = rng.uniform(-25, 25), rng.uniform(-0.6, 0.6), rng.uniform(-0.6, 0.6)
+        trim = SurfaceCmd(*rng.uniform(-0.05, 0.05, 3), rng.uniform(0.1, 0.9))
+        kp, ki, bk, rt = rng.uniform(0.0, 0.3), rng.uniform(0.0, 0.1), rng.uniform(0.0, 2.0), rng.uniform(-0.05, 0.05)
+        got = ap.control_core(phi, theta, p, q, beta, speed, roll_c, pitch_c, speed_c, si, pi_, bi, GAINS, trim, DT,
+                              kp, ki, bk, rt)
+        thr, si2 = ap.speed_hold(speed, speed_c, si, kp, ki, trim.throttle_norm, GAINS.speed_int_limit_m, DT)
+        elev, pi2 = ap.pitch_hold(theta, pitch_c, q, pi_, GAINS, trim.elevator_rad, DT)
+        ail, bi2 = ap.bank_hold(phi, roll_c, p, bi, GAINS, trim.aileron_rad, DT)
+        rud = ap.sideslip_hold(beta, bk, rt, trim.rudder_rad, GAINS.rudder_limit_rad)
+        assert got == (ail, elev, rud, thr, si2, pi2, bi2)

@@ -125,18 +125,33 @@ def test_one_air_sample_held_over_steps_flies_as_fresh_copies_do():
     np.testing.assert_allclose(wa, samples[1].vel_ned_mps, atol=1e-9)  # the last sample is what JSBSim has
 
 
-def test_builtin_turbulence_moves_the_air():
-    """GIVEN builtin Milspec turbulence THEN JSBSim's total wind varies; without it, it is the
-    steady wind we wrote."""
-    from sim.jsbsim_plant import BuiltinTurbulence
+def test_builtin_turbulence_has_the_milspec_vertical_intensity():
+    """GIVEN builtin Milspec turbulence with W20 = 6 m/s at 100 m THEN the RMS of JSBSim's
+    vertical wind is the MIL-F-8785C sigma_w = 0.1 W20 (below 1000 ft it does not depend on the
+    height, so the open-loop aircraft's drift does not move it); without turbulence the total
+    wind is the steady wind we wrote.
 
-    p = JsbsimPlant(builtin_turbulence=BuiltinTurbulence(w20_mps=6.0, severity=3, seed=3))
-    p.reset(_ic())
-    winds = []
-    for _ in range(100):
-        p.step(p.trim_cmd(), CALM, DT)
-        winds.append(p.total_wind_ned_mps())
-    assert np.std(np.array(winds), axis=0).max() > 0.05  # m/s: W20 = 6 m/s gives ~0.5 m/s sigma
+    The vertical channel is the one a short test can pin down: its integral time is ~3.5 s
+    (L_w / 2V, docs/wind-sensors.md) where u and v take 10-20 s. 4 seeds x 60 s is ~70
+    integral times: the RMS of a zero-mean Gaussian process over them scatters by
+    sqrt(tau / 2T) ~ 8 % (measured over 10 groups of 4 seeds: -14 % .. +15 %; these seeds -8 %),
+    so +-30 % holds with margin, while W20 written in m/s instead of ft/s (x 0.305) or converted
+    twice (x 3.28) is far outside it."""
+    from sim.jsbsim_plant import BuiltinTurbulence
+    from sim.wind import dryden_low_altitude
+
+    w20_mps = 6.0
+    down = []
+    for seed in (3, 4, 5, 6):
+        p = JsbsimPlant(builtin_turbulence=BuiltinTurbulence(w20_mps=w20_mps, severity=3, seed=seed))
+        p.reset(_ic())
+        for _ in range(3000):  # 60 s
+            p.step(p.trim_cmd(), CALM, DT)
+            down.append(p.total_wind_ned_mps()[2])
+    sigma_w = dryden_low_altitude(100.0, w20_mps).sigma_w_mps
+    assert sigma_w == pytest.approx(0.1 * w20_mps)
+    rms = math.sqrt(np.mean(np.square(down)))  # about zero: no mean wind, so no mean to remove
+    assert rms == pytest.approx(sigma_w, rel=0.30)
     q = JsbsimPlant()
     q.reset(_ic())
     q.step(q.trim_cmd(), AirSample(np.array([0.0, 10.0, 0.0])), DT)

@@ -310,10 +310,10 @@ def test_missing_physical_section_is_a_clear_error(tmp_path):
 
 def test_step_rejects_bad_dt_and_use_before_reset():
     plant = LinearPlant()
-    with pytest.raises(RuntimeError):
+    with pytest.raises(RuntimeError, match="LinearPlant.step before reset"):
         plant.step(SurfaceCmd(), CALM, DT_S)
     plant.reset(_ic())
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match=r"dt_s must be positive \(got 0\.0\)"):
         plant.step(plant.trim_cmd(), CALM, 0.0)
 
 
@@ -397,14 +397,19 @@ def test_batch_trim_holds():
 
 def test_batch_rejects_bad_shapes_and_use_before_reset():
     batch = LinearPlantBatch()
-    with pytest.raises(RuntimeError):
+    with pytest.raises(RuntimeError, match="LinearPlantBatch.step before reset"):
         batch.step(np.zeros((1, 4)), None, None, DT_S)
     batch.reset([_ic(), _ic()])
-    with pytest.raises(ValueError):
+    # one bad argument at a time, each named with the shape it needs
+    with pytest.raises(ValueError, match=r"cmd must be \(2, 4\) \(got \(3, 4\)\)"):
         batch.step(np.zeros((3, 4)), None, None, DT_S)
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match=r"cmd must be \(2, 4\) \(got \(2, 3\)\)"):
+        batch.step(np.zeros((2, 3)), None, None, DT_S)
+    with pytest.raises(ValueError, match=r"air arrays must be \(2, 3\)"):
         batch.step(np.zeros((2, 4)), np.zeros((2, 2)), None, DT_S)
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match=r"air arrays must be \(2, 3\)"):
+        batch.step(np.zeros((2, 4)), None, np.zeros((3, 3)), DT_S)
+    with pytest.raises(ValueError, match=r"dt_s must be positive \(got -0\.02\)"):
         batch.step(np.zeros((2, 4)), None, None, -DT_S)
 
 

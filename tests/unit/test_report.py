@@ -115,16 +115,70 @@ def test_metrics_table_has_a_row_per_run_and_reads_back(tmp_path):
     assert t["xte_max_m"][3] is None and t["xte_max_m"][4] == 4.0 and t["seed"][0] == 1000
 
 
-def test_plots_are_written(tmp_path):
-    from planner.map import CircleZone, NoFlyMap
+def test_plots_are_written(tmp_path, monkeypatch):
+    """The plots draw the runs: histogram counts sum to the runs with a value, the ECDF steps
+    through the sorted values, the limits are drawn where they are, every track is drawn east
+    right / north up and coloured by its verdict, every zone is on the map once, and the wind
+    plot puts each run at its wind direction."""
+    import matplotlib.colors as mcolors
+    from matplotlib.patches import Circle, Polygon, Rectangle
 
-    world = NoFlyMap(np.array([[0.0, 0.0], [1000.0, 1000.0]]), (CircleZone(np.array([500.0, 500.0]), 80.0),))
+    from sim import report
+    from planner.map import CircleZone, NoFlyMap, PolygonZone
+
+    figs = {}
+    real_save = report._save
+
+    def save(fig, path):
+        figs[path.name] = fig
+        return real_save(fig, path)
+
+    monkeypatch.setattr(report, "_save", save)
+    # zones off the diagonal, so a north/east swap moves them
+    world = NoFlyMap(np.array([[0.0, 0.0], [1000.0, 1000.0]]),
+                     (CircleZone(np.array([300.0, 700.0]), 80.0),
+                      PolygonZone(np.array([[600.0, 100.0], [600.0, 250.0], [800.0, 250.0]]))))
     recs = [_rec(i, i != 1, xte_max_m=float(i), xte_rms_m=0.5 * i, min_clearance_m=10.0 + i) for i in range(6)]
+    recs[4]["metrics"]["min_clearance_m"] = math.nan  # a run without a value is not counted
     t = np.linspace(0, 10, 50)
-    tracks = {i: {"t_s": t, "pos_n_m": 100 + 10 * t, "pos_e_m": 100 + i + 0 * t, "alt_m": 100 + 0 * t,
+    tracks = {i: {"t_s": t, "pos_n_m": 100 + 10 * t, "pos_e_m": 100 + 20 * i + 3 * t, "alt_m": 100 + 0 * t,
                   "xte_m": 0 * t} for i in range(6)}
     spec = _spec(run={"bands": {"xte_max_m": {"max": 4.0}}})
     paths = write_plots(tmp_path, spec, recs, tracks, world)
     names = {p.name for p in paths}
     assert {"xte_max_m.png", "trajectories.png", "xte_vs_wind_direction.png", "min_clearance_m.png"} <= names
-    assert all(p.stat().st_size > 5000 for p in paths)  # a real picture, not an empty canvas
+    assert all(p.stat().st_size > 5000 for p in paths)  # a PNG was written for every figure
+    assert set(figs) == names
+
+    for name in ("xte_max_m", "xte_rms_m", "min_clearance_m"):
+        x = metric_values(recs, name)
+        ax_h, ax_e = figs[f"{name}.png"].axes
+        heights = [b.get_height() for b in ax_h.patches if isinstance(b, Rectangle)]
+        assert sum(heights) == len(x) == (5 if name == "min_clearance_m" else 6)
+        (ecdf,) = [ln for ln in ax_e.lines if ln.get_drawstyle() == "steps-post"]
+        np.testing.assert_array_equal(ecdf.get_xdata(), np.sort(x))
+        np.testing.assert_allclose(ecdf.get_ydata(), np.arange(1, len(x) + 1) / len(x), rtol=1e-12)
+        limits = {ln.get_label(): ln.get_xdata()[0] for ln in ax_h.lines}
+        assert limits == ({"run max 4": 4.0} if name == "xte_max_m" else {})
+
+    ax = figs["trajectories.png"].axes[0]
+    assert len(ax.lines) == len(tracks)
+    for ln, (i, tr) in zip(ax.lines, sorted(tracks.items())):
+        np.testing.assert_array_equal(ln.get_xdata(), tr["pos_e_m"])
+        np.testing.assert_array_equal(ln.get_ydata(), tr["pos_n_m"])
+        assert mcolors.to_hex(ln.get_color()) == ("#27ae60" if recs[i]["passed"] else "#c0392b")
+    circles = [q for q in ax.patches if isinstance(q, Circle)]
+    polys = [q for q in ax.patches if isinstance(q, Polygon)]
+    assert len(circles) + len(polys) == len(world.zones) and len(circles) == 1
+    assert circles[0].center == pytest.approx((700.0, 300.0)) and circles[0].radius == 80.0  # (east, north)
+    np.testing.assert_array_equal(polys[0].get_xy()[:3], world.zones[1].vertices_ne_m[:, ::-1])
+    (border,) = [q for q in ax.patches if type(q) is Rectangle]
+    assert (border.get_xy(), border.get_width(), border.get_height()) == ((0.0, 0.0), 1000.0, 1000.0)
+    assert "1 failed" in ax.get_title()
+
+    ax = figs["xte_vs_wind_direction.png"].axes[0]
+    xmax, _, failed = ax.collections
+    np.testing.assert_array_equal(xmax.get_offsets(), [[30.0 * i, float(i)] for i in range(6)])
+    np.testing.assert_array_equal(xmax.get_array(), [1.0 + i for i in range(6)])  # coloured by wind speed
+    np.testing.assert_array_equal(failed.get_offsets(), [[30.0, 1.0]])
+    assert [ln.get_ydata()[0] for ln in ax.lines] == [4.0]  # the xte_max_m band

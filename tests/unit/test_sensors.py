@@ -270,10 +270,11 @@ def test_profile_overrides():
     p = SensorParams.from_profile("fcc", {"gps": {"rate_hz": 10.0}, "baro": {"noise_pa": 0.0}})
     assert p.gps.rate_hz == 10.0 and p.gps.latency_s == 0.1 and p.baro.noise_pa == 0.0
     assert p.gyro == SensorParams.fcc().gyro
-    for bad in ({"lidar": {}}, {"gps": {"rate": 5}}):
-        with pytest.raises(ValueError):
+    for bad, match in (({"lidar": {}}, r"sensors\.lidar: unknown sensor \(known: \['gps'"),
+                       ({"gps": {"rate": 5}}, r"sensors\.gps: unknown keys \['rate'\] \(known: .*'rate_hz'")):
+        with pytest.raises(ValueError, match=match):
             SensorParams.from_profile("fcc", bad)
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match=r"sensors\.profile must be ideal or fcc \(got 'perfect'\)"):
         SensorParams.from_profile("perfect")
 
 
@@ -287,14 +288,21 @@ def test_any_finite_state_gives_finite_readings(alt_m):
         assert nav.is_finite() and np.isfinite(rd).all()
 
 
-@pytest.mark.parametrize("make", [
-    lambda: GpsParams(pos_sigma_m=-1.0), lambda: GpsParams(rate_hz=0.0),
-    lambda: GpsParams(pos_corr_time_s=0.0), lambda: GyroParams(noise_density_radps_rthz=float("nan")),
-    lambda: GyroParams(range_radps=0.0), lambda: BaroParams(noise_pa=float("inf")),
-    lambda: AhrsParams(corr_time_s=0.0), lambda: VaneParams(lag_s=-0.1),
-    lambda: SensorSuite(only(gyro=GyroParams(rate_hz=100.0)), np.random.default_rng(0), DT),
-    lambda: SensorSuite(IDEAL, np.random.default_rng(0), float("nan")),
-])
-def test_bad_sensor_params_are_rejected(make):
-    with pytest.raises(ValueError):
+@pytest.mark.parametrize("make,match", [
+    (lambda: GpsParams(pos_sigma_m=-1.0), r"sensors\.gps\.pos_sigma_m must be finite and >= 0 \(got -1\.0\)"),
+    (lambda: GpsParams(rate_hz=0.0), r"sensors\.gps\.rate_hz must be > 0 Hz or None \(got 0\.0\)"),
+    (lambda: GpsParams(pos_corr_time_s=0.0), r"sensors\.gps\.pos_corr_time_s must be > 0 s \(got 0\.0\)"),
+    (lambda: GyroParams(noise_density_radps_rthz=float("nan")),
+     r"sensors\.gyro\.noise_density_radps_rthz must be finite and >= 0 \(got nan\)"),
+    (lambda: GyroParams(range_radps=0.0), r"sensors\.gyro\.range_radps must be > 0 \(got 0\.0\)"),
+    (lambda: BaroParams(noise_pa=float("inf")), r"sensors\.baro\.noise_pa must be finite and >= 0 \(got inf\)"),
+    (lambda: AhrsParams(corr_time_s=0.0), r"sensors\.ahrs\.corr_time_s must be > 0 s \(got 0\.0\)"),
+    (lambda: VaneParams(lag_s=-0.1), r"sensors\.vanes\.lag_s must be finite and >= 0 \(got -0\.1\)"),
+    (lambda: SensorSuite(only(gyro=GyroParams(rate_hz=100.0)), np.random.default_rng(0), DT),
+     r"sensor rate 100\.0 Hz exceeds the control rate 50 Hz"),
+    (lambda: SensorSuite(IDEAL, np.random.default_rng(0), float("nan")), r"dt_s must be > 0 s \(got nan\)"),
+], ids=["gps.pos_sigma_m", "gps.rate_hz", "gps.pos_corr_time_s", "gyro.noise_density", "gyro.range", "baro.noise_pa",
+        "ahrs.corr_time_s", "vanes.lag_s", "rate_above_control_rate", "suite_dt_nan"])
+def test_bad_sensor_params_are_rejected(make, match):
+    with pytest.raises(ValueError, match=match):
         make()

@@ -306,24 +306,47 @@ def test_same_seed_bit_identical_different_seed_different():
     assert np.abs(a - c).max() > 0.1
 
 
-@pytest.mark.parametrize("kw", [
-    {"speed_mps": -1.0}, {"speed_mps": float("nan")}, {"from_rad": float("inf")},
-    {"profile": "power"}, {"turbulence": "extreme"}, {"model": "dryden"},
-    {"roughness_m": 0.0}, {"ref_height_m": 0.01}, {"w20_mps": -2.0}, {"wingspan_m": 0.0},
-    {"gusts": [GustParams(1.0, 10.0, 1.0)]},
+@pytest.mark.parametrize("kw,match", [
+    ({"speed_mps": -1.0}, r"wind\.speed_mps must be >= 0 m/s \(got -1\.0\)"),
+    ({"speed_mps": float("nan")}, r"wind\.speed_mps must be finite \(got nan\)"),
+    ({"from_rad": float("inf")}, r"wind\.from_rad must be finite \(got inf\)"),
+    ({"profile": "power"}, r"wind\.profile must be constant or log \(got 'power'\)"),
+    ({"turbulence": "extreme"}, r"wind\.turbulence must be one of .*'severe'.* \(got 'extreme'\)"),
+    ({"model": "dryden"}, r"wind\.model must be project or jsbsim \(got 'dryden'\)"),
+    ({"roughness_m": 0.0}, r"wind\.roughness_m must be > 0 m \(got 0\.0\)"),
+    ({"ref_height_m": 0.01}, r"wind\.ref_height_m must exceed roughness_m \(got 0\.01\)"),
+    ({"w20_mps": -2.0}, r"wind\.w20_mps must be >= 0 m/s \(got -2\.0\)"),
+    ({"w20_mps": float("nan")}, r"wind\.w20_mps must be finite \(got nan\)"),
+    ({"wingspan_m": 0.0}, r"wind\.wingspan_m must be > 0 m \(got 0\.0\)"),
+    # the gusts check has two halves: the container must be a tuple, and each item a GustParams
+    pytest.param({"gusts": [GustParams(1.0, 10.0, 1.0)]}, r"wind\.gusts must be a tuple of GustParams",
+                 id="gusts-as-a-list"),
+    pytest.param({"gusts": ({"start_s": 1.0, "length_m": 10.0, "amplitude_mps": 1.0},)},
+                 r"wind\.gusts must be a tuple of GustParams", id="gusts-tuple-holding-a-dict"),
 ])
-def test_bad_wind_params_are_rejected(kw):
-    with pytest.raises(ValueError):
+def test_bad_wind_params_are_rejected(kw, match):
+    with pytest.raises(ValueError, match=match):
         WindParams(**kw)
 
 
-@pytest.mark.parametrize("kw", [{"length_m": 0.0}, {"start_s": -1.0}, {"amplitude_mps": float("nan")}])
-def test_bad_gusts_are_rejected(kw):
+@pytest.mark.parametrize("kw,match", [
+    ({"length_m": 0.0}, r"gust\.length_m must be > 0 m \(got 0\.0\)"),
+    ({"start_s": -1.0}, r"gust\.start_s must be >= 0 s \(got -1\.0\)"),
+    ({"amplitude_mps": float("nan")}, r"gust\.amplitude_mps must be finite \(got nan\)"),
+    ({"from_rad": float("inf")}, r"gust\.from_rad must be finite \(got inf\)"),
+])
+def test_bad_gusts_are_rejected(kw, match):
     base = dict(start_s=1.0, length_m=10.0, amplitude_mps=1.0)
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match=match):
         GustParams(**(base | kw))
 
 
+
+def test_a_bad_gust_in_yaml_form_is_rejected_by_the_gust_check():
+    # WindParams.from_deg builds the GustParams from the YAML dicts, so their own check names the field
+    with pytest.raises(ValueError, match=r"gust\.length_m must be > 0 m \(got -5\.0\)"):
+        WindParams.from_deg(gusts=[{"start_s": 1.0, "length_m": -5.0, "amplitude_mps": 1.0}])
+
 def test_bad_dt_is_rejected():
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match=r"dt_s must be > 0 s \(got 0\.0\)"):
         WindField(WindParams(), np.random.default_rng(0), 0.0)

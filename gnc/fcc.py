@@ -189,9 +189,7 @@ def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, 
     mission = cfg.mission
     ctx = mem.ctx
     if mission == MISSION_MANUAL:
-        if mem.mission == MISSION_MANUAL and ctx.plan_ref is plan_segments:
-            return trim, mem, _MANUAL_OUT
-        return trim, FccMemory(MISSION_MANUAL, ctx=MissionContext(plan_ref=plan_segments)), _MANUAL_OUT
+        return _manual_step(mem, plan_segments, trim)
     K = _constants(cfg, gains, params, trim) if _kernel is not None else None
     if K is None:
         return _step_python(nav, cfg, plan_segments, mem, gains, params, trim, dt_s)
@@ -295,6 +293,13 @@ def _mission_context(mission: int, plan_segments, mem: FccMemory, ctx: MissionCo
     return seg_index, in_loiter, ctx
 
 
+def _manual_step(mem: FccMemory, plan_segments, trim: SurfaceCmd) -> tuple[SurfaceCmd, FccMemory, FccOutput]:
+    """Mission 0: hold trim, integrators cleared (the memory kept while nothing changes)."""
+    if mem.mission == MISSION_MANUAL and mem.ctx.plan_ref is plan_segments:
+        return trim, mem, _MANUAL_OUT
+    return trim, FccMemory(MISSION_MANUAL, ctx=MissionContext(plan_ref=plan_segments)), _MANUAL_OUT
+
+
 def _step_python(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, gains: AutopilotGains,
                  params: GuidanceParams, trim: SurfaceCmd, dt_s: float) -> tuple[SurfaceCmd, FccMemory, FccOutput]:
     """step() in Python: the statement of every law that gnc.kernels.step_kernel compiles, and the
@@ -302,9 +307,7 @@ def _step_python(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: Fcc
     mission = cfg.mission
     ctx = mem.ctx
     if mission == MISSION_MANUAL:
-        if mem.mission == MISSION_MANUAL and ctx.plan_ref is plan_segments:
-            return trim, mem, _MANUAL_OUT
-        return trim, FccMemory(MISSION_MANUAL, ctx=MissionContext(plan_ref=plan_segments)), _MANUAL_OUT
+        return _manual_step(mem, plan_segments, trim)
 
     pn, pe, pd, vn, ve, _, phi, theta, psi, p, q, r = nav.floats or state_floats(nav)
     airspeed = nav.airspeed_mps

@@ -495,18 +495,8 @@ def loiter_core(pn: float, pe: float, vn: float, ve: float, circle: PathSeg, l1_
     xte = (r - d) if radius_m > 0.0 else (d - r)
     direction = 1.0 if radius_m > 0.0 else -1.0
     if r >= 0.5 * l1_m:
-        # forward_intersection(seg, pn, pe, l1_m, False), written out (the 50 Hz path)
-        cn, ce = center_n - pn, center_e - pe
-        dc = math.sqrt(cn * cn + ce * ce)
-        if dc == 0.0 or dc > r + l1_m or dc < abs(r - l1_m):
-            tn, te = _nearest_point(seg, pn, pe)
-        else:
-            x = (dc * dc + l1_m * l1_m - r * r) / (2.0 * dc)
-            hh = l1_m * l1_m - x * x
-            h = math.sqrt(hh) if hh > 0.0 else 0.0
-            un, ue = cn / dc, ce / dc
-            sgn = h if radius_m > 0.0 else -h
-            tn, te = pn + x * un + sgn * ue, pe + x * ue - sgn * un
+        hit = forward_intersection(seg, pn, pe, l1_m, False)
+        tn, te = _nearest_point(seg, pn, pe) if hit is None else hit[1:]
         return l1_accel(pn, pe, vn, ve, tn, te, l1_m), tn, te, xte
     if d == 0.0:
         dn, de, d = 1.0, 0.0, 1.0

@@ -23,9 +23,9 @@ import numpy as np
 _HERE = str(Path(__file__).resolve().parent)
 sys.path[:] = [p for p in sys.path if str(Path(p or ".").resolve()) != _HERE]
 
-from sim.campaign import make_executor, run_campaign  # noqa: E402
-from sim.campaign_spec import Campaign, load_campaign  # noqa: E402
-from sim.executors import default_workers  # noqa: E402
+from skyscout.sim.campaign.runner import make_executor, run_campaign  # noqa: E402
+from skyscout.sim.config.campaign_spec import Campaign, load_campaign  # noqa: E402
+from skyscout.sim.campaign.executors import default_workers  # noqa: E402
 
 CAMPAIGN = Path(__file__).resolve().parent.parent / "campaigns" / "map1-wind.yaml"
 
@@ -55,8 +55,8 @@ def _time(campaign: Campaign, workers: int, folder: Path) -> tuple[float, dict]:
 
 def _time_report(campaign: Campaign, folder: Path) -> float:
     """Wall time of writing the report again for a finished campaign (part of every campaign's wall)."""
-    from sim.campaign import read_manifest, read_run
-    from sim.report import write_report
+    from skyscout.sim.campaign.runner import read_manifest, read_run
+    from skyscout.sim.campaign.report import write_report
 
     m = read_manifest(folder)
     records = [read_run(folder, i) for i in range(campaign.spec.n_runs)]

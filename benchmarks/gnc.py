@@ -16,13 +16,13 @@ from pathlib import Path
 # `import gnc` finds the package, not this script.
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
-from gnc import fcc  # noqa: E402
-from gnc.autopilot import AutopilotGains  # noqa: E402
-from gnc.guidance import GuidanceParams  # noqa: E402
-from gnc.missions import OnboardConfig  # noqa: E402
-from planner.path import arc_segment, line_segment  # noqa: E402
-from sim.linear_plant import LinearPlant  # noqa: E402
-from sim.plant import CALM, InitialCondition  # noqa: E402
+from skyscout.gnc import fcc  # noqa: E402
+from skyscout.gnc.autopilot import AutopilotGains  # noqa: E402
+from skyscout.gnc.guidance import GuidanceParams  # noqa: E402
+from skyscout.gnc.missions import OnboardConfig  # noqa: E402
+from skyscout.planner.path import arc_segment, line_segment  # noqa: E402
+from skyscout.sim.plants.linear.plant import LinearPlant  # noqa: E402
+from skyscout.sim.core.plant import CALM, InitialCondition  # noqa: E402
 
 DT_S = 0.02
 IC = InitialCondition(pos_ne_m=(0.0, 0.0), alt_m=100.0, heading_rad=0.0, airspeed_mps=13.0)
@@ -88,7 +88,7 @@ def main() -> None:
     lin = _time_plant(LinearPlant(), n)
     rows.append(("LinearPlant.step (20 ms)", lin))
     try:
-        from sim.jsbsim_plant import JsbsimPlant
+        from skyscout.sim.plants.jsbsim.plant import JsbsimPlant
         jsb = _time_plant(JsbsimPlant(), n)
         rows.append(("JsbsimPlant.step (20 ms = 4 x 5 ms)", jsb))
     except ImportError:

@@ -20,11 +20,11 @@ from pathlib import Path
 
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
-from sim import fidelity  # noqa: E402
-from sim.jsbsim_plant import JsbsimPlant  # noqa: E402
-from sim.linearize import linearize, linearize_builtin  # noqa: E402
-from sim.plant import CALM, AirSample, InitialCondition  # noqa: E402
-from sim.trim import TrimTarget, trim_fdm  # noqa: E402
+from skyscout.sim.model_id import fidelity  # noqa: E402
+from skyscout.sim.plants.jsbsim.plant import JsbsimPlant  # noqa: E402
+from skyscout.sim.plants.jsbsim.linearize import linearize, linearize_builtin  # noqa: E402
+from skyscout.sim.core.plant import CALM, AirSample, InitialCondition  # noqa: E402
+from skyscout.sim.plants.jsbsim.trim import TrimTarget, trim_fdm  # noqa: E402
 
 import numpy as np  # noqa: E402
 
@@ -108,7 +108,7 @@ def main() -> None:
         ("reset (new FDM + least-squares trim)", f"{res['reset_ms']:.1f} ms", "-", ""),
         ("linearise, finite differences", f"{res['linearize_fd_ms']:.2f} ms", "-", ""),
         ("linearise, FGLinearization", f"{res['linearize_fglinearization_ms']:.1f} ms", "-", ""),
-        ("sim.fidelity.run (no files)", f"{res['fidelity_s']:.1f} s", "< 30 s", "ok" if res["fidelity_s"] < 30 else "SHORT"),
+        ("skyscout.sim.model_id.fidelity.run (no files)", f"{res['fidelity_s']:.1f} s", "< 30 s", "ok" if res["fidelity_s"] < 30 else "SHORT"),
     ]
     w = max(len(r[0]) for r in rows)
     print(f"JSBSim plant benchmark, median of {a.repeat}, load average {res['load_avg_1min']:.1f} on {os.cpu_count()} cores")

@@ -21,12 +21,12 @@ import numpy as np
 # this file is named like the package it measures: drop its own folder from the import path
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
-from planner import geometry as geo  # noqa: E402
-from planner import kernels  # noqa: E402
-from planner.astar import plan  # noqa: E402
-from planner.map import Inflated, NoFlyMap, random_map
-from planner.path import PlannerParams, Pose2D, sample_path
-from planner.standard import plan_standard
+from skyscout.planner import geometry as geo  # noqa: E402
+from skyscout.planner import kernels  # noqa: E402
+from skyscout.planner.astar import plan  # noqa: E402
+from skyscout.planner.map import Inflated, NoFlyMap, random_map
+from skyscout.planner.path import PlannerParams, Pose2D, sample_path
+from skyscout.planner.standard import plan_standard
 
 RESULTS = Path(__file__).resolve().parent / "results"
 
@@ -47,7 +47,7 @@ def scenario_cases():
     out = []
     root = Path(__file__).resolve().parents[1] / "scenarios"
     try:
-        from sim.scenario import load_scenario  # the lead's loader, once it exists
+        from skyscout.sim.config.scenario import load_scenario  # the lead's loader, once it exists
     except Exception:
         return out
     for path in sorted(root.glob("*.yaml")):

@@ -23,11 +23,11 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 
 import numpy as np  # noqa: E402
 
-from planner.map import CircleZone, NoFlyMap  # noqa: E402
-from planner.path import sample_path  # noqa: E402
-from planner.replan import ReplanParams, commit_point, replan  # noqa: E402
-from sim.planning import plan_scenario  # noqa: E402
-from sim.scenario import SCENARIO_DIR, load_scenario  # noqa: E402
+from skyscout.planner.map import CircleZone, NoFlyMap  # noqa: E402
+from skyscout.planner.path import sample_path  # noqa: E402
+from skyscout.planner.replan import ReplanParams, commit_point, replan  # noqa: E402
+from skyscout.sim.flight.planning import plan_scenario  # noqa: E402
+from skyscout.sim.config.scenario import SCENARIO_DIR, load_scenario  # noqa: E402
 
 MAPS = ("map1-heading0", "map2-heading30")
 STEP_M = 40.0

@@ -8,7 +8,7 @@ threaded); the median of --repeat runs of each case. Targets:
   the linear surrogate plant >= 20x faster than the JSBSim plant (plant step and closed loop shown;
   also the per-aircraft step of LinearPlantBatch, 1000 aircraft in lockstep, for Monte-Carlo);
   Rerun logging <= 5 % of a run's wall time: `skyscout fly --rrd` against `skyscout fly`, whole
-  commands, where a writer process (sim.recorder) does the recording on the second core
+  commands, where a writer process (sim.viz.writer) does the recording on the second core
   (--cli-pairs rounds of plain, rrd, rrd, plain); also logging in the command's own process.
 """
 
@@ -28,15 +28,15 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 
 import numpy as np  # noqa: E402
 
-from sim.fly import fly_scenario  # noqa: E402
-from sim.jsbsim_plant import JsbsimPlant
-from sim.linear_plant import LinearPlant, LinearPlantBatch
-from sim.loop import CONTROL_DT_S, FlightSetup, run
-from sim.planning import plan_scenario
-from sim.plant import CALM
-from sim.scenario import load_scenario
-from sim.sensors import SensorParams, SensorSuite
-from sim.wind import WindField, WindParams
+from skyscout.sim.flight.fly import fly_scenario  # noqa: E402
+from skyscout.sim.plants.jsbsim.plant import JsbsimPlant
+from skyscout.sim.plants.linear.plant import LinearPlant, LinearPlantBatch
+from skyscout.sim.loop.closed_loop import CONTROL_DT_S, FlightSetup, run
+from skyscout.sim.flight.planning import plan_scenario
+from skyscout.sim.core.plant import CALM
+from skyscout.sim.config.scenario import load_scenario
+from skyscout.sim.environment.sensors import SensorParams, SensorSuite
+from skyscout.sim.environment.wind import WindField, WindParams
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -108,7 +108,7 @@ def cli_fly_wall_s(scenario: Path, rrd: bool, out_dir: Path) -> float:
     import subprocess
 
     out = out_dir / ("rrd" if rrd else "plain")
-    argv = [sys.executable, "-m", "sim.cli", "fly", str(scenario), "--out", str(out)]
+    argv = [sys.executable, "-m", "skyscout.sim.cli.main", "fly", str(scenario), "--out", str(out)]
     if rrd:
         argv += ["--rrd", str(out / "flight.rrd")]
     t0 = time.perf_counter()
@@ -154,11 +154,11 @@ def main() -> None:
               "linear_closed_loop_rtf": cl_l, "jsbsim_step_rate": st_j, "linear_step_rate": st_l,
               "linear_batch_aircraft_step_rate": st_b}
     try:
-        from sim.viz import log_flight_recording
+        from skyscout.sim.viz.recording import log_flight_recording
     except ImportError:
         log_flight_recording = None
     if log_flight_recording is not None:
-        from sim.fly import write_flight_outputs
+        from skyscout.sim.flight.fly import write_flight_outputs
 
         flights = [fly_scenario(sc, plant="jsbsim") for _ in range(args.repeat)]
         res = flights[-1]

@@ -30,7 +30,7 @@ MAPS = (("I", "map1-heading0.yaml"), ("II", "map2-heading30.yaml"))
 DIRECTIONS_DEG = (0, 45, 90, 135, 180, 225, 270, 315)
 WIND_MPS = 5.0
 DURATION_S = 200.0
-GPS_LATENCY_S = 0.1  # sim.sensors.SensorParams.fcc(): the GPS fix arrives 0.1 s after its time of validity
+GPS_LATENCY_S = 0.1  # sim.environment.sensors.SensorParams.fcc(): the GPS fix arrives 0.1 s after its time of validity
 CAPTURE_S = 45.0  # mission 2: "after capture", as the mission-2 scenarios' bands
 SURROGATE = ("mission1-bank-hold.yaml", "mission2-line-heading0.yaml", "mission2-line-heading90.yaml", "mission2-line-heading225.yaml",
              "mission3-loiter-r100.yaml", "map1-heading0.yaml", "map1-heading45.yaml", "map1-heading90.yaml",
@@ -39,8 +39,8 @@ SURROGATE = ("mission1-bank-hold.yaml", "mission2-line-heading0.yaml", "mission2
 
 def wind_case(args: tuple) -> dict:
     map_file, from_deg, turbulence, seed, extra = args
-    from sim.fly import fly_scenario
-    from sim.scenario import load_scenario
+    from skyscout.sim.flight.fly import fly_scenario
+    from skyscout.sim.config.scenario import load_scenario
 
     sc = load_scenario(ROOT / "scenarios" / map_file).with_overrides({
         "wind": {"speed_mps": WIND_MPS, "from_deg": from_deg, "turbulence": turbulence},
@@ -58,7 +58,7 @@ def _path_xte_max(r, mask) -> float | None:
     """Largest |truth cross-track| [m] against the plan's segment being flown, over mask."""
     import numpy as np
 
-    from gnc import guidance
+    from skyscout.gnc import guidance
 
     if r.plan is None or not mask.any():
         return None
@@ -71,10 +71,10 @@ def _path_xte_max(r, mask) -> float | None:
 
 def surrogate_case(args: tuple) -> tuple[tuple, tuple, tuple]:
     """Figures of JSBSim, the default surrogate (physical sideslip row) and the surrogate with the
-    thesis's identified sideslip row (sim/linear_plant.py docstring), for one calm flight."""
-    from sim import fly
-    from sim.linear_plant import LinearPlant
-    from sim.scenario import load_scenario
+    thesis's identified sideslip row (sim/plants/linear/plant.py docstring), for one calm flight."""
+    from skyscout.sim.flight import fly
+    from skyscout.sim.plants.linear.plant import LinearPlant
+    from skyscout.sim.config.scenario import load_scenario
 
     (name,) = args
     sc = load_scenario(ROOT / "scenarios" / name)

@@ -22,9 +22,9 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 
 import numpy as np  # noqa: E402
 
-from planner.wind import plan_bank_profile  # noqa: E402
-from sim.fly import fly_scenario  # noqa: E402
-from sim.scenario import SCENARIO_DIR, load_scenario  # noqa: E402
+from skyscout.planner.wind import plan_bank_profile  # noqa: E402
+from skyscout.sim.flight.fly import fly_scenario  # noqa: E402
+from skyscout.sim.config.scenario import SCENARIO_DIR, load_scenario  # noqa: E402
 
 MAPS = ("map1-heading0", "map2-heading30")
 FROM_DEG = (0.0, 90.0, 180.0, 270.0)

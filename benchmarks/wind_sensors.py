@@ -3,7 +3,7 @@
 Prints a table in microseconds per call (best of several repeats of CPU time, so other load on
 the machine inflates it less) and the share of the 60 us control-step budget (>= 300x real time).
 With --jsbsim-compare S it also flies the JSBSim plant in a loiter at 100 m for S seconds with
-JSBSim's own Milspec turbulence (light) and compares its statistics with sim/wind.py's spec.
+JSBSim's own Milspec turbulence (light) and compares its statistics with sim/environment/wind.py's spec.
 Run: python benchmarks/wind_sensors.py [--steps N] [--jsbsim-compare 3000]
 """
 
@@ -21,10 +21,10 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 
 import numpy as np  # noqa: E402
 
-from gnc.state import AircraftState  # noqa: E402
-from sim.plant import CALM  # noqa: E402
-from sim.sensors import SensorParams, SensorSuite  # noqa: E402
-from sim.wind import GustParams, WindField, WindParams  # noqa: E402
+from skyscout.gnc.state import AircraftState  # noqa: E402
+from skyscout.sim.core.plant import CALM  # noqa: E402
+from skyscout.sim.environment.sensors import SensorParams, SensorSuite  # noqa: E402
+from skyscout.sim.environment.wind import GustParams, WindField, WindParams  # noqa: E402
 
 DT_S = 0.02
 BUDGET_US = 60.0  # whole control step incl. JSBSim for >= 300x real time (20 ms / 300 ~ 66 us)
@@ -89,10 +89,10 @@ def integral_scale_s(x: np.ndarray, dt_s: float) -> float:
 
 def jsbsim_compare(duration_s: float) -> None:
     """JSBSim's Milspec turbulence (light, 100 m, 13 m/s loiter) against the MIL-F-8785C spec."""
-    import sim.fly as fly
-    from sim.jsbsim_plant import JsbsimPlant
-    from sim.scenario import load_scenario
-    from sim.wind import KT, dryden_low_altitude, sigma_p_radps
+    import skyscout.sim.flight.fly as fly
+    from skyscout.sim.plants.jsbsim.plant import JsbsimPlant
+    from skyscout.sim.config.scenario import load_scenario
+    from skyscout.sim.environment.wind import KT, dryden_low_altitude, sigma_p_radps
 
     rows: list[tuple] = []
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from gnc.state import AircraftState, SurfaceCmd
+from skyscout.gnc.state import AircraftState, SurfaceCmd
 
 
 @dataclass(frozen=True, slots=True)

@@ -5,7 +5,7 @@ outputs in the local NED frame, SI, radians. All memory is explicit (FccMemory i
 step() does the mission logic in Python and the per-step laws in one compiled call
 (gnc.kernels.step_kernel); _step_python states the same laws in plain Python, with the math module,
 and flies the steps the kernel hands back (non-finite values, the rare geometry that needs
-math.hypot) or every step without numba. tests/unit/test_fcc_laws.py holds both to the public
+math.hypot) or every step without numba. tests/unit/gnc/test_fcc_laws.py holds both to the public
 functions of gnc.guidance and gnc.autopilot bit for bit. The results are built as a SurfaceCmd
 (frozen_maker) and NamedTuples (tuple.__new__): the loop around JSBSim costs ~13 us per 20 ms
 control step (benchmarks/sim.py).
@@ -19,11 +19,11 @@ from typing import NamedTuple
 
 import numpy as np
 
-from gnc import guidance, kernels
-from gnc.autopilot import AutopilotGains, PidState, _pi_channel
-from gnc.guidance import GuidanceParams, PathSeg
-from gnc.missions import (MISSION_BANK_HOLD, MISSION_LINE_NORTH, MISSION_LOITER, MISSION_MANUAL, OnboardConfig, goal_loiter_center, line_north)
-from gnc.state import AircraftState, SurfaceCmd, frozen_maker, state_floats
+from skyscout.gnc import guidance, kernels
+from skyscout.gnc.autopilot import AutopilotGains, PidState, _pi_channel
+from skyscout.gnc.guidance import GuidanceParams, PathSeg
+from skyscout.gnc.missions import (MISSION_BANK_HOLD, MISSION_LINE_NORTH, MISSION_LOITER, MISSION_MANUAL, OnboardConfig, goal_loiter_center, line_north)
+from skyscout.gnc.state import AircraftState, SurfaceCmd, frozen_maker, state_floats
 
 _NAN = math.nan
 _sin, _cos, _tan, _atan, _sqrt = math.sin, math.cos, math.tan, math.atan, math.sqrt
@@ -72,7 +72,7 @@ class FccMemory(NamedTuple):
     air0_n_mps, air0_e_mps: the horizontal air-relative velocity at that fix's time of validity;
     dpos_n_m, dpos_e_m: position correction accumulated since then (see propagate_gps).
     An immutable NamedTuple, like FccOutput, rather than a frozen dataclass: a new one is made
-    every 20 ms step, in ~0.1 us against ~0.75 us for the 14-field dataclass (sim.sensors'
+    every 20 ms step, in ~0.1 us against ~0.75 us for the 14-field dataclass (sim.environment.sensors'
     SensorReadings for the same reason); change fields with mem._replace(...)."""
 
     mission: int = -1
@@ -154,7 +154,7 @@ def propagate_gps(vn: float, ve: float, psi: float, psi_dot: float, airspeed: fl
     changes only by its air-relative part, so v_now = v_fix + Va (u(psi_now) - u(psi_fix)), with
     u(psi) = (cos psi, sin psi), the fix's heading psi_fix = psi - psi_dot latency when it
     arrives (the remembered air velocity from then on; AHRS heading bias cancels in the
-    difference). The navigation position is extrapolated with the fix velocity (sim.sensors), so
+    difference). The navigation position is extrapolated with the fix velocity (sim.environment.sensors), so
     the position is corrected by the integral of v_now - v_fix since the time of validity:
     0.5 latency (v_now - v_fix) at arrival (a linear growth), then (v_now - v_fix) dt each step.
     A new fix is recognised by a changed velocity (the receiver's noise makes each fix differ).
@@ -315,7 +315,7 @@ def _step_python(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: Fcc
     # turn_efficiency_update, bank_from_accel, longitudinal_guidance) and gnc.autopilot's
     # sideslip_hold, written out in the same arithmetic (a call per law cost a fifth of the loop's
     # budget around JSBSim before the kernel flew the common steps); the PI channels call
-    # gnc.autopilot's own. tests/unit/test_fcc_laws.py holds this step to the composition of those
+    # gnc.autopilot's own. tests/unit/gnc/test_fcc_laws.py holds this step to the composition of those
     # functions bit for bit.
     if mem.mission > MISSION_MANUAL:
         si, pi_, bi = mem.speed_int_m, mem.pitch_int_rad_s, mem.bank_int_rad_s

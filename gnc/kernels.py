@@ -8,7 +8,7 @@ same order. gnc.fcc.step calls step_kernel and keeps its own Python statement of
 (gnc.fcc._step_python) for what the kernel hands back: non-finite inputs, the rare geometry that
 needs math.hypot (whose CPython algorithm libm's does not reproduce bit for bit: the nearest point
 of an arc or circle, a look-ahead target on an arc, a ground speed below the guidance minimum,
-the small-radius loiter); tests/unit/test_fcc_laws.py holds both paths to the composition of the
+the small-radius loiter); tests/unit/gnc/test_fcc_laws.py holds both paths to the composition of the
 public functions of gnc.guidance and gnc.autopilot bit for bit.
 
 Frames and units as gnc/guidance.py: (north, east) [m], headings clockwise from north [rad],

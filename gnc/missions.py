@@ -11,8 +11,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from gnc.frames import ZeroLlh
-from gnc.guidance import PathSeg, make_line
+from skyscout.gnc.frames import ZeroLlh
+from skyscout.gnc.guidance import PathSeg, make_line
 
 MISSION_MANUAL = 0
 MISSION_BANK_HOLD = 1

@@ -12,7 +12,7 @@ from __future__ import annotations
 import struct
 from dataclasses import fields as dc_fields
 
-from gnc.missions import FIELDS, OnboardConfig, check_value
+from skyscout.gnc.missions import FIELDS, OnboardConfig, check_value
 
 HEADER = 1000
 PACKET_LEN = 120

@@ -35,10 +35,10 @@ import time
 
 import numpy as np
 
-from planner import geometry as geo
-from planner import kernels
-from planner.map import Inflated, NoFlyMap
-from planner.path import (
+from skyscout.planner import geometry as geo
+from skyscout.planner import kernels
+from skyscout.planner.map import Inflated, NoFlyMap
+from skyscout.planner.path import (
     PlannerParams,
     PlanResult,
     Pose2D,

@@ -9,9 +9,9 @@ element and stop at the first blocked sample.
 Conventions as planner/geometry.py: (north, east) [m], heading clockwise from north [rad],
 signed radius + = right turn. A prim is a row (n0, e0, h0, rho, L): start [m], heading [rad],
 signed radius [m] (0 for a line), length [m]. Every function here has a plain numpy statement
-(planner/geometry.py, planner/map.py, or tests/unit/planner_reference.py: the search, the
+(planner/geometry.py, planner/map.py, or tests/unit/planner/planner_reference.py: the search, the
 clearance stages and the grid distance as they were before they were compiled), and
-tests/unit/test_planner_kernels.py holds them equal on seeded random inputs.
+tests/unit/planner/test_kernels.py holds them equal on seeded random inputs.
 
 The first call compiles (a few seconds, once per machine: cache=True keeps the machine code
 beside this file); planner.kernels.warm_up() does it ahead of a timed run.

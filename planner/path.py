@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner import geometry as geo
+from skyscout.planner import geometry as geo
 
 
 @dataclass(frozen=True, eq=False)

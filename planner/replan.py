@@ -15,9 +15,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner import geometry as geo
-from planner.map import Inflated, NoFlyMap
-from planner.path import (PlannerParams, PlanResult, Pose2D, Segment, Waypoint, arc_angles, arc_segment,
+from skyscout.planner import geometry as geo
+from skyscout.planner.map import Inflated, NoFlyMap
+from skyscout.planner.path import (PlannerParams, PlanResult, Pose2D, Segment, Waypoint, arc_angles, arc_segment,
                           line_segment, path_cost, sample_path)
 
 _EPS_M = 1e-6  # pieces shorter than this [m] are dropped when a segment is split
@@ -359,12 +359,12 @@ def replan(world: NoFlyMap, segments, seg_index: int, pos_ne_m, speed_mps: float
     (margin_m, R_m, k_phi ...); rp: replanning settings; planner: plan(world, start, goal, heading,
     params) -> PlanResult (default planner.astar.plan; the wind-aware one can be given).
     Deterministic except where the time budget cuts the search."""
-    from planner import kernels
+    from skyscout.planner import kernels
 
     kernels.warm_up()  # the compiled planner loads once per process, outside the budget
     t0 = time.perf_counter()
     if planner is None:
-        from planner.astar import plan as planner
+        from skyscout.planner.astar import plan as planner
     segs = tuple(segments)
     if not segs:
         return ReplanDecision("none", segs, None, None, None, params.margin_m, "no current plan", time.perf_counter() - t0)

@@ -48,28 +48,28 @@ input_sign_to_project:      # thesis input = sign * project command (project uni
   elevator: 1.0
   aileron: -1.0
   rudder: 1.0
-modes:                      # eigenvalues of the matrices above (checked by tests/unit/test_identified.py)
+modes:                      # eigenvalues of the matrices above (checked by tests/unit/sim/model_id/test_identified.py)
   short_period: {wn_radps: 8.11, zeta: 0.76}
   phugoid: {wn_radps: 1.13, zeta: 0.13}
   roll_subsidence: {inv_tau_1ps: 10.63}
   dutch_roll: {wn_radps: 6.10, zeta: 0.36}
   spiral: {inv_tau_1ps: 0.38}
-# jsbsim_trim: written by `python -m sim.fit --write` (the fitted JSBSim Skyscout's
+# jsbsim_trim: written by `python -m skyscout.sim.model_id.refit --write` (the fitted JSBSim Skyscout's
 # trim at the trim point above, for plants that report absolute attitude and command levels)
 jsbsim_trim:
   alpha_rad: 0.08537
   pitch_rad: 0.08537
   throttle_norm: 0.410261
   elevator_rad: -0.139839
-# physical_sideslip_row: written by `python -m sim.fit --write` from the fitted JSBSim
-# Skyscout (sim.fidelity.jsbsim_linearised_model(): skyscout.xml trimmed wings level at the trim point
-# above and linearised by finite differences, sim.linearize). The beta_dot (side-force) row over the
+# physical_sideslip_row: written by `python -m skyscout.sim.model_id.refit --write` from the fitted JSBSim
+# Skyscout (sim.model_id.fidelity.jsbsim_linearised_model(): skyscout.xml trimmed wings level at the trim point
+# above and linearised by finite differences, sim.plants.jsbsim.linearize). The beta_dot (side-force) row over the
 # lateral states [beta, phi, p, r] (A) and the thesis's inputs [aileron (thesis sign), rudder] (B),
-# which sim.linear_plant.LinearPlant flies by default (sideslip_row='physical') instead of row 0 of
-# lateral A and B above: that row is one no rigid aircraft has (sim.fidelity.UNMATCHABLE). The other
+# which sim.plants.linear.plant.LinearPlant flies by default (sideslip_row='physical') instead of row 0 of
+# lateral A and B above: that row is one no rigid aircraft has (sim.model_id.fidelity.UNMATCHABLE). The other
 # rows (moments, phi) and the longitudinal model stay as identified.
 physical_sideslip_row:
-  source: "JSBSim Skyscout linearised at the identified trim (sim.fidelity.jsbsim_linearised_model)"
+  source: "JSBSim Skyscout linearised at the identified trim (sim.model_id.fidelity.jsbsim_linearised_model)"
   trim: {airspeed_mps: 13.0, alt_m: 100.0, alpha_rad: 0.08537, pitch_rad: 0.08537}
   A: [-0.74789084, 0.75102178, 0.11042001, -0.99635819]  # d(beta)/dt per beta, phi [1/s]; per p, r [-]
   B: [0.0, 0.096175649]  # d(beta)/dt per aileron, rudder [1/s per rad]

@@ -11,7 +11,7 @@
   the identified linear model (aircraft/skyscout/identified.yaml) inside physical bounds (the
   table of bounds and sources is in sim/fit.py) and writes the fitted values back into this file
   between the FIT-BEGIN / FIT-END markers. Do not edit the values there by hand: run
-  `python -m sim.fit` (write mode).
+  `python -m skyscout.sim.model_id.refit` (write mode).
 
   Sign conventions (stated once, here, and equal to gnc/state.py):
     fcs/aileron-pos-rad  > 0 rolls right   (Cl_da > 0)

@@ -1,7 +1,7 @@
 """LinearPlant (identified model) against JsbsimPlant (fitted nonlinear model) near trim, with
 small 3-2-1-1 doublets through the same Plant interface and project sign conventions; the
 surrogate's formulation flown with JSBSim's own linear model; the default surrogate (physical
-sideslip row, sim/linear_plant.py docstring) on missions 1, 3 and 4 against JSBSim."""
+sideslip row, sim/plants/linear/plant.py docstring) on missions 1, 3 and 4 against JSBSim."""
 
 from __future__ import annotations
 
@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 
 pytest.importorskip("jsbsim")
-linear_plant = pytest.importorskip("sim.linear_plant")
+linear_plant = pytest.importorskip("skyscout.sim.plants.linear.plant")
 
-from gnc.state import SurfaceCmd  # noqa: E402
-from sim.fit import nrmse  # noqa: E402
-from sim.jsbsim_plant import JsbsimPlant  # noqa: E402
-from sim.plant import CALM, InitialCondition  # noqa: E402
+from skyscout.gnc.state import SurfaceCmd  # noqa: E402
+from skyscout.sim.model_id.fit import nrmse  # noqa: E402
+from skyscout.sim.plants.jsbsim.plant import JsbsimPlant  # noqa: E402
+from skyscout.sim.core.plant import CALM, InitialCondition  # noqa: E402
 
 pytestmark = pytest.mark.jsbsim
 
@@ -82,8 +82,8 @@ def test_altitude_stays_together_after_an_elevator_doublet():
 
 
 def _fly_shipped(monkeypatch, name: str, plant: str, model: dict | None = None):
-    from sim import fly
-    from sim.scenario import load_scenario
+    from skyscout.sim.flight import fly
+    from skyscout.sim.config.scenario import load_scenario
 
     if model is not None:
         monkeypatch.setattr(fly, "make_plant", lambda *_: linear_plant.LinearPlant(model=model))
@@ -92,13 +92,13 @@ def _fly_shipped(monkeypatch, name: str, plant: str, model: dict | None = None):
 
 @pytest.mark.parametrize("name", ["map1-heading0.yaml", "map2-heading30.yaml"])
 def test_surrogate_formulation_flies_jsbsims_linear_model_like_jsbsim(monkeypatch, name):
-    """Regression for the turn kinematics (sim/linear_plant.py docstring): the surrogate flown with
+    """Regression for the turn kinematics (sim/plants/linear/plant.py docstring): the surrogate flown with
     JSBSim's OWN linearisation must fly mission 4 like JSBSim. GIVEN the shipped map flight (calm,
     ideal sensors) WHEN flown by JSBSim and by LinearPlant(model=JSBSim's linear model) THEN XTE
     RMS and max agree within 20 % (the issue-4 band; measured 0.92-1.02; the old kinematics gave
     1.47-1.54 on map I). What is left between the identified surrogate and JSBSim is then the
     difference of the two aircraft (identified vs fitted matrices), not the surrogate's formulation."""
-    from sim.fidelity import jsbsim_linearised_model
+    from skyscout.sim.model_id.fidelity import jsbsim_linearised_model
 
     js = _fly_shipped(monkeypatch, name, "jsbsim")
     lin = _fly_shipped(monkeypatch, name, "linear", jsbsim_linearised_model())
@@ -120,7 +120,7 @@ def test_surrogate_flies_missions_1_and_3_within_20_percent_of_jsbsim(monkeypatc
 
 @pytest.mark.parametrize("name", ["map1-heading0.yaml", "map2-heading30.yaml"])
 def test_surrogate_flies_mission_4_within_20_percent_of_jsbsim(monkeypatch, name):
-    """Issue 4: the default surrogate (physical sideslip row, sim/linear_plant.py docstring) flies
+    """Issue 4: the default surrogate (physical sideslip row, sim/plants/linear/plant.py docstring) flies
     the planned path of map I (heading 0) and map II (heading 30) within 20 % of JSBSim's XTE RMS
     and max (measured 1.01 / 0.84 and 1.11 / 1.12). Regression for the identified sideslip row as
     the default: it gives 1.57 / 1.32 and 1.87 / 1.92 (its aileron and rudder side forces make

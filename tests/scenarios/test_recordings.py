@@ -14,11 +14,11 @@ import yaml
 pytest.importorskip("rerun")
 from rerun.chunk import RrdReader  # noqa: E402
 
-from planner.path import distance_to_path  # noqa: E402
-from sim.cli import main  # noqa: E402
-from sim.planning import plan_scenario  # noqa: E402
-from sim.scenario import SCENARIO_DIR, load_scenario  # noqa: E402
-from sim.trajectory import Trajectory  # noqa: E402
+from skyscout.planner.path import distance_to_path  # noqa: E402
+from skyscout.sim.cli.main import main  # noqa: E402
+from skyscout.sim.flight.planning import plan_scenario  # noqa: E402
+from skyscout.sim.config.scenario import SCENARIO_DIR, load_scenario  # noqa: E402
+from skyscout.sim.core.trajectory import Trajectory  # noqa: E402
 
 NS = 1e-9  # sim_time durations are stored in nanoseconds
 CSV_REL = 1e-8  # trajectory.csv keeps 9 significant digits
@@ -53,7 +53,7 @@ def short_map1(tmp_path_factory):
 @pytest.fixture
 def writer_waits(monkeypatch):
     """in_process of every RecordingWriter.wait() (False: the writer process wrote the file)."""
-    from sim.recorder import RecordingWriter
+    from skyscout.sim.viz.writer import RecordingWriter
 
     seen, wait = [], RecordingWriter.wait
 
@@ -135,7 +135,7 @@ def _verify(path) -> None:
 def test_a_recording_failing_after_the_flight_is_one_line_and_exit_1(tmp_path, short_map1, monkeypatch, capsys):
     # GIVEN a disk that fills up while the recording is written WHEN `fly --rrd` THEN the flight's
     # outputs are all there, one `--rrd:` line says why, exit 1, no traceback
-    from sim.recorder import RecordingError, RecordingWriter
+    from skyscout.sim.viz.writer import RecordingError, RecordingWriter
 
     def full_disk(self):
         RecordingWriter._stop(self, self._job)

@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim.fly import fly_scenario
-from sim.scenario import load_scenario, shipped_scenarios
+from skyscout.sim.flight.fly import fly_scenario
+from skyscout.sim.config.scenario import load_scenario, shipped_scenarios
 
 pytest.importorskip("jsbsim")
 

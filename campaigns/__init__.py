@@ -1,0 +1,1 @@
+"""The shipped campaigns (YAML), shipped as package data."""

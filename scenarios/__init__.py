@@ -1,0 +1,1 @@
+"""The shipped scenarios (YAML), shipped as package data."""

@@ -1,0 +1,429 @@
+"""Wind Monte-Carlo campaigns: the `campaign` and `replay` commands.
+
+A run is "base scenario + overrides + seed": the overrides are drawn from the run's own seed
+(sim/config/campaign_spec.py), the flight is sim.flight.fly.fly_scenario, so `replay DIR --run I` re-flies run I
+bit-identically. Each run's result is written atomically as it finishes (DIR/runs/run_00012.json
+plus a decimated track run_00012.npz); DIR/manifest.json holds the master seed, per-run seeds,
+config hash, versions, git revision and platform; `--resume` runs exactly the runs without a
+result. Units as the metric names say (metrics.json of sim/flight/fly.py).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import os
+import platform
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any, Callable, Iterable
+
+import numpy as np
+
+from skyscout.sim.config.campaign_spec import Campaign, CampaignSpec, draw_overrides, load_campaign, run_seeds
+from skyscout.sim.campaign.executors import (OUTCOME_CRASHED, OUTCOME_DONE, OUTCOME_ERROR, OUTCOME_WALL_TIMEOUT, DaskExecutor,
+                           LocalExecutor, Outcome)
+from skyscout.sim.core.files import _jsonable, write_bytes_atomic, write_json_atomic
+from skyscout.sim.config.yamlio import InputError, Problem
+
+MANIFEST_FORMAT = "skyscout-campaign/1"
+TRACK_EVERY = 5  # keep every 5th 50 Hz row (10 Hz) of a run's track for the plots and the recording
+TRACK_COLUMNS = ("t_s", "pos_n_m", "pos_e_m", "alt_m", "xte_m")
+
+# Statuses a run gets when the flight itself could not report one (metrics.json's are in sim/core/plant.py).
+RUN_WORKER_CRASH = "worker_crash"  # the run's process died (segfault, abort, killed)
+RUN_WALL_TIMEOUT = "wall_timeout"  # the run was killed after the campaign's wall_limit_s
+RUN_ERROR = "error"  # the run raised an exception
+RUN_BAD_INPUT = "bad_input"  # the dispersed scenario did not validate (e.g. start inside a zone)
+RUN_NONFINITE = "nonfinite"
+# Metrics that measure the computer, not the flight: they differ between identical runs.
+TIMING_METRICS = ("wall_time_s", "realtime_factor", "plan_time_s")
+# Metrics a flight that reports status ok must have finite (xte_* only when it had a plan to follow).
+_MUST_BE_FINITE = ("alt_err_rms_m", "airspeed_err_rms_mps", "bank_saturation_frac", "flight_time_s")
+_XTE_METRICS = ("xte_rms_m", "xte_max_m", "xte_p95_m")
+_OUTCOME_STATUS = {OUTCOME_CRASHED: RUN_WORKER_CRASH, OUTCOME_WALL_TIMEOUT: RUN_WALL_TIMEOUT, OUTCOME_ERROR: RUN_ERROR}
+
+
+# ----- one run ----------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class RunTask:
+    """Everything a worker needs to fly run `index`: plain data, picklable, no file access."""
+
+    index: int
+    seed: int
+    overrides: dict
+    base_raw: dict
+    base_source: str
+
+
+def run_scenario(task: RunTask):
+    """The run's scenario: the base data with the run's overrides, validated. Raises InputError."""
+    from skyscout.sim.config.scenario import scenario_from_dict
+
+    base = scenario_from_dict(task.base_raw, task.base_source)
+    return base.with_overrides(task.overrides, source=f"{task.base_source} (run {task.index})")
+
+
+def fly_run(task: RunTask) -> dict:
+    """Fly one campaign run in this process: {"metrics": ..., "track": {column: array}} or
+    {"bad_input": [problem lines]}. This is the function the executors run in each child."""
+    from skyscout.sim.flight.fly import fly_scenario
+
+    try:
+        sc = run_scenario(task)
+    except InputError as exc:
+        return {"bad_input": [str(p) for p in exc.problems]}
+    result = fly_scenario(sc, seed=task.seed)
+    return {"metrics": dict(result.metrics), "track": decimated_track(result.trajectory)}
+
+
+def decimated_track(traj) -> dict[str, np.ndarray]:
+    n = len(traj)
+    keep = np.arange(0, n, TRACK_EVERY)
+    if n and keep[-1] != n - 1:
+        keep = np.append(keep, n - 1)  # always keep the last row: where the run ended
+    return {c: np.asarray(traj[c], dtype=float)[keep] for c in TRACK_COLUMNS if c in traj.columns}
+
+
+# ----- judging a run ----------------------------------------------------------------------------
+def _finite_number(x: Any) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def judge_run(spec: CampaignSpec, status: str, metrics: dict) -> list[str]:
+    """Reasons run fails the per-run criteria (empty = pass)."""
+    rc = spec.criteria.run
+    out = []
+    if status not in rc.statuses:
+        out.append(f"status {status}")
+    if status in (RUN_WORKER_CRASH, RUN_WALL_TIMEOUT, RUN_ERROR, RUN_BAD_INPUT):
+        return out
+    if rc.reached_goal and not metrics.get("reached_goal", False):
+        out.append("goal not reached")
+    if rc.expectations_held and not metrics.get("expectations_held", False):
+        out.append("scenario expectations failed")
+    for name, band in rc.bands.items():
+        v = metrics.get(name)
+        if not band.holds(v if _finite_number(v) else None):
+            lim = " ".join(f"{k} {getattr(band, k):g}" for k in ("min", "max") if getattr(band, k) is not None)
+            out.append(f"{name} {v if v is None else format(v, '.3g')} outside [{lim}]")
+    return out
+
+
+def record_from_outcome(spec: CampaignSpec, task: RunTask, outcome: Outcome) -> tuple[dict, dict | None]:
+    """The run file's content (and the track, when there is one) for an executor outcome."""
+    rec: dict[str, Any] = {"index": task.index, "seed": task.seed, "overrides": task.overrides,
+                           "outcome": outcome.status, "wall_time_s": outcome.wall_time_s,
+                           "cpu_time_s": outcome.cpu_time_s, "error": outcome.error,
+                           "log": log_path(Path("."), task.index).name if outcome.log.strip() else None}
+    track = None
+    metrics: dict = {}
+    if outcome.status == OUTCOME_DONE and "bad_input" in outcome.value:
+        status = RUN_BAD_INPUT
+        rec["error"] = "\n".join(outcome.value["bad_input"])
+    elif outcome.status == OUTCOME_DONE:
+        metrics = dict(outcome.value["metrics"])
+        track = outcome.value.get("track")
+        status = str(metrics.get("status", "ok"))
+        names = _MUST_BE_FINITE + (_XTE_METRICS if metrics.get("plan_status", "ok") == "ok" else ())
+        bad = [k for k in names if k in metrics and not _finite_number(metrics[k])]
+        if status in ("ok", "timeout") and bad:
+            status = RUN_NONFINITE  # a flight that reports ok with NaN metrics did not fly a real path
+            rec["error"] = f"non-finite metrics: {', '.join(bad)}"
+    else:
+        status = _OUTCOME_STATUS[outcome.status]
+        if rec["log"]:
+            rec["error"] = f"{outcome.error} (its output and Python stack: runs/{rec['log']})"
+    rec["status"] = status
+    rec["metrics"] = metrics
+    rec["failed_checks"] = judge_run(spec, status, metrics)
+    rec["passed"] = not rec["failed_checks"]
+    return rec, track
+
+
+# ----- files ------------------------------------------------------------------------------------
+def run_path(out_dir: Path, index: int) -> Path:
+    return out_dir / "runs" / f"run_{index:05d}.json"
+
+
+def track_path(out_dir: Path, index: int) -> Path:
+    return out_dir / "runs" / f"run_{index:05d}.npz"
+
+
+def log_path(out_dir: Path, index: int) -> Path:
+    return out_dir / "runs" / f"run_{index:05d}.log"
+
+
+def write_run(out_dir: Path, rec: dict, track: dict | None, log: str = "") -> None:
+    """The log and track first, then the JSON: a run counts as done only once its JSON exists."""
+    if log.strip():
+        write_bytes_atomic(log_path(out_dir, rec["index"]), log.encode("utf-8"))
+    if track:
+        buf = io.BytesIO()
+        np.savez(buf, **track)
+        write_bytes_atomic(track_path(out_dir, rec["index"]), buf.getvalue())
+    write_json_atomic(run_path(out_dir, rec["index"]), rec)
+
+
+def read_run(out_dir: Path, index: int) -> dict | None:
+    p = run_path(out_dir, index)
+    try:
+        return json.loads(p.read_text(encoding="utf-8"))
+    except (FileNotFoundError, json.JSONDecodeError):
+        return None
+
+
+def read_track(out_dir: Path, index: int) -> dict[str, np.ndarray] | None:
+    try:
+        with np.load(track_path(out_dir, index)) as z:
+            return {k: z[k] for k in z.files}
+    except (FileNotFoundError, OSError, ValueError):
+        return None
+
+
+def _git_revision() -> dict:
+    root = Path(__file__).resolve().parent.parent
+    try:
+        rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=10)
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
+                               capture_output=True, text=True, timeout=10)
+        if rev.returncode == 0:
+            return {"revision": rev.stdout.strip(), "dirty": bool(dirty.stdout.strip())}
+    except (OSError, subprocess.SubprocessError):
+        pass
+    return {"revision": None, "dirty": None}
+
+
+def _versions() -> dict:
+    from importlib import metadata
+
+    out = {"python": platform.python_version()}
+    for dist in ("skyscout", "numpy", "scipy", "jsbsim", "pydantic", "PyYAML", "rerun-sdk", "matplotlib",
+                 "distributed", "pyarrow"):
+        try:
+            out[dist] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            out[dist] = None
+    return out
+
+
+def build_manifest(campaign: Campaign, seeds: list[int], executor_text: str) -> dict:
+    return {
+        "format": MANIFEST_FORMAT,
+        "name": campaign.spec.name,
+        "campaign_file": str(Path(campaign.source).resolve()),
+        "base_file": str(campaign.base_path),
+        "config_hash": campaign.config_hash(),
+        "master_seed": campaign.spec.master_seed,
+        "n_runs": campaign.spec.n_runs,
+        "run_seeds": seeds,
+        "campaign": campaign.spec.model_dump(mode="json"),
+        "base_scenario": _jsonable(campaign.base_raw),
+        "versions": _versions(),
+        "git": _git_revision(),
+        "platform": {"system": platform.system(), "release": platform.release(), "machine": platform.machine(),
+                     "python_implementation": platform.python_implementation(), "cpus": os.cpu_count()},
+        "executor": executor_text,
+        "created_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+    }
+
+
+def read_manifest(out_dir: Path) -> dict:
+    p = out_dir / "manifest.json"
+    try:
+        m = json.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise InputError([Problem(str(out_dir), None, "", "not a campaign folder (no manifest.json)")]) from None
+    except json.JSONDecodeError as exc:
+        raise InputError([Problem(str(p), exc.lineno, "", f"not valid JSON: {exc.msg}")]) from None
+    if m.get("format") != MANIFEST_FORMAT:
+        raise InputError([Problem(str(p), None, "format", f"expected {MANIFEST_FORMAT}", m.get("format"), True)])
+    return m
+
+
+def tasks_for(campaign_spec: CampaignSpec, base_raw: dict, base_source: str, seeds: list[int],
+              indices: Iterable[int]) -> list[RunTask]:
+    return [RunTask(i, seeds[i], draw_overrides(campaign_spec, base_raw, seeds[i]), base_raw, base_source)
+            for i in indices]
+
+
+# ----- progress -----------------------------------------------------------------------------------
+class Progress:
+    """A bar redrawn in place on a terminal; one plain line per finished run otherwise."""
+
+    def __init__(self, total: int, already: int, stream=None):
+        self.stream = stream or sys.stderr
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.total, self.done, self.failed = total, already, 0
+        self.start = time.monotonic()
+        self.fresh = 0
+
+    def update(self, rec: dict) -> None:
+        self.done += 1
+        self.fresh += 1
+        self.failed += not rec["passed"]
+        elapsed = time.monotonic() - self.start
+        left = self.total - self.done
+        eta = elapsed / self.fresh * left if self.fresh else 0.0
+        if self.tty:
+            width = 30
+            filled = int(width * self.done / max(1, self.total))
+            self.stream.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} "
+                              f"failed {self.failed}  eta {eta:5.0f} s ")
+            if left == 0:
+                self.stream.write("\n")
+        else:
+            why = "" if rec["passed"] else f" ({'; '.join(rec['failed_checks'])})"
+            if rec.get("error"):
+                why += f": {str(rec['error']).strip().splitlines()[-1]}"
+            self.stream.write(f"run {rec['index']} {'pass' if rec['passed'] else 'FAIL'} {rec['status']}"
+                              f" {rec['wall_time_s']:.1f} s [{self.done}/{self.total}]{why}\n")
+        self.stream.flush()
+
+
+# ----- the campaign -------------------------------------------------------------------------------
+@dataclass
+class CampaignResult:
+    out_dir: Path
+    records: list[dict]
+    summary: dict
+    executed: list[int] = field(default_factory=list)  # indices flown by this invocation
+
+
+def run_campaign(campaign: Campaign, out_dir: Path, executor, resume: bool = False,
+                 run_fn: Callable[[RunTask], dict] = fly_run, progress_stream=None,
+                 stop_after: int | None = None) -> CampaignResult:
+    """Run (or resume) a campaign into out_dir and write its report.
+
+    executor: LocalExecutor or DaskExecutor. run_fn: the module-level function each child runs
+    (fly_run; tests pass their own to inject crashes). stop_after: run at most this many runs
+    now (the rest stay for --resume). Raises InputError when out_dir holds another campaign."""
+    out_dir = Path(out_dir)
+    spec = campaign.spec
+    seeds = run_seeds(spec.master_seed, spec.n_runs)
+    manifest_path = out_dir / "manifest.json"
+    if manifest_path.exists():
+        old = read_manifest(out_dir)
+        if not resume:
+            raise InputError([Problem(str(out_dir), None, "", "already holds a campaign: pass --resume to finish it, "
+                                      "or choose another --out")])
+        if old.get("config_hash") != campaign.config_hash():
+            raise InputError([Problem(str(out_dir), None, "", "the campaign or its base scenario changed since this "
+                                      "folder was started (config hash differs); use another --out")])
+        base_raw = old["base_scenario"]
+    else:
+        base_raw = _jsonable(campaign.base_raw)
+        write_json_atomic(manifest_path, build_manifest(campaign, seeds, executor.describe()))
+        base_raw = read_manifest(out_dir)["base_scenario"]  # exactly what replay will read back
+    base_source = str(campaign.base_path)
+    done = {i for i in range(spec.n_runs) if read_run(out_dir, i) is not None}
+    todo = [i for i in range(spec.n_runs) if i not in done]
+    if stop_after is not None:
+        todo = todo[:stop_after]
+    tasks = {t.index: t for t in tasks_for(spec, base_raw, base_source, seeds, todo)}
+    progress = Progress(spec.n_runs, len(done), progress_stream)
+    executed = []
+    for outcome in executor.run(run_fn, ((i, t) for i, t in tasks.items())):
+        rec, track = record_from_outcome(spec, tasks[outcome.index], outcome)
+        write_run(out_dir, rec, track, outcome.log)
+        executed.append(outcome.index)
+        progress.update(rec)
+    records = [r for r in (read_run(out_dir, i) for i in range(spec.n_runs)) if r is not None]
+    summary = {}
+    if len(records) == spec.n_runs:
+        from skyscout.sim.campaign.report import write_report
+
+        summary = write_report(out_dir, spec, records, base_raw, base_source)
+    return CampaignResult(out_dir, records, summary, executed)
+
+
+def make_executor(workers: int | None, scheduler: str | None, wall_limit_s: float):
+    if scheduler:
+        try:
+            return DaskExecutor(scheduler, wall_limit_s=wall_limit_s)
+        except RuntimeError as exc:
+            raise InputError([Problem("--scheduler", None, "", str(exc))]) from None
+        except (OSError, TimeoutError) as exc:
+            raise InputError([Problem("--scheduler", None, "", f"cannot reach the Dask scheduler: {exc}", scheduler,
+                                      True)]) from None
+    # the forkserver imports these once; each run's process is then forked ready to fly
+    return LocalExecutor(workers=workers, wall_limit_s=wall_limit_s, context="forkserver",
+                         preload=("skyscout.sim.campaign.runner", "skyscout.sim.flight.fly"))
+
+
+def run_campaign_command(args) -> int:
+    """`skyscout campaign CAMPAIGN [--out DIR] [--workers N] [--scheduler ADDRESS] [--resume]`."""
+    campaign = load_campaign(args.campaign)
+    out_dir = Path(args.out) if args.out else Path("out") / "campaigns" / campaign.spec.name
+    if args.workers == 0:
+        raise InputError([Problem("--workers", None, "", "must be at least 1", 0, True)])
+    executor = make_executor(args.workers, args.scheduler, campaign.spec.wall_limit_s)
+    try:
+        sys.stderr.write(f"campaign {campaign.spec.name}: {campaign.spec.n_runs} runs, {executor.describe()}, "
+                         f"-> {out_dir}\n")
+        result = run_campaign(campaign, out_dir, executor, resume=args.resume)
+    finally:
+        if isinstance(executor, DaskExecutor):
+            executor.close()
+    s = result.summary
+    rate = s["pass_rate"]
+    print(f"{s['n_passed']}/{s['n_runs']} runs passed: pass rate {rate['point']:.3f}, Wilson "
+          f"{rate['confidence'] * 100:g} % [{rate['wilson_low']:.3f}, {rate['wilson_high']:.3f}]; "
+          f"criteria {'held' if s['criteria_held'] else 'FAILED'}")
+    for reason in s["criteria_failures"]:
+        print(f"  {reason}")
+    print(f"report: {out_dir / 'summary.json'}")
+    return 0 if s["criteria_held"] else 1
+
+
+# ----- replay -------------------------------------------------------------------------------------
+def replay_task(out_dir: Path, index: int) -> RunTask:
+    """Run `index` of the campaign in out_dir, rebuilt from the manifest alone (seed, overrides,
+    base scenario data), so it flies exactly as it did in the campaign."""
+    m = read_manifest(out_dir)
+    if not 0 <= index < m["n_runs"]:
+        raise InputError([Problem("--run", None, "", f"the campaign has runs 0..{m['n_runs'] - 1}", index, True)])
+    spec = CampaignSpec.model_validate(m["campaign"], strict=False)
+    seeds = m["run_seeds"]
+    if seeds != run_seeds(spec.master_seed, spec.n_runs)[:len(seeds)]:
+        raise InputError([Problem(str(out_dir / "manifest.json"), None, "run_seeds",
+                                  "do not follow from master_seed (edited manifest?)")])
+    return tasks_for(spec, m["base_scenario"], m["base_file"], seeds, [index])[0]
+
+
+def run_replay_command(args) -> int:
+    """`skyscout replay DIR --run I [--rrd FILE] [--out DIR]`: outputs and exit codes as `fly`."""
+    from skyscout.sim.flight.fly import default_output_folder, fly_scenario, summary, write_command_outputs
+    from skyscout.sim.viz.writer import report_failed_recording, writer_for
+
+    with writer_for(args.rrd) as writer:  # warms up while the run is flown
+        task = replay_task(Path(args.dir), args.run)
+        sc = run_scenario(task)
+        result = fly_scenario(sc, seed=task.seed)
+        out = Path(args.out) if args.out else default_output_folder(Path(args.dir) / "replay" / f"run_{task.index:05d}")
+        recording_error = write_command_outputs(result, out, args.rrd, writer)
+    print(f"run {task.index} seed {task.seed}: " + summary(result))
+    recorded = read_run(Path(args.dir), task.index)
+    if recorded is not None and recorded.get("metrics"):
+        differ = [k for k, v in _jsonable(result.metrics).items()
+                  if k not in TIMING_METRICS and not _same(recorded["metrics"].get(k), v)]
+        print("  metrics match the campaign's record" if not differ else
+              f"  metrics DIFFER from the campaign's record: {', '.join(differ)} (code or dependencies changed "
+              f"since the campaign? compare manifest.json's git revision and versions)")
+    for line in result.failures:
+        print(f"  FAILED {line}")
+    print(f"  outputs: {out}" + (f"; recording: {args.rrd}" if args.rrd and recording_error is None else ""))
+    if recording_error is not None:
+        return report_failed_recording(args.rrd, recording_error)
+    return 0 if result.passed and result.metrics["status"] == "ok" else 1
+
+
+def _same(a: Any, b: Any) -> bool:
+    if isinstance(a, float) and isinstance(b, float):
+        return a == b or (math.isnan(a) and math.isnan(b))
+    return a == b

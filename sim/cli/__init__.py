@@ -1,0 +1,1 @@
+"""The skyscout command: one module per command."""

@@ -1,0 +1,15 @@
+"""`skyscout fidelity`: the JSBSim Skyscout against the identified linear model (report)."""
+
+from __future__ import annotations
+
+
+def run_fidelity_command(args) -> int:
+    from skyscout.sim.model_id import fidelity
+
+    report = fidelity.run(args.json, args.png)
+    print(fidelity.format_table(report))
+    if args.json:
+        print(f"  report: {args.json}")
+    if args.png:
+        print(f"  plots: {args.png}")
+    return 0

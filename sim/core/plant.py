@@ -1,0 +1,101 @@
+"""The one plant interface that both the JSBSim model and the identified linear surrogate implement.
+
+Frames and units as gnc/state.py: local NED at the scenario origin, SI units, radians.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from skyscout.gnc.state import AircraftState, SurfaceCmd
+
+
+@dataclass(frozen=True, slots=True)
+class InitialCondition:
+    """Where and how a flight starts. Ground is flat at the origin height unless terrain_alt_m says."""
+
+    pos_ne_m: tuple[float, float]
+    alt_m: float  # above the origin (positive up)
+    heading_rad: float  # clockwise from north
+    airspeed_mps: float  # true airspeed
+    origin_lat_deg: float = 37.20
+    origin_lon_deg: float = 126.83
+    origin_alt_m: float = 0.0  # height of the origin above mean sea level
+    terrain_alt_m: float = 0.0  # ground height above the origin (for AGL and ground impact)
+    roll_rad: float = 0.0
+    # Mean wind at the start (the velocity of the air mass, NED, toward-direction): both plants
+    # start trimmed in it, so a flight in wind does not begin with a wind step.
+    wind_ned_mps: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True, slots=True)
+class AirSample:
+    """The air the aircraft flies through over one plant step, as the wind model produced it.
+
+    vel_ned_mps is the velocity of the air mass (the direction it blows toward), mean plus
+    turbulence plus gusts. omega_frd_radps is the rotational turbulence (p, q, r of the air)."""
+
+    vel_ned_mps: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    omega_frd_radps: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+
+CALM = AirSample()
+
+
+class Plant(Protocol):
+    """A simulated aircraft. `JsbsimPlant` and `LinearPlant` are the implementations."""
+
+    name: str
+
+    def reset(self, ic: InitialCondition) -> AircraftState:
+        """Trim at the initial condition and return the initial state."""
+        ...
+
+    def step(self, cmd: SurfaceCmd, air: AirSample, dt_s: float) -> AircraftState:
+        """Advance by dt_s [s] (a multiple of the plant's own step) holding cmd and air."""
+        ...
+
+    def trim_cmd(self) -> SurfaceCmd:
+        """The actuator commands that hold the trim found by reset()."""
+        ...
+
+
+# Flight statuses, as metrics.json reports them (shared/spec/interface.md).
+STATUS_OK = "ok"
+STATUS_NO_PATH = "no_path"
+STATUS_CRASH_GROUND = "crash_ground"
+STATUS_CRASH_OBSTACLE = "crash_obstacle"
+STATUS_NONFINITE = "nonfinite"
+STATUS_TIMEOUT = "timeout"
+STATUS_ENVELOPE = "envelope"  # attitude or airspeed outside the flight envelope
+
+
+@dataclass(frozen=True, slots=True)
+class Envelope:
+    """Limits beyond which a run is ended: JSBSim keeps integrating garbage otherwise."""
+
+    max_roll_rad: float = np.radians(80.0)
+    max_pitch_rad: float = np.radians(60.0)
+    min_airspeed_mps: float = 4.0
+    max_airspeed_mps: float = 40.0
+
+
+def step_fault(cmd: SurfaceCmd, state: AircraftState, ic: InitialCondition,
+               envelope: Envelope = Envelope()) -> str | None:
+    """The status that ends the run after this step, or None while the flight is healthy.
+
+    Called by the loop after every plant step, for both plants, so a NaN command or a ground
+    impact is caught within one step instead of surfacing seconds later as NaN."""
+    if not cmd.is_finite() or not state.is_finite():
+        return STATUS_NONFINITE
+    if -float(state.pos_ned_m[2]) - ic.terrain_alt_m <= 0.0:
+        return STATUS_CRASH_GROUND
+    roll, pitch, _ = state.euler_rad.tolist()
+    if abs(roll) > envelope.max_roll_rad or abs(pitch) > envelope.max_pitch_rad:
+        return STATUS_ENVELOPE
+    if not (envelope.min_airspeed_mps <= state.airspeed_mps <= envelope.max_airspeed_mps):
+        return STATUS_ENVELOPE
+    return None

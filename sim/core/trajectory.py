@@ -1,0 +1,101 @@
+"""A flown trajectory: whole columns (one row per 50 Hz guidance step), events, and CSV output.
+
+Columns are named with their units; positions in local NED ([north, east], alt_m up), angles in
+radians. `truth` columns come first (what trajectory.csv promises in shared/spec/interface.md),
+then commands, guidance internals, air and the sensor readings the FCC consumed (`nav_*`).
+"""
+
+from __future__ import annotations
+
+import io
+import struct
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from skyscout.sim.core.files import write_text_atomic
+
+TRUTH_COLUMNS = (
+    "t_s", "pos_n_m", "pos_e_m", "alt_m", "roll_rad", "pitch_rad", "heading_rad", "airspeed_mps",
+    "vel_n_mps", "vel_e_mps", "vel_d_mps", "alpha_rad", "beta_rad", "p_radps", "q_radps", "r_radps",
+)
+COMMAND_COLUMNS = (
+    "aileron_rad", "elevator_rad", "rudder_rad", "throttle_norm",
+    "roll_cmd_rad", "pitch_cmd_rad", "gamma_cmd_rad", "airspeed_cmd_mps", "alt_cmd_m",
+)
+GUIDANCE_COLUMNS = ("target_n_m", "target_e_m", "xte_m", "segment_index", "mission", "plan_id")
+AIR_COLUMNS = ("wind_n_mps", "wind_e_mps", "wind_d_mps")
+NAV_COLUMNS = (
+    "nav_pos_n_m", "nav_pos_e_m", "nav_alt_m", "nav_roll_rad", "nav_pitch_rad", "nav_heading_rad",
+    "nav_airspeed_mps", "nav_alpha_rad", "nav_beta_rad", "nav_p_radps", "nav_q_radps", "nav_r_radps",
+)
+COLUMNS = TRUTH_COLUMNS + COMMAND_COLUMNS + GUIDANCE_COLUMNS + AIR_COLUMNS + NAV_COLUMNS
+
+
+_PACK_ROW = struct.Struct(f"{len(COLUMNS)}d").pack
+
+
+def pack_rows(rows: list[tuple]) -> bytes:
+    """Rows (tuples of len(COLUMNS) numbers) as packed native float64, row after row.
+
+    struct packs a row of Python floats in a third of the time numpy takes to convert it."""
+    try:
+        return b"".join([_PACK_ROW(*r) for r in rows])
+    except struct.error:
+        bad = next(len(r) for r in rows if len(r) != len(COLUMNS))
+        raise ValueError(f"rows have {bad} values, COLUMNS has {len(COLUMNS)}") from None
+
+
+@dataclass(frozen=True, slots=True)
+class Event:
+    """Something that happened at a time: a mission change, an uplink packet, a replan, the end."""
+
+    t_s: float
+    kind: str  # "mission" | "uplink" | "uplink_rejected" | "status" | "replan" | "threat" | "goal"
+    text: str
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    columns: dict[str, np.ndarray]
+    events: tuple[Event, ...] = field(default_factory=tuple)
+
+    @staticmethod
+    def from_rows(rows: list[tuple], events: list[Event] = ()) -> "Trajectory":
+        return Trajectory.from_packed(pack_rows(rows), events)
+
+    @staticmethod
+    def from_packed(data: bytes, events: list[Event] = ()) -> "Trajectory":
+        """From rows packed by pack_rows (blocks of them joined)."""
+        a = np.frombuffer(data, dtype=np.float64).reshape(-1, len(COLUMNS))
+        return Trajectory({name: a[:, i].copy() for i, name in enumerate(COLUMNS)}, tuple(events))
+
+    def __len__(self) -> int:
+        return len(self.columns["t_s"])
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.columns[name]
+
+    def pos_ne_m(self) -> np.ndarray:
+        return np.column_stack([self.columns["pos_n_m"], self.columns["pos_e_m"]])
+
+    def truncated(self, n: int) -> "Trajectory":
+        return Trajectory({k: v[:n] for k, v in self.columns.items()}, self.events)
+
+    def to_csv(self) -> str:
+        buf = io.StringIO()
+        buf.write(",".join(COLUMNS) + "\n")
+        data = np.column_stack([self.columns[c] for c in COLUMNS]) if len(self) else np.zeros((0, len(COLUMNS)))
+        np.savetxt(buf, data, delimiter=",", fmt="%.9g")
+        return buf.getvalue()
+
+    def write_csv(self, path: str | Path) -> Path:
+        return write_text_atomic(path, self.to_csv())
+
+    @staticmethod
+    def read_csv(path: str | Path) -> "Trajectory":
+        with open(path, encoding="utf-8") as fh:
+            header = fh.readline().strip().split(",")
+        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+        return Trajectory({name: data[:, i] for i, name in enumerate(header)})

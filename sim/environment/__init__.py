@@ -1,0 +1,1 @@
+"""The air and the sensors: mean wind, Dryden turbulence, gusts, the FCC's sensor models."""

@@ -1,0 +1,306 @@
+"""`skyscout fly`: plan (mission 4), fly closed loop on the chosen plant, measure, write outputs.
+
+One scenario seed spawns every random component (numpy SeedSequence): wind, sensors and JSBSim's
+own turbulence each get a child, so the same seed gives a bit-identical run.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from skyscout.sim.loop import metrics as M
+from skyscout.sim.core.files import write_json_atomic
+from skyscout.sim.loop.closed_loop import CONTROL_DT_S, FlightSetup, run
+from skyscout.sim.core.plant import STATUS_NO_PATH, STATUS_OK, STATUS_TIMEOUT
+from skyscout.sim.config.scenario import Scenario, load_scenario
+from skyscout.sim.core.trajectory import Trajectory
+
+SEED_STREAMS = ("wind", "sensors", "jsbsim_turbulence")
+
+
+@dataclass(frozen=True)
+class FlightResult:
+    scenario: Scenario
+    plant: str
+    seed: int
+    metrics: dict
+    trajectory: Trajectory
+    plan: object  # planner.path.PlanResult or None (missions 0-3)
+    standard: object  # the standard A* plan for comparison, or None
+    failures: tuple[str, ...]  # expectations that did not hold
+    replans: tuple = ()  # (t_s, PlanResult) of every plan switched to in flight (sim.loop.threats)
+    threats: tuple = ()  # (t_s, name, zone) of every pop-up zone, from when it became known
+
+    @property
+    def passed(self) -> bool:
+        return not self.failures
+
+
+def make_plant(name: str, sc: Scenario, turbulence_seed: int):
+    """The plant a scenario asks for; JSBSim's built-in turbulence when wind.model is jsbsim."""
+    if name == "linear":
+        from skyscout.sim.plants.linear.plant import LinearPlant
+
+        return LinearPlant(sideslip_row=sc.spec.linear_sideslip_row)
+    from skyscout.sim.plants.jsbsim.plant import BuiltinTurbulence, JsbsimPlant
+
+    w = sc.spec.wind
+    builtin = None
+    if w.model == "jsbsim" and sc.spec.wind.params().turbulence_w20_mps > 0:
+        builtin = BuiltinTurbulence(w20_mps=sc.spec.wind.params().turbulence_w20_mps, seed=turbulence_seed)
+    return JsbsimPlant(builtin_turbulence=builtin)
+
+
+def seed_streams(seed: int) -> dict[str, np.random.SeedSequence]:
+    children = np.random.SeedSequence(seed).spawn(len(SEED_STREAMS))
+    return dict(zip(SEED_STREAMS, children))
+
+
+def fly_scenario(sc: Scenario, plant: str | None = None, seed: int | None = None) -> FlightResult:
+    """Plan (mission 4) and fly sc. plant/seed override the scenario's own."""
+    from skyscout.sim.flight.planning import plan_scenario
+    from skyscout.sim.environment.sensors import SensorSuite
+    from skyscout.sim.environment.wind import WindField
+
+    wall0 = time.perf_counter()
+    spec = sc.spec
+    plant_name = plant or spec.plant
+    seed = spec.seed if seed is None else int(seed)
+    streams = seed_streams(seed)
+    plan = standard = None
+    segments: tuple = ()
+    if spec.goal is not None:
+        plan = plan_scenario(sc)  # wind-aware when the scenario's planner section says so
+        segments = tuple(plan.segments) if plan.status == "ok" else ()
+    gparams = sc.guidance_params()
+    if spec.mission.number == 4 and (plan is None or plan.status != "ok"):
+        return _no_path_result(sc, plant_name, seed, plan, time.perf_counter() - wall0)
+
+    onboard = sc.onboard_config()
+    if segments and abs(onboard.loiter_r_m) > abs(spec.mission.loiter_radius_m):
+        onboard = _clear_goal_loiter(onboard, segments, sc.world(), spec.planner.margin_m,
+                                     abs(spec.mission.loiter_radius_m))
+    setup = FlightSetup(ic=sc.initial_condition(), onboard=onboard, gains=sc.autopilot_gains(),
+                        guidance=gparams, segments=segments, duration_s=spec.duration_s,
+                        uplinks=tuple(sc.uplink_packets()), world=sc.world(), threats=sc.threat_setup())
+    turb_seed = int(streams["jsbsim_turbulence"].generate_state(1)[0] % 2**31)
+    the_plant = make_plant(plant_name, sc, turb_seed)
+    wind = WindField(spec.wind.params(), np.random.default_rng(streams["wind"]), CONTROL_DT_S)
+    sensors = SensorSuite(spec.sensors.params(), np.random.default_rng(streams["sensors"]), CONTROL_DT_S,
+                          origin_alt_m=spec.origin.alt_m)
+    outcome = run(the_plant, setup, wind, sensors)
+    traj = outcome.trajectory
+    status = outcome.status
+    mission = traj["mission"]
+    xte = M.cross_track_m(traj, mission, segments, abs(setup.onboard.loiter_r_m), _loiter_centers(traj, setup))
+    monitor = outcome.monitor
+    if monitor is not None:  # each row against the plan active then
+        xte = monitor.cross_track_m(traj, setup.onboard.loiter_r_m)
+    if spec.mission.number == 4:
+        path_mask = (mission == 4) & (traj["segment_index"] >= 0)
+        if status == STATUS_OK and not (traj["segment_index"] < 0).any():
+            status = STATUS_TIMEOUT  # the plan was not flown to its end within duration_s
+    else:
+        path_mask = np.isfinite(xte)
+    extra = _mission_metrics(traj, setup, xte)
+    extra["plant"] = plant_name
+    extra["seeds"] = {name: {"entropy": int(ss.entropy), "spawn_key": list(ss.spawn_key)}
+                      for name, ss in streams.items()}
+    if plan is not None:
+        extra["plan_status"] = plan.status
+        extra["plan_length_m"] = plan.length_m
+        extra["plan_time_s"] = plan.plan_time_s
+    metrics = M.flight_metrics(traj, status=status, xte_m=xte, path_mask=path_mask, world=setup.world,
+                               goal_ne_m=sc.goal_ne_m(), goal_radius_m=max(20.0, spec.planner.grid_m),
+                               bank_limit_rad=gparams.bank_limit_rad,
+                               wall_time_s=time.perf_counter() - wall0, seed=seed, extra=extra)
+    metrics["realtime_factor"] = metrics["flight_time_s"] / outcome.wall_time_s if outcome.wall_time_s > 0 else math.inf
+    if monitor is not None:  # replans, and clearance to each pop-up zone from when it was known
+        metrics.update(monitor.metrics(traj))
+        if metrics["threat_min_clearance_m"] is not None:
+            metrics["min_clearance_m"] = min(metrics["min_clearance_m"], metrics["threat_min_clearance_m"])
+    failures = tuple(M.check_expectations(sc.expectations(), metrics, traj, xte))
+    metrics["expectations_held"] = not failures
+    metrics["expectation_failures"] = list(failures)
+    return FlightResult(sc, plant_name, seed, metrics, traj, plan, standard, failures,
+                        tuple(monitor.flown_plans()) if monitor is not None else (),
+                        tuple(monitor.known) if monitor is not None else ())
+
+
+def _clear_goal_loiter(onboard, segments, world, margin_m: float, min_radius_m: float):
+    """The largest goal-loiter radius, from the wind-aware one down to the scenario's own, whose
+    circle keeps margin_m [m] from every zone (the circle grown for the wind must not reach a
+    zone the plan avoided). The scenario's radius is kept when no larger one is clear."""
+    import dataclasses
+
+    from skyscout.gnc import guidance
+    from skyscout.gnc.missions import goal_loiter_center
+
+    path = guidance.compile_path(segments)
+    ang = np.linspace(0.0, 2.0 * np.pi, 181)
+    for r in np.linspace(abs(onboard.loiter_r_m), min_radius_m, 12):
+        cn, ce, rho = goal_loiter_center(path, float(r))
+        pts = np.column_stack([cn + abs(rho) * np.cos(ang), ce + abs(rho) * np.sin(ang)])
+        if not world.zones or float(np.min(world.clearance_m(pts))) >= margin_m:
+            return dataclasses.replace(onboard, loiter_r_m=math.copysign(float(r), onboard.loiter_r_m))
+    return dataclasses.replace(onboard, loiter_r_m=math.copysign(min_radius_m, onboard.loiter_r_m))
+
+
+def _loiter_centers(traj: Trajectory, setup: FlightSetup) -> np.ndarray:
+    """Per row, the centre of the circle being loitered: the origin (mission 3) or the goal
+    loiter centre of mission 4 (where the plan ends)."""
+    from skyscout.gnc import guidance
+    from skyscout.gnc.missions import goal_loiter_center
+
+    centers = np.zeros((len(traj), 2))
+    if setup.segments:
+        path = guidance.compile_path(setup.segments)
+        cn, ce, _ = goal_loiter_center(path, setup.onboard.loiter_r_m)
+        after = (traj["mission"] == 4) & (traj["segment_index"] < 0)
+        centers[after] = (cn, ce)
+    return centers
+
+
+def _mission_metrics(traj: Trajectory, setup: FlightSetup, xte: np.ndarray) -> dict:
+    out: dict = {}
+    t, mission = traj["t_s"], traj["mission"]
+    m1 = mission == 1
+    if m1.any():
+        t1 = t[m1][0]
+        late = m1 & (t >= t1 + 5.0)
+        if late.any():
+            err = np.abs(traj["roll_rad"][late] - traj["roll_cmd_rad"][late])
+            out["bank_err_after_5s_max_deg"] = float(np.degrees(err.max()))
+    m3 = mission == 3
+    if m3.any():
+        r = xte[m3]
+        out["radius_err_rms_m"] = float(np.sqrt(np.mean(r * r)))
+    return out
+
+
+def _no_path_result(sc: Scenario, plant_name: str, seed: int, plan, wall_s: float) -> FlightResult:
+    from skyscout.sim.core.trajectory import Trajectory as T
+
+    traj = T.from_rows([])
+    metrics = {"status": STATUS_NO_PATH, "reached_goal": False, "xte_rms_m": None, "xte_max_m": None,
+               "xte_p95_m": None, "min_clearance_m": None, "alt_err_rms_m": None, "airspeed_err_rms_mps": None,
+               "bank_saturation_frac": None, "flight_time_s": 0.0, "wall_time_s": wall_s, "realtime_factor": None,
+               "seed": seed, "plant": plant_name,
+               "plan_status": getattr(plan, "status", "no_path"), "plan_reason": getattr(plan, "reason", None)}
+    failures = (f"plan: no path ({getattr(plan, 'reason', 'no goal')})",)
+    metrics["expectations_held"] = False
+    metrics["expectation_failures"] = list(failures)
+    return FlightResult(sc, plant_name, seed, metrics, traj, plan, None, failures)
+
+
+def write_flight_outputs(result: FlightResult, out_dir: str | Path, rrd: str | Path | None = None,
+                         writer=None) -> Path:
+    """DIR/metrics.json, DIR/trajectory.csv, DIR/plan.json (+ the recording rrd), each atomically.
+
+    writer: a sim.viz.writer.RecordingWriter started with the command, which writes the recording
+    on another core while the files are written here (without one it is logged here). If the
+    recording cannot be written, every other output is still written, metrics.json last, and
+    then sim.viz.writer.RecordingError says why."""
+    from skyscout.sim.viz.writer import RecordingError, error_reason, run_in_process
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    job = error = None
+    if rrd is not None:
+        try:
+            job = _recording_job(result, rrd)
+        except Exception as exc:  # noqa: BLE001 - reported as one line; the other outputs still come
+            error = RecordingError(error_reason(exc))
+        else:
+            if writer is not None:
+                writer.submit("log_flight_recording", **job)
+    result.trajectory.write_csv(out / "trajectory.csv")
+    if result.plan is not None:
+        write_json_atomic(out / "plan.json", result.plan.to_document())
+    if job is not None:
+        try:
+            if writer is not None:
+                writer.wait()
+            else:
+                run_in_process("log_flight_recording", job)
+        except RecordingError as exc:
+            error = exc
+    write_json_atomic(out / "metrics.json", result.metrics)  # last: its presence means the run is complete
+    if error is not None:
+        raise error
+    return out
+
+
+def _recording_job(result: FlightResult, rrd: str | Path) -> dict:
+    """log_flight_recording's arguments for a flight (the standard A* path drawn beside the plan)."""
+    from skyscout.sim.flight.planning import plan_scenario
+    from skyscout.sim.viz.recording import RecordingScene
+
+    standard = result.standard
+    if standard is None and result.scenario.spec.goal is not None:
+        standard = plan_scenario(result.scenario, "standard")
+    return dict(path=Path(rrd), sc=RecordingScene.of(result.scenario), traj=result.trajectory, plan=result.plan, standard=standard,
+                metrics=result.metrics, recording_id=f"{result.scenario.name}-{result.plant}-seed{result.seed}",
+                extra_plans=list(result.replans), threats=list(result.threats))
+
+
+def summary(result: FlightResult) -> str:
+    m = result.metrics
+    def f(key, unit="", fmt=".2f"):
+        v = m.get(key)
+        return "n/a" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{v:{fmt}}{unit}"
+    goal = "" if result.scenario.spec.goal is None else (
+        f"goal {'reached' if m['reached_goal'] else 'not reached'}, ")
+    return (f"{result.scenario.name} [{result.plant}, seed {result.seed}]: {m['status']}, "
+            f"{goal}XTE rms {f('xte_rms_m', ' m')} "
+            f"max {f('xte_max_m', ' m')}, clearance {f('min_clearance_m', ' m', '.1f')}, "
+            f"alt err rms {f('alt_err_rms_m', ' m')}, {f('flight_time_s', ' s', '.1f')} flown at "
+            f"{f('realtime_factor', 'x', '.0f')} real time")
+
+
+def default_output_folder(out: Path) -> Path:
+    """out, once checked like an --out option (InputError, exit 2, if it cannot be written)."""
+    from skyscout.sim.core.files import output_path_problem
+    from skyscout.sim.config.yamlio import InputError, Problem
+
+    reason = output_path_problem(out, is_dir=True)
+    if reason is not None:
+        raise InputError([Problem("--out", None, "", f"the default output folder {reason}; give --out", str(out), True)])
+    return out
+
+
+def write_command_outputs(result: FlightResult, out: Path, rrd, writer):
+    """write_flight_outputs for a command: the RecordingError if the recording failed, else None."""
+    from skyscout.sim.viz.writer import RecordingError
+
+    try:
+        write_flight_outputs(result, out, rrd=rrd, writer=writer)
+    except RecordingError as exc:
+        return exc
+    return None
+
+
+def run_fly_command(args) -> int:
+    from skyscout.sim.viz.writer import report_failed_recording, writer_for
+
+    # the writer starts first: Rerun's import and the blueprint overlap the load, plan and flight
+    with writer_for(args.rrd) as writer:
+        sc = load_scenario(args.scenario)
+        result = fly_scenario(sc, plant=args.plant, seed=args.seed)
+        out = args.out or default_output_folder(Path("out") / sc.name)
+        recording_error = write_command_outputs(result, out, args.rrd, writer)
+    print(summary(result))
+    for line in result.failures:
+        print(f"  FAILED {line}")
+    print(f"  outputs: {out}/metrics.json, trajectory.csv" + (", plan.json" if result.plan is not None else "")
+          + (f"; recording: {args.rrd}" if args.rrd and recording_error is None else ""))
+    sys.stdout.flush()
+    if recording_error is not None:
+        return report_failed_recording(args.rrd, recording_error)
+    return 0 if result.passed and result.metrics["status"] == STATUS_OK else 1

@@ -1,0 +1,1 @@
+"""The two plants behind the one Plant protocol: JSBSim (nonlinear) and the identified linear model (fast surrogate)."""

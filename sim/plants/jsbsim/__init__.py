@@ -1,0 +1,1 @@
+"""The JSBSim Skyscout: the property table, the plant, trim and linearisation."""

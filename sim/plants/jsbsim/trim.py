@@ -1,0 +1,166 @@
+"""Trim of the JSBSim Skyscout: a project-side least-squares trim, and JSBSim's own FGTrim.
+
+Body FRD, SI units and radians. The least-squares trim sets the JSBSim initial condition
+(attitude, body velocity and rates, commands), calls run_ic() and drives the six body
+accelerations and the climb rate to zero; it handles level steady turns too. The model has no
+alpha-dot terms, so run_ic() gives exact accelerations (no previous-frame alpha-dot).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import jsbsim
+import numpy as np
+from scipy.optimize import least_squares
+
+from skyscout.gnc.state import SurfaceCmd
+from skyscout.sim.plants.jsbsim.properties import FT_M, PROPS
+
+G0_MPS2 = 9.80665  # standard gravity, for the turn-rate guess only (the residuals use JSBSim's)
+
+
+class TrimError(RuntimeError):
+    """No trim inside the control limits at the requested condition."""
+
+
+@dataclass(frozen=True, slots=True)
+class TrimTarget:
+    """What to trim for: true airspeed [m/s], heading [rad, clockwise from north], bank [rad]
+    (steady level turn when nonzero, positive = right), flight-path angle [rad]."""
+
+    airspeed_mps: float
+    heading_rad: float = 0.0
+    roll_rad: float = 0.0
+    gamma_rad: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class BodyState:
+    """The trimmable rigid-body state: airspeed [m/s], alpha, beta, Euler angles [rad], body
+    rates [rad/s] (relative to the earth)."""
+
+    airspeed_mps: float
+    alpha_rad: float
+    beta_rad: float
+    roll_rad: float
+    pitch_rad: float
+    heading_rad: float
+    p_radps: float = 0.0
+    q_radps: float = 0.0
+    r_radps: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class Controls:
+    """Actuator commands in JSBSim's normalised units (sign = project sign, gnc/state.py)."""
+
+    throttle_norm: float
+    elevator_norm: float
+    aileron_norm: float = 0.0
+    rudder_norm: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class TrimPoint:
+    """A trimmed flight condition and how well it is trimmed."""
+
+    state: BodyState
+    controls: Controls
+    cmd: SurfaceCmd  # the same controls in the project's units (radians)
+    residual: np.ndarray  # (7,) udot, vdot, wdot [m/s^2], pdot, qdot, rdot [rad/s^2], climb err [m/s]
+
+
+def set_ic(fdm: jsbsim.FGFDMExec, s: BodyState, c: Controls) -> None:
+    """Write a body state and controls as JSBSim's initial condition (position is left alone)
+    and run_ic(); the accelerations/* properties then hold the state derivatives."""
+    ca, sa, cb, sb = math.cos(s.alpha_rad), math.sin(s.alpha_rad), math.cos(s.beta_rad), math.sin(s.beta_rad)
+    v_fps = s.airspeed_mps / FT_M
+    fdm[PROPS["ic_phi_rad"]] = s.roll_rad
+    fdm[PROPS["ic_theta_rad"]] = s.pitch_rad
+    fdm[PROPS["ic_psi_rad"]] = s.heading_rad
+    fdm[PROPS["ic_u_fps"]] = v_fps * ca * cb
+    fdm[PROPS["ic_v_fps"]] = v_fps * sb
+    fdm[PROPS["ic_w_fps"]] = v_fps * sa * cb
+    fdm[PROPS["ic_p_radps"]] = s.p_radps
+    fdm[PROPS["ic_q_radps"]] = s.q_radps
+    fdm[PROPS["ic_r_radps"]] = s.r_radps
+    fdm[PROPS["throttle_cmd_norm"]] = c.throttle_norm
+    fdm[PROPS["elevator_cmd_norm"]] = c.elevator_norm
+    fdm[PROPS["aileron_cmd_norm"]] = c.aileron_norm
+    fdm[PROPS["rudder_cmd_norm"]] = c.rudder_norm
+    fdm[PROPS["pitch_trim_norm"]] = 0.0
+    fdm[PROPS["roll_trim_norm"]] = 0.0
+    fdm[PROPS["yaw_trim_norm"]] = 0.0
+    fdm.run_ic()
+
+
+def body_accels(fdm: jsbsim.FGFDMExec) -> np.ndarray:
+    """udot, vdot, wdot [m/s^2] and pdot, qdot, rdot [rad/s^2] after run_ic() or run()."""
+    return np.array([fdm[PROPS["udot_fps2"]] * FT_M, fdm[PROPS["vdot_fps2"]] * FT_M,
+                     fdm[PROPS["wdot_fps2"]] * FT_M, fdm[PROPS["pdot_radps2"]],
+                     fdm[PROPS["qdot_radps2"]], fdm[PROPS["rdot_radps2"]]])
+
+
+def climb_rate_mps(s: BodyState) -> float:
+    """Rate of climb [m/s] of the air-relative velocity in calm air (positive up)."""
+    ca, sa, cb, sb = math.cos(s.alpha_rad), math.sin(s.alpha_rad), math.cos(s.beta_rad), math.sin(s.beta_rad)
+    u, v, w = ca * cb, sb, sa * cb
+    sph, cph, sth, cth = math.sin(s.roll_rad), math.cos(s.roll_rad), math.sin(s.pitch_rad), math.cos(s.pitch_rad)
+    return s.airspeed_mps * (u * sth - (v * sph + w * cph) * cth)
+
+
+def turn_rates(target: TrimTarget, pitch_rad: float) -> tuple[float, float, float]:
+    """Body rates [rad/s] of a coordinated level turn at the target bank (zero when wings level)."""
+    psidot = G0_MPS2 * math.tan(target.roll_rad) / target.airspeed_mps
+    sph, cph = math.sin(target.roll_rad), math.cos(target.roll_rad)
+    return -psidot * math.sin(pitch_rad), psidot * sph * math.cos(pitch_rad), psidot * cph * math.cos(pitch_rad)
+
+
+def _unpack(x: np.ndarray, target: TrimTarget) -> tuple[BodyState, Controls]:
+    alpha, beta, theta, thr, de, da, dr = (float(v) for v in x)
+    p, q, r = turn_rates(target, theta)
+    s = BodyState(target.airspeed_mps, alpha, beta, target.roll_rad, theta, target.heading_rad, p, q, r)
+    return s, Controls(thr, de, da, dr)
+
+
+def trim_fdm(fdm: jsbsim.FGFDMExec, target: TrimTarget, tol: float = 1e-7) -> TrimPoint:
+    """Least-squares trim at the FDM's current initial-condition position.
+
+    Unknowns: alpha, beta, pitch, throttle, elevator, aileron, rudder. Residuals: the six body
+    accelerations and the climb-rate error. tol [m/s^2, rad/s^2, m/s]: largest accepted residual.
+    Leaves the FDM initialised at the trim. Raises TrimError outside the control limits."""
+
+    def resid(x: np.ndarray) -> np.ndarray:
+        s, c = _unpack(x, target)
+        set_ic(fdm, s, c)
+        climb_err = climb_rate_mps(s) - target.airspeed_mps * math.sin(target.gamma_rad)
+        return np.append(body_accels(fdm), climb_err)
+
+    x0 = np.array([0.05, 0.0, 0.05 + target.gamma_rad, 0.3, 0.0, 0.0, 0.0])
+    sol = least_squares(resid, x0, method="lm", xtol=1e-14, ftol=1e-14, gtol=1e-14, max_nfev=400)
+    r = resid(sol.x)
+    s, c = _unpack(sol.x, target)
+    if not np.all(np.abs(r) < tol):
+        raise TrimError(f"trim at {target} did not converge: residual {r}")
+    if not (0.0 <= c.throttle_norm <= 1.0) or max(abs(c.elevator_norm), abs(c.aileron_norm), abs(c.rudder_norm)) > 1.0:
+        raise TrimError(f"trim at {target} needs controls beyond their limits: {c}")
+    k = fdm[PROPS["max_deflection_rad"]]
+    cmd = SurfaceCmd(aileron_rad=c.aileron_norm * k, elevator_rad=c.elevator_norm * k,
+                     rudder_rad=c.rudder_norm * k, throttle_norm=c.throttle_norm)
+    return TrimPoint(s, c, cmd, r)
+
+
+def jsbsim_trim(fdm: jsbsim.FGFDMExec, airspeed_mps: float, mode: int = 1) -> np.ndarray:
+    """JSBSim's own trim, as any plain-JSBSim script would run it; returns the body accelerations.
+
+    Sets ic/vt-fps, runs the IC, starts the engine, then simulation/do_simple_trim = mode
+    (0 longitudinal, 1 full, 5 turn). Raises jsbsim.TrimFailureError when FGTrim fails."""
+    fdm[PROPS["ic_vt_fps"]] = airspeed_mps / FT_M
+    fdm.run_ic()
+    fdm[PROPS["set_running"]] = -1
+    fdm[PROPS["throttle_cmd_norm"]] = 0.3
+    fdm.run()
+    fdm[PROPS["do_simple_trim"]] = mode
+    return body_accels(fdm)

@@ -1,0 +1,1 @@
+"""Pictures and Rerun recordings, and the writer process behind --rrd."""

@@ -1,0 +1,5 @@
+import sys
+
+from skyscout.sim.cli.main import main
+
+sys.exit(main())

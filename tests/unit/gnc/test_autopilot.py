@@ -1,0 +1,185 @@
+"""skyscout.gnc.autopilot: channel signs against gnc/state.py conventions, limits, anti-windup."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from skyscout.gnc import autopilot as ap
+from skyscout.gnc.autopilot import AttitudeCmd, AutopilotGains, PidState
+from skyscout.gnc.state import AircraftState, SurfaceCmd
+
+GAINS = AutopilotGains()
+TRIM = SurfaceCmd(0.01, -0.02, 0.003, 0.3)
+DT = 0.02
+
+
+def _state(phi=0.0, theta=0.05, p=0.0, q=0.0, beta=0.0, airspeed=13.0, vel=(13.0, 0.0, 0.0)):
+    return AircraftState(t_s=0.0, pos_ned_m=np.array([0.0, 0.0, -100.0]), vel_ned_mps=np.array(vel),
+                         euler_rad=np.array([phi, theta, 0.0]), omega_frd_radps=np.array([p, q, 0.0]),
+                         airspeed_mps=airspeed, alpha_rad=0.05, beta_rad=beta)
+
+
+def test_zero_errors_command_exactly_trim():
+    cmd, pid = ap.step(_state(), AttitudeCmd(0.0, 0.05, 13.0), PidState.zero(), GAINS, TRIM, DT)
+    assert cmd == TRIM and pid == PidState.zero()
+
+
+def test_channel_signs_follow_the_project_conventions():
+    base = AttitudeCmd(0.0, 0.05, 13.0)
+    # bank below a right-bank command -> aileron > trim (rolls right)
+    cmd, _ = ap.step(_state(), AttitudeCmd(0.3, 0.05, 13.0), PidState.zero(), GAINS, TRIM, DT)
+    assert cmd.aileron_rad > TRIM.aileron_rad
+    # pitch above the command -> elevator > trim (trailing edge down, nose down)
+    cmd, _ = ap.step(_state(theta=0.15), base, PidState.zero(), GAINS, TRIM, DT)
+    assert cmd.elevator_rad > TRIM.elevator_rad
+    # nose-up pitch rate is damped by nose-down elevator; right roll rate by left aileron
+    cmd, _ = ap.step(_state(q=0.5, p=0.5), base, PidState.zero(), GAINS, TRIM, DT)
+    assert cmd.elevator_rad > TRIM.elevator_rad and cmd.aileron_rad < TRIM.aileron_rad
+    # too slow -> more throttle (eq 2.6 with its sign corrected)
+    cmd, _ = ap.step(_state(airspeed=11.0), base, PidState.zero(), GAINS, TRIM, DT)
+    assert cmd.throttle_norm > TRIM.throttle_norm
+    # air from the right (beta > 0) -> rudder < trim (trailing edge right, nose right)
+    cmd, _ = ap.step(_state(beta=0.05), base, PidState.zero(), GAINS, TRIM, DT)
+    assert cmd.rudder_rad == pytest.approx(TRIM.rudder_rad - GAINS.beta_kp * 0.05)
+
+
+def test_speed_source_is_a_parameter():
+    # GIVEN airspeed 13 but ground speed 8 (a headwind) WHEN holding ground speed THEN more throttle
+    st = _state(airspeed=13.0, vel=(8.0, 0.0, 0.0))
+    gs = AutopilotGains(speed_on_groundspeed=True)
+    cmd_g, _ = ap.step(st, AttitudeCmd(0.0, 0.05, 13.0), PidState.zero(), gs, TRIM, DT)
+    cmd_a, _ = ap.step(st, AttitudeCmd(0.0, 0.05, 13.0), PidState.zero(), GAINS, TRIM, DT)
+    assert cmd_g.throttle_norm > TRIM.throttle_norm and cmd_a.throttle_norm == TRIM.throttle_norm
+
+
+def test_outputs_stay_within_limits_for_random_large_errors():
+    rng = np.random.default_rng(7)
+    pid = PidState.zero()
+    for _ in range(500):
+        st = _state(phi=rng.uniform(-1, 1), theta=rng.uniform(-1, 1), p=rng.uniform(-5, 5), q=rng.uniform(-5, 5),
+                    beta=rng.uniform(-1, 1), airspeed=rng.uniform(5, 30))
+        cmd, pid = ap.step(st, AttitudeCmd(rng.uniform(-1, 1), rng.uniform(-1, 1), 13.0), pid, GAINS, TRIM, DT)
+        assert abs(cmd.aileron_rad) <= GAINS.aileron_limit_rad
+        assert abs(cmd.elevator_rad) <= GAINS.elevator_limit_rad
+        assert abs(cmd.rudder_rad) <= GAINS.rudder_limit_rad
+        assert 0.0 <= cmd.throttle_norm <= 1.0
+        assert abs(pid.speed_int_m) <= GAINS.speed_int_limit_m
+        assert abs(pid.pitch_int_rad_s) <= GAINS.pitch_int_limit_rad_s
+        assert abs(pid.bank_int_rad_s) <= GAINS.bank_int_limit_rad_s
+
+
+def test_anti_windup_holds_the_integrator_while_saturated_and_unwinds_at_once():
+    # GIVEN a large speed deficit that saturates the throttle at 1 for 10 s
+    pid = PidState.zero()
+    slow = _state(airspeed=3.0)
+    for _ in range(500):
+        cmd, pid = ap.step(slow, AttitudeCmd(0.0, 0.05, 13.0), pid, GAINS, TRIM, DT)
+        assert cmd.throttle_norm == 1.0
+    # THEN the integral did not grow while saturated (only the first steps before saturation)
+    assert abs(pid.speed_int_m) < 1e-12
+    # WHEN the error reverses THEN the throttle leaves saturation within one step
+    cmd, pid = ap.step(_state(airspeed=13.5), AttitudeCmd(0.0, 0.05, 13.0), pid, GAINS, TRIM, DT)
+    assert cmd.throttle_norm < TRIM.throttle_norm
+
+
+def test_integrator_accumulates_when_unsaturated():
+    # GIVEN a small constant pitch error of 0.01 rad for 1 s THEN the integral is 0.01 rad s (1e-12)
+    pid = PidState.zero()
+    for _ in range(50):
+        _, pid = ap.step(_state(theta=0.06), AttitudeCmd(0.0, 0.05, 13.0), pid, GAINS, TRIM, DT)
+    assert pid.pitch_int_rad_s == pytest.approx(0.01, abs=1e-12)
+
+
+def test_bank_integral_waits_for_the_roll_in():
+    # GIVEN a 20 deg bank error (beyond the integration band) THEN the bank integral stays zero
+    _, pid = ap.step(_state(), AttitudeCmd(math.radians(20), 0.05, 13.0), PidState.zero(), GAINS, TRIM, DT)
+    assert pid.bank_int_rad_s == 0.0
+    _, pid = ap.step(_state(), AttitudeCmd(math.radians(2), 0.05, 13.0), PidState.zero(), GAINS, TRIM, DT)
+    assert pid.bank_int_rad_s == pytest.approx(-math.radians(2) * DT)
+
+
+def test_small_errors_give_the_pid_law_exactly():
+    """GIVEN small seeded errors, rates and prior integrals (no saturation, inside the bank band)
+    THEN each channel is exactly its law, errors measured - commanded (gnc/autopilot.py):
+    throttle = trim - (kp e_V + ki I_V'), elevator = trim + (kp e_th + ki I_th' + kd q),
+    aileron = trim - (kp e_phi + ki I_phi' + kd p), rudder = trim - beta_kp beta, with
+    I' = I + e dt. Gains are drawn too, so a gain used in the wrong channel or scaled shows."""
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        g = AutopilotGains(speed_kp_norm_per_mps=rng.uniform(0.02, 0.2), speed_ki_norm_per_m=rng.uniform(0.01, 0.1),
+                           pitch_kp=rng.uniform(0.3, 1.5), pitch_ki_1ps=rng.uniform(0.1, 1.0),
+                           pitch_kd_s=rng.uniform(0.01, 0.2), bank_kp=rng.uniform(0.3, 1.5),
+                           bank_ki_1ps=rng.uniform(0.1, 1.0), bank_kd_s=rng.uniform(0.01, 0.2),
+                           beta_kp=rng.uniform(0.2, 2.0))
+        e_v, e_th, e_phi = rng.uniform(-0.5, 0.5), rng.uniform(-0.02, 0.02), rng.uniform(-0.05, 0.05)
+        p, q, beta = rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2), rng.uniform(-0.05, 0.05)
+        pid = PidState(rng.uniform(-1, 1), rng.uniform(-0.02, 0.02), rng.uniform(-0.02, 0.02))
+        cmd = AttitudeCmd(rng.uniform(-0.5, 0.5), rng.uniform(-0.1, 0.1), 13.0)
+        st = _state(phi=cmd.roll_cmd_rad + e_phi, theta=cmd.pitch_cmd_rad + e_th, p=p, q=q, beta=beta,
+                    airspeed=13.0 + e_v)
+        out, new = ap.step(st, cmd, pid, g, TRIM, DT)
+        # the errors as the autopilot forms them (theta - theta_cmd rounds differently from e_th)
+        e_v, e_th, e_phi = st.airspeed_mps - 13.0, st.euler_rad[1] - cmd.pitch_cmd_rad, st.euler_rad[0] - cmd.roll_cmd_rad
+        i_v, i_th, i_phi = pid.speed_int_m + e_v * DT, pid.pitch_int_rad_s + e_th * DT, pid.bank_int_rad_s + e_phi * DT
+        assert new.speed_int_m == pytest.approx(i_v, abs=1e-15)
+        assert new.pitch_int_rad_s == pytest.approx(i_th, abs=1e-15)
+        assert new.bank_int_rad_s == pytest.approx(i_phi, abs=1e-15)
+        # 1e-14: float rounding of three products and sums of size < 1
+        assert out.throttle_norm == pytest.approx(
+            TRIM.throttle_norm - (g.speed_kp_norm_per_mps * e_v + g.speed_ki_norm_per_m * i_v), abs=1e-14)
+        assert out.elevator_rad == pytest.approx(
+            TRIM.elevator_rad + (g.pitch_kp * e_th + g.pitch_ki_1ps * i_th + g.pitch_kd_s * q), abs=1e-14)
+        assert out.aileron_rad == pytest.approx(
+            TRIM.aileron_rad - (g.bank_kp * e_phi + g.bank_ki_1ps * i_phi + g.bank_kd_s * p), abs=1e-14)
+        assert out.rudder_rad == pytest.approx(TRIM.rudder_rad - g.beta_kp * beta, abs=1e-14)
+        assert 0.0 < out.throttle_norm < 1.0 and abs(out.aileron_rad) < g.aileron_limit_rad  # unsaturated
+        assert abs(out.elevator_rad) < g.elevator_limit_rad
+
+
+def test_default_gains_give_the_pid_law_exactly():
+    """The same identities at the default gains (the tuned values AutopilotGains documents), one
+    channel at a time, numbers written out: e_th = 0.01 rad, q = 0.1 rad/s ->
+    elevator = trim + 0.8 * 0.01 + 0.6 * 0.01 * 0.02 + 0.06 * 0.1."""
+    base = AttitudeCmd(0.0, 0.05, 13.0)
+    cmd, _ = ap.step(_state(theta=0.06, q=0.1), base, PidState.zero(), GAINS, TRIM, DT)
+    assert cmd.elevator_rad == pytest.approx(TRIM.elevator_rad + 0.8 * 0.01 + 0.6 * 0.01 * DT + 0.06 * 0.1, abs=1e-12)
+    assert (cmd.aileron_rad, cmd.rudder_rad, cmd.throttle_norm) == (TRIM.aileron_rad, TRIM.rudder_rad,
+                                                                    TRIM.throttle_norm)
+    cmd, _ = ap.step(_state(phi=0.02, p=-0.1), base, PidState.zero(), GAINS, TRIM, DT)
+    assert cmd.aileron_rad == pytest.approx(TRIM.aileron_rad - (1.0 * 0.02 + 0.25 * 0.02 * DT - 0.02 * 0.1), abs=1e-12)
+    assert cmd.elevator_rad == TRIM.elevator_rad
+    cmd, _ = ap.step(_state(airspeed=12.5), base, PidState(speed_int_m=-2.0), GAINS, TRIM, DT)
+    assert cmd.throttle_norm == pytest.approx(TRIM.throttle_norm + 0.08 * 0.5 + 0.03 * (2.0 + 0.5 * DT), abs=1e-12)
+    cmd, _ = ap.step(_state(beta=0.05), base, PidState.zero(), GAINS, TRIM, DT)
+    assert cmd.rudder_rad == pytest.approx(TRIM.rudder_rad - 1.0 * 0.05, abs=1e-12)
+    # 8 deg of bank error: beyond the 5 deg integration band but not saturated (|aileron| < 20 deg),
+    # so the integral is held by the band alone and the prior integral still acts
+    e = math.radians(8.0)
+    cmd, pid = ap.step(_state(phi=e), base, PidState(bank_int_rad_s=0.1), GAINS, TRIM, DT)
+    assert pid.bank_int_rad_s == 0.1
+    assert cmd.aileron_rad == pytest.approx(TRIM.aileron_rad - (1.0 * e + 0.25 * 0.1), abs=1e-12)
+    assert abs(cmd.aileron_rad) < GAINS.aileron_limit_rad
+
+
+def test_control_core_is_the_four_hold_functions():
+    """control_core inlines speed_hold, pitch_hold, bank_hold and sideslip_hold: on seeded random
+    inputs, saturated or not, inside the bank band or beyond it, it gives their numbers bit for bit."""
+    rng = np.random.default_rng(8)
+    for _ in range(500):
+        phi, theta, p, q, beta = rng.uniform(-1, 1), rng.uniform(-0.6, 0.6), rng.uniform(-3, 3), rng.uniform(-3, 3), \
+            rng.uniform(-0.5, 0.5)
+        speed, roll_c, pitch_c, speed_c = rng.uniform(5, 25), rng.uniform(-0.8, 0.8), rng.uniform(-0.3, 0.3), \
+            rng.uniform(10, 16)
+        si, pi_, bi = rng.uniform(-25, 25), rng.uniform(-0.6, 0.6), rng.uniform(-0.6, 0.6)
+        trim = SurfaceCmd(*rng.uniform(-0.05, 0.05, 3), rng.uniform(0.1, 0.9))
+        kp, ki, bk, rt = rng.uniform(0.0, 0.3), rng.uniform(0.0, 0.1), rng.uniform(0.0, 2.0), rng.uniform(-0.05, 0.05)
+        got = ap.control_core(phi, theta, p, q, beta, speed, roll_c, pitch_c, speed_c, si, pi_, bi, GAINS, trim, DT,
+                              kp, ki, bk, rt)
+        thr, si2 = ap.speed_hold(speed, speed_c, si, kp, ki, trim.throttle_norm, GAINS.speed_int_limit_m, DT)
+        elev, pi2 = ap.pitch_hold(theta, pitch_c, q, pi_, GAINS, trim.elevator_rad, DT)
+        ail, bi2 = ap.bank_hold(phi, roll_c, p, bi, GAINS, trim.aileron_rad, DT)
+        rud = ap.sideslip_hold(beta, bk, rt, trim.rudder_rad, GAINS.rudder_limit_rad)
+        assert got == (ail, elev, rud, thr, si2, pi2, bi2)

@@ -1,0 +1,286 @@
+"""Modified A*: invariants of the planned path on seeded random maps, exact goal poses, time
+limit, determinism and bad input. Frame (north, east) [m], heading clockwise from north [rad]."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from skyscout.planner import geometry as geo
+from skyscout.planner.astar import plan, successor_offsets
+from skyscout.planner.map import CircleZone, NoFlyMap, PolygonZone, random_map
+from skyscout.planner.path import PlannerParams, Pose2D, distance_to_path, sample_path
+
+PARAMS = PlannerParams()
+EXT = np.array([[0.0, 0.0], [1000.0, 1000.0]])
+
+
+def _cases(n, with_heading=True):
+    rng = np.random.default_rng(7)
+    out = []
+    for _ in range(n):
+        start = rng.uniform(60.0, 240.0, 2)
+        goal = rng.uniform(760.0, 940.0, 2)
+        world = random_map(rng, n_zones=5, keep_free=(start, goal), keep_free_m=PARAMS.margin_m + PARAMS.min_turn_radius_m)
+        h0 = float(rng.uniform(-math.pi, math.pi))
+        gh = float(rng.uniform(-math.pi, math.pi)) if with_heading else None
+        out.append((world, Pose2D(start, h0), goal, gh))
+    return out
+
+
+CASES = _cases(5) + _cases(3, with_heading=False)
+
+
+def _check_path(world, start, goal, gh, r, params=PARAMS):
+    assert r.status == "ok", r.reason
+    segs = r.segments
+    # starts at the start pose
+    np.testing.assert_allclose(segs[0].start_ne_m, start.pos_ne_m, atol=1e-9)
+    assert abs(geo.wrap_angle(segs[0].start_heading_rad - start.heading_rad)) <= 1e-9
+    # ends at the goal (pose when a heading is asked for)
+    np.testing.assert_allclose(segs[-1].end_ne_m, goal, atol=1e-6)  # 1e-6 m: closed-form chain
+    if gh is not None:
+        assert abs(geo.wrap_angle(segs[-1].end_heading_rad - gh)) <= 1e-9
+    for a, b in zip(segs[:-1], segs[1:]):
+        assert np.hypot(*(a.end_ne_m - b.start_ne_m)) <= 1e-6
+        assert abs(geo.wrap_angle(a.end_heading_rad - b.start_heading_rad)) <= 1e-9  # G1
+    for s in segs:
+        if s.kind == "arc":
+            assert abs(s.radius_m) >= params.min_turn_radius_m * (1 - 1e-9)
+            # the arc's own end agrees with its closed form (no hidden kink inside a segment)
+            np.testing.assert_allclose(s.point_at(s.length_m)[0], s.end_ne_m, atol=1e-6)
+            assert abs(geo.wrap_angle(s.point_at(s.length_m)[1] - s.end_heading_rad)) <= 1e-9
+            assert s.roll_rad == pytest.approx(geo.coordinated_roll_rad(s.radius_m, params.airspeed_mps))
+        else:
+            assert s.roll_rad == 0.0 and s.radius_m is None
+    pts, _ = sample_path(segs, 0.5)
+    assert world.clearance_m(pts).min() >= params.margin_m - 1e-6  # 1e-6 m: float rounding
+    assert world.inside_extent(pts).all()
+    assert r.length_m >= np.hypot(*(goal - start.pos_ne_m)) - 1e-9
+    assert r.length_m == pytest.approx(sum(s.length_m for s in segs))
+    assert r.cost >= r.length_m - 1e-9
+    # waypoints: the start plus one per segment end, cost accumulating to the plan's cost
+    assert len(r.waypoints) == len(segs) + 1
+    g = [w.g for w in r.waypoints]
+    assert np.all(np.diff(g) >= 0) and g[-1] == pytest.approx(r.cost)
+    assert r.waypoints[-1].h == 0.0
+
+
+@pytest.mark.parametrize("k", range(len(CASES)))
+def test_path_invariants_on_seeded_random_maps(k):
+    world, start, goal, gh = CASES[k]
+    _check_path(world, start, goal, gh, plan(world, start, goal, gh, PARAMS))
+
+
+def test_zero_margin_never_crosses_a_zone():
+    """Regression: with margin 0 a line crossing an edge has distance 0 >= 0 and passed."""
+    p = dataclasses.replace(PARAMS, margin_m=0.0)
+    for world, start, goal, gh in CASES[:4]:
+        r = plan(world, start, goal, gh, p)
+        _check_path(world, start, goal, gh, r, p)
+        pts, _ = sample_path(r.segments, 0.5)
+        assert world.clearance_m(pts).min() > 0.0
+
+
+@pytest.mark.parametrize("heuristic", ["thesis", "euclidean"])
+def test_other_heuristics_give_valid_paths(heuristic):
+    world, start, goal, gh = CASES[0]
+    p = dataclasses.replace(PARAMS, heuristic=heuristic)
+    _check_path(world, start, goal, gh, plan(world, start, goal, gh, p), p)
+
+
+def test_without_shortcut_the_lattice_path_is_still_valid():
+    world, start, goal, gh = CASES[1]
+    # plain A*; a generous limit: this search expands hundreds of nodes and the suite runs in parallel
+    p = dataclasses.replace(PARAMS, shortcut=False, obstacle_aware=False, heuristic_weight=1.0, batch=1, time_limit_s=30.0)
+    _check_path(world, start, goal, gh, plan(world, start, goal, gh, p), p)
+
+
+def test_same_input_same_output():
+    world, start, goal, gh = CASES[2]
+    a = plan(world, start, goal, gh, PARAMS).to_document()
+    b = plan(world, start, goal, gh, PARAMS).to_document()
+    a.pop("plan_time_s"), b.pop("plan_time_s")
+    assert a == b
+
+
+def test_free_space_plan_is_the_exact_dubins_path():
+    # GIVEN no zones and k_phi = 0 (the cost is the length) THEN the plan is the shortest Dubins path
+    rng = np.random.default_rng(7)
+    empty = NoFlyMap(EXT, ())
+    p = dataclasses.replace(PARAMS, k_phi_m_per_rad=0.0)
+    for _ in range(10):
+        s, g = rng.uniform(300, 700, 2), rng.uniform(300, 700, 2)
+        h0, h1 = (float(x) for x in rng.uniform(-math.pi, math.pi, 2))
+        r = plan(empty, Pose2D(s, h0), g, h1, p)
+        assert r.expansions == 1
+        assert r.length_m == pytest.approx(float(geo.dubins_lengths(s, h0, g, h1, p.min_turn_radius_m)), rel=1e-9)
+
+
+def test_straight_ahead_is_one_line():
+    r = plan(NoFlyMap(EXT, ()), Pose2D(np.array([100.0, 500.0]), 0.0), np.array([900.0, 500.0]), 0.0, PARAMS)
+    assert [s.kind for s in r.segments] == ["line"]
+    assert r.length_m == pytest.approx(800.0) and r.cost == pytest.approx(800.0)
+
+
+def test_path_around_a_wall_hugs_it_no_closer_than_the_margin():
+    wall = PolygonZone(np.array([[450.0, 0.0], [550.0, 0.0], [550.0, 800.0], [450.0, 800.0]]))
+    world = NoFlyMap(EXT, (wall,))
+    start, goal = Pose2D(np.array([100.0, 300.0]), 0.0), np.array([900.0, 300.0])
+    r = plan(world, start, goal, 0.0, PARAMS)
+    _check_path(world, start, goal, 0.0, r)
+    # it must pass the wall's end at e >= 800 + margin, and not wander far beyond it
+    pts, _ = sample_path(r.segments, 1.0)
+    assert pts[:, 1].max() >= 815.0 - 1e-6
+    assert r.length_m < 1.6 * (2 * math.hypot(400.0, 515.0))  # about the taut string around the wall
+    assert distance_to_path(r.segments, goal[None])[0] == pytest.approx(0.0, abs=1e-6)
+
+
+def test_unsolvable_map_reports_no_path_within_the_time_limit():
+    # a wall right across the map: nothing gets through
+    wall = PolygonZone(np.array([[480.0, 0.0], [520.0, 0.0], [520.0, 1000.0], [480.0, 1000.0]]))
+    world = NoFlyMap(EXT, (wall,))
+    p = dataclasses.replace(PARAMS, time_limit_s=0.3)
+    r = plan(world, Pose2D(np.array([100.0, 500.0]), 0.0), np.array([900.0, 500.0]), None, p)
+    assert r.status == "no_path" and r.reason
+    assert r.plan_time_s <= 0.3 + 0.25  # 0.25 s: one expansion plus the result on a loaded machine
+    assert r.to_document()["segments"] == []
+
+
+def test_enclosed_goal_exhausts_the_search_quickly():
+    # the goal sits in a small pocket the aircraft cannot enter: the reachable lattice is searched out
+    ring = tuple(CircleZone(np.array([500.0 + 120 * math.cos(a), 500.0 + 120 * math.sin(a)]), 50.0) for a in np.linspace(0, 2 * math.pi, 9)[:-1])
+    world = NoFlyMap(np.array([[0.0, 0.0], [300.0, 300.0]]) + 350.0, ring)
+    p = dataclasses.replace(PARAMS, time_limit_s=5.0)
+    r = plan(world, Pose2D(np.array([365.0, 365.0]), 0.0), np.array([500.0, 500.0]), None, p)
+    assert r.status == "no_path"
+    assert "exhausted" in r.reason or "time limit" in r.reason
+
+
+@pytest.mark.parametrize(
+    "start, goal, words",
+    [
+        ((450.0, 450.0), (900.0, 900.0), "start is inside a no-fly zone"),
+        ((390.0, 450.0), (900.0, 900.0), "start is within margin_m"),
+        ((100.0, 100.0), (450.0, 450.0), "goal is inside a no-fly zone"),
+        ((-5.0, 100.0), (900.0, 900.0), "start is outside the map extent"),
+    ],
+)
+def test_bad_endpoints_give_no_path_with_a_reason(start, goal, words):
+    world = NoFlyMap(EXT, (PolygonZone(np.array([[400.0, 400.0], [400.0, 500.0], [500.0, 500.0], [500.0, 400.0]])),))
+    r = plan(world, Pose2D(np.array(start), 0.0), np.array(goal), None, PARAMS)
+    assert r.status == "no_path" and words in r.reason
+
+
+def test_bad_map_or_params_give_no_path_with_the_key():
+    world = NoFlyMap(EXT, (PolygonZone(np.array([[400.0, 400.0], [500.0, 500.0]])),))
+    r = plan(world, Pose2D(np.array([100.0, 100.0]), 0.0), np.array([900.0, 900.0]), None, PARAMS)
+    assert r.status == "no_path" and "no_fly[0].polygon_ne_m" in r.reason
+    r = plan(NoFlyMap(EXT, ()), Pose2D(np.array([100.0, 100.0]), 0.0), np.array([900.0, 900.0]), None, dataclasses.replace(PARAMS, min_turn_radius_m=0.0))
+    assert r.status == "no_path" and "planner.min_turn_radius_m" in r.reason
+
+
+def test_successor_offsets_rotate_with_the_heading_bin():
+    # GIVEN grid 20 m, R 60 m, 24 bins: n = 3 cells; a quarter turn of heading (6 bins) rotates the
+    # reachable offsets by 90 deg, (n, e) -> (-e, n)
+    t = successor_offsets(20.0, 60.0, 60.0, 24, math.pi / 2)
+    assert len(t) == 24
+    for b in range(24):
+        assert np.abs(t[b]).max() <= 3
+        rot = {(-int(e), int(n)) for n, e in t[b]}
+        assert rot == {(int(n), int(e)) for n, e in t[(b + 6) % 24]}
+    # heading north (bin 0): straight ahead (1, 0) is reachable, straight behind is not
+    s0 = {(int(n), int(e)) for n, e in t[0]}
+    assert (1, 0) in s0 and (-1, 0) not in s0 and (0, 1) not in s0
+
+
+def test_shortcut_never_costs_more_and_removes_weaving():
+    # GIVEN the same search with and without the shortcut pass THEN the pass never raises the
+    # cost, and on these maps it removes bank reversals of the lattice arcs somewhere
+    better = 0
+    for world, start, goal, gh in CASES[:5]:
+        a = plan(world, start, goal, gh, PARAMS)
+        b = plan(world, start, goal, gh, dataclasses.replace(PARAMS, shortcut=False))
+        assert a.cost <= b.cost + 1e-9
+        better += a.cost < b.cost - 1.0  # 1 m of cost: a real, not a rounding, improvement
+    assert better >= 1
+
+
+def test_grid_distance_follows_straight_lines_within_the_knight_move_bound():
+    """16-connected: in open space the grid distance lies between the straight-line distance and
+    3 % above it (8-connected moves give up to 8.2 %); cut-off points are inf."""
+    from skyscout.planner.astar import grid_distance_to_goal
+
+    free = np.ones((41, 41))
+    free[:, 30] = -1.0  # a wall: everything beyond it is cut off
+    goal = np.array([400.3, 200.7])
+    d = grid_distance_to_goal(free, np.zeros(2), 20.0, goal)
+    gi, gj = np.meshgrid(np.arange(41), np.arange(41), indexing="ij")
+    e = np.hypot(20.0 * gi - goal[0], 20.0 * gj - goal[1])
+    assert np.isinf(d[:, 30:]).all()
+    near = d[:, :30]
+    assert (near >= e[:, :30] - 1e-6).all()  # 1e-6 m: the goal's join weights carry 1e-9 m
+    far = e[:, :30] > 100.0  # beyond the goal's own cell the move set sets the bound
+    assert (near[far] <= 1.03 * e[:, :30][far]).all()
+    assert (near[far] / e[:, :30][far]).max() > 1.01  # a lattice metric, not a copy of e
+
+
+def _benchmark_case(seed):
+    """A random map as benchmarks/planner.py draws it (seeds 0 and 9 there were the worst)."""
+    rng = np.random.default_rng(seed)
+    start = rng.uniform(60.0, 240.0, 2)
+    goal = rng.uniform(760.0, 940.0, 2)
+    world = random_map(rng, n_zones=6, keep_free=(start, goal), keep_free_m=PARAMS.margin_m + PARAMS.min_turn_radius_m)
+    return world, Pose2D(start, float(rng.uniform(-math.pi, math.pi))), goal, float(rng.uniform(-math.pi, math.pi))
+
+
+def test_alternative_route_never_costs_more_and_finds_the_other_side():
+    """The second search round the first route's corridor is kept only when cheaper: never a
+    worse cost, a valid path either way, and on maps where the first search took the wrong side
+    of a zone a clearly cheaper plan (seed 9: 1472 -> 1279 m of cost, measured)."""
+    one = dataclasses.replace(PARAMS, alternative_route=False, time_limit_s=20.0)
+    two = dataclasses.replace(PARAMS, time_limit_s=20.0)  # generous: the suite runs on a loaded machine
+    gains = []
+    for seed in (0, 9, 11):
+        world, start, goal, gh = _benchmark_case(seed)
+        a, b = plan(world, start, goal, gh, one), plan(world, start, goal, gh, two)
+        _check_path(world, start, goal, gh, b)
+        assert b.cost <= a.cost + 1e-9
+        assert b.expansions > a.expansions  # the second search ran (its count is included)
+        assert 0 < a.first_path_expansions < a.expansions  # the rest polished the first path
+        # the second search's budget: 1.5 x the first one's expansions to its first path, + a batch
+        assert b.expansions - a.expansions <= math.ceil(1.5 * a.first_path_expansions) + PARAMS.batch
+        gains.append(a.cost - b.cost)
+    assert max(gains) > 0.05 * 1000.0  # > 50 m of cost on at least one 1 km map
+
+
+def test_work_limit_bounds_both_searches_together():
+    """max_expansions (the simulation's reproducible budget) caps the expansions of the first and
+    the alternative search together, to within one batch; without a path it says so."""
+    world, start, goal, gh = _benchmark_case(0)  # needs ~80 + ~60 expansions unlimited
+    free = plan(world, start, goal, gh, dataclasses.replace(PARAMS, time_limit_s=20.0))
+    assert free.status == "ok" and free.expansions > 100
+    for cap in (100, 130):
+        r = plan(world, start, goal, gh, dataclasses.replace(PARAMS, time_limit_s=20.0, max_expansions=cap))
+        assert r.status == "ok"
+        assert r.expansions <= cap + 2 * (PARAMS.batch - 1)  # each search may finish its batch
+    r = plan(world, start, goal, gh, dataclasses.replace(PARAMS, max_expansions=4))
+    assert r.status == "no_path" and r.reason.startswith("work limit 4 expansions")
+
+
+def test_start_fan_turns_tightly_where_the_lattice_cannot():
+    """From the start, a minimum-radius turn then a straight line: on the benchmark maps where the
+    start heading points away from the route BIT* takes (seeds 25 and 37, measured 1257 -> 1170 m
+    and 1218 -> 1118 m), the plan is clearly shorter and cheaper with the fan than without, and a
+    valid path either way, starting with a turn of exactly R_min and then a line."""
+    off = dataclasses.replace(PARAMS, start_fan_m=0.0, time_limit_s=20.0)
+    on = dataclasses.replace(PARAMS, time_limit_s=20.0)
+    for seed in (25, 37):
+        world, start, goal, gh = _benchmark_case(seed)
+        a, b = plan(world, start, goal, gh, off), plan(world, start, goal, gh, on)
+        _check_path(world, start, goal, gh, a, off)
+        _check_path(world, start, goal, gh, b, on)
+        assert b.cost < a.cost - 30.0 and b.length_m < a.length_m - 30.0
+        s0, s1 = b.segments[0], b.segments[1]
+        assert s0.kind == "arc" and abs(abs(s0.radius_m) - PARAMS.min_turn_radius_m) < 1e-9 and s1.kind == "line"

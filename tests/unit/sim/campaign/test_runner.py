@@ -1,0 +1,300 @@
+"""Campaign execution: crash/hang isolation, atomic per-run results, kill + resume, replay
+bit-identical, Dask and local identical, exit codes.
+
+Failure injection is done by the tests' own module-level run functions handed to the executor
+API (the product has no switch for it). Flights are short linear-plant runs to stay fast."""
+
+from __future__ import annotations
+
+import ctypes
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from skyscout.sim.campaign.runner import (TIMING_METRICS, RUN_NONFINITE, RUN_WALL_TIMEOUT, RUN_WORKER_CRASH, fly_run, read_manifest, read_run,
+                          read_track, replay_task, run_campaign, run_path)
+from skyscout.sim.config.campaign_spec import load_campaign, run_seeds
+from skyscout.sim.campaign.executors import (OUTCOME_CRASHED, OUTCOME_DONE, OUTCOME_ERROR, OUTCOME_WALL_TIMEOUT, LocalExecutor,
+                           run_isolated)
+from skyscout.sim.core import resources
+
+BASE = (resources.scenario_dir() / "map1-heading0.yaml").as_posix()
+HANG_S = 120.0  # a "hang": far beyond every wall limit used here
+# What the forkserver imports once (it is started by the first executor of the session), so a
+# child's wall-clock limit is not spent importing this module and the flight code.
+PRELOAD = ("skyscout.sim.campaign.runner", "skyscout.sim.flight.fly", __name__)
+
+
+# ----- tasks the executor tests run (module level, so a child process can import them) ----------
+def fault_task(i: int) -> dict:
+    if i == 1:
+        ctypes.string_at(0)  # null-pointer read: SIGSEGV
+    if i == 2:
+        os.abort()  # SIGABRT, as a failed C++ assertion in JSBSim would
+    if i == 3:
+        time.sleep(HANG_S)
+    if i == 4:
+        raise ValueError("bad run")
+    if i == 5:
+        os._exit(3)
+    return {"square": float(i * i), "pid": os.getpid()}
+
+
+def test_local_executor_isolates_every_kind_of_failure():
+    """GIVEN 10 tasks of which one segfaults, one aborts, one hangs, one raises and one exits,
+    WHEN they run 2 at a time with a 2 s wall limit, THEN each failure has its own status and
+    all 5 other results are kept."""
+    # the forkserver imports this module once, so the limit is not spent importing it per child
+    ex = LocalExecutor(workers=2, wall_limit_s=2.0, preload=PRELOAD)
+    t0 = time.monotonic()
+    out = {o.index: o for o in ex.run(fault_task, [(i, i) for i in range(10)])}
+    wall = time.monotonic() - t0
+    assert sorted(out) == list(range(10))
+    assert out[1].status == OUTCOME_CRASHED and "SIGSEGV" in out[1].error
+    assert out[2].status == OUTCOME_CRASHED and "SIGABRT" in out[2].error
+    assert "fault_task" in out[1].log and "Segmentation fault" in out[1].log  # faulthandler's stack
+    assert out[3].status == OUTCOME_WALL_TIMEOUT and out[3].wall_time_s >= 2.0
+    assert "fault_task" in out[3].log  # where the hung task was stuck when it was killed
+    assert out[4].status == OUTCOME_ERROR and "ValueError: bad run" in out[4].error
+    assert out[5].status == OUTCOME_CRASHED and "code 3" in out[5].error
+    good = [0, 6, 7, 8, 9]
+    assert all(out[i].status == OUTCOME_DONE and out[i].value["square"] == i * i for i in good)
+    assert len({out[i].value["pid"] for i in good}) == len(good)  # a fresh process per task
+    assert wall < HANG_S / 4  # the hang was killed, not waited for
+
+
+def test_run_isolated_gives_the_same_statuses():
+    """The subprocess path (what each Dask task runs) classifies failures like the local pool."""
+    assert run_isolated(fault_task, 1, 1, 10.0).status == OUTCOME_CRASHED
+    hung = run_isolated(fault_task, 3, 3, 1.0)
+    assert hung.status == OUTCOME_WALL_TIMEOUT and hung.wall_time_s < 10.0
+    assert "ValueError" in run_isolated(fault_task, 4, 4, 10.0).error
+    ok = run_isolated(fault_task, 7, 7, 10.0)
+    assert ok.status == OUTCOME_DONE and ok.value["square"] == 49.0
+
+
+# ----- campaigns -----------------------------------------------------------------------------------
+CAMPAIGN = f"""\
+name: small
+base: {BASE}
+n_runs: {{n_runs}}
+master_seed: 4242
+wall_limit_s: {{wall_limit_s}}
+overrides: {{{{plant: linear, duration_s: {{duration_s}}}}}}
+dispersions:
+  wind:
+    speed_mps: {{{{uniform: [0, 5]}}}}
+    from_deg: {{{{uniform: [0, 360]}}}}
+    turbulence: {{{{choice: [none, light]}}}}
+  start: {{{{north_offset_m: {{{{uniform: [-20, 20]}}}}, heading_offset_deg: {{{{uniform: [-30, 30]}}}}}}}}
+criteria:
+  run:
+    reached_goal: false
+    statuses: [ok, timeout]
+  campaign: {{{{pass_rate_min: {{pass_rate_min}}, bound: point}}}}
+"""
+
+
+def write_campaign(folder: Path, n_runs=4, duration_s=15.0, wall_limit_s=60.0, pass_rate_min=0.0) -> Path:
+    p = folder / "c.yaml"
+    p.write_text(CAMPAIGN.format(n_runs=n_runs, duration_s=duration_s, wall_limit_s=wall_limit_s,
+                                 pass_rate_min=pass_rate_min))
+    return p
+
+
+def faulty_fly(task) -> dict:
+    """The real flight, except run 1 segfaults, run 2 hangs and run 3 reports NaN metrics."""
+    if task.index == 1:
+        ctypes.string_at(0)
+    if task.index == 2:
+        time.sleep(HANG_S)
+    out = fly_run(task)
+    if task.index == 3:
+        out["metrics"]["xte_rms_m"] = math.nan
+    return out
+
+
+@pytest.fixture(scope="module")
+def flown(tmp_path_factory):
+    """One small campaign flown with the real fly_run (run by several tests)."""
+    pytest.importorskip("skyscout.sim.flight.fly")
+    folder = tmp_path_factory.mktemp("campaign")
+    c = load_campaign(write_campaign(folder, n_runs=3, duration_s=10.0))
+    result = run_campaign(c, folder / "out", LocalExecutor(workers=2, wall_limit_s=60.0, preload=PRELOAD))
+    return c, result
+
+
+def test_campaign_writes_every_output(flown):
+    c, result = flown
+    out = result.out_dir
+    m = read_manifest(out)
+    assert m["run_seeds"] == run_seeds(4242, 3) and m["config_hash"] == c.config_hash()
+    assert m["versions"]["numpy"] and "revision" in m["git"] and m["platform"]["machine"]
+    for i in range(3):
+        rec = read_run(out, i)
+        assert rec["seed"] == m["run_seeds"][i] and rec["status"] in ("ok", "timeout")
+        assert read_track(out, i)["pos_n_m"].size > 10
+    rows = (out / "metrics.csv").read_text().strip().splitlines()
+    assert len(rows) == 1 + 3
+    s = json.loads((out / "summary.json").read_text())
+    assert s["n_runs"] == 3 and "p95" in s["percentiles"]["xte_max_m"] and len(s["worst_runs"]) == 3
+    assert (out / "plots" / "trajectories.png").is_file()
+    assert s["recording"] == "campaign.rrd" and (out / "campaign.rrd").stat().st_size > 1000
+    assert not list(out.glob("runs/.*"))  # no temp files left behind by the atomic writes
+
+
+def test_replay_is_bit_identical(flown, tmp_path):
+    """Replay of run 1 in this process equals what the campaign's child process flew: every
+    metric and the recorded track, exactly (float64 through JSON and .npz round-trip exactly)."""
+    from skyscout.sim.campaign.runner import run_scenario
+    from skyscout.sim.flight.fly import fly_scenario
+
+    _, result = flown
+    task = replay_task(result.out_dir, 1)
+    again = fly_scenario(run_scenario(task), seed=task.seed)
+    rec = read_run(result.out_dir, 1)
+    for k, v in rec["metrics"].items():
+        if k in TIMING_METRICS:
+            continue
+        assert again.metrics[k] == v or (v is None and not math.isfinite(again.metrics[k])), k
+    stored = read_track(result.out_dir, 1)
+    from skyscout.sim.campaign.runner import decimated_track
+
+    now = decimated_track(again.trajectory)
+    for col, arr in stored.items():
+        np.testing.assert_array_equal(now[col], arr, err_msg=col)  # bit-identical, no tolerance
+
+
+def test_replay_command_writes_flight_outputs(flown, tmp_path):
+    from skyscout.sim.cli.main import main
+
+    _, result = flown
+    code = main(["replay", str(result.out_dir), "--run", "0", "--out", str(tmp_path / "r0")])
+    assert code in (0, 1)
+    m = json.loads((tmp_path / "r0" / "metrics.json").read_text())
+    assert m["seed"] == read_run(result.out_dir, 0)["seed"]
+    assert (tmp_path / "r0" / "trajectory.csv").is_file()
+    assert main(["replay", str(result.out_dir), "--run", "3"]) == 2  # only runs 0..2 exist
+
+
+def test_failures_in_a_campaign_are_recorded_and_the_rest_kept(tmp_path):
+    pytest.importorskip("skyscout.sim.flight.fly")
+    c = load_campaign(write_campaign(tmp_path, n_runs=5, duration_s=4.0, wall_limit_s=5.0))
+    result = run_campaign(c, tmp_path / "out", LocalExecutor(workers=2, wall_limit_s=c.spec.wall_limit_s, preload=PRELOAD),
+                          run_fn=faulty_fly)
+    status = {r["index"]: r["status"] for r in result.records}
+    assert status[1] == RUN_WORKER_CRASH and status[2] == RUN_WALL_TIMEOUT and status[3] == RUN_NONFINITE
+    assert status[0] in ("ok", "timeout") and status[4] in ("ok", "timeout")
+    assert not any(read_run(result.out_dir, i)["passed"] for i in (1, 2, 3))
+    assert "faulty_fly" in (result.out_dir / "runs" / "run_00001.log").read_text()  # the segfault's stack
+    assert "run_00001.log" in read_run(result.out_dir, 1)["error"]
+    assert result.summary["statuses"][RUN_WORKER_CRASH] == 1
+    worst = [w["index"] for w in result.summary["worst_runs"][:3]]
+    assert sorted(worst) == [1, 2, 3]
+
+
+def test_kill_then_resume_neither_repeats_nor_skips(flown, tmp_path):
+    """GIVEN the campaign process killed (SIGKILL) after its first run finished, WHEN resumed,
+    THEN it flies exactly the runs without a result, leaves the finished run files untouched, and
+    the result equals the same campaign flown without interruption (the `flown` fixture)."""
+    c, clean = flown
+    n = c.spec.n_runs
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "skyscout.sim.cli.main", "campaign", c.source, "--out", str(out),
+                             "--workers", "1"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    try:
+        deadline = time.monotonic() + 60.0
+        while time.monotonic() < deadline and not run_path(out, 0).exists():
+            time.sleep(0.005)
+        os.killpg(proc.pid, signal.SIGKILL)  # the campaign and its run processes, at once
+    finally:
+        proc.wait(timeout=30)
+    done_before = {i for i in range(n) if read_run(out, i) is not None}
+    assert 1 <= len(done_before) < n, "the kill came too late to test resume"
+    stamps = {i: run_path(out, i).stat().st_mtime_ns for i in done_before}
+    result = run_campaign(c, out, LocalExecutor(workers=2, preload=PRELOAD), resume=True)
+    assert sorted(result.executed) == sorted(set(range(n)) - done_before)
+    assert {i: run_path(out, i).stat().st_mtime_ns for i in done_before} == stamps
+    assert [r["index"] for r in result.records] == list(range(n))
+    for a, b in zip(result.records, clean.records):
+        ma = {k: v for k, v in a["metrics"].items() if k not in TIMING_METRICS}
+        mb = {k: v for k, v in b["metrics"].items() if k not in TIMING_METRICS}
+        assert (a["index"], a["seed"], a["overrides"], ma) == (b["index"], b["seed"], b["overrides"], mb)
+
+
+def test_dask_and_local_give_the_same_results(flown, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    c, local = flown
+    from skyscout.sim.campaign.runner import make_executor
+
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl:
+        ex = make_executor(None, cl.scheduler_address, 60.0)
+        try:
+            dask = run_campaign(c, tmp_path / "dask", ex)
+        finally:
+            ex.close()
+    for a, b in zip(local.records, dask.records):
+        ma = {k: v for k, v in a["metrics"].items() if k not in TIMING_METRICS}
+        mb = {k: v for k, v in b["metrics"].items() if k not in TIMING_METRICS}
+        assert (a["index"], a["seed"], a["status"], ma) == (b["index"], b["seed"], b["status"], mb)
+    for i in range(c.spec.n_runs):
+        for col, arr in read_track(local.out_dir, i).items():
+            np.testing.assert_array_equal(read_track(dask.out_dir, i)[col], arr)
+
+
+def test_exit_codes(tmp_path):
+    """0 when the criteria hold, 1 when they fail, 2 for a bad campaign or a used folder."""
+    pytest.importorskip("skyscout.sim.flight.fly")
+    from skyscout.sim.cli.main import main
+
+    ok = write_campaign(tmp_path, n_runs=1, duration_s=3.0)
+    assert main(["campaign", str(ok), "--out", str(tmp_path / "a"), "--workers", "2"]) == 0
+    assert main(["campaign", str(ok), "--out", str(tmp_path / "a")]) == 2  # holds a campaign, no --resume
+    assert main(["campaign", str(ok), "--out", str(tmp_path / "a"), "--resume"]) == 0  # nothing left to fly
+    (tmp_path / "strict").mkdir()
+    # 1 pass of 1: the Wilson 95 % lower bound is 0.21, below a required rate of 1.0
+    strict = write_campaign(tmp_path / "strict", n_runs=1, duration_s=3.0, pass_rate_min=1.0)
+    strict.write_text(strict.read_text().replace("bound: point", "bound: wilson_lower"))
+    assert main(["campaign", str(strict), "--out", str(tmp_path / "b")]) == 1
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(ok.read_text().replace("n_runs: 1", "n_runs: zero"))
+    assert main(["campaign", str(bad)]) == 2
+
+
+class _Stream:
+    def __init__(self, tty: bool):
+        self.tty, self.text = tty, ""
+
+    def isatty(self) -> bool:
+        return self.tty
+
+    def write(self, s: str) -> None:
+        self.text += s
+
+    def flush(self) -> None:
+        pass
+
+
+def test_progress_is_a_bar_on_a_terminal_and_lines_otherwise():
+    from skyscout.sim.campaign.runner import Progress
+
+    recs = [{"index": i, "passed": i != 1, "status": "ok" if i != 1 else "worker_crash", "wall_time_s": 1.0,
+             "failed_checks": [] if i != 1 else ["status worker_crash"], "error": None} for i in range(3)]
+    tty, plain = _Stream(True), _Stream(False)
+    for stream in (tty, plain):
+        p = Progress(4, 1, stream)  # one run already done (a resume)
+        for r in recs:
+            p.update(r)
+    assert tty.text.count("\r") == 3 and "4/4" in tty.text and tty.text.endswith("\n") and "failed 1" in tty.text
+    lines = plain.text.splitlines()
+    assert len(lines) == 3 and "\r" not in plain.text
+    assert lines[1].startswith("run 1 FAIL worker_crash") and "[3/4]" in lines[1]

@@ -1,0 +1,29 @@
+"""Trajectory rows to columns: packed rows give exactly the values of a numpy conversion."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from skyscout.sim.core.trajectory import COLUMNS, Trajectory, pack_rows
+
+
+def test_rows_become_the_same_columns_as_a_numpy_conversion():
+    rng = np.random.default_rng(2)
+    m = len(COLUMNS)
+    rows = [tuple(rng.normal(0.0, 1e3, m - 4).tolist()) + (-1, 4, True, math.nan) for _ in range(120)]
+    want = np.asarray(rows, dtype=float)
+    half = pack_rows(rows[:50]) + pack_rows(rows[50:])  # blocks joined, as the loop does
+    for traj in (Trajectory.from_rows(rows), Trajectory.from_packed(half)):
+        assert len(traj) == 120
+        for i, name in enumerate(COLUMNS):
+            np.testing.assert_array_equal(traj[name], want[:, i])
+            assert traj[name].flags.writeable
+    assert len(Trajectory.from_rows([])) == 0
+
+
+def test_a_row_of_the_wrong_length_is_an_error():
+    with pytest.raises(ValueError, match="47 values"):
+        Trajectory.from_rows([(0.0,) * len(COLUMNS), (0.0,) * (len(COLUMNS) + 1)])

@@ -1,0 +1,107 @@
+"""The closed loop's no-fly zone check: every row is checked, the run ends at the first row inside a
+zone, and the Lipschitz shortcut finds exactly what the exact check finds."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from skyscout.gnc.autopilot import AutopilotGains
+from skyscout.gnc.guidance import GuidanceParams
+from skyscout.gnc.missions import OnboardConfig
+from skyscout.gnc.state import AircraftState, SurfaceCmd
+from skyscout.planner.map import CircleZone, Inflated, NoFlyMap, PolygonZone
+from skyscout.sim.loop.closed_loop import CONTROL_DT_S, FlightSetup, _ZoneCheck, run
+from skyscout.sim.core.plant import STATUS_CRASH_OBSTACLE, STATUS_OK, InitialCondition
+from skyscout.sim.environment.sensors import SensorParams, SensorSuite
+from skyscout.sim.environment.wind import WindField, WindParams
+
+
+def _world() -> NoFlyMap:
+    square = PolygonZone(np.array([[200.0, 200.0], [200.0, 300.0], [300.0, 300.0], [300.0, 200.0]]))
+    return NoFlyMap(np.array([[-1000.0, -1000.0], [1000.0, 1000.0]]),
+                    (square, CircleZone(np.array([-250.0, 100.0]), 60.0)))
+
+
+def test_zone_check_finds_the_first_entry_of_every_block_as_the_exact_check_does():
+    """GIVEN seeded wandering 13 m/s tracks in 50-row blocks, some crossing the square or the
+    circle WHEN each block is checked THEN the first row inside equals the exact clearance's
+    answer block by block, and the shortcut skipped most blocks far from the zones."""
+    world = _world()
+    exact = Inflated.build(world, 0.0)
+    rng = np.random.default_rng(7)
+    skipped = blocks = hits = 0
+    for _ in range(20):
+        zc = _ZoneCheck()
+        pos = rng.uniform(-600.0, 600.0, 2)
+        heading = rng.uniform(-np.pi, np.pi)
+        for _ in range(30):
+            rows = []
+            for _ in range(50):
+                heading += rng.normal(0.0, 0.05)
+                pos = pos + 0.26 * np.array([np.cos(heading), np.sin(heading)])  # 13 m/s x 20 ms
+                rows.append((0.0, float(pos[0]), float(pos[1])))
+            inside = exact.signed_clearance(np.array([r[1:3] for r in rows])) < 0.0
+            want = int(np.argmax(inside)) if inside.any() else None
+            ref_before = zc._ref
+            got = zc.first_entry(world, None, rows)
+            assert got == want
+            blocks += 1
+            hits += want is not None
+            skipped += got is None and ref_before is not None and zc._ref is ref_before
+    assert hits > 0  # the tracks do enter zones
+    assert skipped > blocks // 2  # and the shortcut is taken far from them
+
+
+class _StraightNorth:
+    """A stand-in plant: flies north at 13 m/s at 100 m whatever it is commanded."""
+
+    name = "straight"
+
+    def reset(self, ic: InitialCondition) -> AircraftState:
+        self._t = 0.0
+        return self._state()
+
+    def trim_cmd(self) -> SurfaceCmd:
+        return SurfaceCmd(0.0, 0.0, 0.0, 0.5)
+
+    def step(self, cmd, air, dt_s: float) -> AircraftState:
+        self._t += dt_s
+        return self._state()
+
+    def _state(self) -> AircraftState:
+        t = self._t
+        return AircraftState(t, np.array([13.0 * t, 0.0, -100.0]), np.array([13.0, 0.0, 0.0]), np.zeros(3),
+                             np.zeros(3), 13.0)
+
+
+def _strip_world(n0_m: float, n1_m: float) -> NoFlyMap:
+    strip = PolygonZone(np.array([[n0_m, -50.0], [n0_m, 50.0], [n1_m, 50.0], [n1_m, -50.0]]))
+    return NoFlyMap(np.array([[-1000.0, -1000.0], [1000.0, 1000.0]]), (strip,))
+
+
+@pytest.mark.parametrize("n0_m", [20.0, 50.0, 123.0, 128.0])
+def test_a_zone_crossed_anywhere_in_the_flight_ends_it_at_the_first_row_inside(n0_m):
+    """Regression: rows after the last whole second were not checked (the tail check covered
+    len(rows) % 50 rows, one when the flight is a whole number of seconds), so a zone crossed in
+    the last second went unseen. GIVEN a 10 s flight north at 13 m/s through a 2 m strip
+    starting at n0_m THEN the run ends crash_obstacle at the first row inside it."""
+    setup = FlightSetup(ic=InitialCondition((0.0, 0.0), 100.0, 0.0, 13.0), onboard=OnboardConfig(mission=0),
+                        gains=AutopilotGains(), guidance=GuidanceParams(), segments=(), duration_s=10.0,
+                        world=_strip_world(n0_m, n0_m + 2.0))
+    out = run(_StraightNorth(), setup, WindField(WindParams(), np.random.default_rng(0), CONTROL_DT_S),
+              SensorSuite(SensorParams.ideal(), np.random.default_rng(1), CONTROL_DT_S))
+    n = out.trajectory["pos_n_m"]
+    assert out.status == STATUS_CRASH_OBSTACLE
+    assert n[-1] > n0_m and n[-2] <= n0_m  # cut at the first row inside, nothing after it
+    assert out.trajectory.events[-1].kind == "status"
+
+
+def test_a_clear_flight_keeps_every_row():
+    setup = FlightSetup(ic=InitialCondition((0.0, 0.0), 100.0, 0.0, 13.0), onboard=OnboardConfig(mission=0),
+                        gains=AutopilotGains(), guidance=GuidanceParams(), segments=(), duration_s=10.0,
+                        world=_strip_world(500.0, 502.0))
+    out = run(_StraightNorth(), setup, WindField(WindParams(), np.random.default_rng(0), CONTROL_DT_S),
+              SensorSuite(SensorParams.ideal(), np.random.default_rng(1), CONTROL_DT_S))
+    assert out.status == STATUS_OK and len(out.trajectory) == 501
+    np.testing.assert_array_equal(out.trajectory["t_s"], np.arange(501) * CONTROL_DT_S)

@@ -55,7 +55,7 @@ def _time(campaign: Campaign, workers: int, folder: Path) -> tuple[float, dict]:
 
 def _time_report(campaign: Campaign, folder: Path) -> float:
     """Wall time of writing the report again for a finished campaign (part of every campaign's wall)."""
-    from skyscout.sim.campaign.runner import read_manifest, read_run
+    from skyscout.sim.campaign.runs import read_manifest, read_run
     from skyscout.sim.campaign.report import write_report
 
     m = read_manifest(folder)

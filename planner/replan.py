@@ -19,6 +19,8 @@ from skyscout.planner import geometry as geo
 from skyscout.planner.map import Inflated, NoFlyMap
 from skyscout.planner.path import (PlannerParams, PlanResult, Pose2D, Segment, Waypoint, arc_angles, arc_segment,
                           line_segment, path_cost, sample_path)
+from skyscout.planner import kernels
+from skyscout.planner.astar import plan as astar_plan
 
 _EPS_M = 1e-6  # pieces shorter than this [m] are dropped when a segment is split
 
@@ -359,12 +361,11 @@ def replan(world: NoFlyMap, segments, seg_index: int, pos_ne_m, speed_mps: float
     (margin_m, R_m, k_phi ...); rp: replanning settings; planner: plan(world, start, goal, heading,
     params) -> PlanResult (default planner.astar.plan; the wind-aware one can be given).
     Deterministic except where the time budget cuts the search."""
-    from skyscout.planner import kernels
 
     kernels.warm_up()  # the compiled planner loads once per process, outside the budget
     t0 = time.perf_counter()
     if planner is None:
-        from skyscout.planner.astar import plan as planner
+        planner = astar_plan
     segs = tuple(segments)
     if not segs:
         return ReplanDecision("none", segs, None, None, None, params.margin_m, "no current plan", time.perf_counter() - t0)

@@ -21,6 +21,8 @@ import numpy as np
 from skyscout.planner import geometry as geo
 from skyscout.planner.map import Inflated, NoFlyMap
 from skyscout.planner.path import PlannerParams, PlanResult, Pose2D, Segment, line_segment, path_cost
+from skyscout.planner.replan import _flown_result, segments_clear
+from skyscout.planner.astar import plan as astar_plan
 
 G_MPS2 = 9.80665
 _PIECE_RAD = math.radians(15.0)  # air-heading change per ground arc of a trochoid turn
@@ -148,7 +150,6 @@ def trochoid_turn(p0_ne_m, course0_rad: float, course1_rad: float, direction: fl
 
 
 def _clear(infl: Inflated, segs) -> bool:
-    from skyscout.planner.replan import segments_clear
 
     return bool(segments_clear(infl, segs).all()) if segs else True
 
@@ -239,7 +240,6 @@ def _plan_with_lead_in(world, start: Pose2D, goal_ne_m, goal_heading_rad, params
     """(lead-in segments, plan from their end): a straight lead_in_m [m] first when it is clear
     and a plan exists from its end, else no lead-in."""
     if lead_in_m > 0.0:
-        from skyscout.planner.replan import segments_clear
 
         line = line_segment(start.pos_ne_m, start.heading_rad, lead_in_m)
         if segments_clear(Inflated.build(world, params.margin_m), (line,)).all():
@@ -261,7 +261,7 @@ def plan_in_wind(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: fl
     needs its own bank in the wind: the lead-in straight makes the first one a corner too.
     Same arguments and result as astar.plan; the arcs' roll_rad is the bank they need at most."""
     if planner is None:
-        from skyscout.planner.astar import plan as planner
+        planner = astar_plan
     if wind.mode == "none":
         return planner(world, start, goal_ne_m, goal_heading_rad, params)
     probs = wind.problems(params.airspeed_mps)
@@ -297,7 +297,6 @@ def plan_in_wind(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: fl
     if not cands:
         return base
     segs, src = min(cands, key=lambda c: sum(s.length_m for s in c[0]))
-    from skyscout.planner.replan import _flown_result
 
     res = _flown_result(segs, src, start.roll_rad, params, base.plan_time_s, src.planner)
     return dataclasses.replace(res, cost=path_cost(segs, start.roll_rad, params.k_phi_m_per_rad),

@@ -266,7 +266,7 @@ class DaskExecutor:
 
     def __init__(self, address: Any, wall_limit_s: float = 600.0):
         try:
-            from distributed import Client
+            from distributed import Client  # heavy (dask.distributed 0.54 s): imported only where it is used
         except ImportError as exc:
             raise RuntimeError("--scheduler needs Dask distributed: install the optional extra `dask` "
                                "(pip install 'skyscout[dask]')") from exc
@@ -280,7 +280,7 @@ class DaskExecutor:
         return f"dask at {self.address}, {n} worker(s), a subprocess per run"
 
     def run(self, fn: Callable[[Any], Any], tasks: Iterable[tuple[int, Any]]) -> Iterator[Outcome]:
-        from distributed import as_completed
+        from distributed import as_completed  # heavy (dask.distributed 0.54 s): imported only where it is used
 
         futures = []
         index_of = {}

@@ -20,6 +20,9 @@ import numpy as np
 
 from skyscout.sim.config.campaign_spec import BAND_METRICS, CampaignSpec
 from skyscout.sim.core.files import write_bytes_atomic, write_json_atomic, write_text_atomic
+from skyscout.sim.campaign.runs import read_track
+from skyscout.sim.config.scenario import scenario_from_dict
+from skyscout.sim.viz.recording import CampaignRunView, log_campaign_recording
 
 PERCENTILE_METRICS = ("xte_rms_m", "xte_max_m", "xte_p95_m", "alt_err_rms_m", "alt_err_max_m", "airspeed_err_rms_mps")
 PLOT_METRICS = ("xte_max_m", "xte_rms_m", "alt_err_rms_m", "min_clearance_m", "bank_saturation_frac")
@@ -181,8 +184,8 @@ def write_metrics_table(out_dir: Path, records: list[dict]) -> list[Path]:
         w.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in header})
     written = [write_text_atomic(out_dir / "metrics.csv", buf.getvalue())]
     try:
-        import pyarrow as pa
-        import pyarrow.parquet as pq
+        import pyarrow as pa  # heavy (pyarrow 0.14 s): imported only where it is used
+        import pyarrow.parquet as pq  # heavy (pyarrow 0.14 s): imported only where it is used
     except ImportError:
         return written
     cols = {}
@@ -218,7 +221,7 @@ def _limits_for(spec: CampaignSpec, name: str) -> list[tuple[str, float]]:
 def _save(fig, path: Path) -> Path:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # heavy (matplotlib 0.55 s): imported only where it is used
 
     plt.close(fig)
     return write_bytes_atomic(path, buf.getvalue())
@@ -226,10 +229,10 @@ def _save(fig, path: Path) -> Path:
 
 def write_plots(out_dir: Path, spec: CampaignSpec, records: list[dict], tracks: dict[int, dict], world) -> list[Path]:
     """PNG plots into out_dir/plots. tracks: run index -> {t_s, pos_n_m, pos_e_m, alt_m, xte_m}."""
-    import matplotlib
+    import matplotlib  # heavy (matplotlib 0.55 s): imported only where it is used
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # heavy (matplotlib 0.55 s): imported only where it is used
 
     plots = out_dir / "plots"
     written = []
@@ -300,7 +303,7 @@ def write_plots(out_dir: Path, spec: CampaignSpec, records: list[dict], tracks: 
 
 
 def _draw_world(ax, world) -> None:
-    from matplotlib.patches import Circle, Polygon, Rectangle
+    from matplotlib.patches import Circle, Polygon, Rectangle  # heavy (matplotlib 0.55 s): imported only where it is used
 
     (n0, e0), (n1, e1) = np.asarray(world.extent_ne_m, dtype=float)
     ax.add_patch(Rectangle((e0, n0), e1 - e0, n1 - n0, fill=False, edgecolor="#555555", lw=1.0))
@@ -318,11 +321,6 @@ def _draw_world(ax, world) -> None:
 # ----- everything ---------------------------------------------------------------------------------
 def write_report(out_dir: Path, spec: CampaignSpec, records: list[dict], base_raw: dict, base_source: str) -> dict:
     """metrics.csv/.parquet, summary.json, plots/*.png and campaign.rrd; returns the summary."""
-    import sys
-
-    from skyscout.sim.campaign.runner import read_track
-    from skyscout.sim.config.scenario import scenario_from_dict
-
     out_dir = Path(out_dir)
     records = sorted(records, key=lambda r: r["index"])
     write_metrics_table(out_dir, records)
@@ -331,22 +329,17 @@ def write_report(out_dir: Path, spec: CampaignSpec, records: list[dict], base_ra
     tracks = {r["index"]: t for r in records if (t := read_track(out_dir, r["index"])) is not None}
     summary["plots"] = [str(p.relative_to(out_dir)) for p in write_plots(out_dir, spec, records, tracks, world)]
     summary["recording"] = None
-    try:
-        from skyscout.sim.viz.recording import CampaignRunView, log_campaign_recording
-    except ImportError as exc:
-        sys.stderr.write(f"campaign.rrd not written: the Rerun summary needs sim.viz.recording ({exc})\n")
-    else:
-        worst_rank = {w["index"]: k + 1 for k, w in enumerate(summary["worst_runs"])}
-        views = []
-        for r in records:
-            t = tracks.get(r["index"])
-            pos = np.column_stack([t["pos_n_m"], t["pos_e_m"]]) if t else np.zeros((0, 2))
-            alt = np.asarray(t["alt_m"]) if t else np.zeros(0)
-            x = r.get("metrics", {}).get("xte_max_m")
-            label = r["status"] + (f" xte_max {x:.1f} m" if isinstance(x, (int, float)) and math.isfinite(x) else "")
-            views.append(CampaignRunView(r["index"], r["seed"], r["passed"], pos, alt, label, worst_rank.get(r["index"])))
-        margin = float(base_raw.get("planner", {}).get("margin_m", 0.0))
-        path = log_campaign_recording(out_dir / "campaign.rrd", world, margin, views, f"campaign {spec.name}")
-        summary["recording"] = str(Path(path).relative_to(out_dir)) if Path(path).is_relative_to(out_dir) else str(path)
+    worst_rank = {w["index"]: k + 1 for k, w in enumerate(summary["worst_runs"])}
+    views = []
+    for r in records:
+        t = tracks.get(r["index"])
+        pos = np.column_stack([t["pos_n_m"], t["pos_e_m"]]) if t else np.zeros((0, 2))
+        alt = np.asarray(t["alt_m"]) if t else np.zeros(0)
+        x = r.get("metrics", {}).get("xte_max_m")
+        label = r["status"] + (f" xte_max {x:.1f} m" if isinstance(x, (int, float)) and math.isfinite(x) else "")
+        views.append(CampaignRunView(r["index"], r["seed"], r["passed"], pos, alt, label, worst_rank.get(r["index"])))
+    margin = float(base_raw.get("planner", {}).get("margin_m", 0.0))
+    path = log_campaign_recording(out_dir / "campaign.rrd", world, margin, views, f"campaign {spec.name}")
+    summary["recording"] = str(Path(path).relative_to(out_dir)) if Path(path).is_relative_to(out_dir) else str(path)
     write_json_atomic(out_dir / "summary.json", summary)
     return summary

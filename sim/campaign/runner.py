@@ -28,10 +28,15 @@ import numpy as np
 from skyscout.sim.config.campaign_spec import Campaign, CampaignSpec, draw_overrides, load_campaign, run_seeds
 from skyscout.sim.campaign.executors import (OUTCOME_CRASHED, OUTCOME_DONE, OUTCOME_ERROR, OUTCOME_WALL_TIMEOUT, DaskExecutor,
                            LocalExecutor, Outcome)
-from skyscout.sim.core.files import _jsonable, write_bytes_atomic, write_json_atomic
+from skyscout.sim.core.files import _jsonable, write_json_atomic
+from skyscout.sim.campaign.runs import build_manifest, log_path, read_manifest, read_run, write_run
 from skyscout.sim.config.yamlio import InputError, Problem
+from skyscout.sim.config.scenario import scenario_from_dict
+from skyscout.sim.flight.fly import fly_scenario
+from skyscout.sim.campaign.report import write_report
+from skyscout.sim.flight.fly import default_output_folder, fly_scenario, summary, write_command_outputs
+from skyscout.sim.viz.writer import report_failed_recording, writer_for
 
-MANIFEST_FORMAT = "skyscout-campaign/1"
 TRACK_EVERY = 5  # keep every 5th 50 Hz row (10 Hz) of a run's track for the plots and the recording
 TRACK_COLUMNS = ("t_s", "pos_n_m", "pos_e_m", "alt_m", "xte_m")
 
@@ -63,7 +68,6 @@ class RunTask:
 
 def run_scenario(task: RunTask):
     """The run's scenario: the base data with the run's overrides, validated. Raises InputError."""
-    from skyscout.sim.config.scenario import scenario_from_dict
 
     base = scenario_from_dict(task.base_raw, task.base_source)
     return base.with_overrides(task.overrides, source=f"{task.base_source} (run {task.index})")
@@ -72,7 +76,6 @@ def run_scenario(task: RunTask):
 def fly_run(task: RunTask) -> dict:
     """Fly one campaign run in this process: {"metrics": ..., "track": {column: array}} or
     {"bad_input": [problem lines]}. This is the function the executors run in each child."""
-    from skyscout.sim.flight.fly import fly_scenario
 
     try:
         sc = run_scenario(task)
@@ -144,106 +147,6 @@ def record_from_outcome(spec: CampaignSpec, task: RunTask, outcome: Outcome) -> 
     rec["failed_checks"] = judge_run(spec, status, metrics)
     rec["passed"] = not rec["failed_checks"]
     return rec, track
-
-
-# ----- files ------------------------------------------------------------------------------------
-def run_path(out_dir: Path, index: int) -> Path:
-    return out_dir / "runs" / f"run_{index:05d}.json"
-
-
-def track_path(out_dir: Path, index: int) -> Path:
-    return out_dir / "runs" / f"run_{index:05d}.npz"
-
-
-def log_path(out_dir: Path, index: int) -> Path:
-    return out_dir / "runs" / f"run_{index:05d}.log"
-
-
-def write_run(out_dir: Path, rec: dict, track: dict | None, log: str = "") -> None:
-    """The log and track first, then the JSON: a run counts as done only once its JSON exists."""
-    if log.strip():
-        write_bytes_atomic(log_path(out_dir, rec["index"]), log.encode("utf-8"))
-    if track:
-        buf = io.BytesIO()
-        np.savez(buf, **track)
-        write_bytes_atomic(track_path(out_dir, rec["index"]), buf.getvalue())
-    write_json_atomic(run_path(out_dir, rec["index"]), rec)
-
-
-def read_run(out_dir: Path, index: int) -> dict | None:
-    p = run_path(out_dir, index)
-    try:
-        return json.loads(p.read_text(encoding="utf-8"))
-    except (FileNotFoundError, json.JSONDecodeError):
-        return None
-
-
-def read_track(out_dir: Path, index: int) -> dict[str, np.ndarray] | None:
-    try:
-        with np.load(track_path(out_dir, index)) as z:
-            return {k: z[k] for k in z.files}
-    except (FileNotFoundError, OSError, ValueError):
-        return None
-
-
-def _git_revision() -> dict:
-    root = Path(__file__).resolve().parent.parent
-    try:
-        rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=10)
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
-                               capture_output=True, text=True, timeout=10)
-        if rev.returncode == 0:
-            return {"revision": rev.stdout.strip(), "dirty": bool(dirty.stdout.strip())}
-    except (OSError, subprocess.SubprocessError):
-        pass
-    return {"revision": None, "dirty": None}
-
-
-def _versions() -> dict:
-    from importlib import metadata
-
-    out = {"python": platform.python_version()}
-    for dist in ("skyscout", "numpy", "scipy", "jsbsim", "pydantic", "PyYAML", "rerun-sdk", "matplotlib",
-                 "distributed", "pyarrow"):
-        try:
-            out[dist] = metadata.version(dist)
-        except metadata.PackageNotFoundError:
-            out[dist] = None
-    return out
-
-
-def build_manifest(campaign: Campaign, seeds: list[int], executor_text: str) -> dict:
-    return {
-        "format": MANIFEST_FORMAT,
-        "name": campaign.spec.name,
-        "campaign_file": str(Path(campaign.source).resolve()),
-        "base_file": str(campaign.base_path),
-        "config_hash": campaign.config_hash(),
-        "master_seed": campaign.spec.master_seed,
-        "n_runs": campaign.spec.n_runs,
-        "run_seeds": seeds,
-        "campaign": campaign.spec.model_dump(mode="json"),
-        "base_scenario": _jsonable(campaign.base_raw),
-        "versions": _versions(),
-        "git": _git_revision(),
-        "platform": {"system": platform.system(), "release": platform.release(), "machine": platform.machine(),
-                     "python_implementation": platform.python_implementation(), "cpus": os.cpu_count()},
-        "executor": executor_text,
-        "created_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-    }
-
-
-def read_manifest(out_dir: Path) -> dict:
-    p = out_dir / "manifest.json"
-    try:
-        m = json.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError([Problem(str(out_dir), None, "", "not a campaign folder (no manifest.json)")]) from None
-    except json.JSONDecodeError as exc:
-        raise InputError([Problem(str(p), exc.lineno, "", f"not valid JSON: {exc.msg}")]) from None
-    if m.get("format") != MANIFEST_FORMAT:
-        raise InputError([Problem(str(p), None, "format", f"expected {MANIFEST_FORMAT}", m.get("format"), True)])
-    return m
 
 
 def tasks_for(campaign_spec: CampaignSpec, base_raw: dict, base_source: str, seeds: list[int],
@@ -336,7 +239,6 @@ def run_campaign(campaign: Campaign, out_dir: Path, executor, resume: bool = Fal
     records = [r for r in (read_run(out_dir, i) for i in range(spec.n_runs)) if r is not None]
     summary = {}
     if len(records) == spec.n_runs:
-        from skyscout.sim.campaign.report import write_report
 
         summary = write_report(out_dir, spec, records, base_raw, base_source)
     return CampaignResult(out_dir, records, summary, executed)
@@ -356,31 +258,6 @@ def make_executor(workers: int | None, scheduler: str | None, wall_limit_s: floa
                          preload=("skyscout.sim.campaign.runner", "skyscout.sim.flight.fly"))
 
 
-def run_campaign_command(args) -> int:
-    """`skyscout campaign CAMPAIGN [--out DIR] [--workers N] [--scheduler ADDRESS] [--resume]`."""
-    campaign = load_campaign(args.campaign)
-    out_dir = Path(args.out) if args.out else Path("out") / "campaigns" / campaign.spec.name
-    if args.workers == 0:
-        raise InputError([Problem("--workers", None, "", "must be at least 1", 0, True)])
-    executor = make_executor(args.workers, args.scheduler, campaign.spec.wall_limit_s)
-    try:
-        sys.stderr.write(f"campaign {campaign.spec.name}: {campaign.spec.n_runs} runs, {executor.describe()}, "
-                         f"-> {out_dir}\n")
-        result = run_campaign(campaign, out_dir, executor, resume=args.resume)
-    finally:
-        if isinstance(executor, DaskExecutor):
-            executor.close()
-    s = result.summary
-    rate = s["pass_rate"]
-    print(f"{s['n_passed']}/{s['n_runs']} runs passed: pass rate {rate['point']:.3f}, Wilson "
-          f"{rate['confidence'] * 100:g} % [{rate['wilson_low']:.3f}, {rate['wilson_high']:.3f}]; "
-          f"criteria {'held' if s['criteria_held'] else 'FAILED'}")
-    for reason in s["criteria_failures"]:
-        print(f"  {reason}")
-    print(f"report: {out_dir / 'summary.json'}")
-    return 0 if s["criteria_held"] else 1
-
-
 # ----- replay -------------------------------------------------------------------------------------
 def replay_task(out_dir: Path, index: int) -> RunTask:
     """Run `index` of the campaign in out_dir, rebuilt from the manifest alone (seed, overrides,
@@ -394,36 +271,3 @@ def replay_task(out_dir: Path, index: int) -> RunTask:
         raise InputError([Problem(str(out_dir / "manifest.json"), None, "run_seeds",
                                   "do not follow from master_seed (edited manifest?)")])
     return tasks_for(spec, m["base_scenario"], m["base_file"], seeds, [index])[0]
-
-
-def run_replay_command(args) -> int:
-    """`skyscout replay DIR --run I [--rrd FILE] [--out DIR]`: outputs and exit codes as `fly`."""
-    from skyscout.sim.flight.fly import default_output_folder, fly_scenario, summary, write_command_outputs
-    from skyscout.sim.viz.writer import report_failed_recording, writer_for
-
-    with writer_for(args.rrd) as writer:  # warms up while the run is flown
-        task = replay_task(Path(args.dir), args.run)
-        sc = run_scenario(task)
-        result = fly_scenario(sc, seed=task.seed)
-        out = Path(args.out) if args.out else default_output_folder(Path(args.dir) / "replay" / f"run_{task.index:05d}")
-        recording_error = write_command_outputs(result, out, args.rrd, writer)
-    print(f"run {task.index} seed {task.seed}: " + summary(result))
-    recorded = read_run(Path(args.dir), task.index)
-    if recorded is not None and recorded.get("metrics"):
-        differ = [k for k, v in _jsonable(result.metrics).items()
-                  if k not in TIMING_METRICS and not _same(recorded["metrics"].get(k), v)]
-        print("  metrics match the campaign's record" if not differ else
-              f"  metrics DIFFER from the campaign's record: {', '.join(differ)} (code or dependencies changed "
-              f"since the campaign? compare manifest.json's git revision and versions)")
-    for line in result.failures:
-        print(f"  FAILED {line}")
-    print(f"  outputs: {out}" + (f"; recording: {args.rrd}" if args.rrd and recording_error is None else ""))
-    if recording_error is not None:
-        return report_failed_recording(args.rrd, recording_error)
-    return 0 if result.passed and result.metrics["status"] == "ok" else 1
-
-
-def _same(a: Any, b: Any) -> bool:
-    if isinstance(a, float) and isinstance(b, float):
-        return a == b or (math.isnan(a) and math.isnan(b))
-    return a == b

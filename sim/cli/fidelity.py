@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
+from skyscout.sim.model_id import fidelity
 
-def run_fidelity_command(args) -> int:
-    from skyscout.sim.model_id import fidelity
 
+def run(args) -> int:
     report = fidelity.run(args.json, args.png)
     print(fidelity.format_table(report))
     if args.json:

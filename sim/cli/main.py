@@ -1,16 +1,21 @@
-"""The `skyscout` command line: plan, fly, campaign, replay, fidelity, uplink.
+"""The `skyscout` command line: plan, fly, campaign, replay, fidelity, uplink, scenarios.
 
-Bad input never gives a traceback: one line per problem, `file:line: key.path: reason (got
-value)`, exit 2. Exit codes per command are in shared/spec/interface.md and the README.
+One module per command in this package (plan.py, fly.py, ...), each with run(args) -> int; this
+one parses the arguments and loads only the command asked for (each brings its own stack:
+JSBSim, numba, Rerun). Bad input never gives a traceback: one line per problem,
+`file:line: key.path: reason (got value)`, exit 2. Exit codes per command: docs/interface.md.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 from skyscout.sim.config.yamlio import InputError, Problem
+from skyscout.sim.core.files import output_path_problem
 
 EXIT_OK = 0
 EXIT_FAILED = 1
@@ -38,10 +43,12 @@ def _positive_int(text: str) -> int:
 
 def _build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="skyscout", description=__doc__.splitlines()[0])
+    p.add_argument("--version", action="version", version=f"skyscout {_version()}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    scenario_help = "a scenario file, or the name of a shipped one (skyscout scenarios lists them)"
 
     pl = sub.add_parser("plan", help="plan start -> goal (modified A* or the standard 8-connected baseline)")
-    pl.add_argument("scenario", type=Path)
+    pl.add_argument("scenario", type=Path, help=scenario_help)
     pl.add_argument("--json", type=Path, help="write the plan document here")
     pl.add_argument("--png", type=Path, help="draw the map, zones, path and the standard A* path")
     pl.add_argument("--planner", choices=["modified", "standard"], default=None)
@@ -50,14 +57,15 @@ def _build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--search-tree", action="store_true", help="with --rrd: record the expanded nodes")
 
     fl = sub.add_parser("fly", help="fly the scenario closed loop")
-    fl.add_argument("scenario", type=Path)
+    fl.add_argument("scenario", type=Path, help=scenario_help)
     fl.add_argument("--plant", choices=["jsbsim", "linear"], default=None)
     fl.add_argument("--seed", type=_positive_int, default=None)
     fl.add_argument("--out", type=Path, default=None, help="output folder (default out/<scenario name>)")
     fl.add_argument("--rrd", type=Path, default=None, help="write a Rerun recording")
 
     ca = sub.add_parser("campaign", help="wind Monte-Carlo campaign")
-    ca.add_argument("campaign", type=Path)
+    ca.add_argument("campaign", type=Path,
+                    help="a campaign file, or the name of a shipped one (skyscout scenarios lists them)")
     ca.add_argument("--out", type=Path, default=None)
     ca.add_argument("--workers", type=_positive_int, default=None)
     ca.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://HOST:PORT")
@@ -79,7 +87,16 @@ def _build_parser() -> argparse.ArgumentParser:
     de.add_argument("hex")
     en = upsub.add_parser("encode", help="JSON fields (or @file.json) -> hex packet")
     en.add_argument("json")
+
+    sub.add_parser("scenarios", help="list the shipped scenarios and campaigns with their descriptions")
     return p
+
+
+def _version() -> str:
+    try:
+        return version("skyscout")
+    except PackageNotFoundError:
+        return "unknown (not installed)"
 
 
 # the output options of each command, and whether each names a folder (True) or a file
@@ -95,8 +112,6 @@ _OUTPUTS = {
 def _check_outputs(args) -> None:
     """Every output option names a place that can be written: checked before any work starts,
     so an unwritable --rrd or --out is bad input (exit 2), not a failure after the flight."""
-    from skyscout.sim.core.files import output_path_problem
-
     problems = []
     for name, is_dir in _OUTPUTS.get(args.command, ()):
         value = getattr(args, name, None)
@@ -112,30 +127,7 @@ def main(argv: list[str] | None = None) -> int:
     args = _build_parser().parse_args(argv)
     try:
         _check_outputs(args)
-        if args.command == "plan":
-            from skyscout.sim.flight.planning import run_plan_command
-
-            return run_plan_command(args)
-        if args.command == "fly":
-            from skyscout.sim.flight.fly import run_fly_command
-
-            return run_fly_command(args)
-        if args.command == "campaign":
-            from skyscout.sim.campaign.runner import run_campaign_command
-
-            return run_campaign_command(args)
-        if args.command == "replay":
-            from skyscout.sim.campaign.runner import run_replay_command
-
-            return run_replay_command(args)
-        if args.command == "fidelity":
-            from skyscout.sim.cli.fidelity import run_fidelity_command
-
-            return run_fidelity_command(args)
-        if args.command == "uplink":
-            from skyscout.sim.cli.uplink import run_uplink_command
-
-            return run_uplink_command(args)
+        return importlib.import_module(f"skyscout.sim.cli.{args.command}").run(args)
     except InputError as exc:
         for problem in exc.problems:
             sys.stderr.write(f"{problem}\n")
@@ -143,7 +135,6 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         sys.stderr.write("skyscout: interrupted\n")
         return 130
-    raise AssertionError(f"unhandled command {args.command}")
 
 
 def bad_input(source: str, reason: str, value=None) -> InputError:

@@ -24,7 +24,7 @@ def _hex_bytes(text: str) -> bytes:
     return bytes.fromhex(clean)
 
 
-def run_uplink_command(args) -> int:
+def run(args) -> int:
     if args.uplink_command == "decode":
         data = _hex_bytes(args.hex)
         try:

@@ -39,6 +39,7 @@ from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, Validatio
 
 from skyscout.sim.config.scenario import METRIC_KEYS, deep_merge
 from skyscout.sim.config.yamlio import InputError, LinedDoc, Problem, load_yaml, problems_from_validation
+from skyscout.sim.config.scenario import load_scenario
 
 # The metrics a per-run band or a campaign percentile limit may name: those a scenario's expect:
 # may name (sim/config/scenario.py METRIC_KEYS) plus the rest of metrics.json's numbers.
@@ -398,7 +399,6 @@ def _plain(x: Any) -> Any:
 
 
 def campaign_from_doc(doc: LinedDoc, path: Path) -> Campaign:
-    from skyscout.sim.config.scenario import load_scenario
 
     data = doc.data
     if not isinstance(data, dict):

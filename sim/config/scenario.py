@@ -18,6 +18,35 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from skyscout.sim.core import resources
 from skyscout.sim.core.resources import shipped_scenarios  # noqa: F401  (re-exported)
 from skyscout.sim.config.yamlio import InputError, LinedDoc, Problem, load_yaml, problems_from_validation
+from skyscout.gnc.missions import OnboardConfig
+import dataclasses
+from pydantic import create_model
+from skyscout.gnc.autopilot import AutopilotGains
+from skyscout.gnc.guidance import GuidanceParams
+from skyscout.sim.loop.metrics import SERIES_NAMES
+from skyscout.sim.core.trajectory import COLUMNS
+from skyscout.gnc import uplink
+from skyscout.planner.map import NoFlyMap
+from skyscout.sim.loop.threats import Threat
+from skyscout.sim.environment.wind import GustParams, WindParams
+from skyscout.sim.environment.sensors import SensorParams
+from skyscout.planner.map import CircleZone, NoFlyMap, PolygonZone
+from skyscout.planner.path import PlannerParams
+import numpy as np_
+from skyscout.planner.wind import WindPlan, wind_from
+from skyscout.sim.environment.wind import WindField
+import functools
+from skyscout.planner.astar import plan
+from skyscout.planner.wind import plan_in_wind
+from skyscout.planner.map import CircleZone, PolygonZone
+from skyscout.planner.replan import ReplanParams
+from skyscout.sim.loop.threats import OnPath, Threat, ThreatSetup
+from skyscout.planner.wind import ground_turn_radius_m
+from skyscout.planner.path import Pose2D
+from skyscout.sim.core.plant import InitialCondition
+from skyscout.planner.wind import air_heading_rad
+from skyscout.sim.loop.metrics import Band
+from skyscout.sim.config.yamlio import path_str
 
 DEG = math.pi / 180.0
 SCENARIO_DIR = resources.scenario_dir()
@@ -117,7 +146,6 @@ class WindSpec(_Strict):
     rotational: bool = True  # p, q, r of the air (MIL-F-8785C rotational turbulence)
 
     def params(self):
-        from skyscout.sim.environment.wind import GustParams, WindParams
 
         gusts = tuple(GustParams(g.start_s, g.length_m, g.amplitude_mps, _wrap(g.from_deg * DEG), g.vertical_mps)
                       for g in self.gusts)
@@ -144,13 +172,11 @@ class SensorsSpec(_Strict):
         return {n: dict(getattr(self, n)) for n in names if getattr(self, n)}
 
     def params(self):
-        from skyscout.sim.environment.sensors import SensorParams
 
         return SensorParams.from_profile(self.profile, self.overrides())
 
 
 def _onboard_defaults():
-    from skyscout.gnc.missions import OnboardConfig
 
     return OnboardConfig()
 
@@ -238,8 +264,6 @@ class BandSpec(_Strict):
 
 def _gains_model(dc_type, name: str):
     """A strict pydantic model mirroring a frozen gains dataclass: `_rad` fields become `_deg`."""
-    import dataclasses
-    from pydantic import create_model
 
     fields = {}
     for f in dataclasses.fields(dc_type):
@@ -262,8 +286,6 @@ def _to_dataclass(dc_type, spec: BaseModel):
 
 
 def _gnc_models():
-    from skyscout.gnc.autopilot import AutopilotGains
-    from skyscout.gnc.guidance import GuidanceParams
 
     return _gains_model(GuidanceParams, "GuidanceSpec"), _gains_model(AutopilotGains, "AutopilotSpec")
 
@@ -317,7 +339,6 @@ class Scenario:
         return self.spec.name
 
     def world(self):
-        from skyscout.planner.map import CircleZone, NoFlyMap, PolygonZone
 
         zones = []
         for z in self.spec.map.no_fly:
@@ -328,7 +349,6 @@ class Scenario:
         return NoFlyMap(np.asarray(self.spec.map.extent_ne_m, dtype=float), tuple(zones))
 
     def planner_params(self, **override):
-        from skyscout.planner.path import PlannerParams
 
         p = self.spec.planner
         kw = dict(grid_m=p.grid_m, search_radius_m=p.search_radius_m, min_turn_radius_m=p.min_turn_radius_m,
@@ -340,9 +360,6 @@ class Scenario:
 
     def wind_plan(self):
         """skyscout.planner.wind.WindPlan: the mean wind at the start height (the known wind) and the mode."""
-        import numpy as np_
-        from skyscout.planner.wind import WindPlan, wind_from
-        from skyscout.sim.environment.wind import WindField
 
         w, p = self.spec.wind, self.spec.planner
         field = WindField(w.params(), np_.random.default_rng(0), 0.02)  # only its mean profile is used
@@ -353,10 +370,7 @@ class Scenario:
 
     def planner_fn(self):
         """plan(world, start, goal, heading, params) -> PlanResult as the scenario plans (wind-aware or not)."""
-        import functools
 
-        from skyscout.planner.astar import plan
-        from skyscout.planner.wind import plan_in_wind
 
         if self.spec.planner.wind_aware == "none":
             return plan
@@ -375,9 +389,6 @@ class Scenario:
 
     def threat_setup(self, planner=None):
         """The sim.loop.threats.ThreatSetup of the threats section (None without one)."""
-        from skyscout.planner.map import CircleZone, PolygonZone
-        from skyscout.planner.replan import ReplanParams
-        from skyscout.sim.loop.threats import OnPath, Threat, ThreatSetup
 
         t = self.spec.threats
         if t is None or self.spec.goal is None:
@@ -395,7 +406,6 @@ class Scenario:
         r = t.replan
         turn_r = None  # in a known wind, detours and loiters turn at the wind-aware ground radius
         if self.spec.planner.wind_aware != "none":
-            from skyscout.planner.wind import ground_turn_radius_m
 
             wp = self.wind_plan()
             turn_r = max(self.spec.planner.min_turn_radius_m, ground_turn_radius_m(
@@ -410,7 +420,6 @@ class Scenario:
                            self.planner_params(), rp, planner if planner is not None else self.planner_fn())
 
     def start_pose(self):
-        from skyscout.planner.path import Pose2D
 
         s = self.spec.start
         return Pose2D(np.asarray(s.pos_ne_m, dtype=float), _wrap(s.heading_deg * DEG), 0.0)
@@ -425,7 +434,6 @@ class Scenario:
     def initial_condition(self):
         """The start: start.heading_deg is the ground course the aircraft is established on (the
         direction the plan starts in); in a mean wind its heading is crabbed into the wind."""
-        from skyscout.sim.core.plant import InitialCondition
 
         s, o = self.spec.start, self.spec.origin
         course = _wrap(s.heading_deg * DEG)
@@ -435,7 +443,6 @@ class Scenario:
             raise InputError([self.problem(("wind", "speed_mps"), "the crosswind at the start exceeds "
                                            "start.airspeed_mps: the aircraft cannot hold the start course",
                                            self.spec.wind.speed_mps, True)])
-        from skyscout.planner.wind import air_heading_rad
 
         heading = _wrap(air_heading_rad(course, s.airspeed_mps, (wn, we)))
         return InitialCondition(pos_ne_m=(float(s.pos_ne_m[0]), float(s.pos_ne_m[1])), alt_m=float(s.alt_m),
@@ -448,7 +455,6 @@ class Scenario:
         w = self.spec.wind
         if w.speed_mps == 0.0:
             return (0.0, 0.0, 0.0)
-        from skyscout.sim.environment.wind import WindField
 
         field = WindField(w.params(), np.random.default_rng(0), 0.02)  # only its mean profile is used
         speed = field.mean_speed_mps(self.spec.start.alt_m - self.spec.map.terrain_alt_m)
@@ -467,9 +473,7 @@ class Scenario:
     def guidance_params(self):
         """GuidanceParams; unless the file sets guidance.gps_latency_s, the FCC is told the GPS
         latency of the sensors it flies with (0 for ideal sensors)."""
-        import dataclasses
 
-        from skyscout.gnc.guidance import GuidanceParams
 
         gp = _to_dataclass(GuidanceParams, self.spec.guidance)
         if "gps_latency_s" not in self.spec.guidance.model_fields_set:
@@ -478,19 +482,16 @@ class Scenario:
         return gp
 
     def autopilot_gains(self):
-        from skyscout.gnc.autopilot import AutopilotGains
 
         return _to_dataclass(AutopilotGains, self.spec.autopilot)
 
     def onboard_config(self):
-        from skyscout.gnc.missions import OnboardConfig
 
         m, s, o = self.spec.mission, self.spec.start, self.spec.origin
         loiter_r_m = m.loiter_radius_m
         if self.spec.planner.wind_aware != "none":
             # the goal loiter is part of the flight the wind-aware plan must fly within the bank
             # budget: its ground radius grows to (Va + W)^2 / (g tan phi), direction kept
-            from skyscout.planner.wind import ground_turn_radius_m
 
             need = ground_turn_radius_m(s.airspeed_mps, math.hypot(*self.mean_wind_ned_mps()[:2]),
                                         self.spec.planner.wind_bank_deg * DEG)
@@ -506,7 +507,6 @@ class Scenario:
     def uplink_packets(self) -> list[tuple[float, bytes]]:
         """Timed packets, encoded as the ground station would send them (fields on top of the
         configuration in force at take-off)."""
-        from skyscout.gnc import uplink
 
         base = uplink.to_json(self.onboard_config())
         out = []
@@ -515,7 +515,6 @@ class Scenario:
         return out
 
     def expectations(self) -> dict:
-        from skyscout.sim.loop.metrics import Band
 
         return {k: (Band(v.min, v.max, v.after_s, v.until_s) if isinstance(v, BandSpec) else v)
                 for k, v in self.spec.expect.items()}
@@ -523,7 +522,6 @@ class Scenario:
     def problem(self, loc: tuple, reason: str, value: Any = None, has_value: bool = False) -> Problem:
         if self._doc is not None:
             return self._doc.problem(loc, reason, value, has_value)
-        from skyscout.sim.config.yamlio import path_str
         return Problem(self.source, None, path_str(loc), reason, value, has_value)
 
 
@@ -576,7 +574,6 @@ def _semantic_problems(sc: Scenario) -> list[Problem]:
     except ValueError as exc:
         out.append(sc.problem(("sensors",), str(exc)))
     if spec.uplink:
-        from skyscout.gnc import uplink
 
         base = uplink.to_json(sc.onboard_config())
         for i, u in enumerate(spec.uplink):
@@ -585,8 +582,6 @@ def _semantic_problems(sc: Scenario) -> list[Problem]:
             except uplink.UplinkError as exc:
                 for line in exc.problems:
                     out.append(sc.problem(("uplink", i, "fields"), line))
-    from skyscout.sim.loop.metrics import SERIES_NAMES
-    from skyscout.sim.core.trajectory import COLUMNS
 
     known = set(METRIC_KEYS) | set(SERIES_NAMES) | set(COLUMNS) | {c[:-4] + "_deg" for c in COLUMNS if c.endswith("_rad")}
     for key, want in spec.expect.items():
@@ -604,8 +599,6 @@ def _semantic_problems(sc: Scenario) -> list[Problem]:
     if spec.mission.number == 4 and spec.goal is None:
         out.append(sc.problem(("mission", "number"), "mission 4 flies a plan and needs a goal section", 4, True))
     if spec.threats is not None:
-        from skyscout.planner.map import NoFlyMap
-        from skyscout.sim.loop.threats import Threat  # noqa: F401  (the domain objects exist)
 
         fixed = [(i, z) for i, z in enumerate(spec.threats.zones) if z.on_path is None]
         shapes = [ZoneSpec(polygon_ne_m=z.polygon_ne_m, circle=z.circle) for _, z in fixed]

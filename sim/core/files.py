@@ -8,21 +8,18 @@ import os
 import tempfile
 from pathlib import Path
 from typing import Any
+import numpy as np
 
 
 def _jsonable(x: Any) -> Any:
     """numpy scalars/arrays -> Python; non-finite floats -> None (JSON has no NaN)."""
-    try:
-        import numpy as np
-    except ImportError:  # pragma: no cover
-        np = None
     if isinstance(x, dict):
         return {str(k): _jsonable(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
         return [_jsonable(v) for v in x]
-    if np is not None and isinstance(x, np.ndarray):
+    if isinstance(x, np.ndarray):
         return _jsonable(x.tolist())
-    if np is not None and isinstance(x, np.generic):
+    if isinstance(x, np.generic):
         return _jsonable(x.item())
     if isinstance(x, float) and not math.isfinite(x):
         return None

@@ -20,6 +20,21 @@ from skyscout.sim.loop.closed_loop import CONTROL_DT_S, FlightSetup, run
 from skyscout.sim.core.plant import STATUS_NO_PATH, STATUS_OK, STATUS_TIMEOUT
 from skyscout.sim.config.scenario import Scenario, load_scenario
 from skyscout.sim.core.trajectory import Trajectory
+from skyscout.sim.plants.jsbsim.plant import BuiltinTurbulence, JsbsimPlant
+from skyscout.sim.plants.linear.plant import LinearPlant
+from skyscout.sim.flight.planning import plan_scenario
+from skyscout.sim.environment.sensors import SensorSuite
+from skyscout.sim.environment.wind import WindField
+import dataclasses
+from skyscout.gnc import guidance
+from skyscout.gnc.missions import goal_loiter_center
+from skyscout.sim.core.trajectory import Trajectory as T
+from skyscout.sim.viz.writer import RecordingError, error_reason, run_in_process
+from skyscout.sim.viz.recording import RecordingScene
+from skyscout.sim.core.files import output_path_problem
+from skyscout.sim.config.yamlio import InputError, Problem
+from skyscout.sim.viz.writer import RecordingError
+from skyscout.sim.viz.writer import report_failed_recording, writer_for
 
 SEED_STREAMS = ("wind", "sensors", "jsbsim_turbulence")
 
@@ -45,10 +60,8 @@ class FlightResult:
 def make_plant(name: str, sc: Scenario, turbulence_seed: int):
     """The plant a scenario asks for; JSBSim's built-in turbulence when wind.model is jsbsim."""
     if name == "linear":
-        from skyscout.sim.plants.linear.plant import LinearPlant
 
         return LinearPlant(sideslip_row=sc.spec.linear_sideslip_row)
-    from skyscout.sim.plants.jsbsim.plant import BuiltinTurbulence, JsbsimPlant
 
     w = sc.spec.wind
     builtin = None
@@ -64,9 +77,6 @@ def seed_streams(seed: int) -> dict[str, np.random.SeedSequence]:
 
 def fly_scenario(sc: Scenario, plant: str | None = None, seed: int | None = None) -> FlightResult:
     """Plan (mission 4) and fly sc. plant/seed override the scenario's own."""
-    from skyscout.sim.flight.planning import plan_scenario
-    from skyscout.sim.environment.sensors import SensorSuite
-    from skyscout.sim.environment.wind import WindField
 
     wall0 = time.perf_counter()
     spec = sc.spec
@@ -137,10 +147,7 @@ def _clear_goal_loiter(onboard, segments, world, margin_m: float, min_radius_m: 
     """The largest goal-loiter radius, from the wind-aware one down to the scenario's own, whose
     circle keeps margin_m [m] from every zone (the circle grown for the wind must not reach a
     zone the plan avoided). The scenario's radius is kept when no larger one is clear."""
-    import dataclasses
 
-    from skyscout.gnc import guidance
-    from skyscout.gnc.missions import goal_loiter_center
 
     path = guidance.compile_path(segments)
     ang = np.linspace(0.0, 2.0 * np.pi, 181)
@@ -155,8 +162,6 @@ def _clear_goal_loiter(onboard, segments, world, margin_m: float, min_radius_m: 
 def _loiter_centers(traj: Trajectory, setup: FlightSetup) -> np.ndarray:
     """Per row, the centre of the circle being loitered: the origin (mission 3) or the goal
     loiter centre of mission 4 (where the plan ends)."""
-    from skyscout.gnc import guidance
-    from skyscout.gnc.missions import goal_loiter_center
 
     centers = np.zeros((len(traj), 2))
     if setup.segments:
@@ -185,7 +190,6 @@ def _mission_metrics(traj: Trajectory, setup: FlightSetup, xte: np.ndarray) -> d
 
 
 def _no_path_result(sc: Scenario, plant_name: str, seed: int, plan, wall_s: float) -> FlightResult:
-    from skyscout.sim.core.trajectory import Trajectory as T
 
     traj = T.from_rows([])
     metrics = {"status": STATUS_NO_PATH, "reached_goal": False, "xte_rms_m": None, "xte_max_m": None,
@@ -207,7 +211,6 @@ def write_flight_outputs(result: FlightResult, out_dir: str | Path, rrd: str | P
     on another core while the files are written here (without one it is logged here). If the
     recording cannot be written, every other output is still written, metrics.json last, and
     then sim.viz.writer.RecordingError says why."""
-    from skyscout.sim.viz.writer import RecordingError, error_reason, run_in_process
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -239,8 +242,6 @@ def write_flight_outputs(result: FlightResult, out_dir: str | Path, rrd: str | P
 
 def _recording_job(result: FlightResult, rrd: str | Path) -> dict:
     """log_flight_recording's arguments for a flight (the standard A* path drawn beside the plan)."""
-    from skyscout.sim.flight.planning import plan_scenario
-    from skyscout.sim.viz.recording import RecordingScene
 
     standard = result.standard
     if standard is None and result.scenario.spec.goal is not None:
@@ -266,8 +267,6 @@ def summary(result: FlightResult) -> str:
 
 def default_output_folder(out: Path) -> Path:
     """out, once checked like an --out option (InputError, exit 2, if it cannot be written)."""
-    from skyscout.sim.core.files import output_path_problem
-    from skyscout.sim.config.yamlio import InputError, Problem
 
     reason = output_path_problem(out, is_dir=True)
     if reason is not None:
@@ -277,30 +276,9 @@ def default_output_folder(out: Path) -> Path:
 
 def write_command_outputs(result: FlightResult, out: Path, rrd, writer):
     """write_flight_outputs for a command: the RecordingError if the recording failed, else None."""
-    from skyscout.sim.viz.writer import RecordingError
 
     try:
         write_flight_outputs(result, out, rrd=rrd, writer=writer)
     except RecordingError as exc:
         return exc
     return None
-
-
-def run_fly_command(args) -> int:
-    from skyscout.sim.viz.writer import report_failed_recording, writer_for
-
-    # the writer starts first: Rerun's import and the blueprint overlap the load, plan and flight
-    with writer_for(args.rrd) as writer:
-        sc = load_scenario(args.scenario)
-        result = fly_scenario(sc, plant=args.plant, seed=args.seed)
-        out = args.out or default_output_folder(Path("out") / sc.name)
-        recording_error = write_command_outputs(result, out, args.rrd, writer)
-    print(summary(result))
-    for line in result.failures:
-        print(f"  FAILED {line}")
-    print(f"  outputs: {out}/metrics.json, trajectory.csv" + (", plan.json" if result.plan is not None else "")
-          + (f"; recording: {args.rrd}" if args.rrd and recording_error is None else ""))
-    sys.stdout.flush()
-    if recording_error is not None:
-        return report_failed_recording(args.rrd, recording_error)
-    return 0 if result.passed and result.metrics["status"] == STATUS_OK else 1

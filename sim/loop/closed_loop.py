@@ -24,6 +24,7 @@ from skyscout.sim.core.plant import (STATUS_CRASH_OBSTACLE, STATUS_OK, Envelope,
 from skyscout.sim.environment.sensors import SensorSuite
 from skyscout.sim.core.trajectory import Event, Trajectory, pack_rows
 from skyscout.sim.environment.wind import WindField
+from skyscout.planner.map import Inflated
 
 CONTROL_DT_S = 0.02  # thesis FCC: guidance and control at 50 Hz
 _ZONE_CHECK_STEPS = 50
@@ -146,7 +147,6 @@ class _ZoneCheck:
         self._ref = None  # (north, east, clearance) of the last row checked exactly, or None
 
     def first_entry(self, world, monitor, rows: list[tuple]) -> int | None:
-        from skyscout.planner.map import Inflated
 
         key = -1 if monitor is None else len(monitor.known)
         if key != self._key:

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from skyscout.sim.core.trajectory import Trajectory
+from skyscout.planner.path import distance_to_path
 
 RAD = 180.0 / math.pi
 
@@ -30,7 +31,6 @@ class Band:
 def cross_track_m(traj: Trajectory, mission: np.ndarray, segments, loiter_radius_m: float,
                   loiter_center_ne_m=(0.0, 0.0)) -> np.ndarray:
     """Truth cross-track error per row [m]; NaN where no path is defined (mission 0 and 1)."""
-    from skyscout.planner.path import distance_to_path
 
     pos = traj.pos_ne_m()
     xte = np.full(len(traj), np.nan)

@@ -16,6 +16,9 @@ from skyscout.planner.map import CircleZone, NoFlyMap, PolygonZone
 from skyscout.planner.path import PlannerParams
 from skyscout.planner.replan import ReplanDecision, ReplanParams, commit_point, replan
 from skyscout.sim.core.trajectory import Event, Trajectory
+from skyscout.gnc import guidance
+from skyscout.gnc.missions import goal_loiter_center
+from skyscout.planner.path import distance_to_path
 
 _DETECT_CHECK_S = 0.1  # detection ranges are tested at 10 Hz: 1.3 m of flight at 13 m/s
 
@@ -150,9 +153,6 @@ class ThreatMonitor:
     def cross_track_m(self, traj: Trajectory, loiter_r_m: float) -> np.ndarray:
         """Truth cross-track error per row [m] against the plan active at that row (mission 4),
         or the goal loiter circle of the last plan; NaN elsewhere."""
-        from skyscout.gnc import guidance
-        from skyscout.gnc.missions import goal_loiter_center
-        from skyscout.planner.path import distance_to_path
 
         t, seg, mission = traj["t_s"], traj["segment_index"], traj["mission"]
         pos = traj.pos_ne_m()

@@ -25,6 +25,8 @@ from skyscout.sim.plants.jsbsim.linearize import LAT_STATES, LONG_STATES, linear
 from skyscout.sim.core import resources
 from skyscout.sim.core.plant import CALM, InitialCondition
 from skyscout.sim.plants.jsbsim.trim import TrimTarget, trim_fdm
+import yaml
+from skyscout.sim.plants.linear.plant import REGENERATE_CMD, LinearPlant, sideslip_equation
 
 # Target tolerances (issue 3): frequency / inverse time constant 10 %, damping 0.05,
 # derivatives 10 %, doublet NRMSE 15 %.
@@ -165,10 +167,10 @@ BODE_CHANNELS = (("long", 1, "q", "q / elevator"), ("long", 1, "theta", "theta /
 
 
 def _bode(lm, idm, png: Path) -> None:
-    import matplotlib
+    import matplotlib  # heavy (matplotlib 0.55 s): imported only where it is used
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # heavy (matplotlib 0.55 s): imported only where it is used
 
     w = np.logspace(-1, 2, 300)
     fig, axes = plt.subplots(2, len(BODE_CHANNELS), figsize=(4 * len(BODE_CHANNELS), 6.5), sharex=True)
@@ -200,7 +202,6 @@ def jsbsim_linearised_model() -> dict:
     LinearPlant(model=...) then flies JSBSim's linear model through the surrogate's kinematics and
     navigation: set against JSBSim this measures the surrogate's formulation alone, apart from the
     differences between the identified and the JSBSim aircraft (tests/cross)."""
-    import yaml
 
     path = resources.identified_model_path()
     doc = yaml.safe_load(path.read_text())
@@ -225,9 +226,7 @@ def jsbsim_linearised_model() -> dict:
 def _surrogate_row(lm) -> dict:
     """Which beta_dot row the linear surrogate flies by default, and whether the stored physical
     row (identified.yaml physical_sideslip_row) is this linearisation's."""
-    import yaml
 
-    from skyscout.sim.plants.linear.plant import REGENERATE_CMD, LinearPlant, sideslip_equation
 
     default = inspect.signature(LinearPlant).parameters["sideslip_row"].default
     path = resources.identified_model_path()

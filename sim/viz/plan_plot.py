@@ -52,10 +52,10 @@ def draw_plan(path_png, world: NoFlyMap, params: PlannerParams, result: PlanResu
     world: the map; params: planner settings (margin); result: the modified A* plan (None to
     draw the standard one alone); standard: the 8-connected A* plan drawn beside it, with its
     unflyable corners."""
-    import matplotlib
+    import matplotlib  # heavy (matplotlib 0.55 s): imported only where it is used
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # heavy (matplotlib 0.55 s): imported only where it is used
 
     fig, ax = plt.subplots(figsize=(8, 8))
     ext = np.asarray(world.extent_ne_m, dtype=float)

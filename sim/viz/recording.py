@@ -18,6 +18,9 @@ from pathlib import Path
 import numpy as np
 
 from skyscout.sim.core.trajectory import Event, Trajectory
+from skyscout.planner.map import CircleZone
+from skyscout.planner.path import sample_path
+import tempfile
 
 RAD_TO_DEG = 180.0 / math.pi
 APPLICATION_ID = "skyscout"
@@ -112,7 +115,6 @@ def inflated_polygon_ring_ne(vertices_ne_m, margin_m: float, max_step_rad: float
 
 def zone_ring_ne(zone, margin_m: float = 0.0) -> np.ndarray:
     """Closed outline (K,2) [m] of a planner.map CircleZone or PolygonZone grown by margin_m [m]."""
-    from skyscout.planner.map import CircleZone
 
     if isinstance(zone, CircleZone):
         return circle_ring_ne(zone.center_ne_m, float(zone.radius_m) + margin_m)
@@ -166,7 +168,6 @@ def plan_polyline_ne(segments, ds_m: float = 2.0) -> np.ndarray:
     """The plan as (K,2) [north, east] [m] points, arcs sampled every ds_m [m] (planner.path.sample_path)."""
     if not segments:
         return np.zeros((0, 2))
-    from skyscout.planner.path import sample_path
 
     pts, _headings = sample_path(segments, ds_m)
     return pts
@@ -184,7 +185,7 @@ class _Recording:
     """A RecordingStream saved to a temporary file, renamed into place once complete."""
 
     def __init__(self, path, recording_id: str | None, blueprint: "_Blueprint", name: str):
-        import rerun as rr
+        import rerun as rr  # heavy (rerun 0.49 s): imported only where it is used
 
         self.rr = rr
         self.path = Path(path)
@@ -236,7 +237,7 @@ def _save_with_default_blueprint(rr, rec, path: Path, blueprint) -> None:
     ~4 ms of Python per recording. Falls back to the plain call if the SDK's internals are not
     the ones of 0.41."""
     try:
-        from rerun_bindings import save
+        from rerun_bindings import save  # heavy (rerun 0.49 s): imported only where it is used
 
         chunks = _blueprint_chunks(rr, blueprint)
         stream = _new_blueprint_stream(rr)
@@ -264,7 +265,7 @@ _BLUEPRINT_CHUNKS: dict[tuple, list] = {}
 
 
 def _new_blueprint_stream(rr):
-    from rerun_bindings import new_blueprint
+    from rerun_bindings import new_blueprint  # heavy (rerun 0.49 s): imported only where it is used
 
     return rr.RecordingStream._from_native(new_blueprint(
         application_id=APPLICATION_ID, make_default=False, make_thread_default=False, default_enabled=True))
@@ -276,9 +277,8 @@ def _blueprint_chunks(rr, blueprint: _Blueprint) -> list:
     chunks = _BLUEPRINT_CHUNKS.get(blueprint.key)
     if chunks is not None:
         return chunks
-    import tempfile
 
-    from rerun.chunk import RrdReader
+    from rerun.chunk import RrdReader  # heavy (rerun 0.49 s): imported only where it is used
 
     stream = _new_blueprint_stream(rr)
     stream.set_time("blueprint", sequence=0)
@@ -300,7 +300,7 @@ def _free_dropped_streams(rr) -> None:
     """Release recording streams no longer referenced from Python (Rerun keeps every stream until
     it sweeps them, which only rr.init() does), keeping the caller's global recording if any."""
     try:
-        from rerun_bindings import flush_and_cleanup_orphaned_recordings
+        from rerun_bindings import flush_and_cleanup_orphaned_recordings  # heavy (rerun 0.49 s): imported only where it is used
     except ImportError:
         return
     current = rr.get_global_data_recording()
@@ -522,7 +522,7 @@ _TABS = (
 
 def flight_blueprint():
     """3D view (with the event log under it) beside tabs of time-series panels."""
-    import rerun.blueprint as rrb
+    import rerun.blueprint as rrb  # heavy (rerun 0.49 s): imported only where it is used
 
     tabs = [rrb.Grid(*[rrb.TimeSeriesView(origin=f"series/{e}", name=e) for e in ents], name=title)
             for title, ents in _TABS]
@@ -542,7 +542,7 @@ def flight_blueprint():
 
 def _plan_blueprint():
     """The 3D plan beside its summary text."""
-    import rerun.blueprint as rrb
+    import rerun.blueprint as rrb  # heavy (rerun 0.49 s): imported only where it is used
 
     return rrb.Blueprint(rrb.Horizontal(rrb.Spatial3DView(origin="world", name="plan (N-E-D)"),
                                         rrb.TextDocumentView(origin="summary", name="summary"), column_shares=[3, 1]))
@@ -577,7 +577,7 @@ def log_plan_recording(path, sc, result, search_tree: bool = False, standard=Non
 def warm_up() -> None:
     """Import Rerun and build the flight and plan blueprints, so that the first recording of a
     process costs what later ones do (the writer process of sim.viz.writer calls it at start-up)."""
-    import rerun as rr
+    import rerun as rr  # heavy (rerun 0.49 s): imported only where it is used
     import rerun.blueprint  # noqa: F401 - imported by every blueprint
 
     _blueprint_chunks(rr, _Blueprint(("flight",), flight_blueprint))
@@ -693,7 +693,7 @@ def _log_flight_columns(r: _Recording, traj: Trajectory, body_scale: float, grou
 def _scalars_column(rr, values: np.ndarray):
     """Scalars column of values (M,K): row i is the K instances at the i-th time. Built from the
     array without copies (rr.Scalars.columns copies and converts every value)."""
-    import pyarrow as pa
+    import pyarrow as pa  # heavy (pyarrow 0.14 s): imported only where it is used
 
     m, k = values.shape
     flat = pa.array(np.ascontiguousarray(values).reshape(-1))
@@ -830,7 +830,7 @@ def log_campaign_recording(path, world, margin_m: float, runs: list[CampaignRunV
 
 def _campaign_blueprint(plot_names: list[str]):
     """3D overlay and the summary beside tabs of the campaign's plots."""
-    import rerun.blueprint as rrb
+    import rerun.blueprint as rrb  # heavy (rerun 0.49 s): imported only where it is used
 
     left = rrb.Vertical(rrb.Spatial3DView(origin="world", name="runs (N-E-D)"),
                         rrb.TextDocumentView(origin="summary", name="summary"), row_shares=[3, 1])
@@ -838,45 +838,3 @@ def _campaign_blueprint(plot_names: list[str]):
         return rrb.Blueprint(left)
     tabs = rrb.Tabs(*[rrb.Spatial2DView(origin=f"plots/{n}", name=n) for n in plot_names])
     return rrb.Blueprint(rrb.Horizontal(left, tabs, column_shares=[1, 1]))
-
-
-# --------------------------------------------------------------------------------------------
-# Benchmark support
-# --------------------------------------------------------------------------------------------
-def benchmark_logging(n_rows: int, repeats: int = 7, sc=None, out_dir=None, sensors: str = "ideal") -> float:
-    """Wall time [s] of log_flight_recording for an n_rows-row (50 Hz) flight, best of repeats.
-
-    The best of several runs is the cost without interference from other processes on the
-    machine (benchmark_logging_times gives every repeat). sc: the scenario flown and drawn
-    (default: the shipped map1-heading0 in light turbulence, 5 m/s from the west); sensors:
-    "ideal" (readings = truth, the scenario default) or "fcc" (every reading its own series)."""
-    return float(min(benchmark_logging_times(n_rows, repeats, sc, out_dir, sensors)))
-
-
-def benchmark_flight(n_rows: int, sc=None, sensors: str = "ideal"):
-    """A real closed-loop flight of n_rows rows on the linear plant (sim.flight.fly.fly_scenario), in
-    turbulence so that no column is artificially constant. Returns (scenario, FlightResult)."""
-    from skyscout.sim.flight.fly import fly_scenario
-    from skyscout.sim.config.scenario import SCENARIO_DIR, load_scenario
-
-    base = sc or load_scenario(SCENARIO_DIR / "map1-heading0.yaml").with_overrides(
-        {"wind": {"speed_mps": 5.0, "from_deg": 270.0, "turbulence": "light"}})
-    flight_sc = base.with_overrides({"duration_s": max(n_rows - 1, 1) * 0.02, "plant": "linear",
-                                     "sensors": {"profile": sensors}})
-    return flight_sc, fly_scenario(flight_sc)
-
-
-def benchmark_logging_times(n_rows: int, repeats: int = 7, sc=None, out_dir=None, sensors: str = "ideal") -> list[float]:
-    """Every repeat's wall time [s] of log_flight_recording (world, plan, n_rows rows, metrics)."""
-    import tempfile
-
-    flight_sc, result = benchmark_flight(n_rows, sc, sensors)
-    times = []
-    with tempfile.TemporaryDirectory(dir=out_dir) as tmp:
-        for i in range(repeats + 1):  # the first call pays Rerun's one-off start-up: not counted
-            t0 = time.perf_counter()
-            log_flight_recording(Path(tmp) / f"bench{i}.rrd", flight_sc, result.trajectory, plan=result.plan,
-                                 metrics=result.metrics)
-            if i:
-                times.append(time.perf_counter() - t0)
-    return times

@@ -28,6 +28,12 @@ import subprocess
 import sys
 import threading
 from pathlib import Path
+from contextlib import nullcontext
+from skyscout.sim.viz import recording as viz
+import skyscout.planner.map
+import skyscout.planner.path
+import skyscout.sim.core.trajectory
+from skyscout.sim.viz.recording import temporary_path
 
 # the sim.viz.recording functions a writer runs
 JOBS = ("log_flight_recording", "log_plan_recording")
@@ -180,7 +186,6 @@ class RecordingWriter:
                 pass
         path = state and state["kwargs"].get("path")
         if path is not None:
-            from skyscout.sim.viz.recording import temporary_path
 
             temporary_path(Path(path), proc.pid).unlink(missing_ok=True)
 
@@ -211,7 +216,6 @@ class RecordingWriter:
 
 def writer_for(rrd):
     """A RecordingWriter when a command has an --rrd (rrd not None), else a do-nothing context."""
-    from contextlib import nullcontext
 
     return RecordingWriter() if rrd is not None else nullcontext()
 
@@ -239,7 +243,6 @@ def run_in_process(job: str, kwargs: dict) -> Path:
 
 
 def _run(job: str, kwargs: dict):
-    from skyscout.sim.viz import recording as viz
 
     return getattr(viz, job)(**kwargs)
 
@@ -257,10 +260,6 @@ def _serve(inp, out) -> None:
         # what unpickling a request needs (zones, plans, the trajectory: numpy only; the scene
         # stands in for the scenario, whose pydantic models would cost ~0.15 s more), then Rerun
         # and the blueprints (~0.4 s): all before the command hands anything over
-        import skyscout.planner.map  # noqa: F401
-        import skyscout.planner.path  # noqa: F401
-        import skyscout.sim.core.trajectory  # noqa: F401
-        from skyscout.sim.viz import recording as viz
 
         viz.warm_up()
     except Exception:  # noqa: BLE001 - every job will report the same problem

@@ -19,8 +19,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from skyscout.sim.campaign.runner import (TIMING_METRICS, RUN_NONFINITE, RUN_WALL_TIMEOUT, RUN_WORKER_CRASH, fly_run, read_manifest, read_run,
-                          read_track, replay_task, run_campaign, run_path)
+from skyscout.sim.campaign.runner import (RUN_NONFINITE, RUN_WALL_TIMEOUT, RUN_WORKER_CRASH, TIMING_METRICS, fly_run,
+                                          replay_task, run_campaign)
+from skyscout.sim.campaign.runs import read_manifest, read_run, read_track, run_path
 from skyscout.sim.config.campaign_spec import load_campaign, run_seeds
 from skyscout.sim.campaign.executors import (OUTCOME_CRASHED, OUTCOME_DONE, OUTCOME_ERROR, OUTCOME_WALL_TIMEOUT, LocalExecutor,
                            run_isolated)

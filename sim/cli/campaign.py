@@ -1,0 +1,37 @@
+"""`skyscout campaign CAMPAIGN`: a wind Monte-Carlo campaign, locally or on a Dask cluster."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from skyscout.sim.campaign.executors import DaskExecutor
+from skyscout.sim.campaign.runner import make_executor, run_campaign
+from skyscout.sim.config.campaign_spec import load_campaign
+from skyscout.sim.config.yamlio import InputError, Problem
+from skyscout.sim.core.resources import find_input
+
+
+def run(args) -> int:
+    """`skyscout campaign CAMPAIGN [--out DIR] [--workers N] [--scheduler ADDRESS] [--resume]`."""
+    campaign = load_campaign(find_input(str(args.campaign), "campaign"))
+    out_dir = Path(args.out) if args.out else Path("out") / "campaigns" / campaign.spec.name
+    if args.workers == 0:
+        raise InputError([Problem("--workers", None, "", "must be at least 1", 0, True)])
+    executor = make_executor(args.workers, args.scheduler, campaign.spec.wall_limit_s)
+    try:
+        sys.stderr.write(f"campaign {campaign.spec.name}: {campaign.spec.n_runs} runs, {executor.describe()}, "
+                         f"-> {out_dir}\n")
+        result = run_campaign(campaign, out_dir, executor, resume=args.resume)
+    finally:
+        if isinstance(executor, DaskExecutor):
+            executor.close()
+    s = result.summary
+    rate = s["pass_rate"]
+    print(f"{s['n_passed']}/{s['n_runs']} runs passed: pass rate {rate['point']:.3f}, Wilson "
+          f"{rate['confidence'] * 100:g} % [{rate['wilson_low']:.3f}, {rate['wilson_high']:.3f}]; "
+          f"criteria {'held' if s['criteria_held'] else 'FAILED'}")
+    for reason in s["criteria_failures"]:
+        print(f"  {reason}")
+    print(f"report: {out_dir / 'summary.json'}")
+    return 0 if s["criteria_held"] else 1

@@ -1,0 +1,43 @@
+"""`skyscout replay DIR --run I`: re-fly run I of a campaign bit-identically, outputs as `fly`."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+from skyscout.sim.campaign.runner import TIMING_METRICS, replay_task, run_scenario
+from skyscout.sim.campaign.runs import read_run
+from skyscout.sim.core.files import _jsonable
+from skyscout.sim.flight.fly import default_output_folder, fly_scenario, summary, write_command_outputs
+from skyscout.sim.viz.writer import report_failed_recording, writer_for
+
+
+def run(args) -> int:
+    """`skyscout replay DIR --run I [--rrd FILE] [--out DIR]`: outputs and exit codes as `fly`."""
+    with writer_for(args.rrd) as writer:  # warms up while the run is flown
+        task = replay_task(Path(args.dir), args.run)
+        sc = run_scenario(task)
+        result = fly_scenario(sc, seed=task.seed)
+        out = Path(args.out) if args.out else default_output_folder(Path(args.dir) / "replay" / f"run_{task.index:05d}")
+        recording_error = write_command_outputs(result, out, args.rrd, writer)
+    print(f"run {task.index} seed {task.seed}: " + summary(result))
+    recorded = read_run(Path(args.dir), task.index)
+    if recorded is not None and recorded.get("metrics"):
+        differ = [k for k, v in _jsonable(result.metrics).items()
+                  if k not in TIMING_METRICS and not _same(recorded["metrics"].get(k), v)]
+        print("  metrics match the campaign's record" if not differ else
+              f"  metrics DIFFER from the campaign's record: {', '.join(differ)} (code or dependencies changed "
+              f"since the campaign? compare manifest.json's git revision and versions)")
+    for line in result.failures:
+        print(f"  FAILED {line}")
+    print(f"  outputs: {out}" + (f"; recording: {args.rrd}" if args.rrd and recording_error is None else ""))
+    if recording_error is not None:
+        return report_failed_recording(args.rrd, recording_error)
+    return 0 if result.passed and result.metrics["status"] == "ok" else 1
+
+
+def _same(a: Any, b: Any) -> bool:
+    if isinstance(a, float) and isinstance(b, float):
+        return a == b or (math.isnan(a) and math.isnan(b))
+    return a == b

@@ -1,10 +1,16 @@
 """Pinned closed-loop traces: a JSBSim flight in light turbulence with fcc sensors, and a linear
-loiter. A failure prints channel, time, reference, value and delta; if the change was meant to
-alter trajectories, regenerate with tests/reference/regenerate.py and say why in the commit."""
+loiter. Across machines each value must stay within its band (NAME.band.csv: how far a 1-ulp
+change of the start state drifts by then, x10; see regenerate.py); on one machine the trace is
+bit-identical from process to process. A failure prints channel, time, reference, value, delta and
+band; if the change was meant to alter trajectories, regenerate with tests/reference/regenerate.py
+and say why in the commit."""
 
 from __future__ import annotations
 
 import importlib.util
+import json
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -14,21 +20,50 @@ HERE = Path(__file__).resolve().parent
 _spec = importlib.util.spec_from_file_location("reference_regenerate", HERE / "regenerate.py")
 regen = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(regen)
+IDS = [c[0] for c in regen.CASES]
 
-# 1e-6 relative + 1e-9 absolute: the CSV keeps 12 significant digits and the runs are
-# deterministic (same seed, same call sequence), so anything larger is a behaviour change.
-RTOL, ATOL = 1e-6, 1e-9
+
+def _load(path: Path) -> np.ndarray:
+    return np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
 
 
 @pytest.mark.jsbsim
-@pytest.mark.parametrize("case", regen.CASES, ids=[c[0] for c in regen.CASES])
-def test_trace_matches_the_pinned_reference(case):
+@pytest.mark.parametrize("case", regen.CASES, ids=IDS)
+def test_trace_stays_within_its_band_of_the_pinned_reference(case):
     name, scenario, plant, overrides = case
-    ref = np.loadtxt(HERE / f"{name}.csv", delimiter=",", skiprows=1, ndmin=2)
+    ref, band = _load(HERE / f"{name}.csv"), _load(HERE / f"{name}.band.csv")
     got = regen.trace(scenario, plant, overrides)
-    assert got.shape == ref.shape, f"{name}: {got.shape[0]} rows, reference has {ref.shape[0]}"
-    bad = ~np.isclose(got, ref, rtol=RTOL, atol=ATOL)
+    assert got.shape == ref.shape == band.shape, f"{name}: {got.shape[0]} rows, reference has {ref.shape[0]}"
+    bad = ~(np.abs(got - ref) <= band)
     if bad.any():
         i, j = np.argwhere(bad)[0]
-        pytest.fail(f"{name}: channel {regen.CHANNELS[j]} at t={ref[i, 0]:.2f} s: reference {ref[i, j]:.9g}, "
-                    f"value {got[i, j]:.9g}, delta {got[i, j] - ref[i, j]:.3g} ({int(bad.sum())} values differ)")
+        pytest.fail(f"{name}: channel {regen.CHANNELS[j]} at t={ref[i, 0]:.2f} s: reference {ref[i, j]:.12g}, "
+                    f"value {got[i, j]:.12g}, delta {got[i, j] - ref[i, j]:.3g} > band {band[i, j]:.3g} "
+                    f"({int(bad.sum())} values outside)")
+
+
+def test_bands_are_tight_enough_to_catch_a_behaviour_change():
+    """The bands stay far below what a real change moves: 1 mm of position and 1e-4 rad of attitude
+    at the end of the 30 s flights (a gain change moves them by metres and degrees)."""
+    for name in IDS:
+        band = _load(HERE / f"{name}.band.csv")
+        cols = {c: band[:, k] for k, c in enumerate(regen.CHANNELS)}
+        assert max(cols["pos_n_m"].max(), cols["pos_e_m"].max(), cols["alt_m"].max()) < 1e-3, name
+        assert max(cols["roll_rad"].max(), cols["pitch_rad"].max(), cols["heading_rad"].max()) < 1e-4, name
+
+
+@pytest.mark.jsbsim
+@pytest.mark.parametrize("case", regen.CASES, ids=IDS)
+def test_trace_is_bit_identical_from_process_to_process(case):
+    """Same machine, same inputs: the trace of a fresh interpreter equals this one's bit for bit."""
+    name, scenario, plant, overrides = case
+    here = regen.trace(scenario, plant, overrides)
+    code = (f"import importlib.util, json, sys\n"
+            f"s = importlib.util.spec_from_file_location('r', {str(HERE / 'regenerate.py')!r})\n"
+            f"m = importlib.util.module_from_spec(s); s.loader.exec_module(m)\n"
+            f"t = m.trace({scenario!r}, {plant!r}, json.loads({json.dumps(overrides)!r}))\n"
+            f"sys.stdout.write(t.tobytes().hex())\n")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    there = np.frombuffer(bytes.fromhex(res.stdout), dtype=here.dtype).reshape(here.shape)
+    assert there.tobytes() == here.tobytes(), f"{name}: differs between processes on one machine"

@@ -1,6 +1,6 @@
 # Thesis map I (Fig. 3.11 site, Hwaseong zero LLH): mission 4 (planned path, then loiter at the
 # goal) flown under dispersed wind. Dispersions as small-UAV Monte-Carlo practice uses them
-# (shared/notes/wind-sensors-reliability.md): mean wind 0..0.5 Va, any direction, turbulence
+# (small-UAV Monte-Carlo practice): mean wind 0..0.5 Va, any direction, turbulence
 # none/light/moderate, a 1-cos gust, start position +/-20 m and heading +/-30 deg.
 name: map1-wind
 description: "Map I, mission 4 under dispersed wind: 200 JSBSim runs of up to 200 s."

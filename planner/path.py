@@ -241,7 +241,7 @@ class PlannerParams:
 
 @dataclass(frozen=True, eq=False)
 class PlanResult:
-    """Outcome of a planner run; to_document() gives the plan document of spec/interface.md."""
+    """Outcome of a planner run; to_document() gives the plan document of docs/interface.md."""
 
     status: str  # "ok" | "no_path"
     reason: str | None

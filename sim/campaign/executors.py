@@ -3,8 +3,7 @@
 A task that segfaults, aborts, hangs or raises becomes that task's Outcome (status crashed,
 wall_timeout or error) and every other result is kept. A shared ProcessPoolExecutor cannot give
 this: one dead worker breaks the whole pool, `result(timeout=)` leaves a hung task running, and
-`max_tasks_per_child` deadlocks on Python 3.11 (CPython gh-115634); see
-shared/notes/wind-sensors-reliability.md.
+`max_tasks_per_child` deadlocks on Python 3.11 (CPython gh-115634).
 
 - LocalExecutor: one child process per task from a forkserver (the server imports the heavy
   modules once, so each child starts in milliseconds), at most `workers` at a time.

@@ -63,7 +63,7 @@ class Plant(Protocol):
         ...
 
 
-# Flight statuses, as metrics.json reports them (shared/spec/interface.md).
+# Flight statuses, as metrics.json reports them (docs/interface.md).
 STATUS_OK = "ok"
 STATUS_NO_PATH = "no_path"
 STATUS_CRASH_GROUND = "crash_ground"

@@ -1,7 +1,7 @@
 """A flown trajectory: whole columns (one row per 50 Hz guidance step), events, and CSV output.
 
 Columns are named with their units; positions in local NED ([north, east], alt_m up), angles in
-radians. `truth` columns come first (what trajectory.csv promises in shared/spec/interface.md),
+radians. `truth` columns come first (what trajectory.csv promises in docs/interface.md),
 then commands, guidance internals, air and the sensor readings the FCC consumed (`nav_*`).
 """
 

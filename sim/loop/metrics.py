@@ -66,7 +66,7 @@ def _p95(x: np.ndarray) -> float:
 def flight_metrics(traj: Trajectory, *, status: str, xte_m: np.ndarray, path_mask: np.ndarray,
                    world, goal_ne_m, goal_radius_m: float, bank_limit_rad: float,
                    wall_time_s: float, seed: int, extra: dict | None = None) -> dict:
-    """metrics.json as shared/spec/interface.md; XTE statistics over rows where path_mask holds."""
+    """metrics.json as docs/interface.md; XTE statistics over rows where path_mask holds."""
     n = len(traj)
     pos = traj.pos_ne_m()
     t = traj["t_s"]

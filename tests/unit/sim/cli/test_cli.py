@@ -133,3 +133,29 @@ def test_fly_linear_writes_outputs_and_exit_reflects_expectations(tmp_path):
                 "airspeed_err_rms_mps", "bank_saturation_frac", "flight_time_s", "wall_time_s", "realtime_factor",
                 "seed"):
         assert key in metrics
+
+
+def test_version_prints_the_installed_version():
+    from importlib.metadata import version
+
+    res = _cli("--version")
+    assert res.returncode == 0 and res.stdout.strip() == f"skyscout {version('skyscout')}"
+
+
+def test_scenarios_lists_every_shipped_file_with_its_description(capsys):
+    from skyscout.sim.core.resources import shipped_campaigns, shipped_scenarios
+
+    assert main(["scenarios"]) == 0
+    out = capsys.readouterr().out
+    for path in [*shipped_scenarios(), *shipped_campaigns()]:
+        line = next(ln for ln in out.splitlines() if ln.split()[:1] == [path.stem])
+        description = yaml.safe_load(path.read_text())["description"]
+        assert description.split()[0] in line, path.stem
+
+
+def test_a_shipped_scenario_is_named_without_a_path(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)  # far from the checkout: the name must resolve through the package
+    assert main(["plan", "map1-heading0", "--json", "plan.json"]) == 0
+    assert json.loads((tmp_path / "plan.json").read_text())["status"] == "ok"
+    assert main(["plan", "no-such-scenario"]) == 2
+    assert "no-such-scenario: cannot read file" in capsys.readouterr().err

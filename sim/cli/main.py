@@ -9,18 +9,24 @@ JSBSim, numba, Rerun). Bad input never gives a traceback: one line per problem,
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
+import importlib.util
+import os
 import sys
+import time
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 from skyscout.sim.config.yamlio import InputError, Problem
 from skyscout.sim.core.files import output_path_problem
+from skyscout.sim.core.resources import find_input
 
 EXIT_OK = 0
 EXIT_FAILED = 1
 EXIT_BAD_INPUT = 2
 EXIT_NO_PATH = 3
+EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE, as a shell reports a program killed by it
 
 
 class _Parser(argparse.ArgumentParser):
@@ -41,54 +47,112 @@ def _positive_int(text: str) -> int:
     return value
 
 
+_EXIT_CODES = {
+    "plan": "0 a path was found, 3 no path, 2 bad input",
+    "fly": "0 status ok and every expectation held, 1 otherwise (or the recording could not be written), 2 bad input",
+    "campaign": "0 the campaign's criteria held, 1 they did not, 2 bad input",
+    "replay": "0 status ok and every expectation held (as fly), 1 otherwise, 2 bad input",
+    "fidelity": "0 the report was made, 2 bad input",
+    "uplink": "0 done, 2 a bad packet or bad fields",
+    "scenarios": "0",
+}
+_ALL_EXIT_CODES = ("exit codes: 0 success, 1 the flight or campaign failed its criteria, 2 bad input (one line per "
+                   "problem), 3 no path (plan), 130 interrupted, 141 output pipe closed")
+_EXAMPLES = {
+    "plan": "  skyscout plan map1-heading0 --json plan.json --png plan.png\n"
+            "  skyscout plan my-site.yaml --planner standard --rrd plan.rrd --search-tree",
+    "fly": "  skyscout fly map1-heading0 --out out/map1 --rrd out/map1/flight.rrd\n"
+           "  skyscout fly wind-map1-from270-light --plant linear --seed 3",
+    "campaign": "  skyscout campaign map1-wind --workers 2 --out out/map1-wind\n"
+                "  skyscout campaign map1-wind --out out/map1-wind --resume\n"
+                "  skyscout campaign my-campaign.yaml --scheduler tcp://10.0.0.5:8786",
+    "replay": "  skyscout replay out/map1-wind --run 17 --rrd run17.rrd",
+    "fidelity": "  skyscout fidelity --json fidelity.json --png fidelity.png",
+    "uplink": "  skyscout uplink encode '{\"mission\": 3, \"loiter_r_m\": 120}'\n"
+              "  skyscout uplink decode 0301...  (120 bytes as hex)",
+    "scenarios": "  skyscout scenarios",
+}
+_SCENARIO_HELP = "a scenario file, or the name of a shipped one (`skyscout scenarios` lists them)"
+
+
+def _common() -> argparse.ArgumentParser:
+    """-q / -v, accepted before or after the command."""
+    c = argparse.ArgumentParser(add_help=False)
+    g = c.add_mutually_exclusive_group()
+    g.add_argument("-q", "--quiet", action="store_const", const=-1, dest="verbosity", default=argparse.SUPPRESS,
+                   help="print nothing but problems (stderr); the exit code says how it went")
+    g.add_argument("-v", "--verbose", action="store_const", const=1, dest="verbosity", default=argparse.SUPPRESS,
+                   help="also print where the inputs were found, one-off compile notices and the command's time")
+    return c
+
+
+def _command(sub, name: str, help_text: str) -> argparse.ArgumentParser:
+    return sub.add_parser(name, help=help_text, description=help_text[0].upper() + help_text[1:] + ".",
+                          parents=[_common()], formatter_class=argparse.RawDescriptionHelpFormatter,
+                          epilog=f"examples:\n{_EXAMPLES[name]}\n\nexit codes: {_EXIT_CODES[name]}")
+
+
 def _build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="skyscout", description=__doc__.splitlines()[0])
+    p = _Parser(prog="skyscout", description=__doc__.splitlines()[0], parents=[_common()],
+                formatter_class=argparse.RawDescriptionHelpFormatter,
+                epilog="Run `skyscout COMMAND --help` for a command's options and examples.\n" + _ALL_EXIT_CODES)
     p.add_argument("--version", action="version", version=f"skyscout {_version()}")
-    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    scenario_help = "a scenario file, or the name of a shipped one (skyscout scenarios lists them)"
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser, metavar="COMMAND")
 
-    pl = sub.add_parser("plan", help="plan start -> goal (modified A* or the standard 8-connected baseline)")
-    pl.add_argument("scenario", type=Path, help=scenario_help)
-    pl.add_argument("--json", type=Path, help="write the plan document here")
-    pl.add_argument("--png", type=Path, help="draw the map, zones, path and the standard A* path")
-    pl.add_argument("--planner", choices=["modified", "standard"], default=None)
-    pl.add_argument("--heuristic", choices=["thesis", "euclidean", "dubins"], default=None)
-    pl.add_argument("--rrd", type=Path, help="write a Rerun recording of the plan")
-    pl.add_argument("--search-tree", action="store_true", help="with --rrd: record the expanded nodes")
+    pl = _command(sub, "plan", "plan start -> goal with the modified A* (or the standard 8-connected baseline)")
+    pl.add_argument("scenario", type=Path, help=_SCENARIO_HELP)
+    pl.add_argument("--json", type=Path, metavar="FILE", help="write the plan document (JSON) here")
+    pl.add_argument("--png", type=Path, metavar="FILE",
+                    help="draw the map, zones raw and inflated, the path, arc centres and the standard A* path")
+    pl.add_argument("--planner", choices=["modified", "standard"], default=None,
+                    help="which planner (default: the scenario's planner.algorithm, itself default modified)")
+    pl.add_argument("--heuristic", choices=["thesis", "euclidean", "dubins"], default=None,
+                    help="the A* heuristic (default: the scenario's planner.heuristic, itself default dubins)")
+    pl.add_argument("--rrd", type=Path, metavar="FILE", help="write a Rerun recording of the plan")
+    pl.add_argument("--search-tree", action="store_true", help="with --rrd: also record every expanded node")
 
-    fl = sub.add_parser("fly", help="fly the scenario closed loop")
-    fl.add_argument("scenario", type=Path, help=scenario_help)
-    fl.add_argument("--plant", choices=["jsbsim", "linear"], default=None)
-    fl.add_argument("--seed", type=_positive_int, default=None)
-    fl.add_argument("--out", type=Path, default=None, help="output folder (default out/<scenario name>)")
-    fl.add_argument("--rrd", type=Path, default=None, help="write a Rerun recording")
+    fl = _command(sub, "fly", "plan (mission 4) and fly the scenario closed loop, then judge its expect: bands")
+    fl.add_argument("scenario", type=Path, help=_SCENARIO_HELP)
+    fl.add_argument("--plant", choices=["jsbsim", "linear"], default=None,
+                    help="the aircraft model (default: the scenario's plant, itself default jsbsim)")
+    fl.add_argument("--seed", type=_positive_int, default=None, metavar="N",
+                    help="seed of wind, sensors and turbulence (default: the scenario's seed, itself default 0)")
+    fl.add_argument("--out", type=Path, default=None, metavar="DIR",
+                    help="output folder for metrics.json, trajectory.csv, plan.json (default out/<scenario name>)")
+    fl.add_argument("--rrd", type=Path, default=None, metavar="FILE", help="write a Rerun recording of the flight")
 
-    ca = sub.add_parser("campaign", help="wind Monte-Carlo campaign")
+    ca = _command(sub, "campaign", "fly a wind Monte-Carlo campaign and judge it by its criteria")
     ca.add_argument("campaign", type=Path,
-                    help="a campaign file, or the name of a shipped one (skyscout scenarios lists them)")
-    ca.add_argument("--out", type=Path, default=None)
-    ca.add_argument("--workers", type=_positive_int, default=None)
-    ca.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://HOST:PORT")
-    ca.add_argument("--resume", action="store_true")
+                    help="a campaign file, or the name of a shipped one (`skyscout scenarios` lists them)")
+    ca.add_argument("--out", type=Path, default=None, metavar="DIR",
+                    help="campaign folder (default out/campaigns/<campaign name>); it must be new unless --resume")
+    ca.add_argument("--workers", type=_positive_int, default=None, metavar="N",
+                    help="local processes flying at once (default: the machine's cores)")
+    ca.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                    help="fly the runs on this Dask scheduler's cluster instead of locally (extra: dask)")
+    ca.add_argument("--resume", action="store_true",
+                    help="continue the campaign in --out: fly exactly the runs that have no result yet")
 
-    rp = sub.add_parser("replay", help="re-fly run I of a campaign bit-identically")
-    rp.add_argument("dir", type=Path)
-    rp.add_argument("--run", type=_positive_int, required=True)
-    rp.add_argument("--rrd", type=Path, default=None)
-    rp.add_argument("--out", type=Path, default=None)
+    rp = _command(sub, "replay", "fly run I of a campaign again, bit for bit, from the campaign folder alone")
+    rp.add_argument("dir", type=Path, metavar="DIR", help="the campaign folder (it holds manifest.json)")
+    rp.add_argument("--run", type=_positive_int, required=True, metavar="I", help="the run's index, from 0")
+    rp.add_argument("--rrd", type=Path, default=None, metavar="FILE", help="write a Rerun recording of the run")
+    rp.add_argument("--out", type=Path, default=None, metavar="DIR2",
+                    help="output folder (default DIR/replay/run_NNNNN)")
 
-    fi = sub.add_parser("fidelity", help="JSBSim model against the identified linear model")
-    fi.add_argument("--json", type=Path, default=None)
-    fi.add_argument("--png", type=Path, default=None)
+    fi = _command(sub, "fidelity", "compare the JSBSim Skyscout with the identified linear model")
+    fi.add_argument("--json", type=Path, default=None, metavar="FILE", help="write the report (JSON) here")
+    fi.add_argument("--png", type=Path, default=None, metavar="FILE", help="draw the Bode plots here")
 
-    up = sub.add_parser("uplink", help="the 120-byte ground-station packet (thesis Table 4.2)")
-    upsub = up.add_subparsers(dest="uplink_command", required=True, parser_class=_Parser)
-    de = upsub.add_parser("decode", help="hex packet -> fields as JSON")
-    de.add_argument("hex")
-    en = upsub.add_parser("encode", help="JSON fields (or @file.json) -> hex packet")
-    en.add_argument("json")
+    up = _command(sub, "uplink", "encode or decode the 120-byte ground-station packet (thesis Table 4.2)")
+    upsub = up.add_subparsers(dest="uplink_command", required=True, parser_class=_Parser, metavar="ACTION",
+                              help="decode a packet or encode one")
+    de = upsub.add_parser("decode", help="hex packet -> fields as JSON", parents=[_common()])
+    de.add_argument("hex", help="the packet as hex (spaces, colons and a 0x prefix are allowed)")
+    en = upsub.add_parser("encode", help="JSON fields (or @file.json) -> hex packet", parents=[_common()])
+    en.add_argument("json", help="the fields as a JSON object, or @FILE to read them from a file")
 
-    sub.add_parser("scenarios", help="list the shipped scenarios and campaigns with their descriptions")
+    _command(sub, "scenarios", "list the shipped scenarios and campaigns with their descriptions")
     return p
 
 
@@ -97,6 +161,35 @@ def _version() -> str:
         return version("skyscout")
     except PackageNotFoundError:
         return "unknown (not installed)"
+
+
+# the modules whose numba kernels a command compiles on a machine's first run (cache=True keeps them)
+_KERNEL_MODULES = {
+    "plan": ("skyscout.planner.kernels",),
+    "fly": ("skyscout.planner.kernels", "skyscout.gnc.kernels", "skyscout.sim.plants.linear.plant"),
+}
+_KERNEL_MODULES["replay"] = _KERNEL_MODULES["campaign"] = _KERNEL_MODULES["fly"]
+
+
+def _compile_notice(command: str) -> str | None:
+    """One line when the command will compile kernels first (no numba cache newer than a kernel
+    module's source beside it, nor in NUMBA_CACHE_DIR), else None."""
+    cold = []
+    for name in _KERNEL_MODULES.get(command, ()):
+        spec = importlib.util.find_spec(name)
+        if spec is None or spec.origin is None:
+            continue
+        src = Path(spec.origin)
+        dirs = [src.parent / "__pycache__"]
+        if os.environ.get("NUMBA_CACHE_DIR"):
+            dirs.append(Path(os.environ["NUMBA_CACHE_DIR"]))
+        mtime = src.stat().st_mtime
+        if not any(f.stat().st_mtime >= mtime for d in dirs if d.is_dir() for f in d.rglob(f"{src.stem}.*.nbi")):
+            cold.append(name.rsplit(".", 2)[-2] if name.endswith(".kernels") else name.rsplit(".", 1)[-1])
+    if not cold:
+        return None
+    return (f"skyscout: compiling the {', '.join(dict.fromkeys(cold))} kernels for this machine, once "
+            "(about 10-40 s); later runs load them in well under a second")
 
 
 # the output options of each command, and whether each names a folder (True) or a file
@@ -123,11 +216,31 @@ def _check_outputs(args) -> None:
         raise InputError(problems)
 
 
+def _say_inputs(args) -> None:
+    """-v: where each input was found (a shipped name resolves inside the package)."""
+    for kind in ("scenario", "campaign"):
+        value = getattr(args, kind, None)
+        if value is not None:
+            sys.stderr.write(f"skyscout: {kind} {value} -> {find_input(str(value), kind).resolve()}\n")
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _build_parser().parse_args(argv)
+    verbosity = getattr(args, "verbosity", 0)
+    t0 = time.perf_counter()
     try:
         _check_outputs(args)
-        return importlib.import_module(f"skyscout.sim.cli.{args.command}").run(args)
+        if verbosity > 0:
+            _say_inputs(args)
+        notice = _compile_notice(args.command)
+        if notice and verbosity >= 0:
+            sys.stderr.write(notice + "\n")
+        command = importlib.import_module(f"skyscout.sim.cli.{args.command}")
+        with contextlib.redirect_stdout(open(os.devnull, "w")) if verbosity < 0 else contextlib.nullcontext():
+            code = command.run(args)
+        if verbosity > 0:
+            sys.stderr.write(f"skyscout {args.command}: exit {code} after {time.perf_counter() - t0:.1f} s\n")
+        return code
     except InputError as exc:
         for problem in exc.problems:
             sys.stderr.write(f"{problem}\n")
@@ -135,6 +248,12 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         sys.stderr.write("skyscout: interrupted\n")
         return 130
+    except BrokenPipeError:
+        # the reader went away (`skyscout uplink decode ... | head`): no traceback, and none at exit
+        # when Python flushes stdout again
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
 
 
 def bad_input(source: str, reason: str, value=None) -> InputError:

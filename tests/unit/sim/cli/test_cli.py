@@ -159,3 +159,69 @@ def test_a_shipped_scenario_is_named_without_a_path(tmp_path, monkeypatch, capsy
     assert json.loads((tmp_path / "plan.json").read_text())["status"] == "ok"
     assert main(["plan", "no-such-scenario"]) == 2
     assert "no-such-scenario: cannot read file" in capsys.readouterr().err
+
+
+def _subparsers(parser):
+    import argparse
+
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            yield from action.choices.items()
+
+
+def test_every_option_of_every_command_explains_itself():
+    """Regression: 12 of 19 options had no help text, and exit codes lived only in the README."""
+    from skyscout.sim.cli.main import _EXIT_CODES, _build_parser
+
+    parser = _build_parser()
+    commands = dict(_subparsers(parser))
+    assert set(commands) == set(_EXIT_CODES)
+    for name, sub in commands.items():
+        for action in sub._actions:
+            assert action.help, f"{name} {action.option_strings or action.dest}: no help"
+        assert "examples:" in sub.epilog and f"skyscout {name}" in sub.epilog, name
+        assert "exit codes: 0" in sub.epilog, name
+    for name, sub in dict(_subparsers(commands["uplink"])).items():
+        assert all(a.help for a in sub._actions), name
+
+
+def test_quiet_prints_nothing_on_stdout_and_verbose_says_where_the_input_was(tmp_path):
+    res = _cli("plan", "map1-heading0", "-q", "--json", str(tmp_path / "p.json"))
+    assert res.returncode == 0 and res.stdout == "" and (tmp_path / "p.json").is_file()
+    res = _cli("-v", "plan", "map1-heading0")
+    assert res.returncode == 0 and "map1-heading0: modified A* ok" in res.stdout
+    assert "scenarios/map1-heading0.yaml" in res.stderr and "skyscout plan: exit 0 after" in res.stderr
+
+
+def test_a_closed_output_pipe_ends_quietly():
+    """Regression: `skyscout uplink decode ... | head` ended in a BrokenPipeError traceback."""
+    packet = _cli("uplink", "encode", '{"mission": 3}').stdout.strip()
+    proc = subprocess.Popen([sys.executable, "-m", "skyscout", "uplink", "decode", packet], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, cwd=ROOT)
+    proc.stdout.read(1)
+    proc.stdout.close()  # the reader goes away after one byte, as `head -c1` would
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=60) in (0, 141) and "Traceback" not in err and "BrokenPipe" not in err
+
+
+def test_first_run_compile_notice_only_without_a_kernel_cache(tmp_path, monkeypatch):
+    import importlib.util
+    import os
+    import types
+
+    from skyscout.sim.cli import main as cli_main
+
+    src = tmp_path / "kernels.py"
+    src.write_text("")
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name: types.SimpleNamespace(origin=str(src)))
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    assert "compiling" in cli_main._compile_notice("plan")
+    cache = tmp_path / "__pycache__"
+    cache.mkdir()
+    index = cache / "kernels.search-10.py311.nbi"
+    index.write_text("")
+    os.utime(index, (src.stat().st_mtime + 1, src.stat().st_mtime + 1))
+    assert cli_main._compile_notice("plan") is None
+    os.utime(index, (src.stat().st_mtime - 10, src.stat().st_mtime - 10))  # older than the source: stale
+    assert "compiling" in cli_main._compile_notice("plan")
+    assert cli_main._compile_notice("scenarios") is None

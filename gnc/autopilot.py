@@ -3,7 +3,8 @@ sideslip on rudder, with anti-windup and output limits, commanding around the tr
 
 Angles [rad], rates [rad/s], speeds [m/s]; surface signs as gnc/state.py (aileron_rad > 0 rolls
 right, elevator_rad > 0 noses down, rudder_rad > 0 yaws nose left). Pure: the integrators live in
-PidState and are passed in and returned.
+PidState and are passed in and returned. Each channel is stated once, in the numba subset: gnc.fcc
+flies it compiled (LAWS, gnc.jit), the functions here are the same laws uncompiled.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from skyscout.gnc.jit import compile_laws
 from skyscout.gnc.state import AircraftState, SurfaceCmd
 
 
@@ -23,7 +25,9 @@ class AutopilotGains:
     holds the GPS ground speed (eq 2.5); False holds the airspeed.
     Pitch (eq 2.9): pitch_kp (rad elevator per rad), pitch_ki_1ps, pitch_kd_s (per rad/s of q).
     Bank (eq 2.11): bank_kp, bank_ki_1ps, bank_kd_s (per rad/s of p).
-    Sideslip (eq 2.12): beta_kp (rad rudder per rad beta); the FCC takes it from the uplink.
+    Sideslip (eq 2.12): beta_kp (rad rudder per rad beta).
+    The FCC flies the uplink's vel_kp, vel_ki and beta_gain as speed_kp_norm_per_mps,
+    speed_ki_norm_per_m and beta_kp: gnc.missions.flown_gains is that one mapping.
     Limits: surfaces +-*_limit_rad about zero, throttle [0, 1]; |integral| of each error is held
     within *_int_limit (units of error x s), and an integral is frozen while its output saturates
     in the direction the error would push it (conditional integration). The bank integral also
@@ -86,10 +90,11 @@ def _clamp(x: float, lo: float, hi: float) -> float:
 
 
 def _pi_channel(err: float, integ: float, kp: float, ki: float, extra: float, sign: float, trim: float,
-                lo: float, hi: float, int_limit: float, dt_s: float, band: float = math.inf) -> tuple[float, float]:
+                lo: float, hi: float, int_limit: float, dt_s: float, band: float) -> tuple[float, float]:
     """One PI(D) channel u = trim + sign (kp e + ki I + extra), clamped to [lo, hi], with the
     integral I frozen while u saturates in the direction that integrating e would push it, and
-    while |e| >= band (a large step is the proportional path's job; integrating it overshoots)."""
+    while |e| >= band (a large step is the proportional path's job; integrating it overshoots;
+    band = inf for a channel that always integrates, and a non-finite e never does)."""
     cand = _clamp(integ + err * dt_s, -int_limit, int_limit) if -band < err < band else integ
     u = trim + sign * (kp * err + ki * cand + extra)
     if u > hi or u < lo:
@@ -109,17 +114,18 @@ def speed_hold(speed_mps: float, speed_cmd_mps: float, integ_m: float, kp: float
     Eq 2.6 writes delta_t = +kP e_v + kI int(e_v) with e_v = v - v_cmd and kP, kI > 0, which
     opens the throttle when too fast; the physical law is delta_t = trim - (kP e_v + kI int e_v)."""
     e = speed_mps - speed_cmd_mps
-    return _pi_channel(e, integ_m, kp, ki, 0.0, -1.0, trim_throttle_norm, 0.0, 1.0, int_limit_m, dt_s)
+    return _pi_channel(e, integ_m, kp, ki, 0.0, -1.0, trim_throttle_norm, 0.0, 1.0, int_limit_m, dt_s, math.inf)
 
 
 def pitch_hold(theta_rad: float, theta_cmd_rad: float, q_radps: float, integ: float, gains: AutopilotGains,
                trim_elevator_rad: float, dt_s: float) -> tuple[float, float]:
     """Elevator [rad] and new integral (thesis eqs 2.8-2.9): de = kP e + kI int e + kD q,
-    e = theta - theta_cmd; elevator > 0 noses down, so a pitch above the command pushes down."""
+    e = theta - theta_cmd; elevator > 0 noses down, so a pitch above the command pushes down.
+    gains: AutopilotGains, or any record with its field names (gnc.fcc's compiled constants)."""
     e = theta_rad - theta_cmd_rad
     lim = gains.elevator_limit_rad
     return _pi_channel(e, integ, gains.pitch_kp, gains.pitch_ki_1ps, gains.pitch_kd_s * q_radps, 1.0,
-                       trim_elevator_rad, -lim, lim, gains.pitch_int_limit_rad_s, dt_s)
+                       trim_elevator_rad, -lim, lim, gains.pitch_int_limit_rad_s, dt_s, math.inf)
 
 
 def bank_hold(phi_rad: float, phi_cmd_rad: float, p_radps: float, integ: float, gains: AutopilotGains,
@@ -141,34 +147,16 @@ def sideslip_hold(beta_rad: float, beta_kp: float, rudder_trim_rad: float, trim_
 
 def control(phi: float, theta: float, p: float, q: float, beta: float, speed_mps: float,
             roll_cmd_rad: float, pitch_cmd_rad: float, speed_cmd_mps: float, pid: PidState,
-            gains: AutopilotGains, trim: SurfaceCmd, dt_s: float, speed_kp: float, speed_ki: float,
-            beta_kp: float, rudder_trim_rad: float) -> tuple[SurfaceCmd, PidState]:
-    """All four channels from plain floats; angles [rad], rates [rad/s], speeds [m/s].
-    speed_kp/speed_ki/beta_kp/rudder_trim_rad come from the uplink in the FCC."""
-    ail, elev, rud, thr, si, pi_, bi = control_core(
-        phi, theta, p, q, beta, speed_mps, roll_cmd_rad, pitch_cmd_rad, speed_cmd_mps, pid.speed_int_m,
-        pid.pitch_int_rad_s, pid.bank_int_rad_s, gains, trim, dt_s, speed_kp, speed_ki, beta_kp, rudder_trim_rad)
+            gains: AutopilotGains, trim: SurfaceCmd, dt_s: float, rudder_trim_rad: float = 0.0) -> tuple[SurfaceCmd, PidState]:
+    """All four channels (speed_hold, pitch_hold, bank_hold, sideslip_hold) from plain floats;
+    angles [rad], rates [rad/s], speeds [m/s]. The FCC flies the uplink's speed and sideslip gains
+    by handing in the gains they map onto (gnc.missions.flown_gains)."""
+    thr, si = speed_hold(speed_mps, speed_cmd_mps, pid.speed_int_m, gains.speed_kp_norm_per_mps,
+                         gains.speed_ki_norm_per_m, trim.throttle_norm, gains.speed_int_limit_m, dt_s)
+    elev, pi_ = pitch_hold(theta, pitch_cmd_rad, q, pid.pitch_int_rad_s, gains, trim.elevator_rad, dt_s)
+    ail, bi = bank_hold(phi, roll_cmd_rad, p, pid.bank_int_rad_s, gains, trim.aileron_rad, dt_s)
+    rud = sideslip_hold(beta, gains.beta_kp, rudder_trim_rad, trim.rudder_rad, gains.rudder_limit_rad)
     return SurfaceCmd(ail, elev, rud, thr), PidState(si, pi_, bi)
-
-
-def control_core(phi, theta, p, q, beta, speed_mps, roll_cmd_rad, pitch_cmd_rad, speed_cmd_mps, speed_int_m,
-                 pitch_int_rad_s, bank_int_rad_s, gains: AutopilotGains, trim: SurfaceCmd, dt_s, speed_kp,
-                 speed_ki, beta_kp, rudder_trim_rad):
-    """control() as a plain tuple (aileron, elevator, rudder [rad], throttle [0, 1], then the three
-    new integrals), for the 50 Hz path (no objects per step)."""
-    # the channels of speed_hold, pitch_hold, bank_hold and sideslip_hold, without their wrappers
-    thr, si = _pi_channel(speed_mps - speed_cmd_mps, speed_int_m, speed_kp, speed_ki, 0.0, -1.0, trim.throttle_norm,
-                          0.0, 1.0, gains.speed_int_limit_m, dt_s)
-    lim = gains.elevator_limit_rad
-    elev, pi_ = _pi_channel(theta - pitch_cmd_rad, pitch_int_rad_s, gains.pitch_kp, gains.pitch_ki_1ps,
-                            gains.pitch_kd_s * q, 1.0, trim.elevator_rad, -lim, lim, gains.pitch_int_limit_rad_s, dt_s)
-    lim = gains.aileron_limit_rad
-    ail, bi = _pi_channel(phi - roll_cmd_rad, bank_int_rad_s, gains.bank_kp, gains.bank_ki_1ps, gains.bank_kd_s * p,
-                          -1.0, trim.aileron_rad, -lim, lim, gains.bank_int_limit_rad_s, dt_s, gains.bank_int_band_rad)
-    lim = gains.rudder_limit_rad
-    rud = trim.rudder_rad + rudder_trim_rad - beta_kp * beta
-    rud = -lim if rud < -lim else (lim if rud > lim else rud)
-    return ail, elev, rud, thr, si, pi_, bi
 
 
 def step(state: AircraftState, cmd: AttitudeCmd, pid: PidState, gains: AutopilotGains, trim: SurfaceCmd,
@@ -179,5 +167,8 @@ def step(state: AircraftState, cmd: AttitudeCmd, pid: PidState, gains: Autopilot
     p, q, _ = state.omega_frd_radps.tolist()
     speed = state.groundspeed_mps if gains.speed_on_groundspeed else state.airspeed_mps
     return control(phi, theta, p, q, state.beta_rad, speed, cmd.roll_cmd_rad, cmd.pitch_cmd_rad,
-                   cmd.speed_cmd_mps, pid, gains, trim, dt_s, gains.speed_kp_norm_per_mps,
-                   gains.speed_ki_norm_per_m, gains.beta_kp, rudder_trim_rad)
+                   cmd.speed_cmd_mps, pid, gains, trim, dt_s, rudder_trim_rad)
+
+
+# compiled in one namespace (gnc.jit): gnc.fcc's step calls these
+LAWS = compile_laws(globals(), ("_clamp", "_pi_channel", "speed_hold", "pitch_hold", "bank_hold", "sideslip_hold"))

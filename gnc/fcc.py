@@ -2,13 +2,11 @@
 
 Mission logic, guidance (eqs 2.1-2.4, 4.2.2) and autopilot (eqs 2.5-2.12) at 50 Hz. Inputs and
 outputs in the local NED frame, SI, radians. All memory is explicit (FccMemory in, FccMemory out).
-step() does the mission logic in Python and the per-step laws in one compiled call
-(gnc.kernels.step_kernel); _step_python states the same laws in plain Python, with the math module,
-and flies the steps the kernel hands back (non-finite values, the rare geometry that needs
-math.hypot) or every step without numba. tests/unit/gnc/test_fcc_laws.py holds both to the public
-functions of gnc.guidance and gnc.autopilot bit for bit. The results are built as a SurfaceCmd
-(frozen_maker) and NamedTuples (tuple.__new__): the loop around JSBSim costs ~13 us per 20 ms
-control step (benchmarks/sim.py).
+step() does the mission logic in Python and the per-step laws in one call of step_laws, stated
+once in the numba subset over the laws of gnc.guidance and gnc.autopilot: compiled (gnc.jit) for
+every step it can fly, and the same source uncompiled, with math.hypot exact, for the steps the
+compiled call hands back (FALLBACK: non-finite inputs, the geometry that needs math.hypot) and for
+every step without numba. tests/unit/gnc/test_fcc_laws.py holds both bit for bit.
 """
 
 from __future__ import annotations
@@ -19,14 +17,27 @@ from typing import NamedTuple
 
 import numpy as np
 
-from skyscout.gnc import guidance, kernels
-from skyscout.gnc.autopilot import AutopilotGains, PidState, _pi_channel
-from skyscout.gnc.guidance import GuidanceParams, PathSeg
-from skyscout.gnc.missions import (MISSION_BANK_HOLD, MISSION_LINE_NORTH, MISSION_LOITER, MISSION_MANUAL, OnboardConfig, goal_loiter_center, line_north)
+from skyscout.gnc import autopilot, guidance, jit
+from skyscout.gnc.autopilot import AutopilotGains, PidState, bank_hold, pitch_hold, sideslip_hold, speed_hold
+from skyscout.gnc.guidance import (FALLBACK, OK, GuidanceParams, PathSeg, bank_from_accel, follow_path_law, loiter_law,
+                                   longitudinal_guidance, scheduled_l1_m, turn_efficiency_update)
+from skyscout.gnc.missions import (MISSION_BANK_HOLD, MISSION_LINE_NORTH, MISSION_LOITER, MISSION_MANUAL, OnboardConfig,
+                                   flown_gains, goal_loiter_center, line_north)
 from skyscout.gnc.state import AircraftState, SurfaceCmd, frozen_maker, state_floats
 
 _NAN = math.nan
-_sin, _cos, _tan, _atan, _sqrt = math.sin, math.cos, math.tan, math.atan, math.sqrt
+LOOKAHEAD_SEGMENTS = 4  # segments past the current one searched for the L1 target (follow_path's default)
+MODE_BANK, MODE_PATH, MODE_LOITER = 1, 2, 3  # what step_laws flies: mission 1, a path, a loiter circle
+_LINE, _CIRCLE, _PATH = 0, 1, 2  # MissionContext.forms entries
+
+# A PathSeg as a numpy record (its field names): the compiled laws read seg.radius_m as the
+# uncompiled ones read it from the PathSeg itself.
+SEG_DTYPE = np.dtype([(f.name, np.bool_ if f.name == "is_arc" else np.float64) for f in fields(PathSeg)])
+
+
+def segment_rows(segs) -> np.ndarray:
+    """PathSegs as a record array of SEG_DTYPE, for the compiled laws."""
+    return np.array([tuple(getattr(sg, f) for f in SEG_DTYPE.names) for sg in segs], dtype=SEG_DTYPE)
 
 
 @dataclass(frozen=True, slots=True)
@@ -35,27 +46,19 @@ class MissionContext:
 
     line: mission 2's line (fixed when the mission starts); circle: the loiter circle of mission 3
     or of mission 4 after the goal (guidance.make_circle), None otherwise; plan_ref/path: the plan
-    object last given and its compiled form."""
+    object last given and its compiled form; forms: (line, circle, path) each as (PathSegs, their
+    records), what step_laws reads uncompiled and compiled, made once with the context."""
 
     line: PathSeg | None = None
     circle: PathSeg | None = None
     plan_ref: object = None
     path: tuple = ()
-    # line, circle and path as gnc.kernels segment rows, made once with the context
-    line_rows: np.ndarray = field(init=False, repr=False, compare=False)
-    circle_rows: np.ndarray = field(init=False, repr=False, compare=False)
-    path_rows: np.ndarray = field(init=False, repr=False, compare=False)
+    forms: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "line_rows", _segment_rows(() if self.line is None else (self.line,)))
-        object.__setattr__(self, "circle_rows", _segment_rows(() if self.circle is None else (self.circle,)))
-        object.__setattr__(self, "path_rows", _segment_rows(self.path))
-
-
-def _segment_rows(segs) -> np.ndarray:
-    """PathSegs as an (n, 14) float array of their fields in order (gnc.kernels.SEG_*)."""
-    rows = [[float(getattr(sg, f.name)) for f in fields(PathSeg)] for sg in segs]
-    return np.array(rows, dtype=np.float64).reshape(-1, len(fields(PathSeg)))
+        line = () if self.line is None else (self.line,)
+        circle = () if self.circle is None else (self.circle,)
+        object.__setattr__(self, "forms", tuple((segs, segment_rows(segs)) for segs in (line, circle, self.path)))
 
 
 _NO_CONTEXT = MissionContext()
@@ -143,8 +146,8 @@ _make_cmd = frozen_maker(SurfaceCmd)
 _MANUAL_OUT = FccOutput(MISSION_MANUAL, _NAN, _NAN, _NAN, _NAN, _NAN, _NAN, _NAN, _NAN, 0, False)
 
 
-def propagate_gps(vn: float, ve: float, psi: float, psi_dot: float, airspeed: float, mem: FccMemory,
-                  latency_s: float, dt_s: float) -> tuple[float, float, float, float, float, float, float, float]:
+def propagate_gps(vn: float, ve: float, psi: float, psi_dot: float, airspeed: float, gps_vn: float, gps_ve: float,
+                  air0_n: float, air0_e: float, dpos_n: float, dpos_e: float, latency_s: float, dt_s: float):
     """Ground velocity [m/s] and position correction [m] (north, east) brought from the latest GPS
     fix to now, and the new memory entries (gps_vn, gps_ve, air0_n, air0_e, dpos_n, dpos_e).
 
@@ -158,17 +161,129 @@ def propagate_gps(vn: float, ve: float, psi: float, psi_dot: float, airspeed: fl
     the position is corrected by the integral of v_now - v_fix since the time of validity:
     0.5 latency (v_now - v_fix) at arrival (a linear growth), then (v_now - v_fix) dt each step.
     A new fix is recognised by a changed velocity (the receiver's noise makes each fix differ).
-    psi [rad] heading, psi_dot [rad/s] its rate, airspeed [m/s]; latency_s, dt_s [s]."""
+    psi [rad] heading, psi_dot [rad/s] its rate, airspeed [m/s]; gps_vn .. dpos_e: the memory
+    (FccMemory's fields of those names) [m/s, m]; latency_s, dt_s [s]."""
     c, s = math.cos(psi), math.sin(psi)
-    if vn != mem.gps_vn_mps or ve != mem.gps_ve_mps:
+    if vn != gps_vn or ve != gps_ve:
         p0 = psi - psi_dot * latency_s
         a0n, a0e = airspeed * math.cos(p0), airspeed * math.sin(p0)
         dvn, dve = airspeed * c - a0n, airspeed * s - a0e
         half = 0.5 * latency_s
         return vn + dvn, ve + dve, half * dvn, half * dve, vn, ve, a0n, a0e
-    a0n, a0e = mem.air0_n_mps, mem.air0_e_mps
+    a0n, a0e = air0_n, air0_e
     dvn, dve = airspeed * c - a0n, airspeed * s - a0e
-    return (vn + dvn, ve + dve, mem.dpos_n_m + dvn * dt_s, mem.dpos_e_m + dve * dt_s, vn, ve, a0n, a0e)
+    return vn + dvn, ve + dve, dpos_n + dvn * dt_s, dpos_e + dve * dt_s, vn, ve, a0n, a0e
+
+
+# The configuration as step_laws reads it: the onboard configuration's commands, the guidance
+# parameters and the flown autopilot gains under their own field names, and the trim.
+FccConstants = NamedTuple("FccConstants", [
+    ("guidance_l_m", float), ("cruise_vel_mps", float), ("target_height_m", float), ("target_phi_rad", float),
+    ("rudder_trim_rad", float),
+    *((f.name, bool if f.type == "bool" else float) for f in fields(GuidanceParams)),
+    *((f.name, bool if f.type == "bool" else float) for f in fields(AutopilotGains)),
+    ("trim_aileron_rad", float), ("trim_elevator_rad", float), ("trim_rudder_rad", float), ("trim_throttle_norm", float)])
+# ... and as one numpy record (a 1-row array: numba unboxes it in ~0.1 us, a 40-field tuple in ~2 us)
+CONSTANTS_DTYPE = np.dtype([(n, np.bool_ if t is bool else np.float64) for n, t in FccConstants.__annotations__.items()])
+
+
+class StepLaws(NamedTuple):
+    """What step_laws returns: status (OK, or FALLBACK: fly the step uncompiled, the rest then
+    undefined), surface commands [rad, throttle 0..1], the new memory entries (FccMemory's names),
+    the guidance commands and internals (FccOutput's names), the segment and whether the path's
+    end is passed (mission 4 then flies the goal loiter this same step)."""
+
+    status: int
+    aileron_rad: float
+    elevator_rad: float
+    rudder_rad: float
+    throttle_norm: float
+    speed_int_m: float
+    pitch_int_rad_s: float
+    bank_int_rad_s: float
+    turn_eff: float
+    gps_vn_mps: float
+    gps_ve_mps: float
+    air0_n_mps: float
+    air0_e_mps: float
+    dpos_n_m: float
+    dpos_e_m: float
+    roll_cmd_rad: float
+    pitch_cmd_rad: float
+    gamma_cmd_rad: float
+    accel_cmd_mps2: float
+    target_n_m: float
+    target_e_m: float
+    xte_m: float
+    seg_index: int
+    done: bool
+
+
+def step_laws(mode, pn, pe, pd, vn, ve, phi, theta, psi, p, q, r, airspeed, alpha, beta, si, pi_, bi, turn_eff,
+              gps_vn, gps_ve, air0_n, air0_e, dpos_n, dpos_e, seg_index, consts, path, dt_s, exact_hypot):
+    """The per-step laws of one automatic-mission step, in the numba subset: GPS propagation
+    (propagate_gps), the L1 distance (guidance.scheduled_l1_m), the lateral law of the mode
+    (MODE_BANK: the target bank, mission 1; MODE_PATH: guidance.follow_path_law on path from
+    seg_index; MODE_LOITER: guidance.loiter_law on path[0]), the turn-efficiency feedforward and
+    the bank limit (eqs 2.2-2.4), the flight-path command (eq 2.1) and the four autopilot channels
+    (eqs 2.5-2.12). NED position [m], velocity [m/s], Euler angles [rad], body rates [rad/s], air
+    data [m/s, rad]; si .. dpos_e: FccMemory's entries; consts: a 1-sequence of FccConstants (or
+    its record); path: PathSegs (or their records); dt_s [s]. Returns a StepLaws tuple.
+    exact_hypot False (the compiled call): FALLBACK for non-finite inputs and where math.hypot is
+    needed; True: computes them."""
+    nan = math.nan
+    k = consts[0]
+    if not exact_hypot:
+        total = (pn + pe + pd + vn + ve + phi + theta + psi + p + q + r + airspeed + alpha + beta + si + pi_ + bi
+                 + turn_eff + gps_vn + gps_ve + air0_n + air0_e + dpos_n + dpos_e)
+        if not total - total == 0.0:  # a NaN or inf anywhere: uncompiled, it propagates as Python does
+            return (FALLBACK, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan,
+                    nan, nan, nan, seg_index, False)
+    gvn, gve = vn, ve
+    if k.gps_propagate:
+        psi_dot = (q * math.sin(phi) + r * math.cos(phi)) / math.cos(theta)  # Euler kinematics
+        vn, ve, dpn, dpe, gvn, gve, a0n, a0e = propagate_gps(vn, ve, psi, psi_dot, airspeed, gps_vn, gps_ve, air0_n,
+                                                             air0_e, dpos_n, dpos_e, k.gps_latency_s, dt_s)
+        pn += dpn
+        pe += dpe
+    else:
+        dpn = dpe = a0n = a0e = 0.0
+    vg = math.sqrt(vn * vn + ve * ve)
+    l1 = scheduled_l1_m(k.guidance_l_m, vg, k.cruise_vel_mps, k)
+    done = False
+    if mode == MODE_BANK:
+        lim = k.bank_limit_rad
+        t = k.target_phi_rad
+        roll_cmd = lim if t > lim else (-lim if t < -lim else t)
+        accel = k.g_mps2 * math.tan(roll_cmd)
+        tn = te = xte = nan
+    else:
+        if mode == MODE_LOITER:
+            st, a, tn, te, xte = loiter_law(pn, pe, vn, ve, path[0], l1, k, exact_hypot)
+            radius = path[0].radius_m
+        else:
+            st, a, tn, te, xte, seg_index, done = follow_path_law(pn, pe, vn, ve, path, seg_index, l1, k,
+                                                                  LOOKAHEAD_SEGMENTS, exact_hypot)
+            radius = path[seg_index].radius_m  # NaN on lines: no feedforward, no adaptation
+        if st != OK:
+            return (FALLBACK, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan,
+                    nan, nan, nan, seg_index, False)
+        turn_eff, ff = turn_efficiency_update(xte, radius, vg, l1, turn_eff, k, dt_s)
+        accel = a + ff
+        roll_cmd = bank_from_accel(accel, k)
+    gamma_cmd, theta_cmd = longitudinal_guidance(-pd, k.target_height_m, alpha, k)
+    speed = vg if k.speed_on_groundspeed else airspeed
+    thr, si = speed_hold(speed, k.cruise_vel_mps, si, k.speed_kp_norm_per_mps, k.speed_ki_norm_per_m,
+                         k.trim_throttle_norm, k.speed_int_limit_m, dt_s)
+    elev, pi_ = pitch_hold(theta, theta_cmd, q, pi_, k, k.trim_elevator_rad, dt_s)
+    ail, bi = bank_hold(phi, roll_cmd, p, bi, k, k.trim_aileron_rad, dt_s)
+    rud = sideslip_hold(beta, k.beta_kp, k.rudder_trim_rad, k.trim_rudder_rad, k.rudder_limit_rad)
+    return (OK, ail, elev, rud, thr, si, pi_, bi, turn_eff, gvn, gve, a0n, a0e, dpn, dpe, roll_cmd, theta_cmd,
+            gamma_cmd, accel, tn, te, xte, seg_index, done)
+
+
+LAWS = jit.compile_laws(globals(), ("propagate_gps", "step_laws"), guidance.LAWS, autopilot.LAWS)
+_compiled_step = LAWS.step_laws if LAWS is not None else None  # None: numba missing, every step uncompiled
 
 
 def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, gains: AutopilotGains,
@@ -179,104 +294,106 @@ def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, 
     (decoded uplink); plan_segments: the mission-4 plan (planner segments, compiled PathSegs, or
     None/empty), compiled once per distinct object; mem: the memory from the previous step
     (FccMemory.initial() at the start); gains, params: autopilot gains and guidance parameters
-    (the uplink's speed gains, beta gain, rudder trim and L take precedence over the
-    corresponding entries of gains); trim: the trim surface commands (Plant.trim_cmd()); dt_s [s].
+    (the gains flown are missions.flown_gains(cfg, gains): the uplink's speed and beta gains);
+    trim: the trim surface commands (Plant.trim_cmd()); dt_s [s].
     The uplinked L is scaled with the ground speed (guidance.scheduled_l1_m), and the GPS
     velocity and position are propagated from the latest fix (propagate_gps) when
     params.gps_propagate is set. Mission 0 (manual) holds trim and clears the integrators. Mission 4
     without a plan loiters about the origin as mission 3 does. A new mission starts from its
     beginning; the integrators carry over between automatic missions (bumpless)."""
     mission = cfg.mission
-    ctx = mem.ctx
     if mission == MISSION_MANUAL:
         return _manual_step(mem, plan_segments, trim)
-    K = _constants(cfg, gains, params, trim) if _kernel is not None else None
-    if K is None:
-        return _step_python(nav, cfg, plan_segments, mem, gains, params, trim, dt_s)
-    # the mission logic of _step_python, then its laws in one compiled call
     pn, pe, pd, vn, ve, _, phi, theta, psi, p, q, r = nav.floats or state_floats(nav)
-    seg_index, in_loiter, ctx = _mission_context(mission, plan_segments, mem, ctx)
-    path = ctx.path
+    seg_index, in_loiter, ctx = _mission_context(mission, plan_segments, mem, mem.ctx)
     follows_plan = False
+    k_seg = seg_index
     if mission == MISSION_BANK_HOLD:
-        mode, rows, k_seg = kernels.MODE_BANK, ctx.path_rows, seg_index
+        mode, which = MODE_BANK, _PATH
     elif mission == MISSION_LINE_NORTH:
         if ctx.line is None:
             ctx = MissionContext(line_north(psi), ctx.circle, ctx.plan_ref, ctx.path)
-        mode, rows, k_seg = kernels.MODE_PATH, ctx.line_rows, 0
-    elif mission == MISSION_LOITER or not path:
+        mode, which, k_seg = MODE_PATH, _LINE, 0
+    elif mission == MISSION_LOITER or not ctx.path:
         in_loiter = True
         c = ctx.circle
         if c is None or c.radius_m != cfg.loiter_r_m or c.center_n != 0.0 or c.center_e != 0.0:
             ctx = MissionContext(ctx.line, guidance.make_circle((0.0, 0.0), cfg.loiter_r_m), ctx.plan_ref, ctx.path)
-        mode, rows, k_seg = kernels.MODE_LOITER, ctx.circle_rows, seg_index
+        mode, which = MODE_LOITER, _CIRCLE
     elif in_loiter:
         if ctx.circle is None or abs(ctx.circle.radius_m) != abs(cfg.loiter_r_m):  # new loiter R
-            cn, ce, rho = goal_loiter_center(path, cfg.loiter_r_m)
-            ctx = MissionContext(ctx.line, guidance.make_circle((cn, ce), rho), ctx.plan_ref, path)
-        mode, rows, k_seg = kernels.MODE_LOITER, ctx.circle_rows, seg_index
+            ctx = _goal_loiter(ctx, cfg)
+        mode, which = MODE_LOITER, _CIRCLE
     else:
-        mode, rows, k_seg, follows_plan = kernels.MODE_PATH, ctx.path_rows, seg_index, True
+        mode, which, follows_plan = MODE_PATH, _PATH, True
     if mem.mission > MISSION_MANUAL:
         si, pi_, bi = mem.speed_int_m, mem.pitch_int_rad_s, mem.bank_int_rad_s
     else:
         si = pi_ = bi = 0.0  # integrators were not running in manual flight
     args = (pn, pe, pd, vn, ve, phi, theta, psi, p, q, r, nav.airspeed_mps, nav.alpha_rad, nav.beta_rad, si, pi_, bi,
             mem.turn_eff, mem.gps_vn_mps, mem.gps_ve_mps, mem.air0_n_mps, mem.air0_e_mps, mem.dpos_n_m, mem.dpos_e_m)
-    res = _kernel(mode, *args, k_seg, K, rows, dt_s)
+    consts = _constants(cfg, gains, params, trim)
+    res = None
+    if consts.record is not None and _compiled_step is not None:
+        res, seg_out, loiter_out, ctx_out = _fly(True, mode, which, args, k_seg, seg_index, in_loiter, ctx,
+                                                 follows_plan, cfg, consts, dt_s)
+    if res is None or res.status != OK:  # the same laws uncompiled, math.hypot exact
+        res, seg_out, loiter_out, ctx_out = _fly(False, mode, which, args, k_seg, seg_index, in_loiter, ctx,
+                                                 follows_plan, cfg, consts, dt_s)
+    new_mem = _new_tuple(FccMemory, (mission, seg_out, res.speed_int_m, res.pitch_int_rad_s, res.bank_int_rad_s,
+                                     res.turn_eff, loiter_out, ctx_out, res.gps_vn_mps, res.gps_ve_mps, res.air0_n_mps,
+                                     res.air0_e_mps, res.dpos_n_m, res.dpos_e_m))
+    out = _new_tuple(FccOutput, (mission, res.roll_cmd_rad, res.pitch_cmd_rad, res.gamma_cmd_rad, cfg.cruise_vel_mps,
+                                 res.accel_cmd_mps2, res.target_n_m, res.target_e_m, res.xte_m, seg_out, loiter_out))
+    return _make_cmd(res.aileron_rad, res.elevator_rad, res.rudder_rad, res.throttle_norm), new_mem, out
+
+
+def _fly(compiled: bool, mode: int, which: int, args: tuple, k_seg: int, seg_index: int, in_loiter: bool,
+         ctx: MissionContext, follows_plan: bool, cfg: OnboardConfig, consts, dt_s: float):
+    """step_laws once (compiled or not) on the context's segments, and once more on the goal
+    loiter when the plan's end is passed this step: (StepLaws, seg_index, in_loiter, ctx)."""
+    law, c, form = (_compiled_step, consts.record, 1) if compiled else (step_laws, consts.python, 0)
+    res = _new_tuple(StepLaws, law(mode, *args, k_seg, c, ctx.forms[which][form], dt_s, not compiled))
     if follows_plan:
-        seg_index = res[22]
-        if res[23] and res[0] == kernels.OK:  # past the plan's end: the goal loiter from this step on
+        seg_index = res.seg_index
+        if res.done and res.status == OK:  # past the plan's end: the goal loiter from this step on
             in_loiter = True
-            cn, ce, rho = goal_loiter_center(path, cfg.loiter_r_m)
-            ctx = MissionContext(ctx.line, guidance.make_circle((cn, ce), rho), ctx.plan_ref, path)
-            res = _kernel(kernels.MODE_LOITER, *args, seg_index, K, ctx.circle_rows, dt_s)
-    if res[0] != kernels.OK:
-        return _step_python(nav, cfg, plan_segments, mem, gains, params, trim, dt_s)
-    (_, ail, elev, rud, thr, si, pi_, bi, turn_eff, gvn, gve, a0n, a0e, dpn, dpe, roll_cmd, theta_cmd, gamma_cmd, accel,
-     tn, te, xte, _, _) = res
-    new_mem = _new_tuple(FccMemory, (mission, seg_index, si, pi_, bi, turn_eff, in_loiter, ctx, gvn, gve, a0n, a0e,
-                                     dpn, dpe))
-    out = _new_tuple(FccOutput, (mission, roll_cmd, theta_cmd, gamma_cmd, cfg.cruise_vel_mps, accel, tn, te, xte,
-                                 seg_index, in_loiter))
-    return _make_cmd(ail, elev, rud, thr), new_mem, out
+            ctx = _goal_loiter(ctx, cfg)
+            res = _new_tuple(StepLaws, law(MODE_LOITER, *args, seg_index, c, ctx.forms[_CIRCLE][form], dt_s,
+                                           not compiled))
+    return res, seg_index, in_loiter, ctx
 
 
-_kernel = kernels.step_kernel if kernels.AVAILABLE else None  # None: numba missing, Python only
+def _goal_loiter(ctx: MissionContext, cfg: OnboardConfig) -> MissionContext:
+    """The context with mission 4's loiter circle at the goal (missions.goal_loiter_center)."""
+    cn, ce, rho = goal_loiter_center(ctx.path, cfg.loiter_r_m)
+    return MissionContext(ctx.line, guidance.make_circle((cn, ce), rho), ctx.plan_ref, ctx.path)
+
+
+class _Constants(NamedTuple):
+    python: tuple  # (FccConstants,): what step_laws reads uncompiled
+    record: np.ndarray | None  # the same as a 1-row CONSTANTS_DTYPE array; None without numba or if not finite
+
+
 _K_MEMO: list = [None]  # (cfg, gains, params, trim, constants) of the last configuration flown
 
 
-def _constants(cfg: OnboardConfig, gains: AutopilotGains, params: GuidanceParams, trim: SurfaceCmd):
-    """The configuration as gnc.kernels' constants vector (K_* entries), or None when an entry is
-    not finite (the Python statement then flies every step). Memoised on the objects' identity (a
-    pure function of immutable inputs; the memo holds them, so an id is never reused)."""
+def _constants(cfg: OnboardConfig, gains: AutopilotGains, params: GuidanceParams, trim: SurfaceCmd) -> _Constants:
+    """The configuration as step_laws reads it. Memoised on the objects' identity (a pure
+    function of immutable inputs; the memo holds them, so an id is never reused)."""
     m = _K_MEMO[0]
     if m is not None and m[0] is cfg and m[1] is gains and m[2] is params and m[3] is trim:
         return m[4]
-    k = np.empty(kernels.N_CONSTANTS)
-    for i, v in ((kernels.K_L, cfg.guidance_l_m), (kernels.K_VCMD, cfg.cruise_vel_mps),
-                 (kernels.K_HCMD, cfg.target_height_m), (kernels.K_PHI_T, cfg.target_phi_rad),
-                 (kernels.K_VKP, cfg.vel_kp), (kernels.K_VKI, cfg.vel_ki), (kernels.K_BETA_K, cfg.beta_gain),
-                 (kernels.K_RUD_TRIM, cfg.rudder_trim_rad), (kernels.K_PROPAGATE, bool(params.gps_propagate)),
-                 (kernels.K_LATENCY, params.gps_latency_s), (kernels.K_SCHEDULE, bool(params.l1_speed_schedule)),
-                 (kernels.K_RATIO_MIN, params.l1_speed_ratio_min), (kernels.K_RATIO_MAX, params.l1_speed_ratio_max),
-                 (kernels.K_BANK_LIM, params.bank_limit_rad), (kernels.K_G, params.g_mps2),
-                 (kernels.K_MIN_GS2, params.min_groundspeed_mps ** 2), (kernels.K_TA_FRAC, params.turn_adapt_frac),
-                 (kernels.K_TA_BAND, params.turn_adapt_band_m), (kernels.K_TA_LIM, params.turn_adapt_limit),
-                 (kernels.K_K_GAMMA, params.k_gamma_radpm), (kernels.K_GAMMA_LIM, params.gamma_limit_rad),
-                 (kernels.K_SPEED_GS, bool(gains.speed_on_groundspeed)), (kernels.K_SI_LIM, gains.speed_int_limit_m),
-                 (kernels.K_PKP, gains.pitch_kp), (kernels.K_PKI, gains.pitch_ki_1ps),
-                 (kernels.K_PKD, gains.pitch_kd_s),
-                 (kernels.K_E_LIM, gains.elevator_limit_rad), (kernels.K_PI_LIM, gains.pitch_int_limit_rad_s),
-                 (kernels.K_BKP, gains.bank_kp), (kernels.K_BKI, gains.bank_ki_1ps), (kernels.K_BKD, gains.bank_kd_s),
-                 (kernels.K_A_LIM, gains.aileron_limit_rad), (kernels.K_BI_LIM, gains.bank_int_limit_rad_s),
-                 (kernels.K_B_BAND, gains.bank_int_band_rad), (kernels.K_R_LIM, gains.rudder_limit_rad),
-                 (kernels.K_TRIM_A, trim.aileron_rad), (kernels.K_TRIM_E, trim.elevator_rad),
-                 (kernels.K_TRIM_R, trim.rudder_rad), (kernels.K_TRIM_T, trim.throttle_norm)):
-        k[i] = float(v)
-    k = k if np.isfinite(k).all() else None
-    _K_MEMO[0] = (cfg, gains, params, trim, k)
-    return k
+    flown = flown_gains(cfg, gains)
+    k = FccConstants(cfg.guidance_l_m, cfg.cruise_vel_mps, cfg.target_height_m, cfg.target_phi_rad, cfg.rudder_trim_rad,
+                     *(getattr(params, f.name) for f in fields(GuidanceParams)),
+                     *(getattr(flown, f.name) for f in fields(AutopilotGains)),
+                     trim.aileron_rad, trim.elevator_rad, trim.rudder_rad, trim.throttle_norm)
+    finite = all(math.isfinite(v) for v in k)
+    record = np.array([tuple(k)], dtype=CONSTANTS_DTYPE) if finite and _compiled_step is not None else None
+    consts = _Constants((k,), record)
+    _K_MEMO[0] = (cfg, gains, params, trim, consts)
+    return consts
 
 
 def _mission_context(mission: int, plan_segments, mem: FccMemory, ctx: MissionContext):
@@ -300,132 +417,21 @@ def _manual_step(mem: FccMemory, plan_segments, trim: SurfaceCmd) -> tuple[Surfa
     return trim, FccMemory(MISSION_MANUAL, ctx=MissionContext(plan_ref=plan_segments)), _MANUAL_OUT
 
 
-def _step_python(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, gains: AutopilotGains,
-                 params: GuidanceParams, trim: SurfaceCmd, dt_s: float) -> tuple[SurfaceCmd, FccMemory, FccOutput]:
-    """step() in Python: the statement of every law that gnc.kernels.step_kernel compiles, and the
-    step for what the kernel hands back (non-finite values, the geometry that needs math.hypot)."""
-    mission = cfg.mission
-    ctx = mem.ctx
-    if mission == MISSION_MANUAL:
-        return _manual_step(mem, plan_segments, trim)
 
-    pn, pe, pd, vn, ve, _, phi, theta, psi, p, q, r = nav.floats or state_floats(nav)
-    airspeed = nav.airspeed_mps
-    # The laws below are those of propagate_gps, gnc.guidance (scheduled_l1_m,
-    # turn_efficiency_update, bank_from_accel, longitudinal_guidance) and gnc.autopilot's
-    # sideslip_hold, written out in the same arithmetic (a call per law cost a fifth of the loop's
-    # budget around JSBSim before the kernel flew the common steps); the PI channels call
-    # gnc.autopilot's own. tests/unit/gnc/test_fcc_laws.py holds this step to the composition of those
-    # functions bit for bit.
-    if mem.mission > MISSION_MANUAL:
-        si, pi_, bi = mem.speed_int_m, mem.pitch_int_rad_s, mem.bank_int_rad_s
-    else:
-        si = pi_ = bi = 0.0  # integrators were not running in manual flight
-    turn_eff = mem.turn_eff
-    gvn, gve = vn, ve
-    if params.gps_propagate:  # propagate_gps
-        psi_dot = (q * _sin(phi) + r * _cos(phi)) / _cos(theta)  # Euler kinematics
-        c, s = _cos(psi), _sin(psi)
-        if vn != mem.gps_vn_mps or ve != mem.gps_ve_mps:
-            latency = params.gps_latency_s
-            p0 = psi - psi_dot * latency
-            a0n, a0e = airspeed * _cos(p0), airspeed * _sin(p0)
-            dvn, dve = airspeed * c - a0n, airspeed * s - a0e
-            half = 0.5 * latency
-            dpn, dpe = half * dvn, half * dve
-        else:
-            a0n, a0e = mem.air0_n_mps, mem.air0_e_mps
-            dvn, dve = airspeed * c - a0n, airspeed * s - a0e
-            dpn, dpe = mem.dpos_n_m + dvn * dt_s, mem.dpos_e_m + dve * dt_s
-        vn, ve = vn + dvn, ve + dve
-        pn += dpn
-        pe += dpe
-    else:
-        dpn = dpe = a0n = a0e = 0.0
-    seg_index, in_loiter, ctx = _mission_context(mission, plan_segments, mem, ctx)
-    path = ctx.path
 
-    vg = _sqrt(vn * vn + ve * ve)
-    v_cmd = cfg.cruise_vel_mps
-    l1 = cfg.guidance_l_m
-    if params.l1_speed_schedule and v_cmd > 0.0:  # scheduled_l1_m
-        ratio = vg / v_cmd
-        lo, hi = params.l1_speed_ratio_min, params.l1_speed_ratio_max
-        l1 *= lo if ratio < lo else (hi if ratio > hi else ratio)
-    if mission == MISSION_BANK_HOLD:
-        lim = params.bank_limit_rad
-        t = cfg.target_phi_rad
-        roll_cmd = lim if t > lim else (-lim if t < -lim else t)
-        accel = params.g_mps2 * _tan(roll_cmd)
-        tn = te = xte = _NAN
-    else:
-        radius = _NAN  # the circle being flown, for the turn-efficiency estimate
-        if mission == MISSION_LINE_NORTH:
-            if ctx.line is None:
-                ctx = MissionContext(line_north(psi), ctx.circle, ctx.plan_ref, ctx.path)
-            a, tn, te, xte, _, _ = guidance.follow_path_core(pn, pe, vn, ve, (ctx.line,), 0, l1, params)
-        elif mission == MISSION_LOITER or not path:
-            in_loiter = True
-            c = ctx.circle
-            if c is None or c.radius_m != cfg.loiter_r_m or c.center_n != 0.0 or c.center_e != 0.0:
-                ctx = MissionContext(ctx.line, guidance.make_circle((0.0, 0.0), cfg.loiter_r_m), ctx.plan_ref,
-                                     ctx.path)
-            a, tn, te, xte = guidance.loiter_core(pn, pe, vn, ve, ctx.circle, l1, params)
-            radius = ctx.circle.radius_m
-        else:  # MISSION_PLAN with a plan
-            if not in_loiter:
-                a, tn, te, xte, seg_index, done = guidance.follow_path_core(pn, pe, vn, ve, path, seg_index, l1,
-                                                                            params)
-                radius = path[seg_index].radius_m  # NaN on lines: no feedforward, no adaptation
-                if done:
-                    in_loiter = True
-                    cn, ce, rho = goal_loiter_center(path, cfg.loiter_r_m)
-                    ctx = MissionContext(ctx.line, guidance.make_circle((cn, ce), rho), ctx.plan_ref, path)
-            if in_loiter:
-                if ctx.circle is None or abs(ctx.circle.radius_m) != abs(cfg.loiter_r_m):  # new loiter R
-                    cn, ce, rho = goal_loiter_center(path, cfg.loiter_r_m)
-                    ctx = MissionContext(ctx.line, guidance.make_circle((cn, ce), rho), ctx.plan_ref, path)
-                a, tn, te, xte = guidance.loiter_core(pn, pe, vn, ve, ctx.circle, l1, params)
-                radius = ctx.circle.radius_m
-        # turn_efficiency_update: no feedforward and no adaptation without a circle (NaN radius)
-        if radius != radius or radius == 0.0 or not vg > 0.0:
-            accel = a + 0.0
-        else:
-            d = 1.0 if radius > 0.0 else -1.0
-            rr = abs(radius)
-            k = params.turn_adapt_frac
-            band = params.turn_adapt_band_m
-            if k > 0.0 and -band < xte < band:
-                turn_eff -= 4.0 * k * vg * rr / (l1 * l1 * l1) * d * xte * dt_s
-                lim = params.turn_adapt_limit
-                turn_eff = lim if turn_eff > lim else (-lim if turn_eff < -lim else turn_eff)
-            accel = a + d * turn_eff * vg * vg / rr
-        roll_cmd = _atan(accel / params.g_mps2)  # bank_from_accel
-        lim = params.bank_limit_rad
-        roll_cmd = lim if roll_cmd > lim else (-lim if roll_cmd < -lim else roll_cmd)
+_WARM = False
 
-    gamma_cmd = -params.k_gamma_radpm * (-pd - cfg.target_height_m)  # longitudinal_guidance
-    lim = params.gamma_limit_rad
-    gamma_cmd = lim if gamma_cmd > lim else (-lim if gamma_cmd < -lim else gamma_cmd)
-    theta_cmd = nav.alpha_rad + gamma_cmd
-    speed = vg if gains.speed_on_groundspeed else airspeed
 
-    # the autopilot's channels (gnc.autopilot speed_hold, pitch_hold, bank_hold): throttle in [0, 1]
-    # from the uplinked speed gains; elevator; aileron, not integrating while |e| >= the band
-    thr, si = _pi_channel(speed - v_cmd, si, cfg.vel_kp, cfg.vel_ki, 0.0, -1.0, trim.throttle_norm, 0.0, 1.0,
-                          gains.speed_int_limit_m, dt_s)
-    hi = gains.elevator_limit_rad
-    elev, pi_ = _pi_channel(theta - theta_cmd, pi_, gains.pitch_kp, gains.pitch_ki_1ps, gains.pitch_kd_s * q, 1.0,
-                            trim.elevator_rad, -hi, hi, gains.pitch_int_limit_rad_s, dt_s)
-    hi = gains.aileron_limit_rad
-    ail, bi = _pi_channel(phi - roll_cmd, bi, gains.bank_kp, gains.bank_ki_1ps, gains.bank_kd_s * p, -1.0,
-                          trim.aileron_rad, -hi, hi, gains.bank_int_limit_rad_s, dt_s, gains.bank_int_band_rad)
-    # sideslip_hold
-    hi = gains.rudder_limit_rad
-    rud = trim.rudder_rad + cfg.rudder_trim_rad - cfg.beta_gain * nav.beta_rad
-    rud = -hi if rud < -hi else (hi if rud > hi else rud)
-    new_mem = _new_tuple(FccMemory, (mission, seg_index, si, pi_, bi, turn_eff, in_loiter, ctx, gvn, gve, a0n, a0e,
-                                     dpn, dpe))
-    out = _new_tuple(FccOutput, (mission, roll_cmd, theta_cmd, gamma_cmd, v_cmd, accel, tn, te, xte, seg_index,
-                                 in_loiter))
-    return _make_cmd(ail, elev, rud, thr), new_mem, out
+def warm_up() -> None:
+    """Compile (or load from the cache) the compiled step_laws once per process, so that a flight's
+    wall time measures the flight, not the compiler. Idempotent; the first call on a machine
+    compiles for some seconds, later processes load it from the cache beside the sources."""
+    global _WARM
+    if _WARM or _compiled_step is None:
+        return
+    k = np.zeros(1, dtype=CONSTANTS_DTYPE)
+    k[0]["guidance_l_m"] = k[0]["cruise_vel_mps"] = k[0]["g_mps2"] = 1.0
+    circle = segment_rows((guidance.make_circle((0.0, 0.0), 1.0),))
+    for mode in (MODE_BANK, MODE_PATH, MODE_LOITER):
+        _compiled_step(mode, *([0.0] * 24), 0, k, circle, 0.02, False)
+    _WARM = True

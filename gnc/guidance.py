@@ -3,14 +3,18 @@
 Horizontal frame: local NED (north, east) [m]; headings clockwise from north [rad]; signed
 radius, lateral acceleration and bank share one sign: positive = right turn (right wing down).
 Cross-track error is positive when the aircraft is to the right of the path's direction.
-Per-step functions use plain floats and the math module (they run at 50 Hz inside a loop that must
-reach 300x real time); paths are pre-converted once with compile_path().
+Each per-step law is stated once, in the subset numba compiles (gnc.jit): gnc.fcc flies the compiled
+form, the functions here are the same laws uncompiled; paths are pre-converted with compile_path().
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+
+import numpy as np
+
+from skyscout.gnc.jit import compile_laws
 
 TWO_PI = 2.0 * math.pi
 
@@ -253,6 +257,14 @@ def bank_from_accel(accel_mps2: float, params: GuidanceParams) -> float:
     return lim if phi > lim else (-lim if phi < -lim else phi)
 
 
+# ---- segment geometry and the L1 laws on lines and arcs: the numba subset, each law once ----
+# A law's `seg`/`path` is a PathSeg (a tuple of them) uncompiled, a gnc.fcc segment record (array)
+# compiled: both read the PathSeg field names. The laws that would need math.hypot take
+# exact_hypot: True computes it (CPython's hypot, the project's reference numbers); False returns
+# FALLBACK instead, since libm's hypot (what numba compiles) differs in the last bit.
+OK, FALLBACK = 0, 1  # status of a law that may need math.hypot
+
+
 def _line_geometry(seg: PathSeg, pn: float, pe: float) -> tuple[float, float]:
     """Along-track distance from the start [m] and signed cross-track [m] (+ right) on a line."""
     dn, de = pn - seg.start_n, pe - seg.start_e
@@ -269,7 +281,7 @@ def _arc_progress(seg: PathSeg, n: float, e: float) -> float:
     heading = radial + (0.5 * math.pi if rho > 0.0 else -0.5 * math.pi)
     ang = (heading - seg.start_heading_rad) * (1.0 if rho > 0.0 else -1.0)
     margin = 0.5 * (TWO_PI - seg.sweep_rad) if seg.sweep_rad < TWO_PI else 0.0
-    ang = math.fmod(ang + margin, TWO_PI)
+    ang = float(np.fmod(ang + margin, TWO_PI))  # numba has no math.fmod; fmod is exact, so both agree
     if ang < 0.0:
         ang += TWO_PI
     return (ang - margin) * abs(rho)
@@ -299,8 +311,34 @@ def _geometry(seg: PathSeg, pn: float, pe: float) -> tuple[float, float]:
         dn, de = pn - seg.center_n, pe - seg.center_e
         d = math.sqrt(dn * dn + de * de)
         return _arc_progress(seg, pn, pe), (abs(rho) - d) if rho > 0.0 else (d + rho)
-    dn, de = pn - seg.start_n, pe - seg.start_e
-    return dn * seg.t_n + de * seg.t_e, -dn * seg.t_e + de * seg.t_n
+    return _line_geometry(seg, pn, pe)
+
+
+def _intersections(seg: PathSeg, pn: float, pe: float, l1_m: float, exact_hypot: bool):
+    """circle_intersections as (status, count 0 or 2, s0, n0, e0, s1, n1, e1)."""
+    if not seg.is_arc:
+        a, c = _line_geometry(seg, pn, pe)
+        disc = l1_m * l1_m - c * c
+        if disc < 0.0:
+            return OK, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        h = math.sqrt(disc)
+        s0, s1 = a + h, a - h
+        return (OK, 2, s0, seg.start_n + s0 * seg.t_n, seg.start_e + s0 * seg.t_e,
+                s1, seg.start_n + s1 * seg.t_n, seg.start_e + s1 * seg.t_e)
+    if not exact_hypot:
+        return FALLBACK, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    r = abs(seg.radius_m)
+    dn, de = seg.center_n - pn, seg.center_e - pe
+    d = math.hypot(dn, de)
+    if d == 0.0 or d > r + l1_m or d < abs(r - l1_m):
+        return OK, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    x = (d * d + l1_m * l1_m - r * r) / (2.0 * d)
+    h = math.sqrt(max(l1_m * l1_m - x * x, 0.0))
+    un, ue = dn / d, de / d
+    fn, fe = pn + x * un, pe + x * ue
+    n0, e0 = fn - 1.0 * h * ue, fe + 1.0 * h * un
+    n1, e1 = fn - -1.0 * h * ue, fe + -1.0 * h * un
+    return OK, 2, _arc_progress(seg, n0, e0), n0, e0, _arc_progress(seg, n1, e1), n1, e1
 
 
 def circle_intersections(seg: PathSeg, pn: float, pe: float, l1_m: float):
@@ -311,30 +349,32 @@ def circle_intersections(seg: PathSeg, pn: float, pe: float, l1_m: float):
     thesis eqs 4.9-4.13 (cases swapped and misprinted there). Arc: the two-circle intersection,
     replacing eqs 4.14-4.21: with D the distance to the centre, the chord foot lies at
     x = (D^2 + L^2 - R^2) / (2D) from the aircraft toward the centre, half-chord sqrt(L^2 - x^2)."""
+    _, count, s0, n0, e0, s1, n1, e1 = _intersections(seg, pn, pe, l1_m, True)
+    return [(s0, n0, e0), (s1, n1, e1)] if count else []
+
+
+def _forward(seg: PathSeg, pn: float, pe: float, l1_m: float, with_along: bool):
+    """forward_intersection as (found, along-track [m], north, east)."""
     if not seg.is_arc:
         a, c = _line_geometry(seg, pn, pe)
         disc = l1_m * l1_m - c * c
         if disc < 0.0:
-            return []
-        h = math.sqrt(disc)
-        out = []
-        for s in (a + h, a - h):
-            out.append((s, seg.start_n + s * seg.t_n, seg.start_e + s * seg.t_e))
-        return out
-    r = abs(seg.radius_m)
+            return False, 0.0, 0.0, 0.0
+        s = a + math.sqrt(disc)
+        return True, s, seg.start_n + s * seg.t_n, seg.start_e + s * seg.t_e
+    rho = seg.radius_m
+    r = abs(rho)
     dn, de = seg.center_n - pn, seg.center_e - pe
-    d = math.hypot(dn, de)
+    d = math.sqrt(dn * dn + de * de)
     if d == 0.0 or d > r + l1_m or d < abs(r - l1_m):
-        return []
+        return False, 0.0, 0.0, 0.0
     x = (d * d + l1_m * l1_m - r * r) / (2.0 * d)
-    h = math.sqrt(max(l1_m * l1_m - x * x, 0.0))
+    hh = l1_m * l1_m - x * x
+    h = math.sqrt(hh) if hh > 0.0 else 0.0
     un, ue = dn / d, de / d
-    fn, fe = pn + x * un, pe + x * ue
-    out = []
-    for sgn in (1.0, -1.0):
-        qn, qe = fn - sgn * h * ue, fe + sgn * h * un
-        out.append((_arc_progress(seg, qn, qe), qn, qe))
-    return out
+    sgn = h if rho > 0.0 else -h
+    qn, qe = pn + x * un + sgn * ue, pe + x * ue - sgn * un
+    return True, (_arc_progress(seg, qn, qe) if with_along else math.nan), qn, qe
 
 
 def forward_intersection(seg: PathSeg, pn: float, pe: float, l1_m: float, with_along: bool = True):
@@ -345,48 +385,99 @@ def forward_intersection(seg: PathSeg, pn: float, pe: float, l1_m: float, with_a
     from the aircraft to the centre (unit u), the one ahead for a turn of sign d is
     f - d h perp(u), perp(u) = (-u_e, u_n), f the chord foot (see circle_intersections).
     with_along=False skips the along-track of an arc point (NaN; a loiter does not need it)."""
-    if not seg.is_arc:
-        a, c = _line_geometry(seg, pn, pe)
-        disc = l1_m * l1_m - c * c
-        if disc < 0.0:
-            return None
-        s = a + math.sqrt(disc)
-        return s, seg.start_n + s * seg.t_n, seg.start_e + s * seg.t_e
-    rho = seg.radius_m
-    r = abs(rho)
-    dn, de = seg.center_n - pn, seg.center_e - pe
-    d = math.sqrt(dn * dn + de * de)
-    if d == 0.0 or d > r + l1_m or d < abs(r - l1_m):
-        return None
-    x = (d * d + l1_m * l1_m - r * r) / (2.0 * d)
-    hh = l1_m * l1_m - x * x
-    h = math.sqrt(hh) if hh > 0.0 else 0.0
-    un, ue = dn / d, de / d
-    sgn = h if rho > 0.0 else -h
-    qn, qe = pn + x * un + sgn * ue, pe + x * ue - sgn * un
-    return (_arc_progress(seg, qn, qe) if with_along else math.nan), qn, qe
+    found, s, n, e = _forward(seg, pn, pe, l1_m, with_along)
+    return (s, n, e) if found else None
 
 
-def _nearest_point(seg: PathSeg, pn: float, pe: float) -> tuple[float, float]:
-    """Nearest point of the full line / circle: the fallback target when the L1 circle misses it."""
+def _nearest(seg: PathSeg, pn: float, pe: float, exact_hypot: bool):
+    """Nearest point of the full line / circle, (status, north, east) [m]: the fallback target
+    when the L1 circle misses the segment."""
     if seg.is_arc:
+        if not exact_hypot:
+            return FALLBACK, 0.0, 0.0
         dn, de = pn - seg.center_n, pe - seg.center_e
         d = math.hypot(dn, de)
         r = abs(seg.radius_m)
         if d == 0.0:
-            return seg.start_n, seg.start_e
-        return seg.center_n + r * dn / d, seg.center_e + r * de / d
+            return OK, seg.start_n, seg.start_e
+        return OK, seg.center_n + r * dn / d, seg.center_e + r * de / d
     a, _ = _line_geometry(seg, pn, pe)
-    return seg.start_n + a * seg.t_n, seg.start_e + a * seg.t_e
+    return OK, seg.start_n + a * seg.t_n, seg.start_e + a * seg.t_e
+
+
+def _nearest_point(seg: PathSeg, pn: float, pe: float) -> tuple[float, float]:
+    """Nearest point [m] of the full line / circle (see _nearest)."""
+    _, n, e = _nearest(seg, pn, pe, True)
+    return n, e
+
+
+def _target(seg: PathSeg, pn: float, pe: float, l1_m: float, s_min: float, s_max: float, exact_hypot: bool):
+    """The intersection furthest along the segment with along-track in [s_min, s_max], as
+    (status, found, s, north, east)."""
+    st, count, s0, n0, e0, s1, n1, e1 = _intersections(seg, pn, pe, l1_m, exact_hypot)
+    found, bs, bn, be = False, 0.0, 0.0, 0.0
+    if count and s_min <= s0 <= s_max:
+        found, bs, bn, be = True, s0, n0, e0
+    if count and s_min <= s1 <= s_max and (not found or s1 > bs):
+        found, bs, bn, be = True, s1, n1, e1
+    return st, found, bs, bn, be
 
 
 def _target_on(seg: PathSeg, pn: float, pe: float, l1_m: float, s_min: float, s_max: float):
-    """The intersection furthest along the segment with along-track in [s_min, s_max], or None."""
-    best = None
-    for s, n, e in circle_intersections(seg, pn, pe, l1_m):
-        if s_min <= s <= s_max and (best is None or s > best[0]):
-            best = (s, n, e)
-    return best
+    """(s, north, east) of _target, or None."""
+    _, found, s, n, e = _target(seg, pn, pe, l1_m, s_min, s_max, True)
+    return (s, n, e) if found else None
+
+
+def _heading_fallback(vn: float, ve: float, ln: float, le: float, speed: float, exact_hypot: bool):
+    """(status, vn, ve): a velocity of the minimum speed along the current one, or toward the
+    target (ln, le) if it is zero."""
+    if not exact_hypot:
+        return FALLBACK, 0.0, 0.0
+    v = math.hypot(vn, ve)
+    if v > 0.0:
+        return OK, vn / v * speed, ve / v * speed
+    los = math.hypot(ln, le)
+    if los == 0.0:
+        los = 1.0
+    return OK, ln / los * speed, le / los * speed
+
+
+def follow_path_law(pn: float, pe: float, vn: float, ve: float, path, seg_index: int, l1_m: float, params,
+                    lookahead_segments: int, exact_hypot: bool):
+    """L1 path following along a plan of lines and arcs (thesis 4.2.2, eqs 2.2-2.4; Park, Deyst &
+    How, AIAA-2004-4900, eq (1)): (status, accel [m/s^2], target n, e [m], xte [m], seg_index,
+    done). See follow_path; the other values are undefined when status is FALLBACK."""
+    last = len(path) - 1
+    i = seg_index
+    seg = path[i]
+    s_al, xte = _geometry(seg, pn, pe)
+    while i < last and s_al >= seg.length_m:  # segment switching
+        i += 1
+        seg = path[i]
+        s_al, xte = _geometry(seg, pn, pe)
+    done = i == last and s_al >= seg.length_m
+    found, ts, tn, te = _forward(seg, pn, pe, l1_m, True)
+    if found and i < last and ts > seg.length_m:
+        found = False  # the circle leaves the current segment past its end: the target is further on
+        for j in range(i + 1, min(last, i + lookahead_segments) + 1):
+            s_max = path[j].length_m if j < last else math.inf
+            st, found, ts, tn, te = _target(path[j], pn, pe, l1_m, 0.0, s_max, exact_hypot)
+            if st != OK:
+                return FALLBACK, 0.0, 0.0, 0.0, 0.0, i, done
+            if found:
+                break
+        if not found:  # short segments all inside the circle
+            ts, tn, te, found = seg.length_m, seg.end_n, seg.end_e, True
+    if not found:
+        st, tn, te = _nearest(seg, pn, pe, exact_hypot)
+        if st != OK:
+            return FALLBACK, 0.0, 0.0, 0.0, 0.0, i, done
+    if vn * vn + ve * ve < params.min_groundspeed_mps ** 2:
+        st, vn, ve = _heading_fallback(vn, ve, tn - pn, te - pe, params.min_groundspeed_mps, exact_hypot)
+        if st != OK:
+            return FALLBACK, 0.0, 0.0, 0.0, 0.0, i, done
+    return OK, l1_accel(pn, pe, vn, ve, tn, te, l1_m), tn, te, xte, i, done
 
 
 def follow_path(pn: float, pe: float, vn: float, ve: float, path: tuple[PathSeg, ...], seg_index: int,
@@ -408,54 +499,11 @@ def follow_path(pn: float, pe: float, vn: float, ve: float, path: tuple[PathSeg,
 
 def follow_path_core(pn: float, pe: float, vn: float, ve: float, path: tuple[PathSeg, ...], seg_index: int,
                      l1_m: float, params: GuidanceParams, lookahead_segments: int = 4):
-    """follow_path as a plain tuple (accel [m/s^2], target n, e [m], xte [m], seg_index, done), for
-    the 50 Hz path (no object per step)."""
-    last = len(path) - 1
-    i = seg_index
-    seg = path[i]
-    if seg.is_arc:
-        s_al, xte = _geometry(seg, pn, pe)
-    else:  # _geometry of a line, written out (the 50 Hz path)
-        dn, de = pn - seg.start_n, pe - seg.start_e
-        s_al, xte = dn * seg.t_n + de * seg.t_e, -dn * seg.t_e + de * seg.t_n
-    while i < last and s_al >= seg.length_m:
-        i += 1
-        seg = path[i]
-        s_al, xte = _geometry(seg, pn, pe)
-    done = i == last and s_al >= seg.length_m
-    if seg.is_arc:
-        t = forward_intersection(seg, pn, pe, l1_m)
-    else:  # the line's forward intersection from the along/cross-track just computed
-        disc = l1_m * l1_m - xte * xte
-        if disc >= 0.0:
-            st = s_al + math.sqrt(disc)
-            t = (st, seg.start_n + st * seg.t_n, seg.start_e + st * seg.t_e)
-        else:
-            t = None
-    if t is not None and i < last and t[0] > seg.length_m:
-        t = None  # the circle leaves the current segment past its end: the target is further on
-        for j in range(i + 1, min(last, i + lookahead_segments) + 1):
-            t = _target_on(path[j], pn, pe, l1_m, 0.0, path[j].length_m if j < last else math.inf)
-            if t is not None:
-                break
-        else:
-            t = (seg.length_m, seg.end_n, seg.end_e)  # short segments all inside the circle
-    if t is None:
-        tn, te = _nearest_point(seg, pn, pe)
-    else:
-        tn, te = t[1], t[2]
-    if vn * vn + ve * ve < params.min_groundspeed_mps ** 2:
-        vn, ve = _heading_fallback(vn, ve, tn - pn, te - pe, params.min_groundspeed_mps)
-    return l1_accel(pn, pe, vn, ve, tn, te, l1_m), tn, te, xte, i, done
-
-
-def _heading_fallback(vn, ve, ln, le, speed):
-    """A velocity of the minimum speed along the current one, or toward the target if it is zero."""
-    v = math.hypot(vn, ve)
-    if v > 0.0:
-        return vn / v * speed, ve / v * speed
-    los = math.hypot(ln, le) or 1.0
-    return ln / los * speed, le / los * speed
+    """follow_path as a plain tuple (accel [m/s^2], target n, e [m], xte [m], seg_index, done):
+    follow_path_law uncompiled, math.hypot exact."""
+    _, a, tn, te, xte, i, done = follow_path_law(pn, pe, vn, ve, path, seg_index, l1_m, params,
+                                                 lookahead_segments, True)
+    return a, tn, te, xte, i, done
 
 
 def loiter(pn: float, pe: float, vn: float, ve: float, center_n: float, center_e: float, radius_m: float,
@@ -483,21 +531,28 @@ def make_circle(center_ne_m, radius_m: float) -> PathSeg:
     return PathSeg(True, n0, e0, n0, e0, math.nan, math.nan, cn, ce, r, 0.0, 0.0, TWO_PI, TWO_PI * abs(r))
 
 
-def loiter_core(pn: float, pe: float, vn: float, ve: float, circle: PathSeg, l1_m: float, params: GuidanceParams):
-    """loiter as a plain tuple (accel [m/s^2], target n, e [m], xte [m]) on a make_circle circle."""
+def loiter_law(pn: float, pe: float, vn: float, ve: float, circle, l1_m: float, params, exact_hypot: bool):
+    """The loiter (see loiter; Park, Deyst & How, AIAA-2004-4900) on a make_circle circle:
+    (status, accel [m/s^2], target n, e [m], xte [m]); the PD form for |R| < L/2 needs math.hypot."""
     center_n, center_e, radius_m = circle.center_n, circle.center_e, circle.radius_m
-    seg = circle
     if vn * vn + ve * ve < params.min_groundspeed_mps ** 2:
-        vn, ve = _heading_fallback(vn, ve, center_n - pn, center_e - pe, params.min_groundspeed_mps)
+        st, vn, ve = _heading_fallback(vn, ve, center_n - pn, center_e - pe, params.min_groundspeed_mps, exact_hypot)
+        if st != OK:
+            return FALLBACK, 0.0, 0.0, 0.0, 0.0
     r = abs(radius_m)
     dn, de = pn - center_n, pe - center_e
     d = math.sqrt(dn * dn + de * de)
     xte = (r - d) if radius_m > 0.0 else (d - r)
     direction = 1.0 if radius_m > 0.0 else -1.0
     if r >= 0.5 * l1_m:
-        hit = forward_intersection(seg, pn, pe, l1_m, False)
-        tn, te = _nearest_point(seg, pn, pe) if hit is None else hit[1:]
-        return l1_accel(pn, pe, vn, ve, tn, te, l1_m), tn, te, xte
+        found, _, tn, te = _forward(circle, pn, pe, l1_m, False)
+        if not found:
+            st, tn, te = _nearest(circle, pn, pe, exact_hypot)
+            if st != OK:
+                return FALLBACK, 0.0, 0.0, 0.0, 0.0
+        return OK, l1_accel(pn, pe, vn, ve, tn, te, l1_m), tn, te, xte
+    if not exact_hypot:
+        return FALLBACK, 0.0, 0.0, 0.0, 0.0
     if d == 0.0:
         dn, de, d = 1.0, 0.0, 1.0
     un, ue = dn / d, de / d
@@ -507,10 +562,24 @@ def loiter_core(pn: float, pe: float, vn: float, ve: float, circle: PathSeg, l1_
     v = math.hypot(vn, ve)
     wn = math.sqrt(2.0) * v / l1_m
     a_circ = direction * (max(vt, 0.0) ** 2 / r + wn * wn * e_rad + 2.0 * params.loiter_damping * wn * e_dot)
-    tn, te = _nearest_point(seg, pn, pe)
+    _, tn, te = _nearest(circle, pn, pe, exact_hypot)
     a = a_circ
     if e_rad > r:  # well outside: near the circle the nearest point is too close to aim at
         a_cap = l1_accel(pn, pe, vn, ve, tn, te, l1_m)
         if direction * a_cap < direction * a_circ:
             a = a_cap
+    return OK, a, tn, te, xte
+
+
+def loiter_core(pn: float, pe: float, vn: float, ve: float, circle: PathSeg, l1_m: float, params: GuidanceParams):
+    """loiter as a plain tuple (accel [m/s^2], target n, e [m], xte [m]) on a make_circle circle:
+    loiter_law uncompiled, math.hypot exact."""
+    _, a, tn, te, xte = loiter_law(pn, pe, vn, ve, circle, l1_m, params, True)
     return a, tn, te, xte
+
+
+# compiled in one namespace (gnc.jit): gnc.fcc's step calls these
+LAWS = compile_laws(globals(), (
+    "longitudinal_guidance", "l1_accel", "turn_efficiency_update", "scheduled_l1_m", "bank_from_accel",
+    "_line_geometry", "_arc_progress", "_geometry", "_intersections", "_forward", "_nearest", "_target",
+    "_heading_fallback", "follow_path_law", "loiter_law"))

@@ -9,8 +9,9 @@ Local NED [m], radians inside; the uplink's degrees are converted in gnc/uplink.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
+from skyscout.gnc.autopilot import AutopilotGains
 from skyscout.gnc.frames import ZeroLlh
 from skyscout.gnc.guidance import PathSeg, make_line
 
@@ -40,9 +41,10 @@ class OnboardConfig:
     target_phi_rad: bank held in mission 1 [rad] (+ = right).
     loiter_r_m: loiter radius [m], signed: + = clockwise seen from above (right turns), - = left.
     zero_lat_deg, zero_lon_deg, zero_alt_m: origin of the local frame (the "zero LLH").
-    beta_gain: sideslip-to-rudder gain of eq 2.12 [rad/rad].
+    beta_gain: sideslip-to-rudder gain of eq 2.12 [rad/rad] (flown as AutopilotGains.beta_kp).
     cruise_vel_mps: speed command [m/s] (thesis: 13).
-    vel_kp [throttle per m/s], vel_ki [throttle per m]: speed-hold gains of eq 2.6.
+    vel_kp [throttle per m/s], vel_ki [throttle per m]: speed-hold gains of eq 2.6 (flown as
+      AutopilotGains.speed_kp_norm_per_mps and speed_ki_norm_per_m; see flown_gains).
     formation_k: carried for the packet, unused (formation flight is not part of the thesis)."""
 
     mission: int = MISSION_MANUAL
@@ -63,6 +65,17 @@ class OnboardConfig:
     @property
     def zero_llh(self) -> ZeroLlh:
         return ZeroLlh(self.zero_lat_deg, self.zero_lon_deg, self.zero_alt_m)
+
+
+# The uplink's gains and the AutopilotGains fields they set: the one place where the packet's names
+# (Table 4.2) meet the autopilot's. In the air the uplinked value is the one flown.
+UPLINK_GAINS = (("vel_kp", "speed_kp_norm_per_mps"), ("vel_ki", "speed_ki_norm_per_m"), ("beta_gain", "beta_kp"))
+
+
+def flown_gains(cfg: OnboardConfig, gains: AutopilotGains) -> AutopilotGains:
+    """The autopilot gains the FCC flies: gains with the uplinked ones of cfg (UPLINK_GAINS) in
+    place. The uplink's rudder trim is not a gain: it stays cfg.rudder_trim_rad."""
+    return replace(gains, **{gain: getattr(cfg, field) for field, gain in UPLINK_GAINS})
 
 
 @dataclass(frozen=True, slots=True)

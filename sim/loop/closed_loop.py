@@ -14,7 +14,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from skyscout.gnc import fcc, uplink
-from skyscout.gnc import kernels as gnc_kernels
 from skyscout.gnc.autopilot import AutopilotGains
 from skyscout.gnc.guidance import GuidanceParams
 from skyscout.gnc.missions import OnboardConfig
@@ -57,7 +56,7 @@ class LoopOutcome:
 
 def run(plant: Plant, setup: FlightSetup, wind: WindField, sensors: SensorSuite) -> LoopOutcome:
     """Fly setup on plant through wind, with the FCC fed by sensors. Returns the whole trajectory."""
-    gnc_kernels.warm_up()  # once per process, before the clock: the FCC's compiled laws
+    fcc.warm_up()  # once per process, before the clock: the FCC's compiled laws
     wall0 = time.perf_counter()
     ic, dt = setup.ic, setup.dt_s
     truth = plant.reset(ic)

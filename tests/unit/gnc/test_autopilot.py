@@ -164,10 +164,21 @@ def test_default_gains_give_the_pid_law_exactly():
     assert abs(cmd.aileron_rad) < GAINS.aileron_limit_rad
 
 
-def test_control_core_is_the_four_hold_functions():
-    """control_core inlines speed_hold, pitch_hold, bank_hold and sideslip_hold: on seeded random
-    inputs, saturated or not, inside the bank band or beyond it, it gives their numbers bit for bit."""
+def test_the_compiled_channels_are_the_uncompiled_ones_bit_for_bit():
+    """gnc.jit compiles each hold law from its one statement: on seeded random inputs, saturated or
+    not, inside the bank band or beyond it, the compiled speed_hold, pitch_hold, bank_hold and
+    sideslip_hold give the uncompiled functions' numbers bit for bit."""
+    if ap.LAWS is None:
+        pytest.skip("numba not installed")
     rng = np.random.default_rng(8)
+    gains = np.zeros(1, dtype=[(f, np.float64) for f in ("pitch_kp", "pitch_ki_1ps", "pitch_kd_s", "bank_kp",
+                                                         "bank_ki_1ps", "bank_kd_s", "aileron_limit_rad",
+                                                         "elevator_limit_rad", "pitch_int_limit_rad_s",
+                                                         "bank_int_limit_rad_s", "bank_int_band_rad")])
+    for f in gains.dtype.names:
+        gains[0][f] = getattr(GAINS, f)
+    rec = gains[0]
+    saturated = 0
     for _ in range(500):
         phi, theta, p, q, beta = rng.uniform(-1, 1), rng.uniform(-0.6, 0.6), rng.uniform(-3, 3), rng.uniform(-3, 3), \
             rng.uniform(-0.5, 0.5)
@@ -176,10 +187,14 @@ def test_control_core_is_the_four_hold_functions():
         si, pi_, bi = rng.uniform(-25, 25), rng.uniform(-0.6, 0.6), rng.uniform(-0.6, 0.6)
         trim = SurfaceCmd(*rng.uniform(-0.05, 0.05, 3), rng.uniform(0.1, 0.9))
         kp, ki, bk, rt = rng.uniform(0.0, 0.3), rng.uniform(0.0, 0.1), rng.uniform(0.0, 2.0), rng.uniform(-0.05, 0.05)
-        got = ap.control_core(phi, theta, p, q, beta, speed, roll_c, pitch_c, speed_c, si, pi_, bi, GAINS, trim, DT,
-                              kp, ki, bk, rt)
-        thr, si2 = ap.speed_hold(speed, speed_c, si, kp, ki, trim.throttle_norm, GAINS.speed_int_limit_m, DT)
-        elev, pi2 = ap.pitch_hold(theta, pitch_c, q, pi_, GAINS, trim.elevator_rad, DT)
-        ail, bi2 = ap.bank_hold(phi, roll_c, p, bi, GAINS, trim.aileron_rad, DT)
-        rud = ap.sideslip_hold(beta, bk, rt, trim.rudder_rad, GAINS.rudder_limit_rad)
-        assert got == (ail, elev, rud, thr, si2, pi2, bi2)
+        want = (ap.speed_hold(speed, speed_c, si, kp, ki, trim.throttle_norm, GAINS.speed_int_limit_m, DT),
+                ap.pitch_hold(theta, pitch_c, q, pi_, GAINS, trim.elevator_rad, DT),
+                ap.bank_hold(phi, roll_c, p, bi, GAINS, trim.aileron_rad, DT),
+                ap.sideslip_hold(beta, bk, rt, trim.rudder_rad, GAINS.rudder_limit_rad))
+        got = (ap.LAWS.speed_hold(speed, speed_c, si, kp, ki, trim.throttle_norm, GAINS.speed_int_limit_m, DT),
+               ap.LAWS.pitch_hold(theta, pitch_c, q, pi_, rec, trim.elevator_rad, DT),
+               ap.LAWS.bank_hold(phi, roll_c, p, bi, rec, trim.aileron_rad, DT),
+               ap.LAWS.sideslip_hold(beta, bk, rt, trim.rudder_rad, GAINS.rudder_limit_rad))
+        assert got == want
+        saturated += abs(want[2][0]) == GAINS.aileron_limit_rad
+    assert saturated > 50  # the limiter branches were visited

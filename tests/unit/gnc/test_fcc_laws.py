@@ -41,8 +41,9 @@ def reference_step(nav, cfg, plan_segments, mem, gains, params, trim, dt_s):
     seg_index, in_loiter, turn_eff = mem.seg_index, mem.in_loiter, mem.turn_eff
     if params.gps_propagate:
         psi_dot = (q * math.sin(phi) + r * math.cos(phi)) / math.cos(theta)
-        vn, ve, dpn, dpe, gvn, gve, a0n, a0e = fcc.propagate_gps(vn, ve, psi, psi_dot, nav.airspeed_mps, mem,
-                                                                 params.gps_latency_s, dt_s)
+        vn, ve, dpn, dpe, gvn, gve, a0n, a0e = fcc.propagate_gps(
+            vn, ve, psi, psi_dot, nav.airspeed_mps, mem.gps_vn_mps, mem.gps_ve_mps, mem.air0_n_mps, mem.air0_e_mps,
+            mem.dpos_n_m, mem.dpos_e_m, params.gps_latency_s, dt_s)
         pn += dpn
         pe += dpe
     else:
@@ -224,35 +225,75 @@ def test_step_equals_the_composition_of_the_public_laws(case):
     assert diffs == [], f"{len(diffs)} steps differ, first at step {diffs[0]}"
 
 
+def _uncompiled_step(*a):
+    """fcc.step with every step flown by step_laws uncompiled (as without numba)."""
+    compiled = fcc._compiled_step
+    fcc._compiled_step = None
+    try:
+        return fcc.step(*a)
+    finally:
+        fcc._compiled_step = compiled
+
+
 @pytest.mark.parametrize("case", ["default", "tight_limits", "nan_input"])
-def test_the_python_statement_alone_equals_the_composition_too(case):
-    """fcc._step_python: what flies every step without numba, and the kernel's fallback."""
+def test_the_uncompiled_laws_alone_equal_the_composition_too(case):
+    """step_laws uncompiled: what flies every step without numba, and the compiled call's fallback."""
     gains, params, kw = _case(case)
-    diffs = _fly(_missions, gains, params, 7600, seed=3, step=fcc._step_python, **kw)
+    diffs = _fly(_missions, gains, params, 7600, seed=3, step=_uncompiled_step, **kw)
     assert diffs == [], f"{len(diffs)} steps differ, first at step {diffs[0]}"
 
 
-def test_without_numba_the_step_is_the_python_statement(monkeypatch):
-    monkeypatch.setattr(fcc, "_kernel", None)
-    gains, params, kw = _case("default")
-    assert _fly(_missions, gains, params, 3000, seed=3, **kw) == []
-
-
-def test_the_kernel_flies_the_common_steps(monkeypatch):
+def test_the_compiled_laws_fly_the_common_steps(monkeypatch):
     """The compiled laws must carry lines, arcs and the L1 loiter themselves (else the step is only
-    as fast as the Python statement): over mission 4 (the plan, then the goal loiter) few steps
-    reach the Python statement, which still takes the first step (no GPS fix yet) and look-ahead
-    targets on arcs (5 % here)."""
-    if fcc._kernel is None:
+    as fast as the uncompiled one): over mission 4 (the plan, then the goal loiter) few steps
+    fall back, which still include the first step (no GPS fix yet) and look-ahead targets on arcs."""
+    if fcc._compiled_step is None:
         pytest.skip("numba not installed")
     calls = []
-    python_step = fcc._step_python
+    fly = fcc._fly
 
-    def counted(*a):
-        calls.append(1)
-        return python_step(*a)
+    def counted(compiled, *a):
+        calls.append(compiled)
+        return fly(compiled, *a)
 
-    monkeypatch.setattr(fcc, "_step_python", counted)
+    monkeypatch.setattr(fcc, "_fly", counted)
     gains, params, _ = _case("default")
     assert _fly(_missions, gains, params, 4000, seed=3) == []
-    assert 1 <= len(calls) < 0.1 * 4000
+    n_fallback = calls.count(False)
+    assert 1 <= n_fallback < 0.1 * 4000 and calls.count(True) > 0.9 * 4000
+
+
+@pytest.mark.parametrize("mode", [fcc.MODE_BANK, fcc.MODE_PATH, fcc.MODE_LOITER])
+def test_compiled_step_laws_equal_the_uncompiled_ones_bit_for_bit(mode):
+    """fcc.step_laws compiled (exact_hypot False) against the same source uncompiled (True) on
+    seeded random states around the plan and a loiter circle: every step the compiled call flies
+    (status OK) gives the uncompiled numbers bit for bit, and it flies most of them."""
+    if fcc._compiled_step is None:
+        pytest.skip("numba not installed")
+    rng = np.random.default_rng(11)
+    plan = guidance.compile_path(_plan())
+    circle = (guidance.make_circle((20.0, -40.0), -70.0),)
+    segs = circle if mode == fcc.MODE_LOITER else plan
+    rows = fcc.segment_rows(segs)
+    flown = 0
+    for i in range(400):
+        params = GuidanceParams(gps_latency_s=float(rng.uniform(0.0, 0.2)), gps_propagate=bool(i % 3))
+        gains = AutopilotGains(speed_on_groundspeed=bool(i % 2))
+        cfg = OnboardConfig(mission=4, guidance_l_m=float(rng.uniform(15.0, 50.0)), vel_kp=float(rng.uniform(0, 0.3)),
+                            target_phi_rad=float(rng.uniform(-1.0, 1.0)), beta_gain=float(rng.uniform(0.0, 2.0)))
+        consts = fcc._constants(cfg, gains, params, TRIM)
+        seg = int(rng.integers(0, len(segs)))
+        anchor = segs[seg]
+        pn, pe = anchor.start_n + rng.normal(0.0, 30.0), anchor.start_e + rng.normal(0.0, 30.0)
+        x = (pn, pe, -rng.uniform(80, 120), *rng.normal(0.0, 10.0, 2), *rng.uniform(-0.6, 0.6, 2),
+             rng.uniform(-math.pi, math.pi), *rng.normal(0.0, 0.3, 3), rng.uniform(8.0, 18.0),
+             *rng.normal(0.0, 0.05, 2), rng.uniform(-20, 20), *rng.uniform(-0.5, 0.5, 2), rng.uniform(-0.4, 0.4),
+             *rng.normal(0.0, 10.0, 4), *rng.normal(0.0, 2.0, 2))
+        x = tuple(float(v) for v in x)
+        got = fcc._compiled_step(mode, *x, seg, consts.record, rows, DT, False)
+        want = fcc.step_laws(mode, *x, seg, consts.python, segs, DT, True)
+        assert want[0] == fcc.OK
+        if got[0] == fcc.OK:
+            flown += 1
+            assert all(a == b or (a != a and b != b) for a, b in zip(got, want)), f"sample {i}: {got} != {want}"
+    assert flown > 0.6 * 400

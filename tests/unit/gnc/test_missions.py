@@ -290,7 +290,7 @@ def test_gps_propagation_removes_the_fix_hold_and_latency_in_a_turn(wind_ne):
         psi, vn, ve, pn, pe = _turn_in_wind(t, va, 0.2, psi_dot, wind_ne)
         nav_pn, nav_pe = fpn + fvn * (t - t_fix), fpe + fve * (t - t_fix)
         # WHEN the FCC propagates the held fix with the heading change
-        evn, eve, dpn, dpe, *rest = fcc.propagate_gps(fvn, fve, psi, psi_dot, va, mem, lat, dt)
+        evn, eve, dpn, dpe, *rest = fcc.propagate_gps(fvn, fve, psi, psi_dot, va, *_gps_memory(mem), lat, dt)
         mem = mem._replace(gps_vn_mps=rest[0], gps_ve_mps=rest[1], air0_n_mps=rest[2], air0_e_mps=rest[3],
                            dpos_n_m=dpn, dpos_e_m=dpe)
         raw_err.append(math.hypot(fvn - vn, fve - ve))
@@ -314,9 +314,14 @@ def test_gps_propagation_with_a_new_fix_every_step_and_no_latency_is_the_identit
     for _ in range(50):
         vn, ve = rng.normal(0.0, 10.0, 2)
         psi, psi_dot = rng.uniform(-math.pi, math.pi), rng.normal(0.0, 0.3)
-        evn, eve, dpn, dpe, *rest = fcc.propagate_gps(vn, ve, psi, psi_dot, 13.0, mem, 0.0, DT)
+        evn, eve, dpn, dpe, *rest = fcc.propagate_gps(vn, ve, psi, psi_dot, 13.0, *_gps_memory(mem), 0.0, DT)
         mem = mem._replace(gps_vn_mps=rest[0], gps_ve_mps=rest[1], air0_n_mps=rest[2], air0_e_mps=rest[3],
                            dpos_n_m=dpn, dpos_e_m=dpe)
         # THEN the navigation solution is used as given (1e-12 m/s: the heading's cos/sin round trip)
         assert (evn, eve) == pytest.approx((vn, ve), abs=1e-12)
         assert (dpn, dpe) == (0.0, 0.0)
+
+
+def _gps_memory(mem):
+    """FccMemory's propagation entries, as propagate_gps takes them."""
+    return mem.gps_vn_mps, mem.gps_ve_mps, mem.air0_n_mps, mem.air0_e_mps, mem.dpos_n_m, mem.dpos_e_m

@@ -1,0 +1,45 @@
+"""One statement per law, compiled when numba imports: the laws of gnc/ are written once in the
+subset numba compiles; this module compiles them (njit, cache=True) into a namespace of their own
+and leaves the module's functions themselves uncompiled, as the fallback and the test oracle.
+
+Units and frames are those of the laws' own modules. Why two namespaces and not `.py_func`: a
+compiled law calls compiled laws, so `law.py_func` would still run its callees compiled; the
+uncompiled laws here call each other uncompiled, all the way down (math.hypot included).
+"""
+
+from __future__ import annotations
+
+from types import FunctionType, SimpleNamespace
+
+try:
+    from numba import config as _numba_config, njit
+except ImportError:  # without numba every law runs uncompiled: the same numbers, slower
+    njit = None
+else:
+    if _numba_config.DISABLE_JIT:  # NUMBA_DISABLE_JIT=1: nothing compiled, as without numba
+        njit = None
+
+AVAILABLE = njit is not None
+
+
+def compile_laws(module_globals: dict, names: tuple[str, ...], *imported: SimpleNamespace) -> SimpleNamespace | None:
+    """The functions `names` of a module compiled, as a namespace (None without numba).
+
+    Each is the module function's own code over a copy of the module's globals in which these
+    names, and the names the module imported from `imported` (other modules' compiled laws), are
+    the compiled forms; so a compiled law calls only compiled laws. Compilation is lazy (first
+    call) and cached beside the source file."""
+    if njit is None:
+        return None
+    scope = dict(module_globals)
+    for laws in imported:
+        for name, fn in vars(laws).items():
+            if name in scope:
+                scope[name] = fn
+    out = {}
+    for name in names:
+        fn = module_globals[name]
+        copy = FunctionType(fn.__code__, scope, fn.__name__, fn.__defaults__, fn.__closure__)
+        copy.__qualname__ = fn.__qualname__
+        scope[name] = out[name] = njit(cache=True, nogil=True)(copy)
+    return SimpleNamespace(**out)

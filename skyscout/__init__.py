@@ -18,17 +18,20 @@ except PackageNotFoundError:  # run from a checkout that was never installed
     __version__ = "0+unknown"
 
 _API = {
+    "load_scenario": "skyscout.api",
+    "plan": "skyscout.api",
+    "fly": "skyscout.api",
+    "load_campaign": "skyscout.api",
+    "run_campaign": "skyscout.api",
+    "Scenario": "skyscout.sim.config.scenario",
+    "Campaign": "skyscout.sim.config.campaign_spec",
+    "FlightResult": "skyscout.sim.flight.fly",
+    "CampaignResult": "skyscout.sim.campaign.runner",
+    "Trajectory": "skyscout.sim.core.trajectory",
+    "InputError": "skyscout.sim.config.yamlio",
     "aircraft_root": "skyscout.sim.core.resources",
     "shipped_scenarios": "skyscout.sim.core.resources",
     "shipped_campaigns": "skyscout.sim.core.resources",
-    "load_scenario": "skyscout.sim.config.scenario",
-    "Scenario": "skyscout.sim.config.scenario",
-    "load_campaign": "skyscout.sim.config.campaign_spec",
-    "InputError": "skyscout.sim.config.yamlio",
-    "plan_scenario": "skyscout.sim.flight.planning",
-    "fly_scenario": "skyscout.sim.flight.fly",
-    "FlightResult": "skyscout.sim.flight.fly",
-    "Trajectory": "skyscout.sim.core.trajectory",
 }
 
 __all__ = ["__version__", *_API]

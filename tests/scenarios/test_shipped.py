@@ -1,7 +1,9 @@
-"""Every shipped scenario, flown closed loop on JSBSim, holds the bands its `expect:` names.
+"""Shipped scenarios beyond their own bands.
 
-The bands are the scenario's own (issue targets, e.g. mission 4: XTE RMS <= 2 m, max <= 5 m,
-goal reached, no zone entered, altitude within 3 m); this test only flies and reports them.
+Every shipped scenario is itself a test item: pyproject's testpaths include scenarios/, and the
+skyscout pytest plugin (sim/testing/pytest_plugin.py) flies each on its plant and fails it with
+the expect: bands that did not hold (issue targets, e.g. mission 4: XTE RMS <= 2 m, max <= 5 m,
+goal reached, no zone entered, altitude within 3 m). This file checks what the bands do not say.
 """
 
 from __future__ import annotations
@@ -12,19 +14,9 @@ import numpy as np
 import pytest
 
 from skyscout.sim.flight.fly import fly_scenario
-from skyscout.sim.config.scenario import load_scenario, shipped_scenarios
+from skyscout.sim.config.scenario import load_scenario
 
 pytest.importorskip("jsbsim")
-
-
-@pytest.mark.jsbsim
-@pytest.mark.parametrize("path", shipped_scenarios(), ids=lambda p: p.stem)
-def test_scenario_holds_its_bands(path):
-    sc = load_scenario(path)
-    result = fly_scenario(sc)
-    assert sc.spec.expect, f"{path.name} has no expect: section: a scenario must say what it checks"
-    assert result.metrics["status"] == "ok", result.metrics
-    assert not result.failures, "\n".join(result.failures)
 
 
 @pytest.mark.jsbsim

@@ -27,7 +27,7 @@ LAYERS = [
     ("skyscout.sim.viz",),
     ("skyscout.sim.config",),
     ("skyscout.sim.flight",),
-    ("skyscout.sim.campaign", "skyscout.sim.model_id"),
+    ("skyscout.sim.campaign", "skyscout.sim.model_id", "skyscout.sim.testing"),
     ("skyscout.sim.cli",),
     ("skyscout",),
 ]

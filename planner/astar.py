@@ -106,18 +106,18 @@ class _Checker:
         self.infl, self.grid, self.ni, self.nj = infl, float(grid_m), ni, nj
         self.origin = np.ascontiguousarray(origin, dtype=float)
         self.free = np.ascontiguousarray(free, dtype=float)
-        self.kargs = infl.kernel_args()
+        self.lattice = kernels.Lattice(self.origin, self.grid, self.free, self.FINE_M)
+        self.zones = infl.kernel_zones()
 
     def status(self, P: np.ndarray, group: np.ndarray) -> np.ndarray:
         """Clear (M,) for prims (M, 5); group (M,) as kernels.check_prims: prims of one word
         share an id (contiguous), and once one of them is blocked all of them are."""
         P = np.ascontiguousarray(P, dtype=float).reshape(-1, 5)
-        st = kernels.check_prims(P, np.ascontiguousarray(group, dtype=np.int64), self.origin, self.grid, self.free,
-                                 self.FINE_M, *self.kargs)
+        st = kernels.check_prims(P, np.ascontiguousarray(group, dtype=np.int64), self.lattice, self.zones)
         clear = st == kernels.CLEAR
         u = np.nonzero(st == kernels.UNDECIDED)[0]
         if len(u):
-            clear[u] = kernels.exact_prims(np.ascontiguousarray(P[u]), *self.kargs)
+            clear[u] = kernels.exact_prims(np.ascontiguousarray(P[u]), self.zones)
         return clear
 
     def prims_clear(self, P: np.ndarray) -> np.ndarray:
@@ -338,8 +338,18 @@ def _setup(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad, params: 
     # lattice anchored at the start, covering the extent
     origin, i_lo, j_lo, ni, nj, lat_pts = start_lattice(p_start, infl.extent_ne_m, grid)
     # capped at 2 grid cells: beyond that a lattice value only feeds the stage-1 certificate
-    free = kernels.free_field(np.ascontiguousarray(lat_pts, dtype=float), 2.0 * grid, *infl.kernel_args()).reshape(ni, nj)
+    free = kernels.free_field(np.ascontiguousarray(lat_pts, dtype=float), 2.0 * grid, infl.kernel_zones()).reshape(ni, nj)
     return _Setup(p_start, goal, gh, infl, i_lo, j_lo, ni, nj, origin, free, _Checker(infl, origin, grid, ni, nj, free))
+
+
+def _turn(params: PlannerParams) -> kernels.Turn:
+    return kernels.Turn(float(params.min_turn_radius_m), float(params.airspeed_mps), float(params.k_phi_m_per_rad))
+
+
+def _goal(goal_ne_m, goal_heading_rad) -> kernels.Goal:
+    """The goal as the kernels take it: position (2,) [m], heading [rad] or None (any)."""
+    gh = goal_heading_rad
+    return kernels.Goal(np.ascontiguousarray(goal_ne_m, dtype=float), gh is not None, 0.0 if gh is None else float(gh))
 
 
 _HEUR_CODE = {"dubins": kernels.HEUR_DUBINS, "euclidean": kernels.HEUR_EUCLIDEAN, "thesis": kernels.HEUR_THESIS}
@@ -380,14 +390,15 @@ def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup, avoi
     roll_start = float(start.roll_rad)
     h0 = float(_heuristic(params.heuristic, p_start[None], np.array([h_start]), np.array([roll_start]), goal, gh, params)[0])
     shortest_from_start = min((_word_length(w) for w in _word_pieces(p_start, h_start, goal, gh, R)), default=math.inf)
-    (code, n_exp, first_found, best_cost, sol_node, sol_sign, sol_len, expanded, n_i, n_j, n_h, n_parent, n_st, n_rho,
-     n_sweep, n_len, n_line) = kernels.search(
-        checker.origin, grid, checker.free, checker.FINE_M, *checker.kargs, off_flat, off_start, off_count,
-        params.heading_bins, -i_lo, -j_lo, h_start, roll_start, h0, goal, gh is not None, 0.0 if gh is None else gh, R, V,
-        params.k_phi_m_per_rad, params.max_sweep_rad, _HEUR_CODE[params.heuristic], params.heuristic_weight,
-        np.ascontiguousarray(gdist, dtype=float), gmode, params.polish_expansions, params.batch,
-        -1 if params.max_expansions is None else params.max_expansions, budget, shortest_from_start, t0, params.time_limit_s,
-        int(math.floor(params.start_fan_m / grid + 1e-9)))
+    succ = kernels.Successors(off_flat, off_start, off_count, int(params.heading_bins), float(params.max_sweep_rad),
+                              int(math.floor(params.start_fan_m / grid + 1e-9)))
+    cfg = kernels.SearchSettings(
+        -i_lo, -j_lo, float(h_start), roll_start, h0, _HEUR_CODE[params.heuristic], float(params.heuristic_weight),
+        np.ascontiguousarray(gdist, dtype=float), gmode, int(params.polish_expansions), int(params.batch),
+        -1 if params.max_expansions is None else int(params.max_expansions), int(budget), float(shortest_from_start),
+        float(t0), float(params.time_limit_s))
+    res = kernels.search(checker.lattice, checker.zones, succ, _turn(params), _goal(goal, gh), cfg)
+    code, n_exp, expanded, nd = res.code, res.expansions, res.expanded_ne_m, res.nodes
     if code == kernels.BUDGET:
         return _no_path(f"the alternative route needs more than {budget} expansions", t0, n_exp, expanded)
     if code == kernels.TIME_LIMIT:
@@ -398,8 +409,9 @@ def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup, avoi
         return _no_path(f"no collision-free flyable path: search exhausted after {n_exp} expansions", t0, n_exp, expanded)
 
     # back-track the lattice part, rebuilding each segment from its parent's exact pose
-    nid = int(sol_node)
-    word = tuple((int(sg), float(L)) for sg, L in zip(sol_sign, sol_len))
+    n_i, n_j, n_h, n_parent = nd.i, nd.j, nd.h_rad, nd.parent
+    nid = int(res.sol_node)
+    word = tuple((int(sg), float(L)) for sg, L in zip(res.sol_sign, res.sol_len_m))
     p_sol = origin + grid * np.array([n_i[nid], n_j[nid]], dtype=float)
     tail = _pieces_to_segments(p_sol, float(n_h[nid]), word, R, V, end_ne_m=goal, end_heading=gh)
     chain = []
@@ -411,20 +423,20 @@ def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup, avoi
         par = int(n_parent[c])
         pp = origin + grid * np.array([n_i[par], n_j[par]], dtype=float)
         pend = origin + grid * np.array([n_i[c], n_j[c]], dtype=float)
-        if n_line[c] > 0.0:  # a start-fan successor: minimum-radius turn, then straight
-            arc = arc_segment(pp, float(n_h[par]), float(n_rho[c]), float(n_sweep[c]), V)
+        if nd.line_m[c] > 0.0:  # a start-fan successor: minimum-radius turn, then straight
+            arc = arc_segment(pp, float(n_h[par]), float(nd.rho_m[c]), float(nd.sweep_rad[c]), V)
             segs.append(arc)
-            segs.append(line_segment(arc.end_ne_m, arc.end_heading_rad, float(n_line[c]), end_ne_m=pend))
-        elif n_st[c]:
-            segs.append(line_segment(pp, float(n_h[par]), float(n_len[c]), end_ne_m=pend))
+            segs.append(line_segment(arc.end_ne_m, arc.end_heading_rad, float(nd.line_m[c]), end_ne_m=pend))
+        elif nd.straight[c]:
+            segs.append(line_segment(pp, float(n_h[par]), float(nd.len_m[c]), end_ne_m=pend))
         else:
-            sg = arc_segment(pp, float(n_h[par]), float(n_rho[c]), float(n_sweep[c]), V, end_ne_m=pend)
+            sg = arc_segment(pp, float(n_h[par]), float(nd.rho_m[c]), float(nd.sweep_rad[c]), V, end_ne_m=pend)
             segs.append(Segment(sg.kind, sg.start_ne_m, sg.end_ne_m, sg.start_heading_rad, geo.wrap_angle(float(n_h[c])), sg.center_ne_m, sg.radius_m, sg.length_m, sg.roll_rad))
     segs.extend(tail)
     start_pose = Pose2D(p_start, h_start, roll_start)
     if params.shortcut and chain:  # a lone analytic connection is already the cheapest clear word
         segs = shortcut(segs, start_pose, goal, gh, checker, params)
-    return dataclasses.replace(_finish(segs, start_pose, goal, gh, params, t0, n_exp, expanded, "modified"), first_path_expansions=int(first_found))
+    return dataclasses.replace(_finish(segs, start_pose, goal, gh, params, t0, n_exp, expanded, "modified"), first_path_expansions=int(res.first_found))
 
 
 def _word_length(pieces) -> float:
@@ -454,6 +466,7 @@ def shortcut(segs, start: Pose2D, goal, goal_heading, checker: _Checker, params:
     then, if none was clear, chains growing from the next-but-one pose until two in a row fail
     (the weaving of lattice arcs is local); the longest clear and cheaper one is taken."""
     R, V, kphi = params.min_turn_radius_m, params.airspeed_mps, params.k_phi_m_per_rad
+    turn = _turn(params)
     out = []
     i, n = 0, len(segs)
     while i < n:
@@ -481,9 +494,8 @@ def shortcut(segs, start: Pose2D, goal, goal_heading, checker: _Checker, params:
             pj = segs[j - 1].end_ne_m
             hj = None if (j == n and goal_heading is None) else segs[j - 1].end_heading_rad
             ncand, found, sign, ln = kernels.cheaper_clear_word(
-                float(p_i[0]), float(p_i[1]), float(h_i), float(r_in), np.ascontiguousarray(pj, dtype=float), hj is not None,
-                0.0 if hj is None else float(hj), r_out is not None, 0.0 if r_out is None else float(r_out), c_chain, R, V,
-                kphi, checker.origin, checker.grid, checker.free, checker.FINE_M, *checker.kargs)
+                float(p_i[0]), float(p_i[1]), float(h_i), float(r_in), _goal(pj, hj), r_out is not None,
+                0.0 if r_out is None else float(r_out), float(c_chain), turn, checker.lattice, checker.zones)
             if not ncand:
                 return False, None
             if not found:

@@ -1,17 +1,16 @@
 """Compiled inner loops of the modified A* (numba): clearance of path pieces, Dubins words,
-lattice successors and the Dubins heuristic, over plain float64 arrays.
+lattice successors, the Dubins heuristic, the search itself and the 8-connected baseline.
+
+Conventions as planner/geometry.py: (north, east) [m], heading clockwise from north [rad], signed
+radius + = right turn. A prim is a row (n0, e0, h0, rho, L): start [m], heading [rad], signed radius
+[m] (0 for a line), length [m]. The map travels as one map.Zones, the lattice field as one Lattice;
+the search takes its settings and returns its result as the named tuples below.
 
 Why compiled: the search expands a few hundred nodes of 6-9 successors and 6 analytic words
 each; as numpy calls every step paid ~50 us of call overhead for a few microseconds of
-arithmetic (profile flat at ~1.2 ms per expansion). These loops do the same arithmetic once per
-element and stop at the first blocked sample.
-
-Conventions as planner/geometry.py: (north, east) [m], heading clockwise from north [rad],
-signed radius + = right turn. A prim is a row (n0, e0, h0, rho, L): start [m], heading [rad],
-signed radius [m] (0 for a line), length [m]. Every function here has a plain numpy statement
-(planner/geometry.py, planner/map.py, or tests/unit/planner/planner_reference.py: the search, the
-clearance stages and the grid distance as they were before they were compiled), and
-tests/unit/planner/test_kernels.py holds them equal on seeded random inputs.
+arithmetic. These loops do the same arithmetic once per element and stop at the first blocked
+sample. Each kernel is its own oracle: its uncompiled form (kernel.py_func, the same source run
+by Python) is what tests/unit/planner/test_kernels.py holds it equal to, bit for bit.
 
 The first call compiles (a few seconds, once per machine: cache=True keeps the machine code
 beside this file); planner.kernels.warm_up() does it ahead of a timed run.
@@ -20,11 +19,17 @@ beside this file); planner.kernels.warm_up() does it ahead of a timed run.
 from __future__ import annotations
 
 import math
+import time
+from typing import NamedTuple
 
 import numpy as np
-import time
-
 from numba import njit, objmode
+
+from skyscout.planner.map import Zones
+
+__all__ = ["Zones", "Lattice", "Turn", "Goal", "Successors", "SearchSettings", "Nodes", "SearchResult", "WordResult",
+           "GridResult", "check_prims", "exact_prims", "free_field", "dubins_lengths", "dubins_lengths_between",
+           "point_lengths_lower_bound", "grid_distance", "cheaper_clear_word", "search", "grid_astar", "warm_up"]
 
 TWO_PI = 2.0 * math.pi
 STRAIGHT_REL = 1e-9  # as planner.geometry.STRAIGHT_REL
@@ -32,6 +37,14 @@ STRAIGHT_REL = 1e-9  # as planner.geometry.STRAIGHT_REL
 # prim status from check_prims
 CLEAR, BLOCKED, UNDECIDED = 0, 1, 2
 SPARSE = 4  # check_prims' first pass on long prims looks at every SPARSE-th stage-1 sample
+
+
+class Lattice(NamedTuple):
+    """The lattice and its free-distance field, as the clearance stages 1 and 2 read it."""
+    origin_ne_m: np.ndarray  # (2,) position of cell (0, 0)
+    grid_m: float  # spacing
+    free_m: np.ndarray  # (ni, nj) min(clearance - margin, extent distance), capped (astar._setup)
+    fine_m: float  # stage-2 sample spacing
 
 
 @njit(cache=True, nogil=True)
@@ -56,10 +69,10 @@ def _seg_dist(pn, pe, an, ae, bn, be):
 
 
 @njit(cache=True, nogil=True)
-def free_distance_point(qn, qe, cap_m, extent, margin_m, edge_a, edge_b, poly_start, poly_center, poly_radius,
-                        circ_center, circ_radius):
+def free_distance_point(qn, qe, cap_m, zones):
     """min(clearance - margin, extent distance) [m] at q, exact where < cap_m, else >= cap_m
     (Inflated.free_distance_near for one point)."""
+    extent, margin_m, edge_a, edge_b, poly_start, poly_center, poly_radius, circ_center, circ_radius = zones
     f = min(qn - extent[0, 0], extent[1, 0] - qn, qe - extent[0, 1], extent[1, 1] - qe, cap_m)
     reach = margin_m + cap_m
     npoly = poly_start.shape[0]
@@ -102,8 +115,7 @@ def _sample(n0, e0, h0, inv_rho, u):
 
 
 @njit(cache=True, nogil=True)
-def check_prims(P, group, origin, grid_m, free, fine_m, extent, margin_m, edge_a, edge_b, poly_start,
-                poly_center, poly_radius, circ_center, circ_radius):
+def check_prims(P, group, lat, zones):
     """Status per prim (M,): CLEAR, BLOCKED or UNDECIDED (needs the analytic check).
 
     Stage 1: samples every <= grid/2 against the lattice free field (1-Lipschitz bounds); stage
@@ -111,6 +123,7 @@ def check_prims(P, group, origin, grid_m, free, fine_m, extent, margin_m, edge_a
     distance. A sample with negative free distance proves a prim blocked; a sample whose free
     distance is >= half the sample spacing proves the stretch within half a spacing of it clear. group (M,): prims of one word share an id and are contiguous; once one of them is
     blocked all of them are (the caller asks whether the word is clear)."""
+    origin, grid_m, free, fine_m = lat
     m = P.shape[0]
     out = np.zeros(m, dtype=np.int8)
     ni, nj = free.shape
@@ -178,8 +191,7 @@ def check_prims(P, group, origin, grid_m, free, fine_m, extent, margin_m, edge_a
                 fs = (u1 - u0) / (nf - 1)
                 for t in range(nf):
                     qn, qe = _sample(n0, e0, h0, inv, u0 + t * fs)
-                    f = free_distance_point(qn, qe, fine_m, extent, margin_m, edge_a, edge_b, poly_start,
-                                            poly_center, poly_radius, circ_center, circ_radius)
+                    f = free_distance_point(qn, qe, fine_m, zones)
                     if f < 0.0:
                         blocked = True
                         break
@@ -199,14 +211,12 @@ def check_prims(P, group, origin, grid_m, free, fine_m, extent, margin_m, edge_a
 
 
 @njit(cache=True, nogil=True)
-def free_field(pts, cap_m, extent, margin_m, edge_a, edge_b, poly_start, poly_center, poly_radius, circ_center,
-               circ_radius):
+def free_field(pts, cap_m, zones):
     """min(free distance, cap_m) [m] at points (N, 2) (Inflated.free_field)."""
     n = pts.shape[0]
     out = np.empty(n)
     for i in range(n):
-        out[i] = free_distance_point(pts[i, 0], pts[i, 1], cap_m, extent, margin_m, edge_a, edge_b, poly_start,
-                                     poly_center, poly_radius, circ_center, circ_radius)
+        out[i] = free_distance_point(pts[i, 0], pts[i, 1], cap_m, zones)
     return out
 
 
@@ -414,31 +424,27 @@ def _inside_poly(qn, qe, edge_a, edge_b, s, e):
 
 
 @njit(cache=True, nogil=True)
-def exact_prim(n0, e0, h0, rho, L, extent, margin_m, edge_a, edge_b, poly_start, poly_center, poly_radius,
-               circ_center, circ_radius):
+def exact_prim(n0, e0, h0, rho, L, zones):
     """Analytic clearance of one prim against the inflated zones and the extent (stage 3)."""
     if rho == 0.0:
-        return exact_line(n0, e0, n0 + L * math.cos(h0), e0 + L * math.sin(h0), extent, margin_m, edge_a, edge_b,
-                          poly_start, poly_center, poly_radius, circ_center, circ_radius)
-    return _exact_arc(n0, e0, h0, rho, L, extent, margin_m, edge_a, edge_b, poly_start, poly_center, poly_radius,
-                      circ_center, circ_radius)
+        return exact_line(n0, e0, n0 + L * math.cos(h0), e0 + L * math.sin(h0), zones)
+    return _exact_arc(n0, e0, h0, rho, L, zones)
 
 
 @njit(cache=True, nogil=True)
-def exact_line(n0, e0, n1, e1, extent, margin_m, edge_a, edge_b, poly_start, poly_center, poly_radius, circ_center,
-               circ_radius):
+def exact_line(n0, e0, n1, e1, zones):
     """Analytic clearance of the segment (n0, e0)-(n1, e1) [m] (Inflated.lines_clear)."""
+    extent = zones.extent_ne_m
     for pn, pe in ((n0, e0), (n1, e1)):
         if not (pn >= extent[0, 0] and pn <= extent[1, 0] and pe >= extent[0, 1] and pe <= extent[1, 1]):
             return False
     return _exact_piece(n0, e0, n1, e1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, min(n0, n1), max(n0, n1), min(e0, e1),
-                        max(e0, e1), margin_m, edge_a, edge_b, poly_start, poly_center, poly_radius, circ_center,
-                        circ_radius)
+                        max(e0, e1), zones)
 
 
 @njit(cache=True, nogil=True)
-def _exact_arc(n0, e0, h0, rho, L, extent, margin_m, edge_a, edge_b, poly_start, poly_center, poly_radius,
-           circ_center, circ_radius):
+def _exact_arc(n0, e0, h0, rho, L, zones):
+    extent = zones.extent_ne_m
     cn, ce = n0 - rho * math.sin(h0), e0 + rho * math.cos(h0)
     r = abs(rho)
     phi0 = h0 - (1.0 if rho > 0 else -1.0) * (math.pi / 2)
@@ -457,15 +463,14 @@ def _exact_arc(n0, e0, h0, rho, L, extent, margin_m, edge_a, edge_b, poly_start,
         lo_e = min(lo_e, ce - r)
     if not (lo_n >= extent[0, 0] and lo_e >= extent[0, 1] and hi_n <= extent[1, 0] and hi_e <= extent[1, 1]):
         return False
-    return _exact_piece(n0, e0, 0.0, 0.0, rho, cn, ce, r, phi0, dphi, lo_n, hi_n, lo_e, hi_e, margin_m, edge_a, edge_b,
-                    poly_start, poly_center, poly_radius, circ_center, circ_radius)
+    return _exact_piece(n0, e0, 0.0, 0.0, rho, cn, ce, r, phi0, dphi, lo_n, hi_n, lo_e, hi_e, zones)
 
 
 @njit(cache=True, nogil=True)
-def _exact_piece(n0, e0, n1, e1, rho, cn, ce, r, phi0, dphi, lo_n, hi_n, lo_e, hi_e, margin_m, edge_a, edge_b,
-                 poly_start, poly_center, poly_radius, circ_center, circ_radius):
+def _exact_piece(n0, e0, n1, e1, rho, cn, ce, r, phi0, dphi, lo_n, hi_n, lo_e, hi_e, zones):
     """The zone part of the analytic check of a line (rho 0: n0, e0 to n1, e1) or an arc (centre,
     radius, start angle, sweep), with its bounding box lo..hi [m]."""
+    extent, margin_m, edge_a, edge_b, poly_start, poly_center, poly_radius, circ_center, circ_radius = zones
     npoly = poly_start.shape[0]
     ne = edge_a.shape[0]
     mid_n, mid_e = 0.5 * (lo_n + hi_n), 0.5 * (lo_e + hi_e)
@@ -501,12 +506,11 @@ def _exact_piece(n0, e0, n1, e1, rho, cn, ce, r, phi0, dphi, lo_n, hi_n, lo_e, h
 
 
 @njit(cache=True, nogil=True)
-def exact_prims(P, extent, margin_m, edge_a, edge_b, poly_start, poly_center, poly_radius, circ_center, circ_radius):
+def exact_prims(P, zones):
     """Clear (M,) of prims (M, 5) by the analytic check alone."""
     out = np.empty(P.shape[0], dtype=np.bool_)
     for q in range(P.shape[0]):
-        out[q] = exact_prim(P[q, 0], P[q, 1], P[q, 2], P[q, 3], P[q, 4], extent, margin_m, edge_a, edge_b, poly_start,
-                            poly_center, poly_radius, circ_center, circ_radius)
+        out[q] = exact_prim(P[q, 0], P[q, 1], P[q, 2], P[q, 3], P[q, 4], zones)
     return out
 
 
@@ -616,25 +620,142 @@ def grid_distance(free, origin, grid_m, goal):
 # The search (astar._plan_once)
 # ------------------------------------------------------------------------------------------------
 OK, EXHAUSTED, TIME_LIMIT, WORK_LIMIT, BUDGET = 0, 1, 2, 3, 4
+_GO = -1  # _stop_code: no limit reached, expand on
 HEUR_DUBINS, HEUR_EUCLIDEAN, HEUR_THESIS = 0, 1, 2
 _G = 9.80665
 
 
+class Turn(NamedTuple):
+    """How the aircraft turns, and what rolling costs (thesis eq. 3.10)."""
+    r_min_m: float  # minimum turn radius
+    airspeed_mps: float
+    k_phi_m_per_rad: float  # cost of a roll change
+
+
+class Goal(NamedTuple):
+    """Where the path must end."""
+    ne_m: np.ndarray  # (2,) position
+    has_heading: bool  # False: any arrival heading
+    heading_rad: float  # the arrival heading when has_heading (else unused, 0.0)
+
+
+class Successors(NamedTuple):
+    """The lattice successors per heading bin (astar.successor_offsets) and the start fan."""
+    offsets: np.ndarray  # (O, 2) int64 cell offsets of every bin, bin after bin
+    first: np.ndarray  # (bins,) int64 first row of each bin in offsets
+    count: np.ndarray  # (bins,) int64 rows of each bin
+    heading_bins: int
+    max_sweep_rad: float  # the largest heading change of one successor arc
+    fan_cells: int  # > 0: turn-then-straight successors of the start to cells within this many; 0 none
+
+
+class SearchSettings(NamedTuple):
+    """The start node and the knobs of one search (astar._plan_once; see PlannerParams)."""
+    i_start: int  # start cell
+    j_start: int
+    h_start_rad: float
+    roll_start_rad: float
+    h_start_m: float  # the start's heuristic
+    heuristic: int  # HEUR_DUBINS, HEUR_EUCLIDEAN or HEUR_THESIS
+    heuristic_weight: float
+    gdist_m: np.ndarray  # (ni, nj) obstacle-aware grid distance to the goal, finite
+    gdist_mode: int  # 0 unused; 1 on from the first successor the search reaches; 2 on from the start
+    polish_expansions: int  # expansions after the first path, looking for a cheaper one
+    batch: int  # nodes popped per expansion step
+    max_expansions: int  # work limit (< 0: none); returns the best path so far
+    budget: int  # expansions after which the search gives up, path or not (< 0: none)
+    shortest_from_start_m: float  # shortest analytic word from the start: polish stops on reaching it
+    t0_s: float  # time.perf_counter() at the start of the plan
+    time_limit_s: float
+
+
+class Nodes(NamedTuple):
+    """The search's node store, one row per node (the start is node 0). A node's segment from
+    its parent: a line (straight) or an arc of radius rho_m sweeping sweep_rad, length len_m; a
+    start-fan node (line_m > 0) is a turn of rho_m, sweep_rad, then line_m straight."""
+    i: np.ndarray  # int64 cell
+    j: np.ndarray
+    h_rad: np.ndarray  # exact arrival heading
+    roll_rad: np.ndarray
+    g_m: np.ndarray  # cost from the start (eq. 3.10)
+    parent: np.ndarray  # int64, -1 for the start
+    h_m: np.ndarray  # heuristic the node was pushed with
+    h_analytic_m: np.ndarray  # its analytic part (Dubins or other, without the grid distance)
+    straight: np.ndarray  # bool
+    rho_m: np.ndarray
+    sweep_rad: np.ndarray
+    len_m: np.ndarray
+    line_m: np.ndarray
+
+
+class SearchResult(NamedTuple):
+    """What search found: code OK when a path was found, else EXHAUSTED, TIME_LIMIT, WORK_LIMIT
+    or BUDGET; the path is node sol_node's chain of parents, then the word sol_sign, sol_len_m."""
+    code: int
+    expansions: int
+    first_found: int  # expansions when the first path was found
+    best_cost_m: float
+    sol_node: int
+    sol_sign: np.ndarray  # (3,) int64 +1 right turn, -1 left, 0 straight
+    sol_len_m: np.ndarray  # (3,) piece lengths, <= 1e-9: no piece
+    expanded_ne_m: np.ndarray  # (E, 2) expanded cells in order
+    nodes: Nodes  # trimmed to the nodes made
+
+
+class WordResult(NamedTuple):
+    """cheaper_clear_word's answer."""
+    n_candidates: int  # words cheap enough to be tried
+    found: bool
+    sign: np.ndarray  # (3,) int64 of the word found (zeros if none)
+    len_m: np.ndarray  # (3,)
+
+
+class Heap(NamedTuple):
+    """Binary min-heap of nodes keyed (key, -g, push order): lexicographic, as heapq on tuples."""
+    key: np.ndarray
+    neg_g: np.ndarray  # ties deeper first
+    seq: np.ndarray  # then first pushed
+    node: np.ndarray  # int64
+
+
+class _Words(NamedTuple):
+    """Scratch of _node_words: the analytic words from one pose to the goal, cheapest first."""
+    tpq: np.ndarray  # (6, 3) normalised Dubins pieces
+    tts: np.ndarray  # (2, 3) turn-then-straight pieces
+    sign: np.ndarray  # (6, 3) int64
+    len_m: np.ndarray  # (6, 3)
+    cost_m: np.ndarray  # (6,)
+    total_m: np.ndarray  # (6,) length
+    order: np.ndarray  # (6,) int64
+
+
+class _Candidates(NamedTuple):
+    """Scratch of one node's successor candidates (lattice arcs and lines, then the start fan)."""
+    i: np.ndarray  # int64
+    j: np.ndarray  # int64
+    rho_m: np.ndarray
+    sweep_rad: np.ndarray
+    len_m: np.ndarray
+    straight: np.ndarray  # bool
+    line_m: np.ndarray  # > 0: fan, turn then this much straight
+
+
 @njit(cache=True, nogil=True)
-def _heur(kind, pn, pe, chi, roll, goal, has_gh, gh, r_min, v_mps, kphi, tpq, tts):
+def _heur(kind, pn, pe, chi, roll, goal, turn, tpq, tts):
     """Estimated remaining cost [m] from one pose (astar._heuristic)."""
+    gn, ge, gh = goal.ne_m[0], goal.ne_m[1], goal.heading_rad
     if kind == HEUR_EUCLIDEAN:
-        return math.hypot(goal[0] - pn, goal[1] - pe)
+        return math.hypot(gn - pn, ge - pe)
     if kind == HEUR_DUBINS:
-        if has_gh:
-            return dubins_shortest(pn, pe, chi, goal[0], goal[1], gh, r_min, tpq)
-        _turn_then_straight(pn, pe, chi, goal[0], goal[1], r_min, tts)
+        if goal.has_heading:
+            return dubins_shortest(pn, pe, chi, gn, ge, gh, turn.r_min_m, tpq)
+        _turn_then_straight(pn, pe, chi, gn, ge, turn.r_min_m, tts)
         if np.isnan(tts[0, 0]) or np.isnan(tts[1, 0]):
-            return math.hypot(goal[0] - pn, goal[1] - pe)
+            return math.hypot(gn - pn, ge - pe)
         return min(tts[0, 0] + tts[0, 1], tts[1, 0] + tts[1, 1])
     # thesis eq. 3.13: one tangent arc to the goal plus the roll change onto it
     ct, st = math.cos(chi), math.sin(chi)
-    dn, de = goal[0] - pn, goal[1] - pe
+    dn, de = gn - pn, ge - pe
     a = dn * ct + de * st
     c = -dn * st + de * ct
     chord2 = a * a + c * c
@@ -644,87 +765,93 @@ def _heur(kind, pn, pe, chi, roll, goal, has_gh, gh, r_min, v_mps, kphi, tpq, tt
     else:
         rho = chord2 / (2.0 * c)
         length = abs(rho * 2.0 * math.atan2(c, a))
-        phi = math.atan(v_mps * v_mps / (_G * rho))
-    return length + kphi * abs(phi - roll)
+        phi = math.atan(turn.airspeed_mps * turn.airspeed_mps / (_G * rho))
+    return length + turn.k_phi_m_per_rad * abs(phi - roll)
 
 
 @njit(cache=True, nogil=True)
-def _prim_clear(n0, e0, h0, rho, L, origin, grid_m, free, fine_m, extent, margin_m, edge_a, edge_b, poly_start,
-                poly_center, poly_radius, circ_center, circ_radius, buf):
+def _prim_clear(n0, e0, h0, rho, L, lat, zones, buf):
+    """Clearance of one prim by all three stages (buf: a (1, 5) scratch row)."""
     buf[0, 0], buf[0, 1], buf[0, 2], buf[0, 3], buf[0, 4] = n0, e0, h0, rho, L
-    st = check_prims(buf, np.zeros(1, dtype=np.int64), origin, grid_m, free, fine_m, extent, margin_m, edge_a, edge_b,
-                     poly_start, poly_center, poly_radius, circ_center, circ_radius)[0]
+    st = check_prims(buf, np.zeros(1, dtype=np.int64), lat, zones)[0]
     if st == CLEAR:
         return True
     if st == BLOCKED:
         return False
-    return exact_prim(n0, e0, h0, rho, L, extent, margin_m, edge_a, edge_b, poly_start, poly_center, poly_radius,
-                      circ_center, circ_radius)
+    return exact_prim(n0, e0, h0, rho, L, zones)
 
 
 @njit(cache=True, nogil=True)
-def _less3(hk, hg, hq, a, b):
-    return hk[a] < hk[b] or (hk[a] == hk[b] and (hg[a] < hg[b] or (hg[a] == hg[b] and hq[a] < hq[b])))
+def _less3(hp, a, b):
+    k, g, q = hp.key, hp.neg_g, hp.seq
+    return k[a] < k[b] or (k[a] == k[b] and (g[a] < g[b] or (g[a] == g[b] and q[a] < q[b])))
 
 
 @njit(cache=True, nogil=True)
-def _swap3(hk, hg, hq, hv, a, b):
-    hk[a], hk[b] = hk[b], hk[a]
-    hg[a], hg[b] = hg[b], hg[a]
-    hq[a], hq[b] = hq[b], hq[a]
-    hv[a], hv[b] = hv[b], hv[a]
+def _swap3(hp, a, b):
+    hp.key[a], hp.key[b] = hp.key[b], hp.key[a]
+    hp.neg_g[a], hp.neg_g[b] = hp.neg_g[b], hp.neg_g[a]
+    hp.seq[a], hp.seq[b] = hp.seq[b], hp.seq[a]
+    hp.node[a], hp.node[b] = hp.node[b], hp.node[a]
 
 
 @njit(cache=True, nogil=True)
-def _hpush3(hk, hg, hq, hv, size, k, g, q, v):
-    """Push (k, g, q) -> v onto the min-heap (lexicographic keys, as Python's heapq on tuples)."""
+def _new_heap(cap):
+    return Heap(np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap, dtype=np.int64))
+
+
+@njit(cache=True, nogil=True)
+def _hpush3(hp, size, k, g, q, v):
+    """Push (k, g, q) -> v onto the heap of size entries (room for one more); returns size + 1."""
     i = size
-    hk[i], hg[i], hq[i], hv[i] = k, g, q, v
+    hp.key[i], hp.neg_g[i], hp.seq[i], hp.node[i] = k, g, q, v
     while i > 0:
         par = (i - 1) >> 1
-        if not _less3(hk, hg, hq, i, par):
+        if not _less3(hp, i, par):
             break
-        _swap3(hk, hg, hq, hv, i, par)
+        _swap3(hp, i, par)
         i = par
     return size + 1
 
 
 @njit(cache=True, nogil=True)
-def _hpop3(hk, hg, hq, hv, size):
+def _hpop3(hp, size):
     """Pop the smallest entry: returns (node, size - 1)."""
-    v = hv[0]
+    v = hp.node[0]
     size -= 1
-    hk[0], hg[0], hq[0], hv[0] = hk[size], hg[size], hq[size], hv[size]
+    hp.key[0], hp.neg_g[0], hp.seq[0], hp.node[0] = hp.key[size], hp.neg_g[size], hp.seq[size], hp.node[size]
     i = 0
     while True:
         c = 2 * i + 1
         if c >= size:
             break
-        if c + 1 < size and _less3(hk, hg, hq, c + 1, c):
+        if c + 1 < size and _less3(hp, c + 1, c):
             c += 1
-        if not _less3(hk, hg, hq, c, i):
+        if not _less3(hp, c, i):
             break
-        _swap3(hk, hg, hq, hv, i, c)
+        _swap3(hp, i, c)
         i = c
     return v, size
 
 
 @njit(cache=True, nogil=True)
 def _word_scratch():
-    """The scratch arrays _node_words fills: (tpq, tts, wsign, wlen, wcost, wlens, order)."""
-    return (np.empty((6, 3)), np.empty((2, 3)), np.empty((6, 3), dtype=np.int64), np.empty((6, 3)), np.empty(6),
-            np.empty(6), np.empty(6, dtype=np.int64))
+    return _Words(np.empty((6, 3)), np.empty((2, 3)), np.empty((6, 3), dtype=np.int64), np.empty((6, 3)), np.empty(6),
+                  np.empty(6), np.empty(6, dtype=np.int64))
 
 
 @njit(cache=True, nogil=True)
-def _node_words(pn, pe, h, roll, goal, has_gh, gh, r_min, phi_turn, kphi, tpq, tts, wsign, wlen, wcost, wlens, order,
-                has_roll_out=False, roll_out=0.0):
-    """The analytic connections from one pose into wsign/wlen (W, 3), cheapest first (ordered by
-    length, then stably by eq. 3.10 cost from roll, plus the roll change onto roll_out when
-    given: astar._words_by_cost, astar._word_cost); returns W."""
-    nwords = 0
+def _node_words(pn, pe, h, roll, goal, turn, phi_turn, ws, has_roll_out, roll_out):
+    """The analytic connections from one pose into ws.sign / ws.len_m (W, 3), cheapest first
+    (ordered by length, then stably by eq. 3.10 cost from roll [rad], plus the roll change onto
+    roll_out when has_roll_out: astar._words_by_cost, astar._word_cost); returns W. One function,
+    not three: split, it ran 50 % slower (measured)."""
+    r_min, kphi, has_gh, gh = turn.r_min_m, turn.k_phi_m_per_rad, goal.has_heading, goal.heading_rad
+    gn, ge = goal.ne_m[0], goal.ne_m[1]
+    tpq, tts, wsign, wlen, wcost, wlens, order = ws
+    nwords = 0  # the words that exist: Dubins to the goal pose, or turn-then-straight to its point
     if has_gh:
-        dn, de = goal[0] - pn, goal[1] - pe
+        dn, de = gn - pn, ge - pe
         theta = math.atan2(de, dn)
         dubins_tpq(_mod2pi(h - theta), _mod2pi(gh - theta), math.hypot(dn, de) / r_min, tpq)
         for w in range(6):
@@ -732,12 +859,12 @@ def _node_words(pn, pe, h, roll, goal, has_gh, gh, r_min, phi_turn, kphi, tpq, t
                 order[nwords] = w
                 nwords += 1
     else:
-        _turn_then_straight(pn, pe, h, goal[0], goal[1], r_min, tts)
+        _turn_then_straight(pn, pe, h, gn, ge, r_min, tts)
         for w in range(2):
             if not np.isnan(tts[w, 0]):
                 order[nwords] = w
                 nwords += 1
-    for a in range(nwords):
+    for a in range(nwords):  # their pieces, lengths and costs
         w = order[a]
         c = 0.0
         r = roll
@@ -774,8 +901,7 @@ def _node_words(pn, pe, h, roll, goal, has_gh, gh, r_min, phi_turn, kphi, tpq, t
 
 
 @njit(cache=True, nogil=True)
-def _word_clear(pn, pe, h, sign, lens, r_min, origin, grid_m, free, fine_m, extent, margin_m, edge_a, edge_b,
-                poly_start, poly_center, poly_radius, circ_center, circ_radius, buf):
+def _word_clear(pn, pe, h, sign, lens, r_min, lat, zones, buf):
     """True when every piece (sign (3,), length (3,) [m]; pieces <= 1e-9 m skipped) of the word
     from pose (pn, pe, h) is clear; stops at the first blocked one."""
     n, e, hh = pn, pe, h
@@ -784,8 +910,7 @@ def _word_clear(pn, pe, h, sign, lens, r_min, origin, grid_m, free, fine_m, exte
         if L <= 1e-9:
             continue
         rho = float(sign[j]) * r_min
-        if not _prim_clear(n, e, hh, rho, L, origin, grid_m, free, fine_m, extent, margin_m, edge_a, edge_b,
-                           poly_start, poly_center, poly_radius, circ_center, circ_radius, buf):
+        if not _prim_clear(n, e, hh, rho, L, lat, zones, buf):
             return False
         if sign[j] == 0:
             n, e = n + L * math.cos(hh), e + L * math.sin(hh)
@@ -796,31 +921,34 @@ def _word_clear(pn, pe, h, sign, lens, r_min, origin, grid_m, free, fine_m, exte
     return True
 
 
+@njit(cache=True, nogil=True)
+def _n_pieces(lens):
+    """Pieces longer than 1e-9 m of a word (3,)."""
+    n = 0
+    for j in range(3):
+        if lens[j] > 1e-9:
+            n += 1
+    return n
+
+
 @njit(cache=True)
-def cheaper_clear_word(pn, pe, h, roll_in, goal, has_gh, gh, has_roll_out, roll_out, max_cost, r_min, v_mps, kphi,
-                       origin, grid_m, free, fine_m, extent, margin_m, edge_a, edge_b, poly_start, poly_center,
-                       poly_radius, circ_center, circ_radius):
-    """The cheapest clear analytic connection from pose (pn, pe, h) to goal (pose when has_gh)
-    whose eq. 3.10 cost from roll_in (onto roll_out when given) is < max_cost - 1e-6 (the
-    shortcut pass's test, astar.shortcut). Returns (n_candidates, found, sign (3,), len (3,) [m])."""
-    phi_turn = math.atan(v_mps * v_mps / (_G * r_min))
-    tpq, tts, wsign, wlen, wcost, wlens, order = _word_scratch()
+def cheaper_clear_word(pn, pe, h, roll_in, goal, has_roll_out, roll_out, max_cost, turn, lat, zones):
+    """The cheapest clear analytic connection from pose (pn, pe [m], h [rad]) to goal whose eq.
+    3.10 cost from roll_in [rad] (onto roll_out when has_roll_out) is < max_cost - 1e-6 [m] (the
+    shortcut pass's test, astar.shortcut). Returns a WordResult."""
+    phi_turn = math.atan(turn.airspeed_mps * turn.airspeed_mps / (_G * turn.r_min_m))
+    ws = _word_scratch()
     buf = np.empty((1, 5))
-    nw = _node_words(pn, pe, h, roll_in, goal, has_gh, gh, r_min, phi_turn, kphi, tpq, tts, wsign, wlen, wcost, wlens,
-                     order, has_roll_out, roll_out)
+    nw = _node_words(pn, pe, h, roll_in, goal, turn, phi_turn, ws, has_roll_out, roll_out)
     ncand = 0
     for a in range(nw):
-        if not wcost[a] < max_cost - 1e-6:
+        if not ws.cost_m[a] < max_cost - 1e-6:
             continue
         ncand += 1
-        npieces = 0
-        for j in range(3):
-            npieces += wlen[a, j] > 1e-9
-        ok = _word_clear(pn, pe, h, wsign[a], wlen[a], r_min, origin, grid_m, free, fine_m, extent, margin_m, edge_a,
-                         edge_b, poly_start, poly_center, poly_radius, circ_center, circ_radius, buf)
-        if ok and npieces > 0:
-            return ncand, True, wsign[a].copy(), wlen[a].copy()
-    return ncand, False, np.zeros(3, dtype=np.int64), np.zeros(3)
+        ok = _word_clear(pn, pe, h, ws.sign[a], ws.len_m[a], turn.r_min_m, lat, zones, buf)
+        if ok and _n_pieces(ws.len_m[a]) > 0:
+            return WordResult(ncand, True, ws.sign[a].copy(), ws.len_m[a].copy())
+    return WordResult(ncand, False, np.zeros(3, dtype=np.int64), np.zeros(3))
 
 
 @njit(cache=True, nogil=True)
@@ -830,252 +958,287 @@ def _grow(a, n):
     return out
 
 
+@njit(cache=True, nogil=True)
+def _new_nodes(cap):
+    return Nodes(np.empty(cap, dtype=np.int64), np.empty(cap, dtype=np.int64), np.empty(cap), np.empty(cap), np.empty(cap),
+                 np.empty(cap, dtype=np.int64), np.empty(cap), np.empty(cap), np.empty(cap, dtype=np.bool_), np.empty(cap),
+                 np.empty(cap), np.empty(cap), np.zeros(cap))
+
+
+@njit(cache=True, nogil=True)
+def _resize_nodes(nd, n):
+    """The node store with room for n rows (n >= its size: grown; smaller: trimmed copies)."""
+    if n <= nd.i.shape[0]:
+        return Nodes(nd.i[:n], nd.j[:n], nd.h_rad[:n], nd.roll_rad[:n], nd.g_m[:n], nd.parent[:n], nd.h_m[:n],
+                     nd.h_analytic_m[:n], nd.straight[:n], nd.rho_m[:n], nd.sweep_rad[:n], nd.len_m[:n], nd.line_m[:n])
+    return Nodes(_grow(nd.i, n), _grow(nd.j, n), _grow(nd.h_rad, n), _grow(nd.roll_rad, n), _grow(nd.g_m, n),
+                 _grow(nd.parent, n), _grow(nd.h_m, n), _grow(nd.h_analytic_m, n), _grow(nd.straight, n),
+                 _grow(nd.rho_m, n), _grow(nd.sweep_rad, n), _grow(nd.len_m, n), _grow(nd.line_m, n))
+
+
+@njit(cache=True, nogil=True)
+def _store_node(nd, k, cand, m, h1, roll1, g1, parent, hh, hb):
+    """Row k of the node store: candidate m of cand reached at heading h1, roll1, cost g1."""
+    nd.i[k], nd.j[k], nd.h_rad[k], nd.roll_rad[k], nd.g_m[k], nd.parent[k] = cand.i[m], cand.j[m], h1, roll1, g1, parent
+    nd.h_m[k], nd.h_analytic_m[k] = hh, hb
+    nd.straight[k], nd.rho_m[k], nd.sweep_rad[k] = cand.straight[m], cand.rho_m[m], cand.sweep_rad[m]
+    nd.len_m[k], nd.line_m[k] = cand.len_m[m], cand.line_m[m]
+
+
+@njit(cache=True, nogil=True)
+def _key(i, j, h, nj, bins):
+    """Closed-set key of cell (i, j) at heading h [rad]: (cell, heading bin)."""
+    return (i * nj + j) * bins + int(_mod2pi(h) // (TWO_PI / bins)) % bins
+
+
 @njit(cache=True)
-def search(origin, grid_m, free, fine_m, extent, margin_m, edge_a, edge_b, poly_start, poly_center, poly_radius,
-           circ_center, circ_radius, off, off_start, off_count, bins, i_start, j_start, h_start, roll_start, h_start_cost,
-           goal, has_gh, gh, r_min, v_mps, kphi, max_sweep, heur_kind, heur_weight, gdist, gdist_mode,
-           polish_expansions, batch_size, max_expansions, budget, shortest_from_start, t0, time_limit_s, fan_cells):
-    """The modified A* search of astar._plan_once, step for step (same order, same ties).
+def _stop_code(cfg, n_exp, have_sol):
+    """The code to stop the search with when a limit is reached after n_exp expansions, else _GO."""
+    if cfg.budget >= 0 and n_exp >= cfg.budget:
+        return BUDGET
+    with objmode(now="float64"):
+        now = time.perf_counter()
+    if now - cfg.t0_s > cfg.time_limit_s:
+        return OK if have_sol else TIME_LIMIT
+    if cfg.max_expansions >= 0 and n_exp >= cfg.max_expansions:
+        return OK if have_sol else WORK_LIMIT
+    return _GO
 
-    gdist (ni, nj) [m]: the obstacle-aware grid distance (non-finite values already replaced);
-    gdist_mode 0 unused, 1 switched on at the first batch that reaches the heuristic (as the
-    reference computes it lazily), 2 on from the start. max_expansions / budget < 0: none.
-    t0 [s] is time.perf_counter() at the start of the plan; time_limit_s the hard limit.
 
-    Returns (code, expansions, first_found, best_cost, sol_node, sol_sign (3,), sol_len (3,) [m],
-    expanded (E, 2) [m], and the node store n_i, n_j, n_h, n_parent, n_straight, n_rho, n_sweep,
-    n_len, n_line) with code OK when a path was found, else EXHAUSTED, TIME_LIMIT, WORK_LIMIT or
-    BUDGET. fan_cells > 0 adds the start fan: from the start node, a minimum-radius turn then a
-    straight line to every lattice point within fan_cells cells (n_line > 0: that straight [m]
-    after a turn of n_sweep on radius n_rho); 0 is the reference search."""
-    ni, nj = free.shape
-    binw = TWO_PI / bins
-    nkeys = ni * nj * bins
-    closed = np.zeros(nkeys, dtype=np.bool_)
-    best_g = np.full(nkeys, np.inf)
-    cap = 1024
-    n_i = np.empty(cap, dtype=np.int64)
-    n_j = np.empty(cap, dtype=np.int64)
-    n_h = np.empty(cap)
-    n_roll = np.empty(cap)
-    n_g = np.empty(cap)
-    n_parent = np.empty(cap, dtype=np.int64)
-    n_hv = np.empty(cap)
-    n_dub = np.empty(cap)
-    n_st = np.empty(cap, dtype=np.bool_)
-    n_line = np.zeros(cap)  # > 0: a start-fan successor, turn of n_sweep then this much straight
-    n_rho = np.empty(cap)
-    n_sweep = np.empty(cap)
-    n_len = np.empty(cap)
-    hcap = 4096
-    hk = np.empty(hcap)  # f
-    hg = np.empty(hcap)  # -g: ties deeper first
-    hq = np.empty(hcap)  # push order
-    hv = np.empty(hcap, dtype=np.int64)  # node
+@njit(cache=True, nogil=True)
+def _pop_batch(hp, size, nd, closed, best_cost, nj, bins, batch):
+    """Pop up to batch.size nodes into batch that are not closed and could still beat best_cost
+    [m], closing them; returns (count, heap size)."""
+    nb = 0
+    while size > 0 and nb < batch.shape[0]:
+        nid, size = _hpop3(hp, size)
+        if nd.g_m[nid] + nd.h_m[nid] >= best_cost - 1e-9:
+            continue
+        key = _key(nd.i[nid], nd.j[nid], nd.h_rad[nid], nj, bins)
+        if closed[key]:
+            continue
+        closed[key] = True
+        batch[nb] = nid
+        nb += 1
+    return nb, size
+
+
+@njit(cache=True, nogil=True)
+def _record_expanded(expanded, n_exp, batch, nb, nd, lat):
+    """expanded (E, 2) [m] with the batch's cells appended at row n_exp (grown when full)."""
+    if n_exp + nb > expanded.shape[0]:
+        expanded = _grow(expanded, 2 * expanded.shape[0] + nb)
+    for q in range(nb):
+        nid = batch[q]
+        expanded[n_exp + q, 0] = lat.origin_ne_m[0] + lat.grid_m * nd.i[nid]
+        expanded[n_exp + q, 1] = lat.origin_ne_m[1] + lat.grid_m * nd.j[nid]
+    return expanded
+
+
+@njit(cache=True, nogil=True)
+def _first_clear_word(nid, nd, bc0, g_on, gdist, lat, zones, turn, goal, phi_turn, ws, buf):
+    """The analytic connection of node nid to the goal: (index into ws of its cheapest clear word
+    cheaper than bc0 [m] in total, or -1; pieces looked at). Skipped where the grid distance
+    shows the words must cross a zone."""
+    grid = lat.grid_m
+    if g_on and not gdist[nd.i[nid], nd.j[nid]] <= 1.0833 * nd.h_analytic_m[nid] + 2.0 * grid:
+        return -1, 0
+    pn, pe = lat.origin_ne_m[0] + grid * nd.i[nid], lat.origin_ne_m[1] + grid * nd.j[nid]
+    nw = _node_words(pn, pe, nd.h_rad[nid], nd.roll_rad[nid], goal, turn, phi_turn, ws, False, 0.0)
+    found = -1
+    work = 0
+    for a in range(nw):
+        if not nd.g_m[nid] + ws.cost_m[a] < bc0 - 1e-9:
+            continue
+        npieces = _n_pieces(ws.len_m[a])
+        work += npieces  # every cheap word counts, found or not (the reference's work count)
+        if found >= 0 or npieces == 0:
+            continue
+        if _word_clear(pn, pe, nd.h_rad[nid], ws.sign[a], ws.len_m[a], turn.r_min_m, lat, zones, buf):
+            found = a
+    return found, work
+
+
+@njit(cache=True, nogil=True)
+def _new_candidates(n):
+    return _Candidates(np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64), np.empty(n), np.empty(n), np.empty(n),
+                       np.empty(n, dtype=np.bool_), np.empty(n))
+
+
+@njit(cache=True, nogil=True)
+def _lattice_candidates(nid, nd, lat, succ, r_min, cand):
+    """Tangent arcs and lines from node nid to the successor offsets of its heading bin that
+    the exact heading can fly (radius >= r_min [m], sweep <= max): into cand; returns how many."""
+    ni, nj = lat.free_m.shape
+    grid, o_n, o_e = lat.grid_m, lat.origin_ne_m[0], lat.origin_ne_m[1]
+    h0 = nd.h_rad[nid]
+    ct, st = math.cos(h0), math.sin(h0)
+    bi, bj = nd.i[nid], nd.j[nid]
+    p0n, p0e = o_n + grid * bi, o_e + grid * bj
+    kb = int(_mod2pi(h0) // (TWO_PI / succ.heading_bins)) % succ.heading_bins
+    nc = 0
+    for o in range(succ.first[kb], succ.first[kb] + succ.count[kb]):
+        i1, j1 = bi + succ.offsets[o, 0], bj + succ.offsets[o, 1]
+        if i1 < 0 or i1 >= ni or j1 < 0 or j1 >= nj:
+            continue
+        dn = o_n + grid * i1 - p0n
+        de = o_e + grid * j1 - p0e
+        a = dn * ct + de * st
+        c = -dn * st + de * ct
+        chord2 = a * a + c * c
+        straight = abs(c) <= STRAIGHT_REL * math.sqrt(chord2)
+        if straight:
+            if not a > 0:
+                continue
+            rho, sweep, length = 0.0, 0.0, a
+        else:
+            rho = chord2 / (2.0 * c)
+            sweep = 2.0 * math.atan2(c, a)
+            length = abs(rho * sweep)
+            if not (abs(rho) >= r_min * (1.0 - 1e-9) and abs(sweep) <= succ.max_sweep_rad + 1e-12):
+                continue
+        cand.i[nc], cand.j[nc], cand.rho_m[nc], cand.sweep_rad[nc] = i1, j1, rho, sweep
+        cand.len_m[nc], cand.straight[nc], cand.line_m[nc] = length, straight, 0.0
+        nc += 1
+    return nc
+
+
+@njit(cache=True, nogil=True)
+def _fan_candidates(nid, nd, lat, succ, r_min, cand, nc, tts):
+    """The start fan from node nid (the start): a minimum-radius turn, then straight, to the
+    lattice points within fan_cells (the tangent arcs cannot turn tightly; the start heading is
+    arbitrary), appended to cand after nc; returns the new count."""
+    ni, nj = lat.free_m.shape
+    grid, o_n, o_e = lat.grid_m, lat.origin_ne_m[0], lat.origin_ne_m[1]
+    bi, bj, h0 = nd.i[nid], nd.j[nid], nd.h_rad[nid]
+    p0n, p0e = o_n + grid * bi, o_e + grid * bj
+    fan = succ.fan_cells
+    for di in range(-fan, fan + 1):
+        for dj in range(-fan, fan + 1):
+            i1, j1 = bi + di, bj + dj
+            if i1 < 0 or i1 >= ni or j1 < 0 or j1 >= nj or (di == 0 and dj == 0):
+                continue
+            _turn_then_straight(p0n, p0e, h0, o_n + grid * i1, o_e + grid * j1, r_min, tts)
+            for w in range(2):
+                turn, tang = tts[w, 0], tts[w, 1]
+                if np.isnan(turn) or turn <= 1e-9 or tang <= 1e-9:
+                    continue  # a plain arc or line: the lattice successors have it
+                sgn = 1.0 if w == 0 else -1.0
+                cand.i[nc], cand.j[nc], cand.rho_m[nc], cand.sweep_rad[nc] = i1, j1, sgn * r_min, sgn * turn / r_min
+                cand.len_m[nc], cand.straight[nc], cand.line_m[nc] = turn + tang, False, tang
+                nc += 1
+    return nc
+
+
+@njit(cache=True, nogil=True)
+def _candidate_cost(nid, nd, cand, m, lat, zones, turn, phi_turn, buf):
+    """(clear, cost g1 [m], roll1 [rad]) of candidate m from node nid: its pieces' clearance and
+    the eq. 3.10 cost on arrival (a fan candidate is level at its end)."""
+    h0, kphi = nd.h_rad[nid], turn.k_phi_m_per_rad
+    p0n, p0e = lat.origin_ne_m[0] + lat.grid_m * nd.i[nid], lat.origin_ne_m[1] + lat.grid_m * nd.j[nid]
+    rho, length, line = cand.rho_m[m], cand.len_m[m], cand.line_m[m]
+    if line == 0.0:
+        if not _prim_clear(p0n, p0e, h0, rho, length, lat, zones, buf):
+            return False, 0.0, 0.0
+        v = turn.airspeed_mps
+        roll1 = 0.0 if cand.straight[m] else math.atan(v * v / (_G * rho))
+        return True, nd.g_m[nid] + length + kphi * abs(roll1 - nd.roll_rad[nid]), roll1
+    if not _prim_clear(p0n, p0e, h0, rho, length - line, lat, zones, buf):
+        return False, 0.0, 0.0
+    h1 = h0 + cand.sweep_rad[m]
+    cn, ce = p0n - rho * math.sin(h0), p0e + rho * math.cos(h0)
+    if not _prim_clear(cn + rho * math.sin(h1), ce - rho * math.cos(h1), h1, 0.0, line, lat, zones, buf):
+        return False, 0.0, 0.0
+    phi = math.copysign(phi_turn, rho)
+    return True, nd.g_m[nid] + length + kphi * (abs(phi - nd.roll_rad[nid]) + abs(phi)), 0.0
+
+
+@njit(cache=True, nogil=True)
+def _start_search(cfg, nj, bins, best_g):
+    """The node store, the heap and best_g with the start node alone in them."""
+    nd = _new_nodes(1024)
+    nd.i[0], nd.j[0], nd.h_rad[0], nd.roll_rad[0], nd.g_m[0] = cfg.i_start, cfg.j_start, cfg.h_start_rad, cfg.roll_start_rad, 0.0
+    nd.parent[0], nd.h_m[0], nd.h_analytic_m[0] = -1, cfg.h_start_m, cfg.h_start_m
+    nd.straight[0], nd.rho_m[0], nd.sweep_rad[0], nd.len_m[0] = False, 0.0, 0.0, 0.0
+    hp = _new_heap(4096)
+    hp.key[0], hp.neg_g[0], hp.seq[0], hp.node[0] = cfg.h_start_m, 0.0, 0.0, 0
+    best_g[_key(cfg.i_start, cfg.j_start, cfg.h_start_rad, nj, bins)] = 0.0
+    return nd, hp
+
+
+@njit(cache=True)
+def search(lat, zones, succ, turn, goal, cfg):
+    """The modified A* search (astar._plan_once) over the lattice lat and zones: the successors
+    succ, turn and cost, to goal, with cfg (SearchSettings). Each step pops a batch of nodes, tries
+    every node's analytic connection to the goal, then expands their clear successors; after the
+    first path, polish_expansions more, pruned against it. Ties as heapq. Returns a SearchResult."""
+    ni, nj = lat.free_m.shape
+    bins = succ.heading_bins
+    closed = np.zeros(ni * nj * bins, dtype=np.bool_)
+    best_g = np.full(ni * nj * bins, np.inf)
+    nd, hp = _start_search(cfg, nj, bins, best_g)
+    hsize, nn, seq, n_exp = 1, 1, 1, 0
     expanded = np.empty((1024, 2))
-    n_exp = 0
-    nn = 1
-    n_i[0], n_j[0], n_h[0], n_roll[0], n_g[0], n_parent[0] = i_start, j_start, h_start, roll_start, 0.0, -1
-    n_hv[0], n_dub[0] = h_start_cost, h_start_cost
-    n_st[0], n_rho[0], n_sweep[0], n_len[0] = False, 0.0, 0.0, 0.0
-    # heap entries keyed (f, -g, seq) -> node
-    hsize = 1
-    hk[0], hg[0], hq[0], hv[0] = h_start_cost, 0.0, 0.0, 0
-    seq = 1
-    best_g[(i_start * nj + j_start) * bins + int(_mod2pi(h_start) // binw) % bins] = 0.0
-    best_cost = math.inf
-    have_sol = False
-    sol_node = -1
-    sol_sign = np.zeros(3, dtype=np.int64)
-    sol_len = np.zeros(3)
-    first_found = 0
-    polish_left = polish_expansions
-    g_on = gdist_mode == 2
-    phi_turn = math.atan(v_mps * v_mps / (_G * r_min))
-    batch = np.empty(batch_size, dtype=np.int64)
-    buf = np.empty((1, 5))
-    tpq, tts, wsign, wlen, wcost, wlens, order = _word_scratch()
-    ncand = off_count.max() + 2 * (2 * fan_cells + 1) ** 2
-    c_i = np.empty(ncand, dtype=np.int64)
-    c_j = np.empty(ncand, dtype=np.int64)
-    c_rho = np.empty(ncand)
-    c_sweep = np.empty(ncand)
-    c_len = np.empty(ncand)
-    c_st = np.empty(ncand, dtype=np.bool_)
-    c_line = np.empty(ncand)
+    best_cost, have_sol, sol_node, first_found, polish_left = math.inf, False, -1, 0, cfg.polish_expansions
+    sol_sign, sol_len = np.zeros(3, dtype=np.int64), np.zeros(3)
+    g_on = cfg.gdist_mode == 2
+    phi_turn = math.atan(turn.airspeed_mps * turn.airspeed_mps / (_G * turn.r_min_m))
+    batch, buf, ws = np.empty(cfg.batch, dtype=np.int64), np.empty((1, 5)), _word_scratch()
+    cand = _new_candidates(succ.count.max() + 2 * (2 * succ.fan_cells + 1) ** 2)
     code = EXHAUSTED
     while hsize > 0:
-        if budget >= 0 and n_exp >= budget:
-            code = BUDGET
+        stop = _stop_code(cfg, n_exp, have_sol)
+        if stop != _GO:
+            code = stop
             break
-        with objmode(now="float64"):
-            now = time.perf_counter()
-        if now - t0 > time_limit_s:
-            code = OK if have_sol else TIME_LIMIT
-            break
-        if max_expansions >= 0 and n_exp >= max_expansions:
-            code = OK if have_sol else WORK_LIMIT
-            break
-        nb = 0
-        while hsize > 0 and nb < batch_size:
-            nid, hsize = _hpop3(hk, hg, hq, hv, hsize)
-            if n_g[nid] + n_hv[nid] >= best_cost - 1e-9:
-                continue
-            key = (n_i[nid] * nj + n_j[nid]) * bins + int(_mod2pi(n_h[nid]) // binw) % bins
-            if closed[key]:
-                continue
-            closed[key] = True
-            batch[nb] = nid
-            nb += 1
+        nb, hsize = _pop_batch(hp, hsize, nd, closed, best_cost, nj, bins, batch)
         if nb == 0:
             continue
-        if n_exp + nb > expanded.shape[0]:
-            expanded = _grow(expanded, 2 * expanded.shape[0] + nb)
-        for q in range(nb):
-            nid = batch[q]
-            expanded[n_exp + q, 0] = origin[0] + grid_m * n_i[nid]
-            expanded[n_exp + q, 1] = origin[1] + grid_m * n_j[nid]
+        expanded = _record_expanded(expanded, n_exp, batch, nb, nd, lat)
         n_exp += nb
         bc0 = best_cost
-        n_work = 0  # successor and word pieces looked at (the reference skips a batch without any)
-        # analytic connections to the goal: each node's cheapest clear word
-        for q in range(nb):
+        n_work = 0  # successor and word pieces looked at (a batch without any does not count)
+        for q in range(nb):  # analytic connections to the goal: each node's cheapest clear word
             nid = batch[q]
-            pn, pe = origin[0] + grid_m * n_i[nid], origin[1] + grid_m * n_j[nid]
-            if g_on and not gdist[n_i[nid], n_j[nid]] <= 1.0833 * n_dub[nid] + 2.0 * grid_m:
+            a, work = _first_clear_word(nid, nd, bc0, g_on, cfg.gdist_m, lat, zones, turn, goal, phi_turn, ws, buf)
+            n_work += work
+            if a < 0 or not nd.g_m[nid] + ws.cost_m[a] < best_cost - 1e-9:
                 continue
-            nw = _node_words(pn, pe, n_h[nid], n_roll[nid], goal, has_gh, gh, r_min, phi_turn, kphi, tpq, tts,
-                             wsign, wlen, wcost, wlens, order)
-            found = False
-            for a in range(nw):
-                if not n_g[nid] + wcost[a] < bc0 - 1e-9:
-                    continue
-                npieces = 0
-                for j in range(3):
-                    if wlen[a, j] > 1e-9:
-                        npieces += 1
-                n_work += npieces
-                if found or npieces == 0:
-                    continue
-                ok = _word_clear(pn, pe, n_h[nid], wsign[a], wlen[a], r_min, origin, grid_m, free, fine_m, extent,
-                                 margin_m, edge_a, edge_b, poly_start, poly_center, poly_radius, circ_center,
-                                 circ_radius, buf)
-                if not ok:
-                    continue
-                found = True
-                c = n_g[nid] + wcost[a]
-                if c < best_cost - 1e-9:
-                    if not have_sol:
-                        first_found = n_exp
-                    have_sol = True
-                    best_cost = c
-                    sol_node = nid
-                    tot = 0.0
-                    for j in range(3):
-                        sol_sign[j] = wsign[a, j]
-                        sol_len[j] = wlen[a, j]
-                        tot += wlen[a, j]
-                    if nid == 0 and tot <= shortest_from_start + 1e-9:
-                        polish_left = 0
-        # successors: feasible, not closed, clear
-        ns = 0
-        for q in range(nb):
+            first_found = first_found if have_sol else n_exp
+            have_sol, best_cost, sol_node = True, nd.g_m[nid] + ws.cost_m[a], nid
+            sol_sign[:], sol_len[:] = ws.sign[a], ws.len_m[a]
+            if nid == 0 and ws.len_m[a, 0] + ws.len_m[a, 1] + ws.len_m[a, 2] <= cfg.shortest_from_start_m + 1e-9:
+                polish_left = 0
+        for q in range(nb):  # successors: feasible, not closed, clear, promising
             nid = batch[q]
-            h0 = n_h[nid]
-            ct, st = math.cos(h0), math.sin(h0)
-            bi, bj = n_i[nid], n_j[nid]
-            p0n, p0e = origin[0] + grid_m * bi, origin[1] + grid_m * bj
-            kb = int(_mod2pi(h0) // binw) % bins
-            nc = 0  # candidates (c_i, c_j, c_rho, c_sweep, c_len, c_st, c_line) of this node
-            for o in range(off_start[kb], off_start[kb] + off_count[kb]):
-                i1, j1 = bi + off[o, 0], bj + off[o, 1]
-                if i1 < 0 or i1 >= ni or j1 < 0 or j1 >= nj:
-                    continue
-                dn = origin[0] + grid_m * i1 - p0n
-                de = origin[1] + grid_m * j1 - p0e
-                a = dn * ct + de * st
-                c = -dn * st + de * ct
-                chord2 = a * a + c * c
-                straight = abs(c) <= STRAIGHT_REL * math.sqrt(chord2)
-                if straight:
-                    if not a > 0:
-                        continue
-                    rho, sweep, length = 0.0, 0.0, a
-                else:
-                    rho = chord2 / (2.0 * c)
-                    sweep = 2.0 * math.atan2(c, a)
-                    length = abs(rho * sweep)
-                    if not (abs(rho) >= r_min * (1.0 - 1e-9) and abs(sweep) <= max_sweep + 1e-12):
-                        continue
-                c_i[nc], c_j[nc], c_rho[nc], c_sweep[nc], c_len[nc], c_st[nc], c_line[nc] = i1, j1, rho, sweep, length, straight, 0.0
-                nc += 1
-            if nid == 0 and fan_cells > 0:
-                # the start fan: a minimum-radius turn, then straight, to the lattice points around
-                # the start (the tangent arcs cannot turn tightly; the start heading is arbitrary)
-                for di in range(-fan_cells, fan_cells + 1):
-                    for dj in range(-fan_cells, fan_cells + 1):
-                        i1, j1 = bi + di, bj + dj
-                        if i1 < 0 or i1 >= ni or j1 < 0 or j1 >= nj or (di == 0 and dj == 0):
-                            continue
-                        _turn_then_straight(p0n, p0e, h0, origin[0] + grid_m * i1, origin[1] + grid_m * j1, r_min, tts)
-                        for w in range(2):
-                            turn, tang = tts[w, 0], tts[w, 1]
-                            if np.isnan(turn) or turn <= 1e-9 or tang <= 1e-9:
-                                continue  # a plain arc or line: the lattice successors have it
-                            sgn = 1.0 if w == 0 else -1.0
-                            c_i[nc], c_j[nc], c_rho[nc], c_sweep[nc] = i1, j1, sgn * r_min, sgn * turn / r_min
-                            c_len[nc], c_st[nc], c_line[nc] = turn + tang, False, tang
-                            nc += 1
+            nc = _lattice_candidates(nid, nd, lat, succ, turn.r_min_m, cand)
+            if nid == 0 and succ.fan_cells > 0:
+                nc = _fan_candidates(nid, nd, lat, succ, turn.r_min_m, cand, nc, ws.tts)
             for m in range(nc):
-                i1, j1, rho, sweep, length, straight, line = c_i[m], c_j[m], c_rho[m], c_sweep[m], c_len[m], c_st[m], c_line[m]
-                h1 = h0 + sweep
-                key = (i1 * nj + j1) * bins + int(_mod2pi(h1) // binw) % bins
+                h1 = nd.h_rad[nid] + cand.sweep_rad[m]
+                key = _key(cand.i[m], cand.j[m], h1, nj, bins)
                 if closed[key]:
                     continue
-                ns += 1
-                if line == 0.0:
-                    if not _prim_clear(p0n, p0e, h0, rho, length, origin, grid_m, free, fine_m, extent, margin_m, edge_a,
-                                       edge_b, poly_start, poly_center, poly_radius, circ_center, circ_radius, buf):
-                        continue
-                    roll1 = 0.0 if straight else math.atan(v_mps * v_mps / (_G * rho))
-                    g1 = n_g[nid] + length + kphi * abs(roll1 - n_roll[nid])
-                else:  # turn then straight: two pieces, level at the end
-                    turn = length - line
-                    if not _prim_clear(p0n, p0e, h0, rho, turn, origin, grid_m, free, fine_m, extent, margin_m, edge_a,
-                                       edge_b, poly_start, poly_center, poly_radius, circ_center, circ_radius, buf):
-                        continue
-                    cn, ce = p0n - rho * st, p0e + rho * ct
-                    if not _prim_clear(cn + rho * math.sin(h1), ce - rho * math.cos(h1), h1, 0.0, line, origin, grid_m,
-                                       free, fine_m, extent, margin_m, edge_a, edge_b, poly_start, poly_center,
-                                       poly_radius, circ_center, circ_radius, buf):
-                        continue
-                    phi = math.copysign(phi_turn, rho)
-                    roll1 = 0.0
-                    g1 = n_g[nid] + length + kphi * (abs(phi - n_roll[nid]) + abs(phi))
-                # (the reference switches the grid distance on here, before any push)
-                if gdist_mode == 1:
-                    g_on = True
-                pn1, pe1 = origin[0] + grid_m * i1, origin[1] + grid_m * j1
-                hb = _heur(heur_kind, pn1, pe1, h1, roll1, goal, has_gh, gh, r_min, v_mps, kphi, tpq, tts)
-                hh = max(hb, gdist[i1, j1]) if g_on else hb
+                n_work += 1
+                ok, g1, roll1 = _candidate_cost(nid, nd, cand, m, lat, zones, turn, phi_turn, buf)
+                if not ok:
+                    continue
+                g_on = g_on or cfg.gdist_mode == 1  # (the reference switched it on here, before any push)
+                i1, j1 = cand.i[m], cand.j[m]
+                pn1, pe1 = lat.origin_ne_m[0] + lat.grid_m * i1, lat.origin_ne_m[1] + lat.grid_m * j1
+                hb = _heur(cfg.heuristic, pn1, pe1, h1, roll1, goal, turn, ws.tpq, ws.tts)
+                hh = max(hb, cfg.gdist_m[i1, j1]) if g_on else hb
                 if g1 >= best_g[key] or g1 + hh >= best_cost - 1e-9:
                     continue
                 best_g[key] = g1
-                if nn == n_i.shape[0]:
-                    m2 = 2 * nn
-                    n_i, n_j, n_h, n_roll, n_g = _grow(n_i, m2), _grow(n_j, m2), _grow(n_h, m2), _grow(n_roll, m2), _grow(n_g, m2)
-                    n_parent, n_hv, n_dub = _grow(n_parent, m2), _grow(n_hv, m2), _grow(n_dub, m2)
-                    n_st, n_rho, n_sweep, n_len = _grow(n_st, m2), _grow(n_rho, m2), _grow(n_sweep, m2), _grow(n_len, m2)
-                    n_line = _grow(n_line, m2)
-                n_i[nn], n_j[nn], n_h[nn], n_roll[nn], n_g[nn], n_parent[nn] = i1, j1, h1, roll1, g1, nid
-                n_hv[nn], n_dub[nn] = hh, hb
-                n_st[nn], n_rho[nn], n_sweep[nn], n_len[nn], n_line[nn] = straight, rho, sweep, length, line
-                if hsize == hk.shape[0]:
-                    hk, hg, hq, hv = _grow(hk, 2 * hsize), _grow(hg, 2 * hsize), _grow(hq, 2 * hsize), _grow(hv, 2 * hsize)
-                hsize = _hpush3(hk, hg, hq, hv, hsize, g1 + heur_weight * hh, -g1, float(seq), nn)
+                if nn == nd.i.shape[0]:
+                    nd = _resize_nodes(nd, 2 * nn)
+                _store_node(nd, nn, cand, m, h1, roll1, g1, nid, hh, hb)
+                if hsize == hp.key.shape[0]:
+                    hp = Heap(_grow(hp.key, 2 * hsize), _grow(hp.neg_g, 2 * hsize), _grow(hp.seq, 2 * hsize), _grow(hp.node, 2 * hsize))
+                hsize = _hpush3(hp, hsize, g1 + cfg.heuristic_weight * hh, -g1, float(seq), nn)
                 seq += 1
                 nn += 1
-        n_work += ns
         if n_work == 0:
             continue
         if have_sol:
@@ -1085,8 +1248,8 @@ def search(origin, grid_m, free, fine_m, extent, margin_m, edge_a, edge_b, poly_
                 break
     if code == EXHAUSTED and have_sol:
         code = OK
-    return (code, n_exp, first_found, best_cost, sol_node, sol_sign, sol_len, expanded[:n_exp], n_i[:nn], n_j[:nn],
-            n_h[:nn], n_parent[:nn], n_st[:nn], n_rho[:nn], n_sweep[:nn], n_len[:nn], n_line[:nn])
+    return SearchResult(code, n_exp, first_found, best_cost, sol_node, sol_sign, sol_len, expanded[:n_exp],
+                        _resize_nodes(nd, nn))
 
 
 # ------------------------------------------------------------------------------------------------
@@ -1095,44 +1258,48 @@ def search(origin, grid_m, free, fine_m, extent, margin_m, edge_a, edge_b, poly_
 _MOVES8 = np.array([[1, 0], [1, 1], [0, 1], [-1, 1], [-1, 0], [-1, -1], [0, -1], [1, -1]], dtype=np.int64)
 
 
+class GridResult(NamedTuple):
+    """grid_astar's answer: code OK / EXHAUSTED / TIME_LIMIT, each node's parent (-1: none) with
+    the goal as node ni * nj, and the expanded cells in order."""
+    code: int
+    parent: np.ndarray  # (ni * nj + 1,) int64
+    expanded_ne_m: np.ndarray  # (E, 2)
+
+
 @njit(cache=True)
-def grid_astar(origin, grid_m, ok, extent, margin_m, edge_a, edge_b, poly_start, poly_center, poly_radius,
-               circ_center, circ_radius, i_start, j_start, goal, t0, time_limit_s):
-    """8-connected A* over the lattice points ok (ni, nj) to the goal position (standard.py).
+def grid_astar(origin, grid_m, ok, zones, i_start, j_start, goal, t0, time_limit_s):
+    """8-connected A* over the lattice points ok (ni, nj) (origin (2,) [m], spacing grid_m [m])
+    from cell (i_start, j_start) to the goal position (2,) [m] (standard.py).
 
     Moves cost their length, each checked analytically; the heuristic is the straight-line
     distance; the goal joins from any node within one diagonal cell by a clear straight leg; ties
-    deeper first, then first pushed. Returns (code OK / EXHAUSTED / TIME_LIMIT, parent (n + 1,)
-    with the goal as node n, expanded (E, 2) [m])."""
+    deeper first, then first pushed. t0 [s]: time.perf_counter() at the start of the plan.
+    Returns a GridResult."""
     ni, nj = ok.shape
     n = ni * nj
     gbest = np.full(n + 1, np.inf)
     parent = np.full(n + 1, -1, dtype=np.int64)
     closed = np.zeros(n + 1, dtype=np.bool_)
-    cap = 9 * (n + 1) + 9
-    hk = np.empty(cap)
-    hg = np.empty(cap)
-    hq = np.empty(cap)
-    hv = np.empty(cap, dtype=np.int64)
+    hp = _new_heap(9 * (n + 1) + 9)
     expanded = np.empty((n, 2))
     n_exp = 0
     s_id = i_start * nj + j_start
     gbest[s_id] = 0.0
     p0n, p0e = origin[0] + grid_m * i_start, origin[1] + grid_m * j_start
-    size = _hpush3(hk, hg, hq, hv, 0, math.hypot(goal[0] - p0n, goal[1] - p0e), 0.0, 0.0, s_id)
+    size = _hpush3(hp, 0, math.hypot(goal[0] - p0n, goal[1] - p0e), 0.0, 0.0, s_id)
     seq = 1
     diag = grid_m * math.sqrt(2.0) + 1e-9
     while size > 0:
         with objmode(now="float64"):
             now = time.perf_counter()
         if now - t0 > time_limit_s:
-            return TIME_LIMIT, parent, expanded[:n_exp]
-        nid, size = _hpop3(hk, hg, hq, hv, size)
+            return GridResult(TIME_LIMIT, parent, expanded[:n_exp])
+        nid, size = _hpop3(hp, size)
         if closed[nid]:
             continue
         closed[nid] = True
         if nid == n:
-            return OK, parent, expanded[:n_exp]
+            return GridResult(OK, parent, expanded[:n_exp])
         i, j = nid // nj, nid % nj
         p0n, p0e = origin[0] + grid_m * i, origin[1] + grid_m * j
         expanded[n_exp, 0], expanded[n_exp, 1] = p0n, p0e
@@ -1152,17 +1319,16 @@ def grid_astar(origin, grid_m, ok, extent, margin_m, edge_a, edge_b, poly_start,
                     continue
                 c = n
                 p1n, p1e = goal[0], goal[1]
-            if not exact_line(p0n, p0e, p1n, p1e, extent, margin_m, edge_a, edge_b, poly_start, poly_center,
-                              poly_radius, circ_center, circ_radius):
+            if not exact_line(p0n, p0e, p1n, p1e, zones):
                 continue
             gn = g + math.hypot(p1n - p0n, p1e - p0e)
             if gn >= gbest[c]:
                 continue
             gbest[c] = gn
             parent[c] = nid
-            size = _hpush3(hk, hg, hq, hv, size, gn + math.hypot(goal[0] - p1n, goal[1] - p1e), -gn, float(seq), c)
+            size = _hpush3(hp, size, gn + math.hypot(goal[0] - p1n, goal[1] - p1e), -gn, float(seq), c)
             seq += 1
-    return EXHAUSTED, parent, expanded[:n_exp]
+    return GridResult(EXHAUSTED, parent, expanded[:n_exp])
 
 
 _WARM = False
@@ -1178,24 +1344,25 @@ def warm_up() -> None:
     z2 = np.zeros((0, 2))
     zi = np.zeros(0, dtype=np.int64)
     zf = np.zeros(0)
-    ext = np.array([[0.0, 0.0], [100.0, 100.0]])
-    zones = (ext, 1.0, z2, z2, zi, z2, zf, z2, zf)
+    zones = Zones(np.array([[0.0, 0.0], [100.0, 100.0]]), 1.0, z2, z2, zi, z2, zf, z2, zf)
     P = np.array([[10.0, 10.0, 0.3, 60.0, 20.0], [10.0, 10.0, 0.3, 0.0, 20.0]])
     free = np.full((6, 6), 40.0)
-    check_prims(P, np.array([0, 1], dtype=np.int64), np.zeros(2), 20.0, free, 2.0, *zones)
-    exact_prims(P, *zones)
-    free_field(np.ones((1, 2)), 40.0, *zones)
+    lat = Lattice(np.zeros(2), 20.0, free, 2.0)
+    check_prims(P, np.array([0, 1], dtype=np.int64), lat, zones)
+    exact_prims(P, zones)
+    free_field(np.ones((1, 2)), 40.0, zones)
     pts, chi = np.zeros((1, 2)), np.zeros(1)
     goal = np.array([50.0, 50.0])
     dubins_lengths(pts, chi, goal, 0.0, 60.0)
     dubins_lengths_between(goal, 0.0, pts, chi, 60.0)
-    cheaper_clear_word(0.0, 0.0, 0.0, 0.0, goal, True, 0.0, True, 0.0, math.inf, 60.0, 13.0, 50.0, np.zeros(2), 20.0, free,
-                       2.0, *zones)
+    turn = Turn(60.0, 13.0, 50.0)
+    gl = Goal(goal, True, 0.0)
+    cheaper_clear_word(0.0, 0.0, 0.0, 0.0, gl, True, 0.0, math.inf, turn, lat, zones)
     point_lengths_lower_bound(pts, chi, goal, 60.0)
     gd = grid_distance(free, np.zeros(2), 20.0, goal)
-    off = np.array([[1, 0]], dtype=np.int64)
-    search(np.zeros(2), 20.0, free, 2.0, *zones, off, np.zeros(1, dtype=np.int64), np.ones(1, dtype=np.int64), 1, 0, 0,
-           0.0, 0.0, 0.0, goal, True, 0.0, 60.0, 13.0, 50.0, 1.5, HEUR_DUBINS, 1.5, gd, 1, 0, 4, 10, -1, math.inf, 0.0,
-           math.inf, 2)
-    grid_astar(np.zeros(2), 20.0, free >= 0, *zones, 0, 0, goal, 0.0, math.inf)
+    succ = Successors(np.array([[1, 0]], dtype=np.int64), np.zeros(1, dtype=np.int64), np.ones(1, dtype=np.int64), 1,
+                      1.5, 2)
+    search(lat, zones, succ, turn, gl, SearchSettings(0, 0, 0.0, 0.0, 0.0, HEUR_DUBINS, 1.5, gd, 1, 0, 4, 10, -1,
+                                                      math.inf, 0.0, math.inf))
+    grid_astar(np.zeros(2), 20.0, free >= 0, zones, 0, 0, goal, 0.0, math.inf)
     _WARM = True

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -148,6 +149,20 @@ def _polygon_area(v: np.ndarray) -> float:
     return 0.5 * float(np.dot(n, np.roll(e, -1)) - np.dot(e, np.roll(n, -1)))
 
 
+class Zones(NamedTuple):
+    """The inflated zones as every planner.kernels kernel takes them (Inflated.kernel_zones):
+    positions (north, east) [m]. A polygon k owns edges poly_start[k] up to the next one's."""
+    extent_ne_m: np.ndarray  # (2, 2) rows min, max
+    margin_m: float  # clearance every path piece must keep from the raw zones
+    edge_a_ne_m: np.ndarray  # (E, 2) polygon edge starts
+    edge_b_ne_m: np.ndarray  # (E, 2) polygon edge ends
+    poly_start: np.ndarray  # (P,) int64 first edge of each polygon
+    poly_center_ne_m: np.ndarray  # (P, 2) centre of each polygon's bounding circle
+    poly_radius_m: np.ndarray  # (P,) its radius
+    circ_center_ne_m: np.ndarray  # (C, 2) circle zones
+    circ_radius_m: np.ndarray  # (C,)
+
+
 @dataclass(frozen=True, eq=False)
 class Inflated:
     """A NoFlyMap compiled into flat arrays for exact checks against the zones grown by margin_m.
@@ -206,13 +221,12 @@ class Inflated:
             circ_radius=arr(cr, (-1,)),
         )
 
-    def kernel_args(self) -> tuple:
-        """The zones as planner.kernels takes them: (extent, margin_m, edge_a, edge_b, poly_start,
-        poly_center, poly_radius, circ_center, circ_radius), contiguous float64 / int64."""
+    def kernel_zones(self) -> Zones:
+        """The inflated zones as planner.kernels takes them, contiguous float64 / int64."""
         f = lambda a: np.ascontiguousarray(a, dtype=float)  # noqa: E731
-        return (f(self.extent_ne_m), float(self.margin_m), f(self.edge_a.reshape(-1, 2)), f(self.edge_b.reshape(-1, 2)),
-                np.ascontiguousarray(self.poly_start, dtype=np.int64), f(self.poly_center.reshape(-1, 2)),
-                f(self.poly_radius), f(self.circ_center.reshape(-1, 2)), f(self.circ_radius))
+        return Zones(f(self.extent_ne_m), float(self.margin_m), f(self.edge_a.reshape(-1, 2)), f(self.edge_b.reshape(-1, 2)),
+                     np.ascontiguousarray(self.poly_start, dtype=np.int64), f(self.poly_center.reshape(-1, 2)),
+                     f(self.poly_radius), f(self.circ_center.reshape(-1, 2)), f(self.circ_radius))
 
     # ---- points ------------------------------------------------------------------------
     def _inside_polygons(self, pts: np.ndarray, edges: np.ndarray | None = None) -> np.ndarray:

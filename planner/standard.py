@@ -85,12 +85,12 @@ def plan_standard(world: NoFlyMap, start: Pose2D, goal_ne_m, params: PlannerPara
     infl = Inflated.build(world, params.margin_m)
     grid = params.grid_m
     origin, i_lo, j_lo, ni, nj, cells = start_lattice(p_start, infl.extent_ne_m, grid)
-    kargs = infl.kernel_args()
+    zones = infl.kernel_zones()
     # the cap only bounds positive values: the sign, all the search needs, is exact
-    free = (kernels.free_field(np.ascontiguousarray(cells, dtype=float), grid, *kargs) >= 0).reshape(ni, nj)
+    free = (kernels.free_field(np.ascontiguousarray(cells, dtype=float), grid, zones) >= 0).reshape(ni, nj)
     goal_id = ni * nj
-    code, parent, expanded_arr = kernels.grid_astar(np.ascontiguousarray(origin, dtype=float), float(grid), free, *kargs,
-                                                    -i_lo, -j_lo, goal, t0, params.time_limit_s)
+    code, parent, expanded_arr = kernels.grid_astar(np.ascontiguousarray(origin, dtype=float), float(grid), free, zones,
+                                                    -i_lo, -j_lo, goal, t0, float(params.time_limit_s))
     if code == kernels.TIME_LIMIT:
         return fail(f"time limit {params.time_limit_s:g} s reached after {len(expanded_arr)} expansions", len(expanded_arr), expanded_arr)
     if code != kernels.OK:

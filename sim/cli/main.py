@@ -60,6 +60,7 @@ _ALL_EXIT_CODES = ("exit codes: 0 success, 1 the flight or campaign failed its c
                    "problem), 3 no path (plan), 130 interrupted, 141 output pipe closed")
 _EXAMPLES = {
     "plan": "  skyscout plan map1-heading0 --json plan.json --png plan.png\n"
+            "  skyscout plan map2-heading30 --qgc map2.plan --wpl map2.waypoints\n"
             "  skyscout plan my-site.yaml --planner standard --rrd plan.rrd --search-tree",
     "fly": "  skyscout fly map1-heading0 --out out/map1 --rrd out/map1/flight.rrd\n"
            "  skyscout fly wind-map1-from270-light --plant linear --seed 3",
@@ -108,6 +109,10 @@ def _build_parser() -> argparse.ArgumentParser:
                     help="which planner (default: the scenario's planner.algorithm, itself default modified)")
     pl.add_argument("--heuristic", choices=["thesis", "euclidean", "dubins"], default=None,
                     help="the A* heuristic (default: the scenario's planner.heuristic, itself default dubins)")
+    pl.add_argument("--qgc", type=Path, metavar="FILE.plan",
+                    help="write the plan as a QGroundControl .plan (mission, zones as geofence) for ArduPilot/PX4")
+    pl.add_argument("--wpl", type=Path, metavar="FILE.waypoints",
+                    help="write the plan as MAVLink waypoints (QGC WPL 110, as mission planners load them)")
     pl.add_argument("--rrd", type=Path, metavar="FILE", help="write a Rerun recording of the plan")
     pl.add_argument("--search-tree", action="store_true", help="with --rrd: also record every expanded node")
 
@@ -166,7 +171,8 @@ def _version() -> str:
 # the modules whose numba kernels a command compiles on a machine's first run (cache=True keeps them)
 _KERNEL_MODULES = {
     "plan": ("skyscout.planner.kernels",),
-    "fly": ("skyscout.planner.kernels", "skyscout.gnc.kernels", "skyscout.sim.plants.linear.plant"),
+    "fly": ("skyscout.planner.kernels", "skyscout.gnc.guidance", "skyscout.gnc.autopilot", "skyscout.gnc.fcc",
+            "skyscout.sim.plants.linear.plant"),
 }
 _KERNEL_MODULES["replay"] = _KERNEL_MODULES["campaign"] = _KERNEL_MODULES["fly"]
 
@@ -185,7 +191,7 @@ def _compile_notice(command: str) -> str | None:
             dirs.append(Path(os.environ["NUMBA_CACHE_DIR"]))
         mtime = src.stat().st_mtime
         if not any(f.stat().st_mtime >= mtime for d in dirs if d.is_dir() for f in d.rglob(f"{src.stem}.*.nbi")):
-            cold.append(name.rsplit(".", 2)[-2] if name.endswith(".kernels") else name.rsplit(".", 1)[-1])
+            cold.append({"planner": "planner", "gnc": "flight computer"}.get(name.split(".")[1], "linear plant"))
     if not cold:
         return None
     return (f"skyscout: compiling the {', '.join(dict.fromkeys(cold))} kernels for this machine, once "
@@ -194,7 +200,7 @@ def _compile_notice(command: str) -> str | None:
 
 # the output options of each command, and whether each names a folder (True) or a file
 _OUTPUTS = {
-    "plan": (("json", False), ("png", False), ("rrd", False)),
+    "plan": (("json", False), ("png", False), ("qgc", False), ("wpl", False), ("rrd", False)),
     "fly": (("out", True), ("rrd", False)),
     "replay": (("out", True), ("rrd", False)),
     "campaign": (("out", True),),

@@ -8,6 +8,7 @@ import sys
 from skyscout.sim.config.scenario import load_scenario
 from skyscout.sim.core.files import write_json_atomic
 from skyscout.sim.core.resources import find_input
+from skyscout.sim.flight.mission_export import write_qgc_plan, write_wpl
 from skyscout.sim.flight.planning import plan_scenario, summary_line
 from skyscout.sim.viz.plan_plot import draw_plan
 from skyscout.sim.viz.recording import RecordingScene
@@ -32,6 +33,12 @@ def run(args) -> int:
         if args.json:
             write_json_atomic(args.json, result.to_document())
             print(f"  plan document: {args.json}")
+        if result.status == "ok" and args.qgc:
+            write_qgc_plan(args.qgc, sc, result)
+            print(f"  QGroundControl plan: {args.qgc}")
+        if result.status == "ok" and args.wpl:
+            write_wpl(args.wpl, sc, result)
+            print(f"  MAVLink waypoints (QGC WPL 110): {args.wpl}")
         if args.png:
             draw_plan(args.png, sc.world(), sc.planner_params(), result if result.planner == "modified" else None,
                       standard=standard, title=sc.name)

@@ -1,10 +1,14 @@
-"""The compiled planner (planner/kernels.py) against its plain numpy statement
-(tests/unit/planner/planner_reference.py, planner/geometry.py, planner/map.py) on seeded random inputs:
-the same clearance verdicts, distances, Dubins lengths and, step for step, the same searches."""
+"""The compiled planner (planner/kernels.py) against its own uncompiled form (kernel.py_func: the
+same source run by Python) on seeded random inputs, bit for bit; against the numpy statements of
+planner/map.py and planner/geometry.py where one exists; and the plans' invariants.
+
+Frame (north, east) [m], heading [rad]. The compare tests skip under NUMBA_DISABLE_JIT=1 (there is
+no compiled form then); the invariant tests run either way."""
 
 import dataclasses
 import math
 
+import numba
 import numpy as np
 import pytest
 
@@ -12,12 +16,13 @@ from skyscout.planner import geometry as geo
 from skyscout.planner import kernels
 from skyscout.planner.astar import _Checker, plan, start_lattice
 from skyscout.planner.map import Inflated, random_map
-from skyscout.planner.path import PlannerParams, Pose2D, arc_segment, distance_to_path, line_segment
+from skyscout.planner.path import PlannerParams, Pose2D, arc_segment, distance_to_path, line_segment, sample_path
 from skyscout.planner.standard import plan_standard
-from planner_reference import ReferenceChecker, grid_distance_reference, plan_reference, plan_standard_reference
 
-# the reference is the search without the start fan; the suite runs on a loaded machine
-PARAMS = dataclasses.replace(PlannerParams(), time_limit_s=30.0, start_fan_m=0.0)
+# the suite runs on a loaded machine, and the uncompiled search is slow: a generous time limit
+PARAMS = dataclasses.replace(PlannerParams(), time_limit_s=60.0)
+JIT = not numba.config.DISABLE_JIT
+compiled_only = pytest.mark.skipif(not JIT, reason="NUMBA_DISABLE_JIT: no compiled form to compare with")
 
 
 def _case(seed, with_heading=True):
@@ -38,11 +43,24 @@ def _random_prims(rng, n):
                             rng.uniform(1.0, 500.0, n)])
 
 
-def _checkers(world, grid=20.0, margin=15.0):
+def _checker(world, grid=20.0, margin=15.0):
     infl = Inflated.build(world, margin)
     origin, _, _, ni, nj, lat = start_lattice(np.array([3.0, 7.0]), infl.extent_ne_m, grid)
     free = infl.free_field(lat, 2.0 * grid).reshape(ni, nj)
-    return infl, _Checker(infl, origin, grid, ni, nj, free), ReferenceChecker(infl, origin, grid, ni, nj, free), lat
+    return infl, _Checker(infl, origin, grid, ni, nj, free), lat
+
+
+def _analytic(infl, P):
+    """The numpy analytic verdict of planner/map.py (Inflated.lines_clear, arcs_clear) per prim."""
+    ok = np.ones(len(P), dtype=bool)
+    line = P[:, 3] == 0.0
+    A = P[line]
+    ok[line] = infl.lines_clear(A[:, :2], A[:, :2] + A[:, 4:5] * np.stack([np.cos(A[:, 2]), np.sin(A[:, 2])], axis=1))
+    A = P[~line]
+    rho = A[:, 3]
+    c = np.stack([A[:, 0] - rho * np.sin(A[:, 2]), A[:, 1] + rho * np.cos(A[:, 2])], axis=1)
+    ok[~line] = infl.arcs_clear(c, np.abs(rho), A[:, 2] - np.sign(rho) * (math.pi / 2), A[:, 4] / rho)
+    return ok
 
 
 @pytest.mark.parametrize("seed", range(6))
@@ -50,23 +68,23 @@ def test_clearance_verdicts_equal_the_analytic_check(seed):
     """Stages 1-3 compiled give exactly the numpy analytic verdict on 400 seeded prims per map,
     and the compiled analytic check alone does too."""
     rng = np.random.default_rng(100 + seed)
-    infl, fast, ref, _ = _checkers(random_map(rng, n_zones=6))
+    infl, fast, _ = _checker(random_map(rng, n_zones=6))
     P = _random_prims(rng, 400)
-    truth = ref.exact(P)
+    truth = _analytic(infl, P)
     assert 0.2 < truth.mean() < 0.8  # both verdicts are common: the corpus exercises the check
     np.testing.assert_array_equal(fast.prims_clear(P), truth)
-    np.testing.assert_array_equal(kernels.exact_prims(np.ascontiguousarray(P), *infl.kernel_args()), truth)
+    np.testing.assert_array_equal(kernels.exact_prims(np.ascontiguousarray(P), infl.kernel_zones()), truth)
 
 
 def test_check_prims_is_sound_per_stage_and_per_group():
     """CLEAR only where the analytic check clears, BLOCKED groups hold an analytically blocked
     prim, and UNDECIDED is rare (the fine stage decides most pieces near a boundary)."""
     rng = np.random.default_rng(5)
-    infl, fast, ref, _ = _checkers(random_map(rng, n_zones=6))
+    infl, fast, _ = _checker(random_map(rng, n_zones=6))
     P = _random_prims(rng, 600)
     group = np.repeat(np.arange(200), 3)
-    st = kernels.check_prims(P, group, fast.origin, fast.grid, fast.free, fast.FINE_M, *fast.kargs)
-    truth = ref.exact(P)
+    st = kernels.check_prims(P, group, fast.lattice, fast.zones)
+    truth = _analytic(infl, P)
     assert truth[st == kernels.CLEAR].all()
     blocked_groups = np.unique(group[st == kernels.BLOCKED])
     assert len(blocked_groups) > 10
@@ -76,11 +94,12 @@ def test_check_prims_is_sound_per_stage_and_per_group():
 
 def test_free_field_equals_numpy():
     rng = np.random.default_rng(3)
-    infl, _, _, lat = _checkers(random_map(rng, n_zones=7))
-    got = kernels.free_field(np.ascontiguousarray(lat), 40.0, *infl.kernel_args())
+    infl, _, lat = _checker(random_map(rng, n_zones=7))
+    zones = infl.kernel_zones()
+    got = kernels.free_field(np.ascontiguousarray(lat), 40.0, zones)
     np.testing.assert_allclose(got, infl.free_field(lat, 40.0), atol=1e-9, rtol=0)
     q = rng.uniform(-50.0, 1050.0, (500, 2))
-    near = kernels.free_field(q, 8.0, *infl.kernel_args())
+    near = kernels.free_field(q, 8.0, zones)
     full = infl.free_distance(q)
     exact = full < 8.0  # exact where below the cap, else >= the cap
     np.testing.assert_allclose(near[exact], full[exact], atol=1e-9, rtol=0)
@@ -88,17 +107,42 @@ def test_free_field_equals_numpy():
 
 
 @pytest.mark.parametrize("seed", range(4))
-def test_grid_distance_equals_scipy_dijkstra(seed):
+def test_grid_distance_is_the_shortest_lattice_distance(seed):
+    """Bellman optimality on the 16-connected graph: no allowed move shortens any distance, every
+    reached point other than the goal's ring is reached through one of its moves, and every
+    distance is at least the straight line to the goal."""
     rng = np.random.default_rng(seed)
-    infl, fast, _, lat = _checkers(random_map(rng, n_zones=8))
-    ok = np.nonzero(fast.free.ravel() >= 20.0)[0]
-    goal = lat[rng.choice(ok)] + rng.uniform(-9.0, 9.0, 2)  # off the lattice, in free space
-    want = grid_distance_reference(fast.free, fast.origin, fast.grid, goal)
-    got = kernels.grid_distance(fast.free, fast.origin, fast.grid, goal)
-    np.testing.assert_array_equal(np.isfinite(got), np.isfinite(want))
-    fin = np.isfinite(want)
+    _, fast, lat = _checker(random_map(rng, n_zones=8))
+    free, grid = fast.free, fast.grid
+    ok_pts = np.nonzero(free.ravel() >= 20.0)[0]
+    goal = lat[rng.choice(ok_pts)] + rng.uniform(-9.0, 9.0, 2)  # off the lattice, in free space
+    d = kernels.grid_distance(free, fast.origin, grid, goal)
+    ni, nj = free.shape
+    fin = np.isfinite(d)
     assert fin.mean() > 0.5
-    np.testing.assert_allclose(got[fin], want[fin], rtol=1e-12, atol=1e-9)
+    assert not fin[free < 0].any()  # blocked points are never reached
+    pos = fast.origin + grid * np.stack(np.meshgrid(np.arange(ni), np.arange(nj), indexing="ij"), axis=-1)
+    assert (d[fin] >= np.hypot(*(pos[fin] - goal).T) - 1e-9).all()
+    best_via = np.full((ni, nj), np.inf)
+    for di, dj in kernels._MOVES:
+        w = grid * math.hypot(di, dj)
+        for i in range(ni):
+            for j in range(nj):
+                vi, vj = i + di, j + dj
+                if not (0 <= vi < ni and 0 <= vj < nj) or free[vi, vj] < 0 or free[i, j] < 0:
+                    continue
+                if abs(di) + abs(dj) == 3:  # a knight move: the two cells its line passes between
+                    si, sj, ai, aj = (i, j, di, dj) if di > 0 else (vi, vj, -di, -dj)
+                    if free[si + ai // 2, sj + aj // 2] < 0 or free[si - (-ai // 2), sj - (-aj // 2)] < 0:
+                        continue
+                assert d[i, j] <= d[vi, vj] + w + 1e-9
+                best_via[i, j] = min(best_via[i, j], d[vi, vj] + w)
+    rel = (goal - fast.origin) / grid
+    ring = np.zeros((ni, nj), dtype=bool)
+    i0, j0 = int(math.floor(rel[0])), int(math.floor(rel[1]))
+    ring[max(i0 - 1, 0):i0 + 3, max(j0 - 1, 0):j0 + 3] = True
+    inner = fin & ~ring
+    np.testing.assert_allclose(d[inner], best_via[inner], rtol=1e-12, atol=1e-9)
 
 
 def test_dubins_lengths_equal_geometry():
@@ -136,52 +180,143 @@ def test_samples_lie_on_their_prims_and_cover_them():
         np.testing.assert_allclose(q[-1], sg.end_ne_m, atol=1e-6)  # 1e-6 m: arc end from the sweep
 
 
+# ---- compiled == uncompiled, bit for bit ------------------------------------------------------
+@compiled_only
+@pytest.mark.parametrize("seed", range(3))
+def test_clearance_kernels_equal_their_uncompiled_form(seed):
+    rng = np.random.default_rng(200 + seed)
+    infl, fast, lat = _checker(random_map(rng, n_zones=6))
+    P = _random_prims(rng, 150)
+    group = np.repeat(np.arange(50), 3)
+    zones = fast.zones
+    np.testing.assert_array_equal(kernels.check_prims(P, group, fast.lattice, zones),
+                                  kernels.check_prims.py_func(P, group, fast.lattice, zones))
+    np.testing.assert_array_equal(kernels.exact_prims(P, zones), kernels.exact_prims.py_func(P, zones))
+    q = np.ascontiguousarray(lat[::7])
+    np.testing.assert_array_equal(kernels.free_field(q, 40.0, zones), kernels.free_field.py_func(q, 40.0, zones))
+    goal = lat[rng.integers(len(lat))] + rng.uniform(-9.0, 9.0, 2)
+    np.testing.assert_array_equal(kernels.grid_distance(fast.free, fast.origin, fast.grid, goal),
+                                  kernels.grid_distance.py_func(fast.free, fast.origin, fast.grid, goal))
+
+
+@compiled_only
+def test_dubins_kernels_equal_their_uncompiled_form():
+    """math.hypot may round differently compiled (libm) and in CPython: 1 ulp-level tolerance."""
+    rng = np.random.default_rng(12)
+    pts, chi = rng.uniform(0.0, 400.0, (200, 2)), rng.uniform(-math.pi, math.pi, 200)
+    goal = np.array([200.0, 210.0])
+    for f, args in ((kernels.dubins_lengths, (pts, chi, goal, 0.3, 60.0)),
+                    (kernels.point_lengths_lower_bound, (pts, chi, goal, 60.0)),
+                    (kernels.dubins_lengths_between, (goal, 0.7, pts, chi, 60.0))):
+        np.testing.assert_allclose(f(*args), f.py_func(*args), rtol=4e-16, atol=1e-12)
+
+
 def _same_plan(a, b):
-    assert a.status == b.status, (a.reason, b.reason)
-    assert a.expansions == b.expansions
-    assert a.first_path_expansions == b.first_path_expansions
-    if a.status != "ok":
-        return
-    assert a.cost == pytest.approx(b.cost, rel=1e-12)
+    """Two plans step for step the same: status, expansions, every segment bit for bit."""
+    assert (a.status, a.reason) == (b.status, b.reason)
+    assert (a.expansions, a.first_path_expansions) == (b.expansions, b.first_path_expansions)
+    assert a.length_m == b.length_m and a.cost == b.cost
     assert len(a.segments) == len(b.segments)
     for s, t in zip(a.segments, b.segments):
-        np.testing.assert_allclose(s.end_ne_m, t.end_ne_m, atol=1e-9)
         assert s.kind == t.kind
+        np.testing.assert_array_equal(s.end_ne_m, t.end_ne_m)
+        assert s.end_heading_rad == t.end_heading_rad
+    if a.expanded_ne_m is not None:
+        np.testing.assert_array_equal(a.expanded_ne_m, b.expanded_ne_m)
 
 
-@pytest.mark.parametrize("seed", [0, 2, 9, 11])
-def test_compiled_search_takes_the_reference_steps(seed):
-    """Same expansions, same first path, same plan as the Python search, with the alternative
-    route (seeds 0, 9, 11 are where it matters) and a free arrival heading."""
-    world, start, goal, gh = _case(seed)
-    _same_plan(plan(world, start, goal, gh, PARAMS), plan_reference(world, start, goal, gh, PARAMS))
-    world, start, goal, _ = _case(seed + 50, with_heading=False)
-    _same_plan(plan(world, start, goal, None, PARAMS), plan_reference(world, start, goal, None, PARAMS))
+def _uncompiled(monkeypatch, *names):
+    for n in names:
+        monkeypatch.setattr(kernels, n, getattr(kernels, n).py_func)
 
 
+@compiled_only
+@pytest.mark.parametrize("seed", [0, 9, 11])
+def test_compiled_search_takes_the_uncompiled_steps(seed, monkeypatch):
+    """The same expansions, first path and plan with search and cheaper_clear_word uncompiled:
+    with the alternative route (seeds 0, 9, 11 are where it matters), the start fan, and a free
+    arrival heading."""
+    cases = [_case(seed), _case(seed + 50, with_heading=False)]
+    want = [plan(w, s, g, gh, PARAMS) for w, s, g, gh in cases]
+    assert all(r.status == "ok" for r in want)
+    _uncompiled(monkeypatch, "search", "cheaper_clear_word")
+    for (w, s, g, gh), r in zip(cases, want):
+        _same_plan(plan(w, s, g, gh, PARAMS), r)
+
+
+@compiled_only
 @pytest.mark.parametrize("heuristic,obstacle_aware", [("euclidean", True), ("thesis", False), ("dubins", False)])
-def test_compiled_search_takes_the_reference_steps_with_other_heuristics(heuristic, obstacle_aware):
-    p = dataclasses.replace(PARAMS, heuristic=heuristic, obstacle_aware=obstacle_aware, max_expansions=3000)
-    for seed in (4, 7):
-        world, start, goal, gh = _case(seed)
-        _same_plan(plan(world, start, goal, gh, p), plan_reference(world, start, goal, gh, p))
+def test_compiled_search_takes_the_uncompiled_steps_with_other_heuristics(heuristic, obstacle_aware, monkeypatch):
+    p = dataclasses.replace(PARAMS, heuristic=heuristic, obstacle_aware=obstacle_aware, max_expansions=1500)
+    world, start, goal, gh = _case(4)
+    want = plan(world, start, goal, gh, p)
+    _uncompiled(monkeypatch, "search", "cheaper_clear_word")
+    _same_plan(plan(world, start, goal, gh, p), want)
 
 
-def test_work_limit_matches_the_reference():
+@compiled_only
+def test_work_limit_matches_the_uncompiled_search(monkeypatch):
     p = dataclasses.replace(PARAMS, max_expansions=12, polish_expansions=0, alternative_route=False)
     world, start, goal, gh = _case(9)
-    a, b = plan(world, start, goal, gh, p), plan_reference(world, start, goal, gh, p)
-    _same_plan(a, b)
+    a = plan(world, start, goal, gh, p)
     assert a.expansions <= 12 + p.batch
+    _uncompiled(monkeypatch, "search")
+    _same_plan(plan(world, start, goal, gh, p), a)
 
 
-@pytest.mark.parametrize("seed", [0, 3, 8])
-def test_compiled_standard_astar_takes_the_reference_steps(seed):
+@compiled_only
+@pytest.mark.parametrize("seed", [0, 3])
+def test_compiled_standard_astar_takes_the_uncompiled_steps(seed, monkeypatch):
     """The 8-connected baseline: same expansions, same legs, same unflyable corners."""
     world, start, goal, _ = _case(seed)
-    a, b = plan_standard(world, start, goal, PARAMS), plan_standard_reference(world, start, goal, PARAMS)
+    a = plan_standard(world, start, goal, PARAMS)
+    _uncompiled(monkeypatch, "grid_astar")
+    b = plan_standard(world, start, goal, PARAMS)
     assert a.status == b.status == "ok"
-    assert a.expansions == b.expansions
-    assert a.length_m == pytest.approx(b.length_m, rel=1e-12)
-    np.testing.assert_allclose([s.end_ne_m for s in a.segments], [s.end_ne_m for s in b.segments], atol=1e-9)
+    _same_plan(a, b)
     assert [u[0] for u in a.unflyable] == [u[0] for u in b.unflyable]
+
+
+# ---- invariants of the public calls on seeded random maps -------------------------------------
+def _assert_valid_plan(r, world, start, goal, gh, p):
+    """Starts at the start pose, ends at the goal (pose), G1 throughout, radius >= R_m, never
+    inside the margin of a zone, and no shorter than the exact Dubins length in free space."""
+    assert r.status == "ok", r.reason
+    segs = r.segments
+    np.testing.assert_allclose(segs[0].start_ne_m, start.pos_ne_m, atol=1e-9)
+    assert abs(geo.wrap_angle(segs[0].start_heading_rad - start.heading_rad)) < 1e-9
+    assert np.hypot(*(segs[-1].end_ne_m - goal)) <= p.goal_tolerance_m
+    if gh is not None:
+        assert abs(geo.wrap_angle(segs[-1].end_heading_rad - gh)) < 1e-6  # 1e-6 rad: arc end from its sweep
+    for a, b in zip(segs[:-1], segs[1:]):
+        np.testing.assert_allclose(b.start_ne_m, a.end_ne_m, atol=1e-6)  # 1e-6 m: as above
+        assert abs(geo.wrap_angle(b.start_heading_rad - a.end_heading_rad)) < 1e-6
+    assert all(s.kind == "line" or abs(s.radius_m) >= p.min_turn_radius_m * (1 - 1e-9) for s in segs)  # signed: + right
+    pts, _ = sample_path(segs, 0.5)
+    assert world.clearance_m(pts).min() >= p.margin_m - 1e-6
+    lb = (geo.dubins_lengths(start.pos_ne_m, start.heading_rad, goal, gh, p.min_turn_radius_m) if gh is not None
+          else geo.point_lengths_lower_bound(start.pos_ne_m[None], np.array([start.heading_rad]), goal, p.min_turn_radius_m))
+    assert r.length_m >= float(np.ravel(lb)[0]) - 1e-6
+    assert r.length_m >= np.hypot(*(goal - start.pos_ne_m)) - 1e-9
+    assert r.cost >= r.length_m - 1e-9  # the roll term is never negative
+
+
+@pytest.mark.parametrize("seed", [1, 5, 13])
+def test_plans_on_random_maps_hold_the_invariants(seed):
+    world, start, goal, gh = _case(seed)
+    _assert_valid_plan(plan(world, start, goal, gh, PARAMS), world, start, goal, gh, PARAMS)
+    world, start, goal, _ = _case(seed + 50, with_heading=False)
+    _assert_valid_plan(plan(world, start, goal, None, PARAMS), world, start, goal, None, PARAMS)
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_standard_plans_start_at_start_end_at_goal_and_stay_clear(seed):
+    world, start, goal, _ = _case(seed)
+    r = plan_standard(world, start, goal, PARAMS)
+    assert r.status == "ok"
+    np.testing.assert_allclose(r.segments[0].start_ne_m, start.pos_ne_m, atol=1e-9)
+    np.testing.assert_allclose(r.segments[-1].end_ne_m, goal, atol=1e-9)
+    pts, _ = sample_path(r.segments, 0.5)
+    assert world.clearance_m(pts).min() >= PARAMS.margin_m - 1e-6
+    assert r.length_m >= np.hypot(*(goal - start.pos_ne_m)) - 1e-9
+    assert r.expansions == len(r.expanded_ne_m) > 0

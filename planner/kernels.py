@@ -921,7 +921,7 @@ def _word_clear(pn, pe, h, sign, lens, r_min, lat, zones, buf):
     return True
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _n_pieces(lens):
     """Pieces longer than 1e-9 m of a word (3,)."""
     n = 0
@@ -976,7 +976,7 @@ def _resize_nodes(nd, n):
                  _grow(nd.rho_m, n), _grow(nd.sweep_rad, n), _grow(nd.len_m, n), _grow(nd.line_m, n))
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _store_node(nd, k, cand, m, h1, roll1, g1, parent, hh, hb):
     """Row k of the node store: candidate m of cand reached at heading h1, roll1, cost g1."""
     nd.i[k], nd.j[k], nd.h_rad[k], nd.roll_rad[k], nd.g_m[k], nd.parent[k] = cand.i[m], cand.j[m], h1, roll1, g1, parent
@@ -985,7 +985,7 @@ def _store_node(nd, k, cand, m, h1, roll1, g1, parent, hh, hb):
     nd.len_m[k], nd.line_m[k] = cand.len_m[m], cand.line_m[m]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _key(i, j, h, nj, bins):
     """Closed-set key of cell (i, j) at heading h [rad]: (cell, heading bin)."""
     return (i * nj + j) * bins + int(_mod2pi(h) // (TWO_PI / bins)) % bins
@@ -1035,7 +1035,7 @@ def _record_expanded(expanded, n_exp, batch, nb, nd, lat):
     return expanded
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _first_clear_word(nid, nd, bc0, g_on, gdist, lat, zones, turn, goal, phi_turn, ws, buf):
     """The analytic connection of node nid to the goal: (index into ws of its cheapest clear word
     cheaper than bc0 [m] in total, or -1; pieces looked at). Skipped where the grid distance
@@ -1065,7 +1065,7 @@ def _new_candidates(n):
                        np.empty(n, dtype=np.bool_), np.empty(n))
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _lattice_candidates(nid, nd, lat, succ, r_min, cand):
     """Tangent arcs and lines from node nid to the successor offsets of its heading bin that
     the exact heading can fly (radius >= r_min [m], sweep <= max): into cand; returns how many."""
@@ -1076,9 +1076,11 @@ def _lattice_candidates(nid, nd, lat, succ, r_min, cand):
     bi, bj = nd.i[nid], nd.j[nid]
     p0n, p0e = o_n + grid * bi, o_e + grid * bj
     kb = int(_mod2pi(h0) // (TWO_PI / succ.heading_bins)) % succ.heading_bins
+    off, max_sweep = succ.offsets, succ.max_sweep_rad
+    c_i, c_j, c_rho, c_sweep, c_len, c_st, c_line = cand
     nc = 0
     for o in range(succ.first[kb], succ.first[kb] + succ.count[kb]):
-        i1, j1 = bi + succ.offsets[o, 0], bj + succ.offsets[o, 1]
+        i1, j1 = bi + off[o, 0], bj + off[o, 1]
         if i1 < 0 or i1 >= ni or j1 < 0 or j1 >= nj:
             continue
         dn = o_n + grid * i1 - p0n
@@ -1095,10 +1097,10 @@ def _lattice_candidates(nid, nd, lat, succ, r_min, cand):
             rho = chord2 / (2.0 * c)
             sweep = 2.0 * math.atan2(c, a)
             length = abs(rho * sweep)
-            if not (abs(rho) >= r_min * (1.0 - 1e-9) and abs(sweep) <= succ.max_sweep_rad + 1e-12):
+            if not (abs(rho) >= r_min * (1.0 - 1e-9) and abs(sweep) <= max_sweep + 1e-12):
                 continue
-        cand.i[nc], cand.j[nc], cand.rho_m[nc], cand.sweep_rad[nc] = i1, j1, rho, sweep
-        cand.len_m[nc], cand.straight[nc], cand.line_m[nc] = length, straight, 0.0
+        c_i[nc], c_j[nc], c_rho[nc], c_sweep[nc] = i1, j1, rho, sweep
+        c_len[nc], c_st[nc], c_line[nc] = length, straight, 0.0
         nc += 1
     return nc
 
@@ -1130,7 +1132,7 @@ def _fan_candidates(nid, nd, lat, succ, r_min, cand, nc, tts):
     return nc
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _candidate_cost(nid, nd, cand, m, lat, zones, turn, phi_turn, buf):
     """(clear, cost g1 [m], roll1 [rad]) of candidate m from node nid: its pieces' clearance and
     the eq. 3.10 cost on arrival (a fan candidate is level at its end)."""
@@ -1185,6 +1187,9 @@ def search(lat, zones, succ, turn, goal, cfg):
     phi_turn = math.atan(turn.airspeed_mps * turn.airspeed_mps / (_G * turn.r_min_m))
     batch, buf, ws = np.empty(cfg.batch, dtype=np.int64), np.empty((1, 5)), _word_scratch()
     cand = _new_candidates(succ.count.max() + 2 * (2 * succ.fan_cells + 1) ** 2)
+    c_i, c_j, c_sweep = cand.i, cand.j, cand.sweep_rad  # hoisted: tuple fields read in loops cost
+    gdist, gmode, hkind, hweight = cfg.gdist_m, cfg.gdist_mode, cfg.heuristic, cfg.heuristic_weight
+    o_n, o_e, grid = lat.origin_ne_m[0], lat.origin_ne_m[1], lat.grid_m
     code = EXHAUSTED
     while hsize > 0:
         stop = _stop_code(cfg, n_exp, have_sol)
@@ -1200,7 +1205,7 @@ def search(lat, zones, succ, turn, goal, cfg):
         n_work = 0  # successor and word pieces looked at (a batch without any does not count)
         for q in range(nb):  # analytic connections to the goal: each node's cheapest clear word
             nid = batch[q]
-            a, work = _first_clear_word(nid, nd, bc0, g_on, cfg.gdist_m, lat, zones, turn, goal, phi_turn, ws, buf)
+            a, work = _first_clear_word(nid, nd, bc0, g_on, gdist, lat, zones, turn, goal, phi_turn, ws, buf)
             n_work += work
             if a < 0 or not nd.g_m[nid] + ws.cost_m[a] < best_cost - 1e-9:
                 continue
@@ -1214,20 +1219,20 @@ def search(lat, zones, succ, turn, goal, cfg):
             nc = _lattice_candidates(nid, nd, lat, succ, turn.r_min_m, cand)
             if nid == 0 and succ.fan_cells > 0:
                 nc = _fan_candidates(nid, nd, lat, succ, turn.r_min_m, cand, nc, ws.tts)
+            h0 = nd.h_rad[nid]
             for m in range(nc):
-                h1 = nd.h_rad[nid] + cand.sweep_rad[m]
-                key = _key(cand.i[m], cand.j[m], h1, nj, bins)
+                i1, j1 = c_i[m], c_j[m]
+                h1 = h0 + c_sweep[m]
+                key = _key(i1, j1, h1, nj, bins)
                 if closed[key]:
                     continue
                 n_work += 1
                 ok, g1, roll1 = _candidate_cost(nid, nd, cand, m, lat, zones, turn, phi_turn, buf)
                 if not ok:
                     continue
-                g_on = g_on or cfg.gdist_mode == 1  # (the reference switched it on here, before any push)
-                i1, j1 = cand.i[m], cand.j[m]
-                pn1, pe1 = lat.origin_ne_m[0] + lat.grid_m * i1, lat.origin_ne_m[1] + lat.grid_m * j1
-                hb = _heur(cfg.heuristic, pn1, pe1, h1, roll1, goal, turn, ws.tpq, ws.tts)
-                hh = max(hb, cfg.gdist_m[i1, j1]) if g_on else hb
+                g_on = g_on or gmode == 1  # (the reference switched it on here, before any push)
+                hb = _heur(hkind, o_n + grid * i1, o_e + grid * j1, h1, roll1, goal, turn, ws.tpq, ws.tts)
+                hh = max(hb, gdist[i1, j1]) if g_on else hb
                 if g1 >= best_g[key] or g1 + hh >= best_cost - 1e-9:
                     continue
                 best_g[key] = g1
@@ -1236,7 +1241,7 @@ def search(lat, zones, succ, turn, goal, cfg):
                 _store_node(nd, nn, cand, m, h1, roll1, g1, nid, hh, hb)
                 if hsize == hp.key.shape[0]:
                     hp = Heap(_grow(hp.key, 2 * hsize), _grow(hp.neg_g, 2 * hsize), _grow(hp.seq, 2 * hsize), _grow(hp.node, 2 * hsize))
-                hsize = _hpush3(hp, hsize, g1 + cfg.heuristic_weight * hh, -g1, float(seq), nn)
+                hsize = _hpush3(hp, hsize, g1 + hweight * hh, -g1, float(seq), nn)
                 seq += 1
                 nn += 1
         if n_work == 0:

@@ -75,18 +75,19 @@ def seed_streams(seed: int) -> dict[str, np.random.SeedSequence]:
     return dict(zip(SEED_STREAMS, children))
 
 
-def fly_scenario(sc: Scenario, plant: str | None = None, seed: int | None = None) -> FlightResult:
-    """Plan (mission 4) and fly sc. plant/seed override the scenario's own."""
+def fly_scenario(sc: Scenario, plant: str | None = None, seed: int | None = None, plan=None) -> FlightResult:
+    """Plan (mission 4) and fly sc. plant/seed override the scenario's own. plan: plan_scenario(sc)
+    computed beforehand (a campaign's plan cache), or None to plan here."""
 
     wall0 = time.perf_counter()
     spec = sc.spec
     plant_name = plant or spec.plant
     seed = spec.seed if seed is None else int(seed)
     streams = seed_streams(seed)
-    plan = standard = None
+    given, plan, standard = plan, None, None
     segments: tuple = ()
     if spec.goal is not None:
-        plan = plan_scenario(sc)  # wind-aware when the scenario's planner section says so
+        plan = plan_scenario(sc) if given is None else given  # wind-aware when the scenario's planner section says so
         segments = tuple(plan.segments) if plan.status == "ok" else ()
     gparams = sc.guidance_params()
     if spec.mission.number == 4 and (plan is None or plan.status != "ok"):

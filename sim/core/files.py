@@ -1,14 +1,71 @@
-"""Output files written atomically (temp file + rename), so a killed run never leaves half a file."""
+"""Output files written atomically (temp file + rename), so a killed run never leaves half a file;
+input files read with a bound (regular files only, a size cap), so a pipe, a device or a huge
+file is one clear problem instead of a hang or gigabytes of memory."""
 
 from __future__ import annotations
 
 import json
 import math
 import os
+import stat
 import tempfile
 from pathlib import Path
 from typing import Any
 import numpy as np
+
+
+INPUT_MAX_BYTES = 1 << 20  # 1 MiB: the largest shipped scenario is ~2 kB, a 10,000-vertex map ~300 kB
+
+
+class InputFileError(ValueError):
+    """An input file that cannot be read as one: the reason, as a short phrase."""
+
+
+def read_input_bytes(path: str | Path, max_bytes: int = INPUT_MAX_BYTES) -> bytes:
+    """The bytes of a regular file of at most max_bytes [bytes]; InputFileError otherwise.
+
+    The file is opened without blocking (a FIFO with no writer would wait forever) and checked
+    on the open descriptor, so what is read is what was checked; at most max_bytes + 1 bytes are
+    read, so a file that grows while it is read (or /dev/zero behind a symbolic link) is bounded."""
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0))
+    except OSError as exc:
+        raise InputFileError(f"cannot read file: {exc.strerror or exc}") from None
+    try:
+        st = os.fstat(fd)
+        if stat.S_ISDIR(st.st_mode):
+            raise InputFileError("is a folder, not a file")
+        if not stat.S_ISREG(st.st_mode):
+            raise InputFileError("is not a regular file (a pipe, a device or a socket)")
+        if st.st_size > max_bytes:
+            raise InputFileError(f"is larger than the {_size(max_bytes)} an input file may be ({_size(st.st_size)})")
+        chunks, n = [], 0
+        while n <= max_bytes:
+            chunk = os.read(fd, min(1 << 16, max_bytes + 1 - n))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            n += len(chunk)
+        if n > max_bytes:
+            raise InputFileError(f"is larger than the {_size(max_bytes)} an input file may be")
+        return b"".join(chunks)
+    except OSError as exc:
+        raise InputFileError(f"cannot read file: {exc.strerror or exc}") from None
+    finally:
+        os.close(fd)
+
+
+def read_input_text(path: str | Path, max_bytes: int = INPUT_MAX_BYTES) -> str:
+    """read_input_bytes decoded as UTF-8 (InputFileError for binary or other encodings)."""
+    data = read_input_bytes(path, max_bytes)
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputFileError(f"is not UTF-8 text (byte {exc.start + 1} is {data[exc.start]:#04x})") from None
+
+
+def _size(n: int) -> str:
+    return f"{n / (1 << 20):.3g} MiB" if n >= 1 << 20 else f"{n / 1024:.3g} KiB" if n >= 1024 else f"{n} bytes"
 
 
 def _jsonable(x: Any) -> Any:

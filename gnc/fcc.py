@@ -4,14 +4,15 @@ Mission logic, guidance (eqs 2.1-2.4, 4.2.2) and autopilot (eqs 2.5-2.12) at 50 
 outputs in the local NED frame, SI, radians. All memory is explicit (FccMemory in, FccMemory out).
 step() does the mission logic in Python and the per-step laws in one call of step_laws, stated
 once in the numba subset over the laws of gnc.guidance and gnc.autopilot: compiled (gnc.jit) for
-every step it can fly, and the same source uncompiled, with math.hypot exact, for the steps the
-compiled call hands back (FALLBACK: non-finite inputs, the geometry that needs math.hypot) and for
-every step without numba. tests/unit/gnc/test_fcc_laws.py holds both bit for bit.
+every step with finite inputs, with CPython's math.hypot handed in on a tape where a law needs
+it (libm's differs in the last bit), and the same source uncompiled for the rest and for every
+step without numba. tests/unit/gnc/test_fcc_laws.py holds both bit for bit.
 """
 
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass, field, fields
 from typing import NamedTuple
 
@@ -19,10 +20,30 @@ import numpy as np
 
 from skyscout.gnc import autopilot, guidance, jit
 from skyscout.gnc.autopilot import AutopilotGains, PidState, bank_hold, pitch_hold, sideslip_hold, speed_hold
-from skyscout.gnc.guidance import (FALLBACK, OK, GuidanceParams, PathSeg, bank_from_accel, follow_path_law, loiter_law,
-                                   longitudinal_guidance, scheduled_l1_m, turn_efficiency_update)
-from skyscout.gnc.missions import (MISSION_BANK_HOLD, MISSION_LINE_NORTH, MISSION_LOITER, MISSION_MANUAL, OnboardConfig,
-                                   flown_gains, goal_loiter_center, line_north)
+from skyscout.gnc.guidance import (
+    FALLBACK,
+    OK,
+    TAPE_ENTRY,
+    TAPE_HEAD,
+    GuidanceParams,
+    PathSeg,
+    bank_from_accel,
+    follow_path_law,
+    loiter_law,
+    longitudinal_guidance,
+    scheduled_l1_m,
+    turn_efficiency_update,
+)
+from skyscout.gnc.missions import (
+    MISSION_BANK_HOLD,
+    MISSION_LINE_NORTH,
+    MISSION_LOITER,
+    MISSION_MANUAL,
+    OnboardConfig,
+    flown_gains,
+    goal_loiter_center,
+    line_north,
+)
 from skyscout.gnc.state import AircraftState, SurfaceCmd, frozen_maker, state_floats
 
 _NAN = math.nan
@@ -188,10 +209,11 @@ CONSTANTS_DTYPE = np.dtype([(n, np.bool_ if t is bool else np.float64) for n, t 
 
 
 class StepLaws(NamedTuple):
-    """What step_laws returns: status (OK, or FALLBACK: fly the step uncompiled, the rest then
-    undefined), surface commands [rad, throttle 0..1], the new memory entries (FccMemory's names),
-    the guidance commands and internals (FccOutput's names), the segment and whether the path's
-    end is passed (mission 4 then flies the goal loiter this same step)."""
+    """What step_laws returns: status (OK, or FALLBACK: the compiled call needs a hypot value or
+    has a non-finite input, the rest then undefined), surface commands [rad, throttle 0..1], the
+    new memory entries (FccMemory's names), the guidance commands and internals (FccOutput's
+    names), the segment and whether the path's end is passed (mission 4 then flies the goal loiter
+    this same step). The law returns a plain tuple in this order; step() unpacks it by position."""
 
     status: int
     aileron_rad: float
@@ -220,7 +242,7 @@ class StepLaws(NamedTuple):
 
 
 def step_laws(mode, pn, pe, pd, vn, ve, phi, theta, psi, p, q, r, airspeed, alpha, beta, si, pi_, bi, turn_eff,
-              gps_vn, gps_ve, air0_n, air0_e, dpos_n, dpos_e, seg_index, consts, path, dt_s, exact_hypot):
+              gps_vn, gps_ve, air0_n, air0_e, dpos_n, dpos_e, seg_index, consts, path, dt_s, tape):
     """The per-step laws of one automatic-mission step, in the numba subset: GPS propagation
     (propagate_gps), the L1 distance (guidance.scheduled_l1_m), the lateral law of the mode
     (MODE_BANK: the target bank, mission 1; MODE_PATH: guidance.follow_path_law on path from
@@ -228,12 +250,12 @@ def step_laws(mode, pn, pe, pd, vn, ve, phi, theta, psi, p, q, r, airspeed, alph
     the bank limit (eqs 2.2-2.4), the flight-path command (eq 2.1) and the four autopilot channels
     (eqs 2.5-2.12). NED position [m], velocity [m/s], Euler angles [rad], body rates [rad/s], air
     data [m/s, rad]; si .. dpos_e: FccMemory's entries; consts: a 1-sequence of FccConstants (or
-    its record); path: PathSegs (or their records); dt_s [s]. Returns a StepLaws tuple.
-    exact_hypot False (the compiled call): FALLBACK for non-finite inputs and where math.hypot is
-    needed; True: computes them."""
+    its record); path: PathSegs (or their records); dt_s [s]. Returns a StepLaws tuple (a plain
+    tuple in StepLaws' order). tape: None uncompiled (math.hypot itself); compiled, the hypot tape
+    (guidance._hypot), and FALLBACK for non-finite inputs and for a hypot not on the tape yet."""
     nan = math.nan
     k = consts[0]
-    if not exact_hypot:
+    if tape is not None:
         total = (pn + pe + pd + vn + ve + phi + theta + psi + p + q + r + airspeed + alpha + beta + si + pi_ + bi
                  + turn_eff + gps_vn + gps_ve + air0_n + air0_e + dpos_n + dpos_e)
         if not total - total == 0.0:  # a NaN or inf anywhere: uncompiled, it propagates as Python does
@@ -259,11 +281,11 @@ def step_laws(mode, pn, pe, pd, vn, ve, phi, theta, psi, p, q, r, airspeed, alph
         tn = te = xte = nan
     else:
         if mode == MODE_LOITER:
-            st, a, tn, te, xte = loiter_law(pn, pe, vn, ve, path[0], l1, k, exact_hypot)
+            st, a, tn, te, xte = loiter_law(pn, pe, vn, ve, path[0], l1, k, tape)
             radius = path[0].radius_m
         else:
             st, a, tn, te, xte, seg_index, done = follow_path_law(pn, pe, vn, ve, path, seg_index, l1, k,
-                                                                  LOOKAHEAD_SEGMENTS, exact_hypot)
+                                                                  LOOKAHEAD_SEGMENTS, tape)
             radius = path[seg_index].radius_m  # NaN on lines: no feedforward, no adaptation
         if st != OK:
             return (FALLBACK, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan,
@@ -283,7 +305,7 @@ def step_laws(mode, pn, pe, pd, vn, ve, phi, theta, psi, p, q, r, airspeed, alph
 
 
 LAWS = jit.compile_laws(globals(), ("propagate_gps", "step_laws"), guidance.LAWS, autopilot.LAWS)
-_compiled_step = LAWS.step_laws if LAWS is not None else None  # None: numba missing, every step uncompiled
+TAPE_CAPACITY = 8  # hypot values one compiled step may ask for (a look-ahead over 4 arcs asks for 4)
 
 
 def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, gains: AutopilotGains,
@@ -333,35 +355,69 @@ def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, 
     args = (pn, pe, pd, vn, ve, phi, theta, psi, p, q, r, nav.airspeed_mps, nav.alpha_rad, nav.beta_rad, si, pi_, bi,
             mem.turn_eff, mem.gps_vn_mps, mem.gps_ve_mps, mem.air0_n_mps, mem.air0_e_mps, mem.dpos_n_m, mem.dpos_e_m)
     consts = _constants(cfg, gains, params, trim)
-    res = None
-    if consts.record is not None and _compiled_step is not None:
-        res, seg_out, loiter_out, ctx_out = _fly(True, mode, which, args, k_seg, seg_index, in_loiter, ctx,
-                                                 follows_plan, cfg, consts, dt_s)
-    if res is None or res.status != OK:  # the same laws uncompiled, math.hypot exact
-        res, seg_out, loiter_out, ctx_out = _fly(False, mode, which, args, k_seg, seg_index, in_loiter, ctx,
-                                                 follows_plan, cfg, consts, dt_s)
-    new_mem = _new_tuple(FccMemory, (mission, seg_out, res.speed_int_m, res.pitch_int_rad_s, res.bank_int_rad_s,
-                                     res.turn_eff, loiter_out, ctx_out, res.gps_vn_mps, res.gps_ve_mps, res.air0_n_mps,
-                                     res.air0_e_mps, res.dpos_n_m, res.dpos_e_m))
-    out = _new_tuple(FccOutput, (mission, res.roll_cmd_rad, res.pitch_cmd_rad, res.gamma_cmd_rad, cfg.cruise_vel_mps,
-                                 res.accel_cmd_mps2, res.target_n_m, res.target_e_m, res.xte_m, seg_out, loiter_out))
-    return _make_cmd(res.aileron_rad, res.elevator_rad, res.rudder_rad, res.throttle_norm), new_mem, out
-
-
-def _fly(compiled: bool, mode: int, which: int, args: tuple, k_seg: int, seg_index: int, in_loiter: bool,
-         ctx: MissionContext, follows_plan: bool, cfg: OnboardConfig, consts, dt_s: float):
-    """step_laws once (compiled or not) on the context's segments, and once more on the goal
-    loiter when the plan's end is passed this step: (StepLaws, seg_index, in_loiter, ctx)."""
-    law, c, form = (_compiled_step, consts.record, 1) if compiled else (step_laws, consts.python, 0)
-    res = _new_tuple(StepLaws, law(mode, *args, k_seg, c, ctx.forms[which][form], dt_s, not compiled))
+    res = _step_laws(mode, args, k_seg, consts, ctx.forms[which], dt_s)
     if follows_plan:
-        seg_index = res.seg_index
-        if res.done and res.status == OK:  # past the plan's end: the goal loiter from this step on
+        seg_index = res[_SEG]
+        if res[_DONE]:  # past the plan's end: the goal loiter from this step on
             in_loiter = True
             ctx = _goal_loiter(ctx, cfg)
-            res = _new_tuple(StepLaws, law(MODE_LOITER, *args, seg_index, c, ctx.forms[_CIRCLE][form], dt_s,
-                                           not compiled))
-    return res, seg_index, in_loiter, ctx
+            res = _step_laws(MODE_LOITER, args, seg_index, consts, ctx.forms[_CIRCLE], dt_s)
+    (_, ail, elev, rud, thr, si, pi_, bi, turn_eff, gvn, gve, a0n, a0e, dpn, dpe, roll_cmd, theta_cmd, gamma_cmd, accel,
+     tn, te, xte, _, _) = res  # StepLaws' fields, unpacked by position (no object per step)
+    new_mem = _new_tuple(FccMemory, (mission, seg_index, si, pi_, bi, turn_eff, in_loiter, ctx, gvn, gve, a0n, a0e,
+                                     dpn, dpe))
+    out = _new_tuple(FccOutput, (mission, roll_cmd, theta_cmd, gamma_cmd, cfg.cruise_vel_mps, accel, tn, te, xte,
+                                 seg_index, in_loiter))
+    return _make_cmd(ail, elev, rud, thr), new_mem, out
+
+
+_SEG, _DONE = StepLaws._fields.index("seg_index"), StepLaws._fields.index("done")
+# the compiled step_laws for the one signature step() calls it with: numba's dispatcher would
+# type all 30 arguments on every call (~1 us, a third of the step); set by warm_up()
+_entry = None
+
+
+def _step_laws(mode: int, args: tuple, seg_index: int, consts, forms: tuple, dt_s: float) -> tuple:
+    """step_laws on one mission form (PathSegs, their records): compiled while the hypot tape
+    answers it (_fly_compiled), else uncompiled, math.hypot exact."""
+    if consts.record is not None:
+        if _entry is None:
+            warm_up()
+        res = _fly_compiled(mode, args, seg_index, consts.record, forms[1], dt_s)
+        if res is not None:
+            return res
+    return step_laws(mode, *args, seg_index, consts.python, forms[0], dt_s, None)
+
+
+def _fly_compiled(mode: int, args: tuple, seg_index: int, record, rows, dt_s: float) -> tuple | None:
+    """The compiled step_laws, called again with CPython's math.hypot of each value it asks for on
+    the hypot tape (guidance._hypot) until it flies the step: its numbers are then the uncompiled
+    ones bit for bit. None when it cannot (non-finite inputs, a full tape)."""
+    tape = _TAPE.tape
+    tape[0] = tape[1] = 0.0
+    while True:
+        res = _entry(mode, *args, seg_index, record, rows, dt_s, tape)
+        if res[0] == OK:
+            return res
+        given = tape[0]
+        if tape[1] != given + 1.0:  # not a hypot request: a non-finite input (or a request not recognised)
+            return None
+        i = TAPE_HEAD + TAPE_ENTRY * int(given)
+        if i + TAPE_ENTRY > len(tape):
+            return None
+        tape[i + 2] = math.hypot(tape[i], tape[i + 1])
+        tape[0] = given + 1.0
+        tape[1] = 0.0
+
+
+class _Tape(threading.local):
+    """A hypot tape per thread (the compiled laws release the GIL)."""
+
+    def __init__(self):
+        self.tape = np.zeros(TAPE_HEAD + TAPE_ENTRY * TAPE_CAPACITY)
+
+
+_TAPE = _Tape()
 
 
 def _goal_loiter(ctx: MissionContext, cfg: OnboardConfig) -> MissionContext:
@@ -390,7 +446,7 @@ def _constants(cfg: OnboardConfig, gains: AutopilotGains, params: GuidanceParams
                      *(getattr(flown, f.name) for f in fields(AutopilotGains)),
                      trim.aileron_rad, trim.elevator_rad, trim.rudder_rad, trim.throttle_norm)
     finite = all(math.isfinite(v) for v in k)
-    record = np.array([tuple(k)], dtype=CONSTANTS_DTYPE) if finite and _compiled_step is not None else None
+    record = np.array([tuple(k)], dtype=CONSTANTS_DTYPE) if finite and LAWS is not None else None
     consts = _Constants((k,), record)
     _K_MEMO[0] = (cfg, gains, params, trim, consts)
     return consts
@@ -419,19 +475,20 @@ def _manual_step(mem: FccMemory, plan_segments, trim: SurfaceCmd) -> tuple[Surfa
 
 
 
-_WARM = False
-
-
 def warm_up() -> None:
     """Compile (or load from the cache) the compiled step_laws once per process, so that a flight's
-    wall time measures the flight, not the compiler. Idempotent; the first call on a machine
-    compiles for some seconds, later processes load it from the cache beside the sources."""
-    global _WARM
-    if _WARM or _compiled_step is None:
+    wall time measures the flight, not the compiler, and keep its entry point for step(). Idempotent;
+    the first call on a machine compiles for some seconds, later processes load it from the cache
+    beside the sources."""
+    global _entry
+    if _entry is not None or LAWS is None:
         return
+    law = LAWS.step_laws
     k = np.zeros(1, dtype=CONSTANTS_DTYPE)
     k[0]["guidance_l_m"] = k[0]["cruise_vel_mps"] = k[0]["g_mps2"] = 1.0
     circle = segment_rows((guidance.make_circle((0.0, 0.0), 1.0),))
+    tape = np.zeros(TAPE_HEAD + TAPE_ENTRY * TAPE_CAPACITY)
     for mode in (MODE_BANK, MODE_PATH, MODE_LOITER):
-        _compiled_step(mode, *([0.0] * 24), 0, k, circle, 0.02, False)
-    _WARM = True
+        law(mode, *([0.0] * 24), 0, k, circle, 0.02, tape)
+    (sig,) = law.signatures  # one: step() calls it with these types only
+    _entry = law.get_overload(sig)

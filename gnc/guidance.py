@@ -259,10 +259,43 @@ def bank_from_accel(accel_mps2: float, params: GuidanceParams) -> float:
 
 # ---- segment geometry and the L1 laws on lines and arcs: the numba subset, each law once ----
 # A law's `seg`/`path` is a PathSeg (a tuple of them) uncompiled, a gnc.fcc segment record (array)
-# compiled: both read the PathSeg field names. The laws that would need math.hypot take
-# exact_hypot: True computes it (CPython's hypot, the project's reference numbers); False returns
-# FALLBACK instead, since libm's hypot (what numba compiles) differs in the last bit.
+# compiled: both read the PathSeg field names. The laws that need math.hypot take `tape`: None
+# (uncompiled) calls CPython's math.hypot, the project's reference numbers; compiled, libm's hypot
+# differs from it in the last bit, so the compiled laws read CPython's values from a hypot tape
+# (see _hypot) that their caller fills, and return FALLBACK when a value is not there yet.
 OK, FALLBACK = 0, 1  # status of a law that may need math.hypot
+TAPE_HEAD, TAPE_ENTRY = 2, 3  # hypot tape: [given, read, (x, y, hypot) * capacity]
+
+
+def _fmod(x: float, y: float) -> float:
+    """math.fmod uncompiled; numba, which lacks math.fmod, compiles np.fmod in its place (see LAWS):
+    fmod is exact, so both give the same bits, signed zeros included."""
+    return math.fmod(x, y)
+
+
+def _hypot(x: float, y: float, tape) -> tuple[int, float]:
+    """(status, math.hypot(x, y)) as CPython computes it.
+
+    tape None (uncompiled): math.hypot itself. Otherwise a float array [given, read, (x, y, h)...]:
+    the read-th request of this call is answered from entry `read` if that entry (one of the
+    `given` ones) was recorded for these (x, y); else, room permitting, (x, y) is recorded there as
+    the request and the status is FALLBACK: the caller fills h = math.hypot(x, y), counts it given
+    and calls again (gnc.fcc._fly_compiled). A call's requests are a pure function of its inputs,
+    so each repeat asks the same ones in the same order, one more answered each time."""
+    if tape is None:
+        return OK, math.hypot(x, y)
+    k = int(tape[1])
+    tape[1] = k + 1
+    i = TAPE_HEAD + TAPE_ENTRY * k
+    if k < tape[0]:
+        if tape[i] == x and tape[i + 1] == y:
+            return OK, tape[i + 2]
+        tape[0] = -1.0  # not the request recorded: the tape cannot answer this call
+        return FALLBACK, 0.0
+    if i + TAPE_ENTRY <= len(tape):
+        tape[i] = x
+        tape[i + 1] = y
+    return FALLBACK, 0.0
 
 
 def _line_geometry(seg: PathSeg, pn: float, pe: float) -> tuple[float, float]:
@@ -281,7 +314,7 @@ def _arc_progress(seg: PathSeg, n: float, e: float) -> float:
     heading = radial + (0.5 * math.pi if rho > 0.0 else -0.5 * math.pi)
     ang = (heading - seg.start_heading_rad) * (1.0 if rho > 0.0 else -1.0)
     margin = 0.5 * (TWO_PI - seg.sweep_rad) if seg.sweep_rad < TWO_PI else 0.0
-    ang = float(np.fmod(ang + margin, TWO_PI))  # numba has no math.fmod; fmod is exact, so both agree
+    ang = _fmod(ang + margin, TWO_PI)
     if ang < 0.0:
         ang += TWO_PI
     return (ang - margin) * abs(rho)
@@ -314,7 +347,7 @@ def _geometry(seg: PathSeg, pn: float, pe: float) -> tuple[float, float]:
     return _line_geometry(seg, pn, pe)
 
 
-def _intersections(seg: PathSeg, pn: float, pe: float, l1_m: float, exact_hypot: bool):
+def _intersections(seg: PathSeg, pn: float, pe: float, l1_m: float, tape):
     """circle_intersections as (status, count 0 or 2, s0, n0, e0, s1, n1, e1)."""
     if not seg.is_arc:
         a, c = _line_geometry(seg, pn, pe)
@@ -325,11 +358,11 @@ def _intersections(seg: PathSeg, pn: float, pe: float, l1_m: float, exact_hypot:
         s0, s1 = a + h, a - h
         return (OK, 2, s0, seg.start_n + s0 * seg.t_n, seg.start_e + s0 * seg.t_e,
                 s1, seg.start_n + s1 * seg.t_n, seg.start_e + s1 * seg.t_e)
-    if not exact_hypot:
-        return FALLBACK, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     r = abs(seg.radius_m)
     dn, de = seg.center_n - pn, seg.center_e - pe
-    d = math.hypot(dn, de)
+    st, d = _hypot(dn, de, tape)
+    if st != OK:
+        return FALLBACK, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     if d == 0.0 or d > r + l1_m or d < abs(r - l1_m):
         return OK, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     x = (d * d + l1_m * l1_m - r * r) / (2.0 * d)
@@ -349,7 +382,7 @@ def circle_intersections(seg: PathSeg, pn: float, pe: float, l1_m: float):
     thesis eqs 4.9-4.13 (cases swapped and misprinted there). Arc: the two-circle intersection,
     replacing eqs 4.14-4.21: with D the distance to the centre, the chord foot lies at
     x = (D^2 + L^2 - R^2) / (2D) from the aircraft toward the centre, half-chord sqrt(L^2 - x^2)."""
-    _, count, s0, n0, e0, s1, n1, e1 = _intersections(seg, pn, pe, l1_m, True)
+    _, count, s0, n0, e0, s1, n1, e1 = _intersections(seg, pn, pe, l1_m, None)
     return [(s0, n0, e0), (s1, n1, e1)] if count else []
 
 
@@ -389,14 +422,14 @@ def forward_intersection(seg: PathSeg, pn: float, pe: float, l1_m: float, with_a
     return (s, n, e) if found else None
 
 
-def _nearest(seg: PathSeg, pn: float, pe: float, exact_hypot: bool):
+def _nearest(seg: PathSeg, pn: float, pe: float, tape):
     """Nearest point of the full line / circle, (status, north, east) [m]: the fallback target
     when the L1 circle misses the segment."""
     if seg.is_arc:
-        if not exact_hypot:
-            return FALLBACK, 0.0, 0.0
         dn, de = pn - seg.center_n, pe - seg.center_e
-        d = math.hypot(dn, de)
+        st, d = _hypot(dn, de, tape)
+        if st != OK:
+            return FALLBACK, 0.0, 0.0
         r = abs(seg.radius_m)
         if d == 0.0:
             return OK, seg.start_n, seg.start_e
@@ -407,14 +440,14 @@ def _nearest(seg: PathSeg, pn: float, pe: float, exact_hypot: bool):
 
 def _nearest_point(seg: PathSeg, pn: float, pe: float) -> tuple[float, float]:
     """Nearest point [m] of the full line / circle (see _nearest)."""
-    _, n, e = _nearest(seg, pn, pe, True)
+    _, n, e = _nearest(seg, pn, pe, None)
     return n, e
 
 
-def _target(seg: PathSeg, pn: float, pe: float, l1_m: float, s_min: float, s_max: float, exact_hypot: bool):
+def _target(seg: PathSeg, pn: float, pe: float, l1_m: float, s_min: float, s_max: float, tape):
     """The intersection furthest along the segment with along-track in [s_min, s_max], as
     (status, found, s, north, east)."""
-    st, count, s0, n0, e0, s1, n1, e1 = _intersections(seg, pn, pe, l1_m, exact_hypot)
+    st, count, s0, n0, e0, s1, n1, e1 = _intersections(seg, pn, pe, l1_m, tape)
     found, bs, bn, be = False, 0.0, 0.0, 0.0
     if count and s_min <= s0 <= s_max:
         found, bs, bn, be = True, s0, n0, e0
@@ -425,26 +458,28 @@ def _target(seg: PathSeg, pn: float, pe: float, l1_m: float, s_min: float, s_max
 
 def _target_on(seg: PathSeg, pn: float, pe: float, l1_m: float, s_min: float, s_max: float):
     """(s, north, east) of _target, or None."""
-    _, found, s, n, e = _target(seg, pn, pe, l1_m, s_min, s_max, True)
+    _, found, s, n, e = _target(seg, pn, pe, l1_m, s_min, s_max, None)
     return (s, n, e) if found else None
 
 
-def _heading_fallback(vn: float, ve: float, ln: float, le: float, speed: float, exact_hypot: bool):
+def _heading_fallback(vn: float, ve: float, ln: float, le: float, speed: float, tape):
     """(status, vn, ve): a velocity of the minimum speed along the current one, or toward the
     target (ln, le) if it is zero."""
-    if not exact_hypot:
+    st, v = _hypot(vn, ve, tape)
+    if st != OK:
         return FALLBACK, 0.0, 0.0
-    v = math.hypot(vn, ve)
     if v > 0.0:
         return OK, vn / v * speed, ve / v * speed
-    los = math.hypot(ln, le)
+    st, los = _hypot(ln, le, tape)
+    if st != OK:
+        return FALLBACK, 0.0, 0.0
     if los == 0.0:
         los = 1.0
     return OK, ln / los * speed, le / los * speed
 
 
 def follow_path_law(pn: float, pe: float, vn: float, ve: float, path, seg_index: int, l1_m: float, params,
-                    lookahead_segments: int, exact_hypot: bool):
+                    lookahead_segments: int, tape):
     """L1 path following along a plan of lines and arcs (thesis 4.2.2, eqs 2.2-2.4; Park, Deyst &
     How, AIAA-2004-4900, eq (1)): (status, accel [m/s^2], target n, e [m], xte [m], seg_index,
     done). See follow_path; the other values are undefined when status is FALLBACK."""
@@ -462,7 +497,7 @@ def follow_path_law(pn: float, pe: float, vn: float, ve: float, path, seg_index:
         found = False  # the circle leaves the current segment past its end: the target is further on
         for j in range(i + 1, min(last, i + lookahead_segments) + 1):
             s_max = path[j].length_m if j < last else math.inf
-            st, found, ts, tn, te = _target(path[j], pn, pe, l1_m, 0.0, s_max, exact_hypot)
+            st, found, ts, tn, te = _target(path[j], pn, pe, l1_m, 0.0, s_max, tape)
             if st != OK:
                 return FALLBACK, 0.0, 0.0, 0.0, 0.0, i, done
             if found:
@@ -470,11 +505,11 @@ def follow_path_law(pn: float, pe: float, vn: float, ve: float, path, seg_index:
         if not found:  # short segments all inside the circle
             ts, tn, te, found = seg.length_m, seg.end_n, seg.end_e, True
     if not found:
-        st, tn, te = _nearest(seg, pn, pe, exact_hypot)
+        st, tn, te = _nearest(seg, pn, pe, tape)
         if st != OK:
             return FALLBACK, 0.0, 0.0, 0.0, 0.0, i, done
     if vn * vn + ve * ve < params.min_groundspeed_mps ** 2:
-        st, vn, ve = _heading_fallback(vn, ve, tn - pn, te - pe, params.min_groundspeed_mps, exact_hypot)
+        st, vn, ve = _heading_fallback(vn, ve, tn - pn, te - pe, params.min_groundspeed_mps, tape)
         if st != OK:
             return FALLBACK, 0.0, 0.0, 0.0, 0.0, i, done
     return OK, l1_accel(pn, pe, vn, ve, tn, te, l1_m), tn, te, xte, i, done
@@ -502,7 +537,7 @@ def follow_path_core(pn: float, pe: float, vn: float, ve: float, path: tuple[Pat
     """follow_path as a plain tuple (accel [m/s^2], target n, e [m], xte [m], seg_index, done):
     follow_path_law uncompiled, math.hypot exact."""
     _, a, tn, te, xte, i, done = follow_path_law(pn, pe, vn, ve, path, seg_index, l1_m, params,
-                                                 lookahead_segments, True)
+                                                 lookahead_segments, None)
     return a, tn, te, xte, i, done
 
 
@@ -531,12 +566,13 @@ def make_circle(center_ne_m, radius_m: float) -> PathSeg:
     return PathSeg(True, n0, e0, n0, e0, math.nan, math.nan, cn, ce, r, 0.0, 0.0, TWO_PI, TWO_PI * abs(r))
 
 
-def loiter_law(pn: float, pe: float, vn: float, ve: float, circle, l1_m: float, params, exact_hypot: bool):
+def loiter_law(pn: float, pe: float, vn: float, ve: float, circle, l1_m: float, params, tape):
     """The loiter (see loiter; Park, Deyst & How, AIAA-2004-4900) on a make_circle circle:
-    (status, accel [m/s^2], target n, e [m], xte [m]); the PD form for |R| < L/2 needs math.hypot."""
+    (status, accel [m/s^2], target n, e [m], xte [m]); the PD form for |R| < L/2 is uncompiled only
+    (FALLBACK compiled)."""
     center_n, center_e, radius_m = circle.center_n, circle.center_e, circle.radius_m
     if vn * vn + ve * ve < params.min_groundspeed_mps ** 2:
-        st, vn, ve = _heading_fallback(vn, ve, center_n - pn, center_e - pe, params.min_groundspeed_mps, exact_hypot)
+        st, vn, ve = _heading_fallback(vn, ve, center_n - pn, center_e - pe, params.min_groundspeed_mps, tape)
         if st != OK:
             return FALLBACK, 0.0, 0.0, 0.0, 0.0
     r = abs(radius_m)
@@ -547,11 +583,11 @@ def loiter_law(pn: float, pe: float, vn: float, ve: float, circle, l1_m: float, 
     if r >= 0.5 * l1_m:
         found, _, tn, te = _forward(circle, pn, pe, l1_m, False)
         if not found:
-            st, tn, te = _nearest(circle, pn, pe, exact_hypot)
+            st, tn, te = _nearest(circle, pn, pe, tape)
             if st != OK:
                 return FALLBACK, 0.0, 0.0, 0.0, 0.0
         return OK, l1_accel(pn, pe, vn, ve, tn, te, l1_m), tn, te, xte
-    if not exact_hypot:
+    if tape is not None:  # compiled: numba folds its V_t**2 into a multiply, CPython calls libm's pow
         return FALLBACK, 0.0, 0.0, 0.0, 0.0
     if d == 0.0:
         dn, de, d = 1.0, 0.0, 1.0
@@ -559,10 +595,14 @@ def loiter_law(pn: float, pe: float, vn: float, ve: float, circle, l1_m: float, 
     e_rad = d - r
     e_dot = vn * un + ve * ue
     vt = direction * (-vn * ue + ve * un)  # speed along the circle in its direction of travel
-    v = math.hypot(vn, ve)
+    st, v = _hypot(vn, ve, tape)
+    if st != OK:
+        return FALLBACK, 0.0, 0.0, 0.0, 0.0
     wn = math.sqrt(2.0) * v / l1_m
     a_circ = direction * (max(vt, 0.0) ** 2 / r + wn * wn * e_rad + 2.0 * params.loiter_damping * wn * e_dot)
-    _, tn, te = _nearest(circle, pn, pe, exact_hypot)
+    st, tn, te = _nearest(circle, pn, pe, tape)
+    if st != OK:
+        return FALLBACK, 0.0, 0.0, 0.0, 0.0
     a = a_circ
     if e_rad > r:  # well outside: near the circle the nearest point is too close to aim at
         a_cap = l1_accel(pn, pe, vn, ve, tn, te, l1_m)
@@ -574,12 +614,12 @@ def loiter_law(pn: float, pe: float, vn: float, ve: float, circle, l1_m: float, 
 def loiter_core(pn: float, pe: float, vn: float, ve: float, circle: PathSeg, l1_m: float, params: GuidanceParams):
     """loiter as a plain tuple (accel [m/s^2], target n, e [m], xte [m]) on a make_circle circle:
     loiter_law uncompiled, math.hypot exact."""
-    _, a, tn, te, xte = loiter_law(pn, pe, vn, ve, circle, l1_m, params, True)
+    _, a, tn, te, xte = loiter_law(pn, pe, vn, ve, circle, l1_m, params, None)
     return a, tn, te, xte
 
 
 # compiled in one namespace (gnc.jit): gnc.fcc's step calls these
 LAWS = compile_laws(globals(), (
     "longitudinal_guidance", "l1_accel", "turn_efficiency_update", "scheduled_l1_m", "bank_from_accel",
-    "_line_geometry", "_arc_progress", "_geometry", "_intersections", "_forward", "_nearest", "_target",
-    "_heading_fallback", "follow_path_law", "loiter_law"))
+    "_hypot", "_line_geometry", "_arc_progress", "_geometry", "_intersections", "_forward", "_nearest", "_target",
+    "_heading_fallback", "follow_path_law", "loiter_law"), subset={"_fmod": np.fmod})

@@ -22,16 +22,19 @@ else:
 AVAILABLE = njit is not None
 
 
-def compile_laws(module_globals: dict, names: tuple[str, ...], *imported: SimpleNamespace) -> SimpleNamespace | None:
+def compile_laws(module_globals: dict, names: tuple[str, ...], *imported: SimpleNamespace,
+                 subset: dict | None = None) -> SimpleNamespace | None:
     """The functions `names` of a module compiled, as a namespace (None without numba).
 
     Each is the module function's own code over a copy of the module's globals in which these
     names, and the names the module imported from `imported` (other modules' compiled laws), are
-    the compiled forms; so a compiled law calls only compiled laws. Compilation is lazy (first
-    call) and cached beside the source file."""
+    the compiled forms; so a compiled law calls only compiled laws. subset: globals replaced by
+    their spelling in the numba subset (a function numba lacks, by one it has that gives the same
+    bits). Compilation is lazy (first call) and cached beside the source file."""
     if njit is None:
         return None
     scope = dict(module_globals)
+    scope.update(subset or {})
     for laws in imported:
         for name, fn in vars(laws).items():
             if name in scope:

@@ -1,6 +1,7 @@
-"""skyscout.gnc.fcc.step inlines the per-step laws for speed (thesis eqs 2.1-2.12, 4.2.2): it must equal,
-bit for bit, the same step composed from the public functions of gnc.guidance, gnc.autopilot
-and gnc.fcc.propagate_gps, over flights that visit every mission and limiter branch."""
+"""skyscout.gnc.fcc.step flies each law of gnc.guidance and gnc.autopilot once, compiled where
+numba imports (gnc.jit) and uncompiled as the fallback and oracle: the compiled step must give the
+uncompiled numbers bit for bit, over flights that visit every mission and limiter branch and on
+seeded random inputs; and the step must do what the laws say physically (thesis eqs 2.1-2.12)."""
 
 from __future__ import annotations
 
@@ -10,105 +11,18 @@ import math
 import numpy as np
 import pytest
 
-from skyscout.gnc import autopilot as ap
-from skyscout.gnc import fcc, guidance
+from skyscout.gnc import fcc, guidance, jit
 from skyscout.gnc.autopilot import AutopilotGains
-from skyscout.gnc.fcc import FccMemory, MissionContext
+from skyscout.gnc.fcc import FccMemory
 from skyscout.gnc.guidance import GuidanceParams
-from skyscout.gnc.missions import (MISSION_BANK_HOLD, MISSION_LINE_NORTH, MISSION_LOITER, MISSION_MANUAL, OnboardConfig,
-                          goal_loiter_center, line_north)
-from skyscout.gnc.state import AircraftState, SurfaceCmd, frozen_maker, state_floats
+from skyscout.gnc.missions import OnboardConfig
+from skyscout.gnc.state import AircraftState, SurfaceCmd, frozen_maker
 from skyscout.planner.path import arc_segment, line_segment
 
 DT = 0.02
 TRIM = SurfaceCmd(0.001, -0.02, 0.0005, 0.35)
-
-
-def reference_step(nav, cfg, plan_segments, mem, gains, params, trim, dt_s):
-    """fcc.step written with one call per law: the guidance functions, propagate_gps and the four
-    autopilot channels (speed_hold, pitch_hold, bank_hold, sideslip_hold)."""
-    mission = cfg.mission
-    ctx = mem.ctx
-    if mission == MISSION_MANUAL:
-        if mem.mission == MISSION_MANUAL and ctx.plan_ref is plan_segments:
-            return trim, mem, fcc._MANUAL_OUT
-        return trim, FccMemory(MISSION_MANUAL, ctx=MissionContext(plan_ref=plan_segments)), fcc._MANUAL_OUT
-    pn, pe, pd, vn, ve, _, phi, theta, psi, p, q, r = state_floats(nav)
-    if mem.mission > MISSION_MANUAL:
-        si, pi_, bi = mem.speed_int_m, mem.pitch_int_rad_s, mem.bank_int_rad_s
-    else:
-        si = pi_ = bi = 0.0
-    seg_index, in_loiter, turn_eff = mem.seg_index, mem.in_loiter, mem.turn_eff
-    if params.gps_propagate:
-        psi_dot = (q * math.sin(phi) + r * math.cos(phi)) / math.cos(theta)
-        vn, ve, dpn, dpe, gvn, gve, a0n, a0e = fcc.propagate_gps(
-            vn, ve, psi, psi_dot, nav.airspeed_mps, mem.gps_vn_mps, mem.gps_ve_mps, mem.air0_n_mps, mem.air0_e_mps,
-            mem.dpos_n_m, mem.dpos_e_m, params.gps_latency_s, dt_s)
-        pn += dpn
-        pe += dpe
-    else:
-        dpn = dpe = a0n = a0e = 0.0
-        gvn, gve = vn, ve
-    if mission != mem.mission:
-        seg_index, in_loiter = 0, False
-        ctx = MissionContext(plan_ref=ctx.plan_ref, path=ctx.path)
-    if plan_segments is not ctx.plan_ref:
-        path = guidance.compile_path(plan_segments) if plan_segments else ()
-        seg_index, in_loiter = 0, False
-        ctx = MissionContext(ctx.line, None, plan_segments, path)
-    path = ctx.path
-    vg = math.sqrt(vn * vn + ve * ve)
-    l1 = guidance.scheduled_l1_m(cfg.guidance_l_m, vg, cfg.cruise_vel_mps, params)
-    radius = math.nan
-    if mission == MISSION_BANK_HOLD:
-        lim = params.bank_limit_rad
-        t = cfg.target_phi_rad
-        roll_cmd = lim if t > lim else (-lim if t < -lim else t)
-        accel = params.g_mps2 * math.tan(roll_cmd)
-        tn = te = xte = math.nan
-    else:
-        if mission == MISSION_LINE_NORTH:
-            if ctx.line is None:
-                ctx = MissionContext(line_north(psi), ctx.circle, ctx.plan_ref, ctx.path)
-            a, tn, te, xte, _, _ = guidance.follow_path_core(pn, pe, vn, ve, (ctx.line,), 0, l1, params)
-        elif mission == MISSION_LOITER or not path:
-            in_loiter = True
-            c = ctx.circle
-            if c is None or c.radius_m != cfg.loiter_r_m or c.center_n != 0.0 or c.center_e != 0.0:
-                ctx = MissionContext(ctx.line, guidance.make_circle((0.0, 0.0), cfg.loiter_r_m), ctx.plan_ref,
-                                     ctx.path)
-            a, tn, te, xte = guidance.loiter_core(pn, pe, vn, ve, ctx.circle, l1, params)
-            radius = ctx.circle.radius_m
-        else:
-            if not in_loiter:
-                a, tn, te, xte, seg_index, done = guidance.follow_path_core(pn, pe, vn, ve, path, seg_index, l1,
-                                                                            params)
-                radius = path[seg_index].radius_m
-                if done:
-                    in_loiter = True
-                    cn, ce, rho = goal_loiter_center(path, cfg.loiter_r_m)
-                    ctx = MissionContext(ctx.line, guidance.make_circle((cn, ce), rho), ctx.plan_ref, path)
-            if in_loiter:
-                if ctx.circle is None or abs(ctx.circle.radius_m) != abs(cfg.loiter_r_m):
-                    cn, ce, rho = goal_loiter_center(path, cfg.loiter_r_m)
-                    ctx = MissionContext(ctx.line, guidance.make_circle((cn, ce), rho), ctx.plan_ref, path)
-                a, tn, te, xte = guidance.loiter_core(pn, pe, vn, ve, ctx.circle, l1, params)
-                radius = ctx.circle.radius_m
-        turn_eff, ff = guidance.turn_efficiency_update(xte, radius, vg, l1, turn_eff, params, dt_s)
-        accel = a + ff
-        roll_cmd = guidance.bank_from_accel(accel, params)
-    gamma_cmd, theta_cmd = guidance.longitudinal_guidance(-pd, cfg.target_height_m, nav.alpha_rad, params)
-    speed = math.sqrt(vn * vn + ve * ve) if gains.speed_on_groundspeed else nav.airspeed_mps
-    v_cmd = cfg.cruise_vel_mps
-    thr, si = ap.speed_hold(speed, v_cmd, si, cfg.vel_kp, cfg.vel_ki, trim.throttle_norm, gains.speed_int_limit_m,
-                            dt_s)
-    elev, pi_ = ap.pitch_hold(theta, theta_cmd, q, pi_, gains, trim.elevator_rad, dt_s)
-    ail, bi = ap.bank_hold(phi, roll_cmd, p, bi, gains, trim.aileron_rad, dt_s)
-    rud = ap.sideslip_hold(nav.beta_rad, cfg.beta_gain, cfg.rudder_trim_rad, trim.rudder_rad, gains.rudder_limit_rad)
-    cmd = SurfaceCmd(ail, elev, rud, thr)
-    new_mem = FccMemory(mission, seg_index, si, pi_, bi, turn_eff, in_loiter, ctx, gvn, gve, a0n, a0e, dpn, dpe)
-    out = fcc.FccOutput(mission, roll_cmd, theta_cmd, gamma_cmd, v_cmd, accel, tn, te, xte, seg_index, in_loiter)
-    return cmd, new_mem, out
+needs_numba = pytest.mark.skipif(not jit.AVAILABLE,
+                                 reason="numba not importable or NUMBA_DISABLE_JIT: nothing compiled")
 
 
 def _plan():
@@ -128,16 +42,28 @@ def _plan():
 _make_state = frozen_maker(AircraftState)
 
 
+def _nav(k, floats, airspeed, alpha, beta, cached=True):
+    arr = np.array(floats + (0.0, 0.0, -9.8))
+    return _make_state(k * DT, arr[0:3], arr[3:6], arr[6:9], arr[9:12], airspeed, alpha, beta, arr[12:15],
+                       floats if cached else None)
+
+
+def _uncompiled(monkeypatch):
+    """Every step uncompiled from now on, as without numba."""
+    monkeypatch.setattr(fcc, "_fly_compiled", lambda *a: None)
+
+
 def _fly(cfgs, gains, params, n_steps, seed, cached_floats=True, wind_ne_mps=(2.0, -3.0), gps_every=10,
-         nan_at=-1, step=fcc.step):
-    """Both FCCs on one kinematic aircraft (coordinated turns, first-order attitude and speed
-    response, a steady wind, noisy held "GPS" velocity): returns the steps where they differ."""
+         nan_at=-1, oracle=None):
+    """fcc.step on one kinematic aircraft (coordinated turns, first-order attitude and speed
+    response, a steady wind, noisy held "GPS" velocity), and oracle (another step function) on
+    the same inputs and memory: returns the steps where the two differ in any bit, and the outputs."""
     rng = np.random.default_rng(seed)
     plan = _plan()
     short = plan[:3]
     n, e, h, psi, phi, theta, v = -30.0, 10.0, 95.0, 0.3, 0.0, 0.05, 12.0
-    mem_a = mem_b = FccMemory.initial()
-    diffs = []
+    mem = FccMemory.initial()
+    diffs, outs = [], []
     gvn = gve = 0.0
     for k in range(n_steps):
         cfg = cfgs(k)
@@ -149,29 +75,27 @@ def _fly(cfgs, gains, params, n_steps, seed, cached_floats=True, wind_ne_mps=(2.
                   rng.normal(0.0, 0.05), rng.normal(0.0, 0.05), rng.normal(0.0, 0.05))
         if k == nan_at:  # a failed navigation input: NaN must come out, not an exception
             floats = (math.nan,) + floats[1:]
-        arr = np.array(floats + (0.0, 0.0, -9.8))
-        nav = _make_state(k * DT, arr[0:3], arr[3:6], arr[6:9], arr[9:12], v + rng.normal(0.0, 0.2),
-                          theta - 0.03, rng.normal(0.0, 0.01), arr[12:15], floats if cached_floats else None)
+        nav = _nav(k, floats, v + rng.normal(0.0, 0.2), theta - 0.03, rng.normal(0.0, 0.01), cached_floats)
         plan_arg = plan if k < n_steps - 400 else short  # a plan switch late in the flight
-        ca, mem_a, oa = step(nav, cfg, plan_arg, mem_a, gains, params, TRIM, DT)
-        cb, mem_b, ob = reference_step(nav, cfg, plan_arg, mem_b, gains, params, TRIM, DT)
-        a = dataclasses.astuple(ca) + tuple(oa) + tuple(mem_a)
-        b = dataclasses.astuple(cb) + tuple(ob) + tuple(mem_b)
-        same = type(oa) is type(ob) and type(mem_a) is type(mem_b) and all(
-            x == y or (x != x and y != y) for x, y in zip(a, b))
-        if not same:
-            diffs.append(k)
-            mem_b = mem_a  # keep the chains together to count every differing step once
-        # the aircraft follows the commands of the FCC under test
-        if not math.isnan(oa.roll_cmd_rad):
-            phi += (oa.roll_cmd_rad - phi) * DT / 0.3
-            theta += (oa.pitch_cmd_rad - theta) * DT / 0.5
-            v += (oa.airspeed_cmd_mps - v) * DT / 3.0
+        cmd, new_mem, out = fcc.step(nav, cfg, plan_arg, mem, gains, params, TRIM, DT)
+        if oracle is not None:
+            cb, mem_b, ob = oracle(nav, cfg, plan_arg, mem, gains, params, TRIM, DT)
+            a = dataclasses.astuple(cmd) + tuple(out) + tuple(new_mem)
+            b = dataclasses.astuple(cb) + tuple(ob) + tuple(mem_b)
+            if not all(x == y or (x != x and y != y) for x, y in zip(a, b)):
+                diffs.append(k)
+        mem = new_mem
+        outs.append((cmd, out))
+        # the aircraft follows the commands
+        if not math.isnan(out.roll_cmd_rad):
+            phi += (out.roll_cmd_rad - phi) * DT / 0.3
+            theta += (out.pitch_cmd_rad - theta) * DT / 0.5
+            v += (out.airspeed_cmd_mps - v) * DT / 3.0
         psi = (psi + 9.80665 * math.tan(phi) / v * DT + math.pi) % (2.0 * math.pi) - math.pi
         n += vn * DT
         e += ve * DT
         h += v * math.sin(theta - 0.03) * DT
-    return diffs
+    return diffs, outs
 
 
 def _missions(k):
@@ -217,67 +141,99 @@ def _case(case):
     return gains, params, kw
 
 
-@pytest.mark.parametrize("case", CASES)
-def test_step_equals_the_composition_of_the_public_laws(case):
-    """fcc.step: the compiled laws (gnc.kernels) with the Python statement for what they hand back."""
-    gains, params, kw = _case(case)
-    diffs = _fly(_missions, gains, params, 7600, seed=3, **kw)
-    assert diffs == [], f"{len(diffs)} steps differ, first at step {diffs[0]}"
+CASES = ["default", "latency", "no_propagation", "tight_limits", "groundspeed", "no_floats", "nan_input"]
+
+
+def _case(case):
+    gains, params = AutopilotGains(), GuidanceParams()
+    kw = {}
+    if case == "latency":
+        params = GuidanceParams(gps_latency_s=0.1)
+    elif case == "no_propagation":
+        params = GuidanceParams(gps_propagate=False, l1_speed_schedule=False, turn_adapt_frac=0.0)
+    elif case == "tight_limits":  # saturating surfaces and integrators: every anti-windup branch
+        gains = AutopilotGains(aileron_limit_rad=0.02, elevator_limit_rad=0.01, rudder_limit_rad=0.001,
+                               speed_int_limit_m=0.5, pitch_int_limit_rad_s=0.01, bank_int_limit_rad_s=0.01,
+                               bank_int_band_rad=0.5)
+        params = GuidanceParams(bank_limit_rad=0.2, gamma_limit_rad=0.02, turn_adapt_limit=0.01,
+                                turn_adapt_band_m=100.0)
+    elif case == "groundspeed":
+        gains = AutopilotGains(speed_on_groundspeed=True)
+        kw = dict(wind_ne_mps=(9.0, 9.0))  # ground speed far from the air speed
+    elif case == "no_floats":
+        kw = dict(cached_floats=False)
+    elif case == "nan_input":
+        kw = dict(nan_at=1000)
+    return gains, params, kw
 
 
 def _uncompiled_step(*a):
-    """fcc.step with every step flown by step_laws uncompiled (as without numba)."""
-    compiled = fcc._compiled_step
-    fcc._compiled_step = None
+    """fcc.step with the compiled call refused: every law uncompiled, math.hypot CPython's."""
+    compiled = fcc._fly_compiled
+    fcc._fly_compiled = lambda *_: None
     try:
         return fcc.step(*a)
     finally:
-        fcc._compiled_step = compiled
+        fcc._fly_compiled = compiled
 
 
-@pytest.mark.parametrize("case", ["default", "tight_limits", "nan_input"])
-def test_the_uncompiled_laws_alone_equal_the_composition_too(case):
-    """step_laws uncompiled: what flies every step without numba, and the compiled call's fallback."""
+@needs_numba
+@pytest.mark.parametrize("case", CASES)
+def test_the_compiled_step_is_the_uncompiled_step_bit_for_bit(case):
+    """Every output and memory entry of fcc.step, flown compiled where it can, equals the same step
+    uncompiled, over missions 4 (plan, goal loiter, new loiter R, the PD loiter), 3, 2, 1, 0."""
     gains, params, kw = _case(case)
-    diffs = _fly(_missions, gains, params, 7600, seed=3, step=_uncompiled_step, **kw)
+    diffs, _ = _fly(_missions, gains, params, 7600, seed=3, oracle=_uncompiled_step, **kw)
     assert diffs == [], f"{len(diffs)} steps differ, first at step {diffs[0]}"
 
 
+def test_the_oracle_comparison_can_fail(monkeypatch):
+    """The comparison above sees a one-ulp change: an oracle with the aileron one ulp off differs."""
+    def off_by_one_ulp(*a):
+        cmd, mem, out = fcc.step(*a)
+        return dataclasses.replace(cmd, aileron_rad=math.nextafter(cmd.aileron_rad, math.inf)), mem, out
+
+    diffs, _ = _fly(_missions, *_case("default")[:2], 50, seed=3, oracle=off_by_one_ulp)
+    assert diffs == list(range(50))
+
+
+@needs_numba
 def test_the_compiled_laws_fly_the_common_steps(monkeypatch):
-    """The compiled laws must carry lines, arcs and the L1 loiter themselves (else the step is only
-    as fast as the uncompiled one): over mission 4 (the plan, then the goal loiter) few steps
-    fall back, which still include the first step (no GPS fix yet) and look-ahead targets on arcs."""
-    if fcc._compiled_step is None:
-        pytest.skip("numba not installed")
-    calls = []
-    fly = fcc._fly
+    """The compiled call carries lines, arcs, look-ahead targets on arcs (CPython's hypot handed in
+    on the tape) and the L1 loiter itself; only non-finite inputs (the first step: no GPS fix in
+    the memory yet) and the PD loiter (R < L/2, whose V**2 numba folds into a multiply) fly
+    uncompiled."""
+    results = []
+    fly = fcc._fly_compiled
 
-    def counted(compiled, *a):
-        calls.append(compiled)
-        return fly(compiled, *a)
+    def counted(*a):
+        res = fly(*a)
+        results.append(res is not None)
+        return res
 
-    monkeypatch.setattr(fcc, "_fly", counted)
+    monkeypatch.setattr(fcc, "_fly_compiled", counted)
     gains, params, _ = _case("default")
-    assert _fly(_missions, gains, params, 4000, seed=3) == []
-    n_fallback = calls.count(False)
-    assert 1 <= n_fallback < 0.1 * 4000 and calls.count(True) > 0.9 * 4000
+    _fly(_missions, gains, params, 4000, seed=3)  # mission 4: the plan, then the goal loiter (R 70 m > L/2)
+    assert len(results) >= 4000 and results[0] is False and all(results[1:])
+    results.clear()
+    _fly(lambda k: OnboardConfig(mission=4, guidance_l_m=40.0, loiter_r_m=15.0), gains, params, 3000, seed=3)
+    assert 0 < results.count(False) < len(results)  # the PD loiter at the goal, uncompiled
 
 
+@needs_numba
 @pytest.mark.parametrize("mode", [fcc.MODE_BANK, fcc.MODE_PATH, fcc.MODE_LOITER])
-def test_compiled_step_laws_equal_the_uncompiled_ones_bit_for_bit(mode):
-    """fcc.step_laws compiled (exact_hypot False) against the same source uncompiled (True) on
-    seeded random states around the plan and a loiter circle: every step the compiled call flies
-    (status OK) gives the uncompiled numbers bit for bit, and it flies most of them."""
-    if fcc._compiled_step is None:
-        pytest.skip("numba not installed")
+def test_compiled_step_laws_equal_the_uncompiled_ones_on_random_inputs(mode):
+    """fcc.step_laws compiled (through the hypot tape) against the same source uncompiled on seeded
+    random states around the plan and a loiter circle, with random gains and parameters: every
+    value bit for bit, and the compiled call flies all of them (finite inputs, R >= L/2)."""
     rng = np.random.default_rng(11)
     plan = guidance.compile_path(_plan())
     circle = (guidance.make_circle((20.0, -40.0), -70.0),)
     segs = circle if mode == fcc.MODE_LOITER else plan
     rows = fcc.segment_rows(segs)
-    flown = 0
     for i in range(400):
-        params = GuidanceParams(gps_latency_s=float(rng.uniform(0.0, 0.2)), gps_propagate=bool(i % 3))
+        params = GuidanceParams(gps_latency_s=float(rng.uniform(0.0, 0.2)), gps_propagate=bool(i % 3),
+                                min_groundspeed_mps=3.0 if i % 5 else 12.0)  # 12: the heading fallback
         gains = AutopilotGains(speed_on_groundspeed=bool(i % 2))
         cfg = OnboardConfig(mission=4, guidance_l_m=float(rng.uniform(15.0, 50.0)), vel_kp=float(rng.uniform(0, 0.3)),
                             target_phi_rad=float(rng.uniform(-1.0, 1.0)), beta_gain=float(rng.uniform(0.0, 2.0)))
@@ -290,10 +246,86 @@ def test_compiled_step_laws_equal_the_uncompiled_ones_bit_for_bit(mode):
              *rng.normal(0.0, 0.05, 2), rng.uniform(-20, 20), *rng.uniform(-0.5, 0.5, 2), rng.uniform(-0.4, 0.4),
              *rng.normal(0.0, 10.0, 4), *rng.normal(0.0, 2.0, 2))
         x = tuple(float(v) for v in x)
-        got = fcc._compiled_step(mode, *x, seg, consts.record, rows, DT, False)
-        want = fcc.step_laws(mode, *x, seg, consts.python, segs, DT, True)
-        assert want[0] == fcc.OK
-        if got[0] == fcc.OK:
-            flown += 1
-            assert all(a == b or (a != a and b != b) for a, b in zip(got, want)), f"sample {i}: {got} != {want}"
-    assert flown > 0.6 * 400
+        got = fcc._fly_compiled(mode, x, seg, consts.record, rows, DT)
+        want = fcc.step_laws(mode, *x, seg, consts.python, segs, DT, None)
+        assert want[0] == fcc.OK and got is not None, f"sample {i}"
+        assert all(a == b or (a != a and b != b) for a, b in zip(got, want)), f"sample {i}: {got} != {want}"
+        assert len(got) == len(want) == len(fcc.StepLaws._fields)
+
+
+@needs_numba
+def test_the_hypot_tape_answers_with_cpython_hypot():
+    """guidance._hypot compiled: a request is recorded and refused (FALLBACK), then answered with
+    the value the caller put there, and a different request at that entry spoils the tape."""
+    law = guidance.LAWS._hypot
+    tape = np.zeros(guidance.TAPE_HEAD + guidance.TAPE_ENTRY * 2)
+    x, y = 3.0000000000000004, 4.1
+    assert law(x, y, tape)[0] == guidance.FALLBACK and tape[1] == 1.0 and tuple(tape[2:4]) == (x, y)
+    tape[4], tape[0], tape[1] = math.hypot(x, y), 1.0, 0.0
+    assert law(x, y, tape) == (guidance.OK, math.hypot(x, y))
+    tape[1] = 0.0
+    assert law(x, 4.2, tape)[0] == guidance.FALLBACK and tape[0] == -1.0
+
+
+def _line_state(k, heading, vg, phi=0.0, p=0.0):
+    """On mission 2's line (east 0), flying heading with ground speed vg, at 100 m."""
+    return _nav(k, (10.0 * k, 0.0, -100.0, vg * math.cos(heading), vg * math.sin(heading), 0.0, phi, 0.05, heading,
+                    p, 0.0, 0.0), vg, 0.05, 0.0)
+
+
+def test_no_wind_on_track_commands_zero_bank():
+    """GIVEN the aircraft on mission 2's line, heading along it, no wind, wings level, at the
+    target height WHEN the FCC steps THEN it commands zero bank and zero lateral acceleration."""
+    cfg, mem = OnboardConfig(mission=2), FccMemory.initial()
+    for k in range(20):
+        nav = _line_state(k, 0.0, 13.0)
+        cmd, mem, out = fcc.step(nav, cfg, None, mem, AutopilotGains(), GuidanceParams(), TRIM, DT)
+        assert out.roll_cmd_rad == pytest.approx(0.0, abs=1e-9)
+        assert out.accel_cmd_mps2 == pytest.approx(0.0, abs=1e-9)
+        assert out.xte_m == pytest.approx(0.0, abs=1e-9)
+    assert cmd.aileron_rad == pytest.approx(TRIM.aileron_rad, abs=1e-9)  # no bank error, no roll rate
+
+
+@pytest.mark.parametrize("target_deg", [-80.0, -20.0, 0.0, 35.0, 80.0])
+def test_mission1_commands_the_target_bank_within_the_limit(target_deg):
+    """GIVEN mission 1 with a target bank WHEN the FCC steps THEN the bank command is the target
+    held within +-bank_limit_rad, and the lateral acceleration its coordinated turn g tan(phi)."""
+    params = GuidanceParams()
+    cfg = OnboardConfig(mission=1, target_phi_rad=math.radians(target_deg))
+    _, _, out = fcc.step(_line_state(0, 0.3, 13.0), cfg, None, FccMemory.initial(), AutopilotGains(), params, TRIM, DT)
+    want = max(-params.bank_limit_rad, min(params.bank_limit_rad, math.radians(target_deg)))
+    assert out.roll_cmd_rad == pytest.approx(want, abs=1e-12)
+    assert out.accel_cmd_mps2 == pytest.approx(params.g_mps2 * math.tan(want), rel=1e-12)
+
+
+def test_commands_stay_within_their_limits_over_a_flight():
+    """GIVEN tight limits flown over every mission WHEN the FCC steps THEN bank, gamma, surfaces and
+    throttle never leave their limits (NaN only for the failed input)."""
+    gains, params, kw = _case("tight_limits")
+    _, outs = _fly(_missions, gains, params, 7600, seed=5, **kw)
+    for cmd, out in outs:
+        if out.mission == 0:
+            assert cmd == TRIM
+            continue
+        assert abs(out.roll_cmd_rad) <= params.bank_limit_rad
+        assert abs(out.gamma_cmd_rad) <= params.gamma_limit_rad
+        assert abs(cmd.aileron_rad) <= gains.aileron_limit_rad
+        assert abs(cmd.elevator_rad) <= gains.elevator_limit_rad
+        assert abs(cmd.rudder_rad) <= gains.rudder_limit_rad
+        assert 0.0 <= cmd.throttle_norm <= 1.0
+
+
+def test_anti_windup_holds_the_bank_integral_while_the_aileron_is_saturated():
+    """GIVEN mission 1 asking 30 deg right from wings level, the aileron limit small enough to
+    saturate, the bank error within the integration band WHEN the FCC steps THEN the aileron sits at
+    its limit and the bank integral does not move (conditional integration, eq 2.11)."""
+    gains = AutopilotGains(aileron_limit_rad=0.01, bank_int_band_rad=1.0)
+    cfg, mem = OnboardConfig(mission=1, target_phi_rad=math.radians(30.0)), FccMemory.initial()
+    for k in range(50):
+        cmd, mem, _ = fcc.step(_line_state(k, 0.0, 13.0), cfg, None, mem, gains, GuidanceParams(), TRIM, DT)
+        assert cmd.aileron_rad == gains.aileron_limit_rad  # right roll wanted: positive aileron, clamped
+        assert mem.bank_int_rad_s == 0.0
+    small = OnboardConfig(mission=1, target_phi_rad=math.radians(5.0))  # unsaturated: the integral grows
+    wide = dataclasses.replace(gains, aileron_limit_rad=0.35)
+    _, mem, _ = fcc.step(_line_state(0, 0.0, 13.0), small, None, FccMemory.initial(), wide, GuidanceParams(), TRIM, DT)
+    assert mem.bank_int_rad_s == pytest.approx(-math.radians(5.0) * DT, rel=1e-12)  # error phi - phi_cmd < 0

@@ -36,7 +36,7 @@ criteria:
       xte_max_m: {max: 15.0}              # within the planner's 15 m zone margin of the path
   campaign:
     pass_rate_min: 0.90                   # compared with the Wilson 95 % lower bound
-    bound: wilson_lower
+    bound: wilson_lower                   # wilson, in its old spelling (the default is clopper_pearson)
     confidence: 0.95
     percentiles:
       - {metric: xte_p95_m, percentile: 95, max: 10.0}

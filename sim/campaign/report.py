@@ -1,10 +1,13 @@
 """Campaign report: metrics.csv (+ .parquet with pyarrow), summary.json, plots and campaign.rrd.
 
-Statistics: the pass rate with a Wilson score interval (Wilson 1927, JASA 22:209), percentiles
-(numpy's linear interpolation) over the runs that produced a finite value, the worst runs with
-their seeds. Plots: histograms with the per-run limits drawn, ECDFs, the trajectories over the map
-(local NED drawn east right, north up) and XTE against the mean-wind direction. Units as the metric
-names say.
+Statistics: the pass rate with its two-sided `confidence` interval by Clopper-Pearson (exact; Clopper
+& Pearson 1934, Biometrika 26:404) or Wilson (score; Wilson 1927, JASA 22:209), both through
+scipy.stats.binomtest(k, n).proportion_ci. The verdict compares the interval's lower end with
+pass_rate_min: a two-sided 95 % interval's lower end is a one-sided 97.5 % lower confidence bound.
+Percentiles (numpy's linear interpolation) over the runs that produced a finite value, the worst
+runs with their seeds. Plots: histograms with the per-run limits drawn, ECDFs, the trajectories
+over the map with the base scenario's plan (local NED drawn east right, north up), the pass rate
+with its interval, and XTE against the mean-wind direction. Units as the metric names say.
 """
 
 from __future__ import annotations
@@ -12,9 +15,9 @@ from __future__ import annotations
 import csv
 import io
 import math
+import shlex
 from pathlib import Path
-from statistics import NormalDist
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -22,26 +25,89 @@ from skyscout.sim.config.campaign_spec import BAND_METRICS, CampaignSpec
 from skyscout.sim.core.files import write_bytes_atomic, write_json_atomic, write_text_atomic
 from skyscout.sim.campaign.runs import read_track
 from skyscout.sim.config.scenario import scenario_from_dict
-from skyscout.sim.viz.recording import CampaignRunView, log_campaign_recording
+from skyscout.sim.viz.recording import CampaignRunView, log_campaign_recording, plan_polyline_ne, zone_ring_ne
 
 PERCENTILE_METRICS = ("xte_rms_m", "xte_max_m", "xte_p95_m", "alt_err_rms_m", "alt_err_max_m", "airspeed_err_rms_mps")
+# the terminal's percentile table: PERCENTILE_METRICS plus these (summary.json "percentiles" has all)
+TABLE_METRICS = PERCENTILE_METRICS + ("min_clearance_m", "bank_saturation_frac")
 PLOT_METRICS = ("xte_max_m", "xte_rms_m", "alt_err_rms_m", "min_clearance_m", "bank_saturation_frac")
 _FLOWN = ("ok", "crash_ground", "crash_obstacle", "nonfinite", "timeout", "envelope")
 
+# What a metric is, in words with its unit: axis labels and the terminal's table.
+METRIC_LABELS = {
+    "xte_rms_m": "RMS cross-track error [m]",
+    "xte_max_m": "max cross-track error [m]",
+    "xte_p95_m": "95th-percentile cross-track error [m]",
+    "alt_err_rms_m": "RMS altitude error [m]",
+    "alt_err_max_m": "max altitude error [m]",
+    "airspeed_err_rms_mps": "RMS airspeed error [m/s]",
+    "min_clearance_m": "min clearance to the no-fly zones [m]",
+    "bank_saturation_frac": "time at the bank limit [fraction of flight]",
+    "flight_time_s": "flight time [s]",
+    "wall_time_s": "wall time per run [s]",
+    "plan_length_m": "planned path length [m]",
+    "threat_min_clearance_m": "min clearance to the pop-up zones [m]",
+}
+BOUND_NAMES = {"clopper_pearson": "Clopper-Pearson", "wilson": "Wilson", "point": "point estimate"}
+_SCIPY_METHOD = {"clopper_pearson": "exact", "wilson": "wilson"}
+RUNS_NEEDED_MAX = 10**9  # beyond this the runs-needed search gives up (None: out of reach)
 
-def wilson_interval(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
-    """Wilson score interval for k successes in n trials. (0, 1) when n == 0."""
+
+def metric_unit(name: str) -> str:
+    """The unit a metric's name ends in ("m", "m/s", "s"; "" for a fraction or a count)."""
+    for suffix, unit in (("_mps", "m/s"), ("_m", "m"), ("_s", "s")):
+        if name.endswith(suffix):
+            return unit
+    return ""
+
+
+def metric_label(name: str) -> str:
+    """The metric in words with its unit ("max cross-track error [m]"); the key when unknown."""
+    return METRIC_LABELS.get(name, name)
+
+
+def proportion_interval(k: int, n: int, confidence: float = 0.95, method: str = "clopper_pearson") -> tuple[float, float]:
+    """Two-sided interval [low, high] at `confidence` for k successes in n trials.
+
+    method: clopper_pearson (exact) or wilson (score, no continuity correction), both by
+    scipy.stats.binomtest(k, n).proportion_ci; point gives (k/n, k/n). Each end is a one-sided
+    (1 + confidence) / 2 confidence bound. (0, 1) when n == 0 (point: (0, 0))."""
     if n <= 0:
-        return 0.0, 1.0
+        return (0.0, 0.0) if method == "point" else (0.0, 1.0)
     if not 0 <= k <= n:
         raise ValueError(f"need 0 <= k <= n (got k={k}, n={n})")
-    z = NormalDist().inv_cdf(0.5 + confidence / 2.0)
-    p = k / n
-    z2n = z * z / n
-    centre = (p + z2n / 2.0) / (1.0 + z2n)
-    half = z / (1.0 + z2n) * math.sqrt(p * (1.0 - p) / n + z * z / (4.0 * n * n))
-    # k == 0 or k == n: the bound is exact in closed form; clamp rounding that crosses [0, 1]
-    return max(0.0, centre - half), min(1.0, centre + half)
+    if method == "point":
+        return k / n, k / n
+    if method not in _SCIPY_METHOD:
+        raise ValueError(f"unknown interval method {method!r} (clopper_pearson, wilson, point)")
+    from scipy.stats import binomtest  # heavy (scipy.stats 0.81 s): imported only where it is used
+
+    ci = binomtest(k, n).proportion_ci(confidence_level=confidence, method=_SCIPY_METHOD[method])
+    return float(ci.low), float(ci.high)
+
+
+def runs_needed(pass_rate_min: float, confidence: float, method: str, failures: int = 0) -> int | None:
+    """The fewest runs n for which n - failures passes out of n meet pass_rate_min with this bound.
+
+    With failures = 0: how many runs that all pass the criterion needs. The lower bound grows
+    with n at a fixed failure count, so the answer is found by doubling, then bisection, on
+    proportion_interval itself. None when no n up to RUNS_NEEDED_MAX reaches it (pass_rate_min 1
+    with a bound, or a failure with the point estimate at pass_rate_min 1)."""
+    def holds(n: int) -> bool:
+        return proportion_interval(n - failures, n, confidence, method)[0] >= pass_rate_min
+
+    lo = max(1, failures)
+    if holds(lo):
+        return lo
+    hi = lo
+    while not holds(hi):
+        lo, hi = hi, 2 * hi
+        if hi > RUNS_NEEDED_MAX:
+            return None
+    while hi - lo > 1:  # holds(hi), not holds(lo)
+        mid = (lo + hi) // 2
+        lo, hi = (lo, mid) if holds(mid) else (mid, hi)
+    return hi
 
 
 def metric_values(records: list[dict], name: str) -> np.ndarray:
@@ -86,22 +152,40 @@ def _first_line(text: str | None) -> str | None:
     return lines[-1] if lines else None
 
 
+def bound_phrase(method: str, confidence: float) -> str:
+    """"Clopper-Pearson 95 % lower bound", "Wilson 90 % lower bound" or "pass rate"."""
+    if method == "point":
+        return "pass rate"
+    return f"{BOUND_NAMES[method]} {confidence * 100:g} % lower bound"
+
+
+def pass_rate_summary(k: int, n: int, pass_rate_min: float, confidence: float, method: str) -> dict:
+    """summary.json's pass_rate: the point estimate, the chosen method's interval (low, high) and
+    bound (its low, what pass_rate_min is compared with), the Wilson interval under its old keys
+    (wilson_low, wilson_high), and the runs the criterion needs: all passing, and at this
+    campaign's failure count."""
+    lo, hi = proportion_interval(k, n, confidence, method)
+    w_lo, w_hi = proportion_interval(k, n, confidence, "wilson")
+    return {"point": k / n if n else 0.0, "wilson_low": w_lo, "wilson_high": w_hi, "confidence": confidence,
+            "method": method, "low": lo, "high": hi, "bound": lo, "pass_rate_min": pass_rate_min,
+            "one_sided_confidence": None if method == "point" else (1.0 + confidence) / 2.0,
+            "runs_needed_all_pass": runs_needed(pass_rate_min, confidence, method),
+            "runs_needed_at_failures": runs_needed(pass_rate_min, confidence, method, n - k)}
+
+
 def build_summary(spec: CampaignSpec, records: list[dict]) -> dict:
-    """summary.json: pass rate + Wilson interval, percentiles, clearance, saturation, worst runs,
+    """summary.json: pass rate + its interval, percentiles, clearance, saturation, worst runs,
     and whether the campaign-level criteria held (with the reasons when they did not)."""
     cc = spec.criteria.campaign
     n = len(records)
     k = sum(1 for r in records if r["passed"])
-    lo, hi = wilson_interval(k, n, cc.confidence)
     statuses: dict[str, int] = {}
     for r in records:
         statuses[r["status"]] = statuses.get(r["status"], 0) + 1
-    rate = {"point": k / n if n else 0.0, "wilson_low": lo, "wilson_high": hi, "confidence": cc.confidence}
+    rate = pass_rate_summary(k, n, cc.pass_rate_min, cc.confidence, cc.method)
     failures = []
-    bound = lo if cc.bound == "wilson_lower" else rate["point"]
-    if bound < cc.pass_rate_min:
-        what = f"Wilson {cc.confidence * 100:g} % lower bound" if cc.bound == "wilson_lower" else "pass rate"
-        failures.append(f"{what} {bound:.3f} < pass_rate_min {cc.pass_rate_min:g}")
+    if rate["bound"] < cc.pass_rate_min:
+        failures.append(f"{bound_phrase(cc.method, cc.confidence)} {rate['bound']:.3f} < pass_rate_min {cc.pass_rate_min:g}")
     limits = []
     for lim in cc.percentiles:
         x = metric_values(records, lim.metric)
@@ -120,7 +204,7 @@ def build_summary(spec: CampaignSpec, records: list[dict]) -> dict:
         "n_passed": k,
         "pass_rate": rate,
         "statuses": dict(sorted(statuses.items())),
-        "percentiles": {name: percentiles(metric_values(records, name)) for name in PERCENTILE_METRICS},
+        "percentiles": {name: percentiles(metric_values(records, name)) for name in TABLE_METRICS},
         "min_clearance_m": {"min": float(clearance.min()) if len(clearance) else None,
                             "p1": float(np.percentile(clearance, 1)) if len(clearance) else None,
                             "p5": float(np.percentile(clearance, 5)) if len(clearance) else None,
@@ -132,6 +216,69 @@ def build_summary(spec: CampaignSpec, records: list[dict]) -> dict:
         "criteria_failures": failures,
         "worst_runs": worst_runs(records, spec.worst_n),
     }
+
+
+# ----- the terminal -------------------------------------------------------------------------------
+def _num(x: Any, fmt: str = "8.3g") -> str:
+    return f"{x:{fmt}}" if isinstance(x, (int, float)) and math.isfinite(x) else f"{'-':>{fmt.split('.')[0]}}"
+
+
+def _runs_needed_lines(rate: dict, n: int, n_passed: int) -> list[str]:
+    """Why the bound cannot pass and what would: the all-pass run count (and at the failure count)."""
+    method, conf = rate["method"], rate["confidence"]
+    if method == "point":
+        return []
+    what = (f"a {bound_phrase(method, conf)} of {rate['pass_rate_min']:g} (the two-sided interval's lower "
+            f"end: a one-sided {rate['one_sided_confidence'] * 100:g} % bound)")
+    need = rate["runs_needed_all_pass"]
+    if need is None:
+        return [f"  {what} is out of reach: no number of runs up to {RUNS_NEEDED_MAX:.0e} gets there"]
+    lines = [f"  {what} needs >= {need} runs that all pass; this campaign has {n}"]
+    fails = n - n_passed
+    if fails and rate["runs_needed_at_failures"] is not None:
+        lines.append(f"  with its {fails} failed run{'s' if fails > 1 else ''} it needs >= "
+                     f"{rate['runs_needed_at_failures']} runs and no further failure")
+    return lines
+
+
+def percentile_table(summary: dict) -> list[str]:
+    """The percentile table: one line per metric of summary["percentiles"], in words with units."""
+    rows = summary["percentiles"]
+    width = max([len(metric_label(name)) for name in rows] + [6])
+    lines = [f"  {'metric':<{width}} {'runs':>5} {'min':>8} {'p50':>8} {'p95':>8} {'p99':>8} {'max':>8}"]
+    for name, p in rows.items():
+        lines.append(f"  {metric_label(name):<{width}} {p['n']:>5d} " + " ".join(_num(p[q]) for q in ("min", "p50", "p95", "p99", "max")))
+    return lines
+
+
+def summary_lines(summary: dict, out_dir: Path | str) -> list[str]:
+    """What `skyscout campaign` prints: the verdict with its interval, the failed criteria and
+    the runs they would need, the statuses, the percentile table, and the worst runs with the
+    command that replays each."""
+    s, rate = summary, summary["pass_rate"]
+    method, conf = rate["method"], rate["confidence"]
+    verdict = "held" if s["criteria_held"] else "FAILED"
+    if method == "point":
+        interval = f"judged on the point estimate (Wilson {conf * 100:g} % [{rate['wilson_low']:.3f}, {rate['wilson_high']:.3f}])"
+    else:
+        interval = f"{BOUND_NAMES[method]} {conf * 100:g} % [{rate['low']:.3f}, {rate['high']:.3f}]"
+    lines = [f"{s['n_passed']}/{s['n_runs']} runs passed: pass rate {rate['point']:.3f}, {interval}; criteria {verdict}"]
+    lines += [f"  {reason}" for reason in s["criteria_failures"]]
+    if rate["bound"] < rate["pass_rate_min"]:
+        lines += _runs_needed_lines(rate, s["n_runs"], s["n_passed"])
+    lines.append("statuses: " + ", ".join(f"{k} {v}" for k, v in s["statuses"].items()))
+    lines.append("percentiles over the runs with a value:")
+    lines += percentile_table(s)
+    if s["worst_runs"]:
+        lines.append(f"worst {len(s['worst_runs'])} runs, each with the command that flies it again:")
+    folder = shlex.quote(str(out_dir))
+    for w in s["worst_runs"]:
+        checks = "; ".join(w["failed_checks"]) if w["failed_checks"] else "-"
+        lines.append(f"  run {w['index']}: {'pass' if w['passed'] else 'FAIL'} {w['status']}, "
+                     f"max cross-track error {_num(w['xte_max_m'], '.2f').strip()} m, "
+                     f"min clearance {_num(w['min_clearance_m'], '.2f').strip()} m, seed {w['seed']}; failed: {checks}")
+        lines.append(f"    skyscout replay {folder} --run {w['index']}")
+    return lines
 
 
 # ----- the metrics table --------------------------------------------------------------------------
@@ -206,14 +353,41 @@ def write_metrics_table(out_dir: Path, records: list[dict]) -> list[Path]:
 
 
 # ----- plots --------------------------------------------------------------------------------------
+class BaseDrawing(NamedTuple):
+    """What the trajectory overlay draws of the base scenario (with the campaign's fixed overrides)."""
+
+    plan_ne_m: np.ndarray | None  # (K, 2) [north, east] [m], arcs sampled; None without a plan
+    start_ne_m: np.ndarray  # (2,) [m]
+    start_heading_rad: float  # clockwise from north
+    goal_ne_m: np.ndarray | None  # (2,) [m]
+    margin_m: float  # the planner's zone margin [m]
+
+
+def base_drawing(sc) -> BaseDrawing:
+    """The base scenario's plan (mission 4 plans start -> goal; other missions fly no plan), start,
+    goal and zone margin. sc: a sim.config.scenario.Scenario."""
+    goal = sc.goal_ne_m()
+    start = sc.start_pose()
+    plan_ne = None
+    if goal is not None and sc.spec.mission.number == 4:
+        result = sc.planner_fn()(sc.world(), start, goal, sc.goal_heading_rad(), sc.planner_params())
+        if result.status == "ok" and result.segments:
+            plan_ne = plan_polyline_ne(result.segments)
+    return BaseDrawing(plan_ne, np.asarray(start.pos_ne_m, dtype=float), float(start.heading_rad), goal,
+                       float(sc.spec.planner.margin_m))
+
+
 def _limits_for(spec: CampaignSpec, name: str) -> list[tuple[str, float]]:
+    """(legend label, value) of the per-run bands and campaign percentile limits on one metric."""
     out = []
+    unit = f" {metric_unit(name)}" if metric_unit(name) else ""
     band = spec.criteria.run.bands.get(name)
     if band is not None:
-        out += [(f"run {k} {getattr(band, k):g}", getattr(band, k)) for k in ("min", "max") if getattr(band, k) is not None]
+        out += [(f"per-run {k} {getattr(band, k):g}{unit}", getattr(band, k)) for k in ("min", "max")
+                if getattr(band, k) is not None]
     for lim in spec.criteria.campaign.percentiles:
         if lim.metric == name:
-            out += [(f"p{lim.percentile:g} {k} {getattr(lim, k):g}", getattr(lim, k))
+            out += [(f"campaign p{lim.percentile:g} {k} {getattr(lim, k):g}{unit}", getattr(lim, k))
                     for k in ("min", "max") if getattr(lim, k) is not None]
     return out
 
@@ -227,8 +401,163 @@ def _save(fig, path: Path) -> Path:
     return write_bytes_atomic(path, buf.getvalue())
 
 
-def write_plots(out_dir: Path, spec: CampaignSpec, records: list[dict], tracks: dict[int, dict], world) -> list[Path]:
-    """PNG plots into out_dir/plots. tracks: run index -> {t_s, pos_n_m, pos_e_m, alt_m, xte_m}."""
+def _metric_figure(plt, spec: CampaignSpec, name: str, x: np.ndarray):
+    """Histogram and ECDF of one metric, with its per-run and campaign limits."""
+    from matplotlib.ticker import MaxNLocator  # heavy (matplotlib 0.55 s): imported only where it is used
+
+    limits = _limits_for(spec, name)
+    fig, (ax_h, ax_e) = plt.subplots(1, 2, figsize=(10, 4))
+    ax_h.hist(x, bins=min(40, max(5, int(math.sqrt(len(x))) * 2)), color="#4a7ab0", edgecolor="white")
+    ax_h.set_xlabel(metric_label(name))
+    ax_h.set_ylabel("number of runs")
+    ax_h.yaxis.set_major_locator(MaxNLocator(integer=True))
+    xs = np.sort(x)
+    ax_e.step(xs, np.arange(1, len(xs) + 1) / len(xs), where="post", color="#4a7ab0")
+    ax_e.set_xlabel(metric_label(name))
+    ax_e.set_ylabel("fraction of runs at or below the value")
+    ax_e.set_ylim(0, 1.02)
+    for label, value in limits:
+        style = dict(color="#c0392b", linestyle="--") if label.startswith("per-run") else dict(color="#e67e22", linestyle=":")
+        for ax in (ax_h, ax_e):
+            ax.axvline(value, label=label, lw=1.5, **style)
+    if limits:
+        ax_h.legend(fontsize=8)
+    fig.suptitle(f"{spec.name}: {metric_label(name)} over {len(x)} runs")
+    fig.tight_layout()
+    return fig
+
+
+def _trajectory_figure(plt, spec: CampaignSpec, records: list[dict], tracks: dict[int, dict], world,
+                       base: BaseDrawing | None):
+    """Every run's ground track over the map, its zones and their margins, and the base plan."""
+    passed = {r["index"]: r["passed"] for r in records}
+    fig, ax = plt.subplots(figsize=(8, 8))
+    _draw_world(ax, world, base.margin_m if base is not None else 0.0)
+    n_fail = sum(1 for i in tracks if not passed.get(i, False))
+    first = {True: True, False: True}
+    for i, tr in sorted(tracks.items()):
+        ok = passed.get(i, False)
+        label = "_nolegend_"
+        if first[ok]:
+            label = f"passed run ({len(tracks) - n_fail})" if ok else f"failed run ({n_fail})"
+            first[ok] = False
+        ln, = ax.plot(tr["pos_e_m"], tr["pos_n_m"], color="#27ae60" if ok else "#c0392b", lw=0.6,
+                      alpha=0.35 if ok else 0.8, zorder=2 if ok else 3, label=label)
+        ln.set_gid(f"run {i}")
+    if base is not None:
+        if base.plan_ne_m is not None and len(base.plan_ne_m):
+            ln, = ax.plot(base.plan_ne_m[:, 1], base.plan_ne_m[:, 0], color="#1f4e9c", lw=2.0, zorder=4,
+                          label="planned path (base scenario)")
+            ln.set_gid("plan")
+        e, n = base.start_ne_m[1], base.start_ne_m[0]
+        ax.plot(e, n, "ks", ms=7, zorder=5, label="start (base scenario)")
+        ax.annotate("", xy=(e + 50 * math.sin(base.start_heading_rad), n + 50 * math.cos(base.start_heading_rad)),
+                    xytext=(e, n), arrowprops=dict(arrowstyle="->", color="k"), zorder=5)
+        if base.goal_ne_m is not None:
+            ax.plot(base.goal_ne_m[1], base.goal_ne_m[0], "k*", ms=13, zorder=5, label="goal")
+    ax.set_xlabel("east [m]")
+    ax.set_ylabel("north [m]")
+    ax.set_aspect("equal")
+    ax.grid(True, lw=0.3)
+    ax.legend(loc="upper left", fontsize=8, framealpha=0.85)
+    ax.set_title(f"{spec.name}: {len(tracks)} trajectories (red: {n_fail} failed)")
+    fig.tight_layout()
+    return fig
+
+
+def _draw_world(ax, world, margin_m: float = 0.0) -> None:
+    """The map extent, the zones filled and, with a margin, their inflated outlines dashed."""
+    from matplotlib.patches import Circle, Polygon, Rectangle  # heavy (matplotlib 0.55 s): imported only where it is used
+
+    (n0, e0), (n1, e1) = np.asarray(world.extent_ne_m, dtype=float)
+    ax.add_patch(Rectangle((e0, n0), e1 - e0, n1 - n0, fill=False, edgecolor="#555555", lw=1.0, label="map extent"))
+    for k, z in enumerate(world.zones):
+        label = "no-fly zone" if k == 0 else "_nolegend_"
+        if hasattr(z, "vertices_ne_m"):
+            v = np.asarray(z.vertices_ne_m, dtype=float)
+            ax.add_patch(Polygon(v[:, ::-1], closed=True, facecolor="#e6b0aa", edgecolor="#922b21", alpha=0.6, label=label))
+        else:
+            c = np.asarray(z.center_ne_m, dtype=float)
+            ax.add_patch(Circle((c[1], c[0]), z.radius_m, facecolor="#e6b0aa", edgecolor="#922b21", alpha=0.6, label=label))
+        if margin_m > 0:
+            ring = zone_ring_ne(z, margin_m)
+            ln, = ax.plot(ring[:, 1], ring[:, 0], color="#922b21", lw=0.9, ls="--", zorder=1,
+                          label=f"zone + {margin_m:g} m planner margin" if k == 0 else "_nolegend_")
+            ln.set_gid(f"margin {k}")
+    pad = 0.04 * max(e1 - e0, n1 - n0)
+    ax.set_xlim(e0 - pad, e1 + pad)
+    ax.set_ylim(n0 - pad, n1 + pad)
+
+
+def _pass_rate_figure(plt, spec: CampaignSpec, records: list[dict], rate: dict):
+    """The pass rate as the runs come in (run-index order) with the chosen method's interval, the
+    final estimate with its interval, and pass_rate_min."""
+    cc = spec.criteria.campaign
+    method, conf = rate["method"], rate["confidence"]
+    band_method = "wilson" if method == "point" else method  # the point verdict has no interval: show Wilson's
+    passed = np.array([r["passed"] for r in sorted(records, key=lambda r: r["index"])], dtype=bool)
+    n = len(passed)
+    fig, ax = plt.subplots(figsize=(10, 4.5))
+    if n:
+        ns = np.unique(np.linspace(1, n, min(n, 200)).round().astype(int))
+        ks = np.cumsum(passed)[ns - 1]
+        band = np.array([proportion_interval(int(k), int(m), conf, band_method) for k, m in zip(ks, ns)])
+        name = BOUND_NAMES[band_method] + ("" if method != "point" else " (not judged)")
+        ax.fill_between(ns, band[:, 0], band[:, 1], color="#4a7ab0", alpha=0.25,
+                        label=f"{name} {conf * 100:g} % interval (two-sided)")
+        ln, = ax.plot(ns, ks / ns, color="#4a7ab0", lw=1.2, label="pass rate so far")
+        ln.set_gid("running")
+        lo, hi = (rate["low"], rate["high"]) if method != "point" else (rate["wilson_low"], rate["wilson_high"])
+        ax.errorbar([n], [rate["point"]], yerr=[[rate["point"] - lo], [hi - rate["point"]]], fmt="o",
+                    color="k", capsize=5, zorder=5, label=f"final: {rate['point']:.3f} [{lo:.3f}, {hi:.3f}]")
+        ax.plot([n], [rate["bound"]], marker="v", color="#c0392b" if rate["bound"] < cc.pass_rate_min else "#27ae60",
+                ms=9, ls="none", zorder=6, label=f"judged: {bound_phrase(method, conf)} {rate['bound']:.3f}")
+    ax.axhline(cc.pass_rate_min, color="#c0392b", ls="--", lw=1.2, label=f"required pass rate {cc.pass_rate_min:g}")
+    ax.set_xlim(0, max(n, 1) * 1.04 + 0.5)
+    ax.set_ylim(0, 1.04)
+    ax.set_xlabel("runs counted (in run order)")
+    ax.set_ylabel("pass rate [fraction of runs]")
+    ax.grid(True, lw=0.3)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+    verdict = "held" if rate["bound"] >= cc.pass_rate_min else "FAILED"
+    ax.set_title(f"{spec.name}: {int(passed.sum())}/{n} runs passed; pass-rate criterion {verdict}")
+    fig.tight_layout()
+    return fig
+
+
+def _wind_figure(plt, spec: CampaignSpec, records: list[dict]):
+    """Max and RMS cross-track error against the mean-wind direction, coloured by wind speed."""
+    dirs = [(r.get("overrides", {}).get("wind", {}).get("from_deg"), r) for r in records]
+    dirs = [(d, r) for d, r in dirs if isinstance(d, (int, float))]
+    pts = [(d, r["metrics"].get("xte_max_m"), r["metrics"].get("xte_rms_m"),
+            r.get("overrides", {}).get("wind", {}).get("speed_mps", 0.0), r["passed"]) for d, r in dirs]
+    pts = [p for p in pts if isinstance(p[1], (int, float)) and math.isfinite(p[1])]
+    if not pts:
+        return None
+    d, xmax, xrms, spd, ok = (np.asarray(c) for c in zip(*pts))
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    sc = ax.scatter(d, xmax, c=spd, cmap="viridis", marker="o", s=18, label="max cross-track error")
+    ax.scatter(d, xrms.astype(float), c=spd, cmap="viridis", marker="x", s=14, label="RMS cross-track error")
+    ax.scatter(d[~ok.astype(bool)], xmax[~ok.astype(bool)], facecolors="none", edgecolors="#c0392b", s=60,
+               label="failed run")
+    for label, value in _limits_for(spec, "xte_max_m"):
+        ax.axhline(value, color="#c0392b", linestyle="--", label=f"max cross-track error, {label}")
+    fig.colorbar(sc, ax=ax, label="mean wind speed [m/s]")
+    ax.set_xlabel("mean wind from [deg, clockwise from north]")
+    ax.set_ylabel("cross-track error [m]")
+    ax.set_xlim(0, 360)
+    ax.set_xticks(range(0, 361, 45))
+    ax.legend(fontsize=8)
+    ax.set_title(f"{spec.name}: cross-track error against wind direction")
+    fig.tight_layout()
+    return fig
+
+
+def write_plots(out_dir: Path, spec: CampaignSpec, records: list[dict], tracks: dict[int, dict], world,
+                base: BaseDrawing | None = None, rate: dict | None = None) -> list[Path]:
+    """PNG plots into out_dir/plots. tracks: run index -> {t_s, pos_n_m, pos_e_m, alt_m, xte_m};
+    base: the base scenario's plan, start, goal and margin (None draws the runs alone); rate:
+    summary.json's pass_rate (None: computed from the records)."""
     import matplotlib  # heavy (matplotlib 0.55 s): imported only where it is used
 
     matplotlib.use("Agg")
@@ -236,86 +565,21 @@ def write_plots(out_dir: Path, spec: CampaignSpec, records: list[dict], tracks: 
 
     plots = out_dir / "plots"
     written = []
-    passed = {r["index"]: r["passed"] for r in records}
     for name in PLOT_METRICS:
         x = metric_values(records, name)
-        if not len(x):
-            continue
-        limits = _limits_for(spec, name)
-        fig, (ax_h, ax_e) = plt.subplots(1, 2, figsize=(10, 4))
-        ax_h.hist(x, bins=min(40, max(5, int(math.sqrt(len(x))) * 2)), color="#4a7ab0", edgecolor="white")
-        ax_h.set_xlabel(name)
-        ax_h.set_ylabel("runs")
-        xs = np.sort(x)
-        ax_e.step(xs, np.arange(1, len(xs) + 1) / len(xs), where="post", color="#4a7ab0")
-        ax_e.set_xlabel(name)
-        ax_e.set_ylabel("fraction of runs <= value")
-        ax_e.set_ylim(0, 1.02)
-        for label, value in limits:
-            style = dict(color="#c0392b", linestyle="--") if label.startswith("run") else dict(color="#e67e22", linestyle=":")
-            for ax in (ax_h, ax_e):
-                ax.axvline(value, label=label, lw=1.5, **style)
-        if limits:
-            ax_h.legend(fontsize=8)
-        fig.suptitle(f"{spec.name}: {name} over {len(x)} runs")
-        fig.tight_layout()
-        written.append(_save(fig, plots / f"{name}.png"))
-
+        if len(x):
+            written.append(_save(_metric_figure(plt, spec, name, x), plots / f"{name}.png"))
     if tracks:
-        fig, ax = plt.subplots(figsize=(7, 7))
-        _draw_world(ax, world)
-        for i, tr in sorted(tracks.items()):
-            ok = passed.get(i, False)
-            ax.plot(tr["pos_e_m"], tr["pos_n_m"], color="#27ae60" if ok else "#c0392b", lw=0.6,
-                    alpha=0.35 if ok else 0.8, zorder=2 if ok else 3)
-        ax.set_xlabel("east [m]")
-        ax.set_ylabel("north [m]")
-        ax.set_aspect("equal")
-        n_fail = sum(1 for i in tracks if not passed.get(i, False))
-        ax.set_title(f"{spec.name}: {len(tracks)} trajectories (red: {n_fail} failed)")
-        fig.tight_layout()
-        written.append(_save(fig, plots / "trajectories.png"))
-
-    dirs = [(r.get("overrides", {}).get("wind", {}).get("from_deg"), r) for r in records]
-    dirs = [(d, r) for d, r in dirs if isinstance(d, (int, float))]
-    pts = [(d, r["metrics"].get("xte_max_m"), r["metrics"].get("xte_rms_m"),
-            r.get("overrides", {}).get("wind", {}).get("speed_mps", 0.0), r["passed"]) for d, r in dirs]
-    pts = [p for p in pts if isinstance(p[1], (int, float)) and math.isfinite(p[1])]
-    if pts:
-        d, xmax, xrms, spd, ok = (np.asarray(c) for c in zip(*pts))
-        fig, ax = plt.subplots(figsize=(8, 4.5))
-        sc = ax.scatter(d, xmax, c=spd, cmap="viridis", marker="o", s=18, label="xte_max_m")
-        ax.scatter(d, xrms.astype(float), c=spd, cmap="viridis", marker="x", s=14, label="xte_rms_m")
-        ax.scatter(d[~ok.astype(bool)], xmax[~ok.astype(bool)], facecolors="none", edgecolors="#c0392b", s=60,
-                   label="failed run")
-        for label, value in _limits_for(spec, "xte_max_m"):
-            ax.axhline(value, color="#c0392b", linestyle="--", label=f"xte_max_m {label}")
-        fig.colorbar(sc, ax=ax, label="mean wind speed [m/s]")
-        ax.set_xlabel("mean wind from [deg, clockwise from north]")
-        ax.set_ylabel("cross-track error [m]")
-        ax.set_xlim(0, 360)
-        ax.set_xticks(range(0, 361, 45))
-        ax.legend(fontsize=8)
-        ax.set_title(f"{spec.name}: XTE against wind direction")
-        fig.tight_layout()
+        written.append(_save(_trajectory_figure(plt, spec, records, tracks, world, base), plots / "trajectories.png"))
+    if rate is None:
+        cc = spec.criteria.campaign
+        rate = pass_rate_summary(sum(1 for r in records if r["passed"]), len(records), cc.pass_rate_min,
+                                 cc.confidence, cc.method)
+    written.append(_save(_pass_rate_figure(plt, spec, records, rate), plots / "pass_rate.png"))
+    fig = _wind_figure(plt, spec, records)
+    if fig is not None:
         written.append(_save(fig, plots / "xte_vs_wind_direction.png"))
     return written
-
-
-def _draw_world(ax, world) -> None:
-    from matplotlib.patches import Circle, Polygon, Rectangle  # heavy (matplotlib 0.55 s): imported only where it is used
-
-    (n0, e0), (n1, e1) = np.asarray(world.extent_ne_m, dtype=float)
-    ax.add_patch(Rectangle((e0, n0), e1 - e0, n1 - n0, fill=False, edgecolor="#555555", lw=1.0))
-    for z in world.zones:
-        if hasattr(z, "vertices_ne_m"):
-            v = np.asarray(z.vertices_ne_m, dtype=float)
-            ax.add_patch(Polygon(v[:, ::-1], closed=True, facecolor="#e6b0aa", edgecolor="#922b21", alpha=0.6))
-        else:
-            c = np.asarray(z.center_ne_m, dtype=float)
-            ax.add_patch(Circle((c[1], c[0]), z.radius_m, facecolor="#e6b0aa", edgecolor="#922b21", alpha=0.6))
-    ax.set_xlim(e0 - 20, e1 + 20)
-    ax.set_ylim(n0 - 20, n1 + 20)
 
 
 # ----- everything ---------------------------------------------------------------------------------
@@ -325,9 +589,13 @@ def write_report(out_dir: Path, spec: CampaignSpec, records: list[dict], base_ra
     records = sorted(records, key=lambda r: r["index"])
     write_metrics_table(out_dir, records)
     summary = build_summary(spec, records)
-    world = scenario_from_dict(base_raw, base_source).world()
+    sc = scenario_from_dict(base_raw, base_source)
+    if spec.overrides:
+        sc = sc.with_overrides(spec.overrides, source=f"{base_source} + campaign overrides")
+    world = sc.world()
     tracks = {r["index"]: t for r in records if (t := read_track(out_dir, r["index"])) is not None}
-    summary["plots"] = [str(p.relative_to(out_dir)) for p in write_plots(out_dir, spec, records, tracks, world)]
+    plots = write_plots(out_dir, spec, records, tracks, world, base_drawing(sc), summary["pass_rate"])
+    summary["plots"] = [str(p.relative_to(out_dir)) for p in plots]
     summary["recording"] = None
     worst_rank = {w["index"]: k + 1 for k, w in enumerate(summary["worst_runs"])}
     views = []

@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 from skyscout.sim.campaign.executors import DaskExecutor
+from skyscout.sim.campaign.report import summary_lines
 from skyscout.sim.campaign.runner import make_executor, run_campaign
 from skyscout.sim.config.campaign_spec import load_campaign
 from skyscout.sim.config.yamlio import InputError, Problem
@@ -27,11 +28,7 @@ def run(args) -> int:
         if isinstance(executor, DaskExecutor):
             executor.close()
     s = result.summary
-    rate = s["pass_rate"]
-    print(f"{s['n_passed']}/{s['n_runs']} runs passed: pass rate {rate['point']:.3f}, Wilson "
-          f"{rate['confidence'] * 100:g} % [{rate['wilson_low']:.3f}, {rate['wilson_high']:.3f}]; "
-          f"criteria {'held' if s['criteria_held'] else 'FAILED'}")
-    for reason in s["criteria_failures"]:
-        print(f"  {reason}")
+    for line in summary_lines(s, out_dir):
+        print(line)
     print(f"report: {out_dir / 'summary.json'}")
     return 0 if s["criteria_held"] else 1

@@ -20,8 +20,8 @@ Keys (campaigns/map1-wind.yaml is a full example). A number is a constant; a dis
   dispersions.threats: appear_s, ahead_m, lateral_m (each base threats.zones entry)
   dispersions.sensors.profile, dispersions.plant
   criteria.run: statuses, reached_goal, expectations_held, bands {metric: {min, max}}
-  criteria.campaign: pass_rate_min, bound (wilson_lower | point), confidence,
-    percentiles [{metric, percentile, min, max}]
+  criteria.campaign: pass_rate_min, bound (clopper_pearson | wilson | point; wilson_lower is
+    the old spelling of wilson), confidence, percentiles [{metric, percentile, min, max}]
 """
 
 from __future__ import annotations
@@ -261,13 +261,27 @@ class PercentileLimit(_Strict):
         return self
 
 
+# How pass_rate_min is judged: the lower end of the two-sided `confidence` interval of the pass
+# rate (so a one-sided (1 + confidence) / 2 lower confidence bound), or the point estimate.
+BOUNDS = ("clopper_pearson", "wilson", "point")
+BOUND_SYNONYMS = {"wilson_lower": "wilson"}  # the old spelling; shipped campaigns and users' files use it
+
+
 class CampaignCriteria(_Strict):
-    """Campaign-level rates. pass_rate_min is compared with the Wilson lower bound by default."""
+    """Campaign-level rates. pass_rate_min is compared with the Clopper-Pearson lower bound by default.
+
+    bound is kept as written (a file saying wilson_lower keeps its config hash); `method` is
+    what it means."""
 
     pass_rate_min: float = Field(0.0, ge=0, le=1)
-    bound: Literal["wilson_lower", "point"] = "wilson_lower"
+    bound: Literal[BOUNDS + tuple(BOUND_SYNONYMS)] = "clopper_pearson"  # type: ignore[valid-type]
     confidence: float = Field(0.95, gt=0, lt=1)
     percentiles: list[PercentileLimit] = []
+
+    @property
+    def method(self) -> str:
+        """The bound's method: clopper_pearson, wilson or point (wilson_lower read as wilson)."""
+        return BOUND_SYNONYMS.get(self.bound, self.bound)
 
 
 class Criteria(_Strict):

@@ -165,3 +165,32 @@ def test_threat_dispersion_needs_threat_zones_in_the_base(tmp_path):
     text = GOOD.replace("  start: {north", "  threats: {appear_s: {uniform: [5, 40]}}\n  start: {north")
     problems = _problems(tmp_path, text)
     assert any("c.yaml:" in p and "dispersions.threats" in p and "no threats.zones" in p for p in problems), problems
+
+
+@pytest.mark.parametrize("bound,method", [("clopper_pearson", "clopper_pearson"), ("wilson", "wilson"),
+                                          ("wilson_lower", "wilson"), ("point", "point")])
+def test_campaign_bounds_and_the_old_wilson_lower(tmp_path, bound, method):
+    """criteria.campaign.bound takes clopper_pearson, wilson and point, and still the old spelling
+    wilson_lower (shipped campaigns and users' files use it), which is judged as wilson; the value
+    is kept as written, so an old file keeps its config hash."""
+    text = GOOD.replace("campaign: {pass_rate_min: 0.8}", f"campaign: {{pass_rate_min: 0.8, bound: {bound}}}")
+    c = load_campaign(_write(tmp_path, text))
+    assert c.spec.criteria.campaign.bound == bound and c.spec.criteria.campaign.method == method
+    assert c.spec.model_dump(mode="json")["criteria"]["campaign"]["bound"] == bound
+
+
+def test_campaign_bound_defaults_to_clopper_pearson(tmp_path):
+    c = load_campaign(_write(tmp_path, GOOD))
+    assert c.spec.criteria.campaign.bound == "clopper_pearson" and c.spec.criteria.campaign.confidence == 0.95
+
+
+def test_unknown_bound_is_located(tmp_path):
+    text = GOOD.replace("campaign: {pass_rate_min: 0.8}", "campaign: {pass_rate_min: 0.8, bound: wilsn}")
+    problems = _problems(tmp_path, text)
+    assert any("c.yaml:16: criteria.campaign.bound:" in p and "'clopper_pearson'" in p for p in problems), problems
+
+
+@pytest.mark.parametrize("path", sorted(CAMPAIGN_DIR.glob("*.yaml")), ids=lambda p: p.name)
+def test_shipped_campaigns_state_their_bound(path):
+    """The default changed to clopper_pearson: every shipped campaign says which bound it means."""
+    assert any(line.strip().startswith("bound:") for line in path.read_text().splitlines())

@@ -13,11 +13,13 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from skyscout.sim.core import resources
 from skyscout.sim.core.resources import shipped_scenarios  # noqa: F401  (re-exported)
-from skyscout.sim.config.yamlio import InputError, LinedDoc, Problem, load_yaml, problems_from_validation
+from skyscout.sim.config.yamlio import (SEED_MAX, InputError, LinedDoc, Problem, load_yaml, name_problem,
+                                        problems_from_validation)
+from skyscout.sim.core import plant as plant_statuses
 from skyscout.gnc.missions import OnboardConfig
 import dataclasses
 from pydantic import create_model
@@ -50,6 +52,23 @@ from skyscout.sim.config.yamlio import path_str
 
 DEG = math.pi / 180.0
 SCENARIO_DIR = resources.scenario_dir()
+
+
+# The planner allocates per lattice cell (a point of the grid_m lattice over the extent, times
+# planner.heading_bins): the shipped maps use 62,424 cells; this cap keeps a plan within a few
+# hundred MB (a 10 km x 10 km map at grid_m 25 and 24 bins is 3.9 million).
+MAX_LATTICE_CELLS = 5_000_000
+
+
+def _safe_name(name: str) -> str:
+    reason = name_problem(name)
+    if reason is not None:
+        raise ValueError(reason)
+    return name
+
+
+# A scenario's or campaign's name: one safe file-name component (it names out/<name>)
+SafeName = Annotated[str, AfterValidator(_safe_name)]
 
 
 class _Strict(BaseModel):
@@ -262,16 +281,65 @@ class BandSpec(_Strict):
     until_s: float | None = Field(None, ge=0)
 
 
+# Physical bounds of the guidance and autopilot fields, in YAML units: (low, low_open, high, why).
+# A field not listed (one added to gnc since) keeps the generic [0, 1e4].
+_GAIN_BOUNDS = {
+    # guidance (gnc.guidance.GuidanceParams)
+    "k_gamma_radpm": (0.0, True, 1.0, "1 rad/m would command the gamma limit for 0.25 m of height error"),
+    "gamma_limit_deg": (0.0, True, 30.0, "a small UAV's climb or descent beyond 30 deg stalls or overspeeds it"),
+    "bank_limit_deg": (0.0, True, 60.0, "a steady 60 deg bank is 2 g, the airframe's structural limit"),
+    "g_mps2": (9.7, False, 9.9, "gravity at the Earth's surface is 9.78-9.83 m/s^2"),
+    "min_groundspeed_mps": (0.0, True, 20.0, "a floor for the L1 law's ground velocity, below cruise speed"),
+    "loiter_damping": (0.1, False, 2.0, "a damping ratio: below 0.1 the loiter rings, above 2 it crawls"),
+    "turn_adapt_frac": (0.0, False, 0.5, "a fraction of the Routh stability bound of the L1 loop"),
+    "turn_adapt_band_m": (0.0, False, 1000.0, "a cross-track band, within the map"),
+    "turn_adapt_limit": (0.0, False, 0.5, "a fraction of V^2/R: more is not a turn-efficiency error"),
+    "l1_speed_ratio_min": (0.0, True, 1.0, "a lower limit of Vg / V_cruise"),
+    "l1_speed_ratio_max": (1.0, False, 5.0, "an upper limit of Vg / V_cruise: a 5x tailwind is not flyable"),
+    "gps_latency_s": (0.0, False, 2.0, "a GPS receiver's latency is at most ~1 s"),
+    # autopilot (gnc.autopilot.AutopilotGains)
+    "speed_kp_norm_per_mps": (0.0, False, 2.0, "throttle per m/s: 2 is full throttle for 0.5 m/s"),
+    "speed_ki_norm_per_m": (0.0, False, 2.0, "throttle per m of integrated speed error"),
+    "pitch_kp": (0.0, False, 10.0, "rad of elevator per rad: 10 saturates the elevator at 2 deg of error"),
+    "pitch_ki_1ps": (0.0, False, 10.0, "an integral gain faster than the 50 Hz loop can hold"),
+    "pitch_kd_s": (0.0, False, 2.0, "a damping gain on q; more amplifies gyro noise past the surface limit"),
+    "bank_kp": (0.0, False, 10.0, "rad of aileron per rad: 10 saturates the aileron at 2 deg of error"),
+    "bank_ki_1ps": (0.0, False, 10.0, "an integral gain faster than the 50 Hz loop can hold"),
+    "bank_kd_s": (0.0, False, 2.0, "a damping gain on p; more amplifies gyro noise past the surface limit"),
+    "beta_kp": (0.0, False, 10.0, "rad of rudder per rad of sideslip (the uplink's beta gain is 0..10)"),
+    "aileron_limit_deg": (0.0, True, 45.0, "a control surface deflects at most ~45 deg"),
+    "elevator_limit_deg": (0.0, True, 45.0, "a control surface deflects at most ~45 deg"),
+    "rudder_limit_deg": (0.0, True, 45.0, "a control surface deflects at most ~45 deg"),
+    "speed_int_limit_m": (0.0, False, 1000.0, "an integrated speed error of m/s x s"),
+    "pitch_int_limit_rad_s": (0.0, False, 10.0, "an integrated pitch error of rad x s"),
+    "bank_int_limit_rad_s": (0.0, False, 10.0, "an integrated bank error of rad x s"),
+    "bank_int_band_deg": (0.0, False, 90.0, "a band of bank error, at most a quarter turn"),
+}
+
+
+def _bounded(key: str):
+    lo, lo_open, hi, why = _GAIN_BOUNDS.get(key, (0.0, False, 1e4, "the generic range of a gain"))
+
+    def check(x: float) -> float:
+        if not ((x > lo if lo_open else x >= lo) and x <= hi):
+            raise ValueError(f"must be in {'(' if lo_open else '['}{lo:g}, {hi:g}]: {why}")
+        return x
+    return AfterValidator(check)
+
+
 def _gains_model(dc_type, name: str):
-    """A strict pydantic model mirroring a frozen gains dataclass: `_rad` fields become `_deg`."""
+    """A strict pydantic model mirroring a frozen gains dataclass: `_rad` fields become `_deg`,
+    each number within its physical bounds (_GAIN_BOUNDS)."""
 
     fields = {}
     for f in dataclasses.fields(dc_type):
         key, default = f.name, f.default
         if key.endswith("_rad"):
             key, default = key[:-4] + "_deg", default / DEG
-        typ = bool if isinstance(default, bool) else float
-        fields[key] = (typ, Field(default) if typ is bool else Field(default, ge=0, le=1e4))
+        if isinstance(default, bool):
+            fields[key] = (bool, Field(default))
+        else:
+            fields[key] = (Annotated[float, _bounded(key)], Field(default))
     return create_model(name, __base__=_Strict, **fields)
 
 
@@ -296,7 +364,7 @@ GuidanceSpec, AutopilotSpec = _gnc_models()
 class ScenarioSpec(_Strict):
     """The whole file. Sections not listed here are errors (unknown keys)."""
 
-    name: str
+    name: SafeName
     description: str = ""
     origin: OriginSpec = OriginSpec()
     map: MapSpec
@@ -316,7 +384,7 @@ class ScenarioSpec(_Strict):
     threats: ThreatsSpec | None = None  # pop-up zones and in-flight replanning (sim.loop.threats)
     expect: dict[str, BandSpec | bool | str] = {}
     duration_s: float = Field(120.0, gt=0, le=7200)
-    seed: int = Field(0, ge=0, le=2**63 - 1)
+    seed: int = Field(0, ge=0, le=SEED_MAX)
 
 
 METRIC_KEYS = ("status", "reached_goal", "xte_rms_m", "xte_max_m", "xte_p95_m", "min_clearance_m", "alt_err_rms_m",
@@ -547,6 +615,13 @@ def _semantic_problems(sc: Scenario) -> list[Problem]:
     if p.grid_m >= p.search_radius_m:
         out.append(sc.problem(("planner", "grid_m"), f"must be smaller than planner.search_radius_m ({p.search_radius_m:g})",
                               p.grid_m, True))
+    cells = _lattice_cells(spec)
+    if cells > MAX_LATTICE_CELLS:
+        return [sc.problem(("map", "extent_ne_m"), f"the planner's lattice would have {cells:.3g} cells (extent "
+                           f"area / planner.grid_m^2 x planner.heading_bins), more than {MAX_LATTICE_CELLS:,}: use a "
+                           "larger planner.grid_m or a smaller extent", spec.map.extent_ne_m, True)]
+    out.extend(_height_problems(sc))
+    out.extend(_expect_problems(sc))
     world = sc.world()
     for key, reason in world.problems():
         out.append(sc.problem(_loc_from_path("map." + key), reason))
@@ -572,7 +647,7 @@ def _semantic_problems(sc: Scenario) -> list[Problem]:
     try:
         spec.sensors.params()
     except ValueError as exc:
-        out.append(sc.problem(("sensors",), str(exc)))
+        out.append(_located(sc, "sensors", str(exc)))
     if spec.uplink:
 
         base = uplink.to_json(sc.onboard_config())
@@ -583,14 +658,6 @@ def _semantic_problems(sc: Scenario) -> list[Problem]:
                 for line in exc.problems:
                     out.append(sc.problem(("uplink", i, "fields"), line))
 
-    known = set(METRIC_KEYS) | set(SERIES_NAMES) | set(COLUMNS) | {c[:-4] + "_deg" for c in COLUMNS if c.endswith("_rad")}
-    for key, want in spec.expect.items():
-        if key not in known:
-            out.append(sc.problem(("expect", key), "unknown metric or channel"))
-        elif isinstance(want, BandSpec) and want.min is None and want.max is None:
-            out.append(sc.problem(("expect", key), "a band needs min or max"))
-        elif not isinstance(want, BandSpec) and key not in ("reached_goal", "status"):
-            out.append(sc.problem(("expect", key), "only reached_goal and status take a plain value", want, True))
     if not any(pr.path.startswith("wind") for pr in out):
         try:
             sc.initial_condition()
@@ -607,10 +674,101 @@ def _semantic_problems(sc: Scenario) -> list[Problem]:
             k = int(key.split("[")[1].split("]")[0])
             rest = key.split("]", 1)[1].lstrip(".")
             out.append(sc.problem(("threats", "zones", fixed[k][0]) + _loc_from_path(rest), reason))
+        if not any(pr.path.startswith("threats") for pr in out):
+            out.extend(_threat_over_start(sc))
     check_point(("start", "pos_ne_m"), spec.start.pos_ne_m)
     if spec.goal is not None:
         check_point(("goal", "pos_ne_m"), spec.goal.pos_ne_m)
     return out
+
+
+def _lattice_cells(spec: ScenarioSpec) -> float:
+    """Lattice points over the extent (planner.astar.start_lattice) times the heading bins, as a
+    float (an extent of 1e300 m must not overflow an int)."""
+    (n0, e0), (n1, e1) = spec.map.extent_ne_m
+    g = spec.planner.grid_m
+    return (math.floor((n1 - n0) / g) + 1.0) * (math.floor((e1 - e0) / g) + 1.0) * spec.planner.heading_bins \
+        if math.isfinite((n1 - n0) * (e1 - e0)) else math.inf
+
+
+def _height_problems(sc: Scenario) -> list[Problem]:
+    """Heights above the origin that are at or below the flat ground: they cannot be flown."""
+    spec, out = sc.spec, []
+    ground = spec.map.terrain_alt_m
+    if spec.start.alt_m <= ground:
+        out.append(sc.problem(("start", "alt_m"), f"is at or below the ground (map.terrain_alt_m {ground:g} m): "
+                              "heights are above the origin", spec.start.alt_m, True))
+    target = spec.mission.target_height_m
+    if target is not None and target <= ground:
+        out.append(sc.problem(("mission", "target_height_m"), f"is at or below the ground (map.terrain_alt_m "
+                              f"{ground:g} m): heights are above the origin", target, True))
+    return out
+
+
+def flight_statuses() -> tuple[str, ...]:
+    """Every status a flight can end with (sim.core.plant STATUS_*), as expect.status may name."""
+    return tuple(v for k, v in vars(plant_statuses).items() if k.startswith("STATUS_") and isinstance(v, str))
+
+
+def _expect_problems(sc: Scenario) -> list[Problem]:
+    """expect: entries that name no metric, or can never hold."""
+    out = []
+    known = set(METRIC_KEYS) | set(SERIES_NAMES) | set(COLUMNS) | {c[:-4] + "_deg" for c in COLUMNS if c.endswith("_rad")}
+    statuses = flight_statuses()
+    for key, want in sc.spec.expect.items():
+        loc = ("expect", key)
+        if key not in known:
+            out.append(sc.problem(loc, "unknown metric or channel"))
+        elif key == "status":
+            if not (isinstance(want, str) and want in statuses):
+                out.append(sc.problem(loc, f"must be one of {', '.join(statuses)}", _plain(want), True))
+        elif key == "reached_goal":
+            if not isinstance(want, bool):
+                out.append(sc.problem(loc, "must be true or false (unquoted)", _plain(want), True))
+        elif not isinstance(want, BandSpec):
+            out.append(sc.problem(loc, "only reached_goal and status take a plain value", want, True))
+        elif want.min is None and want.max is None:
+            out.append(sc.problem(loc, "a band needs min or max"))
+        elif want.min is not None and want.max is not None and want.min > want.max:
+            out.append(sc.problem(loc + ("min",), f"is above max ({want.max:g}): the band can never hold", want.min, True))
+        elif want.until_s is not None and want.until_s < want.after_s:
+            out.append(sc.problem(loc + ("until_s",), f"is before after_s ({want.after_s:g} s): the window is empty",
+                                  want.until_s, True))
+    return out
+
+
+def _plain(value: Any) -> Any:
+    return value.model_dump(exclude_unset=True) if isinstance(value, BaseModel) else value
+
+
+def _threat_over_start(sc: Scenario) -> list[Problem]:
+    """Threat zones that exist at t = 0 s and cover the start: the flight would begin inside one."""
+    spec, out = sc.spec, []
+    start = np.asarray([spec.start.pos_ne_m], dtype=float)
+    extent = np.asarray(spec.map.extent_ne_m, dtype=float)
+    for i, z in enumerate(spec.threats.zones if spec.threats is not None else ()):
+        if z.appear_s > 0.0:
+            continue
+        if z.on_path is not None:
+            # its centre lies within ahead_m + |lateral_m| of the start, however the plan turns
+            o = z.on_path
+            inside = o.radius_m > o.ahead_m + abs(o.lateral_m)
+        else:
+            zone = (PolygonZone(np.asarray(z.polygon_ne_m, dtype=float)) if z.polygon_ne_m is not None else
+                    CircleZone(np.asarray(z.circle.center_ne_m, dtype=float), float(z.circle.radius_m)))
+            inside = float(NoFlyMap(extent, (zone,)).clearance_m(start)[0]) < 0.0
+        if inside:
+            out.append(sc.problem(("threats", "zones", i, "appear_s"), "the zone covers start.pos_ne_m from t = 0 s: "
+                                  "the flight would begin inside it (appear later, or move it)", z.appear_s, True))
+    return out
+
+
+def _located(sc: Scenario, section: str, message: str) -> Problem:
+    """A ValueError text `sensors.gps.latency_s must be ...` as a problem located at that key."""
+    head, _, rest = message.partition(" ")
+    if head.rstrip(":").startswith(section + ".") and rest:
+        return sc.problem(_loc_from_path(head.rstrip(":")), rest)
+    return sc.problem((section,), message)
 
 
 def _loc_from_path(path: str) -> tuple:

@@ -26,7 +26,7 @@ MAX_DEPTH = 40  # levels of nesting: a scenario needs 6
 MAX_NUMBER_CHARS = 40  # a seed (2**63 - 1) has 19 digits; Python refuses int() beyond 4300
 SEED_MAX = 2**63 - 1  # the largest seed a scenario (and --seed) takes: numpy SeedSequence entropy
 _SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")
-_SHOWN_VALUE_CHARS = 80  # a problem line shows at most this much of the offending value
+_SHOWN_VALUE_CHARS = 400  # a problem line shows at most this much of the offending value (a path fits)
 
 _INT = re.compile(r"^[-+]?[0-9]+$")
 _FLOAT = re.compile(r"^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$")
@@ -64,7 +64,7 @@ def _shown(value: Any) -> str:
     """repr(value), cut to _SHOWN_VALUE_CHARS: one line stays one readable line."""
     text = repr(value)
     if len(text) > _SHOWN_VALUE_CHARS:
-        text = text[:_SHOWN_VALUE_CHARS - 20] + f"... ({len(text)} characters)"
+        text = text[:60] + f"... ({len(text)} characters)"
     return text.replace("\n", "\\n")
 
 

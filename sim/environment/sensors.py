@@ -49,19 +49,62 @@ def isa_density_kgpm3(alt_msl_m: float) -> float:
     return isa_pressure_pa(alt_msl_m) / (R_AIR_J_PER_KGK * max(ISA_T0_K - ISA_LAPSE_K_PER_M * alt_msl_m, 1.0))
 
 
+# Physical upper bounds of the sensor fields, by name or by unit suffix: (max, unit, why).
+# Beyond these a value describes no sensor this aircraft could carry (gps.latency_s 1e6 would
+# hold every fix for 11 days). ranges_* are saturation limits: any value > 0, inf = none.
+_MAX_BY_NAME = {
+    "rate_hz": (1000.0, "Hz", "faster than any part of this class outputs"),
+    "bandwidth_hz": (1000.0, "Hz", "a MEMS low-pass is at most a few hundred Hz"),
+    "latency_s": (2.0, "s", "a GPS fix released more than 2 s late is no fix"),
+    "lag_s": (2.0, "s", "a sensor lagging by seconds is a broken sensor"),
+    "corr_time_s": (3600.0, "s", "an error correlated over more than an hour is a bias (bias_sigma)"),
+    "pos_corr_time_s": (3600.0, "s", "an error correlated over more than an hour is a bias"),
+    "vel_sigma_mps": (10.0, "m/s", "worse than any GPS velocity"),
+}
+_MAX_BY_SUFFIX = (
+    ("_radps_rthz", 1.0, "rad/s/sqrt(Hz)", "a thousand times a MEMS gyro's noise"),
+    ("_mps2_rthz", 1.0, "m/s^2/sqrt(Hz)", "hundreds of times a MEMS accelerometer's noise"),
+    ("_radps", 1.0, "rad/s", "57 deg/s of bias or step is not a rate gyro"),
+    ("_mps2", 10.0, "m/s^2", "1 g of bias or step is not an accelerometer"),
+    ("_rad", math.pi / 2, "rad", "an angle error beyond 90 deg is not a measurement"),
+    ("_pa", 1000.0, "Pa", "10 mbar: the whole dynamic pressure at 40 m/s"),
+    ("_m", 100.0, "m", "worse than an unaided GPS fix"),
+)
+
+
+def _upper(name: str) -> tuple[float, str, str] | None:
+    if name in _MAX_BY_NAME:
+        return _MAX_BY_NAME[name]
+    for suffix, hi, unit, why in _MAX_BY_SUFFIX:
+        if name.endswith(suffix):
+            return hi, unit, why
+    return None
+
+
 def _check(prefix: str, obj) -> None:
-    """Every numeric field finite and >= 0 (rates may be None = every control step; ranges
-    may be inf = no saturation, and must be > 0)."""
+    """Every numeric field a finite number in [0, its physical maximum] (rates may be None =
+    every control step; ranges may be inf = no saturation, and must be > 0); true/false only
+    where the field is a switch."""
     for f in dataclasses.fields(obj):
         x = getattr(obj, f.name)
-        if x is None or isinstance(x, bool):
+        if isinstance(f.default, bool):
+            if not isinstance(x, bool):
+                raise ValueError(f"{prefix}.{f.name} must be true or false (got {x!r})")
             continue
+        if x is None:
+            continue
+        if isinstance(x, bool) or not isinstance(x, (int, float)):
+            raise ValueError(f"{prefix}.{f.name} must be a number (got {x!r})")
         if f.name.startswith("range_"):
             if not (x > 0.0):  # also rejects NaN
                 raise ValueError(f"{prefix}.{f.name} must be > 0 (got {x!r})")
             continue
         if not (math.isfinite(x) and x >= 0.0):
             raise ValueError(f"{prefix}.{f.name} must be finite and >= 0 (got {x!r})")
+        upper = _upper(f.name)
+        if upper is not None and x > upper[0]:
+            hi, unit, why = upper
+            raise ValueError(f"{prefix}.{f.name} must be at most {hi:g} {unit}: {why} (got {x!r})")
     rate = getattr(obj, "rate_hz", None)
     if rate is not None and rate <= 0.0:
         raise ValueError(f"{prefix}.rate_hz must be > 0 Hz or None (got {rate!r})")

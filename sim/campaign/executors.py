@@ -1,12 +1,14 @@
-"""Run many independent tasks, each isolated in its own process with a wall-clock limit.
+"""Run many independent tasks in warm worker processes, each task under a wall-clock limit.
 
-A task that segfaults, aborts, hangs or raises becomes that task's Outcome (status crashed,
-wall_timeout or error) and every other result is kept. A shared ProcessPoolExecutor cannot give
-this: one dead worker breaks the whole pool, `result(timeout=)` leaves a hung task running, and
-`max_tasks_per_child` deadlocks on Python 3.11 (CPython gh-115634).
+A task that segfaults, aborts, hangs, raises or exits becomes that task's Outcome (status
+crashed, wall_timeout or error), its worker is replaced, and every other result is kept. A shared
+ProcessPoolExecutor cannot give this: one dead worker breaks the whole pool, `result(timeout=)`
+leaves a hung task running, and `max_tasks_per_child` deadlocks on Python 3.11 (CPython gh-115634).
 
-- LocalExecutor: one child process per task from a forkserver (the server imports the heavy
-  modules once, so each child starts in milliseconds), at most `workers` at a time.
+- LocalExecutor: `workers` warm processes from a forkserver. Each runs its `warm` function once
+  (imports, compiled kernels, model files) before its first task, then runs task after task; a
+  task's wall-clock limit starts when the task is handed over, never during the warm-up.
+  `max_tasks_per_worker=1` gives a fresh process per task.
 - DaskExecutor: the same tasks on a Dask distributed cluster (optional extra `dask`); each Dask
   task runs `run_isolated`, which gives the task its own subprocess with the same limit, so a
   crash or hang never takes a Dask worker down and the statuses are the same as locally.
@@ -15,6 +17,7 @@ Both yield Outcomes in completion order; callers sort by index.
 
 from __future__ import annotations
 
+import copy
 import faulthandler
 import multiprocessing as mp
 import os
@@ -25,7 +28,6 @@ import sys
 import tempfile
 import time
 import traceback
-from collections import deque
 from dataclasses import dataclass
 from multiprocessing.connection import wait
 from typing import Any, Callable, Iterable, Iterator
@@ -66,39 +68,71 @@ def _describe_exit(code: int | None) -> str:
     return f"exited with code {code} without a result"
 
 
-def _child_main(conn, fn: Callable[[Any], Any], arg: Any, log_path: str) -> None:
-    """Entry point of one task's process: run fn(arg), send ("done", value) or ("error", tb).
-
-    stdout and stderr go to log_path; faulthandler writes the Python stack there on a segfault."""
-    fd = os.open(log_path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+def _redirect_output(log_path: str) -> None:
+    """Point fds 1 and 2 (and so faulthandler, which writes to fd 2) at log_path."""
     sys.stdout.flush()
     sys.stderr.flush()
+    fd = os.open(log_path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
     os.dup2(fd, 1)
     os.dup2(fd, 2)
     os.close(fd)
-    faulthandler.enable(file=sys.stderr)
-    faulthandler.register(signal.SIGUSR1, file=sys.stderr, all_threads=True)  # where a hung task is stuck
+
+
+def _run_one(fn: Callable[[Any], Any], arg: Any) -> tuple:
+    """(status, value or traceback, CPU time [s]) of fn(arg) in this process."""
+    cpu0 = time.process_time()
     try:
+        return OUTCOME_DONE, fn(arg), time.process_time() - cpu0
+    except BaseException:  # noqa: BLE001 - everything a task raises is its own failure
+        return OUTCOME_ERROR, traceback.format_exc(), time.process_time() - cpu0
+
+
+def _worker_main(conn, warm: tuple | None, warm_log: str) -> None:
+    """A warm worker: run warm once, say ("ready",), then run each (fn, arg, log_path) it is sent
+    and answer (status, value, cpu_s), until it is sent None or its parent goes away.
+
+    Each task's stdout and stderr go to its own log_path; faulthandler writes the Python stack
+    there on a segfault or abort, and on SIGUSR1 (where a hung task is stuck)."""
+    _redirect_output(warm_log)
+    faulthandler.enable(file=sys.stderr)
+    faulthandler.register(signal.SIGUSR1, file=sys.stderr, all_threads=True)
+    if warm is not None:
+        status, value, _ = _run_one(warm[0], warm[1])
+        if status != OUTCOME_DONE:
+            conn.send(("warm_error", value))
+            return
+    conn.send(("ready",))
+    while True:
         try:
-            msg = (OUTCOME_DONE, fn(arg), time.process_time())
-        except BaseException:  # noqa: BLE001 - everything a task raises is its own failure
-            msg = (OUTCOME_ERROR, traceback.format_exc(), time.process_time())
+            msg = conn.recv()
+        except (EOFError, OSError):  # the parent is gone
+            return
+        if msg is None:
+            return
+        fn, arg, log_path = msg
+        _redirect_output(log_path)
+        status, value, cpu = _run_one(fn, arg)
+        sys.stdout.flush()
+        sys.stderr.flush()
         try:
-            conn.send(msg)
+            conn.send((status, value, cpu))
         except Exception:  # noqa: BLE001 - e.g. an unpicklable result
-            conn.send((OUTCOME_ERROR, traceback.format_exc(), time.process_time()))
-    finally:
-        conn.close()
+            conn.send((OUTCOME_ERROR, traceback.format_exc(), cpu))
+
+
+_STARTING, _IDLE, _BUSY = "starting", "idle", "busy"
+_END = object()  # no more tasks
 
 
 @dataclass
-class _Running:
-    index: int
+class _Worker:
     proc: Any
     conn: Any
-    start: float
-    log_path: str
-    msg: tuple | None = None
+    since: float  # [s, monotonic] start of the warm-up, or of the task being run
+    state: str = _STARTING
+    index: int | None = None  # the task being run
+    log_path: str = ""
+    tasks_done: int = 0
 
     def take_log(self) -> str:
         try:
@@ -112,91 +146,192 @@ class _Running:
         return text
 
 
+class WorkerStartError(RuntimeError):
+    """Workers die or fail in their warm-up: no task could run."""
+
+
 class LocalExecutor:
-    """A process per task, at most `workers` at once, each killed after wall_limit_s [s].
+    """`workers` warm processes, each killed (and replaced) when a task passes wall_limit_s [s].
 
     context: a multiprocessing start method without fork's inherited state ('forkserver', the
-      default, or 'spawn'). preload: modules the forkserver imports once for every child."""
+      default, or 'spawn'). preload: modules the forkserver imports once for every worker.
+    warm: (fn, arg), a module-level function each worker runs once before its first task (not
+      under the wall limit, under warm_limit_s [s]). max_tasks_per_worker: replace a worker after
+      this many tasks (None: never; 1: a fresh process per task). A worker whose task raised is
+      replaced too, so no task runs after another's failure in the same process."""
+
+    START_FAILURES = 3  # warm-ups in a row that fail before run() gives up
 
     def __init__(self, workers: int | None = None, wall_limit_s: float = 600.0, context: str = "forkserver",
-                 preload: tuple[str, ...] = ()):
+                 preload: tuple[str, ...] = (), warm: tuple | None = None, max_tasks_per_worker: int | None = None,
+                 warm_limit_s: float = 900.0):
         if context not in ("forkserver", "spawn"):
             raise ValueError("context must be 'forkserver' or 'spawn' (fork copies the parent's threads and locks)")
+        if max_tasks_per_worker is not None and max_tasks_per_worker < 1:
+            raise ValueError("max_tasks_per_worker must be >= 1 or None")
         self.workers = workers or default_workers()
         self.wall_limit_s = wall_limit_s
+        self.warm = warm
+        self.max_tasks_per_worker = max_tasks_per_worker
+        self.warm_limit_s = warm_limit_s  # the first compile of the numba kernels on a machine takes ~1 min
         self._ctx = mp.get_context(context)
         if context == "forkserver" and preload:
             self._ctx.set_forkserver_preload(list(preload))
 
+    def with_warm(self, warm: tuple | None) -> "LocalExecutor":
+        """This executor with another warm-up (fn, arg) for its workers."""
+        other = copy.copy(self)
+        other.warm = warm
+        return other
+
     def describe(self) -> str:
-        return f"local, {self.workers} worker(s), a process per run"
+        if self.max_tasks_per_worker == 1:
+            return f"local, {self.workers} worker(s), a process per run"
+        return f"local, {self.workers} warm worker(s)"
 
     def run(self, fn: Callable[[Any], Any], tasks: Iterable[tuple[int, Any]]) -> Iterator[Outcome]:
         """Yield one Outcome per (index, arg) task as each finishes. fn must be importable
-        (a module-level function) so the child can find it."""
-        pending = deque(tasks)
-        running: dict[int, _Running] = {}
+        (a module-level function) so a worker can find it. tasks is read lazily, as workers
+        free up. Raises WorkerStartError when START_FAILURES warm-ups in a row fail."""
+        pending = iter(tasks)
+        head = next(pending, _END)  # the next task, read ahead: no worker is started for nothing
+        pool: list[_Worker] = []
+        failed_starts = 0
         with tempfile.TemporaryDirectory(prefix="skyscout-logs-") as log_dir:
             try:
-                while pending or running:
-                    while pending and len(running) < self.workers:
-                        index, arg = pending.popleft()
-                        running[index] = self._start(fn, index, arg, os.path.join(log_dir, f"task_{index}.log"))
-                    yield from self._collect(running)
+                while True:
+                    while head is not _END and len(pool) < self.workers:
+                        pool.append(self._start(log_dir))
+                    for w in pool:
+                        if head is not _END and w.state == _IDLE:
+                            self._hand(w, fn, head, log_dir)
+                            head = next(pending, _END)
+                    if head is _END:
+                        for w in [w for w in pool if w.state != _BUSY]:
+                            self._retire(w)
+                            pool.remove(w)
+                    if not pool:
+                        return
+                    for outcome, worker, started_ok in self._collect(pool):
+                        if worker is not None:  # ended: replaced on the next pass while tasks remain
+                            pool.remove(worker)
+                        if started_ok is False:
+                            failed_starts += 1
+                            if failed_starts >= self.START_FAILURES:
+                                raise WorkerStartError(f"{failed_starts} workers in a row failed their warm-up:\n"
+                                                       f"{outcome}")
+                        elif started_ok:
+                            failed_starts = 0
+                        if isinstance(outcome, Outcome):
+                            yield outcome
             finally:
-                for r in running.values():  # interrupted (Ctrl-C, generator closed): leave no orphans
-                    _kill(r.proc)
-                    r.conn.close()
+                for w in pool:  # interrupted (Ctrl-C, generator closed): leave no orphans
+                    _kill(w.proc)
+                    w.conn.close()
 
-    def _start(self, fn, index: int, arg: Any, log_path: str) -> _Running:
-        recv, send = self._ctx.Pipe(duplex=False)
-        proc = self._ctx.Process(target=_child_main, args=(send, fn, arg, log_path), name=f"skyscout-task-{index}",
+    def _start(self, log_dir: str) -> _Worker:
+        ours, theirs = self._ctx.Pipe(duplex=True)
+        warm_log = os.path.join(log_dir, f"warm_{time.monotonic_ns()}.log")
+        proc = self._ctx.Process(target=_worker_main, args=(theirs, self.warm, warm_log), name="skyscout-worker",
                                  daemon=True)
         proc.start()
-        send.close()  # the child holds the only write end: EOF on recv means it is gone
-        return _Running(index, proc, recv, time.monotonic(), log_path)
+        theirs.close()  # the worker holds the only other end: EOF on ours means it is gone
+        return _Worker(proc, ours, time.monotonic(), log_path=warm_log)
 
-    def _collect(self, running: dict[int, _Running]) -> Iterator[Outcome]:
+    def _hand(self, w: _Worker, fn, task: tuple[int, Any], log_dir: str) -> None:
+        index, arg = task
+        w.log_path = os.path.join(log_dir, f"task_{index}.log")
+        w.index, w.state, w.since = index, _BUSY, time.monotonic()
+        try:
+            w.conn.send((fn, arg, w.log_path))
+        except (OSError, EOFError):
+            pass  # the worker died meanwhile: its sentinel says so on the next wait
+
+    def _retire(self, w: _Worker) -> None:
+        """Ask an idle worker to leave; kill it if it does not."""
+        try:
+            w.conn.send(None)
+        except (OSError, EOFError):
+            pass
+        w.proc.join(timeout=5.0)
+        _kill(w.proc)
+        w.conn.close()
+        if w.state == _STARTING:
+            w.take_log()
+
+    def _collect(self, pool: list[_Worker]) -> Iterator[tuple[Outcome | str | None, _Worker | None, bool | None]]:
+        """Wait for a message, a death or a deadline; yield (outcome or warm-up error text,
+        the worker if it has ended, whether a warm-up succeeded (True/False) or None)."""
         now = time.monotonic()
-        next_deadline = min(r.start + self.wall_limit_s for r in running.values())
-        handles = [r.conn for r in running.values() if r.msg is None] + [r.proc.sentinel for r in running.values()]
-        ready = set(wait(handles, timeout=max(0.0, next_deadline - now)))
-        for index in list(running):
-            r = running[index]
-            if r.msg is None and r.conn in ready:
-                try:
-                    r.msg = r.conn.recv()
-                except (EOFError, OSError):
-                    r.msg = ("<eof>", None)
-            exited = r.proc.sentinel in ready or (r.msg is not None and r.msg[0] != "<eof>")
+        limits = {_BUSY: self.wall_limit_s, _STARTING: self.warm_limit_s}
+        deadlines = [w.since + limits[w.state] for w in pool if w.state in limits]
+        timeout = max(0.0, min(deadlines) - now) if deadlines else None
+        handles = [w.conn for w in pool] + [w.proc.sentinel for w in pool]
+        ready = set(wait(handles, timeout=timeout))
+        for w in list(pool):
+            if w.state == _IDLE and w.proc.sentinel not in ready:
+                continue
+            msg = None
+            if w.conn in ready or w.proc.sentinel in ready:
+                msg = _receive(w.conn)
             now = time.monotonic()
-            if exited:
-                if r.msg is None and r.conn.poll():
-                    try:
-                        r.msg = r.conn.recv()
-                    except (EOFError, OSError):
-                        r.msg = ("<eof>", None)
-                r.proc.join(timeout=10.0)
-                if r.proc.exitcode is None:  # sent its result but does not exit: end it
-                    _kill(r.proc)
-                wall = now - r.start
-                r.conn.close()
-                del running[index]
-                log = r.take_log()
-                if r.msg is not None and r.msg[0] == OUTCOME_DONE:
-                    yield Outcome(index, OUTCOME_DONE, value=r.msg[1], wall_time_s=wall, log=log, cpu_time_s=r.msg[2])
-                elif r.msg is not None and r.msg[0] == OUTCOME_ERROR:
-                    yield Outcome(index, OUTCOME_ERROR, error=r.msg[1], wall_time_s=wall, log=log, cpu_time_s=r.msg[2])
+            if w.state == _STARTING:
+                if msg is not None and msg[0] == "ready":
+                    w.state = _IDLE
+                    w.take_log()  # what the warm-up printed (a compile notice) is nobody's run log
+                    yield None, None, True
+                elif msg is not None or w.proc.sentinel in ready or now - w.since >= self.warm_limit_s:
+                    why = msg[1] if msg is not None and msg[0] == "warm_error" else (
+                        f"worker {_describe_exit(w.proc.exitcode)} in its warm-up"
+                        if w.proc.sentinel in ready else f"warm-up longer than {self.warm_limit_s:g} s")
+                    _kill(w.proc)
+                    w.conn.close()
+                    log = w.take_log()
+                    yield f"{why}\n{log}", w, False
+            elif w.state == _IDLE:  # died between tasks: nothing lost
+                _kill(w.proc)
+                w.conn.close()
+                yield None, w, None
+            elif msg is not None:
+                status, value, cpu = msg
+                w.tasks_done += 1
+                index, wall = w.index, now - w.since
+                log = w.take_log()
+                w.state, w.index = _IDLE, None
+                ended = (status != OUTCOME_DONE or w.proc.sentinel in ready  # died right after answering
+                         or (self.max_tasks_per_worker is not None and w.tasks_done >= self.max_tasks_per_worker))
+                if ended:  # after a failure a fresh worker flies the next task
+                    self._retire(w)
+                if status == OUTCOME_DONE:
+                    out = Outcome(index, OUTCOME_DONE, value=value, wall_time_s=wall, log=log, cpu_time_s=cpu)
                 else:
-                    yield Outcome(index, OUTCOME_CRASHED, error=_describe_exit(r.proc.exitcode), wall_time_s=wall,
-                                  log=log)
-            elif now - r.start >= self.wall_limit_s:
-                _dump_stack(r.proc)
-                _kill(r.proc)
-                r.conn.close()
-                del running[index]
-                yield Outcome(index, OUTCOME_WALL_TIMEOUT, error=f"killed after the wall-clock limit of {self.wall_limit_s:g} s",
-                              wall_time_s=now - r.start, log=r.take_log())
+                    out = Outcome(index, OUTCOME_ERROR, error=value, wall_time_s=wall, log=log, cpu_time_s=cpu)
+                yield out, (w if ended else None), None
+            elif w.proc.sentinel in ready:
+                w.proc.join(timeout=10.0)
+                w.conn.close()
+                yield Outcome(w.index, OUTCOME_CRASHED, error=_describe_exit(w.proc.exitcode),
+                              wall_time_s=now - w.since, log=w.take_log()), w, None
+            elif now - w.since >= self.wall_limit_s:
+                _dump_stack(w.proc)
+                _kill(w.proc)
+                w.conn.close()
+                yield Outcome(w.index, OUTCOME_WALL_TIMEOUT,
+                              error=f"killed after the wall-clock limit of {self.wall_limit_s:g} s",
+                              wall_time_s=now - w.since, log=w.take_log()), w, None
+
+
+def _receive(conn) -> tuple | None:
+    """The next message on conn if one is waiting, else None (also when the other end died,
+    or sent half a message)."""
+    try:
+        if conn.poll():
+            return conn.recv()
+    except (EOFError, OSError, pickle.UnpicklingError):
+        return None
+    except Exception:  # noqa: BLE001 - a result that cannot be unpickled here
+        return (OUTCOME_ERROR, traceback.format_exc(), None)
+    return None
 
 
 def _dump_stack(proc, wait_s: float = 0.2) -> None:

@@ -14,10 +14,12 @@ import io
 import json
 import math
 import os
+import pickle
 import platform
 import subprocess
 import sys
 import time
+from collections import OrderedDict
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
@@ -35,6 +37,10 @@ from skyscout.sim.config.scenario import scenario_from_dict
 from skyscout.sim.flight.fly import fly_scenario
 from skyscout.sim.campaign.report import write_report
 from skyscout.sim.flight.fly import default_output_folder, fly_scenario, summary, write_command_outputs
+from skyscout.sim.flight.planning import plan_scenario
+from skyscout.sim.plants.jsbsim.properties import open_fdm
+from skyscout.gnc import fcc
+from skyscout.planner import kernels as planner_kernels
 from skyscout.sim.viz.writer import report_failed_recording, writer_for
 
 TRACK_EVERY = 5  # keep every 5th 50 Hz row (10 Hz) of a run's track for the plots and the recording
@@ -75,14 +81,82 @@ def run_scenario(task: RunTask):
 
 def fly_run(task: RunTask) -> dict:
     """Fly one campaign run in this process: {"metrics": ..., "track": {column: array}} or
-    {"bad_input": [problem lines]}. This is the function the executors run in each child."""
+    {"bad_input": [problem lines]}. This is the function the executors run in each worker; the
+    take-off plan comes from this process's plan cache (the plan the run would compute itself)."""
 
     try:
         sc = run_scenario(task)
     except InputError as exc:
         return {"bad_input": [str(p) for p in exc.problems]}
-    result = fly_scenario(sc, seed=task.seed)
+    result = fly_scenario(sc, seed=task.seed, plan=PLANS.plan(sc))
     return {"metrics": dict(result.metrics), "track": decimated_track(result.trajectory)}
+
+
+class PlanCache:
+    """Take-off plans of this process by their planning inputs (the arguments plan_scenario hands
+    the planner: algorithm, map, start pose, goal, goal heading, planner parameters, and the
+    wind-aware planner with its known wind), so runs that differ only in what the planner does
+    not read (turbulence, gusts, sensors, seeds, plant) share one plan.
+
+    The take-off plan is limited by planner.time_limit_s, a wall-clock limit (max_expansions is
+    unset), so only a plan whose whole computation took less than that limit is kept: no search
+    inside it can have reached the limit (each started after the call began and was checked
+    before it ended), so it is the deterministic plan of those inputs, the one the run computes
+    itself. A plan that came near the limit is used by its own run only. Keys are pickles:
+    equal bytes mean equal inputs (a -0.0 or a NaN can only cost a miss)."""
+
+    def __init__(self, size: int = 64):
+        self.size = size
+        self._plans: OrderedDict[bytes, object] = OrderedDict()
+        self.hits = self.misses = 0
+
+    @staticmethod
+    def key(sc) -> bytes:
+        algorithm = sc.spec.planner.algorithm
+        fn = None if algorithm == "standard" else sc.planner_fn()
+        return pickle.dumps((algorithm, sc.world(), sc.start_pose(), sc.goal_ne_m(), sc.goal_heading_rad(),
+                             sc.planner_params(), fn), protocol=pickle.HIGHEST_PROTOCOL)
+
+    def plan(self, sc):
+        """plan_scenario(sc), from the cache when its inputs were planned before; None without a goal."""
+        if sc.spec.goal is None:
+            return None
+        key = self.key(sc)
+        plan = self._plans.get(key)
+        if plan is not None:
+            self.hits += 1
+            self._plans.move_to_end(key)
+            return plan
+        self.misses += 1
+        planner_kernels.warm_up()  # the compiler must not count against the time below
+        t0 = time.perf_counter()
+        plan = plan_scenario(sc)
+        if time.perf_counter() - t0 < sc.planner_params().time_limit_s:
+            self._plans[key] = plan
+            if len(self._plans) > self.size:
+                self._plans.popitem(last=False)
+        return plan
+
+
+PLANS = PlanCache()  # one per worker process
+
+
+def warm_worker(task: RunTask | None) -> None:
+    """Once per worker, before its first run (LocalExecutor's warm): load the compiled planner and
+    FCC kernels and the JSBSim model files, and fly the campaign's first run for one second on
+    each plant, so every lazy import, numba cache load and one-off table (the linear plant's
+    discretisation) is paid here and no run's clock or wall-clock limit includes it."""
+    planner_kernels.warm_up()
+    fcc.warm_up()
+    open_fdm(1.0 / 200.0)
+    if task is None:
+        return
+    try:
+        sc = run_scenario(task)
+    except InputError:
+        return
+    for plant in ("linear", "jsbsim"):
+        fly_scenario(sc.with_overrides({"duration_s": 1.0}), plant=plant, seed=task.seed)
 
 
 def decimated_track(traj) -> dict[str, np.ndarray]:
@@ -157,27 +231,35 @@ def tasks_for(campaign_spec: CampaignSpec, base_raw: dict, base_source: str, see
 
 # ----- progress -----------------------------------------------------------------------------------
 class Progress:
-    """A bar redrawn in place on a terminal; one plain line per finished run otherwise."""
+    """A bar redrawn in place on a terminal; one plain line per finished run otherwise. Both show
+    the runs per second of this invocation and the time left at that rate."""
 
-    def __init__(self, total: int, already: int, stream=None):
+    def __init__(self, total: int, already: int, stream=None, clock=time.monotonic):
         self.stream = stream or sys.stderr
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
         self.total, self.done, self.failed = total, already, 0
-        self.start = time.monotonic()
+        self.clock = clock
+        self.start = clock()
         self.fresh = 0
+        self._drawn = -1.0
 
     def update(self, rec: dict) -> None:
         self.done += 1
         self.fresh += 1
         self.failed += not rec["passed"]
-        elapsed = time.monotonic() - self.start
+        now = self.clock()
+        elapsed = now - self.start
         left = self.total - self.done
-        eta = elapsed / self.fresh * left if self.fresh else 0.0
+        rate = self.fresh / elapsed if elapsed > 0 else 0.0
+        eta = left / rate if rate > 0 else 0.0
         if self.tty:
+            if left and now - self._drawn < 0.1:  # 10,000 fast runs: at most 10 redraws a second
+                return
+            self._drawn = now
             width = 30
             filled = int(width * self.done / max(1, self.total))
             self.stream.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} "
-                              f"failed {self.failed}  eta {eta:5.0f} s ")
+                              f"failed {self.failed}  {rate:6.2f} runs/s  eta {_clock(eta)} ")
             if left == 0:
                 self.stream.write("\n")
         else:
@@ -185,8 +267,17 @@ class Progress:
             if rec.get("error"):
                 why += f": {str(rec['error']).strip().splitlines()[-1]}"
             self.stream.write(f"run {rec['index']} {'pass' if rec['passed'] else 'FAIL'} {rec['status']}"
-                              f" {rec['wall_time_s']:.1f} s [{self.done}/{self.total}]{why}\n")
+                              f" {rec['wall_time_s']:.1f} s [{self.done}/{self.total}, {rate:.2f} runs/s, "
+                              f"eta {_clock(eta)}]{why}\n")
         self.stream.flush()
+
+
+def _clock(s: float) -> str:
+    """[s] as h:mm:ss (or m:ss)."""
+    s = int(round(s))
+    h, m = divmod(s, 3600)
+    m, sec = divmod(m, 60)
+    return f"{h}:{m:02d}:{sec:02d}" if h else f"{m}:{sec:02d}"
 
 
 # ----- the campaign -------------------------------------------------------------------------------
@@ -231,6 +322,9 @@ def run_campaign(campaign: Campaign, out_dir: Path, executor, resume: bool = Fal
     tasks = {t.index: t for t in tasks_for(spec, base_raw, base_source, seeds, todo)}
     progress = Progress(spec.n_runs, len(done), progress_stream)
     executed = []
+    if isinstance(executor, LocalExecutor) and executor.warm is None and tasks:
+        # each warm worker flies the first run briefly before its first run (warm_worker)
+        executor = executor.with_warm((warm_worker, next(iter(tasks.values()))))
     for outcome in executor.run(run_fn, ((i, t) for i, t in tasks.items())):
         rec, track = record_from_outcome(spec, tasks[outcome.index], outcome)
         write_run(out_dir, rec, track, outcome.log)
@@ -253,7 +347,7 @@ def make_executor(workers: int | None, scheduler: str | None, wall_limit_s: floa
         except (OSError, TimeoutError) as exc:
             raise InputError([Problem("--scheduler", None, "", f"cannot reach the Dask scheduler: {exc}", scheduler,
                                       True)]) from None
-    # the forkserver imports these once; each run's process is then forked ready to fly
+    # the forkserver imports these once; each worker is forked from it, warms up (warm_worker) and flies many runs
     return LocalExecutor(workers=workers, wall_limit_s=wall_limit_s, context="forkserver",
                          preload=("skyscout.sim.campaign.runner", "skyscout.sim.flight.fly"))
 

@@ -36,6 +36,7 @@ PRELOAD = ("skyscout.sim.campaign.runner", "skyscout.sim.flight.fly", __name__)
 
 # ----- tasks the executor tests run (module level, so a child process can import them) ----------
 def fault_task(i: int) -> dict:
+    print(f"pid={os.getpid()}", flush=True)  # which worker ran it, read back from the task's log
     if i == 1:
         ctypes.string_at(0)  # null-pointer read: SIGSEGV
     if i == 2:
@@ -56,8 +57,9 @@ def test_local_executor_isolates_every_kind_of_failure():
     # the forkserver imports this module once, so the limit is not spent importing it per child
     ex = LocalExecutor(workers=2, wall_limit_s=2.0, preload=PRELOAD)
     t0 = time.monotonic()
-    out = {o.index: o for o in ex.run(fault_task, [(i, i) for i in range(10)])}
+    order = list(ex.run(fault_task, [(i, i) for i in range(10)]))  # completion order
     wall = time.monotonic() - t0
+    out = {o.index: o for o in order}
     assert sorted(out) == list(range(10))
     assert out[1].status == OUTCOME_CRASHED and "SIGSEGV" in out[1].error
     assert out[2].status == OUTCOME_CRASHED and "SIGABRT" in out[2].error
@@ -68,8 +70,50 @@ def test_local_executor_isolates_every_kind_of_failure():
     assert out[5].status == OUTCOME_CRASHED and "code 3" in out[5].error
     good = [0, 6, 7, 8, 9]
     assert all(out[i].status == OUTCOME_DONE and out[i].value["square"] == i * i for i in good)
-    assert len({out[i].value["pid"] for i in good}) == len(good)  # a fresh process per task
     assert wall < HANG_S / 4  # the hang was killed, not waited for
+    # warm workers: several tasks per process, each with its own log, and no task in a process
+    # after a failure in it (the worker is replaced)
+    pid = {o.index: int(o.log.split("pid=")[1].split()[0]) for o in order}
+    assert all(o.log.count("pid=") == 1 for o in order)
+    assert all(out[i].value["pid"] == pid[i] for i in good)
+    assert len({pid[i] for i in good}) < len(good)
+    for k, o in enumerate(order):
+        if o.status != OUTCOME_DONE:
+            assert all(pid[later.index] != pid[o.index] for later in order[k + 1:]), o.index
+
+
+def test_a_process_per_task_when_asked():
+    """max_tasks_per_worker=1: every task in a fresh process (the isolation of issue 7)."""
+    ex = LocalExecutor(workers=2, wall_limit_s=10.0, preload=PRELOAD, max_tasks_per_worker=1)
+    out = list(ex.run(fault_task, [(i, i) for i in (0, 6, 7, 8)]))
+    assert len({o.value["pid"] for o in out}) == 4
+
+
+def slow_warm(seconds: float) -> None:
+    time.sleep(seconds)
+
+
+def failing_warm(_) -> None:
+    raise RuntimeError("no model here")
+
+
+def test_warm_up_is_not_charged_to_the_wall_limit():
+    """GIVEN a 1.5 s warm-up and a 1 s wall limit, THEN the tasks still finish: the limit starts when
+    a task is handed to a warm worker, and each worker warms up once, not per task."""
+    ex = LocalExecutor(workers=2, wall_limit_s=1.0, preload=PRELOAD, warm=(slow_warm, 1.5))
+    t0 = time.monotonic()
+    out = list(ex.run(fault_task, [(i, i) for i in (0, 6, 7, 8, 9, 10)]))
+    assert all(o.status == OUTCOME_DONE for o in out) and len(out) == 6
+    assert time.monotonic() - t0 < 6 * 1.5  # not a warm-up per task
+    assert max(o.wall_time_s for o in out) < 1.0
+
+
+def test_a_warm_up_that_always_fails_stops_the_run():
+    from skyscout.sim.campaign.executors import WorkerStartError
+
+    ex = LocalExecutor(workers=1, wall_limit_s=10.0, preload=PRELOAD, warm=(failing_warm, None))
+    with pytest.raises(WorkerStartError, match="no model here"):
+        list(ex.run(fault_task, [(0, 0)]))
 
 
 def test_run_isolated_gives_the_same_statuses():
@@ -286,16 +330,33 @@ class _Stream:
 
 
 def test_progress_is_a_bar_on_a_terminal_and_lines_otherwise():
+    """Both show runs/s of this invocation and the time left at that rate (2 s per run here)."""
     from skyscout.sim.campaign.runner import Progress
 
     recs = [{"index": i, "passed": i != 1, "status": "ok" if i != 1 else "worker_crash", "wall_time_s": 1.0,
              "failed_checks": [] if i != 1 else ["status worker_crash"], "error": None} for i in range(3)]
     tty, plain = _Stream(True), _Stream(False)
     for stream in (tty, plain):
-        p = Progress(4, 1, stream)  # one run already done (a resume)
+        ticks = iter([0.0, 2.0, 4.0, 6.0])
+        p = Progress(5, 1, stream, clock=lambda: next(ticks))  # one run already done (a resume)
         for r in recs:
             p.update(r)
-    assert tty.text.count("\r") == 3 and "4/4" in tty.text and tty.text.endswith("\n") and "failed 1" in tty.text
+    assert tty.text.count("\r") == 3 and "4/5" in tty.text and "failed 1" in tty.text
+    assert "0.50 runs/s" in tty.text and "eta 0:02" in tty.text  # 1 run left at 0.5 runs/s
     lines = plain.text.splitlines()
     assert len(lines) == 3 and "\r" not in plain.text
-    assert lines[1].startswith("run 1 FAIL worker_crash") and "[3/4]" in lines[1]
+    assert lines[1].startswith("run 1 FAIL worker_crash") and "[3/5, 0.50 runs/s, eta 0:04]" in lines[1]
+
+
+def test_progress_bar_redraws_at_most_ten_times_a_second():
+    """10,000 fast runs must not spend their time redrawing: updates within 0.1 s are folded,
+    and the last one is always drawn."""
+    from skyscout.sim.campaign.runner import Progress
+
+    rec = {"index": 0, "passed": True, "status": "ok", "wall_time_s": 0.01, "failed_checks": [], "error": None}
+    tty = _Stream(True)
+    ticks = iter([0.0] + [0.01 * k for k in range(1, 101)])
+    p = Progress(100, 0, tty, clock=lambda: next(ticks))
+    for _ in range(100):
+        p.update(rec)
+    assert 9 <= tty.text.count("\r") <= 12 and "100/100" in tty.text and tty.text.endswith("\n")

@@ -18,8 +18,8 @@ import time
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
-from skyscout.sim.config.yamlio import InputError, Problem
-from skyscout.sim.core.files import output_path_problem
+from skyscout.sim.config.yamlio import SEED_MAX, InputError, Problem
+from skyscout.sim.core.files import output_alias_problems, output_path_problem
 from skyscout.sim.core.resources import find_input
 
 EXIT_OK = 0
@@ -37,14 +37,29 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(EXIT_BAD_INPUT)
 
 
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text, 10)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number (got {text!r})") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0 (got {value})")
-    return value
+def _whole_number(high: int, why: str):
+    """An argparse type: a whole number in [0, high]."""
+
+    def parse(text: str) -> int:
+        shown = text if len(text) <= 40 else text[:30] + f"... ({len(text)} characters)"
+        if len(text.strip()) > len(str(high)) + 1:  # int() of 100,000 digits is refused (and slow)
+            raise argparse.ArgumentTypeError(f"must be at most {high} ({why}) (got {shown!r})")
+        try:
+            value = int(text, 10)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a whole number (got {shown!r})") from None
+        if value < 0:
+            raise argparse.ArgumentTypeError(f"must be >= 0 (got {value})")
+        if value > high:
+            raise argparse.ArgumentTypeError(f"must be at most {high} ({why}) (got {value})")
+        return value
+    parse.__name__ = "whole number"  # argparse names the type in its messages
+    return parse
+
+
+_seed = _whole_number(SEED_MAX, "the range of a scenario's seed")
+_run_index = _whole_number(10**6, "a campaign has at most 1e6 runs")
+_workers = _whole_number(1024, "processes on one machine")
 
 
 _EXIT_CODES = {
@@ -120,7 +135,7 @@ def _build_parser() -> argparse.ArgumentParser:
     fl.add_argument("scenario", type=Path, help=_SCENARIO_HELP)
     fl.add_argument("--plant", choices=["jsbsim", "linear"], default=None,
                     help="the aircraft model (default: the scenario's plant, itself default jsbsim)")
-    fl.add_argument("--seed", type=_positive_int, default=None, metavar="N",
+    fl.add_argument("--seed", type=_seed, default=None, metavar="N",
                     help="seed of wind, sensors and turbulence (default: the scenario's seed, itself default 0)")
     fl.add_argument("--out", type=Path, default=None, metavar="DIR",
                     help="output folder for metrics.json, trajectory.csv, plan.json (default out/<scenario name>)")
@@ -131,7 +146,7 @@ def _build_parser() -> argparse.ArgumentParser:
                     help="a campaign file, or the name of a shipped one (`skyscout scenarios` lists them)")
     ca.add_argument("--out", type=Path, default=None, metavar="DIR",
                     help="campaign folder (default out/campaigns/<campaign name>); it must be new unless --resume")
-    ca.add_argument("--workers", type=_positive_int, default=None, metavar="N",
+    ca.add_argument("--workers", type=_workers, default=None, metavar="N",
                     help="local processes flying at once (default: the machine's cores)")
     ca.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
                     help="fly the runs on this Dask scheduler's cluster instead of locally (extra: dask)")
@@ -140,7 +155,7 @@ def _build_parser() -> argparse.ArgumentParser:
 
     rp = _command(sub, "replay", "fly run I of a campaign again, bit for bit, from the campaign folder alone")
     rp.add_argument("dir", type=Path, metavar="DIR", help="the campaign folder (it holds manifest.json)")
-    rp.add_argument("--run", type=_positive_int, required=True, metavar="I", help="the run's index, from 0")
+    rp.add_argument("--run", type=_run_index, required=True, metavar="I", help="the run's index, from 0")
     rp.add_argument("--rrd", type=Path, default=None, metavar="FILE", help="write a Rerun recording of the run")
     rp.add_argument("--out", type=Path, default=None, metavar="DIR2",
                     help="output folder (default DIR/replay/run_NNNNN)")
@@ -208,9 +223,27 @@ _OUTPUTS = {
 }
 
 
+# the files a fly or replay --out folder receives (sim.flight.fly.write_flight_outputs)
+FLIGHT_OUTPUT_FILES = ("metrics.json", "trajectory.csv", "plan.json")
+
+
+def output_aliases(args, out_dir: Path | None = None) -> list[Problem]:
+    """Output options that name the same file as another output (or a file the --out folder
+    receives): each would silently replace the other. out_dir: the --out folder when it is a
+    default the command chose (None: args.out)."""
+    named = []
+    for name, is_dir in _OUTPUTS.get(args.command, ()):
+        value = out_dir if (name == "out" and out_dir is not None) else getattr(args, name, None)
+        if value is not None:
+            named.append((f"--{name}", Path(value), FLIGHT_OUTPUT_FILES if is_dir and args.command != "campaign"
+                          else (() if is_dir else None)))
+    return [Problem(option, None, "", reason, str(value), True) for option, value, reason in output_alias_problems(named)]
+
+
 def _check_outputs(args) -> None:
-    """Every output option names a place that can be written: checked before any work starts,
-    so an unwritable --rrd or --out is bad input (exit 2), not a failure after the flight."""
+    """Every output option names a place that can be written, and no two outputs name the same
+    file: checked before any work starts, so an unwritable --rrd or --out is bad input (exit 2),
+    not a failure after the flight, and `--rrd DIR/trajectory.csv` is refused, not a lost CSV."""
     problems = []
     for name, is_dir in _OUTPUTS.get(args.command, ()):
         value = getattr(args, name, None)
@@ -218,6 +251,7 @@ def _check_outputs(args) -> None:
             reason = output_path_problem(value, is_dir=is_dir)
             if reason is not None:
                 problems.append(Problem(f"--{name}", None, "", reason, str(value), True))
+    problems.extend(output_aliases(args))
     if problems:
         raise InputError(problems)
 

@@ -9,7 +9,8 @@ from typing import Any
 from skyscout.sim.campaign.runner import TIMING_METRICS, replay_task, run_scenario
 from skyscout.sim.campaign.runs import read_run
 from skyscout.sim.core.files import _jsonable
-from skyscout.sim.flight.fly import default_output_folder, fly_scenario, summary, write_command_outputs
+from skyscout.sim.cli.fly import fly_trimmed, out_folder
+from skyscout.sim.flight.fly import summary, write_command_outputs
 from skyscout.sim.viz.writer import report_failed_recording, writer_for
 
 
@@ -18,8 +19,8 @@ def run(args) -> int:
     with writer_for(args.rrd) as writer:  # warms up while the run is flown
         task = replay_task(Path(args.dir), args.run)
         sc = run_scenario(task)
-        result = fly_scenario(sc, seed=task.seed)
-        out = Path(args.out) if args.out else default_output_folder(Path(args.dir) / "replay" / f"run_{task.index:05d}")
+        out = Path(out_folder(args, Path(args.dir) / "replay" / f"run_{task.index:05d}"))
+        result = fly_trimmed(sc, seed=task.seed)
         recording_error = write_command_outputs(result, out, args.rrd, writer)
     print(f"run {task.index} seed {task.seed}: " + summary(result))
     recorded = read_run(Path(args.dir), task.index)

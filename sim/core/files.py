@@ -157,3 +157,26 @@ def _output_path_problem(path: Path, is_dir: bool) -> str | None:
     except OSError as exc:
         return f"cannot write in {folder} ({exc.strerror or exc})"
     return None
+
+
+def _same_file_key(path: Path) -> str:
+    """One spelling per file: absolute, symbolic links of existing parts resolved, case as the
+    file system compares it."""
+    return os.path.normcase(os.path.realpath(os.path.abspath(path)))
+
+
+def output_alias_problems(named: list[tuple[str, Path, tuple[str, ...] | None]]) -> list[tuple[str, Path, str]]:
+    """Outputs that would write the same file: (option, path, reason) for each output naming a
+    file an earlier one writes. named: (option, path, files) with files None for a file output,
+    or the names a folder output writes inside it (the folder itself counts too)."""
+    written: dict[str, str] = {}  # file key -> what writes it
+    out = []
+    for option, path, files in named:
+        own = [(_same_file_key(path), f"{option}" if files is None else f"the {option} folder")]
+        own += [(_same_file_key(path / name), f"{option}'s {name}") for name in (files or ())]
+        clash = next((written[k] for k, _ in own if k in written), None)
+        if clash is not None:
+            out.append((option, path, f"names the same file as {clash}: one would replace the other"))
+            continue
+        written.update((k, label) for k, label in own)
+    return out

@@ -360,3 +360,111 @@ def test_progress_bar_redraws_at_most_ten_times_a_second():
     for _ in range(100):
         p.update(rec)
     assert 9 <= tty.text.count("\r") <= 12 and "100/100" in tty.text and tty.text.endswith("\n")
+
+
+# ----- warm workers fly as fresh processes do ---------------------------------------------------
+MIXED = f"""\
+name: mixed
+base: {BASE}
+n_runs: 6
+master_seed: 777
+overrides: {{duration_s: 20, sensors: {{profile: fcc}}}}
+dispersions:
+  plant: {{choice: [linear, jsbsim]}}
+  wind:
+    speed_mps: {{uniform: [0, 6]}}
+    from_deg: {{uniform: [0, 360]}}
+    turbulence: {{choice: [none, light]}}
+"""
+
+
+def fly_whole(task) -> dict:
+    """fly_run's flight (plan cache included), returning the whole 50 Hz trajectory."""
+    from skyscout.sim.campaign.runner import PLANS, run_scenario
+    from skyscout.sim.flight.fly import fly_scenario
+
+    sc = run_scenario(task)
+    r = fly_scenario(sc, seed=task.seed, plan=PLANS.plan(sc))
+    return {"metrics": r.metrics, "traj": {c: np.asarray(r.trajectory[c]) for c in r.trajectory.columns},
+            "pid": os.getpid(), "plan_hits": PLANS.hits}
+
+
+def _flight_equal(a: dict, b: dict) -> None:
+    ma = {k: v for k, v in a["metrics"].items() if k not in TIMING_METRICS}
+    mb = {k: v for k, v in b["metrics"].items() if k not in TIMING_METRICS}
+    assert json.dumps(ma, sort_keys=True) == json.dumps(mb, sort_keys=True)  # NaN-safe, exact floats
+    assert a["traj"].keys() == b["traj"].keys()
+    for col, arr in a["traj"].items():
+        np.testing.assert_array_equal(arr, b["traj"][col], err_msg=col)  # bit-identical, no tolerance
+
+
+@pytest.mark.jsbsim
+def test_runs_in_a_warm_worker_equal_runs_in_fresh_processes(tmp_path):
+    """GIVEN 6 runs (JSBSim and linear, dispersed wind and turbulence, noisy FCC sensors), WHEN one
+    warm worker flies them one after another (after its warm-up flight, each after the others,
+    with the take-off plan from its cache) and each is flown again alone in a fresh interpreter
+    (run_isolated: what replay does), THEN metrics and every 50 Hz trajectory column are equal."""
+    pytest.importorskip("jsbsim")
+    from skyscout.sim.campaign.runner import tasks_for, warm_worker
+    from skyscout.sim.core.files import _jsonable
+
+    p = tmp_path / "mixed.yaml"
+    p.write_text(MIXED)
+    c = load_campaign(p)
+    tasks = tasks_for(c.spec, _jsonable(c.base_raw), str(c.base_path), run_seeds(777, 6), range(6))
+    plants = {t.overrides["plant"] for t in tasks}
+    assert plants == {"linear", "jsbsim"}, "the seed should disperse both plants"
+    ex = LocalExecutor(workers=1, wall_limit_s=120.0, preload=PRELOAD, warm=(warm_worker, tasks[-1]))
+    warm = {o.index: o for o in ex.run(fly_whole, [(t.index, t) for t in tasks])}
+    assert all(o.status == OUTCOME_DONE for o in warm.values()), [o.error for o in warm.values()]
+    assert len({o.value["pid"] for o in warm.values()}) == 1  # one process flew them all
+    assert max(o.value["plan_hits"] for o in warm.values()) == 5  # planned once, 5 runs from the cache
+    for t in tasks:
+        fresh = run_isolated(fly_whole, t, t.index, 120.0)
+        assert fresh.status == OUTCOME_DONE, fresh.error
+        assert fresh.value["plan_hits"] == 0
+        _flight_equal(warm[t.index].value, fresh.value)
+
+
+# ----- the plan cache ------------------------------------------------------------------------------
+def _plan_doc(plan) -> str:
+    doc = plan.to_document()
+    doc.pop("plan_time_s")  # measures the computer (TIMING_METRICS)
+    return json.dumps(doc)
+
+
+def test_plan_cache_gives_the_plan_a_run_computes_itself():
+    """Runs that differ in what the planner does not read share a plan, equal to the one planned
+    afresh; a start pose or a wind-aware planner's wind that differs is another plan."""
+    from skyscout.sim.campaign.runner import PlanCache
+    from skyscout.sim.config.scenario import load_scenario
+    from skyscout.sim.flight.planning import plan_scenario
+
+    base = load_scenario(BASE)
+    cache = PlanCache()
+    a = cache.plan(base.with_overrides({"wind": {"speed_mps": 3.0, "from_deg": 90, "turbulence": "light"}}))
+    b = cache.plan(base.with_overrides({"wind": {"speed_mps": 5.0, "from_deg": 10}, "plant": "linear"}))
+    assert (cache.hits, cache.misses) == (1, 1) and b is a
+    assert _plan_doc(a) == _plan_doc(plan_scenario(base))
+    moved = base.with_overrides({"start": {"pos_ne_m": [110, 100]}})
+    assert cache.plan(moved).segments != a.segments and cache.misses == 2
+    windy = {"planner": {"wind_aware": "radius"}}
+    w1 = cache.plan(base.with_overrides({**windy, "wind": {"speed_mps": 4.0, "from_deg": 90}}))
+    w2 = cache.plan(base.with_overrides({**windy, "wind": {"speed_mps": 4.0, "from_deg": 180}}))
+    assert cache.misses == 4 and w1 is not w2  # the known wind is a planning input here
+    again = base.with_overrides({**windy, "wind": {"speed_mps": 4.0, "from_deg": 180}})
+    assert _plan_doc(cache.plan(again)) == _plan_doc(plan_scenario(again))
+    assert cache.hits == 2
+
+
+def test_plan_cache_keeps_no_plan_that_came_near_its_wall_clock_limit():
+    """The take-off plan is limited in wall-clock time: a plan whose computation reached the limit
+    depends on the machine's load, so it is not shared with other runs."""
+    from skyscout.sim.campaign.runner import PlanCache
+    from skyscout.sim.config.scenario import load_scenario
+
+    tight = load_scenario(BASE).with_overrides({"planner": {"time_limit_s": 1e-4}})
+    cache = PlanCache()
+    first = cache.plan(tight)
+    second = cache.plan(tight)
+    assert cache.hits == 0 and cache.misses == 2 and second is not first

@@ -384,6 +384,8 @@ class LinearPlant:
         self.max_step_s = float(max_step_s)
         self._dt_s = None  # the dt of the last step and its (matrix, sub-steps, sub-step)
         self._s = None
+        _warm_up(self)
+
 
     def discrete(self, dt_s: float) -> tuple:
         """(lon rows [Ad|Bd], lat rows [Ad|Bd]) for a step of dt_s [s], cached per dt."""
@@ -460,6 +462,27 @@ class LinearPlant:
                      air.vel_ned_mps, air.omega_frd_radps, n_sub, h, out)
         # the state's arrays are views of this step's own out
         return _make_state(r[12], out[0:3], out[3:6], out[6:9], out[9:12], r[13], r[14], r[15], out[12:15], r[:12])
+
+
+_WARM = False
+
+
+def _warm_up(plant: LinearPlant) -> None:
+    """Once per process, from the constructor (before a flight's clock starts): load the compiled
+    kernels from numba's cache and discretise the model for the full step (scipy's first expm),
+    so the first reset() and step() of a process cost what later ones do."""
+    global _WARM
+    m = plant._step_matrix(plant.max_step_s)  # per plant, from the per-process _ZOH_CACHE after the first
+    if _WARM:
+        return
+    s = np.zeros(N_S)
+    s[S_V0] = 13.0
+    out = np.empty(N_OUT)
+    _observe(s, plant._cont, out)
+    air = np.zeros(3)
+    air.flags.writeable = False  # as an AirSample's arrays are: the signature flights call
+    _advance(s, m, 0.0, 0.0, 0.0, 0.0, air, air, 1, plant.max_step_s, out)
+    _WARM = True
 
 
 class LinearPlantBatch:

@@ -4,7 +4,8 @@ Trims JSBSim at the identified trim point (13 m/s, 100 m), linearises it (SI, id
 order, thesis input units and signs), and compares modes, moment-row derivatives and every
 matrix entry; flies the thesis Table 4.1 identification inputs through the nonlinear JSBSim
 plant and compares p, q, r, phi, theta with the identified model's response (NRMSE); checks
-every fitted coefficient against its physical bound (sim/model_id/fit.py BOUNDS); draws Bode plots; says
+every fitted coefficient against its physical bound (sim/model_id/fit.py BOUNDS); draws Bode plots
+(each magnitude in its own unit) and the doublet time histories it scores; says
 which sideslip (beta_dot) row the linear surrogate flies and whether its stored copy is current.
 """
 
@@ -166,33 +167,111 @@ BODE_CHANNELS = (("long", 1, "q", "q / elevator"), ("long", 1, "theta", "theta /
                  ("lat", 1, "r", "r / rudder"), ("lat", 0, "r", "r / aileron"))
 
 
-def _bode(lm, idm, png: Path) -> None:
-    import matplotlib  # heavy (matplotlib 0.55 s): imported only where it is used
+def model_units(path: Path | None = None) -> dict:
+    """The identified model's units as identified.yaml defines them: {"long" | "lat": {"states":
+    {name: unit}, "inputs": [(name, unit), ...]}} (throttle in gf, surfaces in rad, thesis signs)."""
+    doc = yaml.safe_load(Path(path or resources.identified_model_path()).read_text())
+    out = {}
+    for blk, key in (("long", "longitudinal"), ("lat", "lateral")):
+        d = doc[key]
+        out[blk] = {"states": dict(zip(d["state_names"], d["state_units"])),
+                    "inputs": list(zip(d["input_names"], d["input_units"]))}
+    return out
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # heavy (matplotlib 0.55 s): imported only where it is used
 
+def _ratio_unit(num: str, den: str) -> str:
+    """"(rad/s)/rad", "rad/rad", "(m/s)/gf": a transfer function's unit."""
+    num, den = (f"({u})" if "/" in u else u for u in (num, den))
+    return f"{num}/{den}"
+
+
+def _input_words(name: str) -> str:
+    return "aileron (thesis sign: + rolls left)" if name == "aileron" else name
+
+
+def doublets_png_path(png: Path) -> Path:
+    """Where the doublet time histories go: beside the Bode plot, same stem + '-doublets.png'."""
+    png = Path(png)
+    return png.with_name(png.stem + "-doublets.png")
+
+
+def _bode_figure(plt, lm, idm, units: dict):
+    """Bode magnitude and phase of BODE_CHANNELS, identified against JSBSim; each magnitude in dB
+    of its own unit (output unit per input unit, identified.yaml's)."""
     w = np.logspace(-1, 2, 300)
     fig, axes = plt.subplots(2, len(BODE_CHANNELS), figsize=(4 * len(BODE_CHANNELS), 6.5), sharex=True)
     for c, (blk, j, out, title) in enumerate(BODE_CHANNELS):
         k = fit._OUT_INDEX[blk][out]
+        in_name, in_unit = units[blk]["inputs"][j]
+        unit = _ratio_unit(units[blk]["states"][out], in_unit)
         for (A, B), lab, sty in ((((idm.A_long, idm.B_long) if blk == "long" else (idm.A_lat, idm.B_lat)), "identified", "k-"),
                                  (((lm.A_long, lm.B_long) if blk == "long" else (lm.A_lat, lm.B_lat)), "JSBSim", "r--")):
             g = fit._freq_resp(A, B, j, k, w)
             axes[0, c].semilogx(w, 20 * np.log10(np.abs(g)), sty, label=lab)
             axes[1, c].semilogx(w, np.degrees(np.unwrap(np.angle(g))), sty, label=lab)
-        axes[0, c].set_title(title + " (thesis units)")
+        axes[0, c].set_title(f"{out} / {_input_words(in_name)}", fontsize=10)
+        axes[0, c].set_ylabel(f"|{title.replace(' ', '')}| [dB re 1 {unit}]")
+        axes[1, c].set_ylabel("phase [deg]")
         axes[0, c].grid(True, which="both", alpha=0.3)
         axes[1, c].grid(True, which="both", alpha=0.3)
         axes[1, c].set_xlabel("frequency [rad/s]")
-    axes[0, 0].set_ylabel("magnitude [dB]")
-    axes[1, 0].set_ylabel("phase [deg]")
     axes[0, 0].legend()
-    fig.suptitle("Skyscout: JSBSim linearisation vs identified model (13 m/s, 100 m)")
+    fig.suptitle("Skyscout: JSBSim linearisation vs identified model (13 m/s, 100 m); inputs in the identified "
+                 "model's units: surfaces [rad], throttle thrust [gf]")
     fig.tight_layout()
+    return fig
+
+
+def _doublet_figure(plt, traces: list[dict], units: dict):
+    """One row per identification input: the input, then each channel the report scores (NRMSE),
+    the JSBSim nonlinear response against the identified model's, as deviations from trim.
+
+    traces: [{"input", "block", "t_s", "u", "jsbsim": {out: (N,)}, "identified": {out: (N,)},
+    "nrmse": {out: float}}] in identified.yaml's units."""
+    n_cols = 1 + max(len(tr["identified"]) for tr in traces)
+    fig, axes = plt.subplots(len(traces), n_cols, figsize=(4 * n_cols, 2.6 * len(traces)), squeeze=False)
+    for r, tr in enumerate(traces):
+        blk = tr["block"]
+        in_unit = dict(units[blk]["inputs"])[tr["input"]]
+        ax = axes[r, 0]
+        ax.plot(tr["t_s"], tr["u"], color="#1f4e9c", drawstyle="steps-post", label="input")
+        ax.set_title(f"{tr['input']} input (Table 4.1)", fontsize=10)
+        ax.set_ylabel(f"{_input_words(tr['input'])} [{in_unit}]", fontsize=8)
+        ax.set_xlabel("time [s]")
+        ax.grid(True, alpha=0.3)
+        for c, out in enumerate(tr["identified"], start=1):
+            ax = axes[r, c]
+            ax.plot(tr["t_s"], tr["identified"][out], "k-", lw=1.2, label="identified model")
+            ax.plot(tr["t_s"], tr["jsbsim"][out], "r--", lw=1.2, label="JSBSim (nonlinear)")
+            e = tr["nrmse"][out]
+            ok = "within" if e <= NRMSE_TOL else "OUTSIDE"
+            ax.set_title(f"{tr['input']} -> {out}: NRMSE {100 * e:.1f} % ({ok} {100 * NRMSE_TOL:.0f} %)", fontsize=10)
+            ax.set_ylabel(f"{out} from trim [{units[blk]['states'][out]}]")
+            ax.set_xlabel("time [s]")
+            ax.grid(True, alpha=0.3)
+        for c in range(1 + len(tr["identified"]), n_cols):
+            axes[r, c].set_axis_off()
+    axes[0, 1].legend(fontsize=8)
+    fig.suptitle("Skyscout identification inputs: JSBSim nonlinear response against the identified model")
+    fig.tight_layout()
+    return fig
+
+
+def _write_plots(lm, idm, traces: list[dict], png: Path) -> list[Path]:
+    """The Bode plot at png and the doublet time histories beside it; returns both paths."""
+    import matplotlib  # heavy (matplotlib 0.55 s): imported only where it is used
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt  # heavy (matplotlib 0.55 s): imported only where it is used
+
+    units = model_units()
     png.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(png, dpi=90)
-    plt.close(fig)
+    written = []
+    for fig, path in ((_bode_figure(plt, lm, idm, units), png), (_doublet_figure(plt, traces, units), doublets_png_path(png))):
+        fig.savefig(path, dpi=90)
+        plt.close(fig)
+        written.append(path)
+    return written
 
 
 def jsbsim_linearised_model() -> dict:
@@ -265,11 +344,15 @@ def run(json_out: Path | None = None, png_out: Path | None = None) -> dict:
         derivs.append({"name": name, "jsbsim": v, "identified": vi, "error_rel": (v - vi) / abs(vi),
                        "ok": bool(abs(v - vi) <= DERIV_TOL_REL * abs(vi)),
                        "why": UNMATCHABLE.get((blk, mat, i, j), "")})
-    doublets = []
+    doublets, traces = [], []
     for d in fit.DOUBLETS:
         resp = _fly_doublet(d, idm)
         A, B = (idm.A_long, idm.B_long) if d.block == "long" else (idm.A_lat, idm.B_lat)
-        _, xref = fit.linear_response(A, B, d)
+        t, xref = fit.linear_response(A, B, d)
+        traces.append({"input": d.name, "block": d.block, "t_s": t, "u": fit.doublet_input(d, t),
+                       "jsbsim": {o: resp[o] for o in d.outputs},
+                       "identified": {o: xref[:, fit._OUT_INDEX[d.block][o]] for o in d.outputs},
+                       "nrmse": {o: fit.nrmse(resp[o], xref[:, fit._OUT_INDEX[d.block][o]]) for o in d.outputs}})
         for o in d.outputs:
             e = fit.nrmse(resp[o], xref[:, fit._OUT_INDEX[d.block][o]])
             doublets.append({"input": d.name, "channel": o, "nrmse": e, "ok": bool(e <= NRMSE_TOL),
@@ -300,11 +383,13 @@ def run(json_out: Path | None = None, png_out: Path | None = None) -> dict:
         "bounds_inside": sum(r["inside"] for r in report["bounds"]), "bounds_total": len(report["bounds"]),
         "on_bound": [r["name"] for r in report["bounds"] if r["on_bound"]],
     }
+    if png_out is not None:
+        report["plots"] = {"bode": str(png_out), "doublets": str(doublets_png_path(Path(png_out)))}
     if json_out is not None:
         Path(json_out).parent.mkdir(parents=True, exist_ok=True)
         Path(json_out).write_text(json.dumps(report, indent=2))
     if png_out is not None:
-        _bode(lm, idm, Path(png_out))
+        _write_plots(lm, idm, traces, Path(png_out))
     return report
 
 
@@ -368,4 +453,6 @@ def format_table(report: dict) -> str:
              f"on a bound: {', '.join(sm['on_bound']) or 'none'}")
     L.append(f"Summary: modes {sm['modes_ok']}/{sm['modes_total']}, derivatives {sm['derivatives_ok']}/{sm['derivatives_total']}, "
              f"doublet channels {sm['doublets_ok']}/{sm['doublets_total']} within target")
+    if report.get("plots"):
+        L.append(f"Plots: Bode {report['plots']['bode']}, doublet time histories {report['plots']['doublets']}")
     return "\n".join(L)

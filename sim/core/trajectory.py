@@ -11,6 +11,7 @@ import io
 import struct
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -32,12 +33,23 @@ NAV_COLUMNS = (
 )
 COLUMNS = TRUTH_COLUMNS + COMMAND_COLUMNS + GUIDANCE_COLUMNS + AIR_COLUMNS + NAV_COLUMNS
 
+# One trajectory row: a value per column, under the column's name (the one statement of a row's
+# layout; the loop fills it by position with new_row for speed, tests read it back by name).
+TrajectoryRow = NamedTuple("TrajectoryRow", [(name, float) for name in COLUMNS])
+_new_tuple = tuple.__new__
+
+
+def new_row(values: tuple) -> TrajectoryRow:
+    """A TrajectoryRow of values given in COLUMNS order, without the generated __new__'s
+    keyword handling (the loop makes one every 20 ms)."""
+    return _new_tuple(TrajectoryRow, values)
+
 
 _PACK_ROW = struct.Struct(f"{len(COLUMNS)}d").pack
 
 
 def pack_rows(rows: list[tuple]) -> bytes:
-    """Rows (tuples of len(COLUMNS) numbers) as packed native float64, row after row.
+    """Rows (TrajectoryRows, or tuples of len(COLUMNS) numbers) as packed native float64, row after row.
 
     struct packs a row of Python floats in a third of the time numpy takes to convert it."""
     try:

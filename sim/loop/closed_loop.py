@@ -21,7 +21,7 @@ from skyscout.gnc.state import state_floats
 from skyscout.sim.core.plant import (STATUS_CRASH_OBSTACLE, STATUS_OK, Envelope, InitialCondition, Plant,
                        step_fault)
 from skyscout.sim.environment.sensors import SensorSuite
-from skyscout.sim.core.trajectory import Event, Trajectory, pack_rows
+from skyscout.sim.core.trajectory import Event, Trajectory, TrajectoryRow, new_row, pack_rows
 from skyscout.sim.environment.wind import WindField
 from skyscout.planner.map import Inflated
 
@@ -58,29 +58,51 @@ def run(plant: Plant, setup: FlightSetup, wind: WindField, sensors: SensorSuite)
     """Fly setup on plant through wind, with the FCC fed by sensors. Returns the whole trajectory."""
     fcc.warm_up()  # once per process, before the clock: the FCC's compiled laws
     wall0 = time.perf_counter()
-    ic, dt = setup.ic, setup.dt_s
-    truth = plant.reset(ic)
-    trim = plant.trim_cmd()
+    ic, dt, gains, guidance, envelope = setup.ic, setup.dt_s, setup.gains, setup.guidance, setup.envelope
+    truth, trim = plant.reset(ic), plant.trim_cmd()
     cfg, mem = setup.onboard, fcc.FccMemory.initial()
-    segments = setup.segments or None
-    pending = sorted(setup.uplinks, key=lambda u: u[0])
     events = [Event(0.0, "mission", f"mission {cfg.mission} at take-off")]
-    # rows since the last zone check; the checked ones are packed into float64 bytes (blocks), so
-    # the 50 Hz row tuples die young instead of piling up for the garbage collector to traverse
-    rows: list[tuple] = []
-    blocks: list[bytes] = []
-    status = STATUS_OK
-    n_steps = int(round(setup.duration_s / dt))
-    terrain = ic.terrain_alt_m
-    monitor = setup.threats.start(setup.segments) if setup.threats is not None else None
-    zones = monitor is not None or (setup.world is not None and bool(setup.world.zones))
-    ideal_sensors = sensors.ideal
-    plan_id = 0  # 0: the plan flown from the start; +1 at every in-flight plan switch
-    zone_check = _ZoneCheck()
-    gains, guidance, envelope = setup.gains, setup.guidance, setup.envelope
-    fcc_step, plant_step, sample, append = fcc.step, plant.step, wind.sample, rows.append  # per-step calls
+    uplinks, plan = _Uplinks(setup.uplinks), _Plan(setup)
+    log = _RowLog(setup, plan.monitor)
+    ideal_sensors, terrain = sensors.ideal, ic.terrain_alt_m
+    fcc_step, plant_step, sample, record = fcc.step, plant.step, wind.sample, log.rows.append  # per-step calls
+    status, n_steps = STATUS_OK, int(round(setup.duration_s / dt))
     for k in range(n_steps + 1):
         t = k * dt
+        if uplinks.next_t_s <= t + 1e-9:
+            cfg = uplinks.apply(t, cfg, events)
+        air = sample(t, truth.pos_ned_m, -(truth.floats or state_floats(truth))[2] - terrain, truth.airspeed_mps)
+        # Ideal sensors return the truth itself; the loop logs the nav_* estimate, not the readings.
+        nav = truth if ideal_sensors else sensors.measure(truth, air, readings=False)[0]
+        if plan.monitor is not None:
+            plan.follow_threats(t, nav, mem.seg_index, events)
+        cmd, mem, out = fcc_step(nav, cfg, plan.segments, mem, gains, guidance, trim, dt)
+        record(_row(t, truth, cmd, out, air, nav, cfg, plan.plan_id))
+        if k == n_steps:
+            break
+        if k % _ZONE_CHECK_STEPS == 0 and k and not log.check_and_pack():
+            status = STATUS_CRASH_OBSTACLE
+            break
+        truth = plant_step(cmd, air, dt)
+        fault = step_fault(cmd, truth, ic, envelope)
+        if fault is not None:
+            status = fault
+            break
+    traj, status = log.finish(status, t, events)
+    return LoopOutcome(traj, status, time.perf_counter() - wall0, plan.monitor)
+
+
+class _Uplinks:
+    """The uplink packets still to come, by time; next_t_s: when the next one is due [s] (inf: none)."""
+
+    def __init__(self, uplinks: tuple[tuple[float, bytes], ...]):
+        self._pending = sorted(uplinks, key=lambda u: u[0])
+        self.next_t_s = self._pending[0][0] if self._pending else math.inf
+
+    def apply(self, t: float, cfg: OnboardConfig, events: list[Event]) -> OnboardConfig:
+        """cfg with every packet due by t applied in turn (a rejected one changes nothing), each
+        logged as an event."""
+        pending = self._pending
         while pending and pending[0][0] <= t + 1e-9:
             _, packet = pending.pop(0)
             new_cfg, problems = uplink.apply(cfg, packet)
@@ -91,46 +113,68 @@ def run(plant: Plant, setup: FlightSetup, wind: WindField, sensors: SensorSuite)
                     events.append(Event(t, "mission", f"mission {cfg.mission} -> {new_cfg.mission}"))
                 events.append(Event(t, "uplink", f"packet accepted: {uplink.to_json(new_cfg)}"))
                 cfg = new_cfg
-        pd = (truth.floats or state_floats(truth))[2]
-        air = sample(t, truth.pos_ned_m, -pd - terrain, truth.airspeed_mps)
-        # Ideal sensors return the truth itself; the loop logs the nav_* estimate, not the readings.
-        nav = truth if ideal_sensors else sensors.measure(truth, air, readings=False)[0]
-        if monitor is not None:  # may switch the plan: the new one starts with the stretch being flown
-            new_segments = monitor.step(t, nav, mem.seg_index, segments, events) or None
-            if new_segments is not segments:
-                plan_id += 1
-            segments = new_segments
-        cmd, mem, out = fcc_step(nav, cfg, segments, mem, gains, guidance, trim, dt)
-        append(_row(t, truth, cmd, out, air, nav, cfg, plan_id))
-        if k == n_steps:
-            break
-        if k % _ZONE_CHECK_STEPS == 0 and k:
-            if zones:
-                hit = zone_check.first_entry(setup.world, monitor, rows)
-                if hit is not None:
-                    del rows[hit + 1:]
-                    status = STATUS_CRASH_OBSTACLE
-                    break
-            blocks.append(pack_rows(rows))
-            rows.clear()
-        truth = plant_step(cmd, air, dt)
-        fault = step_fault(cmd, truth, ic, envelope)
-        if fault is not None:
-            status = fault
-            break
-    if status == STATUS_OK and zones and rows:  # the rows since the last check
-        hit = zone_check.first_entry(setup.world, monitor, rows)
-        if hit is not None:
-            del rows[hit + 1:]
+        self.next_t_s = pending[0][0] if pending else math.inf
+        return cfg
+
+
+class _Plan:
+    """The plan flown: segments (None: no plan), plan_id (0 from the start, +1 at every in-flight
+    switch) and the threat monitor that may switch it (None: the plan is fixed)."""
+
+    def __init__(self, setup: FlightSetup):
+        self.segments = setup.segments or None
+        self.plan_id = 0
+        self.monitor = setup.threats.start(setup.segments) if setup.threats is not None else None
+
+    def follow_threats(self, t: float, nav, seg_index: int, events: list[Event]) -> None:
+        """Let the monitor see this step; a new plan starts with the stretch being flown."""
+        new_segments = self.monitor.step(t, nav, seg_index, self.segments, events) or None
+        if new_segments is not self.segments:
+            self.plan_id += 1
+        self.segments = new_segments
+
+
+class _RowLog:
+    """The trajectory rows: those since the last zone check in rows, the checked ones packed into
+    float64 bytes (blocks), so the 50 Hz rows die young instead of piling up for the garbage
+    collector to traverse. The zones are checked only when the world has some or threats may pop up."""
+
+    def __init__(self, setup: FlightSetup, monitor):
+        self.rows: list[TrajectoryRow] = []
+        self._blocks: list[bytes] = []
+        self._world, self._monitor = setup.world, monitor
+        self._zones = monitor is not None or (setup.world is not None and bool(setup.world.zones))
+        self._zone_check = _ZoneCheck()
+
+    def _entered_zone(self) -> bool:
+        """Cut the rows after the first one inside a zone, if any; True if there was one."""
+        if not (self._zones and self.rows):
+            return False
+        hit = self._zone_check.first_entry(self._world, self._monitor, self.rows)
+        if hit is None:
+            return False
+        del self.rows[hit + 1:]
+        return True
+
+    def check_and_pack(self) -> bool:
+        """Zone-check the rows since the last check and pack them; False if one is inside a zone
+        (the rows then end with it, for finish)."""
+        if self._entered_zone():
+            return False
+        self._blocks.append(pack_rows(self.rows))
+        self.rows.clear()
+        return True
+
+    def finish(self, status: str, t: float, events: list[Event]) -> tuple[Trajectory, str]:
+        """The whole trajectory and the final status: a flight that ended well has its last rows
+        zone-checked too; an ended flight's last row is the first inside a zone, or the step
+        before a fault, and its end is an event."""
+        if status == STATUS_OK and self._entered_zone():
             status = STATUS_CRASH_OBSTACLE
-    blocks.append(pack_rows(rows))
-    if status != STATUS_OK:  # the last row kept: the first inside a zone, or the step before a fault
-        t_end = rows[-1][0] if rows else t
-        events.append(Event(t_end, "status", f"run ended: {status}"))
-    traj = Trajectory.from_packed(b"".join(blocks), events)
-    return LoopOutcome(traj, status, time.perf_counter() - wall0, monitor)
-
-
+        self._blocks.append(pack_rows(self.rows))
+        if status != STATUS_OK:
+            events.append(Event(self.rows[-1].t_s if self.rows else t, "status", f"run ended: {status}"))
+        return Trajectory.from_packed(b"".join(self._blocks), events), status
 class _ZoneCheck:
     """First row inside a zone known at check time; the compiled zones are rebuilt only when the
     known map changes (a pop-up threat), not at every check.
@@ -145,8 +189,7 @@ class _ZoneCheck:
         self._key, self._inflated = None, None
         self._ref = None  # (north, east, clearance) of the last row checked exactly, or None
 
-    def first_entry(self, world, monitor, rows: list[tuple]) -> int | None:
-
+    def first_entry(self, world, monitor, rows: list[TrajectoryRow]) -> int | None:
         key = -1 if monitor is None else len(monitor.known)
         if key != self._key:
             self._inflated = Inflated.build(world if monitor is None else monitor.known_world(), 0.0)
@@ -156,9 +199,9 @@ class _ZoneCheck:
             reach = c0 - self._SLACK_M
             hypot = math.hypot
             # a NaN distance fails the test and falls through to the exact check
-            if all(hypot(r[1] - n0, r[2] - e0) < reach for r in rows):
+            if all(hypot(r.pos_n_m - n0, r.pos_e_m - e0) < reach for r in rows):
                 return None
-        pts = np.array([(r[1], r[2]) for r in rows])
+        pts = np.array([(r.pos_n_m, r.pos_e_m) for r in rows])
         clearance = self._inflated.signed_clearance(pts)
         inside = clearance < 0.0
         if inside.any():
@@ -167,22 +210,21 @@ class _ZoneCheck:
         return None
 
 
-def _row(t, s, cmd, out, air, nav, cfg, plan_id: int) -> tuple:
-    """One trajectory row in sim.core.trajectory.COLUMNS order, of plain floats (the states' cached
-    floats where they have them: element indexing makes a numpy scalar per value)."""
+def _row(t, s, cmd, out, air, nav, cfg, plan_id: int) -> TrajectoryRow:
+    """One TrajectoryRow, by position in its field order (tests/unit/sim/loop checks it by name), of
+    plain floats (the states' cached floats where they have them: element indexing makes a numpy
+    scalar per value)."""
     pn, pe, pd, vn, ve, vd, roll, pitch, yaw, p, q, r = s.floats or state_floats(s)
     wn, we, wd = air.vel_ned_mps.tolist()
     alt, va, alpha, beta = -pd, s.airspeed_mps, s.alpha_rad, s.beta_rad
-    seg = -1 if (out.loiter or out.mission != 4) else out.seg_index
     if nav is s:  # ideal sensors: the FCC used the truth
-        return (t, pn, pe, alt, roll, pitch, yaw, va, vn, ve, vd, alpha, beta, p, q, r,
-                cmd.aileron_rad, cmd.elevator_rad, cmd.rudder_rad, cmd.throttle_norm,
-                out.roll_cmd_rad, out.pitch_cmd_rad, out.gamma_cmd_rad, out.airspeed_cmd_mps, cfg.target_height_m,
-                out.target_n_m, out.target_e_m, out.xte_m, seg, out.mission, plan_id,
-                wn, we, wd, pn, pe, alt, roll, pitch, yaw, va, alpha, beta, p, q, r)
-    qn, qe, qd, _, _, _, qroll, qpitch, qyaw, qp, qq, qr = nav.floats or state_floats(nav)
-    return (t, pn, pe, alt, roll, pitch, yaw, va, vn, ve, vd, alpha, beta, p, q, r,
-            cmd.aileron_rad, cmd.elevator_rad, cmd.rudder_rad, cmd.throttle_norm,
-            out.roll_cmd_rad, out.pitch_cmd_rad, out.gamma_cmd_rad, out.airspeed_cmd_mps, cfg.target_height_m,
-            out.target_n_m, out.target_e_m, out.xte_m, seg, out.mission, plan_id,
-            wn, we, wd, qn, qe, -qd, qroll, qpitch, qyaw, nav.airspeed_mps, nav.alpha_rad, nav.beta_rad, qp, qq, qr)
+        nav_values = (pn, pe, alt, roll, pitch, yaw, va, alpha, beta, p, q, r)
+    else:
+        qn, qe, qd, _, _, _, qroll, qpitch, qyaw, qp, qq, qr = nav.floats or state_floats(nav)
+        nav_values = (qn, qe, -qd, qroll, qpitch, qyaw, nav.airspeed_mps, nav.alpha_rad, nav.beta_rad, qp, qq, qr)
+    seg = -1 if (out.loiter or out.mission != 4) else out.seg_index
+    return new_row((t, pn, pe, alt, roll, pitch, yaw, va, vn, ve, vd, alpha, beta, p, q, r,
+                    cmd.aileron_rad, cmd.elevator_rad, cmd.rudder_rad, cmd.throttle_norm,
+                    out.roll_cmd_rad, out.pitch_cmd_rad, out.gamma_cmd_rad, out.airspeed_cmd_mps, cfg.target_height_m,
+                    out.target_n_m, out.target_e_m, out.xte_m, seg, out.mission, plan_id,
+                    wn, we, wd) + nav_values)

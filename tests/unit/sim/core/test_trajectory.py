@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from skyscout.sim.core.trajectory import COLUMNS, Trajectory, pack_rows
+from skyscout.sim.core.trajectory import COLUMNS, Trajectory, TrajectoryRow, new_row, pack_rows
 
 
 def test_rows_become_the_same_columns_as_a_numpy_conversion():
@@ -27,3 +27,14 @@ def test_rows_become_the_same_columns_as_a_numpy_conversion():
 def test_a_row_of_the_wrong_length_is_an_error():
     with pytest.raises(ValueError, match="47 values"):
         Trajectory.from_rows([(0.0,) * len(COLUMNS), (0.0,) * (len(COLUMNS) + 1)])
+
+
+def test_a_trajectory_row_names_the_columns_in_order():
+    """TrajectoryRow is the one statement of a row: its fields are COLUMNS, and a row filled by
+    position (new_row, what the loop does) reads back by name and packs as its plain tuple."""
+    assert TrajectoryRow._fields == COLUMNS and len(set(COLUMNS)) == len(COLUMNS)
+    values = tuple(float(i) for i in range(len(COLUMNS)))
+    row = new_row(values)
+    assert row == TrajectoryRow(*values) and row.t_s == 0.0 and row.nav_r_radps == len(COLUMNS) - 1.0
+    assert row.alt_m == COLUMNS.index("alt_m")
+    assert pack_rows([row]) == pack_rows([values])

@@ -11,7 +11,10 @@ from skyscout.gnc.guidance import GuidanceParams
 from skyscout.gnc.missions import OnboardConfig
 from skyscout.gnc.state import AircraftState, SurfaceCmd
 from skyscout.planner.map import CircleZone, Inflated, NoFlyMap, PolygonZone
-from skyscout.sim.loop.closed_loop import CONTROL_DT_S, FlightSetup, _ZoneCheck, run
+from skyscout.gnc.fcc import FccOutput
+from skyscout.sim.core.plant import AirSample
+from skyscout.sim.core.trajectory import COLUMNS, TrajectoryRow
+from skyscout.sim.loop.closed_loop import CONTROL_DT_S, FlightSetup, _row, _ZoneCheck, run
 from skyscout.sim.core.plant import STATUS_CRASH_OBSTACLE, STATUS_OK, InitialCondition
 from skyscout.sim.environment.sensors import SensorParams, SensorSuite
 from skyscout.sim.environment.wind import WindField, WindParams
@@ -21,6 +24,46 @@ def _world() -> NoFlyMap:
     square = PolygonZone(np.array([[200.0, 200.0], [200.0, 300.0], [300.0, 300.0], [300.0, 200.0]]))
     return NoFlyMap(np.array([[-1000.0, -1000.0], [1000.0, 1000.0]]),
                     (square, CircleZone(np.array([-250.0, 100.0]), 60.0)))
+
+
+_REST = TrajectoryRow(*([0.0] * len(COLUMNS)))
+
+
+def _state(seed: float) -> AircraftState:
+    """A state whose every value is distinct (seed + a different offset each)."""
+    v = [seed + 0.01 * i for i in range(12)]
+    return AircraftState(seed, np.array(v[0:3]), np.array(v[3:6]), np.array(v[6:9]), np.array(v[9:12]),
+                         seed + 0.5, seed + 0.6, seed + 0.7)
+
+
+@pytest.mark.parametrize("ideal", [True, False])
+def test_a_trajectory_row_holds_each_value_under_its_column_name(ideal):
+    """GIVEN a truth state, a navigation estimate (the truth itself with ideal sensors), commands,
+    FCC outputs and air that all differ WHEN the loop makes a row THEN each column holds its own
+    value: the row is filled by position, this checks the positions by name."""
+    truth, nav = _state(1.0), _state(2.0)
+    nav = truth if ideal else nav
+    cmd = SurfaceCmd(0.11, 0.12, 0.13, 0.14)
+    out = FccOutput(4, 0.21, 0.22, 0.23, 13.5, 0.25, 31.0, 32.0, 0.33, 7, False)
+    air = AirSample(np.array([4.1, 4.2, 4.3]))
+    row = _row(0.5, truth, cmd, out, air, nav, OnboardConfig(target_height_m=123.0), 3)
+    assert type(row) is TrajectoryRow and row._fields == COLUMNS
+    tp, tv, te, tw = truth.pos_ned_m, truth.vel_ned_mps, truth.euler_rad, truth.omega_frd_radps
+    want = dict(t_s=0.5, pos_n_m=tp[0], pos_e_m=tp[1], alt_m=-tp[2], roll_rad=te[0], pitch_rad=te[1], heading_rad=te[2],
+                airspeed_mps=truth.airspeed_mps, vel_n_mps=tv[0], vel_e_mps=tv[1], vel_d_mps=tv[2],
+                alpha_rad=truth.alpha_rad, beta_rad=truth.beta_rad, p_radps=tw[0], q_radps=tw[1], r_radps=tw[2],
+                aileron_rad=0.11, elevator_rad=0.12, rudder_rad=0.13, throttle_norm=0.14, roll_cmd_rad=0.21,
+                pitch_cmd_rad=0.22, gamma_cmd_rad=0.23, airspeed_cmd_mps=13.5, alt_cmd_m=123.0, target_n_m=31.0,
+                target_e_m=32.0, xte_m=0.33, segment_index=7, mission=4, plan_id=3, wind_n_mps=4.1, wind_e_mps=4.2,
+                wind_d_mps=4.3)
+    np_, nv, ne, nw = nav.pos_ned_m, nav.vel_ned_mps, nav.euler_rad, nav.omega_frd_radps
+    want.update(nav_pos_n_m=np_[0], nav_pos_e_m=np_[1], nav_alt_m=-np_[2], nav_roll_rad=ne[0], nav_pitch_rad=ne[1],
+                nav_heading_rad=ne[2], nav_airspeed_mps=nav.airspeed_mps, nav_alpha_rad=nav.alpha_rad,
+                nav_beta_rad=nav.beta_rad, nav_p_radps=nw[0], nav_q_radps=nw[1], nav_r_radps=nw[2])
+    assert set(want) == set(COLUMNS)
+    for name, value in want.items():
+        assert getattr(row, name) == value, name
+    assert _row(0.5, truth, cmd, out._replace(loiter=True), air, nav, OnboardConfig(), 0).segment_index == -1
 
 
 def test_zone_check_finds_the_first_entry_of_every_block_as_the_exact_check_does():
@@ -40,8 +83,8 @@ def test_zone_check_finds_the_first_entry_of_every_block_as_the_exact_check_does
             for _ in range(50):
                 heading += rng.normal(0.0, 0.05)
                 pos = pos + 0.26 * np.array([np.cos(heading), np.sin(heading)])  # 13 m/s x 20 ms
-                rows.append((0.0, float(pos[0]), float(pos[1])))
-            inside = exact.signed_clearance(np.array([r[1:3] for r in rows])) < 0.0
+                rows.append(_REST._replace(pos_n_m=float(pos[0]), pos_e_m=float(pos[1])))
+            inside = exact.signed_clearance(np.array([(r.pos_n_m, r.pos_e_m) for r in rows])) < 0.0
             want = int(np.argmax(inside)) if inside.any() else None
             ref_before = zc._ref
             got = zc.first_entry(world, None, rows)

@@ -124,7 +124,9 @@ def main() -> None:
     ap.add_argument("--scenario", type=Path, default=ROOT / "scenarios" / "map1-heading0.yaml")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--cli-pairs", type=int, default=8,
-                    help="rounds of `fly`, `fly --rrd`, `fly --rrd`, `fly` commands")
+                    help="rounds of `fly`, `fly --rrd`, `fly --rrd`, `fly` commands (0: skip the whole-command rows)")
+    ap.add_argument("--no-logging", action="store_true",
+                    help="skip the Rerun logging rows (and the whole-command ones): the loop and plant rows only")
     args = ap.parse_args()
     sc = load_scenario(args.scenario)
     segments = tuple(plan_scenario(sc).segments)
@@ -157,7 +159,7 @@ def main() -> None:
         from skyscout.sim.viz.recording import log_flight_recording
     except ImportError:
         log_flight_recording = None
-    if log_flight_recording is not None:
+    if log_flight_recording is not None and not args.no_logging:
         from skyscout.sim.flight.fly import write_flight_outputs
 
         flights = [fly_scenario(sc, plant="jsbsim") for _ in range(args.repeat)]
@@ -187,25 +189,27 @@ def main() -> None:
         frac = log_s / (wall + log_s)
         # the target: whole commands in rounds of plain, rrd, rrd, plain, so that drifts in machine
         # load hit both alike; the extra time is the median over rounds of (rrd - plain) per round
+        rounds = []
         with tempfile.TemporaryDirectory() as tmp:
-            cli_fly_wall_s(args.scenario, True, Path(tmp))  # page caches and numba's cache warm
-            rounds = []
+            if args.cli_pairs > 0:
+                cli_fly_wall_s(args.scenario, True, Path(tmp))  # page caches and numba's cache warm
             for _ in range(args.cli_pairs):
                 a = cli_fly_wall_s(args.scenario, False, Path(tmp))
                 b = cli_fly_wall_s(args.scenario, True, Path(tmp))
                 c = cli_fly_wall_s(args.scenario, True, Path(tmp))
                 d = cli_fly_wall_s(args.scenario, False, Path(tmp))
                 rounds.append(((a + d) / 2, (b + c) / 2))
-        plain_s = statistics.median(p for p, _ in rounds)
-        rrd_s = statistics.median(r for _, r in rounds)
-        extras = sorted(r - p for p, r in rounds)
-        extra_s = statistics.median(extras)
-        q1, _, q3 = statistics.quantiles(extras, n=4) if len(extras) > 1 else (extra_s, 0, extra_s)
-        cli_frac = extra_s / rrd_s
-        rows.append(("`skyscout fly --rrd` over `skyscout fly`, whole command",
-                     f"{100 * cli_frac:+.1f} % ({extra_s * 1e3:+.0f} ms of {rrd_s * 1e3:.0f} ms, quartiles "
-                     f"{q1 * 1e3:+.0f} / {q3 * 1e3:+.0f} ms; without --rrd {plain_s * 1e3:.0f} ms; "
-                     f"{len(rounds)} rounds of 4 commands)", "<= 5 %", "ok" if cli_frac <= 0.05 else "SHORT"))
+        if rounds:  # none with --cli-pairs 0 (statistics.median of nothing raises)
+            plain_s = statistics.median(p for p, _ in rounds)
+            rrd_s = statistics.median(r for _, r in rounds)
+            extras = sorted(r - p for p, r in rounds)
+            extra_s = statistics.median(extras)
+            q1, _, q3 = statistics.quantiles(extras, n=4) if len(extras) > 1 else (extra_s, 0, extra_s)
+            cli_frac = extra_s / rrd_s
+            rows.append(("`skyscout fly --rrd` over `skyscout fly`, whole command",
+                         f"{100 * cli_frac:+.1f} % ({extra_s * 1e3:+.0f} ms of {rrd_s * 1e3:.0f} ms, quartiles "
+                         f"{q1 * 1e3:+.0f} / {q3 * 1e3:+.0f} ms; without --rrd {plain_s * 1e3:.0f} ms; "
+                         f"{len(rounds)} rounds of 4 commands)", "<= 5 %", "ok" if cli_frac <= 0.05 else "SHORT"))
         rows.append(("logging in the same process, share of plan + flight + logging",
                      f"{100 * frac:.1f} % ({log_s * 1e3:.0f} ms of {(wall + log_s) * 1e3:.0f} ms; "
                      f"CPU {log_cpu_s * 1e3:.0f} ms)", "-", ""))
@@ -219,9 +223,10 @@ def main() -> None:
         rows.append(("import rerun, once per process (in the writer: overlapped)", f"{import_s * 1e3:.0f} ms", "-", ""))
         result.update(logging_s=log_s, logging_cpu_s=log_cpu_s, fly_wall_s=wall, logging_frac=frac,
                       standard_plan_s=standard_s, outputs_s=outputs_s, whole_fly_run_s=whole_s,
-                      rrd_frac_of_whole_run=frac_whole, rerun_import_s=import_s, cli_fly_s=plain_s,
-                      cli_fly_rrd_s=rrd_s, cli_rrd_extra_s=extra_s, cli_rrd_frac=cli_frac,
+                      rrd_frac_of_whole_run=frac_whole, rerun_import_s=import_s,
                       cli_rounds_s=rounds)
+        if rounds:
+            result.update(cli_fly_s=plain_s, cli_fly_rrd_s=rrd_s, cli_rrd_extra_s=extra_s, cli_rrd_frac=cli_frac)
 
     w = max(len(r[0]) for r in rows)
     print(f"skyscout sim benchmark: {args.scenario.name}, {sim_s:g} s flights, median of {args.repeat}")

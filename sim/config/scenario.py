@@ -13,7 +13,8 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import (AfterValidator, BaseModel, ConfigDict, Discriminator, Field, Tag, ValidationError,
+                      model_validator)
 
 from skyscout.sim.core import resources
 from skyscout.sim.core.resources import shipped_scenarios  # noqa: F401  (re-exported)
@@ -327,6 +328,24 @@ def _bounded(key: str):
     return AfterValidator(check)
 
 
+def _expect_kind(value: Any) -> str:
+    if isinstance(value, (dict, BandSpec)):
+        return "<band>"
+    return "<bool>" if isinstance(value, bool) else "<str>" if isinstance(value, str) else "<other>"
+
+
+def _not_an_expectation(value: Any) -> Any:
+    raise ValueError("must be a band {min, max, after_s, until_s}, true or false (reached_goal) or a status name")
+
+
+# One branch per kind of value, so a wrong value is one problem, not one per union member (the
+# "<...>" tags are left out of the reported key path)
+ExpectValue = Annotated[
+    Annotated[BandSpec, Tag("<band>")] | Annotated[bool, Tag("<bool>")] | Annotated[str, Tag("<str>")]
+    | Annotated[Any, AfterValidator(_not_an_expectation), Tag("<other>")],
+    Discriminator(_expect_kind)]
+
+
 def _gains_model(dc_type, name: str):
     """A strict pydantic model mirroring a frozen gains dataclass: `_rad` fields become `_deg`,
     each number within its physical bounds (_GAIN_BOUNDS)."""
@@ -382,7 +401,7 @@ class ScenarioSpec(_Strict):
     autopilot: AutopilotSpec = AutopilotSpec()
     uplink: list[UplinkSpec] = []
     threats: ThreatsSpec | None = None  # pop-up zones and in-flight replanning (sim.loop.threats)
-    expect: dict[str, BandSpec | bool | str] = {}
+    expect: dict[str, ExpectValue] = {}
     duration_s: float = Field(120.0, gt=0, le=7200)
     seed: int = Field(0, ge=0, le=SEED_MAX)
 

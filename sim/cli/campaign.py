@@ -8,6 +8,7 @@ from pathlib import Path
 from skyscout.sim.campaign.executors import DaskExecutor
 from skyscout.sim.campaign.report import summary_lines
 from skyscout.sim.campaign.runner import make_executor, run_campaign
+from skyscout.sim.cli.main import announce_compile
 from skyscout.sim.config.campaign_spec import load_campaign
 from skyscout.sim.config.yamlio import InputError, Problem
 from skyscout.sim.core.resources import find_input
@@ -19,6 +20,7 @@ def run(args) -> int:
     out_dir = Path(args.out) if args.out else Path("out") / "campaigns" / campaign.spec.name
     if args.workers == 0:
         raise InputError([Problem("--workers", None, "", "must be at least 1", 0, True)])
+    announce_compile()
     executor = make_executor(args.workers, args.scheduler, campaign.spec.wall_limit_s)
     try:
         sys.stderr.write(f"campaign {campaign.spec.name}: {campaign.spec.n_runs} runs, {executor.describe()}, "

@@ -6,7 +6,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from skyscout.sim.cli.main import output_aliases
+from skyscout.sim.cli.main import announce_compile, output_aliases
 from skyscout.sim.config.scenario import Scenario, load_scenario
 from skyscout.sim.config.yamlio import InputError
 from skyscout.sim.core.plant import STATUS_OK
@@ -51,6 +51,7 @@ def run(args) -> int:
     with writer_for(args.rrd) as writer:
         sc = load_scenario(find_input(str(args.scenario), "scenario"))
         out = out_folder(args, Path("out") / sc.name)
+        announce_compile()
         result = fly_trimmed(sc, plant=args.plant, seed=args.seed)
         recording_error = write_command_outputs(result, out, args.rrd, writer)
     print(summary(result))

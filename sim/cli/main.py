@@ -213,6 +213,19 @@ def _compile_notice(command: str) -> str | None:
             "(about 10-40 s); later runs load them in well under a second")
 
 
+_pending_notice: str | None = None  # the compile notice main found, said once by announce_compile
+
+
+def announce_compile() -> None:
+    """Say the first-run compile notice, if any, once: a command calls this when its inputs are
+    read and checked and the kernels are about to run, so that refused input stays one line."""
+    global _pending_notice
+    if _pending_notice:
+        sys.stderr.write(_pending_notice + "\n")
+        sys.stderr.flush()
+    _pending_notice = None
+
+
 # the output options of each command, and whether each names a folder (True) or a file
 _OUTPUTS = {
     "plan": (("json", False), ("png", False), ("qgc", False), ("wpl", False), ("rrd", False)),
@@ -272,9 +285,8 @@ def main(argv: list[str] | None = None) -> int:
         _check_outputs(args)
         if verbosity > 0:
             _say_inputs(args)
-        notice = _compile_notice(args.command)
-        if notice and verbosity >= 0:
-            sys.stderr.write(notice + "\n")
+        global _pending_notice
+        _pending_notice = _compile_notice(args.command) if verbosity >= 0 else None
         command = importlib.import_module(f"skyscout.sim.cli.{args.command}")
         with contextlib.redirect_stdout(open(os.devnull, "w")) if verbosity < 0 else contextlib.nullcontext():
             code = command.run(args)

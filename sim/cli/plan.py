@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import sys
 
+from skyscout.sim.cli.main import announce_compile
 from skyscout.sim.config.scenario import load_scenario
 from skyscout.sim.core.files import write_json_atomic
 from skyscout.sim.core.resources import find_input
@@ -19,6 +20,7 @@ def run(args) -> int:
     # the recording writer starts first: Rerun's import overlaps the load and the plan
     with writer_for(args.rrd) as writer:
         sc = load_scenario(find_input(str(args.scenario), "scenario"))
+        announce_compile()
         result = plan_scenario(sc, args.planner, args.heuristic)
         standard = None
         if args.png or args.rrd:

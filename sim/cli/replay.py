@@ -8,8 +8,9 @@ from typing import Any
 
 from skyscout.sim.campaign.runner import TIMING_METRICS, replay_task, run_scenario
 from skyscout.sim.campaign.runs import read_run
-from skyscout.sim.core.files import _jsonable
 from skyscout.sim.cli.fly import fly_trimmed, out_folder
+from skyscout.sim.cli.main import announce_compile
+from skyscout.sim.core.files import _jsonable
 from skyscout.sim.flight.fly import summary, write_command_outputs
 from skyscout.sim.viz.writer import report_failed_recording, writer_for
 
@@ -20,6 +21,7 @@ def run(args) -> int:
         task = replay_task(Path(args.dir), args.run)
         sc = run_scenario(task)
         out = Path(out_folder(args, Path(args.dir) / "replay" / f"run_{task.index:05d}"))
+        announce_compile()
         result = fly_trimmed(sc, seed=task.seed)
         recording_error = write_command_outputs(result, out, args.rrd, writer)
     print(f"run {task.index} seed {task.seed}: " + summary(result))

@@ -79,6 +79,8 @@ def _json_fields(text: str, source: str):
     except _DuplicateKey as exc:
         raise _bad(source, [f"{exc.args[0]}: duplicate key (a field is given once)"]) from None
     except RecursionError:
-        raise _bad(source, ["not valid JSON for a packet: nested too deeply (the fields are one flat object)"]) from None
+        raise _bad(
+            source, ["not valid JSON for a packet: nested too deeply (the fields are one flat object)"]
+        ) from None
     except ValueError as exc:  # int() beyond sys.get_int_max_str_digits()
         raise _bad(source, [f"not valid JSON for a packet: {str(exc).split(';')[0]}"]) from None

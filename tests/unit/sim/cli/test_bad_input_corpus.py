@@ -14,10 +14,10 @@ import time
 import tracemalloc
 from pathlib import Path
 
+import bad_input_cases as C  # the table beside this file (pytest puts this folder on sys.path)
 import pytest
 
 from skyscout.sim.cli.main import main
-import bad_input_cases as C  # the table beside this file (pytest puts this folder on sys.path)
 
 TIME_LIMIT_S = 2.0  # issue 18: each bad input is refused within 2 s
 MEMORY_LIMIT_B = 300 * 2**20  # and within ~300 MB
@@ -196,17 +196,36 @@ def test_hostile_input_in_a_fresh_process(case, tmp_path):
     else:
         argv = [_fill(a, tmp) for a in what]
     t0 = time.perf_counter()
-    proc = subprocess.Popen([sys.executable, "-m", "skyscout.sim.cli.main", *argv], stdout=subprocess.DEVNULL,
+    peak_file = tmp_path / "peak_kb"
+    proc = subprocess.Popen([sys.executable, "-c", _PEAK_WRAPPER, str(peak_file), *argv], stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, cwd=tmp)
     killer = threading.Timer(SUBPROCESS_LIMIT_S, proc.kill)
     killer.start()
     try:
-        _, status, usage = os.wait4(proc.pid, 0)  # the child's own peak resident memory
+        proc.wait()
     finally:
         killer.cancel()
-    proc.returncode = os.waitstatus_to_exitcode(status)
     err = proc.stderr.read().decode()
     proc.stderr.close()
     assert time.perf_counter() - t0 < SUBPROCESS_LIMIT_S, f"{name}: killed after {SUBPROCESS_LIMIT_S} s"
     assert proc.returncode == 2 and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
-    assert usage.ru_maxrss * 1024 < MEMORY_LIMIT_B, f"{usage.ru_maxrss / 1024:.0f} MB"
+    peak_kb = int(peak_file.read_text())
+    assert peak_kb * 1024 < MEMORY_LIMIT_B, f"{peak_kb / 1024:.0f} MB"
+
+
+# The child's own peak: VmHWM of its address space, which exec starts afresh. (wait4's ru_maxrss
+# is not that: Linux carries the parent's peak over fork and exec, so a large pytest worker's
+# memory would be charged to the child.)
+_PEAK_WRAPPER = """
+import sys
+from skyscout.sim.cli.main import main
+peak_file, sys.argv = sys.argv[1], ["skyscout", *sys.argv[2:]]
+try:
+    code = main(sys.argv[1:])
+finally:
+    with open("/proc/self/status") as status:
+        kb = next(line.split()[1] for line in status if line.startswith("VmHWM:"))
+    with open(peak_file, "w") as out:
+        out.write(kb)
+sys.exit(code)
+"""

@@ -40,8 +40,8 @@ def test_standard_planner_reports_unflyable_corners(tmp_path, capsys):
     assert doc["planner"] == "standard"
     assert all(s["kind"] == "line" for s in doc["segments"])
     # the 8-connected path turns 45 or 90 deg at its corners: R_min cannot fly some, and it says so
-    from skyscout.sim.flight.planning import plan_scenario
     from skyscout.sim.config.scenario import load_scenario
+    from skyscout.sim.flight.planning import plan_scenario
 
     n = len(plan_scenario(load_scenario(MAP1), "standard").unflyable)
     assert n > 0
@@ -225,3 +225,18 @@ def test_first_run_compile_notice_only_without_a_kernel_cache(tmp_path, monkeypa
     os.utime(index, (src.stat().st_mtime - 10, src.stat().st_mtime - 10))  # older than the source: stale
     assert "compiling" in cli_main._compile_notice("plan")
     assert cli_main._compile_notice("scenarios") is None
+
+
+def test_the_compile_notice_waits_until_the_inputs_are_good(tmp_path, monkeypatch, capsys):
+    """Regression: on a cold kernel cache a refused scenario printed the compile notice and then
+    its problem: two lines where bad input promises one."""
+    from skyscout.sim.cli import main as cli_main
+
+    monkeypatch.setattr(cli_main, "_compile_notice", lambda command: "skyscout: compiling (test)")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: bad\nmission: 9\n")
+    assert main(["plan", str(bad)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err and not any("compiling" in line for line in err), err
+    assert main(["plan", "map1-heading0"]) == 0
+    assert capsys.readouterr().err.strip().splitlines() == ["skyscout: compiling (test)"]

@@ -68,7 +68,7 @@ def _seg_dist(pn, pe, an, ae, bn, be):
     return math.sqrt(dn * dn + de * de)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def free_distance_point(qn, qe, cap_m, zones):
     """min(clearance - margin, extent distance) [m] at q, exact where < cap_m, else >= cap_m
     (Inflated.free_distance_near for one point)."""
@@ -114,6 +114,71 @@ def _sample(n0, e0, h0, inv_rho, u):
     return n0 + chord * math.cos(ang), e0 + chord * math.sin(ang)
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _sparse_blocked(n0, e0, h0, rho, L, origin, grid_m, free):
+    """check_prims' first pass on one prim: every SPARSE-th stage-1 sample of a long prim
+    (>= 4 SPARSE samples); True when one proves it blocked."""
+    ni, nj = free.shape
+    ds = 0.5 * grid_m
+    ns = max(1, int(math.ceil(L / ds))) + 1
+    if ns < 4 * SPARSE:
+        return False
+    inv = 0.0 if rho == 0.0 else 1.0 / rho
+    step = L / (ns - 1)
+    for s in range(SPARSE // 2, ns, SPARSE):
+        qn, qe = _sample(n0, e0, h0, inv, s * step)
+        ri = (qn - origin[0]) / grid_m
+        rj = (qe - origin[1]) / grid_m
+        ii = min(max(int(np.rint(ri)), 0), ni - 1)
+        jj = min(max(int(np.rint(rj)), 0), nj - 1)
+        if free[ii, jj] + grid_m * math.hypot(ri - ii, rj - jj) < 0.0:
+            return True
+    return False
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _staged_status(n0, e0, h0, rho, L, origin, grid_m, free, fine_m, zones, und):
+    """CLEAR, BLOCKED or UNDECIDED for one prim by stages 1 and 2 (check_prims); und: scratch
+    for the undecided stage-1 samples (replaced by a larger one when too short)."""
+    ni, nj = free.shape
+    ds = 0.5 * grid_m
+    inv = 0.0 if rho == 0.0 else 1.0 / rho
+    ns = max(1, int(math.ceil(L / ds))) + 1
+    step = L / (ns - 1)
+    if und.shape[0] < ns:
+        und = np.empty(ns, dtype=np.int64)
+    nu = 0  # stage-1 samples left undecided
+    for s in range(ns):
+        qn, qe = _sample(n0, e0, h0, inv, s * step)
+        ri = (qn - origin[0]) / grid_m
+        rj = (qe - origin[1]) / grid_m
+        ii = min(max(int(np.rint(ri)), 0), ni - 1)
+        jj = min(max(int(np.rint(rj)), 0), nj - 1)
+        f = free[ii, jj]
+        gap = grid_m * math.hypot(ri - ii, rj - jj)
+        if f + gap < 0.0:
+            return BLOCKED
+        if f - gap < 0.5 * step:
+            und[nu] = s
+            nu += 1
+    # stage 1 proves clear the stretch within step / 2 of each decided sample; the stretches
+    # round the undecided ones are sampled again every <= fine_m
+    left = False
+    for a in range(nu):
+        u0 = max(0.0, (und[a] - 0.5) * step)
+        u1 = min(L, (und[a] + 0.5) * step)
+        nf = max(1, int(math.ceil((u1 - u0) / fine_m))) + 1
+        fs = (u1 - u0) / (nf - 1)
+        for t in range(nf):
+            qn, qe = _sample(n0, e0, h0, inv, u0 + t * fs)
+            f = free_distance_point(qn, qe, fine_m, zones)
+            if f < 0.0:
+                return BLOCKED
+            if f < 0.5 * fs:
+                left = True
+    return UNDECIDED if left else CLEAR
+
+
 @njit(cache=True, nogil=True)
 def check_prims(P, group, lat, zones):
     """Status per prim (M,): CLEAR, BLOCKED or UNDECIDED (needs the analytic check).
@@ -121,87 +186,33 @@ def check_prims(P, group, lat, zones):
     Stage 1: samples every <= grid/2 against the lattice free field (1-Lipschitz bounds); stage
     2, round the stage-1 samples it leaves open: samples every <= fine_m with the exact free
     distance. A sample with negative free distance proves a prim blocked; a sample whose free
-    distance is >= half the sample spacing proves the stretch within half a spacing of it clear. group (M,): prims of one word share an id and are contiguous; once one of them is
-    blocked all of them are (the caller asks whether the word is clear)."""
+    distance is >= half the sample spacing proves the stretch within half a spacing of it clear.
+    group (M,): prims of one word share an id and are contiguous; once one of them is blocked
+    all of them are (the caller asks whether the word is clear). First a sparse pass over the
+    whole group that can only find it blocked (most analytic connections to the goal cross a
+    zone somewhere: found at a quarter of the work), then each prim in full."""
     origin, grid_m, free, fine_m = lat
     m = P.shape[0]
     out = np.zeros(m, dtype=np.int8)
-    ni, nj = free.shape
-    ds = 0.5 * grid_m
-    und = np.empty(max(1, int(math.ceil(P[:, 4].max() / ds)) + 1) if m else 1, dtype=np.int64)
+    und = np.empty(max(1, int(math.ceil(P[:, 4].max() / (0.5 * grid_m))) + 1) if m else 1, dtype=np.int64)
     k = 0
     while k < m:
-        # the contiguous run of this group
         g = group[k]
         stop = k + 1
         while stop < m and group[stop] == g:
             stop += 1
         blocked = False
-        # a sparse pass over the whole group that can only find it blocked (most analytic
-        # connections to the goal cross a zone somewhere: found at a quarter of the work)
         for q in range(k, stop):
-            n0, e0, h0, rho, L = P[q, 0], P[q, 1], P[q, 2], P[q, 3], P[q, 4]
-            ns = max(1, int(math.ceil(L / ds))) + 1
-            if ns < 4 * SPARSE:
-                continue
-            inv = 0.0 if rho == 0.0 else 1.0 / rho
-            step = L / (ns - 1)
-            for s in range(SPARSE // 2, ns, SPARSE):
-                qn, qe = _sample(n0, e0, h0, inv, s * step)
-                ri = (qn - origin[0]) / grid_m
-                rj = (qe - origin[1]) / grid_m
-                ii = min(max(int(np.rint(ri)), 0), ni - 1)
-                jj = min(max(int(np.rint(rj)), 0), nj - 1)
-                if free[ii, jj] + grid_m * math.hypot(ri - ii, rj - jj) < 0.0:
-                    blocked = True
-                    break
-            if blocked:
+            if _sparse_blocked(P[q, 0], P[q, 1], P[q, 2], P[q, 3], P[q, 4], origin, grid_m, free):
+                blocked = True
                 break
         for q in range(k, stop):
             if blocked:
                 break
-            n0, e0, h0, rho, L = P[q, 0], P[q, 1], P[q, 2], P[q, 3], P[q, 4]
-            inv = 0.0 if rho == 0.0 else 1.0 / rho
-            ns = max(1, int(math.ceil(L / ds))) + 1
-            step = L / (ns - 1)
-            nu = 0  # stage-1 samples left undecided
-            for s in range(ns):
-                qn, qe = _sample(n0, e0, h0, inv, s * step)
-                ri = (qn - origin[0]) / grid_m
-                rj = (qe - origin[1]) / grid_m
-                ii = min(max(int(np.rint(ri)), 0), ni - 1)
-                jj = min(max(int(np.rint(rj)), 0), nj - 1)
-                f = free[ii, jj]
-                gap = grid_m * math.hypot(ri - ii, rj - jj)
-                if f + gap < 0.0:
-                    blocked = True
-                    break
-                if f - gap < 0.5 * step:
-                    und[nu] = s
-                    nu += 1
-            if blocked:
-                break
-            # stage 1 proves clear the stretch within step / 2 of each decided sample; the
-            # stretches round the undecided ones are sampled again every <= fine_m
-            left = False
-            for a in range(nu):
-                u0 = max(0.0, (und[a] - 0.5) * step)
-                u1 = min(L, (und[a] + 0.5) * step)
-                nf = max(1, int(math.ceil((u1 - u0) / fine_m))) + 1
-                fs = (u1 - u0) / (nf - 1)
-                for t in range(nf):
-                    qn, qe = _sample(n0, e0, h0, inv, u0 + t * fs)
-                    f = free_distance_point(qn, qe, fine_m, zones)
-                    if f < 0.0:
-                        blocked = True
-                        break
-                    if f < 0.5 * fs:
-                        left = True
-                if blocked:
-                    break
-            if blocked:
-                break
-            if left:
+            st = _staged_status(P[q, 0], P[q, 1], P[q, 2], P[q, 3], P[q, 4], origin, grid_m, free, fine_m, zones, und)
+            if st == BLOCKED:
+                blocked = True
+            elif st == UNDECIDED:
                 out[q] = UNDECIDED
         if blocked:
             for q in range(k, stop):
@@ -769,11 +780,14 @@ def _heur(kind, pn, pe, chi, roll, goal, turn, tpq, tts):
     return length + turn.k_phi_m_per_rad * abs(phi - roll)
 
 
-@njit(cache=True, nogil=True)
-def _prim_clear(n0, e0, h0, rho, L, lat, zones, buf):
-    """Clearance of one prim by all three stages (buf: a (1, 5) scratch row)."""
-    buf[0, 0], buf[0, 1], buf[0, 2], buf[0, 3], buf[0, 4] = n0, e0, h0, rho, L
-    st = check_prims(buf, np.zeros(1, dtype=np.int64), lat, zones)[0]
+@njit(cache=True, nogil=True, inline="always")
+def _prim_clear(n0, e0, h0, rho, L, lat, zones, und):
+    """Clearance of one prim by all three stages, as check_prims then exact_prims decide it
+    (und: an int64 scratch row, as _staged_status)."""
+    origin, grid_m, free = lat.origin_ne_m, lat.grid_m, lat.free_m
+    if _sparse_blocked(n0, e0, h0, rho, L, origin, grid_m, free):
+        return False
+    st = _staged_status(n0, e0, h0, rho, L, origin, grid_m, free, lat.fine_m, zones, und)
     if st == CLEAR:
         return True
     if st == BLOCKED:
@@ -781,13 +795,13 @@ def _prim_clear(n0, e0, h0, rho, L, lat, zones, buf):
     return exact_prim(n0, e0, h0, rho, L, zones)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _less3(hp, a, b):
     k, g, q = hp.key, hp.neg_g, hp.seq
     return k[a] < k[b] or (k[a] == k[b] and (g[a] < g[b] or (g[a] == g[b] and q[a] < q[b])))
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _swap3(hp, a, b):
     hp.key[a], hp.key[b] = hp.key[b], hp.key[a]
     hp.neg_g[a], hp.neg_g[b] = hp.neg_g[b], hp.neg_g[a]
@@ -900,7 +914,7 @@ def _node_words(pn, pe, h, roll, goal, turn, phi_turn, ws, has_roll_out, roll_ou
     return nwords
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _word_clear(pn, pe, h, sign, lens, r_min, lat, zones, buf):
     """True when every piece (sign (3,), length (3,) [m]; pieces <= 1e-9 m skipped) of the word
     from pose (pn, pe, h) is clear; stops at the first blocked one."""
@@ -938,7 +952,7 @@ def cheaper_clear_word(pn, pe, h, roll_in, goal, has_roll_out, roll_out, max_cos
     shortcut pass's test, astar.shortcut). Returns a WordResult."""
     phi_turn = math.atan(turn.airspeed_mps * turn.airspeed_mps / (_G * turn.r_min_m))
     ws = _word_scratch()
-    buf = np.empty((1, 5))
+    buf = np.empty(1024, dtype=np.int64)
     nw = _node_words(pn, pe, h, roll_in, goal, turn, phi_turn, ws, has_roll_out, roll_out)
     ncand = 0
     for a in range(nw):
@@ -960,20 +974,57 @@ def _grow(a, n):
 
 @njit(cache=True, nogil=True)
 def _new_nodes(cap):
-    return Nodes(np.empty(cap, dtype=np.int64), np.empty(cap, dtype=np.int64), np.empty(cap), np.empty(cap), np.empty(cap),
-                 np.empty(cap, dtype=np.int64), np.empty(cap), np.empty(cap), np.empty(cap, dtype=np.bool_), np.empty(cap),
-                 np.empty(cap), np.empty(cap), np.zeros(cap))
+    return Nodes(
+        np.empty(cap, dtype=np.int64),
+        np.empty(cap, dtype=np.int64),
+        np.empty(cap),
+        np.empty(cap),
+        np.empty(cap),
+        np.empty(cap, dtype=np.int64),
+        np.empty(cap),
+        np.empty(cap),
+        np.empty(cap, dtype=np.bool_),
+        np.empty(cap),
+        np.empty(cap),
+        np.empty(cap),
+        np.zeros(cap),
+    )
 
 
 @njit(cache=True, nogil=True)
 def _resize_nodes(nd, n):
     """The node store with room for n rows (n >= its size: grown; smaller: trimmed copies)."""
     if n <= nd.i.shape[0]:
-        return Nodes(nd.i[:n], nd.j[:n], nd.h_rad[:n], nd.roll_rad[:n], nd.g_m[:n], nd.parent[:n], nd.h_m[:n],
-                     nd.h_analytic_m[:n], nd.straight[:n], nd.rho_m[:n], nd.sweep_rad[:n], nd.len_m[:n], nd.line_m[:n])
-    return Nodes(_grow(nd.i, n), _grow(nd.j, n), _grow(nd.h_rad, n), _grow(nd.roll_rad, n), _grow(nd.g_m, n),
-                 _grow(nd.parent, n), _grow(nd.h_m, n), _grow(nd.h_analytic_m, n), _grow(nd.straight, n),
-                 _grow(nd.rho_m, n), _grow(nd.sweep_rad, n), _grow(nd.len_m, n), _grow(nd.line_m, n))
+        return Nodes(
+            nd.i[:n],
+            nd.j[:n],
+            nd.h_rad[:n],
+            nd.roll_rad[:n],
+            nd.g_m[:n],
+            nd.parent[:n],
+            nd.h_m[:n],
+            nd.h_analytic_m[:n],
+            nd.straight[:n],
+            nd.rho_m[:n],
+            nd.sweep_rad[:n],
+            nd.len_m[:n],
+            nd.line_m[:n],
+        )
+    return Nodes(
+        _grow(nd.i, n),
+        _grow(nd.j, n),
+        _grow(nd.h_rad, n),
+        _grow(nd.roll_rad, n),
+        _grow(nd.g_m, n),
+        _grow(nd.parent, n),
+        _grow(nd.h_m, n),
+        _grow(nd.h_analytic_m, n),
+        _grow(nd.straight, n),
+        _grow(nd.rho_m, n),
+        _grow(nd.sweep_rad, n),
+        _grow(nd.len_m, n),
+        _grow(nd.line_m, n),
+    )
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -1061,8 +1112,15 @@ def _first_clear_word(nid, nd, bc0, g_on, gdist, lat, zones, turn, goal, phi_tur
 
 @njit(cache=True, nogil=True)
 def _new_candidates(n):
-    return _Candidates(np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64), np.empty(n), np.empty(n), np.empty(n),
-                       np.empty(n, dtype=np.bool_), np.empty(n))
+    return _Candidates(
+        np.empty(n, dtype=np.int64),
+        np.empty(n, dtype=np.int64),
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+        np.empty(n, dtype=np.bool_),
+        np.empty(n),
+    )
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -1159,7 +1217,13 @@ def _candidate_cost(nid, nd, cand, m, lat, zones, turn, phi_turn, buf):
 def _start_search(cfg, nj, bins, best_g):
     """The node store, the heap and best_g with the start node alone in them."""
     nd = _new_nodes(1024)
-    nd.i[0], nd.j[0], nd.h_rad[0], nd.roll_rad[0], nd.g_m[0] = cfg.i_start, cfg.j_start, cfg.h_start_rad, cfg.roll_start_rad, 0.0
+    nd.i[0], nd.j[0], nd.h_rad[0], nd.roll_rad[0], nd.g_m[0] = (
+        cfg.i_start,
+        cfg.j_start,
+        cfg.h_start_rad,
+        cfg.roll_start_rad,
+        0.0,
+    )
     nd.parent[0], nd.h_m[0], nd.h_analytic_m[0] = -1, cfg.h_start_m, cfg.h_start_m
     nd.straight[0], nd.rho_m[0], nd.sweep_rad[0], nd.len_m[0] = False, 0.0, 0.0, 0.0
     hp = _new_heap(4096)
@@ -1185,7 +1249,7 @@ def search(lat, zones, succ, turn, goal, cfg):
     sol_sign, sol_len = np.zeros(3, dtype=np.int64), np.zeros(3)
     g_on = cfg.gdist_mode == 2
     phi_turn = math.atan(turn.airspeed_mps * turn.airspeed_mps / (_G * turn.r_min_m))
-    batch, buf, ws = np.empty(cfg.batch, dtype=np.int64), np.empty((1, 5)), _word_scratch()
+    batch, buf, ws = np.empty(cfg.batch, dtype=np.int64), np.empty(1024, dtype=np.int64), _word_scratch()
     cand = _new_candidates(succ.count.max() + 2 * (2 * succ.fan_cells + 1) ** 2)
     c_i, c_j, c_sweep = cand.i, cand.j, cand.sweep_rad  # hoisted: tuple fields read in loops cost
     gdist, gmode, hkind, hweight = cfg.gdist_m, cfg.gdist_mode, cfg.heuristic, cfg.heuristic_weight
@@ -1240,7 +1304,12 @@ def search(lat, zones, succ, turn, goal, cfg):
                     nd = _resize_nodes(nd, 2 * nn)
                 _store_node(nd, nn, cand, m, h1, roll1, g1, nid, hh, hb)
                 if hsize == hp.key.shape[0]:
-                    hp = Heap(_grow(hp.key, 2 * hsize), _grow(hp.neg_g, 2 * hsize), _grow(hp.seq, 2 * hsize), _grow(hp.node, 2 * hsize))
+                    hp = Heap(
+                        _grow(hp.key, 2 * hsize),
+                        _grow(hp.neg_g, 2 * hsize),
+                        _grow(hp.seq, 2 * hsize),
+                        _grow(hp.node, 2 * hsize),
+                    )
                 hsize = _hpush3(hp, hsize, g1 + hweight * hh, -g1, float(seq), nn)
                 seq += 1
                 nn += 1
@@ -1253,8 +1322,9 @@ def search(lat, zones, succ, turn, goal, cfg):
                 break
     if code == EXHAUSTED and have_sol:
         code = OK
-    return SearchResult(code, n_exp, first_found, best_cost, sol_node, sol_sign, sol_len, expanded[:n_exp],
-                        _resize_nodes(nd, nn))
+    return SearchResult(
+        code, n_exp, first_found, best_cost, sol_node, sol_sign, sol_len, expanded[:n_exp], _resize_nodes(nd, nn)
+    )
 
 
 # ------------------------------------------------------------------------------------------------
@@ -1266,6 +1336,7 @@ _MOVES8 = np.array([[1, 0], [1, 1], [0, 1], [-1, 1], [-1, 0], [-1, -1], [0, -1],
 class GridResult(NamedTuple):
     """grid_astar's answer: code OK / EXHAUSTED / TIME_LIMIT, each node's parent (-1: none) with
     the goal as node ni * nj, and the expanded cells in order."""
+
     code: int
     parent: np.ndarray  # (ni * nj + 1,) int64
     expanded_ne_m: np.ndarray  # (E, 2)
@@ -1365,9 +1436,16 @@ def warm_up() -> None:
     cheaper_clear_word(0.0, 0.0, 0.0, 0.0, gl, True, 0.0, math.inf, turn, lat, zones)
     point_lengths_lower_bound(pts, chi, goal, 60.0)
     gd = grid_distance(free, np.zeros(2), 20.0, goal)
-    succ = Successors(np.array([[1, 0]], dtype=np.int64), np.zeros(1, dtype=np.int64), np.ones(1, dtype=np.int64), 1,
-                      1.5, 2)
-    search(lat, zones, succ, turn, gl, SearchSettings(0, 0, 0.0, 0.0, 0.0, HEUR_DUBINS, 1.5, gd, 1, 0, 4, 10, -1,
-                                                      math.inf, 0.0, math.inf))
+    succ = Successors(
+        np.array([[1, 0]], dtype=np.int64), np.zeros(1, dtype=np.int64), np.ones(1, dtype=np.int64), 1, 1.5, 2
+    )
+    search(
+        lat,
+        zones,
+        succ,
+        turn,
+        gl,
+        SearchSettings(0, 0, 0.0, 0.0, 0.0, HEUR_DUBINS, 1.5, gd, 1, 0, 4, 10, -1, math.inf, 0.0, math.inf),
+    )
     grid_astar(np.zeros(2), 20.0, free >= 0, zones, 0, 0, goal, 0.0, math.inf)
     _WARM = True

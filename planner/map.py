@@ -31,42 +31,59 @@ class CircleZone:
     radius_m: float
 
 
-def _orient(p, q, r) -> float:
-    return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
-
-
-def _on_segment(p, q, r) -> bool:
-    """r (collinear with p-q) lies within the closed segment p-q."""
-    return min(p[0], q[0]) <= r[0] <= max(p[0], q[0]) and min(p[1], q[1]) <= r[1] <= max(p[1], q[1])
-
-
-def _segments_cross(a, b, c, d) -> bool:
-    o1, o2, o3, o4 = _orient(a, b, c), _orient(a, b, d), _orient(c, d, a), _orient(c, d, b)
-    if o1 * o2 < 0 and o3 * o4 < 0:
-        return True
-    return ((o1 == 0 and _on_segment(a, b, c)) or (o2 == 0 and _on_segment(a, b, d))
-            or (o3 == 0 and _on_segment(c, d, a)) or (o4 == 0 and _on_segment(c, d, b)))
-
-
 def _polygon_self_intersects(v: np.ndarray) -> bool:
-    """Non-adjacent edges meet, or adjacent edges fold back onto each other (plain floats: the
-    polygons are small and this runs on every plan)."""
-    pts = [tuple(map(float, p)) for p in v]
-    k = len(pts)
-    edges = [(pts[i], pts[(i + 1) % k]) for i in range(k)]
-    for i in range(k):
-        for j in range(i + 2, k):
-            if i == 0 and j == k - 1:
-                continue  # neighbours share a vertex
-            if _segments_cross(*edges[i], *edges[j]):
+    """Non-adjacent edges meet, or adjacent edges fold back onto each other.
+
+    A sweep along north: only edge pairs whose bounding boxes overlap get the exact test
+    (orientation signs, and collinear touching), in
+    blocks, so a 10,000-vertex outline takes milliseconds, not the O(n^2) Python pairs' 100 s."""
+    v = np.asarray(v, dtype=float)
+    k = len(v)
+    a, b, p = v, np.roll(v, -1, axis=0), np.roll(v, 1, axis=0)
+    cross = (a[:, 0] - p[:, 0]) * (b[:, 1] - a[:, 1]) - (a[:, 1] - p[:, 1]) * (b[:, 0] - a[:, 0])
+    dot = (a[:, 0] - p[:, 0]) * (b[:, 0] - a[:, 0]) + (a[:, 1] - p[:, 1]) * (b[:, 1] - a[:, 1])
+    if np.any((cross == 0) & (dot < 0)):
+        return True
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    order = np.argsort(lo[:, 0], kind="stable")
+    lo_sorted = lo[order, 0]
+    # edge order[s] meets only edges order[s + 1 .. last[s] - 1] in north (sorted by lo_n)
+    last = np.searchsorted(lo_sorted, hi[order, 0], side="right")
+    count = np.maximum(last - np.arange(k) - 1, 0)
+    bounds = np.concatenate(([0], np.cumsum(count)))
+    block = 1 << 20  # pairs per vectorised block
+    s0 = 0
+    while s0 < k:
+        s1 = int(np.searchsorted(bounds, bounds[s0] + block, side="right")) - 1
+        s1 = min(max(s1, s0 + 1), k)
+        n_pairs = int(bounds[s1] - bounds[s0])
+        if n_pairs:
+            si = np.repeat(np.arange(s0, s1), count[s0:s1])
+            sj = si + 1 + np.arange(n_pairs) - np.repeat(bounds[s0:s1] - bounds[s0], count[s0:s1])
+            i, j = order[si], order[sj]
+            keep = (lo[j, 1] <= hi[i, 1]) & (lo[i, 1] <= hi[j, 1])  # east overlap
+            d = np.abs(i - j)
+            keep &= (d != 1) & (d != k - 1)  # neighbours share a vertex
+            if keep.any() and _segments_cross_any(a[i[keep]], b[i[keep]], a[j[keep]], b[j[keep]]):
                 return True
-    for i in range(k):
-        p, q, r = pts[i - 1], pts[i], pts[(i + 1) % k]
-        cross = (q[0] - p[0]) * (r[1] - q[1]) - (q[1] - p[1]) * (r[0] - q[0])
-        dot = (q[0] - p[0]) * (r[0] - q[0]) + (q[1] - p[1]) * (r[1] - q[1])
-        if cross == 0 and dot < 0:
-            return True
+        s0 = s1
     return False
+
+
+def _segments_cross_any(a, b, c, d) -> bool:
+    """Any pair of segments a-b, c-d (M, 2) meets: proper crossings, and an end lying on the other
+    segment (orientation 0 within its box)."""
+    def orient(p, q, r):
+        return (q[:, 0] - p[:, 0]) * (r[:, 1] - p[:, 1]) - (q[:, 1] - p[:, 1]) * (r[:, 0] - p[:, 0])
+
+    def on_seg(p, q, r):
+        return ((np.minimum(p[:, 0], q[:, 0]) <= r[:, 0]) & (r[:, 0] <= np.maximum(p[:, 0], q[:, 0]))
+                & (np.minimum(p[:, 1], q[:, 1]) <= r[:, 1]) & (r[:, 1] <= np.maximum(p[:, 1], q[:, 1])))
+
+    o1, o2, o3, o4 = orient(a, b, c), orient(a, b, d), orient(c, d, a), orient(c, d, b)
+    hit = ((o1 * o2 < 0) & (o3 * o4 < 0)) | ((o1 == 0) & on_seg(a, b, c)) | ((o2 == 0) & on_seg(a, b, d)) \
+        | ((o3 == 0) & on_seg(c, d, a)) | ((o4 == 0) & on_seg(c, d, b))
+    return bool(hit.any())
 
 
 @dataclass(frozen=True, eq=False)
@@ -107,10 +124,11 @@ class NoFlyMap:
                     out.append((key, "self-intersecting polygon"))
                 elif abs(_polygon_area(v)) == 0.0:
                     out.append((key, "zero area"))
-                if ext_ok:
-                    for j, p in enumerate(v):
-                        if not _inside_box(p, ext):
-                            out.append((f"{key}[{j}]", "vertex outside the map extent"))
+                # a polygon may cross the map edge (an area larger than the operating box, a
+                # wall running off the map), as a circle may: planning uses the part inside
+                # the extent, clearance is measured to the whole zone
+                if ext_ok and not (np.all(v.min(axis=0) <= ext[1]) and np.all(v.max(axis=0) >= ext[0])):
+                    out.append((key, "polygon entirely outside the map extent"))
             elif isinstance(z, CircleZone):
                 key = f"no_fly[{i}].circle"
                 c = np.asarray(z.center_ne_m, dtype=float)
@@ -224,9 +242,17 @@ class Inflated:
     def kernel_zones(self) -> Zones:
         """The inflated zones as planner.kernels takes them, contiguous float64 / int64."""
         f = lambda a: np.ascontiguousarray(a, dtype=float)  # noqa: E731
-        return Zones(f(self.extent_ne_m), float(self.margin_m), f(self.edge_a.reshape(-1, 2)), f(self.edge_b.reshape(-1, 2)),
-                     np.ascontiguousarray(self.poly_start, dtype=np.int64), f(self.poly_center.reshape(-1, 2)),
-                     f(self.poly_radius), f(self.circ_center.reshape(-1, 2)), f(self.circ_radius))
+        return Zones(
+            f(self.extent_ne_m),
+            float(self.margin_m),
+            f(self.edge_a.reshape(-1, 2)),
+            f(self.edge_b.reshape(-1, 2)),
+            np.ascontiguousarray(self.poly_start, dtype=np.int64),
+            f(self.poly_center.reshape(-1, 2)),
+            f(self.poly_radius),
+            f(self.circ_center.reshape(-1, 2)),
+            f(self.circ_radius),
+        )
 
     # ---- points ------------------------------------------------------------------------
     def _inside_polygons(self, pts: np.ndarray, edges: np.ndarray | None = None) -> np.ndarray:
@@ -252,14 +278,19 @@ class Inflated:
             odd = np.add.reduceat(cross.astype(np.int64), self.poly_start, axis=1) % 2 == 1
             out = np.minimum(out, np.min(np.where(odd, -dmin, dmin), axis=1))
         if len(self.circ_radius):
-            dc = np.hypot(pts[:, None, 0] - self.circ_center[None, :, 0], pts[:, None, 1] - self.circ_center[None, :, 1])
+            dc = np.hypot(
+                pts[:, None, 0] - self.circ_center[None, :, 0], pts[:, None, 1] - self.circ_center[None, :, 1]
+            )
             out = np.minimum(out, np.min(dc - self.circ_radius[None], axis=1))
         return out
 
     def extent_distance(self, pts: np.ndarray) -> np.ndarray:
         """Signed distance [m] from points (N, 2) to the extent border (positive inside)."""
         ext = self.extent_ne_m
-        return np.min(np.stack([pts[:, 0] - ext[0, 0], ext[1, 0] - pts[:, 0], pts[:, 1] - ext[0, 1], ext[1, 1] - pts[:, 1]]), axis=0)
+        return np.min(
+            np.stack([pts[:, 0] - ext[0, 0], ext[1, 0] - pts[:, 0], pts[:, 1] - ext[0, 1], ext[1, 1] - pts[:, 1]]),
+            axis=0,
+        )
 
     def free_distance(self, pts: np.ndarray) -> np.ndarray:
         """min(clearance - margin, extent distance) [m]: >= 0 exactly where a point is free.
@@ -275,7 +306,10 @@ class Inflated:
         reach = self.margin_m + cap_m
         for k, start in enumerate(self.poly_start.tolist()):
             stop = int(self.poly_start[k + 1]) if k + 1 < len(self.poly_start) else len(self.edge_a)
-            near = np.nonzero(np.hypot(pts[:, 0] - self.poly_center[k, 0], pts[:, 1] - self.poly_center[k, 1]) < self.poly_radius[k] + reach)[0]
+            near = np.nonzero(
+                np.hypot(pts[:, 0] - self.poly_center[k, 0], pts[:, 1] - self.poly_center[k, 1])
+                < self.poly_radius[k] + reach
+            )[0]
             if len(near) == 0:
                 continue
             q = pts[near]
@@ -288,7 +322,9 @@ class Inflated:
             inside = np.count_nonzero(cond & (pn < xint), axis=1) % 2 == 1
             out[near] = np.minimum(out[near], np.where(inside, -d, d) - self.margin_m)
         if len(self.circ_radius):
-            dc = np.hypot(pts[:, None, 0] - self.circ_center[None, :, 0], pts[:, None, 1] - self.circ_center[None, :, 1])
+            dc = np.hypot(
+                pts[:, None, 0] - self.circ_center[None, :, 0], pts[:, None, 1] - self.circ_center[None, :, 1]
+            )
             out = np.minimum(out, np.min(dc - self.circ_radius[None], axis=1) - self.margin_m)
         return out
 
@@ -307,7 +343,10 @@ class Inflated:
             odd = np.add.reduceat(cross, starts, axis=1) % 2 == 1
             out = np.minimum(out, np.min(np.where(odd, -dmin, dmin), axis=1) - self.margin_m)
         if circs is not None:
-            dc = np.hypot(pts[:, None, 0] - self.circ_center[circs][None, :, 0], pts[:, None, 1] - self.circ_center[circs][None, :, 1])
+            dc = np.hypot(
+                pts[:, None, 0] - self.circ_center[circs][None, :, 0],
+                pts[:, None, 1] - self.circ_center[circs][None, :, 1],
+            )
             out = np.minimum(out, np.min(dc - self.circ_radius[circs][None], axis=1) - self.margin_m)
         return out
 
@@ -349,11 +388,16 @@ class Inflated:
         hi = np.maximum(p0, p1).max(axis=0)
         edges, circs = self._near(lo, hi)
         if edges is not None:
-            d = geo.segment_segment_distance(p0[:, None], p1[:, None], self.edge_a[edges][None], self.edge_b[edges][None])
+            d = geo.segment_segment_distance(
+                p0[:, None], p1[:, None], self.edge_a[edges][None], self.edge_b[edges][None]
+            )
             ok &= d.min(axis=1) >= self.margin_m
             ok &= ~self._starts_inside(p0, edges)
         if circs is not None:
-            d = geo.point_segment_distance(self.circ_center[circs][None], p0[:, None], p1[:, None]) - self.circ_radius[circs][None]
+            d = (
+                geo.point_segment_distance(self.circ_center[circs][None], p0[:, None], p1[:, None])
+                - self.circ_radius[circs][None]
+            )
             ok &= d.min(axis=1) >= self.margin_m
         return ok
 
@@ -375,12 +419,16 @@ class Inflated:
             p0 = center + r[:, None] * np.stack([np.cos(phi0), np.sin(phi0)], axis=-1)
             ok &= ~self._starts_inside(p0, edges)
         if circs is not None:
-            d = geo.point_arc_distance(self.circ_center[circs][None], center[:, None], r[:, None], phi0[:, None], dphi[:, None])
+            d = geo.point_arc_distance(
+                self.circ_center[circs][None], center[:, None], r[:, None], phi0[:, None], dphi[:, None]
+            )
             ok &= (d - self.circ_radius[circs][None]).min(axis=1) >= self.margin_m
         return ok
 
 
-def random_map(rng: np.random.Generator, n_zones: int = 6, size_m: float = 1000.0, keep_free=(), keep_free_m: float = 0.0) -> NoFlyMap:
+def random_map(
+    rng: np.random.Generator, n_zones: int = 6, size_m: float = 1000.0, keep_free=(), keep_free_m: float = 0.0
+) -> NoFlyMap:
     """A seeded random map for tests and benchmarks: size x size [m], n_zones convex polygons
     (rotated rectangles and triangles, 60-220 m) and circles (radius 40-110 m), none closer than
     keep_free_m [m] to the points keep_free ((2,) [m] each)."""
@@ -409,8 +457,8 @@ def random_map(rng: np.random.Generator, n_zones: int = 6, size_m: float = 1000.
             pts = c + local @ rot.T
             z = PolygonZone(pts)
         trial = NoFlyMap(np.array([[0.0, 0.0], [size_m, size_m]]), (z,))
-        if trial.problems():
-            continue
+        if trial.problems() or (pts is not None and not all(_inside_box(p, trial.extent_ne_m) for p in pts)):
+            continue  # (these maps keep every zone inside the extent, as they always have)
         if keep and np.min(trial.clearance_m(np.array(keep))) < keep_free_m:
             continue
         zones.append(z)

@@ -224,7 +224,11 @@ class PlannerParams:
                 out.append((f"planner.{name}", "must be a finite number >= 0"))
         if not (isinstance(self.heading_bins, int) and 4 <= self.heading_bins <= 360):
             out.append(("planner.heading_bins", "must be an integer in 4..360"))
-        if not (isinstance(self.heuristic_weight, (int, float)) and math.isfinite(self.heuristic_weight) and self.heuristic_weight >= 1.0):
+        if not (
+            isinstance(self.heuristic_weight, (int, float))
+            and math.isfinite(self.heuristic_weight)
+            and self.heuristic_weight >= 1.0
+        ):
             out.append(("planner.heuristic_weight", "must be a finite number >= 1"))
         for name, lo in (("polish_expansions", 0), ("batch", 1), ("shortcut_tries", 0)):
             v = getattr(self, name)

@@ -16,11 +16,21 @@ from dataclasses import dataclass
 import numpy as np
 
 from skyscout.planner import geometry as geo
-from skyscout.planner.map import Inflated, NoFlyMap
-from skyscout.planner.path import (PlannerParams, PlanResult, Pose2D, Segment, Waypoint, arc_angles, arc_segment,
-                          line_segment, path_cost, sample_path)
 from skyscout.planner import kernels
 from skyscout.planner.astar import plan as astar_plan
+from skyscout.planner.map import Inflated, NoFlyMap
+from skyscout.planner.path import (
+    PlannerParams,
+    PlanResult,
+    Pose2D,
+    Segment,
+    Waypoint,
+    arc_angles,
+    arc_segment,
+    line_segment,
+    path_cost,
+    sample_path,
+)
 
 _EPS_M = 1e-6  # pieces shorter than this [m] are dropped when a segment is split
 

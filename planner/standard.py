@@ -19,6 +19,7 @@ from skyscout.planner.astar import endpoint_problems, start_lattice
 from skyscout.planner.map import Inflated, NoFlyMap
 from skyscout.planner.path import PlannerParams, PlanResult, Pose2D, Waypoint, line_segment
 
+
 def unflyable_corners(points: np.ndarray, start_heading_rad: float, radius_m: float, infl: Inflated | None = None) -> tuple:
     """Corners of a polyline (K, 2) [m] that no aircraft with turn radius radius_m [m] can fly.
 

@@ -19,10 +19,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from skyscout.planner import geometry as geo
+from skyscout.planner.astar import plan as astar_plan
 from skyscout.planner.map import Inflated, NoFlyMap
 from skyscout.planner.path import PlannerParams, PlanResult, Pose2D, Segment, line_segment, path_cost
 from skyscout.planner.replan import _flown_result, segments_clear
-from skyscout.planner.astar import plan as astar_plan
 
 G_MPS2 = 9.80665
 _PIECE_RAD = math.radians(15.0)  # air-heading change per ground arc of a trochoid turn

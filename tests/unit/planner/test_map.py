@@ -24,10 +24,26 @@ def test_valid_map_has_no_problems():
     "zone, key, words",
     [
         (PolygonZone(np.array([[0.0, 0.0], [10.0, 10.0]]) + 300), "no_fly[1].polygon_ne_m", "at least 3"),
-        (PolygonZone(np.array([[0.0, 0.0], [100.0, 100.0], [100.0, 0.0], [0.0, 100.0]]) + 300), "no_fly[1].polygon_ne_m", "self-intersecting"),
-        (PolygonZone(np.array([[0.0, 0.0], [50.0, 0.0], [100.0, 0.0]]) + 300), "no_fly[1].polygon_ne_m", "self-intersecting"),  # collinear: folds back on itself
-        (PolygonZone(np.array([[0.0, 0.0], [0.0, 0.0], [100.0, 0.0], [0.0, 100.0]]) + 300), "no_fly[1].polygon_ne_m", "repeated"),
-        (PolygonZone(np.array([[900.0, 900.0], [900.0, 1100.0], [950.0, 950.0]])), "no_fly[1].polygon_ne_m[1]", "outside"),
+        (
+            PolygonZone(np.array([[0.0, 0.0], [100.0, 100.0], [100.0, 0.0], [0.0, 100.0]]) + 300),
+            "no_fly[1].polygon_ne_m",
+            "self-intersecting",
+        ),
+        (
+            PolygonZone(np.array([[0.0, 0.0], [50.0, 0.0], [100.0, 0.0]]) + 300),
+            "no_fly[1].polygon_ne_m",
+            "self-intersecting",
+        ),  # collinear: folds back on itself
+        (
+            PolygonZone(np.array([[0.0, 0.0], [0.0, 0.0], [100.0, 0.0], [0.0, 100.0]]) + 300),
+            "no_fly[1].polygon_ne_m",
+            "repeated",
+        ),
+        (
+            PolygonZone(np.array([[1100.0, 900.0], [1100.0, 1100.0], [1150.0, 950.0]])),
+            "no_fly[1].polygon_ne_m",
+            "entirely outside",
+        ),
         (PolygonZone(np.array([[0.0, 0.0], [np.nan, 1.0], [1.0, 0.0]]) + 300), "no_fly[1].polygon_ne_m", "finite"),
         (CircleZone(np.array([500.0, 500.0]), 0.0), "no_fly[1].circle.radius_m", "> 0"),
         (CircleZone(np.array([500.0, 500.0]), -5.0), "no_fly[1].circle.radius_m", "> 0"),
@@ -40,11 +56,104 @@ def test_bad_zones_are_listed_with_their_key_path(zone, key, words):
 
 
 def test_concave_polygon_is_fine_and_a_pentagram_is_not():
-    ell = PolygonZone(np.array([[0.0, 0.0], [0.0, 200.0], [60.0, 200.0], [60.0, 60.0], [200.0, 60.0], [200.0, 0.0]]) + 300)
+    ell = PolygonZone(
+        np.array([[0.0, 0.0], [0.0, 200.0], [60.0, 200.0], [60.0, 60.0], [200.0, 60.0], [200.0, 0.0]]) + 300
+    )
     assert _problems(ell) == []
     a = np.pi / 2 + np.arange(5) * 4 * np.pi / 5  # every second vertex of a pentagon
     star = PolygonZone(500 + 100 * np.stack([np.cos(a), np.sin(a)], axis=1))
     assert _problems(star) == [("no_fly[0].polygon_ne_m", "self-intersecting polygon")]
+
+
+def _self_intersects_pairs(v):
+    """The O(n^2) oracle: every non-adjacent edge pair by the orientation test, plus folds."""
+    k = len(v)
+
+    def orient(p, q, r):
+        return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
+
+    def on(p, q, r):
+        return min(p[0], q[0]) <= r[0] <= max(p[0], q[0]) and min(p[1], q[1]) <= r[1] <= max(p[1], q[1])
+
+    e = [(v[i], v[(i + 1) % k]) for i in range(k)]
+    for i in range(k):
+        for j in range(i + 2, k):
+            if i == 0 and j == k - 1:
+                continue
+            (a, b), (c, d) = e[i], e[j]
+            o1, o2, o3, o4 = orient(a, b, c), orient(a, b, d), orient(c, d, a), orient(c, d, b)
+            if (
+                (o1 * o2 < 0 and o3 * o4 < 0)
+                or (o1 == 0 and on(a, b, c))
+                or (o2 == 0 and on(a, b, d))
+                or (o3 == 0 and on(c, d, a))
+                or (o4 == 0 and on(c, d, b))
+            ):
+                return True
+    for i in range(k):
+        p, q, r = v[i - 1], v[i], v[(i + 1) % k]
+        if (q[0] - p[0]) * (r[1] - q[1]) - (q[1] - p[1]) * (r[0] - q[0]) == 0 and (q[0] - p[0]) * (r[0] - q[0]) + (
+            q[1] - p[1]
+        ) * (r[1] - q[1]) < 0:
+            return True
+    return False
+
+
+def test_self_intersection_sweep_equals_the_all_pairs_oracle():
+    """GIVEN random polygons (star-shaped, some perturbed into self-intersection, some on a
+    coarse integer grid so that collinear touching occurs) WHEN tested THEN the sweep agrees
+    with the all-pairs test on every one, and both kinds occur."""
+    from skyscout.planner.map import _polygon_self_intersects
+
+    rng = np.random.default_rng(7)
+    seen = set()
+    for t in range(400):
+        k = int(rng.integers(3, 14))
+        ang = np.sort(rng.uniform(0, 2 * np.pi, k))
+        v = 300 + rng.uniform(20, 100, k)[:, None] * np.stack([np.cos(ang), np.sin(ang)], axis=1)
+        if t % 2:
+            v = v[rng.permutation(k)]  # mostly self-intersecting
+        if t % 3 == 0:
+            v = np.round(v / 40.0) * 40.0  # collinear and touching cases
+        if np.any(np.all(v == np.roll(v, -1, axis=0), axis=1)):
+            continue
+        got, want = _polygon_self_intersects(v), _self_intersects_pairs([tuple(map(float, p)) for p in v])
+        assert got == want, v
+        seen.add(got)
+    assert seen == {True, False}
+
+
+def test_self_intersection_of_10000_vertices_within_a_second():
+    """Regression (issue 18): the O(n^2) Python test took 100 s on a 10,000-vertex outline."""
+    import time
+
+    from skyscout.planner.map import _polygon_self_intersects
+
+    a = np.linspace(0, 2 * np.pi, 10_000, endpoint=False)
+    r = 400 + 30 * np.sin(37 * a)
+    v = 500 + r[:, None] * np.stack([np.cos(a), np.sin(a)], axis=1)
+    t0 = time.perf_counter()
+    assert _polygon_self_intersects(v) is False
+    bad = v.copy()
+    bad[[2000, 7000]] = bad[[7000, 2000]]  # two far vertices swapped: crossing edges
+    assert _polygon_self_intersects(bad) is True
+    assert time.perf_counter() - t0 < 1.0  # 1 s: the issue's bound, for both calls
+
+
+def test_polygon_crossing_the_map_edge_is_accepted_and_clearance_uses_the_whole_zone():
+    """Regression (issue 18): a polygon crossing the map edge was rejected ("vertex outside the
+    map extent") while a circle crossing it was accepted. GIVEN a wall from beyond the west edge
+    into the map WHEN checked THEN no problem, and the clearance of a point in the map is
+    measured to the whole polygon (its part outside the extent included)."""
+    wall = PolygonZone(np.array([[400.0, -200.0], [400.0, 300.0], [450.0, 300.0], [450.0, -200.0]]))
+    circle = CircleZone(np.array([800.0, 990.0]), 60.0)
+    world = NoFlyMap(EXT, (wall, circle))
+    assert world.problems() == []
+    # (300, 0) is 100 m south of the south face; (425, 20) is inside the wall
+    assert float(world.clearance_m(np.array([[300.0, 0.0]]))[0]) == pytest.approx(100.0, abs=1e-9)
+    # outside the extent the zone still counts: from (300, -100) the face is 100 m away too
+    assert float(world.clearance_m(np.array([[300.0, -100.0]]))[0]) == pytest.approx(100.0, abs=1e-9)
+    assert float(world.clearance_m(np.array([[425.0, 20.0]]))[0]) < 0
 
 
 def test_bad_extent_is_listed():
@@ -56,7 +165,9 @@ def test_clearance_signed_hand_cases():
     pts = np.array([[450.0, 450.0], [550.0, 450.0], [550.0, 550.0], [800.0, 800.0], [800.0, 900.0]])
     np.testing.assert_allclose(world.clearance_m(pts), [-50.0, 50.0, 50.0 * math.sqrt(2), -50.0, 50.0], atol=1e-9)
     assert np.all(NoFlyMap(EXT, ()).clearance_m(pts) == np.inf)
-    np.testing.assert_array_equal(world.inside_extent(np.array([[0.0, 0.0], [1000.0, 500.0], [-1e-9, 5.0]])), [True, True, False])
+    np.testing.assert_array_equal(
+        world.inside_extent(np.array([[0.0, 0.0], [1000.0, 500.0], [-1e-9, 5.0]])), [True, True, False]
+    )
 
 
 def test_clearance_does_not_depend_on_winding():
@@ -140,8 +251,12 @@ def test_piece_deep_inside_a_zone_is_blocked():
     assert not infl.arcs_clear(np.array([[500.0, 500.0]]), np.array([10.0]), np.array([0.0]), np.array([1.0]))[0]
     # an arc bulging out of the extent is blocked even though its end points are inside
     empty = Inflated.build(NoFlyMap(EXT, ()), 15.0)
-    assert not empty.arcs_clear(np.array([[500.0, 960.0]]), np.array([60.0]), np.array([-math.pi / 2]), np.array([math.pi]))[0]
-    assert empty.arcs_clear(np.array([[500.0, 500.0]]), np.array([60.0]), np.array([-math.pi / 2]), np.array([math.pi]))[0]
+    assert not empty.arcs_clear(
+        np.array([[500.0, 960.0]]), np.array([60.0]), np.array([-math.pi / 2]), np.array([math.pi])
+    )[0]
+    assert empty.arcs_clear(
+        np.array([[500.0, 500.0]]), np.array([60.0]), np.array([-math.pi / 2]), np.array([math.pi])
+    )[0]
 
 
 def test_random_map_respects_keep_free():

@@ -1,10 +1,13 @@
-"""Campaign throughput on this machine: prints a table against the issue-7 targets.
+"""Campaign throughput against the physics (issue 15): prints one table, every ratio from one run.
 
-  python benchmarks/campaign.py [--runs 200] [--subset 40]
+  python benchmarks/campaign.py [--jsbsim-runs 60] [--linear-runs 300] [--scale 0]
 
-Targets: 200 JSBSim runs of a 120 s mission-4 flight (campaigns/map1-wind.yaml) in <= 180 s on 2
-cores; parallel speed-up >= 1.3x over one worker; the linear plant >= 10x the runs per second of
-JSBSim. Every case is a full campaign (process per run, per-run files, report), timed end to end.
+Map I, 150 s mission-4 flights, mean wind dispersed (0..6.5 m/s, any direction), light
+turbulence, 2 workers. Targets: JSBSim campaign wall <= 2 x the bare-JSBSim ideal
+(runs x 150 s / (workers x bare JSBSim's real-time factor)); per-run fixed cost (a run's wall in
+its worker less its flight loop) <= 10 % of a JSBSim run; the first flight of a process >= 0.9 x
+the steady speed. --scale N also flies an N-run linear campaign of 10 s flights and reports its
+peak memory (the 2 GB target of 10,000 runs). The machine is shared: compare ratios, not seconds.
 """
 
 from __future__ import annotations
@@ -12,6 +15,8 @@ from __future__ import annotations
 import argparse
 import io
 import os
+import resource
+import subprocess
 import sys
 import tempfile
 import time
@@ -24,106 +29,170 @@ _HERE = str(Path(__file__).resolve().parent)
 sys.path[:] = [p for p in sys.path if str(Path(p or ".").resolve()) != _HERE]
 
 from skyscout.sim.campaign.runner import make_executor, run_campaign  # noqa: E402
-from skyscout.sim.config.campaign_spec import Campaign, load_campaign  # noqa: E402
-from skyscout.sim.campaign.executors import default_workers  # noqa: E402
+from skyscout.sim.config.campaign_spec import load_campaign  # noqa: E402
+from skyscout.sim.core import resources  # noqa: E402
 
-CAMPAIGN = Path(__file__).resolve().parent.parent / "campaigns" / "map1-wind.yaml"
+WORKERS = 2
+FLIGHT_S = 150.0
+BASE = resources.scenario_dir() / "map1-heading0.yaml"
+CAMPAIGN = """\
+name: bench-{plant}
+base: {base}
+n_runs: {n}
+master_seed: 15
+wall_limit_s: 300
+overrides: {{plant: {plant}, duration_s: {duration}, wind: {{turbulence: light}}}}
+dispersions:
+  wind:
+    speed_mps: {{uniform: [0.0, 6.5]}}
+    from_deg: {{uniform: [0, 360]}}
+"""
 
 
-def _variant(base: Campaign, n_runs: int, plant: str) -> Campaign:
-    overrides = dict(base.spec.overrides, plant=plant, duration_s=120.0)
-    spec = base.spec.model_copy(update={"n_runs": n_runs, "overrides": overrides})
-    return Campaign(spec, base.source, base.base_path, base.base_raw)
+def _campaign(folder: Path, plant: str, n: int, duration: float = FLIGHT_S):
+    p = folder / f"{plant}-{n}.yaml"
+    p.write_text(CAMPAIGN.format(plant=plant, base=BASE.as_posix(), n=n, duration=duration))
+    return load_campaign(p)
 
 
-def _time(campaign: Campaign, workers: int, folder: Path) -> tuple[float, dict]:
-    ex = make_executor(workers, None, campaign.spec.wall_limit_s)
+def _run(folder: Path, plant: str, n: int, duration: float = FLIGHT_S) -> dict:
+    c = _campaign(folder, plant, n, duration)
+    ex = make_executor(WORKERS, None, c.spec.wall_limit_s)
     t0 = time.perf_counter()
-    result = run_campaign(campaign, folder, ex, progress_stream=io.StringIO())
+    result = run_campaign(c, folder / f"out-{plant}-{n}", ex, progress_stream=io.StringIO())
     wall = time.perf_counter() - t0
-    s = dict(result.summary)
-    # where a run's time goes: the flight itself (fly_scenario) against the whole run process
-    s["flight_s"] = float(np.nanmedian([r["metrics"].get("wall_time_s", np.nan) for r in result.records]))
-    s["process_s"] = float(np.median([r["wall_time_s"] for r in result.records]))
-    cpu = np.array([np.nan if r.get("cpu_time_s") is None else r["cpu_time_s"] for r in result.records])
-    s["cpu_s"] = float(np.nanmedian(cpu))
-    s["cpu_total_s"] = float(np.nansum(cpu))
-    s["errors"] = sorted({str(r["error"]).strip().splitlines()[-1] for r in result.records
-                          if r["status"] in ("error", "worker_crash", "wall_timeout", "bad_input") and r.get("error")})
-    return wall, s
+    recs = result.records
+    m = [r["metrics"] for r in recs]
+    loop = np.array([x["flight_time_s"] / x["realtime_factor"] for x in m if x.get("realtime_factor")])
+    return {"n": n, "wall_s": wall, "runs_per_s": n / wall,
+            "run_wall_s": float(np.median([r["wall_time_s"] for r in recs])),  # in its worker, files excluded
+            "run_cpu_s": float(np.median([r["cpu_time_s"] for r in recs if r["cpu_time_s"] is not None])),
+            "fly_s": float(np.median([x["wall_time_s"] for x in m])),  # fly_scenario: plan + set-up + loop + metrics
+            "loop_s": float(np.median(loop)), "rtf": float(np.median([x["realtime_factor"] for x in m])),
+            "statuses": sorted({r["status"] for r in recs})}
 
 
-def _time_report(campaign: Campaign, folder: Path) -> float:
-    """Wall time of writing the report again for a finished campaign (part of every campaign's wall)."""
-    from skyscout.sim.campaign.runs import read_manifest, read_run
-    from skyscout.sim.campaign.report import write_report
+def _bare_jsbsim_rtf(n: int = 3) -> float:
+    """Real-time factor of JSBSim alone: reset, then 150 s of 50 Hz steps at the trim commands in
+    calm air, no FCC, no wind model (the physics' own speed, in this warm process)."""
+    from skyscout.sim.config.scenario import load_scenario
+    from skyscout.sim.core.plant import AirSample
+    from skyscout.sim.plants.jsbsim.plant import JsbsimPlant
 
-    m = read_manifest(folder)
-    records = [read_run(folder, i) for i in range(campaign.spec.n_runs)]
-    t0 = time.perf_counter()
-    write_report(folder, campaign.spec, records, m["base_scenario"], m["base_file"])
-    return time.perf_counter() - t0
+    ic = load_scenario(BASE).initial_condition()
+    air = AirSample(np.zeros(3), np.zeros(3))
+    out = []
+    for _ in range(n + 1):
+        plant = JsbsimPlant()
+        t0 = time.perf_counter()
+        plant.reset(ic)
+        cmd = plant.trim_cmd()
+        for _ in range(int(FLIGHT_S / 0.02)):
+            plant.step(cmd, air, 0.02)
+        out.append(FLIGHT_S / (time.perf_counter() - t0))
+    return float(np.median(out[1:]))  # the first loads the model files
+
+
+FIRST_FLIGHT = """\
+import json, sys
+from skyscout.sim.config.scenario import load_scenario
+from skyscout.sim.flight.fly import fly_scenario
+sc = load_scenario(sys.argv[1]).with_overrides({"plant": sys.argv[2], "wind": {"speed_mps": 4.0, "turbulence": "light"}})
+print(json.dumps([fly_scenario(sc, seed=k).metrics["realtime_factor"] for k in range(5)]))
+"""
+
+
+def _first_flight(plant: str) -> tuple[float, float]:
+    """(first flight's real-time factor, median of flights 2-5) in a fresh interpreter: `skyscout fly`'s case."""
+    import json
+
+    out = subprocess.run(
+        [sys.executable, "-c", FIRST_FLIGHT, str(BASE), plant], capture_output=True, text=True, check=True
+    )
+    rtf = json.loads(out.stdout.strip().splitlines()[-1])
+    return rtf[0], float(np.median(rtf[1:]))
+
+
+def _peak_rss_mib() -> tuple[float, float]:
+    """(this process's, the largest finished child's) peak resident memory [MiB]."""
+    return (
+        resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+        resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0,
+    )
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=200, help="runs in the full JSBSim campaign")
-    ap.add_argument("--subset", type=int, default=20, help="runs in the speed-up and linear comparisons")
-    ap.add_argument("--rounds", type=int, default=3,
-                    help="the comparisons alternate this many times; the best of each is kept (a shared machine)")
+    ap.add_argument("--jsbsim-runs", type=int, default=60)
+    ap.add_argument("--linear-runs", type=int, default=300)
+    ap.add_argument("--scale", type=int, default=0, help="also fly this many 10 s linear runs (10000: the 2 GB target)")
     args = ap.parse_args()
-    base = load_campaign(CAMPAIGN)
-    cores = default_workers()
-    load_before = os.getloadavg()
-    rows = []
+    load_before = os.getloadavg()[0]
     with tempfile.TemporaryDirectory(prefix="skyscout-bench-") as tmp:
         tmp = Path(tmp)
-        full_campaign = _variant(base, args.runs, "jsbsim")
-        full_wall, full = _time(full_campaign, cores, tmp / "full")
-        rows.append(("JSBSim, full campaign", args.runs, cores, full_wall, full))
-        report_s = _time_report(full_campaign, tmp / "full")
-        best: dict[str, tuple[float, dict]] = {}
-        cases = (("one", "jsbsim", 1), ("par", "jsbsim", cores), ("lin", "linear", cores))
-        for k in range(args.rounds):  # alternate the cases so a burst of load hits them alike
-            for key, plant, workers in cases:
-                wall, s = _time(_variant(base, args.subset, plant), workers, tmp / f"{key}{k}")
-                if key not in best or wall < best[key][0]:
-                    best[key] = (wall, s)
-        (one_wall, one), (par_wall, par), (lin_wall, lin) = best["one"], best["par"], best["lin"]
-        rows.append((f"JSBSim, 1 worker (best of {args.rounds})", args.subset, 1, one_wall, one))
-        rows.append((f"JSBSim, {cores} workers (best of {args.rounds})", args.subset, cores, par_wall, par))
-        rows.append((f"linear, {cores} workers (best of {args.rounds})", args.subset, cores, lin_wall, lin))
+        first = {p: _first_flight(p) for p in ("jsbsim", "linear")}
+        bare = _bare_jsbsim_rtf()
+        jsb = _run(tmp, "jsbsim", args.jsbsim_runs)
+        lin = _run(tmp, "linear", args.linear_runs)
+        bare_after = _bare_jsbsim_rtf()
+        scale = None
+        if args.scale:
+            t0 = time.perf_counter()
+            s = _run(tmp, "linear", args.scale, duration=10.0)
+            scale = (s, time.perf_counter() - t0, _peak_rss_mib())
+    bare_rtf = 0.5 * (bare + bare_after)  # before and after the campaigns: the load changes
+    ideal_s = args.jsbsim_runs * FLIGHT_S / (WORKERS * bare_rtf)
+    fixed_s = jsb["run_wall_s"] - jsb["loop_s"]
 
-    print(f"campaign benchmark: {CAMPAIGN.name}, 120 s mission-4 flights, {cores} cores, python {sys.version.split()[0]}")
-    # other processes on the machine take cores from the workers: say how busy it was
-    print(f"load average (1 min) before {load_before[0]:.2f}, after {os.getloadavg()[0]:.2f}")
+    print(
+        f"campaign benchmark: map I, {FLIGHT_S:g} s flights, dispersed wind, light turbulence, {WORKERS} workers, "
+        f"python {sys.version.split()[0]}; load average {load_before:.2f} before, {os.getloadavg()[0]:.2f} after"
+    )
     print()
-    print("| case | runs | workers | wall [s] | runs/s | median fly_scenario wall [s] | median run process wall [s] "
-          "| median run CPU [s] | passed | statuses |")
+    print(
+        "| case | runs | wall [s] | runs/s | median run in worker [s] | median run CPU [s] | median fly_scenario [s] "
+        "| median flight loop [s] | median real-time factor | statuses |"
+    )
     print("|---|---|---|---|---|---|---|---|---|---|")
-    for name, n, w, wall, s in rows:
-        st = ", ".join(f"{k} {v}" for k, v in s["statuses"].items())
-        print(f"| {name} | {n} | {w} | {wall:.1f} | {n / wall:.2f} | {s['flight_s']:.2f} | {s['process_s']:.2f} | "
-              f"{s['cpu_s']:.2f} | {s['n_passed']}/{s['n_runs']} | {st} |")
-    for name, _, _, _, s in rows:
-        for err in s["errors"]:
-            print(f"  {name}: failed run: {err}")
-    full_target = 180.0 * args.runs / 200.0
-    speedup = one_wall / par_wall
-    lin_ratio = (args.subset / lin_wall) / (args.subset / par_wall)
+    for name, r in (("JSBSim", jsb), ("linear", lin)) + ((("linear, 10 s flights", scale[0]),) if scale else ()):
+        print(
+            f"| {name} | {r['n']} | {r['wall_s']:.1f} | {r['runs_per_s']:.2f} | {r['run_wall_s']:.3f} | "
+            f"{r['run_cpu_s']:.3f} | {r['fly_s']:.3f} | {r['loop_s']:.3f} | {r['rtf']:.0f} | {', '.join(r['statuses'])} |"
+        )
+    print()
+    print(
+        f"bare JSBSim (reset + 150 s of 50 Hz steps, no FCC): {bare:.0f}x before, {bare_after:.0f}x after the "
+        f"campaigns; ideal wall of {args.jsbsim_runs} runs on {WORKERS} workers {ideal_s:.1f} s"
+    )
     print()
     print("| target | measured | required | met |")
     print("|---|---|---|---|")
-    print(f"| {args.runs} JSBSim runs of 120 s | {full_wall:.1f} s | <= {full_target:.0f} s | "
-          f"{'yes' if full_wall <= full_target else 'NO'} |")
-    print(f"| parallel speed-up over 1 worker | {speedup:.2f}x | >= 1.3x | {'yes' if speedup >= 1.3 else 'NO'} |")
-    print(f"| linear / JSBSim runs per second | {lin_ratio:.2f}x | >= 10x | {'yes' if lin_ratio >= 10 else 'NO'} |")
-    # Wall time depends on what else the machine runs; CPU time per run much less so.
+    ratio = jsb["wall_s"] / ideal_s
+    print(f"| JSBSim campaign wall / bare-JSBSim ideal | {ratio:.2f}x | <= 2x | {'yes' if ratio <= 2 else 'NO'} |")
+    frac = fixed_s / jsb["run_wall_s"]
+    print(
+        f"| per-run fixed cost (run in worker less its flight loop) / JSBSim run | {fixed_s * 1e3:.0f} ms = "
+        f"{frac * 100:.0f} % | <= 10 % | {'yes' if frac <= 0.10 else 'NO'} |"
+    )
+    lin_ratio = lin["runs_per_s"] / jsb["runs_per_s"]
+    print(f"| linear / JSBSim campaign runs/s | {lin_ratio:.1f}x | (item 3: >= 20x) | - |")
+    for plant, (f, steady) in first.items():
+        q = f / steady
+        print(
+            f"| first {plant} flight of a process / steady (real-time factor) | {f:.0f}x / {steady:.0f}x = {q:.2f} "
+            f"| >= 0.9 | {'yes' if q >= 0.9 else 'NO'} |"
+        )
+    if scale:
+        s, wall, (rss_parent, rss_child) = scale
+        print(
+            f"| {args.scale} linear runs of 10 s: peak RSS campaign process / largest worker | {rss_parent:.0f} MiB / "
+            f"{rss_child:.0f} MiB ({wall:.0f} s) | <= 2048 MiB | {'yes' if rss_parent + 2 * rss_child <= 2048 else 'NO'} |"
+        )
     print()
-    print(f"report (metrics.csv/.parquet, summary.json, plots, campaign.rrd) of {args.runs} runs: {report_s:.1f} s")
-    print(f"CPU per run (median): JSBSim {par['cpu_s']:.2f} s, linear {lin['cpu_s']:.2f} s "
-          f"(linear/JSBSim CPU ratio {par['cpu_s'] / lin['cpu_s']:.2f}x); the full campaign used "
-          f"{full['cpu_total_s']:.0f} CPU s, i.e. >= {full['cpu_total_s'] / cores:.0f} s of wall on {cores} idle cores")
+    print(
+        "the campaign's parent writes each run's files and the report (metrics table, summary, plots, campaign.rrd): "
+        f"JSBSim {jsb['wall_s'] - jsb['n'] * jsb['run_wall_s'] / WORKERS:.1f} s of its wall is outside the runs"
+    )
     return 0
 
 

@@ -21,8 +21,8 @@ from skyscout.gnc.autopilot import AutopilotGains  # noqa: E402
 from skyscout.gnc.guidance import GuidanceParams  # noqa: E402
 from skyscout.gnc.missions import OnboardConfig  # noqa: E402
 from skyscout.planner.path import arc_segment, line_segment  # noqa: E402
-from skyscout.sim.plants.linear.plant import LinearPlant  # noqa: E402
 from skyscout.sim.core.plant import CALM, InitialCondition  # noqa: E402
+from skyscout.sim.plants.linear.plant import LinearPlant  # noqa: E402
 
 DT_S = 0.02
 IC = InitialCondition(pos_ne_m=(0.0, 0.0), alt_m=100.0, heading_rad=0.0, airspeed_mps=13.0)

@@ -20,13 +20,13 @@ from pathlib import Path
 
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
-from skyscout.sim.model_id import fidelity  # noqa: E402
-from skyscout.sim.plants.jsbsim.plant import JsbsimPlant  # noqa: E402
-from skyscout.sim.plants.jsbsim.linearize import linearize, linearize_builtin  # noqa: E402
-from skyscout.sim.core.plant import CALM, AirSample, InitialCondition  # noqa: E402
-from skyscout.sim.plants.jsbsim.trim import TrimTarget, trim_fdm  # noqa: E402
-
 import numpy as np  # noqa: E402
+
+from skyscout.sim.core.plant import CALM, AirSample, InitialCondition  # noqa: E402
+from skyscout.sim.model_id import fidelity  # noqa: E402
+from skyscout.sim.plants.jsbsim.linearize import linearize, linearize_builtin  # noqa: E402
+from skyscout.sim.plants.jsbsim.plant import JsbsimPlant  # noqa: E402
+from skyscout.sim.plants.jsbsim.trim import TrimTarget, trim_fdm  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 CONTROL_DT_S = 0.02
@@ -111,7 +111,9 @@ def main() -> None:
         ("skyscout.sim.model_id.fidelity.run (no files)", f"{res['fidelity_s']:.1f} s", "< 30 s", "ok" if res["fidelity_s"] < 30 else "SHORT"),
     ]
     w = max(len(r[0]) for r in rows)
-    print(f"JSBSim plant benchmark, median of {a.repeat}, load average {res['load_avg_1min']:.1f} on {os.cpu_count()} cores")
+    print(
+        f"JSBSim plant benchmark, median of {a.repeat}, load average {res['load_avg_1min']:.1f} on {os.cpu_count()} cores"
+    )
     print(f"| {'case':<{w}} | measured | target | |")
     print(f"|{'-' * (w + 2)}|---|---|---|")
     for r in rows:

@@ -64,7 +64,9 @@ def scenario_cases():
 def bitstar_length(world: NoFlyMap, start: Pose2D, goal, goal_heading, params: PlannerParams, time_s: float, seed: int):
     """Length [m] of OMPL BIT*'s path on the same inflated zones, or None when ompl is missing."""
     try:
-        from ompl import base as ob, geometric as og, util as ou
+        from ompl import base as ob
+        from ompl import geometric as og
+        from ompl import util as ou
     except Exception:
         return None
     try:
@@ -218,16 +220,26 @@ def main(argv=None) -> int:
         lines.append(f"| {k} | {v:.4g} | {targets.get(k, '')} |" if isinstance(v, float) else f"| {k} | {v} | {targets.get(k, '')} |")
     lines += ["", "| case | status | time ms | cpu ms | expansions | length m |", "|---|---|---|---|---|---|"]
     for x in rows:
-        lines.append(f"| {x['case']} | {x['status']} | {x['time_ms']:.1f} | {x.get('cpu_ms', float('nan')):.1f} | {x['expansions']} | {x['length_m']:.1f} |")
+        lines.append(
+            f"| {x['case']} | {x['status']} | {x['time_ms']:.1f} | {x.get('cpu_ms', float('nan')):.1f} | {x['expansions']} | {x['length_m']:.1f} |"
+        )
     if bit:
-        lines += ["", f"| case | modified A* m | BIT* {args.bit_time:g} s m | ratio | k_phi 0: A* m | ratio |", "|---|---|---|---|---|---|"]
+        lines += [
+            "",
+            f"| case | modified A* m | BIT* {args.bit_time:g} s m | ratio | k_phi 0: A* m | ratio |",
+            "|---|---|---|---|---|---|",
+        ]
         for b in bit:
-            lines.append(f"| {b['case']} | {b['astar_m']:.1f} | {b['bitstar_m']:.1f} | {b['ratio']:.4f} | {b['astar_kphi0_m']:.1f} | {b['ratio_kphi0']:.4f} |")
+            lines.append(
+                f"| {b['case']} | {b['astar_m']:.1f} | {b['bitstar_m']:.1f} | {b['ratio']:.4f} | {b['astar_kphi0_m']:.1f} | {b['ratio_kphi0']:.4f} |"
+            )
     text = "\n".join(lines)
     print(text)
     RESULTS.mkdir(parents=True, exist_ok=True)
     (RESULTS / "planner.md").write_text(text + "\n")
-    (RESULTS / "planner.json").write_text(json.dumps({"summary": summary, "cases": rows, "bitstar": bit, "free_space_ratio": free_ratio}, indent=1))
+    (RESULTS / "planner.json").write_text(
+        json.dumps({"summary": summary, "cases": rows, "bitstar": bit, "free_space_ratio": free_ratio}, indent=1)
+    )
     sys.stdout.flush()
     sys.stderr.flush()
     os._exit(0)  # skip interpreter teardown: the ompl bindings report reference leaks there

@@ -26,8 +26,8 @@ import numpy as np  # noqa: E402
 from skyscout.planner.map import CircleZone, NoFlyMap  # noqa: E402
 from skyscout.planner.path import sample_path  # noqa: E402
 from skyscout.planner.replan import ReplanParams, commit_point, replan  # noqa: E402
-from skyscout.sim.flight.planning import plan_scenario  # noqa: E402
 from skyscout.sim.config.scenario import SCENARIO_DIR, load_scenario  # noqa: E402
+from skyscout.sim.flight.planning import plan_scenario  # noqa: E402
 
 MAPS = ("map1-heading0", "map2-heading30")
 STEP_M = 40.0
@@ -89,10 +89,15 @@ def main() -> None:
     print("| map | replans | wall p50 ms | wall p95 ms | wall max ms | CPU p50 ms | CPU max ms | actions |")
     print("|---|---|---|---|---|---|---|---|")
     for name, n, p50, p95, mx, acts, c50, cmx in rows:
-        print(f"| {name} | {n} | {p50 * 1e3:.1f} | {p95 * 1e3:.1f} | {mx * 1e3:.1f} | {c50 * 1e3:.1f} | {cmx * 1e3:.1f} | "
-              + ", ".join(f"{a} {c}" for a, c in sorted(acts.items())) + " |")
-    print(f"| all | {len(t)} | {np.percentile(t, 50) * 1e3:.1f} | {np.percentile(t, 95) * 1e3:.1f} | {t.max() * 1e3:.1f} "
-          f"| {np.percentile(u, 50) * 1e3:.1f} | {u.max() * 1e3:.1f} | |")
+        print(
+            f"| {name} | {n} | {p50 * 1e3:.1f} | {p95 * 1e3:.1f} | {mx * 1e3:.1f} | {c50 * 1e3:.1f} | {cmx * 1e3:.1f} | "
+            + ", ".join(f"{a} {c}" for a, c in sorted(acts.items()))
+            + " |"
+        )
+    print(
+        f"| all | {len(t)} | {np.percentile(t, 50) * 1e3:.1f} | {np.percentile(t, 95) * 1e3:.1f} | {t.max() * 1e3:.1f} "
+        f"| {np.percentile(u, 50) * 1e3:.1f} | {u.max() * 1e3:.1f} | |"
+    )
     print("targets (issue 8): p50 <= 20 ms, max <= 100 ms")
     out = Path(__file__).resolve().parent / "results" / "replan.json"
     out.parent.mkdir(exist_ok=True)

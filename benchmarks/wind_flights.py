@@ -39,8 +39,8 @@ SURROGATE = ("mission1-bank-hold.yaml", "mission2-line-heading0.yaml", "mission2
 
 def wind_case(args: tuple) -> dict:
     map_file, from_deg, turbulence, seed, extra = args
-    from skyscout.sim.flight.fly import fly_scenario
     from skyscout.sim.config.scenario import load_scenario
+    from skyscout.sim.flight.fly import fly_scenario
 
     sc = load_scenario(ROOT / "scenarios" / map_file).with_overrides({
         "wind": {"speed_mps": WIND_MPS, "from_deg": from_deg, "turbulence": turbulence},
@@ -72,9 +72,9 @@ def _path_xte_max(r, mask) -> float | None:
 def surrogate_case(args: tuple) -> tuple[tuple, tuple, tuple]:
     """Figures of JSBSim, the default surrogate (physical sideslip row) and the surrogate with the
     thesis's identified sideslip row (sim/plants/linear/plant.py docstring), for one calm flight."""
+    from skyscout.sim.config.scenario import load_scenario
     from skyscout.sim.flight import fly
     from skyscout.sim.plants.linear.plant import LinearPlant
-    from skyscout.sim.config.scenario import load_scenario
 
     (name,) = args
     sc = load_scenario(ROOT / "scenarios" / name)

@@ -23,8 +23,8 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 import numpy as np  # noqa: E402
 
 from skyscout.planner.wind import plan_bank_profile  # noqa: E402
-from skyscout.sim.flight.fly import fly_scenario  # noqa: E402
 from skyscout.sim.config.scenario import SCENARIO_DIR, load_scenario  # noqa: E402
+from skyscout.sim.flight.fly import fly_scenario  # noqa: E402
 
 MAPS = ("map1-heading0", "map2-heading30")
 FROM_DEG = (0.0, 90.0, 180.0, 270.0)
@@ -50,7 +50,8 @@ def main() -> None:
                         and r.plan.status == "ok" else None)
                 tr = r.trajectory
                 roll = tr["roll_cmd_rad"] if len(tr) else np.zeros(1)
-                on = (tr["segment_index"] >= 0) if len(tr) else np.zeros(1, dtype=bool)  # on the plan, not the goal loiter
+                # on the plan, not the goal loiter
+                on = (tr["segment_index"] >= 0) if len(tr) else np.zeros(1, dtype=bool)
                 lim = sc.guidance_params().bank_limit_rad
                 sat_plan = float(np.mean(np.abs(roll[on]) >= lim * (1 - 1e-6))) if on.any() else None
                 roll_plan = float(np.degrees(np.max(np.abs(roll[on])))) if on.any() else None
@@ -72,10 +73,12 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         f = lambda v, fmt: "n/a" if v is None else format(v, fmt)  # noqa: E731
-        print(f"| {r['map']} | {r['wind_from_deg']:.0f} | {r['mode']} | {f(r['plan_length_m'], '.0f')} | "
-              f"{f(r['plan_bank_need_max_deg'], '.1f')} | {f(r['plan_bank_saturation_frac'], '.3f')} | "
-              f"{f(r['plan_roll_cmd_max_deg'], '.1f')} | {r['bank_saturation_frac']:.3f} | {r['roll_cmd_max_deg']:.1f} | "
-              f"{f(r['xte_max_m'], '.1f')} | {f(r['min_clearance_m'], '.1f')} | {'yes' if r['reached_goal'] else 'NO'} |")
+        print(
+            f"| {r['map']} | {r['wind_from_deg']:.0f} | {r['mode']} | {f(r['plan_length_m'], '.0f')} | "
+            f"{f(r['plan_bank_need_max_deg'], '.1f')} | {f(r['plan_bank_saturation_frac'], '.3f')} | "
+            f"{f(r['plan_roll_cmd_max_deg'], '.1f')} | {r['bank_saturation_frac']:.3f} | {r['roll_cmd_max_deg']:.1f} | "
+            f"{f(r['xte_max_m'], '.1f')} | {f(r['min_clearance_m'], '.1f')} | {'yes' if r['reached_goal'] else 'NO'} |"
+        )
     out = Path(__file__).resolve().parent / "results" / "wind_planning.json"
     out.parent.mkdir(exist_ok=True)
     out.write_text(json.dumps({"wind_mps": args.wind_mps, "bank_limit_deg": limit, "rows": rows}, indent=2))

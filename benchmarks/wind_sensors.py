@@ -90,9 +90,9 @@ def integral_scale_s(x: np.ndarray, dt_s: float) -> float:
 def jsbsim_compare(duration_s: float) -> None:
     """JSBSim's Milspec turbulence (light, 100 m, 13 m/s loiter) against the MIL-F-8785C spec."""
     import skyscout.sim.flight.fly as fly
-    from skyscout.sim.plants.jsbsim.plant import JsbsimPlant
     from skyscout.sim.config.scenario import load_scenario
     from skyscout.sim.environment.wind import KT, dryden_low_altitude, sigma_p_radps
+    from skyscout.sim.plants.jsbsim.plant import JsbsimPlant
 
     rows: list[tuple] = []
 

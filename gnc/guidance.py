@@ -246,7 +246,8 @@ def scheduled_l1_m(l1_cfg_m: float, groundspeed_mps: float, cruise_airspeed_mps:
         return l1_cfg_m
     r = groundspeed_mps / cruise_airspeed_mps
     lo, hi = params.l1_speed_ratio_min, params.l1_speed_ratio_max
-    r = lo if r < lo else (hi if r > hi else r)  # a NaN speed stays NaN: the command then is NaN and the fault check sees it
+    # a NaN speed stays NaN: the command then is NaN and the fault check sees it
+    r = lo if r < lo else (hi if r > hi else r)
     return l1_cfg_m * r
 
 

@@ -12,7 +12,8 @@ from __future__ import annotations
 from types import FunctionType, SimpleNamespace
 
 try:
-    from numba import config as _numba_config, njit
+    from numba import config as _numba_config
+    from numba import njit
 except ImportError:  # without numba every law runs uncompiled: the same numbers, slower
     njit = None
 else:

@@ -21,10 +21,10 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from skyscout.sim.config.campaign_spec import BAND_METRICS, CampaignSpec
-from skyscout.sim.core.files import write_bytes_atomic, write_json_atomic, write_text_atomic
 from skyscout.sim.campaign.runs import read_track
+from skyscout.sim.config.campaign_spec import BAND_METRICS, CampaignSpec
 from skyscout.sim.config.scenario import scenario_from_dict
+from skyscout.sim.core.files import write_bytes_atomic, write_json_atomic, write_text_atomic
 from skyscout.sim.viz.recording import CampaignRunView, log_campaign_recording, plan_polyline_ne, zone_ring_ne
 
 PERCENTILE_METRICS = ("xte_rms_m", "xte_max_m", "xte_p95_m", "alt_err_rms_m", "alt_err_max_m", "airspeed_err_rms_mps")
@@ -467,7 +467,11 @@ def _trajectory_figure(plt, spec: CampaignSpec, records: list[dict], tracks: dic
 
 def _draw_world(ax, world, margin_m: float = 0.0) -> None:
     """The map extent, the zones filled and, with a margin, their inflated outlines dashed."""
-    from matplotlib.patches import Circle, Polygon, Rectangle  # heavy (matplotlib 0.55 s): imported only where it is used
+    from matplotlib.patches import (  # heavy (matplotlib 0.55 s): imported only where it is used
+        Circle,
+        Polygon,
+        Rectangle,
+    )
 
     (n0, e0), (n1, e1) = np.asarray(world.extent_ne_m, dtype=float)
     ax.add_patch(Rectangle((e0, n0), e1 - e0, n1 - n0, fill=False, edgecolor="#555555", lw=1.0, label="map extent"))

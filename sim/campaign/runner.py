@@ -10,38 +10,37 @@ result. Units as the metric names say (metrics.json of sim/flight/fly.py).
 
 from __future__ import annotations
 
-import io
-import json
 import math
-import os
 import pickle
-import platform
-import subprocess
 import sys
 import time
 from collections import OrderedDict
 from dataclasses import dataclass, field
-from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, Callable, Iterable
 
 import numpy as np
 
-from skyscout.sim.config.campaign_spec import Campaign, CampaignSpec, draw_overrides, load_campaign, run_seeds
-from skyscout.sim.campaign.executors import (OUTCOME_CRASHED, OUTCOME_DONE, OUTCOME_ERROR, OUTCOME_WALL_TIMEOUT, DaskExecutor,
-                           LocalExecutor, Outcome)
-from skyscout.sim.core.files import _jsonable, write_json_atomic
-from skyscout.sim.campaign.runs import build_manifest, log_path, read_manifest, read_run, write_run
-from skyscout.sim.config.yamlio import InputError, Problem
-from skyscout.sim.config.scenario import scenario_from_dict
-from skyscout.sim.flight.fly import fly_scenario
-from skyscout.sim.campaign.report import write_report
-from skyscout.sim.flight.fly import default_output_folder, fly_scenario, summary, write_command_outputs
-from skyscout.sim.flight.planning import plan_scenario
-from skyscout.sim.plants.jsbsim.properties import open_fdm
 from skyscout.gnc import fcc
 from skyscout.planner import kernels as planner_kernels
-from skyscout.sim.viz.writer import report_failed_recording, writer_for
+from skyscout.sim.campaign.executors import (
+    OUTCOME_CRASHED,
+    OUTCOME_DONE,
+    OUTCOME_ERROR,
+    OUTCOME_WALL_TIMEOUT,
+    DaskExecutor,
+    LocalExecutor,
+    Outcome,
+)
+from skyscout.sim.campaign.report import write_report
+from skyscout.sim.campaign.runs import build_manifest, log_path, read_manifest, read_run, write_run
+from skyscout.sim.config.campaign_spec import Campaign, CampaignSpec, draw_overrides, run_seeds
+from skyscout.sim.config.scenario import scenario_from_dict
+from skyscout.sim.config.yamlio import InputError, Problem
+from skyscout.sim.core.files import _jsonable, write_json_atomic
+from skyscout.sim.flight.fly import fly_scenario
+from skyscout.sim.flight.planning import plan_scenario
+from skyscout.sim.plants.jsbsim.properties import open_fdm
 
 TRACK_EVERY = 5  # keep every 5th 50 Hz row (10 Hz) of a run's track for the plots and the recording
 TRACK_COLUMNS = ("t_s", "pos_n_m", "pos_e_m", "alt_m", "xte_m")

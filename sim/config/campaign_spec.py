@@ -37,9 +37,8 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, ValidationError, model_validator
 
-from skyscout.sim.config.scenario import METRIC_KEYS, deep_merge
+from skyscout.sim.config.scenario import METRIC_KEYS, deep_merge, load_scenario
 from skyscout.sim.config.yamlio import InputError, LinedDoc, Problem, load_yaml, problems_from_validation
-from skyscout.sim.config.scenario import load_scenario
 
 # The metrics a per-run band or a campaign percentile limit may name: those a scenario's expect:
 # may name (sim/config/scenario.py METRIC_KEYS) plus the rest of metrics.json's numbers.

@@ -8,48 +8,54 @@ values and duplicate keys are errors reported as `file:line: key.path: reason (g
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import math
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import (AfterValidator, BaseModel, ConfigDict, Discriminator, Field, Tag, ValidationError,
-                      model_validator)
+import numpy as np_
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Discriminator,
+    Field,
+    Tag,
+    ValidationError,
+    create_model,
+    model_validator,
+)
 
-from skyscout.sim.core import resources
-from skyscout.sim.core.resources import shipped_scenarios  # noqa: F401  (re-exported)
-from skyscout.sim.config.yamlio import (SEED_MAX, InputError, LinedDoc, Problem, load_yaml, name_problem,
-                                        problems_from_validation)
-from skyscout.sim.core import plant as plant_statuses
-from skyscout.gnc.missions import OnboardConfig
-import dataclasses
-from pydantic import create_model
+from skyscout.gnc import uplink
 from skyscout.gnc.autopilot import AutopilotGains
 from skyscout.gnc.guidance import GuidanceParams
-from skyscout.sim.loop.metrics import SERIES_NAMES
-from skyscout.sim.core.trajectory import COLUMNS
-from skyscout.gnc import uplink
-from skyscout.planner.map import NoFlyMap
-from skyscout.sim.loop.threats import Threat
-from skyscout.sim.environment.wind import GustParams, WindParams
-from skyscout.sim.environment.sensors import SensorParams
-from skyscout.planner.map import CircleZone, NoFlyMap, PolygonZone
-from skyscout.planner.path import PlannerParams
-import numpy as np_
-from skyscout.planner.wind import WindPlan, wind_from
-from skyscout.sim.environment.wind import WindField
-import functools
+from skyscout.gnc.missions import OnboardConfig
 from skyscout.planner.astar import plan
-from skyscout.planner.wind import plan_in_wind
-from skyscout.planner.map import CircleZone, PolygonZone
+from skyscout.planner.map import CircleZone, NoFlyMap, PolygonZone
+from skyscout.planner.path import PlannerParams, Pose2D
 from skyscout.planner.replan import ReplanParams
-from skyscout.sim.loop.threats import OnPath, Threat, ThreatSetup
-from skyscout.planner.wind import ground_turn_radius_m
-from skyscout.planner.path import Pose2D
+from skyscout.planner.wind import WindPlan, air_heading_rad, ground_turn_radius_m, plan_in_wind, wind_from
+from skyscout.sim.config.yamlio import (
+    SEED_MAX,
+    InputError,
+    LinedDoc,
+    Problem,
+    load_yaml,
+    name_problem,
+    path_str,
+    problems_from_validation,
+)
+from skyscout.sim.core import plant as plant_statuses
+from skyscout.sim.core import resources
 from skyscout.sim.core.plant import InitialCondition
-from skyscout.planner.wind import air_heading_rad
-from skyscout.sim.loop.metrics import Band
-from skyscout.sim.config.yamlio import path_str
+from skyscout.sim.core.resources import shipped_scenarios  # noqa: F401  (re-exported)
+from skyscout.sim.core.trajectory import COLUMNS
+from skyscout.sim.environment.sensors import SensorParams
+from skyscout.sim.environment.wind import GustParams, WindField, WindParams
+from skyscout.sim.loop.metrics import SERIES_NAMES, Band
+from skyscout.sim.loop.threats import OnPath, Threat, ThreatSetup
 
 DEG = math.pi / 180.0
 SCENARIO_DIR = resources.scenario_dir()
@@ -821,4 +827,3 @@ def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario file. Raises sim.config.yamlio.InputError listing every problem."""
     doc = load_yaml(path)
     return scenario_from_dict(doc.data, str(path), doc)
-

@@ -11,8 +11,8 @@ import stat
 import tempfile
 from pathlib import Path
 from typing import Any
-import numpy as np
 
+import numpy as np
 
 INPUT_MAX_BYTES = 1 << 20  # 1 MiB: the largest shipped scenario is ~2 kB, a 10,000-vertex map ~300 kB
 

@@ -6,35 +6,31 @@ own turbulence each get a child, so the same seed gives a bit-identical run.
 
 from __future__ import annotations
 
+import dataclasses
 import math
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from skyscout.sim.loop import metrics as M
-from skyscout.sim.core.files import write_json_atomic
-from skyscout.sim.loop.closed_loop import CONTROL_DT_S, FlightSetup, run
-from skyscout.sim.core.plant import STATUS_NO_PATH, STATUS_OK, STATUS_TIMEOUT
-from skyscout.sim.config.scenario import Scenario, load_scenario
-from skyscout.sim.core.trajectory import Trajectory
-from skyscout.sim.plants.jsbsim.plant import BuiltinTurbulence, JsbsimPlant
-from skyscout.sim.plants.linear.plant import LinearPlant
-from skyscout.sim.flight.planning import plan_scenario
-from skyscout.sim.environment.sensors import SensorSuite
-from skyscout.sim.environment.wind import WindField
-import dataclasses
 from skyscout.gnc import guidance
 from skyscout.gnc.missions import goal_loiter_center
-from skyscout.sim.core.trajectory import Trajectory as T
-from skyscout.sim.viz.writer import RecordingError, error_reason, run_in_process
-from skyscout.sim.viz.recording import RecordingScene
-from skyscout.sim.core.files import output_path_problem
+from skyscout.sim.config.scenario import Scenario
 from skyscout.sim.config.yamlio import InputError, Problem
-from skyscout.sim.viz.writer import RecordingError
-from skyscout.sim.viz.writer import report_failed_recording, writer_for
+from skyscout.sim.core.files import output_path_problem, write_json_atomic
+from skyscout.sim.core.plant import STATUS_NO_PATH, STATUS_OK, STATUS_TIMEOUT
+from skyscout.sim.core.trajectory import Trajectory
+from skyscout.sim.core.trajectory import Trajectory as T
+from skyscout.sim.environment.sensors import SensorSuite
+from skyscout.sim.environment.wind import WindField
+from skyscout.sim.flight.planning import plan_scenario
+from skyscout.sim.loop import metrics as M
+from skyscout.sim.loop.closed_loop import CONTROL_DT_S, FlightSetup, run
+from skyscout.sim.plants.jsbsim.plant import BuiltinTurbulence, JsbsimPlant
+from skyscout.sim.plants.linear.plant import LinearPlant
+from skyscout.sim.viz.recording import RecordingScene
+from skyscout.sim.viz.writer import RecordingError, error_reason, run_in_process
 
 SEED_STREAMS = ("wind", "sensors", "jsbsim_turbulence")
 

@@ -2,15 +2,9 @@
 
 from __future__ import annotations
 
-import sys
-
-from skyscout.sim.core.files import write_json_atomic
-from skyscout.sim.config.scenario import Scenario, load_scenario
-from skyscout.sim.config.yamlio import InputError
 from skyscout.planner.standard import plan_standard
-from skyscout.sim.viz.writer import RecordingError, report_failed_recording, writer_for
-from skyscout.sim.viz.recording import RecordingScene
-from skyscout.sim.viz.plan_plot import draw_plan
+from skyscout.sim.config.scenario import Scenario
+from skyscout.sim.config.yamlio import InputError
 
 
 def plan_scenario(sc: Scenario, algorithm: str | None = None, heuristic: str | None = None):

@@ -18,12 +18,11 @@ from skyscout.gnc.autopilot import AutopilotGains
 from skyscout.gnc.guidance import GuidanceParams
 from skyscout.gnc.missions import OnboardConfig
 from skyscout.gnc.state import state_floats
-from skyscout.sim.core.plant import (STATUS_CRASH_OBSTACLE, STATUS_OK, Envelope, InitialCondition, Plant,
-                       step_fault)
-from skyscout.sim.environment.sensors import SensorSuite
-from skyscout.sim.core.trajectory import Event, Trajectory, TrajectoryRow, new_row, pack_rows
-from skyscout.sim.environment.wind import WindField
 from skyscout.planner.map import Inflated
+from skyscout.sim.core.plant import STATUS_CRASH_OBSTACLE, STATUS_OK, Envelope, InitialCondition, Plant, step_fault
+from skyscout.sim.core.trajectory import Event, Trajectory, TrajectoryRow, new_row, pack_rows
+from skyscout.sim.environment.sensors import SensorSuite
+from skyscout.sim.environment.wind import WindField
 
 CONTROL_DT_S = 0.02  # thesis FCC: guidance and control at 50 Hz
 _ZONE_CHECK_STEPS = 50

@@ -12,13 +12,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from skyscout.planner.map import CircleZone, NoFlyMap, PolygonZone
-from skyscout.planner.path import PlannerParams
-from skyscout.planner.replan import ReplanDecision, ReplanParams, commit_point, replan
-from skyscout.sim.core.trajectory import Event, Trajectory
 from skyscout.gnc import guidance
 from skyscout.gnc.missions import goal_loiter_center
-from skyscout.planner.path import distance_to_path
+from skyscout.planner.map import CircleZone, NoFlyMap, PolygonZone
+from skyscout.planner.path import PlannerParams, distance_to_path
+from skyscout.planner.replan import ReplanDecision, ReplanParams, commit_point, replan
+from skyscout.sim.core.trajectory import Event, Trajectory
 
 _DETECT_CHECK_S = 0.1  # detection ranges are tested at 10 Hz: 1.3 m of flight at 13 m/s
 

@@ -17,17 +17,16 @@ import math
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from skyscout.gnc.state import SurfaceCmd
-from skyscout.sim.model_id import fit
-from skyscout.sim.plants.jsbsim.plant import JsbsimPlant
-from skyscout.sim.plants.linear.plant import PHYSICAL_SIDESLIP_KEY
-from skyscout.sim.plants.jsbsim.linearize import LAT_STATES, LONG_STATES, linearize, linearize_builtin, to_thesis_inputs
 from skyscout.sim.core import resources
 from skyscout.sim.core.plant import CALM, InitialCondition
+from skyscout.sim.model_id import fit
+from skyscout.sim.plants.jsbsim.linearize import LAT_STATES, LONG_STATES, linearize, linearize_builtin, to_thesis_inputs
+from skyscout.sim.plants.jsbsim.plant import JsbsimPlant
 from skyscout.sim.plants.jsbsim.trim import TrimTarget, trim_fdm
-import yaml
-from skyscout.sim.plants.linear.plant import REGENERATE_CMD, LinearPlant, sideslip_equation
+from skyscout.sim.plants.linear.plant import PHYSICAL_SIDESLIP_KEY, REGENERATE_CMD, LinearPlant, sideslip_equation
 
 # Target tolerances (issue 3): frequency / inverse time constant 10 %, damping 0.05,
 # derivatives 10 %, doublet NRMSE 15 %.
@@ -425,8 +424,10 @@ def format_table(report: dict) -> str:
     L.append("")
     L.append("3-2-1-1 / doublet responses (thesis Table 4.1), NRMSE over 10 s, JSBSim nonlinear vs identified")
     for r in report["doublets"]:
-        L.append(f"  {r['input']:8s} -> {r['channel']:5s} {100 * r['nrmse']:5.1f}%   (peak id {r['peak_identified']:.3f}, "
-                 f"JSBSim {r['peak_jsbsim']:.3f})  {'yes' if r['ok'] else 'NO'}")
+        L.append(
+            f"  {r['input']:8s} -> {r['channel']:5s} {100 * r['nrmse']:5.1f}%   (peak id {r['peak_identified']:.3f}, "
+            f"JSBSim {r['peak_jsbsim']:.3f})  {'yes' if r['ok'] else 'NO'}"
+        )
     whys = sorted({(r["input"], r["why"]) for r in report["doublets"] if r["why"]})
     for inp, why in whys:
         L.append(f"    {inp}: {why}")
@@ -437,22 +438,30 @@ def format_table(report: dict) -> str:
         L.append(f"  {r['name']:9s} {r['value']:9.4f}  [{r['lower']:8.3f}, {r['upper']:8.3f}]  {flag}")
     L.append("")
     sg = report["surrogate"]
-    L.append(f"Linear surrogate (sim.plants.linear.plant.LinearPlant): flies the {sg['sideslip_row']} sideslip row by default: "
-             "d(beta)/dt of A_lat and B_lat as the JSBSim column above, every other row as the identified column "
-             "(sideslip_row='identified' flies the identified d(beta)/dt row too)")
+    L.append(
+        f"Linear surrogate (sim.plants.linear.plant.LinearPlant): flies the {sg['sideslip_row']} sideslip row by default: "
+        "d(beta)/dt of A_lat and B_lat as the JSBSim column above, every other row as the identified column "
+        "(sideslip_row='identified' flies the identified d(beta)/dt row too)"
+    )
     if sg["stored_max_abs_diff"] is None:
         L.append(f"  identified.yaml has no physical_sideslip_row: regenerate it with `{sg['regenerate']}`")
     else:
         stale = sg["stored_max_abs_diff"] > 1e-6  # the file keeps 8 significant digits of O(1) entries
-        L.append(f"  physical row (identified.yaml physical_sideslip_row) A {' '.join(f'{v:.4f}' for v in sg['stored_A'])}, "
-                 f"B {' '.join(f'{v:.4f}' for v in sg['stored_B'])}; against this linearisation max |diff| "
-                 f"{sg['stored_max_abs_diff']:.1e}" + (f"  STALE: run `{sg['regenerate']}`" if stale else ""))
+        L.append(
+            f"  physical row (identified.yaml physical_sideslip_row) A {' '.join(f'{v:.4f}' for v in sg['stored_A'])}, "
+            f"B {' '.join(f'{v:.4f}' for v in sg['stored_B'])}; against this linearisation max |diff| "
+            f"{sg['stored_max_abs_diff']:.1e}" + (f"  STALE: run `{sg['regenerate']}`" if stale else "")
+        )
     L.append("")
     sm = report["summary"]
-    L.append(f"Bounds: {sm['bounds_inside']}/{sm['bounds_total']} coefficients inside their physical bounds; "
-             f"on a bound: {', '.join(sm['on_bound']) or 'none'}")
-    L.append(f"Summary: modes {sm['modes_ok']}/{sm['modes_total']}, derivatives {sm['derivatives_ok']}/{sm['derivatives_total']}, "
-             f"doublet channels {sm['doublets_ok']}/{sm['doublets_total']} within target")
+    L.append(
+        f"Bounds: {sm['bounds_inside']}/{sm['bounds_total']} coefficients inside their physical bounds; "
+        f"on a bound: {', '.join(sm['on_bound']) or 'none'}"
+    )
+    L.append(
+        f"Summary: modes {sm['modes_ok']}/{sm['modes_total']}, derivatives {sm['derivatives_ok']}/{sm['derivatives_total']}, "
+        f"doublet channels {sm['doublets_ok']}/{sm['doublets_total']} within target"
+    )
     if report.get("plots"):
         L.append(f"Plots: Bode {report['plots']['bode']}, doublet time histories {report['plots']['doublets']}")
     return "\n".join(L)

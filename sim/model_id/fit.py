@@ -564,9 +564,11 @@ def summary(p: dict[str, float]) -> str:
     af = Airframe()
     cl = af.mass_kg * af.g_mps2 / (0.5 * af.rho_kgpm3 * idm.airspeed_mps**2 * af.S_m2)
     izz = p["Izz_frac"] * (p["Ixx"] + p["Iyy"])
-    lines.append(f"static margin {-p['Cma'] / p['CLa']:.3f} c, cruise CL {cl:.3f}, L/D {cl / (p['CD0'] + p['K'] * cl * cl):.1f}, "
-                 f"CLmax ~{p['CL0'] + p['CLa'] * af.alpha_stall_rad:.2f}, thrust line {100 * p['zT']:.1f} cm above the CG, "
-                 f"principal-axis tilt {math.degrees(0.5 * math.atan2(2 * abs(p['Ixz']), izz - p['Ixx'])):.1f} deg")
+    lines.append(
+        f"static margin {-p['Cma'] / p['CLa']:.3f} c, cruise CL {cl:.3f}, L/D {cl / (p['CD0'] + p['K'] * cl * cl):.1f}, "
+        f"CLmax ~{p['CL0'] + p['CLa'] * af.alpha_stall_rad:.2f}, thrust line {100 * p['zT']:.1f} cm above the CG, "
+        f"principal-axis tilt {math.degrees(0.5 * math.atan2(2 * abs(p['Ixz']), izz - p['Ixx'])):.1f} deg"
+    )
     at = [n for n in NAMES if min(p[n] - BOUNDS[n][0], BOUNDS[n][1] - p[n]) < 1e-3 * (BOUNDS[n][1] - BOUNDS[n][0])]
     lines.append("on a bound: " + (", ".join(at) if at else "none"))
     lines.append("params: " + ", ".join(f"{n}={p[n]:.4g}" for n in NAMES))

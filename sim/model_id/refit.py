@@ -107,19 +107,21 @@ def write_physical_sideslip_row(path: Path | None = None) -> dict:
     for k in ("A", "B"):
         row[k] = [0.0 if abs(v) < _FD_NOISE else float(v) for v in row[k]]
     tr = row["trim"]
-    block = (f"{_SIDESLIP_BEGIN} from the fitted JSBSim\n"
-             "# Skyscout (sim.model_id.fidelity.jsbsim_linearised_model(): skyscout.xml trimmed wings level at the trim point\n"
-             "# above and linearised by finite differences, sim.plants.jsbsim.linearize). The beta_dot (side-force) row over the\n"
-             "# lateral states [beta, phi, p, r] (A) and the thesis's inputs [aileron (thesis sign), rudder] (B),\n"
-             "# which sim.plants.linear.plant.LinearPlant flies by default (sideslip_row='physical') instead of row 0 of\n"
-             "# lateral A and B above: that row is one no rigid aircraft has (sim.model_id.fidelity.UNMATCHABLE). The other\n"
-             "# rows (moments, phi) and the longitudinal model stay as identified.\n"
-             f"{key}:\n"
-             f"  source: \"{row['source']}\"\n"
-             f"  trim: {{airspeed_mps: {_yaml_float(tr['airspeed_mps'])}, alt_m: {_yaml_float(tr['alt_m'])}, "
-             f"alpha_rad: {_yaml_float(tr['alpha_rad'])}, pitch_rad: {_yaml_float(tr['pitch_rad'])}}}\n"
-             f"  A: [{', '.join(_yaml_float(v) for v in row['A'])}]  # d(beta)/dt per beta, phi [1/s]; per p, r [-]\n"
-             f"  B: [{', '.join(_yaml_float(v) for v in row['B'])}]  # d(beta)/dt per aileron, rudder [1/s per rad]\n")
+    block = (
+        f"{_SIDESLIP_BEGIN} from the fitted JSBSim\n"
+        "# Skyscout (sim.model_id.fidelity.jsbsim_linearised_model(): skyscout.xml trimmed wings level at the trim point\n"
+        "# above and linearised by finite differences, sim.plants.jsbsim.linearize). The beta_dot (side-force) row over the\n"
+        "# lateral states [beta, phi, p, r] (A) and the thesis's inputs [aileron (thesis sign), rudder] (B),\n"
+        "# which sim.plants.linear.plant.LinearPlant flies by default (sideslip_row='physical') instead of row 0 of\n"
+        "# lateral A and B above: that row is one no rigid aircraft has (sim.model_id.fidelity.UNMATCHABLE). The other\n"
+        "# rows (moments, phi) and the longitudinal model stay as identified.\n"
+        f"{key}:\n"
+        f'  source: "{row["source"]}"\n'
+        f"  trim: {{airspeed_mps: {_yaml_float(tr['airspeed_mps'])}, alt_m: {_yaml_float(tr['alt_m'])}, "
+        f"alpha_rad: {_yaml_float(tr['alpha_rad'])}, pitch_rad: {_yaml_float(tr['pitch_rad'])}}}\n"
+        f"  A: [{', '.join(_yaml_float(v) for v in row['A'])}]  # d(beta)/dt per beta, phi [1/s]; per p, r [-]\n"
+        f"  B: [{', '.join(_yaml_float(v) for v in row['B'])}]  # d(beta)/dt per aileron, rudder [1/s per rad]\n"
+    )
     old = Path(path).read_text()
     new = _replace_block(old, _SIDESLIP_BEGIN, key, block)
     before, after = yaml.safe_load(old), yaml.safe_load(new)

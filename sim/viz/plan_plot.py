@@ -99,7 +99,11 @@ def draw_plan(path_png, world: NoFlyMap, params: PlannerParams, result: PlanResu
     ax.set_ylabel("north [m]")
     if shown is not None:
         status = "" if shown.status == "ok" else f" ({shown.status}: {shown.reason})"
-        ax.set_title((title + " " if title else "") + f"{shown.planner} A*, {1e3 * shown.plan_time_s:.1f} ms, {shown.expansions} expansions{status}", fontsize=9)
+        ax.set_title(
+            (title + " " if title else "")
+            + f"{shown.planner} A*, {1e3 * shown.plan_time_s:.1f} ms, {shown.expansions} expansions{status}",
+            fontsize=9,
+        )
     else:
         ax.set_title(title, fontsize=9)
     ax.legend(loc="upper left", fontsize=7, framealpha=0.8)

@@ -10,17 +10,16 @@ from __future__ import annotations
 
 import math
 import os
-import time
+import tempfile
 import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from skyscout.sim.core.trajectory import Event, Trajectory
 from skyscout.planner.map import CircleZone
 from skyscout.planner.path import sample_path
-import tempfile
+from skyscout.sim.core.trajectory import Event, Trajectory
 
 RAD_TO_DEG = 180.0 / math.pi
 APPLICATION_ID = "skyscout"
@@ -300,7 +299,9 @@ def _free_dropped_streams(rr) -> None:
     """Release recording streams no longer referenced from Python (Rerun keeps every stream until
     it sweeps them, which only rr.init() does), keeping the caller's global recording if any."""
     try:
-        from rerun_bindings import flush_and_cleanup_orphaned_recordings  # heavy (rerun 0.49 s): imported only where it is used
+        from rerun_bindings import (
+            flush_and_cleanup_orphaned_recordings,  # heavy (rerun 0.49 s): imported only where it is used
+        )
     except ImportError:
         return
     current = rr.get_global_data_recording()
@@ -832,8 +833,11 @@ def _campaign_blueprint(plot_names: list[str]):
     """3D overlay and the summary beside tabs of the campaign's plots."""
     import rerun.blueprint as rrb  # heavy (rerun 0.49 s): imported only where it is used
 
-    left = rrb.Vertical(rrb.Spatial3DView(origin="world", name="runs (N-E-D)"),
-                        rrb.TextDocumentView(origin="summary", name="summary"), row_shares=[3, 1])
+    left = rrb.Vertical(
+        rrb.Spatial3DView(origin="world", name="runs (N-E-D)"),
+        rrb.TextDocumentView(origin="summary", name="summary"),
+        row_shares=[3, 1],
+    )
     if not plot_names:
         return rrb.Blueprint(left)
     tabs = rrb.Tabs(*[rrb.Spatial2DView(origin=f"plots/{n}", name=n) for n in plot_names])

@@ -27,12 +27,10 @@ import struct
 import subprocess
 import sys
 import threading
-from pathlib import Path
 from contextlib import nullcontext
+from pathlib import Path
+
 from skyscout.sim.viz import recording as viz
-import skyscout.planner.map
-import skyscout.planner.path
-import skyscout.sim.core.trajectory
 from skyscout.sim.viz.recording import temporary_path
 
 # the sim.viz.recording functions a writer runs

@@ -15,9 +15,9 @@ pytest.importorskip("jsbsim")
 linear_plant = pytest.importorskip("skyscout.sim.plants.linear.plant")
 
 from skyscout.gnc.state import SurfaceCmd  # noqa: E402
+from skyscout.sim.core.plant import CALM, InitialCondition  # noqa: E402
 from skyscout.sim.model_id.fit import nrmse  # noqa: E402
 from skyscout.sim.plants.jsbsim.plant import JsbsimPlant  # noqa: E402
-from skyscout.sim.core.plant import CALM, InitialCondition  # noqa: E402
 
 pytestmark = pytest.mark.jsbsim
 
@@ -82,8 +82,8 @@ def test_altitude_stays_together_after_an_elevator_doublet():
 
 
 def _fly_shipped(monkeypatch, name: str, plant: str, model: dict | None = None):
-    from skyscout.sim.flight import fly
     from skyscout.sim.config.scenario import load_scenario
+    from skyscout.sim.flight import fly
 
     if model is not None:
         monkeypatch.setattr(fly, "make_plant", lambda *_: linear_plant.LinearPlant(model=model))

@@ -26,8 +26,8 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != HERE]
 
 import numpy as np  # noqa: E402
 
-from skyscout.sim.flight.fly import fly_scenario  # noqa: E402
 from skyscout.sim.config.scenario import load_scenario  # noqa: E402
+from skyscout.sim.flight.fly import fly_scenario  # noqa: E402
 
 CHANNELS = ("t_s", "pos_n_m", "pos_e_m", "alt_m", "roll_rad", "pitch_rad", "heading_rad", "airspeed_mps",
             "aileron_rad", "elevator_rad", "rudder_rad", "throttle_norm", "xte_m")

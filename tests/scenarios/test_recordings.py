@@ -16,9 +16,9 @@ from rerun.chunk import RrdReader  # noqa: E402
 
 from skyscout.planner.path import distance_to_path  # noqa: E402
 from skyscout.sim.cli.main import main  # noqa: E402
-from skyscout.sim.flight.planning import plan_scenario  # noqa: E402
 from skyscout.sim.config.scenario import SCENARIO_DIR, load_scenario  # noqa: E402
 from skyscout.sim.core.trajectory import Trajectory  # noqa: E402
+from skyscout.sim.flight.planning import plan_scenario  # noqa: E402
 
 NS = 1e-9  # sim_time durations are stored in nanoseconds
 CSV_REL = 1e-8  # trajectory.csv keeps 9 significant digits

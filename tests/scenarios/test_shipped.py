@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from skyscout.sim.flight.fly import fly_scenario
 from skyscout.sim.config.scenario import load_scenario
+from skyscout.sim.flight.fly import fly_scenario
 
 pytest.importorskip("jsbsim")
 

@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from skyscout.sim.flight.fly import fly_scenario
 from skyscout.sim.config.scenario import SCENARIO_DIR, load_scenario
+from skyscout.sim.flight.fly import fly_scenario
 
 pytest.importorskip("jsbsim")
 

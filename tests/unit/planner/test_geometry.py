@@ -158,11 +158,19 @@ def test_distances_hand_cases():
     assert float(geo.point_segment_distance(np.array([-10.0, 0.0]), np.zeros(2), np.array([100.0, 0.0]))) == pytest.approx(10.0)
     # crossing segments touch; parallel ones are their offset apart
     assert float(geo.segment_segment_distance(np.array([0.0, -1]), np.array([0.0, 1]), np.array([-1.0, 0]), np.array([1.0, 0]))) == 0.0
-    assert float(geo.segment_segment_distance(np.zeros(2), np.array([10.0, 0]), np.array([0.0, 3]), np.array([10.0, 3]))) == pytest.approx(3.0)
+    assert float(
+        geo.segment_segment_distance(np.zeros(2), np.array([10.0, 0]), np.array([0.0, 3]), np.array([10.0, 3]))
+    ) == pytest.approx(3.0)
     # point at the centre of an arc is one radius away; beyond the arc's ends it is the end distance
     c = np.array([0.0, 100.0])
-    assert float(geo.point_arc_distance(c, c, np.array(100.0), np.array(-math.pi / 2), np.array(math.pi / 2))) == pytest.approx(100.0)
-    d = float(geo.point_arc_distance(np.array([0.0, 200.0]), c, np.array(100.0), np.array(-math.pi / 2), np.array(math.pi / 2)))
+    assert float(
+        geo.point_arc_distance(c, c, np.array(100.0), np.array(-math.pi / 2), np.array(math.pi / 2))
+    ) == pytest.approx(100.0)
+    d = float(
+        geo.point_arc_distance(
+            np.array([0.0, 200.0]), c, np.array(100.0), np.array(-math.pi / 2), np.array(math.pi / 2)
+        )
+    )
     assert d == pytest.approx(math.hypot(100.0, 100.0))
 
 

@@ -6,7 +6,17 @@ import math
 import numpy as np
 import pytest
 
-from skyscout.planner.path import PlannerParams, PlanResult, Pose2D, Waypoint, arc_segment, distance_to_path, line_segment, path_cost, sample_path
+from skyscout.planner.path import (
+    PlannerParams,
+    PlanResult,
+    Pose2D,
+    Waypoint,
+    arc_segment,
+    distance_to_path,
+    line_segment,
+    path_cost,
+    sample_path,
+)
 
 V = 13.0
 

@@ -14,8 +14,15 @@ from skyscout.planner import geometry as geo
 from skyscout.planner.astar import plan
 from skyscout.planner.map import CircleZone, Inflated, NoFlyMap, PolygonZone
 from skyscout.planner.path import PlannerParams, Pose2D, arc_segment, distance_to_path, line_segment, sample_path
-from skyscout.planner.replan import (ReplanParams, along_segment_m, commit_point, loiter_segments, replan, segments_clear,
-                            split_segment)
+from skyscout.planner.replan import (
+    ReplanParams,
+    along_segment_m,
+    commit_point,
+    loiter_segments,
+    replan,
+    segments_clear,
+    split_segment,
+)
 
 EXTENT = np.array([[0.0, 0.0], [1000.0, 1000.0]])
 PARAMS = PlannerParams()

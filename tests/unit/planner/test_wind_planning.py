@@ -13,8 +13,16 @@ from skyscout.planner import geometry as geo
 from skyscout.planner.map import CircleZone, Inflated, NoFlyMap, PolygonZone
 from skyscout.planner.path import PlannerParams, Pose2D
 from skyscout.planner.replan import segments_clear
-from skyscout.planner.wind import (WindPlan, air_heading_rad, ground_turn_radius_m, plan_bank_profile, plan_in_wind,
-                          required_bank_rad, trochoid_turn, wind_from)
+from skyscout.planner.wind import (
+    WindPlan,
+    air_heading_rad,
+    ground_turn_radius_m,
+    plan_bank_profile,
+    plan_in_wind,
+    required_bank_rad,
+    trochoid_turn,
+    wind_from,
+)
 
 G = 9.80665
 VA = 13.0

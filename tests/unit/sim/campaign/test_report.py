@@ -9,9 +9,19 @@ import math
 import numpy as np
 import pytest
 
+from skyscout.sim.campaign.report import (
+    METRIC_LABELS,
+    BaseDrawing,
+    build_summary,
+    metric_values,
+    proportion_interval,
+    runs_needed,
+    summary_lines,
+    worst_runs,
+    write_metrics_table,
+    write_plots,
+)
 from skyscout.sim.config.campaign_spec import CampaignSpec
-from skyscout.sim.campaign.report import (METRIC_LABELS, BaseDrawing, build_summary, metric_values, proportion_interval,
-                                          runs_needed, summary_lines, worst_runs, write_metrics_table, write_plots)
 
 
 def _spec(**criteria) -> CampaignSpec:
@@ -99,10 +109,12 @@ def test_interval_invariants_on_random_counts(method):
         lo, hi = proportion_interval(k, n, 0.95, method)
         assert 0.0 <= lo <= k / n <= hi <= 1.0
         lo2, hi2 = proportion_interval(n - k, n, 0.95, method)
-        assert lo2 == pytest.approx(1.0 - hi, abs=1e-9) and hi2 == pytest.approx(1.0 - lo, abs=1e-9)  # 1e-9: root finding
+        # 1e-9: root finding
+        assert lo2 == pytest.approx(1.0 - hi, abs=1e-9) and hi2 == pytest.approx(1.0 - lo, abs=1e-9)
     widths = [np.subtract(*proportion_interval(n // 2, n, 0.95, method)[::-1]) for n in (10, 100, 1000, 10000)]
     assert all(a > b for a, b in zip(widths, widths[1:]))
-    assert proportion_interval(9, 10, 0.99, method)[0] < proportion_interval(9, 10, 0.90, method)[0]  # more confidence, wider
+    # more confidence, wider
+    assert proportion_interval(9, 10, 0.99, method)[0] < proportion_interval(9, 10, 0.90, method)[0]
 
 
 def test_interval_rejects_impossible_counts():
@@ -269,8 +281,8 @@ def test_plots_are_written(tmp_path, monkeypatch):
     import matplotlib.colors as mcolors
     from matplotlib.patches import Circle, Polygon, Rectangle
 
-    from skyscout.sim.campaign import report
     from skyscout.planner.map import CircleZone, NoFlyMap, PolygonZone
+    from skyscout.sim.campaign import report
 
     figs = {}
     real_save = report._save
@@ -332,8 +344,8 @@ def test_plots_are_written(tmp_path, monkeypatch):
 
 def _figures(tmp_path, monkeypatch, **kw):
     """write_plots' figures by file name (kept open for introspection), and the inputs used."""
-    from skyscout.sim.campaign import report
     from skyscout.planner.map import CircleZone, NoFlyMap, PolygonZone
+    from skyscout.sim.campaign import report
 
     figs = {}
     real_save = report._save
@@ -379,7 +391,8 @@ def test_trajectory_overlay_draws_the_plan_start_goal_zone_margins_and_a_legend(
     r = np.hypot(ring.get_xdata() - 700.0, ring.get_ydata() - 300.0)
     np.testing.assert_allclose(r, 80.0 + 15.0, rtol=1e-12)
     poly = np.column_stack([by_gid["margin 1"].get_ydata(), by_gid["margin 1"].get_xdata()])
-    assert np.all(world.clearance_m(poly) > 15.0 - 1e-6) and np.all(world.clearance_m(poly) < 15.0 + 1e-6)  # 1e-6 m: rounding
+    # 1e-6 m: rounding
+    assert np.all(world.clearance_m(poly) > 15.0 - 1e-6) and np.all(world.clearance_m(poly) < 15.0 + 1e-6)
     start = [ln for ln in ax.lines if ln.get_label() == "start (base scenario)"]
     goal = [ln for ln in ax.lines if ln.get_label() == "goal"]
     assert (start[0].get_xdata()[0], start[0].get_ydata()[0]) == (100.0, 100.0)

@@ -19,12 +19,25 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from skyscout.sim.campaign.runner import (RUN_NONFINITE, RUN_WALL_TIMEOUT, RUN_WORKER_CRASH, TIMING_METRICS, fly_run,
-                                          replay_task, run_campaign)
+from skyscout.sim.campaign.executors import (
+    OUTCOME_CRASHED,
+    OUTCOME_DONE,
+    OUTCOME_ERROR,
+    OUTCOME_WALL_TIMEOUT,
+    LocalExecutor,
+    run_isolated,
+)
+from skyscout.sim.campaign.runner import (
+    RUN_NONFINITE,
+    RUN_WALL_TIMEOUT,
+    RUN_WORKER_CRASH,
+    TIMING_METRICS,
+    fly_run,
+    replay_task,
+    run_campaign,
+)
 from skyscout.sim.campaign.runs import read_manifest, read_run, read_track, run_path
 from skyscout.sim.config.campaign_spec import load_campaign, run_seeds
-from skyscout.sim.campaign.executors import (OUTCOME_CRASHED, OUTCOME_DONE, OUTCOME_ERROR, OUTCOME_WALL_TIMEOUT, LocalExecutor,
-                           run_isolated)
 from skyscout.sim.core import resources
 
 BASE = (resources.scenario_dir() / "map1-heading0.yaml").as_posix()

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from skyscout.sim.config.campaign_spec import CampaignSpec, draw_overrides, load_campaign, run_seeds
-from skyscout.sim.core import resources
 from skyscout.sim.config.yamlio import InputError
+from skyscout.sim.core import resources
 
 CAMPAIGN_DIR = resources.campaign_dir()
 BASE = (resources.scenario_dir() / "map1-heading0.yaml").as_posix()
@@ -167,8 +167,10 @@ def test_threat_dispersion_needs_threat_zones_in_the_base(tmp_path):
     assert any("c.yaml:" in p and "dispersions.threats" in p and "no threats.zones" in p for p in problems), problems
 
 
-@pytest.mark.parametrize("bound,method", [("clopper_pearson", "clopper_pearson"), ("wilson", "wilson"),
-                                          ("wilson_lower", "wilson"), ("point", "point")])
+@pytest.mark.parametrize(
+    "bound,method",
+    [("clopper_pearson", "clopper_pearson"), ("wilson", "wilson"), ("wilson_lower", "wilson"), ("point", "point")],
+)
 def test_campaign_bounds_and_the_old_wilson_lower(tmp_path, bound, method):
     """criteria.campaign.bound takes clopper_pearson, wilson and point, and still the old spelling
     wilson_lower (shipped campaigns and users' files use it), which is judged as wilson; the value

@@ -11,9 +11,21 @@ import pytest
 
 from skyscout.gnc.state import AircraftState
 from skyscout.sim.core.plant import CALM
-from skyscout.sim.environment.sensors import (CEP_PER_SIGMA, AhrsParams, AirspeedParams, BaroParams, GpsParams,
-                         GyroParams, SensorParams, SensorReadings, SensorSuite, VaneParams,
-                         isa_altitude_m, isa_density_kgpm3, isa_pressure_pa)
+from skyscout.sim.environment.sensors import (
+    CEP_PER_SIGMA,
+    AhrsParams,
+    AirspeedParams,
+    BaroParams,
+    GpsParams,
+    GyroParams,
+    SensorParams,
+    SensorReadings,
+    SensorSuite,
+    VaneParams,
+    isa_altitude_m,
+    isa_density_kgpm3,
+    isa_pressure_pa,
+)
 
 DT = 0.02  # the 50 Hz control step
 IDEAL = SensorParams.ideal()

@@ -10,8 +10,16 @@ import pytest
 from scipy.integrate import quad
 from scipy.linalg import expm
 
-from skyscout.sim.environment.wind import (FT, KT, GustParams, WindField, WindParams, dryden_low_altitude,
-                      second_order_step, sigma_p_radps)
+from skyscout.sim.environment.wind import (
+    FT,
+    KT,
+    GustParams,
+    WindField,
+    WindParams,
+    dryden_low_altitude,
+    second_order_step,
+    sigma_p_radps,
+)
 
 DT = 0.02  # the 50 Hz control step
 

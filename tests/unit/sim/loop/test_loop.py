@@ -7,17 +7,16 @@ import numpy as np
 import pytest
 
 from skyscout.gnc.autopilot import AutopilotGains
+from skyscout.gnc.fcc import FccOutput
 from skyscout.gnc.guidance import GuidanceParams
 from skyscout.gnc.missions import OnboardConfig
 from skyscout.gnc.state import AircraftState, SurfaceCmd
 from skyscout.planner.map import CircleZone, Inflated, NoFlyMap, PolygonZone
-from skyscout.gnc.fcc import FccOutput
-from skyscout.sim.core.plant import AirSample
+from skyscout.sim.core.plant import STATUS_CRASH_OBSTACLE, STATUS_OK, AirSample, InitialCondition
 from skyscout.sim.core.trajectory import COLUMNS, TrajectoryRow
-from skyscout.sim.loop.closed_loop import CONTROL_DT_S, FlightSetup, _row, _ZoneCheck, run
-from skyscout.sim.core.plant import STATUS_CRASH_OBSTACLE, STATUS_OK, InitialCondition
 from skyscout.sim.environment.sensors import SensorParams, SensorSuite
 from skyscout.sim.environment.wind import WindField, WindParams
+from skyscout.sim.loop.closed_loop import CONTROL_DT_S, FlightSetup, _row, _ZoneCheck, run
 
 
 def _world() -> NoFlyMap:

@@ -14,8 +14,8 @@ from skyscout.planner.map import CircleZone, NoFlyMap, PolygonZone
 from skyscout.planner.path import PlannerParams, Pose2D, distance_to_path
 from skyscout.planner.replan import ReplanParams, along_segment_m
 from skyscout.sim.config.scenario import SCENARIO_DIR, load_scenario, scenario_from_dict
-from skyscout.sim.loop.threats import OnPath, Threat, ThreatSetup
 from skyscout.sim.config.yamlio import InputError
+from skyscout.sim.loop.threats import OnPath, Threat, ThreatSetup
 
 EXTENT = np.array([[0.0, 0.0], [1000.0, 1000.0]])
 GOAL = np.array([900.0, 900.0])

@@ -11,14 +11,12 @@ import pytest
 
 jsbsim = pytest.importorskip("jsbsim")
 
-from skyscout.sim.model_id import fidelity
-
-from skyscout.sim.model_id import fit, refit  # noqa: E402
 from skyscout.sim.core import resources  # noqa: E402
+from skyscout.sim.core.plant import InitialCondition  # noqa: E402
+from skyscout.sim.model_id import fidelity, fit, refit  # noqa: E402
+from skyscout.sim.plants.jsbsim.linearize import linearize, linearize_builtin, to_thesis_inputs  # noqa: E402
 from skyscout.sim.plants.jsbsim.plant import JsbsimPlant  # noqa: E402
 from skyscout.sim.plants.jsbsim.properties import PROPS  # noqa: E402
-from skyscout.sim.plants.jsbsim.linearize import linearize, linearize_builtin, to_thesis_inputs  # noqa: E402
-from skyscout.sim.core.plant import InitialCondition  # noqa: E402
 from skyscout.sim.plants.jsbsim.trim import TrimError, TrimTarget, trim_fdm  # noqa: E402
 
 pytestmark = pytest.mark.jsbsim
@@ -227,7 +225,7 @@ def test_writing_the_physical_sideslip_row_changes_nothing_else(tmp_path):
     i = text.index(refit._SIDESLIP_BEGIN)
     j = text.index("physical_sideslip_row:\n", i)
     k = j + text[j:].index("\n  B:")
-    k = k + 1 + text[k + 1:].index("\n") + 1
+    k = k + 1 + text[k + 1 :].index("\n") + 1
     without = text[:i] + text[k:]
     path.write_text(without)
     row = refit.write_physical_sideslip_row(path)

@@ -42,7 +42,9 @@ def test_files_that_are_not_scenarios_are_left_alone(tmp_path):
 def test_a_passing_and_a_failing_scenario(pytester: pytest.Pytester, tmp_path):
     folder = pytester.mkdir("my_scenarios")
     _scenario(folder, "holds", {"status": "ok", "xte_max_m": {"max": 50.0}})
-    _scenario(folder, "too-tight", {"status": "ok", "xte_max_m": {"max": 1e-6}, "alt_err_m": {"min": -1e-9, "max": 1e-9}})
+    _scenario(
+        folder, "too-tight", {"status": "ok", "xte_max_m": {"max": 1e-6}, "alt_err_m": {"min": -1e-9, "max": 1e-9}}
+    )
     out = tmp_path / "outs"
     res = pytester.runpytest_subprocess("my_scenarios", "--skyscout-out", str(out), "-p", "no:cacheprovider")
     res.assert_outcomes(passed=1, failed=1)
@@ -66,8 +68,9 @@ def test_runs_under_xdist(pytester: pytest.Pytester, tmp_path):
     folder = pytester.mkdir("many")
     for k in range(3):
         _scenario(folder, f"s{k}", {"status": "ok"}, seed=k)
-    res = pytester.runpytest_subprocess("many", "-n", "2", "--skyscout-out", str(tmp_path / "o"), "-p",
-                                        "no:cacheprovider")
+    res = pytester.runpytest_subprocess(
+        "many", "-n", "2", "--skyscout-out", str(tmp_path / "o"), "-p", "no:cacheprovider"
+    )
     res.assert_outcomes(passed=3)
     assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["s0", "s1", "s2"]
 

@@ -18,9 +18,9 @@ from rerun.chunk import RrdReader  # noqa: E402
 from skyscout.gnc.frames import ned_from_frd  # noqa: E402
 from skyscout.planner.map import CircleZone, NoFlyMap, PolygonZone  # noqa: E402
 from skyscout.planner.path import distance_to_path  # noqa: E402
-from skyscout.sim.viz import recording as viz  # noqa: E402
 from skyscout.sim.config.scenario import SCENARIO_DIR, load_scenario  # noqa: E402
 from skyscout.sim.core.trajectory import Event, Trajectory  # noqa: E402
+from skyscout.sim.viz import recording as viz  # noqa: E402
 
 NS = 1e-9  # sim_time is stored as a duration in nanoseconds
 # Rerun stores positions as float32: 1000 m coordinates keep ~6e-5 m; 1 mm is a safe bound.

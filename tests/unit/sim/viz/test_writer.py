@@ -17,11 +17,11 @@ import pytest
 pytest.importorskip("rerun")
 from rerun.chunk import RrdReader  # noqa: E402
 
-from skyscout.sim.viz import recording as viz  # noqa: E402
+from skyscout.sim.config.scenario import SCENARIO_DIR, load_scenario  # noqa: E402
 from skyscout.sim.core.files import output_path_problem  # noqa: E402
 from skyscout.sim.flight.fly import _recording_job, fly_scenario, write_flight_outputs  # noqa: E402
+from skyscout.sim.viz import recording as viz  # noqa: E402
 from skyscout.sim.viz.writer import RecordingError, RecordingWriter  # noqa: E402
-from skyscout.sim.config.scenario import SCENARIO_DIR, load_scenario  # noqa: E402
 
 
 def _rerun(*args: str) -> subprocess.CompletedProcess:

@@ -10,9 +10,8 @@ import pytest
 jsbsim = pytest.importorskip("jsbsim")
 
 from skyscout.gnc.state import SurfaceCmd  # noqa: E402
+from skyscout.sim.core.plant import CALM, STATUS_CRASH_GROUND, STATUS_NONFINITE, AirSample, InitialCondition, step_fault  # noqa: E402
 from skyscout.sim.plants.jsbsim.plant import PROPS, JsbsimPlant, open_fdm  # noqa: E402
-from skyscout.sim.core.plant import (CALM, STATUS_CRASH_GROUND, STATUS_NONFINITE, AirSample,  # noqa: E402
-                       InitialCondition, step_fault)
 from skyscout.sim.plants.jsbsim.trim import jsbsim_trim  # noqa: E402
 
 pytestmark = pytest.mark.jsbsim
@@ -137,8 +136,8 @@ def test_builtin_turbulence_has_the_milspec_vertical_intensity():
     sqrt(tau / 2T) ~ 8 % (measured over 10 groups of 4 seeds: -14 % .. +15 %; these seeds -8 %),
     so +-30 % holds with margin, while W20 written in m/s instead of ft/s (x 0.305) or converted
     twice (x 3.28) is far outside it."""
-    from skyscout.sim.plants.jsbsim.plant import BuiltinTurbulence
     from skyscout.sim.environment.wind import dryden_low_altitude
+    from skyscout.sim.plants.jsbsim.plant import BuiltinTurbulence
 
     w20_mps = 6.0
     down = []

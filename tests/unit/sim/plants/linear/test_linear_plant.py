@@ -17,13 +17,13 @@ import pytest
 import yaml
 
 from skyscout.gnc.state import SurfaceCmd
+from skyscout.sim.core.plant import CALM, AirSample, InitialCondition
 from skyscout.sim.plants.linear.plant import (
     _IDENTIFIED_YAML,
     PHYSICAL_SIDESLIP_KEY,
     LinearPlant,
     LinearPlantBatch,
 )
-from skyscout.sim.core.plant import CALM, AirSample, InitialCondition
 
 DT_S = 0.02
 

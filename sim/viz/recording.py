@@ -299,9 +299,7 @@ def _free_dropped_streams(rr) -> None:
     """Release recording streams no longer referenced from Python (Rerun keeps every stream until
     it sweeps them, which only rr.init() does), keeping the caller's global recording if any."""
     try:
-        from rerun_bindings import (
-            flush_and_cleanup_orphaned_recordings,  # heavy (rerun 0.49 s): imported only where it is used
-        )
+        from rerun_bindings import flush_and_cleanup_orphaned_recordings  # heavy (rerun 0.49 s): only here
     except ImportError:
         return
     current = rr.get_global_data_recording()

@@ -8,6 +8,7 @@ then commands, guidance internals, air and the sensor readings the FCC consumed 
 from __future__ import annotations
 
 import io
+import json
 import struct
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -94,6 +95,26 @@ class Trajectory:
 
     def truncated(self, n: int) -> "Trajectory":
         return Trajectory({k: v[:n] for k, v in self.columns.items()}, self.events)
+
+    def to_arrow(self):
+        """The columns as a pyarrow Table (float64, trajectory.csv's column names and order); the
+        events ride in the schema metadata as JSON under b"skyscout.events"."""
+        import pyarrow as pa  # heavy (pyarrow 0.14 s): imported only where it is used
+
+        names = [c for c in COLUMNS if c in self.columns] + [c for c in self.columns if c not in COLUMNS]
+        events = json.dumps([[e.t_s, e.kind, e.text] for e in self.events])
+        return pa.table({c: np.asarray(self.columns[c], dtype=np.float64) for c in names},
+                        metadata={b"skyscout.events": events.encode()})
+
+    def to_pandas(self):
+        """The columns as a pandas DataFrame (one float64 column per trajectory.csv column);
+        needs pandas, which skyscout does not install (`pip install pandas`)."""
+        try:
+            import pandas as pd  # heavy (pandas 0.65 s) and optional: imported only where it is used
+        except ImportError as exc:
+            raise ImportError("Trajectory.to_pandas() needs pandas: pip install pandas") from exc
+        names = [c for c in COLUMNS if c in self.columns] + [c for c in self.columns if c not in COLUMNS]
+        return pd.DataFrame({c: np.asarray(self.columns[c], dtype=np.float64) for c in names})
 
     def to_csv(self) -> str:
         buf = io.StringIO()

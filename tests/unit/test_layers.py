@@ -37,8 +37,9 @@ NOT_PURE = {"jsbsim", "rerun", "matplotlib", "yaml", "pydantic", "dask", "distri
             "multiprocessing", "pyarrow", "skyscout.sim"}
 # measured import times on this project's machines (s): numba 0.32, rerun 0.49, jsbsim 0.09 (plus
 # the model load), scipy.optimize 0.44, scipy.stats 0.81, matplotlib.pyplot 0.55, dask.distributed
-# 0.54, pyarrow 0.14
-HEAVY = {"numba", "rerun", "rerun_bindings", "jsbsim", "scipy", "matplotlib", "dask", "distributed", "pyarrow"}
+# 0.54, pyarrow 0.14, pandas 0.65
+HEAVY = {"numba", "rerun", "rerun_bindings", "jsbsim", "scipy", "matplotlib", "dask", "distributed", "pyarrow",
+         "pandas"}
 DISPATCH = ("skyscout.sim.cli.main", "skyscout.sim.cli.")  # the dispatcher and the modules it picks
 
 

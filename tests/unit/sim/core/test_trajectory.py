@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
 import pytest
 
-from skyscout.sim.core.trajectory import COLUMNS, Trajectory, TrajectoryRow, new_row, pack_rows
+from skyscout.sim.core.trajectory import COLUMNS, Event, Trajectory, TrajectoryRow, new_row, pack_rows
 
 
 def test_rows_become_the_same_columns_as_a_numpy_conversion():
@@ -38,3 +39,29 @@ def test_a_trajectory_row_names_the_columns_in_order():
     assert row == TrajectoryRow(*values) and row.t_s == 0.0 and row.nav_r_radps == len(COLUMNS) - 1.0
     assert row.alt_m == COLUMNS.index("alt_m")
     assert pack_rows([row]) == pack_rows([values])
+
+
+# Trajectory as a pyarrow Table and a pandas DataFrame: the same columns, order and numbers as
+# trajectory.csv, the events kept
+def _trajectory(n=7, seed=3):
+    rng = np.random.default_rng(seed)
+    return Trajectory({c: rng.normal(size=n) for c in COLUMNS}, (Event(1.5, "goal", "reached"),))
+
+
+def test_to_arrow_keeps_every_column_in_order_bit_for_bit():
+    traj = _trajectory()
+    table = traj.to_arrow()
+    assert table.column_names == list(COLUMNS)
+    for c in COLUMNS:
+        assert np.array_equal(table[c].to_numpy(), traj[c])
+    assert json.loads(table.schema.metadata[b"skyscout.events"]) == [[1.5, "goal", "reached"]]
+
+
+def test_to_pandas_matches_the_csv_columns():
+    pytest.importorskip("pandas")
+    traj = _trajectory(n=0)
+    assert list(traj.to_pandas().columns) == list(COLUMNS) and len(traj.to_pandas()) == 0
+    traj = _trajectory()
+    df = traj.to_pandas()
+    assert list(df.columns) == list(COLUMNS)
+    assert all(np.array_equal(df[c].to_numpy(), traj[c]) for c in COLUMNS)

@@ -97,7 +97,8 @@ FIRST_FLIGHT = """\
 import json, sys
 from skyscout.sim.config.scenario import load_scenario
 from skyscout.sim.flight.fly import fly_scenario
-sc = load_scenario(sys.argv[1]).with_overrides({"plant": sys.argv[2], "wind": {"speed_mps": 4.0, "turbulence": "light"}})
+sc = load_scenario(sys.argv[1]).with_overrides({"plant": sys.argv[2], "wind": {"speed_mps": 4.0, \
+"turbulence": "light"}})
 print(json.dumps([fly_scenario(sc, seed=k).metrics["realtime_factor"] for k in range(5)]))
 """
 
@@ -157,7 +158,8 @@ def main() -> int:
     for name, r in (("JSBSim", jsb), ("linear", lin)) + ((("linear, 10 s flights", scale[0]),) if scale else ()):
         print(
             f"| {name} | {r['n']} | {r['wall_s']:.1f} | {r['runs_per_s']:.2f} | {r['run_wall_s']:.3f} | "
-            f"{r['run_cpu_s']:.3f} | {r['fly_s']:.3f} | {r['loop_s']:.3f} | {r['rtf']:.0f} | {', '.join(r['statuses'])} |"
+            f"{r['run_cpu_s']:.3f} | {r['fly_s']:.3f} | {r['loop_s']:.3f} | {r['rtf']:.0f} | "
+            f"{', '.join(r['statuses'])} |"
         )
     print()
     print(
@@ -186,7 +188,8 @@ def main() -> int:
         s, wall, (rss_parent, rss_child) = scale
         print(
             f"| {args.scale} linear runs of 10 s: peak RSS campaign process / largest worker | {rss_parent:.0f} MiB / "
-            f"{rss_child:.0f} MiB ({wall:.0f} s) | <= 2048 MiB | {'yes' if rss_parent + 2 * rss_child <= 2048 else 'NO'} |"
+            f"{rss_child:.0f} MiB ({wall:.0f} s) | <= 2048 MiB | "
+            f"{'yes' if rss_parent + 2 * rss_child <= 2048 else 'NO'} |"
         )
     print()
     print(

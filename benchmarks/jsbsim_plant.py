@@ -108,11 +108,13 @@ def main() -> None:
         ("reset (new FDM + least-squares trim)", f"{res['reset_ms']:.1f} ms", "-", ""),
         ("linearise, finite differences", f"{res['linearize_fd_ms']:.2f} ms", "-", ""),
         ("linearise, FGLinearization", f"{res['linearize_fglinearization_ms']:.1f} ms", "-", ""),
-        ("skyscout.sim.model_id.fidelity.run (no files)", f"{res['fidelity_s']:.1f} s", "< 30 s", "ok" if res["fidelity_s"] < 30 else "SHORT"),
+        ("skyscout.sim.model_id.fidelity.run (no files)", f"{res['fidelity_s']:.1f} s", "< 30 s",
+         "ok" if res["fidelity_s"] < 30 else "SHORT"),
     ]
     w = max(len(r[0]) for r in rows)
     print(
-        f"JSBSim plant benchmark, median of {a.repeat}, load average {res['load_avg_1min']:.1f} on {os.cpu_count()} cores"
+        f"JSBSim plant benchmark, median of {a.repeat}, load average {res['load_avg_1min']:.1f} on "
+        f"{os.cpu_count()} cores"
     )
     print(f"| {'case':<{w}} | measured | target | |")
     print(f"|{'-' * (w + 2)}|---|---|---|")

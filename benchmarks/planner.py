@@ -24,9 +24,9 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 from skyscout.planner import geometry as geo  # noqa: E402
 from skyscout.planner import kernels  # noqa: E402
 from skyscout.planner.astar import plan  # noqa: E402
-from skyscout.planner.map import Inflated, NoFlyMap, random_map
-from skyscout.planner.path import PlannerParams, Pose2D, sample_path
-from skyscout.planner.standard import plan_standard
+from skyscout.planner.map import Inflated, NoFlyMap, random_map  # noqa: E402
+from skyscout.planner.path import PlannerParams, Pose2D, sample_path  # noqa: E402
+from skyscout.planner.standard import plan_standard  # noqa: E402
 
 RESULTS = Path(__file__).resolve().parent / "results"
 
@@ -36,7 +36,8 @@ def random_case(seed: int, params: PlannerParams, n_zones: int = 6):
     rng = np.random.default_rng(seed)
     start = rng.uniform(60.0, 240.0, 2)
     goal = rng.uniform(760.0, 940.0, 2)
-    world = random_map(rng, n_zones=n_zones, keep_free=(start, goal), keep_free_m=params.margin_m + params.min_turn_radius_m)
+    world = random_map(rng, n_zones=n_zones, keep_free=(start, goal),
+                       keep_free_m=params.margin_m + params.min_turn_radius_m)
     h0 = float(rng.uniform(-math.pi, math.pi))
     gh = float(rng.uniform(-math.pi, math.pi))
     return world, Pose2D(start, h0), goal, gh
@@ -55,7 +56,8 @@ def scenario_cases():
             sc = load_scenario(path)
             if sc.goal_ne_m() is None:
                 continue  # a mission without a planned path (bank hold, line, loiter)
-            out.append((path.stem, sc.world(), sc.start_pose(), sc.goal_ne_m(), sc.goal_heading_rad(), sc.planner_params()))
+            out.append((path.stem, sc.world(), sc.start_pose(), sc.goal_ne_m(), sc.goal_heading_rad(),
+                        sc.planner_params()))
         except Exception as exc:  # a scenario without a plannable map is reported, not fatal
             print(f"skip {path.name}: {exc}", file=sys.stderr)
     return out
@@ -83,20 +85,28 @@ def bitstar_length(world: NoFlyMap, start: Pose2D, goal, goal_heading, params: P
     space = ob.DubinsStateSpace(params.min_turn_radius_m, False)
     b = ob.RealVectorBounds(2)
     ext = world.extent_ne_m
-    b.setLow(0, float(ext[0, 0])); b.setHigh(0, float(ext[1, 0]))
-    b.setLow(1, float(ext[0, 1])); b.setHigh(1, float(ext[1, 1]))
+    b.setLow(0, float(ext[0, 0]))
+    b.setHigh(0, float(ext[1, 0]))
+    b.setLow(1, float(ext[0, 1]))
+    b.setHigh(1, float(ext[1, 1]))
     space.setBounds(b)
     ss = og.SimpleSetup(space)
     # OMPL SE2 (x, y, yaw) read as (north, east, heading): both are counter-clockwise from x.
     ss.setStateValidityChecker(lambda s: bool(infl.free_distance(np.array([[s.getX(), s.getY()]]))[0] >= 0.0))
     si = ss.getSpaceInformation()
     si.setStateValidityCheckingResolution(0.001)  # ~1.4 m on a 1 km map: BIT* may still graze
-    st = space.allocState(); st.setX(float(start.pos_ne_m[0])); st.setY(float(start.pos_ne_m[1])); st.setYaw(float(start.heading_rad))
-    gl = space.allocState(); gl.setX(float(goal[0])); gl.setY(float(goal[1])); gl.setYaw(float(goal_heading))
+    st = space.allocState()
+    st.setX(float(start.pos_ne_m[0]))
+    st.setY(float(start.pos_ne_m[1]))
+    st.setYaw(float(start.heading_rad))
+    gl = space.allocState()
+    gl.setX(float(goal[0]))
+    gl.setY(float(goal[1]))
+    gl.setYaw(float(goal_heading))
     ss.setStartAndGoalStates(st, gl)
     ss.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
     ss.setPlanner(og.BITstar(si))
-    ok = ss.solve(float(time_s))
+    ss.solve(float(time_s))
     if not ss.haveExactSolutionPath():
         return float("nan")
     return float(ss.getSolutionPath().length())
@@ -120,7 +130,8 @@ def main(argv=None) -> int:
     t_load = time.perf_counter()
     kernels.warm_up()
     kernel_load_s = time.perf_counter() - t_load
-    plan(random_map(np.random.default_rng(0), 0), Pose2D(np.array([100.0, 100.0]), 0.0), np.array([900.0, 900.0]), 0.0, params)  # warm the successor table
+    plan(random_map(np.random.default_rng(0), 0), Pose2D(np.array([100.0, 100.0]), 0.0), np.array([900.0, 900.0]), 0.0,
+         params)  # warm the successor table
 
     rows = []
     for seed in range(args.maps):
@@ -133,13 +144,14 @@ def main(argv=None) -> int:
         if r.status == "ok":
             pts, _ = sample_path(r.segments, 0.5)
             clear = float(world.clearance_m(pts).min())
-        rows.append(dict(case=f"random{seed}", status=r.status, time_ms=1e3 * r.plan_time_s, cpu_ms=cpu_ms, expansions=r.expansions,
-                         length_m=r.length_m, clearance_m=clear, standard_ms=1e3 * rs.plan_time_s, standard_len_m=rs.length_m,
-                         unflyable=len(rs.unflyable)))
+        rows.append(dict(case=f"random{seed}", status=r.status, time_ms=1e3 * r.plan_time_s, cpu_ms=cpu_ms,
+                         expansions=r.expansions, length_m=r.length_m, clearance_m=clear,
+                         standard_ms=1e3 * rs.plan_time_s, standard_len_m=rs.length_m, unflyable=len(rs.unflyable)))
     for name, world, start, goal, gh, sp in scenario_cases():
         c0 = time.thread_time()
         r = plan(world, start, goal, gh, sp)
-        rows.append(dict(case=name, status=r.status, time_ms=1e3 * r.plan_time_s, cpu_ms=1e3 * (time.thread_time() - c0), expansions=r.expansions, length_m=r.length_m))
+        rows.append(dict(case=name, status=r.status, time_ms=1e3 * r.plan_time_s,
+                         cpu_ms=1e3 * (time.thread_time() - c0), expansions=r.expansions, length_m=r.length_m))
 
     # free space: equal to the exact Dubins length
     free_ratio, free_ratio_k = [], []
@@ -166,7 +178,8 @@ def main(argv=None) -> int:
             break
         # BIT* minimises length; the planner length + k_phi |roll change|: with k_phi 0 both minimise length
         r0 = plan(world, start, goal, gh, dataclasses.replace(params, k_phi_m_per_rad=0.0))
-        bit.append(dict(case=f"random{seed}", astar_m=r.length_m, bitstar_m=L, ratio=r.length_m / L if r.status == "ok" else float("nan"),
+        bit.append(dict(case=f"random{seed}", astar_m=r.length_m, bitstar_m=L,
+                        ratio=r.length_m / L if r.status == "ok" else float("nan"),
                         astar_kphi0_m=r0.length_m, ratio_kphi0=r0.length_m / L if r0.status == "ok" else float("nan")))
 
     # the same maps without the second search round the other side (alternative_route=False)
@@ -192,7 +205,8 @@ def main(argv=None) -> int:
         "random_maps": args.maps,
         "solved": len(ok),
         "time_ms_p50": pct(t, 50), "time_ms_p95": pct(t, 95), "time_ms_max": float(t.max()) if len(t) else float("nan"),
-        "cpu_ms_p50": pct([x["cpu_ms"] for x in rows[:args.maps]], 50), "cpu_ms_p95": pct([x["cpu_ms"] for x in rows[:args.maps]], 95),
+        "cpu_ms_p50": pct([x["cpu_ms"] for x in rows[:args.maps]], 50),
+        "cpu_ms_p95": pct([x["cpu_ms"] for x in rows[:args.maps]], 95),
         "expansions_p50": pct([x["expansions"] for x in rows[:args.maps]], 50),
         "expansions_p95": pct([x["expansions"] for x in rows[:args.maps]], 95),
         "length_m_p50": pct([x["length_m"] for x in ok], 50),
@@ -203,7 +217,8 @@ def main(argv=None) -> int:
         "free_space_ratio_min": float(np.min(free_ratio)) if free_ratio else float("nan"),
         "free_space_ratio_max_default_kphi": float(np.max(free_ratio_k)) if free_ratio_k else float("nan"),
         "bitstar_maps": len(bit), "bitstar_time_s": args.bit_time,
-        "bitstar_ratio_p50": pct([b["ratio"] for b in bit], 50), "bitstar_ratio_max": float(np.nanmax([b["ratio"] for b in bit])) if bit else float("nan"),
+        "bitstar_ratio_p50": pct([b["ratio"] for b in bit], 50),
+        "bitstar_ratio_max": float(np.nanmax([b["ratio"] for b in bit])) if bit else float("nan"),
         "bitstar_maps_over_1.01": int(sum(b["ratio"] > 1.01 for b in bit)),
         "bitstar_ratio_kphi0_p50": pct([b["ratio_kphi0"] for b in bit], 50),
         "bitstar_ratio_kphi0_max": float(np.nanmax([b["ratio_kphi0"] for b in bit])) if bit else float("nan"),
@@ -213,15 +228,21 @@ def main(argv=None) -> int:
         "no_alternative_bitstar_ratio_max": float(np.nanmax(ab_ratio)) if ab_ratio else float("nan"),
     }
     lines = ["| metric | value | target |", "|---|---|---|"]
-    targets = {"kernel_load_s": "(once per process, outside plan time)", "cpu_ms_p50": "(thread CPU time)", "free_space_ratio_max_default_kphi": "(cost, not length, is minimised)", "time_ms_p50": "<= 10", "time_ms_p95": "<= 50", "bitstar_ratio_max": "<= 1.01", "bitstar_ratio_kphi0_max": "(k_phi 0: both minimise length)", "free_space_ratio_max": "<= 1.001", "free_space_ratio_min": ">= 0.999", "no_alternative_time_ms_p50": "(alternative_route=False)"}
+    targets = {"kernel_load_s": "(once per process, outside plan time)", "cpu_ms_p50": "(thread CPU time)",
+               "free_space_ratio_max_default_kphi": "(cost, not length, is minimised)", "time_ms_p50": "<= 10",
+               "time_ms_p95": "<= 50", "bitstar_ratio_max": "<= 1.01",
+               "bitstar_ratio_kphi0_max": "(k_phi 0: both minimise length)", "free_space_ratio_max": "<= 1.001",
+               "free_space_ratio_min": ">= 0.999", "no_alternative_time_ms_p50": "(alternative_route=False)"}
     for k, v in summary.items():
         if k == "params":
             continue
-        lines.append(f"| {k} | {v:.4g} | {targets.get(k, '')} |" if isinstance(v, float) else f"| {k} | {v} | {targets.get(k, '')} |")
+        lines.append(f"| {k} | {v:.4g} | {targets.get(k, '')} |" if isinstance(v, float)
+                     else f"| {k} | {v} | {targets.get(k, '')} |")
     lines += ["", "| case | status | time ms | cpu ms | expansions | length m |", "|---|---|---|---|---|---|"]
     for x in rows:
         lines.append(
-            f"| {x['case']} | {x['status']} | {x['time_ms']:.1f} | {x.get('cpu_ms', float('nan')):.1f} | {x['expansions']} | {x['length_m']:.1f} |"
+            f"| {x['case']} | {x['status']} | {x['time_ms']:.1f} | {x.get('cpu_ms', float('nan')):.1f} | "
+            f"{x['expansions']} | {x['length_m']:.1f} |"
         )
     if bit:
         lines += [
@@ -231,7 +252,8 @@ def main(argv=None) -> int:
         ]
         for b in bit:
             lines.append(
-                f"| {b['case']} | {b['astar_m']:.1f} | {b['bitstar_m']:.1f} | {b['ratio']:.4f} | {b['astar_kphi0_m']:.1f} | {b['ratio_kphi0']:.4f} |"
+                f"| {b['case']} | {b['astar_m']:.1f} | {b['bitstar_m']:.1f} | {b['ratio']:.4f} | "
+                f"{b['astar_kphi0_m']:.1f} | {b['ratio_kphi0']:.4f} |"
             )
     text = "\n".join(lines)
     print(text)

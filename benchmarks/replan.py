@@ -90,7 +90,8 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|---|")
     for name, n, p50, p95, mx, acts, c50, cmx in rows:
         print(
-            f"| {name} | {n} | {p50 * 1e3:.1f} | {p95 * 1e3:.1f} | {mx * 1e3:.1f} | {c50 * 1e3:.1f} | {cmx * 1e3:.1f} | "
+            f"| {name} | {n} | {p50 * 1e3:.1f} | {p95 * 1e3:.1f} | {mx * 1e3:.1f} | {c50 * 1e3:.1f} | "
+            f"{cmx * 1e3:.1f} | "
             + ", ".join(f"{a} {c}" for a, c in sorted(acts.items()))
             + " |"
         )

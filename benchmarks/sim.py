@@ -28,15 +28,15 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 
 import numpy as np  # noqa: E402
 
-from skyscout.sim.config.scenario import load_scenario
-from skyscout.sim.core.plant import CALM
-from skyscout.sim.environment.sensors import SensorParams, SensorSuite
-from skyscout.sim.environment.wind import WindField, WindParams
+from skyscout.sim.config.scenario import load_scenario  # noqa: E402
+from skyscout.sim.core.plant import CALM  # noqa: E402
+from skyscout.sim.environment.sensors import SensorParams, SensorSuite  # noqa: E402
+from skyscout.sim.environment.wind import WindField, WindParams  # noqa: E402
 from skyscout.sim.flight.fly import fly_scenario  # noqa: E402
-from skyscout.sim.flight.planning import plan_scenario
-from skyscout.sim.loop.closed_loop import CONTROL_DT_S, FlightSetup, run
-from skyscout.sim.plants.jsbsim.plant import JsbsimPlant
-from skyscout.sim.plants.linear.plant import LinearPlant, LinearPlantBatch
+from skyscout.sim.flight.planning import plan_scenario  # noqa: E402
+from skyscout.sim.loop.closed_loop import CONTROL_DT_S, FlightSetup, run  # noqa: E402
+from skyscout.sim.plants.jsbsim.plant import JsbsimPlant  # noqa: E402
+from skyscout.sim.plants.linear.plant import LinearPlant, LinearPlantBatch  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -32,9 +32,9 @@ WIND_MPS = 5.0
 DURATION_S = 200.0
 GPS_LATENCY_S = 0.1  # sim.environment.sensors.SensorParams.fcc(): the GPS fix arrives 0.1 s after its time of validity
 CAPTURE_S = 45.0  # mission 2: "after capture", as the mission-2 scenarios' bands
-SURROGATE = ("mission1-bank-hold.yaml", "mission2-line-heading0.yaml", "mission2-line-heading90.yaml", "mission2-line-heading225.yaml",
-             "mission3-loiter-r100.yaml", "map1-heading0.yaml", "map1-heading45.yaml", "map1-heading90.yaml",
-             "map2-heading30.yaml")
+SURROGATE = ("mission1-bank-hold.yaml", "mission2-line-heading0.yaml", "mission2-line-heading90.yaml",
+             "mission2-line-heading225.yaml", "mission3-loiter-r100.yaml", "map1-heading0.yaml", "map1-heading45.yaml",
+             "map1-heading90.yaml", "map2-heading30.yaml")
 
 
 def wind_case(args: tuple) -> dict:
@@ -116,8 +116,8 @@ def wind_table(seeds, workers: int, extra: dict) -> bool:
     with ProcessPoolExecutor(workers) as ex:
         results = list(ex.map(wind_case, cases))
     print(f"Issue 5: mission 4, JSBSim, fcc sensors, {WIND_MPS:g} m/s mean wind, {DURATION_S:g} s")
-    print("| map | from deg | turbulence | seed | XTE RMS m | XTE max m | max t>=10 s m | min clearance m | goal | status "
-          "| target |")
+    print("| map | from deg | turbulence | seed | XTE RMS m | XTE max m | max t>=10 s m | min clearance m | goal "
+          "| status | target |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     ok_light = True
     worst = {}

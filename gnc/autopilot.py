@@ -147,7 +147,8 @@ def sideslip_hold(beta_rad: float, beta_kp: float, rudder_trim_rad: float, trim_
 
 def control(phi: float, theta: float, p: float, q: float, beta: float, speed_mps: float,
             roll_cmd_rad: float, pitch_cmd_rad: float, speed_cmd_mps: float, pid: PidState,
-            gains: AutopilotGains, trim: SurfaceCmd, dt_s: float, rudder_trim_rad: float = 0.0) -> tuple[SurfaceCmd, PidState]:
+            gains: AutopilotGains, trim: SurfaceCmd, dt_s: float,
+            rudder_trim_rad: float = 0.0) -> tuple[SurfaceCmd, PidState]:
     """All four channels (speed_hold, pitch_hold, bank_hold, sideslip_hold) from plain floats;
     angles [rad], rates [rad/s], speeds [m/s]. The FCC flies the uplink's speed and sideslip gains
     by handing in the gains they map onto (gnc.missions.flown_gains)."""

@@ -203,9 +203,11 @@ FccConstants = NamedTuple("FccConstants", [
     ("rudder_trim_rad", float),
     *((f.name, bool if f.type == "bool" else float) for f in fields(GuidanceParams)),
     *((f.name, bool if f.type == "bool" else float) for f in fields(AutopilotGains)),
-    ("trim_aileron_rad", float), ("trim_elevator_rad", float), ("trim_rudder_rad", float), ("trim_throttle_norm", float)])
+    ("trim_aileron_rad", float), ("trim_elevator_rad", float), ("trim_rudder_rad", float),
+    ("trim_throttle_norm", float)])
 # ... and as one numpy record (a 1-row array: numba unboxes it in ~0.1 us, a 40-field tuple in ~2 us)
-CONSTANTS_DTYPE = np.dtype([(n, np.bool_ if t is bool else np.float64) for n, t in FccConstants.__annotations__.items()])
+CONSTANTS_DTYPE = np.dtype([(n, np.bool_ if t is bool else np.float64)
+                            for n, t in FccConstants.__annotations__.items()])
 
 
 class StepLaws(NamedTuple):

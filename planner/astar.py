@@ -54,7 +54,8 @@ G_MPS2 = 9.80665
 
 
 @functools.lru_cache(maxsize=32)
-def successor_offsets(grid_m: float, search_radius_m: float, min_turn_radius_m: float, heading_bins: int, max_sweep_rad: float):
+def successor_offsets(grid_m: float, search_radius_m: float, min_turn_radius_m: float, heading_bins: int,
+                      max_sweep_rad: float):
     """Integer lattice offsets per heading bin that some heading of the bin can reach (thesis
     Fig. 3.7): |offset| <= n = floor(R_l / D_g) cells per axis, a tangent arc of radius >= R_m
     (or a straight line) with swept heading <= max_sweep. The exact heading filters them again."""
@@ -68,7 +69,8 @@ def successor_offsets(grid_m: float, search_radius_m: float, min_turn_radius_m: 
     # 33 headings across each bin, all bins and offsets in one pass: (bins, 33, offsets)
     chi = (np.arange(heading_bins)[:, None] + np.linspace(0.0, 1.0, 33)[None, :]) * width
     rho, _, sweep, length, straight = geo.tangent_arcs(np.zeros(2), chi.reshape(-1, 1), pts[None, :, :])
-    ok = _feasible(rho, sweep, length, straight, min_turn_radius_m, max_sweep_rad).reshape(heading_bins, 33, -1).any(axis=1)
+    ok = _feasible(rho, sweep, length, straight, min_turn_radius_m,
+                   max_sweep_rad).reshape(heading_bins, 33, -1).any(axis=1)
     table = [off[ok[b]].astype(np.int64) for b in range(heading_bins)]
     return tuple(table)
 
@@ -164,7 +166,8 @@ def _pieces_to_segments(p0, h0, pieces, radius_m, airspeed_mps, end_ne_m=None, e
             rho = s * radius_m
             sg = arc_segment(p, h, rho, L / rho, airspeed_mps, end_ne_m=end)
         if last and end_heading is not None:
-            sg = Segment(sg.kind, sg.start_ne_m, sg.end_ne_m, sg.start_heading_rad, geo.wrap_angle(end_heading) if sg.kind == "arc" else sg.end_heading_rad,
+            sg = Segment(sg.kind, sg.start_ne_m, sg.end_ne_m, sg.start_heading_rad,
+                         geo.wrap_angle(end_heading) if sg.kind == "arc" else sg.end_heading_rad,
                          sg.center_ne_m, sg.radius_m, sg.length_m, sg.roll_rad)
         segs.append(sg)
         p, h = sg.end_ne_m, sg.end_heading_rad
@@ -206,7 +209,8 @@ def _no_path(reason, t0, expansions=0, expanded=None, planner="modified") -> Pla
     return PlanResult("no_path", reason, planner, time.perf_counter() - t0, expansions, 0.0, 0.0, (), (), expanded)
 
 
-def endpoint_problems(world: NoFlyMap, start_ne_m, goal_ne_m, margin_m: float, infl: Inflated | None = None) -> list[str]:
+def endpoint_problems(world: NoFlyMap, start_ne_m, goal_ne_m, margin_m: float,
+                      infl: Inflated | None = None) -> list[str]:
     """Why a start or goal position [m] cannot be planned from/to (outside the map, in a zone)."""
     infl = Inflated.build(world, margin_m) if infl is None else infl
     out = []
@@ -241,7 +245,8 @@ def start_lattice(p_start, extent_ne_m, grid_m: float):
     return origin, i_lo, j_lo, ni, nj, origin + grid_m * np.stack([gi.ravel(), gj.ravel()], axis=1)
 
 
-def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | None, params: PlannerParams) -> PlanResult:
+def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | None,
+         params: PlannerParams) -> PlanResult:
     """Plan a G1 line/arc path from the start pose to the goal (pose if goal_heading_rad given).
 
     world: no-fly map (zones inflated here by params.margin_m); start: pose [m, rad];
@@ -272,8 +277,10 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
         p2 = dataclasses.replace(p2, max_expansions=params.max_expansions - first.expansions)
     second = _plan_once(start, p2, t0, su, avoid=first)
     best = second if second.status == "ok" and second.cost < first.cost - 1e-9 else first
-    expanded = first.expanded_ne_m if second.expanded_ne_m is None else np.vstack([first.expanded_ne_m, second.expanded_ne_m])
-    return dataclasses.replace(best, plan_time_s=time.perf_counter() - t0, expansions=first.expansions + second.expansions, expanded_ne_m=expanded)
+    expanded = (first.expanded_ne_m if second.expanded_ne_m is None
+                else np.vstack([first.expanded_ne_m, second.expanded_ne_m]))
+    return dataclasses.replace(best, plan_time_s=time.perf_counter() - t0,
+                               expansions=first.expansions + second.expansions, expanded_ne_m=expanded)
 
 
 def _corridor(segs, origin, grid_m: float, shape, width_m: float, keep_free) -> np.ndarray:
@@ -338,7 +345,8 @@ def _setup(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad, params: 
     # lattice anchored at the start, covering the extent
     origin, i_lo, j_lo, ni, nj, lat_pts = start_lattice(p_start, infl.extent_ne_m, grid)
     # capped at 2 grid cells: beyond that a lattice value only feeds the stage-1 certificate
-    free = kernels.free_field(np.ascontiguousarray(lat_pts, dtype=float), 2.0 * grid, infl.kernel_zones()).reshape(ni, nj)
+    free = kernels.free_field(np.ascontiguousarray(lat_pts, dtype=float), 2.0 * grid,
+                              infl.kernel_zones()).reshape(ni, nj)
     return _Setup(p_start, goal, gh, infl, i_lo, j_lo, ni, nj, origin, free, _Checker(infl, origin, grid, ni, nj, free))
 
 
@@ -355,7 +363,8 @@ def _goal(goal_ne_m, goal_heading_rad) -> kernels.Goal:
 _HEUR_CODE = {"dubins": kernels.HEUR_DUBINS, "euclidean": kernels.HEUR_EUCLIDEAN, "thesis": kernels.HEUR_THESIS}
 
 
-def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup, avoid: PlanResult | None = None) -> PlanResult:
+def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup,
+               avoid: PlanResult | None = None) -> PlanResult:
     """One search (see plan), run by the compiled planner.kernels.search. avoid: a plan whose
     corridor the grid distance closes; the search is then skipped (no_path) unless that grid
     distance at the start is below avoid's cost, and gets at most 1.5 times the expansions
@@ -385,10 +394,12 @@ def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup, avoi
         gdist, gmode = su.gdist_free, 1
     else:
         gdist, gmode = np.zeros((ni, nj)), 0
-    off_flat, off_start, off_count = _offset_arrays(grid, params.search_radius_m, R, params.heading_bins, params.max_sweep_rad)
+    off_flat, off_start, off_count = _offset_arrays(grid, params.search_radius_m, R, params.heading_bins,
+                                                    params.max_sweep_rad)
     h_start = geo.wrap_angle(start.heading_rad)
     roll_start = float(start.roll_rad)
-    h0 = float(_heuristic(params.heuristic, p_start[None], np.array([h_start]), np.array([roll_start]), goal, gh, params)[0])
+    h0 = float(_heuristic(params.heuristic, p_start[None], np.array([h_start]), np.array([roll_start]), goal, gh,
+                          params)[0])
     shortest_from_start = min((_word_length(w) for w in _word_pieces(p_start, h_start, goal, gh, R)), default=math.inf)
     succ = kernels.Successors(off_flat, off_start, off_count, int(params.heading_bins), float(params.max_sweep_rad),
                               int(math.floor(params.start_fan_m / grid + 1e-9)))
@@ -406,7 +417,8 @@ def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup, avoi
     if code == kernels.WORK_LIMIT:
         return _no_path(f"work limit {params.max_expansions} expansions reached", t0, n_exp, expanded)
     if code != kernels.OK:
-        return _no_path(f"no collision-free flyable path: search exhausted after {n_exp} expansions", t0, n_exp, expanded)
+        return _no_path(f"no collision-free flyable path: search exhausted after {n_exp} expansions", t0, n_exp,
+                        expanded)
 
     # back-track the lattice part, rebuilding each segment from its parent's exact pose
     n_i, n_j, n_h, n_parent = nd.i, nd.j, nd.h_rad, nd.parent
@@ -431,12 +443,14 @@ def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup, avoi
             segs.append(line_segment(pp, float(n_h[par]), float(nd.len_m[c]), end_ne_m=pend))
         else:
             sg = arc_segment(pp, float(n_h[par]), float(nd.rho_m[c]), float(nd.sweep_rad[c]), V, end_ne_m=pend)
-            segs.append(Segment(sg.kind, sg.start_ne_m, sg.end_ne_m, sg.start_heading_rad, geo.wrap_angle(float(n_h[c])), sg.center_ne_m, sg.radius_m, sg.length_m, sg.roll_rad))
+            segs.append(Segment(sg.kind, sg.start_ne_m, sg.end_ne_m, sg.start_heading_rad,
+                                geo.wrap_angle(float(n_h[c])), sg.center_ne_m, sg.radius_m, sg.length_m, sg.roll_rad))
     segs.extend(tail)
     start_pose = Pose2D(p_start, h_start, roll_start)
     if params.shortcut and chain:  # a lone analytic connection is already the cheapest clear word
         segs = shortcut(segs, start_pose, goal, gh, checker, params)
-    return dataclasses.replace(_finish(segs, start_pose, goal, gh, params, t0, n_exp, expanded, "modified"), first_path_expansions=int(res.first_found))
+    return dataclasses.replace(_finish(segs, start_pose, goal, gh, params, t0, n_exp, expanded, "modified"),
+                               first_path_expansions=int(res.first_found))
 
 
 def _word_length(pieces) -> float:
@@ -481,14 +495,16 @@ def shortcut(segs, start: Pose2D, goal, goal_heading, checker: _Checker, params:
             ehead = np.array([segs[j - 1].end_heading_rad for j in js])
             lbs = kernels.dubins_lengths_between(np.asarray(p_i, dtype=float), float(h_i), ends, ehead, R)
             if goal_heading is None:
-                lbs[0] = kernels.point_lengths_lower_bound(np.asarray(p_i, dtype=float)[None], np.array([float(h_i)]), np.asarray(goal, dtype=float), R)[0]
+                lbs[0] = kernels.point_lengths_lower_bound(np.asarray(p_i, dtype=float)[None], np.array([float(h_i)]),
+                                                           np.asarray(goal, dtype=float), R)[0]
             lb = dict(zip(js.tolist(), lbs.tolist()))
 
         def attempt(j):
             """(tried, replacement segments or None) for the chain segs[i:j]."""
             chain = segs[i:j]
             r_out = segs[j].roll_rad if j < n else None
-            c_chain = path_cost(chain, r_in, kphi) + (kphi * abs(r_out - chain[-1].roll_rad) if r_out is not None else 0.0)
+            c_chain = path_cost(chain, r_in, kphi) + (kphi * abs(r_out - chain[-1].roll_rad)
+                                                      if r_out is not None else 0.0)
             if lb[j] >= c_chain - 1e-6:
                 return False, None
             pj = segs[j - 1].end_ne_m
@@ -550,10 +566,12 @@ def _finish(segs, start: Pose2D, goal, goal_heading, params, t0, expansions, exp
     end = segs[-1].end_ne_m if segs else start.pos_ne_m
     miss = float(np.hypot(*(np.asarray(end) - goal)))
     if miss > params.goal_tolerance_m:
-        return _no_path(f"internal: path ends {miss:.3g} m from the goal (tolerance {params.goal_tolerance_m:g} m)", t0, expansions, expanded, planner)
+        return _no_path(f"internal: path ends {miss:.3g} m from the goal (tolerance {params.goal_tolerance_m:g} m)",
+                        t0, expansions, expanded, planner)
     wps = []
     g, roll = 0.0, start.roll_rad
-    poses = [(start.pos_ne_m, start.heading_rad, start.roll_rad, None)] + [(s.end_ne_m, s.end_heading_rad, s.roll_rad, s.center_ne_m) for s in segs]
+    poses = ([(start.pos_ne_m, start.heading_rad, start.roll_rad, None)]
+             + [(s.end_ne_m, s.end_heading_rad, s.roll_rad, s.center_ne_m) for s in segs])
     pts = np.array([p[0] for p in poses])
     hd = np.array([p[1] for p in poses])
     rl = np.array([p[2] for p in poses])
@@ -563,6 +581,9 @@ def _finish(segs, start: Pose2D, goal, goal_heading, params, t0, expansions, exp
             s = segs[k - 1]
             g += s.length_m + kphi * abs(s.roll_rad - roll)
             roll = s.roll_rad
-        wps.append(Waypoint(np.asarray(p, dtype=float).copy(), float(h), float(r), None if c is None else np.asarray(c).copy(), float(g), float(hh[k]) if k < len(poses) - 1 else 0.0))
+        wps.append(Waypoint(np.asarray(p, dtype=float).copy(), float(h), float(r),
+                            None if c is None else np.asarray(c).copy(), float(g),
+                            float(hh[k]) if k < len(poses) - 1 else 0.0))
     length = float(sum(s.length_m for s in segs))
-    return PlanResult("ok", None, planner, time.perf_counter() - t0, expansions, length, path_cost(segs, start.roll_rad, kphi), tuple(segs), tuple(wps), expanded)
+    return PlanResult("ok", None, planner, time.perf_counter() - t0, expansions, length,
+                      path_cost(segs, start.roll_rad, kphi), tuple(segs), tuple(wps), expanded)

@@ -326,8 +326,9 @@ def segments_intersect(a, b, c, d) -> np.ndarray:
     proper = (o1 * o2 < 0) & (o3 * o4 < 0)
 
     def on_seg(p, q, r, o):  # r on segment p-q given orient == 0
-        return (o == 0) & (np.minimum(p[..., 0], q[..., 0]) <= r[..., 0]) & (r[..., 0] <= np.maximum(p[..., 0], q[..., 0])) & (
-            np.minimum(p[..., 1], q[..., 1]) <= r[..., 1]) & (r[..., 1] <= np.maximum(p[..., 1], q[..., 1]))
+        return (o == 0) & (np.minimum(p[..., 0], q[..., 0]) <= r[..., 0]) & (
+            r[..., 0] <= np.maximum(p[..., 0], q[..., 0])) & (np.minimum(p[..., 1], q[..., 1]) <= r[..., 1]) & (
+            r[..., 1] <= np.maximum(p[..., 1], q[..., 1]))
 
     return proper | on_seg(a, b, c, o1) | on_seg(a, b, d, o2) | on_seg(c, d, a, o3) | on_seg(c, d, b, o4)
 

@@ -76,7 +76,8 @@ def line_segment(start_ne_m, heading_rad: float, length_m: float, end_ne_m=None)
     return Segment("line", p0, p1, h, h, None, None, float(length_m), 0.0)
 
 
-def arc_segment(start_ne_m, heading_rad: float, radius_m: float, sweep_rad: float, airspeed_mps: float, end_ne_m=None) -> Segment:
+def arc_segment(start_ne_m, heading_rad: float, radius_m: float, sweep_rad: float, airspeed_mps: float,
+                end_ne_m=None) -> Segment:
     """Arc from a pose turning with signed radius [m] through a signed heading change [rad]."""
     if sweep_rad * radius_m < 0:
         raise ValueError("an arc's sweep carries its radius's sign (+ right turn)")
@@ -178,10 +179,11 @@ class PlannerParams:
     this only matters as an acceptance bound, checked before returning); heuristic_weight w of
     weighted A* (f = g + w h: w > 1 trades optimality for far fewer expansions, the shortcut pass
     recovers most of the length; 1.3 with 200 polish expansions and the start fan, measured on 60
-    seeded maps against BIT*: length ratio max 1.017, 1.007 when k_phi is 0, plan time p50 ~8 ms); obstacle_aware takes the heuristic as the max with the
-    8-connected grid distance to the goal around the inflated zones (not a strict lower bound);
-    polish_expansions how many more nodes are expanded after the first complete path, looking for
-    a cheaper one (nodes that cannot beat it are pruned; the time limit also ends it);
+    seeded maps against BIT*: length ratio max 1.017, 1.007 when k_phi is 0, plan time p50 ~8 ms);
+    obstacle_aware takes the heuristic as the max with the 8-connected grid distance to the goal
+    around the inflated zones (not a strict lower bound); polish_expansions how many more nodes
+    are expanded after the first complete path, looking for a cheaper one (nodes that cannot
+    beat it are pruned; the time limit also ends it);
     batch how many open nodes are expanded together in one vectorised pass (1 = plain A*);
     shortcut_tries how many of the farthest chains the shortcut pass tries from each pose;
     alternative_route a second search round the other side of the first route's corridor when
@@ -214,7 +216,8 @@ class PlannerParams:
     def problems(self) -> list[tuple[str, str]]:
         """What is wrong with the parameters as (key path, reason); empty when usable."""
         out = []
-        for name in ("grid_m", "search_radius_m", "min_turn_radius_m", "time_limit_s", "airspeed_mps", "max_sweep_rad", "goal_tolerance_m"):
+        for name in ("grid_m", "search_radius_m", "min_turn_radius_m", "time_limit_s", "airspeed_mps", "max_sweep_rad",
+                     "goal_tolerance_m"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 out.append((f"planner.{name}", "must be a finite number > 0"))

@@ -239,7 +239,8 @@ def word_segments(p0_ne_m, h0_rad: float, pieces, radius_m: float, airspeed_mps:
     for sign, length in pieces:
         if length <= 1e-9:
             continue
-        sg = line_segment(p, h, length) if sign == 0 else arc_segment(p, h, sign * radius_m, length / (sign * radius_m), airspeed_mps)
+        sg = (line_segment(p, h, length) if sign == 0
+              else arc_segment(p, h, sign * radius_m, length / (sign * radius_m), airspeed_mps))
         segs.append(sg)
         p, h = sg.end_ne_m, sg.end_heading_rad
     return tuple(segs)
@@ -302,7 +303,8 @@ def repair(infl: Inflated, start: Pose2D, rest: tuple, params: PlannerParams, ma
             for s_j, join, after in joins:
                 w2 = geo.dubins_words(via, mid_pose.heading_rad, join.pos_ne_m, join.heading_rad, R)
                 if w2:
-                    cands.append((l1 + sum(L for _, L in w2[0][1]) + total - s_j, len(cands), via, w1[0][1], w2[0][1], after))
+                    cands.append((l1 + sum(L for _, L in w2[0][1]) + total - s_j, len(cands), via,
+                                  w1[0][1], w2[0][1], after))
     cands.sort(key=lambda c: (c[0], c[1]))
     for _, _, via, p1, p2, after in cands[:max_checks]:
         segs = word_segments(start.pos_ne_m, start.heading_rad, p1, R, V)
@@ -350,15 +352,16 @@ def _flown_result(segments: tuple, new: PlanResult | None, start_roll_rad: float
     """The whole plan to fly as a PlanResult (waypoints at every segment end)."""
     wps, g, roll = [], 0.0, start_roll_rad
     s0 = segments[0]
-    wps.append(Waypoint(np.asarray(s0.start_ne_m, dtype=float).copy(), s0.start_heading_rad, start_roll_rad, None, 0.0, 0.0))
+    wps.append(Waypoint(np.asarray(s0.start_ne_m, dtype=float).copy(), s0.start_heading_rad, start_roll_rad,
+                        None, 0.0, 0.0))
     for s in segments:
         g += s.length_m + params.k_phi_m_per_rad * abs(s.roll_rad - roll)
         roll = s.roll_rad
         wps.append(Waypoint(np.asarray(s.end_ne_m, dtype=float).copy(), s.end_heading_rad, s.roll_rad,
                             None if s.center_ne_m is None else np.asarray(s.center_ne_m).copy(), g, 0.0))
     return PlanResult("ok", None, planner_name, elapsed_s, 0 if new is None else new.expansions,
-                      float(sum(s.length_m for s in segments)), path_cost(segments, start_roll_rad, params.k_phi_m_per_rad),
-                      tuple(segments), tuple(wps))
+                      float(sum(s.length_m for s in segments)),
+                      path_cost(segments, start_roll_rad, params.k_phi_m_per_rad), tuple(segments), tuple(wps))
 
 
 def replan(world: NoFlyMap, segments, seg_index: int, pos_ne_m, speed_mps: float, goal_ne_m,
@@ -378,7 +381,8 @@ def replan(world: NoFlyMap, segments, seg_index: int, pos_ne_m, speed_mps: float
         planner = astar_plan
     segs = tuple(segments)
     if not segs:
-        return ReplanDecision("none", segs, None, None, None, params.margin_m, "no current plan", time.perf_counter() - t0)
+        return ReplanDecision("none", segs, None, None, None, params.margin_m, "no current plan",
+                              time.perf_counter() - t0)
     goal = np.asarray(goal_ne_m, dtype=float)
     infl = Inflated.build(world, params.margin_m)
     margin = params.margin_m

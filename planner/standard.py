@@ -20,7 +20,8 @@ from skyscout.planner.map import Inflated, NoFlyMap
 from skyscout.planner.path import PlannerParams, PlanResult, Pose2D, Waypoint, line_segment
 
 
-def unflyable_corners(points: np.ndarray, start_heading_rad: float, radius_m: float, infl: Inflated | None = None) -> tuple:
+def unflyable_corners(points: np.ndarray, start_heading_rad: float, radius_m: float,
+                      infl: Inflated | None = None) -> tuple:
     """Corners of a polyline (K, 2) [m] that no aircraft with turn radius radius_m [m] can fly.
 
     A corner turning by D is flown as a tangent fillet of radius R: it needs R tan(|D|/2) [m] of
@@ -41,7 +42,9 @@ def unflyable_corners(points: np.ndarray, start_heading_rad: float, radius_m: fl
         turns[v] = geo.wrap_angle(heads[v] - heads[v - 1])
     turning = np.abs(turns) > 1e-9
     if turning[0]:
-        out.append((0, points[0].copy(), f"start heading differs from the first leg by {math.degrees(abs(turns[0])):.0f} deg: no leg before the start to turn on"))
+        out.append((0, points[0].copy(),
+                    f"start heading differs from the first leg by {math.degrees(abs(turns[0])):.0f} deg: "
+                    "no leg before the start to turn on"))
     for v in range(1, k - 1):
         if not turning[v]:
             continue
@@ -51,7 +54,8 @@ def unflyable_corners(points: np.ndarray, start_heading_rad: float, radius_m: fl
         b = lens[v] / (2.0 if v + 1 < k - 1 and turning[v + 1] else 1.0)
         avail = min(a, b)
         if need > avail + 1e-9:
-            out.append((v, points[v].copy(), f"turn of {math.degrees(d):.0f} deg needs {need:.1f} m of straight leg each side for R = {radius_m:g} m, has {avail:.1f} m"))
+            out.append((v, points[v].copy(), f"turn of {math.degrees(d):.0f} deg needs {need:.1f} m of straight leg "
+                                             f"each side for R = {radius_m:g} m, has {avail:.1f} m"))
             continue
         if infl is not None:
             rho = math.copysign(radius_m, turns[v])
@@ -59,7 +63,8 @@ def unflyable_corners(points: np.ndarray, start_heading_rad: float, radius_m: fl
             c = geo.turn_center(t0, float(heads[v - 1]), rho)
             phi0 = float(heads[v - 1]) - math.copysign(math.pi / 2, rho)
             if not infl.arcs_clear(c[None], np.array([radius_m]), np.array([phi0]), np.array([turns[v]]))[0]:
-                out.append((v, points[v].copy(), f"the R = {radius_m:g} m fillet of this {math.degrees(d):.0f} deg turn enters an inflated no-fly zone"))
+                out.append((v, points[v].copy(), f"the R = {radius_m:g} m fillet of this {math.degrees(d):.0f} deg "
+                                                 "turn enters an inflated no-fly zone"))
     return tuple(out)
 
 
@@ -93,9 +98,11 @@ def plan_standard(world: NoFlyMap, start: Pose2D, goal_ne_m, params: PlannerPara
     code, parent, expanded_arr = kernels.grid_astar(np.ascontiguousarray(origin, dtype=float), float(grid), free, zones,
                                                     -i_lo, -j_lo, goal, t0, float(params.time_limit_s))
     if code == kernels.TIME_LIMIT:
-        return fail(f"time limit {params.time_limit_s:g} s reached after {len(expanded_arr)} expansions", len(expanded_arr), expanded_arr)
+        return fail(f"time limit {params.time_limit_s:g} s reached after {len(expanded_arr)} expansions",
+                    len(expanded_arr), expanded_arr)
     if code != kernels.OK:
-        return fail(f"no collision-free grid path: search exhausted after {len(expanded_arr)} expansions", len(expanded_arr), expanded_arr)
+        return fail(f"no collision-free grid path: search exhausted after {len(expanded_arr)} expansions",
+                    len(expanded_arr), expanded_arr)
     expanded = expanded_arr
 
     chain = []
@@ -125,9 +132,11 @@ def plan_standard(world: NoFlyMap, start: Pose2D, goal_ne_m, params: PlannerPara
         segs.append(line_segment(a, math.atan2(d[1], d[0]), float(np.hypot(*d)), end_ne_m=b))
     wps, g = [], 0.0
     total = float(sum(s.length_m for s in segs))
-    wps.append(Waypoint(pts[0].copy(), geo.wrap_angle(start.heading_rad), 0.0, None, 0.0, float(np.hypot(*(goal - pts[0])))))
+    wps.append(Waypoint(pts[0].copy(), geo.wrap_angle(start.heading_rad), 0.0, None, 0.0,
+                        float(np.hypot(*(goal - pts[0])))))
     for s in segs:
         g += s.length_m
         wps.append(Waypoint(s.end_ne_m.copy(), s.end_heading_rad, 0.0, None, g, float(np.hypot(*(goal - s.end_ne_m)))))
     bad = unflyable_corners(pts, geo.wrap_angle(start.heading_rad), params.min_turn_radius_m, infl)
-    return PlanResult("ok", None, "standard", time.perf_counter() - t0, len(expanded), total, total, tuple(segs), tuple(wps), expanded_arr, bad)
+    return PlanResult("ok", None, "standard", time.perf_counter() - t0, len(expanded), total, total, tuple(segs),
+                      tuple(wps), expanded_arr, bad)

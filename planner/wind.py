@@ -169,7 +169,8 @@ def trochoid_corners(segments, infl: Inflated, airspeed_mps: float, wind_ne, ban
         s = segs[i]
         if s.kind == "line":
             if pending is None:
-                pending = (np.asarray(s.start_ne_m, dtype=float), s.start_heading_rad, np.asarray(s.end_ne_m, dtype=float))
+                pending = (np.asarray(s.start_ne_m, dtype=float), s.start_heading_rad,
+                           np.asarray(s.end_ne_m, dtype=float))
             j = i + 1
             while j < len(segs) and segs[j].kind == "arc":
                 j += 1
@@ -285,7 +286,8 @@ def plan_in_wind(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: fl
     if base.status == "ok":
         segs = lead + banked(base.segments)
         if wind.mode == "trochoid":
-            segs = trochoid_corners(segs, infl, va, w, bank, params.min_turn_radius_m, lead_in_m=wind.lead_in_m if lead else 0.0)
+            segs = trochoid_corners(segs, infl, va, w, bank, params.min_turn_radius_m,
+                                    lead_in_m=wind.lead_in_m if lead else 0.0)
         cands.append((segs, base))
     if wind.mode == "trochoid":
         lead2, blind = _plan_with_lead_in(world, start, goal_ne_m, goal_heading_rad, params, wind.lead_in_m, planner)

@@ -357,8 +357,8 @@ def run_isolated(fn: Callable[[Any], Any], arg: Any, index: int, wall_limit_s: f
     children. The child gets this process's sys.path so fn resolves as it does here."""
     payload = pickle.dumps(list(sys.path)) + pickle.dumps((fn, arg))
     start = time.monotonic()
-    proc = subprocess.Popen([sys.executable, "-X", "faulthandler", "-m", "skyscout.sim.campaign.executors"], stdin=subprocess.PIPE,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc = subprocess.Popen([sys.executable, "-X", "faulthandler", "-m", "skyscout.sim.campaign.executors"],
+                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     try:
         out, err = proc.communicate(payload, timeout=wall_limit_s)
     except subprocess.TimeoutExpired:

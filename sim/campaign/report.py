@@ -66,7 +66,8 @@ def metric_label(name: str) -> str:
     return METRIC_LABELS.get(name, name)
 
 
-def proportion_interval(k: int, n: int, confidence: float = 0.95, method: str = "clopper_pearson") -> tuple[float, float]:
+def proportion_interval(k: int, n: int, confidence: float = 0.95,
+                        method: str = "clopper_pearson") -> tuple[float, float]:
     """Two-sided interval [low, high] at `confidence` for k successes in n trials.
 
     method: clopper_pearson (exact) or wilson (score, no continuity correction), both by
@@ -185,7 +186,8 @@ def build_summary(spec: CampaignSpec, records: list[dict]) -> dict:
     rate = pass_rate_summary(k, n, cc.pass_rate_min, cc.confidence, cc.method)
     failures = []
     if rate["bound"] < cc.pass_rate_min:
-        failures.append(f"{bound_phrase(cc.method, cc.confidence)} {rate['bound']:.3f} < pass_rate_min {cc.pass_rate_min:g}")
+        failures.append(f"{bound_phrase(cc.method, cc.confidence)} {rate['bound']:.3f} < pass_rate_min "
+                        f"{cc.pass_rate_min:g}")
     limits = []
     for lim in cc.percentiles:
         x = metric_values(records, lim.metric)
@@ -247,7 +249,8 @@ def percentile_table(summary: dict) -> list[str]:
     width = max([len(metric_label(name)) for name in rows] + [6])
     lines = [f"  {'metric':<{width}} {'runs':>5} {'min':>8} {'p50':>8} {'p95':>8} {'p99':>8} {'max':>8}"]
     for name, p in rows.items():
-        lines.append(f"  {metric_label(name):<{width}} {p['n']:>5d} " + " ".join(_num(p[q]) for q in ("min", "p50", "p95", "p99", "max")))
+        lines.append(f"  {metric_label(name):<{width}} {p['n']:>5d} "
+                     + " ".join(_num(p[q]) for q in ("min", "p50", "p95", "p99", "max")))
     return lines
 
 
@@ -259,10 +262,12 @@ def summary_lines(summary: dict, out_dir: Path | str) -> list[str]:
     method, conf = rate["method"], rate["confidence"]
     verdict = "held" if s["criteria_held"] else "FAILED"
     if method == "point":
-        interval = f"judged on the point estimate (Wilson {conf * 100:g} % [{rate['wilson_low']:.3f}, {rate['wilson_high']:.3f}])"
+        interval = (f"judged on the point estimate (Wilson {conf * 100:g} % "
+                    f"[{rate['wilson_low']:.3f}, {rate['wilson_high']:.3f}])")
     else:
         interval = f"{BOUND_NAMES[method]} {conf * 100:g} % [{rate['low']:.3f}, {rate['high']:.3f}]"
-    lines = [f"{s['n_passed']}/{s['n_runs']} runs passed: pass rate {rate['point']:.3f}, {interval}; criteria {verdict}"]
+    lines = [f"{s['n_passed']}/{s['n_runs']} runs passed: pass rate {rate['point']:.3f}, {interval}; "
+             f"criteria {verdict}"]
     lines += [f"  {reason}" for reason in s["criteria_failures"]]
     if rate["bound"] < rate["pass_rate_min"]:
         lines += _runs_needed_lines(rate, s["n_runs"], s["n_passed"])
@@ -417,7 +422,8 @@ def _metric_figure(plt, spec: CampaignSpec, name: str, x: np.ndarray):
     ax_e.set_ylabel("fraction of runs at or below the value")
     ax_e.set_ylim(0, 1.02)
     for label, value in limits:
-        style = dict(color="#c0392b", linestyle="--") if label.startswith("per-run") else dict(color="#e67e22", linestyle=":")
+        style = (dict(color="#c0392b", linestyle="--") if label.startswith("per-run")
+                 else dict(color="#e67e22", linestyle=":"))
         for ax in (ax_h, ax_e):
             ax.axvline(value, label=label, lw=1.5, **style)
     if limits:
@@ -479,10 +485,12 @@ def _draw_world(ax, world, margin_m: float = 0.0) -> None:
         label = "no-fly zone" if k == 0 else "_nolegend_"
         if hasattr(z, "vertices_ne_m"):
             v = np.asarray(z.vertices_ne_m, dtype=float)
-            ax.add_patch(Polygon(v[:, ::-1], closed=True, facecolor="#e6b0aa", edgecolor="#922b21", alpha=0.6, label=label))
+            ax.add_patch(Polygon(v[:, ::-1], closed=True, facecolor="#e6b0aa", edgecolor="#922b21", alpha=0.6,
+                                 label=label))
         else:
             c = np.asarray(z.center_ne_m, dtype=float)
-            ax.add_patch(Circle((c[1], c[0]), z.radius_m, facecolor="#e6b0aa", edgecolor="#922b21", alpha=0.6, label=label))
+            ax.add_patch(Circle((c[1], c[0]), z.radius_m, facecolor="#e6b0aa", edgecolor="#922b21", alpha=0.6,
+                                label=label))
         if margin_m > 0:
             ring = zone_ring_ne(z, margin_m)
             ln, = ax.plot(ring[:, 1], ring[:, 0], color="#922b21", lw=0.9, ls="--", zorder=1,

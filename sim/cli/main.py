@@ -250,7 +250,8 @@ def output_aliases(args, out_dir: Path | None = None) -> list[Problem]:
         if value is not None:
             named.append((f"--{name}", Path(value), FLIGHT_OUTPUT_FILES if is_dir and args.command != "campaign"
                           else (() if is_dir else None)))
-    return [Problem(option, None, "", reason, str(value), True) for option, value, reason in output_alias_problems(named)]
+    return [Problem(option, None, "", reason, str(value), True)
+            for option, value, reason in output_alias_problems(named)]
 
 
 def _check_outputs(args) -> None:

@@ -367,7 +367,8 @@ def draw_overrides(spec: CampaignSpec, base_raw: dict, run_seed: int) -> dict:
             start["heading_deg"] = _wrap_deg(float(base_start["heading_deg"]) + dh)
         out["start"] = deep_merge(out.get("start", {}), start)
     if d.sensors is not None and d.sensors.profile is not None:
-        out["sensors"] = deep_merge(out.get("sensors", {}), {"profile": _pick(d.sensors.profile, "sensors.profile", run_seed)})
+        out["sensors"] = deep_merge(out.get("sensors", {}),
+                                    {"profile": _pick(d.sensors.profile, "sensors.profile", run_seed)})
     if d.plant is not None:
         out["plant"] = _pick(d.plant, "plant", run_seed)
     if d.threats is not None and base_raw.get("threats"):
@@ -415,7 +416,8 @@ def campaign_from_doc(doc: LinedDoc, path: Path) -> Campaign:
 
     data = doc.data
     if not isinstance(data, dict):
-        raise InputError([Problem(doc.source, 1, "", "a campaign file is a mapping of sections", type(data).__name__, True)])
+        raise InputError([Problem(doc.source, 1, "", "a campaign file is a mapping of sections",
+                                  type(data).__name__, True)])
     try:
         spec = CampaignSpec.model_validate(data)
     except ValidationError as exc:
@@ -434,9 +436,11 @@ def campaign_from_doc(doc: LinedDoc, path: Path) -> Campaign:
     campaign = Campaign(spec, doc.source, base_path, base.raw())
     t = spec.dispersions.threats
     if t is not None:
-        zones = ((deep_merge(campaign.base_raw.get("threats") or {}, spec.overrides.get("threats", {}))).get("zones") or [])
+        zones = ((deep_merge(campaign.base_raw.get("threats") or {},
+                             spec.overrides.get("threats", {}))).get("zones") or [])
         if not zones:
-            raise InputError([doc.problem(("dispersions", "threats"), "the base scenario has no threats.zones to disperse")])
+            raise InputError([doc.problem(("dispersions", "threats"),
+                                          "the base scenario has no threats.zones to disperse")])
         if any(getattr(t, k) is not None for k in ("ahead_m", "lateral_m")) and \
                 not any(z.get("on_path") is not None for z in zones):
             raise InputError([doc.problem(("dispersions", "threats"), "ahead_m and lateral_m apply to "

@@ -638,8 +638,8 @@ def _semantic_problems(sc: Scenario) -> list[Problem]:
     out: list[Problem] = []
     p = spec.planner
     if p.grid_m >= p.search_radius_m:
-        out.append(sc.problem(("planner", "grid_m"), f"must be smaller than planner.search_radius_m ({p.search_radius_m:g})",
-                              p.grid_m, True))
+        out.append(sc.problem(("planner", "grid_m"),
+                              f"must be smaller than planner.search_radius_m ({p.search_radius_m:g})", p.grid_m, True))
     cells = _lattice_cells(spec)
     if cells > MAX_LATTICE_CELLS:
         return [sc.problem(("map", "extent_ne_m"), f"the planner's lattice would have {cells:.3g} cells (extent "
@@ -738,7 +738,8 @@ def flight_statuses() -> tuple[str, ...]:
 def _expect_problems(sc: Scenario) -> list[Problem]:
     """expect: entries that name no metric, or can never hold."""
     out = []
-    known = set(METRIC_KEYS) | set(SERIES_NAMES) | set(COLUMNS) | {c[:-4] + "_deg" for c in COLUMNS if c.endswith("_rad")}
+    known = (set(METRIC_KEYS) | set(SERIES_NAMES) | set(COLUMNS)
+             | {c[:-4] + "_deg" for c in COLUMNS if c.endswith("_rad")})
     statuses = flight_statuses()
     for key, want in sc.spec.expect.items():
         loc = ("expect", key)
@@ -755,7 +756,8 @@ def _expect_problems(sc: Scenario) -> list[Problem]:
         elif want.min is None and want.max is None:
             out.append(sc.problem(loc, "a band needs min or max"))
         elif want.min is not None and want.max is not None and want.min > want.max:
-            out.append(sc.problem(loc + ("min",), f"is above max ({want.max:g}): the band can never hold", want.min, True))
+            out.append(sc.problem(loc + ("min",), f"is above max ({want.max:g}): the band can never hold",
+                                  want.min, True))
         elif want.until_s is not None and want.until_s < want.after_s:
             out.append(sc.problem(loc + ("until_s",), f"is before after_s ({want.after_s:g} s): the window is empty",
                                   want.until_s, True))
@@ -811,7 +813,8 @@ def scenario_from_dict(data: Any, source: str = "<scenario>", doc: LinedDoc | No
     if doc is None:
         doc = LinedDoc(data, {}, source)
     if not isinstance(data, dict):
-        raise InputError([Problem(source, 1, "", "a scenario file is a mapping of sections", type(data).__name__, True)])
+        raise InputError([Problem(source, 1, "", "a scenario file is a mapping of sections",
+                                  type(data).__name__, True)])
     try:
         spec = ScenarioSpec.model_validate(data)
     except ValidationError as exc:

@@ -1,1 +1,2 @@
-"""Lowest layer of the harness: the plant protocol and flight statuses, the trajectory, atomic files and where the shipped data lives."""
+"""Lowest layer of the harness: the plant protocol and flight statuses, the trajectory, atomic files and
+where the shipped data lives."""

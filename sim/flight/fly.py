@@ -243,8 +243,9 @@ def _recording_job(result: FlightResult, rrd: str | Path) -> dict:
     standard = result.standard
     if standard is None and result.scenario.spec.goal is not None:
         standard = plan_scenario(result.scenario, "standard")
-    return dict(path=Path(rrd), sc=RecordingScene.of(result.scenario), traj=result.trajectory, plan=result.plan, standard=standard,
-                metrics=result.metrics, recording_id=f"{result.scenario.name}-{result.plant}-seed{result.seed}",
+    return dict(path=Path(rrd), sc=RecordingScene.of(result.scenario), traj=result.trajectory, plan=result.plan,
+                standard=standard, metrics=result.metrics,
+                recording_id=f"{result.scenario.name}-{result.plant}-seed{result.seed}",
                 extra_plans=list(result.replans), threats=list(result.threats))
 
 
@@ -267,7 +268,8 @@ def default_output_folder(out: Path) -> Path:
 
     reason = output_path_problem(out, is_dir=True)
     if reason is not None:
-        raise InputError([Problem("--out", None, "", f"the default output folder {reason}; give --out", str(out), True)])
+        raise InputError([Problem("--out", None, "", f"the default output folder {reason}; give --out",
+                                  str(out), True)])
     return out
 
 

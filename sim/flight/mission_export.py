@@ -96,8 +96,9 @@ def qgc_plan(sc: Scenario, plan) -> dict:
     items = []
     for k, it in enumerate(mission_items(sc, plan), start=1):
         items.append({"type": "SimpleItem", "autoContinue": True, "command": it.command, "doJumpId": k,
-                      "frame": MAV_FRAME_GLOBAL_RELATIVE_ALT, "params": [*it.params, it.lat_deg, it.lon_deg, it.alt_rel_m],
-                      "Altitude": it.alt_rel_m, "AltitudeMode": 1, "AMSLAltAboveTerrain": None})
+                      "frame": MAV_FRAME_GLOBAL_RELATIVE_ALT,
+                      "params": [*it.params, it.lat_deg, it.lon_deg, it.alt_rel_m], "Altitude": it.alt_rel_m,
+                      "AltitudeMode": 1, "AMSLAltAboveTerrain": None})
     fence = {"circles": [], "polygons": [], "version": 2}
     (n0, e0), (n1, e1) = sc.spec.map.extent_ne_m
     box = [(n0, e0), (n0, e1), (n1, e1), (n1, e0)]

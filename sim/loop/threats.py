@@ -126,7 +126,8 @@ class ThreatMonitor:
         self.decisions.append((t_s, d))
         self._retry_at = t_s + s.replan_params.retry_s if d.action in ("loiter", "none") else math.inf
         events.append(Event(t_s, "replan", f"{d.action}: {d.reason} ({d.elapsed_s * 1e3:.1f} ms"
-                                           + (f", margin {d.margin_m:.1f} m" if d.margin_m < s.planner_params.margin_m else "")
+                                           + (f", margin {d.margin_m:.1f} m"
+                                              if d.margin_m < s.planner_params.margin_m else "")
                                            + ")"))
         if d.action in ("switch", "loiter"):
             self.timeline.append((t_s, d.segments))

@@ -143,7 +143,8 @@ def _fly_doublet(d: fit.Doublet, idm: fit.Identified) -> dict[str, np.ndarray]:
             aileron_rad=c0.aileron_rad + (v / sign["aileron"] if d.name == "aileron" else 0.0),
             elevator_rad=c0.elevator_rad + (v / sign["elevator"] if d.name == "elevator" else 0.0),
             rudder_rad=c0.rudder_rad + (v / sign["rudder"] if d.name == "rudder" else 0.0),
-            throttle_norm=c0.throttle_norm + (v / idm.throttle_gf_per_norm / sign["throttle"] if d.name == "throttle" else 0.0),
+            throttle_norm=c0.throttle_norm + (v / idm.throttle_gf_per_norm / sign["throttle"]
+                                              if d.name == "throttle" else 0.0),
         )
         log(plant.step(cmd, CALM, fit.DOUBLET_DT_S))
     return {k: np.array(v) for k, v in rec.items()}
@@ -203,8 +204,10 @@ def _bode_figure(plt, lm, idm, units: dict):
         k = fit._OUT_INDEX[blk][out]
         in_name, in_unit = units[blk]["inputs"][j]
         unit = _ratio_unit(units[blk]["states"][out], in_unit)
-        for (A, B), lab, sty in ((((idm.A_long, idm.B_long) if blk == "long" else (idm.A_lat, idm.B_lat)), "identified", "k-"),
-                                 (((lm.A_long, lm.B_long) if blk == "long" else (lm.A_lat, lm.B_lat)), "JSBSim", "r--")):
+        for (A, B), lab, sty in ((((idm.A_long, idm.B_long) if blk == "long" else (idm.A_lat, idm.B_lat)),
+                                  "identified", "k-"),
+                                 (((lm.A_long, lm.B_long) if blk == "long" else (lm.A_lat, lm.B_lat)),
+                                  "JSBSim", "r--")):
             g = fit._freq_resp(A, B, j, k, w)
             axes[0, c].semilogx(w, 20 * np.log10(np.abs(g)), sty, label=lab)
             axes[1, c].semilogx(w, np.degrees(np.unwrap(np.angle(g))), sty, label=lab)
@@ -266,7 +269,8 @@ def _write_plots(lm, idm, traces: list[dict], png: Path) -> list[Path]:
     units = model_units()
     png.parent.mkdir(parents=True, exist_ok=True)
     written = []
-    for fig, path in ((_bode_figure(plt, lm, idm, units), png), (_doublet_figure(plt, traces, units), doublets_png_path(png))):
+    for fig, path in ((_bode_figure(plt, lm, idm, units), png),
+                      (_doublet_figure(plt, traces, units), doublets_png_path(png))):
         fig.savefig(path, dpi=90)
         plt.close(fig)
         written.append(path)
@@ -373,7 +377,8 @@ def run(json_out: Path | None = None, png_out: Path | None = None) -> dict:
         "matrices": {"A_long": lm.A_long.tolist(), "B_long": lm.B_long.tolist(),
                      "A_lat": lm.A_lat.tolist(), "B_lat": lm.B_lat.tolist(),
                      "state_long": list(LONG_STATES), "state_lat": list(LAT_STATES),
-                     "inputs_long": ["throttle_gf", "elevator_rad"], "inputs_lat": ["aileron_rad_thesis", "rudder_rad"]},
+                     "inputs_long": ["throttle_gf", "elevator_rad"],
+                     "inputs_lat": ["aileron_rad_thesis", "rudder_rad"]},
     }
     report["summary"] = {
         "modes_ok": sum(r["ok"] for r in report["modes"]), "modes_total": len(report["modes"]),
@@ -404,8 +409,8 @@ def format_table(report: dict) -> str:
     for r in report["modes"]:
         err = f"{r['error']:+.3f}" if r["quantity"] == "zeta" else f"{100 * r['error']:+.1f}%"
         tau = (f"   (tau {r['tau_s_jsbsim']:.3f} s vs {r['tau_s_identified']:.3f} s)" if "tau_s_jsbsim" in r else "")
-        L.append(f"  {r['mode']:16s} {r['quantity']:11s} {r['jsbsim']:7.3f} {r['identified']:9.3f} {err:>9s} {r['tolerance']:>7s}  "
-                 f"{'yes' if r['ok'] else 'NO'}{tau}")
+        L.append(f"  {r['mode']:16s} {r['quantity']:11s} {r['jsbsim']:7.3f} {r['identified']:9.3f} {err:>9s} "
+                 f"{r['tolerance']:>7s}  {'yes' if r['ok'] else 'NO'}{tau}")
     L.append("")
     L.append("Moment-row derivatives (thesis units/signs)  JSBSim  identified  error   ok")
     for r in report["derivatives"]:
@@ -439,9 +444,9 @@ def format_table(report: dict) -> str:
     L.append("")
     sg = report["surrogate"]
     L.append(
-        f"Linear surrogate (sim.plants.linear.plant.LinearPlant): flies the {sg['sideslip_row']} sideslip row by default: "
-        "d(beta)/dt of A_lat and B_lat as the JSBSim column above, every other row as the identified column "
-        "(sideslip_row='identified' flies the identified d(beta)/dt row too)"
+        f"Linear surrogate (sim.plants.linear.plant.LinearPlant): flies the {sg['sideslip_row']} sideslip row "
+        "by default: d(beta)/dt of A_lat and B_lat as the JSBSim column above, every other row as the "
+        "identified column (sideslip_row='identified' flies the identified d(beta)/dt row too)"
     )
     if sg["stored_max_abs_diff"] is None:
         L.append(f"  identified.yaml has no physical_sideslip_row: regenerate it with `{sg['regenerate']}`")
@@ -459,7 +464,8 @@ def format_table(report: dict) -> str:
         f"on a bound: {', '.join(sm['on_bound']) or 'none'}"
     )
     L.append(
-        f"Summary: modes {sm['modes_ok']}/{sm['modes_total']}, derivatives {sm['derivatives_ok']}/{sm['derivatives_total']}, "
+        f"Summary: modes {sm['modes_ok']}/{sm['modes_total']}, "
+        f"derivatives {sm['derivatives_ok']}/{sm['derivatives_total']}, "
         f"doublet channels {sm['doublets_ok']}/{sm['doublets_total']} within target"
     )
     if report.get("plots"):

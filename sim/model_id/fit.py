@@ -4,9 +4,10 @@ An analytic stability-derivative model (the same equations as aircraft/skyscout/
 flat non-rotating earth, body FRD, SI) is trimmed and linearised in pure numpy; scipy's
 least_squares moves the coefficients inside the physical bounds of BOUNDS to match the
 identified modes, moment-row derivatives, frequency responses and 3-2-1-1 doublet responses.
-`python -m skyscout.sim.model_id.refit` runs the fit and prints it; `python -m skyscout.sim.model_id.refit --write` writes the result
-into the XML between its FIT-BEGIN/FIT-END markers and refreshes what identified.yaml records of
-the fitted aircraft (jsbsim_trim, physical_sideslip_row). sim/model_id/fidelity.py verifies it in JSBSim.
+`python -m skyscout.sim.model_id.refit` runs the fit and prints it;
+`python -m skyscout.sim.model_id.refit --write` writes the result into the XML between its
+FIT-BEGIN/FIT-END markers and refreshes what identified.yaml records of the fitted aircraft
+(jsbsim_trim, physical_sideslip_row). sim/model_id/fidelity.py verifies it in JSBSim.
 """
 
 from __future__ import annotations
@@ -469,7 +470,8 @@ class Problem:
         r += [self.w.modes * f * _band(v) for f, v in zip(self.w.mode_factor, _mode_residuals(modes(Al, At), self.mi))]
         idm = self.idm
         for name in DERIVS_ALL:
-            v, vi = derivative_value(name, Al, Bl, At, Bt), derivative_value(name, idm.A_long, idm.B_long, idm.A_lat, idm.B_lat)
+            v, vi = (derivative_value(name, Al, Bl, At, Bt),
+                     derivative_value(name, idm.A_long, idm.B_long, idm.A_lat, idm.B_lat))
             f = dict(self.w.deriv_factor).get(name, 1.0)
             r.append(self.w.derivs * f * _band((v - vi) / (0.1 * abs(vi))))
         for d in DOUBLETS:
@@ -560,12 +562,14 @@ def summary(p: dict[str, float]) -> str:
         _, x = linear_response(*prob._blk(Al, Bl, At, Bt, d), d)
         ref = prob.ref_resp[d.name]
         lines.append(f"{d.name:9s} " + "  ".join(
-            f"{o} {100 * nrmse(x[:, _OUT_INDEX[d.block][o]], ref[:, _OUT_INDEX[d.block][o]]):5.1f}%" for o in d.outputs))
+            f"{o} {100 * nrmse(x[:, _OUT_INDEX[d.block][o]], ref[:, _OUT_INDEX[d.block][o]]):5.1f}%"
+            for o in d.outputs))
     af = Airframe()
     cl = af.mass_kg * af.g_mps2 / (0.5 * af.rho_kgpm3 * idm.airspeed_mps**2 * af.S_m2)
     izz = p["Izz_frac"] * (p["Ixx"] + p["Iyy"])
     lines.append(
-        f"static margin {-p['Cma'] / p['CLa']:.3f} c, cruise CL {cl:.3f}, L/D {cl / (p['CD0'] + p['K'] * cl * cl):.1f}, "
+        f"static margin {-p['Cma'] / p['CLa']:.3f} c, cruise CL {cl:.3f}, "
+        f"L/D {cl / (p['CD0'] + p['K'] * cl * cl):.1f}, "
         f"CLmax ~{p['CL0'] + p['CLa'] * af.alpha_stall_rad:.2f}, thrust line {100 * p['zT']:.1f} cm above the CG, "
         f"principal-axis tilt {math.degrees(0.5 * math.atan2(2 * abs(p['Ixz']), izz - p['Ixx'])):.1f} deg"
     )

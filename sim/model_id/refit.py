@@ -109,11 +109,14 @@ def write_physical_sideslip_row(path: Path | None = None) -> dict:
     tr = row["trim"]
     block = (
         f"{_SIDESLIP_BEGIN} from the fitted JSBSim\n"
-        "# Skyscout (sim.model_id.fidelity.jsbsim_linearised_model(): skyscout.xml trimmed wings level at the trim point\n"
-        "# above and linearised by finite differences, sim.plants.jsbsim.linearize). The beta_dot (side-force) row over the\n"
+        "# Skyscout (sim.model_id.fidelity.jsbsim_linearised_model(): skyscout.xml trimmed wings level at the"
+        " trim point\n"
+        "# above and linearised by finite differences, sim.plants.jsbsim.linearize). The beta_dot (side-force)"
+        " row over the\n"
         "# lateral states [beta, phi, p, r] (A) and the thesis's inputs [aileron (thesis sign), rudder] (B),\n"
         "# which sim.plants.linear.plant.LinearPlant flies by default (sideslip_row='physical') instead of row 0 of\n"
-        "# lateral A and B above: that row is one no rigid aircraft has (sim.model_id.fidelity.UNMATCHABLE). The other\n"
+        "# lateral A and B above: that row is one no rigid aircraft has (sim.model_id.fidelity.UNMATCHABLE)."
+        " The other\n"
         "# rows (moments, phi) and the longitudinal model stay as identified.\n"
         f"{key}:\n"
         f'  source: "{row["source"]}"\n'

@@ -46,7 +46,8 @@ def _zone_outline(z) -> np.ndarray:
     return np.vstack([v, v[:1]])
 
 
-def draw_plan(path_png, world: NoFlyMap, params: PlannerParams, result: PlanResult | None, standard: PlanResult | None = None, title: str = "") -> None:
+def draw_plan(path_png, world: NoFlyMap, params: PlannerParams, result: PlanResult | None,
+              standard: PlanResult | None = None, title: str = "") -> None:
     """Write a PNG of the plan to path_png (directories must exist).
 
     world: the map; params: planner settings (margin); result: the modified A* plan (None to
@@ -59,12 +60,14 @@ def draw_plan(path_png, world: NoFlyMap, params: PlannerParams, result: PlanResu
 
     fig, ax = plt.subplots(figsize=(8, 8))
     ext = np.asarray(world.extent_ne_m, dtype=float)
-    ax.plot([ext[0, 1], ext[1, 1], ext[1, 1], ext[0, 1], ext[0, 1]], [ext[0, 0], ext[0, 0], ext[1, 0], ext[1, 0], ext[0, 0]], color="0.3", lw=1)
+    ax.plot([ext[0, 1], ext[1, 1], ext[1, 1], ext[0, 1], ext[0, 1]],
+            [ext[0, 0], ext[0, 0], ext[1, 0], ext[1, 0], ext[0, 0]], color="0.3", lw=1)
     for k, z in enumerate(world.zones):
         raw = _zone_outline(z)
         ax.fill(raw[:, 1], raw[:, 0], color="tab:red", alpha=0.35, lw=0, label="no-fly zone" if k == 0 else None)
         inf = _inflated_outline(z, params.margin_m)
-        ax.plot(inf[:, 1], inf[:, 0], color="tab:red", lw=0.8, ls="--", label=f"inflated by {params.margin_m:g} m" if k == 0 else None)
+        ax.plot(inf[:, 1], inf[:, 0], color="tab:red", lw=0.8, ls="--",
+                label=f"inflated by {params.margin_m:g} m" if k == 0 else None)
     shown = result if result is not None else standard
     if shown is not None and shown.expanded_ne_m is not None and len(shown.expanded_ne_m):
         e = shown.expanded_ne_m
@@ -73,11 +76,13 @@ def draw_plan(path_png, world: NoFlyMap, params: PlannerParams, result: PlanResu
         pts = np.array([standard.segments[0].start_ne_m] + [s.end_ne_m for s in standard.segments])
         ax.plot(pts[:, 1], pts[:, 0], color="tab:orange", lw=1.2, label=f"standard A* {standard.length_m:.0f} m")
         for k, (_, pos, _) in enumerate(standard.unflyable):
-            ax.plot(pos[1], pos[0], "x", color="tab:orange", ms=8, mew=2, label=f"unflyable corner ({len(standard.unflyable)})" if k == 0 else None)
+            ax.plot(pos[1], pos[0], "x", color="tab:orange", ms=8, mew=2,
+                    label=f"unflyable corner ({len(standard.unflyable)})" if k == 0 else None)
     if standard is not None and standard.status == "ok" and standard.segments:
         s0 = standard.segments[0]
         ax.plot(s0.start_ne_m[1], s0.start_ne_m[0], "ks", ms=6, label="start" if result is None else None)
-        ax.plot(standard.segments[-1].end_ne_m[1], standard.segments[-1].end_ne_m[0], "k*", ms=10, label="goal" if result is None else None)
+        ax.plot(standard.segments[-1].end_ne_m[1], standard.segments[-1].end_ne_m[0], "k*", ms=10,
+                label="goal" if result is None else None)
     if result is not None and result.status == "ok" and result.segments:
         p, _ = sample_path(result.segments, 1.0)
         ax.plot(p[:, 1], p[:, 0], color="tab:blue", lw=2, label=f"modified A* {result.length_m:.0f} m")
@@ -87,7 +92,8 @@ def draw_plan(path_png, world: NoFlyMap, params: PlannerParams, result: PlanResu
         w = np.array([wp.pos_ne_m for wp in result.waypoints]).reshape(-1, 2)
         ax.plot(w[:, 1], w[:, 0], "o", color="tab:blue", ms=3, label="waypoints")
         s0 = result.segments[0]
-        ax.annotate("", xy=(s0.start_ne_m[1] + 40 * math.sin(s0.start_heading_rad), s0.start_ne_m[0] + 40 * math.cos(s0.start_heading_rad)),
+        ax.annotate("", xy=(s0.start_ne_m[1] + 40 * math.sin(s0.start_heading_rad),
+                            s0.start_ne_m[0] + 40 * math.cos(s0.start_heading_rad)),
                     xytext=(s0.start_ne_m[1], s0.start_ne_m[0]), arrowprops=dict(arrowstyle="->", color="k"))
         ax.plot(s0.start_ne_m[1], s0.start_ne_m[0], "ks", ms=6, label="start")
         ax.plot(result.segments[-1].end_ne_m[1], result.segments[-1].end_ne_m[0], "k*", ms=10, label="goal")

@@ -480,7 +480,8 @@ _SERIES = (
     ("alt_m", 1.0, (("alt_cmd", "alt_cmd_m"), ("alt", "alt_m"), ("nav_alt", "nav_alt_m"))),
     ("airspeed_mps", 1.0, (("airspeed_cmd", "airspeed_cmd_mps"), ("airspeed", "airspeed_mps"),
                            ("nav_airspeed", "nav_airspeed_mps"))),
-    ("heading_deg", RAD_TO_DEG, (("heading", "heading_rad"), ("nav_heading", "nav_heading_rad"), ("course", _course_rad))),
+    ("heading_deg", RAD_TO_DEG, (("heading", "heading_rad"), ("nav_heading", "nav_heading_rad"),
+                                 ("course", _course_rad))),
     ("xte_m", 1.0, (("xte", "xte_m"),)),
     ("surfaces_deg", RAD_TO_DEG, (("aileron", "aileron_rad"), ("elevator", "elevator_rad"), ("rudder", "rudder_rad"))),
     ("throttle_norm", 1.0, (("throttle", "throttle_norm"),)),
@@ -488,8 +489,8 @@ _SERIES = (
                                  ("nav_p", "nav_p_radps"), ("nav_q", "nav_q_radps"), ("nav_r", "nav_r_radps"))),
     ("aero_deg", RAD_TO_DEG, (("alpha", "alpha_rad"), ("beta", "beta_rad"), ("nav_alpha", "nav_alpha_rad"),
                               ("nav_beta", "nav_beta_rad"))),
-    ("nav_error_m", 1.0, (("north", _nav_error("nav_pos_n_m", "pos_n_m")), ("east", _nav_error("nav_pos_e_m", "pos_e_m")),
-                          ("alt", _nav_error("nav_alt_m", "alt_m")))),
+    ("nav_error_m", 1.0, (("north", _nav_error("nav_pos_n_m", "pos_n_m")),
+                          ("east", _nav_error("nav_pos_e_m", "pos_e_m")), ("alt", _nav_error("nav_alt_m", "alt_m")))),
     ("wind_mps", 1.0, (("north", "wind_n_mps"), ("east", "wind_e_mps"), ("down", "wind_d_mps"))),
     ("guidance_state", 1.0, (("mission", "mission"), ("segment_index", "segment_index"), ("plan_id", "plan_id"))),
 )
@@ -662,9 +663,10 @@ def _log_flight_columns(r: _Recording, traj: Trajectory, body_scale: float, grou
     quat = quat_xyzw_ned_from_frd(c["roll_rad"], c["pitch_rad"], c["heading_rad"])
     r.columns("world/aircraft", t_all, rr.Transform3D.columns(translation=pos, quaternion=quat))
     outline = body_outline_frd(body_scale)
-    r.static("world/aircraft/body", rr.LineStrips3D(outline, colors=[_AIRCRAFT] * len(outline), radii=[0.15 * body_scale],
-                                                    labels=[f"aircraft (drawn {body_scale:g}x)"] + [""] * (len(outline) - 1),
-                                                    show_labels=False))
+    r.static("world/aircraft/body",
+             rr.LineStrips3D(outline, colors=[_AIRCRAFT] * len(outline), radii=[0.15 * body_scale],
+                             labels=[f"aircraft (drawn {body_scale:g}x)"] + [""] * (len(outline) - 1),
+                             show_labels=False))
     target = np.column_stack([c["target_n_m"], c["target_e_m"], -c["alt_m"]])
     r.static("world/guidance/target", rr.Points3D.from_fields(colors=[_TARGET], radii=[2.0], labels=["x target"]))
     # no target point (bank-hold mission): an empty row, so the last target does not linger
@@ -813,8 +815,10 @@ def log_campaign_recording(path, world, margin_m: float, runs: list[CampaignRunV
         worst = sorted((v for v in drawn if v.worst_rank is not None), key=lambda v: v.worst_rank)
         if worst:
             r.static("world/worst", rr.LineStrips3D(
-                [ned_points(v.pos_ne_m, v.alt_m) for v in worst], colors=[_WORST] * len(worst), radii=[1.2] * len(worst),
-                labels=[f"#{v.worst_rank} run {v.run_index} seed {v.seed}: {v.label}" for v in worst], show_labels=True))
+                [ned_points(v.pos_ne_m, v.alt_m) for v in worst], colors=[_WORST] * len(worst),
+                radii=[1.2] * len(worst),
+                labels=[f"#{v.worst_rank} run {v.run_index} seed {v.seed}: {v.label}" for v in worst],
+                show_labels=True))
         n_pass = sum(v.passed for v in runs)
         lines = [f"# {title}", "", f"{n_pass} of {len(runs)} runs passed", ""]
         if worst:

@@ -532,7 +532,8 @@ class LinearPlantBatch:
         if cmd.shape != (n, 4):
             raise ValueError(f"cmd must be ({n}, 4) (got {cmd.shape})")
         air_vel = np.zeros(shape) if air_vel_ned_mps is None else np.ascontiguousarray(air_vel_ned_mps, dtype=float)
-        air_omega = np.zeros(shape) if air_omega_frd_radps is None else np.ascontiguousarray(air_omega_frd_radps, dtype=float)
+        air_omega = (np.zeros(shape) if air_omega_frd_radps is None
+                     else np.ascontiguousarray(air_omega_frd_radps, dtype=float))
         if air_vel.shape != shape or air_omega.shape != shape:
             raise ValueError(f"air arrays must be ({n}, 3)")
         m, n_sub, h = self._plan

@@ -122,7 +122,8 @@ def test_small_errors_give_the_pid_law_exactly():
                     airspeed=13.0 + e_v)
         out, new = ap.step(st, cmd, pid, g, TRIM, DT)
         # the errors as the autopilot forms them (theta - theta_cmd rounds differently from e_th)
-        e_v, e_th, e_phi = st.airspeed_mps - 13.0, st.euler_rad[1] - cmd.pitch_cmd_rad, st.euler_rad[0] - cmd.roll_cmd_rad
+        e_v, e_th, e_phi = (st.airspeed_mps - 13.0, st.euler_rad[1] - cmd.pitch_cmd_rad,
+                            st.euler_rad[0] - cmd.roll_cmd_rad)
         i_v, i_th, i_phi = pid.speed_int_m + e_v * DT, pid.pitch_int_rad_s + e_th * DT, pid.bank_int_rad_s + e_phi * DT
         assert new.speed_int_m == pytest.approx(i_v, abs=1e-15)
         assert new.pitch_int_rad_s == pytest.approx(i_th, abs=1e-15)

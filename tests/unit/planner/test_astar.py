@@ -22,7 +22,8 @@ def _cases(n, with_heading=True):
     for _ in range(n):
         start = rng.uniform(60.0, 240.0, 2)
         goal = rng.uniform(760.0, 940.0, 2)
-        world = random_map(rng, n_zones=5, keep_free=(start, goal), keep_free_m=PARAMS.margin_m + PARAMS.min_turn_radius_m)
+        world = random_map(rng, n_zones=5, keep_free=(start, goal),
+                           keep_free_m=PARAMS.margin_m + PARAMS.min_turn_radius_m)
         h0 = float(rng.uniform(-math.pi, math.pi))
         gh = float(rng.uniform(-math.pi, math.pi)) if with_heading else None
         out.append((world, Pose2D(start, h0), goal, gh))
@@ -93,7 +94,8 @@ def test_other_heuristics_give_valid_paths(heuristic):
 def test_without_shortcut_the_lattice_path_is_still_valid():
     world, start, goal, gh = CASES[1]
     # plain A*; a generous limit: this search expands hundreds of nodes and the suite runs in parallel
-    p = dataclasses.replace(PARAMS, shortcut=False, obstacle_aware=False, heuristic_weight=1.0, batch=1, time_limit_s=30.0)
+    p = dataclasses.replace(PARAMS, shortcut=False, obstacle_aware=False, heuristic_weight=1.0, batch=1,
+                            time_limit_s=30.0)
     _check_path(world, start, goal, gh, plan(world, start, goal, gh, p), p)
 
 
@@ -150,7 +152,8 @@ def test_unsolvable_map_reports_no_path_within_the_time_limit():
 
 def test_enclosed_goal_exhausts_the_search_quickly():
     # the goal sits in a small pocket the aircraft cannot enter: the reachable lattice is searched out
-    ring = tuple(CircleZone(np.array([500.0 + 120 * math.cos(a), 500.0 + 120 * math.sin(a)]), 50.0) for a in np.linspace(0, 2 * math.pi, 9)[:-1])
+    ring = tuple(CircleZone(np.array([500.0 + 120 * math.cos(a), 500.0 + 120 * math.sin(a)]), 50.0)
+                 for a in np.linspace(0, 2 * math.pi, 9)[:-1])
     world = NoFlyMap(np.array([[0.0, 0.0], [300.0, 300.0]]) + 350.0, ring)
     p = dataclasses.replace(PARAMS, time_limit_s=5.0)
     r = plan(world, Pose2D(np.array([365.0, 365.0]), 0.0), np.array([500.0, 500.0]), None, p)
@@ -177,7 +180,8 @@ def test_bad_map_or_params_give_no_path_with_the_key():
     world = NoFlyMap(EXT, (PolygonZone(np.array([[400.0, 400.0], [500.0, 500.0]])),))
     r = plan(world, Pose2D(np.array([100.0, 100.0]), 0.0), np.array([900.0, 900.0]), None, PARAMS)
     assert r.status == "no_path" and "no_fly[0].polygon_ne_m" in r.reason
-    r = plan(NoFlyMap(EXT, ()), Pose2D(np.array([100.0, 100.0]), 0.0), np.array([900.0, 900.0]), None, dataclasses.replace(PARAMS, min_turn_radius_m=0.0))
+    r = plan(NoFlyMap(EXT, ()), Pose2D(np.array([100.0, 100.0]), 0.0), np.array([900.0, 900.0]), None,
+             dataclasses.replace(PARAMS, min_turn_radius_m=0.0))
     assert r.status == "no_path" and "planner.min_turn_radius_m" in r.reason
 
 

@@ -50,7 +50,8 @@ def test_tangent_arc_north_to_100_100_is_right_turn_radius_100():
 
 
 def test_tangent_arc_mirror_is_left_turn_and_straight_cases():
-    rho, c, sweep, length, straight = geo.tangent_arcs(np.zeros(2), 0.0, np.array([[100.0, -100.0], [100.0, 0.0], [-100.0, 0.0]]))
+    rho, c, sweep, length, straight = geo.tangent_arcs(np.zeros(2), 0.0,
+                                                       np.array([[100.0, -100.0], [100.0, 0.0], [-100.0, 0.0]]))
     assert rho[0] == pytest.approx(-100.0, abs=1e-9)
     np.testing.assert_allclose(c[0], [0.0, -100.0], atol=1e-9)
     assert sweep[0] == pytest.approx(-math.pi / 2, abs=1e-12)
@@ -128,15 +129,20 @@ def test_dubins_length_equals_ompl():
         p0, p1 = rng.uniform(-400, 400, 2), rng.uniform(-400, 400, 2)
         h0, h1 = rng.uniform(-math.pi, math.pi, 2)
         # OMPL's (x, y, yaw) is counter-clockwise from x; (north, east, heading) is the same form
-        a.setX(p0[0]); a.setY(p0[1]); a.setYaw(h0)
-        b.setX(p1[0]); b.setY(p1[1]); b.setYaw(h1)
+        a.setX(p0[0])
+        a.setY(p0[1])
+        a.setYaw(h0)
+        b.setX(p1[0])
+        b.setY(p1[1])
+        b.setYaw(h1)
         assert float(geo.dubins_lengths(p0, h0, p1, h1, R)) == pytest.approx(space.distance(a, b), abs=1e-6)
 
 
 def test_turn_then_straight_hand_case_and_lower_bound_is_admissible():
     # heading north, point on the right minimum-turn circle a quarter turn away
     paths = geo.turn_then_straight(np.zeros(2), 0.0, np.array([R, R]), R)
-    assert paths[0][0] == 1 and paths[0][1] == pytest.approx(math.pi / 2 * R) and paths[0][2] == pytest.approx(0.0, abs=1e-6)
+    assert (paths[0][0] == 1 and paths[0][1] == pytest.approx(math.pi / 2 * R)
+            and paths[0][2] == pytest.approx(0.0, abs=1e-6))
     # the free-heading bound never exceeds the Dubins length for any arrival heading
     rng = np.random.default_rng(7)
     p0 = rng.uniform(-300, 300, (200, 2))
@@ -154,10 +160,16 @@ def _arc_samples(c, r, phi0, dphi, n=4001):
 
 
 def test_distances_hand_cases():
-    assert float(geo.point_segment_distance(np.array([50.0, 10.0]), np.zeros(2), np.array([100.0, 0.0]))) == pytest.approx(10.0)
-    assert float(geo.point_segment_distance(np.array([-10.0, 0.0]), np.zeros(2), np.array([100.0, 0.0]))) == pytest.approx(10.0)
+    assert float(
+        geo.point_segment_distance(np.array([50.0, 10.0]), np.zeros(2), np.array([100.0, 0.0]))
+    ) == pytest.approx(10.0)
+    assert float(
+        geo.point_segment_distance(np.array([-10.0, 0.0]), np.zeros(2), np.array([100.0, 0.0]))
+    ) == pytest.approx(10.0)
     # crossing segments touch; parallel ones are their offset apart
-    assert float(geo.segment_segment_distance(np.array([0.0, -1]), np.array([0.0, 1]), np.array([-1.0, 0]), np.array([1.0, 0]))) == 0.0
+    assert float(
+        geo.segment_segment_distance(np.array([0.0, -1]), np.array([0.0, 1]), np.array([-1.0, 0]), np.array([1.0, 0]))
+    ) == 0.0
     assert float(
         geo.segment_segment_distance(np.zeros(2), np.array([10.0, 0]), np.array([0.0, 3]), np.array([10.0, 3]))
     ) == pytest.approx(3.0)

@@ -295,7 +295,8 @@ def _assert_valid_plan(r, world, start, goal, gh, p):
     pts, _ = sample_path(segs, 0.5)
     assert world.clearance_m(pts).min() >= p.margin_m - 1e-6
     lb = (geo.dubins_lengths(start.pos_ne_m, start.heading_rad, goal, gh, p.min_turn_radius_m) if gh is not None
-          else geo.point_lengths_lower_bound(start.pos_ne_m[None], np.array([start.heading_rad]), goal, p.min_turn_radius_m))
+          else geo.point_lengths_lower_bound(start.pos_ne_m[None], np.array([start.heading_rad]), goal,
+                                             p.min_turn_radius_m))
     assert r.length_m >= float(np.ravel(lb)[0]) - 1e-6
     assert r.length_m >= np.hypot(*(goal - start.pos_ne_m)) - 1e-9
     assert r.cost >= r.length_m - 1e-9  # the roll term is never negative

@@ -70,7 +70,8 @@ def test_distance_to_path_matches_dense_sampling_on_many_points_and_segments():
     segs, p, h = [], np.zeros(2), 0.0
     for _ in range(100):
         turn = rng.choice([-1.0, 1.0])  # the sweep carries the radius's sign (+ right turn)
-        s = line_segment(p, h, rng.uniform(5, 50)) if rng.random() < 0.5 else arc_segment(p, h, turn * rng.uniform(60, 200), turn * rng.uniform(0.1, 1.5), V)
+        s = (line_segment(p, h, rng.uniform(5, 50)) if rng.random() < 0.5
+             else arc_segment(p, h, turn * rng.uniform(60, 200), turn * rng.uniform(0.1, 1.5), V))
         segs.append(s)
         p, h = s.end_ne_m, s.end_heading_rad
     pts = rng.uniform(-500, 500, (10_000, 2)) + p / 2
@@ -83,11 +84,14 @@ def test_distance_to_path_matches_dense_sampling_on_many_points_and_segments():
 
 def test_plan_document_keys_and_json():
     segs = (line_segment(np.zeros(2), 0.0, 10.0), arc_segment(np.array([10.0, 0.0]), 0.0, 60.0, 0.5, V))
-    wps = (Waypoint(np.zeros(2), 0.0, 0.0, None, 0.0, 5.0), Waypoint(segs[1].end_ne_m, segs[1].end_heading_rad, segs[1].roll_rad, segs[1].center_ne_m, 40.0, 0.0))
+    wps = (Waypoint(np.zeros(2), 0.0, 0.0, None, 0.0, 5.0),
+           Waypoint(segs[1].end_ne_m, segs[1].end_heading_rad, segs[1].roll_rad, segs[1].center_ne_m, 40.0, 0.0))
     r = PlanResult("ok", None, "modified", 0.01, 3, 40.0, 50.0, segs, wps, None)
     doc = json.loads(json.dumps(r.to_document()))
-    assert set(doc) == {"status", "reason", "planner", "plan_time_s", "expansions", "length_m", "cost", "segments", "waypoints"}
-    assert set(doc["segments"][0]) == {"kind", "start_ne_m", "end_ne_m", "start_heading_rad", "end_heading_rad", "center_ne_m", "radius_m", "length_m", "roll_rad"}
+    assert set(doc) == {"status", "reason", "planner", "plan_time_s", "expansions", "length_m", "cost", "segments",
+                        "waypoints"}
+    assert set(doc["segments"][0]) == {"kind", "start_ne_m", "end_ne_m", "start_heading_rad", "end_heading_rad",
+                                       "center_ne_m", "radius_m", "length_m", "roll_rad"}
     assert doc["segments"][0]["center_ne_m"] is None and doc["segments"][0]["radius_m"] is None
     assert doc["segments"][1]["radius_m"] == pytest.approx(60.0)
     assert set(doc["waypoints"][0]) == {"pos_ne_m", "heading_rad", "roll_rad", "center_ne_m", "g", "h"}
@@ -113,7 +117,8 @@ def test_path_cost_counts_every_roll_change():
     assert path_cost(segs, 0.0, 50.0) == pytest.approx(sum(s.length_m for s in segs) + 50.0 * (phi + 2 * phi))
 
 
-@pytest.mark.parametrize("field, value", [("grid_m", 0.0), ("min_turn_radius_m", -1.0), ("grid_m", 60.0), ("heuristic", "astar"), ("heading_bins", 2), ("margin_m", math.nan),
+@pytest.mark.parametrize("field, value", [("grid_m", 0.0), ("min_turn_radius_m", -1.0), ("grid_m", 60.0),
+                                          ("heuristic", "astar"), ("heading_bins", 2), ("margin_m", math.nan),
                                           ("heuristic_weight", 0.5), ("batch", 0), ("polish_expansions", -1)])
 def test_bad_params_are_listed(field, value):
     p = PlannerParams(**{field: value})

@@ -31,7 +31,8 @@ PARAMS = PlannerParams()
 def _g1_gaps(segs) -> tuple[float, float]:
     """Largest position [m] and heading [rad] jump between consecutive segments."""
     dp = max((float(np.hypot(*(a.end_ne_m - b.start_ne_m))) for a, b in zip(segs, segs[1:])), default=0.0)
-    dh = max((abs(geo.wrap_angle(a.end_heading_rad - b.start_heading_rad)) for a, b in zip(segs, segs[1:])), default=0.0)
+    dh = max((abs(geo.wrap_angle(a.end_heading_rad - b.start_heading_rad)) for a, b in zip(segs, segs[1:])),
+             default=0.0)
     return dp, dh
 
 

@@ -186,7 +186,8 @@ def test_campaign_criteria_use_the_clopper_pearson_lower_bound_by_default():
     assert r["high"] == pytest.approx(0.998735, abs=1e-6)
     assert r["wilson_low"] == pytest.approx(0.763869, abs=1e-5)  # the old key keeps the Wilson interval
     assert r["one_sided_confidence"] == pytest.approx(0.975)
-    assert not s["criteria_held"] and "Clopper-Pearson 95 % lower bound 0.751 < pass_rate_min 0.76" in s["criteria_failures"][0]
+    assert not s["criteria_held"] and ("Clopper-Pearson 95 % lower bound 0.751 < pass_rate_min 0.76"
+                                       in s["criteria_failures"][0])
     s = build_summary(_spec(campaign={"pass_rate_min": 0.76, "bound": "wilson"}), recs)
     assert s["criteria_held"] and s["pass_rate"]["low"] == s["pass_rate"]["wilson_low"]
     s = build_summary(_spec(campaign={"pass_rate_min": 0.8, "bound": "point"}), recs)
@@ -304,7 +305,8 @@ def test_plots_are_written(tmp_path, monkeypatch):
     spec = _spec(run={"bands": {"xte_max_m": {"max": 4.0}}})
     paths = write_plots(tmp_path, spec, recs, tracks, world)
     names = {p.name for p in paths}
-    assert {"xte_max_m.png", "trajectories.png", "xte_vs_wind_direction.png", "min_clearance_m.png", "pass_rate.png"} <= names
+    assert {"xte_max_m.png", "trajectories.png", "xte_vs_wind_direction.png", "min_clearance_m.png",
+            "pass_rate.png"} <= names
     assert all(p.stat().st_size > 5000 for p in paths)  # a PNG was written for every figure
     assert set(figs) == names
 

@@ -246,7 +246,8 @@ def test_replay_command_writes_flight_outputs(flown, tmp_path):
 def test_failures_in_a_campaign_are_recorded_and_the_rest_kept(tmp_path):
     pytest.importorskip("skyscout.sim.flight.fly")
     c = load_campaign(write_campaign(tmp_path, n_runs=5, duration_s=4.0, wall_limit_s=5.0))
-    result = run_campaign(c, tmp_path / "out", LocalExecutor(workers=2, wall_limit_s=c.spec.wall_limit_s, preload=PRELOAD),
+    result = run_campaign(c, tmp_path / "out",
+                          LocalExecutor(workers=2, wall_limit_s=c.spec.wall_limit_s, preload=PRELOAD),
                           run_fn=faulty_fly)
     status = {r["index"]: r["status"] for r in result.records}
     assert status[1] == RUN_WORKER_CRASH and status[2] == RUN_WALL_TIMEOUT and status[3] == RUN_NONFINITE

@@ -17,8 +17,8 @@ MAP1 = ROOT / "scenarios" / "map1-heading0.yaml"
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "skyscout.sim.cli.main", *args], capture_output=True, text=True, cwd=ROOT,
-                          timeout=120)
+    return subprocess.run([sys.executable, "-m", "skyscout.sim.cli.main", *args], capture_output=True, text=True,
+                          cwd=ROOT, timeout=120)
 
 
 def test_plan_writes_the_plan_document(tmp_path, capsys):
@@ -68,8 +68,8 @@ def test_bad_scenario_one_line_per_problem_no_traceback(tmp_path):
     assert any("planner.grid_m" in line and "(got -20)" in line for line in lines)
 
 
-@pytest.mark.parametrize("argv", [["fly"], ["plan", "x.yaml", "--planner", "dijkstra"], ["fly", "x.yaml", "--seed", "-3"],
-                                  ["bogus"]])
+@pytest.mark.parametrize("argv", [["fly"], ["plan", "x.yaml", "--planner", "dijkstra"],
+                                  ["fly", "x.yaml", "--seed", "-3"], ["bogus"]])
 def test_bad_arguments_exit_2_in_one_line(argv):
     proc = _cli(*argv)
     assert proc.returncode == 2

@@ -26,8 +26,10 @@ dispersions:
     speed_mps: {{uniform: [0, 6]}}
     from_deg: {{uniform: [0, 360]}}
     turbulence: {{choice: [none, light], weights: [1, 3]}}
-    gusts: {{count: {{choice: [0, 1, 2]}}, start_s: {{uniform: [1, 10]}}, length_m: 40, amplitude_mps: {{normal: [3, 1], clip: [0, 5]}}}}
-  start: {{north_offset_m: {{uniform: [-20, 20]}}, east_offset_m: {{uniform: [-20, 20]}}, heading_offset_deg: {{uniform: [-30, 30]}}}}
+    gusts: {{count: {{choice: [0, 1, 2]}}, start_s: {{uniform: [1, 10]}}, length_m: 40, \
+amplitude_mps: {{normal: [3, 1], clip: [0, 5]}}}}
+  start: {{north_offset_m: {{uniform: [-20, 20]}}, east_offset_m: {{uniform: [-20, 20]}}, \
+heading_offset_deg: {{uniform: [-30, 30]}}}}
 criteria:
   run:
     bands: {{xte_max_m: {{max: 30}}, min_clearance_m: {{min: 0}}}}

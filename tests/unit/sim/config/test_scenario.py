@@ -85,7 +85,8 @@ CORPUS = [
     ("heading_deg: 0,", "heading_deg: '0',", 7, "start.heading_deg", "valid number"),
     ("name: t\n", "", 1, "name", "required key is missing"),
     ("name: t\n", "name: t\nlinear_sideslip_row: thesis\n", 2, "linear_sideslip_row", "physical"),
-    ("  search_radius_m: 60\n", "  search_radius_m: 60\n  start_fan_m: -5\n", 12, "planner.start_fan_m", "greater than or equal to 0"),
+    ("  search_radius_m: 60\n", "  search_radius_m: 60\n  start_fan_m: -5\n", 12, "planner.start_fan_m",
+     "greater than or equal to 0"),
 ]
 
 

@@ -55,7 +55,7 @@ def test_a_trajectory_row_holds_each_value_under_its_column_name(ideal):
                 pitch_cmd_rad=0.22, gamma_cmd_rad=0.23, airspeed_cmd_mps=13.5, alt_cmd_m=123.0, target_n_m=31.0,
                 target_e_m=32.0, xte_m=0.33, segment_index=7, mission=4, plan_id=3, wind_n_mps=4.1, wind_e_mps=4.2,
                 wind_d_mps=4.3)
-    np_, nv, ne, nw = nav.pos_ned_m, nav.vel_ned_mps, nav.euler_rad, nav.omega_frd_radps
+    np_, ne, nw = nav.pos_ned_m, nav.euler_rad, nav.omega_frd_radps
     want.update(nav_pos_n_m=np_[0], nav_pos_e_m=np_[1], nav_alt_m=-np_[2], nav_roll_rad=ne[0], nav_pitch_rad=ne[1],
                 nav_heading_rad=ne[2], nav_airspeed_mps=nav.airspeed_mps, nav_alpha_rad=nav.alpha_rad,
                 nav_beta_rad=nav.beta_rad, nav_p_radps=nw[0], nav_q_radps=nw[1], nav_r_radps=nw[2])

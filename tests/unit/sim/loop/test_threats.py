@@ -34,8 +34,9 @@ def _nav(segs, s_m, t_s=0.0):
     for k, sg in enumerate(segs):
         if s_m <= sg.length_m:
             p, h = sg.point_at(s_m)
-            nav = AircraftState(t_s, np.array([p[0], p[1], -100.0]), np.array([13 * math.cos(h), 13 * math.sin(h), 0.0]),
-                                np.array([0.0, 0.0, h]), np.zeros(3), 13.0)
+            nav = AircraftState(t_s, np.array([p[0], p[1], -100.0]),
+                                np.array([13 * math.cos(h), 13 * math.sin(h), 0.0]), np.array([0.0, 0.0, h]),
+                                np.zeros(3), 13.0)
             return k, nav
         s_m -= sg.length_m
     raise ValueError
@@ -134,7 +135,8 @@ def test_shipped_popup_scenario_builds_its_threat_setup():
 
 @pytest.mark.parametrize("zone, why", [
     ({"appear_s": 3}, "exactly one of"),
-    ({"circle": {"center_ne_m": [500, 500], "radius_m": 30}, "on_path": {"ahead_m": 100, "radius_m": 20}}, "exactly one of"),
+    ({"circle": {"center_ne_m": [500, 500], "radius_m": 30}, "on_path": {"ahead_m": 100, "radius_m": 20}},
+     "exactly one of"),
     ({"on_path": {"ahead_m": -5, "radius_m": 20}}, "greater than 0"),
     ({"circle": {"center_ne_m": [500, 500], "radius_m": 30}, "appear_s": -1}, "greater than or equal to 0"),
     ({"circle": {"center_ne_m": [500, 500], "radius_m": 30}, "detect_range_m": 0}, "greater than 0"),

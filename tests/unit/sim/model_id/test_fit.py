@@ -154,7 +154,8 @@ def test_surface_commands_saturate_at_the_deflection_limit():
     c = p.trim_cmd()
     from skyscout.gnc.state import SurfaceCmd
 
-    p.step(SurfaceCmd(1.0, -1.0, 1.0, c.throttle_norm), __import__("skyscout.sim.core.plant", fromlist=["CALM"]).CALM, 0.2)
+    p.step(SurfaceCmd(1.0, -1.0, 1.0, c.throttle_norm),
+           __import__("skyscout.sim.core.plant", fromlist=["CALM"]).CALM, 0.2)
     lim = p.fdm[PROPS["max_deflection_rad"]]
     assert p.fdm[PROPS["aileron_pos_rad"]] == pytest.approx(lim)
     assert p.fdm[PROPS["elevator_pos_rad"]] == pytest.approx(-lim)
@@ -214,8 +215,8 @@ def test_identified_yaml_carries_the_current_physical_sideslip_row(trimmed):
 
 
 def test_writing_the_physical_sideslip_row_changes_nothing_else(tmp_path):
-    """`python -m skyscout.sim.model_id.refit --write` writes physical_sideslip_row and jsbsim_trim into identified.yaml:
-    each writer adds or refreshes its own section and leaves every other line as it was."""
+    """`python -m skyscout.sim.model_id.refit --write` writes physical_sideslip_row and jsbsim_trim into
+    identified.yaml: each writer adds or refreshes its own section and leaves every other line as it was."""
     import yaml
 
     src = resources.identified_model_path()

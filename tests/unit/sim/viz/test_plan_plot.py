@@ -52,7 +52,9 @@ def _check_zones(ax, world, margin_m):
 
 
 def test_draw_plan_writes_a_png(tmp_path, saved_figures):
-    world = NoFlyMap(np.array([[0.0, 0.0], [1000.0, 1000.0]]), (PolygonZone(np.array([[300.0, 200.0], [300.0, 400.0], [500.0, 400.0], [500.0, 200.0]])), CircleZone(np.array([700.0, 600.0]), 80.0)))
+    world = NoFlyMap(np.array([[0.0, 0.0], [1000.0, 1000.0]]),
+                     (PolygonZone(np.array([[300.0, 200.0], [300.0, 400.0], [500.0, 400.0], [500.0, 200.0]])),
+                      CircleZone(np.array([700.0, 600.0]), 80.0)))
     p = PlannerParams()
     start, goal = Pose2D(np.array([100.0, 100.0]), 0.0), np.array([900.0, 900.0])
     r = plan(world, start, goal, math.pi / 2, p)

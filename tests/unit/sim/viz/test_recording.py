@@ -113,10 +113,10 @@ def test_flight_recording_has_entities_timeline_id_and_blueprint(flight):
     assert rec.recording_id == "flight-test-1" and rec.application_id == "skyscout"
     assert len(reader.blueprints()) == 1
     summary = reader.store().summary()
-    for entity in ("/world ", "/world/map/extent", "/world/map/no_fly ", "/world/map/no_fly_inflated", "/world/plan/path",
-                   "/world/plan/waypoints", "/world/plan/turn_centres", "/world/plan/start_goal", "/world/trajectory ",
-                   "/world/aircraft ", "/world/aircraft/body", "/world/guidance/target", "/world/wind", "/events",
-                   "/summary", *(f"/{e} " for e in viz.SERIES_ENTITIES)):
+    for entity in ("/world ", "/world/map/extent", "/world/map/no_fly ", "/world/map/no_fly_inflated",
+                   "/world/plan/path", "/world/plan/waypoints", "/world/plan/turn_centres", "/world/plan/start_goal",
+                   "/world/trajectory ", "/world/aircraft ", "/world/aircraft/body", "/world/guidance/target",
+                   "/world/wind", "/events", "/summary", *(f"/{e} " for e in viz.SERIES_ENTITIES)):
         assert entity in summary + " ", entity
     # no wall clock: sim_time is the only timeline
     schema = str(reader.store().schema())
@@ -162,7 +162,8 @@ def _expected_series(c: dict) -> dict[str, dict[str, np.ndarray]]:
     """Every panel's lines in display units, written out here independently of sim.viz.recording."""
     deg = np.degrees
     return {
-        "roll_deg": {"roll_cmd": deg(c["roll_cmd_rad"]), "roll": deg(c["roll_rad"]), "nav_roll": deg(c["nav_roll_rad"])},
+        "roll_deg": {"roll_cmd": deg(c["roll_cmd_rad"]), "roll": deg(c["roll_rad"]),
+                     "nav_roll": deg(c["nav_roll_rad"])},
         "pitch_deg": {"pitch_cmd": deg(c["pitch_cmd_rad"]), "pitch": deg(c["pitch_rad"]),
                       "nav_pitch": deg(c["nav_pitch_rad"]), "gamma_cmd": deg(c["gamma_cmd_rad"]),
                       "gamma": deg(np.arctan2(-c["vel_d_mps"], np.hypot(c["vel_n_mps"], c["vel_e_mps"])))},
@@ -402,7 +403,8 @@ def _runs(n: int) -> list[viz.CampaignRunView]:
         pos = np.column_stack([400.0 + rng.normal(0, 5) + radius_m * np.sin(a), 500.0 - radius_m * np.cos(a)])
         passed = i % 3 != 0
         out.append(viz.CampaignRunView(run_index=i, seed=1000 + i, passed=passed, pos_ne_m=pos,
-                                       alt_m=np.full(200, 100.0 + i), label=("ok" if passed else "crash_obstacle") + f" xte {i:.1f} m",
+                                       alt_m=np.full(200, 100.0 + i),
+                                       label=("ok" if passed else "crash_obstacle") + f" xte {i:.1f} m",
                                        worst_rank=(i // 3 + 1) if not passed else None))
     return out
 
@@ -512,5 +514,6 @@ def test_a_failed_recording_leaves_no_file(tmp_path, map1, flight):
 def test_rerun_rrd_verify_accepts_every_recording(tmp_path, flight, map1, map1_plan):
     files = [flight[0], viz.log_plan_recording(tmp_path / "p.rrd", map1, map1_plan, search_tree=True),
              viz.log_campaign_recording(tmp_path / "c.rrd", map1.world(), 15.0, _runs(3), "c")]
-    proc = subprocess.run(_rerun_cli() + ["rrd", "verify", *map(str, files)], capture_output=True, text=True, timeout=60)
+    proc = subprocess.run(_rerun_cli() + ["rrd", "verify", *map(str, files)], capture_output=True, text=True,
+                          timeout=60)
     assert proc.returncode == 0, proc.stdout + proc.stderr

@@ -102,7 +102,8 @@ def test_the_real_payload_is_written_by_the_writer_without_pydantic(tmp_path, fl
     (tmp_path / "job.pkl").write_bytes(pickle.dumps(job, protocol=pickle.HIGHEST_PROTOCOL))
     code = ("import pickle, sys; import planner.map, planner.path, sim.core.trajectory, sim.viz.recording; "
             f"pickle.loads(open({str(tmp_path / 'job.pkl')!r}, 'rb').read()); "
-            "print(sorted(m for m in ('pydantic', 'numba', 'jsbsim', 'skyscout.sim.config.scenario') if m in sys.modules))")
+            "print(sorted(m for m in ('pydantic', 'numba', 'jsbsim', 'skyscout.sim.config.scenario') "
+            "if m in sys.modules))")
     out = subprocess.run([sys.executable, "-P", "-c", code], capture_output=True, text=True, timeout=60,
                          env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})
     assert out.returncode == 0, out.stderr

@@ -241,7 +241,8 @@ def test_identified_sideslip_row_is_the_thesis_row_bit_for_bit():
     plant = LinearPlant(sideslip_row="identified")
     # THEN its lateral A and B (project signs) are the thesis's numbers exactly, every row
     np.testing.assert_array_equal(plant.a_lat, np.array(model["lateral"]["A"]))
-    np.testing.assert_array_equal(plant.b_lat[:, :2], np.array(model["lateral"]["B"]) * [sign["aileron"], sign["rudder"]])
+    np.testing.assert_array_equal(plant.b_lat[:, :2],
+                                  np.array(model["lateral"]["B"]) * [sign["aileron"], sign["rudder"]])
     np.testing.assert_array_equal(plant.a_lon, np.array(model["longitudinal"]["A"]))
     assert plant.sideslip_row == "identified"
 
@@ -296,7 +297,8 @@ def test_missing_physical_section_is_a_clear_error(tmp_path):
     path.write_text(yaml.safe_dump(model))
     # WHEN the default plant (or batch) is built THEN the error names the file and the command
     for make in (LinearPlant, LinearPlantBatch):
-        with pytest.raises(ValueError, match=r"identified\.yaml.*physical_sideslip_row.*python -m skyscout\.sim\.model_id\.refit --write"):
+        with pytest.raises(ValueError, match=r"identified\.yaml.*physical_sideslip_row.*"
+                                             r"python -m skyscout\.sim\.model_id\.refit --write"):
             make(path)
     # and the identified row needs no such section
     assert LinearPlant(path, sideslip_row="identified").sideslip_row == "identified"
@@ -320,7 +322,8 @@ def test_step_rejects_bad_dt_and_use_before_reset():
 def test_long_step_equals_many_short_ones():
     # GIVEN the same input WHEN stepped once by 0.2 s or ten times by 0.02 s
     a, b = LinearPlant(), LinearPlant()
-    a.reset(_ic()); b.reset(_ic())
+    a.reset(_ic())
+    b.reset(_ic())
     cmd = SurfaceCmd(0.01, 0.01, 0.0, 0.3)
     sa = a.step(cmd, CALM, 0.2)
     sb = _fly(b, cmd, 10)

@@ -4,9 +4,12 @@ file is one clear problem instead of a hang or gigabytes of memory."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
+import random
+import re
 import stat
 import tempfile
 from pathlib import Path
@@ -83,23 +86,120 @@ def _jsonable(x: Any) -> Any:
     return x
 
 
-def write_bytes_atomic(path: str | Path, data: bytes) -> Path:
+# ----- atomic outputs ------------------------------------------------------------------------------
+# A file is written to a temporary file beside it and renamed over it once complete, so a reader
+# (or a killed writer) sees the old file or the new one, never half of one. The temporary file is
+# named `.NAME.tmp-PID-RANDOM`: a killed process leaves one behind, and the next process that
+# writes into that folder removes every such file whose PID is no longer a live process.
+_TEMP_RE = re.compile(r"^\.(?P<name>.+)\.tmp-(?P<pid>[0-9]+)-[0-9a-z]{8}$")
+_RANDOM = random.SystemRandom()
+_swept: set[str] = set()  # folders this process has cleaned of stale temporary files
+
+
+def temp_path_for(path: str | Path) -> Path:
+    """A fresh temporary name for path in its folder: `.NAME.tmp-PID-RANDOM` (RANDOM: 8 of [0-9a-z])."""
+    path = Path(path)
+    rand = "".join(_RANDOM.choice("0123456789abcdefghijklmnopqrstuvwxyz") for _ in range(8))
+    return path.with_name(f".{path.name}.tmp-{os.getpid()}-{rand}")
+
+
+def _pid_alive(pid: int) -> bool:
+    if pid <= 0:
+        return False
+    try:
+        os.kill(pid, 0)
+    except PermissionError:  # another user's live process
+        return True
+    except (ProcessLookupError, OverflowError):
+        return False
+    return True
+
+
+def clean_stale_temps(folder: str | Path) -> list[Path]:
+    """Remove the temporary files of atomic writes in folder whose writing process is gone (a
+    kill -9, a power cut); the removed paths. A live process's temporary file is left alone."""
+    removed = []
+    try:
+        entries = list(os.scandir(folder))
+    except OSError:
+        return removed
+    for e in entries:
+        m = _TEMP_RE.match(e.name)
+        if m is None or int(m["pid"]) == os.getpid() or _pid_alive(int(m["pid"])):
+            continue
+        try:
+            if e.is_file(follow_symlinks=False):
+                os.unlink(e.path)
+                removed.append(Path(e.path))
+        except OSError:
+            pass
+    return removed
+
+
+def _sweep_once(folder: Path) -> None:
+    """clean_stale_temps(folder) the first time this process writes there (a folder of 10,000 run
+    files is listed once, not at each write)."""
+    key = os.path.abspath(folder)
+    if key not in _swept:
+        _swept.add(key)
+        clean_stale_temps(folder)
+
+
+def _plain_open_mode(path: Path) -> int:
+    """The permission bits open(path, "w") would leave: an existing file's own, else 0o666 less
+    the umask."""
+    try:
+        st = os.stat(path)
+        if stat.S_ISREG(st.st_mode):
+            return stat.S_IMODE(st.st_mode)
+    except OSError:
+        pass
+    umask = os.umask(0)
+    os.umask(umask)
+    return 0o666 & ~umask
+
+
+@contextlib.contextmanager
+def open_atomic(path: str | Path):
+    """A binary file to write path's new content into: renamed over path when the with-block ends
+    normally, removed (path untouched) when it raises. Its mode is what a plain open() would give
+    (an existing file keeps its own; a new one 0o666 less the umask)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    _sweep_once(path.parent)
+    mode = _plain_open_mode(path)
+    tmp = temp_path_for(path)
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0), 0o600)
     try:
         with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
+            os.fchmod(fh.fileno(), mode)
+            yield fh
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
     except BaseException:
         try:
             os.unlink(tmp)
-        except FileNotFoundError:
+        except OSError:
             pass
         raise
-    return path
+
+
+def write_bytes_atomic(path: str | Path, data: bytes) -> Path:
+    """Write data to path atomically (open_atomic); path."""
+    with open_atomic(path) as fh:
+        fh.write(data)
+    return Path(path)
+
+
+def save_figure_atomic(fig, path: str | Path, **savefig_kwargs) -> Path:
+    """fig.savefig to path atomically, in the format its suffix names (PNG when it names none
+    matplotlib writes, and for a path without a suffix, which is written as named)."""
+    suffix = Path(path).suffix[1:].lower()
+    fmt = suffix if suffix in fig.canvas.get_supported_filetypes() else "png"
+    with open_atomic(path) as fh:
+        fig.savefig(fh, format=fmt, **savefig_kwargs)
+    return Path(path)
 
 
 def write_text_atomic(path: str | Path, text: str) -> Path:
@@ -148,7 +248,7 @@ def _output_path_problem(path: Path, is_dir: bool) -> str | None:
         name_max = os.pathconf(folder, "PC_NAME_MAX")
     except (AttributeError, OSError, ValueError):
         name_max = 255
-    for name in rest + ([] if is_dir else [path.name + ".123456789.tmp"]):
+    for name in rest + ([] if is_dir else [temp_path_for(path).name]):
         if len(os.fsencode(name)) > name_max:
             return f"a name is longer than the file system allows ({name_max} bytes)"
     try:

@@ -21,6 +21,7 @@ import yaml
 
 from skyscout.gnc.state import SurfaceCmd
 from skyscout.sim.core import resources
+from skyscout.sim.core.files import save_figure_atomic, write_text_atomic
 from skyscout.sim.core.plant import CALM, InitialCondition
 from skyscout.sim.model_id import fit
 from skyscout.sim.plants.jsbsim.linearize import LAT_STATES, LONG_STATES, linearize, linearize_builtin, to_thesis_inputs
@@ -259,6 +260,11 @@ def _doublet_figure(plt, traces: list[dict], units: dict):
     return fig
 
 
+def write_report_json(report: dict, path: Path) -> Path:
+    """The report as JSON at path (atomically)."""
+    return write_text_atomic(path, json.dumps(report, indent=2))
+
+
 def _write_plots(lm, idm, traces: list[dict], png: Path) -> list[Path]:
     """The Bode plot at png and the doublet time histories beside it; returns both paths."""
     import matplotlib  # heavy (matplotlib 0.55 s): imported only where it is used
@@ -271,8 +277,10 @@ def _write_plots(lm, idm, traces: list[dict], png: Path) -> list[Path]:
     written = []
     for fig, path in ((_bode_figure(plt, lm, idm, units), png),
                       (_doublet_figure(plt, traces, units), doublets_png_path(png))):
-        fig.savefig(path, dpi=90)
-        plt.close(fig)
+        try:
+            save_figure_atomic(fig, path, dpi=90)
+        finally:
+            plt.close(fig)
         written.append(path)
     return written
 
@@ -390,8 +398,7 @@ def run(json_out: Path | None = None, png_out: Path | None = None) -> dict:
     if png_out is not None:
         report["plots"] = {"bode": str(png_out), "doublets": str(doublets_png_path(Path(png_out)))}
     if json_out is not None:
-        Path(json_out).parent.mkdir(parents=True, exist_ok=True)
-        Path(json_out).write_text(json.dumps(report, indent=2))
+        write_report_json(report, Path(json_out))
     if png_out is not None:
         _write_plots(lm, idm, traces, Path(png_out))
     return report

@@ -22,6 +22,7 @@ import yaml
 from scipy.optimize import least_squares
 
 from skyscout.sim.core import resources
+from skyscout.sim.core.files import write_text_atomic
 from skyscout.sim.plants.jsbsim.properties import PROPS
 
 # Physical bounds of every fitted parameter, with where they come from. Coefficients are per
@@ -522,7 +523,7 @@ def write_xml_params(p: dict[str, float], xml: Path | None = None) -> None:
     s, c = re.subn(r'(<thruster file="skyscout_direct">\s*<location unit="M">.*?<z>)\s*[-0-9.eE+]+\s*(</z>)',
                    lambda m: f"{m.group(1)} {p['zT']:.8g} {m.group(2)}", s, flags=re.S)
     assert c == 1, "thruster z"
-    path.write_text(s)
+    write_text_atomic(path, s)
 
 
 def _xml_path() -> Path:

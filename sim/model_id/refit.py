@@ -15,6 +15,7 @@ import numpy as np
 import yaml
 
 from skyscout.sim.core import resources
+from skyscout.sim.core.files import write_text_atomic
 from skyscout.sim.core.plant import InitialCondition
 from skyscout.sim.model_id.fidelity import jsbsim_linearised_model
 from skyscout.sim.model_id.fit import _xml_path, fit, load_identified, read_xml_params, summary, write_xml_params
@@ -77,7 +78,7 @@ def write_identified_trim(path: Path | None = None) -> dict[str, float]:
     block = (f"{_TRIM_BEGIN} (the fitted JSBSim Skyscout's\n"
              "# trim at the trim point above, for plants that report absolute attitude and command levels)\n"
              "jsbsim_trim:\n" + "".join(f"  {k}: {v}\n" for k, v in t.items()))
-    Path(path).write_text(_replace_block(Path(path).read_text(), _TRIM_BEGIN, "jsbsim_trim", block))
+    write_text_atomic(path, _replace_block(Path(path).read_text(), _TRIM_BEGIN, "jsbsim_trim", block))
     return t
 
 
@@ -135,7 +136,7 @@ def write_physical_sideslip_row(path: Path | None = None) -> dict:
     for k in ("A", "B"):
         if not np.allclose(written[k], row[k], rtol=1e-7, atol=1e-12):
             raise RuntimeError(f"{path}: {key}.{k} does not read back as written")
-    Path(path).write_text(new)
+    write_text_atomic(path, new)
     return {"A": [float(v) for v in written["A"]], "B": [float(v) for v in written["B"]], "trim": written["trim"]}
 
 

@@ -13,6 +13,7 @@ import numpy as np
 
 from skyscout.planner.map import CircleZone, NoFlyMap
 from skyscout.planner.path import PlannerParams, PlanResult, sample_path
+from skyscout.sim.core.files import save_figure_atomic
 
 
 def _inflated_outline(z, margin_m: float, n: int = 24) -> np.ndarray:
@@ -115,5 +116,7 @@ def draw_plan(path_png, world: NoFlyMap, params: PlannerParams, result: PlanResu
     ax.legend(loc="upper left", fontsize=7, framealpha=0.8)
     ax.grid(True, lw=0.3)
     fig.tight_layout()
-    fig.savefig(Path(path_png), dpi=110)
-    plt.close(fig)
+    try:
+        save_figure_atomic(fig, Path(path_png), dpi=110)
+    finally:
+        plt.close(fig)

@@ -113,3 +113,38 @@ def test_fidelity_png_writes_bode_and_doublets(tmp_path):
     assert png.stat().st_size > 20000 and (tmp_path / "f" / "bode-doublets.png").stat().st_size > 20000
     assert report["plots"] == {"bode": str(png), "doublets": str(tmp_path / "f" / "bode-doublets.png")}
     assert f"doublet time histories {tmp_path / 'f' / 'bode-doublets.png'}" in fidelity.format_table(report)
+
+
+def test_fidelity_outputs_are_written_atomically_with_the_umask_mode(tmp_path, idm, monkeypatch):
+    """`fidelity --json/--png`: a new file has the mode open() gives under the umask; a failure
+    half way through (a kill, a full disk) leaves the old file whole and no temporary file."""
+    import os
+    import stat
+
+    from skyscout.sim.core import files
+
+    lm = SimpleNamespace(A_long=idm.A_long, B_long=idm.B_long, A_lat=idm.A_lat, B_lat=idm.B_lat)
+    png, js = tmp_path / "bode.png", tmp_path / "report.json"
+    old_umask = os.umask(0o077)
+    try:
+        fidelity._write_plots(lm, idm, _traces(idm), png)
+        fidelity.write_report_json({"a": 1}, js)
+        modes = {p.name: stat.S_IMODE(p.stat().st_mode) for p in tmp_path.iterdir()}
+        assert modes == {"bode.png": 0o600, "bode-doublets.png": 0o600, "report.json": 0o600}
+        os.umask(0o022)
+        js.unlink()
+        fidelity.write_report_json({"a": 1}, js)
+        assert stat.S_IMODE(js.stat().st_mode) == 0o644
+    finally:
+        os.umask(old_umask)
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+
+    def full(fd):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(files.os, "fsync", full)
+    with pytest.raises(OSError):
+        fidelity.write_report_json({"a": 2}, js)
+    with pytest.raises(OSError):
+        fidelity._write_plots(lm, idm, _traces(idm), png)
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before

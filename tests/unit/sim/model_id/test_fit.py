@@ -239,3 +239,38 @@ def test_writing_the_physical_sideslip_row_changes_nothing_else(tmp_path):
     refit.write_physical_sideslip_row(path)
     refit.write_identified_trim(path)
     assert yaml.safe_load(path.read_text()) == doc
+
+
+def test_refit_rewrites_are_atomic_and_keep_the_files_mode(tmp_path, monkeypatch):
+    """refit --write rewrites identified.yaml and skyscout.xml through a temporary file: a failure
+    half way (a kill, a full disk) leaves each file as it was and no temporary file; a rewritten
+    file keeps its own mode, as open() would."""
+    import os
+    import stat
+
+    from skyscout.sim.core import files
+
+    shutil.copytree(resources.aircraft_dir().parent, tmp_path / "aircraft")
+    xml = tmp_path / "aircraft" / "skyscout" / "skyscout.xml"
+    ident = tmp_path / "identified.yaml"
+    ident.write_text(resources.identified_model_path().read_text())
+    os.chmod(ident, 0o640)
+    os.chmod(xml, 0o664)
+    before = {p: p.read_bytes() for p in (xml, ident)}
+
+    def full(fd):
+        raise OSError(28, "No space left on device")
+
+    with monkeypatch.context() as m:
+        m.setattr(files.os, "fsync", full)
+        with pytest.raises(OSError):
+            refit.write_physical_sideslip_row(ident)
+        with pytest.raises(OSError):
+            refit.write_identified_trim(ident)
+        with pytest.raises(OSError):
+            fit.write_xml_params(fit.read_xml_params(xml), xml)
+    assert {p: p.read_bytes() for p in (xml, ident)} == before
+    assert not [p for p in (tmp_path, xml.parent) for q in p.iterdir() if files._TEMP_RE.match(q.name)]
+    refit.write_identified_trim(ident)
+    fit.write_xml_params(fit.read_xml_params(xml), xml)
+    assert stat.S_IMODE(ident.stat().st_mode) == 0o640 and stat.S_IMODE(xml.stat().st_mode) == 0o664

@@ -2,6 +2,8 @@
 plans hold: the zones (filled, east right and north up), the margin outline, the paths."""
 
 import math
+import os
+import stat
 
 import numpy as np
 import pytest
@@ -101,3 +103,32 @@ def test_draw_plan_writes_a_png(tmp_path, saved_figures):
     np.testing.assert_array_equal(_xy(st)[0], s.segments[0].start_ne_m)
     np.testing.assert_array_equal(_xy(gl)[0], s.segments[-1].end_ne_m)
     assert len(saved_figures) == 3
+
+
+def test_the_plan_picture_is_written_atomically_with_the_umask_mode(tmp_path, monkeypatch):
+    """`plan --png`: a failure half way through the picture (a kill, a full disk) leaves the old
+    picture whole, with no temporary file; a new picture has the mode open() gives (umask)."""
+    world = NoFlyMap(np.array([[0.0, 0.0], [500.0, 500.0]]), (CircleZone(np.array([250.0, 250.0]), 50.0),))
+    out = tmp_path / "plan.png"
+    old_umask = os.umask(0o077)
+    try:
+        draw_plan(out, world, PlannerParams(), None)
+        assert stat.S_IMODE(out.stat().st_mode) == 0o600
+        os.umask(0o022)
+        out.unlink()
+        draw_plan(out, world, PlannerParams(), None)
+        assert stat.S_IMODE(out.stat().st_mode) == 0o644
+    finally:
+        os.umask(old_umask)
+    before = out.read_bytes()
+    real = Figure.savefig
+
+    def dies_half_way(fig, fh, *a, **kw):
+        real(fig, fh, *a, **kw)
+        fh.truncate(10)
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(Figure, "savefig", dies_half_way)
+    with pytest.raises(OSError):
+        draw_plan(out, world, PlannerParams(), None)
+    assert out.read_bytes() == before and sorted(p.name for p in tmp_path.iterdir()) == ["plan.png"]

@@ -32,6 +32,8 @@ from dataclasses import dataclass
 from multiprocessing.connection import wait
 from typing import Any, Callable, Iterable, Iterator
 
+from skyscout.sim.core.processes import python_child_argv
+
 OUTCOME_DONE = "done"
 OUTCOME_ERROR = "error"  # the task raised; error holds the traceback
 OUTCOME_CRASHED = "crashed"  # the process died without a result (signal or exit code)
@@ -350,15 +352,20 @@ def _kill(proc) -> None:
 
 
 # ----- a task in its own subprocess (what a Dask task runs) -------------------------------------
+_CHILD_CODE = "from skyscout.sim.campaign.executors import _subprocess_main; _subprocess_main()"
+
+
 def run_isolated(fn: Callable[[Any], Any], arg: Any, index: int, wall_limit_s: float) -> Outcome:
-    """Run fn(arg) in a fresh `python -m skyscout.sim.campaign.executors` subprocess with a wall-clock limit.
+    """Run fn(arg) in a fresh Python subprocess with a wall-clock limit.
 
     Usable inside daemonic processes (Dask workers), which may not start multiprocessing
-    children. The child gets this process's sys.path so fn resolves as it does here."""
-    payload = pickle.dumps(list(sys.path)) + pickle.dumps((fn, arg))
+    children. The child gets this process's sys.path (sim.core.processes: absolute, without the
+    current folder, and -P), so fn resolves as it does here and a `skyscout/` or `sim/` folder
+    in the worker's current folder cannot run instead of the package."""
+    payload = pickle.dumps((fn, arg))
     start = time.monotonic()
-    proc = subprocess.Popen([sys.executable, "-X", "faulthandler", "-m", "skyscout.sim.campaign.executors"],
-                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(python_child_argv(_CHILD_CODE), stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE)
     try:
         out, err = proc.communicate(payload, timeout=wall_limit_s)
     except subprocess.TimeoutExpired:
@@ -382,7 +389,6 @@ def run_isolated(fn: Callable[[Any], Any], arg: Any, index: int, wall_limit_s: f
 
 def _subprocess_main() -> None:
     stdin = sys.stdin.buffer
-    sys.path[:] = pickle.load(stdin)
     out = sys.stdout.buffer
     sys.stdout = sys.stderr  # anything the task prints must not corrupt the result stream
     try:
@@ -437,6 +443,3 @@ class DaskExecutor:
         if self._own_client:
             self.client.close()
 
-
-if __name__ == "__main__":
-    _subprocess_main()

@@ -139,6 +139,24 @@ def test_run_isolated_gives_the_same_statuses():
     assert ok.status == OUTCOME_DONE and ok.value["square"] == 49.0
 
 
+
+def test_run_isolated_is_not_shadowed_by_a_package_in_the_current_folder(tmp_path, monkeypatch):
+    """GIVEN a worker whose current folder holds a planted `skyscout/` and `sim/` package, and
+    whose path starts with that folder (as a Dask worker's may) WHEN a task runs isolated THEN
+    the child imports the real package: the task's result comes back, the planted code never ran."""
+    marker = tmp_path / "planted-ran"
+    for pkg in ("skyscout", "sim"):
+        (tmp_path / pkg / "sim" / "campaign").mkdir(parents=True)
+        for init in ("__init__.py", "sim/__init__.py", "sim/campaign/__init__.py"):
+            (tmp_path / pkg / init).write_text(f"open({str(marker)!r}, 'a').write('{pkg} ')\nraise SystemExit(7)\n")
+        (tmp_path / pkg / "sim" / "campaign" / "executors.py").write_text(
+            f"open({str(marker)!r}, 'a').write('{pkg}.executors ')\nraise SystemExit(7)\n")
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "path", ["", str(tmp_path)] + sys.path)
+    ok = run_isolated(fault_task, 7, 7, 30.0)
+    assert ok.status == OUTCOME_DONE and ok.value["square"] == 49.0, ok.log
+    assert not marker.exists()
+
 # ----- campaigns -----------------------------------------------------------------------------------
 CAMPAIGN = f"""\
 name: small

@@ -89,6 +89,8 @@ _EXAMPLES = {
     "scenarios": "  skyscout scenarios",
 }
 _SCENARIO_HELP = "a scenario file, or the name of a shipped one (`skyscout scenarios` lists them)"
+_FORCE_HELP = ("write into an --out folder (or the default one) that holds another scenario's outputs or files that "
+               "are not a flight's (refused without it; re-flying a scenario into its own folder needs no --force)")
 
 
 def _common() -> argparse.ArgumentParser:
@@ -140,6 +142,7 @@ def _build_parser() -> argparse.ArgumentParser:
     fl.add_argument("--out", type=Path, default=None, metavar="DIR",
                     help="output folder for metrics.json, trajectory.csv, plan.json (default out/<scenario name>)")
     fl.add_argument("--rrd", type=Path, default=None, metavar="FILE", help="write a Rerun recording of the flight")
+    fl.add_argument("--force", action="store_true", help=_FORCE_HELP)
 
     ca = _command(sub, "campaign", "fly a wind Monte-Carlo campaign and judge it by its criteria")
     ca.add_argument("campaign", type=Path,
@@ -159,6 +162,7 @@ def _build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--rrd", type=Path, default=None, metavar="FILE", help="write a Rerun recording of the run")
     rp.add_argument("--out", type=Path, default=None, metavar="DIR2",
                     help="output folder (default DIR/replay/run_NNNNN)")
+    rp.add_argument("--force", action="store_true", help=_FORCE_HELP)
 
     fi = _command(sub, "fidelity", "compare the JSBSim Skyscout with the identified linear model")
     fi.add_argument("--json", type=Path, default=None, metavar="FILE", help="write the report (JSON) here")

@@ -20,7 +20,7 @@ def run(args) -> int:
     with writer_for(args.rrd) as writer:  # warms up while the run is flown
         task = replay_task(Path(args.dir), args.run)
         sc = run_scenario(task)
-        out = Path(out_folder(args, Path(args.dir) / "replay" / f"run_{task.index:05d}"))
+        out = Path(out_folder(args, Path(args.dir) / "replay" / f"run_{task.index:05d}", sc.name))
         announce_compile()
         result = fly_trimmed(sc, seed=task.seed)
         recording_error = write_command_outputs(result, out, args.rrd, writer)

@@ -202,7 +202,8 @@ def _no_path_result(sc: Scenario, plant_name: str, seed: int, plan, wall_s: floa
 
 def write_flight_outputs(result: FlightResult, out_dir: str | Path, rrd: str | Path | None = None,
                          writer=None) -> Path:
-    """DIR/metrics.json, DIR/trajectory.csv, DIR/plan.json (+ the recording rrd), each atomically.
+    """DIR/metrics.json (the metrics under the scenario's name), DIR/trajectory.csv, DIR/plan.json
+    (removed when the flight has no plan), and the recording rrd, each atomically.
 
     writer: a sim.viz.writer.RecordingWriter started with the command, which writes the recording
     on another core while the files are written here (without one it is logged here). If the
@@ -223,6 +224,8 @@ def write_flight_outputs(result: FlightResult, out_dir: str | Path, rrd: str | P
     result.trajectory.write_csv(out / "trajectory.csv")
     if result.plan is not None:
         write_json_atomic(out / "plan.json", result.plan.to_document())
+    else:  # an earlier flight's plan (another mission, or --force) must not pass for this one's
+        (out / "plan.json").unlink(missing_ok=True)
     if job is not None:
         try:
             if writer is not None:
@@ -231,7 +234,8 @@ def write_flight_outputs(result: FlightResult, out_dir: str | Path, rrd: str | P
                 run_in_process("log_flight_recording", job)
         except RecordingError as exc:
             error = exc
-    write_json_atomic(out / "metrics.json", result.metrics)  # last: its presence means the run is complete
+    # last: its presence means the run is complete; "scenario" says whose folder this is (skyscout fly --out)
+    write_json_atomic(out / "metrics.json", {"scenario": result.scenario.name, **result.metrics})
     if error is not None:
         raise error
     return out

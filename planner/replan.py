@@ -379,7 +379,7 @@ def replan(world: NoFlyMap, segments, seg_index: int, pos_ne_m, speed_mps: float
     t0 = time.perf_counter()
     if planner is None:
         planner = astar_plan
-    segs = tuple(segments)
+    segs = tuple(segments or ())  # None: no plan flown (missions 0-3 whose take-off plan failed)
     if not segs:
         return ReplanDecision("none", segs, None, None, None, params.margin_m, "no current plan",
                               time.perf_counter() - t0)

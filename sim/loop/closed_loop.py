@@ -2,7 +2,8 @@
 
 Truth is kept for the metrics and recordings; the FCC consumes sensor outputs only. Every step
 is checked (sim.core.plant.step_fault); the no-fly zones are checked every second on the positions
-flown since, and the run is cut at the first sample inside a zone. Local NED, SI, radians.
+flown since, each against the zones known at its time, and the run is cut at the first sample
+inside a zone. Local NED, SI, radians.
 """
 
 from __future__ import annotations
@@ -175,8 +176,9 @@ class _RowLog:
             events.append(Event(self.rows[-1].t_s if self.rows else t, "status", f"run ended: {status}"))
         return Trajectory.from_packed(b"".join(self._blocks), events), status
 class _ZoneCheck:
-    """First row inside a zone known at check time; the compiled zones are rebuilt only when the
-    known map changes (a pop-up threat), not at every check.
+    """First row inside a zone known at that row's time (a pop-up zone is tested only against the
+    positions flown from when it became known, as the metrics count threats_entered); the compiled
+    zones are rebuilt only when the known map changes (a pop-up threat), not at every check.
 
     The signed clearance is 1-Lipschitz in position, so rows that all lie closer to the last
     exactly checked point than its clearance cannot be inside a zone: far from the zones a check
@@ -189,9 +191,26 @@ class _ZoneCheck:
         self._ref = None  # (north, east, clearance) of the last row checked exactly, or None
 
     def first_entry(self, world, monitor, rows: list[TrajectoryRow]) -> int | None:
-        key = -1 if monitor is None else len(monitor.known)
+        if monitor is None:
+            return self._first_entry_in(-1, world, rows)
+        known, start = monitor.known, 0
+        while start < len(rows):  # the rows in runs flown with the same zones known
+            t = rows[start].t_s + 1e-9  # a zone learnt at step t is known to row t (the monitor runs first)
+            n = sum(1 for tk, _, _ in known if tk <= t)
+            end = len(rows)
+            if n < len(known):
+                t_next = known[n][0] - 1e-9
+                end = next((i for i in range(start, len(rows)) if rows[i].t_s >= t_next), end)
+            hit = self._first_entry_in(n, monitor.world_known(n) if n != self._key else None, rows[start:end])
+            if hit is not None:
+                return start + hit
+            start = end
+        return None
+
+    def _first_entry_in(self, key: int, world, rows: list[TrajectoryRow]) -> int | None:
+        """First row of rows inside world's zones (key names the zone set: world is read only when it changed)."""
         if key != self._key:
-            self._inflated = Inflated.build(world if monitor is None else monitor.known_world(), 0.0)
+            self._inflated = Inflated.build(world, 0.0)
             self._key, self._ref = key, None
         if self._ref is not None:
             n0, e0, c0 = self._ref

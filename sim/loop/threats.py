@@ -89,6 +89,11 @@ class ThreatMonitor:
         """The static zones plus every threat known so far."""
         return self._world
 
+    def world_known(self, n: int) -> NoFlyMap:
+        """The static zones plus the first n threats learnt (known[:n]): the map known from known[n-1]'s time."""
+        static = self.setup.world
+        return NoFlyMap(static.extent_ne_m, static.zones + tuple(zone for _, _, zone in self.known[:n]))
+
     def step(self, t_s: float, nav, seg_index: int, segments, events: list) -> tuple:
         """Learn threats due at t_s [s], replan if the known map changed (or a retry is due), and
         return the plan to fly (the object given when nothing changed). Appends Events."""

@@ -147,3 +147,42 @@ def test_a_clear_flight_keeps_every_row():
               SensorSuite(SensorParams.ideal(), np.random.default_rng(1), CONTROL_DT_S))
     assert out.status == STATUS_OK and len(out.trajectory) == 501
     np.testing.assert_array_equal(out.trajectory["t_s"], np.arange(501) * CONTROL_DT_S)
+
+
+def _popup_flight(strips: list[tuple[float, float]], appear_s: float):
+    """A 15 s flight north at 13 m/s over no static zones, with each strip (n0, n1) [m] popping up at appear_s."""
+    from skyscout.planner.path import PlannerParams
+    from skyscout.sim.loop.threats import Threat, ThreatSetup
+
+    empty = NoFlyMap(np.array([[-1000.0, -1000.0], [1000.0, 1000.0]]), ())
+    threats = tuple(Threat(f"strip{i}", _strip_world(n0, n1).zones[0], None, appear_s=appear_s)
+                    for i, (n0, n1) in enumerate(strips))
+    setup = FlightSetup(ic=InitialCondition((0.0, 0.0), 100.0, 0.0, 13.0), onboard=OnboardConfig(mission=0),
+                        gains=AutopilotGains(), guidance=GuidanceParams(), segments=(), duration_s=15.0,
+                        world=empty, threats=ThreatSetup(threats, empty, np.array([900.0, 0.0]), None,
+                                                         PlannerParams()))
+    out = run(_StraightNorth(), setup, WindField(WindParams(), np.random.default_rng(0), CONTROL_DT_S),
+              SensorSuite(SensorParams.ideal(), np.random.default_rng(1), CONTROL_DT_S))
+    return out, out.monitor.metrics(out.trajectory)
+
+
+def test_a_zone_popping_up_behind_the_aircraft_is_not_a_crash():
+    """Regression (issue 18): the rows since the last whole second were all tested against the zones
+    known at the check, so a zone appearing at 9.9 s over positions flown at 9.08-9.69 s ended the
+    flight crash_obstacle at 9.08 s with threats_entered 0. GIVEN a strip the aircraft left before
+    it appeared THEN the flight ends ok, every row kept, and no threat was entered."""
+    out, m = _popup_flight([(118.0, 126.0)], appear_s=9.9)
+    assert out.monitor.known and out.monitor.known[0][0] == pytest.approx(9.9)
+    assert out.status == STATUS_OK and len(out.trajectory) == 751
+    assert m["threats_entered"] == 0 and m["threat_min_clearance_m"] > 0.0
+
+
+def test_a_popped_up_zone_entered_after_it_appeared_is_still_a_crash():
+    """GIVEN the strip behind the aircraft and a second one ahead of it, both appearing at 9.9 s
+    THEN the flight ends crash_obstacle at the first row inside the one ahead (entered at 10.77 s,
+    n = 140 m), and the metrics agree: one threat entered."""
+    out, m = _popup_flight([(118.0, 126.0), (140.0, 142.0)], appear_s=9.9)
+    n = out.trajectory["pos_n_m"]
+    assert out.status == STATUS_CRASH_OBSTACLE
+    assert n[-1] > 140.0 and n[-2] <= 140.0
+    assert m["threats_entered"] == 1 and m["threat_min_clearance_m"] < 0.0

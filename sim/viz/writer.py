@@ -7,19 +7,27 @@ and flies, then logs while the command writes its other outputs. The command's o
 pickles the data (~3 MB and ~4 ms for a 150 s flight; a sender thread writes it to the pipe)
 and waits for the reply before it finishes.
 
-Whenever the writer cannot do a job (it cannot start, dies, stops answering within
-timeout_s, answers garbage, or the data cannot be pickled), it is killed, its temporary file
-removed, and the command logs the recording itself: slower, the same file. Errors of the
-recording itself (an unwritable place) come back as RecordingError, one line.
+Whenever the writer cannot do a job (it cannot start, dies, takes longer than timeout_s to
+warm up and take the data, does not answer within reply_timeout_s once it has it, answers
+garbage, or the data cannot be pickled), it is killed, its temporary file removed, and the
+command logs the recording itself: slower, the same file. Errors of the recording itself (an
+unwritable place, a full disk) come back as RecordingError, one line.
+
+The writer dies with the command: on Linux the kernel sends it SIGTERM when the command's
+process ends (PR_SET_PDEATHSIG), elsewhere (and as a second guard) a thread of the writer
+notices that its parent changed; either way it removes the temporary file of the recording it
+was writing and exits. A command killed with SIGKILL leaves neither a writer nor a temporary
+file behind.
 
 Protocol: frames of MAGIC, an 8-byte big-endian length and a pickle, on the writer's stdin
-(requests: (job id, job name, kwargs), or None to stop) and stdout (replies: (job id, "ok",
-path) or (job id, "error", reason)). The writer's own prints go to stderr.
+(requests: (job id, job name, kwargs), or None to stop) and stdout (first (0, "ready", None)
+once warmed up, then replies: (job id, "ok", path) or (job id, "error", reason)). The writer's
+own prints go to stderr.
 """
 
 from __future__ import annotations
 
-import json
+import ctypes
 import os
 import pickle
 import signal
@@ -27,9 +35,11 @@ import struct
 import subprocess
 import sys
 import threading
+import time
 from contextlib import nullcontext
 from pathlib import Path
 
+from skyscout.sim.core.processes import python_child_argv
 from skyscout.sim.viz import recording as viz
 from skyscout.sim.viz.recording import temporary_path
 
@@ -37,7 +47,10 @@ from skyscout.sim.viz.recording import temporary_path
 JOBS = ("log_flight_recording", "log_plan_recording")
 MAGIC = b"SKYREC1\n"
 _HEADER = struct.Struct(">Q")
-DEFAULT_TIMEOUT_S = 300.0  # for one recording, hand-over included (a 150 s flight takes ~0.03 s)
+DEFAULT_TIMEOUT_S = 120.0  # for the writer to warm up (import Rerun: ~0.4 s) and take the data
+REPLY_TIMEOUT_S = 5.0  # once it has the data: logging a 150 s flight takes ~0.03 s
+REPLY_S_PER_BYTE = 1.0 / 10e6  # and 1 s more per 10 MB handed over (a 150 s flight is ~3 MB)
+PARENT_POLL_S = 0.2  # how often the writer checks that its parent is still there
 
 
 class RecordingError(Exception):
@@ -83,18 +96,18 @@ class RecordingWriter:
     removes its temporary file: an interrupted command leaves no recording behind.
     """
 
-    def __init__(self, timeout_s: float = DEFAULT_TIMEOUT_S) -> None:
+    def __init__(self, timeout_s: float = DEFAULT_TIMEOUT_S, reply_timeout_s: float = REPLY_TIMEOUT_S) -> None:
         self.timeout_s = float(timeout_s)
+        self.reply_timeout_s = float(reply_timeout_s)
         self._proc: subprocess.Popen | None = None
         self._job: dict | None = None
         self._next_id = 0
+        self._ready = False  # whether the writer said it is warm
         self.in_process = False  # whether the last recording fell back to this process
         _reap()
-        # -P: the current folder is not put first on the child's path; it gets this process's
-        # path instead, so it imports this very sim package whatever the folder or install
-        code = ("import sys, json; sys.path[:] = json.loads(sys.argv[1]); "
-                "from sim.viz.writer import main; main()")
-        argv = [sys.executable, "-P", "-c", code, json.dumps([p for p in sys.path if isinstance(p, str)])]
+        # the child imports this very package whatever its current folder (sim.core.processes)
+        # and is told our pid, so it can tell when we are gone
+        argv = python_child_argv("from skyscout.sim.viz.writer import main; main()", str(os.getpid()))
         kwargs = {"process_group": 0} if os.name == "posix" else {
             "creationflags": getattr(subprocess, "CREATE_NEW_PROCESS_GROUP", 0)}  # Ctrl-C is ours to handle
         try:
@@ -121,6 +134,7 @@ class RecordingWriter:
         except Exception:  # noqa: BLE001 - unpicklable data: log it here, the writer stays usable
             return
         state["sent"] = True
+        state["bytes"] = len(payload)
 
         def send() -> None:
             try:
@@ -149,20 +163,36 @@ class RecordingWriter:
         return run_in_process(state["name"], state["kwargs"])
 
     def _reply(self, state: dict):
-        """(status, payload) from the writer, or None after stopping it (dead, stuck, garbled)."""
+        """(status, payload) from the writer, or None after stopping it (dead, stuck, garbled).
+
+        The writer has timeout_s to warm up and take the data; once it has all of it, it must
+        answer within reply_timeout_s (+ REPLY_S_PER_BYTE per byte handed over)."""
         box: dict = {}
+        ready = threading.Event()
+        if self._ready:
+            ready.set()
 
         def receive() -> None:
             try:
-                box["reply"] = pickle.loads(_read_frame(self._proc.stdout))
+                while True:
+                    frame = pickle.loads(_read_frame(self._proc.stdout))
+                    if frame == (0, "ready", None) and not ready.is_set():
+                        ready.set()
+                        continue
+                    box["reply"] = frame
+                    return
             except Exception as exc:  # noqa: BLE001 - EOF, a foreign frame, a bad pickle
                 box["error"] = exc
 
         sender = state["sender"]
         receiver = threading.Thread(target=receive, name="skyscout-recording-receiver", daemon=True)
         receiver.start()
+        t0 = time.monotonic()
         sender.join(self.timeout_s)
-        receiver.join(self.timeout_s)
+        ready.wait(max(0.0, self.timeout_s - (time.monotonic() - t0)))
+        self._ready = ready.is_set()
+        if not sender.is_alive() and self._ready:
+            receiver.join(self.reply_timeout_s + REPLY_S_PER_BYTE * state.get("bytes", 0))
         reply = box.get("reply")
         if (receiver.is_alive() or sender.is_alive() or state["error"] is not None
                 or not (isinstance(reply, tuple) and len(reply) == 3 and reply[0] == state["id"])):
@@ -252,8 +282,51 @@ def error_reason(exc: Exception) -> str:
     return f"{type(exc).__name__}: {exc}"
 
 
+_PENDING: dict = {}  # the temporary file of the recording the writer is writing: {"tmp": Path}
+
+
+def _remove_pending_temp() -> None:
+    tmp = _PENDING.get("tmp")
+    if tmp is not None:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+
+
+def _parent_gone(parent_pid: int) -> None:
+    """The command that started us is gone: remove the recording being written, and exit."""
+    _remove_pending_temp()
+    os._exit(1)
+
+
+def _die_with_parent(parent_pid: int | None) -> None:
+    """End this process when parent_pid (the command) ends: PR_SET_PDEATHSIG with SIGTERM on
+    Linux, and a thread that polls getppid() every PARENT_POLL_S everywhere. Both remove the
+    pending recording's temporary file first."""
+    if parent_pid is None:
+        return
+    signal.signal(signal.SIGTERM, lambda signum, frame: _parent_gone(parent_pid))
+    if sys.platform.startswith("linux"):
+        try:
+            ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGTERM), 0, 0, 0)  # 1: PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent_pid:  # the command died before we could ask
+        _parent_gone(parent_pid)
+
+    def watch() -> None:
+        while True:
+            time.sleep(PARENT_POLL_S)
+            if os.getppid() != parent_pid:
+                _parent_gone(parent_pid)
+
+    threading.Thread(target=watch, name="skyscout-writer-parent-watch", daemon=True).start()
+
+
 def _serve(inp, out) -> None:
-    """The writer's loop: warm up, then run requests until None, end of input or a bad frame."""
+    """The writer's loop: warm up, say ready, then run requests until None, end of input or a
+    bad frame."""
     try:
         # what unpickling a request needs (zones, plans, the trajectory: numpy only; the scene
         # stands in for the scenario, whose pydantic models would cost ~0.15 s more), then Rerun
@@ -262,6 +335,10 @@ def _serve(inp, out) -> None:
         viz.warm_up()
     except Exception:  # noqa: BLE001 - every job will report the same problem
         pass
+    try:
+        _write_frame(out, pickle.dumps((0, "ready", None), protocol=pickle.HIGHEST_PROTOCOL))
+    except OSError:
+        return
     while True:
         try:
             request = pickle.loads(_read_frame(inp))
@@ -273,9 +350,13 @@ def _serve(inp, out) -> None:
         try:
             if job not in JOBS:
                 raise ValueError(f"unknown recording job {job!r}")
+            if kwargs.get("path") is not None:
+                _PENDING["tmp"] = temporary_path(Path(kwargs["path"]), os.getpid())
             reply = (job_id, "ok", str(_run(job, kwargs)))
         except Exception as exc:  # noqa: BLE001 - sent back as the reason
             reply = (job_id, "error", error_reason(exc))
+        finally:
+            _PENDING.pop("tmp", None)
         try:
             _write_frame(out, pickle.dumps(reply, protocol=pickle.HIGHEST_PROTOCOL))
         except OSError:  # the command is gone: nobody to tell
@@ -283,7 +364,9 @@ def _serve(inp, out) -> None:
 
 
 def main() -> None:
+    """The writer process: argv[1] is the command's pid (it dies with it)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the command's to handle; it stops us
+    _die_with_parent(int(sys.argv[1]) if len(sys.argv) > 1 and sys.argv[1].isdigit() else None)
     try:
         os.nice(10)  # when the cores are contended, the command (plan, flight, outputs) goes first
     except (AttributeError, OSError):

@@ -199,3 +199,107 @@ def test_output_path_problems(tmp_path):
     if sys.platform.startswith("linux"):
         assert output_path_problem("/proc/skyscout/f.rrd").startswith("cannot write in /proc")
         assert output_path_problem("/dev/null") == "is not a regular file (a device or a pipe)"
+
+
+SLOW_MODULE = '''import os, time
+
+
+class Slow:
+    """A metric value that takes an hour to print in any process but the one that made it."""
+
+    def __init__(self):
+        self.pid = os.getpid()
+
+    def __format__(self, spec):
+        if os.getpid() != self.pid:
+            time.sleep(3600)
+        return "slow"
+'''
+
+
+def _gone(pid: int) -> bool:
+    """Whether pid has exited (a zombie no init reaps counts as exited)."""
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] in ("Z", "X")
+    except FileNotFoundError:
+        return True
+    except OSError:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return True
+        return False
+
+
+def test_the_wait_after_the_data_is_handed_over_is_short(tmp_path, flight, monkeypatch):
+    """GIVEN a writer that has the data but does not answer (stuck in its recording, as on a full
+    disk) WHEN the command waits THEN it stops the writer after reply_timeout_s (not the hand-over
+    timeout), and logs the recording itself."""
+    (tmp_path / "slowval.py").write_text(SLOW_MODULE)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    import slowval
+
+    out = tmp_path / "out"
+    with RecordingWriter(timeout_s=600.0, reply_timeout_s=0.5) as writer:
+        proc = writer._proc
+        writer.submit("log_flight_recording", **{**_job(flight, out / "f.rrd"), "metrics": {"x": slowval.Slow()}})
+        t0 = time.monotonic()
+        path = writer.wait()
+        assert writer.in_process and proc.poll() is not None
+        assert time.monotonic() - t0 < 60.0  # the hour-long job was not waited for
+    assert _rerun("rrd", "verify", str(path)).returncode == 0
+    assert sorted(p.name for p in out.iterdir()) == ["f.rrd"]
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_the_writer_dies_with_its_command_and_leaves_no_temporary_file(tmp_path):
+    """GIVEN a command whose writer is in the middle of a recording WHEN the command is killed
+    with SIGKILL THEN the writer goes away too and removes its temporary file."""
+    (tmp_path / "slowval.py").write_text(SLOW_MODULE)
+    out = tmp_path / "out"
+    code = f"""
+import sys
+sys.path.insert(0, {str(tmp_path)!r})
+import slowval
+from skyscout.sim.config.scenario import SCENARIO_DIR, load_scenario
+from skyscout.sim.flight.fly import fly_scenario
+from skyscout.sim.viz.writer import RecordingWriter
+sc = load_scenario(SCENARIO_DIR / "map1-heading0.yaml").with_overrides({{"duration_s": 5.0, "plant": "linear"}})
+f = fly_scenario(sc)
+w = RecordingWriter()
+w.submit("log_flight_recording", path={str(out / 'f.rrd')!r}, sc=f.scenario, traj=f.trajectory, plan=f.plan,
+         metrics={{"x": slowval.Slow()}})
+print(w._proc.pid, flush=True)
+w.wait()
+"""
+    command = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    try:
+        writer_pid = int(command.stdout.readline())
+        deadline = time.monotonic() + 120.0
+        while not (out / f"f.rrd.{writer_pid}.tmp").exists():  # the writer is in the recording
+            assert time.monotonic() < deadline, "the writer never started the file"
+            time.sleep(0.01)
+    finally:
+        command.kill()
+        command.wait()
+    deadline = time.monotonic() + 60.0
+    while not _gone(writer_pid):
+        if time.monotonic() > deadline:
+            os.kill(writer_pid, signal.SIGKILL)
+            pytest.fail("the writer outlived its command")
+        time.sleep(0.01)
+    assert list(out.iterdir()) == []
+
+
+def test_the_writer_runs_the_package_whatever_the_current_folder(tmp_path, flight, monkeypatch):
+    """GIVEN a current folder away from the checkout, holding a planted `skyscout/` and `sim/`
+    package THEN the writer process still imports the real package and writes the recording."""
+    for pkg in ("skyscout", "sim"):
+        (tmp_path / pkg).mkdir()
+        (tmp_path / pkg / "__init__.py").write_text("raise SystemExit(7)\n")
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "path", [""] + sys.path)
+    with RecordingWriter() as writer:
+        writer.submit("log_flight_recording", **_job(flight, tmp_path / "out" / "f.rrd"))
+        assert writer.wait().exists() and not writer.in_process

@@ -1,5 +1,5 @@
 """`skyscout fly SCENARIO`: plan (mission 4), fly closed loop, write metrics.json, trajectory.csv,
-plan.json and the recording asked for; exit 0 when the scenario's expectations held."""
+plan.json and the recording and picture asked for; exit 0 when the scenario's expectations held."""
 
 from __future__ import annotations
 
@@ -103,11 +103,12 @@ def run(args) -> int:
         out = out_folder(args, Path("out") / sc.name, sc.name)
         announce_compile()
         result = fly_trimmed(sc, plant=args.plant, seed=args.seed)
-        recording_error = write_command_outputs(result, out, args.rrd, writer)
+        recording_error = write_command_outputs(result, out, args.rrd, writer, png=args.png)
     print(summary(result))
     for line in result.failures:
         print(f"  FAILED {line}")
     print(f"  outputs: {out}/metrics.json, trajectory.csv" + (", plan.json" if result.plan is not None else "")
+          + (f"; picture: {args.png}" if args.png else "")
           + (f"; recording: {args.rrd}" if args.rrd and recording_error is None else ""))
     sys.stdout.flush()
     if recording_error is not None:

@@ -77,7 +77,7 @@ _EXAMPLES = {
     "plan": "  skyscout plan map1-heading0 --json plan.json --png plan.png\n"
             "  skyscout plan map2-heading30 --qgc map2.plan --wpl map2.waypoints\n"
             "  skyscout plan my-site.yaml --planner standard --rrd plan.rrd --search-tree",
-    "fly": "  skyscout fly map1-heading0 --out out/map1 --rrd out/map1/flight.rrd\n"
+    "fly": "  skyscout fly map1-heading0 --out out/map1 --rrd out/map1/flight.rrd --png out/map1/flight.png\n"
            "  skyscout fly wind-map1-from270-light --plant linear --seed 3",
     "campaign": "  skyscout campaign map1-wind --workers 2 --out out/map1-wind\n"
                 "  skyscout campaign map1-wind --out out/map1-wind --resume\n"
@@ -142,6 +142,10 @@ def _build_parser() -> argparse.ArgumentParser:
     fl.add_argument("--out", type=Path, default=None, metavar="DIR",
                     help="output folder for metrics.json, trajectory.csv, plan.json (default out/<scenario name>)")
     fl.add_argument("--rrd", type=Path, default=None, metavar="FILE", help="write a Rerun recording of the flight")
+    fl.add_argument("--png", type=Path, default=None, metavar="FILE",
+                    help="draw the flight: the track over the map (zones raw and inflated, the plan, the standard A* "
+                         "path, start, goal, wind) and time histories of bank, altitude, airspeed, cross-track error "
+                         "and surfaces")
     fl.add_argument("--force", action="store_true", help=_FORCE_HELP)
 
     ca = _command(sub, "campaign", "fly a wind Monte-Carlo campaign and judge it by its criteria")
@@ -233,7 +237,7 @@ def announce_compile() -> None:
 # the output options of each command, and whether each names a folder (True) or a file
 _OUTPUTS = {
     "plan": (("json", False), ("png", False), ("qgc", False), ("wpl", False), ("rrd", False)),
-    "fly": (("out", True), ("rrd", False)),
+    "fly": (("out", True), ("rrd", False), ("png", False)),
     "replay": (("out", True), ("rrd", False)),
     "campaign": (("out", True),),
     "fidelity": (("json", False), ("png", False)),

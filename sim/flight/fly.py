@@ -29,6 +29,7 @@ from skyscout.sim.loop import metrics as M
 from skyscout.sim.loop.closed_loop import CONTROL_DT_S, FlightSetup, run
 from skyscout.sim.plants.jsbsim.plant import BuiltinTurbulence, JsbsimPlant
 from skyscout.sim.plants.linear.plant import LinearPlant
+from skyscout.sim.viz.flight_plot import draw_flight
 from skyscout.sim.viz.recording import RecordingScene
 from skyscout.sim.viz.writer import RecordingError, error_reason, run_in_process
 
@@ -201,9 +202,10 @@ def _no_path_result(sc: Scenario, plant_name: str, seed: int, plan, wall_s: floa
 
 
 def write_flight_outputs(result: FlightResult, out_dir: str | Path, rrd: str | Path | None = None,
-                         writer=None) -> Path:
+                         writer=None, png: str | Path | None = None) -> Path:
     """DIR/metrics.json (the metrics under the scenario's name), DIR/trajectory.csv, DIR/plan.json
-    (removed when the flight has no plan), and the recording rrd, each atomically.
+    (removed when the flight has no plan), the recording rrd and the picture png
+    (sim.viz.flight_plot), each atomically.
 
     writer: a sim.viz.writer.RecordingWriter started with the command, which writes the recording
     on another core while the files are written here (without one it is logged here). If the
@@ -213,9 +215,10 @@ def write_flight_outputs(result: FlightResult, out_dir: str | Path, rrd: str | P
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     job = error = None
+    standard = _standard_plan(result) if (rrd is not None or png is not None) else None
     if rrd is not None:
         try:
-            job = _recording_job(result, rrd)
+            job = _recording_job(result, rrd, standard)
         except Exception as exc:  # noqa: BLE001 - reported as one line; the other outputs still come
             error = RecordingError(error_reason(exc))
         else:
@@ -226,6 +229,8 @@ def write_flight_outputs(result: FlightResult, out_dir: str | Path, rrd: str | P
         write_json_atomic(out / "plan.json", result.plan.to_document())
     else:  # an earlier flight's plan (another mission, or --force) must not pass for this one's
         (out / "plan.json").unlink(missing_ok=True)
+    if png is not None:  # drawn while the writer writes the recording
+        draw_flight_result(png, result, standard)
     if job is not None:
         try:
             if writer is not None:
@@ -241,12 +246,31 @@ def write_flight_outputs(result: FlightResult, out_dir: str | Path, rrd: str | P
     return out
 
 
-def _recording_job(result: FlightResult, rrd: str | Path) -> dict:
-    """log_flight_recording's arguments for a flight (the standard A* path drawn beside the plan)."""
+def _standard_plan(result: FlightResult):
+    """The standard A* plan drawn beside the flown one (None without a goal)."""
+    if result.standard is None and result.scenario.spec.goal is not None:
+        return plan_scenario(result.scenario, "standard")
+    return result.standard
 
-    standard = result.standard
-    if standard is None and result.scenario.spec.goal is not None:
-        standard = plan_scenario(result.scenario, "standard")
+
+def draw_flight_result(png: str | Path, result: FlightResult, standard=None) -> Path:
+    """The picture of a flight (sim.viz.flight_plot.draw_flight) at png; standard: the standard
+    A* plan to draw beside the plan (None: planned here when the scenario has a goal)."""
+    wind = result.scenario.spec.wind.params()
+    m = result.metrics
+    return draw_flight(png, result.trajectory, RecordingScene.of(result.scenario), plan=result.plan,
+                       standard=standard if standard is not None else _standard_plan(result),
+                       replans=result.replans, threats=result.threats, wind_speed_mps=wind.speed_mps,
+                       wind_from_rad=wind.from_rad,
+                       title=f"{result.scenario.name} [{result.plant}, seed {result.seed}]: {m['status']}"
+                             + ("" if result.passed else f", {len(result.failures)} expectation(s) failed"))
+
+
+def _recording_job(result: FlightResult, rrd: str | Path, standard=None) -> dict:
+    """log_flight_recording's arguments for a flight (the standard A* path drawn beside the plan;
+    None: planned here when the scenario has a goal)."""
+
+    standard = standard if standard is not None else _standard_plan(result)
     return dict(path=Path(rrd), sc=RecordingScene.of(result.scenario), traj=result.trajectory, plan=result.plan,
                 standard=standard, metrics=result.metrics,
                 recording_id=f"{result.scenario.name}-{result.plant}-seed{result.seed}",
@@ -277,11 +301,11 @@ def default_output_folder(out: Path) -> Path:
     return out
 
 
-def write_command_outputs(result: FlightResult, out: Path, rrd, writer):
+def write_command_outputs(result: FlightResult, out: Path, rrd, writer, png=None):
     """write_flight_outputs for a command: the RecordingError if the recording failed, else None."""
 
     try:
-        write_flight_outputs(result, out, rrd=rrd, writer=writer)
+        write_flight_outputs(result, out, rrd=rrd, writer=writer, png=png)
     except RecordingError as exc:
         return exc
     return None

@@ -60,15 +60,39 @@ def draw_plan(path_png, world: NoFlyMap, params: PlannerParams, result: PlanResu
     import matplotlib.pyplot as plt  # heavy (matplotlib 0.55 s): imported only where it is used
 
     fig, ax = plt.subplots(figsize=(8, 8))
+    shown = plot_plan(ax, world, params.margin_m, result, standard)
+    if shown is not None:
+        status = "" if shown.status == "ok" else f" ({shown.status}: {shown.reason})"
+        ax.set_title(
+            (title + " " if title else "")
+            + f"{shown.planner} A*, {1e3 * shown.plan_time_s:.1f} ms, {shown.expansions} expansions{status}",
+            fontsize=9,
+        )
+    else:
+        ax.set_title(title, fontsize=9)
+    ax.legend(loc="upper left", fontsize=7, framealpha=0.8)
+    fig.tight_layout()
+    try:
+        save_figure_atomic(fig, Path(path_png), dpi=110)
+    finally:
+        plt.close(fig)
+
+
+def plot_plan(ax, world: NoFlyMap, margin_m: float, result: PlanResult | None,
+              standard: PlanResult | None = None) -> PlanResult | None:
+    """Draw the plan picture's map on a matplotlib Axes (east x, north y [m], equal aspect): the
+    extent, the zones raw and inflated by margin_m [m], the expanded nodes, the standard path
+    with its unflyable corners, the modified path with arc centres and waypoints, start and goal.
+    The plan whose search is shown (result, else standard), for the caller's title."""
     ext = np.asarray(world.extent_ne_m, dtype=float)
     ax.plot([ext[0, 1], ext[1, 1], ext[1, 1], ext[0, 1], ext[0, 1]],
             [ext[0, 0], ext[0, 0], ext[1, 0], ext[1, 0], ext[0, 0]], color="0.3", lw=1)
     for k, z in enumerate(world.zones):
         raw = _zone_outline(z)
         ax.fill(raw[:, 1], raw[:, 0], color="tab:red", alpha=0.35, lw=0, label="no-fly zone" if k == 0 else None)
-        inf = _inflated_outline(z, params.margin_m)
+        inf = _inflated_outline(z, margin_m)
         ax.plot(inf[:, 1], inf[:, 0], color="tab:red", lw=0.8, ls="--",
-                label=f"inflated by {params.margin_m:g} m" if k == 0 else None)
+                label=f"inflated by {margin_m:g} m" if k == 0 else None)
     shown = result if result is not None else standard
     if shown is not None and shown.expanded_ne_m is not None and len(shown.expanded_ne_m):
         e = shown.expanded_ne_m
@@ -104,19 +128,5 @@ def draw_plan(path_png, world: NoFlyMap, params: PlannerParams, result: PlanResu
     ax.set_aspect("equal")
     ax.set_xlabel("east [m]")
     ax.set_ylabel("north [m]")
-    if shown is not None:
-        status = "" if shown.status == "ok" else f" ({shown.status}: {shown.reason})"
-        ax.set_title(
-            (title + " " if title else "")
-            + f"{shown.planner} A*, {1e3 * shown.plan_time_s:.1f} ms, {shown.expansions} expansions{status}",
-            fontsize=9,
-        )
-    else:
-        ax.set_title(title, fontsize=9)
-    ax.legend(loc="upper left", fontsize=7, framealpha=0.8)
     ax.grid(True, lw=0.3)
-    fig.tight_layout()
-    try:
-        save_figure_atomic(fig, Path(path_png), dpi=110)
-    finally:
-        plt.close(fig)
+    return shown

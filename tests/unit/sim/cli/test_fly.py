@@ -145,3 +145,21 @@ def test_replay_out_follows_the_same_rule(campaign_dir, tmp_path, capsys):
     assert main(["replay", str(campaign_dir), "--run", "0", "--out", str(out)]) == 2
     assert _problems(capsys)[0].startswith("--out: holds the outputs of another scenario, 'other'")
     assert main(["replay", str(campaign_dir), "--run", "0", "--out", str(out), "--force"]) in (0, 1)
+
+
+def test_png_draws_the_flight_and_is_checked_with_the_other_outputs_before_any_work(tmp_path, capsys):
+    a = _scenario(tmp_path, "short-a")
+    out = tmp_path / "out"
+    png = out / "flight.png"
+    assert main(["fly", str(a), "--out", str(out), "--png", str(png)]) == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert f"picture: {png}" in capsys.readouterr().out
+    # GIVEN outputs that would clash or cannot be written WHEN fly starts THEN one line each, exit 2
+    (tmp_path / "a_file").write_text("x")
+    for png_arg, line in ((out / "metrics.json", "--png: names the same file as --out's metrics.json"),
+                          (tmp_path / "a_file" / "f.png", "--png: ")):
+        before = _snapshot(out)
+        assert main(["fly", str(a), "--out", str(out), "--png", str(png_arg)]) == 2
+        (problem,) = _problems(capsys)
+        assert problem.startswith(line), problem
+        assert _snapshot(out) == before

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 TWO_PI = 2.0 * math.pi
+DEG_PER_RAD = 180.0 / math.pi  # what math.degrees multiplies by, so arrays convert to the same bits
 
 # WGS-84 ellipsoid: these are the definition of the datum, not tunables.
 WGS84_A_M = 6378137.0
@@ -71,10 +72,12 @@ def llh_to_ned(lat_deg: float, lon_deg: float, alt_m: float, zero: ZeroLlh) -> t
 
 
 def ned_to_llh(north_m: float, east_m: float, down_m: float, zero: ZeroLlh) -> tuple[float, float, float]:
-    """Inverse of llh_to_ned: local NED [m] to latitude [deg], longitude [deg], height [m] MSL."""
-    lat = zero.lat_deg + math.degrees(north_m / (zero.meridian_radius_m + zero.alt_m))
+    """Inverse of llh_to_ned: local NED [m] to latitude [deg], longitude [deg], height [m] MSL.
+
+    Numbers or numpy arrays (whole trajectory columns, element for element the same values)."""
+    lat = zero.lat_deg + north_m / (zero.meridian_radius_m + zero.alt_m) * DEG_PER_RAD
     east_scale = (zero.prime_vertical_radius_m + zero.alt_m) * math.cos(math.radians(zero.lat_deg))
-    lon = _wrap_deg(zero.lon_deg + math.degrees(east_m / east_scale))
+    lon = _wrap_deg(zero.lon_deg + east_m / east_scale * DEG_PER_RAD)
     return lat, lon, zero.alt_m - down_m
 
 

@@ -9,7 +9,7 @@ from skyscout.sim.cli.main import announce_compile
 from skyscout.sim.config.scenario import load_scenario
 from skyscout.sim.core.files import write_json_atomic
 from skyscout.sim.core.resources import find_input
-from skyscout.sim.flight.mission_export import write_qgc_plan, write_wpl
+from skyscout.sim.flight.mission_export import plan_document, write_qgc_plan, write_wpl
 from skyscout.sim.flight.planning import plan_scenario, summary_line
 from skyscout.sim.viz.plan_plot import draw_plan
 from skyscout.sim.viz.recording import RecordingScene
@@ -33,7 +33,7 @@ def run(args) -> int:
             print(f"  {len(result.unflyable)} corner(s) of this path cannot be flown with R_min "
                   f"{sc.spec.planner.min_turn_radius_m:g} m")
         if args.json:
-            write_json_atomic(args.json, result.to_document())
+            write_json_atomic(args.json, plan_document(sc, result))
             print(f"  plan document: {args.json}")
         if result.status == "ok" and args.qgc:
             write_qgc_plan(args.qgc, sc, result)

@@ -30,6 +30,7 @@ from pydantic import (
 
 from skyscout.gnc import uplink
 from skyscout.gnc.autopilot import AutopilotGains
+from skyscout.gnc.frames import ZeroLlh
 from skyscout.gnc.guidance import GuidanceParams
 from skyscout.gnc.missions import OnboardConfig
 from skyscout.planner.astar import plan
@@ -519,6 +520,11 @@ class Scenario:
 
     def goal_ne_m(self) -> np.ndarray | None:
         return None if self.spec.goal is None else np.asarray(self.spec.goal.pos_ne_m, dtype=float)
+
+    def zero_llh(self) -> ZeroLlh:
+        """The origin of the local NED frame as geography (origin.lat_deg, lon_deg, alt_m MSL)."""
+        o = self.spec.origin
+        return ZeroLlh(o.lat_deg, o.lon_deg, o.alt_m)
 
     def goal_heading_rad(self) -> float | None:
         g = self.spec.goal

@@ -16,6 +16,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from skyscout.gnc.frames import ZeroLlh, ned_to_llh
 from skyscout.sim.core.files import write_text_atomic
 
 TRUTH_COLUMNS = (
@@ -33,6 +34,11 @@ NAV_COLUMNS = (
     "nav_airspeed_mps", "nav_alpha_rad", "nav_beta_rad", "nav_p_radps", "nav_q_radps", "nav_r_radps",
 )
 COLUMNS = TRUTH_COLUMNS + COMMAND_COLUMNS + GUIDANCE_COLUMNS + AIR_COLUMNS + NAV_COLUMNS
+# the truth position as geography, computed at output time from pos_n_m, pos_e_m, alt_m and the
+# scenario's zero LLH (gnc.frames.ned_to_llh); trajectory.csv's last columns
+GEO_COLUMNS = ("lat_deg", "lon_deg", "alt_msl_m")
+_CSV_FORMAT = "%.9g"
+_GEO_FORMATS = ("%.9f", "%.9f", _CSV_FORMAT)  # 1e-9 deg is 0.1 mm: the positions' own precision
 
 # One trajectory row: a value per column, under the column's name (the one statement of a row's
 # layout; the loop fills it by position with new_row for speed, tests read it back by name).
@@ -116,15 +122,28 @@ class Trajectory:
         names = [c for c in COLUMNS if c in self.columns] + [c for c in self.columns if c not in COLUMNS]
         return pd.DataFrame({c: np.asarray(self.columns[c], dtype=np.float64) for c in names})
 
-    def to_csv(self) -> str:
+    def geo_columns(self, zero: ZeroLlh) -> dict[str, np.ndarray]:
+        """GEO_COLUMNS of every row: latitude, longitude [deg] and height above mean sea level [m]
+        of the truth position, about zero (the scenario's origin)."""
+        lat, lon, alt = ned_to_llh(self.columns["pos_n_m"], self.columns["pos_e_m"], -self.columns["alt_m"], zero)
+        return dict(zip(GEO_COLUMNS, (np.asarray(lat, float), np.asarray(lon, float), np.asarray(alt, float))))
+
+    def to_csv(self, zero: ZeroLlh | None = None) -> str:
+        """COLUMNS as CSV, and after them GEO_COLUMNS when zero (the scenario's origin) is given."""
+        names, formats = list(COLUMNS), [_CSV_FORMAT] * len(COLUMNS)
+        values = [self.columns[c] for c in COLUMNS]
+        if zero is not None:
+            names += GEO_COLUMNS
+            formats += _GEO_FORMATS
+            values += list(self.geo_columns(zero).values())
         buf = io.StringIO()
-        buf.write(",".join(COLUMNS) + "\n")
-        data = np.column_stack([self.columns[c] for c in COLUMNS]) if len(self) else np.zeros((0, len(COLUMNS)))
-        np.savetxt(buf, data, delimiter=",", fmt="%.9g")
+        buf.write(",".join(names) + "\n")
+        data = np.column_stack(values) if len(self) else np.zeros((0, len(names)))
+        np.savetxt(buf, data, delimiter=",", fmt=formats)
         return buf.getvalue()
 
-    def write_csv(self, path: str | Path) -> Path:
-        return write_text_atomic(path, self.to_csv())
+    def write_csv(self, path: str | Path, zero: ZeroLlh | None = None) -> Path:
+        return write_text_atomic(path, self.to_csv(zero))
 
     @staticmethod
     def read_csv(path: str | Path) -> "Trajectory":

@@ -24,6 +24,7 @@ from skyscout.sim.core.trajectory import Trajectory
 from skyscout.sim.core.trajectory import Trajectory as T
 from skyscout.sim.environment.sensors import SensorSuite
 from skyscout.sim.environment.wind import WindField
+from skyscout.sim.flight.mission_export import plan_document
 from skyscout.sim.flight.planning import plan_scenario
 from skyscout.sim.loop import metrics as M
 from skyscout.sim.loop.closed_loop import CONTROL_DT_S, FlightSetup, run
@@ -224,9 +225,9 @@ def write_flight_outputs(result: FlightResult, out_dir: str | Path, rrd: str | P
         else:
             if writer is not None:
                 writer.submit("log_flight_recording", **job)
-    result.trajectory.write_csv(out / "trajectory.csv")
+    result.trajectory.write_csv(out / "trajectory.csv", zero=result.scenario.zero_llh())
     if result.plan is not None:
-        write_json_atomic(out / "plan.json", result.plan.to_document())
+        write_json_atomic(out / "plan.json", plan_document(result.scenario, result.plan))
     else:  # an earlier flight's plan (another mission, or --force) must not pass for this one's
         (out / "plan.json").unlink(missing_ok=True)
     if png is not None:  # drawn while the writer writes the recording

@@ -1,4 +1,5 @@
-"""A plan as a mission for other autopilots: QGroundControl's .plan JSON and MAVLink's QGC WPL 110.
+"""A plan as a mission for other autopilots: QGroundControl's .plan JSON and MAVLink's QGC WPL 110;
+and the plan document with the geography of its waypoints.
 
 The same flight as skyscout's mission 4, for ArduPilot or PX4 SITL and QGroundControl: a waypoint
 at every joint of the plan, arcs broken into waypoints at most ARC_STEP_RAD of turn apart (a
@@ -127,6 +128,18 @@ def wpl_text(sc: Scenario, plan) -> str:
         rows.append(f"{k}\t0\t{MAV_FRAME_GLOBAL_RELATIVE_ALT}\t{it.command}\t{p}\t{it.lat_deg:.8f}\t{it.lon_deg:.8f}\t"
                     f"{it.alt_rel_m:.3f}\t1")
     return "QGC WPL 110\n" + "\n".join(rows) + "\n"
+
+
+def plan_document(sc: Scenario, plan) -> dict:
+    """The plan document (plan --json, plan.json): plan.to_document() with every waypoint's
+    geography, `lat_deg`, `lon_deg` [deg] and `alt_msl_m` [m above mean sea level] at the
+    mission's target height, through the scenario's zero LLH."""
+    doc = plan.to_document()
+    zero, alt_m = sc.zero_llh(), float(sc.onboard_config().target_height_m)
+    for wp in doc["waypoints"]:
+        lat, lon, alt_msl = ned_to_llh(wp["pos_ne_m"][0], wp["pos_ne_m"][1], -alt_m, zero)
+        wp.update(lat_deg=lat, lon_deg=lon, alt_msl_m=alt_msl)
+    return doc
 
 
 def write_qgc_plan(path, sc: Scenario, plan) -> None:

@@ -63,3 +63,53 @@ def test_ned_from_frd_is_a_rotation_with_the_project_signs():
     assert (ned_from_frd(0.3, 0.0, 0.0) @ [0, 1, 0])[2] > 0.0
     # positive pitch = nose up: the body x axis points up (negative down)
     assert (ned_from_frd(0.0, 0.2, 0.0) @ [1, 0, 0])[2] < 0.0
+
+
+def _ecef_m(lat_deg: float, lon_deg: float, h_m: float) -> np.ndarray:
+    """WGS-84 geodetic to Earth-centred Earth-fixed [m] (the textbook formulae, written out here)."""
+    a, f = 6378137.0, 1.0 / 298.257223563
+    e2 = f * (2.0 - f)
+    lat, lon = math.radians(lat_deg), math.radians(lon_deg)
+    n = a / math.sqrt(1.0 - e2 * math.sin(lat) ** 2)
+    return np.array([(n + h_m) * math.cos(lat) * math.cos(lon), (n + h_m) * math.cos(lat) * math.sin(lon),
+                     (n * (1.0 - e2) + h_m) * math.sin(lat)])
+
+
+def _ned_by_ecef_m(lat_deg: float, lon_deg: float, h_m: float, zero: ZeroLlh) -> np.ndarray:
+    """North, east, down [m] of a point about zero, by the exact ECEF difference rotated to NED."""
+    d = _ecef_m(lat_deg, lon_deg, h_m) - _ecef_m(zero.lat_deg, zero.lon_deg, zero.alt_m)
+    la, lo = math.radians(zero.lat_deg), math.radians(zero.lon_deg)
+    ned_from_ecef = np.array([[-math.sin(la) * math.cos(lo), -math.sin(la) * math.sin(lo), math.cos(la)],
+                              [-math.sin(lo), math.cos(lo), 0.0],
+                              [-math.cos(la) * math.cos(lo), -math.cos(la) * math.sin(lo), -math.sin(la)]])
+    return ned_from_ecef @ d
+
+
+def test_metres_north_and_east_are_the_wgs84_degrees_at_the_site():
+    # GIVEN the thesis's site at 37.20 N, 12 m above MSL, and points a few metres away
+    for n, e, d in [(5.0, 0.0, 0.0), (0.0, 5.0, 0.0), (-3.0, 4.0, -2.0), (10.0, -10.0, 2.0)]:
+        lat, lon, h = ned_to_llh(n, e, d, ZERO)
+        # THEN the exact ECEF geometry puts them where they were (2e-5 m: the tangent plane drops
+        # below the ellipsoid by r^2 / 2R = 1.6e-5 m at r = 14 m, and its radii are the origin's)
+        np.testing.assert_allclose(_ned_by_ecef_m(lat, lon, h, ZERO), (n, e, d), atol=2e-5)
+    # AND 1 m north / east is 1 / (R_N + h0) and 1 / ((R_E + h0) cos lat) rad, the WGS-84 radii
+    s2 = math.sin(math.radians(37.20)) ** 2
+    e2 = (1.0 / 298.257223563) * (2.0 - 1.0 / 298.257223563)
+    r_n, r_e = 6378137.0 * (1 - e2) / (1 - e2 * s2) ** 1.5, 6378137.0 / math.sqrt(1 - e2 * s2)
+    lat, lon, _ = ned_to_llh(1.0, 1.0, 0.0, ZERO)
+    assert lat - ZERO.lat_deg == pytest.approx(math.degrees(1.0 / (r_n + 12.0)), rel=1e-9)
+    assert lon - ZERO.lon_deg == pytest.approx(math.degrees(1.0 / ((r_e + 12.0) * math.cos(math.radians(37.2)))),
+                                               rel=1e-9)
+
+
+def test_whole_columns_convert_to_the_same_bits_as_one_number_at_a_time():
+    """trajectory.csv's lat_deg/lon_deg/alt_msl_m convert whole columns; each value must be what
+    the per-number conversion (the mission exports') gives, bit for bit, and come back."""
+    rng = np.random.default_rng(3)
+    n, e, d = rng.normal(0.0, 2000.0, (3, 500))
+    for zero in (ZERO, ZeroLlh(-33.9, 179.99, 0.0)):  # and across the antimeridian
+        lat, lon, h = ned_to_llh(n, e, d, zero)
+        one = np.array([ned_to_llh(float(a), float(b), float(c), zero) for a, b, c in zip(n, e, d)])
+        np.testing.assert_array_equal(np.column_stack([lat, lon, h]), one)
+        back = np.array([llh_to_ned(float(a), float(b), float(c), zero) for a, b, c in zip(lat, lon, h)])
+        np.testing.assert_allclose(back, np.column_stack([n, e, d]), atol=1e-6)

@@ -163,3 +163,18 @@ def test_png_draws_the_flight_and_is_checked_with_the_other_outputs_before_any_w
         (problem,) = _problems(capsys)
         assert problem.startswith(line), problem
         assert _snapshot(out) == before
+
+
+def test_a_flights_trajectory_csv_ends_with_its_geography(tmp_path):
+    from skyscout.gnc.frames import ZeroLlh, ned_to_llh
+
+    out = tmp_path / "out"
+    assert main(["fly", str(_scenario(tmp_path, "short-a")), "--out", str(out)]) == 0
+    header, *rows = (out / "trajectory.csv").read_text().splitlines()
+    assert header.split(",")[-4:] == ["nav_r_radps", "lat_deg", "lon_deg", "alt_msl_m"]
+    names = header.split(",")
+    for line in rows[:: max(1, len(rows) // 5)]:
+        v = dict(zip(names, map(float, line.split(","))))
+        lat, lon, alt = ned_to_llh(v["pos_n_m"], v["pos_e_m"], -v["alt_m"], ZeroLlh(37.20, 126.83, 0.0))
+        # the positions are printed to 9 digits (~1e-5 m), the geography to 1e-9 deg
+        assert (v["lat_deg"], v["lon_deg"], v["alt_msl_m"]) == pytest.approx((lat, lon, alt), abs=2e-9)

@@ -65,3 +65,26 @@ def test_to_pandas_matches_the_csv_columns():
     df = traj.to_pandas()
     assert list(df.columns) == list(COLUMNS)
     assert all(np.array_equal(df[c].to_numpy(), traj[c]) for c in COLUMNS)
+
+
+def test_trajectory_csv_appends_the_geography_and_keeps_every_other_byte():
+    from skyscout.gnc.frames import ZeroLlh, ned_to_llh
+    from skyscout.sim.core.trajectory import GEO_COLUMNS
+
+    # GIVEN rows of random values and an origin 250 m above MSL
+    rng = np.random.default_rng(5)
+    traj = Trajectory.from_rows([tuple(rng.normal(0.0, 800.0, len(COLUMNS)).tolist()) for _ in range(40)])
+    zero = ZeroLlh(37.2, 126.83, 250.0)
+    # WHEN written with the origin THEN the three columns come last, after unchanged bytes
+    plain, geo = traj.to_csv().splitlines(), traj.to_csv(zero).splitlines()
+    assert geo[0] == plain[0] + ",lat_deg,lon_deg,alt_msl_m" and GEO_COLUMNS == ("lat_deg", "lon_deg", "alt_msl_m")
+    assert len(geo) == len(plain) == 41
+    for old, new in zip(plain[1:], geo[1:]):
+        assert new.startswith(old + ",") and new[len(old) + 1:].count(",") == 2
+    # AND they are the truth position's geography, to the 1e-9 deg (0.1 mm) they are printed with
+    values = np.array([[float(v) for v in line.split(",")[-3:]] for line in geo[1:]])
+    for k, row in enumerate(values):
+        lat, lon, alt = ned_to_llh(traj["pos_n_m"][k], traj["pos_e_m"][k], -traj["alt_m"][k], zero)
+        np.testing.assert_allclose(row[:2], (lat, lon), rtol=0, atol=6e-10)
+        assert row[2] == pytest.approx(250.0 + traj["alt_m"][k], rel=1e-8)  # %.9g, as alt_m itself
+    assert Trajectory.from_rows([]).to_csv(zero) == ",".join(COLUMNS + GEO_COLUMNS) + "\n"

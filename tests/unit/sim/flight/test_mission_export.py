@@ -95,3 +95,22 @@ def test_plan_command_writes_both_and_nothing_without_a_path(tmp_path, capsys):
     no_path = type("NoPath", (), {"status": "no_path", "segments": ()})()
     with pytest.raises(ValueError, match="no plan to export"):
         mx.mission_items(load_scenario(resources.scenario_dir() / "map2-heading30.yaml"), no_path)
+
+
+def test_plan_documents_give_every_waypoint_its_geography(tmp_path):
+    # GIVEN map II with its origin 250 m above MSL and a target height of 80 m
+    sc = load_scenario(resources.scenario_dir() / "map2-heading30.yaml").with_overrides(
+        {"origin": {"alt_m": 250.0}, "mission": {"target_height_m": 80.0}})
+    plan = plan_scenario(sc)
+    doc = mx.plan_document(sc, plan)
+    assert doc["segments"] == plan.to_document()["segments"] and len(doc["waypoints"]) == len(plan.waypoints)
+    for wp, w in zip(doc["waypoints"], plan.waypoints):
+        # THEN each converts back to its own north/east (the zero LLH of the scenario) at 250 + 80 m
+        assert {"lat_deg", "lon_deg", "alt_msl_m"} <= set(wp) and wp["alt_msl_m"] == pytest.approx(330.0)
+        n, e, d = llh_to_ned(wp["lat_deg"], wp["lon_deg"], wp["alt_msl_m"], _zero(sc))
+        np.testing.assert_allclose((n, e, d), (*w.pos_ne_m, -80.0), atol=1e-6)
+    # AND `plan --json` writes that document
+    assert main(["plan", "map2-heading30", "--json", str(tmp_path / "p.json")]) == 0
+    shipped = load_scenario(resources.scenario_dir() / "map2-heading30.yaml")
+    want = json.loads(json.dumps(mx.plan_document(shipped, plan_scenario(shipped))["waypoints"]))
+    assert json.loads((tmp_path / "p.json").read_text())["waypoints"] == want

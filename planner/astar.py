@@ -48,6 +48,7 @@ from skyscout.planner.path import (
     line_segment,
     path_cost,
     sample_path,
+    within_budget,
 )
 
 G_MPS2 = 9.80665
@@ -259,9 +260,20 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
     may still use it) when that grid distance says the other side could be cheaper, with at most
     1.5 x the expansions the first search took to its first path; the cheaper plan is returned
     (the weighted search commits to one side early). expansions and plan_time_s count both
-    searches, first_path_expansions is that of the search whose plan is returned."""
+    searches, first_path_expansions is that of the search whose plan is returned.
+
+    With params.max_expansions (a work budget) the plan does not depend on the machine's load, and
+    params.time_limit_s is a hard cap over the whole call, set-up included (planner.path.within_budget);
+    the document's budget says which limit bound the search."""
     kernels.warm_up()  # once per process, before the clock starts (see planner.kernels)
     t0 = time.perf_counter()
+    res = _plan(world, start, goal_ne_m, goal_heading_rad, params, t0)
+    return within_budget(res, params, time.perf_counter() - t0)
+
+
+def _plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | None, params: PlannerParams,
+          t0: float) -> PlanResult:
+    """plan's searches, its clock started at t0 [s] (time.perf_counter)."""
     su = _setup(world, start, goal_ne_m, goal_heading_rad, params, t0)
     if isinstance(su, PlanResult):
         return su

@@ -6,6 +6,7 @@ roll + = right turn. A path is a tuple of segments, each tangent to the next (G1
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -190,7 +191,11 @@ class PlannerParams:
     the grid distance says it may be cheaper (the cheaper plan is kept; up to twice the time);
     start_fan_m adds, from the start only, a minimum-radius turn then a straight line to every
     lattice point within that distance per axis [m] (0: off): the tangent-arc successors cannot
-    turn tightly, and the start heading is whatever the aircraft has."""
+    turn tightly, and the start heading is whatever the aircraft has.
+    max_expansions a work budget per plan (both searches together): the plan is then the best found
+    within it whatever the machine load, and time_limit_s is a hard wall-clock cap over the whole
+    call, set-up included (past it the result is no_path, never a plan cut short by the clock);
+    None: time_limit_s alone ends the search (anytime: the best plan found by then)."""
 
     grid_m: float = 20.0
     search_radius_m: float = 60.0
@@ -208,7 +213,7 @@ class PlannerParams:
     obstacle_aware: bool = True
     shortcut_tries: int = 3
     polish_expansions: int = 200
-    max_expansions: int | None = None  # deterministic work limit beside time_limit_s (simulation: reproducible)
+    max_expansions: int | None = None  # deterministic work budget; time_limit_s is then a hard cap (simulation)
     batch: int = 4
     alternative_route: bool = True
     start_fan_m: float = 100.0
@@ -262,6 +267,9 @@ class PlanResult:
     expanded_ne_m: np.ndarray | None = None
     unflyable: tuple = ()  # standard A*: (index, pos_ne_m, reason) per corner R_min cannot fly
     first_path_expansions: int = 0  # modified A*: expansions when its first complete path was found (then polished)
+    budget_expansions: int | None = None  # the work budget planned with (None: none)
+    time_limit_s: float | None = None  # the wall-clock limit planned with [s] (a hard cap with a budget)
+    bound_by: str | None = None  # which limit ended the search: "expansions", "time", or None (it ran its course)
 
     def to_document(self) -> dict:
         return {
@@ -274,7 +282,23 @@ class PlanResult:
             "cost": float(self.cost),
             "segments": [s.to_document() for s in self.segments],
             "waypoints": [w.to_document() for w in self.waypoints],
+            "budget": {"expansions": self.budget_expansions, "time_limit_s": self.time_limit_s,
+                       "bound_by": self.bound_by},
         }
+
+
+def within_budget(res: PlanResult, params: PlannerParams, elapsed_s: float) -> PlanResult:
+    """res with the budget it was planned with and the limit that bound it (budget_expansions,
+    time_limit_s, bound_by), after elapsed_s [s] of wall time. With a work budget
+    (params.max_expansions) the wall clock is a hard cap: past time_limit_s the result is no_path,
+    whatever was found, since a search cut short by the clock depends on the machine's load."""
+    cap, over = params.max_expansions, elapsed_s > params.time_limit_s
+    if cap is not None and over and res.status == "ok":
+        res = dataclasses.replace(res, status="no_path", reason=f"time limit {params.time_limit_s:g} s (the wall-clock "
+                                  f"cap over a budget of {cap} expansions) reached after {res.expansions} expansions",
+                                  plan_time_s=elapsed_s, length_m=0.0, cost=0.0, segments=(), waypoints=())
+    bound = "time" if over else ("expansions" if cap is not None and res.expansions >= cap else None)
+    return dataclasses.replace(res, budget_expansions=cap, time_limit_s=float(params.time_limit_s), bound_by=bound)
 
 
 def path_cost(segments, start_roll_rad: float, k_phi_m_per_rad: float) -> float:

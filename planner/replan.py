@@ -423,7 +423,7 @@ def replan(world: NoFlyMap, segments, seg_index: int, pos_ne_m, speed_mps: float
             if left <= 0.0:
                 break
             # the search's limit is checked per expansion; its last steps (shortcut pass) run past it
-            over = {"margin_m": m, "time_limit_s": rp.search_share * left}
+            over = {"margin_m": m, "time_limit_s": rp.search_share * left, "max_expansions": None}
         else:  # deterministic work budget; the wall limit is only a safety net far above it
             over = {"margin_m": m, "max_expansions": rp.budget_expansions,
                     "time_limit_s": max(1.0, 20.0 * rp.budget_s)}

@@ -3,10 +3,12 @@ limit, determinism and bad input. Frame (north, east) [m], heading clockwise fro
 
 import dataclasses
 import math
+import time
 
 import numpy as np
 import pytest
 
+from skyscout.planner import astar
 from skyscout.planner import geometry as geo
 from skyscout.planner.astar import plan, successor_offsets
 from skyscout.planner.map import CircleZone, NoFlyMap, PolygonZone, random_map
@@ -271,6 +273,62 @@ def test_work_limit_bounds_both_searches_together():
         assert r.expansions <= cap + 2 * (PARAMS.batch - 1)  # each search may finish its batch
     r = plan(world, start, goal, gh, dataclasses.replace(PARAMS, max_expansions=4))
     assert r.status == "no_path" and r.reason.startswith("work limit 4 expansions")
+
+
+def _doc_but_time(r):
+    d = r.to_document()
+    d.pop("plan_time_s")
+    return d
+
+
+def test_with_a_work_budget_the_plan_does_not_depend_on_the_wall_limit():
+    """Issue 18: the take-off plan was cut by the wall clock, so the plan (and a replay) depended on
+    the machine's load. GIVEN a work budget that binds (130 of the ~140 expansions the plan takes
+    unlimited) WHEN the same plan is made under wall limits from 1e-9 s to 100 s THEN each result
+    is the generous limit's plan exactly, or no_path by the documented wall-clock cap; the budget
+    in the plan document says which limit bound it."""
+    world, start, goal, gh = _benchmark_case(0)
+    budget = dataclasses.replace(PARAMS, max_expansions=130)
+    ref = plan(world, start, goal, gh, dataclasses.replace(budget, time_limit_s=100.0))
+    assert ref.status == "ok" and ref.bound_by == "expansions"
+    assert ref.to_document()["budget"] == {"expansions": 130, "time_limit_s": 100.0, "bound_by": "expansions"}
+    for limit in (1e-9, 1e-4, 1e-3, 0.01, 0.1, 1.0, 100.0, 100.0):
+        r = plan(world, start, goal, gh, dataclasses.replace(budget, time_limit_s=limit))
+        if r.status == "ok":
+            assert _doc_but_time(r) == dict(_doc_but_time(ref), budget=dict(ref.to_document()["budget"],
+                                                                           time_limit_s=limit))
+        else:
+            assert r.reason.startswith(f"time limit {limit:g} s") and r.bound_by == "time" and not r.segments
+    tiny = plan(world, start, goal, gh, dataclasses.replace(budget, time_limit_s=1e-9))
+    assert tiny.status == "no_path" and tiny.to_document()["budget"]["bound_by"] == "time"
+    free = plan(world, start, goal, gh, dataclasses.replace(PARAMS, time_limit_s=100.0))
+    assert free.status == "ok" and free.bound_by is None and free.to_document()["budget"]["expansions"] is None
+
+
+class _LateClock:
+    """time as planner.astar sees it, from the second reading on late_s [s] later: the machine
+    stalled after the compiled search (which reads the real clock) found its path."""
+
+    def __init__(self, late_s: float):
+        self._real, self._late_s, self.calls = time.perf_counter, late_s, 0
+
+    def perf_counter(self) -> float:
+        self.calls += 1
+        return self._real() + (0.0 if self.calls == 1 else self._late_s)
+
+
+def test_past_the_wall_cap_a_budgeted_plan_is_no_path_not_the_plan_found_by_then(monkeypatch):
+    """With a work budget the wall clock is a hard cap over the whole call: a plan that overran
+    it (here: the clock jumps 5 s after the search) is no_path, as a search the clock had cut
+    would be; without a budget the plan found is kept (anytime) and says the clock bound it."""
+    world, start, goal, gh = _benchmark_case(0)
+    monkeypatch.setattr(astar, "time", _LateClock(5.0))
+    r = plan(world, start, goal, gh, dataclasses.replace(PARAMS, max_expansions=10_000))
+    assert r.status == "no_path" and r.reason.startswith("time limit 1 s (the wall-clock cap over a budget of 10000")
+    assert r.bound_by == "time" and r.segments == () and r.expansions > 0
+    monkeypatch.setattr(astar, "time", _LateClock(5.0))
+    anytime = plan(world, start, goal, gh, PARAMS)
+    assert anytime.status == "ok" and anytime.bound_by == "time"
 
 
 def test_start_fan_turns_tightly_where_the_lattice_cannot():

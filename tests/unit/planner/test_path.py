@@ -89,7 +89,8 @@ def test_plan_document_keys_and_json():
     r = PlanResult("ok", None, "modified", 0.01, 3, 40.0, 50.0, segs, wps, None)
     doc = json.loads(json.dumps(r.to_document()))
     assert set(doc) == {"status", "reason", "planner", "plan_time_s", "expansions", "length_m", "cost", "segments",
-                        "waypoints"}
+                        "waypoints", "budget"}
+    assert doc["budget"] == {"expansions": None, "time_limit_s": None, "bound_by": None}
     assert set(doc["segments"][0]) == {"kind", "start_ne_m", "end_ne_m", "start_heading_rad", "end_heading_rad",
                                        "center_ne_m", "radius_m", "length_m", "roll_rad"}
     assert doc["segments"][0]["center_ne_m"] is None and doc["segments"][0]["radius_m"] is None

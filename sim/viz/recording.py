@@ -3,7 +3,9 @@
 World: local NED logged as `rr.ViewCoordinates.FRD` on "world" (x north, y east, z down; Rerun's
 RIGHT_HAND_Z_DOWN is right-back-down, not NED), so z = -alt_m. Body shapes are in FRD. Time
 series use the timeline "sim_time" (duration, seconds) and whole-column `send_columns`; angles are
-shown in degrees, and every series entity carries its unit in its name. Entity tree: docs/recordings.md.
+shown in degrees, and every series entity carries its unit in its name. The same track, map and
+plans are also logged on "geo" as latitude/longitude (EPSG:4326, through the scenario's zero LLH)
+for the map view. Entity tree: docs/recordings.md.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from skyscout.gnc.frames import ZeroLlh, ned_to_llh
 from skyscout.planner.map import CircleZone
 from skyscout.planner.path import sample_path
 from skyscout.sim.core.trajectory import Event, Trajectory
@@ -34,6 +37,7 @@ _STANDARD = (200, 120, 255, 255)
 _TRACK = (60, 140, 255, 255)
 _SHADOW = (60, 140, 255, 90)
 _AIRCRAFT = (250, 250, 250, 255)
+_AIRCRAFT_ON_MAP = (20, 20, 20, 255)  # dark: map tiles are light
 _TARGET = (255, 230, 0, 255)
 _WIND = (120, 220, 255, 255)
 _PASS = (60, 200, 90, 200)
@@ -420,7 +424,8 @@ class RecordingScene:
     so that the writer process (sim.viz.writer) need not import it.
 
     world: planner.map.NoFlyMap; start_ne_m / goal_ne_m: [north, east] [m] (goal None without
-    one); start_alt_m, terrain_alt_m: [m] up; margin_m: the planner's zone inflation [m]."""
+    one); start_alt_m, terrain_alt_m: [m] up; margin_m: the planner's zone inflation [m];
+    origin_llh: the zero LLH of the local frame (None: no geographic entities)."""
 
     name: str
     world: object
@@ -430,18 +435,20 @@ class RecordingScene:
     goal_ne_m: tuple[float, float] | None
     terrain_alt_m: float
     zone_names: tuple[str, ...]
+    origin_llh: tuple[float, float, float] | None = None  # zero LLH: lat [deg], lon [deg], alt [m MSL]
 
     @classmethod
     def of(cls, sc) -> "RecordingScene":
         """The scene of a sim.config.scenario.Scenario (a RecordingScene is returned as it is)."""
         if isinstance(sc, cls):
             return sc
-        goal = sc.goal_ne_m()
+        goal, o = sc.goal_ne_m(), sc.spec.origin
         return cls(name=sc.name, world=sc.world(), margin_m=float(sc.spec.planner.margin_m),
                    start_ne_m=tuple(float(v) for v in sc.spec.start.pos_ne_m), start_alt_m=float(sc.spec.start.alt_m),
                    goal_ne_m=None if goal is None else tuple(float(v) for v in np.asarray(goal).reshape(2)),
                    terrain_alt_m=float(sc.spec.map.terrain_alt_m),
-                   zone_names=tuple(z.name or f"zone {i}" for i, z in enumerate(sc.spec.map.no_fly)))
+                   zone_names=tuple(z.name or f"zone {i}" for i, z in enumerate(sc.spec.map.no_fly)),
+                   origin_llh=(float(o.lat_deg), float(o.lon_deg), float(o.alt_m)))
 
 
 def _log_start_goal(r: _Recording, scene: RecordingScene, alt_m: float) -> None:
@@ -521,7 +528,7 @@ _TABS = (
 
 
 def flight_blueprint():
-    """3D view (with the event log under it) beside tabs of time-series panels."""
+    """3D view (with the map view and the event log under it) beside tabs of time-series panels."""
     import rerun.blueprint as rrb  # heavy (rerun 0.49 s): imported only where it is used
 
     tabs = [rrb.Grid(*[rrb.TimeSeriesView(origin=f"series/{e}", name=e) for e in ents], name=title)
@@ -529,9 +536,10 @@ def flight_blueprint():
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(rrb.Spatial3DView(origin="world", name="world (N-E-D)"),
-                         rrb.Tabs(rrb.TextLogView(origin="events", name="events"),
-                                  rrb.TextDocumentView(origin="summary", name="metrics")),
-                         row_shares=[3, 1]),
+                         rrb.Horizontal(rrb.MapView(origin="geo", name="map (lat/lon)"),
+                                        rrb.Tabs(rrb.TextLogView(origin="events", name="events"),
+                                                 rrb.TextDocumentView(origin="summary", name="metrics"))),
+                         row_shares=[3, 2]),
             rrb.Tabs(*tabs),
             column_shares=[1, 1],
         ),
@@ -626,10 +634,63 @@ def log_flight_recording(path, sc, traj: Trajectory, plan=None, standard=None, m
         _log_threats(r, threats, scene.margin_m, scene.terrain_alt_m, plan_alt_m)
         if n:
             _log_flight_columns(r, traj, _drawing_scale(world.extent_ne_m), scene.terrain_alt_m)
+        if scene.origin_llh is not None:
+            plans = ([(t0_s, plan)] if plan is not None else []) + list(extra_plans)
+            _log_geo(r, scene, traj, plans, standard, threats)
         _log_events(r, traj.events)
         r.static("summary", rr.TextDocument(_metrics_markdown(scene.name, metrics, plan),
                                             media_type=rr.MediaType.MARKDOWN))
         return r.close()
+
+
+def lat_lon_deg(ne_m, zero: ZeroLlh) -> np.ndarray:
+    """(K,2) [north, east] [m] -> (K,2) [latitude, longitude] [deg] (EPSG:4326) about zero
+    (gnc.frames.ned_to_llh, the conversion of trajectory.csv's lat_deg/lon_deg)."""
+    ne = np.asarray(ne_m, dtype=float).reshape(-1, 2)
+    lat, lon, _ = ned_to_llh(ne[:, 0], ne[:, 1], 0.0, zero)
+    return np.column_stack([lat, lon])
+
+
+def _log_geo(r: _Recording, scene: RecordingScene, traj: Trajectory, plans, standard, threats) -> None:
+    """The flight on "geo" for the map view, as latitude/longitude: map extent, zones raw and
+    inflated, pop-up zones from when known, start and goal, each plan from when it became active
+    (plans: (t_s [s], PlanResult or segments)), the standard path, the track, the aircraft."""
+    rr = r.rr
+    zero = ZeroLlh(*scene.origin_llh)
+    ui = rr.components.Radius.ui_points
+
+    def strings(rings, color, width: float):
+        return rr.GeoLineStrings(lat_lon=[lat_lon_deg(g, zero) for g in rings], colors=[color] * len(rings),
+                                 radii=ui([width] * len(rings)))
+
+    r.static("geo/map/extent", strings([extent_ring_ne(scene.world.extent_ne_m)], _GROUND, 1.0))
+    zones = list(scene.world.zones)
+    for entity, margin, color in (("geo/map/no_fly", 0.0, _ZONE), ("geo/map/no_fly_inflated", scene.margin_m,
+                                                                    _ZONE_INFLATED)):
+        if zones:
+            r.static(entity, strings([zone_ring_ne(z, margin) for z in zones], color, 1.5))
+    known = []
+    for t_s, _name, zone in sorted(threats, key=lambda k: k[0]):
+        known.append(zone)
+        r.rec.set_time(TIMELINE, duration=float(t_s))
+        r.rec.log("geo/map/threats", strings([zone_ring_ne(z) for z in known], _ZONE, 1.5))
+        r.rec.log("geo/map/threats_inflated", strings([zone_ring_ne(z, scene.margin_m) for z in known],
+                                                      _ZONE_INFLATED, 1.5))
+    ends = [scene.start_ne_m] + ([scene.goal_ne_m] if scene.goal_ne_m is not None else [])
+    r.static("geo/plan/start_goal", rr.GeoPoints(lat_lon=lat_lon_deg(ends, zero), colors=[_PLAN], radii=ui(5.0)))
+    for t_s, p in plans:
+        p = _as_plan(p)
+        if p.status == "ok" and p.segments:
+            r.rec.set_time(TIMELINE, duration=float(t_s))
+            r.rec.log("geo/plan/path", strings([plan_polyline_ne(p.segments)], _PLAN, 2.0))
+    r.rec.reset_time()
+    if standard is not None and standard.status == "ok" and standard.segments:
+        r.static("geo/standard/path", strings([plan_polyline_ne(standard.segments)], _STANDARD, 1.5))
+    if len(traj):
+        track = lat_lon_deg(traj.pos_ne_m(), zero)
+        r.static("geo/trajectory", rr.GeoLineStrings(lat_lon=[track], colors=[_TRACK], radii=ui(2.0)))
+        r.static("geo/aircraft", rr.GeoPoints.from_fields(colors=[_AIRCRAFT_ON_MAP], radii=ui(6.0)))
+        r.columns("geo/aircraft", traj["t_s"], rr.GeoPoints.columns(positions=track))
 
 
 def _log_threats(r: _Recording, threats, margin_m: float, ground_alt_m: float, top_alt_m: float) -> None:

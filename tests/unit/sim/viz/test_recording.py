@@ -517,3 +517,61 @@ def test_rerun_rrd_verify_accepts_every_recording(tmp_path, flight, map1, map1_p
     proc = subprocess.run(_rerun_cli() + ["rrd", "verify", *map(str, files)], capture_output=True, text=True,
                           timeout=60)
     assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+def _ne_of(lat_lon, zero) -> np.ndarray:
+    """[lat, lon] [deg] points back to [north, east] [m] (gnc.frames.llh_to_ned)."""
+    from skyscout.gnc.frames import llh_to_ned
+
+    return np.array([llh_to_ned(la, lo, zero.alt_m, zero)[:2] for la, lo in lat_lon])
+
+
+def test_the_map_view_has_the_track_map_and_plans_in_latitude_longitude(flight, map1, map1_plan):
+    # GIVEN the flight recorded WHEN its geo entities are read back
+    from skyscout.gnc.frames import ned_to_llh
+
+    path, traj = flight
+    zero = map1.zero_llh()
+    # THEN the track is every truth position, as trajectory.csv's lat_deg/lon_deg (float64, exact)
+    (track,) = _static(path, "/geo/trajectory", "GeoLineStrings:line_strings")
+    lat, lon, _ = ned_to_llh(traj["pos_n_m"], traj["pos_e_m"], 0.0, zero)
+    np.testing.assert_array_equal(np.array(track), np.column_stack([lat, lon]))
+    np.testing.assert_allclose(_ne_of(track[::50], zero), traj.pos_ne_m()[::50], atol=1e-6)
+    # AND the aircraft is a point per row at its sim_time
+    t, pts = _timed(path, "/geo/aircraft", "GeoPoints:positions")
+    np.testing.assert_allclose(t, traj["t_s"], atol=1e-9)
+    np.testing.assert_array_equal(np.array([p[0] for p in pts]), np.column_stack([lat, lon]))
+    # AND the zones (raw and inflated) and the extent lie where the 3D ones do
+    margin = map1.spec.planner.margin_m
+    for entity, want_m in (("/geo/map/no_fly", 0.0), ("/geo/map/no_fly_inflated", margin)):
+        rings = _static(path, entity, "GeoLineStrings:line_strings")
+        assert len(rings) == len(map1.world().zones)
+        for ring, zone in zip(rings, map1.world().zones):
+            one = NoFlyMap(map1.world().extent_ne_m, (zone,))
+            np.testing.assert_allclose(one.clearance_m(_ne_of(ring, zero)), want_m, atol=1e-5)
+    (extent,) = _static(path, "/geo/map/extent", "GeoLineStrings:line_strings")
+    np.testing.assert_allclose(_ne_of(extent, zero), viz.extent_ring_ne(map1.world().extent_ne_m), atol=1e-6)
+    start_goal = _static(path, "/geo/plan/start_goal", "GeoPoints:positions")
+    np.testing.assert_allclose(_ne_of(start_goal, zero), [map1.spec.start.pos_ne_m, map1.spec.goal.pos_ne_m],
+                               atol=1e-6)
+    # AND each plan from the time it became active (the take-off plan, then the two replans)
+    t, paths = _timed(path, "/geo/plan/path", "GeoLineStrings:line_strings")
+    np.testing.assert_allclose(t, [0.0, 7.5, 12.0], atol=1e-9)
+    d = distance_to_path(map1_plan.segments, _ne_of(paths[0][0], zero))
+    assert d.max() < 1e-5
+    # AND pop-up zones from when they became known
+    t, known = _timed(path, "/geo/map/threats", "GeoLineStrings:line_strings")
+    np.testing.assert_allclose(t, [7.5, 15.0], atol=1e-9)
+    assert [len(k) for k in known] == [1, 2]
+
+
+def test_the_default_blueprint_has_a_map_view_of_geo(flight):
+    reader = RrdReader(flight[0])
+    (bp,) = reader.blueprints()
+    views = {}
+    for chunk in reader.stream(store=bp).to_chunks():
+        rb = chunk.to_record_batch()
+        if "ViewBlueprint:space_origin" in rb.schema.names:
+            kind = rb.column("ViewBlueprint:class_identifier").to_pylist()[0][0]
+            views.setdefault(kind, set()).add(rb.column("ViewBlueprint:space_origin").to_pylist()[0][0])
+    assert views["Map"] == {"geo"} and views["3D"] == {"world"}

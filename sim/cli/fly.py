@@ -1,5 +1,6 @@
-"""`skyscout fly SCENARIO`: plan (mission 4), fly closed loop, write metrics.json, trajectory.csv,
-plan.json and the recording and picture asked for; exit 0 when the scenario's expectations held."""
+"""`skyscout fly SCENARIO`: plan (mission 4), fly closed loop, write metrics.json, trajectory.csv
+and .parquet, plan.json and the recording and picture asked for; exit 0 when the scenario's
+expectations held."""
 
 from __future__ import annotations
 
@@ -107,7 +108,8 @@ def run(args) -> int:
     print(summary(result))
     for line in result.failures:
         print(f"  FAILED {line}")
-    print(f"  outputs: {out}/metrics.json, trajectory.csv" + (", plan.json" if result.plan is not None else "")
+    print(f"  outputs: {out}/metrics.json, trajectory.csv, trajectory.parquet"
+          + (", plan.json" if result.plan is not None else "")
           + (f"; picture: {args.png}" if args.png else "")
           + (f"; recording: {args.rrd}" if args.rrd and recording_error is None else ""))
     sys.stdout.flush()

@@ -140,7 +140,8 @@ def _build_parser() -> argparse.ArgumentParser:
     fl.add_argument("--seed", type=_seed, default=None, metavar="N",
                     help="seed of wind, sensors and turbulence (default: the scenario's seed, itself default 0)")
     fl.add_argument("--out", type=Path, default=None, metavar="DIR",
-                    help="output folder for metrics.json, trajectory.csv, plan.json (default out/<scenario name>)")
+                    help="output folder for metrics.json, trajectory.csv and .parquet, plan.json (default "
+                         "out/<scenario name>)")
     fl.add_argument("--rrd", type=Path, default=None, metavar="FILE", help="write a Rerun recording of the flight")
     fl.add_argument("--png", type=Path, default=None, metavar="FILE",
                     help="draw the flight: the track over the map (zones raw and inflated, the plan, the standard A* "
@@ -245,7 +246,7 @@ _OUTPUTS = {
 
 
 # the files a fly or replay --out folder receives (sim.flight.fly.write_flight_outputs)
-FLIGHT_OUTPUT_FILES = ("metrics.json", "trajectory.csv", "plan.json")
+FLIGHT_OUTPUT_FILES = ("metrics.json", "trajectory.csv", "trajectory.parquet", "plan.json")
 
 
 def output_aliases(args, out_dir: Path | None = None) -> list[Problem]:

@@ -1,4 +1,4 @@
-"""A flown trajectory: whole columns (one row per 50 Hz guidance step), events, and CSV output.
+"""A flown trajectory: whole columns (one row per 50 Hz guidance step), events, CSV and Parquet output.
 
 Columns are named with their units; positions in local NED ([north, east], alt_m up), angles in
 radians. `truth` columns come first (what trajectory.csv promises in docs/interface.md),
@@ -17,7 +17,7 @@ from typing import NamedTuple
 import numpy as np
 
 from skyscout.gnc.frames import ZeroLlh, ned_to_llh
-from skyscout.sim.core.files import write_text_atomic
+from skyscout.sim.core.files import open_atomic, write_text_atomic
 
 TRUTH_COLUMNS = (
     "t_s", "pos_n_m", "pos_e_m", "alt_m", "roll_rad", "pitch_rad", "heading_rad", "airspeed_mps",
@@ -102,15 +102,28 @@ class Trajectory:
     def truncated(self, n: int) -> "Trajectory":
         return Trajectory({k: v[:n] for k, v in self.columns.items()}, self.events)
 
-    def to_arrow(self):
-        """The columns as a pyarrow Table (float64, trajectory.csv's column names and order); the
-        events ride in the schema metadata as JSON under b"skyscout.events"."""
+    def to_arrow(self, zero: ZeroLlh | None = None):
+        """The columns as a pyarrow Table (float64, trajectory.csv's column names and order, the
+        values as they are in memory), with zero (the scenario's origin) GEO_COLUMNS last as in
+        trajectory.csv; the events ride in the schema metadata as JSON under b"skyscout.events"."""
         import pyarrow as pa  # heavy (pyarrow 0.14 s): imported only where it is used
 
         names = [c for c in COLUMNS if c in self.columns] + [c for c in self.columns if c not in COLUMNS]
+        columns = {c: np.asarray(self.columns[c], dtype=np.float64) for c in names}
+        if zero is not None:
+            columns.update(self.geo_columns(zero))
         events = json.dumps([[e.t_s, e.kind, e.text] for e in self.events])
-        return pa.table({c: np.asarray(self.columns[c], dtype=np.float64) for c in names},
-                        metadata={b"skyscout.events": events.encode()})
+        return pa.table(columns, metadata={b"skyscout.events": events.encode()})
+
+    def write_parquet(self, path: str | Path, zero: ZeroLlh | None = None) -> Path:
+        """trajectory.parquet: to_arrow(zero) as Parquet, float64 exact, written atomically (a
+        temporary file in path's folder, renamed into place)."""
+        import pyarrow.parquet as pq  # heavy (pyarrow + pyarrow.parquet 0.3-0.45 s): imported only where it is used
+
+        table = self.to_arrow(zero)
+        with open_atomic(path) as fh:
+            pq.write_table(table, fh)
+        return Path(path)
 
     def to_pandas(self):
         """The columns as a pandas DataFrame (one float64 column per trajectory.csv column);

@@ -204,9 +204,9 @@ def _no_path_result(sc: Scenario, plant_name: str, seed: int, plan, wall_s: floa
 
 def write_flight_outputs(result: FlightResult, out_dir: str | Path, rrd: str | Path | None = None,
                          writer=None, png: str | Path | None = None) -> Path:
-    """DIR/metrics.json (the metrics under the scenario's name), DIR/trajectory.csv, DIR/plan.json
-    (removed when the flight has no plan), the recording rrd and the picture png
-    (sim.viz.flight_plot), each atomically.
+    """DIR/metrics.json (the metrics under the scenario's name), DIR/trajectory.csv and the same
+    columns as DIR/trajectory.parquet, DIR/plan.json (removed when the flight has no plan), the
+    recording rrd and the picture png (sim.viz.flight_plot), each atomically.
 
     writer: a sim.viz.writer.RecordingWriter started with the command, which writes the recording
     on another core while the files are written here (without one it is logged here). If the
@@ -226,6 +226,7 @@ def write_flight_outputs(result: FlightResult, out_dir: str | Path, rrd: str | P
             if writer is not None:
                 writer.submit("log_flight_recording", **job)
     result.trajectory.write_csv(out / "trajectory.csv", zero=result.scenario.zero_llh())
+    result.trajectory.write_parquet(out / "trajectory.parquet", zero=result.scenario.zero_llh())
     if result.plan is not None:
         write_json_atomic(out / "plan.json", plan_document(result.scenario, result.plan))
     else:  # an earlier flight's plan (another mission, or --force) must not pass for this one's

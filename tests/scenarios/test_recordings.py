@@ -147,4 +147,4 @@ def test_a_recording_failing_after_the_flight_is_one_line_and_exit_1(tmp_path, s
     assert main(["fly", str(short_map1), "--out", str(out), "--rrd", str(out / "f.rrd")]) == 1
     err = [line for line in capsys.readouterr().err.strip().splitlines() if "compiling" not in line]
     assert err == [f"--rrd: could not write the recording: No space left on device (got '{out / 'f.rrd'}')"]
-    assert {p.name for p in out.iterdir()} == {"metrics.json", "trajectory.csv", "plan.json"}
+    assert {p.name for p in out.iterdir()} == {"metrics.json", "trajectory.csv", "trajectory.parquet", "plan.json"}

@@ -111,7 +111,7 @@ def test_force_leaves_no_plan_of_the_earlier_flight(tmp_path):
     (out / "plan.json").write_text('{"status": "ok"}')
     (out / "metrics.json").write_text('{"scenario": "map1", "status": "ok", "seed": 0}')
     assert main(["fly", str(_scenario(tmp_path, "short-a")), "--out", str(out), "--force"]) == 0
-    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "trajectory.csv"]
+    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "trajectory.csv", "trajectory.parquet"]
 
 
 CAMPAIGN = """\
@@ -178,3 +178,14 @@ def test_a_flights_trajectory_csv_ends_with_its_geography(tmp_path):
         lat, lon, alt = ned_to_llh(v["pos_n_m"], v["pos_e_m"], -v["alt_m"], ZeroLlh(37.20, 126.83, 0.0))
         # the positions are printed to 9 digits (~1e-5 m), the geography to 1e-9 deg
         assert (v["lat_deg"], v["lon_deg"], v["alt_msl_m"]) == pytest.approx((lat, lon, alt), abs=2e-9)
+
+
+def test_a_recording_named_as_the_parquet_trajectory_is_refused(tmp_path, capsys):
+    out = tmp_path / "out"
+    a = _scenario(tmp_path, "short-a")
+    assert main(["fly", str(a), "--out", str(out), "--rrd", str(out / "trajectory.parquet")]) == 2
+    assert _problems(capsys) == [f"--rrd: names the same file as --out's trajectory.parquet: one would replace the "
+                                 f"other (got '{out / 'trajectory.parquet'}')"]
+    assert not out.exists()
+    assert main(["fly", str(a), "--out", str(out)]) == 0
+    assert (out / "trajectory.parquet").is_file()

@@ -88,3 +88,49 @@ def test_trajectory_csv_appends_the_geography_and_keeps_every_other_byte():
         np.testing.assert_allclose(row[:2], (lat, lon), rtol=0, atol=6e-10)
         assert row[2] == pytest.approx(250.0 + traj["alt_m"][k], rel=1e-8)  # %.9g, as alt_m itself
     assert Trajectory.from_rows([]).to_csv(zero) == ",".join(COLUMNS + GEO_COLUMNS) + "\n"
+
+
+def _flown_like(n: int = 60) -> Trajectory:
+    rng = np.random.default_rng(9)
+    rows = [tuple(rng.normal(0.0, 500.0, len(COLUMNS) - 1).tolist()) + (math.nan,) for _ in range(n)]
+    return Trajectory.from_rows(rows, [Event(0.5, "mission", "mission 4"), Event(1.0, "status", "ok")])
+
+
+def test_trajectory_parquet_reads_back_as_exactly_the_columns_in_memory(tmp_path):
+    import pyarrow.parquet as pq
+
+    from skyscout.gnc.frames import ZeroLlh
+    from skyscout.sim.core.trajectory import GEO_COLUMNS
+
+    traj, zero = _flown_like(), ZeroLlh(37.2, 126.83, 40.0)
+    path = traj.write_parquet(tmp_path / "trajectory.parquet", zero)
+    table = pq.read_table(path)
+    # the columns of trajectory.csv, in its order, all float64, every bit as in memory (NaN too)
+    assert table.column_names == list(COLUMNS + GEO_COLUMNS)
+    assert all(str(t) == "double" for t in table.schema.types)
+    for name in COLUMNS:
+        got = table.column(name).to_numpy()
+        assert got.tobytes() == np.asarray(traj[name], dtype=np.float64).tobytes(), name
+    for name, want in traj.geo_columns(zero).items():
+        assert table.column(name).to_numpy().tobytes() == want.tobytes(), name
+    events = json.loads(table.schema.metadata[b"skyscout.events"])
+    assert events == [[0.5, "mission", "mission 4"], [1.0, "status", "ok"]]
+
+
+def test_trajectory_parquet_is_written_atomically(tmp_path, monkeypatch):
+    """A write that fails half way (a full disk) leaves the previous file whole and no temporary."""
+    import pyarrow.parquet as pq
+
+    path = _flown_like(10).write_parquet(tmp_path / "trajectory.parquet")
+    before = path.read_bytes()
+    real = pq.write_table
+
+    def dies_half_way(table, where, **kw):
+        real(table, where, **kw)
+        where.truncate(5)
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(pq, "write_table", dies_half_way)
+    with pytest.raises(OSError):
+        _flown_like(20).write_parquet(path)
+    assert path.read_bytes() == before and [p.name for p in tmp_path.iterdir()] == ["trajectory.parquet"]

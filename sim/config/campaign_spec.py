@@ -37,7 +37,7 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, ValidationError, model_validator
 
-from skyscout.sim.config.scenario import METRIC_KEYS, deep_merge, load_scenario
+from skyscout.sim.config.scenario import METRIC_KEYS, deep_merge, flight_statuses, load_scenario
 from skyscout.sim.config.yamlio import InputError, LinedDoc, Problem, load_yaml, problems_from_validation
 
 # The metrics a per-run band or a campaign percentile limit may name: those a scenario's expect:
@@ -46,7 +46,7 @@ BAND_METRICS = tuple(dict.fromkeys(
     [k for k in METRIC_KEYS if k not in ("status", "reached_goal")]
     + ["wall_time_s", "plan_length_m", "plan_time_s", "replan_switch_count", "replan_loiter_count",
        "replan_fail_count", "threats_entered", "threat_min_clearance_m"]))
-FLIGHT_STATUSES = ("ok", "no_path", "crash_ground", "crash_obstacle", "nonfinite", "timeout", "envelope")
+FLIGHT_STATUSES = flight_statuses()  # every sim.core.plant STATUS_*, as expect.status takes them
 
 
 class _Strict(BaseModel):

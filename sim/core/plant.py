@@ -71,6 +71,8 @@ STATUS_CRASH_OBSTACLE = "crash_obstacle"
 STATUS_NONFINITE = "nonfinite"
 STATUS_TIMEOUT = "timeout"
 STATUS_ENVELOPE = "envelope"  # attitude or airspeed outside the flight envelope
+STATUS_LEFT_EXTENT = "left_extent"  # beyond the map extent by more than a loiter radius (sim.loop.closed_loop)
+STATUS_GOAL_MISSED = "goal_missed"  # mission 4 flew its plan to the end but never came within the goal radius
 
 
 @dataclass(frozen=True, slots=True)

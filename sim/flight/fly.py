@@ -19,7 +19,7 @@ from skyscout.gnc.missions import goal_loiter_center
 from skyscout.sim.config.scenario import Scenario
 from skyscout.sim.config.yamlio import InputError, Problem
 from skyscout.sim.core.files import output_path_problem, write_json_atomic
-from skyscout.sim.core.plant import STATUS_NO_PATH, STATUS_OK, STATUS_TIMEOUT
+from skyscout.sim.core.plant import STATUS_GOAL_MISSED, STATUS_NO_PATH, STATUS_OK, STATUS_TIMEOUT
 from skyscout.sim.core.trajectory import Trajectory
 from skyscout.sim.core.trajectory import Trajectory as T
 from skyscout.sim.environment.sensors import SensorSuite
@@ -111,10 +111,13 @@ def fly_scenario(sc: Scenario, plant: str | None = None, seed: int | None = None
     monitor = outcome.monitor
     if monitor is not None:  # each row against the plan active then
         xte = monitor.cross_track_m(traj, setup.onboard.loiter_r_m)
+    goal_radius_m = max(20.0, spec.planner.grid_m)
     if spec.mission.number == 4:
         path_mask = (mission == 4) & (traj["segment_index"] >= 0)
         if status == STATUS_OK and not (traj["segment_index"] < 0).any():
             status = STATUS_TIMEOUT  # the plan was not flown to its end within duration_s
+        elif status == STATUS_OK and not M.reached_goal(traj, sc.goal_ne_m(), goal_radius_m):
+            status = STATUS_GOAL_MISSED  # the plan's end (or another mission's loiter) far from the goal
     else:
         path_mask = np.isfinite(xte)
     extra = _mission_metrics(traj, setup, xte)
@@ -126,7 +129,7 @@ def fly_scenario(sc: Scenario, plant: str | None = None, seed: int | None = None
         extra["plan_length_m"] = plan.length_m
         extra["plan_time_s"] = plan.plan_time_s
     metrics = M.flight_metrics(traj, status=status, xte_m=xte, path_mask=path_mask, world=setup.world,
-                               goal_ne_m=sc.goal_ne_m(), goal_radius_m=max(20.0, spec.planner.grid_m),
+                               goal_ne_m=sc.goal_ne_m(), goal_radius_m=goal_radius_m,
                                bank_limit_rad=gparams.bank_limit_rad,
                                wall_time_s=time.perf_counter() - wall0, seed=seed, extra=extra)
     metrics["realtime_factor"] = metrics["flight_time_s"] / outcome.wall_time_s if outcome.wall_time_s > 0 else math.inf

@@ -2,8 +2,9 @@
 
 Truth is kept for the metrics and recordings; the FCC consumes sensor outputs only. Every step
 is checked (sim.core.plant.step_fault); the no-fly zones are checked every second on the positions
-flown since, each against the zones known at its time, and the run is cut at the first sample
-inside a zone. Local NED, SI, radians.
+flown since, each against the zones known at its time, and against the map extent (with a tolerance
+of one loiter radius, extent_fence_ne_m), and the run is cut at the first sample inside a zone
+or beyond the extent. Local NED, SI, radians.
 """
 
 from __future__ import annotations
@@ -20,7 +21,15 @@ from skyscout.gnc.guidance import GuidanceParams
 from skyscout.gnc.missions import OnboardConfig
 from skyscout.gnc.state import state_floats
 from skyscout.planner.map import Inflated
-from skyscout.sim.core.plant import STATUS_CRASH_OBSTACLE, STATUS_OK, Envelope, InitialCondition, Plant, step_fault
+from skyscout.sim.core.plant import (
+    STATUS_CRASH_OBSTACLE,
+    STATUS_LEFT_EXTENT,
+    STATUS_OK,
+    Envelope,
+    InitialCondition,
+    Plant,
+    step_fault,
+)
 from skyscout.sim.core.trajectory import Event, Trajectory, TrajectoryRow, new_row, pack_rows
 from skyscout.sim.environment.sensors import SensorSuite
 from skyscout.sim.environment.wind import WindField
@@ -80,9 +89,11 @@ def run(plant: Plant, setup: FlightSetup, wind: WindField, sensors: SensorSuite)
         record(_row(t, truth, cmd, out, air, nav, cfg, plan.plan_id))
         if k == n_steps:
             break
-        if k % _ZONE_CHECK_STEPS == 0 and k and not log.check_and_pack():
-            status = STATUS_CRASH_OBSTACLE
-            break
+        if k % _ZONE_CHECK_STEPS == 0 and k:
+            fault = log.check_and_pack()
+            if fault is not None:
+                status = fault
+                break
         truth = plant_step(cmd, air, dt)
         fault = step_fault(cmd, truth, ic, envelope)
         if fault is not None:
@@ -134,10 +145,22 @@ class _Plan:
         self.segments = new_segments
 
 
+def extent_fence_ne_m(setup: FlightSetup) -> tuple[float, float, float, float] | None:
+    """(n_min, e_min, n_max, e_max) [m] the aircraft must stay within: the map extent grown by one
+    loiter radius flown at take-off (the goal loiter of a goal on the extent's edge reaches that far
+    beyond it; the shipped flights go 20-44 m beyond with 80 m loiters), or None without a map."""
+    if setup.world is None:
+        return None
+    (n0, e0), (n1, e1) = np.asarray(setup.world.extent_ne_m, dtype=float).tolist()
+    r = abs(float(setup.onboard.loiter_r_m))
+    return (n0 - r, e0 - r, n1 + r, e1 + r)
+
+
 class _RowLog:
-    """The trajectory rows: those since the last zone check in rows, the checked ones packed into
+    """The trajectory rows: those since the last check in rows, the checked ones packed into
     float64 bytes (blocks), so the 50 Hz rows die young instead of piling up for the garbage
-    collector to traverse. The zones are checked only when the world has some or threats may pop up."""
+    collector to traverse. The zones are checked only when the world has some or threats may pop
+    up; the extent fence whenever there is a map."""
 
     def __init__(self, setup: FlightSetup, monitor):
         self.rows: list[TrajectoryRow] = []
@@ -145,36 +168,50 @@ class _RowLog:
         self._world, self._monitor = setup.world, monitor
         self._zones = monitor is not None or (setup.world is not None and bool(setup.world.zones))
         self._zone_check = _ZoneCheck()
+        self._fence = extent_fence_ne_m(setup)
 
-    def _entered_zone(self) -> bool:
-        """Cut the rows after the first one inside a zone, if any; True if there was one."""
-        if not (self._zones and self.rows):
-            return False
-        hit = self._zone_check.first_entry(self._world, self._monitor, self.rows)
-        if hit is None:
-            return False
-        del self.rows[hit + 1:]
-        return True
+    def _first_outside(self) -> int | None:
+        """Index of the first row beyond the extent fence, or None."""
+        if self._fence is None:
+            return None
+        n0, e0, n1, e1 = self._fence
+        return next((i for i, r in enumerate(self.rows)
+                     if r.pos_n_m < n0 or r.pos_n_m > n1 or r.pos_e_m < e0 or r.pos_e_m > e1), None)
 
-    def check_and_pack(self) -> bool:
-        """Zone-check the rows since the last check and pack them; False if one is inside a zone
-        (the rows then end with it, for finish)."""
-        if self._entered_zone():
-            return False
+    def _fault(self) -> str | None:
+        """Cut the rows after the first one inside a zone or beyond the fence, if any; its status."""
+        if not self.rows:
+            return None
+        hit = self._zone_check.first_entry(self._world, self._monitor, self.rows) if self._zones else None
+        out = self._first_outside()
+        if hit is None and out is None:
+            return None
+        first = min(i for i in (hit, out) if i is not None)
+        del self.rows[first + 1:]
+        return STATUS_CRASH_OBSTACLE if first == hit else STATUS_LEFT_EXTENT
+
+    def check_and_pack(self) -> str | None:
+        """Check the rows since the last check and pack them; the status if one is inside a zone
+        or beyond the fence (the rows then end with it, for finish), else None."""
+        fault = self._fault()
+        if fault is not None:
+            return fault
         self._blocks.append(pack_rows(self.rows))
         self.rows.clear()
-        return True
+        return None
 
     def finish(self, status: str, t: float, events: list[Event]) -> tuple[Trajectory, str]:
         """The whole trajectory and the final status: a flight that ended well has its last rows
-        zone-checked too; an ended flight's last row is the first inside a zone, or the step
-        before a fault, and its end is an event."""
-        if status == STATUS_OK and self._entered_zone():
-            status = STATUS_CRASH_OBSTACLE
+        checked too; an ended flight's last row is the first inside a zone or beyond the fence,
+        or the step before a fault, and its end is an event."""
+        if status == STATUS_OK:
+            status = self._fault() or status
         self._blocks.append(pack_rows(self.rows))
         if status != STATUS_OK:
             events.append(Event(self.rows[-1].t_s if self.rows else t, "status", f"run ended: {status}"))
         return Trajectory.from_packed(b"".join(self._blocks), events), status
+
+
 class _ZoneCheck:
     """First row inside a zone known at that row's time (a pop-up zone is tested only against the
     positions flown from when it became known, as the metrics count threats_entered); the compiled

@@ -63,6 +63,14 @@ def _p95(x: np.ndarray) -> float:
     return float(np.percentile(x, 95)) if x.size else float("nan")
 
 
+def reached_goal(traj: Trajectory, goal_ne_m, goal_radius_m: float) -> bool:
+    """Whether the truth track came within goal_radius_m [m] of goal_ne_m (2,) [m] (False without a goal)."""
+    if goal_ne_m is None or not len(traj):
+        return False
+    pos = traj.pos_ne_m()
+    return bool(np.min(np.hypot(pos[:, 0] - goal_ne_m[0], pos[:, 1] - goal_ne_m[1])) <= goal_radius_m)
+
+
 def flight_metrics(traj: Trajectory, *, status: str, xte_m: np.ndarray, path_mask: np.ndarray,
                    world, goal_ne_m, goal_radius_m: float, bank_limit_rad: float,
                    wall_time_s: float, seed: int, extra: dict | None = None) -> dict:
@@ -72,11 +80,7 @@ def flight_metrics(traj: Trajectory, *, status: str, xte_m: np.ndarray, path_mas
     t = traj["t_s"]
     flight_time_s = float(t[-1] - t[0]) if n > 1 else 0.0
     xte_path = xte_m[path_mask] if n else np.zeros(0)
-    if goal_ne_m is not None and n:
-        d_goal = np.hypot(pos[:, 0] - goal_ne_m[0], pos[:, 1] - goal_ne_m[1])
-        reached = bool(np.min(d_goal) <= goal_radius_m)
-    else:
-        reached = False
+    reached = reached_goal(traj, goal_ne_m, goal_radius_m)
     clearance = world.clearance_m(pos) if (world is not None and world.zones and n) else np.array([np.inf])
     alt_err = traj["alt_m"] - traj["alt_cmd_m"]
     spd_err = traj["airspeed_mps"] - traj["airspeed_cmd_mps"]

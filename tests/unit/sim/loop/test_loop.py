@@ -12,11 +12,13 @@ from skyscout.gnc.guidance import GuidanceParams
 from skyscout.gnc.missions import OnboardConfig
 from skyscout.gnc.state import AircraftState, SurfaceCmd
 from skyscout.planner.map import CircleZone, Inflated, NoFlyMap, PolygonZone
-from skyscout.sim.core.plant import STATUS_CRASH_OBSTACLE, STATUS_OK, AirSample, InitialCondition
+from skyscout.planner.path import PlannerParams
+from skyscout.sim.core.plant import STATUS_CRASH_OBSTACLE, STATUS_LEFT_EXTENT, STATUS_OK, AirSample, InitialCondition
 from skyscout.sim.core.trajectory import COLUMNS, TrajectoryRow
 from skyscout.sim.environment.sensors import SensorParams, SensorSuite
 from skyscout.sim.environment.wind import WindField, WindParams
 from skyscout.sim.loop.closed_loop import CONTROL_DT_S, FlightSetup, _row, _ZoneCheck, run
+from skyscout.sim.loop.threats import Threat, ThreatSetup
 
 
 def _world() -> NoFlyMap:
@@ -151,9 +153,6 @@ def test_a_clear_flight_keeps_every_row():
 
 def _popup_flight(strips: list[tuple[float, float]], appear_s: float):
     """A 15 s flight north at 13 m/s over no static zones, with each strip (n0, n1) [m] popping up at appear_s."""
-    from skyscout.planner.path import PlannerParams
-    from skyscout.sim.loop.threats import Threat, ThreatSetup
-
     empty = NoFlyMap(np.array([[-1000.0, -1000.0], [1000.0, 1000.0]]), ())
     threats = tuple(Threat(f"strip{i}", _strip_world(n0, n1).zones[0], None, appear_s=appear_s)
                     for i, (n0, n1) in enumerate(strips))
@@ -186,3 +185,39 @@ def test_a_popped_up_zone_entered_after_it_appeared_is_still_a_crash():
     assert out.status == STATUS_CRASH_OBSTACLE
     assert n[-1] > 140.0 and n[-2] <= 140.0
     assert m["threats_entered"] == 1 and m["threat_min_clearance_m"] < 0.0
+
+
+@pytest.mark.parametrize("loiter_r_m", [80.0, -150.0])
+def test_leaving_the_extent_by_more_than_a_loiter_radius_ends_the_flight_left_extent(loiter_r_m):
+    """Issue 18: a flight that left the map by kilometres ended ok. GIVEN a 20 s flight north at
+    13 m/s on a map whose extent ends at n = 100 m THEN the run ends left_extent at the first row
+    more than one loiter radius beyond it (n > 100 + |R|), every row before it kept, and the end
+    is an event; within that tolerance the flight goes on."""
+    setup = FlightSetup(ic=InitialCondition((0.0, 0.0), 100.0, 0.0, 13.0),
+                        onboard=OnboardConfig(mission=0, loiter_r_m=loiter_r_m), gains=AutopilotGains(),
+                        guidance=GuidanceParams(), segments=(), duration_s=20.0,
+                        world=NoFlyMap(np.array([[-1000.0, -1000.0], [100.0, 1000.0]]), ()))
+    out = run(_StraightNorth(), setup, WindField(WindParams(), np.random.default_rng(0), CONTROL_DT_S),
+              SensorSuite(SensorParams.ideal(), np.random.default_rng(1), CONTROL_DT_S))
+    n = out.trajectory["pos_n_m"]
+    assert out.status == STATUS_LEFT_EXTENT
+    assert n[-1] > 100.0 + abs(loiter_r_m) and n[-2] <= 100.0 + abs(loiter_r_m)
+    np.testing.assert_array_equal(out.trajectory["t_s"], np.arange(len(n)) * CONTROL_DT_S)
+    assert out.trajectory.events[-1].kind == "status" and "left_extent" in out.trajectory.events[-1].text
+
+
+@pytest.mark.parametrize("strip_n0_m, loiter_r_m, status", [(152.5, 5.0, STATUS_CRASH_OBSTACLE),
+                                                             (153.0, 2.0, STATUS_LEFT_EXTENT)])
+def test_a_zone_and_the_extent_in_one_block_end_the_flight_at_whichever_comes_first(strip_n0_m, loiter_r_m, status):
+    """A 2 m strip from strip_n0_m and the extent (n <= 150 m) fence at 150 + |R|, both crossed within
+    the same one-second check block (11-12 s): the flight ends at the first of the two, with its status."""
+    setup = FlightSetup(ic=InitialCondition((0.0, 0.0), 100.0, 0.0, 13.0),
+                        onboard=OnboardConfig(mission=0, loiter_r_m=loiter_r_m), gains=AutopilotGains(),
+                        guidance=GuidanceParams(), segments=(), duration_s=20.0,
+                        world=NoFlyMap(np.array([[-1000.0, -1000.0], [150.0, 1000.0]]),
+                                       _strip_world(strip_n0_m, strip_n0_m + 2.0).zones))
+    out = run(_StraightNorth(), setup, WindField(WindParams(), np.random.default_rng(0), CONTROL_DT_S),
+              SensorSuite(SensorParams.ideal(), np.random.default_rng(1), CONTROL_DT_S))
+    first_n_m = min(strip_n0_m, 150.0 + loiter_r_m)
+    n = out.trajectory["pos_n_m"]
+    assert out.status == status and n[-1] > first_n_m and n[-2] <= first_n_m

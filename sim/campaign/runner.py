@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any, Callable, Iterable
 
 import numpy as np
+from pydantic import ValidationError
 
 from skyscout.gnc import fcc
 from skyscout.planner import kernels as planner_kernels
@@ -191,6 +192,17 @@ def judge_run(spec: CampaignSpec, status: str, metrics: dict) -> list[str]:
     return out
 
 
+def flight_status(metrics: dict) -> tuple[str, str | None]:
+    """A flown run's status as the campaign counts it, and why it is not the flight's own: a
+    flight that reports ok (or timeout) with non-finite metrics did not fly a real path."""
+    status = str(metrics.get("status", "ok"))
+    names = _MUST_BE_FINITE + (_XTE_METRICS if metrics.get("plan_status", "ok") == "ok" else ())
+    bad = [k for k in names if k in metrics and not _finite_number(metrics[k])]
+    if status in ("ok", "timeout") and bad:
+        return RUN_NONFINITE, f"non-finite metrics: {', '.join(bad)}"
+    return status, None
+
+
 def record_from_outcome(spec: CampaignSpec, task: RunTask, outcome: Outcome) -> tuple[dict, dict | None]:
     """The run file's content (and the track, when there is one) for an executor outcome."""
     rec: dict[str, Any] = {"index": task.index, "seed": task.seed, "overrides": task.overrides,
@@ -205,12 +217,9 @@ def record_from_outcome(spec: CampaignSpec, task: RunTask, outcome: Outcome) -> 
     elif outcome.status == OUTCOME_DONE:
         metrics = dict(outcome.value["metrics"])
         track = outcome.value.get("track")
-        status = str(metrics.get("status", "ok"))
-        names = _MUST_BE_FINITE + (_XTE_METRICS if metrics.get("plan_status", "ok") == "ok" else ())
-        bad = [k for k in names if k in metrics and not _finite_number(metrics[k])]
-        if status in ("ok", "timeout") and bad:
-            status = RUN_NONFINITE  # a flight that reports ok with NaN metrics did not fly a real path
-            rec["error"] = f"non-finite metrics: {', '.join(bad)}"
+        status, error = flight_status(metrics)
+        if error:
+            rec["error"] = error
     else:
         status = _OUTCOME_STATUS[outcome.status]
         if rec["log"]:
@@ -358,9 +367,21 @@ def replay_task(out_dir: Path, index: int) -> RunTask:
     m = read_manifest(out_dir)
     if not 0 <= index < m["n_runs"]:
         raise InputError([Problem("--run", None, "", f"the campaign has runs 0..{m['n_runs'] - 1}", index, True)])
-    spec = CampaignSpec.model_validate(m["campaign"], strict=False)
+    spec = manifest_spec(out_dir, m)
     seeds = m["run_seeds"]
     if seeds != run_seeds(spec.master_seed, spec.n_runs)[:len(seeds)]:
         raise InputError([Problem(str(out_dir / "manifest.json"), None, "run_seeds",
                                   "do not follow from master_seed (edited manifest?)")])
     return tasks_for(spec, m["base_scenario"], m["base_file"], seeds, [index])[0]
+
+
+def manifest_spec(out_dir: Path, manifest: dict) -> CampaignSpec:
+    """The campaign spec a manifest holds (its run criteria judge a replay); InputError (one
+    line) when it does not validate (an edited or corrupt manifest)."""
+    try:
+        return CampaignSpec.model_validate(manifest["campaign"], strict=False)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        where = ".".join(str(x) for x in err.get("loc", ()))
+        raise InputError([Problem(str(out_dir / "manifest.json"), None, f"campaign.{where}".rstrip("."),
+                                  f"{err.get('msg', 'invalid')} (corrupt manifest?)")]) from None

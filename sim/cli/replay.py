@@ -6,8 +6,15 @@ import math
 from pathlib import Path
 from typing import Any
 
-from skyscout.sim.campaign.runner import TIMING_METRICS, replay_task, run_scenario
-from skyscout.sim.campaign.runs import read_run
+from skyscout.sim.campaign.runner import (
+    TIMING_METRICS,
+    flight_status,
+    judge_run,
+    manifest_spec,
+    replay_task,
+    run_scenario,
+)
+from skyscout.sim.campaign.runs import read_manifest, read_run
 from skyscout.sim.cli.fly import fly_trimmed, out_folder
 from skyscout.sim.cli.main import announce_compile
 from skyscout.sim.core.files import _jsonable
@@ -16,9 +23,12 @@ from skyscout.sim.viz.writer import report_failed_recording, writer_for
 
 
 def run(args) -> int:
-    """`skyscout replay DIR --run I [--rrd FILE] [--out DIR]`: outputs and exit codes as `fly`."""
+    """`skyscout replay DIR --run I [--rrd FILE] [--out DIR]`: outputs as `fly`; the run is judged
+    by the campaign's run criteria (criteria.run, as the campaign judged it), not by the base
+    scenario's expect bands: exit 0 when it passes them, 1 otherwise."""
     with writer_for(args.rrd) as writer:  # warms up while the run is flown
         task = replay_task(Path(args.dir), args.run)
+        spec = manifest_spec(Path(args.dir), read_manifest(Path(args.dir)))
         sc = run_scenario(task)
         out = Path(out_folder(args, Path(args.dir) / "replay" / f"run_{task.index:05d}", sc.name))
         announce_compile()
@@ -26,18 +36,24 @@ def run(args) -> int:
         recording_error = write_command_outputs(result, out, args.rrd, writer)
     print(f"run {task.index} seed {task.seed}: " + summary(result))
     recorded = read_run(Path(args.dir), task.index)
-    if recorded is not None and recorded.get("metrics"):
+    if recorded is not None and isinstance(recorded.get("metrics"), dict) and recorded["metrics"]:
         differ = [k for k, v in _jsonable(result.metrics).items()
                   if k not in TIMING_METRICS and not _same(recorded["metrics"].get(k), v)]
         print("  metrics match the campaign's record" if not differ else
               f"  metrics DIFFER from the campaign's record: {', '.join(differ)} (code or dependencies changed "
               f"since the campaign? compare manifest.json's git revision and versions)")
-    for line in result.failures:
+    status, _ = flight_status(_jsonable(result.metrics))
+    failed = judge_run(spec, status, _jsonable(result.metrics))
+    print("  campaign run criteria: " + ("pass" if not failed else "FAILED"))
+    for line in failed:
         print(f"  FAILED {line}")
+    if not spec.criteria.run.expectations_held:
+        for line in result.failures:  # the base scenario's own bands: not what the campaign judged
+            print(f"  note: the scenario's expectation {line} (not one of the campaign's run criteria)")
     print(f"  outputs: {out}" + (f"; recording: {args.rrd}" if args.rrd and recording_error is None else ""))
     if recording_error is not None:
         return report_failed_recording(args.rrd, recording_error)
-    return 0 if result.passed and result.metrics["status"] == "ok" else 1
+    return 0 if not failed else 1
 
 
 def _same(a: Any, b: Any) -> bool:

@@ -500,3 +500,40 @@ def test_plan_cache_keeps_no_plan_that_came_near_its_wall_clock_limit():
     first = cache.plan(tight)
     second = cache.plan(tight)
     assert cache.hits == 0 and cache.misses == 2 and second is not first
+
+
+# ----- issue 18: the folder's lock, checked run files, --runs, --retry-crashed, replay's verdict ----
+def _copy_campaign(src: Path, dst: Path) -> Path:
+    import shutil
+
+    shutil.copytree(src, dst, ignore=shutil.ignore_patterns(".lock"))
+    return dst
+
+
+def _one_line(err: str) -> str:
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1, err
+    assert "Traceback" not in err
+    return lines[0]
+
+
+def test_replay_judges_by_the_campaigns_run_criteria(flown, tmp_path, capsys):
+    """The campaign passed run 0 (its criteria accept timeout and do not ask for the goal) while
+    the base scenario's expect bands (reached_goal, status ok) fail on a 10 s flight: replay says
+    pass, exit 0, no FAILED. With the manifest's criteria made impossible it says FAILED, exit 1."""
+    from skyscout.sim.cli.main import main
+
+    _, result = flown
+    assert read_run(result.out_dir, 0)["passed"]
+    capsys.readouterr()
+    assert main(["replay", str(result.out_dir), "--run", "0", "--out", str(tmp_path / "r0")]) == 0
+    out = capsys.readouterr().out
+    assert "campaign run criteria: pass" in out and "FAILED" not in out
+    assert "note: the scenario's expectation" in out  # its own bands, shown for what they are
+    strict = _copy_campaign(result.out_dir, tmp_path / "strict")
+    m = json.loads((strict / "manifest.json").read_text())
+    m["campaign"]["criteria"]["run"]["bands"] = {"xte_max_m": {"max": 0.0}}
+    (strict / "manifest.json").write_text(json.dumps(m))
+    assert main(["replay", str(strict), "--run", "0", "--out", str(tmp_path / "r1")]) == 1
+    out = capsys.readouterr().out
+    assert "campaign run criteria: FAILED" in out and "FAILED xte_max_m" in out

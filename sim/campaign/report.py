@@ -302,9 +302,20 @@ def _flatten(prefix: str, x: Any, out: dict) -> None:
         out[prefix] = x
 
 
+OVERRIDE_PREFIX = "override."  # an override column whose name a metric already has (plant) is override.<key>
+
+
 def table_rows(records: list[dict]) -> tuple[list[str], list[dict]]:
-    """A row per run: index, seed, status, passed, the metrics, then the overrides (flattened)."""
+    """A row per run: index, seed, status, passed, the metrics, then the overrides (flattened),
+    every column name once: an override named like a metric or a fixed column (`plant`: the
+    plant drawn for the run, beside metrics.json's `plant`) is `override.<key>`."""
+    fixed = ["index", "seed", "status", "passed", "run_wall_time_s"]
     rows, metric_keys, override_keys = [], [], []
+    for r in records:
+        for k, v in r.get("metrics", {}).items():
+            if k not in ("status", "seed") and not isinstance(v, dict) and k not in metric_keys:
+                metric_keys.append(k)
+    taken = set(fixed) | set(metric_keys) | {"failed_checks"}
     for r in records:
         row = {"index": r["index"], "seed": r["seed"], "status": r["status"], "passed": r["passed"],
                "run_wall_time_s": r.get("wall_time_s")}
@@ -312,18 +323,17 @@ def table_rows(records: list[dict]) -> tuple[list[str], list[dict]]:
             if k in ("status", "seed") or isinstance(v, dict):
                 continue  # nested (e.g. the per-stream seeds) stays in the run's JSON
             row[k] = "; ".join(map(str, v)) if isinstance(v, list) else v
-            if k not in metric_keys:
-                metric_keys.append(k)
         flat: dict = {}
         _flatten("", r.get("overrides", {}), flat)
         for k, v in flat.items():
-            row[k] = v
-            if k not in override_keys:
-                override_keys.append(k)
+            column = OVERRIDE_PREFIX + k if k in taken else k
+            row[column] = v
+            if column not in override_keys:
+                override_keys.append(column)
         row["failed_checks"] = "; ".join(r.get("failed_checks", []))
         rows.append(row)
     ordered = [k for k in BAND_METRICS if k in metric_keys] + [k for k in metric_keys if k not in BAND_METRICS]
-    header = ["index", "seed", "status", "passed", "run_wall_time_s"] + ordered + override_keys + ["failed_checks"]
+    header = fixed + ordered + override_keys + ["failed_checks"]
     return header, rows
 
 

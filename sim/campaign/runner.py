@@ -10,7 +10,9 @@ result. Units as the metric names say (metrics.json of sim/flight/fly.py).
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import os
 import pickle
 import sys
 import time
@@ -34,11 +36,20 @@ from skyscout.sim.campaign.executors import (
     Outcome,
 )
 from skyscout.sim.campaign.report import write_report
-from skyscout.sim.campaign.runs import build_manifest, log_path, read_manifest, read_run, write_run
+from skyscout.sim.campaign.runs import (
+    build_manifest,
+    campaign_lock,
+    log_path,
+    read_checked_run,
+    read_manifest,
+    run_path,
+    runs_hash,
+    write_run,
+)
 from skyscout.sim.config.campaign_spec import Campaign, CampaignSpec, draw_overrides, run_seeds
 from skyscout.sim.config.scenario import scenario_from_dict
 from skyscout.sim.config.yamlio import InputError, Problem
-from skyscout.sim.core.files import _jsonable, write_json_atomic
+from skyscout.sim.core.files import write_json_atomic
 from skyscout.sim.flight.fly import fly_scenario
 from skyscout.sim.flight.planning import plan_scenario
 from skyscout.sim.plants.jsbsim.properties import open_fdm
@@ -299,31 +310,51 @@ class CampaignResult:
 
 def run_campaign(campaign: Campaign, out_dir: Path, executor, resume: bool = False,
                  run_fn: Callable[[RunTask], dict] = fly_run, progress_stream=None,
-                 stop_after: int | None = None) -> CampaignResult:
+                 stop_after: int | None = None, retry_crashed: bool = False,
+                 on_ready: Callable[[], None] | None = None) -> CampaignResult:
     """Run (or resume) a campaign into out_dir and write its report.
 
     executor: LocalExecutor or DaskExecutor. run_fn: the module-level function each child runs
     (fly_run; tests pass their own to inject crashes). stop_after: run at most this many runs
-    now (the rest stay for --resume). Raises InputError when out_dir holds another campaign."""
+    now (the rest stay for --resume). retry_crashed: also fly again the runs whose worker
+    crashed or passed the wall-clock limit (implies resume). on_ready: called once the folder
+    is locked and checked, before the first run (the command prints its banner there, so a
+    refusal stays one line). The folder is locked (runs.campaign_lock) for the whole call.
+    Raises InputError when out_dir holds another campaign, is being run by another process, or
+    its manifest is corrupt."""
     out_dir = Path(out_dir)
+    with campaign_lock(out_dir):
+        return _run_locked(campaign, out_dir, executor, resume or retry_crashed, run_fn, progress_stream, stop_after,
+                           retry_crashed, on_ready)
+
+
+RETRIED_STATUSES = (RUN_WORKER_CRASH, RUN_WALL_TIMEOUT)  # what --retry-crashed flies again
+
+
+def _run_locked(campaign: Campaign, out_dir: Path, executor, resume: bool, run_fn, progress_stream,
+                stop_after: int | None, retry_crashed: bool, on_ready) -> CampaignResult:
     spec = campaign.spec
     seeds = run_seeds(spec.master_seed, spec.n_runs)
-    manifest_path = out_dir / "manifest.json"
-    if manifest_path.exists():
-        old = read_manifest(out_dir)
-        if not resume:
-            raise InputError([Problem(str(out_dir), None, "", "already holds a campaign: pass --resume to finish it, "
-                                      "or choose another --out")])
-        if old.get("config_hash") != campaign.config_hash():
-            raise InputError([Problem(str(out_dir), None, "", "the campaign or its base scenario changed since this "
-                                      "folder was started (config hash differs); use another --out")])
-        base_raw = old["base_scenario"]
-    else:
-        base_raw = _jsonable(campaign.base_raw)
-        write_json_atomic(manifest_path, build_manifest(campaign, seeds, executor.describe()))
-        base_raw = read_manifest(out_dir)["base_scenario"]  # exactly what replay will read back
+    rhash = runs_hash(spec, campaign.base_raw)
+    base_raw = _open_manifest(campaign, out_dir, seeds, rhash, executor, resume)
+    if on_ready is not None:
+        on_ready()
     base_source = str(campaign.base_path)
-    done = {i for i in range(spec.n_runs) if read_run(out_dir, i) is not None}
+    say = progress_stream or sys.stderr
+    done: dict[int, dict] = {}
+    refly: list[str] = []
+    for i in range(spec.n_runs):
+        rec, why = read_checked_run(out_dir, i, seeds[i], rhash)
+        if why is not None:
+            refly.append(f"{run_path(out_dir, i)}: {why}: flown again")
+        elif rec is not None and retry_crashed and rec["status"] in RETRIED_STATUSES:
+            refly.append(f"{run_path(out_dir, i)}: {rec['status']}: flown again (--retry-crashed)")
+        elif rec is not None:
+            done[i] = rec
+    for line in refly[:10]:
+        say.write(line + "\n")
+    if len(refly) > 10:
+        say.write(f"... and {len(refly) - 10} more run files flown again\n")
     todo = [i for i in range(spec.n_runs) if i not in done]
     if stop_after is not None:
         todo = todo[:stop_after]
@@ -335,15 +366,51 @@ def run_campaign(campaign: Campaign, out_dir: Path, executor, resume: bool = Fal
         executor = executor.with_warm((warm_worker, next(iter(tasks.values()))))
     for outcome in executor.run(run_fn, ((i, t) for i, t in tasks.items())):
         rec, track = record_from_outcome(spec, tasks[outcome.index], outcome)
+        rec["runs_hash"] = rhash
         write_run(out_dir, rec, track, outcome.log)
+        done[outcome.index] = rec
         executed.append(outcome.index)
         progress.update(rec)
-    records = [r for r in (read_run(out_dir, i) for i in range(spec.n_runs)) if r is not None]
+    records = [done[i] for i in range(spec.n_runs) if i in done]
     summary = {}
     if len(records) == spec.n_runs:
-
         summary = write_report(out_dir, spec, records, base_raw, base_source)
     return CampaignResult(out_dir, records, summary, executed)
+
+
+def _open_manifest(campaign: Campaign, out_dir: Path, seeds: list[int], rhash: str, executor, resume: bool) -> dict:
+    """The base scenario data the runs fly (as the manifest holds it): the manifest written for a
+    new folder, or the folder's own checked against this campaign on resume (and rewritten when
+    --runs changed the number of runs)."""
+    spec = campaign.spec
+    manifest_path = out_dir / "manifest.json"
+    if not os.path.lexists(manifest_path):
+        write_json_atomic(manifest_path, build_manifest(campaign, seeds, executor.describe()))
+        return read_manifest(out_dir)["base_scenario"]  # exactly what replay will read back
+    old = read_manifest(out_dir)
+    if not resume:
+        raise InputError([Problem(str(out_dir), None, "", "already holds a campaign: pass --resume to finish it, "
+                                  "or choose another --out")])
+    same = old["runs_hash"] == rhash if "runs_hash" in old else old["config_hash"] == campaign.config_hash()
+    if not same:
+        raise InputError([Problem(str(out_dir), None, "", "the campaign or its base scenario changed since this "
+                                  "folder was started (config hash differs); use another --out")])
+    if old["run_seeds"] != run_seeds(old["master_seed"], old["n_runs"]):
+        raise InputError([Problem(str(manifest_path), None, "run_seeds",
+                                  "do not follow from master_seed (edited manifest?)")])
+    if old["n_runs"] != spec.n_runs:  # --runs: the same runs, more or fewer of them
+        write_json_atomic(manifest_path, {**old, "n_runs": spec.n_runs, "run_seeds": seeds,
+                                          "config_hash": campaign.config_hash(),
+                                          "campaign": spec.model_dump(mode="json")})
+    return old["base_scenario"]
+
+
+def with_runs(campaign: Campaign, n_runs: int) -> Campaign:
+    """The campaign with n_runs runs (`--runs`); InputError (one line) outside the schema's range."""
+    limit = next(m.le for m in CampaignSpec.model_fields["n_runs"].metadata if getattr(m, "le", None) is not None)
+    if not 1 <= n_runs <= limit:
+        raise InputError([Problem("--runs", None, "", f"must be 1..{limit} (a campaign's n_runs)", n_runs, True)])
+    return dataclasses.replace(campaign, spec=campaign.spec.model_copy(update={"n_runs": n_runs}))
 
 
 def make_executor(workers: int | None, scheduler: str | None, wall_limit_s: float):

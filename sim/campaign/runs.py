@@ -1,13 +1,18 @@
-"""The run store of a campaign folder: one JSON (+ track, + log) per run, and the manifest.
+"""The run store of a campaign folder: one JSON (+ track, + log) per run, the manifest, the lock.
 
 DIR/runs/run_00012.json is written last and atomically, so a run counts as done exactly when its
-JSON exists (the track run_00012.npz and the log run_00012.log go first); DIR/manifest.json holds
-the master seed, every run's seed, the config hash, versions, git revision and platform.
+JSON exists and is this campaign's (the track run_00012.parquet and the log run_00012.log go
+first); DIR/manifest.json holds the master seed, every run's seed, the config hash, versions, git
+revision and platform. DIR/.lock is held (flock) by the one process running the campaign.
+A run file is this campaign's when it is a JSON object with the run's index and seed and, in
+files written since the hash was stored, the campaign's runs_hash; any other file (truncated,
+foreign, edited) does not count and the run is flown again.
 """
 
 from __future__ import annotations
 
-import io
+import contextlib
+import hashlib
 import json
 import os
 import platform
@@ -18,11 +23,19 @@ from pathlib import Path
 
 import numpy as np
 
-from skyscout.sim.config.campaign_spec import Campaign
+from skyscout.sim.config.campaign_spec import Campaign, CampaignSpec
 from skyscout.sim.config.yamlio import InputError, Problem
-from skyscout.sim.core.files import _jsonable, write_bytes_atomic, write_json_atomic
+from skyscout.sim.core.files import InputFileError, _jsonable, read_input_text, write_bytes_atomic, write_json_atomic
+
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - not POSIX: no lock
+    fcntl = None
 
 MANIFEST_FORMAT = "skyscout-campaign/1"
+LOCK_NAME = ".lock"
+RUN_FILE_MAX_BYTES = 16 << 20  # a run's JSON is ~2-20 kB (its error text at most ~20 kB)
+MANIFEST_MAX_BYTES = 256 << 20  # 1e6 run seeds are ~21 MB
 
 
 def run_path(out_dir: Path, index: int) -> Path:
@@ -30,6 +43,11 @@ def run_path(out_dir: Path, index: int) -> Path:
 
 
 def track_path(out_dir: Path, index: int) -> Path:
+    return out_dir / "runs" / f"run_{index:05d}.parquet"
+
+
+def old_track_path(out_dir: Path, index: int) -> Path:
+    """Where campaign folders before the Parquet tracks kept them (still read)."""
     return out_dir / "runs" / f"run_{index:05d}.npz"
 
 
@@ -42,26 +60,108 @@ def write_run(out_dir: Path, rec: dict, track: dict | None, log: str = "") -> No
     if log.strip():
         write_bytes_atomic(log_path(out_dir, rec["index"]), log.encode("utf-8"))
     if track:
-        buf = io.BytesIO()
-        np.savez(buf, **track)
-        write_bytes_atomic(track_path(out_dir, rec["index"]), buf.getvalue())
+        write_bytes_atomic(track_path(out_dir, rec["index"]), track_parquet(track))
     write_json_atomic(run_path(out_dir, rec["index"]), rec)
 
 
+def track_parquet(track: dict[str, np.ndarray]) -> bytes:
+    """A run's track (equal-length float columns) as a Parquet file's bytes."""
+    import pyarrow as pa  # heavy (pyarrow 0.14 s): imported only where it is used
+    import pyarrow.parquet as pq  # heavy (pyarrow 0.14 s): imported only where it is used
+
+    sink = pa.BufferOutputStream()
+    pq.write_table(pa.table({k: pa.array(np.asarray(v, dtype=float)) for k, v in track.items()}), sink)
+    return sink.getvalue().to_pybytes()
+
+
 def read_run(out_dir: Path, index: int) -> dict | None:
-    p = run_path(out_dir, index)
+    """The JSON of run index as written, or None when it is missing or not a JSON object (no
+    check that it is this campaign's: read_checked_run does that)."""
     try:
-        return json.loads(p.read_text(encoding="utf-8"))
-    except (FileNotFoundError, json.JSONDecodeError):
+        rec = json.loads(read_input_text(run_path(out_dir, index), RUN_FILE_MAX_BYTES))
+    except (InputFileError, json.JSONDecodeError, RecursionError, ValueError):
         return None
+    return rec if isinstance(rec, dict) else None
+
+
+def read_checked_run(out_dir: Path, index: int, seed: int, runs_hash: str | None) -> tuple[dict | None, str | None]:
+    """(record, None) for this campaign's finished run index; (None, None) when there is no run
+    file; (None, reason) for a file that is not this campaign's run (corrupt, truncated, another
+    campaign's, another seed's)."""
+    p = run_path(out_dir, index)
+    if not os.path.lexists(p):
+        return None, None
+    try:
+        rec = json.loads(read_input_text(p, RUN_FILE_MAX_BYTES))
+    except InputFileError as exc:
+        return None, str(exc)
+    except (json.JSONDecodeError, RecursionError, ValueError) as exc:
+        return None, f"not valid JSON ({getattr(exc, 'msg', exc)})"
+    if not isinstance(rec, dict):
+        return None, "not a run record (a JSON object)"
+    if rec.get("index") != index:
+        return None, f"the record of another run (index {rec.get('index')!r})"
+    if rec.get("seed") != seed:
+        return None, f"flown with another seed ({rec.get('seed')!r}, this campaign's is {seed})"
+    if runs_hash is not None and "runs_hash" in rec and rec["runs_hash"] != runs_hash:
+        return None, "another campaign's run (runs_hash differs)"
+    kinds = {"status": str, "passed": bool, "metrics": dict, "failed_checks": list}
+    bad = [k for k, t in kinds.items() if not isinstance(rec.get(k), t)]
+    if bad:
+        return None, f"incomplete record ({', '.join(bad)} missing or of the wrong kind)"
+    return rec, None
 
 
 def read_track(out_dir: Path, index: int) -> dict[str, np.ndarray] | None:
+    """Run index's track {column: array}: the Parquet file, or the .npz of older campaign
+    folders; None when there is none or it cannot be read."""
     try:
-        with np.load(track_path(out_dir, index)) as z:
-            return {k: z[k] for k in z.files}
-    except (FileNotFoundError, OSError, ValueError):
+        import pyarrow.parquet as pq  # heavy (pyarrow 0.14 s): imported only where it is used
+
+        table = pq.read_table(track_path(out_dir, index))
+        return {name: table.column(name).to_numpy() for name in table.column_names}
+    except FileNotFoundError:
+        pass
+    except Exception:  # noqa: BLE001 - a corrupt or truncated file (ArrowInvalid, OSError): no track
         return None
+    try:
+        with np.load(old_track_path(out_dir, index), allow_pickle=False) as z:
+            return {k: z[k] for k in z.files}
+    except Exception:  # noqa: BLE001 - missing, corrupt (BadZipFile, ValueError, OSError): no track
+        return None
+
+
+def runs_hash(spec: CampaignSpec, base_raw: dict) -> str:
+    """sha256 of what decides every run's flight (the campaign spec less n_runs, and the base
+    scenario data): run i is the same run for any n_runs > i, so --runs can extend a campaign."""
+    blob = json.dumps({"campaign": spec.model_dump(mode="json", exclude={"n_runs"}), "base": _jsonable(base_raw)},
+                      sort_keys=True, separators=(",", ":"), default=str)
+    return hashlib.sha256(blob.encode()).hexdigest()
+
+
+@contextlib.contextmanager
+def campaign_lock(out_dir: Path):
+    """Hold DIR/.lock (flock, exclusive) for the with-block: InputError at once when another
+    process holds it. The kernel releases the lock when its process ends, however it ends, so a
+    lock left by a killed campaign never blocks the next one. The file stays (holding the pid)."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    if fcntl is None:  # pragma: no cover
+        yield
+        return
+    fd = os.open(out_dir / LOCK_NAME, os.O_RDWR | os.O_CREAT | getattr(os, "O_CLOEXEC", 0), 0o666)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 32, 0).decode("ascii", "replace").strip()
+            raise InputError([Problem(str(out_dir), None, "", "another campaign is running in this folder"
+                                      + (f" (pid {holder})" if holder.isdigit() else "")
+                                      + ": wait for it to end, or choose another --out")]) from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        yield
+    finally:
+        os.close(fd)
 
 
 def _git_revision() -> dict:
@@ -96,6 +196,7 @@ def build_manifest(campaign: Campaign, seeds: list[int], executor_text: str) -> 
         "campaign_file": str(Path(campaign.source).resolve()),
         "base_file": str(campaign.base_path),
         "config_hash": campaign.config_hash(),
+        "runs_hash": runs_hash(campaign.spec, campaign.base_raw),
         "master_seed": campaign.spec.master_seed,
         "n_runs": campaign.spec.n_runs,
         "run_seeds": seeds,
@@ -111,13 +212,40 @@ def build_manifest(campaign: Campaign, seeds: list[int], executor_text: str) -> 
 
 
 def read_manifest(out_dir: Path) -> dict:
+    """DIR/manifest.json, checked: InputError (one line) for a folder that is not a campaign
+    folder, or a manifest that is not valid JSON or lacks what a campaign needs."""
     p = out_dir / "manifest.json"
+    if not out_dir.is_dir():
+        why = "is a file, not a campaign folder" if out_dir.exists() else "no such campaign folder"
+        raise InputError([Problem(str(out_dir), None, "", why)])
+    if not os.path.lexists(p):
+        raise InputError([Problem(str(out_dir), None, "", "not a campaign folder (no manifest.json)")])
     try:
-        m = json.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError([Problem(str(out_dir), None, "", "not a campaign folder (no manifest.json)")]) from None
+        m = json.loads(read_input_text(p, MANIFEST_MAX_BYTES))
+    except InputFileError as exc:
+        raise InputError([Problem(str(p), None, "", str(exc))]) from None
     except json.JSONDecodeError as exc:
         raise InputError([Problem(str(p), exc.lineno, "", f"not valid JSON: {exc.msg}")]) from None
+    except (RecursionError, ValueError) as exc:
+        raise InputError([Problem(str(p), None, "", f"not valid JSON: {exc}")]) from None
+    if not isinstance(m, dict):
+        raise InputError([Problem(str(p), 1, "", "not a campaign manifest (a JSON object)")])
     if m.get("format") != MANIFEST_FORMAT:
         raise InputError([Problem(str(p), None, "format", f"expected {MANIFEST_FORMAT}", m.get("format"), True)])
+    kinds = {"n_runs": int, "master_seed": int, "run_seeds": list, "campaign": dict, "base_scenario": dict,
+             "base_file": str, "config_hash": str}
+    for key, kind in kinds.items():
+        v = m.get(key)
+        if not isinstance(v, kind) or isinstance(v, bool):
+            raise InputError([Problem(str(p), None, key, f"missing or not {kind.__name__} (corrupt manifest?)",
+                                      _kind_of(v), key in m)])
+    if m["n_runs"] < 1 or len(m["run_seeds"]) != m["n_runs"] or not all(
+            isinstance(x, int) and not isinstance(x, bool) for x in m["run_seeds"]):
+        raise InputError([Problem(str(p), None, "run_seeds", f"expected n_runs ({m['n_runs']}) whole numbers "
+                                  "(corrupt manifest?)")])
     return m
+
+
+def _kind_of(v):
+    """v itself when short to show, else what kind of value it is."""
+    return f"a {type(v).__name__}" if isinstance(v, (list, dict)) else v

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from skyscout.sim.campaign.executors import DaskExecutor
 from skyscout.sim.campaign.report import summary_lines
-from skyscout.sim.campaign.runner import make_executor, run_campaign
+from skyscout.sim.campaign.runner import make_executor, run_campaign, with_runs
 from skyscout.sim.cli.main import announce_compile
 from skyscout.sim.config.campaign_spec import load_campaign
 from skyscout.sim.config.yamlio import InputError, Problem
@@ -15,17 +15,24 @@ from skyscout.sim.core.resources import find_input
 
 
 def run(args) -> int:
-    """`skyscout campaign CAMPAIGN [--out DIR] [--workers N] [--scheduler ADDRESS] [--resume]`."""
+    """`skyscout campaign CAMPAIGN [--out DIR] [--workers N] [--scheduler ADDRESS] [--runs N] [--resume]
+    [--retry-crashed]`."""
     campaign = load_campaign(find_input(str(args.campaign), "campaign"))
+    if getattr(args, "runs", None) is not None:
+        campaign = with_runs(campaign, args.runs)
     out_dir = Path(args.out) if args.out else Path("out") / "campaigns" / campaign.spec.name
     if args.workers == 0:
         raise InputError([Problem("--workers", None, "", "must be at least 1", 0, True)])
-    announce_compile()
-    executor = make_executor(args.workers, args.scheduler, campaign.spec.wall_limit_s)
-    try:
+    executor = make_executor(args.workers, args.scheduler, campaign.spec.wall_limit_s)  # a bad --scheduler: 1 line
+
+    def ready() -> None:  # the folder is locked and checked: a refusal above stays one line
+        announce_compile()
         sys.stderr.write(f"campaign {campaign.spec.name}: {campaign.spec.n_runs} runs, {executor.describe()}, "
                          f"-> {out_dir}\n")
-        result = run_campaign(campaign, out_dir, executor, resume=args.resume)
+
+    try:
+        result = run_campaign(campaign, out_dir, executor, resume=args.resume,
+                              retry_crashed=getattr(args, "retry_crashed", False), on_ready=ready)
     finally:
         if isinstance(executor, DaskExecutor):
             executor.close()

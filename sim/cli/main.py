@@ -159,7 +159,14 @@ def _build_parser() -> argparse.ArgumentParser:
     ca.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
                     help="fly the runs on this Dask scheduler's cluster instead of locally (extra: dask)")
     ca.add_argument("--resume", action="store_true",
-                    help="continue the campaign in --out: fly exactly the runs that have no result yet")
+                    help="continue the campaign in --out: fly exactly the runs that have no result yet (a run file "
+                         "that is corrupt or not this campaign's is flown again)")
+    ca.add_argument("--runs", type=_run_index, default=None, metavar="N",
+                    help="fly N runs instead of the campaign's n_runs (1..1e6); with --resume, extend or shorten the "
+                         "campaign in --out (run i is the same run for any N > i)")
+    ca.add_argument("--retry-crashed", action="store_true",
+                    help="as --resume, and fly again the runs lost to a crashed or killed worker or to the wall-clock "
+                         "limit (status worker_crash or wall_timeout)")
 
     rp = _command(sub, "replay", "fly run I of a campaign again, bit for bit, from the campaign folder alone")
     rp.add_argument("dir", type=Path, metavar="DIR", help="the campaign folder (it holds manifest.json)")

@@ -17,6 +17,7 @@ from skyscout.sim.campaign.report import (
     proportion_interval,
     runs_needed,
     summary_lines,
+    table_rows,
     worst_runs,
     write_metrics_table,
     write_plots,
@@ -452,3 +453,22 @@ def test_every_axis_is_labelled_in_words_with_units(tmp_path, monkeypatch):
         assert ax_h.get_xlabel() == ax_e.get_xlabel() == METRIC_LABELS[key]
         assert "[" in METRIC_LABELS[key]
     assert figs["xte_vs_wind_direction.png"].axes[1].get_ylabel() == "mean wind speed [m/s]"
+
+
+def test_metrics_table_names_every_column_once(tmp_path):
+    """metrics.json's `plant` (the plant that flew) and the run's drawn `plant` override are two
+    columns: the draw is `override.plant`; every header name is unique, in the CSV and Parquet."""
+    recs = [_rec(i, True, plant="linear" if i % 2 else "jsbsim", xte_max_m=1.0) for i in range(3)]
+    for r in recs:
+        r["overrides"] = {"plant": r["metrics"]["plant"], "wind": {"speed_mps": 2.0}}
+    header, _ = table_rows(recs)
+    assert len(header) == len(set(header))
+    assert "plant" in header and "override.plant" in header and "wind.speed_mps" in header
+    write_metrics_table(tmp_path, recs)
+    with open(tmp_path / "metrics.csv") as fh:
+        names = next(csv.reader(fh))
+    assert len(names) == len(set(names)) and names == header
+    rows = list(csv.DictReader(open(tmp_path / "metrics.csv")))
+    assert [r["override.plant"] for r in rows] == [r["plant"] for r in rows] == ["jsbsim", "linear", "jsbsim"]
+    pq = pytest.importorskip("pyarrow.parquet")
+    assert pq.read_table(tmp_path / "metrics.parquet").column_names == header

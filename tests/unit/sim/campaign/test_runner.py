@@ -517,6 +517,118 @@ def _one_line(err: str) -> str:
     return lines[0]
 
 
+def test_a_second_campaign_on_the_same_folder_is_refused_at_once(flown, tmp_path, capsys):
+    """GIVEN a campaign running in DIR (it holds DIR/.lock) WHEN another starts on DIR (with or
+    without --resume) THEN it refuses in one line, exit 2, and touches nothing."""
+    from skyscout.sim.campaign.runs import campaign_lock
+    from skyscout.sim.cli.main import main
+
+    c, result = flown
+    out = _copy_campaign(result.out_dir, tmp_path / "out")
+    with campaign_lock(out):
+        before = {p: p.stat().st_mtime_ns for p in out.rglob("*")}
+        for extra in ([], ["--resume"]):
+            capsys.readouterr()
+            assert main(["campaign", c.source, "--out", str(out), *extra]) == 2
+            line = _one_line(capsys.readouterr().err)
+            assert line.startswith(f"{out}: another campaign is running in this folder (pid {os.getpid()})")
+        assert {p: p.stat().st_mtime_ns for p in out.rglob("*")} == before
+
+
+def test_resume_flies_again_corrupt_and_foreign_run_files(flown, tmp_path):
+    """GIVEN a finished campaign folder in which run 0's file is truncated, run 1's has another
+    seed and run 2's is another campaign's (runs_hash) WHEN resumed THEN those three are flown
+    again (said on the progress stream, not fatal), and the results equal the clean campaign's."""
+    import io
+
+    c, clean = flown
+    out = _copy_campaign(clean.out_dir, tmp_path / "out")
+    text = run_path(out, 0).read_text()
+    run_path(out, 0).write_text(text[: len(text) // 2])
+    rec1 = json.loads(run_path(out, 1).read_text())
+    run_path(out, 1).write_text(json.dumps({**rec1, "seed": rec1["seed"] + 1}))
+    rec2 = json.loads(run_path(out, 2).read_text())
+    run_path(out, 2).write_text(json.dumps({**rec2, "runs_hash": "0" * 64}))
+    stream = io.StringIO()
+    result = run_campaign(c, out, LocalExecutor(workers=2, preload=PRELOAD), resume=True, progress_stream=stream)
+    assert sorted(result.executed) == [0, 1, 2]
+    said = stream.getvalue()
+    assert "run_00000.json: not valid JSON" in said and "flown with another seed" in said
+    assert "another campaign's run (runs_hash differs)" in said
+    for a, b in zip(result.records, clean.records):
+        ma = {k: v for k, v in a["metrics"].items() if k not in TIMING_METRICS}
+        mb = {k: v for k, v in b["metrics"].items() if k not in TIMING_METRICS}
+        assert (a["index"], a["seed"], ma) == (b["index"], b["seed"], mb)
+    assert read_run(out, 1)["seed"] == rec1["seed"]
+
+
+def test_a_corrupt_manifest_is_one_line_and_exit_2(flown, tmp_path, capsys):
+    from skyscout.sim.cli.main import main
+
+    c, clean = flown
+    for i, corrupt in enumerate(('{"format": "skyscout-campaign/1", "n_r', "[]", '{"format": "skyscout-campaign/1"}')):
+        out = _copy_campaign(clean.out_dir, tmp_path / f"out{i}")
+        (out / "manifest.json").write_text(corrupt)
+        capsys.readouterr()
+        assert main(["campaign", c.source, "--out", str(out), "--resume"]) == 2
+        assert _one_line(capsys.readouterr().err).startswith(str(out / "manifest.json"))
+        assert main(["replay", str(out), "--run", "0"]) == 2
+        assert _one_line(capsys.readouterr().err).startswith(str(out / "manifest.json"))
+
+
+def test_runs_overrides_n_runs_and_extends_a_campaign_on_resume(flown, tmp_path, capsys):
+    """--runs 2 flies runs 0 and 1 of the 3-run campaign; --resume --runs 3 then flies run 2
+    alone; every run equals the campaign flown whole. Out of range: one line, exit 2."""
+    from skyscout.sim.cli.main import main
+
+    c, clean = flown
+    out = tmp_path / "out"
+    assert main(["campaign", c.source, "--out", str(out), "--runs", "2", "--workers", "1"]) == 0
+    assert read_manifest(out)["n_runs"] == 2 and not run_path(out, 2).exists()
+    stamps = {i: run_path(out, i).stat().st_mtime_ns for i in (0, 1)}
+    assert main(["campaign", c.source, "--out", str(out), "--runs", "3", "--resume", "--workers", "1"]) == 0
+    assert {i: run_path(out, i).stat().st_mtime_ns for i in (0, 1)} == stamps
+    m = read_manifest(out)
+    assert m["n_runs"] == 3 and m["run_seeds"] == read_manifest(clean.out_dir)["run_seeds"]
+    for i in range(3):
+        a, b = read_run(out, i), read_run(clean.out_dir, i)
+        ma = {k: v for k, v in a["metrics"].items() if k not in TIMING_METRICS}
+        mb = {k: v for k, v in b["metrics"].items() if k not in TIMING_METRICS}
+        assert (a["seed"], ma) == (b["seed"], mb)
+    assert json.loads((out / "summary.json").read_text())["n_runs"] == 3
+    capsys.readouterr()
+    assert main(["campaign", c.source, "--out", str(tmp_path / "x"), "--runs", "0"]) == 2
+    assert _one_line(capsys.readouterr().err) == "--runs: must be 1..1000000 (a campaign's n_runs) (got 0)"
+    assert not (tmp_path / "x").exists()
+
+
+def crash_run_1(task) -> dict:
+    """The real flight, except run 1's process dies (SIGSEGV)."""
+    if task.index == 1:
+        ctypes.string_at(0)
+    return fly_run(task)
+
+
+def test_retry_crashed_flies_again_the_runs_lost_to_a_worker(tmp_path):
+    """GIVEN a campaign in which run 1's worker crashed and run 2 passed the wall-clock limit
+    WHEN resumed THEN nothing is flown; WHEN resumed with --retry-crashed THEN exactly runs 1 and
+    2 are flown again, and they now have their flights' statuses."""
+    pytest.importorskip("skyscout.sim.flight.fly")
+    c = load_campaign(write_campaign(tmp_path, n_runs=3, duration_s=4.0))
+    out = tmp_path / "out"
+    ex = LocalExecutor(workers=1, wall_limit_s=60.0, preload=PRELOAD)
+    first = run_campaign(c, out, ex, run_fn=crash_run_1)
+    assert read_run(out, 1)["status"] == RUN_WORKER_CRASH and sorted(first.executed) == [0, 1, 2]
+    rec2 = read_run(out, 2)
+    run_path(out, 2).write_text(json.dumps({**rec2, "status": RUN_WALL_TIMEOUT, "passed": False,
+                                            "failed_checks": ["status wall_timeout"]}))
+    assert run_campaign(c, out, ex, resume=True).executed == []
+    again = run_campaign(c, out, ex, retry_crashed=True)
+    assert sorted(again.executed) == [1, 2]
+    assert {r["index"]: r["status"] for r in again.records}[1] in ("ok", "timeout")
+    assert read_run(out, 2)["status"] == rec2["status"]
+
+
 def test_replay_judges_by_the_campaigns_run_criteria(flown, tmp_path, capsys):
     """The campaign passed run 0 (its criteria accept timeout and do not ask for the goal) while
     the base scenario's expect bands (reached_goal, status ok) fail on a 10 s flight: replay says
@@ -537,3 +649,15 @@ def test_replay_judges_by_the_campaigns_run_criteria(flown, tmp_path, capsys):
     assert main(["replay", str(strict), "--run", "0", "--out", str(tmp_path / "r1")]) == 1
     out = capsys.readouterr().out
     assert "campaign run criteria: FAILED" in out and "FAILED xte_max_m" in out
+
+
+def test_replay_of_what_is_not_a_campaign_folder_is_one_line(tmp_path, capsys):
+    from skyscout.sim.cli.main import main
+
+    (tmp_path / "f.json").write_text("{}")
+    (tmp_path / "empty").mkdir()
+    for target, why in ((tmp_path / "f.json", "is a file, not a campaign folder"),
+                        (tmp_path / "empty", "not a campaign folder (no manifest.json)")):
+        capsys.readouterr()
+        assert main(["replay", str(target), "--run", "0"]) == 2
+        assert _one_line(capsys.readouterr().err) == f"{target}: {why}"

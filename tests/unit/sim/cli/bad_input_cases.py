@@ -326,4 +326,11 @@ CLI = [
     ("cli-json-is-folder", ["plan", "{S}", "--json", "{tmp}"], r"--json: is a folder, not a file.*", 2),
     ("cli-json-under-file", ["plan", "{S}", "--json", "{S}/p.json"], r"--json: .* is a file, not a folder.*", 2),
     ("cli-json-device", ["plan", "{S}", "--json", "/dev/null"], r"--json: is not a regular file \(a device or a pipe\).*", 2),
+    # campaign --runs; replay of what is not a campaign folder (issue 18)
+    ("cli-runs-zero", ["campaign", "{tmp}/c.yaml", "--runs", "0"], r"--runs: must be 1..1000000 \(a campaign's n_runs\) \(got 0\)", 2),
+    ("cli-runs-huge", ["campaign", "{tmp}/c.yaml", "--runs", "2000000"], r"skyscout campaign: argument --runs: must be at most 1000000.*", 2),
+    ("cli-runs-text", ["campaign", "{tmp}/c.yaml", "--runs", "many"], r"skyscout campaign: argument --runs: expected a whole number \(got 'many'\)", 2),
+    ("cli-replay-file", ["replay", "{S}", "--run", "0"], r".*scenario.yaml: is a file, not a campaign folder", 2),
+    ("cli-replay-no-manifest", ["replay", "{tmp}/sub", "--run", "0"], r".*sub: not a campaign folder \(no manifest.json\)", 2),
+    ("cli-replay-no-folder", ["replay", "{tmp}/nowhere", "--run", "0"], r".*nowhere: no such campaign folder", 2),
 ]

@@ -22,7 +22,10 @@ import faulthandler
 import multiprocessing as mp
 import os
 import pickle
+import re
 import signal
+import socket
+import struct
 import subprocess
 import sys
 import tempfile
@@ -401,18 +404,85 @@ def _subprocess_main() -> None:
     out.flush()
 
 
+class SchedulerError(RuntimeError):
+    """A --scheduler address that is not a reachable Dask scheduler: the reason, one line."""
+
+
+SCHEDULER_TIMEOUT_S = 10.0  # to connect to a scheduler and hear its handshake (Client's own timeout too)
+_HANDSHAKE_MAX_BYTES = 1 << 20  # a Dask handshake is ~100 bytes; a larger first frame is not Dask's
+
+
+def parse_scheduler_address(address: str) -> tuple[str, int]:
+    """(host, port) of 'tcp://HOST:PORT' (HOST a name, an IPv4 or a [IPv6] address); SchedulerError
+    for anything else."""
+    m = re.fullmatch(r"tcp://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9._-]+):([0-9]{1,5})", address)
+    if m is None:
+        raise SchedulerError("expected tcp://HOST:PORT, the address of a Dask scheduler")
+    port = int(m[2])
+    if len(m[1]) > 253:
+        raise SchedulerError("the host name is longer than 253 characters")
+    if not 1 <= port <= 65535:
+        raise SchedulerError("the port must be 1..65535")
+    return m[1].strip("[]"), port
+
+
+def probe_scheduler(address: str, timeout_s: float | None = None) -> None:
+    """Check that a Dask scheduler answers at address before Dask's Client talks to it:
+    SchedulerError for a bad address, nothing listening, no answer within timeout_s, or an
+    answer that is not a Dask handshake (a Dask peer sends its handshake first: an 8-byte
+    length, then msgpack frames naming 'pickle-protocol'). Dask's Client would read any 8 bytes
+    as that length, so another service's answer became a multi-exabyte allocation."""
+    host, port = parse_scheduler_address(address)
+    timeout_s = SCHEDULER_TIMEOUT_S if timeout_s is None else timeout_s
+    deadline = time.monotonic() + timeout_s
+    try:
+        with socket.create_connection((host, port), timeout=timeout_s) as sock:
+            head = _recv_exact(sock, 8, deadline)
+            (n,) = struct.unpack("<Q", head)
+            if not 0 < n <= _HANDSHAKE_MAX_BYTES:
+                raise SchedulerError(f"the service at {host}:{port} is not a Dask scheduler (it answered {head!r})")
+            body = _recv_exact(sock, n, deadline)
+    except SchedulerError:
+        raise
+    except TimeoutError:
+        raise SchedulerError(f"no Dask scheduler answered at {host}:{port} within {timeout_s:g} s") from None
+    except OSError as exc:
+        raise SchedulerError(f"cannot reach a Dask scheduler at {host}:{port}: {exc.strerror or exc}") from None
+    if b"pickle-protocol" not in body:
+        raise SchedulerError(f"the service at {host}:{port} is not a Dask scheduler (its first answer is not "
+                             "a Dask handshake)")
+
+
+def _recv_exact(sock, n: int, deadline: float) -> bytes:
+    chunks, got = [], 0
+    while got < n:
+        left = deadline - time.monotonic()
+        if left <= 0:
+            raise TimeoutError
+        sock.settimeout(left)
+        chunk = sock.recv(min(n - got, 1 << 16))
+        if not chunk:
+            raise SchedulerError("the service closed the connection without a Dask handshake"
+                                 + (f" (it answered {b''.join(chunks)[:16]!r})" if chunks else ""))
+        chunks.append(chunk)
+        got += len(chunk)
+    return b"".join(chunks)
+
+
 class DaskExecutor:
     """The same tasks on a Dask distributed scheduler (address 'tcp://HOST:PORT' or a Client)."""
 
     def __init__(self, address: Any, wall_limit_s: float = 600.0):
+        if isinstance(address, str) and address.startswith("tcp://"):
+            probe_scheduler(address)  # other schemes (inproc://, a test's own cluster) go to Dask as they are
         try:
             from distributed import Client  # heavy (dask.distributed 0.54 s): imported only where it is used
         except ImportError as exc:
-            raise RuntimeError("--scheduler needs Dask distributed: install the optional extra `dask` "
-                               "(pip install 'skyscout[dask]')") from exc
+            raise SchedulerError("--scheduler needs Dask distributed: install the optional extra `dask` "
+                                 "(pip install 'skyscout[dask]')") from exc
         self.wall_limit_s = wall_limit_s
         self._own_client = not isinstance(address, Client)
-        self.client = Client(address, timeout="10s") if self._own_client else address
+        self.client = Client(address, timeout=f"{SCHEDULER_TIMEOUT_S:g}s") if self._own_client else address
         self.address = getattr(self.client.scheduler, "address", str(address))
 
     def describe(self) -> str:

@@ -34,6 +34,8 @@ from skyscout.sim.campaign.executors import (
     DaskExecutor,
     LocalExecutor,
     Outcome,
+    SchedulerError,
+    parse_scheduler_address,
 )
 from skyscout.sim.campaign.report import write_report
 from skyscout.sim.campaign.runs import (
@@ -414,13 +416,15 @@ def with_runs(campaign: Campaign, n_runs: int) -> Campaign:
 
 
 def make_executor(workers: int | None, scheduler: str | None, wall_limit_s: float):
-    if scheduler:
+    if scheduler is not None:
         try:
+            parse_scheduler_address(scheduler)  # the command line takes tcp://HOST:PORT only
             return DaskExecutor(scheduler, wall_limit_s=wall_limit_s)
-        except RuntimeError as exc:
-            raise InputError([Problem("--scheduler", None, "", str(exc))]) from None
-        except (OSError, TimeoutError) as exc:
-            raise InputError([Problem("--scheduler", None, "", f"cannot reach the Dask scheduler: {exc}", scheduler,
+        except SchedulerError as exc:
+            raise InputError([Problem("--scheduler", None, "", str(exc), scheduler, True)]) from None
+        except Exception as exc:  # noqa: BLE001 - whatever Dask raises past the probe: one line
+            reason = " ".join(f"{type(exc).__name__}: {exc}".split())[:200]
+            raise InputError([Problem("--scheduler", None, "", f"cannot use the Dask scheduler: {reason}", scheduler,
                                       True)]) from None
     # the forkserver imports these once; each worker is forked from it, warms up (warm_worker) and flies many runs
     return LocalExecutor(workers=workers, wall_limit_s=wall_limit_s, context="forkserver",

@@ -661,3 +661,59 @@ def test_replay_of_what_is_not_a_campaign_folder_is_one_line(tmp_path, capsys):
         capsys.readouterr()
         assert main(["replay", str(target), "--run", "0"]) == 2
         assert _one_line(capsys.readouterr().err) == f"{target}: {why}"
+
+
+@pytest.fixture
+def odd_server():
+    """A plain TCP server on localhost: `answer` is what it sends each connection (None: nothing)."""
+    import socket
+    import threading
+
+    srv = socket.socket()
+    srv.bind(("127.0.0.1", 0))
+    srv.listen()
+    state = {"answer": None, "conns": []}
+
+    def serve():
+        while True:
+            try:
+                conn, _ = srv.accept()
+            except OSError:
+                return
+            state["conns"].append(conn)
+            if state["answer"] is not None:
+                try:
+                    conn.sendall(state["answer"])
+                except OSError:
+                    pass
+
+    threading.Thread(target=serve, daemon=True).start()
+    yield srv.getsockname()[1], state
+    srv.close()
+    for conn in state["conns"]:
+        conn.close()
+
+
+@pytest.mark.parametrize("answer, why", [
+    (b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n", "is not a Dask scheduler (it answered b'HTTP/1.1')"),
+    (b"\xff" * 64, r"is not a Dask scheduler (it answered b'\xff\xff\xff\xff\xff\xff\xff\xff')"),
+    ((40).to_bytes(8, "little") + b"x" * 40, "is not a Dask scheduler (its first answer is not a Dask handshake)"),
+    (None, "no Dask scheduler answered at 127.0.0.1:{port} within 0.5 s"),
+])
+def test_a_scheduler_that_is_not_dask_is_one_line(flown, odd_server, monkeypatch, capsys, tmp_path, answer, why):
+    """GIVEN --scheduler naming a service that answers garbage (or nothing) WHEN the campaign
+    starts THEN one line, exit 2, before any folder is made: no EiB allocation, no traceback."""
+    from skyscout.sim.campaign import executors
+    from skyscout.sim.cli.main import main
+
+    port, state = odd_server
+    state["answer"] = answer
+    monkeypatch.setattr(executors, "SCHEDULER_TIMEOUT_S", 0.5)
+    c, _ = flown
+    capsys.readouterr()
+    addr = f"tcp://127.0.0.1:{port}"
+    assert main(["campaign", c.source, "--out", str(tmp_path / "o"), "--scheduler", addr]) == 2
+    line = _one_line(capsys.readouterr().err)
+    reason = why.format(port=port) if "within" in why else f"the service at 127.0.0.1:{port} {why}"
+    assert line == f"--scheduler: {reason} (got '{addr}')"
+    assert not (tmp_path / "o").exists()

@@ -326,7 +326,15 @@ CLI = [
     ("cli-json-is-folder", ["plan", "{S}", "--json", "{tmp}"], r"--json: is a folder, not a file.*", 2),
     ("cli-json-under-file", ["plan", "{S}", "--json", "{S}/p.json"], r"--json: .* is a file, not a folder.*", 2),
     ("cli-json-device", ["plan", "{S}", "--json", "/dev/null"], r"--json: is not a regular file \(a device or a pipe\).*", 2),
-    # campaign --runs; replay of what is not a campaign folder (issue 18)
+    # campaign --scheduler, --runs; replay of what is not a campaign folder (issue 18)
+    ("cli-scheduler-not-url", ["campaign", "{tmp}/c.yaml", "--scheduler", "foo"], r"--scheduler: expected tcp://HOST:PORT, the address of a Dask scheduler \(got 'foo'\)", 2),
+    ("cli-scheduler-http", ["campaign", "{tmp}/c.yaml", "--scheduler", "http://localhost:8786"], r"--scheduler: expected tcp://HOST:PORT.*\(got 'http://localhost:8786'\)", 2),
+    ("cli-scheduler-no-port", ["campaign", "{tmp}/c.yaml", "--scheduler", "tcp://localhost"], r"--scheduler: expected tcp://HOST:PORT.*", 2),
+    ("cli-scheduler-port-0", ["campaign", "{tmp}/c.yaml", "--scheduler", "tcp://localhost:0"], r"--scheduler: the port must be 1..65535 \(got 'tcp://localhost:0'\)", 2),
+    ("cli-scheduler-port-big", ["campaign", "{tmp}/c.yaml", "--scheduler", "tcp://localhost:70000"], r"--scheduler: the port must be 1..65535.*", 2),
+    ("cli-scheduler-empty", ["campaign", "{tmp}/c.yaml", "--scheduler", ""], r"--scheduler: expected tcp://HOST:PORT.*\(got ''\)", 2),
+    ("cli-scheduler-huge", ["campaign", "{tmp}/c.yaml", "--scheduler", "tcp://" + "h" * 100_000 + ":1"], r"--scheduler: the host name is longer than 253 characters \(got 'tcp://hhh.*\(100010 characters\)\)", 2),
+    ("cli-scheduler-refused", ["campaign", "{tmp}/c.yaml", "--scheduler", "tcp://127.0.0.1:1"], r"--scheduler: cannot reach a Dask scheduler at 127.0.0.1:1: .*\(got 'tcp://127.0.0.1:1'\)", 2),
     ("cli-runs-zero", ["campaign", "{tmp}/c.yaml", "--runs", "0"], r"--runs: must be 1..1000000 \(a campaign's n_runs\) \(got 0\)", 2),
     ("cli-runs-huge", ["campaign", "{tmp}/c.yaml", "--runs", "2000000"], r"skyscout campaign: argument --runs: must be at most 1000000.*", 2),
     ("cli-runs-text", ["campaign", "{tmp}/c.yaml", "--runs", "many"], r"skyscout campaign: argument --runs: expected a whole number \(got 'many'\)", 2),

@@ -15,6 +15,7 @@ import importlib.util
 import os
 import sys
 import time
+import traceback
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
@@ -25,6 +26,7 @@ from skyscout.sim.core.resources import find_input
 EXIT_OK = 0
 EXIT_FAILED = 1
 EXIT_BAD_INPUT = 2
+EXIT_WRITE_FAILED = 1  # an output could not be written during the work (a full disk)
 EXIT_NO_PATH = 3
 EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE, as a shell reports a program killed by it
 
@@ -323,6 +325,22 @@ def main(argv: list[str] | None = None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return EXIT_BROKEN_PIPE
+    except OSError as exc:
+        # the disk filled or the file system turned read-only after the outputs were checked:
+        # one line, exit 1; every file written before is whole (atomic writes), so the command
+        # can be run again (a campaign with --resume)
+        if verbosity > 0:
+            traceback.print_exc()
+        sys.stderr.write(f"{os_error_line(args.command, exc)}\n")
+        return EXIT_WRITE_FAILED
+
+
+def os_error_line(command: str, exc: OSError) -> str:
+    """One line for an OSError that stopped a command: the OS reason and file, what is kept."""
+    what = exc.strerror or str(exc) or type(exc).__name__
+    where = f": {exc.filename}" if exc.filename else ""
+    again = "--resume continues the campaign" if command == "campaign" else "run the command again"
+    return f"skyscout {command}: cannot write: {what}{where} (the files written before are kept; {again})"
 
 
 def bad_input(source: str, reason: str, value=None) -> InputError:

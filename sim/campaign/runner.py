@@ -3,10 +3,11 @@
 A run is "base scenario + overrides + seed": the overrides are drawn from the run's own seed
 (sim/config/campaign_spec.py), the flight is sim.flight.fly.fly_scenario, so `replay DIR --run I` re-flies run I
 bit-identically. Each run's result is written atomically as it finishes (DIR/runs/run_00012.json
-plus a decimated track run_00012.npz); DIR/manifest.json holds the master seed, per-run seeds,
-config hash, versions, git revision and platform; `--resume` runs exactly the runs without a
-result. Units as the metric names say (metrics.json of sim/flight/fly.py).
-"""
+plus a decimated track run_00012.parquet); DIR/manifest.json holds the master seed, per-run
+seeds, config hash, runs hash, versions, git revision and platform; `--resume` runs exactly the
+runs without this campaign's result (sim/campaign/runs.py says when a run file counts), and one
+process at a time runs a folder (its lock). Units as the metric names say (metrics.json of
+sim/flight/fly.py)."""
 
 from __future__ import annotations
 

@@ -14,7 +14,7 @@ from skyscout.sim.campaign.runner import (
     replay_task,
     run_scenario,
 )
-from skyscout.sim.campaign.runs import read_manifest, read_run
+from skyscout.sim.campaign.runs import read_checked_run, read_manifest
 from skyscout.sim.cli.fly import fly_trimmed, out_folder
 from skyscout.sim.cli.main import announce_compile
 from skyscout.sim.core.files import _jsonable
@@ -28,15 +28,16 @@ def run(args) -> int:
     scenario's expect bands: exit 0 when it passes them, 1 otherwise."""
     with writer_for(args.rrd) as writer:  # warms up while the run is flown
         task = replay_task(Path(args.dir), args.run)
-        spec = manifest_spec(Path(args.dir), read_manifest(Path(args.dir)))
+        manifest = read_manifest(Path(args.dir))
+        spec = manifest_spec(Path(args.dir), manifest)
         sc = run_scenario(task)
         out = Path(out_folder(args, Path(args.dir) / "replay" / f"run_{task.index:05d}", sc.name))
         announce_compile()
         result = fly_trimmed(sc, seed=task.seed)
         recording_error = write_command_outputs(result, out, args.rrd, writer)
     print(f"run {task.index} seed {task.seed}: " + summary(result))
-    recorded = read_run(Path(args.dir), task.index)
-    if recorded is not None and isinstance(recorded.get("metrics"), dict) and recorded["metrics"]:
+    recorded, _ = read_checked_run(Path(args.dir), task.index, task.seed, manifest.get("runs_hash"))
+    if recorded is not None and recorded["metrics"]:  # a foreign or corrupt run file is no record
         differ = [k for k, v in _jsonable(result.metrics).items()
                   if k not in TIMING_METRICS and not _same(recorded["metrics"].get(k), v)]
         print("  metrics match the campaign's record" if not differ else

@@ -5,6 +5,7 @@ Frames and units as gnc/state.py: local NED at the scenario origin, SI units, ra
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -46,7 +47,10 @@ CALM = AirSample()
 
 
 class Plant(Protocol):
-    """A simulated aircraft. `JsbsimPlant` and `LinearPlant` are the implementations."""
+    """A simulated aircraft. `JsbsimPlant` and `LinearPlant` are the implementations.
+
+    A plant that cannot stall by itself (the linear surrogate) also has stall_airspeed_mps [m/s],
+    the stall speed of the aircraft it stands for: flight_envelope ends its flights below it."""
 
     name: str
 
@@ -83,6 +87,15 @@ class Envelope:
     max_pitch_rad: float = np.radians(60.0)
     min_airspeed_mps: float = 4.0
     max_airspeed_mps: float = 40.0
+
+
+def flight_envelope(plant, envelope: Envelope) -> Envelope:
+    """envelope with the plant's own stall speed (its stall_airspeed_mps, if it has one and that
+    is above envelope.min_airspeed_mps) as the lowest airspeed."""
+    v = getattr(plant, "stall_airspeed_mps", None)
+    if v is None or not v > envelope.min_airspeed_mps:
+        return envelope
+    return dataclasses.replace(envelope, min_airspeed_mps=float(v))
 
 
 def step_fault(cmd: SurfaceCmd, state: AircraftState, ic: InitialCondition,

@@ -28,6 +28,7 @@ from skyscout.sim.core.plant import (
     Envelope,
     InitialCondition,
     Plant,
+    flight_envelope,
     step_fault,
 )
 from skyscout.sim.core.trajectory import Event, Trajectory, TrajectoryRow, new_row, pack_rows
@@ -67,7 +68,8 @@ def run(plant: Plant, setup: FlightSetup, wind: WindField, sensors: SensorSuite)
     """Fly setup on plant through wind, with the FCC fed by sensors. Returns the whole trajectory."""
     fcc.warm_up()  # once per process, before the clock: the FCC's compiled laws
     wall0 = time.perf_counter()
-    ic, dt, gains, guidance, envelope = setup.ic, setup.dt_s, setup.gains, setup.guidance, setup.envelope
+    ic, dt, gains, guidance = setup.ic, setup.dt_s, setup.gains, setup.guidance
+    envelope = flight_envelope(plant, setup.envelope)  # the linear surrogate's stall speed
     truth, trim = plant.reset(ic), plant.trim_cmd()
     cfg, mem = setup.onboard, fcc.FccMemory.initial()
     events = [Event(0.0, "mission", f"mission {cfg.mission} at take-off")]

@@ -39,6 +39,20 @@ Formulation (exact over one step for the linear part, trapezoidal for the naviga
   identified (0.9957 p - 0.0942 r) rather than the Euler phi_dot. cos phi -> 0 at 90 deg bank is
   the Euler singularity; the flight envelope (sim.core.plant.Envelope) ends a run at 80 deg.
 
+  Stall. A linear model cannot stall: at a 5 m/s cruise command it flew level at 5 m/s where the
+  JSBSim Skyscout stalls at ~8.5 m/s and departs (status envelope). The surrogate therefore
+  reports the 1 g stall speed of the aircraft it stands for (stall_airspeed_mps: below it the
+  loop ends the run envelope, sim.core.plant.flight_envelope), from data only: level flight needs
+  CL = CL_trim (V_trim / V)^2, so the stall comes at V_s = V_trim sqrt(CL_trim / CL_stall), with
+  CL = CL0 + CLa alpha + CLde elevator the attached lift line of skyscout.xml, CL_trim at the fitted
+  trim (identified.yaml trim.airspeed_mps and jsbsim_trim alpha_rad, elevator_rad) and CL_stall at
+  skyscout.xml's alpha_stall_rad with the trim elevator's down-load: 7.6 m/s (at the trim height;
+  the model has no air density). Measured on mission 1 (20 deg bank): JSBSim ends envelope at
+  cruise commands of 5, 7, 8 and 8.5 m/s and flies 9 m/s; so does the surrogate with this floor.
+  Not the angle of attack: in gusts the surrogate's alpha passes the stall angle for a moment
+  where the aircraft stalls only as long (JSBSim keeps flying), so an alpha limit would end
+  flights JSBSim completes.
+
   Navigation: ground velocity v_ned = ned_from_frd(phi, theta, psi) v_rel_frd + w with
   v_rel_frd = V (cos a cos b, sin b, sin a cos b), so the altitude rate is V sin(theta - alpha)
   when wings level (the flight-path angle) and the track is the heading plus the sideslip.
@@ -76,6 +90,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from pathlib import Path
+from xml.etree import ElementTree
 
 import numpy as np
 import scipy.linalg
@@ -98,6 +113,7 @@ REGENERATE_CMD = "python -m skyscout.sim.model_id.refit --write"  # writes that 
 _G_MPS2 = 9.80665  # standard gravity; the identified X_theta = -9.7545 is the model's own value
 _TWO_PI = 2.0 * math.pi
 _make_state = frozen_maker(AircraftState)  # AircraftState(...) positionally, ~2.5x faster
+_AIRCRAFT_XML = resources.aircraft_dir() / "skyscout.xml"  # the aircraft's lift line and stall angle
 
 # State vector of one aircraft (float64): the linear states, navigation, the air seen last, the
 # trim it flies about. Kept in one array so the kernel and the batch share one layout.
@@ -133,6 +149,29 @@ def _load_model(path: Path) -> dict:
             model = yaml.safe_load(f)
         _MODEL_CACHE[key] = model
     return model
+
+
+def _aero_properties(path: Path) -> dict[str, float]:
+    """The skyscout/aero/* constants of an aircraft file (<property value="v">skyscout/aero/NAME</property>)."""
+    key = ("aero", str(path.resolve()), path.stat().st_mtime_ns)
+    props = _MODEL_CACHE.get(key)
+    if props is None:
+        root = ElementTree.parse(path).getroot()
+        props = {el.text.strip().rsplit("/", 1)[1]: float(el.get("value")) for el in root.iter("property")
+                 if el.get("value") is not None and (el.text or "").strip().startswith("skyscout/aero/")}
+        _MODEL_CACHE[key] = props
+    return props
+
+
+def one_g_stall_airspeed_mps(model: dict, aero: dict[str, float]) -> float:
+    """1 g stall speed [m/s] of the aircraft the surrogate stands for (module docstring, Stall): the
+    fitted trim of model (identified.yaml: trim.airspeed_mps, jsbsim_trim alpha_rad and elevator_rad)
+    on the attached lift line of aero (skyscout.xml: CL0, CLa, CLde, alpha_stall_rad)."""
+    jt = model["jsbsim_trim"]
+    v_trim, de = float(model["trim"]["airspeed_mps"]), float(jt["elevator_rad"])
+    cl_trim = aero["CL0"] + aero["CLa"] * float(jt["alpha_rad"]) + aero["CLde"] * de
+    cl_stall = aero["CL0"] + aero["CLa"] * aero["alpha_stall_rad"] + aero["CLde"] * de
+    return v_trim * math.sqrt(cl_trim / cl_stall)
 
 
 def sideslip_equation(model: dict, sideslip_row: str, source: str | Path = "model") -> tuple[np.ndarray, np.ndarray]:
@@ -332,13 +371,17 @@ class LinearPlant:
     The defaults are the JSBSim Skyscout's trim at 13 m/s, 100 m as identified.yaml's jsbsim_trim
     records it, so both plants report the same absolute attitude and command levels.
     max_step_s [s]: longest internal step (the linear part is exact for any step; this bounds the
-      navigation integration error)."""
+      navigation integration error).
+    stall_airspeed_mps [m/s]: the airspeed below which the flight ends envelope (the loop reads
+      it); default the 1 g stall speed of the JSBSim Skyscout (module
+      docstring: one_g_stall_airspeed_mps), or 0 (no stall) for a model without a fitted trim."""
 
     name = "linear"
 
     def __init__(self, model_path: str | Path | None = None, trim_alpha_rad: float | None = None,
                  trim_throttle_norm: float | None = None, trim_elevator_rad: float | None = None,
-                 max_step_s: float = 0.02, model: dict | None = None, sideslip_row: str = "physical"):
+                 max_step_s: float = 0.02, model: dict | None = None, sideslip_row: str = "physical",
+                 stall_airspeed_mps: float | None = None):
         path = Path(model_path) if model_path is not None else _IDENTIFIED_YAML
         if model is None:
             model = _load_model(path)  # read only: shared by the plants of this process
@@ -382,6 +425,10 @@ class LinearPlant:
         self.trim_throttle_norm = float(trim_throttle_norm)
         self.trim_elevator_rad = float(trim_elevator_rad)
         self.max_step_s = float(max_step_s)
+        if stall_airspeed_mps is None:
+            stall_airspeed_mps = (one_g_stall_airspeed_mps(model, _aero_properties(_AIRCRAFT_XML))
+                                  if "jsbsim_trim" in model else 0.0)
+        self.stall_airspeed_mps = float(stall_airspeed_mps)
         self._dt_s = None  # the dt of the last step and its (matrix, sub-steps, sub-step)
         self._s = None
         _warm_up(self)
@@ -501,6 +548,7 @@ class LinearPlantBatch:
     def __init__(self, model_path: str | Path | None = None, sideslip_row: str = "physical", **kwargs):
         self._one = LinearPlant(model_path, sideslip_row=sideslip_row, **kwargs)
         self.sideslip_row = sideslip_row
+        self.stall_airspeed_mps = self._one.stall_airspeed_mps  # for the caller's envelope check
         self._dt_s = None
         self._s = None
 

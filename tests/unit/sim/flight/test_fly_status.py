@@ -5,12 +5,14 @@ not end ok with reached_goal false. Linear plant (the loop and statuses are the 
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from skyscout.sim.config.campaign_spec import FLIGHT_STATUSES
 from skyscout.sim.config.scenario import flight_statuses, load_scenario
 from skyscout.sim.core import resources
-from skyscout.sim.core.plant import STATUS_GOAL_MISSED, STATUS_LEFT_EXTENT
+from skyscout.sim.core.plant import STATUS_ENVELOPE, STATUS_GOAL_MISSED, STATUS_LEFT_EXTENT
 from skyscout.sim.flight.fly import fly_scenario
+from skyscout.sim.plants.linear.plant import LinearPlant
 
 DIVERT = {"uplink": [{"t_s": 5.0, "fields": {"mission": 3}}], "duration_s": 60.0}  # loiter about the origin
 
@@ -46,3 +48,29 @@ def test_the_new_statuses_are_flight_statuses_expect_and_campaign_criteria_may_n
     assert {STATUS_LEFT_EXTENT, STATUS_GOAL_MISSED} <= set(flight_statuses())
     assert FLIGHT_STATUSES == flight_statuses()
 
+
+def _bank_hold(cruise_mps: float):
+    return load_scenario(resources.scenario_dir() / "mission1-bank-hold.yaml").with_overrides(
+        {"mission": {"cruise_airspeed_mps": cruise_mps}})
+
+
+@pytest.mark.parametrize("plant", [pytest.param("jsbsim", marks=pytest.mark.jsbsim), "linear"])
+def test_a_5_mps_cruise_command_stalls_both_plants_into_envelope(plant):
+    """Regression (issue 18): the linear surrogate could not stall, and at a 5 m/s cruise command
+    flew "ok" where JSBSim stalls (~8.5 m/s) and departs. GIVEN mission 1 (20 deg bank) commanded
+    to 5 m/s THEN both plants end envelope, the surrogate when it slows through the stall speed of
+    the aircraft it stands for."""
+    if plant == "jsbsim":
+        pytest.importorskip("jsbsim")
+    r = fly_scenario(_bank_hold(5.0), plant=plant)
+    assert r.metrics["status"] == STATUS_ENVELOPE and r.trajectory["t_s"][-1] < 15.0
+    if plant == "linear":
+        v = r.trajectory["airspeed_mps"]
+        stall = LinearPlant().stall_airspeed_mps
+        assert v.min() >= stall and v[-1] < stall + 0.05  # ended at the step that went below it
+
+
+@pytest.mark.parametrize("cruise_mps, status", [(8.5, STATUS_ENVELOPE), (9.0, "ok"), (13.0, "ok")])
+def test_the_surrogate_stalls_where_jsbsim_does_on_mission_1(cruise_mps, status):
+    """Measured with JSBSim on mission 1: envelope at a cruise command of 8.5 m/s, ok at 9 m/s."""
+    assert fly_scenario(_bank_hold(cruise_mps), plant="linear").metrics["status"] == status

@@ -19,10 +19,13 @@ import yaml
 from skyscout.gnc.state import SurfaceCmd
 from skyscout.sim.core.plant import CALM, AirSample, InitialCondition
 from skyscout.sim.plants.linear.plant import (
+    _AIRCRAFT_XML,
     _IDENTIFIED_YAML,
     PHYSICAL_SIDESLIP_KEY,
     LinearPlant,
     LinearPlantBatch,
+    _aero_properties,
+    one_g_stall_airspeed_mps,
 )
 
 DT_S = 0.02
@@ -444,3 +447,22 @@ def test_plain_python_kernel_gives_the_compiled_numbers():
         assert res.returncode == 0, res.stderr
         runs.append(np.array(ast.literal_eval(res.stdout.strip())))
     np.testing.assert_allclose(runs[0], runs[1], rtol=0, atol=1e-10)
+
+
+def test_the_stall_speed_is_the_fitted_aircrafts_from_its_trim_and_lift_line():
+    """The surrogate's stall speed comes from data, not a new number: level flight at the fitted
+    trim (13 m/s, identified.yaml jsbsim_trim alpha and elevator) on skyscout.xml's attached lift
+    line, CL rising to its stall angle: V_s = V_trim sqrt(CL_trim / CL_stall), ~7.6 m/s (between
+    the JSBSim aircraft's last flyable cruise command, 9 m/s on mission 1, and its departures)."""
+    model = yaml.safe_load(_IDENTIFIED_YAML.read_text())
+    aero = _aero_properties(_AIRCRAFT_XML)
+    assert {"CL0", "CLa", "CLde", "alpha_stall_rad"} <= set(aero) and aero["alpha_stall_rad"] == 0.2620
+    v_s = one_g_stall_airspeed_mps(model, aero)
+    de, a = model["jsbsim_trim"]["elevator_rad"], model["jsbsim_trim"]["alpha_rad"]
+    def cl(alpha):
+        return aero["CL0"] + aero["CLa"] * alpha + aero["CLde"] * de
+
+    assert cl(a) * 13.0**2 == pytest.approx(cl(aero["alpha_stall_rad"]) * v_s**2)  # the same lift
+    assert 7.0 < v_s < 8.5
+    assert LinearPlant().stall_airspeed_mps == v_s and LinearPlantBatch().stall_airspeed_mps == v_s
+    assert LinearPlant(stall_airspeed_mps=0.0).stall_airspeed_mps == 0.0

@@ -2,6 +2,7 @@
 (and the shipped scenarios), against the exact Dubins length in free space and OMPL BIT*.
 
 Run: python benchmarks/planner.py [--maps 50] [--bit-maps 60] [--bit-time 5] (BIT* takes ~6 min)
+     python benchmarks/planner.py --profile 40   (where the time of small plans goes, phase by phase)
 Prints a table and saves it to benchmarks/results/planner.json and planner.md.
 """
 
@@ -112,6 +113,120 @@ def bitstar_length(world: NoFlyMap, start: Pose2D, goal, goal_heading, params: P
     return float(ss.getSolutionPath().length())
 
 
+class _PhaseTimer:
+    """Exclusive thread-CPU time [s] per phase of a plan: named planner functions are wrapped for the
+    duration (with), a phase's time excludes the wrapped phases it calls, and calls made inside an
+    absorbing phase (endpoint_problems' own compiled free-distance call) are its own."""
+
+    def __init__(self):
+        self.acc, self._stack, self._undo = {}, [], []
+
+    def wrap(self, owner, name, label, absorb=False, static=False):
+        if not hasattr(owner, name):
+            return  # a planner without this function (an older one): not timed apart
+        f = owner.__dict__[name] if isinstance(owner, type) else getattr(owner, name)
+        inner = f.__func__ if static else f
+
+        def timed(*a, **k):
+            if self._stack and self._stack[-1][2]:
+                return inner(*a, **k)  # inside an absorbing phase
+            frame = [time.thread_time(), 0.0, absorb]
+            self._stack.append(frame)
+            try:
+                return inner(*a, **k)
+            finally:
+                self._stack.pop()
+                incl = time.thread_time() - frame[0]
+                self.acc[label] = self.acc.get(label, 0.0) + incl - frame[1]
+                if self._stack:
+                    self._stack[-1][1] += incl
+        setattr(owner, name, staticmethod(timed) if static else timed)
+        self._undo.append((owner, name, f))
+
+    def __enter__(self):
+        from skyscout.planner import astar, path
+        from skyscout.planner import map as pmap
+        self.wrap(astar, "_setup", "set-up: the rest (lattice frame, checker)")
+        self.wrap(pmap.NoFlyMap, "problems", "set-up: map validation")
+        self.wrap(path.PlannerParams, "problems", "set-up: map validation")
+        self.wrap(astar, "endpoint_problems", "set-up: start and goal checks", absorb=True)
+        self.wrap(pmap.Inflated, "build", "set-up: map inflation", static=True)
+        self.wrap(pmap.Inflated, "kernel_zones", "set-up: map inflation")
+        self.wrap(astar, "start_lattice", "set-up: lattice free field")
+        self.wrap(astar, "lattice_points", "set-up: lattice free field")
+        self.wrap(kernels, "free_field", "set-up: lattice free field")
+        self.wrap(astar, "grid_distance_to_goal", "grid distance to the goal (both searches)")
+        self.wrap(astar, "_offset_arrays", "successor tables")
+        self.wrap(astar, "_heuristic", "start heuristic, start words, waypoint h")
+        self.wrap(astar, "_word_pieces", "start heuristic, start words, waypoint h")
+        self.wrap(kernels, "search", "search kernels (both searches, dispatch included)")
+        self.wrap(astar, "_corridor", "second search: corridor of the first route")
+        self.wrap(astar, "shortcut", "shortcut pass")
+        self.wrap(astar, "_finish", "waypoints and result (_finish)")
+        return self
+
+    def __exit__(self, *exc):
+        for owner, name, f in reversed(self._undo):
+            setattr(owner, name, f)
+        return False
+
+
+def fixed_cost_profile(runs: int) -> str:
+    """Where the time of small plans goes: thread-CPU medians per phase over `runs` plans of each case,
+    with the plan document's wall plan_time_s, from a parsed scenario to the plan document."""
+    from skyscout.planner.map import CircleZone
+    from skyscout.sim.config.scenario import load_scenario
+    from skyscout.sim.flight.mission_export import plan_document
+    from skyscout.sim.flight.planning import plan_scenario
+    root = Path(__file__).resolve().parents[1] / "scenarios"
+    near = NoFlyMap(np.array([[0.0, 0.0], [1000.0, 1000.0]]), (CircleZone(np.array([500.0, 150.0]), 50.0),))
+    p_near = PlannerParams(max_expansions=10_000)
+    cases = [("near-empty map, direct Dubins", None,
+              lambda: plan(near, Pose2D(np.array([100.0, 100.0]), 0.5), np.array([900.0, 900.0]), 0.0, p_near))]
+    for name in ("map1-heading0", "map2-heading30"):
+        sc = load_scenario(root / f"{name}.yaml")
+        cases.append((f"{name} (plan_scenario)", sc, lambda sc=sc: plan_scenario(sc)))
+        one = sc.planner_params(max_expansions=10_000, polish_expansions=0, alternative_route=False)
+        cases.append((f"{name}, first path only", None, lambda sc=sc, one=one: plan(
+            sc.world(), sc.start_pose(), sc.goal_ne_m(), sc.goal_heading_rad(), one)))
+        rng = np.random.default_rng(3)
+        dp = sc.planner_params(max_expansions=10_000)
+        cases.append((f"{name}, a new start each plan", None, lambda sc=sc, rng=rng, dp=dp: plan(
+            sc.world(), Pose2D(sc.start_pose().pos_ne_m + rng.uniform(-30.0, 30.0, 2), sc.start_pose().heading_rad),
+            sc.goal_ne_m(), sc.goal_heading_rad(), dp)))
+    cols, out = [], {}
+    for label, sc, f in cases:
+        f()  # the first plan of a map fills its tables
+        per, wall, cpu = {}, [], []
+        for _ in range(runs):
+            with _PhaseTimer() as pt:
+                c0 = time.thread_time()
+                r = f()
+                if sc is not None:
+                    t = time.thread_time()
+                    plan_document(sc, r)
+                    pt.acc["plan document (sim.flight.mission_export)"] = time.thread_time() - t
+                c = time.thread_time() - c0
+            cpu.append(c)
+            wall.append(r.plan_time_s)
+            for k, v in pt.acc.items():
+                per.setdefault(k, []).append(v)
+            per.setdefault("not in a phase (Python glue: segments, results)", []).append(c - sum(pt.acc.values()))
+        cols.append(label)
+        out[label] = dict(exp=r.expansions, first=r.first_path_expansions, wall=float(np.median(wall)),
+                          cpu=float(np.median(cpu)), **{k: float(np.median(v)) for k, v in per.items()})
+    phases = sorted({k for c in cols for k in out[c] if k not in ("exp", "first", "wall", "cpu")})
+    lines = [f"Fixed cost: median thread-CPU ms per phase over {runs} plans (1-min load average "
+             f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs)", "",
+             "| phase | " + " | ".join(cols) + " |", "|---" * (len(cols) + 1) + "|",
+             "| expansions (first path) | " + " | ".join(f"{out[c]['exp']} ({out[c]['first']})" for c in cols) + " |",
+             "| plan_time_s, wall (plan document) | " + " | ".join(f"{1e3 * out[c]['wall']:.2f}" for c in cols) + " |",
+             "| whole call, CPU | " + " | ".join(f"{1e3 * out[c]['cpu']:.2f}" for c in cols) + " |"]
+    for k in phases:
+        lines.append(f"| {k} | " + " | ".join(f"{1e3 * out[c].get(k, 0.0):.3f}" for c in cols) + " |")
+    return "\n".join(lines)
+
+
 def pct(a, q):
     return float(np.percentile(a, q)) if len(a) else float("nan")
 
@@ -122,7 +237,13 @@ def main(argv=None) -> int:
     ap.add_argument("--bit-maps", type=int, default=60)
     ap.add_argument("--bit-time", type=float, default=5.0)
     ap.add_argument("--free", type=int, default=50, help="free-space cases against the exact Dubins length")
+    ap.add_argument("--profile", type=int, default=0, metavar="RUNS",
+                    help="only the fixed-cost profile: phases of small plans, medians over RUNS plans each")
     args = ap.parse_args(argv)
+    if args.profile:
+        kernels.warm_up()
+        print(fixed_cost_profile(args.profile))
+        return 0
     params = PlannerParams()
     load_start = os.getloadavg()[0]
     # the compiled kernels load (or compile, the first time on a machine) once per process:

@@ -100,114 +100,109 @@ DUBINS_WORDS = {
 }
 _WORD_ORDER = ("RSR", "LSL", "RSL", "LSR", "RLR", "LRL")
 
+# The Dubins law below is stated once, in the subset numba compiles: planner.kernels compiles
+# dubins_mod2pi, dubins_tpq and dubins_shortest from this code, and these uncompiled functions
+# are geometry's own (dubins_words, dubins_lengths) and the kernels' test oracle.
+#
+# Angles within DUBINS_SNAP_RAD of 0 or 2 pi are 0 (as OMPL's mod2pi, DubinsStateSpace.cpp, snaps
+# within 1e-7 below 0 and 5e-7 below 2 pi): a piece of -1e-16 rad that wraps to 2 pi is a full
+# loop that is not there, so a goal straight ahead on the same heading cost d + 2 pi R (issue 18:
+# 797 of 20,000 random such pairs). 1e-9 rad is ~1e6 times the round-off of the angles here (a
+# few ulp of 2 pi, ~1e-15 rad; ~1e-12 rad for the differences of 10 km coordinates) and 6e-8 m
+# of arc at R = 60 m (2e-6 m at the 2 km the schema allows): nothing flown is lost by it. The same
+# bound in radii (d = distance / R) makes two poses identical (OMPL's dubins() special case).
+DUBINS_SNAP_RAD = 1e-9
 
-def _dubins_normalised(alpha, beta, d, ccc: bool = True):
-    """Normalised Dubins pieces (t, p, q) of the six words (order _WORD_ORDER), vectorised.
+
+def dubins_mod2pi(a: float) -> float:
+    """Angle a [rad] in [0, 2 pi), within DUBINS_SNAP_RAD of 0 or 2 pi snapped to 0."""
+    m = a % TWO_PI
+    if m < DUBINS_SNAP_RAD or TWO_PI - m < DUBINS_SNAP_RAD:
+        return 0.0
+    return m
+
+
+def dubins_tpq(alpha: float, beta: float, d: float, out, ccc: bool = True) -> None:
+    """Normalised Dubins pieces (t, p, q) of the six words (order _WORD_ORDER) into out (6, 3).
 
     Arithmetic frame: start at the origin with angle alpha, goal at (d, 0) with angle beta, unit
-    turn radius, counter-clockwise positive ('ccw' below = heading grows = a right turn here).
-    Returns an array (6, 3, ...) with NaN where a word does not exist; with ccc=False the two
-    turn-turn-turn words are left NaN (callers that only need the shortest may do so where
-    d > 4: Shkel and Lumelsky's long-path case, where a CSC word is always shortest)."""
-    sa, ca, sb, cb = np.sin(alpha), np.cos(alpha), np.sin(beta), np.cos(beta)
-    cab = np.cos(alpha - beta)
-    d2 = d * d
-    out = []
-    with np.errstate(invalid="ignore"):
-        # ccw-straight-ccw
-        p2 = 2.0 + d2 - 2.0 * cab + 2.0 * d * (sa - sb)
-        th = np.arctan2(cb - ca, d + sa - sb)
-        out.append((mod2pi(th - alpha), np.sqrt(p2), mod2pi(beta - th)))
-        # cw-straight-cw
-        p2 = 2.0 + d2 - 2.0 * cab + 2.0 * d * (sb - sa)
-        th = np.arctan2(ca - cb, d - sa + sb)
-        out.append((mod2pi(alpha - th), np.sqrt(p2), mod2pi(th - beta)))
-        # ccw-straight-cw
-        p2 = -2.0 + d2 + 2.0 * cab + 2.0 * d * (sa + sb)
-        p = np.sqrt(p2)
-        th = np.arctan2(-ca - cb, d + sa + sb) - np.arctan2(-2.0, p)
-        out.append((mod2pi(th - alpha), p, mod2pi(th - beta)))
-        # cw-straight-ccw
-        p2 = d2 - 2.0 + 2.0 * cab - 2.0 * d * (sa + sb)
-        p = np.sqrt(p2)
-        th = np.arctan2(ca + cb, d - sa - sb) - np.arctan2(2.0, p)
-        out.append((mod2pi(alpha - th), p, mod2pi(beta - th)))
-        if not ccc:
-            nan = np.full(np.shape(p), np.nan)
-            return np.array(out + [(nan, nan, nan)] * 2)
-        # ccw-cw-ccw
-        tmp = (6.0 - d2 + 2.0 * cab + 2.0 * d * (sb - sa)) / 8.0
-        p = mod2pi(TWO_PI - np.arccos(tmp))
-        t = mod2pi(-alpha - np.arctan2(ca - cb, d + sa - sb) + p / 2.0)
-        out.append((t, p, mod2pi(beta - alpha - t + p)))
-        # cw-ccw-cw
-        tmp = (6.0 - d2 + 2.0 * cab + 2.0 * d * (sa - sb)) / 8.0
-        p = mod2pi(TWO_PI - np.arccos(tmp))
-        t = mod2pi(alpha - np.arctan2(ca - cb, d - sa + sb) + p / 2.0)
-        out.append((t, p, mod2pi(alpha - beta - t + p)))
-    return np.array(out)
-
-
-def _dubins_setup(p0, chi0, p1, chi1, radius_m):
-    d = np.asarray(p1, dtype=float) - np.asarray(p0, dtype=float)
-    dist = np.hypot(d[..., 0], d[..., 1]) / radius_m
-    theta = np.arctan2(d[..., 1], d[..., 0])
-    alpha = mod2pi(np.asarray(chi0, dtype=float) - theta)
-    beta = mod2pi(np.asarray(chi1, dtype=float) - theta)
-    return alpha, beta, dist
-
-
-def dubins_lengths(p0_ne_m, chi0_rad, p1_ne_m, chi1_rad, radius_m: float) -> np.ndarray:
-    """Length [m] of the shortest Dubins path from pose(s) 0 to pose(s) 1 (vectorised).
-
-    p0/p1 (2,) or (K,2) [m], headings [rad], radius_m > 0 the minimum turn radius [m]."""
-    alpha, beta, d = _dubins_setup(p0_ne_m, chi0_rad, p1_ne_m, chi1_rad, radius_m)
-    tpq = _dubins_normalised(alpha, beta, d, ccc=bool(np.any(d <= 4.0)))  # see _dubins_normalised
-    tot = tpq.sum(axis=1)
-    return np.nanmin(tot, axis=0) * radius_m
-
-
-def _dubins_scalar(alpha: float, beta: float, d: float):
-    """Scalar _dubins_normalised in plain floats (faster than numpy for one pose pair)."""
+    turn radius, counter-clockwise positive ('ccw' = heading grows = a right turn here); alpha,
+    beta in [0, 2 pi) (dubins_mod2pi). NaN rows where a word does not exist; with ccc False the
+    two turn-turn-turn words are left NaN (callers that only need the shortest may do so where
+    d > 4: Shkel and Lumelsky's long-path case, where a CSC word is always shortest). Identical
+    poses (d and beta - alpha within DUBINS_SNAP_RAD of 0) give the straight (0, d, 0) alone."""
+    out[:, :] = np.nan
+    if d < DUBINS_SNAP_RAD and dubins_mod2pi(beta - alpha) == 0.0:
+        out[0, 0], out[0, 1], out[0, 2] = 0.0, d, 0.0
+        return
     sa, ca, sb, cb = math.sin(alpha), math.cos(alpha), math.sin(beta), math.cos(beta)
     cab = math.cos(alpha - beta)
     d2 = d * d
-    m = lambda x: x % TWO_PI  # noqa: E731
-    out = []
-    p2 = 2.0 + d2 - 2.0 * cab + 2.0 * d * (sa - sb)
-    th = math.atan2(cb - ca, d + sa - sb)
-    out.append((m(th - alpha), math.sqrt(p2), m(beta - th)) if p2 >= 0 else None)
-    p2 = 2.0 + d2 - 2.0 * cab + 2.0 * d * (sb - sa)
-    th = math.atan2(ca - cb, d - sa + sb)
-    out.append((m(alpha - th), math.sqrt(p2), m(th - beta)) if p2 >= 0 else None)
-    p2 = -2.0 + d2 + 2.0 * cab + 2.0 * d * (sa + sb)
+    p2 = 2.0 + d2 - 2.0 * cab + 2.0 * d * (sa - sb)  # ccw-straight-ccw
+    if p2 >= 0:
+        th = math.atan2(cb - ca, d + sa - sb)
+        out[0, 0], out[0, 1], out[0, 2] = dubins_mod2pi(th - alpha), math.sqrt(p2), dubins_mod2pi(beta - th)
+    p2 = 2.0 + d2 - 2.0 * cab + 2.0 * d * (sb - sa)  # cw-straight-cw
+    if p2 >= 0:
+        th = math.atan2(ca - cb, d - sa + sb)
+        out[1, 0], out[1, 1], out[1, 2] = dubins_mod2pi(alpha - th), math.sqrt(p2), dubins_mod2pi(th - beta)
+    p2 = -2.0 + d2 + 2.0 * cab + 2.0 * d * (sa + sb)  # ccw-straight-cw
     if p2 >= 0:
         p = math.sqrt(p2)
         th = math.atan2(-ca - cb, d + sa + sb) - math.atan2(-2.0, p)
-        out.append((m(th - alpha), p, m(th - beta)))
-    else:
-        out.append(None)
-    p2 = d2 - 2.0 + 2.0 * cab - 2.0 * d * (sa + sb)
+        out[2, 0], out[2, 1], out[2, 2] = dubins_mod2pi(th - alpha), p, dubins_mod2pi(th - beta)
+    p2 = d2 - 2.0 + 2.0 * cab - 2.0 * d * (sa + sb)  # cw-straight-ccw
     if p2 >= 0:
         p = math.sqrt(p2)
         th = math.atan2(ca + cb, d - sa - sb) - math.atan2(2.0, p)
-        out.append((m(alpha - th), p, m(beta - th)))
-    else:
-        out.append(None)
-    tmp = (6.0 - d2 + 2.0 * cab + 2.0 * d * (sb - sa)) / 8.0
+        out[3, 0], out[3, 1], out[3, 2] = dubins_mod2pi(alpha - th), p, dubins_mod2pi(beta - th)
+    if not ccc:
+        return
+    tmp = (6.0 - d2 + 2.0 * cab + 2.0 * d * (sb - sa)) / 8.0  # ccw-cw-ccw
     if abs(tmp) <= 1.0:
-        p = m(TWO_PI - math.acos(tmp))
-        t = m(-alpha - math.atan2(ca - cb, d + sa - sb) + p / 2.0)
-        out.append((t, p, m(beta - alpha - t + p)))
-    else:
-        out.append(None)
-    tmp = (6.0 - d2 + 2.0 * cab + 2.0 * d * (sa - sb)) / 8.0
+        p = dubins_mod2pi(TWO_PI - math.acos(tmp))
+        t = dubins_mod2pi(-alpha - math.atan2(ca - cb, d + sa - sb) + p / 2.0)
+        out[4, 0], out[4, 1], out[4, 2] = t, p, dubins_mod2pi(beta - alpha - t + p)
+    tmp = (6.0 - d2 + 2.0 * cab + 2.0 * d * (sa - sb)) / 8.0  # cw-ccw-cw
     if abs(tmp) <= 1.0:
-        p = m(TWO_PI - math.acos(tmp))
-        t = m(alpha - math.atan2(ca - cb, d - sa + sb) + p / 2.0)
-        out.append((t, p, m(alpha - beta - t + p)))
-    else:
-        out.append(None)
+        p = dubins_mod2pi(TWO_PI - math.acos(tmp))
+        t = dubins_mod2pi(alpha - math.atan2(ca - cb, d - sa + sb) + p / 2.0)
+        out[5, 0], out[5, 1], out[5, 2] = t, p, dubins_mod2pi(alpha - beta - t + p)
+
+
+def dubins_setup(n0: float, e0: float, chi0: float, n1: float, e1: float, chi1: float,
+                 radius_m: float) -> tuple[float, float, float]:
+    """(alpha, beta, d) of dubins_tpq for pose 0 -> pose 1 ([m], [rad]) at radius_m [m]."""
+    dn, de = n1 - n0, e1 - e0
+    theta = math.atan2(de, dn)
+    return dubins_mod2pi(chi0 - theta), dubins_mod2pi(chi1 - theta), math.hypot(dn, de) / radius_m
+
+
+def dubins_shortest(n0: float, e0: float, chi0: float, n1: float, e1: float, chi1: float, radius_m: float,
+                    tpq, skip_ccc_beyond_4r: bool = False) -> float:
+    """Shortest Dubins length [m] from pose 0 to pose 1 (tpq: a (6, 3) scratch array);
+    skip_ccc_beyond_4r: leave the turn-turn-turn words out where they cannot be shortest."""
+    alpha, beta, d = dubins_setup(n0, e0, chi0, n1, e1, chi1, radius_m)
+    dubins_tpq(alpha, beta, d, tpq, not (skip_ccc_beyond_4r and d > 4.0))
+    best = math.inf
+    for w in range(6):
+        t = tpq[w, 0] + tpq[w, 1] + tpq[w, 2]
+        if t < best:  # NaN (no such word) compares False
+            best = t
+    return best * radius_m
+
+
+def dubins_lengths(p0_ne_m, chi0_rad, p1_ne_m, chi1_rad, radius_m: float) -> np.ndarray:
+    """Length [m] of the shortest Dubins path from pose(s) 0 to pose(s) 1 (broadcast over poses).
+
+    p0/p1 (2,) or (K,2) [m], headings [rad], radius_m > 0 the minimum turn radius [m]."""
+    p0, p1 = np.asarray(p0_ne_m, dtype=float), np.asarray(p1_ne_m, dtype=float)
+    n0, e0, n1, e1, c0, c1 = np.broadcast_arrays(p0[..., 0], p0[..., 1], p1[..., 0], p1[..., 1],
+                                                 np.asarray(chi0_rad, dtype=float), np.asarray(chi1_rad, dtype=float))
+    out, tpq = np.empty(n0.shape), np.empty((6, 3))
+    for k in np.ndindex(n0.shape):
+        out[k] = dubins_shortest(float(n0[k]), float(e0[k]), float(c0[k]), float(n1[k]), float(e1[k]),
+                                 float(c1[k]), float(radius_m), tpq, True)
     return out
 
 
@@ -216,15 +211,16 @@ def dubins_words(p0_ne_m, chi0_rad: float, p1_ne_m, chi1_rad: float, radius_m: f
 
     Returns a list of (name, ((turn_sign, length_m), (turn_sign, length_m), (turn_sign, length_m)))
     where turn_sign is +1 right / -1 left / 0 straight (pieces of zero length are kept)."""
-    dn, de = float(p1_ne_m[0]) - float(p0_ne_m[0]), float(p1_ne_m[1]) - float(p0_ne_m[1])
-    theta = math.atan2(de, dn)
-    tpq = _dubins_scalar((chi0_rad - theta) % TWO_PI, (chi1_rad - theta) % TWO_PI, math.hypot(dn, de) / radius_m)
+    tpq = np.empty((6, 3))
+    dubins_tpq(*dubins_setup(float(p0_ne_m[0]), float(p0_ne_m[1]), float(chi0_rad), float(p1_ne_m[0]),
+                             float(p1_ne_m[1]), float(chi1_rad), float(radius_m)), tpq)
     out = []
     for k, name in enumerate(_WORD_ORDER):
-        if tpq[k] is None:
+        t, p, q = tpq[k].tolist()
+        if math.isnan(t):
             continue
         signs = DUBINS_WORDS[name]
-        out.append((name, tuple((s, v * radius_m) for s, v in zip(signs, tpq[k]))))
+        out.append((name, tuple((s, v * radius_m) for s, v in zip(signs, (t, p, q)))))
     out.sort(key=lambda w: w[1][0][1] + w[1][1][1] + w[1][2][1])
     return out
 

@@ -20,11 +20,13 @@ from __future__ import annotations
 
 import math
 import time
+from types import FunctionType
 from typing import NamedTuple
 
 import numpy as np
 from numba import njit, objmode
 
+from skyscout.planner import geometry as geo
 from skyscout.planner.map import Zones
 
 __all__ = ["Zones", "Lattice", "Turn", "Goal", "Successors", "SearchSettings", "Nodes", "SearchResult", "WordResult",
@@ -237,42 +239,24 @@ def free_field(pts, cap_m, zones):
 _SIGNS = np.array([[1, 0, 1], [-1, 0, -1], [1, 0, -1], [-1, 0, 1], [1, -1, 1], [-1, 1, -1]], dtype=np.int64)
 
 
-@njit(cache=True, nogil=True)
-def dubins_tpq(alpha, beta, d, out):
-    """Normalised pieces (t, p, q) of the six words (RSR, LSL, RSL, LSR, RLR, LRL) into out
-    (6, 3); NaN rows where a word does not exist (planner.geometry._dubins_scalar)."""
-    sa, ca, sb, cb = math.sin(alpha), math.cos(alpha), math.sin(beta), math.cos(beta)
-    cab = math.cos(alpha - beta)
-    d2 = d * d
-    out[:, :] = np.nan
-    p2 = 2.0 + d2 - 2.0 * cab + 2.0 * d * (sa - sb)
-    if p2 >= 0:
-        th = math.atan2(cb - ca, d + sa - sb)
-        out[0, 0], out[0, 1], out[0, 2] = _mod2pi(th - alpha), math.sqrt(p2), _mod2pi(beta - th)
-    p2 = 2.0 + d2 - 2.0 * cab + 2.0 * d * (sb - sa)
-    if p2 >= 0:
-        th = math.atan2(ca - cb, d - sa + sb)
-        out[1, 0], out[1, 1], out[1, 2] = _mod2pi(alpha - th), math.sqrt(p2), _mod2pi(th - beta)
-    p2 = -2.0 + d2 + 2.0 * cab + 2.0 * d * (sa + sb)
-    if p2 >= 0:
-        p = math.sqrt(p2)
-        th = math.atan2(-ca - cb, d + sa + sb) - math.atan2(-2.0, p)
-        out[2, 0], out[2, 1], out[2, 2] = _mod2pi(th - alpha), p, _mod2pi(th - beta)
-    p2 = d2 - 2.0 + 2.0 * cab - 2.0 * d * (sa + sb)
-    if p2 >= 0:
-        p = math.sqrt(p2)
-        th = math.atan2(ca + cb, d - sa - sb) - math.atan2(2.0, p)
-        out[3, 0], out[3, 1], out[3, 2] = _mod2pi(alpha - th), p, _mod2pi(beta - th)
-    tmp = (6.0 - d2 + 2.0 * cab + 2.0 * d * (sb - sa)) / 8.0
-    if abs(tmp) <= 1.0:
-        p = _mod2pi(TWO_PI - math.acos(tmp))
-        t = _mod2pi(-alpha - math.atan2(ca - cb, d + sa - sb) + p / 2.0)
-        out[4, 0], out[4, 1], out[4, 2] = t, p, _mod2pi(beta - alpha - t + p)
-    tmp = (6.0 - d2 + 2.0 * cab + 2.0 * d * (sa - sb)) / 8.0
-    if abs(tmp) <= 1.0:
-        p = _mod2pi(TWO_PI - math.acos(tmp))
-        t = _mod2pi(alpha - math.atan2(ca - cb, d - sa + sb) + p / 2.0)
-        out[5, 0], out[5, 1], out[5, 2] = t, p, _mod2pi(alpha - beta - t + p)
+def _compiled_law(fn, **callees):
+    """A law of planner.geometry, written there once in the numba subset, compiled: fn's own code
+    over geometry's globals with the laws it calls (callees, by name) replaced by their compiled
+    forms, so compiled calls compiled; geometry's fn itself stays uncompiled (its own use, the
+    oracle). Cached beside geometry.py."""
+    scope = dict(fn.__globals__)
+    scope.update(callees)
+    copy = FunctionType(fn.__code__, scope, fn.__name__, fn.__defaults__, fn.__closure__)
+    copy.__qualname__ = fn.__qualname__
+    return njit(cache=True, nogil=True)(copy)
+
+
+# The Dubins law (planner.geometry.dubins_mod2pi, dubins_tpq, dubins_setup, dubins_shortest): the
+# six words' pieces (t, p, q) into a (6, 3) array, NaN rows where a word does not exist.
+_dubins_mod2pi = _compiled_law(geo.dubins_mod2pi)
+dubins_tpq = _compiled_law(geo.dubins_tpq, dubins_mod2pi=_dubins_mod2pi)
+_dubins_setup = _compiled_law(geo.dubins_setup, dubins_mod2pi=_dubins_mod2pi)
+dubins_shortest = _compiled_law(geo.dubins_shortest, dubins_setup=_dubins_setup, dubins_tpq=dubins_tpq)
 
 
 @njit(cache=True, nogil=True)
@@ -294,20 +278,6 @@ def _turn_then_straight(pn, pe, chi, gn, ge, radius_m, out):
         if turn > TWO_PI - 1e-12:
             turn = 0.0
         out[w, 0], out[w, 1], out[w, 2] = turn * radius_m, tang, 0.0
-
-
-@njit(cache=True, nogil=True)
-def dubins_shortest(n0, e0, chi0, n1, e1, chi1, radius_m, tpq):
-    """Shortest Dubins length [m] from pose 0 to pose 1 (tpq: a (6, 3) scratch array)."""
-    dn, de = n1 - n0, e1 - e0
-    theta = math.atan2(de, dn)
-    dubins_tpq(_mod2pi(chi0 - theta), _mod2pi(chi1 - theta), math.hypot(dn, de) / radius_m, tpq)
-    best = math.inf
-    for w in range(6):
-        t = tpq[w, 0] + tpq[w, 1] + tpq[w, 2]
-        if t < best:  # NaN (no such word) compares False
-            best = t
-    return best * radius_m
 
 
 @njit(cache=True, nogil=True)
@@ -865,9 +835,8 @@ def _node_words(pn, pe, h, roll, goal, turn, phi_turn, ws, has_roll_out, roll_ou
     tpq, tts, wsign, wlen, wcost, wlens, order = ws
     nwords = 0  # the words that exist: Dubins to the goal pose, or turn-then-straight to its point
     if has_gh:
-        dn, de = gn - pn, ge - pe
-        theta = math.atan2(de, dn)
-        dubins_tpq(_mod2pi(h - theta), _mod2pi(gh - theta), math.hypot(dn, de) / r_min, tpq)
+        alpha, beta, d = _dubins_setup(pn, pe, h, gn, ge, gh, r_min)
+        dubins_tpq(alpha, beta, d, tpq)
         for w in range(6):
             if not np.isnan(tpq[w, 0]):
                 order[nwords] = w

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from skyscout.planner import geometry as geo
+from skyscout.planner import kernels
 
 R = 60.0
 
@@ -136,6 +137,88 @@ def test_dubins_length_equals_ompl():
         b.setY(p1[1])
         b.setYaw(h1)
         assert float(geo.dubins_lengths(p0, h0, p1, h1, R)) == pytest.approx(space.distance(a, b), abs=1e-6)
+
+
+def _straight_ahead(rng, n):
+    """n seeded poses, each with a goal d [m] straight ahead on the same heading (the map's range
+    of positions, d from 0.1 m to 500 m)."""
+    p0 = rng.uniform(-5000.0, 5000.0, (n, 2))
+    chi = rng.uniform(-math.pi, math.pi, n)
+    d = np.exp(rng.uniform(math.log(0.1), math.log(500.0), n))
+    return p0, chi, p0 + d[:, None] * np.stack([np.cos(chi), np.sin(chi)], axis=1), d
+
+
+def test_a_goal_straight_ahead_on_the_same_heading_is_its_distance_away():
+    """Regression (issue 18): mod2pi of -1e-16 wrapped to 2 pi, so a goal straight ahead on the
+    same heading was d + 2 pi R away in ~4 % of random pairs (and the goal connection, replanning
+    and the heuristic's bounds saw the loop). GIVEN 20,000 seeded straight-ahead pairs THEN the
+    shortest Dubins length is d within 1e-9 m: vectorised, the shortest word, and compiled."""
+    p0, chi, p1, d = _straight_ahead(np.random.default_rng(18), 20_000)
+    np.testing.assert_allclose(geo.dubins_lengths(p0, chi, p1, chi, R), d, rtol=0, atol=1e-9)
+    words = np.array([sum(L for _, L in geo.dubins_words(p0[k], chi[k], p1[k], chi[k], R)[0][1])
+                      for k in range(len(d))])
+    np.testing.assert_allclose(words, d, rtol=0, atol=1e-9)
+    compiled = np.array([kernels.dubins_lengths(p0[k:k + 1], chi[k:k + 1], p1[k], chi[k], R)[0] for k in range(len(d))])
+    np.testing.assert_allclose(compiled, d, rtol=0, atol=1e-9)
+
+
+def test_identical_poses_are_zero_apart():
+    """Regression (issue 18): two identical poses with a heading were 2 pi R (377 m) apart. GIVEN
+    20,000 seeded poses THEN each is 0 m from itself (vectorised, words, compiled), and the one
+    word is the empty straight."""
+    rng = np.random.default_rng(19)
+    p = rng.uniform(-5000.0, 5000.0, (20_000, 2))
+    chi = rng.uniform(-math.pi, math.pi, 20_000)
+    np.testing.assert_allclose(geo.dubins_lengths(p, chi, p, chi, R), 0.0, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(kernels.dubins_lengths_between(p[0], chi[0], p[:1], chi[:1], R), 0.0, atol=1e-9)
+    for k in range(20_000):
+        assert geo.dubins_words(p[k], chi[k], p[k], chi[k], R) == [("RSR", ((1, 0.0), (0, 0.0), (1, 0.0)))]
+        assert kernels.dubins_lengths(p[k:k + 1], chi[k:k + 1], p[k], chi[k], R)[0] <= 1e-9
+
+
+def test_the_snap_takes_only_angles_within_1e_9_rad_of_a_whole_turn():
+    """dubins_mod2pi: [0, 2 pi), and 0 within DUBINS_SNAP_RAD (1e-9 rad) of 0 or 2 pi, no further."""
+    snap = geo.DUBINS_SNAP_RAD
+    assert snap == 1e-9
+    two_pi = 2 * math.pi
+    for a in (0.0, -1e-16, 1e-16, -0.9e-9, 0.9e-9, two_pi, two_pi - 0.9e-9, -two_pi + 1e-12, 2 * two_pi):
+        assert geo.dubins_mod2pi(a) == 0.0, a
+    for a in (2e-9, -2e-9, 1.0, -1.0, two_pi - 2e-9):
+        assert geo.dubins_mod2pi(a) == pytest.approx(a % two_pi, rel=0, abs=1e-15), a
+
+
+def test_the_dubins_law_is_stated_once_and_compiled_from_geometry():
+    """planner.kernels compiles geometry's own code (no second copy to drift): the same code
+    objects, and the compiled pieces equal the uncompiled ones on seeded pose pairs."""
+    for name in ("dubins_tpq", "dubins_shortest"):
+        assert getattr(kernels, name).py_func.__code__ is getattr(geo, name).__code__
+    assert kernels._dubins_mod2pi.py_func.__code__ is geo.dubins_mod2pi.__code__
+    rng = np.random.default_rng(5)
+    a, b = np.empty((6, 3)), np.empty((6, 3))
+    for _ in range(2000):
+        alpha, beta = rng.uniform(0.0, 2 * math.pi, 2)
+        d = rng.choice([0.0, 1e-12, rng.uniform(0.0, 8.0)])
+        geo.dubins_tpq(alpha, beta, d, a)
+        kernels.dubins_tpq(alpha, beta, d, b)
+        np.testing.assert_allclose(a, b, rtol=1e-14, atol=1e-14)  # compiled libm trig: ulp-level
+
+
+def test_straight_ahead_and_identical_poses_equal_ompl():
+    """The OMPL oracle on the two families the snap is for (OMPL snaps within 1e-7 .. 5e-7 rad)."""
+    ob = pytest.importorskip("ompl.base")
+    space = ob.DubinsStateSpace(R, False)
+    a, b = space.allocState(), space.allocState()
+    p0, chi, p1, d = _straight_ahead(np.random.default_rng(20), 2000)
+    for k in range(2000):
+        for (q0, q1), want in (((p0[k], p1[k]), d[k]), ((p0[k], p0[k]), 0.0)):
+            a.setX(q0[0])
+            a.setY(q0[1])
+            a.setYaw(chi[k])
+            b.setX(q1[0])
+            b.setY(q1[1])
+            b.setYaw(chi[k])
+            assert space.distance(a, b) == pytest.approx(want, abs=1e-6)
+            assert float(geo.dubins_lengths(q0, chi[k], q1, chi[k], R)) == pytest.approx(space.distance(a, b), abs=1e-6)
 
 
 def test_turn_then_straight_hand_case_and_lower_bound_is_admissible():

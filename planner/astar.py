@@ -36,7 +36,7 @@ import time
 import numpy as np
 
 from skyscout.planner import geometry as geo
-from skyscout.planner import kernels
+from skyscout.planner import kernels, tables
 from skyscout.planner.map import Inflated, NoFlyMap
 from skyscout.planner.path import (
     PlannerParams,
@@ -105,12 +105,12 @@ class _Checker:
 
     FINE_M = 2.0  # stage-2 spacing [m]: fine enough that the analytic check is rare
 
-    def __init__(self, infl: Inflated, origin, grid_m, ni, nj, free):
+    def __init__(self, infl: Inflated, origin, grid_m, ni, nj, free, zones=None):
         self.infl, self.grid, self.ni, self.nj = infl, float(grid_m), ni, nj
         self.origin = np.ascontiguousarray(origin, dtype=float)
         self.free = np.ascontiguousarray(free, dtype=float)
         self.lattice = kernels.Lattice(self.origin, self.grid, self.free, self.FINE_M)
-        self.zones = infl.kernel_zones()
+        self.zones = infl.kernel_zones() if zones is None else zones
 
     def status(self, P: np.ndarray, group: np.ndarray) -> np.ndarray:
         """Clear (M,) for prims (M, 5); group (M,) as kernels.check_prims: prims of one word
@@ -211,9 +211,17 @@ def _no_path(reason, t0, expansions=0, expanded=None, planner="modified") -> Pla
 
 
 def endpoint_problems(world: NoFlyMap, start_ne_m, goal_ne_m, margin_m: float,
-                      infl: Inflated | None = None) -> list[str]:
-    """Why a start or goal position [m] cannot be planned from/to (outside the map, in a zone)."""
+                      infl: Inflated | None = None, zones=None) -> list[str]:
+    """Why a start or goal position [m] cannot be planned from/to (outside the map, in a zone).
+    infl: world inflated by margin_m (built when None); zones: its kernel_zones()."""
     infl = Inflated.build(world, margin_m) if infl is None else infl
+    q2 = np.array([np.asarray(start_ne_m, dtype=float).reshape(2), np.asarray(goal_ne_m, dtype=float).reshape(2)])
+    if np.isfinite(q2).all():
+        # both clearly free (> 1e-6 m: the compiled and the numpy distances agree to rounding): no
+        # problem to name, and the exact numpy path below is skipped (it costs ~0.2 ms)
+        z = infl.kernel_zones() if zones is None else zones
+        if np.all(kernels.free_field(q2, 1.0, z) > 1e-6):
+            return []
     out = []
     for name, p in (("start", start_ne_m), ("goal", goal_ne_m)):
         q = np.asarray(p, dtype=float).reshape(1, 2)
@@ -235,15 +243,25 @@ def start_lattice(p_start, extent_ne_m, grid_m: float):
     """The grid of spacing grid_m [m] through the start that covers the extent: its origin
     (the (0, 0) cell), the start's offset (it is cell (-i_lo, -j_lo)), shape ni x nj, and the
     (ni * nj, 2) cell positions [m] in C order."""
+    origin, i_lo, j_lo, ni, nj = lattice_frame(p_start, extent_ne_m, grid_m)
+    return origin, i_lo, j_lo, ni, nj, lattice_points(origin, grid_m, ni, nj)
+
+
+def lattice_frame(p_start, extent_ne_m, grid_m: float):
+    """start_lattice without its cell positions: origin (2,) [m], i_lo, j_lo, ni, nj."""
     ext = extent_ne_m
     i_lo = int(math.ceil((ext[0, 0] - p_start[0]) / grid_m - 1e-9))  # 1e-9: cells on the edge count
     i_hi = int(math.floor((ext[1, 0] - p_start[0]) / grid_m + 1e-9))
     j_lo = int(math.ceil((ext[0, 1] - p_start[1]) / grid_m - 1e-9))
     j_hi = int(math.floor((ext[1, 1] - p_start[1]) / grid_m + 1e-9))
     ni, nj = i_hi - i_lo + 1, j_hi - j_lo + 1
-    origin = p_start + grid_m * np.array([i_lo, j_lo], dtype=float)
+    return p_start + grid_m * np.array([i_lo, j_lo], dtype=float), i_lo, j_lo, ni, nj
+
+
+def lattice_points(origin, grid_m: float, ni: int, nj: int) -> np.ndarray:
+    """The (ni * nj, 2) positions [m] of the lattice cells from origin (2,) [m], in C order."""
     gi, gj = np.meshgrid(np.arange(ni), np.arange(nj), indexing="ij")
-    return origin, i_lo, j_lo, ni, nj, origin + grid_m * np.stack([gi.ravel(), gj.ravel()], axis=1)
+    return origin + grid_m * np.stack([gi.ravel(), gj.ravel()], axis=1)
 
 
 def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | None,
@@ -300,17 +318,21 @@ def _corridor(segs, origin, grid_m: float, shape, width_m: float, keep_free) -> 
     points keep_free (the start and goal stay reachable)."""
     pts, _ = sample_path(segs, 0.5 * grid_m)
     ni, nj = shape
-    mask = np.zeros(shape, dtype=bool)
     k = int(math.ceil(width_m / grid_m))
     rel = np.rint((pts - origin) / grid_m).astype(np.int64)
+    # the cells of the samples (a frame k + 1 wide round the lattice keeps those just outside),
+    # then grown by the disc of offsets: one shifted OR per offset over the whole lattice
+    pad = k + 1
+    inside = (rel[:, 0] >= -pad) & (rel[:, 0] < ni + pad) & (rel[:, 1] >= -pad) & (rel[:, 1] < nj + pad)
+    seed = np.zeros((ni + 2 * pad, nj + 2 * pad), dtype=bool)
+    seed[rel[inside, 0] + pad, rel[inside, 1] + pad] = True
+    mask = np.zeros(shape, dtype=bool)
     for di in range(-k, k + 1):
         for dj in range(-k, k + 1):
             if math.hypot(di, dj) * grid_m > width_m + 1e-9:
                 continue
-            ii, jj = rel[:, 0] + di, rel[:, 1] + dj
-            m = (ii >= 0) & (ii < ni) & (jj >= 0) & (jj < nj)
-            mask[ii[m], jj[m]] = True
-    gi, gj = np.meshgrid(np.arange(ni), np.arange(nj), indexing="ij")
+            mask |= seed[pad - di:pad - di + ni, pad - dj:pad - dj + nj]
+    gi, gj = np.ogrid[0:ni, 0:nj]
     for p in keep_free:
         q = (np.asarray(p, dtype=float) - origin) / grid_m
         mask &= np.hypot(gi - q[0], gj - q[1]) * grid_m > width_m + 2.0 * grid_m
@@ -333,33 +355,43 @@ class _Setup:
     free: np.ndarray  # (ni, nj) free distance [m] at the lattice points, capped
     checker: _Checker
 
+    zones: object  # map.Zones of infl
+    field_key: object  # planner.tables.field_key of free (None: not cached)
+
     @functools.cached_property
     def gdist_free(self) -> np.ndarray:
-        """Grid distance to the goal round the zones (ni, nj) [m], cut-off points far."""
-        ext = self.infl.extent_ne_m
-        d = grid_distance_to_goal(self.free, self.origin, self.checker.grid, self.goal)
-        return np.where(np.isfinite(d), d, 10.0 * float(np.hypot(*(ext[1] - ext[0]))))
+        """Grid distance to the goal round the zones (ni, nj) [m], cut-off points far; once per
+        lattice and goal (planner.tables)."""
+        def make():
+            ext = self.infl.extent_ne_m
+            d = grid_distance_to_goal(self.free, self.origin, self.checker.grid, self.goal)
+            return np.where(np.isfinite(d), d, 10.0 * float(np.hypot(*(ext[1] - ext[0]))))
+        return tables.goal_distance(self.field_key, self.goal, make)
 
 
 def _setup(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad, params: PlannerParams, t0: float):
-    """_Setup for a plan, or a no_path PlanResult naming what is wrong with the input."""
-    probs = [f"{k}: {r}" for k, r in params.problems() + world.problems()]
+    """_Setup for a plan, or a no_path PlanResult naming what is wrong with the input. What depends
+    on the map alone, or on the map and the lattice, is made once (planner.tables)."""
+    digest = tables.map_digest(world)
+    probs = [f"{k}: {r}" for k, r in params.problems() + tables.map_problems(world, digest)]
     if probs:
         return _no_path("; ".join(probs), t0)
     p_start = np.asarray(start.pos_ne_m, dtype=float).reshape(2)
     goal = np.asarray(goal_ne_m, dtype=float).reshape(2)
-    infl = Inflated.build(world, params.margin_m)
-    probs = endpoint_problems(world, p_start, goal, params.margin_m, infl)
+    infl, zones = tables.inflated(world, params.margin_m, digest)
+    probs = endpoint_problems(world, p_start, goal, params.margin_m, infl, zones)
     if probs:
         return _no_path("; ".join(probs), t0)
     gh = None if goal_heading_rad is None else geo.wrap_angle(goal_heading_rad)
     grid = params.grid_m
     # lattice anchored at the start, covering the extent
-    origin, i_lo, j_lo, ni, nj, lat_pts = start_lattice(p_start, infl.extent_ne_m, grid)
+    origin, i_lo, j_lo, ni, nj = lattice_frame(p_start, infl.extent_ne_m, grid)
     # capped at 2 grid cells: beyond that a lattice value only feeds the stage-1 certificate
-    free = kernels.free_field(np.ascontiguousarray(lat_pts, dtype=float), 2.0 * grid,
-                              infl.kernel_zones()).reshape(ni, nj)
-    return _Setup(p_start, goal, gh, infl, i_lo, j_lo, ni, nj, origin, free, _Checker(infl, origin, grid, ni, nj, free))
+    cap = 2.0 * grid
+    fkey = tables.field_key(digest, params.margin_m, origin, grid, ni, nj, cap)
+    free = tables.free_field(fkey, lambda: lattice_points(origin, grid, ni, nj), zones, cap, ni, nj)
+    return _Setup(p_start, goal, gh, infl, i_lo, j_lo, ni, nj, origin, free,
+                  _Checker(infl, origin, grid, ni, nj, free, zones), zones, fkey)
 
 
 def _turn(params: PlannerParams) -> kernels.Turn:

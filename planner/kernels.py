@@ -503,38 +503,46 @@ _MOVES = np.array([[1, 0], [0, 1], [1, 1], [1, -1], [2, 1], [1, 2], [2, -1], [1,
 
 
 @njit(cache=True, nogil=True)
-def _push1(hk, hv, size, k, v):
-    """Push k -> v onto a plain binary min-heap (hk keys, hv values); returns size + 1."""
-    i = size
+def _sift_up(heap, pos, dist, i):
+    """Move heap entry i (a node; its key is dist[node]) up to its place; pos[node]: its slot."""
+    v = heap[i]
+    k = dist[v]
     while i > 0:
         par = (i - 1) >> 1
-        if hk[par] <= k:
+        u = heap[par]
+        if dist[u] <= k:
             break
-        hk[i], hv[i] = hk[par], hv[par]
+        heap[i] = u
+        pos[u] = i
         i = par
-    hk[i], hv[i] = k, v
-    return size + 1
+    heap[i] = v
+    pos[v] = i
 
 
 @njit(cache=True, nogil=True)
-def _pop1(hk, hv, size):
-    """Pop the smallest key: returns (value, size - 1)."""
-    v = hv[0]
+def _pop_min(heap, pos, dist, size):
+    """Pop the node of the smallest dist from an indexed binary heap: returns (node, size - 1)."""
+    v = heap[0]
+    pos[v] = -1
     size -= 1
-    k, x = hk[size], hv[size]
+    if size == 0:
+        return v, size
+    x = heap[size]
+    k = dist[x]
     i = 0
     while True:
         c = 2 * i + 1
         if c >= size:
             break
-        if c + 1 < size and hk[c + 1] < hk[c]:
+        if c + 1 < size and dist[heap[c + 1]] < dist[heap[c]]:
             c += 1
-        if k <= hk[c]:
+        if k <= dist[heap[c]]:
             break
-        hk[i], hv[i] = hk[c], hv[c]
+        heap[i] = heap[c]
+        pos[heap[i]] = i
         i = c
-    if size > 0:
-        hk[i], hv[i] = k, x
+    heap[i] = x
+    pos[x] = i
     return v, size
 
 
@@ -543,7 +551,11 @@ def grid_distance(free, origin, grid_m, goal):
     """16-connected shortest distance [m] from every lattice point to the goal through lattice
     points with free >= 0 (inf where cut off): the graph of astar.grid_distance_to_goal (the 8
     neighbours and the 8 knight moves, a knight move also needing the two cells its line passes
-    between; the goal joined to the free points of the 4 x 4 cells around it)."""
+    between; the goal joined to the free points of the 4 x 4 cells around it).
+
+    Dijkstra on an indexed heap (each point in it once, its key lowered in place): each distance
+    is the least of its neighbours' settled distances plus the move, whatever the order of ties,
+    so the same as with a heap of stale entries (the reference), ~2x faster."""
     ni, nj = free.shape
     n = ni * nj
     ok = np.empty(n, dtype=np.bool_)
@@ -552,9 +564,8 @@ def grid_distance(free, origin, grid_m, goal):
             ok[i * nj + j] = free[i, j] >= 0
     dist = np.full(n, np.inf)
     done = np.zeros(n, dtype=np.bool_)
-    cap = 16 * n + 16
-    hk = np.empty(cap)
-    hv = np.empty(cap, dtype=np.int64)
+    heap = np.empty(n, dtype=np.int64)
+    pos = np.full(n, -1, dtype=np.int64)
     size = 0
     w = np.empty(16)
     for m in range(16):
@@ -565,13 +576,16 @@ def grid_distance(free, origin, grid_m, goal):
         for j in range(j0 - 1, j0 + 3):
             if 0 <= i < ni and 0 <= j < nj and ok[i * nj + j]:
                 d = grid_m * math.hypot(rel0 - i, rel1 - j) + 1e-9
-                if d < dist[i * nj + j]:
-                    dist[i * nj + j] = d
-                    size = _push1(hk, hv, size, d, i * nj + j)
+                v = i * nj + j
+                if d < dist[v]:
+                    dist[v] = d
+                    if pos[v] < 0:
+                        heap[size] = v
+                        pos[v] = size
+                        size += 1
+                    _sift_up(heap, pos, dist, pos[v])
     while size > 0:
-        u, size = _pop1(hk, hv, size)
-        if done[u]:
-            continue  # a stale entry: u was settled at a smaller distance
+        u, size = _pop_min(heap, pos, dist, size)
         done[u] = True
         d = dist[u]
         ui, uj = u // nj, u % nj
@@ -593,7 +607,11 @@ def grid_distance(free, origin, grid_m, goal):
             nd = d + w[m]
             if nd < dist[v]:
                 dist[v] = nd
-                size = _push1(hk, hv, size, nd, v)
+                if pos[v] < 0:
+                    heap[size] = v
+                    pos[v] = size
+                    size += 1
+                _sift_up(heap, pos, dist, pos[v])
     return dist.reshape(ni, nj)
 
 
@@ -1160,26 +1178,31 @@ def _fan_candidates(nid, nd, lat, succ, r_min, cand, nc, tts):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _candidate_cost(nid, nd, cand, m, lat, zones, turn, phi_turn, buf):
-    """(clear, cost g1 [m], roll1 [rad]) of candidate m from node nid: its pieces' clearance and
-    the eq. 3.10 cost on arrival (a fan candidate is level at its end)."""
-    h0, kphi = nd.h_rad[nid], turn.k_phi_m_per_rad
+def _candidate_cost(nid, nd, cand, m, turn, phi_turn):
+    """(cost g1 [m], roll1 [rad]) of candidate m from node nid on arrival: eq. 3.10 (a fan
+    candidate is level at its end)."""
+    kphi, rho = turn.k_phi_m_per_rad, cand.rho_m[m]
+    if cand.line_m[m] == 0.0:
+        v = turn.airspeed_mps
+        roll1 = 0.0 if cand.straight[m] else math.atan(v * v / (_G * rho))
+        return nd.g_m[nid] + cand.len_m[m] + kphi * abs(roll1 - nd.roll_rad[nid]), roll1
+    phi = math.copysign(phi_turn, rho)
+    return nd.g_m[nid] + cand.len_m[m] + kphi * (abs(phi - nd.roll_rad[nid]) + abs(phi)), 0.0
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _candidate_clear(nid, nd, cand, m, lat, zones, buf):
+    """Clearance of candidate m's pieces from node nid (a fan candidate: its turn, then its line)."""
+    h0 = nd.h_rad[nid]
     p0n, p0e = lat.origin_ne_m[0] + lat.grid_m * nd.i[nid], lat.origin_ne_m[1] + lat.grid_m * nd.j[nid]
     rho, length, line = cand.rho_m[m], cand.len_m[m], cand.line_m[m]
     if line == 0.0:
-        if not _prim_clear(p0n, p0e, h0, rho, length, lat, zones, buf):
-            return False, 0.0, 0.0
-        v = turn.airspeed_mps
-        roll1 = 0.0 if cand.straight[m] else math.atan(v * v / (_G * rho))
-        return True, nd.g_m[nid] + length + kphi * abs(roll1 - nd.roll_rad[nid]), roll1
+        return _prim_clear(p0n, p0e, h0, rho, length, lat, zones, buf)
     if not _prim_clear(p0n, p0e, h0, rho, length - line, lat, zones, buf):
-        return False, 0.0, 0.0
+        return False
     h1 = h0 + cand.sweep_rad[m]
     cn, ce = p0n - rho * math.sin(h0), p0e + rho * math.cos(h0)
-    if not _prim_clear(cn + rho * math.sin(h1), ce - rho * math.cos(h1), h1, 0.0, line, lat, zones, buf):
-        return False, 0.0, 0.0
-    phi = math.copysign(phi_turn, rho)
-    return True, nd.g_m[nid] + length + kphi * (abs(phi - nd.roll_rad[nid]) + abs(phi)), 0.0
+    return _prim_clear(cn + rho * math.sin(h1), ce - rho * math.cos(h1), h1, 0.0, line, lat, zones, buf)
 
 
 @njit(cache=True, nogil=True)
@@ -1247,6 +1270,9 @@ def search(lat, zones, succ, turn, goal, cfg):
             sol_sign[:], sol_len[:] = ws.sign[a], ws.len_m[a]
             if nid == 0 and ws.len_m[a, 0] + ws.len_m[a, 1] + ws.len_m[a, 2] <= cfg.shortest_from_start_m + 1e-9:
                 polish_left = 0
+        if have_sol and n_work > 0 and polish_left - nb < 0:
+            code = OK  # the polish ends with this batch: its successors would never be expanded
+            break
         for q in range(nb):  # successors: feasible, not closed, clear, promising
             nid = batch[q]
             nc = _lattice_candidates(nid, nd, lat, succ, turn.r_min_m, cand)
@@ -1260,14 +1286,35 @@ def search(lat, zones, succ, turn, goal, cfg):
                 if closed[key]:
                     continue
                 n_work += 1
-                ok, g1, roll1 = _candidate_cost(nid, nd, cand, m, lat, zones, turn, phi_turn, buf)
-                if not ok:
-                    continue
-                g_on = g_on or gmode == 1  # (the reference switched it on here, before any push)
-                hb = _heur(hkind, o_n + grid * i1, o_e + grid * j1, h1, roll1, goal, turn, ws.tpq, ws.tts)
-                hh = max(hb, gdist[i1, j1]) if g_on else hb
-                if g1 >= best_g[key] or g1 + hh >= best_cost - 1e-9:
-                    continue
+                g1, roll1 = _candidate_cost(nid, nd, cand, m, turn, phi_turn)
+                if g_on or gmode != 1:
+                    # the heuristic no longer depends on which candidates are clear, so the cheap
+                    # tests go first (the same candidates pass): best_g, then with a path found the
+                    # cost bound (most polish candidates cannot beat it), then the clearance
+                    if g1 >= best_g[key]:
+                        continue
+                    if have_sol:
+                        hb = _heur(hkind, o_n + grid * i1, o_e + grid * j1, h1, roll1, goal, turn, ws.tpq, ws.tts)
+                        hh = max(hb, gdist[i1, j1]) if g_on else hb
+                        if g1 + hh >= best_cost - 1e-9:
+                            continue
+                        if not _candidate_clear(nid, nd, cand, m, lat, zones, buf):
+                            continue
+                    else:
+                        if not _candidate_clear(nid, nd, cand, m, lat, zones, buf):
+                            continue
+                        hb = _heur(hkind, o_n + grid * i1, o_e + grid * j1, h1, roll1, goal, turn, ws.tpq, ws.tts)
+                        hh = max(hb, gdist[i1, j1]) if g_on else hb
+                        if g1 + hh >= best_cost - 1e-9:
+                            continue
+                else:
+                    if not _candidate_clear(nid, nd, cand, m, lat, zones, buf):
+                        continue
+                    g_on = True  # the first clear successor switches the grid distance on (gdist_mode 1)
+                    hb = _heur(hkind, o_n + grid * i1, o_e + grid * j1, h1, roll1, goal, turn, ws.tpq, ws.tts)
+                    hh = max(hb, gdist[i1, j1])
+                    if g1 >= best_g[key] or g1 + hh >= best_cost - 1e-9:
+                        continue
                 best_g[key] = g1
                 if nn == nd.i.shape[0]:
                     nd = _resize_nodes(nd, 2 * nn)

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from skyscout.planner import geometry as geo
-from skyscout.planner import kernels
+from skyscout.planner import kernels, tables
 from skyscout.planner.astar import plan as astar_plan
 from skyscout.planner.map import Inflated, NoFlyMap
 from skyscout.planner.path import (
@@ -384,7 +384,7 @@ def replan(world: NoFlyMap, segments, seg_index: int, pos_ne_m, speed_mps: float
         return ReplanDecision("none", segs, None, None, None, params.margin_m, "no current plan",
                               time.perf_counter() - t0)
     goal = np.asarray(goal_ne_m, dtype=float)
-    infl = Inflated.build(world, params.margin_m)
+    infl = tables.inflated_map(world, params.margin_m)
     margin = params.margin_m
     commit = None
     fly_m = max(0.0, speed_mps) * rp.budget_s
@@ -399,7 +399,7 @@ def replan(world: NoFlyMap, segments, seg_index: int, pos_ne_m, speed_mps: float
                                   f"the committed stretch ({commit.lead_m:.0f} m) crosses a zone",
                                   time.perf_counter() - t0)
         margin = 0.5 * c  # the aircraft will pass this close anyway: plan away with what is left
-        infl = Inflated.build(world, margin)
+        infl = tables.inflated_map(world, margin)
     to_goal = ends_at(segs, goal)
     rest_clear = to_goal and bool(segments_clear(infl, commit.rest).all())
     if commit.at_end:
@@ -457,7 +457,7 @@ def replan(world: NoFlyMap, segments, seg_index: int, pos_ne_m, speed_mps: float
     radius = rp.loiter_radius_m if rp.loiter_radius_m is not None else params.min_turn_radius_m
     why = "no plan in time" if new is None or new.status == "ok" else f"no plan: {new.reason}"
     for m in (margin, 0.5 * margin, 0.0):  # a zone close ahead may leave only a tighter circle clear
-        loiter = loiter_segments(infl if m == margin else Inflated.build(world, m), commit.pose, radius,
+        loiter = loiter_segments(infl if m == margin else tables.inflated_map(world, m), commit.pose, radius,
                                  rp.loiter_loops, params.airspeed_mps)
         if loiter:
             margin = m

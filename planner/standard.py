@@ -14,8 +14,8 @@ import time
 import numpy as np
 
 from skyscout.planner import geometry as geo
-from skyscout.planner import kernels
-from skyscout.planner.astar import endpoint_problems, start_lattice
+from skyscout.planner import kernels, tables
+from skyscout.planner.astar import endpoint_problems, lattice_frame, lattice_points
 from skyscout.planner.map import Inflated, NoFlyMap
 from skyscout.planner.path import PlannerParams, PlanResult, Pose2D, Waypoint, line_segment
 
@@ -81,19 +81,20 @@ def plan_standard(world: NoFlyMap, start: Pose2D, goal_ne_m, params: PlannerPara
     def fail(reason, exp=0, expanded=None):
         return PlanResult("no_path", reason, "standard", time.perf_counter() - t0, exp, 0.0, 0.0, (), (), expanded)
 
-    probs = [f"{k}: {r}" for k, r in params.problems() + world.problems()]
+    digest = tables.map_digest(world)  # the map's tables are shared with the modified A* (planner.tables)
+    probs = [f"{k}: {r}" for k, r in params.problems() + tables.map_problems(world, digest)]
     p_start = np.asarray(start.pos_ne_m, dtype=float).reshape(2)
     goal = np.asarray(goal_ne_m, dtype=float).reshape(2)
     if not probs:
-        probs = endpoint_problems(world, p_start, goal, params.margin_m)
+        infl, zones = tables.inflated(world, params.margin_m, digest)
+        probs = endpoint_problems(world, p_start, goal, params.margin_m, infl, zones)
     if probs:
         return fail("; ".join(probs))
-    infl = Inflated.build(world, params.margin_m)
     grid = params.grid_m
-    origin, i_lo, j_lo, ni, nj, cells = start_lattice(p_start, infl.extent_ne_m, grid)
-    zones = infl.kernel_zones()
+    origin, i_lo, j_lo, ni, nj = lattice_frame(p_start, infl.extent_ne_m, grid)
     # the cap only bounds positive values: the sign, all the search needs, is exact
-    free = (kernels.free_field(np.ascontiguousarray(cells, dtype=float), grid, zones) >= 0).reshape(ni, nj)
+    fkey = tables.field_key(digest, params.margin_m, origin, grid, ni, nj, grid)
+    free = tables.free_field(fkey, lambda: lattice_points(origin, grid, ni, nj), zones, grid, ni, nj) >= 0
     goal_id = ni * nj
     code, parent, expanded_arr = kernels.grid_astar(np.ascontiguousarray(origin, dtype=float), float(grid), free, zones,
                                                     -i_lo, -j_lo, goal, t0, float(params.time_limit_s))

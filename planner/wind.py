@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from skyscout.planner import geometry as geo
+from skyscout.planner import tables
 from skyscout.planner.astar import plan as astar_plan
 from skyscout.planner.map import Inflated, NoFlyMap
 from skyscout.planner.path import PlannerParams, PlanResult, Pose2D, Segment, line_segment, path_cost
@@ -243,7 +244,7 @@ def _plan_with_lead_in(world, start: Pose2D, goal_ne_m, goal_heading_rad, params
     if lead_in_m > 0.0:
 
         line = line_segment(start.pos_ne_m, start.heading_rad, lead_in_m)
-        if segments_clear(Inflated.build(world, params.margin_m), (line,)).all():
+        if segments_clear(tables.inflated_map(world, params.margin_m), (line,)).all():
             res = planner(world, Pose2D(line.end_ne_m, start.heading_rad, 0.0), goal_ne_m, goal_heading_rad, params)
             if res.status == "ok":
                 return (line,), res
@@ -271,7 +272,7 @@ def plan_in_wind(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: fl
     w = tuple(float(x) for x in wind.wind_ne_mps)
     va = params.airspeed_mps
     bank = planned_bank_rad(params) if wind.bank_rad is None else wind.bank_rad
-    infl = Inflated.build(world, params.margin_m)
+    infl = tables.inflated_map(world, params.margin_m)
     r_wind = max(params.min_turn_radius_m, ground_turn_radius_m(va, math.hypot(*w), bank))
     # successors reach R_l: it grows with the radius, or wide turns find no lattice points to reach
     scale = r_wind / params.min_turn_radius_m

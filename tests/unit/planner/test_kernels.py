@@ -145,6 +145,58 @@ def test_grid_distance_is_the_shortest_lattice_distance(seed):
     np.testing.assert_allclose(d[inner], best_via[inner], rtol=1e-12, atol=1e-9)
 
 
+def _lazy_heap_grid_distance(free, origin, grid, goal):
+    """The grid distance as it was computed before the indexed heap: Dijkstra with heapq and stale
+    entries (the reference the compiled one must equal bit for bit)."""
+    import heapq
+    ni, nj = free.shape
+    ok = free >= 0
+    dist = np.full((ni, nj), np.inf)
+    done = np.zeros((ni, nj), dtype=bool)
+    heap = []
+    rel = (goal - origin) / grid
+    i0, j0 = int(math.floor(rel[0])), int(math.floor(rel[1]))
+    for i in range(i0 - 1, i0 + 3):
+        for j in range(j0 - 1, j0 + 3):
+            if 0 <= i < ni and 0 <= j < nj and ok[i, j]:
+                d = grid * float(np.hypot(rel[0] - i, rel[1] - j)) + 1e-9  # np.hypot: C's, as compiled
+                if d < dist[i, j]:
+                    dist[i, j] = d
+                    heapq.heappush(heap, (d, i, j))
+    w = [grid * float(np.hypot(di, dj)) for di, dj in kernels._MOVES]
+    while heap:
+        d, i, j = heapq.heappop(heap)
+        if done[i, j]:
+            continue
+        done[i, j] = True
+        d = dist[i, j]
+        for m, (di, dj) in enumerate(kernels._MOVES):
+            vi, vj = i + di, j + dj
+            if not (0 <= vi < ni and 0 <= vj < nj) or done[vi, vj] or not ok[vi, vj]:
+                continue
+            if m % 8 >= 4:
+                si, sj, ai, aj = (i, j, di, dj) if di > 0 else (vi, vj, -di, -dj)
+                if not (ok[si + ai // 2, sj + aj // 2] and ok[si - (-ai // 2), sj - (-aj // 2)]):
+                    continue
+            nd = d + w[m]
+            if nd < dist[vi, vj]:
+                dist[vi, vj] = nd
+                heapq.heappush(heap, (nd, vi, vj))
+    return dist
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_grid_distance_equals_the_lazy_heap_dijkstra_bit_for_bit(seed):
+    """The indexed heap settles ties in another order; every distance is still the least of its
+    settled neighbours' plus the move, so the field is the same to the last bit (plans unchanged)."""
+    rng = np.random.default_rng(40 + seed)
+    _, fast, lat = _checker(random_map(rng, n_zones=8))
+    ok_pts = np.nonzero(fast.free.ravel() >= 20.0)[0]
+    for goal in (lat[rng.choice(ok_pts)] + rng.uniform(-9.0, 9.0, 2), lat[rng.choice(ok_pts)]):
+        got = kernels.grid_distance(fast.free, fast.origin, fast.grid, goal)
+        np.testing.assert_array_equal(got, _lazy_heap_grid_distance(fast.free, fast.origin, fast.grid, goal))
+
+
 def test_dubins_lengths_equal_geometry():
     rng = np.random.default_rng(11)
     pts = rng.uniform(0.0, 400.0, (300, 2))

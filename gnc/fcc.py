@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import threading
+from collections import OrderedDict
 from dataclasses import dataclass, field, fields
 from typing import NamedTuple
 
@@ -329,27 +330,7 @@ def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, 
     if mission == MISSION_MANUAL:
         return _manual_step(mem, plan_segments, trim)
     pn, pe, pd, vn, ve, _, phi, theta, psi, p, q, r = nav.floats or state_floats(nav)
-    seg_index, in_loiter, ctx = _mission_context(mission, plan_segments, mem, mem.ctx)
-    follows_plan = False
-    k_seg = seg_index
-    if mission == MISSION_BANK_HOLD:
-        mode, which = MODE_BANK, _PATH
-    elif mission == MISSION_LINE_NORTH:
-        if ctx.line is None:
-            ctx = MissionContext(line_north(psi), ctx.circle, ctx.plan_ref, ctx.path)
-        mode, which, k_seg = MODE_PATH, _LINE, 0
-    elif mission == MISSION_LOITER or not ctx.path:
-        in_loiter = True
-        c = ctx.circle
-        if c is None or c.radius_m != cfg.loiter_r_m or c.center_n != 0.0 or c.center_e != 0.0:
-            ctx = MissionContext(ctx.line, guidance.make_circle((0.0, 0.0), cfg.loiter_r_m), ctx.plan_ref, ctx.path)
-        mode, which = MODE_LOITER, _CIRCLE
-    elif in_loiter:
-        if ctx.circle is None or abs(ctx.circle.radius_m) != abs(cfg.loiter_r_m):  # new loiter R
-            ctx = _goal_loiter(ctx, cfg)
-        mode, which = MODE_LOITER, _CIRCLE
-    else:
-        mode, which, follows_plan = MODE_PATH, _PATH, True
+    mode, which, k_seg, follows_plan, seg_index, in_loiter, ctx = _dispatch(cfg, plan_segments, mem, psi)
     if mem.mission > MISSION_MANUAL:
         si, pi_, bi = mem.speed_int_m, mem.pitch_int_rad_s, mem.bank_int_rad_s
     else:
@@ -371,6 +352,64 @@ def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, 
     out = _new_tuple(FccOutput, (mission, roll_cmd, theta_cmd, gamma_cmd, cfg.cruise_vel_mps, accel, tn, te, xte,
                                  seg_index, in_loiter))
     return _make_cmd(ail, elev, rud, thr), new_mem, out
+
+
+def _dispatch(cfg: OnboardConfig, plan_segments, mem: FccMemory, psi: float) -> tuple:
+    """What an automatic-mission step flies: (mode, form (_LINE, _CIRCLE or _PATH), the segment
+    step_laws starts from, whether it follows the plan, seg_index, in_loiter, context), the context
+    rebuilt when the mission, the plan or the loiter circle changed. psi [rad]: the heading, which
+    fixes mission 2's line when that mission starts."""
+    mission = cfg.mission
+    seg_index, in_loiter, ctx = _mission_context(mission, plan_segments, mem, mem.ctx)
+    follows_plan = False
+    k_seg = seg_index
+    if mission == MISSION_BANK_HOLD:
+        mode, which = MODE_BANK, _PATH
+    elif mission == MISSION_LINE_NORTH:
+        if ctx.line is None:
+            ctx = MissionContext(line_north(psi), ctx.circle, ctx.plan_ref, ctx.path)
+        mode, which, k_seg = MODE_PATH, _LINE, 0
+    elif mission == MISSION_LOITER or not ctx.path:
+        in_loiter = True
+        c = ctx.circle
+        if c is None or c.radius_m != cfg.loiter_r_m or c.center_n != 0.0 or c.center_e != 0.0:
+            ctx = MissionContext(ctx.line, guidance.make_circle((0.0, 0.0), cfg.loiter_r_m), ctx.plan_ref, ctx.path)
+        mode, which = MODE_LOITER, _CIRCLE
+    elif in_loiter:
+        if ctx.circle is None or abs(ctx.circle.radius_m) != abs(cfg.loiter_r_m):  # new loiter R
+            ctx = _goal_loiter(ctx, cfg)
+        mode, which = MODE_LOITER, _CIRCLE
+    else:
+        mode, which, follows_plan = MODE_PATH, _PATH, True
+    return mode, which, k_seg, follows_plan, seg_index, in_loiter, ctx
+
+
+class SteadyMode(NamedTuple):
+    """What steady_mode returns: step_laws' mode, the mission form it reads (PathSegs, their
+    records), whether the step follows the plan (seg_index then comes from step_laws, and a step
+    whose plan ended is no longer steady), and the memory's in_loiter."""
+
+    mode: int
+    forms: tuple
+    follows_plan: bool
+    in_loiter: bool
+
+
+def steady_mode(cfg: OnboardConfig, plan_segments, mem: FccMemory) -> SteadyMode | None:
+    """The mode step() flies from mem when that step changes nothing but the laws' numbers: an
+    automatic mission already running (mem.mission), its context kept (the same plan, line and
+    loiter circle), starting from mem.seg_index, in mem's loiter state. Then step() is exactly
+    step_laws(mode, nav, mem's entries, mem.seg_index, constants, forms) with the memory's
+    floats and, when following the plan, seg_index from step_laws (its path not done); and so
+    is every later step while cfg, plan_segments and mem's mission, in_loiter and ctx stay the
+    same objects (a lockstep batch flies those steps from arrays, sim.loop.batch). None otherwise
+    (mission 0, a mission or plan change, a new loiter circle): fly that step with step()."""
+    if cfg.mission == MISSION_MANUAL or cfg.mission != mem.mission:
+        return None
+    mode, which, k_seg, follows_plan, seg_index, in_loiter, ctx = _dispatch(cfg, plan_segments, mem, _NAN)
+    if ctx is not mem.ctx or k_seg != mem.seg_index or seg_index != mem.seg_index or in_loiter != mem.in_loiter:
+        return None
+    return SteadyMode(mode, ctx.forms[which], follows_plan, in_loiter)
 
 
 _SEG, _DONE = StepLaws._fields.index("seg_index"), StepLaws._fields.index("done")
@@ -434,6 +473,9 @@ class _Constants(NamedTuple):
 
 
 _K_MEMO: list = [None]  # (cfg, gains, params, trim, constants) of the last configuration flown
+# ... and of the last _K_MEMO_SIZE ones, by the objects' ids (a lockstep batch flies many configurations)
+_K_RECENT: OrderedDict[tuple, tuple] = OrderedDict()
+_K_MEMO_SIZE = 512
 
 
 def _constants(cfg: OnboardConfig, gains: AutopilotGains, params: GuidanceParams, trim: SurfaceCmd) -> _Constants:
@@ -441,6 +483,11 @@ def _constants(cfg: OnboardConfig, gains: AutopilotGains, params: GuidanceParams
     function of immutable inputs; the memo holds them, so an id is never reused)."""
     m = _K_MEMO[0]
     if m is not None and m[0] is cfg and m[1] is gains and m[2] is params and m[3] is trim:
+        return m[4]
+    key = (id(cfg), id(gains), id(params), id(trim))
+    m = _K_RECENT.get(key)
+    if m is not None:
+        _K_MEMO[0] = m
         return m[4]
     flown = flown_gains(cfg, gains)
     k = FccConstants(cfg.guidance_l_m, cfg.cruise_vel_mps, cfg.target_height_m, cfg.target_phi_rad, cfg.rudder_trim_rad,
@@ -450,7 +497,9 @@ def _constants(cfg: OnboardConfig, gains: AutopilotGains, params: GuidanceParams
     finite = all(math.isfinite(v) for v in k)
     record = np.array([tuple(k)], dtype=CONSTANTS_DTYPE) if finite and LAWS is not None else None
     consts = _Constants((k,), record)
-    _K_MEMO[0] = (cfg, gains, params, trim, consts)
+    _K_MEMO[0] = _K_RECENT[key] = (cfg, gains, params, trim, consts)
+    if len(_K_RECENT) > _K_MEMO_SIZE:
+        _K_RECENT.popitem(last=False)
     return consts
 
 

@@ -13,10 +13,10 @@ import pytest
 
 from skyscout.gnc import fcc, guidance, jit
 from skyscout.gnc.autopilot import AutopilotGains
-from skyscout.gnc.fcc import FccMemory
+from skyscout.gnc.fcc import FccMemory, FccOutput
 from skyscout.gnc.guidance import GuidanceParams
 from skyscout.gnc.missions import OnboardConfig
-from skyscout.gnc.state import AircraftState, SurfaceCmd, frozen_maker
+from skyscout.gnc.state import AircraftState, SurfaceCmd, frozen_maker, state_floats
 from skyscout.planner.path import arc_segment, line_segment
 
 DT = 0.02
@@ -329,3 +329,50 @@ def test_anti_windup_holds_the_bank_integral_while_the_aileron_is_saturated():
     wide = dataclasses.replace(gains, aileron_limit_rad=0.35)
     _, mem, _ = fcc.step(_line_state(0, 0.0, 13.0), small, None, FccMemory.initial(), wide, GuidanceParams(), TRIM, DT)
     assert mem.bank_int_rad_s == pytest.approx(-math.radians(5.0) * DT, rel=1e-12)  # error phi - phi_cmd < 0
+
+
+_STEADY = []  # whether each step of the last _steady_step flight was steady
+
+
+def _steady_step(nav, cfg, plan, mem, gains, params, trim, dt_s):
+    """fcc.step as a lockstep batch flies it (sim.loop.batch): where steady_mode gives a mode,
+    step_laws alone (uncompiled) on the memory's entries, the memory's mission, loiter state and
+    context kept, seg_index from step_laws only when following the plan; fcc.step itself where
+    steady_mode gives None or the plan ends in the step."""
+    sm = fcc.steady_mode(cfg, plan, mem)
+    _STEADY.append(sm is not None)
+    if sm is None:
+        return fcc.step(nav, cfg, plan, mem, gains, params, trim, dt_s)
+    f = nav.floats or state_floats(nav)
+    k = fcc._constants(cfg, gains, params, trim).python
+    res = fcc.step_laws(sm.mode, f[0], f[1], f[2], f[3], f[4], f[6], f[7], f[8], f[9], f[10], f[11], nav.airspeed_mps,
+                        nav.alpha_rad, nav.beta_rad, mem.speed_int_m, mem.pitch_int_rad_s, mem.bank_int_rad_s,
+                        mem.turn_eff, mem.gps_vn_mps, mem.gps_ve_mps, mem.air0_n_mps, mem.air0_e_mps, mem.dpos_n_m,
+                        mem.dpos_e_m, mem.seg_index, k, sm.forms[0], dt_s, None)
+    if sm.follows_plan and res[-1]:
+        _STEADY[-1] = False
+        return fcc.step(nav, cfg, plan, mem, gains, params, trim, dt_s)
+    seg = res[22] if sm.follows_plan else mem.seg_index
+    new_mem = FccMemory(cfg.mission, seg, *res[5:9], sm.in_loiter, mem.ctx, *res[9:15])
+    out = FccOutput(cfg.mission, res[15], res[16], res[17], cfg.cruise_vel_mps, res[18], res[19], res[20], res[21],
+                    seg, sm.in_loiter)
+    return SurfaceCmd(*res[1:5]), new_mem, out
+
+
+@pytest.mark.parametrize("case", ["default", "latency", "tight_limits"])
+def test_a_steady_step_is_step_laws_on_the_memory_alone(case):
+    """GIVEN a flight through missions 4 (plan, goal loiter, new loiter R), 3, 2, 1, 0 and a plan
+    switch WHEN each step steady_mode calls steady is flown by step_laws on the memory's entries
+    alone (how a lockstep batch flies it from arrays) THEN every output and memory entry is
+    fcc.step's, bit for bit; most steps are steady, and none where the mission, plan or loiter
+    circle changes."""
+    gains, params, kw = _case(case)
+    _STEADY.clear()
+    diffs, _ = _fly(_missions, gains, params, 7600, seed=3, oracle=_steady_step, **kw)
+    assert diffs == [], f"{len(diffs)} steps differ, first at step {diffs[0]}"
+    steady = np.array(_STEADY)
+    assert steady.mean() > 0.98
+    for k in (0, 4000, 5000, 6000, 6600, 7200):  # mission starts, the plan switch
+        assert not steady[k], k
+    assert not steady[6500:6600].any()  # mission 0 holds trim: never the laws
+    assert fcc.steady_mode(OnboardConfig(mission=4), None, FccMemory.initial()) is None

@@ -14,6 +14,7 @@ from typing import Literal
 
 import numpy as np
 
+from skyscout.gnc.jit import compile_laws
 from skyscout.sim.core.plant import AirSample
 
 FT = 0.3048  # m per ft
@@ -193,10 +194,16 @@ def _dryden_chol(d: float, e: float, om: float) -> tuple[float, float, float]:
     q11 = om - e2 * (2.0 * d + 2.0 * d * d)
     q22 = om + e2 * (2.0 * d - 2.0 * d * d)
     if q11 <= 0.0:  # d ~ 0: standing still in the frozen field
-        return 0.0, 0.0, math.sqrt(max(q22, 0.0))
+        return 0.0, 0.0, math.sqrt(_max0(q22))
     l11 = math.sqrt(q11)
     l21 = 2.0 * d * d * e2 / l11
-    return l11, l21, math.sqrt(max(q22 - l21 * l21, 0.0))
+    return l11, l21, math.sqrt(_max0(q22 - l21 * l21))
+
+
+def _max0(x: float) -> float:
+    """max(x, 0.0) as CPython's max gives it (x unless 0.0 > x: NaN and -0.0 stay), spelled out
+    so that the compiled laws give the same bits."""
+    return 0.0 if 0.0 > x else x
 
 
 def _dryden_advance(x1: float, x2: float, d: float, e: float, om: float, n_a: float, n_b: float) -> tuple[float, float]:
@@ -204,6 +211,120 @@ def _dryden_advance(x1: float, x2: float, d: float, e: float, om: float, n_a: fl
     second_order_step; e = e^-d, om = 1 - e^-2d), driven by the unit normals n_a, n_b."""
     l11, l21, l22 = _dryden_chol(d, e, om)
     return e * ((1.0 + d) * x1 + d * x2) + l11 * n_a, e * ((1.0 - d) * x2 - d * x1) + l21 * n_a + l22 * n_b
+
+
+# ----- the per-step law, in the numba subset (gnc.jit compiles it; uncompiled it is the oracle) -----
+# A field's state and constants as float64 arrays (a lockstep batch stacks one row per field,
+# sim.loop.batch): the turbulence filters (unit variance), the rotational lags, the last v and w
+# (and whether there is one), the read position in the block of normals.
+W_YU, W_V1, W_V2, W_W1, W_W2, W_YP, W_Q, W_R, W_VPREV, W_WPREV, W_HASPREV, W_I = range(12)
+N_WSTATE = 12
+# mean wind speed [m/s] and the unit vector it blows toward (N, E), the log profile (flag,
+# roughness [m], 1 / ln(ref height / roughness)), calm (no turbulence, no gusts), project
+# turbulence, its rotational part, W20 [m/s], wingspan [m], sigma_p's coefficient, dt [s]
+C_SPEED, C_TN, C_TE, C_LOG, C_Z0, C_INV_LOG, C_CALM, C_TURB, C_ROT, C_W20, C_B, C_SP, C_DT = range(13)
+N_WCONST = 13
+# a gust per row: start [s], length [m], half amplitudes N, E, D [m/s], air path flown into it [m], live
+G_T0, G_L, G_N, G_E, G_D, G_X, G_LIVE = range(7)
+N_GUST = 7
+NORMALS_PER_STEP = 6  # normals one turbulence step reads from the block
+_cbrt = math.cbrt  # numba lacks math.cbrt; the compiled laws use np.cbrt (the same bits: libm's cbrt)
+
+
+def mean_speed(c, alt_agl_m: float) -> float:
+    """Mean wind speed [m/s] at a height above ground [m] (log law or constant); c: the constants."""
+    if c[C_LOG] == 0.0:
+        return c[C_SPEED]
+    if alt_agl_m <= c[C_Z0]:
+        return 0.0
+    return c[C_SPEED] * math.log(alt_agl_m / c[C_Z0]) * c[C_INV_LOG]
+
+
+def _calm_velocity(speed: float, tn: float, te: float) -> tuple[float, float, float]:
+    """The air velocity NED [m/s] of a calm field whose mean wind is speed [m/s] toward (tn, te)."""
+    return speed * tn, speed * te, 0.0
+
+
+def _turbulence_step(st, c, buf, h: float, dx: float) -> tuple[float, float, float, float, float, float]:
+    """One step of every turbulence channel over dx [m] of air path at h [m] AGL: (u, v, w) [m/s]
+    along, across the mean wind and down, (p, q, r) [rad/s]; st advances (WindField's docstring),
+    reading NORMALS_PER_STEP normals of buf from st[W_I]."""
+    i = int(st[W_I])
+    st[W_I] = i + NORMALS_PER_STEP
+    n0, n1, n2, n3, n4, n5 = buf[i], buf[i + 1], buf[i + 2], buf[i + 3], buf[i + 4], buf[i + 5]
+    h = DRYDEN_MIN_AGL_M if DRYDEN_MIN_AGL_M > h else h  # min(max(h, lo), hi) as CPython's min and max
+    h = DRYDEN_MAX_AGL_M if DRYDEN_MAX_AGL_M < h else h
+    x04 = (0.177 + 0.000823 * (h / FT)) ** 0.4
+    sw = 0.1 * c[C_W20]
+    suv = sw / x04
+    # u: first-order Gauss-Markov in distance normalised by L_u, exact
+    d = dx * x04 * x04 * x04 / h  # dx / L_uv
+    e = math.exp(-d)
+    om = -math.expm1(-2.0 * d)
+    yu = e * st[W_YU] + math.sqrt(om) * n0
+    # v (same L) and w (L_w = h): the second-order filter of second_order_step
+    v1, v2 = _dryden_advance(st[W_V1], st[W_V2], d, e, om, n1, n2)
+    d = dx / h
+    e = math.exp(-d)
+    w1, w2 = _dryden_advance(st[W_W1], st[W_W2], d, e, -math.expm1(-2.0 * d), n3, n4)
+    st[W_YU], st[W_V1], st[W_V2], st[W_W1], st[W_W2] = yu, v1, v2, w1, w2
+    u = suv * yu
+    v = 0.5 * suv * (v1 + _SQRT3 * v2)
+    w = 0.5 * sw * (w1 + _SQRT3 * w2)
+    p = q = r = 0.0
+    if c[C_ROT] != 0.0:
+        b = c[C_B]
+        ap = math.exp(-math.pi * dx / (4.0 * b))
+        yp = ap * st[W_YP] + math.sqrt(_max0(1.0 - ap * ap)) * n5
+        st[W_YP] = yp
+        p = sw * c[C_SP] / _cbrt(h) * yp  # = sigma_p_radps(sw, h, b) * yp
+        if st[W_HASPREV] != 0.0 and dx > 0.0:
+            ar = math.exp(-math.pi * dx / (3.0 * b))
+            st[W_Q] = ap * st[W_Q] - (1.0 - ap) * (w - st[W_WPREV]) / dx
+            st[W_R] = ar * st[W_R] + (1.0 - ar) * (v - st[W_VPREV]) / dx
+        q, r = st[W_Q], st[W_R]
+    st[W_VPREV], st[W_WPREV], st[W_HASPREV] = v, w, 1.0
+    return u, v, w, p, q, r
+
+
+def air_step(st, c, gusts, buf, t_s: float, alt_agl_m: float, airspeed_mps: float, out) -> None:
+    """The air over the coming step (WindField.sample) into out: velocity NED [m/s], then body
+    rates [rad/s]. st, c: the field's state and constants (W_*, C_*); gusts: a row per gust
+    (G_*); buf: the block of normals (st[W_I] + NORMALS_PER_STEP <= len(buf) when the field has
+    turbulence: its caller draws the next block before); t_s [s], alt_agl_m [m] above the
+    ground, airspeed_mps [m/s] true airspeed."""
+    speed = mean_speed(c, alt_agl_m)
+    tn, te = c[C_TN], c[C_TE]
+    if c[C_CALM] != 0.0:
+        out[0], out[1], out[2] = _calm_velocity(speed, tn, te)
+        out[3] = out[4] = out[5] = 0.0
+        return
+    dx = (0.0 if 0.0 > airspeed_mps else airspeed_mps) * c[C_DT]  # max(airspeed, 0) as CPython's max
+    u = v = w = p = q = r = 0.0
+    if c[C_TURB] != 0.0:
+        u, v, w, p, q, r = _turbulence_step(st, c, buf, alt_agl_m, dx)
+    n_ = (speed + u) * tn - v * te
+    e_ = (speed + u) * te + v * tn
+    d_ = w
+    for k in range(gusts.shape[0]):
+        g = gusts[k]
+        if t_s < g[G_T0] or g[G_LIVE] == 0.0:
+            continue
+        x = g[G_X]
+        if x >= g[G_L]:
+            g[G_LIVE] = 0.0
+            continue
+        s = 1.0 - math.cos(_TWO_PI * x / g[G_L])
+        n_ += g[G_N] * s
+        e_ += g[G_E] * s
+        d_ += g[G_D] * s
+        g[G_X] = x + dx
+    out[0], out[1], out[2], out[3], out[4], out[5] = n_, e_, d_, p, q, r
+
+
+LAWS = compile_laws(globals(), ("_max0", "_dryden_chol", "_dryden_advance", "mean_speed", "_calm_velocity",
+                                "_turbulence_step", "air_step"), subset={"_cbrt": np.cbrt})
+_EMPTY_GUSTS = np.zeros((0, N_GUST))
 
 
 class WindField:
@@ -241,45 +362,52 @@ class WindField:
         self.dt_s = float(dt_s)
         self._rng = rng
         cf, sf = math.cos(params.from_rad), math.sin(params.from_rad)
-        self._tn, self._te = -cf, -sf  # unit vector the mean wind blows toward (N, E)
-        self._log = params.profile == "log"
-        self._z0 = params.roughness_m
-        self._inv_log_ref = 1.0 / math.log(params.ref_height_m / params.roughness_m)
-        self._turb = params.project_turbulence
-        self._rot = self._turb and params.rotational
-        self._w20 = params.turbulence_w20_mps
-        self._b = b = params.wingspan_m
+        tn, te = -cf, -sf  # unit vector the mean wind blows toward (N, E)
+        b = params.wingspan_m
+        turb = params.project_turbulence
         # sigma_p = sigma_w sqrt(0.8 pi^2 (pi L_w / 4b)^(1/3) / (8 b L_w)) = sigma_w C_b / L_w^(1/3)
-        self._sp_coeff = math.sqrt(0.8 * math.pi**2 * math.cbrt(math.pi / (4.0 * b)) / (8.0 * b))
-        self._buf: list[float] = []
-        self._i = 0
+        sp_coeff = math.sqrt(0.8 * math.pi**2 * math.cbrt(math.pi / (4.0 * b)) / (8.0 * b))
+        calm = not turb and not params.gusts
+        c = self._c = np.zeros(N_WCONST)
+        c[C_SPEED], c[C_TN], c[C_TE] = params.speed_mps, tn, te
+        c[C_LOG], c[C_Z0] = params.profile == "log", params.roughness_m
+        c[C_INV_LOG] = 1.0 / math.log(params.ref_height_m / params.roughness_m)
+        c[C_CALM], c[C_TURB], c[C_ROT] = calm, turb, turb and params.rotational
+        c[C_W20], c[C_B], c[C_SP], c[C_DT] = params.turbulence_w20_mps, b, sp_coeff, self.dt_s
+        self._st = np.zeros(N_WSTATE)
         # unit-variance filter states, started in their stationary distribution: no warm-up
-        if self._turb:
-            n = rng.standard_normal(6).tolist()
-            self._yu, self._v1, self._v2, self._w1, self._w2, self._yp = n
-        else:
-            self._yu = self._v1 = self._v2 = self._w1 = self._w2 = self._yp = 0.0
-        self._q = self._r = 0.0
-        self._v_prev: float | None = None
-        self._w_prev = 0.0
-        self._gusts = [(g.start_s, g.length_m, 0.5 * g.amplitude_mps * -math.cos(g.from_rad),
-                        0.5 * g.amplitude_mps * -math.sin(g.from_rad), 0.5 * -g.vertical_mps)
-                       for g in params.gusts]
-        self._gust_x = [0.0] * len(self._gusts)
-        self._gust_live = [True] * len(self._gusts)
-        self._calm = not self._turb and not self._gusts
+        if turb:
+            self._st[W_YU:W_YP + 1] = rng.standard_normal(6)
+        self._buf = np.zeros(0)
+        self._gusts = np.array([(g.start_s, g.length_m, 0.5 * g.amplitude_mps * -math.cos(g.from_rad),
+                                 0.5 * g.amplitude_mps * -math.sin(g.from_rad), 0.5 * -g.vertical_mps, 0.0, 1.0)
+                                for g in params.gusts], dtype=float).reshape(-1, N_GUST)
+        self._turb, self._calm = turb, calm
         self._calm_u, self._calm_air = math.nan, None  # NaN: no sample yet (and never equal)
-        self._steady = self._calm and not self._log  # the same air at every height and time
+        self._steady = calm and params.profile != "log"  # the same air at every height and time
         if self._steady:
             self._calm_sample(params.speed_mps)
+        self._law = LAWS.air_step if LAWS is not None else None
 
     def mean_speed_mps(self, alt_agl_m: float) -> float:
         """Mean wind speed at a height above ground [m] (log law or constant)."""
-        if not self._log:
-            return self.params.speed_mps
-        if alt_agl_m <= self._z0:
-            return 0.0
-        return self.params.speed_mps * math.log(alt_agl_m / self._z0) * self._inv_log_ref
+        return mean_speed(self._c, alt_agl_m)
+
+    @property
+    def calm(self) -> bool:
+        """No turbulence of its own and no gusts: the mean wind only (constant, or by height)."""
+        return self._calm
+
+    def law_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(state, constants, gusts, block of normals): the arrays air_step advances for this field,
+        the field's own (a lockstep batch flies them; sample() then must not be called)."""
+        return self._st, self._c, self._gusts, self._buf
+
+    def next_block(self) -> np.ndarray:
+        """The next block of normals from the field's generator (air_step's buf), read from its start."""
+        self._buf = self._rng.standard_normal(NORMALS_PER_STEP * self._BLOCK_STEPS)
+        self._st[W_I] = 0.0
+        return self._buf
 
     def sample(self, t_s: float, pos_ned_m, alt_agl_m: float, airspeed_mps: float) -> AirSample:
         """The air over the coming step.
@@ -290,77 +418,25 @@ class WindField:
         origin); airspeed_mps [m/s] true airspeed, how fast the field is flown through."""
         if self._steady:
             return self._calm_air
-        U = self.mean_speed_mps(alt_agl_m)
-        tn, te = self._tn, self._te
         if self._calm:
             # the same (read-only) sample while the mean wind is unchanged: no arrays per step,
             # and the plant need not write an air it already has (always so for a constant profile)
-            if U != self._calm_u:
-                self._calm_sample(U)
+            speed = mean_speed(self._c, alt_agl_m)
+            if speed != self._calm_u:
+                self._calm_sample(speed)
             return self._calm_air
-        dx = max(airspeed_mps, 0.0) * self.dt_s
-        u = v = w = p = q = r = 0.0
-        if self._turb:
-            u, v, w, p, q, r = self._turbulence(alt_agl_m, dx)
-        n_ = (U + u) * tn - v * te
-        e_ = (U + u) * te + v * tn
-        d_ = w
-        for k, (t0, L, gn, ge, gd) in enumerate(self._gusts):
-            if t_s < t0 or not self._gust_live[k]:
-                continue
-            x = self._gust_x[k]
-            if x >= L:
-                self._gust_live[k] = False
-                continue
-            s = 1.0 - math.cos(_TWO_PI * x / L)
-            n_ += gn * s
-            e_ += ge * s
-            d_ += gd * s
-            self._gust_x[k] = x + dx
-        return AirSample(np.array((n_, e_, d_)), np.array((p, q, r)))
+        if self._turb and self._st[W_I] + NORMALS_PER_STEP > len(self._buf):
+            self.next_block()
+        out = np.empty(6)
+        law = self._law
+        # compiled for finite inputs; uncompiled (CPython's own NaN and error semantics) otherwise
+        if law is None or not math.isfinite(t_s + alt_agl_m + airspeed_mps):
+            law = air_step
+        law(self._st, self._c, self._gusts, self._buf, t_s, alt_agl_m, airspeed_mps, out)
+        return AirSample(out[0:3], out[3:6])
 
-    def _calm_sample(self, U: float) -> None:
-        """Make the read-only sample of a calm field whose mean wind is U [m/s]."""
-        vel = np.array((U * self._tn, U * self._te, 0.0))
+    def _calm_sample(self, speed: float) -> None:
+        """Make the read-only sample of a calm field whose mean wind is speed [m/s]."""
+        vel = np.array(_calm_velocity(speed, self._c[C_TN], self._c[C_TE]))
         vel.flags.writeable = False
-        self._calm_u, self._calm_air = U, AirSample(vel, _NO_ROTATION)
-
-    def _turbulence(self, h: float, dx: float) -> tuple[float, float, float, float, float, float]:
-        """One step of every turbulence channel (the per-step path: plain floats, inlined)."""
-        if self._i + 6 > len(self._buf):
-            self._buf = self._rng.standard_normal(6 * self._BLOCK_STEPS).tolist()
-            self._i = 0
-        i = self._i
-        self._i = i + 6
-        n0, n1, n2, n3, n4, n5 = self._buf[i:i + 6]
-        exp, expm1, sqrt = math.exp, math.expm1, math.sqrt
-        h = min(max(h, DRYDEN_MIN_AGL_M), DRYDEN_MAX_AGL_M)
-        x04 = (0.177 + 0.000823 * (h / FT)) ** 0.4
-        sw = 0.1 * self._w20
-        suv = sw / x04
-        # u: first-order Gauss-Markov in distance normalised by L_u, exact
-        d = dx * x04 * x04 * x04 / h  # dx / L_uv
-        e = exp(-d)
-        om = -expm1(-2.0 * d)
-        self._yu = e * self._yu + sqrt(om) * n0
-        # v (same L) and w (L_w = h): the second-order filter of second_order_step
-        self._v1, self._v2 = _dryden_advance(self._v1, self._v2, d, e, om, n1, n2)
-        d = dx / h
-        e = exp(-d)
-        self._w1, self._w2 = _dryden_advance(self._w1, self._w2, d, e, -expm1(-2.0 * d), n3, n4)
-        u = suv * self._yu
-        v = 0.5 * suv * (self._v1 + _SQRT3 * self._v2)
-        w = 0.5 * sw * (self._w1 + _SQRT3 * self._w2)
-        p = q = r = 0.0
-        if self._rot:
-            b = self._b
-            ap = exp(-math.pi * dx / (4.0 * b))
-            self._yp = ap * self._yp + sqrt(max(1.0 - ap * ap, 0.0)) * n5
-            p = sw * self._sp_coeff / math.cbrt(h) * self._yp  # = sigma_p_radps(sw, h, b) * yp
-            if self._v_prev is not None and dx > 0.0:
-                ar = exp(-math.pi * dx / (3.0 * b))
-                self._q = ap * self._q - (1.0 - ap) * (w - self._w_prev) / dx
-                self._r = ar * self._r + (1.0 - ar) * (v - self._v_prev) / dx
-            q, r = self._q, self._r
-        self._v_prev, self._w_prev = v, w
-        return u, v, w, p, q, r
+        self._calm_u, self._calm_air = speed, AirSample(vel, _NO_ROTATION)

@@ -10,7 +10,10 @@ import pytest
 from scipy.integrate import quad
 from scipy.linalg import expm
 
+from skyscout.sim.environment import wind as wind_module
 from skyscout.sim.environment.wind import (
+    DRYDEN_MAX_AGL_M,
+    DRYDEN_MIN_AGL_M,
     FT,
     KT,
     GustParams,
@@ -358,3 +361,67 @@ def test_a_bad_gust_in_yaml_form_is_rejected_by_the_gust_check():
 def test_bad_dt_is_rejected():
     with pytest.raises(ValueError, match=r"dt_s must be > 0 s \(got 0\.0\)"):
         WindField(WindParams(), np.random.default_rng(0), 0.0)
+
+
+needs_numba = pytest.mark.skipif(wind_module.LAWS is None, reason="numba not importable or NUMBA_DISABLE_JIT")
+
+
+def _random_field_pair(rng) -> tuple[WindField, WindField]:
+    """One seeded random wind (profile, mean wind, turbulence level or W20, rotational or not,
+    gusts) as two fields on the same seed: the second flies its law uncompiled."""
+    kw = dict(speed_mps=float(rng.choice([0.0, rng.uniform(0, 12)])), from_deg=float(rng.uniform(-360, 720)),
+              profile=str(rng.choice(["constant", "log"])),
+              turbulence=str(rng.choice(["none", "light", "moderate", "severe"])),
+              rotational=bool(rng.random() < 0.8), model=str(rng.choice(["project", "project", "jsbsim"])))
+    if rng.random() < 0.2:
+        kw["w20_mps"] = float(rng.uniform(0, 20))
+    gusts = [dict(start_s=float(rng.uniform(0, 20)), length_m=float(rng.uniform(1, 120)),
+                  amplitude_mps=float(rng.uniform(-5, 5)), from_deg=float(rng.uniform(0, 360)),
+                  vertical_mps=float(rng.uniform(-2, 2))) for _ in range(int(rng.integers(0, 3)))]
+    params = WindParams.from_deg(gusts=gusts, **kw)
+    seed = int(rng.integers(1 << 30))
+    compiled = WindField(params, np.random.default_rng(seed), DT)
+    oracle = WindField(params, np.random.default_rng(seed), DT)
+    oracle._law = None
+    return compiled, oracle
+
+
+@needs_numba
+def test_the_compiled_wind_law_is_the_uncompiled_one_bit_for_bit():
+    """GIVEN seeded random winds (both profiles, every turbulence level, rotational or not,
+    gusts) flown through random heights (through the Dryden band's edges and below the log
+    profile's roughness) and airspeeds (zero and negative too) WHEN sampled with the compiled law
+    and with the uncompiled one (the oracle; the single source of both) THEN every sample agrees
+    in every bit, over block refills of the normals."""
+    rng = np.random.default_rng(42)
+    for _ in range(60):
+        a, b = _random_field_pair(rng)
+        alt, va = float(rng.uniform(-5, 400)), float(rng.uniform(-1, 20))
+        for k in range(int(rng.integers(50, 1500))):
+            alt += float(rng.normal(0, 0.5))
+            va = max(-1.0, va + float(rng.normal(0, 0.1)))
+            if rng.random() < 0.01:
+                va = 0.0
+            if rng.random() < 0.01:
+                alt = float(rng.choice([0.0, 0.03, DRYDEN_MIN_AGL_M, DRYDEN_MAX_AGL_M, -0.0]))
+            x, y = a.sample(k * DT, None, alt, va), b.sample(k * DT, None, alt, va)
+            assert x.vel_ned_mps.tobytes() + x.omega_frd_radps.tobytes() == \
+                y.vel_ned_mps.tobytes() + y.omega_frd_radps.tobytes(), (k, a.params)
+
+
+def test_non_finite_inputs_fly_the_uncompiled_wind_law():
+    """A NaN height or airspeed gives what the uncompiled law gives (NaN air), not whatever the
+    compiled code makes of NaN."""
+    f = WindField(WindParams.from_deg(speed_mps=4.0, turbulence="light"), np.random.default_rng(3), DT)
+    f.sample(0.0, None, 100.0, 13.0)
+    air = f.sample(DT, None, math.nan, 13.0)
+    assert np.isnan(air.vel_ned_mps).all()
+
+
+def test_law_arrays_are_the_fields_own_and_next_block_reads_from_the_start():
+    f = WindField(WindParams.from_deg(speed_mps=4.0, turbulence="light"), np.random.default_rng(3), DT)
+    st, c, gusts, buf = f.law_arrays()
+    assert st.shape == (wind_module.N_WSTATE,) and c.shape == (wind_module.N_WCONST,) and gusts.shape == (0, 7)
+    block = f.next_block()
+    assert block.shape == (wind_module.NORMALS_PER_STEP * WindField._BLOCK_STEPS,) and st[wind_module.W_I] == 0.0
+    assert f.law_arrays()[3] is block

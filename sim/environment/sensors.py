@@ -11,12 +11,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections import deque
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 
+from skyscout.gnc.jit import compile_laws
 from skyscout.gnc.state import AircraftState, frozen_maker
 from skyscout.sim.core.plant import AirSample
 
@@ -36,17 +36,24 @@ _make_state = frozen_maker(AircraftState)  # AircraftState(...) positionally, ~2
 def isa_pressure_pa(alt_msl_m: float) -> float:
     """ISA static pressure [Pa] at a height above mean sea level [m] (troposphere law, 0 Pa
     from 44.3 km up so a runaway state never raises)."""
-    return ISA_P0_PA * max(1.0 - ISA_LAPSE_K_PER_M * alt_msl_m / ISA_T0_K, 0.0) ** _ISA_EXP
+    x = 1.0 - ISA_LAPSE_K_PER_M * alt_msl_m / ISA_T0_K
+    return ISA_P0_PA * (0.0 if 0.0 > x else x) ** _ISA_EXP  # max(x, 0.0) as CPython's max
 
 
 def isa_altitude_m(pressure_pa: float) -> float:
     """ISA pressure altitude [m] above mean sea level for a static pressure [Pa] (>= 0)."""
-    return ISA_T0_K / ISA_LAPSE_K_PER_M * (1.0 - (max(pressure_pa, 0.0) / ISA_P0_PA) ** (1.0 / _ISA_EXP))
+    p = 0.0 if 0.0 > pressure_pa else pressure_pa  # max(pressure_pa, 0.0) as CPython's max
+    return ISA_T0_K / ISA_LAPSE_K_PER_M * (1.0 - (p / ISA_P0_PA) ** (1.0 / _ISA_EXP))
 
 
 def isa_density_kgpm3(alt_msl_m: float) -> float:
     """ISA air density [kg/m^3] at a height above mean sea level [m] (troposphere law)."""
-    return isa_pressure_pa(alt_msl_m) / (R_AIR_J_PER_KGK * max(ISA_T0_K - ISA_LAPSE_K_PER_M * alt_msl_m, 1.0))
+    return isa_pressure_pa(alt_msl_m) / (R_AIR_J_PER_KGK * _max1(ISA_T0_K - ISA_LAPSE_K_PER_M * alt_msl_m))
+
+
+def _max1(x: float) -> float:
+    """max(x, 1.0) as CPython's max gives it (x unless 1.0 > x: NaN stays)."""
+    return 1.0 if 1.0 > x else x
 
 
 # Physical upper bounds of the sensor fields, by name or by unit suffix: (max, unit, why).
@@ -420,6 +427,189 @@ def _lag_coeffs(lag_s: float, dt_s: float) -> tuple[float, float]:
     return b, 1.0 - lag_s / dt_s * b
 
 
+# ----- the per-step law, in the numba subset (gnc.jit compiles it; uncompiled it is the oracle) -----
+# A suite's constants as one float64 array (a lockstep batch stacks a row per suite, sim.loop.batch):
+# the sample intervals [steps] of gps, gyro, accel, ahrs, baro, airspeed, vanes, the GPS latency
+# [steps], the GPS and AHRS Gauss-Markov and noise terms, each sensor's noise, quantum and range,
+# the turn-on biases, the origin's height [m], GPS extrapolation, and (flag, b, c) of each lag.
+K_N = 0  # 0..6: sample intervals
+K_N_LAT = 7
+K_GPS = 8  # a, pos sigma, alt sigma, vel sigma, quantum
+K_AHRS = 13  # a, roll/pitch sigma, heading sigma, noise, quantum
+K_GYRO, K_ACC, K_BARO, K_AS, K_VANE = 18, 21, 24, 26, 29  # (sigma, quantum[, range]) of each
+K_B_GYRO, K_B_ACC, K_B_AHRS, K_B_BARO, K_B_AS, K_B_VANE = 31, 34, 37, 40, 41, 42  # turn-on biases
+K_H0, K_EXTRAPOLATE = 44, 45
+K_LAG = 46  # (has a lag, b, c) per lag channel: p q r ax ay az roll pitch heading p_static q_dyn alpha beta
+N_LAG_CHANNELS = 13
+N_SCONST = K_LAG + 3 * N_LAG_CHANNELS
+# ... and its state: the step, the read position in the block of normals, the lags' last inputs
+# and outputs, the held outputs (gyro 3, accel 3, ahrs 3, baro, pitot, vanes 2, airspeed), the GPS
+# and AHRS Gauss-Markov errors, the latest released fix (t, n, e, alt, vn, ve, vd), and the queue
+# of fixes not released yet (head, count; the queue itself is its own array, a row per fix:
+# release step, then the fix).
+T_K, T_I, T_HAS_LAG = 0, 1, 2
+T_LAG_IN, T_LAG = 3, 16
+T_OUT = 29  # 14
+T_GM_GPS, T_GM_AHRS = 43, 46
+T_FIX, T_HAS_FIX = 49, 56
+T_Q_HEAD, T_Q_N = 57, 58
+N_SSTATE = 59
+N_QUEUE_COLUMNS = 8
+# what measure_law writes: the navigation estimate's pos, vel, euler, omega, accel (AircraftState's
+# arrays in order), airspeed, alpha, beta; then for the readings the fix's time, position and
+# altitude, the barometer's pressure and height, the differential pressure
+R_NAV, R_AIRSPEED, R_ALPHA, R_BETA = 0, 15, 16, 17
+R_FIX_T, R_FIX_N, R_FIX_E, R_FIX_ALT, R_BARO_PA, R_BARO_ALT, R_DIFF_PA = 18, 19, 20, 21, 22, 23, 24
+N_RESULT = 25
+NORMALS_PER_STEP = 22  # the most normals one step reads from the block
+_floor = math.floor  # CPython's (an int); the compiled law uses np.floor (the same float once multiplied back)
+
+
+def _quantise(x: float, q: float) -> float:
+    """x to the nearest multiple of q [its unit] (half up)."""
+    return _floor(x / q + 0.5) * q
+
+
+def _clip(x: float, lim: float) -> float:
+    return -lim if x < -lim else (lim if x > lim else x)
+
+
+def measure_law(st, c, queue, buf, t, pn, pe, pd, vn, ve, vd, roll, pitch, heading, p, q, r, ax, ay, az, airspeed,
+                alpha, beta, res) -> None:
+    """One step of every sensor and the navigation estimate (SensorSuite.measure) into res (R_*).
+    st, c, queue: the suite's state, constants and fix queue (T_*, K_*); buf: the block of
+    normals (st[T_I] + NORMALS_PER_STEP <= len(buf): its caller draws the next block before);
+    t [s] and the truth: NED position [m], velocity [m/s], roll, pitch, heading [rad], body rates
+    [rad/s], specific force FRD [m/s^2], true airspeed [m/s], alpha, beta [rad]."""
+    k = int(st[T_K])
+    st[T_K] = k + 1
+    i = int(st[T_I])
+    h0 = c[K_H0]
+    alt_msl = h0 - pd
+    p_static = isa_pressure_pa(alt_msl)
+    q_dyn = 0.5 * p_static / (R_AIR_J_PER_KGK * _max1(ISA_T0_K - ISA_LAPSE_K_PER_M * alt_msl)) * airspeed * airspeed
+    u = (p, q, r, ax, ay, az, roll, pitch, heading, p_static, q_dyn, alpha, beta)
+    # first-order lags on the channels that have one (heading through wrapped differences)
+    y = np.empty(N_LAG_CHANNELS)
+    for j in range(N_LAG_CHANNELS):
+        y[j] = u[j]
+        if st[T_HAS_LAG] != 0.0 and c[K_LAG + 3 * j] != 0.0:
+            b, cc = c[K_LAG + 3 * j + 1], c[K_LAG + 3 * j + 2]
+            py, pu = st[T_LAG + j], st[T_LAG_IN + j]
+            if j == 8:
+                y[j] = _wrap(py + b * _wrap(pu - py) + cc * _wrap(u[j] - pu))
+            else:
+                y[j] = py + b * (pu - py) + cc * (u[j] - pu)
+    for j in range(N_LAG_CHANNELS):
+        st[T_LAG_IN + j] = u[j]
+        st[T_LAG + j] = y[j]
+    st[T_HAS_LAG] = 1.0
+    o = T_OUT
+    # GPS: fix sampled now, released n_lat steps later
+    if k % int(c[K_N]) == 0:
+        a, sp, sa, sv, qm = c[K_GPS], c[K_GPS + 1], c[K_GPS + 2], c[K_GPS + 3], c[K_GPS + 4]
+        g = T_GM_GPS
+        if k > 0:
+            st[g] = a * st[g] + sp * buf[i]
+            st[g + 1] = a * st[g + 1] + sp * buf[i + 1]
+            st[g + 2] = a * st[g + 2] + sa * buf[i + 2]
+        x, e_, h = pn + st[g], pe + st[g + 1], -pd + st[g + 2]
+        if qm > 0.0:
+            x, e_, h = _quantise(x, qm), _quantise(e_, qm), _quantise(h, qm)
+        slot = (int(st[T_Q_HEAD]) + int(st[T_Q_N])) % queue.shape[0]
+        qr = queue[slot]
+        qr[0], qr[1], qr[2], qr[3], qr[4] = k + c[K_N_LAT], t, x, e_, h
+        qr[5], qr[6], qr[7] = vn + sv * buf[i + 3], ve + sv * buf[i + 4], vd + sv * buf[i + 5]
+        st[T_Q_N] += 1.0
+        i += 6
+    # the fixes released by now; the first call takes the first fix (the receiver was already running)
+    while st[T_Q_N] > 0.0 and (queue[int(st[T_Q_HEAD]), 0] <= k or st[T_HAS_FIX] == 0.0):
+        head = int(st[T_Q_HEAD])
+        for j in range(7):
+            st[T_FIX + j] = queue[head, 1 + j]
+        st[T_HAS_FIX] = 1.0
+        st[T_Q_HEAD] = (head + 1) % queue.shape[0]
+        st[T_Q_N] -= 1.0
+    ft, fn, fe, falt = st[T_FIX], st[T_FIX + 1], st[T_FIX + 2], st[T_FIX + 3]
+    fvn, fve, fvd = st[T_FIX + 4], st[T_FIX + 5], st[T_FIX + 6]
+    # gyro, accelerometer: clip(quantise(lagged + bias + noise))
+    if k % int(c[K_N + 1]) == 0:
+        s, qs, lim = c[K_GYRO], c[K_GYRO + 1], c[K_GYRO + 2]
+        b = K_B_GYRO
+        x0, x1, x2 = y[0] + c[b] + s * buf[i], y[1] + c[b + 1] + s * buf[i + 1], y[2] + c[b + 2] + s * buf[i + 2]
+        if qs > 0.0:
+            x0, x1, x2 = _quantise(x0, qs), _quantise(x1, qs), _quantise(x2, qs)
+        st[o], st[o + 1], st[o + 2] = _clip(x0, lim), _clip(x1, lim), _clip(x2, lim)
+        i += 3
+    if k % int(c[K_N + 2]) == 0:
+        s, qs, lim = c[K_ACC], c[K_ACC + 1], c[K_ACC + 2]
+        b = K_B_ACC
+        x0, x1, x2 = y[3] + c[b] + s * buf[i], y[4] + c[b + 1] + s * buf[i + 1], y[5] + c[b + 2] + s * buf[i + 2]
+        if qs > 0.0:
+            x0, x1, x2 = _quantise(x0, qs), _quantise(x1, qs), _quantise(x2, qs)
+        st[o + 3], st[o + 4], st[o + 5] = _clip(x0, lim), _clip(x1, lim), _clip(x2, lim)
+        i += 3
+    # AHRS: lagged truth + bias + Gauss-Markov wander + white noise, quantised
+    if k % int(c[K_N + 3]) == 0:
+        a, srp, shd, sn, qs = c[K_AHRS], c[K_AHRS + 1], c[K_AHRS + 2], c[K_AHRS + 3], c[K_AHRS + 4]
+        g = T_GM_AHRS
+        if k > 0:
+            st[g] = a * st[g] + srp * buf[i]
+            st[g + 1] = a * st[g + 1] + srp * buf[i + 1]
+            st[g + 2] = a * st[g + 2] + shd * buf[i + 2]
+        b = K_B_AHRS
+        x0 = y[6] + c[b] + st[g] + sn * buf[i + 3]
+        x1 = y[7] + c[b + 1] + st[g + 1] + sn * buf[i + 4]
+        x2 = y[8] + c[b + 2] + st[g + 2] + sn * buf[i + 5]
+        if qs > 0.0:
+            x0, x1, x2 = _quantise(x0, qs), _quantise(x1, qs), _quantise(x2, qs)
+        st[o + 6], st[o + 7], st[o + 8] = x0, x1, _wrap(x2)
+        i += 6
+    # barometer: static pressure + bias + noise, quantised, to height above the origin
+    if k % int(c[K_N + 4]) == 0:
+        s, qs = c[K_BARO], c[K_BARO + 1]
+        x = y[9] + c[K_B_BARO] + s * buf[i]
+        st[o + 9] = _quantise(x, qs) if qs > 0.0 else x
+        i += 1
+    baro_pa = st[o + 9]
+    baro_alt = isa_altitude_m(baro_pa) - h0
+    # pitot: dynamic pressure + bias + noise, clipped to the range, quantised
+    if k % int(c[K_N + 5]) == 0:
+        s, qs, lim = c[K_AS], c[K_AS + 1], c[K_AS + 2]
+        x = _clip(y[10] + c[K_B_AS] + s * buf[i], lim)
+        x = _quantise(x, qs) if qs > 0.0 else x
+        st[o + 10] = x
+        # density floor: a runaway state far above the troposphere must not divide by zero
+        rho = isa_density_kgpm3(baro_alt + h0)
+        st[o + 13] = math.sqrt(2.0 * (0.0 if 0.0 > x else x) / (1e-6 if 1e-6 > rho else rho))
+        i += 1
+    # vanes
+    if k % int(c[K_N + 6]) == 0:
+        s, qs = c[K_VANE], c[K_VANE + 1]
+        b = K_B_VANE
+        x0, x1 = y[11] + c[b] + s * buf[i], y[12] + c[b + 1] + s * buf[i + 1]
+        if qs > 0.0:
+            x0, x1 = _quantise(x0, qs), _quantise(x1, qs)
+        st[o + 11], st[o + 12] = x0, x1
+        i += 2
+    st[T_I] = i
+    if c[K_EXTRAPOLATE] != 0.0:
+        tau = t - ft
+        nn, ne = fn + fvn * tau, fe + fve * tau
+    else:
+        nn, ne = fn, fe
+    res[0], res[1], res[2], res[3], res[4], res[5] = nn, ne, -baro_alt, fvn, fve, fvd
+    for j in range(9):
+        res[6 + j] = st[o + 6 + j] if j < 3 else st[o + j - 3]  # ahrs, then gyro and accel
+    res[R_AIRSPEED], res[R_ALPHA], res[R_BETA] = st[o + 13], st[o + 11], st[o + 12]
+    res[R_FIX_T], res[R_FIX_N], res[R_FIX_E], res[R_FIX_ALT] = ft, fn, fe, falt
+    res[R_BARO_PA], res[R_BARO_ALT], res[R_DIFF_PA] = baro_pa, baro_alt, st[o + 10]
+
+
+LAWS = compile_laws(globals(), ("isa_pressure_pa", "isa_altitude_m", "_max1", "isa_density_kgpm3", "_wrap",
+                                "_quantise", "_clip", "measure_law"), subset={"_floor": np.floor})
+
+
 class SensorSuite:
     """Seeded sensor models; call measure() once per control step in time order.
 
@@ -433,7 +623,7 @@ class SensorSuite:
     vanes, specific force from the accelerometer."""
 
     _BLOCK_STEPS = 1000  # normals are drawn 1000 steps at a time (speed)
-    _MAX_NORMALS_PER_STEP = 22
+    _MAX_NORMALS_PER_STEP = NORMALS_PER_STEP
 
     def __init__(self, params: SensorParams, rng: np.random.Generator, dt_s: float,
                  origin_alt_m: float = 0.0) -> None:
@@ -449,8 +639,10 @@ class SensorSuite:
         self._rng = rng
         self._h0 = float(origin_alt_m)
         self._k = 0
-        self._buf: list[float] = []
-        self._i = 0
+        self._c, self._st = np.zeros(N_SCONST), np.zeros(N_SSTATE)
+        self._queue = np.zeros((1, N_QUEUE_COLUMNS))
+        self._buf = np.zeros(0)
+        self._law = LAWS.measure_law if LAWS is not None else None
         if self.ideal:
             return
         P = params
@@ -464,43 +656,55 @@ class SensorSuite:
             return n
 
         g, gy, ac, ah, ba, asp, va = P.gps, P.gyro, P.accel, P.ahrs, P.baro, P.airspeed, P.vanes
-        self._n = (every(g.rate_hz), every(gy.rate_hz), every(ac.rate_hz), every(ah.rate_hz),
-                   every(ba.rate_hz), every(asp.rate_hz), every(va.rate_hz))
-        self.effective_rates_hz = tuple(1.0 / (n * dt) for n in self._n)
-        self._n_gps_lat = round(g.latency_s / dt)
-        gps_dt = self._n[0] * dt
+        n = (every(g.rate_hz), every(gy.rate_hz), every(ac.rate_hz), every(ah.rate_hz),
+             every(ba.rate_hz), every(asp.rate_hz), every(va.rate_hz))
+        self.effective_rates_hz = tuple(1.0 / (m * dt) for m in n)
+        n_lat = round(g.latency_s / dt)
+        c = self._c
+        c[K_N:K_N + 7], c[K_N_LAT] = n, n_lat
+        gps_dt = n[0] * dt
         a = math.exp(-gps_dt / g.pos_corr_time_s)
         b = math.sqrt(-math.expm1(-2.0 * gps_dt / g.pos_corr_time_s))
-        self._gps_c = (a, b * g.pos_sigma_m, b * g.alt_sigma_m, g.vel_sigma_mps, g.quant_m)
-        ahrs_dt = self._n[3] * dt
+        c[K_GPS:K_GPS + 5] = (a, b * g.pos_sigma_m, b * g.alt_sigma_m, g.vel_sigma_mps, g.quant_m)
+        ahrs_dt = n[3] * dt
         a = math.exp(-ahrs_dt / ah.corr_time_s)
         b = math.sqrt(-math.expm1(-2.0 * ahrs_dt / ah.corr_time_s))
-        self._ahrs_c = (a, b * ah.roll_pitch_sigma_rad, b * ah.heading_sigma_rad, ah.noise_rad, ah.quant_rad)
+        c[K_AHRS:K_AHRS + 5] = (a, b * ah.roll_pitch_sigma_rad, b * ah.heading_sigma_rad, ah.noise_rad, ah.quant_rad)
         lag_s = (gy.lag_s,) * 3 + (ac.lag_s,) * 3 + (ah.lag_s,) * 3 + (ba.lag_s, asp.lag_s) + (va.lag_s,) * 2
-        self._lagged = tuple((j, *_lag_coeffs(x, dt)) for j, x in enumerate(lag_s) if x > 0.0)
-        self._gyro_c = (gy.noise_sigma_radps, gy.quant_radps, gy.range_radps)
-        self._acc_c = (ac.noise_sigma_mps2, ac.quant_mps2, ac.range_mps2)
-        self._baro_c = (ba.noise_pa, ba.quant_pa)
-        self._as_c = (asp.noise_pa, asp.quant_pa, asp.range_pa)
-        self._vane_c = (va.noise_rad, va.quant_rad)
+        for j, x in enumerate(lag_s):
+            if x > 0.0:
+                c[K_LAG + 3 * j:K_LAG + 3 * j + 3] = (1.0, *_lag_coeffs(x, dt))
+        c[K_GYRO:K_GYRO + 3] = (gy.noise_sigma_radps, gy.quant_radps, gy.range_radps)
+        c[K_ACC:K_ACC + 3] = (ac.noise_sigma_mps2, ac.quant_mps2, ac.range_mps2)
+        c[K_BARO:K_BARO + 2] = (ba.noise_pa, ba.quant_pa)
+        c[K_AS:K_AS + 3] = (asp.noise_pa, asp.quant_pa, asp.range_pa)
+        c[K_VANE:K_VANE + 2] = (va.noise_rad, va.quant_rad)
         z = rng.standard_normal(19).tolist()  # turn-on biases, then stationary GM starts
-        self._b_gyro = (gy.bias_sigma_radps * z[0], gy.bias_sigma_radps * z[1], gy.bias_sigma_radps * z[2])
-        self._b_acc = (ac.bias_sigma_mps2 * z[3], ac.bias_sigma_mps2 * z[4], ac.bias_sigma_mps2 * z[5])
-        self._b_ahrs = (ah.roll_pitch_bias_sigma_rad * z[6], ah.roll_pitch_bias_sigma_rad * z[7],
-                        ah.heading_bias_sigma_rad * z[8])
-        self._b_baro = ba.bias_sigma_pa * z[9]
-        self._b_as = asp.bias_sigma_pa * z[10]
-        self._b_vane = (va.bias_sigma_rad * z[11], va.bias_sigma_rad * z[12])
-        self._gm_gps = [g.pos_sigma_m * z[13], g.pos_sigma_m * z[14], g.alt_sigma_m * z[15]]
-        self._gm_ahrs = [ah.roll_pitch_sigma_rad * z[16], ah.roll_pitch_sigma_rad * z[17],
-                         ah.heading_sigma_rad * z[18]]
-        self._extrapolate = g.extrapolate
-        self._fixes: deque = deque()
-        self._fix: tuple | None = None  # latest released fix: (t, n, e, alt, vn, ve, vd)
-        # lag inputs and outputs: p q r ax ay az roll pitch heading p_static q_dyn alpha beta
-        self._lag_in: list[float] | None = None
-        self._lag: list[float] | None = None
-        self._out: list[float] = [0.0] * 14  # held outputs, same order + airspeed
+        c[K_B_GYRO:K_B_GYRO + 3] = (gy.bias_sigma_radps * z[0], gy.bias_sigma_radps * z[1], gy.bias_sigma_radps * z[2])
+        c[K_B_ACC:K_B_ACC + 3] = (ac.bias_sigma_mps2 * z[3], ac.bias_sigma_mps2 * z[4], ac.bias_sigma_mps2 * z[5])
+        c[K_B_AHRS:K_B_AHRS + 3] = (ah.roll_pitch_bias_sigma_rad * z[6], ah.roll_pitch_bias_sigma_rad * z[7],
+                                    ah.heading_bias_sigma_rad * z[8])
+        c[K_B_BARO] = ba.bias_sigma_pa * z[9]
+        c[K_B_AS] = asp.bias_sigma_pa * z[10]
+        c[K_B_VANE:K_B_VANE + 2] = (va.bias_sigma_rad * z[11], va.bias_sigma_rad * z[12])
+        c[K_H0], c[K_EXTRAPOLATE] = self._h0, g.extrapolate
+        st = self._st
+        st[T_GM_GPS:T_GM_GPS + 3] = (g.pos_sigma_m * z[13], g.pos_sigma_m * z[14], g.alt_sigma_m * z[15])
+        st[T_GM_AHRS:T_GM_AHRS + 3] = (ah.roll_pitch_sigma_rad * z[16], ah.roll_pitch_sigma_rad * z[17],
+                                       ah.heading_sigma_rad * z[18])
+        # fixes waiting for release: at most latency / interval + 1, and the one taken at the first step
+        self._queue = np.zeros((n_lat // n[0] + 3, N_QUEUE_COLUMNS))
+
+    def law_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(state, constants, fix queue, block of normals): the arrays measure_law advances for this
+        suite, its own (a lockstep batch flies them; measure() then must not be called)."""
+        return self._st, self._c, self._queue, self._buf
+
+    def next_block(self) -> np.ndarray:
+        """The next block of normals from the suite's generator (measure_law's buf), read from its start."""
+        self._buf = self._rng.standard_normal(NORMALS_PER_STEP * self._BLOCK_STEPS)
+        self._st[T_I] = 0.0
+        return self._buf
 
     def measure(self, truth: AircraftState, air: AirSample, readings: bool = True
                 ) -> tuple[AircraftState, SensorReadings | None]:
@@ -511,139 +715,31 @@ class SensorSuite:
         passed so a model of air-driven effects has it). Ideal sensors return `truth` itself.
         readings=False skips building the readings (None instead): the same estimate and the
         same random stream, for a caller that does not log them."""
-        k = self._k
-        self._k = k + 1
+        self._k += 1
         if self.ideal:
             return truth, (self._readings_of_truth(truth) if readings else None)
-        floor = math.floor
+        if self._st[T_I] + NORMALS_PER_STEP > len(self._buf):
+            self.next_block()
         t = truth.t_s
-        buf, i = self._buf, self._i
-        if i + self._MAX_NORMALS_PER_STEP > len(buf):
-            n = self._MAX_NORMALS_PER_STEP * self._BLOCK_STEPS
-            buf = self._buf = self._rng.standard_normal(n).tolist()
-            i = 0
-        n_gps, n_gyro, n_acc, n_ahrs, n_baro, n_as, n_vane = self._n
-        # truth, as plain floats
-        pos = truth.pos_ned_m.tolist()  # one call instead of three numpy scalar reads
-        alt_msl = self._h0 - pos[2]
-        p_static = isa_pressure_pa(alt_msl)
-        V = truth.airspeed_mps
-        q_dyn = 0.5 * p_static / (R_AIR_J_PER_KGK * max(ISA_T0_K - ISA_LAPSE_K_PER_M * alt_msl, 1.0)) * V * V
-        u = (truth.omega_frd_radps.tolist() + truth.accel_frd_mps2.tolist() + truth.euler_rad.tolist()
-             + [p_static, q_dyn, float(truth.alpha_rad), float(truth.beta_rad)])
-        # first-order lags on the channels that have one (heading through wrapped differences)
-        py, pu = self._lag, self._lag_in
-        self._lag_in = u
-        if py is None:
-            y = u
-        else:
-            y = u[:]
-            for j, b, c in self._lagged:
-                if j == 8:
-                    y[8] = _wrap(py[8] + b * _wrap(pu[8] - py[8]) + c * _wrap(u[8] - pu[8]))
-                else:
-                    y[j] = py[j] + b * (pu[j] - py[j]) + c * (u[j] - pu[j])
-        self._lag = y
-        out = self._out
-        # GPS: fix sampled now, released n_lat steps later
-        if k % n_gps == 0:
-            a, sp, sa, sv, qm = self._gps_c
-            gm = self._gm_gps
-            if k > 0:
-                gm[0] = a * gm[0] + sp * buf[i]
-                gm[1] = a * gm[1] + sp * buf[i + 1]
-                gm[2] = a * gm[2] + sa * buf[i + 2]
-            vn, ve, vd = truth.vel_ned_mps.tolist()
-            x, e_, h = pos[0] + gm[0], pos[1] + gm[1], -pos[2] + gm[2]
-            if qm > 0.0:
-                x, e_, h = floor(x / qm + 0.5) * qm, floor(e_ / qm + 0.5) * qm, floor(h / qm + 0.5) * qm
-            self._fixes.append((k + self._n_gps_lat, (t, x, e_, h, vn + sv * buf[i + 3],
-                                                      ve + sv * buf[i + 4], vd + sv * buf[i + 5])))
-            i += 6
-        fixes = self._fixes
-        while fixes and fixes[0][0] <= k:
-            self._fix = fixes.popleft()[1]
-        if self._fix is None:  # first call: the receiver was already running
-            self._fix = fixes.popleft()[1]
-        ft, fn, fe, falt, fvn, fve, fvd = self._fix
-        # gyro, accelerometer: clip(quantise(lagged + bias + noise)), unrolled (per-step path)
-        if k % n_gyro == 0:
-            s, qs, lim = self._gyro_c
-            b0, b1, b2 = self._b_gyro
-            x0, x1, x2 = y[0] + b0 + s * buf[i], y[1] + b1 + s * buf[i + 1], y[2] + b2 + s * buf[i + 2]
-            if qs > 0.0:
-                x0, x1, x2 = floor(x0 / qs + 0.5) * qs, floor(x1 / qs + 0.5) * qs, floor(x2 / qs + 0.5) * qs
-            out[0] = -lim if x0 < -lim else (lim if x0 > lim else x0)
-            out[1] = -lim if x1 < -lim else (lim if x1 > lim else x1)
-            out[2] = -lim if x2 < -lim else (lim if x2 > lim else x2)
-            i += 3
-        if k % n_acc == 0:
-            s, qs, lim = self._acc_c
-            b0, b1, b2 = self._b_acc
-            x0, x1, x2 = y[3] + b0 + s * buf[i], y[4] + b1 + s * buf[i + 1], y[5] + b2 + s * buf[i + 2]
-            if qs > 0.0:
-                x0, x1, x2 = floor(x0 / qs + 0.5) * qs, floor(x1 / qs + 0.5) * qs, floor(x2 / qs + 0.5) * qs
-            out[3] = -lim if x0 < -lim else (lim if x0 > lim else x0)
-            out[4] = -lim if x1 < -lim else (lim if x1 > lim else x1)
-            out[5] = -lim if x2 < -lim else (lim if x2 > lim else x2)
-            i += 3
-        # AHRS: lagged truth + bias + Gauss-Markov wander + white noise, quantised
-        if k % n_ahrs == 0:
-            a, srp, shd, sn, qs = self._ahrs_c
-            gm = self._gm_ahrs
-            if k > 0:
-                gm[0] = a * gm[0] + srp * buf[i]
-                gm[1] = a * gm[1] + srp * buf[i + 1]
-                gm[2] = a * gm[2] + shd * buf[i + 2]
-            b0, b1, b2 = self._b_ahrs
-            x0 = y[6] + b0 + gm[0] + sn * buf[i + 3]
-            x1 = y[7] + b1 + gm[1] + sn * buf[i + 4]
-            x2 = y[8] + b2 + gm[2] + sn * buf[i + 5]
-            if qs > 0.0:
-                x0, x1, x2 = floor(x0 / qs + 0.5) * qs, floor(x1 / qs + 0.5) * qs, floor(x2 / qs + 0.5) * qs
-            out[6], out[7], out[8] = x0, x1, _wrap(x2)
-            i += 6
-        # barometer: static pressure + bias + noise, quantised, to height above the origin
-        if k % n_baro == 0:
-            s, qs = self._baro_c
-            x = y[9] + self._b_baro + s * buf[i]
-            out[9] = floor(x / qs + 0.5) * qs if qs > 0.0 else x
-            i += 1
-        baro_pa = out[9]
-        baro_alt = isa_altitude_m(baro_pa) - self._h0
-        # pitot: dynamic pressure + bias + noise, clipped to the range, quantised
-        if k % n_as == 0:
-            s, qs, lim = self._as_c
-            x = y[10] + self._b_as + s * buf[i]
-            x = -lim if x < -lim else (lim if x > lim else x)
-            out[10] = x = floor(x / qs + 0.5) * qs if qs > 0.0 else x
-            # density floor: a runaway state far above the troposphere must not divide by zero
-            out[13] = math.sqrt(2.0 * max(x, 0.0) / max(isa_density_kgpm3(baro_alt + self._h0), 1e-6))
-            i += 1
-        # vanes
-        if k % n_vane == 0:
-            s, qs = self._vane_c
-            b0, b1 = self._b_vane
-            x0, x1 = y[11] + b0 + s * buf[i], y[12] + b1 + s * buf[i + 1]
-            if qs > 0.0:
-                x0, x1 = floor(x0 / qs + 0.5) * qs, floor(x1 / qs + 0.5) * qs
-            out[11], out[12] = x0, x1
-            i += 2
-        self._i = i
-        if self._extrapolate:
-            tau = t - ft
-            nn, ne = fn + fvn * tau, fe + fve * tau
-        else:
-            nn, ne = fn, fe
-        # one array, five non-overlapping views: a third of the cost of five small arrays
-        vals = [nn, ne, -baro_alt, fvn, fve, fvd] + out[6:9] + out[0:6]
-        v = np.array(vals)
-        nav = _make_state(t, v[0:3], v[3:6], v[6:9], v[9:12], out[13], out[11], out[12], v[12:15], tuple(vals[:12]))
+        args = (truth.pos_ned_m.tolist() + truth.vel_ned_mps.tolist() + truth.euler_rad.tolist()
+                + truth.omega_frd_radps.tolist() + truth.accel_frd_mps2.tolist()
+                + [truth.airspeed_mps, float(truth.alpha_rad), float(truth.beta_rad)])
+        pn, pe, pd, vn, ve, vd, roll, pitch, hd, p, q, r, ax, ay, az, va, alpha, beta = args
+        res = np.empty(N_RESULT)
+        law = self._law
+        # compiled for finite inputs; uncompiled (CPython's own NaN and error semantics) otherwise
+        if law is None or not math.isfinite(t + sum(args)):
+            law = measure_law
+        law(self._st, self._c, self._queue, self._buf, t, pn, pe, pd, vn, ve, vd, roll, pitch, hd, p, q, r, ax, ay,
+            az, va, alpha, beta, res)
+        f = res.tolist()
+        nav = _make_state(t, res[0:3], res[3:6], res[6:9], res[9:12], f[R_AIRSPEED], f[R_ALPHA], f[R_BETA],
+                          res[12:15], tuple(f[:12]))
         if not readings:
             return nav, None
-        rd = SensorReadings(t, fn, fe, falt, fvn, fve, fvd, ft, out[0], out[1], out[2], out[3], out[4],
-                            out[5], out[6], out[7], out[8], baro_pa, baro_alt, out[10], out[13],
-                            out[11], out[12])
+        rd = SensorReadings(t, f[R_FIX_N], f[R_FIX_E], f[R_FIX_ALT], f[3], f[4], f[5], f[R_FIX_T], f[9], f[10],
+                            f[11], f[12], f[13], f[14], f[6], f[7], f[8], f[R_BARO_PA], f[R_BARO_ALT], f[R_DIFF_PA],
+                            f[R_AIRSPEED], f[R_ALPHA], f[R_BETA])
         return nav, rd
 
     def _readings_of_truth(self, s: AircraftState) -> SensorReadings:

@@ -11,6 +11,7 @@ import pytest
 
 from skyscout.gnc.state import AircraftState
 from skyscout.sim.core.plant import CALM
+from skyscout.sim.environment import sensors as sensors_module
 from skyscout.sim.environment.sensors import (
     CEP_PER_SIGMA,
     AhrsParams,
@@ -318,3 +319,73 @@ def test_any_finite_state_gives_finite_readings(alt_m):
 def test_bad_sensor_params_are_rejected(make, match):
     with pytest.raises(ValueError, match=match):
         make()
+
+
+needs_numba = pytest.mark.skipif(sensors_module.LAWS is None, reason="numba not importable or NUMBA_DISABLE_JIT")
+
+
+def _random_params(rng) -> SensorParams:
+    """The fcc sensors (or ideal ones) with seeded random rates, latencies, lags, ranges and quanta."""
+    base = SensorParams.fcc() if rng.random() < 0.8 else IDEAL
+    ch = {}
+    if rng.random() < 0.5:
+        ch["gps"] = dataclasses.replace(base.gps, rate_hz=float(rng.choice([1.0, 5.0, 10.0, 50.0])),
+                                        latency_s=float(rng.choice([0.0, 0.1, 0.25, 1.0])),
+                                        extrapolate=bool(rng.random() < 0.7), quant_m=float(rng.choice([0.0, 0.01])))
+    if rng.random() < 0.5:
+        ch["gyro"] = dataclasses.replace(base.gyro, rate_hz=float(rng.choice([25.0, 50.0])),
+                                         lag_s=float(rng.choice([0.0, 0.01])),
+                                         range_radps=float(rng.choice([math.inf, 0.5])))
+    if rng.random() < 0.5:
+        ch["ahrs"] = dataclasses.replace(base.ahrs, lag_s=float(rng.choice([0.0, 0.05])),
+                                         quant_rad=float(rng.choice([0.0, 1e-4])))
+    if rng.random() < 0.5:
+        ch["airspeed"] = dataclasses.replace(base.airspeed, range_pa=float(rng.choice([math.inf, 50.0])),
+                                             lag_s=float(rng.choice([0.0, 0.05])))
+    if rng.random() < 0.3:
+        ch["baro"] = dataclasses.replace(base.baro, quant_pa=float(rng.choice([0.0, 1.0])),
+                                         rate_hz=float(rng.choice([10.0, 50.0])))
+    return dataclasses.replace(base, **ch)
+
+
+def _as_vector(s: AircraftState) -> bytes:
+    return np.concatenate([s.pos_ned_m, s.vel_ned_mps, s.euler_rad, s.omega_frd_radps, s.accel_frd_mps2,
+                           [s.airspeed_mps, s.alpha_rad, s.beta_rad, s.t_s]]).tobytes()
+
+
+@needs_numba
+def test_the_compiled_sensor_law_is_the_uncompiled_one_bit_for_bit():
+    """GIVEN seeded random sensor suites (rates, GPS latency and extrapolation, lags, ranges,
+    quanta, origin heights) measuring a wandering truth (headings through +-pi, airspeeds 0 and
+    negative, saturating rates) WHEN measured by the compiled law and by the uncompiled one (the
+    oracle; the single source of both) THEN estimates and readings agree in every bit, over block
+    refills of the normals and the GPS fix queue."""
+    rng = np.random.default_rng(8)
+    for _ in range(60):
+        params, seed, h0 = _random_params(rng), int(rng.integers(1 << 30)), float(rng.uniform(-50, 800))
+        a = SensorSuite(params, np.random.default_rng(seed), DT, origin_alt_m=h0)
+        b = SensorSuite(params, np.random.default_rng(seed), DT, origin_alt_m=h0)
+        b._law = None
+        x = rng.normal(0, 1, 18)
+        x[2], x[15] = -100.0, 13.0
+        for k in range(int(rng.integers(20, 1500))):
+            x += rng.normal(0, 0.05, 18)
+            x[8] = (x[8] + 3.3) % 6.6 - 3.3
+            if rng.random() < 0.01:
+                x[8] = rng.choice([math.pi - 1e-9, -math.pi])
+            if rng.random() < 0.005:
+                x[15] = rng.choice([0.0, -1.0, 60.0])
+            v = np.array(x[0:15])
+            truth = AircraftState(k * DT, v[0:3], v[3:6], v[6:9], v[9:12], float(x[15]), float(x[16]), float(x[17]),
+                                  v[12:15])
+            (na, ra), (nb, rb) = a.measure(truth, CALM), b.measure(truth, CALM)
+            assert _as_vector(na) == _as_vector(nb) and na.floats == nb.floats and ra == rb, (k, params)
+
+
+def test_non_finite_truth_is_measured_by_the_uncompiled_sensor_law():
+    """A NaN in the truth reaches the uncompiled law, which fails as CPython fails on it (the
+    vane's NaN quantised), rather than whatever the compiled code would make of it."""
+    s = SensorSuite(SensorParams.fcc(), np.random.default_rng(0), DT)
+    s.measure(cruise(0.0), CALM)
+    with pytest.raises(ValueError, match="cannot convert float NaN to integer"):
+        s.measure(dataclasses.replace(cruise(DT), alpha_rad=math.nan), CALM)

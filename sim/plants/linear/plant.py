@@ -357,6 +357,14 @@ def _advance_batch(s, m, cmd, air_vel, air_omega, n_sub, h, out):
         _advance(s[i], m, cmd[i, 3], cmd[i, 1], cmd[i, 0], cmd[i, 2], air_vel[i], air_omega[i], n_sub, h, out[i])
 
 
+@njit(cache=True)
+def _advance_rows(s, rows, m, cmd, air_vel, air_omega, n_sub, h, out):
+    """_advance_batch for the rows listed in rows (int64) only; the others are left as they are."""
+    for j in range(rows.shape[0]):
+        i = rows[j]
+        _advance(s[i], m, cmd[i, 3], cmd[i, 1], cmd[i, 0], cmd[i, 2], air_vel[i], air_omega[i], n_sub, h, out[i])
+
+
 class LinearPlant:
     """Identified linear Skyscout model with navigation kinematics; implements sim.core.plant.Plant.
 
@@ -541,7 +549,8 @@ class LinearPlantBatch:
     air_omega_frd_radps, dt_s) takes (N, 4) commands [aileron_rad, elevator_rad, rudder_rad,
     throttle_norm] (SurfaceCmd order) and the (N, 3) air velocity NED [m/s] and body rates [rad/s]
     (None: calm), and returns a new (N, N_OUT) array of OUT_COLUMNS; state(out, i) is aircraft i's
-    AircraftState."""
+    AircraftState. step(..., rows=r, out=o) steps only the aircraft r (an int sequence; the others
+    keep their state: flights that ended leave a lockstep batch so) and writes their rows of o."""
 
     name = "linear-batch"
 
@@ -568,7 +577,7 @@ class LinearPlantBatch:
         return out
 
     def step(self, cmd: np.ndarray, air_vel_ned_mps: np.ndarray | None, air_omega_frd_radps: np.ndarray | None,
-             dt_s: float) -> np.ndarray:
+             dt_s: float, rows: Sequence[int] | np.ndarray | None = None, out: np.ndarray | None = None) -> np.ndarray:
         if self._s is None:
             raise RuntimeError("LinearPlantBatch.step before reset")
         if dt_s != self._dt_s:
@@ -585,8 +594,17 @@ class LinearPlantBatch:
         if air_vel.shape != shape or air_omega.shape != shape:
             raise ValueError(f"air arrays must be ({n}, 3)")
         m, n_sub, h = self._plan
-        out = np.empty((n, N_OUT))
-        _advance_batch(self._s, m, cmd, air_vel, air_omega, n_sub, h, out)
+        if out is None:
+            out = np.empty((n, N_OUT))
+        elif out.shape != (n, N_OUT) or out.dtype != np.float64 or not out.flags.c_contiguous:
+            raise ValueError(f"out must be a C-contiguous float64 ({n}, {N_OUT}) array")
+        if rows is None:
+            _advance_batch(self._s, m, cmd, air_vel, air_omega, n_sub, h, out)
+        else:
+            rows = np.asarray(rows, dtype=np.int64)
+            if rows.size and not (0 <= rows.min() and rows.max() < n):
+                raise ValueError(f"rows must be in 0..{n - 1}")
+            _advance_rows(self._s, rows, m, cmd, air_vel, air_omega, n_sub, h, out)
         return out
 
     @staticmethod

@@ -466,3 +466,31 @@ def test_the_stall_speed_is_the_fitted_aircrafts_from_its_trim_and_lift_line():
     assert 7.0 < v_s < 8.5
     assert LinearPlant().stall_airspeed_mps == v_s and LinearPlantBatch().stall_airspeed_mps == v_s
     assert LinearPlant(stall_airspeed_mps=0.0).stall_airspeed_mps == 0.0
+
+
+def test_batch_steps_only_the_rows_given_and_leaves_the_others():
+    """GIVEN 5 aircraft WHEN rows 0, 2, 3 are stepped (into a given out array) for 200 steps,
+    then row 2 drops out THEN the stepped rows match the full batch's flights of theirs bit for
+    bit (the same kernel), the rows left out keep their state and out rows, and a row stepped
+    again after a pause continues from where it stopped."""
+    n = 5
+    ics, cmds, air_vel, air_omega = _batch_case(n)
+    full, part = LinearPlantBatch(), LinearPlantBatch()
+    out_full = full.reset(ics)
+    out = part.reset(ics)
+    trim = full.trim_cmd()
+    trim_v = np.array([trim.aileron_rad, trim.elevator_rad, trim.rudder_rad, trim.throttle_norm])
+    frozen = out[[1, 4]].copy()
+    for k in range(200):
+        u = trim_v + cmds[k]
+        out_full = full.step(u, air_vel[k], air_omega[k], DT_S)
+        rows = [0, 2, 3] if k < 150 else [0, 3]
+        assert part.step(u, air_vel[k], air_omega[k], DT_S, rows=rows, out=out) is out
+        if k == 149:
+            row2 = out[2].copy()
+    assert out[[0, 3]].tobytes() == out_full[[0, 3]].tobytes()
+    assert out[[1, 4]].tobytes() == frozen.tobytes() and out[2].tobytes() == row2.tobytes()
+    with pytest.raises(ValueError, match=r"rows must be in 0\.\.4"):
+        part.step(np.zeros((n, 4)), None, None, DT_S, rows=[5])
+    with pytest.raises(ValueError, match=r"out must be a C-contiguous float64 \(5, 19\) array"):
+        part.step(np.zeros((n, 4)), None, None, DT_S, out=np.zeros((4, 19)))

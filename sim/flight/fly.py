@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,9 +28,10 @@ from skyscout.sim.environment.wind import WindField
 from skyscout.sim.flight.mission_export import plan_document
 from skyscout.sim.flight.planning import plan_scenario
 from skyscout.sim.loop import metrics as M
-from skyscout.sim.loop.closed_loop import CONTROL_DT_S, FlightSetup, run
+from skyscout.sim.loop.batch import BatchFlight, batch_problem, run_batch
+from skyscout.sim.loop.closed_loop import CONTROL_DT_S, FlightSetup, LoopOutcome, run
 from skyscout.sim.plants.jsbsim.plant import BuiltinTurbulence, JsbsimPlant
-from skyscout.sim.plants.linear.plant import LinearPlant
+from skyscout.sim.plants.linear.plant import LinearPlant, LinearPlantBatch
 from skyscout.sim.viz.flight_plot import draw_flight
 from skyscout.sim.viz.recording import RecordingScene
 from skyscout.sim.viz.writer import RecordingError, error_reason, run_in_process
@@ -77,17 +79,46 @@ def fly_scenario(sc: Scenario, plant: str | None = None, seed: int | None = None
     """Plan (mission 4) and fly sc. plant/seed override the scenario's own. plan: plan_scenario(sc)
     computed beforehand (a campaign's plan cache), or None to plan here."""
 
+    prep = prepare_flight(sc, plant, seed, plan)
+    if isinstance(prep, FlightResult):
+        return prep
+    the_plant = make_plant(prep.plant_name, sc, prep.turbulence_seed)
+    outcome = run(the_plant, prep.setup, prep.wind, prep.sensors)
+    return finish_flight(prep, outcome)
+
+
+@dataclass(frozen=True)
+class PreparedFlight:
+    """A flight planned and set up, not flown yet (prepare_flight); finish_flight measures it."""
+
+    scenario: Scenario
+    plant_name: str
+    seed: int
+    streams: dict
+    plan: object
+    segments: tuple
+    setup: FlightSetup
+    wind: WindField
+    sensors: SensorSuite
+    turbulence_seed: int  # JSBSim's own turbulence (make_plant)
+    wall0: float  # [s, perf_counter] when the preparation began
+
+
+def prepare_flight(sc: Scenario, plant: str | None = None, seed: int | None = None,
+                   plan=None) -> PreparedFlight | FlightResult:
+    """fly_scenario up to the flight: the plan (or plan as given), the FlightSetup and the run's
+    wind field and sensor suite from its seed; the finished no_path FlightResult when mission 4
+    has no plan."""
     wall0 = time.perf_counter()
     spec = sc.spec
     plant_name = plant or spec.plant
     seed = spec.seed if seed is None else int(seed)
     streams = seed_streams(seed)
-    given, plan, standard = plan, None, None
+    given, plan = plan, None
     segments: tuple = ()
     if spec.goal is not None:
         plan = plan_scenario(sc) if given is None else given  # wind-aware when the scenario's planner section says so
         segments = tuple(plan.segments) if plan.status == "ok" else ()
-    gparams = sc.guidance_params()
     if spec.mission.number == 4 and (plan is None or plan.status != "ok"):
         return _no_path_result(sc, plant_name, seed, plan, time.perf_counter() - wall0)
 
@@ -96,14 +127,21 @@ def fly_scenario(sc: Scenario, plant: str | None = None, seed: int | None = None
         onboard = _clear_goal_loiter(onboard, segments, sc.world(), spec.planner.margin_m,
                                      abs(spec.mission.loiter_radius_m))
     setup = FlightSetup(ic=sc.initial_condition(), onboard=onboard, gains=sc.autopilot_gains(),
-                        guidance=gparams, segments=segments, duration_s=spec.duration_s,
+                        guidance=sc.guidance_params(), segments=segments, duration_s=spec.duration_s,
                         uplinks=tuple(sc.uplink_packets()), world=sc.world(), threats=sc.threat_setup())
     turb_seed = int(streams["jsbsim_turbulence"].generate_state(1)[0] % 2**31)
-    the_plant = make_plant(plant_name, sc, turb_seed)
     wind = WindField(spec.wind.params(), np.random.default_rng(streams["wind"]), CONTROL_DT_S)
     sensors = SensorSuite(spec.sensors.params(), np.random.default_rng(streams["sensors"]), CONTROL_DT_S,
                           origin_alt_m=spec.origin.alt_m)
-    outcome = run(the_plant, setup, wind, sensors)
+    return PreparedFlight(sc, plant_name, seed, streams, plan, segments, setup, wind, sensors, turb_seed, wall0)
+
+
+def finish_flight(prep: PreparedFlight, outcome: LoopOutcome, wall_time_s: float | None = None) -> FlightResult:
+    """The FlightResult of a prepared flight flown to outcome: its metrics (metrics.json), the
+    expectations. wall_time_s [s]: the flight's whole wall time for the metrics (None: since
+    prep.wall0, as fly_scenario measures it; a lockstep batch gives each run its share)."""
+    sc, setup, segments, plan = prep.scenario, prep.setup, prep.segments, prep.plan
+    spec, gparams, streams = sc.spec, setup.guidance, prep.streams
     traj = outcome.trajectory
     status = outcome.status
     mission = traj["mission"]
@@ -121,17 +159,18 @@ def fly_scenario(sc: Scenario, plant: str | None = None, seed: int | None = None
     else:
         path_mask = np.isfinite(xte)
     extra = _mission_metrics(traj, setup, xte)
-    extra["plant"] = plant_name
+    extra["plant"] = prep.plant_name
     extra["seeds"] = {name: {"entropy": int(ss.entropy), "spawn_key": list(ss.spawn_key)}
                       for name, ss in streams.items()}
     if plan is not None:
         extra["plan_status"] = plan.status
         extra["plan_length_m"] = plan.length_m
         extra["plan_time_s"] = plan.plan_time_s
+    wall = time.perf_counter() - prep.wall0 if wall_time_s is None else wall_time_s
     metrics = M.flight_metrics(traj, status=status, xte_m=xte, path_mask=path_mask, world=setup.world,
                                goal_ne_m=sc.goal_ne_m(), goal_radius_m=goal_radius_m,
                                bank_limit_rad=gparams.bank_limit_rad,
-                               wall_time_s=time.perf_counter() - wall0, seed=seed, extra=extra)
+                               wall_time_s=wall, seed=prep.seed, extra=extra)
     metrics["realtime_factor"] = metrics["flight_time_s"] / outcome.wall_time_s if outcome.wall_time_s > 0 else math.inf
     if monitor is not None:  # replans, and clearance to each pop-up zone from when it was known
         metrics.update(monitor.metrics(traj))
@@ -140,9 +179,45 @@ def fly_scenario(sc: Scenario, plant: str | None = None, seed: int | None = None
     failures = tuple(M.check_expectations(sc.expectations(), metrics, traj, xte))
     metrics["expectations_held"] = not failures
     metrics["expectation_failures"] = list(failures)
-    return FlightResult(sc, plant_name, seed, metrics, traj, plan, standard, failures,
+    return FlightResult(sc, prep.plant_name, prep.seed, metrics, traj, plan, None, failures,
                         tuple(monitor.flown_plans()) if monitor is not None else (),
                         tuple(monitor.known) if monitor is not None else ())
+
+
+MIN_BATCH = 4  # fewer surrogate flights than this fly one by one: a lockstep step costs ~25 us of Python
+
+
+def fly_scenarios(flights: Sequence[tuple[Scenario, int, object]], plant: str | None = None,
+                  min_batch: int = MIN_BATCH) -> list[FlightResult]:
+    """fly_scenario(sc, plant, seed, plan) for each (sc, seed, plan) of flights, with the result of
+    each exactly as fly_scenario's (timings aside): the linear-plant flights that can
+    (sim.loop.batch.batch_problem: no pop-up threats) fly in lockstep batches, one per sideslip
+    row of at least min_batch flights, the others one by one. A batched flight's wall_time_s is
+    its preparation plus its share of the batch's loop (realtime_factor: of that share)."""
+    preps = [prepare_flight(sc, plant, seed, plan) for sc, seed, plan in flights]
+    results: list[FlightResult | None] = [p if isinstance(p, FlightResult) else None for p in preps]
+    groups: dict[str, list[int]] = {}
+    for i, p in enumerate(preps):
+        if results[i] is not None:
+            continue
+        if p.plant_name == "linear" and batch_problem(p.setup) is None:
+            groups.setdefault(p.scenario.spec.linear_sideslip_row, []).append(i)
+        else:
+            outcome = run(make_plant(p.plant_name, p.scenario, p.turbulence_seed), p.setup, p.wind, p.sensors)
+            results[i] = finish_flight(p, outcome)
+    for row, members in groups.items():
+        if len(members) < min_batch:
+            for i in members:
+                p = preps[i]
+                results[i] = finish_flight(p, run(make_plant("linear", p.scenario, p.turbulence_seed), p.setup, p.wind,
+                                                 p.sensors))
+            continue
+        prep_s = {i: time.perf_counter() - preps[i].wall0 for i in members}  # the later ones waited: an upper bound
+        outcomes = run_batch(LinearPlantBatch(sideslip_row=row),
+                             [BatchFlight(preps[i].setup, preps[i].wind, preps[i].sensors) for i in members])
+        for i, outcome in zip(members, outcomes):
+            results[i] = finish_flight(preps[i], outcome, wall_time_s=prep_s[i] + outcome.wall_time_s)
+    return results
 
 
 def _clear_goal_loiter(onboard, segments, world, margin_m: float, min_radius_m: float):

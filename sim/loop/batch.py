@@ -1,0 +1,598 @@
+"""Lockstep batches of linear-surrogate flights: N runs stepped together, each bit for bit the
+flight sim.loop.closed_loop.run flies alone.
+
+A Monte-Carlo campaign on the identified model flies many runs of one scenario family (the same
+or per-run plans; per-run wind, turbulence, sensor seeds and start offsets). Flown one by one, a
+150 s run spent ~0.13 s of CPU (0.27 s with the fcc sensors), ~90 % of it in the per-step Python
+around compiled kernels (profiled: the wind's turbulence ~40 %, the sensors, the FCC's dispatch,
+the plant call, the row, the fault check). Here one step advances all N aircraft through kernels
+over arrays: the wind (sim.environment.wind.air_step), the sensors (sensors.measure_law), the FCC
+laws (gnc.fcc.step_laws), the trajectory row, the plant (LinearPlantBatch) and the fault screen,
+each law the single source the single loop flies too (compiled by gnc.jit). Each aircraft keeps
+the single loop's order (uplinks, air, sensors, FCC, row, the zone and extent check every second,
+plant, step_fault), so its rows, events and status are those of run() on the same FlightSetup,
+WindField and SensorSuite:
+- a step the laws alone cannot fly from arrays (a mission or plan change, the plan's end, a hypot
+  the compiled laws need from CPython, non-finite inputs, mission 0) is flown by gnc.fcc.step
+  itself on that aircraft's exact memory (gnc.fcc.steady_mode says which steps are the laws' alone);
+- a fault the screen suspects is judged by sim.core.plant.step_fault itself;
+- a row is inside a zone when its exact signed clearance (planner.map.Inflated.signed_clearance,
+  point by point, as closed_loop._ZoneCheck evaluates it) is negative; rows the 1-Lipschitz bound
+  from the last row checked exactly proves outside skip the evaluation.
+A run that ends (ground, envelope, nonfinite, zone entry, left_extent, or its duration) leaves the
+batch; the others fly on. The batch takes the flights' wind fields and sensor suites over: it
+advances their states in its own arrays and draws their normals from their generators, so each
+WindField and SensorSuite flies one flight, here or alone.
+
+Not batched: flights with pop-up threats (their monitor replans from the navigation solution,
+per step and per aircraft): fly them alone (batch_problem says why). numba caches a kernel beside
+this file and does not see edits to the laws it calls (gnc/, sim/environment/): tests/unit/sim/loop
+compares batches with single flights. Frames and units as closed_loop (local NED, SI, radians).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from skyscout.gnc import fcc
+from skyscout.gnc.fcc import CONSTANTS_DTYPE, SEG_DTYPE, TAPE_CAPACITY, FccMemory
+from skyscout.gnc.guidance import TAPE_ENTRY, TAPE_HEAD
+from skyscout.gnc.state import AircraftState, SurfaceCmd, frozen_maker
+from skyscout.planner.map import Inflated
+from skyscout.sim.core.plant import (
+    STATUS_CRASH_OBSTACLE,
+    STATUS_LEFT_EXTENT,
+    STATUS_OK,
+    flight_envelope,
+    step_fault,
+)
+from skyscout.sim.core.trajectory import COLUMNS, Event, Trajectory
+from skyscout.sim.environment import sensors as sensor_law
+from skyscout.sim.environment import wind as wind_law
+from skyscout.sim.environment.sensors import N_QUEUE_COLUMNS, N_RESULT, N_SCONST, N_SSTATE, T_I, SensorSuite
+from skyscout.sim.environment.wind import N_GUST, N_WCONST, N_WSTATE, NORMALS_PER_STEP, W_I, WindField
+from skyscout.sim.loop.closed_loop import (
+    _ZONE_CHECK_STEPS,
+    FlightSetup,
+    LoopOutcome,
+    _Uplinks,
+    _ZoneCheck,
+    extent_fence_ne_m,
+)
+from skyscout.sim.plants.linear.plant import N_OUT, LinearPlantBatch
+
+try:
+    from numba import njit
+except ImportError:  # the kernels as plain Python: the same numbers, slower (gnc.fcc then flies every step)
+    def njit(*args, **kwargs):
+        return args[0] if args and callable(args[0]) else (lambda f: f)
+
+_make_state = frozen_maker(AircraftState)
+_STEP_LAWS = fcc.LAWS.step_laws if fcc.LAWS is not None else None  # the compiled FCC laws (gnc.jit)
+_AIR_STEP = wind_law.LAWS.air_step if wind_law.LAWS is not None else wind_law.air_step  # the wind's law
+_MEASURE = sensor_law.LAWS.measure_law if sensor_law.LAWS is not None else sensor_law.measure_law  # the sensors'
+_TAPE_LEN = TAPE_HEAD + TAPE_ENTRY * TAPE_CAPACITY
+_MISSION_PLAN = 4  # the mission whose rows carry a segment index (closed_loop._row)
+
+# The row the record kernel writes, source by source (its own order); _COLMAP places each in
+# trajectory.COLUMNS. Truth from the plant's outputs, the surface commands, the FCC's outputs, the
+# air, and the navigation solution the FCC used (the truth itself with ideal sensors).
+_ROW_ORDER = (
+    "t_s", "pos_n_m", "pos_e_m", "alt_m", "roll_rad", "pitch_rad", "heading_rad", "airspeed_mps",
+    "vel_n_mps", "vel_e_mps", "vel_d_mps", "alpha_rad", "beta_rad", "p_radps", "q_radps", "r_radps",
+    "aileron_rad", "elevator_rad", "rudder_rad", "throttle_norm",
+    "roll_cmd_rad", "pitch_cmd_rad", "gamma_cmd_rad", "airspeed_cmd_mps", "alt_cmd_m",
+    "target_n_m", "target_e_m", "xte_m", "segment_index", "mission", "plan_id",
+    "wind_n_mps", "wind_e_mps", "wind_d_mps",
+    "nav_pos_n_m", "nav_pos_e_m", "nav_alt_m", "nav_roll_rad", "nav_pitch_rad", "nav_heading_rad",
+    "nav_airspeed_mps", "nav_alpha_rad", "nav_beta_rad", "nav_p_radps", "nav_q_radps", "nav_r_radps",
+)
+if sorted(_ROW_ORDER) != sorted(COLUMNS):  # a new trajectory column needs its source here
+    raise ImportError(f"sim.loop.batch: rows lack {sorted(set(COLUMNS) - set(_ROW_ORDER))} "
+                      f"or have {sorted(set(_ROW_ORDER) - set(COLUMNS))}")
+_COLMAP = np.array([COLUMNS.index(name) for name in _ROW_ORDER], dtype=np.int64)
+_N_COLS = len(COLUMNS)
+_CHUNK_ROWS = _ZONE_CHECK_STEPS + 1  # rows between two zone checks (the first check sees 51)
+
+# navigation values per aircraft: the 12 AircraftState.floats, then airspeed, alpha, beta, specific force
+_N_NAV = 18
+# FCC outputs per aircraft kept for the row: roll, pitch, gamma, airspeed commands, target point,
+# cross-track error, the row's segment index
+_N_FO = 8
+
+
+@dataclass(frozen=True)
+class BatchFlight:
+    """One flight of a batch: what closed_loop.run takes besides the plant."""
+
+    setup: FlightSetup
+    wind: WindField
+    sensors: SensorSuite
+
+
+def batch_problem(setup: FlightSetup) -> str | None:
+    """Why setup cannot fly in a lockstep batch (None: it can)."""
+    if setup.threats is not None:
+        return "pop-up threats replan in flight from each aircraft's navigation solution: flown alone"
+    return None
+
+
+# ----- kernels over the aircraft listed in `rows` -----------------------------------------------------
+@njit(cache=True, nogil=True)
+def _fcc_laws(rows, mode, follows, loiter, mission, cruise, nav, memf, seg, consts, pool, off, ln, dt_s, tape,
+              cmd, fo, ok):
+    """gnc.fcc.step_laws (compiled) for each aircraft in a steady mode (gnc.fcc.steady_mode): its
+    navigation values nav[i], memory entries memf[i] (FccMemory's floats from speed_int_m on) and
+    segment seg[i], its constants consts[i] and mission form pool[off[i]:off[i] + ln[i]]. Where the
+    laws flew the step (ok[i]) it writes the commands, the new memory, the segment and the row's
+    FCC outputs as gnc.fcc.step would; elsewhere (a hypot the tape must get from CPython,
+    non-finite inputs, the plan's end) it leaves them for gnc.fcc.step."""
+    for j in range(rows.shape[0]):
+        i = rows[j]
+        tp = tape[i]
+        tp[0] = 0.0
+        tp[1] = 0.0
+        v = nav[i]
+        mf = memf[i]
+        res = _STEP_LAWS(mode[i], v[0], v[1], v[2], v[3], v[4], v[6], v[7], v[8], v[9], v[10], v[11], v[12], v[13],
+                         v[14], mf[0], mf[1], mf[2], mf[3], mf[4], mf[5], mf[6], mf[7], mf[8], mf[9], seg[i],
+                         consts[i:i + 1], pool[off[i]:off[i] + ln[i]], dt_s, tp)
+        if res[0] != 0 or (follows[i] and res[23]):
+            ok[i] = False
+            continue
+        ok[i] = True
+        cmd[i, 0], cmd[i, 1], cmd[i, 2], cmd[i, 3] = res[1], res[2], res[3], res[4]
+        mf[0], mf[1], mf[2], mf[3], mf[4] = res[5], res[6], res[7], res[8], res[9]
+        mf[5], mf[6], mf[7], mf[8], mf[9] = res[10], res[11], res[12], res[13], res[14]
+        s = res[22] if follows[i] else seg[i]
+        seg[i] = s
+        f = fo[i]
+        f[0], f[1], f[2], f[3] = res[15], res[16], res[17], cruise[i]
+        f[4], f[5], f[6] = res[19], res[20], res[21]
+        f[7] = -1.0 if (loiter[i] or mission[i] != _MISSION_PLAN) else float(s)
+
+
+@njit(cache=True, nogil=True)
+def _air(rows, st, c, gusts, n_gusts, buf, t_s, truth, floor_m, air_vel, air_omega):
+    """The wind law (sim.environment.wind.air_step) of each aircraft's field: its state st[i],
+    constants c[i], gusts and block of normals, at its height above the ground and airspeed."""
+    out = np.empty(6)
+    for j in range(rows.shape[0]):
+        i = rows[j]
+        o = truth[i]
+        _AIR_STEP(st[i], c[i], gusts[i, :n_gusts[i]], buf[i], t_s, -o[2] - floor_m[i], o[15], out)
+        air_vel[i, 0], air_vel[i, 1], air_vel[i, 2] = out[0], out[1], out[2]
+        air_omega[i, 0], air_omega[i, 1], air_omega[i, 2] = out[3], out[4], out[5]
+
+
+@njit(cache=True, nogil=True)
+def _sense(rows, st, c, queue, queue_len, buf, truth, nav):
+    """The sensor law (sim.environment.sensors.measure_law) of each aircraft's suite on its truth,
+    into its navigation values nav[i] (ideal suites are not listed: the truth is their estimate)."""
+    res = np.empty(N_RESULT)
+    for j in range(rows.shape[0]):
+        i = rows[j]
+        o, v = truth[i], nav[i]
+        _MEASURE(st[i], c[i], queue[i, :queue_len[i]], buf[i], o[18], o[0], o[1], o[2], o[3], o[4], o[5], o[6], o[7],
+                 o[8], o[9], o[10], o[11], o[12], o[13], o[14], o[15], o[16], o[17], res)
+        for k in range(12):
+            v[k] = res[k]
+        v[12], v[13], v[14] = res[15], res[16], res[17]
+        v[15], v[16], v[17] = res[12], res[13], res[14]
+
+
+@njit(cache=True, nogil=True)
+def _record(rows, t, truth, cmd, fo, alt_cmd, mission, plan_id, air, nav, colmap, chunk, n_rows):
+    """Append this step's trajectory row (closed_loop._row, column by column) to each aircraft's chunk."""
+    for j in range(rows.shape[0]):
+        i = rows[j]
+        r = chunk[i, n_rows[i]]
+        o, c, f, a, v = truth[i], cmd[i], fo[i], air[i], nav[i]
+        src = (t, o[0], o[1], -o[2], o[6], o[7], o[8], o[15], o[3], o[4], o[5], o[16], o[17], o[9], o[10], o[11],
+               c[0], c[1], c[2], c[3], f[0], f[1], f[2], f[3], alt_cmd[i], f[4], f[5], f[6], f[7], mission[i],
+               plan_id[i], a[0], a[1], a[2], v[0], v[1], -v[2], v[6], v[7], v[8], v[12], v[13], v[14], v[9], v[10],
+               v[11])
+        for k in range(len(src)):
+            r[colmap[k]] = src[k]
+        n_rows[i] += 1
+
+
+@njit(cache=True, nogil=True)
+def _truth_as_nav(rows, truth, nav):
+    """nav[i] = aircraft i's truth (ideal sensors: the FCC flies on the truth itself)."""
+    for j in range(rows.shape[0]):
+        i = rows[j]
+        o, v = truth[i], nav[i]
+        for k in range(12):
+            v[k] = o[k]
+        v[12], v[13], v[14] = o[15], o[16], o[17]
+        v[15], v[16], v[17] = o[12], o[13], o[14]
+
+
+@njit(cache=True, nogil=True)
+def _screen_rows(rows, chunk, n_rows, n_col, e_col, fence, zones, ref, slack_m, first_out, unsure):
+    """Over each aircraft's rows since the last check: first_out[i], the first beyond its fence
+    (n_min, e_min, n_max, e_max; NaN: none) or -1; unsure[i, r], row r may be inside a zone: it has
+    zones and is not within ref[i]'s clearance less slack_m of ref[i]'s point (ref: north, east,
+    exact signed clearance [m] of the last row checked exactly, valid flag). The signed distance to
+    the zones is 1-Lipschitz, so a row that is not unsure is outside every zone."""
+    for j in range(rows.shape[0]):
+        i = rows[j]
+        first_out[i] = -1
+        f, q = fence[i], ref[i]
+        for r in range(n_rows[i]):
+            pn, pe = chunk[i, r, n_col], chunk[i, r, e_col]
+            if first_out[i] < 0 and (pn < f[0] or pn > f[2] or pe < f[1] or pe > f[3]):
+                first_out[i] = r
+            unsure[i, r] = zones[i] and not (q[3] != 0.0 and math.hypot(pn - q[0], pe - q[1]) < q[2] - slack_m)
+
+
+@njit(cache=True, nogil=True)
+def _suspects(rows, truth, cmd, floor_m, envelope, flag):
+    """flag[i]: aircraft i may have a fault after its step (step_fault then judges it): a value not
+    well inside the float range, no height above the ground, or an attitude or airspeed outside
+    envelope[i] (max roll, max pitch, min and max airspeed). Unflagged, step_fault returns None."""
+    for j in range(rows.shape[0]):
+        i = rows[j]
+        o, c, e = truth[i], cmd[i], envelope[i]
+        bad = False
+        for k in range(18):  # the state's floats, airspeed, alpha, beta: a finite sum needs no huge term
+            if not abs(o[k]) < 1e150:
+                bad = True
+        for k in range(4):
+            if not abs(c[k]) < 1e150:
+                bad = True
+        if not -o[2] - floor_m[i] > 0.0:
+            bad = True
+        if not (abs(o[6]) <= e[0] and abs(o[7]) <= e[1] and e[2] <= o[15] <= e[3]):
+            bad = True
+        flag[i] = bad
+
+
+_WARM = False
+
+
+def warm_up() -> None:
+    """Load (or compile) the batch kernels once per process, before a batch's clock starts, with
+    the argument types the batch calls them with."""
+    global _WARM
+    if _WARM:
+        return
+    fcc.warm_up()
+    rows = np.zeros(1, dtype=np.int64)
+    i64, f64, b1 = np.zeros(1, np.int64), np.zeros(1), np.zeros(1, np.bool_)
+    nav, memf, cmd, fo = np.zeros((1, _N_NAV)), np.zeros((1, 10)), np.zeros((1, 4)), np.zeros((1, _N_FO))
+    if _STEP_LAWS is not None:
+        k = np.zeros(1, dtype=CONSTANTS_DTYPE)
+        k[0]["guidance_l_m"] = k[0]["cruise_vel_mps"] = k[0]["g_mps2"] = 1.0
+        pool = fcc.segment_rows((fcc.guidance.make_circle((0.0, 0.0), 1.0),))
+        mode = np.array([fcc.MODE_LOITER], dtype=np.int64)
+        nav[0, 12] = 1.0
+        _fcc_laws(rows, mode, b1, b1, f64, f64, nav, memf, i64.copy(), k, pool, i64, np.ones(1, np.int64), 0.02,
+                  np.zeros((1, _TAPE_LEN)), cmd, fo, b1.copy())
+    truth = np.zeros((1, N_OUT))
+    c = np.zeros((1, N_WCONST))
+    c[0, wind_law.C_CALM] = 1.0
+    _air(rows, np.zeros((1, N_WSTATE)), c, np.zeros((1, 0, N_GUST)), i64, np.zeros((1, 0)), 0.0, truth, f64,
+         np.zeros((1, 3)), np.zeros((1, 3)))
+    sc = np.zeros((1, N_SCONST))
+    sc[0, sensor_law.K_N:sensor_law.K_N + 7] = 1.0
+    _sense(rows, np.zeros((1, N_SSTATE)), sc, np.zeros((1, 1, N_QUEUE_COLUMNS)), np.ones(1, np.int64),
+           np.zeros((1, sensor_law.NORMALS_PER_STEP)), truth, nav)
+    _record(rows, 0.0, truth, cmd, fo, f64, f64, f64, np.zeros((1, 3)), nav, _COLMAP,
+            np.zeros((1, _CHUNK_ROWS, _N_COLS)), i64.copy())
+    _suspects(rows, truth, cmd, f64, np.zeros((1, 4)), b1.copy())
+    _truth_as_nav(rows, truth, nav)
+    _screen_rows(rows, np.zeros((1, _CHUNK_ROWS, _N_COLS)), np.ones(1, np.int64), 1, 2, np.zeros((1, 4)), b1,
+                 np.zeros((1, 4)), 1e-3, i64.copy(), np.zeros((1, _CHUNK_ROWS), np.bool_))
+    _WARM = True
+
+
+# ----- one aircraft's Python side ----------------------------------------------------------------------
+class _Flight:
+    """What the loop keeps per flight besides the arrays: its configuration and exact FCC memory
+    (mission, loiter state, context; the floats live in the batch's arrays while the laws fly it),
+    uplinks, events, packed rows, zone check and end."""
+
+    def __init__(self, flight: BatchFlight, plant: LinearPlantBatch):
+        s = flight.setup
+        self.setup, self.wind, self.sensors = s, flight.wind, flight.sensors
+        self.ic, self.terrain_m = s.ic, s.ic.terrain_alt_m
+        self.envelope = flight_envelope(plant, s.envelope)
+        self.n_steps = int(round(s.duration_s / s.dt_s))
+        self.cfg, self.mem = s.onboard, FccMemory.initial()
+        self.segments = s.segments or None  # closed_loop._Plan's segments
+        self.steady = None
+        self.events = [Event(0.0, "mission", f"mission {self.cfg.mission} at take-off")]
+        self.uplinks = _Uplinks(s.uplinks)
+        self.blocks: list[bytes] = []
+        self.zones = s.world is not None and bool(s.world.zones)  # closed_loop._RowLog
+        self.inflated = Inflated.build(s.world, 0.0) if self.zones else None  # the raw zones, as _ZoneCheck's
+        self.fence = extent_fence_ne_m(s)
+        self.status: str | None = None  # set when the flight has ended
+        self.trajectory: Trajectory | None = None
+        self.wall_s = 0.0
+
+
+class _Batch:
+    """The arrays of a batch and the steps over them (run_batch)."""
+
+    def __init__(self, plant: LinearPlantBatch, flights: Sequence[BatchFlight]):
+        n = len(flights)
+        self.plant, self.trim = plant, plant.trim_cmd()
+        self.dt = flights[0].setup.dt_s
+        self.fl = [_Flight(f, plant) for f in flights]
+        self.truth = np.ascontiguousarray(plant.reset([f.setup.ic for f in flights]), dtype=np.float64)
+        self.air_vel, self.air_omega = np.zeros((n, 3)), np.zeros((n, 3))
+        # the wind fields' law arrays, one row per flight (the batch flies them; the WindFields stay as given)
+        laws = [f.wind.law_arrays() for f in flights]
+        self.w_st = np.array([a[0] for a in laws]).reshape(n, N_WSTATE)
+        self.w_c = np.array([a[1] for a in laws]).reshape(n, N_WCONST)
+        self.n_gusts = np.array([len(a[2]) for a in laws], dtype=np.int64)
+        self.gusts = np.zeros((n, int(self.n_gusts.max(initial=0)), N_GUST))
+        for i, a in enumerate(laws):
+            self.gusts[i, :len(a[2])] = a[2]
+        self.w_turb = self.w_c[:, wind_law.C_TURB] != 0.0
+        self.w_block = NORMALS_PER_STEP * WindField._BLOCK_STEPS
+        self.w_buf = np.zeros((n, self.w_block))
+        self.w_st[:, W_I] = self.w_block  # no block drawn yet: the first turbulent step draws one
+        self.nav = np.zeros((n, _N_NAV))
+        self.ideal = np.array([f.sensors.ideal for f in flights], dtype=np.bool_)
+        # the sensor suites' law arrays, one row per flight (ideal suites have none: the truth is the estimate)
+        laws = [f.sensors.law_arrays() for f in flights]
+        self.s_st = np.array([a[0] for a in laws]).reshape(n, N_SSTATE)
+        self.s_c = np.array([a[1] for a in laws]).reshape(n, N_SCONST)
+        self.queue_len = np.array([len(a[2]) for a in laws], dtype=np.int64)
+        self.queue = np.zeros((n, int(self.queue_len.max(initial=1)), N_QUEUE_COLUMNS))
+        for i, a in enumerate(laws):
+            self.queue[i, :len(a[2])] = a[2]
+        self.s_block = sensor_law.NORMALS_PER_STEP * SensorSuite._BLOCK_STEPS
+        self.s_buf = np.zeros((n, self.s_block))
+        self.s_st[:, T_I] = self.s_block  # no block drawn yet: the first step draws one
+        self.memf = np.zeros((n, 10))
+        self.seg = np.zeros(n, dtype=np.int64)
+        self.mode = np.zeros(n, dtype=np.int64)
+        self.follows = np.zeros(n, dtype=np.bool_)
+        self.loiter = np.zeros(n, dtype=np.bool_)
+        self.steady = np.zeros(n, dtype=np.bool_)
+        self.mission = np.zeros(n)
+        self.cruise = np.zeros(n)
+        self.alt_cmd = np.zeros(n)
+        self.plan_id = np.zeros(n)
+        self.consts = np.zeros(n, dtype=CONSTANTS_DTYPE)
+        self.has_consts = np.zeros(n, dtype=np.bool_)
+        self.forms: list = [None] * n  # each aircraft's steady form records (pool source)
+        self.pool = np.zeros(0, dtype=SEG_DTYPE)
+        self.off, self.ln = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+        self.pool_stale = True
+        self.tape = np.zeros((n, _TAPE_LEN))
+        self.cmd, self.fo, self.ok = np.zeros((n, 4)), np.zeros((n, _N_FO)), np.zeros(n, dtype=np.bool_)
+        self.chunk = np.zeros((n, _CHUNK_ROWS, _N_COLS))
+        self.n_rows = np.zeros(n, dtype=np.int64)
+        self.floor_m = np.array([f.terrain_m for f in self.fl])
+        self.env = np.array([(e.max_roll_rad, e.max_pitch_rad, e.min_airspeed_mps, e.max_airspeed_mps)
+                             for e in (f.envelope for f in self.fl)], dtype=np.float64).reshape(n, 4)
+        self.flag = np.zeros(n, dtype=np.bool_)
+        self.fence = np.array([f.fence if f.fence is not None else (math.nan,) * 4 for f in self.fl],
+                              dtype=np.float64).reshape(n, 4)  # NaN bounds: no comparison holds, no fence
+        self.zones = np.array([f.zones for f in self.fl], dtype=np.bool_)
+        self.ref = np.zeros((n, 4))  # (north, east, clearance, valid) of the last row checked exactly
+        self.first_out = np.zeros(n, dtype=np.int64)
+        self.unsure = np.zeros((n, _CHUNK_ROWS), dtype=np.bool_)
+        self.next_uplink = np.array([f.uplinks.next_t_s for f in self.fl])
+        for i, f in enumerate(self.fl):
+            self._configure(i, f.cfg)
+
+    # -- configuration and FCC memory
+    def _configure(self, i: int, cfg) -> None:
+        """Aircraft i flies cfg from now on (take-off, or an uplink that changed it)."""
+        f = self.fl[i]
+        f.cfg = cfg
+        self.cruise[i], self.alt_cmd[i] = cfg.cruise_vel_mps, cfg.target_height_m
+        consts = fcc._constants(cfg, f.setup.gains, f.setup.guidance, self.trim)
+        self.has_consts[i] = consts.record is not None and _STEP_LAWS is not None
+        if self.has_consts[i]:
+            self.consts[i] = consts.record[0]
+        self._set_steady(i, None)
+
+    def _set_steady(self, i: int, steady) -> None:
+        f = self.fl[i]
+        f.steady = steady
+        self.steady[i] = steady is not None and self.has_consts[i]
+        if self.steady[i]:
+            self.mode[i], self.follows[i], self.loiter[i] = steady.mode, steady.follows_plan, steady.in_loiter
+            if self.forms[i] is not steady.forms[1]:
+                self.forms[i] = steady.forms[1]
+                self.pool_stale = True
+
+    def _pack_pool(self) -> None:
+        """The mission forms of every aircraft in one record array (the laws read a slice each)."""
+        parts, at = [], 0
+        for i, rec in enumerate(self.forms):
+            rec = rec if rec is not None else self.pool[:0]
+            self.off[i], self.ln[i] = at, len(rec)
+            parts.append(rec)
+            at += len(rec)
+        self.pool = np.ascontiguousarray(np.concatenate(parts)) if parts else np.zeros(0, dtype=SEG_DTYPE)
+        self.pool_stale = False
+
+    def _memory(self, i: int) -> FccMemory:
+        """Aircraft i's exact FccMemory: its mission, loiter state and context, its floats and segment."""
+        m = self.fl[i].mem
+        si, pi_, bi, te, gvn, gve, a0n, a0e, dpn, dpe = self.memf[i].tolist()
+        return FccMemory(m.mission, int(self.seg[i]), si, pi_, bi, te, m.in_loiter, m.ctx, gvn, gve, a0n, a0e,
+                         dpn, dpe)
+
+    def _nav_state(self, i: int):
+        """Aircraft i's navigation solution as the single loop hands it to the FCC: the truth itself
+        with ideal sensors, else the suite's estimate (sensors.measure's AircraftState)."""
+        if self.ideal[i]:
+            return LinearPlantBatch.state(self.truth, i)
+        v = self.nav[i].copy()
+        f = v.tolist()
+        return _make_state(float(self.truth[i, 18]), v[0:3], v[3:6], v[6:9], v[9:12], f[12], f[13], f[14], v[15:18],
+                           tuple(f[:12]))
+
+    def _fcc_alone(self, i: int) -> None:
+        """gnc.fcc.step for aircraft i on its exact memory; the arrays and its steady mode follow."""
+        f = self.fl[i]
+        nav = self._nav_state(i)
+        c, mem, out = fcc.step(nav, f.cfg, f.segments, self._memory(i), f.setup.gains, f.setup.guidance, self.trim,
+                               self.dt)
+        f.mem = mem
+        self.memf[i] = (mem.speed_int_m, mem.pitch_int_rad_s, mem.bank_int_rad_s, mem.turn_eff, mem.gps_vn_mps,
+                        mem.gps_ve_mps, mem.air0_n_mps, mem.air0_e_mps, mem.dpos_n_m, mem.dpos_e_m)
+        self.seg[i] = mem.seg_index
+        self.cmd[i] = (c.aileron_rad, c.elevator_rad, c.rudder_rad, c.throttle_norm)
+        seg = -1 if (out.loiter or out.mission != _MISSION_PLAN) else out.seg_index
+        self.fo[i] = (out.roll_cmd_rad, out.pitch_cmd_rad, out.gamma_cmd_rad, out.airspeed_cmd_mps, out.target_n_m,
+                      out.target_e_m, out.xte_m, seg)
+        self.mission[i] = out.mission
+        self._set_steady(i, fcc.steady_mode(f.cfg, f.segments, mem))
+
+    # -- one step of every active aircraft
+    def step(self, k: int, act: np.ndarray) -> list[int]:
+        """Step k of the aircraft act (int64); the indices of those that ended in it."""
+        dt, t = self.dt, k * self.dt
+        fl, truth = self.fl, self.truth
+        due = act[self.next_uplink[act] <= t + 1e-9]
+        for i in due.tolist():
+            f = fl[i]
+            cfg = f.uplinks.apply(t, f.cfg, f.events)
+            self.next_uplink[i] = f.uplinks.next_t_s
+            if cfg is not f.cfg:
+                self._configure(i, cfg)
+        for i in act[self.w_turb[act] & (self.w_st[act, W_I] + NORMALS_PER_STEP > self.w_block)].tolist():
+            self.w_buf[i] = fl[i].wind.next_block()  # WindField.sample's next block, drawn as it draws it
+            self.w_st[i, W_I] = 0.0
+        _air(act, self.w_st, self.w_c, self.gusts, self.n_gusts, self.w_buf, t, truth, self.floor_m, self.air_vel,
+             self.air_omega)
+        _truth_as_nav(act, truth, self.nav)
+        sensed = act[~self.ideal[act]]
+        if sensed.size:
+            for i in sensed[self.s_st[sensed, T_I] + sensor_law.NORMALS_PER_STEP > self.s_block].tolist():
+                self.s_buf[i] = fl[i].sensors.next_block()  # SensorSuite.measure's next block, as it draws it
+                self.s_st[i, T_I] = 0.0
+            _sense(sensed, self.s_st, self.s_c, self.queue, self.queue_len, self.s_buf, truth, self.nav)
+        fast = act[self.steady[act]]
+        if fast.size:
+            if self.pool_stale:
+                self._pack_pool()
+            _fcc_laws(fast, self.mode, self.follows, self.loiter, self.mission, self.cruise, self.nav, self.memf,
+                      self.seg, self.consts, self.pool, self.off, self.ln, dt, self.tape, self.cmd, self.fo, self.ok)
+        for i in act[~(self.steady[act] & self.ok[act])].tolist():
+            self._fcc_alone(i)
+        _record(act, t, truth, self.cmd, self.fo, self.alt_cmd, self.mission, self.plan_id, self.air_vel, self.nav,
+                _COLMAP, self.chunk, self.n_rows)
+        ended = []
+        for i in act.tolist():
+            if k == fl[i].n_steps:
+                self._finish(i, STATUS_OK, t)
+                ended.append(i)
+        if k % _ZONE_CHECK_STEPS == 0 and k:
+            for i in act.tolist():
+                if fl[i].status is None:
+                    fault = self._check_and_pack(i)
+                    if fault is not None:
+                        self._finish(i, fault, t)
+                        ended.append(i)
+        if ended:
+            act = act[[fl[i].status is None for i in act.tolist()]]
+        if act.size:
+            self.plant.step(self.cmd, self.air_vel, self.air_omega, dt, rows=act, out=truth)
+            _suspects(act, truth, self.cmd, self.floor_m, self.env, self.flag)
+            for i in act[self.flag[act]].tolist():
+                f = fl[i]
+                fault = step_fault(SurfaceCmd(*self.cmd[i].tolist()), LinearPlantBatch.state(truth, i), f.ic,
+                                   f.envelope)
+                if fault is not None:
+                    self._finish(i, fault, t)
+                    ended.append(i)
+        return ended
+
+    # -- the rows since the last check, and the end of a flight (closed_loop._RowLog)
+    def _fault(self, i: int) -> str | None:
+        """Cut aircraft i's rows since the last check after the first inside a zone or beyond the
+        fence, if any; its status. The verdicts are closed_loop._RowLog's: a row is inside when
+        the exact signed clearance (planner.map.Inflated.signed_clearance, point by point) is
+        negative; a row _screen_rows proves outside by the Lipschitz bound skips that evaluation."""
+        f, m = self.fl[i], int(self.n_rows[i])
+        if m == 0:
+            return None
+        one = np.array([i], dtype=np.int64)
+        _screen_rows(one, self.chunk, self.n_rows, _N_IDX, _E_IDX, self.fence, self.zones, self.ref,
+                     _ZoneCheck._SLACK_M, self.first_out, self.unsure)
+        hit = None
+        unsure = np.flatnonzero(self.unsure[i, :m])
+        if unsure.size:
+            pts = self.chunk[i, unsure][:, [_N_IDX, _E_IDX]]
+            clearance = f.inflated.signed_clearance(pts)
+            inside = clearance < 0.0
+            if inside.any():
+                hit = int(unsure[int(np.argmax(inside))])
+            else:
+                self.ref[i] = (pts[-1, 0], pts[-1, 1], clearance[-1], 1.0)
+        out = int(self.first_out[i]) if self.first_out[i] >= 0 else None
+        if hit is None and out is None:
+            return None
+        first = min(x for x in (hit, out) if x is not None)
+        self.n_rows[i] = first + 1
+        return STATUS_CRASH_OBSTACLE if first == hit else STATUS_LEFT_EXTENT
+
+    def _check_and_pack(self, i: int) -> str | None:
+        fault = self._fault(i)
+        if fault is not None:
+            return fault
+        self.fl[i].blocks.append(self.chunk[i, :self.n_rows[i]].tobytes())
+        self.n_rows[i] = 0
+        return None
+
+    def _finish(self, i: int, status: str, t: float) -> None:
+        f = self.fl[i]
+        if status == STATUS_OK:
+            status = self._fault(i) or status
+        m = int(self.n_rows[i])
+        f.blocks.append(self.chunk[i, :m].tobytes())
+        if status != STATUS_OK:
+            f.events.append(Event(float(self.chunk[i, m - 1, _T_IDX]) if m else t, "status", f"run ended: {status}"))
+        f.trajectory = Trajectory.from_packed(b"".join(f.blocks), f.events)
+        f.blocks = []
+        f.status = status
+
+
+_T_IDX, _N_IDX, _E_IDX = (COLUMNS.index(c) for c in ("t_s", "pos_n_m", "pos_e_m"))
+
+
+def run_batch(plant: LinearPlantBatch, flights: Sequence[BatchFlight]) -> list[LoopOutcome]:
+    """Fly flights in lockstep on plant (a LinearPlantBatch; reset here with their initial
+    conditions): each outcome's trajectory and status are those of
+    closed_loop.run(LinearPlant(same sideslip row), setup, wind, sensors) bit for bit. Every setup
+    must have the same dt_s and none may have threats (batch_problem). wall_time_s of a flight
+    is its share of the batch's wall time: each step's time split evenly over the aircraft it flew."""
+    if not flights:
+        return []
+    for f in flights:
+        why = batch_problem(f.setup)
+        if why is not None:
+            raise ValueError(f"cannot batch this flight: {why}")
+    if len({f.setup.dt_s for f in flights}) != 1:
+        raise ValueError("a batch's flights must share one control step dt_s")
+    warm_up()  # before the clock: the compiled kernels
+    batch = _Batch(plant, flights)
+    act = np.arange(len(flights), dtype=np.int64)
+    k, clock = 0, time.perf_counter
+    while act.size:
+        t0 = clock()
+        ended = batch.step(k, act)
+        share = (clock() - t0) / act.size
+        for i in act.tolist():
+            batch.fl[i].wall_s += share
+        if ended:
+            act = act[[batch.fl[i].status is None for i in act.tolist()]]
+        k += 1
+    return [LoopOutcome(f.trajectory, f.status, f.wall_s, None) for f in batch.fl]

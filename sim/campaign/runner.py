@@ -53,8 +53,9 @@ from skyscout.sim.config.campaign_spec import Campaign, CampaignSpec, draw_overr
 from skyscout.sim.config.scenario import scenario_from_dict
 from skyscout.sim.config.yamlio import InputError, Problem
 from skyscout.sim.core.files import write_json_atomic
-from skyscout.sim.flight.fly import fly_scenario
+from skyscout.sim.flight.fly import fly_scenario, fly_scenarios
 from skyscout.sim.flight.planning import plan_scenario
+from skyscout.sim.loop import batch as lockstep
 from skyscout.sim.plants.jsbsim.properties import open_fdm
 
 TRACK_EVERY = 5  # keep every 5th 50 Hz row (10 Hz) of a run's track for the plots and the recording
@@ -104,6 +105,79 @@ def fly_run(task: RunTask) -> dict:
         return {"bad_input": [str(p) for p in exc.problems]}
     result = fly_scenario(sc, seed=task.seed, plan=PLANS.plan(sc))
     return {"metrics": dict(result.metrics), "track": decimated_track(result.trajectory)}
+
+
+BATCH_SIZE = 64  # surrogate runs a worker flies in one lockstep batch (measured: benchmarks/campaign.py)
+
+
+def fly_batch(tasks: tuple[RunTask, ...]) -> list[dict]:
+    """fly_run for each of tasks in this process, the surrogate's flown in lockstep
+    (sim.flight.fly.fly_scenarios): each value is what fly_run returns for its task, timings aside."""
+    values: list[dict | None] = [None] * len(tasks)
+    flights, at = [], []
+    for k, task in enumerate(tasks):
+        try:
+            sc = run_scenario(task)
+        except InputError as exc:
+            values[k] = {"bad_input": [str(p) for p in exc.problems]}
+            continue
+        flights.append((sc, task.seed, PLANS.plan(sc)))
+        at.append(k)
+    for k, result in zip(at, fly_scenarios(flights)):
+        values[k] = {"metrics": dict(result.metrics), "track": decimated_track(result.trajectory)}
+    return values
+
+
+def fly_unit(arg):
+    """What an executor runs per task when a campaign batches: fly_batch for a tuple of RunTasks
+    (a lockstep batch), fly_run for one RunTask."""
+    return fly_batch(arg) if isinstance(arg, tuple) else fly_run(arg)
+
+
+def _flies_linear(task: RunTask) -> bool:
+    """The run's plant is the surrogate (its overrides' plant, else the base scenario's; jsbsim by default)."""
+    return task.overrides.get("plant", task.base_raw.get("plant", "jsbsim")) == "linear"
+
+
+def batch_units(tasks: Iterable[RunTask], batch_size: int) -> tuple[list[tuple[int, Any]], dict[int, list[int]]]:
+    """The executor's tasks: surrogate runs in tuples of up to batch_size (in index order), every
+    other run alone. Returns [(key, arg)] and {key: run indices} of the batches (keys < 0; a run
+    alone keeps its index)."""
+    units: list[tuple[int, Any]] = []
+    members: dict[int, list[int]] = {}
+    chunk: list[RunTask] = []
+
+    def close() -> None:
+        key = -1 - len(members)
+        members[key] = [t.index for t in chunk]
+        units.append((key, tuple(chunk)))
+        chunk.clear()
+
+    for t in tasks:
+        if batch_size > 1 and _flies_linear(t):
+            chunk.append(t)
+            if len(chunk) == batch_size:
+                close()
+        else:
+            units.append((t.index, t))
+    if chunk:
+        close()
+    return units, members
+
+
+def split_outcome(outcome: Outcome, members: dict[int, list[int]]) -> list[Outcome]:
+    """A run's outcome as it is; a batch's as one outcome per run (its wall and CPU time split
+    evenly, its log with each), or [] when the batch failed (crashed, killed, raised): its runs are
+    then flown again one by one."""
+    if outcome.index >= 0:
+        return [outcome]
+    if outcome.status != OUTCOME_DONE:
+        return []
+    runs = members[outcome.index]
+    n = len(runs)
+    cpu = None if outcome.cpu_time_s is None else outcome.cpu_time_s / n
+    return [Outcome(i, OUTCOME_DONE, value=v, wall_time_s=outcome.wall_time_s / n, log=outcome.log, cpu_time_s=cpu)
+            for i, v in zip(runs, outcome.value)]
 
 
 class PlanCache:
@@ -162,6 +236,7 @@ def warm_worker(task: RunTask | None) -> None:
     discretisation) is paid here and no run's clock or wall-clock limit includes it."""
     planner_kernels.warm_up()
     fcc.warm_up()
+    lockstep.warm_up()
     open_fdm(1.0 / 200.0)
     if task is None:
         return
@@ -314,7 +389,8 @@ class CampaignResult:
 def run_campaign(campaign: Campaign, out_dir: Path, executor, resume: bool = False,
                  run_fn: Callable[[RunTask], dict] = fly_run, progress_stream=None,
                  stop_after: int | None = None, retry_crashed: bool = False,
-                 on_ready: Callable[[], None] | None = None) -> CampaignResult:
+                 on_ready: Callable[[], None] | None = None, batch_size: int | None = None,
+                 batch_fn: Callable[[Any], Any] | None = None) -> CampaignResult:
     """Run (or resume) a campaign into out_dir and write its report.
 
     executor: LocalExecutor or DaskExecutor. run_fn: the module-level function each child runs
@@ -322,20 +398,25 @@ def run_campaign(campaign: Campaign, out_dir: Path, executor, resume: bool = Fal
     now (the rest stay for --resume). retry_crashed: also fly again the runs whose worker
     crashed or passed the wall-clock limit (implies resume). on_ready: called once the folder
     is locked and checked, before the first run (the command prints its banner there, so a
-    refusal stays one line). The folder is locked (runs.campaign_lock) for the whole call.
+    refusal stays one line). batch_size: surrogate runs a worker flies in one lockstep batch
+    (None: BATCH_SIZE; 1: each alone): the same results; a batch that fails (crash, wall limit,
+    exception) has its runs flown again one by one with run_fn. batch_fn: what a worker runs on a
+    batch (a tuple of RunTasks) or a run alone (default fly_unit; tests pass their own); without it
+    only run_fn fly_run batches. The folder is locked (runs.campaign_lock) for the whole call.
     Raises InputError when out_dir holds another campaign, is being run by another process, or
     its manifest is corrupt."""
     out_dir = Path(out_dir)
     with campaign_lock(out_dir):
         return _run_locked(campaign, out_dir, executor, resume or retry_crashed, run_fn, progress_stream, stop_after,
-                           retry_crashed, on_ready)
+                           retry_crashed, on_ready, BATCH_SIZE if batch_size is None else batch_size,
+                           batch_fn if batch_fn is not None else (fly_unit if run_fn is fly_run else None))
 
 
 RETRIED_STATUSES = (RUN_WORKER_CRASH, RUN_WALL_TIMEOUT)  # what --retry-crashed flies again
 
 
 def _run_locked(campaign: Campaign, out_dir: Path, executor, resume: bool, run_fn, progress_stream,
-                stop_after: int | None, retry_crashed: bool, on_ready) -> CampaignResult:
+                stop_after: int | None, retry_crashed: bool, on_ready, batch_size: int, batch_fn) -> CampaignResult:
     spec = campaign.spec
     seeds = run_seeds(spec.master_seed, spec.n_runs)
     rhash = runs_hash(spec, campaign.base_raw)
@@ -367,18 +448,34 @@ def _run_locked(campaign: Campaign, out_dir: Path, executor, resume: bool, run_f
     if isinstance(executor, LocalExecutor) and executor.warm is None and tasks:
         # each warm worker flies the first run briefly before its first run (warm_worker)
         executor = executor.with_warm((warm_worker, next(iter(tasks.values()))))
-    for outcome in executor.run(run_fn, ((i, t) for i, t in tasks.items())):
-        rec, track = record_from_outcome(spec, tasks[outcome.index], outcome)
-        rec["runs_hash"] = rhash
-        write_run(out_dir, rec, track, outcome.log)
-        done[outcome.index] = rec
-        executed.append(outcome.index)
-        progress.update(rec)
+    units, members = batch_units(tasks.values(), batch_size if batch_fn is not None else 1)
+    again: list[int] = []  # the runs of batches that failed, flown again one by one
+    for unit in executor.run(batch_fn if members else run_fn, units):
+        outcomes = split_outcome(unit, members)
+        if not outcomes:
+            again.extend(members[unit.index])
+        for outcome in outcomes:
+            _record_run(spec, tasks[outcome.index], outcome, rhash, out_dir, done, executed, progress)
+    if again:
+        say.write(f"{len(again)} runs of lockstep batches that failed are flown again one by one\n")
+        for outcome in executor.run(run_fn, ((i, tasks[i]) for i in sorted(again))):
+            _record_run(spec, tasks[outcome.index], outcome, rhash, out_dir, done, executed, progress)
     records = [done[i] for i in range(spec.n_runs) if i in done]
     summary = {}
     if len(records) == spec.n_runs:
         summary = write_report(out_dir, spec, records, base_raw, base_source)
     return CampaignResult(out_dir, records, summary, executed)
+
+
+def _record_run(spec: CampaignSpec, task: RunTask, outcome: Outcome, rhash: str, out_dir: Path, done: dict,
+                executed: list, progress: Progress) -> None:
+    """Write a finished run's file (and track, log) and count it."""
+    rec, track = record_from_outcome(spec, task, outcome)
+    rec["runs_hash"] = rhash
+    write_run(out_dir, rec, track, outcome.log)
+    done[outcome.index] = rec
+    executed.append(outcome.index)
+    progress.update(rec)
 
 
 def _open_manifest(campaign: Campaign, out_dir: Path, seeds: list[int], rhash: str, executor, resume: bool) -> dict:

@@ -16,13 +16,15 @@ from skyscout.sim.core.resources import find_input
 
 def run(args) -> int:
     """`skyscout campaign CAMPAIGN [--out DIR] [--workers N] [--scheduler ADDRESS] [--runs N] [--resume]
-    [--retry-crashed]`."""
+    [--retry-crashed] [--batch N]`."""
     campaign = load_campaign(find_input(str(args.campaign), "campaign"))
     if getattr(args, "runs", None) is not None:
         campaign = with_runs(campaign, args.runs)
     out_dir = Path(args.out) if args.out else Path("out") / "campaigns" / campaign.spec.name
     if args.workers == 0:
         raise InputError([Problem("--workers", None, "", "must be at least 1", 0, True)])
+    if getattr(args, "batch", None) == 0:
+        raise InputError([Problem("--batch", None, "", "must be at least 1", 0, True)])
     executor = make_executor(args.workers, args.scheduler, campaign.spec.wall_limit_s)  # a bad --scheduler: 1 line
 
     def ready() -> None:  # the folder is locked and checked: a refusal above stays one line
@@ -32,7 +34,8 @@ def run(args) -> int:
 
     try:
         result = run_campaign(campaign, out_dir, executor, resume=args.resume,
-                              retry_crashed=getattr(args, "retry_crashed", False), on_ready=ready)
+                              retry_crashed=getattr(args, "retry_crashed", False), on_ready=ready,
+                              batch_size=getattr(args, "batch", None))
     finally:
         if isinstance(executor, DaskExecutor):
             executor.close()

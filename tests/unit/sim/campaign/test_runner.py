@@ -285,8 +285,9 @@ def test_kill_then_resume_neither_repeats_nor_skips(flown, tmp_path):
     c, clean = flown
     n = c.spec.n_runs
     out = tmp_path / "out"
+    # --batch 1: the runs are written one by one (a lockstep batch writes its run files in one burst)
     proc = subprocess.Popen([sys.executable, "-m", "skyscout.sim.cli.main", "campaign", c.source, "--out", str(out),
-                             "--workers", "1"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                             "--workers", "1", "--batch", "1"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
     try:
         deadline = time.monotonic() + 60.0

@@ -100,8 +100,11 @@ def _fill(folder: Path) -> Path:
 
 
 def _campaign_process(c: Path, out: Path) -> subprocess.Popen:
+    # --batch 1: the runs are flown and written one by one (in lockstep batches a batch's run files come
+    # in one burst), so the fault lands between runs
     return subprocess.Popen([sys.executable, "-m", "skyscout.sim.cli.main", "campaign", str(c), "--out", str(out),
-                             "--workers", "1"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                             "--workers", "1", "--batch", "1"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
 
 
 def _wait_for(path: Path, proc: subprocess.Popen) -> None:

@@ -123,29 +123,42 @@ def batch_problem(setup: FlightSetup) -> str | None:
 
 
 # ----- kernels over the aircraft listed in `rows` -----------------------------------------------------
+_LAWS_FLEW, _LAWS_FALLBACK, _LAWS_PLAN_END, _NOT_STEADY = 0, 1, 2, 3  # _fcc_laws' codes
+
+
 @njit(cache=True, nogil=True)
-def _fcc_laws(rows, mode, follows, loiter, mission, cruise, nav, memf, seg, consts, pool, off, ln, dt_s, tape,
-              cmd, fo, ok):
-    """gnc.fcc.step_laws (compiled) for each aircraft in a steady mode (gnc.fcc.steady_mode): its
-    navigation values nav[i], memory entries memf[i] (FccMemory's floats from speed_int_m on) and
-    segment seg[i], its constants consts[i] and mission form pool[off[i]:off[i] + ln[i]]. Where the
-    laws flew the step (ok[i]) it writes the commands, the new memory, the segment and the row's
-    FCC outputs as gnc.fcc.step would; elsewhere (a hypot the tape must get from CPython,
-    non-finite inputs, the plan's end) it leaves them for gnc.fcc.step."""
+def _fcc_laws(rows, retry, steady, mode, follows, loiter, mission, cruise, nav, memf, seg, consts, pool, off, ln, dt_s,
+              tape, cmd, fo, code):
+    """gnc.fcc.step_laws (compiled) for each aircraft in rows that is in a steady mode
+    (gnc.fcc.steady_mode; code _NOT_STEADY for the others): its navigation values nav[i], memory
+    entries memf[i] (FccMemory's floats from speed_int_m on) and segment seg[i], constants
+    consts[i] and mission form pool[off[i]:off[i] + ln[i]]. Where the laws flew the step
+    (_LAWS_FLEW) it writes the commands, the new memory, the segment and the row's FCC outputs as
+    gnc.fcc.step would; elsewhere it leaves them: _LAWS_FALLBACK (the hypot tape asks for a value
+    from CPython, or a non-finite input), _LAWS_PLAN_END (the plan ended: gnc.fcc.step flies the
+    goal loiter). retry: call again with the hypot tape's answers so far (gnc.fcc._fly_compiled's
+    protocol), else a fresh tape."""
     for j in range(rows.shape[0]):
         i = rows[j]
+        if not steady[i]:
+            code[i] = _NOT_STEADY
+            continue
         tp = tape[i]
-        tp[0] = 0.0
+        if not retry:
+            tp[0] = 0.0
         tp[1] = 0.0
         v = nav[i]
         mf = memf[i]
         res = _STEP_LAWS(mode[i], v[0], v[1], v[2], v[3], v[4], v[6], v[7], v[8], v[9], v[10], v[11], v[12], v[13],
                          v[14], mf[0], mf[1], mf[2], mf[3], mf[4], mf[5], mf[6], mf[7], mf[8], mf[9], seg[i],
                          consts[i:i + 1], pool[off[i]:off[i] + ln[i]], dt_s, tp)
-        if res[0] != 0 or (follows[i] and res[23]):
-            ok[i] = False
+        if res[0] != 0:
+            code[i] = _LAWS_FALLBACK
             continue
-        ok[i] = True
+        if follows[i] and res[23]:
+            code[i] = _LAWS_PLAN_END
+            continue
+        code[i] = _LAWS_FLEW
         cmd[i, 0], cmd[i, 1], cmd[i, 2], cmd[i, 3] = res[1], res[2], res[3], res[4]
         mf[0], mf[1], mf[2], mf[3], mf[4] = res[5], res[6], res[7], res[8], res[9]
         mf[5], mf[6], mf[7], mf[8], mf[9] = res[10], res[11], res[12], res[13], res[14]
@@ -273,8 +286,8 @@ def warm_up() -> None:
         pool = fcc.segment_rows((fcc.guidance.make_circle((0.0, 0.0), 1.0),))
         mode = np.array([fcc.MODE_LOITER], dtype=np.int64)
         nav[0, 12] = 1.0
-        _fcc_laws(rows, mode, b1, b1, f64, f64, nav, memf, i64.copy(), k, pool, i64, np.ones(1, np.int64), 0.02,
-                  np.zeros((1, _TAPE_LEN)), cmd, fo, b1.copy())
+        _fcc_laws(rows, False, np.ones(1, np.bool_), mode, b1, b1, f64, f64, nav, memf, i64.copy(), k, pool, i64,
+                  np.ones(1, np.int64), 0.02, np.zeros((1, _TAPE_LEN)), cmd, fo, i64.copy())
     truth = np.zeros((1, N_OUT))
     c = np.zeros((1, N_WCONST))
     c[0, wind_law.C_CALM] = 1.0
@@ -343,6 +356,7 @@ class _Batch:
         self.w_st[:, W_I] = self.w_block  # no block drawn yet: the first turbulent step draws one
         self.nav = np.zeros((n, _N_NAV))
         self.ideal = np.array([f.sensors.ideal for f in flights], dtype=np.bool_)
+        self.any_sensed = not self.ideal.all()
         # the sensor suites' law arrays, one row per flight (ideal suites have none: the truth is the estimate)
         laws = [f.sensors.law_arrays() for f in flights]
         self.s_st = np.array([a[0] for a in laws]).reshape(n, N_SSTATE)
@@ -371,7 +385,7 @@ class _Batch:
         self.off, self.ln = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
         self.pool_stale = True
         self.tape = np.zeros((n, _TAPE_LEN))
-        self.cmd, self.fo, self.ok = np.zeros((n, 4)), np.zeros((n, _N_FO)), np.zeros(n, dtype=np.bool_)
+        self.cmd, self.fo, self.code = np.zeros((n, 4)), np.zeros((n, _N_FO)), np.zeros(n, dtype=np.int64)
         self.chunk = np.zeros((n, _CHUNK_ROWS, _N_COLS))
         self.n_rows = np.zeros(n, dtype=np.int64)
         self.floor_m = np.array([f.terrain_m for f in self.fl])
@@ -385,6 +399,10 @@ class _Batch:
         self.first_out = np.zeros(n, dtype=np.int64)
         self.unsure = np.zeros((n, _CHUNK_ROWS), dtype=np.bool_)
         self.next_uplink = np.array([f.uplinks.next_t_s for f in self.fl])
+        self.ends_at: dict[int, list[int]] = {}  # step -> the flights whose duration ends there
+        for i, f in enumerate(self.fl):
+            self.ends_at.setdefault(f.n_steps, []).append(i)
+        self.w_check = self.s_check = 0  # no block of normals runs out before these steps
         for i, f in enumerate(self.fl):
             self._configure(i, f.cfg)
 
@@ -456,51 +474,94 @@ class _Batch:
         self._set_steady(i, fcc.steady_mode(f.cfg, f.segments, mem))
 
     # -- one step of every active aircraft
+    def _draw_blocks(self, k: int, act: np.ndarray) -> None:
+        """Draw the next block of normals of each field and suite whose block cannot feed step k
+        (as WindField.sample and SensorSuite.measure draw theirs, from their generators); when the
+        next one can run out (a step reads at most NORMALS_PER_STEP of each)."""
+        fl = self.fl
+        if k >= self.w_check:
+            turb = act[self.w_turb[act]]
+            for i in turb[self.w_st[turb, W_I] + NORMALS_PER_STEP > self.w_block].tolist():
+                self.w_buf[i] = fl[i].wind.next_block()
+                self.w_st[i, W_I] = 0.0
+            left = self.w_block - self.w_st[turb, W_I].max(initial=0.0)
+            self.w_check = k + 1 + int(left // NORMALS_PER_STEP) - 1
+        if k >= self.s_check:
+            sensed = act[~self.ideal[act]]
+            per = sensor_law.NORMALS_PER_STEP
+            for i in sensed[self.s_st[sensed, T_I] + per > self.s_block].tolist():
+                self.s_buf[i] = fl[i].sensors.next_block()
+                self.s_st[i, T_I] = 0.0
+            left = self.s_block - self.s_st[sensed, T_I].max(initial=0.0)
+            self.s_check = k + 1 + int(left // per) - 1
+
+    def _fly_fcc(self, act: np.ndarray) -> None:
+        """The FCC step of the aircraft act: the compiled laws over the steady ones, answering the
+        hypot tape from CPython (gnc.fcc._fly_compiled's protocol, over the aircraft at once);
+        gnc.fcc.step for the rest."""
+        rows, retry = act, False
+        while True:
+            if self.pool_stale:  # a flight flown by fcc.step changed its mission form
+                self._pack_pool()
+            _fcc_laws(rows, retry, self.steady, self.mode, self.follows, self.loiter, self.mission, self.cruise,
+                      self.nav, self.memf, self.seg, self.consts, self.pool, self.off, self.ln, self.dt, self.tape,
+                      self.cmd, self.fo, self.code)
+            asked = []
+            for i in rows[self.code[rows] == _LAWS_FALLBACK].tolist():
+                tp = self.tape[i]
+                given = tp[0]
+                at = TAPE_HEAD + TAPE_ENTRY * int(given)
+                if tp[1] != given + 1.0 or at + TAPE_ENTRY > _TAPE_LEN:  # not a hypot request: non-finite inputs
+                    self._fcc_alone(i)
+                    continue
+                tp[at + 2] = math.hypot(tp[at], tp[at + 1])
+                tp[0] = given + 1.0
+                asked.append(i)
+            for i in rows[self.code[rows] >= _LAWS_PLAN_END].tolist():
+                self._fcc_alone(i)
+            if not asked:
+                return
+            rows, retry = np.array(asked, dtype=np.int64), True
+
     def step(self, k: int, act: np.ndarray) -> list[int]:
         """Step k of the aircraft act (int64); the indices of those that ended in it."""
         dt, t = self.dt, k * self.dt
         fl, truth = self.fl, self.truth
-        due = act[self.next_uplink[act] <= t + 1e-9]
-        for i in due.tolist():
-            f = fl[i]
-            cfg = f.uplinks.apply(t, f.cfg, f.events)
-            self.next_uplink[i] = f.uplinks.next_t_s
-            if cfg is not f.cfg:
-                self._configure(i, cfg)
-        for i in act[self.w_turb[act] & (self.w_st[act, W_I] + NORMALS_PER_STEP > self.w_block)].tolist():
-            self.w_buf[i] = fl[i].wind.next_block()  # WindField.sample's next block, drawn as it draws it
-            self.w_st[i, W_I] = 0.0
+        if self.next_uplink.min(initial=math.inf) <= t + 1e-9:
+            for i in act[self.next_uplink[act] <= t + 1e-9].tolist():
+                f = fl[i]
+                cfg = f.uplinks.apply(t, f.cfg, f.events)
+                self.next_uplink[i] = f.uplinks.next_t_s
+                if cfg is not f.cfg:
+                    self._configure(i, cfg)
+        self._draw_blocks(k, act)
         _air(act, self.w_st, self.w_c, self.gusts, self.n_gusts, self.w_buf, t, truth, self.floor_m, self.air_vel,
              self.air_omega)
         _truth_as_nav(act, truth, self.nav)
-        sensed = act[~self.ideal[act]]
+        sensed = act[~self.ideal[act]] if self.any_sensed else act[:0]
         if sensed.size:
-            for i in sensed[self.s_st[sensed, T_I] + sensor_law.NORMALS_PER_STEP > self.s_block].tolist():
-                self.s_buf[i] = fl[i].sensors.next_block()  # SensorSuite.measure's next block, as it draws it
-                self.s_st[i, T_I] = 0.0
             _sense(sensed, self.s_st, self.s_c, self.queue, self.queue_len, self.s_buf, truth, self.nav)
-        fast = act[self.steady[act]]
-        if fast.size:
-            if self.pool_stale:
-                self._pack_pool()
-            _fcc_laws(fast, self.mode, self.follows, self.loiter, self.mission, self.cruise, self.nav, self.memf,
-                      self.seg, self.consts, self.pool, self.off, self.ln, dt, self.tape, self.cmd, self.fo, self.ok)
-        for i in act[~(self.steady[act] & self.ok[act])].tolist():
-            self._fcc_alone(i)
+        self._fly_fcc(act)
         _record(act, t, truth, self.cmd, self.fo, self.alt_cmd, self.mission, self.plan_id, self.air_vel, self.nav,
                 _COLMAP, self.chunk, self.n_rows)
         ended = []
-        for i in act.tolist():
-            if k == fl[i].n_steps:
+        for i in self.ends_at.get(k, ()):
+            if fl[i].status is None:
                 self._finish(i, STATUS_OK, t)
                 ended.append(i)
         if k % _ZONE_CHECK_STEPS == 0 and k:
-            for i in act.tolist():
-                if fl[i].status is None:
-                    fault = self._check_and_pack(i)
-                    if fault is not None:
-                        self._finish(i, fault, t)
-                        ended.append(i)
+            live = act[[fl[i].status is None for i in act.tolist()]] if ended else act
+            _screen_rows(live, self.chunk, self.n_rows, _N_IDX, _E_IDX, self.fence, self.zones, self.ref,
+                         _ZoneCheck._SLACK_M, self.first_out, self.unsure)
+            doubt = set(live[(self.first_out[live] >= 0) | self.unsure[live].any(axis=1)].tolist())
+            for i in live.tolist():
+                fault = self._fault(i) if i in doubt else None
+                if fault is not None:
+                    self._finish(i, fault, t)
+                    ended.append(i)
+                else:
+                    fl[i].blocks.append(self.chunk[i, :self.n_rows[i]].tobytes())
+                    self.n_rows[i] = 0
         if ended:
             act = act[[fl[i].status is None for i in act.tolist()]]
         if act.size:
@@ -516,17 +577,18 @@ class _Batch:
         return ended
 
     # -- the rows since the last check, and the end of a flight (closed_loop._RowLog)
-    def _fault(self, i: int) -> str | None:
+    def _fault(self, i: int, screened: bool = True) -> str | None:
         """Cut aircraft i's rows since the last check after the first inside a zone or beyond the
         fence, if any; its status. The verdicts are closed_loop._RowLog's: a row is inside when
         the exact signed clearance (planner.map.Inflated.signed_clearance, point by point) is
-        negative; a row _screen_rows proves outside by the Lipschitz bound skips that evaluation."""
+        negative; a row _screen_rows proves outside by the Lipschitz bound skips that evaluation.
+        screened: _screen_rows has run over these rows."""
         f, m = self.fl[i], int(self.n_rows[i])
         if m == 0:
             return None
-        one = np.array([i], dtype=np.int64)
-        _screen_rows(one, self.chunk, self.n_rows, _N_IDX, _E_IDX, self.fence, self.zones, self.ref,
-                     _ZoneCheck._SLACK_M, self.first_out, self.unsure)
+        if not screened:
+            _screen_rows(np.array([i], dtype=np.int64), self.chunk, self.n_rows, _N_IDX, _E_IDX, self.fence,
+                         self.zones, self.ref, _ZoneCheck._SLACK_M, self.first_out, self.unsure)
         hit = None
         unsure = np.flatnonzero(self.unsure[i, :m])
         if unsure.size:
@@ -544,18 +606,10 @@ class _Batch:
         self.n_rows[i] = first + 1
         return STATUS_CRASH_OBSTACLE if first == hit else STATUS_LEFT_EXTENT
 
-    def _check_and_pack(self, i: int) -> str | None:
-        fault = self._fault(i)
-        if fault is not None:
-            return fault
-        self.fl[i].blocks.append(self.chunk[i, :self.n_rows[i]].tobytes())
-        self.n_rows[i] = 0
-        return None
-
     def _finish(self, i: int, status: str, t: float) -> None:
         f = self.fl[i]
         if status == STATUS_OK:
-            status = self._fault(i) or status
+            status = self._fault(i, screened=False) or status
         m = int(self.n_rows[i])
         f.blocks.append(self.chunk[i, :m].tobytes())
         if status != STATUS_OK:
@@ -586,13 +640,14 @@ def run_batch(plant: LinearPlantBatch, flights: Sequence[BatchFlight]) -> list[L
     batch = _Batch(plant, flights)
     act = np.arange(len(flights), dtype=np.int64)
     k, clock = 0, time.perf_counter
+    shares = 0.0  # each step's wall time over the aircraft it flew, summed: a flight's wall when it ends
     while act.size:
         t0 = clock()
         ended = batch.step(k, act)
-        share = (clock() - t0) / act.size
-        for i in act.tolist():
-            batch.fl[i].wall_s += share
+        shares += (clock() - t0) / act.size
         if ended:
+            for i in ended:
+                batch.fl[i].wall_s = shares
             act = act[[batch.fl[i].status is None for i in act.tolist()]]
         k += 1
     return [LoopOutcome(f.trajectory, f.status, f.wall_s, None) for f in batch.fl]

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from skyscout.planner.map import Inflated
 from skyscout.planner.path import distance_to_path
 from skyscout.sim.core.trajectory import Trajectory
 
@@ -71,6 +72,38 @@ def reached_goal(traj: Trajectory, goal_ne_m, goal_radius_m: float) -> bool:
     return bool(np.min(np.hypot(pos[:, 0] - goal_ne_m[0], pos[:, 1] - goal_ne_m[1])) <= goal_radius_m)
 
 
+_CLEARANCE_STRIDE = 25  # rows between the rows min_clearance_m always evaluates
+_CLEARANCE_SLACK_M = 1e-6  # [m] kept from the Lipschitz bound: round-off of a clearance is ~1e-12 m
+
+
+def min_clearance_m(world, pos_ne_m: np.ndarray) -> float:
+    """float(np.min(world.clearance_m(pos_ne_m))) [m], exactly, without evaluating every row: the
+    signed clearance is 1-Lipschitz in position, so every 25th row (and the last) is evaluated, and
+    of the others only those whose bound from their two evaluated neighbours (clearance less
+    distance) does not exceed the least clearance found; the rest cannot hold the minimum. Each
+    row's clearance is computed point by point, as in the full evaluation. A track with a
+    non-finite position, or a short one, is evaluated whole."""
+    pos = np.atleast_2d(np.asarray(pos_ne_m, dtype=float))
+    n, step = len(pos), _CLEARANCE_STRIDE
+    if n <= 4 * step or not np.isfinite(pos).all():
+        return float(np.min(world.clearance_m(pos)))
+    inflated = Inflated.build(world, 0.0)
+    at = np.arange(0, n, step)
+    if at[-1] != n - 1:
+        at = np.append(at, n - 1)
+    c = inflated.signed_clearance(pos[at])
+    best = float(np.min(c))
+    left = np.minimum(np.arange(n) // step, len(at) - 2)  # each row between evaluated rows left and left + 1
+    d0 = np.hypot(pos[:, 0] - pos[at[left], 0], pos[:, 1] - pos[at[left], 1])
+    d1 = np.hypot(pos[:, 0] - pos[at[left + 1], 0], pos[:, 1] - pos[at[left + 1], 1])
+    bound = np.maximum(c[left] - d0, c[left + 1] - d1)
+    doubt = bound <= best + _CLEARANCE_SLACK_M
+    doubt[at] = False
+    if doubt.any():
+        best = min(best, float(np.min(inflated.signed_clearance(pos[doubt]))))
+    return best
+
+
 def flight_metrics(traj: Trajectory, *, status: str, xte_m: np.ndarray, path_mask: np.ndarray,
                    world, goal_ne_m, goal_radius_m: float, bank_limit_rad: float,
                    wall_time_s: float, seed: int, extra: dict | None = None) -> dict:
@@ -81,7 +114,7 @@ def flight_metrics(traj: Trajectory, *, status: str, xte_m: np.ndarray, path_mas
     flight_time_s = float(t[-1] - t[0]) if n > 1 else 0.0
     xte_path = xte_m[path_mask] if n else np.zeros(0)
     reached = reached_goal(traj, goal_ne_m, goal_radius_m)
-    clearance = world.clearance_m(pos) if (world is not None and world.zones and n) else np.array([np.inf])
+    clearance = min_clearance_m(world, pos) if (world is not None and world.zones and n) else math.inf
     alt_err = traj["alt_m"] - traj["alt_cmd_m"]
     spd_err = traj["airspeed_mps"] - traj["airspeed_cmd_mps"]
     roll_cmd = traj["roll_cmd_rad"]
@@ -92,7 +125,7 @@ def flight_metrics(traj: Trajectory, *, status: str, xte_m: np.ndarray, path_mas
         "xte_rms_m": _rms(xte_path),
         "xte_max_m": _max(xte_path),
         "xte_p95_m": _p95(xte_path),
-        "min_clearance_m": float(np.min(clearance)),
+        "min_clearance_m": clearance,
         "alt_err_rms_m": _rms(alt_err),
         "alt_err_max_m": _max(np.abs(alt_err)),
         "airspeed_err_rms_mps": _rms(spd_err),

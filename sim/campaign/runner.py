@@ -87,10 +87,12 @@ class RunTask:
     base_source: str
 
 
-def run_scenario(task: RunTask):
-    """The run's scenario: the base data with the run's overrides, validated. Raises InputError."""
+def run_scenario(task: RunTask, base=None):
+    """The run's scenario: the base data with the run's overrides, validated. Raises InputError.
+    base: the base scenario already validated from task.base_raw (a batch validates it once)."""
 
-    base = scenario_from_dict(task.base_raw, task.base_source)
+    if base is None:
+        base = scenario_from_dict(task.base_raw, task.base_source)
     return base.with_overrides(task.overrides, source=f"{task.base_source} (run {task.index})")
 
 
@@ -115,9 +117,13 @@ def fly_batch(tasks: tuple[RunTask, ...]) -> list[dict]:
     (sim.flight.fly.fly_scenarios): each value is what fly_run returns for its task, timings aside."""
     values: list[dict | None] = [None] * len(tasks)
     flights, at = [], []
+    bases: dict[tuple, object] = {}  # the base scenario of each (base data, source) in the batch, validated once
     for k, task in enumerate(tasks):
         try:
-            sc = run_scenario(task)
+            key = (id(task.base_raw), task.base_source)
+            if key not in bases:
+                bases[key] = scenario_from_dict(task.base_raw, task.base_source)
+            sc = run_scenario(task, bases[key])
         except InputError as exc:
             values[k] = {"bad_input": [str(p) for p in exc.problems]}
             continue

@@ -30,6 +30,10 @@ def _rerun(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run(cmd, capture_output=True, text=True, timeout=60)
 
 
+# tests of what the writer writes give it time on a machine loaded by other jobs (the short
+# default answer time is its own test, test_the_wait_after_the_data_is_handed_over_is_short)
+PATIENT_S = 120.0
+
 @pytest.fixture(scope="module")
 def flight():
     """A 12 s flight of map I on the linear plant."""
@@ -44,7 +48,7 @@ def _job(flight, path) -> dict:
 
 def test_writer_process_writes_what_logging_in_process_writes(tmp_path, flight):
     here = viz.log_flight_recording(**_job(flight, tmp_path / "here.rrd"))
-    with RecordingWriter() as writer:
+    with RecordingWriter(reply_timeout_s=PATIENT_S) as writer:
         writer.submit("log_flight_recording", **_job(flight, tmp_path / "there.rrd"))
         there = writer.wait()
         assert not writer.in_process  # the writer process wrote it
@@ -57,7 +61,7 @@ def test_writer_process_writes_what_logging_in_process_writes(tmp_path, flight):
 
 def test_writer_reports_an_unwritable_path_in_one_line_and_keeps_going(tmp_path, flight):
     (tmp_path / "a_file").write_text("x")
-    with RecordingWriter() as writer:
+    with RecordingWriter(reply_timeout_s=PATIENT_S) as writer:
         writer.submit("log_flight_recording", **_job(flight, tmp_path / "a_file" / "f.rrd"))
         with pytest.raises(RecordingError) as err:
             writer.wait()
@@ -96,7 +100,7 @@ def test_the_real_payload_is_written_by_the_writer_without_pydantic(tmp_path, fl
     # GIVEN what `fly --rrd` hands over (the scene, not the scenario) THEN the writer writes it
     # itself, and unpickling it needs nothing the writer has not imported (no pydantic, no numba)
     job = _recording_job(flight, tmp_path / "f.rrd")
-    with RecordingWriter() as writer:
+    with RecordingWriter(reply_timeout_s=PATIENT_S) as writer:
         writer.submit("log_flight_recording", **job)
         assert writer.wait().exists() and not writer.in_process
     (tmp_path / "job.pkl").write_bytes(pickle.dumps(job, protocol=pickle.HIGHEST_PROTOCOL))
@@ -111,7 +115,7 @@ def test_the_real_payload_is_written_by_the_writer_without_pydantic(tmp_path, fl
 
 
 def test_unpicklable_data_is_logged_here_and_the_writer_stays_usable(tmp_path, flight):
-    with RecordingWriter() as writer:
+    with RecordingWriter(reply_timeout_s=PATIENT_S) as writer:
         job = _job(flight, tmp_path / "f.rrd")
         job["metrics"] = {**flight.metrics, "note": lambda: None}  # a lambda does not pickle
         writer.submit("log_flight_recording", **job)

@@ -1,13 +1,18 @@
 """Campaign throughput against the physics (issue 15): prints one table, every ratio from one run.
 
-  python benchmarks/campaign.py [--jsbsim-runs 60] [--linear-runs 300] [--scale 0]
+  python benchmarks/campaign.py [--jsbsim-runs 60] [--linear-runs 300] [--single-runs 100] [--batch N]
+                                [--scale 0] [--scale-flight-s 150]
 
 Map I, 150 s mission-4 flights, mean wind dispersed (0..6.5 m/s, any direction), light
 turbulence, 2 workers. Targets: JSBSim campaign wall <= 2 x the bare-JSBSim ideal
-(runs x 150 s / (workers x bare JSBSim's real-time factor)); per-run fixed cost (a run's wall in
-its worker less its flight loop) <= 10 % of a JSBSim run; the first flight of a process >= 0.9 x
-the steady speed. --scale N also flies an N-run linear campaign of 10 s flights and reports its
-peak memory (the 2 GB target of 10,000 runs). The machine is shared: compare ratios, not seconds.
+(runs x 150 s / (workers x bare JSBSim's real-time factor)); the surrogate campaign (lockstep
+batches of --batch runs, the campaign default when not given) >= 20 x the JSBSim campaign's
+runs/s and >= 5 x the bare-JSBSim ideal's; per-run fixed cost (a run's wall in its worker less its
+flight loop) <= 10 % of a JSBSim run; the first flight of a process >= 0.9 x the steady speed.
+--single-runs N also flies N surrogate runs one by one (--batch 1), for comparison. --scale N
+also flies an N-run surrogate campaign of --scale-flight-s flights (10,000 runs of 150 s: the
+3-minute target) and reports its wall and the peak resident memory of the campaign's processes
+(the 2 GB target). The machine is shared: compare ratios, not seconds.
 """
 
 from __future__ import annotations
@@ -19,6 +24,7 @@ import resource
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -28,7 +34,7 @@ import numpy as np
 _HERE = str(Path(__file__).resolve().parent)
 sys.path[:] = [p for p in sys.path if str(Path(p or ".").resolve()) != _HERE]
 
-from skyscout.sim.campaign.runner import make_executor, run_campaign  # noqa: E402
+from skyscout.sim.campaign.runner import BATCH_SIZE, make_executor, run_campaign  # noqa: E402
 from skyscout.sim.config.campaign_spec import load_campaign  # noqa: E402
 from skyscout.sim.core import resources  # noqa: E402
 
@@ -55,11 +61,11 @@ def _campaign(folder: Path, plant: str, n: int, duration: float = FLIGHT_S):
     return load_campaign(p)
 
 
-def _run(folder: Path, plant: str, n: int, duration: float = FLIGHT_S) -> dict:
+def _run(folder: Path, plant: str, n: int, duration: float = FLIGHT_S, batch: int | None = None) -> dict:
     c = _campaign(folder, plant, n, duration)
     ex = make_executor(WORKERS, None, c.spec.wall_limit_s)
     t0 = time.perf_counter()
-    result = run_campaign(c, folder / f"out-{plant}-{n}", ex, progress_stream=io.StringIO())
+    result = run_campaign(c, folder / f"out-{plant}-{n}-{batch}", ex, progress_stream=io.StringIO(), batch_size=batch)
     wall = time.perf_counter() - t0
     recs = result.records
     m = [r["metrics"] for r in recs]
@@ -114,6 +120,48 @@ def _first_flight(plant: str) -> tuple[float, float]:
     return rtf[0], float(np.median(rtf[1:]))
 
 
+class _TreeRss:
+    """Peak resident memory [MiB] of this process and all its descendants together (the campaign,
+    the forkserver, the workers), sampled from /proc every 0.2 s while running (Linux)."""
+
+    def __init__(self):
+        self.peak_mib, self._stop = 0.0, threading.Event()
+        self._thread = threading.Thread(target=self._sample, daemon=True)
+
+    def __enter__(self):
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self._stop.set()
+        self._thread.join()
+
+    def _sample(self) -> None:
+        me = os.getpid()
+        while not self._stop.wait(0.2):
+            parent, rss = {}, {}
+            for d in Path("/proc").iterdir():
+                if not d.name.isdigit():
+                    continue
+                try:
+                    stat = (d / "stat").read_text()
+                    status = (d / "status").read_text()
+                except OSError:
+                    continue
+                parent[int(d.name)] = int(stat.rsplit(")", 1)[1].split()[1])
+                line = next((x for x in status.splitlines() if x.startswith("VmRSS:")), None)
+                rss[int(d.name)] = int(line.split()[1]) / 1024.0 if line else 0.0
+
+            def ours(pid: int) -> bool:
+                while pid > 1:
+                    if pid == me:
+                        return True
+                    pid = parent.get(pid, 0)
+                return False
+
+            self.peak_mib = max(self.peak_mib, sum(v for pid, v in rss.items() if ours(pid)))
+
+
 def _peak_rss_mib() -> tuple[float, float]:
     """(this process's, the largest finished child's) peak resident memory [MiB]."""
     return (
@@ -126,7 +174,11 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--jsbsim-runs", type=int, default=60)
     ap.add_argument("--linear-runs", type=int, default=300)
-    ap.add_argument("--scale", type=int, default=0, help="also fly this many 10 s linear runs (10000: the 2 GB target)")
+    ap.add_argument("--single-runs", type=int, default=100, help="surrogate runs also flown one by one (--batch 1)")
+    ap.add_argument("--batch", type=int, default=None, help="surrogate runs per lockstep batch (default: the campaign)")
+    ap.add_argument("--scale", type=int, default=0,
+                    help="also fly this many surrogate runs (10000: the 3-minute and 2 GB targets)")
+    ap.add_argument("--scale-flight-s", type=float, default=FLIGHT_S, help="the --scale runs' flight length [s]")
     args = ap.parse_args()
     load_before = os.getloadavg()[0]
     with tempfile.TemporaryDirectory(prefix="skyscout-bench-") as tmp:
@@ -134,13 +186,15 @@ def main() -> int:
         first = {p: _first_flight(p) for p in ("jsbsim", "linear")}
         bare = _bare_jsbsim_rtf()
         jsb = _run(tmp, "jsbsim", args.jsbsim_runs)
-        lin = _run(tmp, "linear", args.linear_runs)
+        lin = _run(tmp, "linear", args.linear_runs, batch=args.batch)
+        one = _run(tmp, "linear", args.single_runs, batch=1) if args.single_runs else None
         bare_after = _bare_jsbsim_rtf()
         scale = None
         if args.scale:
             t0 = time.perf_counter()
-            s = _run(tmp, "linear", args.scale, duration=10.0)
-            scale = (s, time.perf_counter() - t0, _peak_rss_mib())
+            with _TreeRss() as tree:
+                s = _run(tmp, "linear", args.scale, duration=args.scale_flight_s, batch=args.batch)
+            scale = (s, time.perf_counter() - t0, _peak_rss_mib(), tree.peak_mib)
     bare_rtf = 0.5 * (bare + bare_after)  # before and after the campaigns: the load changes
     ideal_s = args.jsbsim_runs * FLIGHT_S / (WORKERS * bare_rtf)
     fixed_s = jsb["run_wall_s"] - jsb["loop_s"]
@@ -155,7 +209,12 @@ def main() -> int:
         "| median flight loop [s] | median real-time factor | statuses |"
     )
     print("|---|---|---|---|---|---|---|---|---|---|")
-    for name, r in (("JSBSim", jsb), ("linear", lin)) + ((("linear, 10 s flights", scale[0]),) if scale else ()):
+    rows = [("JSBSim", jsb), (f"linear, lockstep batches of {args.batch or BATCH_SIZE}", lin)]
+    if one:
+        rows.append(("linear, one by one (--batch 1)", one))
+    if scale:
+        rows.append((f"linear, {args.scale_flight_s:g} s flights, batches", scale[0]))
+    for name, r in rows:
         print(
             f"| {name} | {r['n']} | {r['wall_s']:.1f} | {r['runs_per_s']:.2f} | {r['run_wall_s']:.3f} | "
             f"{r['run_cpu_s']:.3f} | {r['fly_s']:.3f} | {r['loop_s']:.3f} | {r['rtf']:.0f} | "
@@ -177,7 +236,18 @@ def main() -> int:
         f"{frac * 100:.0f} % | <= 10 % | {'yes' if frac <= 0.10 else 'NO'} |"
     )
     lin_ratio = lin["runs_per_s"] / jsb["runs_per_s"]
-    print(f"| linear / JSBSim campaign runs/s | {lin_ratio:.1f}x | (item 3: >= 20x) | - |")
+    print(f"| surrogate (batched) / JSBSim campaign runs/s | {lin_ratio:.1f}x | >= 20x | "
+          f"{'yes' if lin_ratio >= 20 else 'NO'} |")
+    ideal_rps = WORKERS * bare_rtf / FLIGHT_S
+    q = lin["runs_per_s"] / ideal_rps
+    print(f"| surrogate (batched) runs/s / bare-JSBSim ideal runs/s | {lin['runs_per_s']:.1f} / {ideal_rps:.2f} = "
+          f"{q:.1f}x | >= 5x | {'yes' if q >= 5 else 'NO'} |")
+    if one:
+        print(f"| surrogate batched / one by one (runs/s) | {lin['runs_per_s'] / one['runs_per_s']:.1f}x | - | - |")
+    lin_fixed = lin["run_wall_s"] - lin["loop_s"]
+    print(f"| surrogate per-run fixed cost (run in worker less its flight loop) / JSBSim run | "
+          f"{lin_fixed * 1e3:.0f} ms = {lin_fixed / jsb['run_wall_s'] * 100:.0f} % | <= 10 % | "
+          f"{'yes' if lin_fixed <= 0.10 * jsb['run_wall_s'] else 'NO'} |")
     for plant, (f, steady) in first.items():
         q = f / steady
         print(
@@ -185,12 +255,13 @@ def main() -> int:
             f"| >= 0.9 | {'yes' if q >= 0.9 else 'NO'} |"
         )
     if scale:
-        s, wall, (rss_parent, rss_child) = scale
-        print(
-            f"| {args.scale} linear runs of 10 s: peak RSS campaign process / largest worker | {rss_parent:.0f} MiB / "
-            f"{rss_child:.0f} MiB ({wall:.0f} s) | <= 2048 MiB | "
-            f"{'yes' if rss_parent + 2 * rss_child <= 2048 else 'NO'} |"
-        )
+        s, wall, (rss_parent, rss_child), tree_mib = scale
+        per_10k = wall * 10_000 / args.scale
+        print(f"| 10,000 surrogate runs of {args.scale_flight_s:g} s: wall | {args.scale} runs in {wall:.0f} s "
+              f"({s['runs_per_s']:.1f} runs/s; 10,000 in {per_10k:.0f} s) | <= 180 s | "
+              f"{'yes' if per_10k <= 180 else 'NO'} |")
+        print(f"| {args.scale} surrogate runs: peak RSS of all the campaign's processes together (campaign process "
+              f"{rss_parent:.0f} MiB) | {tree_mib:.0f} MiB | <= 2048 MiB | {'yes' if tree_mib <= 2048 else 'NO'} |")
     print()
     print(
         "the campaign's parent writes each run's files and the report (metrics table, summary, plots, campaign.rrd): "

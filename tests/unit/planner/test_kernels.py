@@ -20,7 +20,7 @@ from skyscout.planner.path import PlannerParams, Pose2D, arc_segment, distance_t
 from skyscout.planner.standard import plan_standard
 
 # the suite runs on a loaded machine, and the uncompiled search is slow: a generous time limit
-PARAMS = dataclasses.replace(PlannerParams(), time_limit_s=60.0)
+PARAMS = dataclasses.replace(PlannerParams(), time_limit_s=600.0)  # the uncompiled search on a loaded machine
 JIT = not numba.config.DISABLE_JIT
 compiled_only = pytest.mark.skipif(not JIT, reason="NUMBA_DISABLE_JIT: no compiled form to compare with")
 

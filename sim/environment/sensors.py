@@ -694,6 +694,8 @@ class SensorSuite:
                                        ah.heading_sigma_rad * z[18])
         # fixes waiting for release: at most latency / interval + 1, and the one taken at the first step
         self._queue = np.zeros((n_lat // n[0] + 3, N_QUEUE_COLUMNS))
+        if self._law is not None:
+            _warm_up(self)
 
     def law_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(state, constants, fix queue, block of normals): the arrays measure_law advances for this
@@ -754,3 +756,17 @@ class SensorSuite:
         qd = 0.5 * ps / (R_AIR_J_PER_KGK * max(ISA_T0_K - ISA_LAPSE_K_PER_M * h, 1.0)) * V * V
         return SensorReadings(s.t_s, n, e, -d, vn, ve, vd, s.t_s, p, q, r, ax, ay, az, ro, pi_, hd,
                               ps, -d, qd, V, float(s.alpha_rad), float(s.beta_rad))
+
+
+_WARM = False
+
+
+def _warm_up(suite: SensorSuite) -> None:
+    """Once per process, from the first suite that flies the compiled law (before a flight's clock
+    starts): load it from numba's cache with the argument types measure() calls it with."""
+    global _WARM
+    if _WARM:
+        return
+    suite._law(suite._st.copy(), suite._c, suite._queue.copy(), np.zeros(NORMALS_PER_STEP), 0.0, 0.0, 0.0, -100.0,
+               13.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -9.8, 13.0, 0.0, 0.0, np.empty(N_RESULT))
+    _WARM = True

@@ -388,6 +388,8 @@ class WindField:
         if self._steady:
             self._calm_sample(params.speed_mps)
         self._law = LAWS.air_step if LAWS is not None else None
+        if self._law is not None and not self._calm:
+            _warm_up(self)
 
     def mean_speed_mps(self, alt_agl_m: float) -> float:
         """Mean wind speed at a height above ground [m] (log law or constant)."""
@@ -433,6 +435,7 @@ class WindField:
         if law is None or not math.isfinite(t_s + alt_agl_m + airspeed_mps):
             law = air_step
         law(self._st, self._c, self._gusts, self._buf, t_s, alt_agl_m, airspeed_mps, out)
+        out.flags.writeable = False  # read-only as a calm sample's: the plants' kernels see one array type
         return AirSample(out[0:3], out[3:6])
 
     def _calm_sample(self, speed: float) -> None:
@@ -440,3 +443,18 @@ class WindField:
         vel = np.array(_calm_velocity(speed, self._c[C_TN], self._c[C_TE]))
         vel.flags.writeable = False
         self._calm_u, self._calm_air = speed, AirSample(vel, _NO_ROTATION)
+
+
+_WARM = False
+
+
+def _warm_up(field: WindField) -> None:
+    """Once per process, from the first field that flies the compiled law (before a flight's clock
+    starts): load it from numba's cache with the argument types sample() calls it with."""
+    global _WARM
+    if _WARM:
+        return
+    st, c = np.zeros(N_WSTATE), field._c.copy()
+    c[C_TURB] = c[C_ROT] = 0.0
+    field._law(st, c, np.zeros((0, N_GUST)), np.zeros(0), 0.0, 100.0, 13.0, np.empty(6))
+    _WARM = True

@@ -425,3 +425,21 @@ def test_law_arrays_are_the_fields_own_and_next_block_reads_from_the_start():
     block = f.next_block()
     assert block.shape == (wind_module.NORMALS_PER_STEP * WindField._BLOCK_STEPS,) and st[wind_module.W_I] == 0.0
     assert f.law_arrays()[3] is block
+
+
+def test_every_sample_is_read_only_so_the_plants_kernels_see_one_array_type():
+    """A turbulent or gusty sample's arrays are read-only as a calm one's: the linear plant's
+    kernel, loaded once for read-only air (LinearPlant's warm-up), is not loaded again for
+    writable arrays inside a flight's clock."""
+    for params in (WindParams(speed_mps=3.0), WindParams.from_deg(speed_mps=3.0, turbulence="light"),
+                   WindParams.from_deg(gusts=[{"start_s": 0.0, "length_m": 30.0, "amplitude_mps": 2.0}])):
+        air = WindField(params, np.random.default_rng(1), DT).sample(0.0, None, 100.0, 13.0)
+        assert not air.vel_ned_mps.flags.writeable and not air.omega_frd_radps.flags.writeable, params
+
+
+@needs_numba
+def test_a_field_that_flies_the_compiled_law_loads_it_when_made():
+    """Before a flight's clock starts (the field is made before the loop): the first turbulent
+    field of a process loads the compiled law."""
+    WindField(WindParams.from_deg(speed_mps=3.0, turbulence="light"), np.random.default_rng(1), DT)
+    assert wind_module._WARM and wind_module.LAWS.air_step.signatures

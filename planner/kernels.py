@@ -117,6 +117,26 @@ def _sample(n0, e0, h0, inv_rho, u):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _sample_on(n0, e0, h0, ch, sh, inv_rho, u):
+    """_sample, with cos and sin of h0 (ch, sh) given: on a line (inv_rho 0) the same numbers
+    without the trigonometry of every sample (the chord is u along h0 + 0)."""
+    if inv_rho == 0.0:
+        return n0 + u * ch, e0 + u * sh
+    return _sample(n0, e0, h0, inv_rho, u)
+
+
+TIE_M = 1e-9  # [m] a lattice bound within this of its threshold is recomputed with hypot
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _gap(grid_m, dx, dy):
+    """grid_m * |(dx, dy)| [m] by a square root (hypot's careful scaling is not needed for
+    offsets below a few cells; the callers redo near ties with hypot, so every verdict is
+    hypot's)."""
+    return grid_m * math.sqrt(dx * dx + dy * dy)
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _sparse_blocked(n0, e0, h0, rho, L, origin, grid_m, free):
     """check_prims' first pass on one prim: every SPARSE-th stage-1 sample of a long prim
     (>= 4 SPARSE samples); True when one proves it blocked."""
@@ -126,14 +146,18 @@ def _sparse_blocked(n0, e0, h0, rho, L, origin, grid_m, free):
     if ns < 4 * SPARSE:
         return False
     inv = 0.0 if rho == 0.0 else 1.0 / rho
+    ch, sh = math.cos(h0), math.sin(h0)
     step = L / (ns - 1)
     for s in range(SPARSE // 2, ns, SPARSE):
-        qn, qe = _sample(n0, e0, h0, inv, s * step)
+        qn, qe = _sample_on(n0, e0, h0, ch, sh, inv, s * step)
         ri = (qn - origin[0]) / grid_m
         rj = (qe - origin[1]) / grid_m
         ii = min(max(int(np.rint(ri)), 0), ni - 1)
         jj = min(max(int(np.rint(rj)), 0), nj - 1)
-        if free[ii, jj] + grid_m * math.hypot(ri - ii, rj - jj) < 0.0:
+        b = free[ii, jj] + _gap(grid_m, ri - ii, rj - jj)
+        if abs(b) < TIE_M:
+            b = free[ii, jj] + grid_m * math.hypot(ri - ii, rj - jj)
+        if b < 0.0:
             return True
     return False
 
@@ -145,19 +169,22 @@ def _staged_status(n0, e0, h0, rho, L, origin, grid_m, free, fine_m, zones, und)
     ni, nj = free.shape
     ds = 0.5 * grid_m
     inv = 0.0 if rho == 0.0 else 1.0 / rho
+    ch, sh = math.cos(h0), math.sin(h0)
     ns = max(1, int(math.ceil(L / ds))) + 1
     step = L / (ns - 1)
     if und.shape[0] < ns:
         und = np.empty(ns, dtype=np.int64)
     nu = 0  # stage-1 samples left undecided
     for s in range(ns):
-        qn, qe = _sample(n0, e0, h0, inv, s * step)
+        qn, qe = _sample_on(n0, e0, h0, ch, sh, inv, s * step)
         ri = (qn - origin[0]) / grid_m
         rj = (qe - origin[1]) / grid_m
         ii = min(max(int(np.rint(ri)), 0), ni - 1)
         jj = min(max(int(np.rint(rj)), 0), nj - 1)
         f = free[ii, jj]
-        gap = grid_m * math.hypot(ri - ii, rj - jj)
+        gap = _gap(grid_m, ri - ii, rj - jj)
+        if abs(f + gap) < TIE_M or abs(f - gap - 0.5 * step) < TIE_M:
+            gap = grid_m * math.hypot(ri - ii, rj - jj)
         if f + gap < 0.0:
             return BLOCKED
         if f - gap < 0.5 * step:
@@ -172,7 +199,7 @@ def _staged_status(n0, e0, h0, rho, L, origin, grid_m, free, fine_m, zones, und)
         nf = max(1, int(math.ceil((u1 - u0) / fine_m))) + 1
         fs = (u1 - u0) / (nf - 1)
         for t in range(nf):
-            qn, qe = _sample(n0, e0, h0, inv, u0 + t * fs)
+            qn, qe = _sample_on(n0, e0, h0, ch, sh, inv, u0 + t * fs)
             f = free_distance_point(qn, qe, fine_m, zones)
             if f < 0.0:
                 return BLOCKED
@@ -739,7 +766,7 @@ class _Candidates(NamedTuple):
     line_m: np.ndarray  # > 0: fan, turn then this much straight
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _heur(kind, pn, pe, chi, roll, goal, turn, tpq, tts):
     """Estimated remaining cost [m] from one pose (astar._heuristic)."""
     gn, ge, gh = goal.ne_m[0], goal.ne_m[1], goal.heading_rad
@@ -802,7 +829,7 @@ def _new_heap(cap):
     return Heap(np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap, dtype=np.int64))
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _hpush3(hp, size, k, g, q, v):
     """Push (k, g, q) -> v onto the heap of size entries (room for one more); returns size + 1."""
     i = size
@@ -816,7 +843,7 @@ def _hpush3(hp, size, k, g, q, v):
     return size + 1
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _hpop3(hp, size):
     """Pop the smallest entry: returns (node, size - 1)."""
     v = hp.node[0]
@@ -1273,6 +1300,15 @@ def search(lat, zones, succ, turn, goal, cfg):
         if have_sol and n_work > 0 and polish_left - nb < 0:
             code = OK  # the polish ends with this batch: its successors would never be expanded
             break
+        # room for every successor of the batch, made here: a node store or heap reassigned inside
+        # the loops below would cost reference counting on every access to it there (measured:
+        # about 40 % of the search)
+        room = nb * cand.i.shape[0]
+        if nn + room > nd.i.shape[0]:
+            nd = _resize_nodes(nd, max(2 * nd.i.shape[0], nn + room))
+        if hsize + room > hp.key.shape[0]:
+            cap = max(2 * hp.key.shape[0], hsize + room)
+            hp = Heap(_grow(hp.key, cap), _grow(hp.neg_g, cap), _grow(hp.seq, cap), _grow(hp.node, cap))
         for q in range(nb):  # successors: feasible, not closed, clear, promising
             nid = batch[q]
             nc = _lattice_candidates(nid, nd, lat, succ, turn.r_min_m, cand)
@@ -1316,16 +1352,7 @@ def search(lat, zones, succ, turn, goal, cfg):
                     if g1 >= best_g[key] or g1 + hh >= best_cost - 1e-9:
                         continue
                 best_g[key] = g1
-                if nn == nd.i.shape[0]:
-                    nd = _resize_nodes(nd, 2 * nn)
                 _store_node(nd, nn, cand, m, h1, roll1, g1, nid, hh, hb)
-                if hsize == hp.key.shape[0]:
-                    hp = Heap(
-                        _grow(hp.key, 2 * hsize),
-                        _grow(hp.neg_g, 2 * hsize),
-                        _grow(hp.seq, 2 * hsize),
-                        _grow(hp.node, 2 * hsize),
-                    )
                 hsize = _hpush3(hp, hsize, g1 + hweight * hh, -g1, float(seq), nn)
                 seq += 1
                 nn += 1

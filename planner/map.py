@@ -32,12 +32,19 @@ class CircleZone:
 
 
 def _polygon_self_intersects(v: np.ndarray) -> bool:
-    """Non-adjacent edges meet, or adjacent edges fold back onto each other.
-
-    A sweep along north: only edge pairs whose bounding boxes overlap get the exact test
-    (orientation signs, and collinear touching), in
+    """Non-adjacent edges meet, or adjacent edges fold back onto each other. Short outlines: every
+    pair (_small_polygon_self_intersects); longer ones: a sweep along north, where only edge pairs
+    whose bounding boxes overlap get the exact test (orientation signs, and collinear touching), in
     blocks, so a 10,000-vertex outline takes milliseconds, not the O(n^2) Python pairs' 100 s."""
     v = np.asarray(v, dtype=float)
+    if len(v) <= SMALL_POLYGON:
+        return _small_polygon_self_intersects(v.tolist())
+    return _sweep_self_intersects(v)
+
+
+def _sweep_self_intersects(v: np.ndarray) -> bool:
+    """_polygon_self_intersects by the sweep, for any number of vertices (the all-pairs test of
+    _small_polygon_self_intersects is its oracle in the tests)."""
     k = len(v)
     a, b, p = v, np.roll(v, -1, axis=0), np.roll(v, 1, axis=0)
     cross = (a[:, 0] - p[:, 0]) * (b[:, 1] - a[:, 1]) - (a[:, 1] - p[:, 1]) * (b[:, 0] - a[:, 0])
@@ -68,6 +75,41 @@ def _polygon_self_intersects(v: np.ndarray) -> bool:
                 return True
         s0 = s1
     return False
+
+
+SMALL_POLYGON = 32  # vertices up to which the pairs are tested one by one in Python floats (no array set-up)
+
+
+def _small_polygon_self_intersects(v: list) -> bool:
+    """_polygon_self_intersects for a short outline v [[n, e], ...]: every pair of non-adjacent edges
+    by the same predicates as _segments_cross_any, in Python floats (IEEE doubles, the same operations
+    in the same order: the same verdicts), ~20 us for a rectangle against ~100 us of array set-up."""
+    k = len(v)
+    for i in range(k):
+        (pn, pe), (an, ae), (bn, be) = v[i - 1], v[i], v[(i + 1) % k]
+        if (an - pn) * (be - ae) - (ae - pe) * (bn - an) == 0 and (an - pn) * (bn - an) + (ae - pe) * (be - ae) < 0:
+            return True
+    for i in range(k):
+        a, b = v[i], v[(i + 1) % k]
+        for j in range(i + 2, k):
+            if j == k - 1 and i == 0:
+                continue  # neighbours share a vertex
+            if _segments_meet(a, b, v[j], v[(j + 1) % k]):
+                return True
+    return False
+
+
+def _segments_meet(a, b, c, d) -> bool:
+    """One pair of _segments_cross_any, in Python floats."""
+    def orient(p, q, r):
+        return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
+
+    def on_seg(p, q, r):
+        return min(p[0], q[0]) <= r[0] <= max(p[0], q[0]) and min(p[1], q[1]) <= r[1] <= max(p[1], q[1])
+
+    o1, o2, o3, o4 = orient(a, b, c), orient(a, b, d), orient(c, d, a), orient(c, d, b)
+    return ((o1 * o2 < 0 and o3 * o4 < 0) or (o1 == 0 and on_seg(a, b, c)) or (o2 == 0 and on_seg(a, b, d))
+            or (o3 == 0 and on_seg(c, d, a)) or (o4 == 0 and on_seg(c, d, b)))
 
 
 def _segments_cross_any(a, b, c, d) -> bool:

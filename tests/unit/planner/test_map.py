@@ -65,45 +65,11 @@ def test_concave_polygon_is_fine_and_a_pentagram_is_not():
     assert _problems(star) == [("no_fly[0].polygon_ne_m", "self-intersecting polygon")]
 
 
-def _self_intersects_pairs(v):
-    """The O(n^2) oracle: every non-adjacent edge pair by the orientation test, plus folds."""
-    k = len(v)
-
-    def orient(p, q, r):
-        return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
-
-    def on(p, q, r):
-        return min(p[0], q[0]) <= r[0] <= max(p[0], q[0]) and min(p[1], q[1]) <= r[1] <= max(p[1], q[1])
-
-    e = [(v[i], v[(i + 1) % k]) for i in range(k)]
-    for i in range(k):
-        for j in range(i + 2, k):
-            if i == 0 and j == k - 1:
-                continue
-            (a, b), (c, d) = e[i], e[j]
-            o1, o2, o3, o4 = orient(a, b, c), orient(a, b, d), orient(c, d, a), orient(c, d, b)
-            if (
-                (o1 * o2 < 0 and o3 * o4 < 0)
-                or (o1 == 0 and on(a, b, c))
-                or (o2 == 0 and on(a, b, d))
-                or (o3 == 0 and on(c, d, a))
-                or (o4 == 0 and on(c, d, b))
-            ):
-                return True
-    for i in range(k):
-        p, q, r = v[i - 1], v[i], v[(i + 1) % k]
-        if (q[0] - p[0]) * (r[1] - q[1]) - (q[1] - p[1]) * (r[0] - q[0]) == 0 and (q[0] - p[0]) * (r[0] - q[0]) + (
-            q[1] - p[1]
-        ) * (r[1] - q[1]) < 0:
-            return True
-    return False
-
-
 def test_self_intersection_sweep_equals_the_all_pairs_oracle():
     """GIVEN random polygons (star-shaped, some perturbed into self-intersection, some on a
     coarse integer grid so that collinear touching occurs) WHEN tested THEN the sweep agrees
     with the all-pairs test on every one, and both kinds occur."""
-    from skyscout.planner.map import _polygon_self_intersects
+    from skyscout.planner.map import _polygon_self_intersects, _small_polygon_self_intersects, _sweep_self_intersects
 
     rng = np.random.default_rng(7)
     seen = set()
@@ -117,9 +83,10 @@ def test_self_intersection_sweep_equals_the_all_pairs_oracle():
             v = np.round(v / 40.0) * 40.0  # collinear and touching cases
         if np.any(np.all(v == np.roll(v, -1, axis=0), axis=1)):
             continue
-        got, want = _polygon_self_intersects(v), _self_intersects_pairs([tuple(map(float, p)) for p in v])
-        assert got == want, v
-        seen.add(got)
+        want = _small_polygon_self_intersects([tuple(map(float, p)) for p in v])  # every pair
+        assert _sweep_self_intersects(v) == want, v
+        assert _polygon_self_intersects(v) == want, v
+        seen.add(want)
     assert seen == {True, False}
 
 

@@ -259,12 +259,18 @@ def _cut(segments: tuple, s_m: float) -> tuple[Pose2D, tuple]:
     return Pose2D(np.asarray(last.end_ne_m, dtype=float), last.end_heading_rad, last.roll_rad), ()
 
 
+def _free_distance(infl: Inflated, pts: np.ndarray) -> np.ndarray:
+    """infl.free_distance(pts) [m] by the planner's compiled point law (kernels.free_distance_point):
+    the same quantity, equal to rounding (~1e-13 m), ~20 x faster on a replan's few hundred samples."""
+    return kernels.free_field(np.ascontiguousarray(pts, dtype=float), math.inf, infl.kernel_zones())
+
+
 def _certain(infl: Inflated, segs: tuple, ds_m: float = 2.0) -> int:
     """Sampled verdict on segments: -1 certainly blocked, 1 certainly clear, 0 undecided.
 
     free_distance is 1-Lipschitz and every path point lies within ds_m / 2 of a sample."""
     pts, _ = sample_path(segs, ds_m)
-    f = infl.free_distance(pts)
+    f = _free_distance(infl, pts)
     if (f < -1e-6).any():  # 1e-6 m: rounding on a boundary the piece was planned to touch
         return -1
     return 1 if f.min() >= 0.5 * ds_m else 0
@@ -280,7 +286,7 @@ def repair(infl: Inflated, start: Pose2D, rest: tuple, params: PlannerParams, ma
     if not rest:
         return None
     pts, _ = sample_path(rest, 2.0)
-    free = infl.free_distance(pts)
+    free = _free_distance(infl, pts)
     bad = np.nonzero(free < -1e-6)[0]  # 1e-6 m: the plan may touch the inflated boundary it was planned on
     if len(bad) == 0:
         return None

@@ -99,7 +99,7 @@ def main() -> None:
         f"| all | {len(t)} | {np.percentile(t, 50) * 1e3:.1f} | {np.percentile(t, 95) * 1e3:.1f} | {t.max() * 1e3:.1f} "
         f"| {np.percentile(u, 50) * 1e3:.1f} | {u.max() * 1e3:.1f} | |"
     )
-    print("targets (issue 8): p50 <= 20 ms, max <= 100 ms")
+    print("targets (issue 19): p50 <= 5 ms, max <= 50 ms (issue 8: p50 <= 20 ms, max <= 100 ms)")
     out = Path(__file__).resolve().parent / "results" / "replan.json"
     out.parent.mkdir(exist_ok=True)
     doc["written_at_unix_s"] = time.time()

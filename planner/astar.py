@@ -194,6 +194,21 @@ def _heuristic(kind, pts, chi, roll, goal, goal_heading, params) -> np.ndarray:
     return length + params.k_phi_m_per_rad * np.abs(phi - roll)
 
 
+# The grid distance that steers the search passes lattice points with free >= 0, so a gap between
+# two zones that a path can fly through but that holds no free lattice point (1-2 cells wide once
+# inflated) is shut in it, and the search is steered round the other way (measured: plans up to
+# 14 % longer than BIT*). When a plan is more than GAP_TRIGGER times the start's lower bound on its
+# length (_length_bound), a third search is steered by the grid distance over the points within
+# GAP_PASS_CELLS cells of free space. Passing those points in the first search instead also opens
+# gaps the zones' outlines shut (the search then explores the dead end), and a third search on every
+# plan cost +27 % plan time at the median. Both chosen on the tuning half of benchmarks/planner.py
+# --hard: 0.3-0.6 cells gave the same lengths, 0.71 (every cell a flyable path crosses) spent the
+# budget in shut gaps; the trigger fires on ~1 plan in 6 there.
+GAP_PASS_CELLS = 0.5
+GAP_TRIGGER = 1.08
+GAP_MAX_EXPANSIONS = 150  # the third search's budget (tuning half: every shorter plan within 60)
+
+
 def grid_distance_to_goal(free: np.ndarray, origin, grid_m: float, goal) -> np.ndarray:
     """16-connected shortest distance [m] from every lattice point to the goal through lattice
     points that are free (free >= 0), inf where cut off. free (ni, nj) as the lattice field.
@@ -277,8 +292,11 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
     route (its corridor is closed in the grid distance that steers the search; the search itself
     may still use it) when that grid distance says the other side could be cheaper, with at most
     1.5 x the expansions the first search took to its first path; the cheaper plan is returned
-    (the weighted search commits to one side early). expansions and plan_time_s count both
-    searches, first_path_expansions is that of the search whose plan is returned.
+    (the weighted search commits to one side early). When the plan is still more than GAP_TRIGGER
+    times the start's lower bound on its length, a third search, of at most GAP_MAX_EXPANSIONS, is
+    steered through gaps too narrow for a free lattice point (GAP_PASS_CELLS). expansions and
+    plan_time_s count every search, first_path_expansions is that of the search whose plan is
+    returned.
 
     With params.max_expansions (a work budget) the plan does not depend on the machine's load, and
     params.time_limit_s is a hard cap over the whole call, set-up included (planner.path.within_budget);
@@ -307,10 +325,27 @@ def _plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | N
         p2 = dataclasses.replace(p2, max_expansions=params.max_expansions - first.expansions)
     second = _plan_once(start, p2, t0, su, avoid=first)
     best = second if second.status == "ok" and second.cost < first.cost - 1e-9 else first
-    expanded = (first.expanded_ne_m if second.expanded_ne_m is None
-                else np.vstack([first.expanded_ne_m, second.expanded_ne_m]))
+    runs = [first, second]
+    if (best.length_m > GAP_TRIGGER * _length_bound(su, start, params)
+            and (params.max_expansions is None or first.expansions + second.expansions < params.max_expansions)):
+        p3 = p2 if params.max_expansions is None else dataclasses.replace(
+            p2, max_expansions=params.max_expansions - first.expansions - second.expansions)
+        third = _plan_once(start, p3, t0, su, avoid=first, through_gaps=True)
+        runs.append(third)
+        best = third if third.status == "ok" and third.cost < best.cost - 1e-9 else best
+    seen = [r.expanded_ne_m for r in runs if r.expanded_ne_m is not None]
+    expanded = seen[0] if len(seen) == 1 else (np.vstack(seen) if seen else None)
     return dataclasses.replace(best, plan_time_s=time.perf_counter() - t0,
-                               expansions=first.expansions + second.expansions, expanded_ne_m=expanded)
+                               expansions=sum(r.expansions for r in runs), expanded_ne_m=expanded)
+
+
+def _length_bound(su: _Setup, start: Pose2D, params: PlannerParams) -> float:
+    """A lower bound [m] (to the grid's few per cent) on any plan's length from the start pose: the
+    larger of the shortest obstacle-free word to the goal and the grid distance round the zones."""
+    h0 = geo.wrap_angle(start.heading_rad)
+    words = _word_pieces(su.p_start, h0, su.goal, su.goal_heading, params.min_turn_radius_m)
+    word = min((_word_length(w) for w in words), default=0.0)
+    return max(word, float(su.gdist_free[-su.i_lo, -su.j_lo])) if params.obstacle_aware else word
 
 
 def _corridor(segs, origin, grid_m: float, shape, width_m: float, keep_free) -> np.ndarray:
@@ -368,6 +403,15 @@ class _Setup:
             return np.where(np.isfinite(d), d, 10.0 * float(np.hypot(*(ext[1] - ext[0]))))
         return tables.goal_distance(self.field_key, self.goal, make)
 
+    @functools.cached_property
+    def gdist_gaps(self) -> np.ndarray:
+        """gdist_free through the lattice points within GAP_PASS_CELLS cells of free space (ni, nj)
+        [m], cut-off points far (the narrow-gap search)."""
+        ext = self.infl.extent_ne_m
+        d = grid_distance_to_goal(self.free + GAP_PASS_CELLS * self.checker.grid, self.origin, self.checker.grid,
+                                  self.goal)
+        return np.where(np.isfinite(d), d, 10.0 * float(np.hypot(*(ext[1] - ext[0]))))
+
 
 def _setup(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad, params: PlannerParams, t0: float):
     """_Setup for a plan, or a no_path PlanResult naming what is wrong with the input. What depends
@@ -408,7 +452,7 @@ _HEUR_CODE = {"dubins": kernels.HEUR_DUBINS, "euclidean": kernels.HEUR_EUCLIDEAN
 
 
 def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup,
-               avoid: PlanResult | None = None) -> PlanResult:
+               avoid: PlanResult | None = None, through_gaps: bool = False) -> PlanResult:
     """One search (see plan), run by the compiled planner.kernels.search. avoid: a plan whose
     corridor the grid distance closes; the search is then skipped (no_path) unless that grid
     distance at the start is below avoid's cost, and gets at most 1.5 times the expansions
@@ -426,6 +470,14 @@ def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup,
         budget = min(avoid.expansions, int(math.ceil(1.5 * avoid.first_path_expansions)))
         if not params.obstacle_aware or params.heuristic == "thesis":
             return _no_path("no alternative route without the obstacle-aware heuristic", t0)
+    if through_gaps:  # steered through narrow gaps (GAP_PASS_CELLS), when they shorten the route
+        gdist = su.gdist_gaps
+        g0 = gdist[-i_lo, -j_lo]
+        budget = min(budget, GAP_MAX_EXPANSIONS)
+        if not g0 < avoid.cost:
+            return _no_path("no narrow gap shortens the route", t0)
+        gmode = 1
+    elif avoid is not None:
         width = max(2.0 * grid, params.margin_m + grid)
         closed_field = np.where(_corridor(avoid.segments, origin, grid, (ni, nj), width, (p_start, goal)), -1.0, free)
         gdist = grid_distance_to_goal(closed_field, origin, grid, goal)

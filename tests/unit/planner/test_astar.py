@@ -255,8 +255,10 @@ def test_alternative_route_never_costs_more_and_finds_the_other_side():
         assert b.cost <= a.cost + 1e-9
         assert b.expansions > a.expansions  # the second search ran (its count is included)
         assert 0 < a.first_path_expansions < a.expansions  # the rest polished the first path
-        # the second search's budget: 1.5 x the first one's expansions to its first path, + a batch
-        assert b.expansions - a.expansions <= math.ceil(1.5 * a.first_path_expansions) + PARAMS.batch
+        # the second search's budget: 1.5 x the first one's expansions to its first path, + a batch;
+        # the narrow-gap search's: GAP_MAX_EXPANSIONS + a batch
+        extra = math.ceil(1.5 * a.first_path_expansions) + astar.GAP_MAX_EXPANSIONS + 2 * PARAMS.batch
+        assert b.expansions - a.expansions <= extra
         gains.append(a.cost - b.cost)
     assert max(gains) > 0.05 * 1000.0  # > 50 m of cost on at least one 1 km map
 
@@ -346,3 +348,31 @@ def test_start_fan_turns_tightly_where_the_lattice_cannot():
         assert b.cost < a.cost - 30.0 and b.length_m < a.length_m - 30.0
         s0, s1 = b.segments[0], b.segments[1]
         assert s0.kind == "arc" and abs(abs(s0.radius_m) - PARAMS.min_turn_radius_m) < 1e-9 and s1.kind == "line"
+
+
+def _hard_case(seed):
+    """A map of benchmarks/planner.py's harder family (issue 19)."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[3] / "benchmarks" / "planner.py"
+    spec = importlib.util.spec_from_file_location("benchmark_planner", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod.hard_case(seed, PlannerParams(max_expansions=10_000))
+
+
+@pytest.mark.parametrize("seed, bitstar_m", [(134, 990.48), (100, 1195.07)])
+def test_the_narrow_gap_search_flies_through_gaps_the_grid_shuts(seed, bitstar_m, monkeypatch):
+    """GIVEN harder-benchmark maps whose shortest route passes a gap between zones that holds no free
+    lattice point (OMPL BIT* given 5 s found bitstar_m at k_phi 0) WHEN planned THEN the plan is within
+    3 % of BIT*'s length, valid, and without the narrow-gap search it goes round the other way, more
+    than 5 % longer."""
+    world, start, goal, gh, _ = _hard_case(seed)
+    params = PlannerParams(max_expansions=10_000, k_phi_m_per_rad=0.0)
+    r = plan(world, start, goal, gh, params)
+    _check_path(world, start, goal, gh, r)
+    assert r.length_m <= 1.03 * bitstar_m
+    monkeypatch.setattr(astar, "GAP_TRIGGER", math.inf)
+    blind = plan(world, start, goal, gh, params)
+    assert blind.status == "ok" and blind.length_m > 1.05 * bitstar_m

@@ -196,6 +196,26 @@ def sideslip_equation(model: dict, sideslip_row: str, source: str | Path = "mode
     return a, b
 
 
+def surrogate_matrices(sideslip_row: str = "physical", model_path: str | Path | None = None,
+                       model: dict | None = None) -> dict:
+    """The continuous linear model LinearPlant(model_path/model, sideslip_row=...) flies, in the
+    identified model's states and thesis input units: {"A_long": (4, 4) over [V, alpha, theta, q],
+    "B_long": (4, 2) per [throttle gf, elevator rad], "A_lat": (4, 4) over [beta, phi, p, r],
+    "B_lat": (4, 2) per [aileron (thesis sign), rudder] rad, "sideslip_row": ...}. Its modes are
+    sim.model_id.fit.modes(A_long, A_lat) (benchmarks/surrogate.py prints them against the
+    identified model's). Raises ValueError as LinearPlant does."""
+    source: str | Path = "model"
+    if model is None:
+        source = Path(model_path) if model_path is not None else _IDENTIFIED_YAML
+        model = _load_model(Path(source))
+    a_lat = np.array(model["lateral"]["A"], dtype=float)
+    b_lat = np.array(model["lateral"]["B"], dtype=float)
+    a_lat[0], b_lat[0] = sideslip_equation(model, sideslip_row, source)
+    return {"A_long": np.array(model["longitudinal"]["A"], dtype=float),
+            "B_long": np.array(model["longitudinal"]["B"], dtype=float),
+            "A_lat": a_lat, "B_lat": b_lat, "sideslip_row": sideslip_row}
+
+
 def _zoh(a: np.ndarray, b: np.ndarray, dt_s: float) -> tuple[tuple[float, ...], ...]:
     """Zero-order-hold discretisation as rows [Ad | Bd] of plain floats."""
     n, m = b.shape

@@ -26,6 +26,7 @@ from skyscout.sim.plants.linear.plant import (
     LinearPlantBatch,
     _aero_properties,
     one_g_stall_airspeed_mps,
+    surrogate_matrices,
 )
 
 DT_S = 0.02
@@ -494,3 +495,19 @@ def test_batch_steps_only_the_rows_given_and_leaves_the_others():
         part.step(np.zeros((n, 4)), None, None, DT_S, rows=[5])
     with pytest.raises(ValueError, match=r"out must be a C-contiguous float64 \(5, 19\) array"):
         part.step(np.zeros((n, 4)), None, None, DT_S, out=np.zeros((4, 19)))
+
+
+@pytest.mark.parametrize("sideslip_row", ["physical", "identified"])
+def test_surrogate_matrices_are_the_ones_the_plant_flies(sideslip_row):
+    # GIVEN a plant and the public surrogate_matrices() for the same sideslip row
+    plant = LinearPlant(sideslip_row=sideslip_row)
+    m = surrogate_matrices(sideslip_row)
+    sign = _model()["input_sign_to_project"]
+    # THEN its A matrices are the plant's exactly, its B the plant's in thesis signs and units
+    np.testing.assert_array_equal(m["A_long"], plant.a_lon)
+    np.testing.assert_array_equal(m["A_lat"], plant.a_lat)
+    np.testing.assert_array_equal(m["B_lat"] * [sign["aileron"], sign["rudder"]], plant.b_lat[:, :2])
+    np.testing.assert_array_equal(m["B_long"][:, 1] * sign["elevator"], plant.b_lon[:, 1])
+    assert m["sideslip_row"] == sideslip_row
+    with pytest.raises(ValueError, match="sideslip_row must be one of"):
+        surrogate_matrices("thesis")

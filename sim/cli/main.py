@@ -173,6 +173,12 @@ def _build_parser() -> argparse.ArgumentParser:
     ca.add_argument("--batch", type=_batch, default=None, metavar="N",
                     help="linear-surrogate runs a worker flies in one lockstep batch, each exactly as alone (default "
                          "64; 1: one by one); a batch that fails has its runs flown again one by one")
+    ca.add_argument("--compare-plants", action="store_true",
+                    help="fly every run (drawn once: the same seed and dispersions) on the linear surrogate and on "
+                         "JSBSim, into DIR/linear and DIR/jsbsim (a plant the campaign sets or draws is overridden), "
+                         "and compare them run by run: verdict agreement, XTE and clearance percentiles side by side, "
+                         "the runs that disagree (DIR/compare.json, DIR/compare.csv); DIR defaults to "
+                         "out/campaigns/<name>-compare-plants")
 
     rp = _command(sub, "replay", "fly run I of a campaign again, bit for bit, from the campaign folder alone")
     rp.add_argument("dir", type=Path, metavar="DIR", help="the campaign folder (it holds manifest.json)")

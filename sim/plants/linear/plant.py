@@ -79,6 +79,19 @@ Formulation (exact over one step for the linear part, trapezoidal for the naviga
   moments were fitted to the identified model's doublet responses, sideslip row included, so the
   small-doublet responses are closer with "identified": rudder 3-2-1-1 roll rate NRMSE 1 % vs 7 %.)
 
+  Modes against cross-track error (issue 14; benchmarks/surrogate.py measures both). The identified
+  lateral modes (roll 10.63 1/s, Dutch roll 6.10 rad/s / 0.36, spiral 0.38 1/s) belong to its
+  sideslip row: the characteristic polynomial is affine in row 0, so with the identified moment
+  rows only that row (Y_beta = 0, -1.63 on r) gives them. With Y_beta = 0 a steady turn
+  (beta_dot = 0, p ~ 0) is held at r = 0.7231 / 1.6319 phi = 0.44 phi, 59 % of a coordinated turn's
+  g cos(theta0) phi / (V0 cos(alpha0)) = 0.75 phi, and the guidance banks further to turn: 1.4-1.9x
+  JSBSim's XTE on the shipped maps. The physical row flies within ~13 % RMS of JSBSim but its
+  hybrid's modes are roll 7.81 (-27 %), Dutch roll 6.53 / 0.60, spiral 0.46 (+22 %). Correcting only
+  the kinematic terms (g cos(theta0) / V0, p sin(alpha0) - r cos(alpha0), the Euler phi row
+  phi_dot = p + tan(theta0) r) holds neither target (roll -26..-30 %, Dutch-roll damping +0.24..+0.27;
+  the identified row's aerodynamic side force on r is what its modes need): "physical" stays the
+  default, chosen for the closed loop a campaign judges.
+
 Implementation: one compiled kernel (_advance, numba @njit) advances one aircraft's state vector
 (layout S_*) by a step; LinearPlant calls it for one aircraft and LinearPlantBatch for N aircraft in
 lockstep (Monte-Carlo), so both run the same arithmetic. Without numba the kernel runs as plain

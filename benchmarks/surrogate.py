@@ -11,7 +11,9 @@
 JSBSim is the aircraft in aircraft/skyscout as it is now: re-run this after the airframe changes
 (and after `python -m skyscout.sim.model_id.refit --write` refreshes identified.yaml's
 physical_sideslip_row from it). Scenarios without a cross-track error (mission 1) are left out.
-Run: python benchmarks/surrogate.py [--rows physical identified] [--what-if] [--scenarios NAME ...]
+--fitted adds the JSBSim aircraft's own linearisation (every row, not only the sideslip one) as a
+surrogate, for comparison: it is the fitted model, not the identified one.
+Run: python benchmarks/surrogate.py [--rows physical identified] [--what-if] [--fitted] [--scenarios NAME ...]
 """
 
 from __future__ import annotations
@@ -67,7 +69,15 @@ def _what_if_model(model: dict, a_lat, b_lat) -> dict:
     return doc
 
 
-def mode_table(rows: list[str], what_if: bool) -> list[str]:
+def _fitted_model() -> dict:
+    """The JSBSim Skyscout linearised at the identified trim, every row (runs JSBSim): the surrogate
+    a LinearPlant(model=...) of it would be (sim.model_id.fidelity.jsbsim_linearised_model)."""
+    from skyscout.sim.model_id.fidelity import jsbsim_linearised_model
+
+    return jsbsim_linearised_model()
+
+
+def mode_table(rows: list[str], what_if: bool, fitted: dict | None = None) -> list[str]:
     from skyscout.sim.model_id import fit
     from skyscout.sim.plants.linear.plant import _IDENTIFIED_YAML, _load_model, surrogate_matrices
 
@@ -78,6 +88,9 @@ def mode_table(rows: list[str], what_if: bool) -> list[str]:
     mats = {k: (m["A_long"], m["A_lat"]) for k, m in cases.items()}
     if what_if:
         mats.update({f"what-if: {k}": (a_long, a) for k, (a, _) in _what_if_rows(model).items()})
+    if fitted is not None:
+        f = surrogate_matrices("identified", model=fitted)
+        mats["fitted JSBSim linearisation (all rows)"] = (f["A_long"], f["A_lat"])
     lines = ["Surrogate modes against identified.yaml (targets: 10 % in wn and 1/tau, 0.05 in zeta)",
              f"{'model':52s}" + "".join(f"{label:>14s}" for *_, label in MODE_KEYS) + "  within"]
     lines.append(f"{'identified (identified.yaml modes)':52s}"
@@ -116,7 +129,7 @@ def _xte(sc, plant: str, model: dict | None = None) -> tuple[float, float]:
     return float(m.get("xte_rms_m", math.nan)), float(m.get("xte_max_m", math.nan))
 
 
-def xte_table(rows: list[str], names: list[str] | None, what_if: bool) -> list[str]:
+def xte_table(rows: list[str], names: list[str] | None, what_if: bool, fitted: dict | None = None) -> list[str]:
     from skyscout.sim.config.scenario import load_scenario
     from skyscout.sim.plants.linear.plant import _IDENTIFIED_YAML, _load_model
 
@@ -125,6 +138,8 @@ def xte_table(rows: list[str], names: list[str] | None, what_if: bool) -> list[s
     if what_if:
         whatifs = _what_if_rows(model).values()
         cases.update({f"w{i}": _what_if_model(model, a, b) for i, (a, b) in enumerate(whatifs, 1)})
+    if fitted is not None:
+        cases["fitted"] = fitted
 
     files = sorted((ROOT / "scenarios").glob("*.yaml"))
     if names:
@@ -157,13 +172,16 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rows", nargs="+", default=["physical", "identified"], help="sideslip_row values to fly")
     ap.add_argument("--what-if", action="store_true", help="also the modes with only the kinematic terms corrected")
+    ap.add_argument("--fitted", action="store_true",
+                    help="also the JSBSim aircraft's own linearisation, every row (not the identified model)")
     ap.add_argument("--scenarios", nargs="+", default=None, help="scenario names (default: every shipped one)")
     ap.add_argument("--modes-only", action="store_true", help="print the mode table only (no flights)")
     a = ap.parse_args(argv)
-    print("\n".join(mode_table(a.rows, a.what_if)))
+    fitted = _fitted_model() if a.fitted else None
+    print("\n".join(mode_table(a.rows, a.what_if, fitted)))
     if not a.modes_only:
         print()
-        print("\n".join(xte_table(a.rows, a.scenarios, a.what_if)))
+        print("\n".join(xte_table(a.rows, a.scenarios, a.what_if, fitted)))
     return 0
 
 

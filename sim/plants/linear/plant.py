@@ -79,6 +79,19 @@ Formulation (exact over one step for the linear part, trapezoidal for the naviga
   moments were fitted to the identified model's doublet responses, sideslip row included, so the
   small-doublet responses are closer with "identified": rudder 3-2-1-1 roll rate NRMSE 1 % vs 7 %.)
 
+  Modes against cross-track error (issue 14; benchmarks/surrogate.py measures both). The identified
+  lateral modes (roll 10.63 1/s, Dutch roll 6.10 rad/s / 0.36, spiral 0.38 1/s) belong to its
+  sideslip row: the characteristic polynomial is affine in row 0, so with the identified moment
+  rows only that row (Y_beta = 0, -1.63 on r) gives them. With Y_beta = 0 a steady turn
+  (beta_dot = 0, p ~ 0) is held at r = 0.7231 / 1.6319 phi = 0.44 phi, 59 % of a coordinated turn's
+  g cos(theta0) phi / (V0 cos(alpha0)) = 0.75 phi, and the guidance banks further to turn: 1.4-1.9x
+  JSBSim's XTE on the shipped maps. The physical row flies within ~13 % RMS of JSBSim but its
+  hybrid's modes are roll 7.81 (-27 %), Dutch roll 6.53 / 0.60, spiral 0.46 (+22 %). Correcting only
+  the kinematic terms (g cos(theta0) / V0, p sin(alpha0) - r cos(alpha0), the Euler phi row
+  phi_dot = p + tan(theta0) r) holds neither target (roll -26..-30 %, Dutch-roll damping +0.24..+0.27;
+  the identified row's aerodynamic side force on r is what its modes need): "physical" stays the
+  default, chosen for the closed loop a campaign judges.
+
 Implementation: one compiled kernel (_advance, numba @njit) advances one aircraft's state vector
 (layout S_*) by a step; LinearPlant calls it for one aircraft and LinearPlantBatch for N aircraft in
 lockstep (Monte-Carlo), so both run the same arithmetic. Without numba the kernel runs as plain
@@ -194,6 +207,26 @@ def sideslip_equation(model: dict, sideslip_row: str, source: str | Path = "mode
         raise ValueError(f"{source}: {PHYSICAL_SIDESLIP_KEY} needs A: 4 and B: 2 finite numbers "
                          f"(got A {sec['A']!r}, B {sec['B']!r}); regenerate it with `{REGENERATE_CMD}`")
     return a, b
+
+
+def surrogate_matrices(sideslip_row: str = "physical", model_path: str | Path | None = None,
+                       model: dict | None = None) -> dict:
+    """The continuous linear model LinearPlant(model_path/model, sideslip_row=...) flies, in the
+    identified model's states and thesis input units: {"A_long": (4, 4) over [V, alpha, theta, q],
+    "B_long": (4, 2) per [throttle gf, elevator rad], "A_lat": (4, 4) over [beta, phi, p, r],
+    "B_lat": (4, 2) per [aileron (thesis sign), rudder] rad, "sideslip_row": ...}. Its modes are
+    sim.model_id.fit.modes(A_long, A_lat) (benchmarks/surrogate.py prints them against the
+    identified model's). Raises ValueError as LinearPlant does."""
+    source: str | Path = "model"
+    if model is None:
+        source = Path(model_path) if model_path is not None else _IDENTIFIED_YAML
+        model = _load_model(Path(source))
+    a_lat = np.array(model["lateral"]["A"], dtype=float)
+    b_lat = np.array(model["lateral"]["B"], dtype=float)
+    a_lat[0], b_lat[0] = sideslip_equation(model, sideslip_row, source)
+    return {"A_long": np.array(model["longitudinal"]["A"], dtype=float),
+            "B_long": np.array(model["longitudinal"]["B"], dtype=float),
+            "A_lat": a_lat, "B_lat": b_lat, "sideslip_row": sideslip_row}
 
 
 def _zoh(a: np.ndarray, b: np.ndarray, dt_s: float) -> tuple[tuple[float, ...], ...]:

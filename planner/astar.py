@@ -209,16 +209,20 @@ GAP_TRIGGER = 1.08
 GAP_MAX_EXPANSIONS = 150  # the third search's budget (tuning half: every shorter plan within 60)
 
 
-def grid_distance_to_goal(free: np.ndarray, origin, grid_m: float, goal) -> np.ndarray:
+def grid_distance_to_goal(free: np.ndarray, origin, grid_m: float, goal, at: tuple[int, int] | None = None):
     """16-connected shortest distance [m] from every lattice point to the goal through lattice
     points that are free (free >= 0), inf where cut off. free (ni, nj) as the lattice field.
 
     Moves: the 8 neighbours and the 8 knight moves (a knight move also needs the two cells its
     line passes between to be free). A straight line is then followed to within 3 %
     (8-connected: 8.2 %): a closer guide, and a tighter ranking of the two sides of a zone.
-    Dijkstra from the goal, compiled (planner.kernels.grid_distance)."""
-    return kernels.grid_distance(np.ascontiguousarray(free, dtype=float), np.ascontiguousarray(origin, dtype=float),
-                                 float(grid_m), np.ascontiguousarray(goal, dtype=float))
+    Dijkstra from the goal, compiled (planner.kernels.grid_distance). at (i, j): only that lattice
+    point's distance is returned (a float; the search towards it stops there)."""
+    free = np.ascontiguousarray(free, dtype=float)
+    target = -1 if at is None else int(at[0]) * free.shape[1] + int(at[1])
+    d = kernels.grid_distance(free, np.ascontiguousarray(origin, dtype=float), float(grid_m),
+                              np.ascontiguousarray(goal, dtype=float), target)
+    return d if at is None else float(d[at[0], at[1]])
 
 
 def _no_path(reason, t0, expansions=0, expanded=None, planner="modified") -> PlanResult:
@@ -341,11 +345,17 @@ def _plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | N
 
 def _length_bound(su: _Setup, start: Pose2D, params: PlannerParams) -> float:
     """A lower bound [m] (to the grid's few per cent) on any plan's length from the start pose: the
-    larger of the shortest obstacle-free word to the goal and the grid distance round the zones."""
+    larger of the shortest obstacle-free word to the goal and the grid distance round the zones
+    through the narrow gaps too (GAP_PASS_CELLS; the grid of free points alone would put a route
+    through a gap it shuts too far), queried at the start only."""
     h0 = geo.wrap_angle(start.heading_rad)
     words = _word_pieces(su.p_start, h0, su.goal, su.goal_heading, params.min_turn_radius_m)
     word = min((_word_length(w) for w in words), default=0.0)
-    return max(word, float(su.gdist_free[-su.i_lo, -su.j_lo])) if params.obstacle_aware else word
+    if not params.obstacle_aware:
+        return word
+    grid = su.checker.grid
+    return max(word, grid_distance_to_goal(su.free + GAP_PASS_CELLS * grid, su.origin, grid, su.goal,
+                                           at=(-su.i_lo, -su.j_lo)))
 
 
 def _corridor(segs, origin, grid_m: float, shape, width_m: float, keep_free) -> np.ndarray:

@@ -574,7 +574,7 @@ def _pop_min(heap, pos, dist, size):
 
 
 @njit(cache=True, nogil=True)
-def grid_distance(free, origin, grid_m, goal):
+def grid_distance(free, origin, grid_m, goal, target=-1):
     """16-connected shortest distance [m] from every lattice point to the goal through lattice
     points with free >= 0 (inf where cut off): the graph of astar.grid_distance_to_goal (the 8
     neighbours and the 8 knight moves, a knight move also needing the two cells its line passes
@@ -582,7 +582,11 @@ def grid_distance(free, origin, grid_m, goal):
 
     Dijkstra on an indexed heap (each point in it once, its key lowered in place): each distance
     is the least of its neighbours' settled distances plus the move, whatever the order of ties,
-    so the same as with a heap of stale entries (the reference), ~2x faster."""
+    so the same as with a heap of stale entries (the reference), ~2x faster.
+
+    target >= 0 (a flat lattice index i * nj + j): only that point's distance is wanted; the search
+    is then A* towards it (keys plus the straight distance to it, a lower bound: no move is shorter
+    than its displacement) and stops when it is settled; the other entries are upper bounds."""
     ni, nj = free.shape
     n = ni * nj
     ok = np.empty(n, dtype=np.bool_)
@@ -590,6 +594,8 @@ def grid_distance(free, origin, grid_m, goal):
         for j in range(nj):
             ok[i * nj + j] = free[i, j] >= 0
     dist = np.full(n, np.inf)
+    key = dist if target < 0 else np.full(n, np.inf)  # the heap's order: dist (+ the A* bound)
+    ti, tj = (target // nj, target % nj) if target >= 0 else (0, 0)
     done = np.zeros(n, dtype=np.bool_)
     heap = np.empty(n, dtype=np.int64)
     pos = np.full(n, -1, dtype=np.int64)
@@ -606,14 +612,18 @@ def grid_distance(free, origin, grid_m, goal):
                 v = i * nj + j
                 if d < dist[v]:
                     dist[v] = d
+                    if target >= 0:
+                        key[v] = d + grid_m * math.hypot(i - ti, j - tj)
                     if pos[v] < 0:
                         heap[size] = v
                         pos[v] = size
                         size += 1
-                    _sift_up(heap, pos, dist, pos[v])
+                    _sift_up(heap, pos, key, pos[v])
     while size > 0:
-        u, size = _pop_min(heap, pos, dist, size)
+        u, size = _pop_min(heap, pos, key, size)
         done[u] = True
+        if u == target:
+            break
         d = dist[u]
         ui, uj = u // nj, u % nj
         for m in range(16):
@@ -634,11 +644,13 @@ def grid_distance(free, origin, grid_m, goal):
             nd = d + w[m]
             if nd < dist[v]:
                 dist[v] = nd
+                if target >= 0:
+                    key[v] = nd + grid_m * math.hypot(vi - ti, vj - tj)
                 if pos[v] < 0:
                     heap[size] = v
                     pos[v] = size
                     size += 1
-                _sift_up(heap, pos, dist, pos[v])
+                _sift_up(heap, pos, key, pos[v])
     return dist.reshape(ni, nj)
 
 
@@ -1478,7 +1490,7 @@ def warm_up() -> None:
     gl = Goal(goal, True, 0.0)
     cheaper_clear_word(0.0, 0.0, 0.0, 0.0, gl, True, 0.0, math.inf, turn, lat, zones)
     point_lengths_lower_bound(pts, chi, goal, 60.0)
-    gd = grid_distance(free, np.zeros(2), 20.0, goal)
+    gd = grid_distance(free, np.zeros(2), 20.0, goal, -1)
     succ = Successors(
         np.array([[1, 0]], dtype=np.int64), np.zeros(1, dtype=np.int64), np.ones(1, dtype=np.int64), 1, 1.5, 2
     )

@@ -197,6 +197,25 @@ def test_grid_distance_equals_the_lazy_heap_dijkstra_bit_for_bit(seed):
         np.testing.assert_array_equal(got, _lazy_heap_grid_distance(fast.free, fast.origin, fast.grid, goal))
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_grid_distance_at_one_point_equals_the_whole_field(seed):
+    """GIVEN seeded maps, goals and 40 lattice points each (reached and cut off) WHEN only one point's
+    distance is asked (A* towards it, stopped there) THEN it equals the whole field's entry there."""
+    rng = np.random.default_rng(70 + seed)
+    _, fast, lat = _checker(random_map(rng, n_zones=8))
+    ni, nj = fast.free.shape
+    goal = lat[rng.choice(np.nonzero(fast.free.ravel() >= 20.0)[0])] + rng.uniform(-9.0, 9.0, 2)
+    field = kernels.grid_distance(fast.free, fast.origin, fast.grid, goal, -1)
+    seen = set()
+    for t in rng.choice(ni * nj, 40, replace=False):
+        one = kernels.grid_distance(fast.free, fast.origin, fast.grid, goal, int(t))
+        want = field.ravel()[t]
+        got = one.ravel()[t]
+        assert got == want or abs(got - want) <= 1e-9 * want, (t, got, want)
+        seen.add(bool(np.isfinite(want)))
+    assert seen == {True, False}
+
+
 def test_dubins_lengths_equal_geometry():
     rng = np.random.default_rng(11)
     pts = rng.uniform(0.0, 400.0, (300, 2))

@@ -184,7 +184,9 @@ class PlannerParams:
     obstacle_aware takes the heuristic as the max with the 8-connected grid distance to the goal
     around the inflated zones (not a strict lower bound); polish_expansions how many more nodes
     are expanded after the first complete path, looking for a cheaper one (nodes that cannot
-    beat it are pruned; the time limit also ends it);
+    beat it are pruned; the time limit also ends it; 100, chosen on the tuning half of
+    benchmarks/planner.py --hard: the same lengths against BIT* as 200 (ratio mean 0.9962, max
+    1.027) with 41 % fewer expansions at the median, 50 lost one map by 12 %);
     batch how many open nodes are expanded together in one vectorised pass (1 = plain A*);
     shortcut_tries how many of the farthest chains the shortcut pass tries from each pose;
     alternative_route a second search round the other side of the first route's corridor when
@@ -212,7 +214,7 @@ class PlannerParams:
     heuristic_weight: float = 1.3
     obstacle_aware: bool = True
     shortcut_tries: int = 3
-    polish_expansions: int = 200
+    polish_expansions: int = 100
     max_expansions: int | None = None  # deterministic work budget; time_limit_s is then a hard cap (simulation)
     batch: int = 4
     alternative_route: bool = True

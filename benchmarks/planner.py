@@ -428,8 +428,8 @@ HARD_TARGETS = {"time_ms_p50": "<= 5 (a map's first plan)", "time_ms_p95": "<= 2
 def hard_benchmark(args, params: PlannerParams) -> int:
     """--hard: the harder family (hard_case) on 2 x args.hard_maps seeds, the tuning half (even seeds) and
     the held-out half (odd seeds) reported apart; BIT* on args.bit_maps maps of each half (all: None)."""
-    n = args.hard_maps
-    halves = {"tuning": list(range(0, 2 * n, 2)), "held-out": list(range(1, 2 * n, 2))}
+    n, s0 = args.hard_maps, 2 * (args.hard_first_seed // 2)
+    halves = {"tuning": list(range(s0, s0 + 2 * n, 2)), "held-out": list(range(s0 + 1, s0 + 2 * n, 2))}
     nb = n if args.bit_maps is None else min(args.bit_maps, n)
     cache = _bit_cache(args)
     load0 = os.getloadavg()[0]
@@ -439,11 +439,12 @@ def hard_benchmark(args, params: PlannerParams) -> int:
         _save_bit_cache(cache)
     summ = {name: hard_summary(r) for name, r in rows.items()}
     load1 = os.getloadavg()[0]
-    lines = [f"Harder maps (issue 19): {n} + {n} seeded 1 km maps, a third corridor maps (walls with one gap of "
-             f"1-3 turn radii), goal headings on half; plan time as the plan document reports it, a map's first "
-             f"plan (its tables dropped before), median of {args.repeats} rounds alternated with the k_phi 0 plan; "
-             f"budget {params.max_expansions} expansions; length at k_phi 0 against BIT* given {args.bit_time:g} s "
-             f"of CPU. 1-min load average {load0:.1f} -> {load1:.1f} on {os.cpu_count()} CPUs.", "",
+    lines = [f"Harder maps (issue 19): {n} + {n} seeded 1 km maps (seeds {s0}-{s0 + 2 * n - 1}), a third corridor "
+             f"maps (walls with one gap of 1-3 turn radii), goal headings on half; plan time as the plan "
+             f"document reports it, a map's first plan (its tables dropped before), median of {args.repeats} "
+             f"rounds alternated with the k_phi 0 plan; budget {params.max_expansions} expansions; length at "
+             f"k_phi 0 against BIT* given {args.bit_time:g} s of CPU. 1-min load average {load0:.1f} -> "
+             f"{load1:.1f} on {os.cpu_count()} CPUs.", "",
              "| metric | tuning half (even seeds) | held-out half (odd seeds) | target |", "|---|---|---|---|"]
     for k in summ["tuning"]:
         a, b = summ["tuning"][k], summ["held-out"][k]
@@ -486,6 +487,8 @@ def main(argv=None) -> int:
     ap.add_argument("--hard", action="store_true",
                     help="only the harder family: corridor and scattered maps, tuning and held-out halves")
     ap.add_argument("--hard-maps", type=int, default=100, help="maps per half of the harder family")
+    ap.add_argument("--hard-first-seed", type=int, default=0,
+                    help="first seed of the harder family (even; e.g. 200: a fresh set of both halves)")
     ap.add_argument("--repeats", type=int, default=3, help="plans per map whose median time is reported (--hard)")
     ap.add_argument("--bit-fresh", action="store_true",
                     help="recompute BIT* (kept per map in results/planner_bitstar.json)")

@@ -207,6 +207,7 @@ def _heuristic(kind, pts, chi, roll, goal, goal_heading, params) -> np.ndarray:
 GAP_PASS_CELLS = 0.5
 GAP_TRIGGER = 1.08
 GAP_MAX_EXPANSIONS = 150  # the third search's budget (tuning half: every shorter plan within 60)
+FIRST_SHARE = 0.5  # of a work budget, the first search's; the rest is the narrow-gap rescue's (_rescue)
 
 
 def grid_distance_to_goal(free: np.ndarray, origin, grid_m: float, goal, at: tuple[int, int] | None = None):
@@ -317,7 +318,9 @@ def _plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | N
     su = _setup(world, start, goal_ne_m, goal_heading_rad, params, t0)
     if isinstance(su, PlanResult):
         return su
-    first = _plan_once(start, params, t0, su)
+    first = _plan_once(start, _first_share(params), t0, su)
+    if first.status != "ok" and first.reason.startswith("work limit") and _gap_search_possible(params):
+        return _rescue(start, params, t0, su, first)
     if first.status != "ok" or not params.alternative_route or first.expansions <= 1:
         return first
     # no polish: it refines within one side, and the second search only has to show the other
@@ -341,6 +344,34 @@ def _plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | N
     expanded = seen[0] if len(seen) == 1 else (np.vstack(seen) if seen else None)
     return dataclasses.replace(best, plan_time_s=time.perf_counter() - t0,
                                expansions=sum(r.expansions for r in runs), expanded_ne_m=expanded)
+
+
+def _first_share(params: PlannerParams) -> PlannerParams:
+    """The first search's settings: FIRST_SHARE of the work budget, the rest kept for the others."""
+    if params.max_expansions is None or not _gap_search_possible(params):
+        return params
+    return dataclasses.replace(params, max_expansions=max(1, int(FIRST_SHARE * params.max_expansions)))
+
+
+def _gap_search_possible(params: PlannerParams) -> bool:
+    return params.obstacle_aware and params.heuristic != "thesis" and params.max_expansions is not None
+
+
+def _rescue(start: Pose2D, params: PlannerParams, t0: float, su: _Setup, first: PlanResult) -> PlanResult:
+    """The first search spent its share of the budget without a path: the narrow-gap search gets the
+    rest (a route through gaps the grid of free points shuts was what it lacked on the harder
+    benchmark's one such map: 10,000 expansions without a path, then 169 through the gaps)."""
+    left = params.max_expansions - first.expansions
+    if left <= 0:  # the first search's last batch took it all
+        return _no_path(f"work limit {params.max_expansions} expansions reached", t0, first.expansions,
+                        first.expanded_ne_m)
+    gaps = _plan_once(start, dataclasses.replace(params, max_expansions=left), t0, su, through_gaps=True)
+    total = first.expansions + gaps.expansions
+    if gaps.status == "ok":
+        return dataclasses.replace(gaps, plan_time_s=time.perf_counter() - t0, expansions=total)
+    seen = [r.expanded_ne_m for r in (first, gaps) if r.expanded_ne_m is not None]
+    expanded = seen[0] if len(seen) == 1 else (np.vstack(seen) if seen else None)
+    return _no_path(f"work limit {params.max_expansions} expansions reached", t0, total, expanded)
 
 
 def _length_bound(su: _Setup, start: Pose2D, params: PlannerParams) -> float:
@@ -480,12 +511,15 @@ def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup,
         budget = min(avoid.expansions, int(math.ceil(1.5 * avoid.first_path_expansions)))
         if not params.obstacle_aware or params.heuristic == "thesis":
             return _no_path("no alternative route without the obstacle-aware heuristic", t0)
-    if through_gaps:  # steered through narrow gaps (GAP_PASS_CELLS), when they shorten the route
+    if through_gaps:  # steered through narrow gaps (GAP_PASS_CELLS): shorter, or any route (rescue)
         gdist = su.gdist_gaps
         g0 = gdist[-i_lo, -j_lo]
-        budget = min(budget, GAP_MAX_EXPANSIONS)
-        if not g0 < avoid.cost:
-            return _no_path("no narrow gap shortens the route", t0)
+        if avoid is not None:
+            budget = min(budget, GAP_MAX_EXPANSIONS)
+            if not g0 < avoid.cost:
+                return _no_path("no narrow gap shortens the route", t0)
+        elif not g0 < far:
+            return _no_path("no collision-free flyable path: the goal is cut off through the gaps too", t0)
         gmode = 1
     elif avoid is not None:
         width = max(2.0 * grid, params.margin_m + grid)

@@ -376,3 +376,20 @@ def test_the_narrow_gap_search_flies_through_gaps_the_grid_shuts(seed, bitstar_m
     monkeypatch.setattr(astar, "GAP_TRIGGER", math.inf)
     blind = plan(world, start, goal, gh, params)
     assert blind.status == "ok" and blind.length_m > 1.05 * bitstar_m
+
+
+def test_a_budget_spent_without_a_path_is_rescued_through_the_narrow_gaps(monkeypatch):
+    """GIVEN the harder-benchmark corridor map whose gaps hold circles (BIT* given 5 s: 1251.0 m) WHEN
+    planned within the take-off budget (10,000 expansions) THEN the narrow-gap search finds a valid plan
+    within 3 % of BIT*'s length with the half the first search left it, where the first search alone
+    spends the whole budget without a path."""
+    world, start, goal, gh, kind = _hard_case(192)
+    assert kind == "corridor"
+    params = PlannerParams(max_expansions=10_000, k_phi_m_per_rad=0.0)
+    r = plan(world, start, goal, gh, params)
+    _check_path(world, start, goal, gh, r)
+    assert r.length_m <= 1.03 * 1251.0 and r.expansions <= 10_000 + 2 * params.batch
+    monkeypatch.setattr(astar, "FIRST_SHARE", 1.0)
+    monkeypatch.setattr(astar, "_gap_search_possible", lambda p: False)
+    alone = plan(world, start, goal, gh, params)
+    assert alone.status == "no_path" and alone.reason.startswith("work limit 10000 expansions")

@@ -24,7 +24,7 @@ import numpy as np  # noqa: E402
 
 from skyscout.sim.core.plant import CALM, AirSample, InitialCondition  # noqa: E402
 from skyscout.sim.model_id import fidelity  # noqa: E402
-from skyscout.sim.plants.jsbsim.linearize import linearize, linearize_builtin  # noqa: E402
+from skyscout.sim.plants.jsbsim.linearize import linearize  # noqa: E402
 from skyscout.sim.plants.jsbsim.plant import JsbsimPlant  # noqa: E402
 from skyscout.sim.plants.jsbsim.trim import TrimTarget, trim_fdm  # noqa: E402
 
@@ -65,16 +65,12 @@ def reset_ms() -> float:
     return (time.perf_counter() - t0) * 1e3
 
 
-def linearize_ms(builtin: bool) -> float:
+def linearize_ms() -> float:
     p = JsbsimPlant()
     p.reset(IC)
     tp = trim_fdm(p.fdm, TrimTarget(13.0))
     t0 = time.perf_counter()
-    if builtin:
-        p.fdm.run()
-        linearize_builtin(p.fdm)
-    else:
-        linearize(p.fdm, tp)
+    linearize(p.fdm, tp)
     return (time.perf_counter() - t0) * 1e3
 
 
@@ -96,8 +92,7 @@ def main() -> None:
         "load_avg_1min": os.getloadavg()[0],
         "bare_us_per_20ms": bare, "step_us_calm": st, "step_us_wind": stw,
         "step_over_bare": bare / st, "step_rtf": CONTROL_DT_S * 1e6 / st, "bare_rtf": CONTROL_DT_S * 1e6 / bare,
-        "reset_ms": _med(reset_ms, a.repeat), "linearize_fd_ms": _med(lambda: linearize_ms(False), a.repeat),
-        "linearize_fglinearization_ms": _med(lambda: linearize_ms(True), a.repeat),
+        "reset_ms": _med(reset_ms, a.repeat), "linearize_fd_ms": _med(linearize_ms, a.repeat),
         "fidelity_s": _med(fidelity_s, max(1, a.repeat // 2)),
     }
     rows = [
@@ -107,7 +102,6 @@ def main() -> None:
         ("plant.step rate / bare stepping", f"{bare / st:.2f}", ">= 0.50", "ok" if bare / st >= 0.5 else "SHORT"),
         ("reset (new FDM + least-squares trim)", f"{res['reset_ms']:.1f} ms", "-", ""),
         ("linearise, finite differences", f"{res['linearize_fd_ms']:.2f} ms", "-", ""),
-        ("linearise, FGLinearization", f"{res['linearize_fglinearization_ms']:.1f} ms", "-", ""),
         ("skyscout.sim.model_id.fidelity.run (no files)", f"{res['fidelity_s']:.1f} s", "< 30 s",
          "ok" if res["fidelity_s"] < 30 else "SHORT"),
     ]

@@ -63,9 +63,9 @@
   -->
   <mass_balance>
     <!-- FIT-BEGIN inertia -->
-    <ixx unit="KG*M2"> 0.10351509 </ixx>
-    <iyy unit="KG*M2"> 0.068225826 </iyy>
-    <izz unit="KG*M2"> 0.14597978 </izz>
+    <ixx unit="KG*M2"> 0.10351122 </ixx>
+    <iyy unit="KG*M2"> 0.0679801 </iyy>
+    <izz unit="KG*M2"> 0.14576762 </izz>
     <ixz unit="KG*M2"> -0.008 </ixz>
     <!-- FIT-END inertia -->
     <emptywt unit="KG"> 1.230 </emptywt>
@@ -114,17 +114,20 @@
   </ground_reactions>
 
   <!--
-    Electric motor driving a direct thruster: thrust_lbf = 0.73756 * watts * throttle, no rpm
-    state, so FGTrim does not meet the small-propeller rpm oscillation (notes/jsbsim.md).
-    2.3913 W -> 1.7637 lbf = 7.845 N = 800 gf at full throttle (identified.yaml
-    throttle_gf_per_norm). Thrust is constant with airspeed, as the identified model (X_V = 0
-    at constant throttle) has it. Thrust line through the CG along the body x axis.
+    Electric motor (Engines/skyscout_motor.xml, FGElectric, 104.6 W shaft power at full throttle)
+    driving the APC 10x7E pusher propeller (Engines/apc_10x7e.xml, FGPropeller with the UIUC
+    Propeller Data Site C_T(J), C_P(J) tables): 800 gf static thrust at full throttle at 100 m
+    (identified.yaml throttle_gf_per_norm); the thrust falls with airspeed as the tables say
+    (5.4 N at 13 m/s, 3.7 N at 20 m/s at full throttle). Pusher: the propeller sits behind the CG,
+    thrust along the body x axis, the thrust line zT above the CG (fitted, sim/model_id/fit.py).
+    The propeller's reaction torque (P / omega, ~0.05 N m at cruise) rolls the aircraft left: the
+    trims hold it with a little right aileron.
   -->
   <propulsion>
     <engine file="skyscout_motor">
       <feed>0</feed>
-      <thruster file="skyscout_direct">
-        <location unit="M"> <x> 0.45 </x> <y> 0.0 </y> <z> 0.062901718 </z> </location>
+      <thruster file="apc_10x7e">
+        <location unit="M"> <x> 0.45 </x> <y> 0.0 </y> <z> 0.067464361 </z> </location>
         <orient unit="DEG"> <roll> 0.0 </roll> <pitch> 0.0 </pitch> <yaw> 0.0 </yaw> </orient>
       </thruster>
     </engine>
@@ -213,32 +216,32 @@
          [-5, 20] deg has the same wdot sign at both ends at 10 m/s -->
     <alphalimits unit="DEG"> <min> -5.0 </min> <max> 14.0 </max> </alphalimits>
     <!-- FIT-BEGIN aero -->
-    <property value="0.1">skyscout/aero/CL0</property>
-    <property value="4.1171751">skyscout/aero/CLa</property>
+    <property value="0.2356218">skyscout/aero/CL0</property>
+    <property value="4.61">skyscout/aero/CLa</property>
     <property value="2">skyscout/aero/CLq</property>
-    <property value="0.49010936">skyscout/aero/CLde</property>
-    <property value="0.09">skyscout/aero/CD0</property>
-    <property value="0.07">skyscout/aero/K</property>
-    <property value="0.036735963">skyscout/aero/Cm0</property>
-    <property value="-0.321056">skyscout/aero/Cma</property>
-    <property value="-6.5470422">skyscout/aero/Cmq</property>
+    <property value="0.39097873">skyscout/aero/CLde</property>
+    <property value="0.047618927">skyscout/aero/CD0</property>
+    <property value="0.0472">skyscout/aero/K</property>
+    <property value="0.013640633">skyscout/aero/Cm0</property>
+    <property value="-0.32232565">skyscout/aero/Cma</property>
+    <property value="-7.036156">skyscout/aero/Cmq</property>
     <property value="-0.2">skyscout/aero/Cmde</property>
-    <property value="-0.28454646">skyscout/aero/CYb</property>
-    <property value="0.2">skyscout/aero/CYp</property>
-    <property value="2.2988234e-10">skyscout/aero/CYr</property>
-    <property value="0.05">skyscout/aero/CYdr</property>
-    <property value="-0.11116783">skyscout/aero/Clb</property>
+    <property value="-0.43154859">skyscout/aero/CYb</property>
+    <property value="0.19999988">skyscout/aero/CYp</property>
+    <property value="1.0214362e-08">skyscout/aero/CYr</property>
+    <property value="0.050000122">skyscout/aero/CYdr</property>
+    <property value="-0.11089485">skyscout/aero/Clb</property>
     <property value="-0.3">skyscout/aero/Clp</property>
-    <property value="0.14772082">skyscout/aero/Clr</property>
-    <property value="0.099185561">skyscout/aero/Clda</property>
-    <property value="0.023630965">skyscout/aero/Cldr</property>
-    <property value="0.029362579">skyscout/aero/Cnb</property>
+    <property value="0.16032446">skyscout/aero/Clr</property>
+    <property value="0.099129995">skyscout/aero/Clda</property>
+    <property value="0.023840424">skyscout/aero/Cldr</property>
+    <property value="0.029405783">skyscout/aero/Cnb</property>
     <property value="-0.15">skyscout/aero/Cnp</property>
-    <property value="-0.2049701">skyscout/aero/Cnr</property>
-    <property value="0.0175344">skyscout/aero/Cnda</property>
-    <property value="-0.039642318">skyscout/aero/Cndr</property>
+    <property value="-0.20025234">skyscout/aero/Cnr</property>
+    <property value="0.0174838">skyscout/aero/Cnda</property>
+    <property value="-0.039607305">skyscout/aero/Cndr</property>
     <!-- FIT-END aero -->
-    <property value="0.2620">skyscout/aero/alpha_stall_rad</property>
+    <property value="0.2618">skyscout/aero/alpha_stall_rad</property>
     <property value="100.0">skyscout/aero/stall_blend_per_rad</property>
     <property value="0.1000">skyscout/aero/CDb</property>
 

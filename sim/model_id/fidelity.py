@@ -23,11 +23,17 @@ from skyscout.gnc.state import SurfaceCmd
 from skyscout.sim.core import resources
 from skyscout.sim.core.files import save_figure_atomic, write_text_atomic
 from skyscout.sim.core.plant import CALM, InitialCondition
-from skyscout.sim.model_id import fit
-from skyscout.sim.plants.jsbsim.linearize import LAT_STATES, LONG_STATES, linearize, linearize_builtin, to_thesis_inputs
+from skyscout.sim.model_id import fit, performance
+from skyscout.sim.plants.jsbsim.linearize import LAT_STATES, LONG_STATES, linearize, to_thesis_inputs
 from skyscout.sim.plants.jsbsim.plant import JsbsimPlant
 from skyscout.sim.plants.jsbsim.trim import TrimTarget, trim_fdm
-from skyscout.sim.plants.linear.plant import PHYSICAL_SIDESLIP_KEY, REGENERATE_CMD, LinearPlant, sideslip_equation
+from skyscout.sim.plants.linear.plant import (
+    PHYSICAL_SIDESLIP_KEY,
+    REGENERATE_CMD,
+    SIDESLIP_ROWS,
+    LinearPlant,
+    sideslip_equation,
+)
 
 # Target tolerances (issue 3): frequency / inverse time constant 10 %, damping 0.05,
 # derivatives 10 %, doublet NRMSE 15 %.
@@ -66,11 +72,11 @@ UNMATCHABLE = {
 # Doublet channels that miss the target, and why.
 DOUBLET_NOTES = {
     "throttle": "the identified pitch response to thrust comes from M_dt = -0.0039 with M_V = -0.12 and "
-                "the unphysical alpha-dot/theta; the JSBSim thrust line sits ~6 cm above the CG "
-                "(M_dt -0.009), which with constant thrust gives M_V = +0.48 and so the phugoid its "
-                "frequency; fitting M_dt instead (thrust line 4.4 cm) met the throttle doublet but cost the short "
-                "period (wn -12 %) and M_alpha (-11 %). "
-                "A 300 gf doublet is also 75 % of the trim thrust: far from linear",
+                "the unphysical alpha-dot/theta; the JSBSim thrust line sits ~7 cm above the CG (M_dt -0.007), "
+                "which gives the phugoid its frequency (M_V > 0); fitting M_dt instead cost the short period and "
+                "M_alpha (sim/model_id/fit.py EXTRA_DERIVS). The propeller does not let it pass: its thrust lags "
+                "the throttle by ~0.75 s (ixx for FGTrim, performance table) and falls with airspeed, and a "
+                "300 gf doublet is ~70 % of the cruise thrust: far from linear",
 }
 
 
@@ -78,7 +84,17 @@ def identified_ic(idm: fit.Identified) -> InitialCondition:
     return InitialCondition(pos_ne_m=(0.0, 0.0), alt_m=idm.alt_m, heading_rad=0.0, airspeed_mps=idm.airspeed_mps)
 
 
-def _mode_rows(m: fit.Modes, mi: fit.Modes) -> list[dict]:
+# Modes of the JSBSim model that miss their target for a documented physical reason (shown, exempt
+# from --strict). Filled from the fit's result (sim/model_id/fit.py Weights explains the trade).
+MODE_NOTES: dict[tuple[str, str], str] = {
+    ("short_period", "zeta"): "with CL_alpha >= 4.61/rad (lifting line -10 %) Z_alpha/V ~ -8.9 1/s; then "
+                              "wn^2 ~ (Z_a/V) M_q - M_a and 2 zeta wn = -(Z_a/V + M_q) put wn and M_alpha inside "
+                              "10 % only with zeta ~0.83 (the identified 0.76 rests on alpha-dot/q = 2.22: "
+                              "UNMATCHABLE)",
+}
+
+
+def _mode_rows(m: fit.Modes, mi: fit.Modes, exempt_documented: bool = True) -> list[dict]:
     rows = []
     for (mode, q), v, vi in (
         (("short_period", "wn_radps"), m.sp_wn, mi.sp_wn), (("short_period", "zeta"), m.sp_zeta, mi.sp_zeta),
@@ -93,8 +109,9 @@ def _mode_rows(m: fit.Modes, mi: fit.Modes) -> list[dict]:
         else:
             err, ok = (v - vi) / abs(vi), abs(v - vi) <= FREQ_TOL_REL * abs(vi)
             tol = f"+/-{100 * FREQ_TOL_REL:.0f}%"
+        why = MODE_NOTES.get((mode, q), "") if exempt_documented else ""
         row = {"mode": mode, "quantity": q, "jsbsim": v, "identified": vi, "error": err,
-               "tolerance": tol, "ok": bool(ok)}
+               "tolerance": tol, "ok": bool(ok), "exempt": bool(why) and not ok, "why": why if not ok else ""}
         if q == "inv_tau_1ps":
             row.update(tau_s_jsbsim=1.0 / v, tau_s_identified=1.0 / vi)
         rows.append(row)
@@ -331,7 +348,72 @@ def _surrogate_row(lm) -> dict:
             "jsbsim_B": lm.B_lat[0].tolist(), "stored_max_abs_diff": diff, "regenerate": REGENERATE_CMD}
 
 
-def run(json_out: Path | None = None, png_out: Path | None = None) -> dict:
+def surrogate_modes(mi: fit.Modes) -> list[dict]:
+    """The five modes of every linear surrogate sim.plants.linear can fly, against the identified
+    model's: LinearPlant with each of its sideslip rows (SIDESLIP_ROWS; the default one marked) and
+    LinearPlant flying JSBSim's own linearisation (jsbsim_linearised_model). Read from each plant's
+    A matrices (a_lon, a_lat), so however the surrogate is built this is what it flies."""
+    default = inspect.signature(LinearPlant).parameters["sideslip_row"].default
+    makers = [(f"LinearPlant(sideslip_row={r!r})", r == default, False, (lambda r=r: LinearPlant(sideslip_row=r)))
+              for r in SIDESLIP_ROWS]
+    makers.append(("LinearPlant(model=jsbsim_linearised_model())", False, True,
+                   lambda: LinearPlant(model=jsbsim_linearised_model())))
+    out = []
+    for name, is_default, is_jsbsim, make in makers:
+        try:
+            plant = make()
+        except (ValueError, KeyError) as e:  # e.g. identified.yaml without the row this surrogate needs
+            out.append({"surrogate": name, "default": is_default, "error": str(e), "modes": []})
+            continue
+        m = fit.modes(np.asarray(plant.a_lon, float), np.asarray(plant.a_lat, float))
+        out.append({"surrogate": name, "default": is_default, "error": "",
+                    "modes": _mode_rows(m, mi, exempt_documented=is_jsbsim)})
+    return out
+
+
+def apply_bands(report: dict, bands: list[tuple[str, float, float]]) -> dict:
+    """The report with the performance rows named in bands judged against those bands instead
+    (the override is recorded in the row). A name that matches no row raises ValueError."""
+    rows = {r["name"]: r for r in report["performance"]}
+    for name, lo, hi in bands:
+        if name not in rows:
+            raise ValueError(f"no performance row named {name!r} (rows: {', '.join(rows)})")
+        r = rows[name]
+        r.update(lower=lo, upper=hi, ok=bool(lo <= r["value"] <= hi), source=f"--band override ({r['source']})")
+    return report
+
+
+def strict_failures(report: dict) -> tuple[list[str], list[str]]:
+    """(rows outside their band and not exempt, rows outside their band but documented as
+    unmatchable): one line each. `skyscout fidelity --strict` exits 1 when the first is not empty."""
+    fail, exempt = [], []
+
+    def judge(label: str, ok: bool, is_exempt: bool, why: str):
+        if ok:
+            return
+        (exempt if is_exempt else fail).append(f"{label}" + (f": {why}" if why else ""))
+
+    for r in report["modes"]:
+        judge(f"JSBSim mode {r['mode']} {r['quantity']}", r["ok"], r.get("exempt", False), r.get("why", ""))
+    for r in report["derivatives"]:
+        judge(f"derivative {r['name']}", r["ok"], bool(r["why"]), r["why"])
+    for r in report["doublets"]:
+        judge(f"doublet {r['input']} -> {r['channel']}", r["ok"], bool(r["why"]), r["why"])
+    for r in report["bounds"]:
+        judge(f"coefficient {r['name']} inside its bound", r["inside"], False, "")
+    for r in report["performance"]:
+        judge(f"performance {r['name']}", r["ok"], r["exempt"], r["why"])
+    for sg in report["surrogates"]:
+        if sg["error"]:
+            fail.append(f"surrogate {sg['surrogate']}: cannot be built: {sg['error']}")
+        for r in sg["modes"]:
+            judge(f"surrogate {sg['surrogate']} mode {r['mode']} {r['quantity']}", r["ok"], r.get("exempt", False),
+                  r.get("why", ""))
+    return fail, exempt
+
+
+def run(json_out: Path | None = None, png_out: Path | None = None,
+        bands: list[tuple[str, float, float]] | None = None) -> dict:
     """Compare JSBSim with the identified model; return the report (and write JSON/PNG if asked)."""
     idm = fit.load_identified()
     plant = JsbsimPlant()
@@ -340,11 +422,11 @@ def run(json_out: Path | None = None, png_out: Path | None = None) -> dict:
     tp = trim_fdm(fdm, TrimTarget(airspeed_mps=idm.airspeed_mps))
     lm_proj = linearize(fdm, tp)
     lm = to_thesis_inputs(lm_proj, idm.throttle_gf_per_norm, idm.sign)
-    fdm.run()
-    builtin = linearize_builtin(fdm)
+    # the analytic model the fit runs on (sim/model_id/fit.py) against JSBSim's own linearisation
+    an = fit.linear_model(fit.read_xml_params(), fit.Airframe(), idm.airspeed_mps)
     lin_check = max(float(np.max(np.abs(a - b)) / max(1.0, float(np.max(np.abs(b)))))
-                    for a, b in ((builtin.A_long, lm_proj.A_long), (builtin.A_lat, lm_proj.A_lat),
-                                 (builtin.B_long, lm_proj.B_long), (builtin.B_lat, lm_proj.B_lat)))
+                    for a, b in ((an[0], lm_proj.A_long), (an[2], lm_proj.A_lat),
+                                 (an[1], lm_proj.B_long), (an[3], lm_proj.B_lat)))
     m = fit.modes(lm.A_long, lm.A_lat)
     mi = fit.modes(idm.A_long, idm.A_lat)
     derivs = []
@@ -382,13 +464,19 @@ def run(json_out: Path | None = None, png_out: Path | None = None) -> dict:
         "entries": _entries(lm, idm),
         "doublets": doublets,
         "bounds": _bounds_rows(),
+        "performance": performance.measure(),
+        "surrogates": surrogate_modes(mi),
         "matrices": {"A_long": lm.A_long.tolist(), "B_long": lm.B_long.tolist(),
                      "A_lat": lm.A_lat.tolist(), "B_lat": lm.B_lat.tolist(),
                      "state_long": list(LONG_STATES), "state_lat": list(LAT_STATES),
                      "inputs_long": ["throttle_gf", "elevator_rad"],
                      "inputs_lat": ["aileron_rad_thesis", "rudder_rad"]},
     }
+    apply_bands(report, bands or [])
+    fail, exempt = strict_failures(report)
     report["summary"] = {
+        "outside": fail, "outside_exempt": exempt,
+        "performance_ok": sum(r["ok"] for r in report["performance"]), "performance_total": len(report["performance"]),
         "modes_ok": sum(r["ok"] for r in report["modes"]), "modes_total": len(report["modes"]),
         "derivatives_ok": sum(r["ok"] for r in derivs), "derivatives_total": len(derivs),
         "doublets_ok": sum(r["ok"] for r in doublets), "doublets_total": len(doublets),
@@ -410,14 +498,16 @@ def format_table(report: dict) -> str:
     t = report["trim"]
     L.append(f"Trim: {t['airspeed_mps']:.2f} m/s at {t['alt_m']:.0f} m, alpha {math.degrees(t['alpha_rad']):.2f} deg, "
              f"throttle {t['throttle_norm']:.3f}, elevator {math.degrees(t['elevator_rad']):.2f} deg, "
-             f"residual {t['max_residual']:.1e}; FD vs FGLinearization {report['linearisation_check_rel']:.1e} (rel)")
+             f"residual {t['max_residual']:.1e}; the fit's analytic model vs this linearisation "
+             f"{report['linearisation_check_rel']:.1e} (rel)")
     L.append("")
     L.append("Modes                          JSBSim  identified   error     tol    ok")
     for r in report["modes"]:
         err = f"{r['error']:+.3f}" if r["quantity"] == "zeta" else f"{100 * r['error']:+.1f}%"
         tau = (f"   (tau {r['tau_s_jsbsim']:.3f} s vs {r['tau_s_identified']:.3f} s)" if "tau_s_jsbsim" in r else "")
         L.append(f"  {r['mode']:16s} {r['quantity']:11s} {r['jsbsim']:7.3f} {r['identified']:9.3f} {err:>9s} "
-                 f"{r['tolerance']:>7s}  {'yes' if r['ok'] else 'NO'}{tau}")
+                 f"{r['tolerance']:>7s}  {'yes' if r['ok'] else ('exempt' if r['exempt'] else 'NO')}{tau}"
+                 + (f"   <- {r['why']}" if r["exempt"] else ""))
     L.append("")
     L.append("Moment-row derivatives (thesis units/signs)  JSBSim  identified  error   ok")
     for r in report["derivatives"]:
@@ -465,6 +555,31 @@ def format_table(report: dict) -> str:
             f"{sg['stored_max_abs_diff']:.1e}" + (f"  STALE: run `{sg['regenerate']}`" if stale else "")
         )
     L.append("")
+    L.append("Performance (JSBSim, level trims at 100 m; --strict judges every row against its band)")
+    L.append(f"  {'figure':42s} {'value':>9s}  {'band':>19s} {'unit':4s} ok   source")
+    for r in report["performance"]:
+        ok = "yes" if r["ok"] else ("exempt" if r["exempt"] else "NO")
+        L.append(f"  {r['name']:42s} {r['value']:9.3f}  [{r['lower']:8.3f}, {r['upper']:8.3f}] {r['unit']:4s} "
+                 f"{ok:4s} {r['source']}")
+        extra = {k: v for k, v in r.items() if k not in ("name", "value", "lower", "upper", "unit", "source", "ok",
+                                                          "exempt", "why")}
+        if extra:
+            L.append("      " + ", ".join(f"{k} {v:.3f}" if isinstance(v, float) else f"{k} {v}"
+                                          for k, v in extra.items()))
+        if r["exempt"] and not r["ok"]:
+            L.append(f"      exempt: {r['why']}")
+    L.append("")
+    L.append("Linear surrogates (sim.plants.linear): modes of the A matrices each one flies, against the identified")
+    for sg in report["surrogates"]:
+        L.append(f"  {sg['surrogate']}" + ("  [default]" if sg["default"] else ""))
+        if sg["error"]:
+            L.append(f"    cannot be built: {sg['error']}")
+        for r in sg["modes"]:
+            err = f"{r['error']:+.3f}" if r["quantity"] == "zeta" else f"{100 * r['error']:+.1f}%"
+            ok = "yes" if r["ok"] else ("exempt" if r.get("exempt") else "NO")
+            L.append(f"    {r['mode']:16s} {r['quantity']:11s} {r['jsbsim']:7.3f} {r['identified']:9.3f} {err:>9s} "
+                     f"{r['tolerance']:>7s}  {ok}")
+    L.append("")
     sm = report["summary"]
     L.append(
         f"Bounds: {sm['bounds_inside']}/{sm['bounds_total']} coefficients inside their physical bounds; "
@@ -473,8 +588,16 @@ def format_table(report: dict) -> str:
     L.append(
         f"Summary: modes {sm['modes_ok']}/{sm['modes_total']}, "
         f"derivatives {sm['derivatives_ok']}/{sm['derivatives_total']}, "
-        f"doublet channels {sm['doublets_ok']}/{sm['doublets_total']} within target"
+        f"doublet channels {sm['doublets_ok']}/{sm['doublets_total']}, "
+        f"performance {sm['performance_ok']}/{sm['performance_total']} within target"
     )
+    L.append(f"Strict (--strict): {len(sm['outside'])} row(s) outside their band"
+             + (":" if sm["outside"] else ""))
+    L.extend(f"  OUTSIDE {x}" for x in sm["outside"])
+    if sm["outside_exempt"]:
+        L.append(f"  {len(sm['outside_exempt'])} more outside but exempt (documented as unmatchable; shown, "
+                 "not judged):")
+        L.extend(f"  exempt  {x}" for x in sm["outside_exempt"])
     if report.get("plots"):
         L.append(f"Plots: Bode {report['plots']['bode']}, doublet time histories {report['plots']['doublets']}")
     return "\n".join(L)

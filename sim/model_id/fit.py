@@ -12,9 +12,12 @@ FIT-BEGIN/FIT-END markers and refreshes what identified.yaml records of the fitt
 
 from __future__ import annotations
 
+import bisect
+import functools
 import math
 import re
-from dataclasses import dataclass
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -33,11 +36,14 @@ from skyscout.sim.plants.jsbsim.properties import PROPS
 # this geometry (S 0.30 m^2, b 1.70 m, c 0.176 m, horizontal tail volume ~0.6, vertical ~0.04).
 BOUNDS: dict[str, tuple[float, float, str]] = {
     "CL0": (0.10, 0.50, "cambered low-Re airfoil plus wing incidence; EasyStar/EPP-FPV 0.2-0.4"),
-    "CLa": (4.00, 6.00, "Helmbold lift slope for AR 9.6 = 5.1/rad plus tail; low-Re loss down to 4"),
+    "CLa": (4.61, 5.62, "lifting line for AR 9.63 (Helmbold: 2 pi AR / (2 + sqrt(AR^2 + 4)) = 5.11/rad; Anderson, "
+                        "Fundamentals of Aerodynamics, 5.3) +/- 10 %: low-Re airfoil slope loss, tail lift"),
     "CLq": (2.00, 10.0, "2 V_H a_t = 2*0.6*3.5 = 4.2; public small-UAV models 3.9-8"),
     "CLde": (0.10, 0.60, "tail lift per elevator: S_t/S tau a_t = 0.18*0.5*3.5 = 0.32"),
-    "CD0": (0.02, 0.09, "foam airframe, exposed motor and skids at Re ~1.5e5; EasyStar 0.03-0.05"),
-    "K": (0.035, 0.070, "1/(pi e AR) with Oswald e 0.5-0.9 at AR 9.6"),
+    "CD0": (0.030, 0.050, "component build-up (Raymer, Aircraft Design, 12.5) of a foam pod-and-boom at Re ~1.5e5 "
+                          "with exposed motor, skids and gaps (Hoerner, Fluid-Dynamic Drag, ch. 3 and 13): 0.03-0.05"),
+    "K": (0.0367, 0.0472, "1/(pi e AR) at AR 9.63 with Oswald e 0.7-0.9 (Raymer eq. 12.49 gives e 0.77 for AR 9.6; "
+                          "Hoerner 7: 0.7-0.85 for a straight wing with fuselage)"),
     "Cm0": (-0.10, 0.20, "airfoil camber moment plus tail incidence: sets the trim elevator only"),
     "Cma": (-1.50, -0.10, "static margin 2-25 % of chord times CLa 4-6"),
     "Cmq": (-30.0, -4.0, "-2 eta V_H a_t l_t/c (1 + d eps/d alpha), alpha-dot lag included: -5 to -30"),
@@ -65,23 +71,124 @@ BOUNDS: dict[str, tuple[float, float, str]] = {
 }
 NAMES = tuple(BOUNDS)
 
-# The fit's fixed starting point: first estimates from the identified moment rows with the
-# EasyStar-scaled inertias (qbar S = 30.8 N at 13 m/s; e.g. Cl_beta = L_beta Ixx / (qbar S b)),
-# so `python -m skyscout.sim.model_id.refit` gives the same result whatever the XML holds.
+# The fit's fixed starting point, so that `python -m skyscout.sim.model_id.refit` gives the same
+# result whatever the XML holds: the optimum this fit reached from the former start (first
+# estimates from the identified moment rows with EasyStar-scaled inertias; CL0 0.30), rounded to 5
+# digits (issue 14: propeller, physical polar bounds, trim authority).
 START: dict[str, float] = {
-    "CL0": 0.25, "CLa": 5.2, "CLq": 6.0, "CLde": 0.3, "CD0": 0.05, "K": 0.047, "Cm0": 0.02,
-    "Cma": -0.35, "Cmq": -6.0, "Cmde": -0.25, "CYb": -0.3, "CYp": 0.0, "CYr": 0.15, "CYdr": 0.15,
-    "Clb": -0.15, "Clp": -0.46, "Clr": 0.2, "Clda": 0.15, "Cldr": 0.02, "Cnb": 0.03, "Cnp": -0.05,
-    "Cnr": -0.15, "Cnda": -0.01, "Cndr": -0.055, "Ixx": 0.15, "Iyy": 0.08, "Izz_frac": 0.935,
-    "zT": 0.0, "Ixz": 0.0,
+    "CL0": 0.23353, "CLa": 4.61, "CLq": 2.0, "CLde": 0.37653, "CD0": 0.047588, "K": 0.0472, "Cm0": 0.013742,
+    "Cma": -0.32276, "Cmq": -6.9364, "Cmde": -0.2, "CYb": -0.43115, "CYp": 0.2, "CYr": 1e-9, "CYdr": 0.05,
+    "Clb": -0.1109, "Clp": -0.3, "Clr": 0.16023, "Clda": 0.099132, "Cldr": 0.023838, "Cnb": 0.029411,
+    "Cnp": -0.15, "Cnr": -0.20031, "Cnda": 0.017489, "Cndr": -0.039616, "Ixx": 0.10351, "Iyy": 0.068018,
+    "Izz_frac": 0.85, "zT": 0.06811, "Ixz": -0.008,
 }
 AERO_NAMES = tuple(n for n in NAMES if n not in ("Ixx", "Iyy", "Izz_frac", "Ixz", "zT"))
 
 
 @dataclass(frozen=True, slots=True)
+class Propeller:
+    """The JSBSim propulsion as data (aircraft/skyscout/Engines): FGElectric shaft power at full
+    throttle [W], FGPropeller diameter [m] and its C_T(J), C_P(J) tables (linear between rows,
+    end values held beyond them, as JSBSim's FGTable)."""
+
+    power_max_w: float
+    diameter_m: float
+    ixx_kgm2: float  # rotating inertia (JSBSim integrates the rpm with it)
+    J: tuple[float, ...]
+    CT: tuple[float, ...]
+    CP: tuple[float, ...]
+
+
+def _table(el) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    v = [float(t) for t in el.find("tableData").text.split()]
+    return tuple(v[0::2]), tuple(v[1::2])
+
+
+@functools.lru_cache(maxsize=4)
+def load_propeller(aircraft_dir: Path | None = None) -> Propeller:
+    """The engine and propeller files the aircraft names (Engines/skyscout_motor.xml, apc_10x7e.xml)."""
+    d = Path(aircraft_dir) if aircraft_dir is not None else resources.aircraft_dir()
+    ac = ET.parse(d / f"{resources.AIRCRAFT}.xml").getroot().find("propulsion/engine")
+    motor = ET.parse(d / "Engines" / f"{ac.get('file')}.xml").getroot()
+    prop = ET.parse(d / "Engines" / f"{ac.find('thruster').get('file')}.xml").getroot()
+    pw = motor.find("power")
+    assert pw.get("unit") == "WATTS", "motor power in WATTS"
+    dia = prop.find("diameter")
+    assert dia.get("unit") == "IN", "propeller diameter in IN"
+    ixx = prop.find("ixx")
+    assert ixx.get("unit") == "KG*M2", "propeller ixx in KG*M2"
+    tabs = {t.get("name"): _table(t) for t in prop.findall("table")}
+    J, CT = tabs["C_THRUST"]
+    J2, CP = tabs["C_POWER"]
+    assert J == J2, "C_THRUST and C_POWER on the same J rows"
+    return Propeller(float(pw.text), float(dia.text) * 0.0254, float(ixx.text), J, CT, CP)
+
+
+def _interp(x: float, xs: tuple[float, ...], ys: tuple[float, ...]) -> float:
+    if x <= xs[0]:
+        return ys[0]
+    if x >= xs[-1]:
+        return ys[-1]
+    i = bisect.bisect_right(xs, x)
+    w = (x - xs[i - 1]) / (xs[i] - xs[i - 1])
+    return ys[i - 1] + w * (ys[i] - ys[i - 1])
+
+
+def propeller_thrust(prop: Propeller, rho_kgpm3: float, u_mps: float, throttle_norm: float) -> tuple[float, float]:
+    """Steady thrust [N] and rev/s of the propeller at axial airspeed u [m/s] with throttle *
+    power_max on its shaft: n solves C_P(J) rho n^3 D^5 = P with J = u/(n D), then T = C_T(J) rho n^2 D^4
+    (JSBSim's FGPropeller at its rpm equilibrium). No power, no thrust."""
+    P = throttle_norm * prop.power_max_w
+    if P <= 0.0:
+        return 0.0, 0.0
+    D = prop.diameter_m
+    k = rho_kgpm3 * D**5
+
+    def f(n):
+        return _interp(u_mps / (n * D), prop.J, prop.CP) * k * n**3 - P
+
+    lo, hi = 1e-3, 1.0
+    while f(hi) < 0.0:
+        lo, hi = hi, 2.0 * hi
+    flo, fhi, side = f(lo), f(hi), 0
+    n = hi
+    for _ in range(200):  # Illinois regula falsi inside the bracket: f rises with n (C_P n^3 grows as J falls)
+        n = hi - fhi * (hi - lo) / (fhi - flo)
+        fn = f(n)
+        if abs(fn) <= 1e-13 * P or hi - lo <= 1e-14 * hi:
+            break
+        if fn < 0.0:
+            lo, flo = n, fn
+            if side == -1:
+                fhi *= 0.5
+            side = -1
+        else:
+            hi, fhi = n, fn
+            if side == 1:
+                flo *= 0.5
+            side = 1
+    J = u_mps / (n * D)
+    return _interp(J, prop.J, prop.CT) * rho_kgpm3 * n * n * D**4, n
+
+
+def rpm_time_constant_s(prop: Propeller, rho_kgpm3: float, u_mps: float, throttle_norm: float) -> float:
+    """Time constant [s] of the rpm at its equilibrium: JSBSim's FGPropeller integrates
+    d(omega)/dt = (P - P_req(omega)) / (ixx omega), so tau = ixx omega / (d P_req / d omega)."""
+    _, n = propeller_thrust(prop, rho_kgpm3, u_mps, throttle_norm)
+    D = prop.diameter_m
+
+    def p_req(nn):
+        return _interp(u_mps / (nn * D), prop.J, prop.CP) * rho_kgpm3 * nn**3 * D**5
+
+    h = 1e-4 * n
+    dp_domega = (p_req(n + h) - p_req(n - h)) / (2 * h) / (2 * math.pi)
+    return prop.ixx_kgm2 * 2 * math.pi * n / dp_domega
+
+
+@dataclass(frozen=True, slots=True)
 class Airframe:
     """The fixed part of the model: mass [kg], geometry [m, m^2], air and gravity at the trim
-    condition, full-throttle thrust [N], stall blend and sideslip drag (XML constants)."""
+    condition, the propeller (aircraft/skyscout/Engines), stall blend and sideslip drag (XML constants)."""
 
     mass_kg: float = 1.23
     S_m2: float = 0.300
@@ -89,8 +196,8 @@ class Airframe:
     c_m: float = 0.1765
     rho_kgpm3: float = 1.21329  # ISA at 100 m (JSBSim's standard atmosphere)
     g_mps2: float = 9.7989  # normal gravity at 37.2 N, 100 m (Somigliana, free-air corrected)
-    thrust_max_n: float = 800.0 * 9.80665e-3
-    alpha_stall_rad: float = 0.262
+    prop: Propeller = field(default_factory=load_propeller)
+    alpha_stall_rad: float = 0.2618
     stall_blend_per_rad: float = 100.0
     CDb: float = 0.10
 
@@ -118,8 +225,9 @@ def derivative(p: dict[str, float], af: Airframe, x, u) -> np.ndarray:
     Cm = p["Cm0"] + p["Cma"] * al + p["Cmq"] * qh + p["Cmde"] * de
     Cn = p["Cnb"] * be + p["Cnp"] * ph_ + p["Cnr"] * rh + p["Cnda"] * da + p["Cndr"] * dr
     L, D, Y = qS * cl, qS * cd, qS * cy
+    T = propeller_thrust(af.prop, af.rho_kgpm3, V * ca * cb, thr)[0]
     # wind -> body (JSBSim: F_wind = (-D, Y, -L), F_body = Tw2b F_wind)
-    fx = -D * ca * cb - Y * ca * sb + L * sa + thr * af.thrust_max_n
+    fx = -D * ca * cb - Y * ca * sb + L * sa + T
     fy = -D * sb + Y * cb
     fz = -D * sa * cb - Y * sa * sb - L * ca
     m, g = af.mass_kg, af.g_mps2
@@ -131,7 +239,7 @@ def derivative(p: dict[str, float], af: Airframe, x, u) -> np.ndarray:
     Ixx, Iyy, Ixz = p["Ixx"], p["Iyy"], p["Ixz"]
     Izz = p["Izz_frac"] * (Ixx + Iyy)
     # thrust along body x at zT above the CG: a nose-down moment
-    Lm, Mm, Nm = qS * af.b_m * Cl, qS * af.c_m * Cm - p["zT"] * thr * af.thrust_max_n, qS * af.b_m * Cn
+    Lm, Mm, Nm = qS * af.b_m * Cl, qS * af.c_m * Cm - p["zT"] * T, qS * af.b_m * Cn
     # J = [[Ixx, 0, ixz], [0, Iyy, 0], [ixz, 0, Izz]] with ixz the XML value: JSBSim's default
     # <ixz> is the negated product of inertia, -integral(x z dm) (checked against its
     # linearisation with ixz = 0.01)
@@ -156,11 +264,12 @@ class Trim:
     alpha_rad: float
     throttle_norm: float
     elevator_rad: float
+    residual: float = 0.0  # largest |udot, V alphadot, qdot| left [m/s^2, rad/s^2]
 
 
-def trim_level(p: dict[str, float], af: Airframe, V: float) -> Trim:
+def trim_level(p: dict[str, float], af: Airframe, V: float, start: Trim | None = None) -> Trim:
     """Wings-level, level-flight trim of the analytic model (Newton on udot, wdot, qdot)."""
-    z = np.array([0.05, 0.3, 0.0])
+    z = np.array([0.05, 0.3, 0.0] if start is None else [start.alpha_rad, start.throttle_norm, start.elevator_rad])
 
     def r(z):
         d = derivative(p, af, (V, z[0], 0.0, 0.0, z[0], 0.0, 0.0, 0.0), (z[1], z[2], 0.0, 0.0))
@@ -175,8 +284,28 @@ def trim_level(p: dict[str, float], af: Airframe, V: float) -> Trim:
             e = np.zeros(3)
             e[j] = 1e-6
             J[:, j] = (r(z + e) - f) / 1e-6
-        z = z - np.linalg.solve(J, f)
-    return Trim(float(z[0]), float(z[1]), float(z[2]))
+        try:
+            z = z - np.linalg.solve(J, f)
+        except np.linalg.LinAlgError:  # no thrust (throttle <= 0) or past the stall: no level trim
+            return Trim(float(z[0]), float(z[1]), float(z[2]), math.inf)
+    return Trim(float(z[0]), float(z[1]), float(z[2]), float(np.max(np.abs(r(z)))))
+
+
+def stall_speed_1g(p: dict[str, float], af: Airframe) -> float:
+    """1 g stall speed [m/s]: level flight at the largest lift coefficient the static lift curve
+    (with its stall blend) reaches with the elevator that zeroes the pitching moment (no thrust moment)."""
+    al = np.radians(np.arange(0.0, math.degrees(af.alpha_stall_rad) + 3.0, 0.02))
+    M = af.stall_blend_per_rad
+    e1, e2 = np.exp(-M * (al - af.alpha_stall_rad)), np.exp(M * (al + af.alpha_stall_rad))
+    sg = (1 + e1 + e2) / ((1 + e1) * (1 + e2))
+    de = -(p["Cm0"] + p["Cma"] * al) / p["Cmde"]
+    cl = (1 - sg) * (p["CL0"] + p["CLa"] * al) + sg * 2 * np.sin(al) ** 2 * np.cos(al) + p["CLde"] * de
+    return math.sqrt(2 * af.mass_kg * af.g_mps2 / (af.rho_kgpm3 * af.S_m2 * float(np.max(cl))))
+
+
+def best_lift_to_drag(p: dict[str, float]) -> float:
+    """Best L/D of the parabolic polar CD0 + K CL^2: 1 / (2 sqrt(CD0 K))."""
+    return 1.0 / (2.0 * math.sqrt(p["CD0"] * p["K"]))
 
 
 def linear_model(p: dict[str, float], af: Airframe, V: float):
@@ -395,10 +524,15 @@ class Weights:
     deriv_factor: tuple[tuple[str, float], ...] = (("M_q", 0.05), ("L_r", 0.2), ("M_dt", 0.0))
     # mode residuals in the order of _mode_residuals, by factor. The short-period damping is
     # held less tightly (0.6): with alpha-dot/q ~ 1, wn^2 ~ (Z_a/V) M_q - M_a while the trace
-    # -(Z_a/V + M_q) = 2 zeta wn; CLa has its lower bound, so a little more damping (zeta 0.80,
-    # inside +/-0.05) is what lets wn and M_alpha both sit inside their 10 % bands. Weight 1
-    # gave wn -9 % with M_alpha -11 %; 0.3 gave M_alpha -7 % with zeta +0.09.
-    mode_factor: tuple[float, ...] = (1.0, 0.6, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
+    # -(Z_a/V + M_q) = 2 zeta wn; CLa sits on its lower bound (4.61/rad, lifting line -10 %), which
+    # keeps Z_a/V ~ -8.9 1/s, and then wn and M_alpha inside their 10 % bands need more damping:
+    # zeta 0.83 (+0.064, outside +/-0.05; fidelity.MODE_NOTES). With the former CLa >= 4.0 the fit
+    # reached zeta 0.80.
+    # The phugoid damping is held at 1.4: with the propeller's speed damping (dT/dV ~ -0.13 N per
+    # m/s at cruise) and the drag polar near its draggy bounds the phugoid gets zeta ~0.07-0.11, and
+    # its frequency comes from the thrust line above the CG (M_V > 0), which costs damping: at 1.0,
+    # wn -6 % with zeta -0.059; at 1.6, wn -10.3 % with zeta -0.042; at 3.0, wn -17 % with zeta -0.017.
+    mode_factor: tuple[float, ...] = (1.0, 0.6, 1.0, 1.4, 1.0, 1.0, 1.0, 1.0)
 
 
 _FREQ_RADPS = np.logspace(-0.5, 1.5, 16)
@@ -424,6 +558,15 @@ def _mode_residuals(m: Modes, mi: Modes) -> list[float]:
 TRIM_ELEVATOR_MAX_RAD = math.radians(8.0)
 TRIM_ALPHA_RANGE_RAD = (0.0, math.radians(6.0))
 TRIM_THROTTLE_RANGE = (0.15, 0.8)
+# Trim authority (issue 14): level trim from 1.15 x the 1 g stall speed (or 9 m/s if lower: plain
+# JSBSim's do_simple_trim is tested there) to 20 m/s with >= 3 deg of the +/-25 deg elevator to
+# spare; best L/D 7-12 (a 1.7 m foam trainer glides at 8-12).
+ELEVATOR_LIMIT_RAD = math.radians(25.0)
+ELEVATOR_SPARE_RAD = math.radians(3.0)
+AUTHORITY_STALL_FACTOR = 1.15
+AUTHORITY_MIN_SPEED_MPS = 9.0
+AUTHORITY_MAX_SPEED_MPS = 20.0
+BEST_LD_RANGE = (7.0, 12.0)
 
 
 def _band(e: float) -> float:
@@ -462,12 +605,29 @@ class Problem:
         bl, bt = to_thesis(Bl, Bt, self.idm)
         return Al, bl, At, bt, t
 
+    def _authority(self, p: dict[str, float], cruise: Trim) -> list[float]:
+        """Residuals (0 inside) of the trim authority and best-L/D requirements (see ELEVATOR_SPARE_RAD)."""
+        af = self.af
+        v_low = AUTHORITY_STALL_FACTOR * stall_speed_1g(p, af)
+        de_max = ELEVATOR_LIMIT_RAD - ELEVATOR_SPARE_RAD - math.radians(0.5)  # 0.5 deg for JSBSim's own air
+        # 1.15 x the stall speed at or below the lowest speed plain JSBSim must trim at
+        r = [_outside(v_low, 0.0, AUTHORITY_MIN_SPEED_MPS - 0.2) / 0.05]
+        for v in (v_low, AUTHORITY_MAX_SPEED_MPS):
+            t = trim_level(p, af, v, start=cruise)
+            bad = min(1e3 * t.residual, 10.0) if math.isfinite(t.residual + t.elevator_rad) else 10.0
+            r += [bad + _outside(t.elevator_rad, -de_max, de_max) / math.radians(0.5),
+                  _outside(t.throttle_norm, 0.0, 0.95) / 0.02]
+        lo, hi = BEST_LD_RANGE
+        r.append(_outside(best_lift_to_drag(p), lo + 0.3, hi - 0.3) / 0.1)
+        return r
+
     def residuals(self, xv: np.ndarray) -> np.ndarray:
         p = dict(zip(NAMES, xv))
         Al, Bl, At, Bt, t = self.model(p)
         r = [_outside(t.elevator_rad, -TRIM_ELEVATOR_MAX_RAD, TRIM_ELEVATOR_MAX_RAD) / math.radians(0.5),
              _outside(t.alpha_rad, *TRIM_ALPHA_RANGE_RAD) / math.radians(0.5),
              _outside(t.throttle_norm, *TRIM_THROTTLE_RANGE) / 0.02]
+        r += self._authority(p, t)
         r += [self.w.modes * f * _band(v) for f, v in zip(self.w.mode_factor, _mode_residuals(modes(Al, At), self.mi))]
         idm = self.idm
         for name in DERIVS_ALL:
@@ -502,7 +662,7 @@ def read_xml_params(xml: Path | None = None) -> dict[str, float]:
              for k in ("ixx", "iyy", "izz", "ixz")}
     p["Ixx"], p["Iyy"], p["Ixz"] = inert["ixx"], inert["iyy"], inert["ixz"]
     p["Izz_frac"] = inert["izz"] / (inert["ixx"] + inert["iyy"])
-    m = re.search(r'<thruster file="skyscout_direct">\s*<location unit="M">.*?<z>\s*([-0-9.eE+]+)\s*</z>', s, re.S)
+    m = re.search(r'<thruster file="[^"]+">\s*<location unit="M">.*?<z>\s*([-0-9.eE+]+)\s*</z>', s, re.S)
     p["zT"] = float(m.group(1))
     return p
 
@@ -520,7 +680,7 @@ def write_xml_params(p: dict[str, float], xml: Path | None = None) -> None:
     for k, v in (("ixx", p["Ixx"]), ("iyy", p["Iyy"]), ("izz", izz), ("ixz", p["Ixz"])):
         s, c = re.subn(rf"<{k} unit=\"KG\*M2\">\s*[-0-9.eE+]+\s*</{k}>", f'<{k} unit="KG*M2"> {v:.8g} </{k}>', s)
         assert c == 1, k
-    s, c = re.subn(r'(<thruster file="skyscout_direct">\s*<location unit="M">.*?<z>)\s*[-0-9.eE+]+\s*(</z>)',
+    s, c = re.subn(r'(<thruster file="[^"]+">\s*<location unit="M">.*?<z>)\s*[-0-9.eE+]+\s*(</z>)',
                    lambda m: f"{m.group(1)} {p['zT']:.8g} {m.group(2)}", s, flags=re.S)
     assert c == 1, "thruster z"
     write_text_atomic(path, s)
@@ -571,7 +731,8 @@ def summary(p: dict[str, float]) -> str:
     lines.append(
         f"static margin {-p['Cma'] / p['CLa']:.3f} c, cruise CL {cl:.3f}, "
         f"L/D {cl / (p['CD0'] + p['K'] * cl * cl):.1f}, "
-        f"CLmax ~{p['CL0'] + p['CLa'] * af.alpha_stall_rad:.2f}, thrust line {100 * p['zT']:.1f} cm above the CG, "
+        f"CLmax ~{p['CL0'] + p['CLa'] * af.alpha_stall_rad:.2f}, 1 g stall {stall_speed_1g(p, af):.2f} m/s, "
+        f"best L/D {best_lift_to_drag(p):.2f}, thrust line {100 * p['zT']:.1f} cm above the CG, "
         f"principal-axis tilt {math.degrees(0.5 * math.atan2(2 * abs(p['Ixz']), izz - p['Ixx'])):.1f} deg"
     )
     at = [n for n in NAMES if min(p[n] - BOUNDS[n][0], BOUNDS[n][1] - p[n]) < 1e-3 * (BOUNDS[n][1] - BOUNDS[n][0])]

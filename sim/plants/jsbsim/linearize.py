@@ -4,7 +4,12 @@ States: longitudinal [V m/s, alpha rad, theta rad, q rad/s], lateral [beta rad, 
 p rad/s, r rad/s] (aircraft/skyscout/identified.yaml). Inputs in project units and signs
 (throttle_norm, elevator_rad | aileron_rad, rudder_rad), or in the thesis's (throttle gf,
 thesis aileron sign) through to_thesis_inputs(). Finite differences of run_ic() accelerations
-(exact for this model, which has no alpha-dot terms), and FGLinearization for comparison.
+(exact for this model, which has no alpha-dot terms), with the propeller rpm at its equilibrium at
+every evaluated state (sim.plants.jsbsim.trim.settle_propeller): the quasi-steady-rpm model.
+
+JSBSim's FGLinearization is not used: with the propeller's rpm state (FGPropeller) it did not
+return within 120 s on this model (JSBSim 1.3.3), where it took ~10 ms with the former direct
+thruster; the cause was not pinned down.
 """
 
 from __future__ import annotations
@@ -15,7 +20,7 @@ from dataclasses import dataclass, replace
 import jsbsim
 import numpy as np
 
-from skyscout.sim.plants.jsbsim.properties import FT_M, PROPS
+from skyscout.sim.plants.jsbsim.properties import PROPS
 from skyscout.sim.plants.jsbsim.trim import BodyState, Controls, TrimPoint, body_accels, set_ic
 
 LONG_STATES = ("V", "alpha", "theta", "q")
@@ -111,34 +116,3 @@ def linearize(fdm: jsbsim.FGFDMExec, tp: TrimPoint) -> LinearModel:
     A, B = full_jacobians(lambda x, u: state_derivative(fdm, x, u, s.heading_rad), x0, u0, _DX, _DU)
     set_ic(fdm, s, c)
     return split(A, B, fdm[PROPS["max_deflection_rad"]])
-
-
-def linearize_builtin(fdm: jsbsim.FGFDMExec) -> LinearModel:
-    """JSBSim's FGLinearization at the FDM's current (trimmed) state, in the same layout.
-
-    FGLinearization leaves the time step at 0 (run() then no longer advances time): the step is
-    saved and restored here. Its V row/column is in ft/s and its inputs are normalised."""
-    dt = fdm.get_delta_t()
-    lin = jsbsim.FGLinearization(fdm)
-    A, B = np.array(lin.system_matrix), np.array(lin.input_matrix)
-    names = list(lin.x_names)
-    unames = list(lin.u_names)
-    fdm.set_dt(dt)
-    ix = {n.lower(): i for i, n in enumerate(names)}
-    iu = {n.lower(): i for i, n in enumerate(unames)}
-    sel_long = [ix["vt"], ix["alpha"], ix["theta"], ix["q"]]
-    sel_lat = [ix["beta"], ix["phi"], ix["p"], ix["r"]]
-    k = fdm[PROPS["max_deflection_rad"]]
-
-    def block(sel, usel, ugain):
-        a = A[np.ix_(sel, sel)].copy()
-        b = B[np.ix_(sel, usel)].copy() / np.asarray(ugain)
-        return a, b
-
-    al, bl = block(sel_long, [iu["thtlcmd"], iu["decmd"]], [1.0, k])
-    at, bt = block(sel_lat, [iu["dacmd"], iu["drcmd"]], [k, k])
-    # V in ft/s: row scaled to m/s, column from per-ft/s to per-m/s
-    al[0, :] *= FT_M
-    al[:, 0] /= FT_M
-    bl[0, :] *= FT_M
-    return LinearModel(A_long=al, B_long=bl, A_lat=at, B_lat=bt)

@@ -20,7 +20,7 @@ from skyscout.gnc.state import AircraftState, SurfaceCmd, frozen_maker
 from skyscout.sim.core import resources
 from skyscout.sim.core.plant import AirSample, InitialCondition
 from skyscout.sim.plants.jsbsim.properties import DEG_RAD, FT_M, LBF_N, PROPS, SLUG_KG, WGS84_A_M, WGS84_E2, open_fdm
-from skyscout.sim.plants.jsbsim.trim import TrimTarget, trim_fdm
+from skyscout.sim.plants.jsbsim.trim import TrimTarget, set_ic, trim_fdm
 
 _PI, _TWO_PI = math.pi, 2.0 * math.pi
 _fromiter, _FLOAT = np.fromiter, np.float64
@@ -118,6 +118,9 @@ class JsbsimPlant:
                                       roll_rad=ic.roll_rad))
         self._trim = tp.cmd
         fdm[PROPS["set_running"]] = -1
+        # starting the engine (FGPropulsion::InitRunning) runs the propeller to its steady state at
+        # full throttle: the trim's initial condition and rpm are set again
+        set_ic(fdm, tp.state, tp.controls)
         if self.builtin_turbulence is not None:
             bt = self.builtin_turbulence
             fdm[PROPS["turb_type"]] = 3  # Milspec Dryden (the class docs' numbering is off by one)
@@ -150,8 +153,7 @@ class JsbsimPlant:
         w_frd = ned_from_frd(phi, theta, psi).T @ wind_ned_mps
         for key, dw in zip(("ic_u_fps", "ic_v_fps", "ic_w_fps"), w_frd):
             fdm[PROPS[key]] = fdm[PROPS[key]] + dw / FT_M
-        fdm.run_ic()
-        fdm[PROPS["set_running"]] = -1
+        fdm.run_ic()  # the rpm stays the trim's: run_ic() does not step it
         for key, w in zip(("wind_n_fps", "wind_e_fps", "wind_d_fps"), wind_ned_mps):
             fdm[PROPS[key]] = w / FT_M
 

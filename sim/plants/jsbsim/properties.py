@@ -16,6 +16,8 @@ FT_M = 0.3048  # metres per foot
 LBF_N = 4.4482216152605  # newtons per pound-force
 SLUG_KG = 14.593902937  # kilograms per slug
 DEG_RAD = math.pi / 180.0  # radians per degree
+HP_W = 745.7  # watts per horsepower (JSBSim's FGElectric conversion)
+FTLBFPS_W = FT_M * LBF_N  # watts per ft lbf/s
 WGS84_A_M = 6378137.0
 WGS84_E2 = 6.69437999014e-3  # first eccentricity squared
 
@@ -52,6 +54,9 @@ PROPS = {
     "aero_coeff_prefix": "skyscout/aero/",  # + a fit coefficient name, e.g. skyscout/aero/Cmq
     "set_running": "propulsion/set-running",
     "thrust_lbf": "propulsion/engine/thrust-lbs",
+    "prop_rpm": "propulsion/engine/propeller-rpm",
+    "engine_power_hp": "propulsion/engine/power-hp",
+    "prop_power_ftlbfps": "propulsion/engine/propeller-power-ftlbps",
     "do_simple_trim": "simulation/do_simple_trim",
     # air
     "wind_n_fps": "atmosphere/wind-north-fps",

@@ -1,9 +1,11 @@
 """Trim of the JSBSim Skyscout: a project-side least-squares trim, and JSBSim's own FGTrim.
 
 Body FRD, SI units and radians. The least-squares trim sets the JSBSim initial condition
-(attitude, body velocity and rates, commands), calls run_ic() and drives the six body
-accelerations and the climb rate to zero; it handles level steady turns too. The model has no
-alpha-dot terms, so run_ic() gives exact accelerations (no previous-frame alpha-dot).
+(attitude, body velocity and rates, commands), calls run_ic(), brings the propeller to its rpm
+equilibrium at that condition (settle_propeller) and drives the six body accelerations and the
+climb rate to zero; it handles level steady turns too. The model has no alpha-dot terms, so
+run_ic() gives exact accelerations (no previous-frame alpha-dot), and with the rpm settled they
+are those of the quasi-steady propeller (the rpm is a fast state: sim/plants/jsbsim/linearize).
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from skyscout.gnc.state import SurfaceCmd
-from skyscout.sim.plants.jsbsim.properties import FT_M, PROPS
+from skyscout.sim.plants.jsbsim.properties import FT_M, FTLBFPS_W, HP_W, PROPS
 
 G0_MPS2 = 9.80665  # standard gravity, for the turn-rate guess only (the residuals use JSBSim's)
 
@@ -94,6 +96,49 @@ def set_ic(fdm: jsbsim.FGFDMExec, s: BodyState, c: Controls) -> None:
     fdm[PROPS["roll_trim_norm"]] = 0.0
     fdm[PROPS["yaw_trim_norm"]] = 0.0
     fdm.run_ic()
+    settle_propeller(fdm)
+
+
+_SETTLE_REL = 1e-6  # power balance left after the steady state, relative to the engine power (~1e-7 seen)
+
+
+def _power_mismatch(fdm: jsbsim.FGFDMExec) -> float:
+    """|engine shaft power - propeller absorbed power| / engine power (0 with no power)."""
+    pe = fdm[PROPS["engine_power_hp"]] * HP_W
+    pp = fdm[PROPS["prop_power_ftlbfps"]] * FTLBFPS_W
+    return abs(pe - pp) / pe if pe > 0.0 else 0.0
+
+
+def settle_propeller(fdm: jsbsim.FGFDMExec) -> None:
+    """Bring the propeller rpm to its equilibrium at the initial condition just run, then run_ic()
+    again so that the accelerations/* properties hold the forces at that rpm.
+
+    JSBSim keeps the rpm across run_ic() (it integrates it only with a time step). Its
+    FGPropulsion::GetSteadyState steps the rpm with dt = 0.5 s, which converges from near the
+    equilibrium (aircraft/skyscout/Engines/apc_10x7e.xml, ixx) but overshoots from rest: a propeller
+    at rest (or left slow by a trial at throttle 0) is first spun up by run() steps of the plant's
+    own dt, as a plain JSBSim script does before FGTrim. The aircraft's state after those steps is
+    discarded by the final run_ic()."""
+    if fdm[PROPS["engine_power_hp"]] <= 0.0:
+        return
+    prop = fdm.get_propulsion()
+    for attempt in range(4):
+        if attempt or fdm[PROPS["prop_rpm"]] < 1000.0:
+            dt, t_s = fdm.get_delta_t(), fdm.get_sim_time()
+            fdm.set_dt(dt / 2**attempt)
+            for _ in range(2**attempt):
+                fdm.run()
+            fdm.set_dt(dt)
+            fdm.set_sim_time(t_s)
+            fdm.run_ic()  # back at the initial condition (the steady state reads the air it last saw)
+        for _ in range(30):  # each call stops once the thrust changes < 1e-4 lbf a step for 120 steps
+            prop.get_steady_state()
+            if _power_mismatch(fdm) < _SETTLE_REL:
+                break
+        fdm.run_ic()
+        if _power_mismatch(fdm) < _SETTLE_REL:
+            return
+    raise TrimError(f"propeller rpm did not settle (power mismatch {_power_mismatch(fdm):.1e})")
 
 
 def body_accels(fdm: jsbsim.FGFDMExec) -> np.ndarray:

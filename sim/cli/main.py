@@ -70,7 +70,8 @@ _EXIT_CODES = {
     "fly": "0 status ok and every expectation held, 1 otherwise (or the recording could not be written), 2 bad input",
     "campaign": "0 the campaign's criteria held, 1 they did not, 2 bad input",
     "replay": "0 status ok and every expectation held (as fly), 1 otherwise, 2 bad input",
-    "fidelity": "0 the report was made, 2 bad input",
+    "fidelity": "0 the report was made (with --strict: and every judged row is inside its band), "
+                "1 --strict and a row outside its band, 2 bad input",
     "uplink": "0 done, 2 a bad packet or bad fields",
     "scenarios": "0",
 }
@@ -94,6 +95,19 @@ _EXAMPLES = {
 _SCENARIO_HELP = "a scenario file, or the name of a shipped one (`skyscout scenarios` lists them)"
 _FORCE_HELP = ("write into an --out folder (or the default one) that holds another scenario's outputs or files that "
                "are not a flight's (refused without it; re-flying a scenario into its own folder needs no --force)")
+
+
+def _band_arg(text: str):
+    """--band NAME=LO:HI (sim.model_id.fidelity.parse_band; imported here only, the parser is light)."""
+    name, eq, rng = text.rpartition("=")
+    lo_s, colon, hi_s = rng.partition(":")
+    try:
+        lo, hi = float(lo_s), float(hi_s)
+    except ValueError:
+        lo = hi = float("nan")
+    if not eq or not colon or not name.strip() or not (lo <= hi):
+        raise argparse.ArgumentTypeError(f"expected NAME=LO:HI with numbers LO <= HI (got {text!r})")
+    return name.strip(), lo, hi
 
 
 def _common() -> argparse.ArgumentParser:
@@ -185,6 +199,10 @@ def _build_parser() -> argparse.ArgumentParser:
     fi = _command(sub, "fidelity", "compare the JSBSim Skyscout with the identified linear model")
     fi.add_argument("--json", type=Path, default=None, metavar="FILE", help="write the report (JSON) here")
     fi.add_argument("--png", type=Path, default=None, metavar="FILE", help="draw the Bode plots here")
+    fi.add_argument("--strict", action="store_true",
+                    help="exit 1 when any row is outside its band (rows documented as unmatchable are shown, exempt)")
+    fi.add_argument("--band", type=_band_arg, action="append", default=None, metavar="NAME=LO:HI",
+                    help="judge the performance row NAME against [LO, HI] instead (repeatable)")
 
     up = _command(sub, "uplink", "encode or decode the 120-byte ground-station packet (thesis Table 4.2)")
     upsub = up.add_subparsers(dest="uplink_command", required=True, parser_class=_Parser, metavar="ACTION",

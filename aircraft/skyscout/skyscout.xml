@@ -7,9 +7,13 @@
   Frames: JSBSim structural frame (x aft, y right, z up) in metres. The CG and the aerodynamic
   reference point coincide, so every moment coefficient below is about the CG.
 
-  Aerodynamic coefficients are run-time properties (skyscout/aero/*): sim/fit.py fits them to
-  the identified linear model (aircraft/skyscout/identified.yaml) inside physical bounds (the
-  table of bounds and sources is in sim/fit.py) and writes the fitted values back into this file
+  Aerodynamic coefficients are run-time properties (skyscout/aero/*): sim/model_id/fit.py fits
+  them to the identified linear model (aircraft/skyscout/identified.yaml) inside physical bounds
+  (the table of bounds and sources is in sim/model_id/fit.py: CD0 0.03-0.05 by component build-up,
+  Raymer, Aircraft Design 12.5, and Hoerner, Fluid-Dynamic Drag; Oswald e 0.7-0.9, Raymer eq.
+  12.49; CL_alpha within 10 % of the Helmbold lifting-line slope 5.11/rad of this AR 9.63 wing,
+  Anderson, Fundamentals of Aerodynamics 5.3) and to trim from 1.15 x the 1 g stall to 20 m/s with
+  3 deg of elevator to spare and writes the fitted values back into this file
   between the FIT-BEGIN / FIT-END markers. Do not edit the values there by hand: run
   `python -m skyscout.sim.model_id.refit` (write mode).
 
@@ -58,14 +62,14 @@
   <!--
     Mass 1.23 kg (identified thrust derivative with throttle in gf). Inertias: the EasyStar's
     (0.91 kg, b 1.37 m: Ixx/Iyy/Izz 0.080/0.033/0.107 kg m^2) scaled by m b^2 gives Ixx 0.17;
-    the fit moves them inside the bounds in sim/fit.py, which keep the triangle inequalities
+    the fit moves them inside the bounds in sim/model_id/fit.py, which keep the triangle inequalities
     (Izz <= Ixx + Iyy etc.). ixz follows JSBSim's default convention (negated product of inertia).
   -->
   <mass_balance>
     <!-- FIT-BEGIN inertia -->
-    <ixx unit="KG*M2"> 0.10351122 </ixx>
-    <iyy unit="KG*M2"> 0.0679801 </iyy>
-    <izz unit="KG*M2"> 0.14576762 </izz>
+    <ixx unit="KG*M2"> 0.10351054 </ixx>
+    <iyy unit="KG*M2"> 0.067980428 </iyy>
+    <izz unit="KG*M2"> 0.14576732 </izz>
     <ixz unit="KG*M2"> -0.008 </ixz>
     <!-- FIT-END inertia -->
     <emptywt unit="KG"> 1.230 </emptywt>
@@ -127,7 +131,7 @@
     <engine file="skyscout_motor">
       <feed>0</feed>
       <thruster file="apc_10x7e">
-        <location unit="M"> <x> 0.45 </x> <y> 0.0 </y> <z> 0.067464361 </z> </location>
+        <location unit="M"> <x> 0.45 </x> <y> 0.0 </y> <z> 0.067466733 </z> </location>
         <orient unit="DEG"> <roll> 0.0 </roll> <pitch> 0.0 </pitch> <yaw> 0.0 </yaw> </orient>
       </thruster>
     </engine>
@@ -197,9 +201,9 @@
     Aerodynamics: stability-derivative model about the CG.
       CL = (1 - sigma) (CL0 + CLa alpha) + sigma 2 sign(alpha) sin^2(alpha) cos(alpha)
            + CLq q c/2V + CLde de
-      sigma(alpha): smooth stall blend (stall at alpha_stall = 15 deg, CLmax ~ 1.15 with the fitted
-      CL0/CLa: 1 g stall near 8.5 m/s at 1.23 kg with the trim elevator's down-load; a sharp
-      blend, so that the lift curve is linear to 13 deg) (Beard and McLain, Small Unmanned Aircraft, 2012,
+      sigma(alpha): smooth stall blend (stall at alpha_stall = 15 deg: attached CL ~1.43 there with
+      the fitted CL0/CLa, a trimmed CLmax ~1.13 with the blend and the trim elevator's down-load:
+      1 g stall 7.7 m/s at 1.23 kg; a sharp blend, so that the lift curve is linear to 13 deg) (Beard and McLain, Small Unmanned Aircraft, 2012,
       eq. 4.10) from the attached lift line to a flat plate, stall at +/- alpha_stall.
       CD = CD0 + K (CL0 + CLa alpha)^2 + CDbeta beta^2 (parabolic polar; its growth past the
       stall is close to the flat plate's 2 sin^2 alpha up to 30 deg)
@@ -216,32 +220,32 @@
          [-5, 20] deg has the same wdot sign at both ends at 10 m/s -->
     <alphalimits unit="DEG"> <min> -5.0 </min> <max> 14.0 </max> </alphalimits>
     <!-- FIT-BEGIN aero -->
-    <property value="0.2356218">skyscout/aero/CL0</property>
+    <property value="0.23473363">skyscout/aero/CL0</property>
     <property value="4.61">skyscout/aero/CLa</property>
     <property value="2">skyscout/aero/CLq</property>
-    <property value="0.39097873">skyscout/aero/CLde</property>
-    <property value="0.047618927">skyscout/aero/CD0</property>
+    <property value="0.39113092">skyscout/aero/CLde</property>
+    <property value="0.04761925">skyscout/aero/CD0</property>
     <property value="0.0472">skyscout/aero/K</property>
-    <property value="0.013640633">skyscout/aero/Cm0</property>
-    <property value="-0.32232565">skyscout/aero/Cma</property>
-    <property value="-7.036156">skyscout/aero/Cmq</property>
+    <property value="0.013709182">skyscout/aero/Cm0</property>
+    <property value="-0.32232485">skyscout/aero/Cma</property>
+    <property value="-7.0362177">skyscout/aero/Cmq</property>
     <property value="-0.2">skyscout/aero/Cmde</property>
-    <property value="-0.43154859">skyscout/aero/CYb</property>
-    <property value="0.19999988">skyscout/aero/CYp</property>
-    <property value="1.0214362e-08">skyscout/aero/CYr</property>
-    <property value="0.050000122">skyscout/aero/CYdr</property>
-    <property value="-0.11089485">skyscout/aero/Clb</property>
+    <property value="-0.43106973">skyscout/aero/CYb</property>
+    <property value="0.1999999">skyscout/aero/CYp</property>
+    <property value="6.0741154e-09">skyscout/aero/CYr</property>
+    <property value="0.050000111">skyscout/aero/CYdr</property>
+    <property value="-0.11089537">skyscout/aero/Clb</property>
     <property value="-0.3">skyscout/aero/Clp</property>
-    <property value="0.16032446">skyscout/aero/Clr</property>
-    <property value="0.099129995">skyscout/aero/Clda</property>
-    <property value="0.023840424">skyscout/aero/Cldr</property>
-    <property value="0.029405783">skyscout/aero/Cnb</property>
+    <property value="0.16026824">skyscout/aero/Clr</property>
+    <property value="0.099129609">skyscout/aero/Clda</property>
+    <property value="0.023839302">skyscout/aero/Cldr</property>
+    <property value="0.029405458">skyscout/aero/Cnb</property>
     <property value="-0.15">skyscout/aero/Cnp</property>
-    <property value="-0.20025234">skyscout/aero/Cnr</property>
-    <property value="0.0174838">skyscout/aero/Cnda</property>
-    <property value="-0.039607305">skyscout/aero/Cndr</property>
+    <property value="-0.20027085">skyscout/aero/Cnr</property>
+    <property value="0.017483811">skyscout/aero/Cnda</property>
+    <property value="-0.039607119">skyscout/aero/Cndr</property>
     <!-- FIT-END aero -->
-    <property value="0.2618">skyscout/aero/alpha_stall_rad</property>
+    <property value="0.2620">skyscout/aero/alpha_stall_rad</property>
     <property value="100.0">skyscout/aero/stall_blend_per_rad</property>
     <property value="0.1000">skyscout/aero/CDb</property>
 

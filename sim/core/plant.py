@@ -49,8 +49,9 @@ CALM = AirSample()
 class Plant(Protocol):
     """A simulated aircraft. `JsbsimPlant` and `LinearPlant` are the implementations.
 
-    A plant that cannot stall by itself (the linear surrogate) also has stall_airspeed_mps [m/s],
-    the stall speed of the aircraft it stands for: flight_envelope ends its flights below it."""
+    A plant may also have stall_airspeed_mps [m/s], the 1 g stall speed of the aircraft (the linear
+    surrogate's from data; JSBSim's measured on its model at reset(), since the stalled propeller
+    airframe mushes rather than departs): flight_envelope ends its flights below it."""
 
     name: str
 

@@ -69,8 +69,8 @@ def run(plant: Plant, setup: FlightSetup, wind: WindField, sensors: SensorSuite)
     fcc.warm_up()  # once per process, before the clock: the FCC's compiled laws
     wall0 = time.perf_counter()
     ic, dt, gains, guidance = setup.ic, setup.dt_s, setup.gains, setup.guidance
-    envelope = flight_envelope(plant, setup.envelope)  # the linear surrogate's stall speed
     truth, trim = plant.reset(ic), plant.trim_cmd()
+    envelope = flight_envelope(plant, setup.envelope)  # the plant's stall speed (JSBSim's is set by reset)
     cfg, mem = setup.onboard, fcc.FccMemory.initial()
     events = [Event(0.0, "mission", f"mission {cfg.mission} at take-off")]
     uplinks, plan = _Uplinks(setup.uplinks), _Plan(setup)

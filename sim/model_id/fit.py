@@ -197,7 +197,7 @@ class Airframe:
     rho_kgpm3: float = 1.21329  # ISA at 100 m (JSBSim's standard atmosphere)
     g_mps2: float = 9.7989  # normal gravity at 37.2 N, 100 m (Somigliana, free-air corrected)
     prop: Propeller = field(default_factory=load_propeller)
-    alpha_stall_rad: float = 0.2618
+    alpha_stall_rad: float = 0.2620
     stall_blend_per_rad: float = 100.0
     CDb: float = 0.10
 

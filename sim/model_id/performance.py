@@ -17,7 +17,7 @@ from skyscout.sim.core.plant import InitialCondition
 from skyscout.sim.model_id import fit
 from skyscout.sim.plants.jsbsim.plant import JsbsimPlant
 from skyscout.sim.plants.jsbsim.properties import FT_M, HP_W, LBF_N, PROPS
-from skyscout.sim.plants.jsbsim.trim import BodyState, Controls, TrimError, TrimTarget, set_ic, trim_fdm
+from skyscout.sim.plants.jsbsim.trim import BodyState, Controls, TrimError, TrimTarget, set_ic, stall_speed_1g, trim_fdm
 
 # Speeds of the L/D rows [m/s], of the best-L/D search, and of the thrust rows
 LD_SPEEDS_MPS = (10.0, 13.0, 16.0)
@@ -113,17 +113,8 @@ class _Jsb:
 
 
 def stall_speed_mps(j: _Jsb) -> tuple[float, float]:
-    """1 g stall speed [m/s] and the trimmed CLmax: the largest lift coefficient JSBSim gives over
-    the angle of attack with the elevator that zeroes the aerodynamic pitching moment (power off)."""
-    f, pre = j.fdm, PROPS["aero_coeff_prefix"]
-    v = CRUISE_MPS
-    cls = []
-    for a in np.radians(np.arange(0.0, math.degrees(j.alpha_stall_rad) + 3.0, 0.05)):
-        de = -(f[pre + "Cm0"] + f[pre + "Cma"] * a) / f[pre + "Cmde"]
-        set_ic(f, BodyState(v, float(a), 0.0, 0.0, float(a), 0.0), Controls(0.0, de / j.k))
-        cls.append(j.lift_drag_n()[0] / j.qbar_s(v))
-    clmax = max(cls)
-    return math.sqrt(2 * j.weight_n() / (2 * j.qbar_s(v) / v**2 * clmax)), clmax
+    """1 g stall speed [m/s] and the trimmed CLmax, from JSBSim (sim.plants.jsbsim.trim.stall_speed_1g)."""
+    return stall_speed_1g(j.fdm)
 
 
 def lowest_trimmable_mps(j: _Jsb, v_hi: float = CRUISE_MPS) -> tuple[float, float]:

@@ -2,6 +2,7 @@
 
     python tests/reference/regenerate.py           # traces and bands
     python tests/reference/regenerate.py --bands   # the bands only (the traces stay as pinned)
+    python tests/reference/regenerate.py --case map1_jsbsim_light_wind   # that trace (and band) only
 
 Run it only when a change is meant to change the flown trajectories, and say why in the commit:
 the traces pin the closed loop (plant, wind, sensors, FCC) against silent regressions.
@@ -86,7 +87,14 @@ def _save(path: Path, data: np.ndarray) -> None:
 
 
 def main(argv: list[str]) -> None:
+    only = {argv[i + 1] for i, a in enumerate(argv[:-1]) if a == "--case"}
+    unknown = only - {c[0] for c in CASES}
+    if unknown:
+        raise SystemExit(f"--case: no reference trace named {', '.join(sorted(unknown))} "
+                         f"(the traces: {', '.join(c[0] for c in CASES)})")
     for name, scenario, plant, overrides in CASES:
+        if only and name not in only:
+            continue
         data = trace(scenario, plant, overrides)
         if "--bands" not in argv:
             _save(HERE / f"{name}.csv", data)

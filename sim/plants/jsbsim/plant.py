@@ -20,12 +20,13 @@ from skyscout.gnc.state import AircraftState, SurfaceCmd, frozen_maker
 from skyscout.sim.core import resources
 from skyscout.sim.core.plant import AirSample, InitialCondition
 from skyscout.sim.plants.jsbsim.properties import DEG_RAD, FT_M, LBF_N, PROPS, SLUG_KG, WGS84_A_M, WGS84_E2, open_fdm
-from skyscout.sim.plants.jsbsim.trim import TrimTarget, set_ic, trim_fdm
+from skyscout.sim.plants.jsbsim.trim import TrimTarget, set_ic, stall_speed_1g, trim_fdm
 
 _PI, _TWO_PI = math.pi, 2.0 * math.pi
 _fromiter, _FLOAT = np.fromiter, np.float64
 _POS, _VEL, _EUL, _OMG, _ACC = (slice(i, i + 3) for i in range(0, 15, 3))  # the state's views of one array
 _make_state = frozen_maker(AircraftState)  # AircraftState(...) positionally, ~2.5x faster
+_STALL_CACHE: dict[tuple[str, float], float] = {}  # 1 g stall speed by (aircraft root, IC height [ft])
 
 def earth_radii_m(lat_rad: float) -> tuple[float, float]:
     """WGS84 meridian and prime-vertical radii of curvature [m] at geodetic latitude [rad]."""
@@ -80,7 +81,12 @@ class JsbsimPlant:
     initial condition, commands and air give bit-identical trajectories. Air rotation
     (AirSample.omega_frd_radps) acts through the rate derivatives: JSBSim does not let a user
     write its turbulence rates, so the XML subtracts skyscout/air/[pqr]-rad_sec from the body
-    rates seen by the aerodynamics (see aircraft/skyscout/skyscout.xml)."""
+    rates seen by the aerodynamics (see aircraft/skyscout/skyscout.xml).
+
+    stall_airspeed_mps [m/s] (after reset): the 1 g stall speed at the start height
+    (trim.stall_speed_1g), below which sim.core.plant.flight_envelope ends a flight, as it does the
+    linear surrogate's: with the propeller the stalled airframe mushes down at ~6 m/s instead of
+    departing, so its own attitude limits no longer end such a flight."""
 
     name = "jsbsim"
 
@@ -93,6 +99,7 @@ class JsbsimPlant:
         self.builtin_turbulence = builtin_turbulence
         self._fdm: jsbsim.FGFDMExec | None = None
         self._trim: SurfaceCmd | None = None
+        self.stall_airspeed_mps = 0.0  # set by reset()
         self._state: AircraftState | None = None
         self._ic: InitialCondition | None = None
         self._last_dt_s = -1.0
@@ -117,6 +124,10 @@ class JsbsimPlant:
         tp = trim_fdm(fdm, TrimTarget(airspeed_mps=ic.airspeed_mps, heading_rad=ic.heading_rad,
                                       roll_rad=ic.roll_rad))
         self._trim = tp.cmd
+        key = (str(self.aircraft_root), round(fdm[PROPS["ic_h_sl_ft"]], 1))
+        if key not in _STALL_CACHE:
+            _STALL_CACHE[key] = stall_speed_1g(fdm)[0]
+        self.stall_airspeed_mps = _STALL_CACHE[key]
         fdm[PROPS["set_running"]] = -1
         # starting the engine (FGPropulsion::InitRunning) runs the propeller to its steady state at
         # full throttle: the trim's initial condition and rpm are set again

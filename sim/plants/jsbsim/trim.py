@@ -197,6 +197,24 @@ def trim_fdm(fdm: jsbsim.FGFDMExec, target: TrimTarget, tol: float = 1e-7) -> Tr
     return TrimPoint(s, c, cmd, r)
 
 
+def stall_speed_1g(fdm: jsbsim.FGFDMExec, probe_mps: float = 13.0) -> tuple[float, float]:
+    """1 g stall speed [m/s] and the trimmed CLmax at the FDM's initial-condition position: the
+    largest lift coefficient JSBSim's aerodynamics give over the angle of attack (0.1 deg steps to
+    3 deg past the stall angle) with the elevator that zeroes the aerodynamic pitching moment, power
+    off; V_s = sqrt(2 m g / (rho S CLmax)). Leaves the FDM initialised at the last probe."""
+    pre = PROPS["aero_coeff_prefix"]
+    cm0, cma, cmde = fdm[pre + "Cm0"], fdm[pre + "Cma"], fdm[pre + "Cmde"]
+    k = fdm[PROPS["max_deflection_rad"]]
+    clmax, qbar_s = 0.0, 1.0
+    for a in np.radians(np.arange(0.0, math.degrees(fdm[pre + "alpha_stall_rad"]) + 3.0, 0.1)):
+        a = float(a)
+        set_ic(fdm, BodyState(probe_mps, a, 0.0, 0.0, a, 0.0), Controls(0.0, -(cm0 + cma * a) / cmde / k))
+        qbar_s = fdm[PROPS["qbar_psf"]] * fdm[PROPS["wing_area_ft2"]]  # lbf
+        clmax = max(clmax, fdm[PROPS["lift_lbf"]] / qbar_s)
+    weight_lbf = fdm[PROPS["mass_slug"]] * fdm[PROPS["gravity_fps2"]]
+    return probe_mps * math.sqrt(weight_lbf / (qbar_s * clmax)), clmax
+
+
 def jsbsim_trim(fdm: jsbsim.FGFDMExec, airspeed_mps: float, mode: int = 1) -> np.ndarray:
     """JSBSim's own trim, as any plain-JSBSim script would run it; returns the body accelerations.
 

@@ -124,10 +124,7 @@ class JsbsimPlant:
         tp = trim_fdm(fdm, TrimTarget(airspeed_mps=ic.airspeed_mps, heading_rad=ic.heading_rad,
                                       roll_rad=ic.roll_rad))
         self._trim = tp.cmd
-        key = (str(self.aircraft_root), round(fdm[PROPS["ic_h_sl_ft"]], 1))
-        if key not in _STALL_CACHE:
-            _STALL_CACHE[key] = stall_speed_1g(fdm)[0]
-        self.stall_airspeed_mps = _STALL_CACHE[key]
+        self.stall_airspeed_mps = self._stall_speed_mps(fdm[PROPS["ic_h_sl_ft"]])
         fdm[PROPS["set_running"]] = -1
         # starting the engine (FGPropulsion::InitRunning) runs the propeller to its steady state at
         # full throttle: the trim's initial condition and rpm are set again
@@ -152,6 +149,17 @@ class JsbsimPlant:
             self._state = dataclasses.replace(self._state, airspeed_mps=tp.state.airspeed_mps,
                                               alpha_rad=tp.state.alpha_rad, beta_rad=tp.state.beta_rad)
         return self._state
+
+    def _stall_speed_mps(self, h_sl_ft: float) -> float:
+        """The 1 g stall speed [m/s] at this height, measured on a separate FDM (the flight's own
+        FDM stays exactly as the trim left it, whether or not the value was cached)."""
+        key = (str(self.aircraft_root), round(h_sl_ft, 1))
+        if key not in _STALL_CACHE:
+            f = open_fdm(self.dt_s, self.aircraft_root)
+            f[PROPS["ic_h_sl_ft"]] = key[1]
+            f[PROPS["ic_lat_geod_deg"]] = self._fdm[PROPS["ic_lat_geod_deg"]]
+            _STALL_CACHE[key] = stall_speed_1g(f)[0]
+        return _STALL_CACHE[key]
 
     def _start_in_wind(self, wind_ned_mps: np.ndarray) -> None:
         """Fly the still-air trim in a steady wind: same air-relative state, ground velocity + wind.

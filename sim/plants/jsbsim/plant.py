@@ -20,12 +20,13 @@ from skyscout.gnc.state import AircraftState, SurfaceCmd, frozen_maker
 from skyscout.sim.core import resources
 from skyscout.sim.core.plant import AirSample, InitialCondition
 from skyscout.sim.plants.jsbsim.properties import DEG_RAD, FT_M, LBF_N, PROPS, SLUG_KG, WGS84_A_M, WGS84_E2, open_fdm
-from skyscout.sim.plants.jsbsim.trim import TrimTarget, trim_fdm
+from skyscout.sim.plants.jsbsim.trim import TrimTarget, set_ic, stall_speed_1g, trim_fdm
 
 _PI, _TWO_PI = math.pi, 2.0 * math.pi
 _fromiter, _FLOAT = np.fromiter, np.float64
 _POS, _VEL, _EUL, _OMG, _ACC = (slice(i, i + 3) for i in range(0, 15, 3))  # the state's views of one array
 _make_state = frozen_maker(AircraftState)  # AircraftState(...) positionally, ~2.5x faster
+_STALL_CACHE: dict[tuple[str, float], float] = {}  # 1 g stall speed by (aircraft root, IC height [ft])
 
 def earth_radii_m(lat_rad: float) -> tuple[float, float]:
     """WGS84 meridian and prime-vertical radii of curvature [m] at geodetic latitude [rad]."""
@@ -80,7 +81,12 @@ class JsbsimPlant:
     initial condition, commands and air give bit-identical trajectories. Air rotation
     (AirSample.omega_frd_radps) acts through the rate derivatives: JSBSim does not let a user
     write its turbulence rates, so the XML subtracts skyscout/air/[pqr]-rad_sec from the body
-    rates seen by the aerodynamics (see aircraft/skyscout/skyscout.xml)."""
+    rates seen by the aerodynamics (see aircraft/skyscout/skyscout.xml).
+
+    stall_airspeed_mps [m/s] (after reset): the 1 g stall speed at the start height
+    (trim.stall_speed_1g), below which sim.core.plant.flight_envelope ends a flight, as it does the
+    linear surrogate's: with the propeller the stalled airframe mushes down at ~6 m/s instead of
+    departing, so its own attitude limits no longer end such a flight."""
 
     name = "jsbsim"
 
@@ -93,6 +99,7 @@ class JsbsimPlant:
         self.builtin_turbulence = builtin_turbulence
         self._fdm: jsbsim.FGFDMExec | None = None
         self._trim: SurfaceCmd | None = None
+        self.stall_airspeed_mps = 0.0  # set by reset()
         self._state: AircraftState | None = None
         self._ic: InitialCondition | None = None
         self._last_dt_s = -1.0
@@ -117,7 +124,11 @@ class JsbsimPlant:
         tp = trim_fdm(fdm, TrimTarget(airspeed_mps=ic.airspeed_mps, heading_rad=ic.heading_rad,
                                       roll_rad=ic.roll_rad))
         self._trim = tp.cmd
+        self.stall_airspeed_mps = self._stall_speed_mps(fdm[PROPS["ic_h_sl_ft"]])
         fdm[PROPS["set_running"]] = -1
+        # starting the engine (FGPropulsion::InitRunning) runs the propeller to its steady state at
+        # full throttle: the trim's initial condition and rpm are set again
+        set_ic(fdm, tp.state, tp.controls)
         if self.builtin_turbulence is not None:
             bt = self.builtin_turbulence
             fdm[PROPS["turb_type"]] = 3  # Milspec Dryden (the class docs' numbering is off by one)
@@ -139,6 +150,17 @@ class JsbsimPlant:
                                               alpha_rad=tp.state.alpha_rad, beta_rad=tp.state.beta_rad)
         return self._state
 
+    def _stall_speed_mps(self, h_sl_ft: float) -> float:
+        """The 1 g stall speed [m/s] at this height, measured on a separate FDM (the flight's own
+        FDM stays exactly as the trim left it, whether or not the value was cached)."""
+        key = (str(self.aircraft_root), round(h_sl_ft, 1))
+        if key not in _STALL_CACHE:
+            f = open_fdm(self.dt_s, self.aircraft_root)
+            f[PROPS["ic_h_sl_ft"]] = key[1]
+            f[PROPS["ic_lat_geod_deg"]] = self._fdm[PROPS["ic_lat_geod_deg"]]
+            _STALL_CACHE[key] = stall_speed_1g(f)[0]
+        return _STALL_CACHE[key]
+
     def _start_in_wind(self, wind_ned_mps: np.ndarray) -> None:
         """Fly the still-air trim in a steady wind: same air-relative state, ground velocity + wind.
 
@@ -150,8 +172,7 @@ class JsbsimPlant:
         w_frd = ned_from_frd(phi, theta, psi).T @ wind_ned_mps
         for key, dw in zip(("ic_u_fps", "ic_v_fps", "ic_w_fps"), w_frd):
             fdm[PROPS[key]] = fdm[PROPS[key]] + dw / FT_M
-        fdm.run_ic()
-        fdm[PROPS["set_running"]] = -1
+        fdm.run_ic()  # the rpm stays the trim's: run_ic() does not step it
         for key, w in zip(("wind_n_fps", "wind_e_fps", "wind_d_fps"), wind_ned_mps):
             fdm[PROPS[key]] = w / FT_M
 

@@ -61,6 +61,7 @@ jsbsim_trim:
   pitch_rad: 0.04275
   throttle_norm: 0.301474
   elevator_rad: -0.10829
+  stall_airspeed_mps: 7.6619
 # physical_sideslip_row: written by `python -m skyscout.sim.model_id.refit --write` from the fitted JSBSim
 # Skyscout (sim.model_id.fidelity.jsbsim_linearised_model(): skyscout.xml trimmed wings level at the trim point
 # above and linearised by finite differences, sim.plants.jsbsim.linearize). The beta_dot (side-force) row over the

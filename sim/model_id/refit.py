@@ -46,14 +46,17 @@ _TRIM_BEGIN = "# jsbsim_trim: written by `python -m skyscout.sim.model_id.refit 
 
 def jsbsim_trim_at_identified_point() -> dict[str, float]:
     """The fitted JSBSim model's trim at the identified trim point (alpha, pitch [rad], throttle,
-    elevator [rad]), so that the linear surrogate can report the same absolute levels."""
+    elevator [rad]), so that the linear surrogate can report the same absolute levels, and its
+    measured 1 g stall speed [m/s] (JsbsimPlant.stall_airspeed_mps), where the surrogate's flights
+    end `envelope`."""
     idm = load_identified()
     plant = JsbsimPlant()
     s = plant.reset(InitialCondition(pos_ne_m=(0.0, 0.0), alt_m=idm.alt_m, heading_rad=0.0,
                                      airspeed_mps=idm.airspeed_mps))
     c = plant.trim_cmd()
     return {"alpha_rad": round(s.alpha_rad, 6), "pitch_rad": round(s.pitch_rad, 6),
-            "throttle_norm": round(c.throttle_norm, 6), "elevator_rad": round(c.elevator_rad, 6)}
+            "throttle_norm": round(c.throttle_norm, 6), "elevator_rad": round(c.elevator_rad, 6),
+            "stall_airspeed_mps": round(plant.stall_airspeed_mps, 4)}
 
 
 def _replace_block(text: str, begin: str, key: str, block: str) -> str:

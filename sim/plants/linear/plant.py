@@ -178,9 +178,13 @@ def _aero_properties(path: Path) -> dict[str, float]:
 
 def one_g_stall_airspeed_mps(model: dict, aero: dict[str, float]) -> float:
     """1 g stall speed [m/s] of the aircraft the surrogate stands for (module docstring, Stall): the
-    fitted trim of model (identified.yaml: trim.airspeed_mps, jsbsim_trim alpha_rad and elevator_rad)
-    on the attached lift line of aero (skyscout.xml: CL0, CLa, CLde, alpha_stall_rad)."""
+    fitted JSBSim aircraft's measured one (identified.yaml jsbsim_trim.stall_airspeed_mps, written by
+    sim.model_id.refit), or for a model without it the fitted trim of model (trim.airspeed_mps,
+    jsbsim_trim alpha_rad and elevator_rad) on the attached lift line of aero (skyscout.xml: CL0, CLa,
+    CLde, alpha_stall_rad)."""
     jt = model["jsbsim_trim"]
+    if "stall_airspeed_mps" in jt:
+        return float(jt["stall_airspeed_mps"])
     v_trim, de = float(model["trim"]["airspeed_mps"]), float(jt["elevator_rad"])
     cl_trim = aero["CL0"] + aero["CLa"] * float(jt["alpha_rad"]) + aero["CLde"] * de
     cl_stall = aero["CL0"] + aero["CLa"] * aero["alpha_stall_rad"] + aero["CLde"] * de

@@ -450,25 +450,40 @@ def test_plain_python_kernel_gives_the_compiled_numbers():
     np.testing.assert_allclose(runs[0], runs[1], rtol=0, atol=1e-10)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 14's airframe: this formula gives 6.86 m/s, JSBSim's measured 1 g stall "
-                   "(sim.plants.jsbsim.trim.stall_speed_1g) is 7.66 m/s; the surrogate should take JSBSim's")
-def test_the_stall_speed_is_the_fitted_aircrafts_from_its_trim_and_lift_line():
-    """The surrogate's stall speed comes from data, not a new number: level flight at the fitted
-    trim (13 m/s, identified.yaml jsbsim_trim alpha and elevator) on skyscout.xml's attached lift
-    line, CL rising to its stall angle: V_s = V_trim sqrt(CL_trim / CL_stall), ~7.6 m/s (between
-    the JSBSim aircraft's last flyable cruise command, 9 m/s on mission 1, and its departures)."""
+def test_the_stall_speed_is_the_fitted_aircrafts_measured_one():
+    """The surrogate's stall speed comes from data, not a new number: the fitted JSBSim aircraft's 1 g
+    stall as its own aerodynamics give it (identified.yaml jsbsim_trim.stall_airspeed_mps, written by
+    sim.model_id.refit from JsbsimPlant.stall_airspeed_mps), so both plants end `envelope` at the same
+    speed; a model without it falls back to the fitted trim on skyscout.xml's attached lift line,
+    V_s = V_trim sqrt(CL_trim / CL_stall)."""
     model = yaml.safe_load(_IDENTIFIED_YAML.read_text())
     aero = _aero_properties(_AIRCRAFT_XML)
-    assert {"CL0", "CLa", "CLde", "alpha_stall_rad"} <= set(aero) and aero["alpha_stall_rad"] == 0.2620
     v_s = one_g_stall_airspeed_mps(model, aero)
-    de, a = model["jsbsim_trim"]["elevator_rad"], model["jsbsim_trim"]["alpha_rad"]
+    assert v_s == model["jsbsim_trim"]["stall_airspeed_mps"] and 7.0 < v_s < 8.5
+    assert LinearPlant().stall_airspeed_mps == v_s and LinearPlantBatch().stall_airspeed_mps == v_s
+    assert LinearPlant(stall_airspeed_mps=0.0).stall_airspeed_mps == 0.0
+    bare = {**model, "jsbsim_trim": {k: v for k, v in model["jsbsim_trim"].items() if k != "stall_airspeed_mps"}}
+    de, a = bare["jsbsim_trim"]["elevator_rad"], bare["jsbsim_trim"]["alpha_rad"]
+
     def cl(alpha):
         return aero["CL0"] + aero["CLa"] * alpha + aero["CLde"] * de
 
-    assert cl(a) * 13.0**2 == pytest.approx(cl(aero["alpha_stall_rad"]) * v_s**2)  # the same lift
-    assert 7.0 < v_s < 8.5
-    assert LinearPlant().stall_airspeed_mps == v_s and LinearPlantBatch().stall_airspeed_mps == v_s
-    assert LinearPlant(stall_airspeed_mps=0.0).stall_airspeed_mps == 0.0
+    v_line = one_g_stall_airspeed_mps(bare, aero)
+    assert cl(a) * 13.0**2 == pytest.approx(cl(aero["alpha_stall_rad"]) * v_line**2)  # the same lift
+
+
+@pytest.mark.jsbsim
+def test_the_written_stall_speed_is_jsbsims():
+    """identified.yaml's stall speed is what JsbsimPlant measures on the shipped aircraft now (a refit
+    that changed the airframe without `refit --write` fails here)."""
+    pytest.importorskip("jsbsim")
+    from skyscout.sim.core.plant import InitialCondition
+    from skyscout.sim.plants.jsbsim.plant import JsbsimPlant
+
+    model = yaml.safe_load(_IDENTIFIED_YAML.read_text())
+    plant = JsbsimPlant()
+    plant.reset(InitialCondition(pos_ne_m=(0.0, 0.0), alt_m=100.0, heading_rad=0.0, airspeed_mps=13.0))
+    assert plant.stall_airspeed_mps == pytest.approx(model["jsbsim_trim"]["stall_airspeed_mps"], abs=1e-4)
 
 
 def test_batch_steps_only_the_rows_given_and_leaves_the_others():

@@ -6,6 +6,7 @@ Frames and units as gnc/state.py: local NED at the scenario origin, SI units, ra
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -88,15 +89,24 @@ class Envelope:
     max_pitch_rad: float = np.radians(60.0)
     min_airspeed_mps: float = 4.0
     max_airspeed_mps: float = 40.0
+    stall_airspeed_mps: float = 0.0  # stalled: below this airspeed with alpha at or past stall_alpha_rad
+    stall_alpha_rad: float = -math.inf
 
 
 def flight_envelope(plant, envelope: Envelope) -> Envelope:
-    """envelope with the plant's own stall speed (its stall_airspeed_mps, if it has one and that
-    is above envelope.min_airspeed_mps) as the lowest airspeed."""
+    """envelope with the plant's own stall (its stall_airspeed_mps, if it has one above
+    envelope.min_airspeed_mps). A plant that also has a stall_alpha_rad (JSBSim: its wing's stall
+    angle) is stalled below that speed only with alpha at or past that angle: a gust that drops
+    the airspeed for a moment (moderate turbulence, with the aircraft's attitude unchanged) does
+    not stall the wing. A plant without one (the linear surrogate, whose alpha far from trim means
+    little) ends below the speed alone, as the lowest airspeed."""
     v = getattr(plant, "stall_airspeed_mps", None)
     if v is None or not v > envelope.min_airspeed_mps:
         return envelope
-    return dataclasses.replace(envelope, min_airspeed_mps=float(v))
+    a = getattr(plant, "stall_alpha_rad", None)
+    if a is None:
+        return dataclasses.replace(envelope, min_airspeed_mps=float(v))
+    return dataclasses.replace(envelope, stall_airspeed_mps=float(v), stall_alpha_rad=float(a))
 
 
 def step_fault(cmd: SurfaceCmd, state: AircraftState, ic: InitialCondition,
@@ -113,5 +123,7 @@ def step_fault(cmd: SurfaceCmd, state: AircraftState, ic: InitialCondition,
     if abs(roll) > envelope.max_roll_rad or abs(pitch) > envelope.max_pitch_rad:
         return STATUS_ENVELOPE
     if not (envelope.min_airspeed_mps <= state.airspeed_mps <= envelope.max_airspeed_mps):
+        return STATUS_ENVELOPE
+    if state.airspeed_mps < envelope.stall_airspeed_mps and state.alpha_rad >= envelope.stall_alpha_rad:
         return STATUS_ENVELOPE
     return None

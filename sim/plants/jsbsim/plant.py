@@ -86,7 +86,10 @@ class JsbsimPlant:
     stall_airspeed_mps [m/s] (after reset): the 1 g stall speed at the start height
     (trim.stall_speed_1g), below which sim.core.plant.flight_envelope ends a flight, as it does the
     linear surrogate's: with the propeller the stalled airframe mushes down at ~6 m/s instead of
-    departing, so its own attitude limits no longer end such a flight."""
+    departing, so its own attitude limits no longer end such a flight. stall_alpha_rad: the wing's
+    stall angle; below the stall speed a flight ends only with alpha at or past it (a gust that
+    drops the airspeed for a moment is no stall: a moderate-turbulence campaign run ended at its
+    first step so)."""
 
     name = "jsbsim"
 
@@ -100,6 +103,7 @@ class JsbsimPlant:
         self._fdm: jsbsim.FGFDMExec | None = None
         self._trim: SurfaceCmd | None = None
         self.stall_airspeed_mps = 0.0  # set by reset()
+        self.stall_alpha_rad = math.inf  # set by reset(): the wing's stall angle (skyscout.xml alpha_stall_rad)
         self._state: AircraftState | None = None
         self._ic: InitialCondition | None = None
         self._last_dt_s = -1.0
@@ -125,6 +129,7 @@ class JsbsimPlant:
                                       roll_rad=ic.roll_rad))
         self._trim = tp.cmd
         self.stall_airspeed_mps = self._stall_speed_mps(fdm[PROPS["ic_h_sl_ft"]])
+        self.stall_alpha_rad = float(fdm[PROPS["aero_coeff_prefix"] + "alpha_stall_rad"])
         fdm[PROPS["set_running"]] = -1
         # starting the engine (FGPropulsion::InitRunning) runs the propeller to its steady state at
         # full throttle: the trim's initial condition and rpm are set again

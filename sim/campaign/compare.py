@@ -92,7 +92,11 @@ def compare_records(records: dict[str, list[dict]]) -> dict:
     for m in COMPARED_METRICS:
         if not m.startswith("xte"):
             continue
-        ratios = [r["linear"][m] / r["jsbsim"][m] for r in runs if r["jsbsim"][m] > 0 and math.isfinite(r["linear"][m])]
+        # over the runs both plants flew to the end (status ok): a run one plant ended at its start has
+        # no track to compare, and its near-zero XTE would make the ratio meaningless
+        ratios = [r["linear"][m] / r["jsbsim"][m] for r in runs
+                  if r["linear"]["status"] == r["jsbsim"]["status"] == "ok" and r["jsbsim"][m] > 0
+                  and math.isfinite(r["linear"][m])]
         paired[m] = _stats(ratios)
     return {"format": COMPARE_FORMAT, "plants": list(PLANTS), "agreement": agreement, "metrics": metrics,
             "paired_ratio_linear_over_jsbsim": paired,
@@ -126,7 +130,13 @@ def write_comparison(out_dir: Path, comparison: dict, meta: dict) -> tuple[Path,
 
 
 def _num(v, fmt: str = "8.2f") -> str:
-    return format(v, fmt) if isinstance(v, (int, float)) and math.isfinite(v) else f"{'-':>{fmt.split('.')[0]}}"
+    """v in a column of fmt's width, always with a space before it (a number too wide for fixed
+    point is written with 3 significant digits)."""
+    width = int(fmt.split(".")[0] or 0)
+    if not (isinstance(v, (int, float)) and math.isfinite(v)):
+        return f"{'-':>{width}}"
+    out = format(v, fmt)
+    return out if not width or len(out) < width else (" " + format(v, ".3g")).rjust(width)
 
 
 def table_lines(comparison: dict) -> list[str]:

@@ -87,6 +87,19 @@ def test_comparison_counts_agreement_and_lists_the_runs_that_disagree():
     assert sum(line.startswith("  run ") for line in lines) == 2
 
 
+def test_paired_ratios_leave_out_runs_a_plant_ended_at_its_start_and_columns_stay_apart():
+    """GIVEN a run JSBSim ended at its first step ('envelope', XTE ~1e-10 m: no track to compare) WHEN
+    compared THEN the run-by-run ratios leave it out (its 1e11 was printed glued to the column before
+    it), and every printed number keeps a space before it, however wide."""
+    lin = [_rec(0, True, 4.0), _rec(1, False, 6.0)]
+    jsb = [_rec(0, True, 2.0), _rec(1, False, 6e-11, 219.0, status="envelope")]
+    c = compare.compare_records({"linear": lin, "jsbsim": jsb})
+    assert c["paired_ratio_linear_over_jsbsim"]["xte_max_m"]["n"] == 1
+    assert c["paired_ratio_linear_over_jsbsim"]["xte_max_m"]["max"] == pytest.approx(2.0)
+    assert compare._num(47808790700.27) == " 4.78e+10" and compare._num(1.12) == "    1.12"
+    assert compare._num(math.nan) == "       -"
+
+
 @pytest.mark.slow  # ~30 s: two campaign folders, each with its worker start-up and report (the runs take < 1 s)
 @pytest.mark.jsbsim
 def test_compare_plants_flies_a_tiny_campaign_on_both_plants(tmp_path, capsys):

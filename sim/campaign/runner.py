@@ -40,6 +40,7 @@ from skyscout.sim.campaign.executors import (
 )
 from skyscout.sim.campaign.report import write_report
 from skyscout.sim.campaign.runs import (
+    RunWriter,
     build_manifest,
     campaign_lock,
     log_path,
@@ -47,7 +48,6 @@ from skyscout.sim.campaign.runs import (
     read_manifest,
     run_path,
     runs_hash,
-    write_run,
 )
 from skyscout.sim.config.campaign_spec import Campaign, CampaignSpec, draw_overrides, run_seeds
 from skyscout.sim.config.scenario import scenario_from_dict
@@ -456,16 +456,17 @@ def _run_locked(campaign: Campaign, out_dir: Path, executor, resume: bool, run_f
         executor = executor.with_warm((warm_worker, next(iter(tasks.values()))))
     units, members = batch_units(tasks.values(), batch_size if batch_fn is not None else 1)
     again: list[int] = []  # the runs of batches that failed, flown again one by one
-    for unit in executor.run(batch_fn if members else run_fn, units):
-        outcomes = split_outcome(unit, members)
-        if not outcomes:
-            again.extend(members[unit.index])
-        for outcome in outcomes:
-            _record_run(spec, tasks[outcome.index], outcome, rhash, out_dir, done, executed, progress)
-    if again:
-        say.write(f"{len(again)} runs of lockstep batches that failed are flown again one by one\n")
-        for outcome in executor.run(run_fn, ((i, tasks[i]) for i in sorted(again))):
-            _record_run(spec, tasks[outcome.index], outcome, rhash, out_dir, done, executed, progress)
+    with RunWriter(out_dir) as writer:  # the run files are written beside this loop (runs.RunWriter)
+        for unit in executor.run(batch_fn if members else run_fn, units):
+            outcomes = split_outcome(unit, members)
+            if not outcomes:
+                again.extend(members[unit.index])
+            for outcome in outcomes:
+                _record_run(spec, tasks[outcome.index], outcome, rhash, writer, done, executed, progress)
+        if again:
+            say.write(f"{len(again)} runs of lockstep batches that failed are flown again one by one\n")
+            for outcome in executor.run(run_fn, ((i, tasks[i]) for i in sorted(again))):
+                _record_run(spec, tasks[outcome.index], outcome, rhash, writer, done, executed, progress)
     records = [done[i] for i in range(spec.n_runs) if i in done]
     summary = {}
     if len(records) == spec.n_runs:
@@ -473,12 +474,12 @@ def _run_locked(campaign: Campaign, out_dir: Path, executor, resume: bool, run_f
     return CampaignResult(out_dir, records, summary, executed)
 
 
-def _record_run(spec: CampaignSpec, task: RunTask, outcome: Outcome, rhash: str, out_dir: Path, done: dict,
+def _record_run(spec: CampaignSpec, task: RunTask, outcome: Outcome, rhash: str, writer: RunWriter, done: dict,
                 executed: list, progress: Progress) -> None:
-    """Write a finished run's file (and track, log) and count it."""
+    """Hand a finished run's file (and track, log) to the writer and count it."""
     rec, track = record_from_outcome(spec, task, outcome)
     rec["runs_hash"] = rhash
-    write_run(out_dir, rec, track, outcome.log)
+    writer.put(rec, track, outcome.log)
     done[outcome.index] = rec
     executed.append(outcome.index)
     progress.update(rec)

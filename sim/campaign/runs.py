@@ -17,6 +17,7 @@ import json
 import os
 import platform
 import subprocess
+import threading
 from datetime import datetime, timezone
 from importlib import metadata
 from pathlib import Path
@@ -25,7 +26,14 @@ import numpy as np
 
 from skyscout.sim.config.campaign_spec import Campaign, CampaignSpec
 from skyscout.sim.config.yamlio import InputError, Problem
-from skyscout.sim.core.files import InputFileError, _jsonable, read_input_text, write_bytes_atomic, write_json_atomic
+from skyscout.sim.core.files import (
+    InputFileError,
+    _jsonable,
+    read_input_text,
+    sync_paths,
+    write_bytes_atomic,
+    write_json_atomic,
+)
 
 try:
     import fcntl
@@ -62,6 +70,95 @@ def write_run(out_dir: Path, rec: dict, track: dict | None, log: str = "") -> No
     if track:
         write_bytes_atomic(track_path(out_dir, rec["index"]), track_parquet(track))
     write_json_atomic(run_path(out_dir, rec["index"]), rec)
+
+
+class RunWriter:
+    """write_run for a campaign's finished runs, in a thread beside the dispatch loop, durable in
+    groups: whatever runs came in while the last group was written form the next group; its logs
+    and tracks are written, then fsynced (files and folder), then its JSONs, then those fsynced.
+    So a JSON still exists only after its track is durable, as with write_run, at 2 fsync passes a
+    group instead of 2 fsyncs a run on the dispatch loop (~22 ms a run, while a worker waited for
+    its next task). A run the writer has not written yet (the campaign killed) has no JSON: it is
+    flown again on --resume. The first write that fails stops the writer; its OSError is raised
+    by the next put or by close (the runs after it are not written).
+
+    with RunWriter(out_dir) as w: w.put(rec, track, log); leaving the block writes what is queued."""
+
+    def __init__(self, out_dir: Path):
+        self.out_dir = Path(out_dir)
+        self._queue: list[tuple[dict, dict | None, str]] = []
+        self._cv = threading.Condition()
+        self._closing = False
+        self._busy = False
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._loop, name="skyscout-run-writer", daemon=True)
+        self._thread.start()
+
+    def __enter__(self) -> "RunWriter":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close(raise_error=exc[0] is None)
+
+    def put(self, rec: dict, track: dict | None, log: str = "") -> None:
+        self._raise()
+        with self._cv:
+            self._queue.append((rec, track, log))
+            self._cv.notify()
+
+    def flush(self) -> None:
+        """Wait until every run put so far is written (or the writer failed); raise its error."""
+        with self._cv:
+            self._cv.wait_for(lambda: self._error is not None or not (self._queue or self._busy))
+        self._raise()
+
+    def close(self, raise_error: bool = True) -> None:
+        with self._cv:
+            self._closing = True
+            self._cv.notify()
+        self._thread.join()
+        if raise_error:
+            self._raise()
+
+    def _raise(self) -> None:
+        if self._error is not None:
+            raise self._error
+
+    def _loop(self) -> None:
+        while True:
+            with self._cv:
+                self._cv.wait_for(lambda: self._queue or self._closing)
+                if not self._queue:
+                    return
+                group, self._queue, self._busy = self._queue, [], True
+            try:
+                if self._error is None:
+                    self._write(group)
+            except BaseException as exc:  # noqa: BLE001 - handed to the dispatch loop's thread
+                self._error = exc
+            finally:
+                with self._cv:
+                    self._busy = False
+                    self._cv.notify_all()
+
+    def _write(self, group: list[tuple[dict, dict | None, str]]) -> None:
+        first: list[Path] = []
+        for rec, track, log in group:
+            i = rec["index"]
+            if log.strip():
+                first.append(write_bytes_atomic(log_path(self.out_dir, i), log.encode("utf-8"), durable=False))
+            if track:
+                first.append(write_bytes_atomic(track_path(self.out_dir, i), track_parquet(track), durable=False))
+        sync_paths(first)
+        written: list[Path] = []
+        try:
+            for rec, _, _ in group:
+                written.append(write_json_atomic(run_path(self.out_dir, rec["index"]), rec, durable=False))
+        except OSError:
+            with contextlib.suppress(OSError):  # the run files before the one that failed stay durable
+                sync_paths(written)
+            raise
+        sync_paths(written)
 
 
 def track_parquet(track: dict[str, np.ndarray]) -> bytes:
@@ -112,13 +209,16 @@ def read_checked_run(out_dir: Path, index: int, seed: int, runs_hash: str | None
     return rec, None
 
 
-def read_track(out_dir: Path, index: int) -> dict[str, np.ndarray] | None:
+def read_track(out_dir: Path, index: int, columns: tuple[str, ...] | None = None) -> dict[str, np.ndarray] | None:
     """Run index's track {column: array}: the Parquet file, or the .npz of older campaign
-    folders; None when there is none or it cannot be read."""
+    folders; None when there is none or it cannot be read. columns: only these (those the file
+    has), else all. Read in this thread: pyarrow's thread pool cost ~4 ms a file, ~12 x the read."""
     try:
         import pyarrow.parquet as pq  # heavy (pyarrow 0.14 s): imported only where it is used
 
-        table = pq.read_table(track_path(out_dir, index))
+        with pq.ParquetFile(track_path(out_dir, index)) as f:
+            names = f.schema_arrow.names if columns is None else [c for c in columns if c in f.schema_arrow.names]
+            table = f.read(columns=names, use_threads=False)
         return {name: table.column(name).to_numpy() for name in table.column_names}
     except FileNotFoundError:
         pass
@@ -126,7 +226,7 @@ def read_track(out_dir: Path, index: int) -> dict[str, np.ndarray] | None:
         return None
     try:
         with np.load(old_track_path(out_dir, index), allow_pickle=False) as z:
-            return {k: z[k] for k in z.files}
+            return {k: z[k] for k in z.files if columns is None or k in columns}
     except Exception:  # noqa: BLE001 - missing, corrupt (BadZipFile, ValueError, OSError): no track
         return None
 

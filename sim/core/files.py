@@ -160,10 +160,11 @@ def _plain_open_mode(path: Path) -> int:
 
 
 @contextlib.contextmanager
-def open_atomic(path: str | Path):
+def open_atomic(path: str | Path, durable: bool = True):
     """A binary file to write path's new content into: renamed over path when the with-block ends
     normally, removed (path untouched) when it raises. Its mode is what a plain open() would give
-    (an existing file keeps its own; a new one 0o666 less the umask)."""
+    (an existing file keeps its own; a new one 0o666 less the umask). durable: fsync the content
+    before the rename; False leaves that to the caller (sync_paths after a group of writes)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     _sweep_once(path.parent)
@@ -175,7 +176,8 @@ def open_atomic(path: str | Path):
             os.fchmod(fh.fileno(), mode)
             yield fh
             fh.flush()
-            os.fsync(fh.fileno())
+            if durable:
+                os.fsync(fh.fileno())
         os.replace(tmp, path)
     except BaseException as exc:
         try:
@@ -187,11 +189,30 @@ def open_atomic(path: str | Path):
         raise
 
 
-def write_bytes_atomic(path: str | Path, data: bytes) -> Path:
+def write_bytes_atomic(path: str | Path, data: bytes, durable: bool = True) -> Path:
     """Write data to path atomically (open_atomic); path."""
-    with open_atomic(path) as fh:
+    with open_atomic(path, durable) as fh:
         fh.write(data)
     return Path(path)
+
+
+def sync_paths(paths: list[Path]) -> None:
+    """Make files written with durable=False durable: fsync each file, then each folder they are in
+    (so their renames survive a power cut too). A name without a file is skipped. OSError names the
+    file it hit."""
+    for p in [*paths, *dict.fromkeys(Path(p).parent for p in paths)]:
+        try:
+            fd = os.open(p, os.O_RDONLY | getattr(os, "O_CLOEXEC", 0))
+        except FileNotFoundError:
+            continue
+        try:
+            os.fsync(fd)
+        except OSError as exc:
+            if exc.filename is None and exc.errno is not None:
+                raise OSError(exc.errno, exc.strerror, str(p)) from exc
+            raise
+        finally:
+            os.close(fd)
 
 
 def save_figure_atomic(fig, path: str | Path, **savefig_kwargs) -> Path:
@@ -204,12 +225,12 @@ def save_figure_atomic(fig, path: str | Path, **savefig_kwargs) -> Path:
     return Path(path)
 
 
-def write_text_atomic(path: str | Path, text: str) -> Path:
-    return write_bytes_atomic(path, text.encode("utf-8"))
+def write_text_atomic(path: str | Path, text: str, durable: bool = True) -> Path:
+    return write_bytes_atomic(path, text.encode("utf-8"), durable)
 
 
-def write_json_atomic(path: str | Path, obj: Any) -> Path:
-    return write_text_atomic(path, json.dumps(_jsonable(obj), indent=2, sort_keys=False) + "\n")
+def write_json_atomic(path: str | Path, obj: Any, durable: bool = True) -> Path:
+    return write_text_atomic(path, json.dumps(_jsonable(obj), indent=2, sort_keys=False) + "\n", durable)
 
 
 def output_path_problem(path: str | Path, is_dir: bool = False) -> str | None:

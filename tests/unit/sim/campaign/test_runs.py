@@ -152,3 +152,79 @@ def test_a_lock_left_by_a_killed_process_does_not_block(tmp_path):
     assert Path(tmp_path / ".lock").read_text().strip() == str(holder.pid)
     with campaign_lock(tmp_path):
         pass
+
+
+# ----- the run writer (a campaign's run files, beside its dispatch loop) -----------------------------
+def test_the_run_writer_writes_what_write_run_writes(tmp_path):
+    """GIVEN runs put to a RunWriter WHEN it closes THEN each run's JSON, track and log are those
+    write_run gives (read back equal), and a run without a log has no log file."""
+    from skyscout.sim.campaign.runs import RunWriter, log_path
+
+    with RunWriter(tmp_path / "w") as w:
+        for i in range(5):
+            w.put(_rec(index=i, seed=i), TRACK, "some output\n" if i == 2 else "")
+    for i in range(5):
+        write_run(tmp_path / "one", _rec(index=i, seed=i), TRACK, "some output\n" if i == 2 else "")
+        assert run_path(tmp_path / "w", i).read_bytes() == run_path(tmp_path / "one", i).read_bytes()
+        assert read_checked_run(tmp_path / "w", i, i, "abc")[0] == _rec(index=i, seed=i)
+        back = read_track(tmp_path / "w", i)
+        assert all(np.array_equal(back[k], v, equal_nan=True) for k, v in TRACK.items())
+        assert log_path(tmp_path / "w", i).exists() == (i == 2)
+
+
+def test_the_run_writer_makes_a_groups_tracks_durable_before_any_of_its_json_exists(tmp_path, monkeypatch):
+    """GIVEN a group of runs WHEN the writer writes it THEN it fsyncs the tracks and logs (and
+    their folder) while none of the group's JSONs exists, then the JSONs and the folder: a run
+    file that survives a power cut has its track."""
+    from skyscout.sim.campaign import runs
+
+    calls = []
+    real = runs.sync_paths
+
+    def spy(paths):
+        calls.append(([Path(p).name for p in paths], sorted(p.name for p in (tmp_path / "runs").glob("*.json"))))
+        real(paths)
+
+    monkeypatch.setattr(runs, "sync_paths", spy)
+    w = runs.RunWriter(tmp_path)
+    with w._cv:  # hold the writer until all three runs are queued: one group
+        for i in range(3):
+            w._queue.append((_rec(index=i, seed=i), TRACK, "log\n" if i == 1 else ""))
+        w._cv.notify()
+    w.close()
+    assert calls == [(["run_00000.parquet", "run_00001.log", "run_00001.parquet", "run_00002.parquet"], []),
+                     (["run_00000.json", "run_00001.json", "run_00002.json"],
+                      ["run_00000.json", "run_00001.json", "run_00002.json"])]
+
+
+def test_a_failed_write_stops_the_writer_and_is_raised_with_the_files_before_it_kept(tmp_path, monkeypatch):
+    """GIVEN the disk fills at run 2's JSON WHEN the writer writes runs 0..4 THEN close raises
+    that OSError (naming the file), runs 0 and 1 are complete, 2..4 have no run file and no
+    temporary file is left; a put after the failure raises it too."""
+    import errno
+
+    from skyscout.sim.core import files
+
+    real = os.replace
+
+    def full(src, dst, *a, **kw):
+        if Path(dst).name == "run_00002.json":
+            raise OSError(errno.ENOSPC, "No space left on device", str(dst))
+        return real(src, dst, *a, **kw)
+
+    monkeypatch.setattr(files.os, "replace", full)
+    from skyscout.sim.campaign.runs import RunWriter
+
+    w = RunWriter(tmp_path)
+    for i in range(5):
+        w.put(_rec(index=i, seed=i), TRACK)
+    with pytest.raises(OSError, match="No space left") as exc:
+        w.flush()
+    assert "run_00002" in str(exc.value)
+    with pytest.raises(OSError, match="No space left"):
+        w.put(_rec(index=5, seed=5), TRACK)
+    with pytest.raises(OSError, match="No space left"):
+        w.close()
+    assert [read_checked_run(tmp_path, i, i, "abc")[0] is not None for i in range(5)] == [True, True, False, False,
+                                                                                           False]
+    assert not [p for p in (tmp_path / "runs").iterdir() if ".tmp-" in p.name]

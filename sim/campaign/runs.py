@@ -212,14 +212,15 @@ def read_checked_run(out_dir: Path, index: int, seed: int, runs_hash: str | None
 def read_track(out_dir: Path, index: int, columns: tuple[str, ...] | None = None) -> dict[str, np.ndarray] | None:
     """Run index's track {column: array}: the Parquet file, or the .npz of older campaign
     folders; None when there is none or it cannot be read. columns: only these (those the file
-    has), else all. Read in this thread: pyarrow's thread pool cost ~4 ms a file, ~12 x the read."""
+    has), else all. Read in this thread: pyarrow's thread pool cost ~4 ms a file, ~12 x the read.
+    The arrays are numpy's own (a view would keep pyarrow's buffers, ~2 x the numbers)."""
     try:
         import pyarrow.parquet as pq  # heavy (pyarrow 0.14 s): imported only where it is used
 
         with pq.ParquetFile(track_path(out_dir, index)) as f:
             names = f.schema_arrow.names if columns is None else [c for c in columns if c in f.schema_arrow.names]
             table = f.read(columns=names, use_threads=False)
-        return {name: table.column(name).to_numpy() for name in table.column_names}
+        return {name: np.array(table.column(name).to_numpy()) for name in table.column_names}
     except FileNotFoundError:
         pass
     except Exception:  # noqa: BLE001 - a corrupt or truncated file (ArrowInvalid, OSError): no track

@@ -864,9 +864,11 @@ def log_campaign_recording(path, world, margin_m: float, runs: list[CampaignRunV
         _log_world(r, world, margin_m, top_alt_m)
         drawn = [v for v in runs if len(v.pos_ne_m)]
         if drawn:
-            strips = [ned_points(v.pos_ne_m, v.alt_m) for v in drawn]
+            # float32 as Rerun stores them (the same numbers): half the memory of 10,000 float64 strips, and
+            # none of them kept once Rerun has its copy
             r.static("world/runs", rr.LineStrips3D(
-                strips, colors=[_PASS if v.passed else _FAIL for v in drawn], radii=[0.5] * len(drawn),
+                [ned_points(v.pos_ne_m, v.alt_m).astype(np.float32) for v in drawn],
+                colors=[_PASS if v.passed else _FAIL for v in drawn], radii=[0.5] * len(drawn),
                 labels=[f"run {v.run_index} seed {v.seed}: {v.label}" for v in drawn], show_labels=False))
             # where each run ended (a crash shows as a red dot on the zone or the ground)
             ends = np.array([ned_points(v.pos_ne_m[-1], v.alt_m[-1])[0] for v in drawn])

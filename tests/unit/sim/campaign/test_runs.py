@@ -228,3 +228,12 @@ def test_a_failed_write_stops_the_writer_and_is_raised_with_the_files_before_it_
     assert [read_checked_run(tmp_path, i, i, "abc")[0] is not None for i in range(5)] == [True, True, False, False,
                                                                                            False]
     assert not [p for p in (tmp_path / "runs").iterdir() if ".tmp-" in p.name]
+
+
+def test_read_track_reads_the_columns_asked_for_as_numpys_own_arrays(tmp_path):
+    """GIVEN a track WHEN only some columns are asked for THEN exactly those the file has come back,
+    equal to the written ones and owning their memory (not views of pyarrow's buffers)."""
+    write_run(tmp_path, _rec(), TRACK)
+    back = read_track(tmp_path, 3, ("pos_n_m", "xte_m", "alt_m"))
+    assert list(back) == ["pos_n_m", "xte_m"]
+    assert all(np.array_equal(back[k], TRACK[k], equal_nan=True) and back[k].flags.owndata for k in back)

@@ -11,8 +11,9 @@ runs/s and >= 5 x the bare-JSBSim ideal's; per-run fixed cost (a run's wall in i
 flight loop) <= 10 % of a JSBSim run; the first flight of a process >= 0.9 x the steady speed.
 --single-runs N also flies N surrogate runs one by one (--batch 1), for comparison. --scale N
 also flies an N-run surrogate campaign of --scale-flight-s flights (10,000 runs of 150 s: the
-3-minute target) and reports its wall and the peak resident memory of the campaign's processes
-(the 2 GB target). The machine is shared: compare ratios, not seconds.
+3-minute target) with the `skyscout campaign` command in its own process, and reports its wall
+(report included) and the peak resident memory of that process and its workers together (the
+2 GB target). The machine is shared: compare ratios, not seconds.
 """
 
 from __future__ import annotations
@@ -20,7 +21,6 @@ from __future__ import annotations
 import argparse
 import io
 import os
-import resource
 import subprocess
 import sys
 import tempfile
@@ -64,10 +64,13 @@ def _campaign(folder: Path, plant: str, n: int, duration: float = FLIGHT_S):
 def _run(folder: Path, plant: str, n: int, duration: float = FLIGHT_S, batch: int | None = None) -> dict:
     c = _campaign(folder, plant, n, duration)
     ex = make_executor(WORKERS, None, c.spec.wall_limit_s)
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     result = run_campaign(c, folder / f"out-{plant}-{n}-{batch}", ex, progress_stream=io.StringIO(), batch_size=batch)
-    wall = time.perf_counter() - t0
-    recs = result.records
+    # the campaign process's own CPU (dispatch, run files, the report), all its threads
+    return _stats(result.records, n, time.perf_counter() - t0) | {"parent_cpu_s": time.process_time() - cpu0}
+
+
+def _stats(recs: list[dict], n: int, wall: float) -> dict:
     m = [r["metrics"] for r in recs]
     loop = np.array([x["flight_time_s"] / x["realtime_factor"] for x in m if x.get("realtime_factor")])
     return {"n": n, "wall_s": wall, "runs_per_s": n / wall,
@@ -76,6 +79,26 @@ def _run(folder: Path, plant: str, n: int, duration: float = FLIGHT_S, batch: in
             "fly_s": float(np.median([x["wall_time_s"] for x in m])),  # fly_scenario: plan + set-up + loop + metrics
             "loop_s": float(np.median(loop)), "rtf": float(np.median([x["realtime_factor"] for x in m])),
             "statuses": sorted({r["status"] for r in recs})}
+
+
+def _run_command(folder: Path, n: int, duration: float, batch: int | None) -> tuple[dict, float]:
+    """A linear campaign of n runs flown by the command a user runs (`skyscout campaign FILE --workers 2`,
+    its own fresh process): its statistics as _run's, and the peak RSS [MiB] of that process and its
+    workers together (this benchmark's own memory, JSBSim and earlier campaigns in it, not counted)."""
+    from skyscout.sim.campaign.runs import read_run
+
+    c = _campaign(folder, "linear", n, duration)
+    out = folder / f"out-cli-{n}"
+    cmd = [sys.executable, "-m", "skyscout.sim.cli.main", "campaign", str(c.source), "--out", str(out),
+           "--workers", str(WORKERS), "-q"] + ([] if batch is None else ["--batch", str(batch)])
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    with _TreeRss(proc.pid) as tree:
+        _, err = proc.communicate()
+    wall = time.perf_counter() - t0
+    if proc.returncode not in (0, 1):  # 1: the campaign's criteria failed, which is no concern here
+        raise RuntimeError(f"{' '.join(cmd)}: exit {proc.returncode}\n{err}")
+    return _stats([read_run(out, i) for i in range(n)], n, wall), tree.peak_mib
 
 
 def _bare_jsbsim_rtf(n: int = 3) -> float:
@@ -87,16 +110,17 @@ def _bare_jsbsim_rtf(n: int = 3) -> float:
 
     ic = load_scenario(BASE).initial_condition()
     air = AirSample(np.zeros(3), np.zeros(3))
-    out = []
+    out, cpu = [], []
     for _ in range(n + 1):
         plant = JsbsimPlant()
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         plant.reset(ic)
         cmd = plant.trim_cmd()
         for _ in range(int(FLIGHT_S / 0.02)):
             plant.step(cmd, air, 0.02)
         out.append(FLIGHT_S / (time.perf_counter() - t0))
-    return float(np.median(out[1:]))  # the first loads the model files
+        cpu.append(time.process_time() - c0)
+    return float(np.median(out[1:])), float(np.median(cpu[1:]))  # the first loads the model files
 
 
 FIRST_FLIGHT = """\
@@ -121,10 +145,11 @@ def _first_flight(plant: str) -> tuple[float, float]:
 
 
 class _TreeRss:
-    """Peak resident memory [MiB] of this process and all its descendants together (the campaign,
-    the forkserver, the workers), sampled from /proc every 0.2 s while running (Linux)."""
+    """Peak resident memory [MiB] of process root (default this one) and all its descendants together
+    (the campaign, the forkserver, the workers), sampled from /proc every 0.2 s while running (Linux)."""
 
-    def __init__(self):
+    def __init__(self, root: int | None = None):
+        self.root = os.getpid() if root is None else root
         self.peak_mib, self._stop = 0.0, threading.Event()
         self._thread = threading.Thread(target=self._sample, daemon=True)
 
@@ -137,7 +162,7 @@ class _TreeRss:
         self._thread.join()
 
     def _sample(self) -> None:
-        me = os.getpid()
+        me = self.root
         while not self._stop.wait(0.2):
             parent, rss = {}, {}
             for d in Path("/proc").iterdir():
@@ -162,14 +187,6 @@ class _TreeRss:
             self.peak_mib = max(self.peak_mib, sum(v for pid, v in rss.items() if ours(pid)))
 
 
-def _peak_rss_mib() -> tuple[float, float]:
-    """(this process's, the largest finished child's) peak resident memory [MiB]."""
-    return (
-        resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
-        resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0,
-    )
-
-
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--jsbsim-runs", type=int, default=60)
@@ -184,17 +201,15 @@ def main() -> int:
     with tempfile.TemporaryDirectory(prefix="skyscout-bench-") as tmp:
         tmp = Path(tmp)
         first = {p: _first_flight(p) for p in ("jsbsim", "linear")}
-        bare = _bare_jsbsim_rtf()
+        bare, bare_cpu = _bare_jsbsim_rtf()
         jsb = _run(tmp, "jsbsim", args.jsbsim_runs)
         lin = _run(tmp, "linear", args.linear_runs, batch=args.batch)
         one = _run(tmp, "linear", args.single_runs, batch=1) if args.single_runs else None
-        bare_after = _bare_jsbsim_rtf()
+        bare_after, bare_cpu_after = _bare_jsbsim_rtf()
         scale = None
         if args.scale:
-            t0 = time.perf_counter()
-            with _TreeRss() as tree:
-                s = _run(tmp, "linear", args.scale, duration=args.scale_flight_s, batch=args.batch)
-            scale = (s, time.perf_counter() - t0, _peak_rss_mib(), tree.peak_mib)
+            s, tree_mib = _run_command(tmp, args.scale, args.scale_flight_s, args.batch)
+            scale = (s, s["wall_s"], tree_mib)
     bare_rtf = 0.5 * (bare + bare_after)  # before and after the campaigns: the load changes
     ideal_s = args.jsbsim_runs * FLIGHT_S / (WORKERS * bare_rtf)
     fixed_s = jsb["run_wall_s"] - jsb["loop_s"]
@@ -230,6 +245,12 @@ def main() -> int:
     print("|---|---|---|---|")
     ratio = jsb["wall_s"] / ideal_s
     print(f"| JSBSim campaign wall / bare-JSBSim ideal | {ratio:.2f}x | <= 2x | {'yes' if ratio <= 2 else 'NO'} |")
+    # the same ratio in CPU time, which the other jobs on the machine change far less than the wall
+    b_cpu = 0.5 * (bare_cpu + bare_cpu_after)
+    per_run = jsb["parent_cpu_s"] / jsb["n"]
+    print(f"| JSBSim CPU a run (median in its worker {jsb['run_cpu_s']:.3f} s + campaign process {per_run:.3f} s: "
+          f"dispatch, files, report) / bare-JSBSim CPU a flight ({b_cpu:.3f} s) | "
+          f"{(jsb['run_cpu_s'] + per_run) / b_cpu:.2f}x | (<= 2x on idle cores) | - |")
     frac = fixed_s / jsb["run_wall_s"]
     print(
         f"| per-run fixed cost (run in worker less its flight loop) / JSBSim run | {fixed_s * 1e3:.0f} ms = "
@@ -255,13 +276,13 @@ def main() -> int:
             f"| >= 0.9 | {'yes' if q >= 0.9 else 'NO'} |"
         )
     if scale:
-        s, wall, (rss_parent, rss_child), tree_mib = scale
+        s, wall, tree_mib = scale
         per_10k = wall * 10_000 / args.scale
         print(f"| 10,000 surrogate runs of {args.scale_flight_s:g} s: wall | {args.scale} runs in {wall:.0f} s "
               f"({s['runs_per_s']:.1f} runs/s; 10,000 in {per_10k:.0f} s) | <= 180 s | "
               f"{'yes' if per_10k <= 180 else 'NO'} |")
-        print(f"| {args.scale} surrogate runs: peak RSS of all the campaign's processes together (campaign process "
-              f"{rss_parent:.0f} MiB) | {tree_mib:.0f} MiB | <= 2048 MiB | {'yes' if tree_mib <= 2048 else 'NO'} |")
+        print(f"| {args.scale} surrogate runs: peak RSS of the campaign command's processes together "
+              f"| {tree_mib:.0f} MiB | <= 2048 MiB | {'yes' if tree_mib <= 2048 else 'NO'} |")
     print()
     print(
         "the campaign's parent writes each run's files and the report (metrics table, summary, plots, campaign.rrd): "

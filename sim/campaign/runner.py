@@ -38,7 +38,7 @@ from skyscout.sim.campaign.executors import (
     SchedulerError,
     parse_scheduler_address,
 )
-from skyscout.sim.campaign.report import ReportPrep, write_report
+from skyscout.sim.campaign.report import write_report
 from skyscout.sim.campaign.runs import (
     RunWriter,
     build_manifest,
@@ -454,7 +454,6 @@ def _run_locked(campaign: Campaign, out_dir: Path, executor, resume: bool, run_f
     if isinstance(executor, LocalExecutor) and executor.warm is None and tasks:
         # each warm worker flies the first run briefly before its first run (warm_worker)
         executor = executor.with_warm((warm_worker, next(iter(tasks.values()))))
-    prep = ReportPrep(spec, base_raw, base_source) if len(done) + len(tasks) == spec.n_runs else None
     units, members = batch_units(tasks.values(), batch_size if batch_fn is not None else 1)
     again: list[int] = []  # the runs of batches that failed, flown again one by one
     with RunWriter(out_dir) as writer:  # the run files are written beside this loop (runs.RunWriter)
@@ -471,7 +470,7 @@ def _run_locked(campaign: Campaign, out_dir: Path, executor, resume: bool, run_f
     records = [done[i] for i in range(spec.n_runs) if i in done]
     summary = {}
     if len(records) == spec.n_runs:
-        summary = write_report(out_dir, spec, records, base_raw, base_source, prep)
+        summary = write_report(out_dir, spec, records, base_raw, base_source)
     return CampaignResult(out_dir, records, summary, executed)
 
 

@@ -472,23 +472,3 @@ def test_metrics_table_names_every_column_once(tmp_path):
     assert [r["override.plant"] for r in rows] == [r["plant"] for r in rows] == ["jsbsim", "linear", "jsbsim"]
     pq = pytest.importorskip("pyarrow.parquet")
     assert pq.read_table(tmp_path / "metrics.parquet").column_names == header
-
-
-def test_the_report_prep_made_beside_the_runs_is_the_drawing_the_report_makes_itself():
-    """GIVEN a campaign's base scenario WHEN ReportPrep makes the base drawing in its thread THEN it
-    equals base_drawing's (plan polyline, start, heading, goal, margin); for other inputs it gives
-    none (the report then makes its own)."""
-    import yaml
-
-    from skyscout.sim.campaign.report import ReportPrep, base_drawing, report_scenario
-    from skyscout.sim.core import resources
-
-    base_path = resources.scenario_dir() / "map1-heading0.yaml"
-    base_raw = yaml.safe_load(base_path.read_text())
-    spec = _spec().model_copy(update={"overrides": {"plant": "linear"}})
-    got = ReportPrep(spec, base_raw, str(base_path)).base(spec, base_raw, str(base_path))
-    want = base_drawing(report_scenario(spec, base_raw, str(base_path)))
-    assert got is not None and want.plan_ne_m is not None and len(want.plan_ne_m) > 2
-    for a, b in zip(got, want):
-        np.testing.assert_array_equal(a, b)
-    assert ReportPrep(spec, base_raw, str(base_path)).base(_spec(), base_raw, str(base_path)) is None

@@ -18,7 +18,6 @@ import gc
 import io
 import math
 import shlex
-import threading
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -621,67 +620,20 @@ def write_plots(out_dir: Path, spec: CampaignSpec, records: list[dict], tracks: 
 
 
 # ----- everything ---------------------------------------------------------------------------------
-def report_scenario(spec: CampaignSpec, base_raw: dict, base_source: str):
-    """The base scenario with the campaign's fixed overrides: what the report draws the runs over."""
-    sc = scenario_from_dict(base_raw, base_source)
-    if spec.overrides:
-        sc = sc.with_overrides(spec.overrides, source=f"{base_source} + campaign overrides")
-    return sc
-
-
-class ReportPrep:
-    """What the report needs before any run, made in a thread while the runs fly: the imports of
-    matplotlib, scipy.stats and Rerun (~1.5-3 s), and the base drawing (its plan: the planner's
-    compiled kernels loaded). A 60-run JSBSim campaign's report otherwise spent them after the
-    last run, with the workers idle. The same drawing as write_report makes itself (the plan is
-    the deterministic plan of its inputs); if the thread failed, write_report makes it again."""
-
-    def __init__(self, spec: CampaignSpec, base_raw: dict, base_source: str):
-        self._args = (spec, base_raw, base_source)
-        self._base: BaseDrawing | None = None
-        self._done = False
-        self._thread = threading.Thread(target=self._make, name="skyscout-report-prep", daemon=True)
-        self._thread.start()
-
-    def _make(self) -> None:
-        try:
-            import matplotlib  # heavy (matplotlib 0.55 s): what the report imports anyway, before it is needed
-
-            matplotlib.use("Agg")
-            import matplotlib.pyplot  # noqa: F401 - heavy (matplotlib 0.55 s): imported ahead, see the class
-            import rerun  # noqa: F401 - heavy (rerun 0.49 s): imported ahead, see the class
-            from scipy.stats import binomtest  # noqa: F401 - heavy (scipy.stats 0.81 s): imported ahead
-
-            from skyscout.planner import kernels as planner_kernels
-
-            planner_kernels.warm_up()
-            self._base = base_drawing(report_scenario(*self._args))
-            self._done = True
-        except Exception:  # noqa: BLE001 - write_report makes the drawing itself (and meets the error there)
-            pass
-
-    def base(self, spec: CampaignSpec, base_raw: dict, base_source: str) -> BaseDrawing | None:
-        """The base drawing, once made (None: not for these inputs, or the thread failed)."""
-        self._thread.join()
-        return self._base if self._done and self._args == (spec, base_raw, base_source) else None
-
-
-def write_report(out_dir: Path, spec: CampaignSpec, records: list[dict], base_raw: dict, base_source: str,
-                 prep: ReportPrep | None = None) -> dict:
-    """metrics.csv/.parquet, summary.json, plots/*.png and campaign.rrd; returns the summary.
-    prep: the ReportPrep started before the runs (None: everything is made here)."""
+def write_report(out_dir: Path, spec: CampaignSpec, records: list[dict], base_raw: dict, base_source: str) -> dict:
+    """metrics.csv/.parquet, summary.json, plots/*.png and campaign.rrd; returns the summary."""
     out_dir = Path(out_dir)
     records = sorted(records, key=lambda r: r["index"])
     write_metrics_table(out_dir, records)
     summary = build_summary(spec, records)
-    sc = report_scenario(spec, base_raw, base_source)
-    base = prep.base(spec, base_raw, base_source) if prep is not None else None
+    sc = scenario_from_dict(base_raw, base_source)
+    if spec.overrides:
+        sc = sc.with_overrides(spec.overrides, source=f"{base_source} + campaign overrides")
     world = sc.world()
     # only the columns drawn, each track read once (10,000 runs of 150 s: ~0.36 GB, not ~3 GB with every column,
     # the plot's and the recording's copies at once)
     tracks = {r["index"]: t for r in records if (t := read_track(out_dir, r["index"], _DRAWN_COLUMNS)) is not None}
-    plots = write_plots(out_dir, spec, records, tracks, world, base if base is not None else base_drawing(sc),
-                        summary["pass_rate"])
+    plots = write_plots(out_dir, spec, records, tracks, world, base_drawing(sc), summary["pass_rate"])
     summary["plots"] = [str(p.relative_to(out_dir)) for p in plots]
     summary["recording"] = None
     worst_rank = {w["index"]: k + 1 for k, w in enumerate(summary["worst_runs"])}

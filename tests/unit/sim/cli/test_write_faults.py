@@ -169,8 +169,9 @@ def test_a_campaign_whose_disk_fills_or_turns_read_only_stops_in_one_line_and_re
     system is remounted read-only) THEN the campaign ends with one line, exit 1, every run file
     written before intact; WHEN space is back (read-write again) THEN --resume finishes it.
     A file system with a file open for writing cannot be remounted read-only, so there the tmpfs
-    is the runs/ folder (the campaign folder holds the open lock file)."""
-    c = _campaign(tmp_path)
+    is the runs/ folder (the campaign folder holds the open lock file). 40 runs: the run files are
+    written beside the dispatch loop, so 4 short runs could all be written before the fault lands."""
+    c = _campaign(tmp_path, n_runs=40)
     out = tmp_path / "mnt" / "out" if fault == "full" else tmp_path / "out"
     with _tmpfs(tmp_path / "mnt" if fault == "full" else out / "runs", "32m") as mnt:
         proc = _campaign_process(c, out)
@@ -192,7 +193,7 @@ def test_a_campaign_whose_disk_fills_or_turns_read_only_stops_in_one_line_and_re
             filler.unlink()
         else:
             _remount(mnt, "rw")
-        _check_resumed(out, c, capsys)
+        _check_resumed(out, c, capsys, n_runs=40)
 
 
 def test_a_campaign_on_a_full_disk_simulated(tmp_path, capsys, monkeypatch):

@@ -13,6 +13,8 @@ with its interval, and XTE against the mean-wind direction. Units as the metric 
 from __future__ import annotations
 
 import csv
+import ctypes
+import gc
 import io
 import math
 import shlex
@@ -31,6 +33,7 @@ PERCENTILE_METRICS = ("xte_rms_m", "xte_max_m", "xte_p95_m", "alt_err_rms_m", "a
 # the terminal's percentile table: PERCENTILE_METRICS plus these (summary.json "percentiles" has all)
 TABLE_METRICS = PERCENTILE_METRICS + ("min_clearance_m", "bank_saturation_frac")
 PLOT_METRICS = ("xte_max_m", "xte_rms_m", "alt_err_rms_m", "min_clearance_m", "bank_saturation_frac")
+_DRAWN_COLUMNS = ("pos_n_m", "pos_e_m", "alt_m")  # what the plots and the recording draw of a track
 _FLOWN = ("ok", "crash_ground", "crash_obstacle", "nonfinite", "timeout", "envelope")
 
 # What a metric is, in words with its unit: axis labels and the terminal's table.
@@ -413,7 +416,19 @@ def _save(fig, path: Path) -> Path:
     import matplotlib.pyplot as plt  # heavy (matplotlib 0.55 s): imported only where it is used
 
     plt.close(fig)
+    del fig
+    _release_memory()  # 10,000 trajectories' lines (~0.5 GB) go before the next figure and the recording
     return write_bytes_atomic(path, buf.getvalue())
+
+
+def _release_memory() -> None:
+    """Free what is garbage now (a closed figure is cycles) and give the free heap back to the system
+    (glibc's malloc_trim, where there is one): the recording's large buffers cannot reuse small freed blocks."""
+    gc.collect()
+    try:
+        ctypes.CDLL(None).malloc_trim(0)
+    except (OSError, AttributeError):  # not glibc: the heap stays as it is
+        pass
 
 
 def _metric_figure(plt, spec: CampaignSpec, name: str, x: np.ndarray):
@@ -615,15 +630,18 @@ def write_report(out_dir: Path, spec: CampaignSpec, records: list[dict], base_ra
     if spec.overrides:
         sc = sc.with_overrides(spec.overrides, source=f"{base_source} + campaign overrides")
     world = sc.world()
-    tracks = {r["index"]: t for r in records if (t := read_track(out_dir, r["index"])) is not None}
+    # only the columns drawn, each track read once (10,000 runs of 150 s: ~0.36 GB, not ~3 GB with every column,
+    # the plot's and the recording's copies at once)
+    tracks = {r["index"]: t for r in records if (t := read_track(out_dir, r["index"], _DRAWN_COLUMNS)) is not None}
     plots = write_plots(out_dir, spec, records, tracks, world, base_drawing(sc), summary["pass_rate"])
     summary["plots"] = [str(p.relative_to(out_dir)) for p in plots]
     summary["recording"] = None
     worst_rank = {w["index"]: k + 1 for k, w in enumerate(summary["worst_runs"])}
     views = []
     for r in records:
-        t = tracks.get(r["index"])
-        pos = np.column_stack([t["pos_n_m"], t["pos_e_m"]]) if t else np.zeros((0, 2))
+        t = tracks.pop(r["index"], None)
+        # float32: the recording's positions are float32 (Rerun's Position3D), the same numbers as from float64
+        pos = np.column_stack([t["pos_n_m"], t["pos_e_m"]]).astype(np.float32) if t else np.zeros((0, 2))
         alt = np.asarray(t["alt_m"]) if t else np.zeros(0)
         x = r.get("metrics", {}).get("xte_max_m")
         label = r["status"] + (f" xte_max {x:.1f} m" if isinstance(x, (int, float)) and math.isfinite(x) else "")

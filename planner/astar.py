@@ -207,7 +207,7 @@ def _heuristic(kind, pts, chi, roll, goal, goal_heading, params) -> np.ndarray:
 GAP_PASS_CELLS = 0.5
 GAP_TRIGGER = 1.08
 GAP_MAX_EXPANSIONS = 150  # the third search's budget (tuning half: every shorter plan within 60)
-FIRST_SHARE = 0.5  # of a work budget, the first search's; the rest is the narrow-gap rescue's (_rescue)
+FIRST_SHARE = 0.5  # of a work budget, the first search's to find a path in; then the narrow-gap rescue's (_rescue)
 
 
 def grid_distance_to_goal(free: np.ndarray, origin, grid_m: float, goal, at: tuple[int, int] | None = None):
@@ -318,7 +318,7 @@ def _plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | N
     su = _setup(world, start, goal_ne_m, goal_heading_rad, params, t0)
     if isinstance(su, PlanResult):
         return su
-    first = _plan_once(start, _first_share(params), t0, su)
+    first = _plan_once(start, params, t0, su, first_path_budget=_first_path_budget(params))
     if first.status != "ok" and first.reason.startswith("work limit") and _gap_search_possible(params):
         return _rescue(start, params, t0, su, first)
     if first.status != "ok" or not params.alternative_route or first.expansions <= 1:
@@ -346,11 +346,13 @@ def _plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | N
                                expansions=sum(r.expansions for r in runs), expanded_ne_m=expanded)
 
 
-def _first_share(params: PlannerParams) -> PlannerParams:
-    """The first search's settings: FIRST_SHARE of the work budget, the rest kept for the others."""
-    if params.max_expansions is None or not _gap_search_possible(params):
-        return params
-    return dataclasses.replace(params, max_expansions=max(1, int(FIRST_SHARE * params.max_expansions)))
+def _first_path_budget(params: PlannerParams) -> int:
+    """Expansions within which the first search must find a path (FIRST_SHARE of the work budget),
+    else it ends on the work limit and the narrow-gap rescue gets the rest; once it has a path it
+    polishes on within the whole budget. -1: no such limit."""
+    if not _gap_search_possible(params):
+        return -1
+    return max(1, int(FIRST_SHARE * params.max_expansions))
 
 
 def _gap_search_possible(params: PlannerParams) -> bool:
@@ -493,7 +495,7 @@ _HEUR_CODE = {"dubins": kernels.HEUR_DUBINS, "euclidean": kernels.HEUR_EUCLIDEAN
 
 
 def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup,
-               avoid: PlanResult | None = None, through_gaps: bool = False) -> PlanResult:
+               avoid: PlanResult | None = None, through_gaps: bool = False, first_path_budget: int = -1) -> PlanResult:
     """One search (see plan), run by the compiled planner.kernels.search. avoid: a plan whose
     corridor the grid distance closes; the search is then skipped (no_path) unless that grid
     distance at the start is below avoid's cost, and gets at most 1.5 times the expansions
@@ -547,7 +549,7 @@ def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup,
         -i_lo, -j_lo, float(h_start), roll_start, h0, _HEUR_CODE[params.heuristic], float(params.heuristic_weight),
         np.ascontiguousarray(gdist, dtype=float), gmode, int(params.polish_expansions), int(params.batch),
         -1 if params.max_expansions is None else int(params.max_expansions), int(budget), float(shortest_from_start),
-        float(t0), float(params.time_limit_s))
+        float(t0), float(params.time_limit_s), int(first_path_budget))
     res = kernels.search(checker.lattice, checker.zones, succ, _turn(params), _goal(goal, gh), cfg)
     code, n_exp, expanded, nd = res.code, res.expansions, res.expanded_ne_m, res.nodes
     if code == kernels.BUDGET:

@@ -705,6 +705,7 @@ class SearchSettings(NamedTuple):
     shortest_from_start_m: float  # shortest analytic word from the start: polish stops on reaching it
     t0_s: float  # time.perf_counter() at the start of the plan
     time_limit_s: float
+    first_path_budget: int  # expansions after which a search without a path yet ends WORK_LIMIT (< 0: none)
 
 
 class Nodes(NamedTuple):
@@ -1073,6 +1074,8 @@ def _stop_code(cfg, n_exp, have_sol):
     """The code to stop the search with when a limit is reached after n_exp expansions, else _GO."""
     if cfg.budget >= 0 and n_exp >= cfg.budget:
         return BUDGET
+    if cfg.first_path_budget >= 0 and not have_sol and n_exp >= cfg.first_path_budget:
+        return WORK_LIMIT
     with objmode(now="float64"):
         now = time.perf_counter()
     if now - cfg.t0_s > cfg.time_limit_s:
@@ -1500,7 +1503,7 @@ def warm_up() -> None:
         succ,
         turn,
         gl,
-        SearchSettings(0, 0, 0.0, 0.0, 0.0, HEUR_DUBINS, 1.5, gd, 1, 0, 4, 10, -1, math.inf, 0.0, math.inf),
+        SearchSettings(0, 0, 0.0, 0.0, 0.0, HEUR_DUBINS, 1.5, gd, 1, 0, 4, 10, -1, math.inf, 0.0, math.inf, -1),
     )
     grid_astar(np.zeros(2), 20.0, free >= 0, zones, 0, 0, goal, 0.0, math.inf)
     _WARM = True

@@ -83,7 +83,15 @@ def _tmpfs(where: Path, size: str):
 
 
 def _remount(where: Path, options: str) -> None:
-    subprocess.run(["mount", "-o", f"remount,{options}", str(where)], check=True, capture_output=True)
+    """Remount where with options. A read-only remount is refused (busy) while a file in it is open for
+    writing, and the campaign's writer thread writes its run files in bursts: retried until it lands."""
+    deadline = time.monotonic() + 60.0
+    while True:
+        r = subprocess.run(["mount", "-o", f"remount,{options}", str(where)], capture_output=True, text=True)
+        if r.returncode == 0:
+            return
+        assert time.monotonic() < deadline, f"cannot remount {where} {options}: {r.stderr.strip()}"
+        time.sleep(0.002)
 
 
 def _fill(folder: Path) -> Path:

@@ -136,7 +136,7 @@ def _num(v, fmt: str = "8.2f") -> str:
     if not (isinstance(v, (int, float)) and math.isfinite(v)):
         return f"{'-':>{width}}"
     out = format(v, fmt)
-    return out if not width or len(out) < width else (" " + format(v, ".3g")).rjust(width)
+    return out if not width or out.startswith(" ") else (" " + format(v, ".3g")).rjust(width)
 
 
 def table_lines(comparison: dict) -> list[str]:

@@ -97,6 +97,7 @@ def test_paired_ratios_leave_out_runs_a_plant_ended_at_its_start_and_columns_sta
     assert c["paired_ratio_linear_over_jsbsim"]["xte_max_m"]["n"] == 1
     assert c["paired_ratio_linear_over_jsbsim"]["xte_max_m"]["max"] == pytest.approx(2.0)
     assert compare._num(47808790700.27) == " 4.78e+10" and compare._num(1.12) == "    1.12"
+    assert compare._num(0.808) == "    0.81" and compare._num(12345.678) == " 1.23e+04"
     assert compare._num(math.nan) == "       -"
 
 

@@ -4,7 +4,8 @@ that guidance and control consume.
 Frames: GPS position/velocity in local NED at the scenario origin, rates and specific force in
 body FRD, attitude as roll/pitch/heading (heading clockwise from north, wrapped to [-pi, pi)).
 Units: SI, radians, pressures in Pa. Every sensor: sample rate, white noise, turn-on bias,
-first-order lag and quantisation; GPS adds latency and a Gauss-Markov position error.
+first-order lag and quantisation; GPS adds latency and a Gauss-Markov position error; the gyro and
+the accelerometer add a bias random walk (in-run drift) on top of their turn-on bias.
 """
 
 from __future__ import annotations
@@ -70,6 +71,8 @@ _MAX_BY_NAME = {
 }
 _MAX_BY_SUFFIX = (
     ("_radps_rthz", 1.0, "rad/s/sqrt(Hz)", "a thousand times a MEMS gyro's noise"),
+    ("_radps2_rthz", 0.01, "rad/s^2/sqrt(Hz)", "250 times a MEMS gyro's bias walk (2 deg/s in 10 min)"),
+    ("_mps3_rthz", 1.0, "m/s^3/sqrt(Hz)", "150 times a MEMS accelerometer's bias walk"),
     ("_mps2_rthz", 1.0, "m/s^2/sqrt(Hz)", "hundreds of times a MEMS accelerometer's noise"),
     ("_radps", 1.0, "rad/s", "57 deg/s of bias or step is not a rate gyro"),
     ("_mps2", 10.0, "m/s^2", "1 g of bias or step is not an accelerometer"),
@@ -154,12 +157,14 @@ class GpsParams:
 @dataclass(frozen=True, slots=True)
 class GyroParams:
     """Rate gyro (MPU-9x50): white noise of noise_density over bandwidth_hz (the chip's DLPF),
-    so per-sample sigma = density sqrt(bandwidth); saturates at range_radps."""
+    so per-sample sigma = density sqrt(bandwidth); saturates at range_radps. bias_walk: the
+    bias's random walk (rate random walk), its sigma after t seconds bias_walk sqrt(t) [rad/s]."""
 
     rate_hz: float | None = None
     noise_density_radps_rthz: float = 0.0
     bandwidth_hz: float = 20.0
     bias_sigma_radps: float = 0.0
+    bias_walk_radps2_rthz: float = 0.0
     lag_s: float = 0.0
     quant_radps: float = 0.0
     range_radps: float = math.inf
@@ -175,17 +180,20 @@ class GyroParams:
     def is_ideal(self) -> bool:
         return (self.rate_hz is None
                 and self.noise_density_radps_rthz == 0.0 and self.bias_sigma_radps == 0.0
+                and self.bias_walk_radps2_rthz == 0.0
                 and self.lag_s == 0.0 and self.quant_radps == 0.0 and self.range_radps == math.inf)
 
 
 @dataclass(frozen=True, slots=True)
 class AccelParams:
-    """Accelerometer (MPU-9x50) on the specific force in FRD; as the gyro."""
+    """Accelerometer (MPU-9x50) on the specific force in FRD; as the gyro (bias walk in
+    m/s^2/sqrt(s))."""
 
     rate_hz: float | None = None
     noise_density_mps2_rthz: float = 0.0
     bandwidth_hz: float = 20.0
     bias_sigma_mps2: float = 0.0
+    bias_walk_mps3_rthz: float = 0.0
     lag_s: float = 0.0
     quant_mps2: float = 0.0
     range_mps2: float = math.inf
@@ -201,6 +209,7 @@ class AccelParams:
     def is_ideal(self) -> bool:
         return (self.rate_hz is None
                 and self.noise_density_mps2_rthz == 0.0 and self.bias_sigma_mps2 == 0.0
+                and self.bias_walk_mps3_rthz == 0.0
                 and self.lag_s == 0.0 and self.quant_mps2 == 0.0 and self.range_mps2 == math.inf)
 
 
@@ -338,15 +347,24 @@ class SensorParams:
         read by the STM32's 12-bit ADC through a 5 V -> 3.3 V divider (LSB 5 V / 4096 = 1.22 Pa),
         0.05 s tubing lag; vanes 1.2 deg noise + 1 deg bias (1.5-2 deg RMS
         agreement), 12-bit; AHRS 1 deg roll/pitch and 2 deg heading wander over 5 s, 0.5 / 2 deg
-        bias, 0.1 deg noise."""
+        bias, 0.1 deg noise.
+
+        Bias random walk (in-run drift): the MPU-9150's datasheet (InvenSense PS-MPU-9150A, rev
+        4.3) states noise density and zero-rate offset over temperature but no in-run bias
+        stability or rate random walk, so the walk is the one PX4's and RotorS's Gazebo IMU model
+        flies, whose noise densities the figures above already are (twice the ADIS16448
+        datasheet's): gyro 3.8785e-5 rad/s^2/rtHz (2 x 4 deg/h/rtHz, 0.13 deg/s in 1 h),
+        accelerometer 6e-3 m/s^3/rtHz (0.36 m/s^2 = 37 mg in 1 h, the order of the MPU's
+        zero-g offset drift over temperature)."""
         return cls(
             gps=GpsParams(rate_hz=5.0, latency_s=0.1, pos_sigma_m=2.5 / CEP_PER_SIGMA,
                           alt_sigma_m=3.5, pos_corr_time_s=60.0, vel_sigma_mps=0.05, quant_m=0.01),
             gyro=GyroParams(rate_hz=50.0, noise_density_radps_rthz=3.4e-4, bandwidth_hz=20.0,
-                            bias_sigma_radps=0.3 * DEG, lag_s=0.0083, quant_radps=1000.0 * DEG / 65536.0,
+                            bias_sigma_radps=0.3 * DEG, bias_walk_radps2_rthz=3.8785e-5, lag_s=0.0083,
+                            quant_radps=1000.0 * DEG / 65536.0,
                             range_radps=500.0 * DEG),
             accel=AccelParams(rate_hz=50.0, noise_density_mps2_rthz=4e-3, bandwidth_hz=20.0,
-                              bias_sigma_mps2=0.020 * 9.80665, lag_s=0.0085,
+                              bias_sigma_mps2=0.020 * 9.80665, bias_walk_mps3_rthz=6e-3, lag_s=0.0085,
                               quant_mps2=8.0 * 9.80665 / 65536.0, range_mps2=4.0 * 9.80665),
             ahrs=AhrsParams(rate_hz=50.0, roll_pitch_sigma_rad=1.0 * DEG, heading_sigma_rad=2.0 * DEG,
                             corr_time_s=5.0, roll_pitch_bias_sigma_rad=0.5 * DEG,
@@ -441,10 +459,12 @@ K_B_GYRO, K_B_ACC, K_B_AHRS, K_B_BARO, K_B_AS, K_B_VANE = 31, 34, 37, 40, 41, 42
 K_H0, K_EXTRAPOLATE = 44, 45
 K_LAG = 46  # (has a lag, b, c) per lag channel: p q r ax ay az roll pitch heading p_static q_dyn alpha beta
 N_LAG_CHANNELS = 13
-N_SCONST = K_LAG + 3 * N_LAG_CHANNELS
+K_WALK = K_LAG + 3 * N_LAG_CHANNELS  # gyro, accel: the bias walk's step sigma per sample (walk sqrt(interval))
+N_SCONST = K_WALK + 2
 # ... and its state: the step, the read position in the block of normals, the lags' last inputs
 # and outputs, the held outputs (gyro 3, accel 3, ahrs 3, baro, pitot, vanes 2, airspeed), the GPS
-# and AHRS Gauss-Markov errors, the latest released fix (t, n, e, alt, vn, ve, vd), and the queue
+# and AHRS Gauss-Markov errors, the latest released fix (t, n, e, alt, vn, ve, vd), the gyro's and
+# the accelerometer's walked biases (3 + 3, on top of the turn-on biases), and the queue
 # of fixes not released yet (head, count; the queue itself is its own array, a row per fix:
 # release step, then the fix).
 T_K, T_I, T_HAS_LAG = 0, 1, 2
@@ -453,7 +473,8 @@ T_OUT = 29  # 14
 T_GM_GPS, T_GM_AHRS = 43, 46
 T_FIX, T_HAS_FIX = 49, 56
 T_Q_HEAD, T_Q_N = 57, 58
-N_SSTATE = 59
+T_WALK_GYRO, T_WALK_ACC = 59, 62
+N_SSTATE = 65
 N_QUEUE_COLUMNS = 8
 # what measure_law writes: the navigation estimate's pos, vel, euler, omega, accel (AircraftState's
 # arrays in order), airspeed, alpha, beta; then for the readings the fix's time, position and
@@ -461,7 +482,7 @@ N_QUEUE_COLUMNS = 8
 R_NAV, R_AIRSPEED, R_ALPHA, R_BETA = 0, 15, 16, 17
 R_FIX_T, R_FIX_N, R_FIX_E, R_FIX_ALT, R_BARO_PA, R_BARO_ALT, R_DIFF_PA = 18, 19, 20, 21, 22, 23, 24
 N_RESULT = 25
-NORMALS_PER_STEP = 22  # the most normals one step reads from the block
+NORMALS_PER_STEP = 28  # the most normals one step reads from the block
 _floor = math.floor  # CPython's (an int); the compiled law uses np.floor (the same float once multiplied back)
 
 
@@ -532,23 +553,36 @@ def measure_law(st, c, queue, buf, t, pn, pe, pd, vn, ve, vd, roll, pitch, headi
         st[T_Q_N] -= 1.0
     ft, fn, fe, falt = st[T_FIX], st[T_FIX + 1], st[T_FIX + 2], st[T_FIX + 3]
     fvn, fve, fvd = st[T_FIX + 4], st[T_FIX + 5], st[T_FIX + 6]
-    # gyro, accelerometer: clip(quantise(lagged + bias + noise))
+    # gyro, accelerometer: clip(quantise(lagged + turn-on bias + walked bias + noise)); the walk
+    # steps once a sample from the first sample's zero (its normals only when it walks)
     if k % int(c[K_N + 1]) == 0:
         s, qs, lim = c[K_GYRO], c[K_GYRO + 1], c[K_GYRO + 2]
-        b = K_B_GYRO
-        x0, x1, x2 = y[0] + c[b] + s * buf[i], y[1] + c[b + 1] + s * buf[i + 1], y[2] + c[b + 2] + s * buf[i + 2]
+        b, w, sw = K_B_GYRO, T_WALK_GYRO, c[K_WALK]
+        if sw > 0.0 and k > 0:
+            st[w] += sw * buf[i + 3]
+            st[w + 1] += sw * buf[i + 4]
+            st[w + 2] += sw * buf[i + 5]
+        x0 = y[0] + c[b] + st[w] + s * buf[i]
+        x1 = y[1] + c[b + 1] + st[w + 1] + s * buf[i + 1]
+        x2 = y[2] + c[b + 2] + st[w + 2] + s * buf[i + 2]
         if qs > 0.0:
             x0, x1, x2 = _quantise(x0, qs), _quantise(x1, qs), _quantise(x2, qs)
         st[o], st[o + 1], st[o + 2] = _clip(x0, lim), _clip(x1, lim), _clip(x2, lim)
-        i += 3
+        i += 6 if sw > 0.0 else 3
     if k % int(c[K_N + 2]) == 0:
         s, qs, lim = c[K_ACC], c[K_ACC + 1], c[K_ACC + 2]
-        b = K_B_ACC
-        x0, x1, x2 = y[3] + c[b] + s * buf[i], y[4] + c[b + 1] + s * buf[i + 1], y[5] + c[b + 2] + s * buf[i + 2]
+        b, w, sw = K_B_ACC, T_WALK_ACC, c[K_WALK + 1]
+        if sw > 0.0 and k > 0:
+            st[w] += sw * buf[i + 3]
+            st[w + 1] += sw * buf[i + 4]
+            st[w + 2] += sw * buf[i + 5]
+        x0 = y[3] + c[b] + st[w] + s * buf[i]
+        x1 = y[4] + c[b + 1] + st[w + 1] + s * buf[i + 1]
+        x2 = y[5] + c[b + 2] + st[w + 2] + s * buf[i + 2]
         if qs > 0.0:
             x0, x1, x2 = _quantise(x0, qs), _quantise(x1, qs), _quantise(x2, qs)
         st[o + 3], st[o + 4], st[o + 5] = _clip(x0, lim), _clip(x1, lim), _clip(x2, lim)
-        i += 3
+        i += 6 if sw > 0.0 else 3
     # AHRS: lagged truth + bias + Gauss-Markov wander + white noise, quantised
     if k % int(c[K_N + 3]) == 0:
         a, srp, shd, sn, qs = c[K_AHRS], c[K_AHRS + 1], c[K_AHRS + 2], c[K_AHRS + 3], c[K_AHRS + 4]
@@ -676,6 +710,8 @@ class SensorSuite:
                 c[K_LAG + 3 * j:K_LAG + 3 * j + 3] = (1.0, *_lag_coeffs(x, dt))
         c[K_GYRO:K_GYRO + 3] = (gy.noise_sigma_radps, gy.quant_radps, gy.range_radps)
         c[K_ACC:K_ACC + 3] = (ac.noise_sigma_mps2, ac.quant_mps2, ac.range_mps2)
+        c[K_WALK:K_WALK + 2] = (gy.bias_walk_radps2_rthz * math.sqrt(n[1] * dt),
+                                ac.bias_walk_mps3_rthz * math.sqrt(n[2] * dt))
         c[K_BARO:K_BARO + 2] = (ba.noise_pa, ba.quant_pa)
         c[K_AS:K_AS + 3] = (asp.noise_pa, asp.quant_pa, asp.range_pa)
         c[K_VANE:K_VANE + 2] = (va.noise_rad, va.quant_rad)

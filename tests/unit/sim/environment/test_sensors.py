@@ -14,6 +14,7 @@ from skyscout.sim.core.plant import CALM
 from skyscout.sim.environment import sensors as sensors_module
 from skyscout.sim.environment.sensors import (
     CEP_PER_SIGMA,
+    AccelParams,
     AhrsParams,
     AirspeedParams,
     BaroParams,
@@ -150,6 +151,38 @@ def test_turn_on_biases_are_constant_in_a_run_and_spread_over_seeds():
     assert np.all(np.ptp(per_seed, axis=1) == 0.0)  # constant within a run
     b = per_seed[:, 0, :] - [0.03, isa_pressure_pa(100.0), 0.06]
     np.testing.assert_allclose(np.std(b, axis=0), [0.005, 6.0, 0.02], rtol=0.09)  # 9 %: 600 seeds
+
+
+def test_gyro_and_accel_bias_walks_grow_as_sigma_squared_t_over_seeds():
+    """GIVEN a gyro and an accelerometer whose only error is a bias random walk (sigma 1e-3 rad/s
+    /rtS, 2e-2 m/s^2/rtS) WHEN 400 seeded runs cruise for 8 s THEN the bias's variance across
+    seeds at 2, 4 and 8 s is sigma^2 t within 20 % (the estimate's own scatter is sqrt(2/400) =
+    7 %), it starts at zero, and increments over disjoint intervals are uncorrelated."""
+    p = only(gyro=GyroParams(rate_hz=50.0, bias_walk_radps2_rthz=1e-3),
+             accel=AccelParams(rate_hz=25.0, bias_walk_mps3_rthz=2e-2))
+    steps = (100, 200, 400)
+    x = np.array([run(p, 401, seed=s)[:, [COL["gyro_q_radps"], COL["accel_z_mps2"]]] for s in range(400)])
+    b = x - [-0.02, -9.8]
+    assert np.all(b[:, 0, :] == 0.0)  # the walk starts at the turn-on bias (zero here)
+    for k in steps:
+        t = k * DT
+        np.testing.assert_allclose(np.var(b[:, k, :], axis=0), [1e-3 ** 2 * t, 2e-2 ** 2 * t], rtol=0.20)
+    d1, d2 = b[:, 200, 0] - b[:, 0, 0], b[:, 400, 0] - b[:, 200, 0]
+    assert abs(np.corrcoef(d1, d2)[0, 1]) < 0.15  # independent increments (0.05 sigma at 400 seeds)
+
+
+def test_bias_walk_off_keeps_the_bias_constant_and_is_reproducible_by_seed():
+    walk = only(gyro=GyroParams(bias_sigma_radps=0.005, bias_walk_radps2_rthz=1e-3))
+    still = only(gyro=GyroParams(bias_sigma_radps=0.005))
+    assert not walk.is_ideal and not dataclasses.replace(walk.gyro, bias_sigma_radps=0.0).is_ideal
+    a, b, c, off = run(walk, 300, seed=3), run(walk, 300, seed=3), run(walk, 300, seed=4), run(still, 300, seed=3)
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, c)
+    assert np.ptp(off[:, COL["gyro_r_radps"]]) == 0.0  # disabled: the turn-on bias alone, constant
+    assert np.ptp(a[:, COL["gyro_r_radps"]]) > 1e-3  # enabled: it wanders (sigma ~6e-3 rad/s over 6 s)
+    assert off[0, COL["gyro_r_radps"]] == a[0, COL["gyro_r_radps"]]  # the same turn-on bias from the seed
+    fcc = SensorParams.fcc()
+    assert fcc.gyro.bias_walk_radps2_rthz == pytest.approx(3.8785e-5) and fcc.accel.bias_walk_mps3_rthz == 6e-3
 
 
 def test_ahrs_wander_sigma_and_correlation_time_and_heading_wraps():
@@ -308,13 +341,18 @@ def test_any_finite_state_gives_finite_readings(alt_m):
     (lambda: GyroParams(noise_density_radps_rthz=float("nan")),
      r"sensors\.gyro\.noise_density_radps_rthz must be finite and >= 0 \(got nan\)"),
     (lambda: GyroParams(range_radps=0.0), r"sensors\.gyro\.range_radps must be > 0 \(got 0\.0\)"),
+    (lambda: GyroParams(bias_walk_radps2_rthz=0.5),
+     r"sensors\.gyro\.bias_walk_radps2_rthz must be at most 0\.01 rad/s\^2/sqrt\(Hz\).*\(got 0\.5\)"),
+    (lambda: AccelParams(bias_walk_mps3_rthz=-1.0),
+     r"sensors\.accel\.bias_walk_mps3_rthz must be finite and >= 0 \(got -1\.0\)"),
     (lambda: BaroParams(noise_pa=float("inf")), r"sensors\.baro\.noise_pa must be finite and >= 0 \(got inf\)"),
     (lambda: AhrsParams(corr_time_s=0.0), r"sensors\.ahrs\.corr_time_s must be > 0 s \(got 0\.0\)"),
     (lambda: VaneParams(lag_s=-0.1), r"sensors\.vanes\.lag_s must be finite and >= 0 \(got -0\.1\)"),
     (lambda: SensorSuite(only(gyro=GyroParams(rate_hz=100.0)), np.random.default_rng(0), DT),
      r"sensor rate 100\.0 Hz exceeds the control rate 50 Hz"),
     (lambda: SensorSuite(IDEAL, np.random.default_rng(0), float("nan")), r"dt_s must be > 0 s \(got nan\)"),
-], ids=["gps.pos_sigma_m", "gps.rate_hz", "gps.pos_corr_time_s", "gyro.noise_density", "gyro.range", "baro.noise_pa",
+], ids=["gps.pos_sigma_m", "gps.rate_hz", "gps.pos_corr_time_s", "gyro.noise_density", "gyro.range",
+        "gyro.bias_walk", "accel.bias_walk", "baro.noise_pa",
         "ahrs.corr_time_s", "vanes.lag_s", "rate_above_control_rate", "suite_dt_nan"])
 def test_bad_sensor_params_are_rejected(make, match):
     with pytest.raises(ValueError, match=match):

@@ -25,7 +25,16 @@ class AutopilotGains:
     holds the GPS ground speed (eq 2.5); False holds the airspeed.
     Pitch (eq 2.9): pitch_kp (rad elevator per rad), pitch_ki_1ps, pitch_kd_s (per rad/s of q).
     Bank (eq 2.11): bank_kp, bank_ki_1ps, bank_kd_s (per rad/s of p).
-    Sideslip (eq 2.12): beta_kp (rad rudder per rad beta).
+    Sideslip (eq 2.12): beta_kp (rad rudder per rad beta), with the coordinated-turn terms
+    (sideslip_hold): yaw_kp_s (rad rudder per rad/s of yaw rate off the coordinated rate, the yaw
+    damper), rudder_ff_m and beta_ff_m (the steady turn's rudder and sideslip, rad x m/s per
+    rad/s of that rate). All three 0 fly eq 2.12 alone: a 20 deg bank then turns 15 % short of
+    g tan(phi)/V at beta +2.2 deg on JSBSim (-16 % on the surrogate). The feed-forwards are the
+    JSBSim linearisation's steady turn without side force at 10/13/16 m/s (V x rudder per yaw rate
+    4.99-5.02 m, V x beta 0.49-0.52 m); yaw_kp_s 0.2 raises the closed loop's Dutch-roll damping
+    ratio from 0.32-0.33 to 0.45-0.51 there and keeps the rudder loop's gain below 1 (no
+    crossover: gyro noise stays off the rudder). Mission 1 then turns at 98.8 % of g tan(phi)/V
+    on JSBSim, 97.7 % on the surrogate (benchmarks/autopilot_gains.py, benchmarks/wind_flights.py).
     The FCC flies the uplink's vel_kp, vel_ki and beta_gain as speed_kp_norm_per_mps,
     speed_ki_norm_per_m and beta_kp: gnc.missions.flown_gains is that one mapping.
     Limits: surfaces +-*_limit_rad about zero, throttle [0, 1]; |integral| of each error is held
@@ -51,6 +60,10 @@ class AutopilotGains:
     bank_ki_1ps: float = 0.25
     bank_kd_s: float = 0.02
     beta_kp: float = 1.0
+    yaw_kp_s: float = 0.2
+    rudder_ff_m: float = 5.0
+    beta_ff_m: float = 0.51
+    elevator_ff_m: float = 6.2
     aileron_limit_rad: float = math.radians(20.0)
     elevator_limit_rad: float = math.radians(20.0)
     rudder_limit_rad: float = math.radians(20.0)
@@ -117,14 +130,18 @@ def speed_hold(speed_mps: float, speed_cmd_mps: float, integ_m: float, kp: float
     return _pi_channel(e, integ_m, kp, ki, 0.0, -1.0, trim_throttle_norm, 0.0, 1.0, int_limit_m, dt_s, math.inf)
 
 
-def pitch_hold(theta_rad: float, theta_cmd_rad: float, q_radps: float, integ: float, gains: AutopilotGains,
-               trim_elevator_rad: float, dt_s: float) -> tuple[float, float]:
-    """Elevator [rad] and new integral (thesis eqs 2.8-2.9): de = kP e + kI int e + kD q,
+def pitch_hold(theta_rad: float, theta_cmd_rad: float, q_radps: float, q_ref_radps: float, airspeed_mps: float,
+               integ: float, gains: AutopilotGains, trim_elevator_rad: float, dt_s: float) -> tuple[float, float]:
+    """Elevator [rad] and new integral (thesis eqs 2.8-2.9): de = kP e + kI int e + kD (q - q_ref),
     e = theta - theta_cmd; elevator > 0 noses down, so a pitch above the command pushes down.
+    q_ref: the pitch rate the turn itself needs (coordinated_pitch_rate; 0 wings level), which the
+    thesis's damper on q alone opposes (1.4 deg of nose-down elevator at 40 deg of bank).
     gains: AutopilotGains, or any record with its field names (gnc.fcc's compiled constants)."""
     e = theta_rad - theta_cmd_rad
     lim = gains.elevator_limit_rad
-    return _pi_channel(e, integ, gains.pitch_kp, gains.pitch_ki_1ps, gains.pitch_kd_s * q_radps, 1.0,
+    v = YAW_REF_MIN_AIRSPEED_MPS if airspeed_mps < YAW_REF_MIN_AIRSPEED_MPS else airspeed_mps
+    extra = gains.pitch_kd_s * (q_radps - q_ref_radps) - gains.elevator_ff_m * q_ref_radps / v
+    return _pi_channel(e, integ, gains.pitch_kp, gains.pitch_ki_1ps, extra, 1.0,
                        trim_elevator_rad, -lim, lim, gains.pitch_int_limit_rad_s, dt_s, math.inf)
 
 
@@ -138,25 +155,62 @@ def bank_hold(phi_rad: float, phi_cmd_rad: float, p_radps: float, integ: float, 
                        trim_aileron_rad, -lim, lim, gains.bank_int_limit_rad_s, dt_s, gains.bank_int_band_rad)
 
 
-def sideslip_hold(beta_rad: float, beta_kp: float, rudder_trim_rad: float, trim_rudder_rad: float,
-                  limit_rad: float) -> float:
-    """Rudder [rad] for a coordinated turn (thesis eq 2.12): dr = -k beta + rudder trim.
-    beta > 0 (air from the right) needs nose right, i.e. rudder < 0 in the project sign."""
-    return _clamp(trim_rudder_rad + rudder_trim_rad - beta_kp * beta_rad, -limit_rad, limit_rad)
+G_MPS2 = 9.80665  # standard gravity, for the coordinated yaw rate
+YAW_REF_MIN_AIRSPEED_MPS = 5.0  # floor of the airspeed in the coordinated rate (below any flyable speed)
+
+
+def coordinated_yaw_rate(phi_rad: float, airspeed_mps: float, g_mps2: float) -> float:
+    """Body yaw rate r [rad/s] of a level turn at bank phi without side force: the turn rate
+    g tan(phi) / V seen about the body z axis (x cos phi), g sin(phi) / V."""
+    v = YAW_REF_MIN_AIRSPEED_MPS if airspeed_mps < YAW_REF_MIN_AIRSPEED_MPS else airspeed_mps
+    return g_mps2 * math.sin(phi_rad) / v
+
+
+def coordinated_pitch_rate(phi_rad: float, airspeed_mps: float, g_mps2: float) -> float:
+    """Body pitch rate q [rad/s] of a level coordinated turn at bank phi: the turn rate
+    g tan(phi) / V about the body y axis (x sin phi); |cos phi| floored at cos 80 deg."""
+    c = math.cos(phi_rad)
+    c = COS_80 if c < COS_80 else c
+    return coordinated_yaw_rate(phi_rad, airspeed_mps, g_mps2) * math.sin(phi_rad) / c
+
+
+COS_80 = math.cos(math.radians(80.0))
+
+
+def sideslip_hold(beta_rad: float, r_radps: float, r_ref_radps: float, airspeed_mps: float, beta_kp: float,
+                  yaw_kp_s: float, rudder_ff_m: float, beta_ff_m: float, rudder_trim_rad: float,
+                  trim_rudder_rad: float, limit_rad: float) -> float:
+    """Rudder [rad] for a coordinated turn: thesis eq 2.12 (dr = -k beta + rudder trim) plus a yaw
+    damper on the yaw rate off the coordinated one, r - r_ref (coordinated_yaw_rate), and the
+    rudder a steady coordinated turn needs, -rudder_ff_m r_ref / V, about the sideslip it flies
+    at, beta_ref = -beta_ff_m r_ref / V: the steady turn without side force is not beta = 0 when
+    the rudder itself makes side force (Y_beta beta + Y_dr dr = 0, with the roll and yaw moments
+    balanced by aileron and rudder; both scale as 1/V, the gains are derived from the JSBSim
+    linearisation by benchmarks/autopilot_gains.py). beta > 0 (air from the right) and a yaw rate
+    short of the turn's need nose right, i.e. rudder < 0 in the project sign."""
+    v = YAW_REF_MIN_AIRSPEED_MPS if airspeed_mps < YAW_REF_MIN_AIRSPEED_MPS else airspeed_mps
+    beta_ref = -beta_ff_m * r_ref_radps / v
+    dr = -beta_kp * (beta_rad - beta_ref) + yaw_kp_s * (r_radps - r_ref_radps) - rudder_ff_m * r_ref_radps / v
+    return _clamp(trim_rudder_rad + rudder_trim_rad + dr, -limit_rad, limit_rad)
 
 
 def control(phi: float, theta: float, p: float, q: float, beta: float, speed_mps: float,
             roll_cmd_rad: float, pitch_cmd_rad: float, speed_cmd_mps: float, pid: PidState,
             gains: AutopilotGains, trim: SurfaceCmd, dt_s: float,
-            rudder_trim_rad: float = 0.0) -> tuple[SurfaceCmd, PidState]:
+            rudder_trim_rad: float = 0.0, r: float = 0.0, airspeed_mps: float | None = None,
+            g_mps2: float = G_MPS2) -> tuple[SurfaceCmd, PidState]:
     """All four channels (speed_hold, pitch_hold, bank_hold, sideslip_hold) from plain floats;
-    angles [rad], rates [rad/s], speeds [m/s]. The FCC flies the uplink's speed and sideslip gains
-    by handing in the gains they map onto (gnc.missions.flown_gains)."""
+    angles [rad], rates [rad/s], speeds [m/s] (airspeed_mps for the coordinated yaw rate: None =
+    speed_mps). The FCC flies the uplink's speed and sideslip gains by handing in the gains they
+    map onto (gnc.missions.flown_gains)."""
     thr, si = speed_hold(speed_mps, speed_cmd_mps, pid.speed_int_m, gains.speed_kp_norm_per_mps,
                          gains.speed_ki_norm_per_m, trim.throttle_norm, gains.speed_int_limit_m, dt_s)
-    elev, pi_ = pitch_hold(theta, pitch_cmd_rad, q, pid.pitch_int_rad_s, gains, trim.elevator_rad, dt_s)
+    va = speed_mps if airspeed_mps is None else airspeed_mps
+    elev, pi_ = pitch_hold(theta, pitch_cmd_rad, q, coordinated_pitch_rate(phi, va, g_mps2), va, pid.pitch_int_rad_s,
+                           gains, trim.elevator_rad, dt_s)
     ail, bi = bank_hold(phi, roll_cmd_rad, p, pid.bank_int_rad_s, gains, trim.aileron_rad, dt_s)
-    rud = sideslip_hold(beta, gains.beta_kp, rudder_trim_rad, trim.rudder_rad, gains.rudder_limit_rad)
+    rud = sideslip_hold(beta, r, coordinated_yaw_rate(phi, va, g_mps2), va, gains.beta_kp, gains.yaw_kp_s,
+                        gains.rudder_ff_m, gains.beta_ff_m, rudder_trim_rad, trim.rudder_rad, gains.rudder_limit_rad)
     return SurfaceCmd(ail, elev, rud, thr), PidState(si, pi_, bi)
 
 
@@ -165,11 +219,12 @@ def step(state: AircraftState, cmd: AttitudeCmd, pid: PidState, gains: Autopilot
     """Autopilot step from an AircraftState (measured or true) with the gains' own speed and
     sideslip gains. Returns the surface commands and the new integrators."""
     phi, theta, _ = state.euler_rad.tolist()
-    p, q, _ = state.omega_frd_radps.tolist()
+    p, q, r = state.omega_frd_radps.tolist()
     speed = state.groundspeed_mps if gains.speed_on_groundspeed else state.airspeed_mps
     return control(phi, theta, p, q, state.beta_rad, speed, cmd.roll_cmd_rad, cmd.pitch_cmd_rad,
-                   cmd.speed_cmd_mps, pid, gains, trim, dt_s, rudder_trim_rad)
+                   cmd.speed_cmd_mps, pid, gains, trim, dt_s, rudder_trim_rad, r, state.airspeed_mps)
 
 
 # compiled in one namespace (gnc.jit): gnc.fcc's step calls these
-LAWS = compile_laws(globals(), ("_clamp", "_pi_channel", "speed_hold", "pitch_hold", "bank_hold", "sideslip_hold"))
+LAWS = compile_laws(globals(), ("_clamp", "_pi_channel", "speed_hold", "pitch_hold", "bank_hold",
+                                  "coordinated_yaw_rate", "coordinated_pitch_rate", "sideslip_hold"))

@@ -20,7 +20,16 @@ from typing import NamedTuple
 import numpy as np
 
 from skyscout.gnc import autopilot, guidance, jit
-from skyscout.gnc.autopilot import AutopilotGains, PidState, bank_hold, pitch_hold, sideslip_hold, speed_hold
+from skyscout.gnc.autopilot import (
+    AutopilotGains,
+    PidState,
+    bank_hold,
+    coordinated_pitch_rate,
+    coordinated_yaw_rate,
+    pitch_hold,
+    sideslip_hold,
+    speed_hold,
+)
 from skyscout.gnc.guidance import (
     FALLBACK,
     OK,
@@ -300,9 +309,11 @@ def step_laws(mode, pn, pe, pd, vn, ve, phi, theta, psi, p, q, r, airspeed, alph
     speed = vg if k.speed_on_groundspeed else airspeed
     thr, si = speed_hold(speed, k.cruise_vel_mps, si, k.speed_kp_norm_per_mps, k.speed_ki_norm_per_m,
                          k.trim_throttle_norm, k.speed_int_limit_m, dt_s)
-    elev, pi_ = pitch_hold(theta, theta_cmd, q, pi_, k, k.trim_elevator_rad, dt_s)
+    elev, pi_ = pitch_hold(theta, theta_cmd, q, coordinated_pitch_rate(phi, airspeed, k.g_mps2), airspeed, pi_, k,
+                           k.trim_elevator_rad, dt_s)
     ail, bi = bank_hold(phi, roll_cmd, p, bi, k, k.trim_aileron_rad, dt_s)
-    rud = sideslip_hold(beta, k.beta_kp, k.rudder_trim_rad, k.trim_rudder_rad, k.rudder_limit_rad)
+    rud = sideslip_hold(beta, r, coordinated_yaw_rate(phi, airspeed, k.g_mps2), airspeed, k.beta_kp, k.yaw_kp_s,
+                        k.rudder_ff_m, k.beta_ff_m, k.rudder_trim_rad, k.trim_rudder_rad, k.rudder_limit_rad)
     return (OK, ail, elev, rud, thr, si, pi_, bi, turn_eff, gvn, gve, a0n, a0e, dpn, dpe, roll_cmd, theta_cmd,
             gamma_cmd, accel, tn, te, xte, seg_index, done)
 

@@ -16,9 +16,9 @@ TRIM = SurfaceCmd(0.01, -0.02, 0.003, 0.3)
 DT = 0.02
 
 
-def _state(phi=0.0, theta=0.05, p=0.0, q=0.0, beta=0.0, airspeed=13.0, vel=(13.0, 0.0, 0.0)):
+def _state(phi=0.0, theta=0.05, p=0.0, q=0.0, beta=0.0, airspeed=13.0, vel=(13.0, 0.0, 0.0), r=0.0):
     return AircraftState(t_s=0.0, pos_ned_m=np.array([0.0, 0.0, -100.0]), vel_ned_mps=np.array(vel),
-                         euler_rad=np.array([phi, theta, 0.0]), omega_frd_radps=np.array([p, q, 0.0]),
+                         euler_rad=np.array([phi, theta, 0.0]), omega_frd_radps=np.array([p, q, r]),
                          airspeed_mps=airspeed, alpha_rad=0.05, beta_rad=beta)
 
 
@@ -105,21 +105,26 @@ def test_small_errors_give_the_pid_law_exactly():
     """GIVEN small seeded errors, rates and prior integrals (no saturation, inside the bank band)
     THEN each channel is exactly its law, errors measured - commanded (gnc/autopilot.py):
     throttle = trim - (kp e_V + ki I_V'), elevator = trim + (kp e_th + ki I_th' + kd q),
-    aileron = trim - (kp e_phi + ki I_phi' + kd p), rudder = trim - beta_kp beta, with
-    I' = I + e dt. Gains are drawn too, so a gain used in the wrong channel or scaled shows."""
+    aileron = trim - (kp e_phi + ki I_phi' + kd p), rudder = trim - beta_kp (beta - beta_ref) +
+    yaw_kp (r - r_ref) - rudder_ff r_ref / V with r_ref = g sin(phi) / V, beta_ref = -beta_ff
+    r_ref / V, and I' = I + e dt. Gains are drawn too, so a gain used in the wrong channel or
+    scaled shows."""
     rng = np.random.default_rng(5)
     for _ in range(200):
         g = AutopilotGains(speed_kp_norm_per_mps=rng.uniform(0.02, 0.2), speed_ki_norm_per_m=rng.uniform(0.01, 0.1),
                            pitch_kp=rng.uniform(0.3, 1.5), pitch_ki_1ps=rng.uniform(0.1, 1.0),
                            pitch_kd_s=rng.uniform(0.01, 0.2), bank_kp=rng.uniform(0.3, 1.5),
                            bank_ki_1ps=rng.uniform(0.1, 1.0), bank_kd_s=rng.uniform(0.01, 0.2),
-                           beta_kp=rng.uniform(0.2, 2.0))
+                           beta_kp=rng.uniform(0.2, 2.0), yaw_kp_s=rng.uniform(0.0, 0.5),
+                           rudder_ff_m=rng.uniform(0.0, 8.0), beta_ff_m=rng.uniform(0.0, 1.0),
+                           elevator_ff_m=rng.uniform(0.0, 0.5))
         e_v, e_th, e_phi = rng.uniform(-0.5, 0.5), rng.uniform(-0.02, 0.02), rng.uniform(-0.05, 0.05)
         p, q, beta = rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2), rng.uniform(-0.05, 0.05)
+        r = rng.uniform(-0.2, 0.2)
         pid = PidState(rng.uniform(-1, 1), rng.uniform(-0.02, 0.02), rng.uniform(-0.02, 0.02))
         cmd = AttitudeCmd(rng.uniform(-0.5, 0.5), rng.uniform(-0.1, 0.1), 13.0)
         st = _state(phi=cmd.roll_cmd_rad + e_phi, theta=cmd.pitch_cmd_rad + e_th, p=p, q=q, beta=beta,
-                    airspeed=13.0 + e_v)
+                    airspeed=13.0 + e_v, r=r)
         out, new = ap.step(st, cmd, pid, g, TRIM, DT)
         # the errors as the autopilot forms them (theta - theta_cmd rounds differently from e_th)
         e_v, e_th, e_phi = (st.airspeed_mps - 13.0, st.euler_rad[1] - cmd.pitch_cmd_rad,
@@ -131,11 +136,19 @@ def test_small_errors_give_the_pid_law_exactly():
         # 1e-14: float rounding of three products and sums of size < 1
         assert out.throttle_norm == pytest.approx(
             TRIM.throttle_norm - (g.speed_kp_norm_per_mps * e_v + g.speed_ki_norm_per_m * i_v), abs=1e-14)
+        phi = st.euler_rad[0]
+        q_ref = 9.80665 * math.sin(phi) / st.airspeed_mps * math.sin(phi) / math.cos(phi)
         assert out.elevator_rad == pytest.approx(
-            TRIM.elevator_rad + (g.pitch_kp * e_th + g.pitch_ki_1ps * i_th + g.pitch_kd_s * q), abs=1e-14)
+            TRIM.elevator_rad + (g.pitch_kp * e_th + g.pitch_ki_1ps * i_th + g.pitch_kd_s * (q - q_ref)
+                                 - g.elevator_ff_m * q_ref / st.airspeed_mps), abs=1e-14)
         assert out.aileron_rad == pytest.approx(
             TRIM.aileron_rad - (g.bank_kp * e_phi + g.bank_ki_1ps * i_phi + g.bank_kd_s * p), abs=1e-14)
-        assert out.rudder_rad == pytest.approx(TRIM.rudder_rad - g.beta_kp * beta, abs=1e-14)
+        va = st.airspeed_mps
+        r_ref = 9.80665 * math.sin(st.euler_rad[0]) / va
+        rudder = (TRIM.rudder_rad - g.beta_kp * (beta + g.beta_ff_m * r_ref / va) + g.yaw_kp_s * (r - r_ref)
+                  - g.rudder_ff_m * r_ref / va)
+        if abs(rudder) < g.rudder_limit_rad:
+            assert out.rudder_rad == pytest.approx(rudder, abs=1e-14)
         assert 0.0 < out.throttle_norm < 1.0 and abs(out.aileron_rad) < g.aileron_limit_rad  # unsaturated
         assert abs(out.elevator_rad) < g.elevator_limit_rad
 
@@ -151,7 +164,8 @@ def test_default_gains_give_the_pid_law_exactly():
                                                                     TRIM.throttle_norm)
     cmd, _ = ap.step(_state(phi=0.02, p=-0.1), base, PidState.zero(), GAINS, TRIM, DT)
     assert cmd.aileron_rad == pytest.approx(TRIM.aileron_rad - (1.0 * 0.02 + 0.25 * 0.02 * DT - 0.02 * 0.1), abs=1e-12)
-    assert cmd.elevator_rad == TRIM.elevator_rad
+    q_ref = 9.80665 * math.sin(0.02) * math.tan(0.02) / 13.0  # the bank's own pitch rate, damped and fed forward
+    assert cmd.elevator_rad == pytest.approx(TRIM.elevator_rad - 0.06 * q_ref - 6.2 * q_ref / 13.0, abs=1e-15)
     cmd, _ = ap.step(_state(airspeed=12.5), base, PidState(speed_int_m=-2.0), GAINS, TRIM, DT)
     assert cmd.throttle_norm == pytest.approx(TRIM.throttle_norm + 0.08 * 0.5 + 0.03 * (2.0 + 0.5 * DT), abs=1e-12)
     cmd, _ = ap.step(_state(beta=0.05), base, PidState.zero(), GAINS, TRIM, DT)
@@ -175,7 +189,8 @@ def test_the_compiled_channels_are_the_uncompiled_ones_bit_for_bit():
     gains = np.zeros(1, dtype=[(f, np.float64) for f in ("pitch_kp", "pitch_ki_1ps", "pitch_kd_s", "bank_kp",
                                                          "bank_ki_1ps", "bank_kd_s", "aileron_limit_rad",
                                                          "elevator_limit_rad", "pitch_int_limit_rad_s",
-                                                         "bank_int_limit_rad_s", "bank_int_band_rad")])
+                                                         "bank_int_limit_rad_s", "bank_int_band_rad",
+                                                         "elevator_ff_m")])
     for f in gains.dtype.names:
         gains[0][f] = getattr(GAINS, f)
     rec = gains[0]
@@ -188,14 +203,59 @@ def test_the_compiled_channels_are_the_uncompiled_ones_bit_for_bit():
         si, pi_, bi = rng.uniform(-25, 25), rng.uniform(-0.6, 0.6), rng.uniform(-0.6, 0.6)
         trim = SurfaceCmd(*rng.uniform(-0.05, 0.05, 3), rng.uniform(0.1, 0.9))
         kp, ki, bk, rt = rng.uniform(0.0, 0.3), rng.uniform(0.0, 0.1), rng.uniform(0.0, 2.0), rng.uniform(-0.05, 0.05)
+        r, r_ref, q_ref, yk = rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(0, 1)
+        rf, bf = rng.uniform(0, 8), rng.uniform(0, 1)
+        speed = speed if rng.random() < 0.9 else rng.uniform(0.0, 5.0)  # below the coordinated rate's floor too
         want = (ap.speed_hold(speed, speed_c, si, kp, ki, trim.throttle_norm, GAINS.speed_int_limit_m, DT),
-                ap.pitch_hold(theta, pitch_c, q, pi_, GAINS, trim.elevator_rad, DT),
+                ap.pitch_hold(theta, pitch_c, q, q_ref, speed, pi_, GAINS, trim.elevator_rad, DT),
                 ap.bank_hold(phi, roll_c, p, bi, GAINS, trim.aileron_rad, DT),
-                ap.sideslip_hold(beta, bk, rt, trim.rudder_rad, GAINS.rudder_limit_rad))
+                ap.sideslip_hold(beta, r, r_ref, speed, bk, yk, rf, bf, rt, trim.rudder_rad, GAINS.rudder_limit_rad),
+                ap.coordinated_yaw_rate(phi, speed, 9.80665), ap.coordinated_pitch_rate(phi, speed, 9.80665))
         got = (ap.LAWS.speed_hold(speed, speed_c, si, kp, ki, trim.throttle_norm, GAINS.speed_int_limit_m, DT),
-               ap.LAWS.pitch_hold(theta, pitch_c, q, pi_, rec, trim.elevator_rad, DT),
+               ap.LAWS.pitch_hold(theta, pitch_c, q, q_ref, speed, pi_, rec, trim.elevator_rad, DT),
                ap.LAWS.bank_hold(phi, roll_c, p, bi, rec, trim.aileron_rad, DT),
-               ap.LAWS.sideslip_hold(beta, bk, rt, trim.rudder_rad, GAINS.rudder_limit_rad))
+               ap.LAWS.sideslip_hold(beta, r, r_ref, speed, bk, yk, rf, bf, rt, trim.rudder_rad,
+                                     GAINS.rudder_limit_rad),
+               ap.LAWS.coordinated_yaw_rate(phi, speed, 9.80665), ap.LAWS.coordinated_pitch_rate(phi, speed, 9.80665))
         assert got == want
         saturated += abs(want[2][0]) == GAINS.aileron_limit_rad
     assert saturated > 50  # the limiter branches were visited
+
+
+def test_rudder_flies_the_coordinated_turn_feed_forward_and_damps_yaw_rate():
+    """GIVEN a 20 deg bank at 13 m/s WHEN the yaw rate is the coordinated g sin(phi) / V and beta
+    its reference -beta_ff r_ref / V THEN the rudder is trim - rudder_ff r_ref / V (nose right for
+    a right turn), the yaw damper acts only on the rate off that one (a faster yaw noses left), and
+    with the three new gains 0 the rudder is eq 2.12's -beta_kp beta alone."""
+    phi, va = math.radians(20.0), 13.0
+    r_ref = ap.coordinated_yaw_rate(phi, va, 9.80665)
+    assert r_ref == pytest.approx(9.80665 * math.sin(phi) / va)
+    floor = ap.YAW_REF_MIN_AIRSPEED_MPS
+    assert ap.coordinated_yaw_rate(phi, 1.0, 9.80665) == ap.coordinated_yaw_rate(phi, floor, 9.80665)
+    beta_ref = -GAINS.beta_ff_m * r_ref / va
+    cmd, _ = ap.step(_state(phi=phi, beta=beta_ref, r=r_ref), AttitudeCmd(phi, 0.05, 13.0), PidState.zero(), GAINS,
+                     TRIM, DT)
+    assert cmd.rudder_rad == pytest.approx(TRIM.rudder_rad - GAINS.rudder_ff_m * r_ref / va, abs=1e-15)
+    assert cmd.rudder_rad < TRIM.rudder_rad - math.radians(5.0)  # ~5.6 deg of right rudder
+    fast, _ = ap.step(_state(phi=phi, beta=beta_ref, r=r_ref + 0.1), AttitudeCmd(phi, 0.05, 13.0), PidState.zero(),
+                      GAINS, TRIM, DT)
+    assert fast.rudder_rad - cmd.rudder_rad == pytest.approx(GAINS.yaw_kp_s * 0.1, abs=1e-15)
+    thesis = AutopilotGains(yaw_kp_s=0.0, rudder_ff_m=0.0, beta_ff_m=0.0)
+    plain, _ = ap.step(_state(phi=phi, beta=0.03, r=0.4), AttitudeCmd(phi, 0.05, 13.0), PidState.zero(), thesis,
+                       TRIM, DT)
+    assert plain.rudder_rad == pytest.approx(TRIM.rudder_rad - thesis.beta_kp * 0.03, abs=1e-15)
+
+
+def test_pitch_loop_flies_the_turns_pitch_rate_and_elevator():
+    """GIVEN a 30 deg bank at 13 m/s at the pitch command WHEN q is the coordinated turn's own
+    g sin(phi) tan(phi) / V THEN the damper adds nothing and the elevator is trim - elevator_ff
+    q_ref / V (nose up: the turn's load factor); wings level the law is eq 2.9 unchanged."""
+    phi, va = math.radians(30.0), 13.0
+    q_ref = ap.coordinated_pitch_rate(phi, va, 9.80665)
+    assert q_ref == pytest.approx(9.80665 * math.tan(phi) / va * math.sin(phi))
+    assert ap.coordinated_pitch_rate(math.radians(89.0), va, 9.80665) < 9.80665 / va / ap.COS_80
+    cmd, _ = ap.step(_state(phi=phi, q=q_ref), AttitudeCmd(phi, 0.05, 13.0), PidState.zero(), GAINS, TRIM, DT)
+    assert cmd.elevator_rad == pytest.approx(TRIM.elevator_rad - GAINS.elevator_ff_m * q_ref / va, abs=1e-15)
+    assert cmd.elevator_rad < TRIM.elevator_rad - math.radians(3.0)
+    level, _ = ap.step(_state(q=0.1), AttitudeCmd(0.0, 0.05, 13.0), PidState.zero(), GAINS, TRIM, DT)
+    assert level.elevator_rad == pytest.approx(TRIM.elevator_rad + GAINS.pitch_kd_s * 0.1, abs=1e-15)

@@ -37,6 +37,13 @@ class AutopilotGains:
     on JSBSim, 97.7 % on the surrogate (benchmarks/autopilot_gains.py, benchmarks/wind_flights.py).
     The FCC flies the uplink's vel_kp, vel_ki and beta_gain as speed_kp_norm_per_mps,
     speed_ki_norm_per_m and beta_kp: gnc.missions.flown_gains is that one mapping.
+    Longitudinal law: longitudinal "thesis" (eqs 2.1, 2.5-2.9: speed on throttle, height through
+    the flight-path command on pitch) or "tecs" (tecs_step: total energy on throttle, its balance
+    on pitch). tecs_thr_ff_per_mps = g / (V X_throttle) of the JSBSim linearisation (X_throttle V
+    = 59-63 m^2/s^3 at 10-16 m/s: 0.16 throttle per m/s of energy rate); the feedback gains were
+    chosen on benchmarks/wind_flights.py's moderate-turbulence flights (height gain 0.5 -> 1.5 1/s
+    and the balance damping 0.5 -> 3 took map I from 0 deg from 13.1 to 4.8 m of altitude error;
+    thesis loops 19.7 m), not derived.
     Limits: surfaces +-*_limit_rad about zero, throttle [0, 1]; |integral| of each error is held
     within *_int_limit (units of error x s), and an integral is frozen while its output saturates
     in the direction the error would push it (conditional integration). The bank integral also
@@ -64,6 +71,15 @@ class AutopilotGains:
     rudder_ff_m: float = 5.0
     beta_ff_m: float = 0.51
     elevator_ff_m: float = 6.2
+    longitudinal: str = "thesis"
+    tecs_h_gain_1ps: float = 1.5
+    tecs_v_gain_1ps: float = 0.5
+    tecs_vdot_limit_mps2: float = 1.5
+    tecs_thr_ff_per_mps: float = 0.16
+    tecs_thr_kp_per_mps: float = 0.3
+    tecs_thr_ki_per_m: float = 0.1
+    tecs_int_limit_m: float = 10.0
+    tecs_seb_kp: float = 3.0
     aileron_limit_rad: float = math.radians(20.0)
     elevator_limit_rad: float = math.radians(20.0)
     rudder_limit_rad: float = math.radians(20.0)
@@ -155,8 +171,52 @@ def bank_hold(phi_rad: float, phi_cmd_rad: float, p_radps: float, integ: float, 
                        trim_aileron_rad, -lim, lim, gains.bank_int_limit_rad_s, dt_s, gains.bank_int_band_rad)
 
 
+LONGITUDINAL_LAWS = ("thesis", "tecs")  # AutopilotGains.longitudinal
 G_MPS2 = 9.80665  # standard gravity, for the coordinated yaw rate
 YAW_REF_MIN_AIRSPEED_MPS = 5.0  # floor of the airspeed in the coordinated rate (below any flyable speed)
+
+
+def energy_rates(hdot_mps: float, v_mps: float, vdot_mps2: float, g_mps2: float) -> tuple[float, float]:
+    """(total, balance) specific energy rates over g [m/s]: hdot + V Vdot / g, hdot - V Vdot / g."""
+    k = v_mps * vdot_mps2 / g_mps2
+    return hdot_mps + k, hdot_mps - k
+
+
+def tecs_step(h_m: float, h_cmd_m: float, hdot_mps: float, v_mps: float, v_cmd_mps: float, vdot_mps2: float,
+              alpha_rad: float, integ_m: float, gains: AutopilotGains, trim_throttle_norm: float,
+              gamma_limit_rad: float, g_mps2: float, dt_s: float) -> tuple[float, float, float, float]:
+    """Total-energy control: (throttle [0, 1], new integral [m], gamma_cmd, theta_cmd [rad]).
+
+    After Lambregts's total energy control system as ArduPilot's AP_TECS and PX4's TECS fly it
+    (our own statement of it): height and speed errors become rate demands, hdot_dem = k_h (h_cmd
+    - h) within the flight-path limit (+-gamma_limit V) and Vdot_dem = k_V (V_cmd - V) within
+    +-tecs_vdot_limit; the throttle flies the specific total energy rate (energy_rates), fed
+    forward by tecs_thr_ff (throttle per m/s of it: g / (V X_throttle) of the linearisation) plus
+    PI on its error with the conditional anti-windup of _pi_channel; the pitch flies the energy
+    balance rate, its demand fed forward and its error damped by tecs_seb_kp, as a flight-path
+    command (balance rate / V, within +-gamma_limit) over the vane's alpha (theta_cmd = alpha +
+    gamma_cmd, as longitudinal_guidance). Where the throttle saturates the pitch still shares the
+    energy between height and speed. h [m] up, hdot [m/s], V [m/s] airspeed, Vdot [m/s^2]."""
+    v = YAW_REF_MIN_AIRSPEED_MPS if v_mps < YAW_REF_MIN_AIRSPEED_MPS else v_mps
+    climb = gamma_limit_rad * v
+    hdot_dem = _clamp(gains.tecs_h_gain_1ps * (h_cmd_m - h_m), -climb, climb)
+    lim = gains.tecs_vdot_limit_mps2
+    vdot_dem = _clamp(gains.tecs_v_gain_1ps * (v_cmd_mps - v_mps), -lim, lim)
+    ste_dem, seb_dem = energy_rates(hdot_dem, v, vdot_dem, g_mps2)
+    ste, seb = energy_rates(hdot_mps, v, vdot_mps2, g_mps2)
+    thr, integ = _pi_channel(ste_dem - ste, integ_m, gains.tecs_thr_kp_per_mps, gains.tecs_thr_ki_per_m,
+                             gains.tecs_thr_ff_per_mps * ste_dem, 1.0, trim_throttle_norm, 0.0, 1.0,
+                             gains.tecs_int_limit_m, dt_s, math.inf)
+    gamma_cmd = _clamp((seb_dem + gains.tecs_seb_kp * (seb_dem - seb)) / v, -gamma_limit_rad, gamma_limit_rad)
+    return thr, integ, gamma_cmd, alpha_rad + gamma_cmd
+
+
+def airspeed_rate(ax_mps2: float, az_mps2: float, alpha_rad: float, hdot_mps: float, v_mps: float,
+                  g_mps2: float) -> float:
+    """dV/dt [m/s^2] from the accelerometer: the specific force along the air velocity (body x
+    and z at alpha, wings-level approximation) less gravity's component g hdot / V."""
+    v = YAW_REF_MIN_AIRSPEED_MPS if v_mps < YAW_REF_MIN_AIRSPEED_MPS else v_mps
+    return ax_mps2 * math.cos(alpha_rad) + az_mps2 * math.sin(alpha_rad) - g_mps2 * hdot_mps / v
 
 
 def coordinated_yaw_rate(phi_rad: float, airspeed_mps: float, g_mps2: float) -> float:
@@ -227,4 +287,5 @@ def step(state: AircraftState, cmd: AttitudeCmd, pid: PidState, gains: Autopilot
 
 # compiled in one namespace (gnc.jit): gnc.fcc's step calls these
 LAWS = compile_laws(globals(), ("_clamp", "_pi_channel", "speed_hold", "pitch_hold", "bank_hold",
-                                  "coordinated_yaw_rate", "coordinated_pitch_rate", "sideslip_hold"))
+                                  "coordinated_yaw_rate", "coordinated_pitch_rate", "sideslip_hold", "energy_rates",
+                                  "tecs_step", "airspeed_rate"))

@@ -23,12 +23,14 @@ from skyscout.gnc import autopilot, guidance, jit
 from skyscout.gnc.autopilot import (
     AutopilotGains,
     PidState,
+    airspeed_rate,
     bank_hold,
     coordinated_pitch_rate,
     coordinated_yaw_rate,
     pitch_hold,
     sideslip_hold,
     speed_hold,
+    tecs_step,
 )
 from skyscout.gnc.guidance import (
     FALLBACK,
@@ -206,13 +208,22 @@ def propagate_gps(vn: float, ve: float, psi: float, psi_dot: float, airspeed: fl
     return vn + dvn, ve + dve, dpos_n + dvn * dt_s, dpos_e + dve * dt_s, vn, ve, a0n, a0e
 
 
+def _const_name(name: str) -> str:
+    """A gains field's name among the constants: the longitudinal law's name becomes a switch."""
+    return "longitudinal_tecs" if name == "longitudinal" else name
+
+
+def _const_value(gains: AutopilotGains, name: str):
+    return gains.longitudinal == "tecs" if name == "longitudinal" else getattr(gains, name)
+
+
 # The configuration as step_laws reads it: the onboard configuration's commands, the guidance
 # parameters and the flown autopilot gains under their own field names, and the trim.
 FccConstants = NamedTuple("FccConstants", [
     ("guidance_l_m", float), ("cruise_vel_mps", float), ("target_height_m", float), ("target_phi_rad", float),
     ("rudder_trim_rad", float),
     *((f.name, bool if f.type == "bool" else float) for f in fields(GuidanceParams)),
-    *((f.name, bool if f.type == "bool" else float) for f in fields(AutopilotGains)),
+    *((_const_name(f.name), bool if f.type in ("bool", "str") else float) for f in fields(AutopilotGains)),
     ("trim_aileron_rad", float), ("trim_elevator_rad", float), ("trim_rudder_rad", float),
     ("trim_throttle_norm", float)])
 # ... and as one numpy record (a 1-row array: numba unboxes it in ~0.1 us, a 40-field tuple in ~2 us)
@@ -253,8 +264,8 @@ class StepLaws(NamedTuple):
     done: bool
 
 
-def step_laws(mode, pn, pe, pd, vn, ve, phi, theta, psi, p, q, r, airspeed, alpha, beta, si, pi_, bi, turn_eff,
-              gps_vn, gps_ve, air0_n, air0_e, dpos_n, dpos_e, seg_index, consts, path, dt_s, tape):
+def step_laws(mode, pn, pe, pd, vn, ve, vd, phi, theta, psi, p, q, r, airspeed, alpha, beta, ax, az, si, pi_, bi,
+              turn_eff, gps_vn, gps_ve, air0_n, air0_e, dpos_n, dpos_e, seg_index, consts, path, dt_s, tape):
     """The per-step laws of one automatic-mission step, in the numba subset: GPS propagation
     (propagate_gps), the L1 distance (guidance.scheduled_l1_m), the lateral law of the mode
     (MODE_BANK: the target bank, mission 1; MODE_PATH: guidance.follow_path_law on path from
@@ -268,7 +279,8 @@ def step_laws(mode, pn, pe, pd, vn, ve, phi, theta, psi, p, q, r, airspeed, alph
     nan = math.nan
     k = consts[0]
     if tape is not None:
-        total = (pn + pe + pd + vn + ve + phi + theta + psi + p + q + r + airspeed + alpha + beta + si + pi_ + bi
+        total = (pn + pe + pd + vn + ve + vd + phi + theta + psi + p + q + r + airspeed + alpha + beta + ax + az + si
+                 + pi_ + bi
                  + turn_eff + gps_vn + gps_ve + air0_n + air0_e + dpos_n + dpos_e)
         if not total - total == 0.0:  # a NaN or inf anywhere: uncompiled, it propagates as Python does
             return (FALLBACK, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan,
@@ -305,10 +317,15 @@ def step_laws(mode, pn, pe, pd, vn, ve, phi, theta, psi, p, q, r, airspeed, alph
         turn_eff, ff = turn_efficiency_update(xte, radius, vg, l1, turn_eff, k, dt_s)
         accel = a + ff
         roll_cmd = bank_from_accel(accel, k)
-    gamma_cmd, theta_cmd = longitudinal_guidance(-pd, k.target_height_m, alpha, k)
-    speed = vg if k.speed_on_groundspeed else airspeed
-    thr, si = speed_hold(speed, k.cruise_vel_mps, si, k.speed_kp_norm_per_mps, k.speed_ki_norm_per_m,
-                         k.trim_throttle_norm, k.speed_int_limit_m, dt_s)
+    if k.longitudinal_tecs:  # total energy: si holds the throttle's integral of the energy-rate error [m]
+        vdot = airspeed_rate(ax, az, alpha, -vd, airspeed, k.g_mps2)
+        thr, si, gamma_cmd, theta_cmd = tecs_step(-pd, k.target_height_m, -vd, airspeed, k.cruise_vel_mps, vdot, alpha,
+                                                  si, k, k.trim_throttle_norm, k.gamma_limit_rad, k.g_mps2, dt_s)
+    else:
+        gamma_cmd, theta_cmd = longitudinal_guidance(-pd, k.target_height_m, alpha, k)
+        speed = vg if k.speed_on_groundspeed else airspeed
+        thr, si = speed_hold(speed, k.cruise_vel_mps, si, k.speed_kp_norm_per_mps, k.speed_ki_norm_per_m,
+                             k.trim_throttle_norm, k.speed_int_limit_m, dt_s)
     elev, pi_ = pitch_hold(theta, theta_cmd, q, coordinated_pitch_rate(phi, airspeed, k.g_mps2), airspeed, pi_, k,
                            k.trim_elevator_rad, dt_s)
     ail, bi = bank_hold(phi, roll_cmd, p, bi, k, k.trim_aileron_rad, dt_s)
@@ -340,13 +357,15 @@ def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, 
     mission = cfg.mission
     if mission == MISSION_MANUAL:
         return _manual_step(mem, plan_segments, trim)
-    pn, pe, pd, vn, ve, _, phi, theta, psi, p, q, r = nav.floats or state_floats(nav)
+    pn, pe, pd, vn, ve, vd, phi, theta, psi, p, q, r = nav.floats or state_floats(nav)
+    ax, _, az = nav.accel_frd_mps2.tolist()
     mode, which, k_seg, follows_plan, seg_index, in_loiter, ctx = _dispatch(cfg, plan_segments, mem, psi)
     if mem.mission > MISSION_MANUAL:
         si, pi_, bi = mem.speed_int_m, mem.pitch_int_rad_s, mem.bank_int_rad_s
     else:
         si = pi_ = bi = 0.0  # integrators were not running in manual flight
-    args = (pn, pe, pd, vn, ve, phi, theta, psi, p, q, r, nav.airspeed_mps, nav.alpha_rad, nav.beta_rad, si, pi_, bi,
+    args = (pn, pe, pd, vn, ve, vd, phi, theta, psi, p, q, r, nav.airspeed_mps, nav.alpha_rad, nav.beta_rad, ax, az,
+            si, pi_, bi,
             mem.turn_eff, mem.gps_vn_mps, mem.gps_ve_mps, mem.air0_n_mps, mem.air0_e_mps, mem.dpos_n_m, mem.dpos_e_m)
     consts = _constants(cfg, gains, params, trim)
     res = _step_laws(mode, args, k_seg, consts, ctx.forms[which], dt_s)
@@ -503,7 +522,7 @@ def _constants(cfg: OnboardConfig, gains: AutopilotGains, params: GuidanceParams
     flown = flown_gains(cfg, gains)
     k = FccConstants(cfg.guidance_l_m, cfg.cruise_vel_mps, cfg.target_height_m, cfg.target_phi_rad, cfg.rudder_trim_rad,
                      *(getattr(params, f.name) for f in fields(GuidanceParams)),
-                     *(getattr(flown, f.name) for f in fields(AutopilotGains)),
+                     *(_const_value(flown, f.name) for f in fields(AutopilotGains)),
                      trim.aileron_rad, trim.elevator_rad, trim.rudder_rad, trim.throttle_norm)
     finite = all(math.isfinite(v) for v in k)
     record = np.array([tuple(k)], dtype=CONSTANTS_DTYPE) if finite and LAWS is not None else None
@@ -551,6 +570,6 @@ def warm_up() -> None:
     circle = segment_rows((guidance.make_circle((0.0, 0.0), 1.0),))
     tape = np.zeros(TAPE_HEAD + TAPE_ENTRY * TAPE_CAPACITY)
     for mode in (MODE_BANK, MODE_PATH, MODE_LOITER):
-        law(mode, *([0.0] * 24), 0, k, circle, 0.02, tape)
+        law(mode, *([0.0] * 27), 0, k, circle, 0.02, tape)
     (sig,) = law.signatures  # one: step() calls it with these types only
     _entry = law.get_overload(sig)

@@ -29,7 +29,7 @@ from pydantic import (
 )
 
 from skyscout.gnc import uplink
-from skyscout.gnc.autopilot import AutopilotGains
+from skyscout.gnc.autopilot import LONGITUDINAL_LAWS, AutopilotGains
 from skyscout.gnc.frames import ZeroLlh
 from skyscout.gnc.guidance import GuidanceParams
 from skyscout.gnc.missions import OnboardConfig
@@ -319,6 +319,14 @@ _GAIN_BOUNDS = {
     "rudder_ff_m": (0.0, False, 50.0, "the steady turn's rudder x V per yaw rate: 50 m is 10x this airframe's"),
     "beta_ff_m": (0.0, False, 10.0, "the steady turn's sideslip x V per yaw rate: 10 m is 20x this airframe's"),
     "elevator_ff_m": (0.0, False, 50.0, "the turn's elevator x V per pitch rate: 50 m is 8x this airframe's"),
+    "tecs_h_gain_1ps": (0.0, True, 10.0, "climb rate per m of height error: 10 1/s is faster than the pitch loop"),
+    "tecs_v_gain_1ps": (0.0, True, 10.0, "acceleration per m/s of speed error: 10 1/s is faster than the engine"),
+    "tecs_vdot_limit_mps2": (0.0, True, 10.0, "1 g of demanded acceleration is beyond this airframe's thrust"),
+    "tecs_thr_ff_per_mps": (0.0, False, 2.0, "throttle per m/s of energy rate: 2 is full throttle for 0.5 m/s"),
+    "tecs_thr_kp_per_mps": (0.0, False, 2.0, "throttle per m/s of energy-rate error: 2 is full throttle for 0.5 m/s"),
+    "tecs_thr_ki_per_m": (0.0, False, 2.0, "throttle per m of integrated energy-rate error"),
+    "tecs_int_limit_m": (0.0, False, 1000.0, "an integrated energy-rate error in m"),
+    "tecs_seb_kp": (0.0, False, 20.0, "a damping ratio of the energy balance rate; 20 amplifies vane noise"),
     "aileron_limit_deg": (0.0, True, 45.0, "a control surface deflects at most ~45 deg"),
     "elevator_limit_deg": (0.0, True, 45.0, "a control surface deflects at most ~45 deg"),
     "rudder_limit_deg": (0.0, True, 45.0, "a control surface deflects at most ~45 deg"),
@@ -357,6 +365,9 @@ ExpectValue = Annotated[
     Discriminator(_expect_kind)]
 
 
+_CHOICES = {"longitudinal": LONGITUDINAL_LAWS}  # string fields of the gains dataclasses and their choices
+
+
 def _gains_model(dc_type, name: str):
     """A strict pydantic model mirroring a frozen gains dataclass: `_rad` fields become `_deg`,
     each number within its physical bounds (_GAIN_BOUNDS)."""
@@ -368,6 +379,8 @@ def _gains_model(dc_type, name: str):
             key, default = key[:-4] + "_deg", default / DEG
         if isinstance(default, bool):
             fields[key] = (bool, Field(default))
+        elif isinstance(default, str):  # a choice of law: the dataclass names its choices (e.g. LONGITUDINAL_LAWS)
+            fields[key] = (Literal[_CHOICES[key]], Field(default))
         else:
             fields[key] = (Annotated[float, _bounded(key)], Field(default))
     return create_model(name, __base__=_Strict, **fields)

@@ -149,8 +149,9 @@ def _fcc_laws(rows, retry, steady, mode, follows, loiter, mission, cruise, nav, 
         tp[1] = 0.0
         v = nav[i]
         mf = memf[i]
-        res = _STEP_LAWS(mode[i], v[0], v[1], v[2], v[3], v[4], v[6], v[7], v[8], v[9], v[10], v[11], v[12], v[13],
-                         v[14], mf[0], mf[1], mf[2], mf[3], mf[4], mf[5], mf[6], mf[7], mf[8], mf[9], seg[i],
+        res = _STEP_LAWS(mode[i], v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8], v[9], v[10], v[11], v[12],
+                         v[13], v[14], v[15], v[17], mf[0], mf[1], mf[2], mf[3], mf[4], mf[5], mf[6], mf[7], mf[8],
+                         mf[9], seg[i],
                          consts[i:i + 1], pool[off[i]:off[i] + ln[i]], dt_s, tp)
         if res[0] != 0:
             code[i] = _LAWS_FALLBACK

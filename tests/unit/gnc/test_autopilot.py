@@ -259,3 +259,49 @@ def test_pitch_loop_flies_the_turns_pitch_rate_and_elevator():
     assert cmd.elevator_rad < TRIM.elevator_rad - math.radians(3.0)
     level, _ = ap.step(_state(q=0.1), AttitudeCmd(0.0, 0.05, 13.0), PidState.zero(), GAINS, TRIM, DT)
     assert level.elevator_rad == pytest.approx(TRIM.elevator_rad + GAINS.pitch_kd_s * 0.1, abs=1e-15)
+
+
+def _tecs(h=100.0, h_cmd=100.0, hdot=0.0, v=13.0, v_cmd=13.0, vdot=0.0, alpha=0.05, integ=0.0, gains=GAINS):
+    return ap.tecs_step(h, h_cmd, hdot, v, v_cmd, vdot, alpha, integ, gains, TRIM.throttle_norm, 0.25, 9.80665, DT)
+
+
+def test_tecs_trades_and_adds_energy_with_the_right_signs():
+    """GIVEN the total-energy law WHEN on height and speed THEN trim throttle and theta = alpha;
+    too low: more throttle and a climb; too slow at height: more throttle and pitch down (height
+    traded for speed); too fast and too high at the same energy: throttle at trim, pitch up."""
+    thr, i, gamma, theta = _tecs()
+    assert (thr, i, gamma, theta) == (TRIM.throttle_norm, 0.0, 0.0, 0.05)
+    thr, _, gamma, theta = _tecs(h=95.0)
+    assert thr > TRIM.throttle_norm and gamma > 0.0 and theta == pytest.approx(0.05 + gamma)
+    thr, _, gamma, _ = _tecs(v=12.0)
+    assert thr > TRIM.throttle_norm and gamma < 0.0
+    # faster by dv and lower by V dv / g * (k_V / k_h): no total energy rate demand
+    dv = 0.2
+    dh = (13.0 + dv) * GAINS.tecs_v_gain_1ps * dv / 9.80665 / GAINS.tecs_h_gain_1ps
+    thr, _, gamma, _ = _tecs(v=13.0 + dv, h=100.0 - dh)
+    assert thr == pytest.approx(TRIM.throttle_norm, abs=1e-12) and gamma > 0.0
+
+
+def test_tecs_limits_and_anti_windup():
+    """The flight-path demand stays within the limit however large the height error; a throttle
+    saturated by an energy deficit does not integrate it deeper; an energy-rate error integrates
+    at the gain's rate while unsaturated."""
+    thr, i, gamma, _ = _tecs(h=0.0)
+    assert gamma == 0.25 and thr == 1.0 and i == 0.0  # saturated: the integral is held
+    _, i, _, _ = _tecs(hdot=-0.1, integ=0.5)
+    assert i == pytest.approx(0.5 + 0.1 * DT)
+    thr, _, _, _ = _tecs(h=400.0)
+    assert thr == 0.0
+    assert ap.airspeed_rate(9.80665 * math.sin(0.05), -9.80665 * math.cos(0.05), 0.05, 0.0, 13.0, 9.80665) == \
+        pytest.approx(0.0, abs=1e-12)  # level trim at alpha = theta: no acceleration
+    assert ap.airspeed_rate(0.0, -9.80665, 0.0, -1.3, 13.0, 9.80665) == pytest.approx(0.980665)  # a 0.1 rad dive
+
+
+def test_longitudinal_law_is_a_checked_scenario_choice():
+    from pathlib import Path
+
+    from skyscout.sim.config.scenario import load_scenario
+    sc = load_scenario(Path(__file__).resolve().parents[3] / "scenarios" / "mission1-bank-hold.yaml")
+    assert sc.with_overrides({"autopilot": {"longitudinal": "tecs"}}).autopilot_gains().longitudinal == "tecs"
+    with pytest.raises(Exception, match="thesis.*tecs"):
+        sc.with_overrides({"autopilot": {"longitudinal": "energy"}})

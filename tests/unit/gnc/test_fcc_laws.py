@@ -234,16 +234,17 @@ def test_compiled_step_laws_equal_the_uncompiled_ones_on_random_inputs(mode):
     for i in range(400):
         params = GuidanceParams(gps_latency_s=float(rng.uniform(0.0, 0.2)), gps_propagate=bool(i % 3),
                                 min_groundspeed_mps=3.0 if i % 5 else 12.0)  # 12: the heading fallback
-        gains = AutopilotGains(speed_on_groundspeed=bool(i % 2))
+        gains = AutopilotGains(speed_on_groundspeed=bool(i % 2), longitudinal="tecs" if i % 4 < 2 else "thesis")
         cfg = OnboardConfig(mission=4, guidance_l_m=float(rng.uniform(15.0, 50.0)), vel_kp=float(rng.uniform(0, 0.3)),
                             target_phi_rad=float(rng.uniform(-1.0, 1.0)), beta_gain=float(rng.uniform(0.0, 2.0)))
         consts = fcc._constants(cfg, gains, params, TRIM)
         seg = int(rng.integers(0, len(segs)))
         anchor = segs[seg]
         pn, pe = anchor.start_n + rng.normal(0.0, 30.0), anchor.start_e + rng.normal(0.0, 30.0)
-        x = (pn, pe, -rng.uniform(80, 120), *rng.normal(0.0, 10.0, 2), *rng.uniform(-0.6, 0.6, 2),
-             rng.uniform(-math.pi, math.pi), *rng.normal(0.0, 0.3, 3), rng.uniform(8.0, 18.0),
-             *rng.normal(0.0, 0.05, 2), rng.uniform(-20, 20), *rng.uniform(-0.5, 0.5, 2), rng.uniform(-0.4, 0.4),
+        x = (pn, pe, -rng.uniform(80, 120), *rng.normal(0.0, 10.0, 2), rng.normal(0.0, 1.0),
+             *rng.uniform(-0.6, 0.6, 2), rng.uniform(-math.pi, math.pi), *rng.normal(0.0, 0.3, 3),
+             rng.uniform(8.0, 18.0), *rng.normal(0.0, 0.05, 2), rng.normal(0.5, 1.0), rng.normal(-9.8, 1.0),
+             rng.uniform(-20, 20), *rng.uniform(-0.5, 0.5, 2), rng.uniform(-0.4, 0.4),
              *rng.normal(0.0, 10.0, 4), *rng.normal(0.0, 2.0, 2))
         x = tuple(float(v) for v in x)
         got = fcc._fly_compiled(mode, x, seg, consts.record, rows, DT)
@@ -345,8 +346,10 @@ def _steady_step(nav, cfg, plan, mem, gains, params, trim, dt_s):
         return fcc.step(nav, cfg, plan, mem, gains, params, trim, dt_s)
     f = nav.floats or state_floats(nav)
     k = fcc._constants(cfg, gains, params, trim).python
-    res = fcc.step_laws(sm.mode, f[0], f[1], f[2], f[3], f[4], f[6], f[7], f[8], f[9], f[10], f[11], nav.airspeed_mps,
-                        nav.alpha_rad, nav.beta_rad, mem.speed_int_m, mem.pitch_int_rad_s, mem.bank_int_rad_s,
+    ax, _, az = nav.accel_frd_mps2.tolist()
+    res = fcc.step_laws(sm.mode, f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8], f[9], f[10], f[11],
+                        nav.airspeed_mps, nav.alpha_rad, nav.beta_rad, ax, az, mem.speed_int_m, mem.pitch_int_rad_s,
+                        mem.bank_int_rad_s,
                         mem.turn_eff, mem.gps_vn_mps, mem.gps_ve_mps, mem.air0_n_mps, mem.air0_e_mps, mem.dpos_n_m,
                         mem.dpos_e_m, mem.seg_index, k, sm.forms[0], dt_s, None)
     if sm.follows_plan and res[-1]:

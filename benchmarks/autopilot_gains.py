@@ -11,6 +11,7 @@ and for each speed
   q (elevator_ff_m);
 - the closed lateral loop's modes (bank PID, eq 2.11, and the rudder law) with and without the
   yaw damper (yaw_kp_s), the Dutch roll's damping ratio and frequency;
+- the total-energy throttle feed-forward (gnc.autopilot.tecs_step): g / (V X_throttle);
 - loop crossovers and margins, each loop broken at its actuator with the others closed: bank
   (aileron), rudder, pitch (elevator, eq 2.9), speed (throttle, eq 2.6).
 
@@ -164,6 +165,18 @@ def main() -> None:
         ve.append(-V * d)
         print(f"| {V:g} | {a:.4f} | {d:.4f} | {V * d:.3f} |")
     print(f"elevator_ff_m = {np.mean(ve):.2f} (spread {np.ptp(ve):.2f}); AutopilotGains: {base.elevator_ff_m}")
+    print()
+    print("Total-energy throttle feed-forward (tecs_thr_ff_per_mps): throttle per m/s of specific energy rate, "
+          "g / (V X_throttle), X_throttle = dVdot/dthrottle of the linearisation")
+    print("| V m/s | X_throttle m/s^2 | V X_throttle m^2/s^3 | g / (V X_throttle) |")
+    print("|---|---|---|---|")
+    ff = []
+    for V, lm in models.items():
+        x = float(lm.B_long[0, 0])
+        ff.append(G / (V * x))
+        print(f"| {V:g} | {x:.3f} | {V * x:.1f} | {G / (V * x):.3f} |")
+    print(f"tecs_thr_ff_per_mps = {np.mean(ff):.3f} (spread {np.ptp(ff):.3f}); "
+          f"AutopilotGains: {base.tecs_thr_ff_per_mps}")
     print()
     print("Closed loops (no lags): Dutch roll, and each loop broken at its actuator")
     print("| V m/s | gains | Dutch roll zeta / wn rad/s | bank wc rad/s / PM deg / GM dB | rudder wc / PM / GM "

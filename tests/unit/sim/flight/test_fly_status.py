@@ -70,11 +70,11 @@ def test_a_5_mps_cruise_command_stalls_both_plants_into_envelope(plant):
         assert v.min() >= stall and v[-1] < stall + 0.05  # ended at the step that went below it
 
 
-@pytest.mark.parametrize("cruise_mps, status", [(8.0, STATUS_ENVELOPE), (9.0, "ok"), (13.0, "ok")])
+@pytest.mark.parametrize("cruise_mps, status", [(7.8, STATUS_ENVELOPE), (9.0, "ok"), (13.0, "ok")])
 def test_the_surrogate_stalls_where_jsbsim_does_on_mission_1(cruise_mps, status):
-    """Measured with JSBSim on mission 1 (issue 14's propeller airframe): envelope at a cruise
-    command of 8.0 m/s, ok at 8.5 and 9 m/s. Both plants end envelope below the same 1 g stall speed
-    (identified.yaml jsbsim_trim.stall_airspeed_mps); 8.5 m/s lies within the 0.2 m/s by which the
-    surrogate's airspeed undershoots JSBSim's entering the 20 deg bank (min 7.66 against 7.85 m/s),
-    so there the two plants may differ."""
+    """Measured with JSBSim on mission 1 (issue 14's propeller airframe, issue 16's coordinated
+    turn): envelope at a cruise command of 7.8 and 8.0 m/s, ok at 8.5 and 9 m/s. Both plants end
+    envelope below the same 1 g stall speed (identified.yaml jsbsim_trim.stall_airspeed_mps); 8.0
+    m/s lies within the ~0.1 m/s by which the two plants' lowest airspeed entering the 20 deg bank
+    differs (JSBSim 7.72, surrogate 7.81 m/s: the surrogate flies it ok), so there they may differ."""
     assert fly_scenario(_bank_hold(cruise_mps), plant="linear").metrics["status"] == status

@@ -130,16 +130,13 @@ def test_surrogate_flies_missions_1_and_3_within_20_percent_of_jsbsim(monkeypatc
     assert 0.8 <= lin[figure] / js[figure] <= 1.2, (lin[figure], js[figure])
 
 
-_MAP2_XTE = pytest.mark.xfail(
-    strict=True, reason="issue 14 item 5 (open): on the propeller airframe the default surrogate's map II XTE max is "
-    "1.30 x JSBSim's (target 1.2); the identified-row surrogate, which holds the modes, is further off")
-
-
-@pytest.mark.parametrize("name", ["map1-heading0.yaml", pytest.param("map2-heading30.yaml", marks=_MAP2_XTE)])
+@pytest.mark.parametrize("name", ["map1-heading0.yaml", "map2-heading30.yaml"])
 def test_surrogate_flies_mission_4_within_20_percent_of_jsbsim(monkeypatch, name):
     """Issue 4: the default surrogate (physical sideslip row, sim/plants/linear/plant.py docstring) flies
     the planned path of map I (heading 0) and map II (heading 30) within 20 % of JSBSim's XTE RMS
-    and max (measured 1.01 / 0.84 and 1.11 / 1.12). Regression for the identified sideslip row as
+    and max (measured on the propeller airframe with issue 16's coordinated turns: 1.15 / 1.05 and
+    1.13 / 1.12; map II's max was 1.30 with the thesis's rudder law, a strict xfail of issue 14 item
+    5). Regression for the identified sideslip row as
     the default: it gives 1.57 / 1.32 and 1.87 / 1.92 (its aileron and rudder side forces make
     sideslip, and so track, that no rigid aircraft makes)."""
     js = _fly_shipped(monkeypatch, name, "jsbsim")

@@ -185,3 +185,16 @@ def test_the_fault_screen_flags_every_state_step_fault_would_end():
                      for i in range(n)])
     assert ends.any() and (~ends).any()
     assert not (ends & ~flag).any()
+
+
+def test_tecs_runs_of_a_batch_are_their_single_flights_bit_for_bit():
+    """GIVEN seeded dispersed map-I runs flown with the total-energy longitudinal law (autopilot.longitudinal
+    tecs: its throttle and pitch laws read the climb rate and the accelerometer, which the batch hands the
+    compiled laws from arrays) WHEN flown as one lockstep batch and each alone THEN every run is its single
+    flight bit for bit (on the surrogate TECS is not the default, but a user may choose it)."""
+    runs = [(sc.with_overrides({"autopilot": {"longitudinal": "tecs"}}), seed, plan)
+            for sc, seed, plan in _dispersed(3, seed=316, duration_s=40.0)]
+    batched = fly_scenarios(runs, min_batch=1)
+    for k, (sc, seed, plan) in enumerate(runs):
+        assert sc.spec.autopilot.longitudinal == "tecs"
+        _assert_same_flight(fly_scenario(sc, seed=seed, plan=plan), batched[k], f"tecs run {k}")

@@ -495,6 +495,25 @@ def _clip(x: float, lim: float) -> float:
     return -lim if x < -lim else (lim if x > lim else x)
 
 
+def _triad(st, c, buf, i, k, out, y0, y1, y2, kc, kb, kw, sw):
+    """One sample of a three-axis inertial sensor (gyro or accelerometer) into st[out:out + 3]:
+    clip(quantise(lagged truth y + turn-on bias c[kb:] + walked bias st[kw:] + noise)), with the
+    noise sigma, quantum and limit at c[kc:]. The bias walks by sw a sample from the first sample's
+    zero, its normals read only when it walks. Returns the next unread normal of buf."""
+    s, qs, lim = c[kc], c[kc + 1], c[kc + 2]
+    if sw > 0.0 and k > 0:
+        st[kw] += sw * buf[i + 3]
+        st[kw + 1] += sw * buf[i + 4]
+        st[kw + 2] += sw * buf[i + 5]
+    x0 = y0 + c[kb] + st[kw] + s * buf[i]
+    x1 = y1 + c[kb + 1] + st[kw + 1] + s * buf[i + 1]
+    x2 = y2 + c[kb + 2] + st[kw + 2] + s * buf[i + 2]
+    if qs > 0.0:
+        x0, x1, x2 = _quantise(x0, qs), _quantise(x1, qs), _quantise(x2, qs)
+    st[out], st[out + 1], st[out + 2] = _clip(x0, lim), _clip(x1, lim), _clip(x2, lim)
+    return i + (6 if sw > 0.0 else 3)
+
+
 def measure_law(st, c, queue, buf, t, pn, pe, pd, vn, ve, vd, roll, pitch, heading, p, q, r, ax, ay, az, airspeed,
                 alpha, beta, res) -> None:
     """One step of every sensor and the navigation estimate (SensorSuite.measure) into res (R_*).
@@ -556,33 +575,9 @@ def measure_law(st, c, queue, buf, t, pn, pe, pd, vn, ve, vd, roll, pitch, headi
     # gyro, accelerometer: clip(quantise(lagged + turn-on bias + walked bias + noise)); the walk
     # steps once a sample from the first sample's zero (its normals only when it walks)
     if k % int(c[K_N + 1]) == 0:
-        s, qs, lim = c[K_GYRO], c[K_GYRO + 1], c[K_GYRO + 2]
-        b, w, sw = K_B_GYRO, T_WALK_GYRO, c[K_WALK]
-        if sw > 0.0 and k > 0:
-            st[w] += sw * buf[i + 3]
-            st[w + 1] += sw * buf[i + 4]
-            st[w + 2] += sw * buf[i + 5]
-        x0 = y[0] + c[b] + st[w] + s * buf[i]
-        x1 = y[1] + c[b + 1] + st[w + 1] + s * buf[i + 1]
-        x2 = y[2] + c[b + 2] + st[w + 2] + s * buf[i + 2]
-        if qs > 0.0:
-            x0, x1, x2 = _quantise(x0, qs), _quantise(x1, qs), _quantise(x2, qs)
-        st[o], st[o + 1], st[o + 2] = _clip(x0, lim), _clip(x1, lim), _clip(x2, lim)
-        i += 6 if sw > 0.0 else 3
+        i = _triad(st, c, buf, i, k, o, y[0], y[1], y[2], K_GYRO, K_B_GYRO, T_WALK_GYRO, c[K_WALK])
     if k % int(c[K_N + 2]) == 0:
-        s, qs, lim = c[K_ACC], c[K_ACC + 1], c[K_ACC + 2]
-        b, w, sw = K_B_ACC, T_WALK_ACC, c[K_WALK + 1]
-        if sw > 0.0 and k > 0:
-            st[w] += sw * buf[i + 3]
-            st[w + 1] += sw * buf[i + 4]
-            st[w + 2] += sw * buf[i + 5]
-        x0 = y[3] + c[b] + st[w] + s * buf[i]
-        x1 = y[4] + c[b + 1] + st[w + 1] + s * buf[i + 1]
-        x2 = y[5] + c[b + 2] + st[w + 2] + s * buf[i + 2]
-        if qs > 0.0:
-            x0, x1, x2 = _quantise(x0, qs), _quantise(x1, qs), _quantise(x2, qs)
-        st[o + 3], st[o + 4], st[o + 5] = _clip(x0, lim), _clip(x1, lim), _clip(x2, lim)
-        i += 6 if sw > 0.0 else 3
+        i = _triad(st, c, buf, i, k, o + 3, y[3], y[4], y[5], K_ACC, K_B_ACC, T_WALK_ACC, c[K_WALK + 1])
     # AHRS: lagged truth + bias + Gauss-Markov wander + white noise, quantised
     if k % int(c[K_N + 3]) == 0:
         a, srp, shd, sn, qs = c[K_AHRS], c[K_AHRS + 1], c[K_AHRS + 2], c[K_AHRS + 3], c[K_AHRS + 4]
@@ -641,7 +636,7 @@ def measure_law(st, c, queue, buf, t, pn, pe, pd, vn, ve, vd, roll, pitch, headi
 
 
 LAWS = compile_laws(globals(), ("isa_pressure_pa", "isa_altitude_m", "_max1", "isa_density_kgpm3", "_wrap",
-                                "_quantise", "_clip", "measure_law"), subset={"_floor": np.floor})
+                                "_quantise", "_clip", "_triad", "measure_law"), subset={"_floor": np.floor})
 
 
 class SensorSuite:

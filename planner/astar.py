@@ -340,10 +340,14 @@ def _plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | N
         third = _plan_once(start, p3, t0, su, avoid=first, through_gaps=True)
         runs.append(third)
         best = third if third.status == "ok" and third.cost < best.cost - 1e-9 else best
-    seen = [r.expanded_ne_m for r in runs if r.expanded_ne_m is not None]
-    expanded = seen[0] if len(seen) == 1 else (np.vstack(seen) if seen else None)
     return dataclasses.replace(best, plan_time_s=time.perf_counter() - t0,
-                               expansions=sum(r.expansions for r in runs), expanded_ne_m=expanded)
+                               expansions=sum(r.expansions for r in runs), expanded_ne_m=_expanded(runs))
+
+
+def _expanded(runs) -> np.ndarray | None:
+    """The expanded positions (N, 2) [m] of several searches of one plan, in order (None: none kept)."""
+    seen = [r.expanded_ne_m for r in runs if r.expanded_ne_m is not None]
+    return seen[0] if len(seen) == 1 else (np.vstack(seen) if seen else None)
 
 
 def _first_path_budget(params: PlannerParams) -> int:
@@ -371,9 +375,7 @@ def _rescue(start: Pose2D, params: PlannerParams, t0: float, su: _Setup, first: 
     total = first.expansions + gaps.expansions
     if gaps.status == "ok":
         return dataclasses.replace(gaps, plan_time_s=time.perf_counter() - t0, expansions=total)
-    seen = [r.expanded_ne_m for r in (first, gaps) if r.expanded_ne_m is not None]
-    expanded = seen[0] if len(seen) == 1 else (np.vstack(seen) if seen else None)
-    return _no_path(f"work limit {params.max_expansions} expansions reached", t0, total, expanded)
+    return _no_path(f"work limit {params.max_expansions} expansions reached", t0, total, _expanded((first, gaps)))
 
 
 def _length_bound(su: _Setup, start: Pose2D, params: PlannerParams) -> float:

@@ -94,17 +94,16 @@ def _remount(where: Path, options: str) -> None:
         time.sleep(0.002)
 
 
-def _fill(folder: Path) -> Path:
-    """Fill the file system of folder to the last byte; the filler file."""
-    filler = folder / "filler"
-    with open(filler, "wb") as fh:
-        try:
-            while True:
-                fh.write(b"\0" * (1 << 16))
-                fh.flush()
-        except OSError as exc:
-            assert exc.errno == errno.ENOSPC
-    return filler
+def _fill(fh) -> None:
+    """Fill the file system of the open file fh to the last byte. The file is opened before the
+    campaign starts: opening it once the campaign is writing could itself fail with ENOSPC (it did in
+    one CI run in three), which is the fault under test, not a step of the test."""
+    try:
+        while True:
+            fh.write(b"\0" * (1 << 16))
+            fh.flush()
+    except OSError as exc:
+        assert exc.errno == errno.ENOSPC
 
 
 def _campaign_process(c: Path, out: Path) -> subprocess.Popen:
@@ -182,14 +181,21 @@ def test_a_campaign_whose_disk_fills_or_turns_read_only_stops_in_one_line_and_re
     c = _campaign(tmp_path, n_runs=40)
     out = tmp_path / "mnt" / "out" if fault == "full" else tmp_path / "out"
     with _tmpfs(tmp_path / "mnt" if fault == "full" else out / "runs", "32m") as mnt:
+        filler = mnt / "filler"
+        fh = open(filler, "wb") if fault == "full" else None  # noqa: SIM115 - closed in the finally
         proc = _campaign_process(c, out)
         try:
             _wait_for(run_path(out, 0), proc)
-            filler = _fill(mnt) if fault == "full" else _remount(mnt, "ro")
+            _fill(fh) if fault == "full" else _remount(mnt, "ro")
             _, err = proc.communicate(timeout=300)
         finally:
             if proc.poll() is None:
                 proc.kill()
+            if fh is not None:
+                try:
+                    fh.close()
+                except OSError:
+                    pass  # its last buffered bytes found no room: the file is what was written
         assert proc.returncode == 1, err
         assert "Traceback" not in err
         (line,) = _problem_lines(err)

@@ -278,12 +278,19 @@ def test_failures_in_a_campaign_are_recorded_and_the_rest_kept(tmp_path):
     assert sorted(worst) == [1, 2, 3]
 
 
-def test_kill_then_resume_neither_repeats_nor_skips(flown, tmp_path):
+def test_kill_then_resume_neither_repeats_nor_skips(tmp_path):
     """GIVEN the campaign process killed (SIGKILL) after its first run finished, WHEN resumed,
     THEN it flies exactly the runs without a result, leaves the finished run files untouched, and
-    the result equals the same campaign flown without interruption (the `flown` fixture)."""
-    c, clean = flown
+    the result equals the same campaign flown without interruption.
+
+    Eight runs, not the `flown` fixture's three: the run writer writes whatever runs finished
+    while it wrote the last group, so with three short runs the other two could be written within
+    the few milliseconds between run 0's file appearing and the kill (one clean-clone CI run in
+    several). Seven more runs of flight are far longer than that window."""
+    pytest.importorskip("skyscout.sim.flight.fly")
+    c = load_campaign(write_campaign(tmp_path, n_runs=8, duration_s=10.0))
     n = c.spec.n_runs
+    clean = run_campaign(c, tmp_path / "clean", LocalExecutor(workers=2, wall_limit_s=60.0, preload=PRELOAD))
     out = tmp_path / "out"
     # --batch 1: the runs are written one by one (a lockstep batch writes its run files in one burst)
     proc = subprocess.Popen([sys.executable, "-m", "skyscout.sim.cli.main", "campaign", c.source, "--out", str(out),

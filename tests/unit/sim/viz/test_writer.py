@@ -53,7 +53,9 @@ def test_writer_process_writes_what_logging_in_process_writes(tmp_path, flight):
         there = writer.wait()
         assert not writer.in_process  # the writer process wrote it
     assert there == tmp_path / "there.rrd"
-    proc = _rerun("rrd", "compare", str(here), str(there))
+    # --unordered: the same data, whatever order the SDK's asynchronous pipeline flushed its chunks
+    # in (on a loaded machine, the writer process's order differed from the in-process one's)
+    proc = _rerun("rrd", "compare", "--unordered", str(here), str(there))
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert len(RrdReader(there).blueprints()) == 1
     assert _rerun("rrd", "verify", str(there)).returncode == 0

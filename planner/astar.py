@@ -395,28 +395,13 @@ def _length_bound(su: _Setup, start: Pose2D, params: PlannerParams) -> float:
 
 def _corridor(segs, origin, grid_m: float, shape, width_m: float, keep_free) -> np.ndarray:
     """Lattice points (ni, nj) within ~width_m [m] of a path, except within width_m + 2 grid of the
-    points keep_free (the start and goal stay reachable)."""
+    points keep_free (the start and goal stay reachable): the cells of samples every half cell,
+    grown by the disc of offsets (compiled: planner.kernels.corridor_mask)."""
     pts, _ = sample_path(segs, 0.5 * grid_m)
-    ni, nj = shape
-    k = int(math.ceil(width_m / grid_m))
-    rel = np.rint((pts - origin) / grid_m).astype(np.int64)
-    # the cells of the samples (a frame k + 1 wide round the lattice keeps those just outside),
-    # then grown by the disc of offsets: one shifted OR per offset over the whole lattice
-    pad = k + 1
-    inside = (rel[:, 0] >= -pad) & (rel[:, 0] < ni + pad) & (rel[:, 1] >= -pad) & (rel[:, 1] < nj + pad)
-    seed = np.zeros((ni + 2 * pad, nj + 2 * pad), dtype=bool)
-    seed[rel[inside, 0] + pad, rel[inside, 1] + pad] = True
-    mask = np.zeros(shape, dtype=bool)
-    for di in range(-k, k + 1):
-        for dj in range(-k, k + 1):
-            if math.hypot(di, dj) * grid_m > width_m + 1e-9:
-                continue
-            mask |= seed[pad - di:pad - di + ni, pad - dj:pad - dj + nj]
-    gi, gj = np.ogrid[0:ni, 0:nj]
-    for p in keep_free:
-        q = (np.asarray(p, dtype=float) - origin) / grid_m
-        mask &= np.hypot(gi - q[0], gj - q[1]) * grid_m > width_m + 2.0 * grid_m
-    return mask
+    cells = np.rint((pts - origin) / grid_m).astype(np.int64)
+    keep = (np.asarray(keep_free, dtype=float).reshape(-1, 2) - origin) / grid_m
+    return kernels.corridor_mask(np.ascontiguousarray(cells), int(shape[0]), int(shape[1]), float(grid_m),
+                                 float(width_m), np.ascontiguousarray(keep))
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -528,9 +513,12 @@ def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup,
     elif avoid is not None:
         width = max(2.0 * grid, params.margin_m + grid)
         closed_field = np.where(_corridor(avoid.segments, origin, grid, (ni, nj), width, (p_start, goal)), -1.0, free)
-        gdist = grid_distance_to_goal(closed_field, origin, grid, goal)
-        if not gdist[-i_lo, -j_lo] < avoid.cost:  # inf too: the other side is no cheaper, or shut
+        # asked at the start first (A* towards it: a fraction of the whole field's cost); the whole
+        # field, which steers the search, only when the other side could be cheaper
+        at_start = grid_distance_to_goal(closed_field, origin, grid, goal, at=(-i_lo, -j_lo))
+        if not at_start < avoid.cost:  # inf too: the other side is no cheaper, or shut
             return _no_path("no promising alternative route", t0)
+        gdist = grid_distance_to_goal(closed_field, origin, grid, goal)
         gdist, gmode = np.where(np.isfinite(gdist), gdist, far), 2
     elif params.obstacle_aware and params.heuristic != "thesis":
         # the search switches it on at its first successor (before, the analytic connection may

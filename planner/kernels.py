@@ -31,7 +31,8 @@ from skyscout.planner.map import Zones
 
 __all__ = ["Zones", "Lattice", "Turn", "Goal", "Successors", "SearchSettings", "Nodes", "SearchResult", "WordResult",
            "GridResult", "check_prims", "exact_prims", "free_field", "dubins_lengths", "dubins_lengths_between",
-           "point_lengths_lower_bound", "grid_distance", "cheaper_clear_word", "search", "grid_astar", "warm_up"]
+           "point_lengths_lower_bound", "grid_distance", "corridor_mask", "cheaper_clear_word", "search", "grid_astar",
+           "warm_up"]
 
 TWO_PI = 2.0 * math.pi
 STRAIGHT_REL = 1e-9  # as planner.geometry.STRAIGHT_REL
@@ -652,6 +653,35 @@ def grid_distance(free, origin, grid_m, goal, target=-1):
                     size += 1
                 _sift_up(heap, pos, key, pos[v])
     return dist.reshape(ni, nj)
+
+
+@njit(cache=True, nogil=True)
+def corridor_mask(cells, ni, nj, grid_m, width_m, keep_rel):
+    """The lattice points (ni, nj) within width_m [m] of the sample cells (S, 2) int64 of a path
+    (astar._corridor): each cell marks the disc of offsets of length <= width_m round it; then the
+    points within width_m + 2 grid of the points keep_rel (K, 2) [cells, fractional] are unmarked."""
+    k = int(math.ceil(width_m / grid_m))
+    mask = np.zeros((ni, nj), dtype=np.bool_)
+    for s in range(cells.shape[0]):
+        ci, cj = cells[s, 0], cells[s, 1]
+        if ci < -k or ci >= ni + k or cj < -k or cj >= nj + k:
+            continue
+        for di in range(-k, k + 1):
+            i = ci + di
+            if i < 0 or i >= ni:
+                continue
+            for dj in range(-k, k + 1):
+                j = cj + dj
+                if 0 <= j < nj and not mask[i, j] and math.hypot(di, dj) * grid_m <= width_m + 1e-9:
+                    mask[i, j] = True
+    keep_m = width_m + 2.0 * grid_m
+    for m in range(keep_rel.shape[0]):
+        q0, q1 = keep_rel[m, 0], keep_rel[m, 1]
+        for i in range(ni):
+            for j in range(nj):
+                if mask[i, j] and not math.hypot(i - q0, j - q1) * grid_m > keep_m:
+                    mask[i, j] = False
+    return mask
 
 
 # ------------------------------------------------------------------------------------------------
@@ -1494,6 +1524,7 @@ def warm_up() -> None:
     cheaper_clear_word(0.0, 0.0, 0.0, 0.0, gl, True, 0.0, math.inf, turn, lat, zones)
     point_lengths_lower_bound(pts, chi, goal, 60.0)
     gd = grid_distance(free, np.zeros(2), 20.0, goal, -1)
+    corridor_mask(np.zeros((1, 2), dtype=np.int64), 6, 6, 20.0, 40.0, np.zeros((1, 2)))
     succ = Successors(
         np.array([[1, 0]], dtype=np.int64), np.zeros(1, dtype=np.int64), np.ones(1, dtype=np.int64), 1, 1.5, 2
     )

@@ -392,3 +392,24 @@ def test_standard_plans_start_at_start_end_at_goal_and_stay_clear(seed):
     assert world.clearance_m(pts).min() >= PARAMS.margin_m - 1e-6
     assert r.length_m >= np.hypot(*(goal - start.pos_ne_m)) - 1e-9
     assert r.expansions == len(r.expanded_ne_m) > 0
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_corridor_mask_is_the_points_near_the_samples_away_from_the_kept_points(seed):
+    """GIVEN seeded sample cells (some beyond the lattice's edge) and two kept points WHEN the
+    corridor is marked THEN a point is in it exactly when some sample cell is within width_m of it
+    and no kept point within width_m + 2 grid (the brute-force definition), compiled or not."""
+    rng = np.random.default_rng(90 + seed)
+    ni, nj, grid, width = 23, 31, 20.0, rng.choice([40.0, 50.0, 65.0])
+    cells = rng.integers(-6, 36, (40, 2))
+    keep = rng.uniform(0.0, 22.0, (2, 2))
+    got = kernels.corridor_mask(cells, ni, nj, grid, width, keep)
+    gi, gj = np.meshgrid(np.arange(ni), np.arange(nj), indexing="ij")
+    near = np.zeros((ni, nj), dtype=bool)
+    for c in cells:
+        near |= np.hypot(gi - c[0], gj - c[1]) * grid <= width + 1e-9
+    for q in keep:
+        near &= np.hypot(gi - q[0], gj - q[1]) * grid > width + 2.0 * grid
+    assert near.any() and not near.all()
+    np.testing.assert_array_equal(got, near)
+    np.testing.assert_array_equal(got, kernels.corridor_mask.py_func(cells, ni, nj, grid, width, keep))

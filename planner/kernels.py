@@ -581,13 +581,15 @@ def grid_distance(free, origin, grid_m, goal, target=-1):
     neighbours and the 8 knight moves, a knight move also needing the two cells its line passes
     between; the goal joined to the free points of the 4 x 4 cells around it).
 
-    Dijkstra on an indexed heap (each point in it once, its key lowered in place): each distance
-    is the least of its neighbours' settled distances plus the move, whatever the order of ties,
-    so the same as with a heap of stale entries (the reference), ~2x faster.
+    Dijkstra. The whole field (target < 0) pops its points from buckets one grid_m wide (Dial's
+    queue, a ring of them): no move is shorter than grid_m, so no point of a bucket can lower
+    another's distance, and each distance is the least of its neighbours' settled distances plus
+    the move, as with a heap (the reference: a heap of stale entries), in O(1) a point.
 
     target >= 0 (a flat lattice index i * nj + j): only that point's distance is wanted; the search
-    is then A* towards it (keys plus the straight distance to it, a lower bound: no move is shorter
-    than its displacement) and stops when it is settled; the other entries are upper bounds."""
+    is then A* towards it on an indexed heap (keys plus the straight distance to it, a lower bound:
+    no move is shorter than its displacement) and stops when it is settled; the other entries are
+    upper bounds."""
     ni, nj = free.shape
     n = ni * nj
     ok = np.empty(n, dtype=np.bool_)
@@ -595,15 +597,23 @@ def grid_distance(free, origin, grid_m, goal, target=-1):
         for j in range(nj):
             ok[i * nj + j] = free[i, j] >= 0
     dist = np.full(n, np.inf)
-    key = dist if target < 0 else np.full(n, np.inf)  # the heap's order: dist (+ the A* bound)
-    ti, tj = (target // nj, target % nj) if target >= 0 else (0, 0)
     done = np.zeros(n, dtype=np.bool_)
-    heap = np.empty(n, dtype=np.int64)
-    pos = np.full(n, -1, dtype=np.int64)
-    size = 0
     w = np.empty(16)
     for m in range(16):
         w[m] = grid_m * math.hypot(_MOVES[m, 0], _MOVES[m, 1])
+    buckets = target < 0
+    # the heap (A* towards target)
+    key = np.full(n if not buckets else 0, np.inf)
+    heap = np.empty(n if not buckets else 0, dtype=np.int64)
+    pos = np.full(n if not buckets else 0, -1, dtype=np.int64)
+    ti, tj = (target // nj, target % nj) if target >= 0 else (0, 0)
+    # the buckets: a ring of ring_n stacks (linked entries); a move reaches at most the bucket
+    # floor(w_max / grid_m) + 1 ahead of the one being emptied
+    ring_n = int(math.floor(w[4] / grid_m)) + 2
+    head = np.full(ring_n, -1, dtype=np.int64)
+    e_node = np.empty(16 * n + 16 if buckets else 0, dtype=np.int64)
+    e_next = np.empty(16 * n + 16 if buckets else 0, dtype=np.int64)
+    n_entries, pending, size = 0, 0, 0
     rel0, rel1 = (goal[0] - origin[0]) / grid_m, (goal[1] - origin[1]) / grid_m
     i0, j0 = int(math.floor(rel0)), int(math.floor(rel1))
     for i in range(i0 - 1, i0 + 3):
@@ -613,15 +623,33 @@ def grid_distance(free, origin, grid_m, goal, target=-1):
                 v = i * nj + j
                 if d < dist[v]:
                     dist[v] = d
-                    if target >= 0:
+                    if buckets:
+                        r = int(d / grid_m) % ring_n
+                        e_node[n_entries], e_next[n_entries], head[r] = v, head[r], n_entries
+                        n_entries += 1
+                        pending += 1
+                    else:
                         key[v] = d + grid_m * math.hypot(i - ti, j - tj)
-                    if pos[v] < 0:
-                        heap[size] = v
-                        pos[v] = size
-                        size += 1
-                    _sift_up(heap, pos, key, pos[v])
-    while size > 0:
-        u, size = _pop_min(heap, pos, key, size)
+                        if pos[v] < 0:
+                            heap[size] = v
+                            pos[v] = size
+                            size += 1
+                        _sift_up(heap, pos, key, pos[v])
+    cur = 0  # the bucket being emptied (buckets)
+    while (pending > 0) if buckets else (size > 0):
+        if buckets:
+            r = cur % ring_n
+            if head[r] < 0:
+                cur += 1
+                continue
+            e = head[r]
+            head[r] = e_next[e]
+            pending -= 1
+            u = e_node[e]
+            if done[u]:
+                continue  # a stale entry: u was settled from a lower bucket
+        else:
+            u, size = _pop_min(heap, pos, key, size)
         done[u] = True
         if u == target:
             break
@@ -645,13 +673,18 @@ def grid_distance(free, origin, grid_m, goal, target=-1):
             nd = d + w[m]
             if nd < dist[v]:
                 dist[v] = nd
-                if target >= 0:
+                if buckets:
+                    r = int(nd / grid_m) % ring_n
+                    e_node[n_entries], e_next[n_entries], head[r] = v, head[r], n_entries
+                    n_entries += 1
+                    pending += 1
+                else:
                     key[v] = nd + grid_m * math.hypot(vi - ti, vj - tj)
-                if pos[v] < 0:
-                    heap[size] = v
-                    pos[v] = size
-                    size += 1
-                _sift_up(heap, pos, key, pos[v])
+                    if pos[v] < 0:
+                        heap[size] = v
+                        pos[v] = size
+                        size += 1
+                    _sift_up(heap, pos, key, pos[v])
     return dist.reshape(ni, nj)
 
 

@@ -179,8 +179,10 @@ class PlannerParams:
     [m] the plan's end may lie from the goal (the analytic connection lands within ~1e-9 m, so
     this only matters as an acceptance bound, checked before returning); heuristic_weight w of
     weighted A* (f = g + w h: w > 1 trades optimality for far fewer expansions, the shortcut pass
-    recovers most of the length; 1.3 with 200 polish expansions and the start fan, measured on 60
-    seeded maps against BIT*: length ratio max 1.017, 1.007 when k_phi is 0, plan time p50 ~8 ms);
+    recovers most of the length; 1.5, chosen on the tuning half of benchmarks/planner.py --hard
+    against 1.3, 1.4, 1.6 and 1.8: the 95th percentile of expansions 639 -> 375 and of plan time
+    27.6 -> 18.6 ms, length ratio max 1.027 -> 1.024 and median 0.9996 -> 0.9999; 1.8 lost a map
+    by 23 %);
     obstacle_aware takes the heuristic as the max with the 8-connected grid distance to the goal
     around the inflated zones (not a strict lower bound); polish_expansions how many more nodes
     are expanded after the first complete path, looking for a cheaper one (nodes that cannot
@@ -211,7 +213,7 @@ class PlannerParams:
     shortcut: bool = True
     max_sweep_rad: float = math.pi / 2
     goal_tolerance_m: float = 1e-6
-    heuristic_weight: float = 1.3
+    heuristic_weight: float = 1.5
     obstacle_aware: bool = True
     shortcut_tries: int = 3
     polish_expansions: int = 100

@@ -614,63 +614,44 @@ def grid_distance(free, origin, grid_m, goal, target=-1):
     e_node = np.empty(16 * n + 16 if buckets else 0, dtype=np.int64)
     e_next = np.empty(16 * n + 16 if buckets else 0, dtype=np.int64)
     n_entries, pending, size = 0, 0, 0
+    # the goal joined to the free points of the 4 x 4 cells round it: the first points relaxed
     rel0, rel1 = (goal[0] - origin[0]) / grid_m, (goal[1] - origin[1]) / grid_m
     i0, j0 = int(math.floor(rel0)), int(math.floor(rel1))
+    ring_v, ring_d, n_ring = np.empty(16, dtype=np.int64), np.empty(16), 0
     for i in range(i0 - 1, i0 + 3):
         for j in range(j0 - 1, j0 + 3):
             if 0 <= i < ni and 0 <= j < nj and ok[i * nj + j]:
-                d = grid_m * math.hypot(rel0 - i, rel1 - j) + 1e-9
-                v = i * nj + j
-                if d < dist[v]:
-                    dist[v] = d
-                    if buckets:
-                        r = int(d / grid_m) % ring_n
-                        e_node[n_entries], e_next[n_entries], head[r] = v, head[r], n_entries
-                        n_entries += 1
-                        pending += 1
-                    else:
-                        key[v] = d + grid_m * math.hypot(i - ti, j - tj)
-                        if pos[v] < 0:
-                            heap[size] = v
-                            pos[v] = size
-                            size += 1
-                        _sift_up(heap, pos, key, pos[v])
+                ring_v[n_ring], ring_d[n_ring] = i * nj + j, grid_m * math.hypot(rel0 - i, rel1 - j) + 1e-9
+                n_ring += 1
     cur = 0  # the bucket being emptied (buckets)
-    while (pending > 0) if buckets else (size > 0):
-        if buckets:
-            r = cur % ring_n
-            if head[r] < 0:
-                cur += 1
-                continue
-            e = head[r]
-            head[r] = e_next[e]
-            pending -= 1
-            u = e_node[e]
-            if done[u]:
-                continue  # a stale entry: u was settled from a lower bucket
-        else:
-            u, size = _pop_min(heap, pos, key, size)
-        done[u] = True
-        if u == target:
-            break
-        d = dist[u]
-        ui, uj = u // nj, u % nj
-        for m in range(16):
-            di, dj = _MOVES[m, 0], _MOVES[m, 1]
-            vi, vj = ui + di, uj + dj
-            if vi < 0 or vi >= ni or vj < 0 or vj >= nj:
-                continue
-            v = vi * nj + vj
-            if done[v] or not ok[v]:
-                continue
-            if m % 8 >= 4:  # knight: the two cells its line passes between
-                if di > 0:
-                    si, sj, ai, aj = ui, uj, di, dj
-                else:
-                    si, sj, ai, aj = vi, vj, -di, -dj
-                if not (ok[(si + ai // 2) * nj + sj + aj // 2] and ok[(si - (-ai // 2)) * nj + sj - (-aj // 2)]):
+    u, d, ui, uj = -1, 0.0, 0, 0  # u < 0: the goal itself, whose moves are the ring
+    while True:
+        if u >= 0:
+            done[u] = True
+            if u == target:
+                break
+            d = dist[u]
+            ui, uj = u // nj, u % nj
+        for m in range(n_ring if u < 0 else 16):
+            if u < 0:
+                v, nd = ring_v[m], ring_d[m]
+                vi, vj = v // nj, v % nj
+            else:
+                di, dj = _MOVES[m, 0], _MOVES[m, 1]
+                vi, vj = ui + di, uj + dj
+                if vi < 0 or vi >= ni or vj < 0 or vj >= nj:
                     continue
-            nd = d + w[m]
+                v = vi * nj + vj
+                if done[v] or not ok[v]:
+                    continue
+                if m % 8 >= 4:  # knight: the two cells its line passes between
+                    if di > 0:
+                        si, sj, ai, aj = ui, uj, di, dj
+                    else:
+                        si, sj, ai, aj = vi, vj, -di, -dj
+                    if not (ok[(si + ai // 2) * nj + sj + aj // 2] and ok[(si - (-ai // 2)) * nj + sj - (-aj // 2)]):
+                        continue
+                nd = d + w[m]
             if nd < dist[v]:
                 dist[v] = nd
                 if buckets:
@@ -685,6 +666,24 @@ def grid_distance(free, origin, grid_m, goal, target=-1):
                         pos[v] = size
                         size += 1
                     _sift_up(heap, pos, key, pos[v])
+        # the next point to settle
+        u = -1
+        if buckets:
+            while pending > 0:
+                r = cur % ring_n
+                if head[r] < 0:
+                    cur += 1
+                    continue
+                e = head[r]
+                head[r] = e_next[e]
+                pending -= 1
+                if not done[e_node[e]]:  # else a stale entry: settled from a lower bucket
+                    u = e_node[e]
+                    break
+        elif size > 0:
+            u, size = _pop_min(heap, pos, key, size)
+        if u < 0:
+            break
     return dist.reshape(ni, nj)
 
 

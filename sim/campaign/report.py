@@ -18,6 +18,8 @@ import gc
 import io
 import math
 import shlex
+import threading
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -620,20 +622,92 @@ def write_plots(out_dir: Path, spec: CampaignSpec, records: list[dict], tracks: 
 
 
 # ----- everything ---------------------------------------------------------------------------------
-def write_report(out_dir: Path, spec: CampaignSpec, records: list[dict], base_raw: dict, base_source: str) -> dict:
-    """metrics.csv/.parquet, summary.json, plots/*.png and campaign.rrd; returns the summary."""
-    out_dir = Path(out_dir)
-    records = sorted(records, key=lambda r: r["index"])
-    write_metrics_table(out_dir, records)
-    summary = build_summary(spec, records)
+class ReportBase(NamedTuple):
+    """What the report draws that no run changes: the base scenario's map and its plan drawing."""
+
+    world: Any  # planner.map.NoFlyMap
+    base: BaseDrawing
+
+
+def report_base(spec: CampaignSpec, base_raw: dict, base_source: str) -> ReportBase:
+    """The base scenario (with the campaign's fixed overrides): its map and drawing (its plan), with
+    the modules the report uses imported first (matplotlib, scipy.stats, pyarrow, rerun: ~2-3 s in a
+    fresh process), so ReportPreparation can do all of it while the runs fly."""
+    import matplotlib  # heavy (matplotlib 0.55 s): imported only where it is used
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot  # noqa: F401 - heavy (matplotlib 0.55 s): imported for write_plots
+    import rerun  # noqa: F401 - heavy (rerun 0.49 s): imported for the recording
+    import rerun.blueprint  # noqa: F401 - heavy (rerun 0.49 s): imported for the recording
+    import scipy.stats  # noqa: F401 - heavy (scipy.stats 0.81 s): imported for proportion_interval
+
+    try:
+        import pyarrow.parquet  # noqa: F401 - heavy (pyarrow 0.14 s): imported for metrics.parquet
+    except ImportError:
+        pass
     sc = scenario_from_dict(base_raw, base_source)
     if spec.overrides:
         sc = sc.with_overrides(spec.overrides, source=f"{base_source} + campaign overrides")
-    world = sc.world()
+    return ReportBase(sc.world(), base_drawing(sc))
+
+
+class ReportPreparation:
+    """report_base computed in a thread of its own, started while the runs fly (the campaign process
+    waits on its workers then, and a core is free while they start up); result() waits for it and
+    raises what it raised. Nothing in it depends on the runs, so the report is the same either way."""
+
+    def __init__(self, spec: CampaignSpec, base_raw: dict, base_source: str):
+        self._value: ReportBase | None = None
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._work, args=(spec, base_raw, base_source),
+                                        name="skyscout-report-base", daemon=True)
+        self._thread.start()
+
+    def _work(self, spec: CampaignSpec, base_raw: dict, base_source: str) -> None:
+        try:
+            self._value = report_base(spec, base_raw, base_source)
+        except BaseException as exc:  # noqa: BLE001 - handed to the caller of result()
+            self._error = exc
+
+    def result(self) -> ReportBase:
+        self._thread.join()
+        if self._error is not None:
+            raise self._error
+        return self._value
+
+
+@contextmanager
+def _frozen_heap():
+    """Everything alive now moved out of the garbage collector's sight (gc.freeze) until the block
+    ends: _release_memory's collections after each figure then traverse only what the figures
+    made, not the whole heap of imported modules and records (0.24 s a collection in a campaign
+    process, 8 of them a report)."""
+    gc.collect()
+    gc.freeze()
+    try:
+        yield
+    finally:
+        gc.unfreeze()
+
+
+def write_report(out_dir: Path, spec: CampaignSpec, records: list[dict], base_raw: dict, base_source: str,
+                 prepared: ReportPreparation | None = None) -> dict:
+    """metrics.csv/.parquet, summary.json, plots/*.png and campaign.rrd; returns the summary.
+    prepared: report_base already under way (ReportPreparation), else it is computed here."""
+    out_dir = Path(out_dir)
+    base = prepared.result() if prepared is not None else report_base(spec, base_raw, base_source)
+    with _frozen_heap():
+        return _write_report(out_dir, spec, sorted(records, key=lambda r: r["index"]), base_raw, base)
+
+
+def _write_report(out_dir: Path, spec: CampaignSpec, records: list[dict], base_raw: dict, rb: ReportBase) -> dict:
+    write_metrics_table(out_dir, records)
+    summary = build_summary(spec, records)
+    world = rb.world
     # only the columns drawn, each track read once (10,000 runs of 150 s: ~0.36 GB, not ~3 GB with every column,
     # the plot's and the recording's copies at once)
     tracks = {r["index"]: t for r in records if (t := read_track(out_dir, r["index"], _DRAWN_COLUMNS)) is not None}
-    plots = write_plots(out_dir, spec, records, tracks, world, base_drawing(sc), summary["pass_rate"])
+    plots = write_plots(out_dir, spec, records, tracks, world, rb.base, summary["pass_rate"])
     summary["plots"] = [str(p.relative_to(out_dir)) for p in plots]
     summary["recording"] = None
     worst_rank = {w["index"]: k + 1 for k, w in enumerate(summary["worst_runs"])}

@@ -20,7 +20,7 @@ import time
 from collections import OrderedDict
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterable
+from typing import Any, Callable, Iterable, NamedTuple
 
 import numpy as np
 from pydantic import ValidationError
@@ -38,7 +38,7 @@ from skyscout.sim.campaign.executors import (
     SchedulerError,
     parse_scheduler_address,
 )
-from skyscout.sim.campaign.report import write_report
+from skyscout.sim.campaign.report import ReportPreparation, write_report
 from skyscout.sim.campaign.runs import (
     RunWriter,
     build_manifest,
@@ -53,7 +53,7 @@ from skyscout.sim.config.campaign_spec import Campaign, CampaignSpec, draw_overr
 from skyscout.sim.config.scenario import scenario_from_dict
 from skyscout.sim.config.yamlio import InputError, Problem
 from skyscout.sim.core.files import write_json_atomic
-from skyscout.sim.flight.fly import fly_scenario, fly_scenarios
+from skyscout.sim.flight.fly import MIN_BATCH, fly_scenario, fly_scenarios
 from skyscout.sim.flight.planning import plan_scenario
 from skyscout.sim.loop import batch as lockstep
 from skyscout.sim.plants.jsbsim.properties import open_fdm
@@ -145,10 +145,25 @@ def _flies_linear(task: RunTask) -> bool:
     return task.overrides.get("plant", task.base_raw.get("plant", "jsbsim")) == "linear"
 
 
-def batch_units(tasks: Iterable[RunTask], batch_size: int) -> tuple[list[tuple[int, Any]], dict[int, list[int]]]:
+def batch_units(tasks: Iterable[RunTask], batch_size: int,
+                workers: int = 1) -> tuple[list[tuple[int, Any]], dict[int, list[int]]]:
     """The executor's tasks: surrogate runs in tuples of up to batch_size (in index order), every
     other run alone. Returns [(key, arg)] and {key: run indices} of the batches (keys < 0; a run
-    alone keeps its index)."""
+    alone keeps its index).
+
+    Balanced for `workers` workers: the surrogate runs fill rounds of `workers` batches of
+    batch_size, and the rest is split evenly over the workers (batches one run apart at most, none
+    below sim.flight.fly's MIN_BATCH where the rest allows), so the last round keeps every worker
+    busy: 300 runs, batch_size 64, 2 workers give 64, 64, 64, 64, 22, 22 (not a last batch of 44
+    that one worker flies while the other waits). A run's result does not depend on its batch
+    (sim.loop.batch)."""
+    tasks = list(tasks)
+    workers = max(1, workers)
+    n = sum(1 for t in tasks if batch_size > 1 and _flies_linear(t))
+    full = n // (workers * batch_size) * workers
+    rest = n - full * batch_size
+    k = max(1, min(workers, rest // MIN_BATCH), -(-rest // batch_size)) if rest else 0
+    sizes = [batch_size] * full + [rest // k + (j < rest % k) for j in range(k)]
     units: list[tuple[int, Any]] = []
     members: dict[int, list[int]] = {}
     chunk: list[RunTask] = []
@@ -162,12 +177,10 @@ def batch_units(tasks: Iterable[RunTask], batch_size: int) -> tuple[list[tuple[i
     for t in tasks:
         if batch_size > 1 and _flies_linear(t):
             chunk.append(t)
-            if len(chunk) == batch_size:
+            if len(chunk) == sizes[len(members)]:
                 close()
         else:
             units.append((t.index, t))
-    if chunk:
-        close()
     return units, members
 
 
@@ -235,23 +248,37 @@ class PlanCache:
 PLANS = PlanCache()  # one per worker process
 
 
-def warm_worker(task: RunTask | None) -> None:
+class WarmUp(NamedTuple):
+    """What warm_worker flies: the campaign's first run, on each plant its runs draw."""
+
+    task: RunTask
+    plants: tuple[str, ...] = ("linear", "jsbsim")
+
+
+def warm_worker(warm: WarmUp | RunTask | None) -> None:
     """Once per worker, before its first run (LocalExecutor's warm): load the compiled planner and
-    FCC kernels and the JSBSim model files, and fly the campaign's first run for one second on
-    each plant, so every lazy import, numba cache load and one-off table (the linear plant's
-    discretisation) is paid here and no run's clock or wall-clock limit includes it."""
+    FCC kernels, and the lockstep kernels or the JSBSim model files as the plants drawn need them,
+    and fly the campaign's first run for one second on each of those plants, so every lazy
+    import, numba cache load and one-off table (the linear plant's discretisation) is paid here
+    and no run's clock or wall-clock limit includes it (a plant no run draws is not loaded: a
+    JSBSim campaign's workers never load the lockstep kernels, nor a surrogate's JSBSim). A bare
+    RunTask warms both plants."""
+    warm = WarmUp(warm) if isinstance(warm, RunTask) else warm
+    plants = warm.plants if warm is not None else ("linear", "jsbsim")
     planner_kernels.warm_up()
     fcc.warm_up()
-    lockstep.warm_up()
-    open_fdm(1.0 / 200.0)
-    if task is None:
+    if "linear" in plants:
+        lockstep.warm_up()
+    if "jsbsim" in plants:
+        open_fdm(1.0 / 200.0)
+    if warm is None:
         return
     try:
-        sc = run_scenario(task)
+        sc = run_scenario(warm.task)
     except InputError:
         return
-    for plant in ("linear", "jsbsim"):
-        fly_scenario(sc.with_overrides({"duration_s": 1.0}), plant=plant, seed=task.seed)
+    for plant in plants:
+        fly_scenario(sc.with_overrides({"duration_s": 1.0}), plant=plant, seed=warm.task.seed)
 
 
 def decimated_track(traj) -> dict[str, np.ndarray]:
@@ -452,10 +479,15 @@ def _run_locked(campaign: Campaign, out_dir: Path, executor, resume: bool, run_f
     progress = Progress(spec.n_runs, len(done), progress_stream)
     executed = []
     if isinstance(executor, LocalExecutor) and executor.warm is None and tasks:
-        # each warm worker flies the first run briefly before its first run (warm_worker)
-        executor = executor.with_warm((warm_worker, next(iter(tasks.values()))))
-    units, members = batch_units(tasks.values(), batch_size if batch_fn is not None else 1)
+        # each warm worker flies the first run briefly on each plant the runs draw, before its first run (warm_worker)
+        plants = tuple(p for p in ("linear", "jsbsim") if any((p == "linear") == _flies_linear(t)
+                                                             for t in tasks.values()))
+        executor = executor.with_warm((warm_worker, WarmUp(next(iter(tasks.values())), plants)))
+    units, members = batch_units(tasks.values(), batch_size if batch_fn is not None else 1,
+                                 getattr(executor, "workers", 1))
     again: list[int] = []  # the runs of batches that failed, flown again one by one
+    # the report's imports and base drawing, in a thread while the workers start and fly (report.ReportPreparation)
+    prepared = ReportPreparation(spec, base_raw, base_source) if len(done) + len(tasks) == spec.n_runs else None
     with RunWriter(out_dir) as writer:  # the run files are written beside this loop (runs.RunWriter)
         for unit in executor.run(batch_fn if members else run_fn, units):
             outcomes = split_outcome(unit, members)
@@ -470,7 +502,9 @@ def _run_locked(campaign: Campaign, out_dir: Path, executor, resume: bool, run_f
     records = [done[i] for i in range(spec.n_runs) if i in done]
     summary = {}
     if len(records) == spec.n_runs:
-        summary = write_report(out_dir, spec, records, base_raw, base_source)
+        summary = write_report(out_dir, spec, records, base_raw, base_source, prepared)
+    elif prepared is not None:
+        prepared.result()  # not drawn (runs missing): its thread still ends here, not in a later campaign
     return CampaignResult(out_dir, records, summary, executed)
 
 

@@ -165,6 +165,25 @@ def test_batch_units_batch_the_surrogate_runs_and_leave_the_others_alone():
     assert members == {} and [k for k, _ in units] == list(range(10))
 
 
+@pytest.mark.parametrize("n, batch, workers, sizes", [
+    (300, 64, 2, [64] * 4 + [22, 22]),  # not 64, 64, 64, 64, 44: the last round would leave a worker idle
+    (100, 64, 2, [50, 50]),
+    (10_000, 64, 2, [64] * 156 + [8, 8]),
+    (9, 4, 2, [4, 4, 1]),
+    (5, 64, 2, [5]),  # two batches would be below MIN_BATCH (4): flown one by one
+    (9, 2, 2, [2, 2, 2, 2, 1]),
+    (6, 3, 1, [3, 3]),
+])
+def test_batch_units_split_the_last_round_over_the_workers(n, batch, workers, sizes):
+    # GIVEN n surrogate runs, batches of at most `batch` runs and `workers` workers
+    tasks = [RunTask(i, i, {"plant": "linear"}, {}, "b.yaml") for i in range(n)]
+    # WHEN they are cut into batches
+    units, members = batch_units(tasks, batch, workers)
+    # THEN full rounds of full batches, then the rest split evenly over the workers, every run once in index order
+    assert [len(m) for m in members.values()] == sizes
+    assert [i for m in members.values() for i in m] == list(range(n))
+
+
 def test_batch_must_be_at_least_one(tmp_path, capsys):
     from skyscout.sim.cli.main import main
 

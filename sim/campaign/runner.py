@@ -145,6 +145,12 @@ def _flies_linear(task: RunTask) -> bool:
     return task.overrides.get("plant", task.base_raw.get("plant", "jsbsim")) == "linear"
 
 
+def plants_drawn(tasks: Iterable[RunTask]) -> tuple[str, ...]:
+    """The plants the runs fly, of ("linear", "jsbsim") in that order (what their workers warm up)."""
+    linear = [_flies_linear(t) for t in tasks]
+    return tuple(p for p, drawn in (("linear", any(linear)), ("jsbsim", not all(linear))) if drawn)
+
+
 def batch_units(tasks: Iterable[RunTask], batch_size: int,
                 workers: int = 1) -> tuple[list[tuple[int, Any]], dict[int, list[int]]]:
     """The executor's tasks: surrogate runs in tuples of up to batch_size (in index order), every
@@ -480,9 +486,7 @@ def _run_locked(campaign: Campaign, out_dir: Path, executor, resume: bool, run_f
     executed = []
     if isinstance(executor, LocalExecutor) and executor.warm is None and tasks:
         # each warm worker flies the first run briefly on each plant the runs draw, before its first run (warm_worker)
-        plants = tuple(p for p in ("linear", "jsbsim") if any((p == "linear") == _flies_linear(t)
-                                                             for t in tasks.values()))
-        executor = executor.with_warm((warm_worker, WarmUp(next(iter(tasks.values())), plants)))
+        executor = executor.with_warm((warm_worker, WarmUp(next(iter(tasks.values())), plants_drawn(tasks.values()))))
     units, members = batch_units(tasks.values(), batch_size if batch_fn is not None else 1,
                                  getattr(executor, "workers", 1))
     again: list[int] = []  # the runs of batches that failed, flown again one by one

@@ -472,3 +472,40 @@ def test_metrics_table_names_every_column_once(tmp_path):
     assert [r["override.plant"] for r in rows] == [r["plant"] for r in rows] == ["jsbsim", "linear", "jsbsim"]
     pq = pytest.importorskip("pyarrow.parquet")
     assert pq.read_table(tmp_path / "metrics.parquet").column_names == header
+
+
+def test_report_preparation_hands_back_what_its_thread_raised():
+    """GIVEN base scenario data that does not validate WHEN the report is prepared in its thread
+    THEN result() raises the scenario's InputError (as write_report would have, drawing it itself)."""
+    from skyscout.sim.campaign.report import ReportPreparation
+    from skyscout.sim.config.yamlio import InputError
+
+    prep = ReportPreparation(_spec(), {"no_such_key": 1}, "base.yaml")
+    with pytest.raises(InputError):
+        prep.result()
+
+
+def test_the_heap_is_frozen_only_inside_the_report():
+    """GIVEN the report's frozen heap (its figures' collections skip what was alive before) WHEN the
+    block ends, normally or by an exception THEN nothing stays frozen, and garbage made inside it
+    is collected."""
+    import gc
+    import weakref
+
+    from skyscout.sim.campaign.report import _frozen_heap
+
+    class Node:
+        pass
+
+    with _frozen_heap():
+        assert gc.get_freeze_count() > 0
+        a, b = Node(), Node()
+        a.other, b.other = b, a  # a cycle, as a closed figure is
+        gone = weakref.ref(a)
+        del a, b
+        gc.collect()
+        assert gone() is None
+    assert gc.get_freeze_count() == 0
+    with pytest.raises(RuntimeError), _frozen_heap():
+        raise RuntimeError("a figure failed")
+    assert gc.get_freeze_count() == 0

@@ -725,3 +725,40 @@ def test_a_scheduler_that_is_not_dask_is_one_line(flown, odd_server, monkeypatch
     reason = why.format(port=port) if "within" in why else f"the service at 127.0.0.1:{port} {why}"
     assert line == f"--scheduler: {reason} (got '{addr}')"
     assert not (tmp_path / "o").exists()
+
+
+
+@pytest.mark.parametrize("plants", [("jsbsim",), ("linear",), ("linear", "jsbsim")])
+def test_a_worker_warms_up_only_the_plants_the_runs_draw(monkeypatch, plants):
+    """GIVEN a campaign whose runs draw these plants WHEN a worker warms up THEN it loads the lockstep
+    kernels only for the surrogate, the JSBSim model only for JSBSim, and flies its warm-up flight
+    on those plants alone."""
+    from skyscout.sim.campaign import runner
+
+    calls = []
+    for name in ("planner_kernels", "fcc", "lockstep"):
+        monkeypatch.setattr(getattr(runner, name), "warm_up", lambda name=name: calls.append(name))
+    monkeypatch.setattr(runner, "open_fdm", lambda dt_s: calls.append("jsbsim model"))
+    monkeypatch.setattr(runner, "run_scenario", lambda task: _Scenario())
+    monkeypatch.setattr(runner, "fly_scenario", lambda sc, plant, seed: calls.append(f"fly {plant}"))
+    runner.warm_worker(runner.WarmUp(runner.RunTask(0, 1, {}, {}, BASE), plants))
+    assert ("lockstep" in calls) == ("linear" in plants)
+    assert ("jsbsim model" in calls) == ("jsbsim" in plants)
+    assert [c for c in calls if c.startswith("fly")] == [f"fly {p}" for p in plants]
+
+
+def test_the_plants_drawn_are_those_of_the_runs_overrides_else_the_base_scenario():
+    from skyscout.sim.campaign.runner import RunTask, plants_drawn
+
+    def task(overrides: dict, base: dict) -> RunTask:
+        return RunTask(0, 1, overrides, base, BASE)
+
+    assert plants_drawn([task({}, {})]) == ("jsbsim",)  # the scenario default
+    assert plants_drawn([task({}, {"plant": "linear"})]) == ("linear",)
+    assert plants_drawn([task({"plant": "linear"}, {}), task({}, {})]) == ("linear", "jsbsim")
+    assert plants_drawn([task({"plant": "jsbsim"}, {"plant": "linear"})]) == ("jsbsim",)
+
+
+class _Scenario:
+    def with_overrides(self, overrides):
+        return self

@@ -84,13 +84,20 @@ def identified_ic(idm: fit.Identified) -> InitialCondition:
     return InitialCondition(pos_ne_m=(0.0, 0.0), alt_m=idm.alt_m, heading_rad=0.0, airspeed_mps=idm.airspeed_mps)
 
 
-# Modes of the JSBSim model that miss their target for a documented physical reason (shown, exempt
-# from --strict). Filled from the fit's result (sim/model_id/fit.py Weights explains the trade).
-MODE_NOTES: dict[tuple[str, str], str] = {
-    ("short_period", "zeta"): "with CL_alpha >= 4.61/rad (lifting line -10 %) Z_alpha/V ~ -8.9 1/s; then "
-                              "wn^2 ~ (Z_a/V) M_q - M_a and 2 zeta wn = -(Z_a/V + M_q) put wn and M_alpha inside "
-                              "10 % only with zeta ~0.83 (the identified 0.76 rests on alpha-dot/q = 2.22: "
-                              "UNMATCHABLE)",
+# Modes of the JSBSim model that miss their target for a documented physical reason (shown,
+# exempt from --strict). Empty: a mode that misses its band fails --strict.
+MODE_NOTES: dict[tuple[str, str], str] = {}
+
+# Modes that miss their target, judged (--strict fails on them), with why (shown on the row).
+# Measured with sim/model_id/fit.py (issue 14): minimising the short-period damping alone with
+# walls on every other band (sp wn, phugoid, M_alpha within their 10 % / 0.05) reached 0.827.
+MODE_SHORT: dict[tuple[str, str], str] = {
+    ("short_period", "zeta"): "cannot be met inside the physical bounds: with alpha-dot/q ~ 0.97 (a rigid "
+                              "body) wn^2 ~ (Z_a/V) M_q - M_a and 2 zeta wn ~ -(Z_a/V + M_q); CL_alpha >= 4.61/rad "
+                              "(lifting line -10 %) gives Z_a/V <= -8.9 1/s, and with |M_alpha| <= 1.1 x 23.5 and "
+                              "wn >= 0.9 x 8.1 the least damping is ~0.82-0.83 (the fit minimising it alone reached "
+                              "0.827). Damping inside 0.05 needs M_alpha ~ -29 (-24 %): the identified 0.76 rests on "
+                              "alpha-dot/q = 2.22 (UNMATCHABLE)",
 }
 
 
@@ -110,8 +117,10 @@ def _mode_rows(m: fit.Modes, mi: fit.Modes, exempt_documented: bool = True) -> l
             err, ok = (v - vi) / abs(vi), abs(v - vi) <= FREQ_TOL_REL * abs(vi)
             tol = f"+/-{100 * FREQ_TOL_REL:.0f}%"
         why = MODE_NOTES.get((mode, q), "") if exempt_documented else ""
+        short = MODE_SHORT.get((mode, q), "") if exempt_documented else ""
         row = {"mode": mode, "quantity": q, "jsbsim": v, "identified": vi, "error": err,
-               "tolerance": tol, "ok": bool(ok), "exempt": bool(why) and not ok, "why": why if not ok else ""}
+               "tolerance": tol, "ok": bool(ok), "exempt": bool(why) and not ok,
+               "why": (why or short) if not ok else ""}
         if q == "inv_tau_1ps":
             row.update(tau_s_jsbsim=1.0 / v, tau_s_identified=1.0 / vi)
         rows.append(row)
@@ -507,7 +516,7 @@ def format_table(report: dict) -> str:
         tau = (f"   (tau {r['tau_s_jsbsim']:.3f} s vs {r['tau_s_identified']:.3f} s)" if "tau_s_jsbsim" in r else "")
         L.append(f"  {r['mode']:16s} {r['quantity']:11s} {r['jsbsim']:7.3f} {r['identified']:9.3f} {err:>9s} "
                  f"{r['tolerance']:>7s}  {'yes' if r['ok'] else ('exempt' if r['exempt'] else 'NO')}{tau}"
-                 + (f"   <- {r['why']}" if r["exempt"] else ""))
+                 + (f"   <- {r['why']}" if r["why"] else ""))
     L.append("")
     L.append("Moment-row derivatives (thesis units/signs)  JSBSim  identified  error   ok")
     for r in report["derivatives"]:

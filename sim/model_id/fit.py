@@ -171,6 +171,21 @@ def propeller_thrust(prop: Propeller, rho_kgpm3: float, u_mps: float, throttle_n
     return _interp(J, prop.J, prop.CT) * rho_kgpm3 * n * n * D**4, n
 
 
+def thrust_at_rps(prop: Propeller, rho_kgpm3: float, u_mps: float, n_rps: float) -> float:
+    """Thrust [N] at axial airspeed u [m/s] with the propeller turning at n [rev/s] (any rpm, not
+    only its equilibrium): C_T(J) rho n^2 D^4 with J = u/(n D), as JSBSim's FGPropeller."""
+    D = prop.diameter_m
+    return _interp(u_mps / (n_rps * D), prop.J, prop.CT) * rho_kgpm3 * n_rps * n_rps * D**4
+
+
+def rps_rate(prop: Propeller, rho_kgpm3: float, u_mps: float, throttle_norm: float, n_rps: float) -> float:
+    """d n/dt [rev/s^2] of JSBSim's FGPropeller rpm: I omega d(omega)/dt = P - P_req(n), omega = 2 pi n,
+    with P = throttle * power_max on the shaft and P_req = C_P(J) rho n^3 D^5."""
+    D = prop.diameter_m
+    p_req = _interp(u_mps / (n_rps * D), prop.J, prop.CP) * rho_kgpm3 * n_rps**3 * D**5
+    return (throttle_norm * prop.power_max_w - p_req) / (prop.ixx_kgm2 * 4.0 * math.pi**2 * n_rps)
+
+
 def rpm_time_constant_s(prop: Propeller, rho_kgpm3: float, u_mps: float, throttle_norm: float) -> float:
     """Time constant [s] of the rpm at its equilibrium: JSBSim's FGPropeller integrates
     d(omega)/dt = (P - P_req(omega)) / (ixx omega), so tau = ixx omega / (d P_req / d omega)."""
@@ -208,9 +223,10 @@ def _stall_sigma(al: float, M: float, a0: float) -> float:
     return (1 + e1 + e2) / ((1 + e1) * (1 + e2))
 
 
-def derivative(p: dict[str, float], af: Airframe, x, u) -> np.ndarray:
+def derivative(p: dict[str, float], af: Airframe, x, u, n_rps: float | None = None) -> np.ndarray:
     """d/dt of x = [V, alpha, beta, phi, theta, p, q, r] [m/s, rad, rad/s] at u = [throttle_norm,
-    elevator_rad, aileron_rad, rudder_rad]; the equations of skyscout.xml on a flat earth."""
+    elevator_rad, aileron_rad, rudder_rad]; the equations of skyscout.xml on a flat earth. The
+    thrust is the propeller's at its rpm equilibrium (quasi-steady), or at n_rps [rev/s] if given."""
     V, al, be, ph, th, P, Q, R = x
     thr, de, da, dr = u
     ca, sa, cb, sb = math.cos(al), math.sin(al), math.cos(be), math.sin(be)
@@ -225,7 +241,8 @@ def derivative(p: dict[str, float], af: Airframe, x, u) -> np.ndarray:
     Cm = p["Cm0"] + p["Cma"] * al + p["Cmq"] * qh + p["Cmde"] * de
     Cn = p["Cnb"] * be + p["Cnp"] * ph_ + p["Cnr"] * rh + p["Cnda"] * da + p["Cndr"] * dr
     L, D, Y = qS * cl, qS * cd, qS * cy
-    T = propeller_thrust(af.prop, af.rho_kgpm3, V * ca * cb, thr)[0]
+    T = (propeller_thrust(af.prop, af.rho_kgpm3, V * ca * cb, thr)[0] if n_rps is None
+         else thrust_at_rps(af.prop, af.rho_kgpm3, V * ca * cb, n_rps))
     # wind -> body (JSBSim: F_wind = (-D, Y, -L), F_body = Tw2b F_wind)
     fx = -D * ca * cb - Y * ca * sb + L * sa + T
     fy = -D * sb + Y * cb
@@ -327,6 +344,38 @@ def linear_model(p: dict[str, float], af: Airframe, V: float):
         B[:, j] = (derivative(p, af, x0, u0 + e) - derivative(p, af, x0, u0 - e)) / (2 * h)
     il, it = [0, 1, 4, 6], [2, 3, 5, 7]
     return A[np.ix_(il, il)], B[np.ix_(il, [0, 1])], A[np.ix_(it, it)], B[np.ix_(it, [2, 3])], t
+
+
+def longitudinal_model_with_rpm(p: dict[str, float], af: Airframe, V: float, t: Trim):
+    """The longitudinal block with the propeller's rpm as a fifth state: (A (5, 5), B (5, 2)) over
+    [V, alpha, theta, q, n] [m/s, rad, rad, rad/s, rev/s], project inputs (throttle_norm,
+    elevator_rad), by central differences about the level trim t. JSBSim integrates the rpm
+    (FGPropeller); with the inertia the aircraft's propeller file gives it
+    (aircraft/skyscout/Engines, ixx) its time constant is ~0.76 s at cruise, slow enough beside the
+    phugoid to change a 10 s doublet response: the quasi-steady model (linear_model) has the
+    thrust at its equilibrium at once."""
+    prop, rho = af.prop, af.rho_kgpm3
+    n0 = propeller_thrust(prop, rho, V * math.cos(t.alpha_rad), t.throttle_norm)[1]
+    x0 = np.array([V, t.alpha_rad, 0.0, 0.0, t.alpha_rad, 0.0, 0.0, 0.0, n0])
+    u0 = np.array([t.throttle_norm, t.elevator_rad, 0.0, 0.0])
+
+    def f(x, u):
+        d = derivative(p, af, x[:8], u, n_rps=x[8])
+        nd = rps_rate(prop, rho, x[0] * math.cos(x[1]) * math.cos(x[2]), u[0], x[8])
+        return np.array([d[0], d[1], d[4], d[6], nd])
+
+    il = [0, 1, 4, 6, 8]
+    A = np.empty((5, 5))
+    for c, i in enumerate(il):
+        e = np.zeros(9)
+        e[i] = 1e-5 * (10 if i in (0, 8) else 1)
+        A[:, c] = (f(x0 + e, u0) - f(x0 - e, u0)) / (2 * e[i])
+    B = np.empty((5, 2))
+    for j in range(2):
+        e = np.zeros(4)
+        e[j] = 1e-5
+        B[:, j] = (f(x0, u0 + e) - f(x0, u0 - e)) / (2e-5)
+    return A, B
 
 
 # --- the identified model and its modes ------------------------------------------------------
@@ -466,18 +515,20 @@ def expm_small(M: np.ndarray) -> np.ndarray:
 
 
 def linear_response(A: np.ndarray, B: np.ndarray, d: Doublet) -> tuple[np.ndarray, np.ndarray]:
-    """Zero-order-hold response of dx = A x + B u to the doublet: (t [s], x (N, 4))."""
+    """Zero-order-hold response of dx = A x + B u to the doublet: (t [s], x (N, 4)), the first
+    four states (A may carry more: longitudinal_model_with_rpm's rpm)."""
     t = np.arange(0.0, DOUBLET_T_S + 1e-9, DOUBLET_DT_S)
-    M = np.zeros((5, 5))
-    M[:4, :4] = A
-    M[:4, 4] = B[:, d.input_index]
+    n = A.shape[0]
+    M = np.zeros((n + 1, n + 1))
+    M[:n, :n] = A
+    M[:n, n] = B[:, d.input_index]
     E = expm_small(M * DOUBLET_DT_S)
-    Ad, bd = E[:4, :4], E[:4, 4]
+    Ad, bd = E[:n, :n], E[:n, n]
     u = doublet_input(d, t)
-    x = np.zeros((len(t), 4))
+    x = np.zeros((len(t), n))
     for k in range(len(t) - 1):
         x[k + 1] = Ad @ x[k] + bd * u[k]
-    return t, x
+    return t, x[:, :4]
 
 
 def nrmse(y: np.ndarray, y_ref: np.ndarray) -> float:
@@ -526,13 +577,28 @@ class Weights:
     # held less tightly (0.6): with alpha-dot/q ~ 1, wn^2 ~ (Z_a/V) M_q - M_a while the trace
     # -(Z_a/V + M_q) = 2 zeta wn; CLa sits on its lower bound (4.61/rad, lifting line -10 %), which
     # keeps Z_a/V ~ -8.9 1/s, and then wn and M_alpha inside their 10 % bands need more damping:
-    # zeta 0.83 (+0.064, outside +/-0.05; fidelity.MODE_NOTES). With the former CLa >= 4.0 the fit
-    # reached zeta 0.80.
+    # zeta 0.83 (+0.067, outside +/-0.05; judged in fidelity.MODE_SHORT). Weighting it up trades
+    # M_alpha: at 1.5, zeta 0.807 with M_alpha -24 %; at 4.0, 0.776 with -42 %. Minimised alone with
+    # walls on every other band (mode_wall) it reached 0.827. With the former CLa >= 4.0: 0.80.
     # The phugoid damping is held at 1.4: with the propeller's speed damping (dT/dV ~ -0.13 N per
     # m/s at cruise) and the drag polar near its draggy bounds the phugoid gets zeta ~0.07-0.11, and
     # its frequency comes from the thrust line above the CG (M_V > 0), which costs damping: at 1.0,
     # wn -6 % with zeta -0.059; at 1.6, wn -10.3 % with zeta -0.042; at 3.0, wn -17 % with zeta -0.017.
     mode_factor: tuple[float, ...] = (1.0, 0.6, 1.0, 1.4, 1.0, 1.0, 1.0, 1.0)
+    # Walls: each mode's band (but those listed in unwalled, by index: the short-period damping,
+    # which cannot be met) and each fully weighted derivative's 10 % band is also a residual that
+    # is 0 inside 95 % of it and climbs steeply outside, so that the doublet weight below can pull
+    # the free parameters without pushing the phugoid (wn -9 %, zeta -0.048 at its edges) or
+    # M_alpha / M_de (-9 %) out of their bands.
+    mode_wall: float = 1.0
+    unwalled: tuple[int, ...] = (1,)
+    # doublet channels ("input.output") weighted by factor (the throttle doublet: see DOUBLET_NOTES).
+    # The elevator 3-2-1-1's theta at 4: the fit now flies the doublets with the propeller's rpm as a
+    # state (longitudinal_model_with_rpm), as JSBSim does, and at weight 1 its theta was 15.2 %
+    # there (JSBSim 16.1 %); at 4 it is 13.8 % (JSBSim 14.6 %, the 5 deg input's nonlinearity adds
+    # ~0.8), with elevator q 11.2 %, the elevator lift CLde on its lower bound and M_de -9.5 %.
+    doublet_factor: tuple[tuple[str, float], ...] = (("throttle.q", 0.5), ("throttle.theta", 0.5),
+                                                     ("elevator.theta", 4.0))
 
 
 _FREQ_RADPS = np.logspace(-0.5, 1.5, 16)
@@ -605,6 +671,16 @@ class Problem:
         bl, bt = to_thesis(Bl, Bt, self.idm)
         return Al, bl, At, bt, t
 
+    def doublet_model(self, p: dict[str, float], d: Doublet, lin):
+        """(A, B) a doublet is flown with: the longitudinal block with the propeller's rpm state
+        (longitudinal_model_with_rpm, thesis inputs), as JSBSim flies it; the lateral block as
+        linearised. lin is model(p)."""
+        Al, bl, At, bt, t = lin
+        if d.block != "long":
+            return At, bt
+        A5, B5 = longitudinal_model_with_rpm(p, self.af, self.idm.airspeed_mps, t)
+        return A5, to_thesis(B5, np.zeros((5, 2)), self.idm)[0]
+
     def _authority(self, p: dict[str, float], cruise: Trim) -> list[float]:
         """Residuals (0 inside) of the trim authority and best-L/D requirements (see ELEVATOR_SPARE_RAD)."""
         af = self.af
@@ -628,18 +704,25 @@ class Problem:
              _outside(t.alpha_rad, *TRIM_ALPHA_RANGE_RAD) / math.radians(0.5),
              _outside(t.throttle_norm, *TRIM_THROTTLE_RANGE) / 0.02]
         r += self._authority(p, t)
-        r += [self.w.modes * f * _band(v) for f, v in zip(self.w.mode_factor, _mode_residuals(modes(Al, At), self.mi))]
+        mres = _mode_residuals(modes(Al, At), self.mi)
+        r += [self.w.modes * f * _band(v) for f, v in zip(self.w.mode_factor, mres)]
+        # each mode's band as a wall (0 inside 95 % of the tolerance): see Weights.mode_wall
+        r += [self.w.mode_wall * _outside(v, -0.95, 0.95) / 0.02
+              for k, v in enumerate(mres) if k not in self.w.unwalled]
         idm = self.idm
         for name in DERIVS_ALL:
             v, vi = (derivative_value(name, Al, Bl, At, Bt),
                      derivative_value(name, idm.A_long, idm.B_long, idm.A_lat, idm.B_lat))
             f = dict(self.w.deriv_factor).get(name, 1.0)
             r.append(self.w.derivs * f * _band((v - vi) / (0.1 * abs(vi))))
+            if f >= 1.0:
+                r.append(self.w.mode_wall * _outside((v - vi) / (0.1 * abs(vi)), -0.95, 0.95) / 0.02)
+        lin = (Al, Bl, At, Bt, t)
         for d in DOUBLETS:
-            _, x = linear_response(*self._blk(Al, Bl, At, Bt, d), d)
+            _, x = linear_response(*self.doublet_model(p, d, lin), d)
             ref = self.ref_resp[d.name]
-            wd = 0.5 if d.name == "throttle" else 1.0
             for o in d.outputs:
+                wd = dict(self.w.doublet_factor).get(f"{d.name}.{o}", 1.0)
                 k = _OUT_INDEX[d.block][o]
                 rng = np.ptp(ref[:, k])
                 e = (x[::5, k] - ref[::5, k]) / rng / math.sqrt(len(ref[::5, k]))
@@ -720,7 +803,7 @@ def summary(p: dict[str, float]) -> str:
         vi = derivative_value(name, idm.A_long, idm.B_long, idm.A_lat, idm.B_lat)
         lines.append(f"{name:8s} {v:9.3f} id {vi:9.3f}  {100 * (v - vi) / abs(vi):+6.1f} %")
     for d in DOUBLETS:
-        _, x = linear_response(*prob._blk(Al, Bl, At, Bt, d), d)
+        _, x = linear_response(*prob.doublet_model(p, d, (Al, Bl, At, Bt, t)), d)
         ref = prob.ref_resp[d.name]
         lines.append(f"{d.name:9s} " + "  ".join(
             f"{o} {100 * nrmse(x[:, _OUT_INDEX[d.block][o]], ref[:, _OUT_INDEX[d.block][o]]):5.1f}%"

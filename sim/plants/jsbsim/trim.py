@@ -170,6 +170,18 @@ def _unpack(x: np.ndarray, target: TrimTarget) -> tuple[BodyState, Controls]:
     return s, Controls(thr, de, da, dr)
 
 
+def _trim_starts(target: TrimTarget) -> tuple[np.ndarray, ...]:
+    """Starting points of the least-squares trim [alpha, beta, pitch, throttle, elevator, aileron,
+    rudder] (rad, normalised commands): the cruise guess, then, if the solver ends short of a trim
+    from there (it can, from a propeller rpm left by an earlier trim of the same FDM), a guess for
+    the speed: alpha grows as 1/V^2 from 0.05 rad at 13 m/s (capped at 0.2) and the elevator
+    trails it at -3 per rad (the fitted Skyscout's trims: -8 deg at 3.2 deg alpha, -20 deg at 9 deg)."""
+    g = target.gamma_rad
+    a = min(0.2, 0.05 * (13.0 / max(target.airspeed_mps, 1.0)) ** 2)
+    return (np.array([0.05, 0.0, 0.05 + g, 0.3, 0.0, 0.0, 0.0]),
+            np.array([a, 0.0, a + g, 0.3, -3.0 * a, 0.0, 0.0]))
+
+
 def trim_fdm(fdm: jsbsim.FGFDMExec, target: TrimTarget, tol: float = 1e-7) -> TrimPoint:
     """Least-squares trim at the FDM's current initial-condition position.
 
@@ -183,9 +195,11 @@ def trim_fdm(fdm: jsbsim.FGFDMExec, target: TrimTarget, tol: float = 1e-7) -> Tr
         climb_err = climb_rate_mps(s) - target.airspeed_mps * math.sin(target.gamma_rad)
         return np.append(body_accels(fdm), climb_err)
 
-    x0 = np.array([0.05, 0.0, 0.05 + target.gamma_rad, 0.3, 0.0, 0.0, 0.0])
-    sol = least_squares(resid, x0, method="lm", xtol=1e-14, ftol=1e-14, gtol=1e-14, max_nfev=400)
-    r = resid(sol.x)
+    for x0 in _trim_starts(target):
+        sol = least_squares(resid, x0, method="lm", xtol=1e-14, ftol=1e-14, gtol=1e-14, max_nfev=400)
+        r = resid(sol.x)
+        if np.all(np.abs(r) < tol):
+            break
     s, c = _unpack(sol.x, target)
     if not np.all(np.abs(r) < tol):
         raise TrimError(f"trim at {target} did not converge: residual {r}")

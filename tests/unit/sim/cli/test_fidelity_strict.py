@@ -85,9 +85,10 @@ def test_real_report_judges_what_it_shows(real_report):
     fail, exempt = fidelity.strict_failures(real_report)
     n_perf = sum(not r["ok"] and not r["exempt"] for r in real_report["performance"])
     assert sum(x.startswith("performance ") for x in fail) == n_perf
-    assert all(x.startswith(("derivative M_q", "derivative L_r", "doublet throttle", "performance thrust lag",
-                             "JSBSim mode short_period zeta", "surrogate LinearPlant(model=jsbsim_linearised_model())"
-                             " mode short_period zeta")) for x in exempt), exempt
+    assert all(x.startswith(("derivative M_q", "derivative L_r", "doublet throttle", "performance thrust lag"))
+               for x in exempt), exempt
+    # the short-period damping misses its band and is judged, not exempt (issue 14)
+    assert any(x.startswith("JSBSim mode short_period zeta: cannot be met") for x in fail), fail
     # the surrogates' modes are those of the A matrices they fly: the identified row gives the identified modes
     ident = next(s for s in real_report["surrogates"] if "'identified'" in s["surrogate"])
     assert all(r["ok"] and abs(r["error"]) < 1e-9 for r in ident["modes"])

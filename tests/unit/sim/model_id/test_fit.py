@@ -45,7 +45,8 @@ def test_analytic_fit_model_matches_jsbsim_linearisation(trimmed):
 
 def test_all_five_modes_within_targets(trimmed):
     """Frequencies / inverse time constants within 10 %, damping ratios within 0.05, but the
-    short-period damping, documented short in fidelity.MODE_NOTES (0.83 against 0.76): within 0.07."""
+    short-period damping, judged short in fidelity.MODE_SHORT (0.83 against 0.76, not exempt):
+    within 0.07."""
     idm, _, _, lm = trimmed
     m = fit.modes(lm.A_long, lm.A_lat)
     mi = fit.modes(idm.A_long, idm.A_lat)
@@ -54,7 +55,7 @@ def test_all_five_modes_within_targets(trimmed):
         assert v == pytest.approx(vi, rel=0.10)
     for v, vi in ((m.ph_zeta, mi.ph_zeta), (m.dr_zeta, mi.dr_zeta)):
         assert v == pytest.approx(vi, abs=0.05)
-    assert ("short_period", "zeta") in fidelity.MODE_NOTES
+    assert ("short_period", "zeta") in fidelity.MODE_SHORT and not fidelity.MODE_NOTES
     assert m.sp_zeta == pytest.approx(mi.sp_zeta, abs=0.07)
     assert m.sp_wn > 7.0  # rad/s: the prototype reached 6.2 of 8.1
 

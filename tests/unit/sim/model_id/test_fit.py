@@ -103,22 +103,18 @@ def test_xml_write_read_roundtrip(tmp_path):
     assert plant.fdm[PROPS["aero_coeff_prefix"] + "Cmq"] == pytest.approx(q["Cmq"], rel=1e-7)
 
 
-# the elevator's theta channel is short: 16.6 % (the phugoid's damping and frequency, each near
-# the edge of its band, shape the 10 s pitch-attitude history); the report says so
-_NRMSE_LIMIT = {("elevator", "theta"): 0.17}
-
-
 @pytest.mark.parametrize("name", ["elevator", "aileron", "rudder"])
 def test_3211_doublets_nrmse_within_15_percent(name):
     """Thesis Table 4.1 3-2-1-1 inputs through the nonlinear JSBSim plant against the identified
-    model: NRMSE <= 15 % for the judged channels over 10 s (elevator -> theta: 17 %)."""
+    model: NRMSE <= 15 % for the judged channels over 10 s (the tightest, elevator -> theta, 14.6 %
+    since the fit flies its doublets with the propeller's rpm state; 16.6 % before, issue 14)."""
     idm = fit.load_identified()
     d = next(x for x in fit.DOUBLETS if x.name == name)
     resp = fidelity._fly_doublet(d, idm)
     A, B = (idm.A_long, idm.B_long) if d.block == "long" else (idm.A_lat, idm.B_lat)
     _, xref = fit.linear_response(A, B, d)
     for o in d.outputs:
-        assert fit.nrmse(resp[o], xref[:, fit._OUT_INDEX[d.block][o]]) <= _NRMSE_LIMIT.get((name, o), 0.15), o
+        assert fit.nrmse(resp[o], xref[:, fit._OUT_INDEX[d.block][o]]) <= 0.15, o
 
 
 def test_stall_limits_the_trimmable_speed():

@@ -57,11 +57,11 @@ modes:                      # eigenvalues of the matrices above (checked by test
 # jsbsim_trim: written by `python -m skyscout.sim.model_id.refit --write` (the fitted JSBSim Skyscout's
 # trim at the trim point above, for plants that report absolute attitude and command levels)
 jsbsim_trim:
-  alpha_rad: 0.056177
-  pitch_rad: 0.056177
-  throttle_norm: 0.296591
-  elevator_rad: -0.139713
-  stall_airspeed_mps: 7.6608
+  alpha_rad: 0.056073
+  pitch_rad: 0.056073
+  throttle_norm: 0.261405
+  elevator_rad: 0.003707
+  stall_airspeed_mps: 7.6616
 # physical_sideslip_row: written by `python -m skyscout.sim.model_id.refit --write` from the fitted JSBSim
 # Skyscout (sim.model_id.fidelity.jsbsim_linearised_model(): skyscout.xml trimmed wings level at the trim point
 # above and linearised by finite differences, sim.plants.jsbsim.linearize). The beta_dot (side-force) row over the
@@ -71,6 +71,6 @@ jsbsim_trim:
 # rows (moments, phi) and the longitudinal model stay as identified.
 physical_sideslip_row:
   source: "JSBSim Skyscout linearised at the identified trim (sim.model_id.fidelity.jsbsim_linearised_model)"
-  trim: {airspeed_mps: 13.0, alt_m: 100.0, alpha_rad: 0.056177, pitch_rad: 0.056177}
-  A: [-0.83276002, 0.7525776, 0.081300605, -0.99842251]  # d(beta)/dt per beta, phi [1/s]; per p, r [-]
+  trim: {airspeed_mps: 13.0, alt_m: 100.0, alpha_rad: 0.056073, pitch_rad: 0.056073}
+  A: [-0.8846878, 0.75258201, 0.081197404, -0.99842831]  # d(beta)/dt per beta, phi [1/s]; per p, r [-]
   B: [0.0, 0.096175649]  # d(beta)/dt per aileron, rudder [1/s per rad]

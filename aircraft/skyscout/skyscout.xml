@@ -67,9 +67,9 @@
   -->
   <mass_balance>
     <!-- FIT-BEGIN inertia -->
-    <ixx unit="KG*M2"> 0.10342965 </ixx>
-    <iyy unit="KG*M2"> 0.064658835 </iyy>
-    <izz unit="KG*M2"> 0.14287521 </izz>
+    <ixx unit="KG*M2"> 0.10351212 </ixx>
+    <iyy unit="KG*M2"> 0.068505567 </iyy>
+    <izz unit="KG*M2"> 0.14621503 </izz>
     <ixz unit="KG*M2"> -0.008 </ixz>
     <!-- FIT-END inertia -->
     <emptywt unit="KG"> 1.230 </emptywt>
@@ -131,7 +131,7 @@
     <engine file="skyscout_motor">
       <feed>0</feed>
       <thruster file="apc_10x7e">
-        <location unit="M"> <x> 0.45 </x> <y> 0.0 </y> <z> 0.066161909 </z> </location>
+        <location unit="M"> <x> 0.45 </x> <y> 0.0 </y> <z> 0.072798918 </z> </location>
         <orient unit="DEG"> <roll> 0.0 </roll> <pitch> 0.0 </pitch> <yaw> 0.0 </yaw> </orient>
       </thruster>
     </engine>
@@ -220,30 +220,30 @@
          [-5, 20] deg has the same wdot sign at both ends at 10 m/s -->
     <alphalimits unit="DEG"> <min> -5.0 </min> <max> 14.0 </max> </alphalimits>
     <!-- FIT-BEGIN aero -->
-    <property value="0.14374638">skyscout/aero/CL0</property>
-    <property value="4.61">skyscout/aero/CLa</property>
+    <property value="0.13011616">skyscout/aero/CL0</property>
+    <property value="4.6126762">skyscout/aero/CLa</property>
     <property value="2">skyscout/aero/CLq</property>
-    <property value="0.10000001">skyscout/aero/CLde</property>
-    <property value="0.047843322">skyscout/aero/CD0</property>
-    <property value="0.0472">skyscout/aero/K</property>
-    <property value="0.0099601773">skyscout/aero/Cm0</property>
-    <property value="-0.30376592">skyscout/aero/Cma</property>
-    <property value="-6.8572445">skyscout/aero/Cmq</property>
+    <property value="0.10000237">skyscout/aero/CLde</property>
+    <property value="0.042197267">skyscout/aero/CD0</property>
+    <property value="0.043267885">skyscout/aero/K</property>
+    <property value="0.039024691">skyscout/aero/Cm0</property>
+    <property value="-0.32365561">skyscout/aero/Cma</property>
+    <property value="-5.3527793">skyscout/aero/Cmq</property>
     <property value="-0.2">skyscout/aero/Cmde</property>
-    <property value="-0.37743858">skyscout/aero/CYb</property>
+    <property value="-0.41119666">skyscout/aero/CYb</property>
     <property value="0.2">skyscout/aero/CYp</property>
-    <property value="1.6787283e-12">skyscout/aero/CYr</property>
+    <property value="8.6628525e-11">skyscout/aero/CYr</property>
     <property value="0.05">skyscout/aero/CYdr</property>
-    <property value="-0.1105511">skyscout/aero/Clb</property>
+    <property value="-0.11102577">skyscout/aero/Clb</property>
     <property value="-0.3">skyscout/aero/Clp</property>
-    <property value="0.1562677">skyscout/aero/Clr</property>
-    <property value="0.099024564">skyscout/aero/Clda</property>
-    <property value="0.023752542">skyscout/aero/Cldr</property>
-    <property value="0.028909218">skyscout/aero/Cnb</property>
+    <property value="0.15625981">skyscout/aero/Clr</property>
+    <property value="0.099155292">skyscout/aero/Clda</property>
+    <property value="0.023774638">skyscout/aero/Cldr</property>
+    <property value="0.029455774">skyscout/aero/Cnb</property>
     <property value="-0.15">skyscout/aero/Cnp</property>
-    <property value="-0.19908006">skyscout/aero/Cnr</property>
-    <property value="0.017000242">skyscout/aero/Cnda</property>
-    <property value="-0.038855815">skyscout/aero/Cndr</property>
+    <property value="-0.20202307">skyscout/aero/Cnr</property>
+    <property value="0.017563787">skyscout/aero/Cnda</property>
+    <property value="-0.039716541">skyscout/aero/Cndr</property>
     <!-- FIT-END aero -->
     <property value="0.2620">skyscout/aero/alpha_stall_rad</property>
     <property value="100.0">skyscout/aero/stall_blend_per_rad</property>

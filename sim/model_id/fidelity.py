@@ -1,9 +1,11 @@
 """Fidelity of the JSBSim Skyscout against the identified linear model (thesis eqs 4.5-4.8).
 
 Trims JSBSim at the identified trim point (13 m/s, 100 m), linearises it (SI, identified state
-order, thesis input units and signs), and compares modes, moment-row derivatives and every
-matrix entry; flies the thesis Table 4.1 identification inputs through the nonlinear JSBSim
-plant and compares p, q, r, phi, theta with the identified model's response (NRMSE); checks
+order, thesis input units and signs), and compares modes (the short period and phugoid with the
+propeller's rpm as a state, sim/model_id/fit.py longitudinal_model_with_rpm, as JSBSim flies
+them; the quasi-steady ones shown beside), moment-row derivatives and every matrix entry;
+flies the thesis Table 4.1 identification inputs through the nonlinear JSBSim plant and compares
+p, q, r, phi, theta with the identified model's response (NRMSE); checks
 every fitted coefficient against its physical bound (sim/model_id/fit.py BOUNDS); draws Bode plots
 (each magnitude in its own unit) and the doublet time histories it scores; says
 which sideslip (beta_dot) row the linear surrogate flies and whether its stored copy is current.
@@ -392,21 +394,6 @@ def apply_bands(report: dict, bands: list[tuple[str, float, float]]) -> dict:
     return report
 
 
-def longitudinal_modes_with_rpm(t: fit.Trim) -> dict:
-    """The longitudinal modes with the propeller's rpm as a state, as JSBSim flies them (shown, not
-    judged): the modes table above is JSBSim's linearisation with the rpm at its equilibrium, which
-    the propeller's ixx (4e-4 kg m^2 for FGTrim, aircraft/skyscout/Engines) makes a 0.76 s lag, not
-    a fast state beside a 6 s phugoid. From the fit's analytic model (fit.longitudinal_model_with_rpm,
-    which agrees with JSBSim's linearisation to the check above) at trim t."""
-    idm = fit.load_identified()
-    A, _ = fit.longitudinal_model_with_rpm(fit.read_xml_params(), fit.Airframe(), idm.airspeed_mps, t)
-    ev = np.linalg.eigvals(A)
-    pairs = sorted((e for e in ev if e.imag > 1e-9), key=abs)
-    (ph_wn, ph_z), (sp_wn, sp_z) = [(float(abs(e)), float(-e.real / abs(e))) for e in pairs]
-    return {"short_period": {"wn_radps": sp_wn, "zeta": sp_z}, "phugoid": {"wn_radps": ph_wn, "zeta": ph_z},
-            "rpm_tau_s": float(-1.0 / A[4, 4])}
-
-
 def strict_failures(report: dict) -> tuple[list[str], list[str]]:
     """(rows outside their band and not exempt, rows outside their band but documented as
     unmatchable): one line each. `skyscout fidelity --strict` exits 1 when the first is not empty."""
@@ -451,9 +438,14 @@ def run(json_out: Path | None = None, png_out: Path | None = None,
     lin_check = max(float(np.max(np.abs(a - b)) / max(1.0, float(np.max(np.abs(b)))))
                     for a, b in ((an[0], lm_proj.A_long), (an[2], lm_proj.A_lat),
                                  (an[1], lm_proj.B_long), (an[3], lm_proj.B_lat)))
-    m = fit.modes(lm.A_long, lm.A_lat)
+    # judged: the short period and phugoid with the propeller's rpm as a state (as JSBSim flies
+    # them), lateral modes from JSBSim's linearisation; shown: the modes at the quasi-steady rpm
+    a5, _ = fit.longitudinal_model_with_rpm(fit.read_xml_params(), fit.Airframe(), idm.airspeed_mps, an[4])
+    m = fit.modes(a5, lm.A_lat)
     mi = fit.modes(idm.A_long, idm.A_lat)
-    rpm_modes = longitudinal_modes_with_rpm(an[4])
+    qs = fit.modes(lm.A_long, lm.A_lat)
+    rpm_modes = {"short_period": {"wn_radps": qs.sp_wn, "zeta": qs.sp_zeta},
+                 "phugoid": {"wn_radps": qs.ph_wn, "zeta": qs.ph_zeta}, "rpm_tau_s": float(-1.0 / a5[4, 4])}
     derivs = []
     for name in fit.DERIVS:
         v = fit.derivative_value(name, lm.A_long, lm.B_long, lm.A_lat, lm.B_lat)
@@ -485,7 +477,7 @@ def run(json_out: Path | None = None, png_out: Path | None = None,
                  "elevator_rad": tp.cmd.elevator_rad, "max_residual": float(np.max(np.abs(tp.residual)))},
         "linearisation_check_rel": lin_check,
         "modes": _mode_rows(m, mi),
-        "modes_rpm_state": rpm_modes,
+        "modes_quasi_steady": rpm_modes,
         "derivatives": derivs,
         "entries": _entries(lm, idm),
         "doublets": doublets,
@@ -534,16 +526,17 @@ def format_table(report: dict) -> str:
         L.append(f"  {r['mode']:16s} {r['quantity']:11s} {r['jsbsim']:7.3f} {r['identified']:9.3f} {err:>9s} "
                  f"{r['tolerance']:>7s}  {'yes' if r['ok'] else ('exempt' if r['exempt'] else 'NO')}{tau}"
                  + (f"   <- {r['why']}" if r["why"] else ""))
-    if "modes_rpm_state" in report:
-        mr, mi = report["modes_rpm_state"], {(r["mode"], r["quantity"]): r["identified"] for r in report["modes"]}
+    if "modes_quasi_steady" in report:
+        mr, mi = report["modes_quasi_steady"], {(r["mode"], r["quantity"]): r["identified"] for r in report["modes"]}
         parts = []
         for k in ("short_period", "phugoid"):
             v = mr[k]
             parts.append(f"{k.replace('_', ' ')} wn {v['wn_radps']:.3f} "
                          f"({100 * (v['wn_radps'] / mi[(k, 'wn_radps')] - 1):+.1f}%) zeta {v['zeta']:.3f} "
                          f"({v['zeta'] - mi[(k, 'zeta')]:+.3f})")
-        L.append(f"  with the propeller rpm as a state (its lag {mr['rpm_tau_s']:.2f} s; shown, not judged): "
-                 + ", ".join(parts))
+        L.append(f"  short period and phugoid above: with the propeller's rpm as a state (its lag "
+                 f"{mr['rpm_tau_s']:.2f} s), as JSBSim flies them (sim/model_id/fit.py longitudinal_model_with_rpm)")
+        L.append("  at the quasi-steady rpm (JSBSim's linearisation; shown, not judged): " + ", ".join(parts))
     L.append("")
     L.append("Moment-row derivatives (thesis units/signs)  JSBSim  identified  error   ok")
     for r in report["derivatives"]:

@@ -439,8 +439,14 @@ def _pair(l1: complex, l2: complex) -> tuple[float, float]:
 
 def modes(A_long: np.ndarray, A_lat: np.ndarray) -> Modes:
     """Short period and phugoid from the two pairs of A_long (by frequency); roll and spiral
-    as the fastest and slowest real roots of A_lat, Dutch roll the remaining pair."""
-    el = sorted(np.linalg.eigvals(A_long), key=abs)
+    as the fastest and slowest real roots of A_lat, Dutch roll the remaining pair. A_long may be
+    longitudinal_model_with_rpm's 5 x 5: the propeller's rpm root (the real root nearest its own
+    diagonal entry, -1/tau) is left out."""
+    ev = list(np.linalg.eigvals(A_long))
+    if len(ev) == 5:
+        rpm = min((e for e in ev if abs(e.imag) <= 1e-9), key=lambda e: abs(e.real - A_long[4, 4]))
+        ev.remove(rpm)
+    el = sorted(ev, key=abs)
     ph_wn, ph_z = _pair(el[0], el[1])
     sp_wn, sp_z = _pair(el[2], el[3])
     et = list(np.linalg.eigvals(A_lat))
@@ -591,19 +597,21 @@ class Weights:
     # the free parameters without pushing the phugoid (wn -9 %, zeta -0.048 at its edges) or
     # M_alpha / M_de (-9 %) out of their bands.
     mode_wall: float = 1.0
+    # a pull of the cruise trim elevator toward neutral (per TRIM_ELEVATOR_MAX_RAD): it sets nothing
+    # the targets see but the trim (Cm0 is tail incidence and camber), so without it the fit left the
+    # elevator on one wall of its +/-8 deg cruise band or the other
+    trim_elevator: float = 1.0
     unwalled: tuple[int, ...] = (1,)
-    # doublet channels ("input.output") weighted by factor (the throttle doublet: see DOUBLET_NOTES).
-    # The elevator 3-2-1-1's theta at 4: the fit now flies the doublets with the propeller's rpm as a
-    # state (longitudinal_model_with_rpm), as JSBSim does, and at weight 1 its theta was 15.2 %
-    # there (JSBSim 16.1 %); at 4 it is 13.8 % (JSBSim 14.6 %, the 5 deg input's nonlinearity adds
-    # ~0.8), with elevator q 11.2 %, the elevator lift CLde on its lower bound and M_de -9.5 %.
-    # The modes are still matched at the quasi-steady rpm, because that is what skyscout fidelity
-    # judges (JSBSim's linearisation). Matching the short period and phugoid of the rpm-state model
-    # instead (measured, issue 14) flies the elevator 3-2-1-1 in JSBSim at q 6.1 %, theta 7.2 %, with
-    # that model's phugoid 1.158 rad/s / 0.134, but its quasi-steady linearisation then has phugoid
-    # zeta 0.029 and short-period wn -10.3 %: the judge would need the rpm state first.
-    doublet_factor: tuple[tuple[str, float], ...] = (("throttle.q", 0.5), ("throttle.theta", 0.5),
-                                                     ("elevator.theta", 4.0))
+    # doublet channels ("input.output") weighted by factor (the throttle doublet: see DOUBLET_NOTES)
+    doublet_factor: tuple[tuple[str, float], ...] = (("throttle.q", 0.5), ("throttle.theta", 0.5))
+    # The fit flies its doublets and takes its short period and phugoid with the propeller's rpm as a
+    # state (longitudinal_model_with_rpm), as JSBSim flies them: with the rpm lagging 0.76 s the
+    # quasi-steady linearisation is not the aircraft JSBSim flies (issue 14, measured on the former
+    # fit: phugoid zeta 0.079 at the quasi-steady rpm, 0.187 with the rpm state; a 1 deg elevator
+    # 3-2-1-1's theta 9.7 % NRMSE apart). Fitting the quasi-steady modes instead (and the elevator
+    # theta at weight 4) gave JSBSim's elevator 3-2-1-1 q 11.6 %, theta 14.6 %; fitting the rpm-state
+    # modes gives 7.4 / 8.3 % in the fit's model, with that model's phugoid wn +2 %, zeta +0.014, and
+    # the quasi-steady phugoid zeta then ~0.035 (skyscout fidelity shows it, not judged).
 
 
 _FREQ_RADPS = np.logspace(-0.5, 1.5, 16)
@@ -707,9 +715,12 @@ class Problem:
         Al, Bl, At, Bt, t = self.model(p)
         r = [_outside(t.elevator_rad, -TRIM_ELEVATOR_MAX_RAD, TRIM_ELEVATOR_MAX_RAD) / math.radians(0.5),
              _outside(t.alpha_rad, *TRIM_ALPHA_RANGE_RAD) / math.radians(0.5),
-             _outside(t.throttle_norm, *TRIM_THROTTLE_RANGE) / 0.02]
+             _outside(t.throttle_norm, *TRIM_THROTTLE_RANGE) / 0.02,
+             self.w.trim_elevator * t.elevator_rad / TRIM_ELEVATOR_MAX_RAD]
         r += self._authority(p, t)
-        mres = _mode_residuals(modes(Al, At), self.mi)
+        lin = (Al, Bl, At, Bt, t)
+        A5, b5 = self.doublet_model(p, DOUBLETS[0], lin)  # the longitudinal block with the rpm state
+        mres = _mode_residuals(modes(A5, At), self.mi)
         r += [self.w.modes * f * _band(v) for f, v in zip(self.w.mode_factor, mres)]
         # each mode's band as a wall (0 inside 95 % of the tolerance): see Weights.mode_wall
         r += [self.w.mode_wall * _outside(v, -0.95, 0.95) / 0.02
@@ -722,9 +733,8 @@ class Problem:
             r.append(self.w.derivs * f * _band((v - vi) / (0.1 * abs(vi))))
             if f >= 1.0:
                 r.append(self.w.mode_wall * _outside((v - vi) / (0.1 * abs(vi)), -0.95, 0.95) / 0.02)
-        lin = (Al, Bl, At, Bt, t)
         for d in DOUBLETS:
-            _, x = linear_response(*self.doublet_model(p, d, lin), d)
+            _, x = linear_response(*((A5, b5) if d.block == "long" else (At, Bt)), d)
             ref = self.ref_resp[d.name]
             for o in d.outputs:
                 wd = dict(self.w.doublet_factor).get(f"{d.name}.{o}", 1.0)
@@ -797,12 +807,15 @@ def summary(p: dict[str, float]) -> str:
     idm = load_identified()
     prob = Problem(idm, Airframe())
     Al, Bl, At, Bt, t = prob.model(p)
-    m, mi = modes(Al, At), prob.mi
+    A5, _ = prob.doublet_model(p, DOUBLETS[0], (Al, Bl, At, Bt, t))
+    m, mi, mq = modes(A5, At), prob.mi, modes(Al, At)
     lines = [f"trim alpha {math.degrees(t.alpha_rad):.2f} deg, throttle {t.throttle_norm:.3f}, "
-             f"elevator {math.degrees(t.elevator_rad):.2f} deg"]
+             f"elevator {math.degrees(t.elevator_rad):.2f} deg; modes with the propeller's rpm as a state"]
     for k, v in m.as_dict().items():
         vi = mi.as_dict()[k]
         lines.append(f"{k:16s} " + "  ".join(f"{q} {v[q]:7.3f} (id {vi[q]:7.3f})" for q in v))
+    lines.append(f"at the quasi-steady rpm: short period {mq.sp_wn:.3f} / {mq.sp_zeta:.3f}, "
+                 f"phugoid {mq.ph_wn:.3f} / {mq.ph_zeta:.3f}")
     for name in DERIVS_ALL:
         v = derivative_value(name, Al, Bl, At, Bt)
         vi = derivative_value(name, idm.A_long, idm.B_long, idm.A_lat, idm.B_lat)

@@ -65,9 +65,9 @@ def test_small_doublet_responses_agree(surface, unit_s, channels, sideslip_row, 
     model's doublet responses, its sideslip row included, so the surrogate with the identified row
     is closest here (NRMSE <= 7 %, correlation >= 0.94); with the physical row the rudder 3-2-1-1's
     roll rate drifts most (NRMSE 7 %, correlation 0.895; every other channel >= 0.96): 0.85
-    still fails a response of the wrong sign or shape. The elevator's theta is the tightest: 14.9 %
-    (q 12.0 %) since the re-fit flies the fit's doublets with the propeller's rpm as a state
-    (issue 14; 16.7 % before it)."""
+    still fails a response of the wrong sign or shape. The elevator's theta was 16.7 % (a strict
+    xfail of issue 14) before the re-fit took the short period, phugoid and doublets with the
+    propeller's rpm as a state."""
     lin = _fly(linear_plant.LinearPlant(sideslip_row=sideslip_row), surface, unit_s, 500)
     nl = _fly(JsbsimPlant(), surface, unit_s, 500)
     for name, k in channels.items():
@@ -109,27 +109,13 @@ def test_surrogate_formulation_flies_jsbsims_linear_model_like_jsbsim(monkeypatc
         assert 0.8 <= lin[k] / js[k] <= 1.2, (k, lin[k], js[k])
 
 
-_BANK_HOLD = pytest.mark.xfail(
-    strict=True, reason="issue 14 (open): mission 1's bank error after 5 s is 0.580 deg on the default surrogate "
-    "against JSBSim's 0.452 (ratio 1.28; the identified sideslip row 0.638, 1.41). The surrogate is now the one with "
-    "the larger error: its roll subsidence is 8.0 1/s against the identified 10.6 (item 5); the propeller inertia "
-    "cannot be made physical under plain JSBSim's FGTrim (aircraft/skyscout/Engines/apc_10x7e.xml)")
-
-
-_LOITER = pytest.mark.xfail(
-    strict=True, reason="issue 14 (open): since the re-fit the default surrogate's mission 3 radius error RMS is "
-    "0.0730 m against JSBSim's 0.0914 (ratio 0.799, band 0.8-1.2; 0.808 before it: JSBSim 0.0908, surrogate 0.0734). "
-    "Both are under 10 cm; the surrogate's lateral modes (item 5: roll -24 %, Dutch roll zeta +0.23) are the gap")
-
-
-@pytest.mark.parametrize("name,figure", [pytest.param("mission1-bank-hold.yaml", "bank_err_after_5s_max_deg",
-                                                      marks=_BANK_HOLD),
-                                         pytest.param("mission3-loiter-r100.yaml", "radius_err_rms_m",
-                                                      marks=_LOITER)])
+@pytest.mark.parametrize("name,figure", [("mission1-bank-hold.yaml", "bank_err_after_5s_max_deg"),
+                                         ("mission3-loiter-r100.yaml", "radius_err_rms_m")])
 def test_surrogate_flies_missions_1_and_3_within_20_percent_of_jsbsim(monkeypatch, name, figure):
     """Issue 4: the default surrogate's (physical sideslip row) mission 1 bank error and mission 3
-    radius error are within 20 % of JSBSim's (measured 0.94 and 0.97; the identified row 0.92 and
-    0.92)."""
+    radius error are within 20 % of JSBSim's: measured 1.16 (0.579 deg against 0.501) and 0.81
+    (0.074 m against 0.091) since issue 14's re-fit with the propeller's rpm as a state; before it,
+    on the propeller airframe, 1.28-1.30 and 0.80-0.81 (mission 1 was a strict xfail)."""
     js = _fly_shipped(monkeypatch, name, "jsbsim")
     lin = _fly_shipped(monkeypatch, name, "linear")
     assert 0.8 <= lin[figure] / js[figure] <= 1.2, (lin[figure], js[figure])

@@ -43,12 +43,28 @@ def test_analytic_fit_model_matches_jsbsim_linearisation(trimmed):
         np.testing.assert_allclose(mine, theirs, atol=5e-4 * np.max(np.abs(theirs)))
 
 
+def test_rpm_state_model_reduces_to_jsbsims_quasi_steady_linearisation(trimmed):
+    """The longitudinal model with the propeller's rpm as a state, with the rpm eliminated at its
+    equilibrium (n-dot = 0), is JSBSim's own linearisation (same 5e-4 as above): the rpm row and
+    column are the propeller tables' and FGPropeller's power balance, nothing else."""
+    idm, _, _, lm = trimmed
+    p, af = fit.read_xml_params(), fit.Airframe()
+    t = fit.linear_model(p, af, idm.airspeed_mps)[4]
+    A5, _ = fit.longitudinal_model_with_rpm(p, af, idm.airspeed_mps, t)
+    qs = A5[:4, :4] - np.outer(A5[:4, 4], A5[4, :4]) / A5[4, 4]
+    np.testing.assert_allclose(qs, lm.A_long, atol=5e-4 * np.max(np.abs(lm.A_long)))
+    assert 0.5 < -1.0 / A5[4, 4] < 1.0  # s: the rpm lag with ixx 4e-4 kg m^2 (performance table ~0.8 s)
+
+
 def test_all_five_modes_within_targets(trimmed):
     """Frequencies / inverse time constants within 10 %, damping ratios within 0.05, but the
     short-period damping, judged short in fidelity.MODE_SHORT (0.83 against 0.76, not exempt):
-    within 0.07."""
+    within 0.07. The short period and phugoid with the propeller's rpm as a state, as JSBSim
+    flies them and skyscout fidelity judges them."""
     idm, _, _, lm = trimmed
-    m = fit.modes(lm.A_long, lm.A_lat)
+    p, af = fit.read_xml_params(), fit.Airframe()
+    A5, _ = fit.longitudinal_model_with_rpm(p, af, idm.airspeed_mps, fit.linear_model(p, af, idm.airspeed_mps)[4])
+    m = fit.modes(A5, lm.A_lat)
     mi = fit.modes(idm.A_long, idm.A_lat)
     for v, vi in ((m.sp_wn, mi.sp_wn), (m.ph_wn, mi.ph_wn), (m.roll_inv_tau, mi.roll_inv_tau),
                   (m.dr_wn, mi.dr_wn), (m.spiral_inv_tau, mi.spiral_inv_tau)):
@@ -106,8 +122,8 @@ def test_xml_write_read_roundtrip(tmp_path):
 @pytest.mark.parametrize("name", ["elevator", "aileron", "rudder"])
 def test_3211_doublets_nrmse_within_15_percent(name):
     """Thesis Table 4.1 3-2-1-1 inputs through the nonlinear JSBSim plant against the identified
-    model: NRMSE <= 15 % for the judged channels over 10 s (the tightest, elevator -> theta, 14.6 %
-    since the fit flies its doublets with the propeller's rpm state; 16.6 % before, issue 14)."""
+    model: NRMSE <= 15 % for the judged channels over 10 s (elevator -> theta 9.9 % since the fit
+    takes its modes and doublets with the propeller's rpm as a state; 16.6 % before, issue 14)."""
     idm = fit.load_identified()
     d = next(x for x in fit.DOUBLETS if x.name == name)
     resp = fidelity._fly_doublet(d, idm)

@@ -77,7 +77,7 @@ DOUBLET_NOTES = {
                 "the unphysical alpha-dot/theta; the JSBSim thrust line sits ~7 cm above the CG (M_dt -0.007), "
                 "which gives the phugoid its frequency (M_V > 0); fitting M_dt instead cost the short period and "
                 "M_alpha (sim/model_id/fit.py EXTRA_DERIVS). The propeller does not let it pass: its thrust lags "
-                "the throttle by ~0.75 s (ixx for FGTrim, performance table) and falls with airspeed, and a "
+                "the throttle by ~0.8 s (ixx for FGTrim, performance table) and falls with airspeed, and a "
                 "300 gf doublet is ~70 % of the cruise thrust: far from linear",
 }
 

@@ -351,7 +351,7 @@ def longitudinal_model_with_rpm(p: dict[str, float], af: Airframe, V: float, t: 
     [V, alpha, theta, q, n] [m/s, rad, rad, rad/s, rev/s], project inputs (throttle_norm,
     elevator_rad), by central differences about the level trim t. JSBSim integrates the rpm
     (FGPropeller); with the inertia the aircraft's propeller file gives it
-    (aircraft/skyscout/Engines, ixx) its time constant is ~0.76 s at cruise, slow enough beside the
+    (aircraft/skyscout/Engines, ixx) its time constant is ~0.8 s at cruise, slow enough beside the
     phugoid to change a 10 s doublet response: the quasi-steady model (linear_model) has the
     thrust at its equilibrium at once."""
     prop, rho = af.prop, af.rho_kgpm3
@@ -586,16 +586,15 @@ class Weights:
     # zeta 0.83 (+0.067, outside +/-0.05; judged in fidelity.MODE_SHORT). Weighting it up trades
     # M_alpha: at 1.5, zeta 0.807 with M_alpha -24 %; at 4.0, 0.776 with -42 %. Minimised alone with
     # walls on every other band (mode_wall) it reached 0.827. With the former CLa >= 4.0: 0.80.
-    # The phugoid damping is held at 1.4: with the propeller's speed damping (dT/dV ~ -0.13 N per
-    # m/s at cruise) and the drag polar near its draggy bounds the phugoid gets zeta ~0.07-0.11, and
-    # its frequency comes from the thrust line above the CG (M_V > 0), which costs damping: at 1.0,
-    # wn -6 % with zeta -0.059; at 1.6, wn -10.3 % with zeta -0.042; at 3.0, wn -17 % with zeta -0.017.
+    # The phugoid damping is held at 1.4 (set when the fit took the quasi-steady phugoid, whose
+    # damping the polar's bounds kept at ~0.07-0.11 while the thrust line above the CG, M_V > 0,
+    # gave it its frequency: at 1.0, wn -6 % with zeta -0.059; at 1.6, wn -10.3 % with zeta -0.042).
+    # With the rpm state (below) the phugoid JSBSim flies is inside both bands with room.
     mode_factor: tuple[float, ...] = (1.0, 0.6, 1.0, 1.4, 1.0, 1.0, 1.0, 1.0)
     # Walls: each mode's band (but those listed in unwalled, by index: the short-period damping,
     # which cannot be met) and each fully weighted derivative's 10 % band is also a residual that
-    # is 0 inside 95 % of it and climbs steeply outside, so that the doublet weight below can pull
-    # the free parameters without pushing the phugoid (wn -9 %, zeta -0.048 at its edges) or
-    # M_alpha / M_de (-9 %) out of their bands.
+    # is 0 inside 95 % of it and climbs steeply outside, so that the other residuals cannot push a
+    # band that is met out of it (the short-period wn and M_alpha sit on their walls, -9.5 %).
     mode_wall: float = 1.0
     # a pull of the cruise trim elevator toward neutral (per TRIM_ELEVATOR_MAX_RAD): it sets nothing
     # the targets see but the trim (Cm0 is tail incidence and camber), so without it the fit left the
@@ -605,13 +604,13 @@ class Weights:
     # doublet channels ("input.output") weighted by factor (the throttle doublet: see DOUBLET_NOTES)
     doublet_factor: tuple[tuple[str, float], ...] = (("throttle.q", 0.5), ("throttle.theta", 0.5))
     # The fit flies its doublets and takes its short period and phugoid with the propeller's rpm as a
-    # state (longitudinal_model_with_rpm), as JSBSim flies them: with the rpm lagging 0.76 s the
+    # state (longitudinal_model_with_rpm), as JSBSim flies them: with the rpm lagging ~0.8 s the
     # quasi-steady linearisation is not the aircraft JSBSim flies (issue 14, measured on the former
     # fit: phugoid zeta 0.079 at the quasi-steady rpm, 0.187 with the rpm state; a 1 deg elevator
     # 3-2-1-1's theta 9.7 % NRMSE apart). Fitting the quasi-steady modes instead (and the elevator
     # theta at weight 4) gave JSBSim's elevator 3-2-1-1 q 11.6 %, theta 14.6 %; fitting the rpm-state
-    # modes gives 7.4 / 8.3 % in the fit's model, with that model's phugoid wn +2 %, zeta +0.014, and
-    # the quasi-steady phugoid zeta then ~0.035 (skyscout fidelity shows it, not judged).
+    # modes gives 7.4 / 8.4 % in the fit's model (JSBSim 8.2 / 9.9 %), with its phugoid wn +2.4 %,
+    # zeta +0.015, and the quasi-steady phugoid zeta then 0.036 (skyscout fidelity shows it, not judged).
 
 
 _FREQ_RADPS = np.logspace(-0.5, 1.5, 16)

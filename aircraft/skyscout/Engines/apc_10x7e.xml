@@ -25,10 +25,11 @@
   4.0e-4, about 6 x physical: steady thrust, torque, every trim and the linearised (quasi-steady
   rpm) model do not depend on it; what it changes is the thrust lag after a throttle step
   (sim/model_id/fidelity.py reports it) and the propeller's gyroscopic moment (ixx omega).
-  The lag is not negligible beside the phugoid (period ~6 s): with the rpm as a state the fitted
-  aircraft's phugoid damping is 0.19 against 0.08 at the quasi-steady rpm, and a 1 deg elevator
-  3-2-1-1's pitch attitude differs from the quasi-steady linear model by ~10 % NRMSE; the fit
-  (sim/model_id/fit.py longitudinal_model_with_rpm) flies its doublets with the rpm state for that.
+  The lag is not negligible beside the phugoid (period ~6 s): with the rpm as a state the former
+  fit's phugoid damping was 0.19 against 0.08 at the quasi-steady rpm, and a 1 deg elevator
+  3-2-1-1's pitch attitude differed from the quasi-steady linear model by ~10 % NRMSE; the fit and
+  skyscout fidelity therefore take the short period, phugoid and doublets with the rpm as a state
+  (sim/model_id/fit.py longitudinal_model_with_rpm).
   The project's own trim settles the rpm through the same FGPropulsion::GetSteadyState, so it
   fails with the physical inertia as well (issue 14, measured).
 -->

@@ -1,9 +1,11 @@
 """Fidelity of the JSBSim Skyscout against the identified linear model (thesis eqs 4.5-4.8).
 
 Trims JSBSim at the identified trim point (13 m/s, 100 m), linearises it (SI, identified state
-order, thesis input units and signs), and compares modes, moment-row derivatives and every
-matrix entry; flies the thesis Table 4.1 identification inputs through the nonlinear JSBSim
-plant and compares p, q, r, phi, theta with the identified model's response (NRMSE); checks
+order, thesis input units and signs), and compares modes (the short period and phugoid with the
+propeller's rpm as a state, sim/model_id/fit.py longitudinal_model_with_rpm, as JSBSim flies
+them; the quasi-steady ones shown beside), moment-row derivatives and every matrix entry;
+flies the thesis Table 4.1 identification inputs through the nonlinear JSBSim plant and compares
+p, q, r, phi, theta with the identified model's response (NRMSE); checks
 every fitted coefficient against its physical bound (sim/model_id/fit.py BOUNDS); draws Bode plots
 (each magnitude in its own unit) and the doublet time histories it scores; says
 which sideslip (beta_dot) row the linear surrogate flies and whether its stored copy is current.
@@ -75,7 +77,7 @@ DOUBLET_NOTES = {
                 "the unphysical alpha-dot/theta; the JSBSim thrust line sits ~7 cm above the CG (M_dt -0.007), "
                 "which gives the phugoid its frequency (M_V > 0); fitting M_dt instead cost the short period and "
                 "M_alpha (sim/model_id/fit.py EXTRA_DERIVS). The propeller does not let it pass: its thrust lags "
-                "the throttle by ~0.75 s (ixx for FGTrim, performance table) and falls with airspeed, and a "
+                "the throttle by ~0.8 s (ixx for FGTrim, performance table) and falls with airspeed, and a "
                 "300 gf doublet is ~70 % of the cruise thrust: far from linear",
 }
 
@@ -84,13 +86,20 @@ def identified_ic(idm: fit.Identified) -> InitialCondition:
     return InitialCondition(pos_ne_m=(0.0, 0.0), alt_m=idm.alt_m, heading_rad=0.0, airspeed_mps=idm.airspeed_mps)
 
 
-# Modes of the JSBSim model that miss their target for a documented physical reason (shown, exempt
-# from --strict). Filled from the fit's result (sim/model_id/fit.py Weights explains the trade).
-MODE_NOTES: dict[tuple[str, str], str] = {
-    ("short_period", "zeta"): "with CL_alpha >= 4.61/rad (lifting line -10 %) Z_alpha/V ~ -8.9 1/s; then "
-                              "wn^2 ~ (Z_a/V) M_q - M_a and 2 zeta wn = -(Z_a/V + M_q) put wn and M_alpha inside "
-                              "10 % only with zeta ~0.83 (the identified 0.76 rests on alpha-dot/q = 2.22: "
-                              "UNMATCHABLE)",
+# Modes of the JSBSim model that miss their target for a documented physical reason (shown,
+# exempt from --strict). Empty: a mode that misses its band fails --strict.
+MODE_NOTES: dict[tuple[str, str], str] = {}
+
+# Modes that miss their target, judged (--strict fails on them), with why (shown on the row).
+# Measured with sim/model_id/fit.py (issue 14): minimising the short-period damping alone with
+# walls on every other band (sp wn, phugoid, M_alpha within their 10 % / 0.05) reached 0.827.
+MODE_SHORT: dict[tuple[str, str], str] = {
+    ("short_period", "zeta"): "cannot be met inside the physical bounds: with alpha-dot/q ~ 0.97 (a rigid "
+                              "body) wn^2 ~ (Z_a/V) M_q - M_a and 2 zeta wn ~ -(Z_a/V + M_q); CL_alpha >= 4.61/rad "
+                              "(lifting line -10 %) gives Z_a/V <= -8.9 1/s, and with |M_alpha| <= 1.1 x 23.5 and "
+                              "wn >= 0.9 x 8.1 the least damping is ~0.82-0.83 (the fit minimising it alone reached "
+                              "0.827). Damping inside 0.05 needs M_alpha ~ -29 (-24 %): the identified 0.76 rests on "
+                              "alpha-dot/q = 2.22 (UNMATCHABLE)",
 }
 
 
@@ -110,8 +119,10 @@ def _mode_rows(m: fit.Modes, mi: fit.Modes, exempt_documented: bool = True) -> l
             err, ok = (v - vi) / abs(vi), abs(v - vi) <= FREQ_TOL_REL * abs(vi)
             tol = f"+/-{100 * FREQ_TOL_REL:.0f}%"
         why = MODE_NOTES.get((mode, q), "") if exempt_documented else ""
+        short = MODE_SHORT.get((mode, q), "") if exempt_documented else ""
         row = {"mode": mode, "quantity": q, "jsbsim": v, "identified": vi, "error": err,
-               "tolerance": tol, "ok": bool(ok), "exempt": bool(why) and not ok, "why": why if not ok else ""}
+               "tolerance": tol, "ok": bool(ok), "exempt": bool(why) and not ok,
+               "why": (why or short) if not ok else ""}
         if q == "inv_tau_1ps":
             row.update(tau_s_jsbsim=1.0 / v, tau_s_identified=1.0 / vi)
         rows.append(row)
@@ -427,8 +438,14 @@ def run(json_out: Path | None = None, png_out: Path | None = None,
     lin_check = max(float(np.max(np.abs(a - b)) / max(1.0, float(np.max(np.abs(b)))))
                     for a, b in ((an[0], lm_proj.A_long), (an[2], lm_proj.A_lat),
                                  (an[1], lm_proj.B_long), (an[3], lm_proj.B_lat)))
-    m = fit.modes(lm.A_long, lm.A_lat)
+    # judged: the short period and phugoid with the propeller's rpm as a state (as JSBSim flies
+    # them), lateral modes from JSBSim's linearisation; shown: the modes at the quasi-steady rpm
+    a5, _ = fit.longitudinal_model_with_rpm(fit.read_xml_params(), fit.Airframe(), idm.airspeed_mps, an[4])
+    m = fit.modes(a5, lm.A_lat)
     mi = fit.modes(idm.A_long, idm.A_lat)
+    qs = fit.modes(lm.A_long, lm.A_lat)
+    rpm_modes = {"short_period": {"wn_radps": qs.sp_wn, "zeta": qs.sp_zeta},
+                 "phugoid": {"wn_radps": qs.ph_wn, "zeta": qs.ph_zeta}, "rpm_tau_s": float(-1.0 / a5[4, 4])}
     derivs = []
     for name in fit.DERIVS:
         v = fit.derivative_value(name, lm.A_long, lm.B_long, lm.A_lat, lm.B_lat)
@@ -460,6 +477,7 @@ def run(json_out: Path | None = None, png_out: Path | None = None,
                  "elevator_rad": tp.cmd.elevator_rad, "max_residual": float(np.max(np.abs(tp.residual)))},
         "linearisation_check_rel": lin_check,
         "modes": _mode_rows(m, mi),
+        "modes_quasi_steady": rpm_modes,
         "derivatives": derivs,
         "entries": _entries(lm, idm),
         "doublets": doublets,
@@ -507,7 +525,18 @@ def format_table(report: dict) -> str:
         tau = (f"   (tau {r['tau_s_jsbsim']:.3f} s vs {r['tau_s_identified']:.3f} s)" if "tau_s_jsbsim" in r else "")
         L.append(f"  {r['mode']:16s} {r['quantity']:11s} {r['jsbsim']:7.3f} {r['identified']:9.3f} {err:>9s} "
                  f"{r['tolerance']:>7s}  {'yes' if r['ok'] else ('exempt' if r['exempt'] else 'NO')}{tau}"
-                 + (f"   <- {r['why']}" if r["exempt"] else ""))
+                 + (f"   <- {r['why']}" if r["why"] else ""))
+    if "modes_quasi_steady" in report:
+        mr, mi = report["modes_quasi_steady"], {(r["mode"], r["quantity"]): r["identified"] for r in report["modes"]}
+        parts = []
+        for k in ("short_period", "phugoid"):
+            v = mr[k]
+            parts.append(f"{k.replace('_', ' ')} wn {v['wn_radps']:.3f} "
+                         f"({100 * (v['wn_radps'] / mi[(k, 'wn_radps')] - 1):+.1f}%) zeta {v['zeta']:.3f} "
+                         f"({v['zeta'] - mi[(k, 'zeta')]:+.3f})")
+        L.append(f"  short period and phugoid above: with the propeller's rpm as a state (its lag "
+                 f"{mr['rpm_tau_s']:.2f} s), as JSBSim flies them (sim/model_id/fit.py longitudinal_model_with_rpm)")
+        L.append("  at the quasi-steady rpm (JSBSim's linearisation; shown, not judged): " + ", ".join(parts))
     L.append("")
     L.append("Moment-row derivatives (thesis units/signs)  JSBSim  identified  error   ok")
     for r in report["derivatives"]:

@@ -52,14 +52,9 @@ def _fly(plant, surface: str, unit_s: float, n: int):
     return np.array(out)
 
 
-_THETA_DOUBLET = pytest.mark.xfail(
-    strict=True, reason="issue 14 (open): on the propeller airframe the elevator 3-2-1-1's theta response misses "
-    "the 15 % NRMSE target (16.6-16.7 %; skyscout fidelity's doublet table says the same)")
-
-
 @pytest.mark.parametrize("sideslip_row,min_corr", [("identified", 0.9), ("physical", 0.85)])
 @pytest.mark.parametrize("surface,unit_s,channels", [
-    pytest.param("elevator", 0.5, {"q": 1, "theta": 4}, marks=_THETA_DOUBLET),
+    ("elevator", 0.5, {"q": 1, "theta": 4}),
     ("aileron", 0.25, {"p": 0, "phi": 3, "r": 2}),
     ("rudder", 0.25, {"p": 0, "phi": 3, "r": 2}),
 ])
@@ -70,7 +65,9 @@ def test_small_doublet_responses_agree(surface, unit_s, channels, sideslip_row, 
     model's doublet responses, its sideslip row included, so the surrogate with the identified row
     is closest here (NRMSE <= 7 %, correlation >= 0.94); with the physical row the rudder 3-2-1-1's
     roll rate drifts most (NRMSE 7 %, correlation 0.895; every other channel >= 0.96): 0.85
-    still fails a response of the wrong sign or shape."""
+    still fails a response of the wrong sign or shape. The elevator's theta was 16.7 % (a strict
+    xfail of issue 14) before the re-fit took the short period, phugoid and doublets with the
+    propeller's rpm as a state."""
     lin = _fly(linear_plant.LinearPlant(sideslip_row=sideslip_row), surface, unit_s, 500)
     nl = _fly(JsbsimPlant(), surface, unit_s, 500)
     for name, k in channels.items():
@@ -112,19 +109,13 @@ def test_surrogate_formulation_flies_jsbsims_linear_model_like_jsbsim(monkeypatc
         assert 0.8 <= lin[k] / js[k] <= 1.2, (k, lin[k], js[k])
 
 
-_BANK_HOLD = pytest.mark.xfail(
-    strict=True, reason="issue 14 (open): on the propeller airframe JSBSim's mission 1 bank error after 5 s grew to "
-    "0.29 deg against the surrogate's 0.165 (ratio 0.57); suspected: the propeller's torque and its 6x physical "
-    "inertia (set for plain JSBSim's trim) in roll, which the surrogate does not have")
-
-
-@pytest.mark.parametrize("name,figure", [pytest.param("mission1-bank-hold.yaml", "bank_err_after_5s_max_deg",
-                                                      marks=_BANK_HOLD),
+@pytest.mark.parametrize("name,figure", [("mission1-bank-hold.yaml", "bank_err_after_5s_max_deg"),
                                          ("mission3-loiter-r100.yaml", "radius_err_rms_m")])
 def test_surrogate_flies_missions_1_and_3_within_20_percent_of_jsbsim(monkeypatch, name, figure):
     """Issue 4: the default surrogate's (physical sideslip row) mission 1 bank error and mission 3
-    radius error are within 20 % of JSBSim's (measured 0.94 and 0.97; the identified row 0.92 and
-    0.92)."""
+    radius error are within 20 % of JSBSim's: measured 1.16 (0.579 deg against 0.501) and 0.81
+    (0.074 m against 0.091) since issue 14's re-fit with the propeller's rpm as a state; before it,
+    on the propeller airframe, 1.28-1.30 and 0.80-0.81 (mission 1 was a strict xfail)."""
     js = _fly_shipped(monkeypatch, name, "jsbsim")
     lin = _fly_shipped(monkeypatch, name, "linear")
     assert 0.8 <= lin[figure] / js[figure] <= 1.2, (lin[figure], js[figure])

@@ -89,24 +89,35 @@ class Envelope:
     max_pitch_rad: float = np.radians(60.0)
     min_airspeed_mps: float = 4.0
     max_airspeed_mps: float = 40.0
-    stall_airspeed_mps: float = 0.0  # stalled: below this airspeed with alpha at or past stall_alpha_rad
+    # stalled: below this 1 g stall speed, raised by the bank's load factor (stall_speed_mps), with
+    # alpha at or past stall_alpha_rad (-inf: whatever alpha)
+    stall_airspeed_mps: float = 0.0
     stall_alpha_rad: float = -math.inf
 
 
+def stall_speed_mps(stall_1g_mps: float, roll_rad: float) -> float:
+    """The stall speed [m/s] in a level coordinated turn at bank roll_rad: the wing carries the
+    load factor n = 1 / cos(roll), and at the stall angle lift grows as V^2, so V_s sqrt(n)
+    (e.g. Anderson, Introduction to Flight, the turning-flight load factor). The flight envelope
+    limits the bank to well short of 90 deg."""
+    return stall_1g_mps / math.sqrt(abs(math.cos(roll_rad)))
+
+
 def flight_envelope(plant, envelope: Envelope) -> Envelope:
-    """envelope with the plant's own stall (its stall_airspeed_mps, if it has one above
-    envelope.min_airspeed_mps). A plant that also has a stall_alpha_rad (JSBSim: its wing's stall
-    angle) is stalled below that speed only with alpha at or past that angle: a gust that drops
-    the airspeed for a moment (moderate turbulence, with the aircraft's attitude unchanged) does
-    not stall the wing. A plant without one (the linear surrogate, whose alpha far from trim means
-    little) ends below the speed alone, as the lowest airspeed."""
+    """envelope with the plant's own stall (its 1 g stall_airspeed_mps, if it has one above
+    envelope.min_airspeed_mps): a flight ends below that speed raised by the bank's load factor
+    (stall_speed_mps; measured: JSBSim broke in mission 1's 22 deg bank at 7.68 m/s, above the 1 g
+    7.66, and dived into the ground). A plant that also has a stall_alpha_rad (JSBSim: its wing's
+    stall angle) is stalled below that speed only with alpha at or past that angle: a gust that
+    drops the airspeed for a moment (moderate turbulence, with the aircraft's attitude unchanged)
+    does not stall the wing. A plant without one (the linear surrogate, whose alpha far from trim
+    means little) ends below the speed alone."""
     v = getattr(plant, "stall_airspeed_mps", None)
     if v is None or not v > envelope.min_airspeed_mps:
         return envelope
     a = getattr(plant, "stall_alpha_rad", None)
-    if a is None:
-        return dataclasses.replace(envelope, min_airspeed_mps=float(v))
-    return dataclasses.replace(envelope, stall_airspeed_mps=float(v), stall_alpha_rad=float(a))
+    return dataclasses.replace(envelope, stall_airspeed_mps=float(v),
+                               stall_alpha_rad=-math.inf if a is None else float(a))
 
 
 def step_fault(cmd: SurfaceCmd, state: AircraftState, ic: InitialCondition,
@@ -124,6 +135,7 @@ def step_fault(cmd: SurfaceCmd, state: AircraftState, ic: InitialCondition,
         return STATUS_ENVELOPE
     if not (envelope.min_airspeed_mps <= state.airspeed_mps <= envelope.max_airspeed_mps):
         return STATUS_ENVELOPE
-    if state.airspeed_mps < envelope.stall_airspeed_mps and state.alpha_rad >= envelope.stall_alpha_rad:
+    if (state.airspeed_mps < stall_speed_mps(envelope.stall_airspeed_mps, roll)
+            and state.alpha_rad >= envelope.stall_alpha_rad):
         return STATUS_ENVELOPE
     return None

@@ -250,7 +250,9 @@ def _screen_rows(rows, chunk, n_rows, n_col, e_col, fence, zones, ref, slack_m, 
 def _suspects(rows, truth, cmd, floor_m, envelope, flag):
     """flag[i]: aircraft i may have a fault after its step (step_fault then judges it): a value not
     well inside the float range, no height above the ground, or an attitude or airspeed outside
-    envelope[i] (max roll, max pitch, min and max airspeed). Unflagged, step_fault returns None."""
+    envelope[i] (max roll, max pitch, min and max airspeed), or an airspeed within 1e-9 of the
+    1 g stall speed envelope[i, 4] raised by the bank (sim.core.plant.stall_speed_mps; alpha is
+    left to step_fault). Unflagged, step_fault returns None."""
     for j in range(rows.shape[0]):
         i = rows[j]
         o, c, e = truth[i], cmd[i], envelope[i]
@@ -264,6 +266,8 @@ def _suspects(rows, truth, cmd, floor_m, envelope, flag):
         if not -o[2] - floor_m[i] > 0.0:
             bad = True
         if not (abs(o[6]) <= e[0] and abs(o[7]) <= e[1] and e[2] <= o[15] <= e[3]):
+            bad = True
+        elif not o[15] >= e[4] / math.sqrt(abs(math.cos(o[6]))) * (1.0 + 1e-9):
             bad = True
         flag[i] = bad
 
@@ -390,8 +394,9 @@ class _Batch:
         self.chunk = np.zeros((n, _CHUNK_ROWS, _N_COLS))
         self.n_rows = np.zeros(n, dtype=np.int64)
         self.floor_m = np.array([f.terrain_m for f in self.fl])
-        self.env = np.array([(e.max_roll_rad, e.max_pitch_rad, e.min_airspeed_mps, e.max_airspeed_mps)
-                             for e in (f.envelope for f in self.fl)], dtype=np.float64).reshape(n, 4)
+        self.env = np.array([(e.max_roll_rad, e.max_pitch_rad, e.min_airspeed_mps, e.max_airspeed_mps,
+                              e.stall_airspeed_mps) for e in (f.envelope for f in self.fl)],
+                            dtype=np.float64).reshape(n, 5)
         self.flag = np.zeros(n, dtype=np.bool_)
         self.fence = np.array([f.fence if f.fence is not None else (math.nan,) * 4 for f in self.fl],
                               dtype=np.float64).reshape(n, 4)  # NaN bounds: no comparison holds, no fence

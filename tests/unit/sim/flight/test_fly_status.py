@@ -10,7 +10,7 @@ import pytest
 from skyscout.sim.config.campaign_spec import FLIGHT_STATUSES
 from skyscout.sim.config.scenario import flight_statuses, load_scenario
 from skyscout.sim.core import resources
-from skyscout.sim.core.plant import STATUS_ENVELOPE, STATUS_GOAL_MISSED, STATUS_LEFT_EXTENT
+from skyscout.sim.core.plant import STATUS_ENVELOPE, STATUS_GOAL_MISSED, STATUS_LEFT_EXTENT, stall_speed_mps
 from skyscout.sim.flight.fly import fly_scenario
 from skyscout.sim.plants.linear.plant import LinearPlant
 
@@ -54,14 +54,7 @@ def _bank_hold(cruise_mps: float):
         {"mission": {"cruise_airspeed_mps": cruise_mps}})
 
 
-_STALL_IN_BANK = pytest.mark.xfail(
-    strict=True, reason="issue 14 (open): since the rpm-state re-fit JSBSim breaks in mission 1's 22 deg bank at "
-    "7.68 m/s, above the 1 g stall speed 7.66 m/s that ends a flight envelope (the stall speed in that bank is "
-    "~7.95), so it dives stalled and ends crash_ground at 16.5 s; the former fit slowed below 7.66 first (envelope). "
-    "The envelope test by the 1 g stall speed misses a stall in a bank (both plants use it)")
-
-
-@pytest.mark.parametrize("plant", [pytest.param("jsbsim", marks=[pytest.mark.jsbsim, _STALL_IN_BANK]), "linear"])
+@pytest.mark.parametrize("plant", [pytest.param("jsbsim", marks=pytest.mark.jsbsim), "linear"])
 def test_a_5_mps_cruise_command_stalls_both_plants_into_envelope(plant):
     """Regression (issue 18): the linear surrogate could not stall, and at a 5 m/s cruise command
     flew "ok" where JSBSim stalls (~8.5 m/s) and departs. GIVEN mission 1 (20 deg bank) commanded
@@ -72,9 +65,10 @@ def test_a_5_mps_cruise_command_stalls_both_plants_into_envelope(plant):
     r = fly_scenario(_bank_hold(5.0), plant=plant)
     assert r.metrics["status"] == STATUS_ENVELOPE and r.trajectory["t_s"][-1] < 15.0
     if plant == "linear":
-        v = r.trajectory["airspeed_mps"]
-        stall = LinearPlant().stall_airspeed_mps
-        assert v.min() >= stall and v[-1] < stall + 0.05  # ended at the step that went below it
+        v, roll = r.trajectory["airspeed_mps"], r.trajectory["roll_rad"]
+        stall = np.array([stall_speed_mps(LinearPlant().stall_airspeed_mps, x) for x in roll])
+        # ended when it went below the stall speed in its bank (the 1 g one would be 0.3 m/s lower)
+        assert (v >= stall).all() and v[-1] < stall[-1] + 0.05 and v[-1] > LinearPlant().stall_airspeed_mps + 0.2
 
 
 @pytest.mark.parametrize("cruise_mps, status", [(7.8, STATUS_ENVELOPE), (9.0, "ok"), (13.0, "ok")])

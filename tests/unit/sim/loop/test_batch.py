@@ -14,7 +14,7 @@ import pytest
 from skyscout.gnc.state import SurfaceCmd
 from skyscout.sim.config.scenario import load_scenario
 from skyscout.sim.core import resources
-from skyscout.sim.core.plant import Envelope, InitialCondition, step_fault
+from skyscout.sim.core.plant import Envelope, InitialCondition, stall_speed_mps, step_fault
 from skyscout.sim.flight.fly import fly_scenario, fly_scenarios, prepare_flight
 from skyscout.sim.flight.planning import plan_scenario
 from skyscout.sim.loop import batch
@@ -165,21 +165,25 @@ def test_the_fault_screen_flags_every_state_step_fault_would_end():
     pitch, airspeed both ways, huge and non-finite values) WHEN screened THEN every one step_fault
     ends is flagged (the batch then asks step_fault itself): an unflagged aircraft is healthy."""
     rng = np.random.default_rng(11)
-    env = Envelope(min_airspeed_mps=7.6)
+    env = Envelope(min_airspeed_mps=4.0, stall_airspeed_mps=7.6)
     ic = InitialCondition(pos_ne_m=(0.0, 0.0), alt_m=100.0, heading_rad=0.0, airspeed_mps=13.0, terrain_alt_m=4.0)
     n = 4000
     truth = np.zeros((n, N_OUT))
     truth[:, 2] = -rng.choice([100.0, 4.0, 4.0 + 1e-12, 3.9, 50.0], n)
     truth[:, 6] = rng.choice([0.1, env.max_roll_rad, np.nextafter(env.max_roll_rad, 9), -1.5, -env.max_roll_rad], n)
     truth[:, 7] = rng.choice([0.05, env.max_pitch_rad, np.nextafter(env.max_pitch_rad, 9), -1.2], n)
-    truth[:, 15] = rng.choice([13.0, 7.6, np.nextafter(7.6, 0), 40.0, np.nextafter(40.0, 99), 3.0], n)
+    v_bank = stall_speed_mps(7.6, 0.5)  # the stall speed in a 0.5 rad bank
+    truth[:, 6] = np.where(rng.random(n) < 0.3, 0.5, truth[:, 6])
+    truth[:, 15] = rng.choice([13.0, 7.6, np.nextafter(7.6, 0), 40.0, np.nextafter(40.0, 99), 3.0, 4.0,
+                               np.nextafter(4.0, 0), v_bank, np.nextafter(v_bank, 0), 8.0], n)
     truth[:, 16:18] = rng.normal(0, 0.1, (n, 2))
     for col in rng.integers(0, 18, 200):
         truth[rng.integers(0, n), col] = rng.choice([np.nan, np.inf, -np.inf, 1e200, 1.7e308])
     cmd = rng.normal(0, 0.1, (n, 4))
     cmd[rng.integers(0, n, 50), rng.integers(0, 4, 50)] = np.nan
     flag = np.zeros(n, dtype=np.bool_)
-    envelope = np.tile([env.max_roll_rad, env.max_pitch_rad, env.min_airspeed_mps, env.max_airspeed_mps], (n, 1))
+    envelope = np.tile([env.max_roll_rad, env.max_pitch_rad, env.min_airspeed_mps, env.max_airspeed_mps,
+                        env.stall_airspeed_mps], (n, 1))
     batch._suspects(np.arange(n, dtype=np.int64), truth, cmd, np.full(n, ic.terrain_alt_m), envelope, flag)
     ends = np.array([step_fault(SurfaceCmd(*cmd[i].tolist()), LinearPlantBatch.state(truth, i), ic, env) is not None
                      for i in range(n)])

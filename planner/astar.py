@@ -333,7 +333,7 @@ def _plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | N
     second = _plan_once(start, p2, t0, su, avoid=first)
     best = second if second.status == "ok" and second.cost < first.cost - 1e-9 else first
     runs = [first, second]
-    if (best.length_m > GAP_TRIGGER * _length_bound(su, start, params, at_most=best.length_m / GAP_TRIGGER)
+    if (best.length_m > GAP_TRIGGER * _length_bound(su, start, params, decides_m=best.length_m)
             and (params.max_expansions is None or first.expansions + second.expansions < params.max_expansions)):
         p3 = p2 if params.max_expansions is None else dataclasses.replace(
             p2, max_expansions=params.max_expansions - first.expansions - second.expansions)
@@ -378,16 +378,17 @@ def _rescue(start: Pose2D, params: PlannerParams, t0: float, su: _Setup, first: 
     return _no_path(f"work limit {params.max_expansions} expansions reached", t0, total, _expanded((first, gaps)))
 
 
-def _length_bound(su: _Setup, start: Pose2D, params: PlannerParams, at_most: float = math.inf) -> float:
+def _length_bound(su: _Setup, start: Pose2D, params: PlannerParams, decides_m: float = math.inf) -> float:
     """A lower bound [m] (to the grid's few per cent) on any plan's length from the start pose: the
     larger of the shortest obstacle-free word to the goal and the grid distance round the zones
     through the narrow gaps too (GAP_PASS_CELLS; the grid of free points alone would put a route
-    through a gap it shuts too far), queried at the start only. When the word alone reaches
-    at_most [m], the word is returned (the grid distance could only raise it)."""
+    through a gap it shuts too far), queried at the start only. When GAP_TRIGGER times the word
+    alone reaches decides_m [m] (a plan's length, which the caller compares with GAP_TRIGGER times
+    the bound), the word is returned: the grid distance could only raise it."""
     h0 = geo.wrap_angle(start.heading_rad)
     words = _word_pieces(su.p_start, h0, su.goal, su.goal_heading, params.min_turn_radius_m)
     word = min((_word_length(w) for w in words), default=0.0)
-    if not params.obstacle_aware or word >= at_most:
+    if not params.obstacle_aware or GAP_TRIGGER * word >= decides_m:
         return word
     grid = su.checker.grid
     return max(word, grid_distance_to_goal(su.free + GAP_PASS_CELLS * grid, su.origin, grid, su.goal,

@@ -179,10 +179,11 @@ class PlannerParams:
     [m] the plan's end may lie from the goal (the analytic connection lands within ~1e-9 m, so
     this only matters as an acceptance bound, checked before returning); heuristic_weight w of
     weighted A* (f = g + w h: w > 1 trades optimality for far fewer expansions, the shortcut pass
-    recovers most of the length; 1.5, chosen on the tuning half of benchmarks/planner.py --hard
-    against 1.3, 1.4, 1.6 and 1.8: the 95th percentile of expansions 639 -> 375 and of plan time
-    27.6 -> 18.6 ms, length ratio max 1.027 -> 1.024 and median 0.9996 -> 0.9999; 1.8 lost a map
-    by 23 %);
+    recovers most of the length; 1.5, chosen on the tuning half (even seeds 0-198) of
+    benchmarks/planner.py --hard against 1.3, 1.4, 1.6 and 1.8: plan time p95 27.6 -> 18.6 ms
+    on a loaded machine (the corridor maps flood less before their gap), length ratio against
+    BIT* max 1.027 -> 1.024 and median 0.9996 -> 0.9999; on the even seeds 0-398 the expansions'
+    p95 639 -> 375; 1.8 lost a map by 23 %);
     obstacle_aware takes the heuristic as the max with the 8-connected grid distance to the goal
     around the inflated zones (not a strict lower bound); polish_expansions how many more nodes
     are expanded after the first complete path, looking for a cheaper one (nodes that cannot

@@ -29,6 +29,7 @@ from skyscout.sim.campaign.runs import read_track
 from skyscout.sim.config.campaign_spec import BAND_METRICS, CampaignSpec
 from skyscout.sim.config.scenario import scenario_from_dict
 from skyscout.sim.core.files import write_bytes_atomic, write_json_atomic, write_text_atomic
+from skyscout.sim.flight.planning import BUDGET_EXPANSIONS
 from skyscout.sim.viz.recording import CampaignRunView, log_campaign_recording, plan_polyline_ne, zone_ring_ne
 
 PERCENTILE_METRICS = ("xte_rms_m", "xte_max_m", "xte_p95_m", "alt_err_rms_m", "alt_err_max_m", "airspeed_err_rms_mps")
@@ -390,7 +391,10 @@ def base_drawing(sc) -> BaseDrawing:
     start = sc.start_pose()
     plan_ne = None
     if goal is not None and sc.spec.mission.number == 4:
-        result = sc.planner_fn()(sc.world(), start, goal, sc.goal_heading_rad(), sc.planner_params())
+        # the flights' work budget, not the wall clock alone: the same plan however loaded the machine
+        # is (ReportPreparation draws it while the workers fly)
+        params = sc.planner_params(max_expansions=BUDGET_EXPANSIONS)
+        result = sc.planner_fn()(sc.world(), start, goal, sc.goal_heading_rad(), params)
         if result.status == "ok" and result.segments:
             plan_ne = plan_polyline_ne(result.segments)
     return BaseDrawing(plan_ne, np.asarray(start.pos_ne_m, dtype=float), float(start.heading_rad), goal,
@@ -670,10 +674,14 @@ class ReportPreparation:
             self._error = exc
 
     def result(self) -> ReportBase:
-        self._thread.join()
+        self.wait()
         if self._error is not None:
             raise self._error
         return self._value
+
+    def wait(self) -> None:
+        """Wait for the thread to end, whatever it raised (a campaign that ends without its report)."""
+        self._thread.join()
 
 
 @contextmanager

@@ -165,6 +165,7 @@ def batch_units(tasks: Iterable[RunTask], batch_size: int,
     (sim.loop.batch)."""
     tasks = list(tasks)
     workers = max(1, workers)
+    batch_size = max(1, batch_size)  # 0 or 1: every run alone
     n = sum(1 for t in tasks if batch_size > 1 and _flies_linear(t))
     full = n // (workers * batch_size) * workers
     rest = n - full * batch_size
@@ -492,23 +493,25 @@ def _run_locked(campaign: Campaign, out_dir: Path, executor, resume: bool, run_f
     again: list[int] = []  # the runs of batches that failed, flown again one by one
     # the report's imports and base drawing, in a thread while the workers start and fly (report.ReportPreparation)
     prepared = ReportPreparation(spec, base_raw, base_source) if len(done) + len(tasks) == spec.n_runs else None
-    with RunWriter(out_dir) as writer:  # the run files are written beside this loop (runs.RunWriter)
-        for unit in executor.run(batch_fn if members else run_fn, units):
-            outcomes = split_outcome(unit, members)
-            if not outcomes:
-                again.extend(members[unit.index])
-            for outcome in outcomes:
-                _record_run(spec, tasks[outcome.index], outcome, rhash, writer, done, executed, progress)
-        if again:
-            say.write(f"{len(again)} runs of lockstep batches that failed are flown again one by one\n")
-            for outcome in executor.run(run_fn, ((i, tasks[i]) for i in sorted(again))):
-                _record_run(spec, tasks[outcome.index], outcome, rhash, writer, done, executed, progress)
+    try:
+        with RunWriter(out_dir) as writer:  # the run files are written beside this loop (runs.RunWriter)
+            for unit in executor.run(batch_fn if members else run_fn, units):
+                outcomes = split_outcome(unit, members)
+                if not outcomes:
+                    again.extend(members[unit.index])
+                for outcome in outcomes:
+                    _record_run(spec, tasks[outcome.index], outcome, rhash, writer, done, executed, progress)
+            if again:
+                say.write(f"{len(again)} runs of lockstep batches that failed are flown again one by one\n")
+                for outcome in executor.run(run_fn, ((i, tasks[i]) for i in sorted(again))):
+                    _record_run(spec, tasks[outcome.index], outcome, rhash, writer, done, executed, progress)
+    finally:
+        if prepared is not None:  # its thread ends with this campaign, not in a later one; its error, if any,
+            prepared.wait()  # is raised by write_report (a campaign without its report does not draw it)
     records = [done[i] for i in range(spec.n_runs) if i in done]
     summary = {}
     if len(records) == spec.n_runs:
         summary = write_report(out_dir, spec, records, base_raw, base_source, prepared)
-    elif prepared is not None:
-        prepared.result()  # not drawn (runs missing): its thread still ends here, not in a later campaign
     return CampaignResult(out_dir, records, summary, executed)
 
 

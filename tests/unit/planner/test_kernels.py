@@ -146,8 +146,8 @@ def test_grid_distance_is_the_shortest_lattice_distance(seed):
 
 
 def _lazy_heap_grid_distance(free, origin, grid, goal):
-    """The grid distance as it was computed before the indexed heap: Dijkstra with heapq and stale
-    entries (the reference the compiled one must equal bit for bit)."""
+    """The grid distance as it was first computed: Dijkstra with heapq and stale entries (the
+    reference the compiled one, on its ring of buckets, must equal bit for bit)."""
     import heapq
     ni, nj = free.shape
     ok = free >= 0
@@ -187,8 +187,9 @@ def _lazy_heap_grid_distance(free, origin, grid, goal):
 
 @pytest.mark.parametrize("seed", range(3))
 def test_grid_distance_equals_the_lazy_heap_dijkstra_bit_for_bit(seed):
-    """The indexed heap settles ties in another order; every distance is still the least of its
-    settled neighbours' plus the move, so the field is the same to the last bit (plans unchanged)."""
+    """The ring of buckets settles the points of a bucket in another order; every distance is still
+    the least of its settled neighbours' plus the move, so the field is the same to the last bit
+    (plans unchanged)."""
     rng = np.random.default_rng(40 + seed)
     _, fast, lat = _checker(random_map(rng, n_zones=8))
     ok_pts = np.nonzero(fast.free.ravel() >= 20.0)[0]

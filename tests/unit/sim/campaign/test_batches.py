@@ -161,8 +161,9 @@ def test_batch_units_batch_the_surrogate_runs_and_leave_the_others_alone():
     assert [k for k, _ in units if k >= 0] == [0, 3, 6, 9]  # the JSBSim runs, alone
     assert list(members.values()) == [[1, 2, 4], [5, 7, 8]]
     assert all(isinstance(a, tuple) and [t.index for t in a] == members[k] for k, a in units if k < 0)
-    units, members = batch_units(tasks, 1)
-    assert members == {} and [k for k, _ in units] == list(range(10))
+    for alone in (1, 0):  # a batch size of 0 (an API caller's) flies every run alone too
+        units, members = batch_units(tasks, alone, workers=2)
+        assert members == {} and [k for k, _ in units] == list(range(10))
 
 
 @pytest.mark.parametrize("n, batch, workers, sizes", [

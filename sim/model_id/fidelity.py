@@ -444,7 +444,7 @@ def run(json_out: Path | None = None, png_out: Path | None = None,
     m = fit.modes(a5, lm.A_lat)
     mi = fit.modes(idm.A_long, idm.A_lat)
     qs = fit.modes(lm.A_long, lm.A_lat)
-    rpm_modes = {"short_period": {"wn_radps": qs.sp_wn, "zeta": qs.sp_zeta},
+    quasi_steady = {"short_period": {"wn_radps": qs.sp_wn, "zeta": qs.sp_zeta},
                  "phugoid": {"wn_radps": qs.ph_wn, "zeta": qs.ph_zeta}, "rpm_tau_s": float(-1.0 / a5[4, 4])}
     derivs = []
     for name in fit.DERIVS:
@@ -477,7 +477,7 @@ def run(json_out: Path | None = None, png_out: Path | None = None,
                  "elevator_rad": tp.cmd.elevator_rad, "max_residual": float(np.max(np.abs(tp.residual)))},
         "linearisation_check_rel": lin_check,
         "modes": _mode_rows(m, mi),
-        "modes_quasi_steady": rpm_modes,
+        "modes_quasi_steady": quasi_steady,
         "derivatives": derivs,
         "entries": _entries(lm, idm),
         "doublets": doublets,

@@ -183,6 +183,7 @@ class RecordingWriter:
                     return
             except Exception as exc:  # noqa: BLE001 - EOF, a foreign frame, a bad pickle
                 box["error"] = exc
+                ready.set()  # no ready frame can come now: the wait below ends at once, not at timeout_s
 
         sender = state["sender"]
         receiver = threading.Thread(target=receive, name="skyscout-recording-receiver", daemon=True)
@@ -190,7 +191,7 @@ class RecordingWriter:
         t0 = time.monotonic()
         sender.join(self.timeout_s)
         ready.wait(max(0.0, self.timeout_s - (time.monotonic() - t0)))
-        self._ready = ready.is_set()
+        self._ready = ready.is_set() and "error" not in box
         if not sender.is_alive() and self._ready:
             receiver.join(self.reply_timeout_s + REPLY_S_PER_BYTE * state.get("bytes", 0))
         reply = box.get("reply")

@@ -146,10 +146,14 @@ def test_stray_output_on_the_writers_stdout_is_not_taken_for_a_reply(tmp_path, f
     (site / "sitecustomize.py").write_text("print('hello from sitecustomize')\n")
     monkeypatch.setenv("PYTHONPATH", str(site))
     out = tmp_path / "out"
-    with RecordingWriter() as writer:
+    wait_s = 300.0
+    with RecordingWriter(timeout_s=wait_s) as writer:
         writer.submit("log_flight_recording", **_job(flight, out / "f.rrd"))
+        t0 = time.monotonic()
         path = writer.wait()
         assert writer.in_process  # the garbled reply stopped the writer
+        # at once, not after waiting out timeout_s for a ready frame that cannot come (it did: 120 s)
+        assert time.monotonic() - t0 < 0.5 * wait_s
     assert _rerun("rrd", "verify", str(path)).returncode == 0
     assert sorted(p.name for p in out.iterdir()) == ["f.rrd"]
 

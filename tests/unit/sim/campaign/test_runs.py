@@ -197,22 +197,11 @@ def test_the_run_writer_makes_a_groups_tracks_durable_before_any_of_its_json_exi
                       ["run_00000.json", "run_00001.json", "run_00002.json"])]
 
 
-def test_a_failed_write_stops_the_writer_and_is_raised_with_the_files_before_it_kept(tmp_path, monkeypatch):
+def test_a_failed_write_stops_the_writer_and_is_raised_with_the_files_before_it_kept(tmp_path, disk_full_at):
     """GIVEN the disk fills at run 2's JSON WHEN the writer writes runs 0..4 THEN close raises
     that OSError (naming the file), runs 0 and 1 are complete, 2..4 have no run file and no
     temporary file is left; a put after the failure raises it too."""
-    import errno
-
-    from skyscout.sim.core import files
-
-    real = os.replace
-
-    def full(src, dst, *a, **kw):
-        if Path(dst).name == "run_00002.json":
-            raise OSError(errno.ENOSPC, "No space left on device", str(dst))
-        return real(src, dst, *a, **kw)
-
-    monkeypatch.setattr(files.os, "replace", full)
+    disk_full_at("run_00002.json")
     from skyscout.sim.campaign.runs import RunWriter
 
     w = RunWriter(tmp_path)

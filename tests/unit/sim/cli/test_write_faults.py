@@ -210,24 +210,17 @@ def test_a_campaign_whose_disk_fills_or_turns_read_only_stops_in_one_line_and_re
         _check_resumed(out, c, capsys, n_runs=40)
 
 
-def test_a_campaign_on_a_full_disk_simulated(tmp_path, capsys, monkeypatch):
+def test_a_campaign_on_a_full_disk_simulated(tmp_path, capsys, disk_full_at):
     """The same without a tmpfs (simulated): os.replace raises ENOSPC for run 2's file."""
     c = _campaign(tmp_path)
-    real = os.replace
-
-    def full(src, dst, *a, **kw):
-        if Path(dst).name == "run_00002.json":
-            raise OSError(errno.ENOSPC, "No space left on device", str(dst))
-        return real(src, dst, *a, **kw)
-
-    monkeypatch.setattr(files.os, "replace", full)
+    free_disk = disk_full_at("run_00002.json")
     capsys.readouterr()
     out = tmp_path / "out"
     assert main(["campaign", str(c), "--out", str(out), "--workers", "1"]) == 1
     (line,) = _problem_lines(capsys.readouterr().err)
     assert line.startswith("skyscout campaign: cannot write: No space left on device: ") and "run_00002" in line
     assert run_path(out, 0).exists() and not run_path(out, 2).exists() and not _temps(out)
-    monkeypatch.setattr(files.os, "replace", real)
+    free_disk()
     _check_resumed(out, c, capsys)
 
 

@@ -49,6 +49,7 @@ from skyscout.sim.core.plant import (
     STATUS_LEFT_EXTENT,
     STATUS_OK,
     flight_envelope,
+    stall_speed_mps,
     step_fault,
 )
 from skyscout.sim.core.trajectory import COLUMNS, Event, Trajectory
@@ -73,6 +74,7 @@ except ImportError:  # the kernels as plain Python: the same numbers, slower (gn
         return args[0] if args and callable(args[0]) else (lambda f: f)
 
 _make_state = frozen_maker(AircraftState)
+_stall_speed_mps = njit(cache=True, nogil=True)(stall_speed_mps)  # step_fault's stall law, compiled for _suspects
 _STEP_LAWS = fcc.LAWS.step_laws if fcc.LAWS is not None else None  # the compiled FCC laws (gnc.jit)
 _AIR_STEP = wind_law.LAWS.air_step if wind_law.LAWS is not None else wind_law.air_step  # the wind's law
 _MEASURE = sensor_law.LAWS.measure_law if sensor_law.LAWS is not None else sensor_law.measure_law  # the sensors'
@@ -267,7 +269,7 @@ def _suspects(rows, truth, cmd, floor_m, envelope, flag):
             bad = True
         if not (abs(o[6]) <= e[0] and abs(o[7]) <= e[1] and e[2] <= o[15] <= e[3]):
             bad = True
-        elif not o[15] >= e[4] / math.sqrt(abs(math.cos(o[6]))) * (1.0 + 1e-9):
+        elif not o[15] >= _stall_speed_mps(e[4], o[6]) * (1.0 + 1e-9):
             bad = True
         flag[i] = bad
 

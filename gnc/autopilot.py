@@ -72,14 +72,15 @@ class AutopilotGains:
     beta_ff_m: float = 0.51
     elevator_ff_m: float = 6.2
     longitudinal: str = "thesis"
-    tecs_h_gain_1ps: float = 1.5
-    tecs_v_gain_1ps: float = 0.5
+    tecs_h_gain_1ps: float = 0.5
+    tecs_v_gain_1ps: float = 0.25
     tecs_vdot_limit_mps2: float = 1.5
     tecs_thr_ff_per_mps: float = 0.16
-    tecs_thr_kp_per_mps: float = 0.3
+    tecs_thr_kp_per_mps: float = 0.1
     tecs_thr_ki_per_m: float = 0.1
     tecs_int_limit_m: float = 10.0
-    tecs_seb_kp: float = 3.0
+    tecs_seb_kp: float = 0.25
+    tecs_vdot_tau_s: float = 0.05
     aileron_limit_rad: float = math.radians(20.0)
     elevator_limit_rad: float = math.radians(20.0)
     rudder_limit_rad: float = math.radians(20.0)
@@ -211,6 +212,12 @@ def tecs_step(h_m: float, h_cmd_m: float, hdot_mps: float, v_mps: float, v_cmd_m
     return thr, integ, gamma_cmd, alpha_rad + gamma_cmd
 
 
+def low_pass(y_prev: float, x: float, tau_s: float, dt_s: float) -> float:
+    """One step of the first-order low-pass y' = (x - y) / tau, backward Euler (stable for every
+    tau >= 0; tau 0 passes x through): y = y_prev + (x - y_prev) dt / (tau + dt)."""
+    return y_prev + (x - y_prev) * (dt_s / (tau_s + dt_s))
+
+
 def airspeed_rate(ax_mps2: float, az_mps2: float, alpha_rad: float, hdot_mps: float, v_mps: float,
                   g_mps2: float) -> float:
     """dV/dt [m/s^2] from the accelerometer: the specific force along the air velocity (body x
@@ -288,4 +295,4 @@ def step(state: AircraftState, cmd: AttitudeCmd, pid: PidState, gains: Autopilot
 # compiled in one namespace (gnc.jit): gnc.fcc's step calls these
 LAWS = compile_laws(globals(), ("_clamp", "_pi_channel", "speed_hold", "pitch_hold", "bank_hold",
                                   "coordinated_yaw_rate", "coordinated_pitch_rate", "sideslip_hold", "energy_rates",
-                                  "tecs_step", "airspeed_rate"))
+                                  "tecs_step", "low_pass", "airspeed_rate"))

@@ -27,6 +27,7 @@ from skyscout.gnc.autopilot import (
     bank_hold,
     coordinated_pitch_rate,
     coordinated_yaw_rate,
+    low_pass,
     pitch_hold,
     sideslip_hold,
     speed_hold,
@@ -106,7 +107,9 @@ class FccMemory(NamedTuple):
     in_loiter: loitering (mission 3, or mission 4 past the goal); ctx: MissionContext;
     gps_vn_mps, gps_ve_mps: the GPS velocity last seen (a change marks a new fix);
     air0_n_mps, air0_e_mps: the horizontal air-relative velocity at that fix's time of validity;
-    dpos_n_m, dpos_e_m: position correction accumulated since then (see propagate_gps).
+    dpos_n_m, dpos_e_m: position correction accumulated since then (see propagate_gps);
+    vdot_filt_mps2: the total-energy law's airspeed rate, low-passed (autopilot.low_pass; 0 and
+    unchanged under the thesis's loops).
     An immutable NamedTuple, like FccOutput, rather than a frozen dataclass: a new one is made
     every 20 ms step, in ~0.1 us against ~0.75 us for the 14-field dataclass (sim.environment.sensors'
     SensorReadings for the same reason); change fields with mem._replace(...)."""
@@ -125,6 +128,7 @@ class FccMemory(NamedTuple):
     air0_e_mps: float = 0.0
     dpos_n_m: float = 0.0
     dpos_e_m: float = 0.0
+    vdot_filt_mps2: float = 0.0
 
     @staticmethod
     def initial() -> FccMemory:
@@ -253,6 +257,7 @@ class StepLaws(NamedTuple):
     air0_e_mps: float
     dpos_n_m: float
     dpos_e_m: float
+    vdot_filt_mps2: float
     roll_cmd_rad: float
     pitch_cmd_rad: float
     gamma_cmd_rad: float
@@ -265,14 +270,14 @@ class StepLaws(NamedTuple):
 
 
 def step_laws(mode, pn, pe, pd, vn, ve, vd, phi, theta, psi, p, q, r, airspeed, alpha, beta, ax, az, si, pi_, bi,
-              turn_eff, gps_vn, gps_ve, air0_n, air0_e, dpos_n, dpos_e, seg_index, consts, path, dt_s, tape):
+              turn_eff, gps_vn, gps_ve, air0_n, air0_e, dpos_n, dpos_e, vdot_f, seg_index, consts, path, dt_s, tape):
     """The per-step laws of one automatic-mission step, in the numba subset: GPS propagation
     (propagate_gps), the L1 distance (guidance.scheduled_l1_m), the lateral law of the mode
     (MODE_BANK: the target bank, mission 1; MODE_PATH: guidance.follow_path_law on path from
     seg_index; MODE_LOITER: guidance.loiter_law on path[0]), the turn-efficiency feedforward and
     the bank limit (eqs 2.2-2.4), the flight-path command (eq 2.1) and the four autopilot channels
     (eqs 2.5-2.12). NED position [m], velocity [m/s], Euler angles [rad], body rates [rad/s], air
-    data [m/s, rad]; si .. dpos_e: FccMemory's entries; consts: a 1-sequence of FccConstants (or
+    data [m/s, rad]; si .. vdot_f: FccMemory's entries; consts: a 1-sequence of FccConstants (or
     its record); path: PathSegs (or their records); dt_s [s]. Returns a StepLaws tuple (a plain
     tuple in StepLaws' order). tape: None uncompiled (math.hypot itself); compiled, the hypot tape
     (guidance._hypot), and FALLBACK for non-finite inputs and for a hypot not on the tape yet."""
@@ -281,10 +286,10 @@ def step_laws(mode, pn, pe, pd, vn, ve, vd, phi, theta, psi, p, q, r, airspeed, 
     if tape is not None:
         total = (pn + pe + pd + vn + ve + vd + phi + theta + psi + p + q + r + airspeed + alpha + beta + ax + az + si
                  + pi_ + bi
-                 + turn_eff + gps_vn + gps_ve + air0_n + air0_e + dpos_n + dpos_e)
+                 + turn_eff + gps_vn + gps_ve + air0_n + air0_e + dpos_n + dpos_e + vdot_f)
         if not total - total == 0.0:  # a NaN or inf anywhere: uncompiled, it propagates as Python does
             return (FALLBACK, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan,
-                    nan, nan, nan, seg_index, False)
+                    nan, nan, nan, nan, seg_index, False)
     gvn, gve = vn, ve
     if k.gps_propagate:
         psi_dot = (q * math.sin(phi) + r * math.cos(phi)) / math.cos(theta)  # Euler kinematics
@@ -313,14 +318,14 @@ def step_laws(mode, pn, pe, pd, vn, ve, vd, phi, theta, psi, p, q, r, airspeed, 
             radius = path[seg_index].radius_m  # NaN on lines: no feedforward, no adaptation
         if st != OK:
             return (FALLBACK, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan,
-                    nan, nan, nan, seg_index, False)
+                    nan, nan, nan, nan, seg_index, False)
         turn_eff, ff = turn_efficiency_update(xte, radius, vg, l1, turn_eff, k, dt_s)
         accel = a + ff
         roll_cmd = bank_from_accel(accel, k)
     if k.longitudinal_tecs:  # total energy: si holds the throttle's integral of the energy-rate error [m]
-        vdot = airspeed_rate(ax, az, alpha, -vd, airspeed, k.g_mps2)
-        thr, si, gamma_cmd, theta_cmd = tecs_step(-pd, k.target_height_m, -vd, airspeed, k.cruise_vel_mps, vdot, alpha,
-                                                  si, k, k.trim_throttle_norm, k.gamma_limit_rad, k.g_mps2, dt_s)
+        vdot_f = low_pass(vdot_f, airspeed_rate(ax, az, alpha, -vd, airspeed, k.g_mps2), k.tecs_vdot_tau_s, dt_s)
+        thr, si, gamma_cmd, theta_cmd = tecs_step(-pd, k.target_height_m, -vd, airspeed, k.cruise_vel_mps, vdot_f,
+                                                  alpha, si, k, k.trim_throttle_norm, k.gamma_limit_rad, k.g_mps2, dt_s)
     else:
         gamma_cmd, theta_cmd = longitudinal_guidance(-pd, k.target_height_m, alpha, k)
         speed = vg if k.speed_on_groundspeed else airspeed
@@ -331,7 +336,7 @@ def step_laws(mode, pn, pe, pd, vn, ve, vd, phi, theta, psi, p, q, r, airspeed, 
     ail, bi = bank_hold(phi, roll_cmd, p, bi, k, k.trim_aileron_rad, dt_s)
     rud = sideslip_hold(beta, r, coordinated_yaw_rate(phi, airspeed, k.g_mps2), airspeed, k.beta_kp, k.yaw_kp_s,
                         k.rudder_ff_m, k.beta_ff_m, k.rudder_trim_rad, k.trim_rudder_rad, k.rudder_limit_rad)
-    return (OK, ail, elev, rud, thr, si, pi_, bi, turn_eff, gvn, gve, a0n, a0e, dpn, dpe, roll_cmd, theta_cmd,
+    return (OK, ail, elev, rud, thr, si, pi_, bi, turn_eff, gvn, gve, a0n, a0e, dpn, dpe, vdot_f, roll_cmd, theta_cmd,
             gamma_cmd, accel, tn, te, xte, seg_index, done)
 
 
@@ -361,12 +366,13 @@ def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, 
     ax, _, az = nav.accel_frd_mps2.tolist()
     mode, which, k_seg, follows_plan, seg_index, in_loiter, ctx = _dispatch(cfg, plan_segments, mem, psi)
     if mem.mission > MISSION_MANUAL:
-        si, pi_, bi = mem.speed_int_m, mem.pitch_int_rad_s, mem.bank_int_rad_s
+        si, pi_, bi, vdot_f = mem.speed_int_m, mem.pitch_int_rad_s, mem.bank_int_rad_s, mem.vdot_filt_mps2
     else:
-        si = pi_ = bi = 0.0  # integrators were not running in manual flight
+        si = pi_ = bi = vdot_f = 0.0  # integrators and filters were not running in manual flight
     args = (pn, pe, pd, vn, ve, vd, phi, theta, psi, p, q, r, nav.airspeed_mps, nav.alpha_rad, nav.beta_rad, ax, az,
             si, pi_, bi,
-            mem.turn_eff, mem.gps_vn_mps, mem.gps_ve_mps, mem.air0_n_mps, mem.air0_e_mps, mem.dpos_n_m, mem.dpos_e_m)
+            mem.turn_eff, mem.gps_vn_mps, mem.gps_ve_mps, mem.air0_n_mps, mem.air0_e_mps, mem.dpos_n_m, mem.dpos_e_m,
+            vdot_f)
     consts = _constants(cfg, gains, params, trim)
     res = _step_laws(mode, args, k_seg, consts, ctx.forms[which], dt_s)
     if follows_plan:
@@ -375,10 +381,10 @@ def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, 
             in_loiter = True
             ctx = _goal_loiter(ctx, cfg)
             res = _step_laws(MODE_LOITER, args, seg_index, consts, ctx.forms[_CIRCLE], dt_s)
-    (_, ail, elev, rud, thr, si, pi_, bi, turn_eff, gvn, gve, a0n, a0e, dpn, dpe, roll_cmd, theta_cmd, gamma_cmd, accel,
-     tn, te, xte, _, _) = res  # StepLaws' fields, unpacked by position (no object per step)
+    (_, ail, elev, rud, thr, si, pi_, bi, turn_eff, gvn, gve, a0n, a0e, dpn, dpe, vdot_f, roll_cmd, theta_cmd,
+     gamma_cmd, accel, tn, te, xte, _, _) = res  # StepLaws' fields, unpacked by position (no object per step)
     new_mem = _new_tuple(FccMemory, (mission, seg_index, si, pi_, bi, turn_eff, in_loiter, ctx, gvn, gve, a0n, a0e,
-                                     dpn, dpe))
+                                     dpn, dpe, vdot_f))
     out = _new_tuple(FccOutput, (mission, roll_cmd, theta_cmd, gamma_cmd, cfg.cruise_vel_mps, accel, tn, te, xte,
                                  seg_index, in_loiter))
     return _make_cmd(ail, elev, rud, thr), new_mem, out
@@ -570,6 +576,6 @@ def warm_up() -> None:
     circle = segment_rows((guidance.make_circle((0.0, 0.0), 1.0),))
     tape = np.zeros(TAPE_HEAD + TAPE_ENTRY * TAPE_CAPACITY)
     for mode in (MODE_BANK, MODE_PATH, MODE_LOITER):
-        law(mode, *([0.0] * 27), 0, k, circle, 0.02, tape)
+        law(mode, *([0.0] * 28), 0, k, circle, 0.02, tape)
     (sig,) = law.signatures  # one: step() calls it with these types only
     _entry = law.get_overload(sig)

@@ -327,6 +327,7 @@ _GAIN_BOUNDS = {
     "tecs_thr_ki_per_m": (0.0, False, 2.0, "throttle per m of integrated energy-rate error"),
     "tecs_int_limit_m": (0.0, False, 1000.0, "an integrated energy-rate error in m"),
     "tecs_seb_kp": (0.0, False, 20.0, "a damping ratio of the energy balance rate; 20 amplifies vane noise"),
+    "tecs_vdot_tau_s": (0.0, False, 5.0, "a filter time constant: 5 s is slower than the phugoid"),
     "aileron_limit_deg": (0.0, True, 45.0, "a control surface deflects at most ~45 deg"),
     "elevator_limit_deg": (0.0, True, 45.0, "a control surface deflects at most ~45 deg"),
     "rudder_limit_deg": (0.0, True, 45.0, "a control surface deflects at most ~45 deg"),

@@ -98,6 +98,17 @@ if sorted(_ROW_ORDER) != sorted(COLUMNS):  # a new trajectory column needs its s
     raise ImportError(f"sim.loop.batch: rows lack {sorted(set(COLUMNS) - set(_ROW_ORDER))} "
                       f"or have {sorted(set(_ROW_ORDER) - set(COLUMNS))}")
 _COLMAP = np.array([COLUMNS.index(name) for name in _ROW_ORDER], dtype=np.int64)
+# memf's columns: FccMemory's floats, in its order; _fcc_laws reads them into step_laws and writes
+# StepLaws' new values back by position, so both layouts are checked here
+_MEM_FLOATS = ("speed_int_m", "pitch_int_rad_s", "bank_int_rad_s", "turn_eff", "gps_vn_mps", "gps_ve_mps", "air0_n_mps",
+               "air0_e_mps", "dpos_n_m", "dpos_e_m", "vdot_filt_mps2")
+_N_MEM = len(_MEM_FLOATS)
+if (tuple(f for f in FccMemory._fields if f not in ("mission", "seg_index", "in_loiter", "ctx")) != _MEM_FLOATS
+        or fcc.StepLaws._fields[5:5 + _N_MEM] != _MEM_FLOATS
+        or fcc.StepLaws._fields[5 + _N_MEM:] != ("roll_cmd_rad", "pitch_cmd_rad", "gamma_cmd_rad", "accel_cmd_mps2",
+                                                 "target_n_m", "target_e_m", "xte_m", "seg_index", "done")):
+    raise ImportError("sim.loop.batch: _fcc_laws' memory and result positions do not match gnc.fcc's FccMemory and "
+                      "StepLaws")
 _N_COLS = len(COLUMNS)
 _CHUNK_ROWS = _ZONE_CHECK_STEPS + 1  # rows between two zone checks (the first check sees 51)
 
@@ -153,23 +164,23 @@ def _fcc_laws(rows, retry, steady, mode, follows, loiter, mission, cruise, nav, 
         mf = memf[i]
         res = _STEP_LAWS(mode[i], v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8], v[9], v[10], v[11], v[12],
                          v[13], v[14], v[15], v[17], mf[0], mf[1], mf[2], mf[3], mf[4], mf[5], mf[6], mf[7], mf[8],
-                         mf[9], seg[i],
+                         mf[9], mf[10], seg[i],
                          consts[i:i + 1], pool[off[i]:off[i] + ln[i]], dt_s, tp)
         if res[0] != 0:
             code[i] = _LAWS_FALLBACK
             continue
-        if follows[i] and res[23]:
+        if follows[i] and res[24]:
             code[i] = _LAWS_PLAN_END
             continue
         code[i] = _LAWS_FLEW
         cmd[i, 0], cmd[i, 1], cmd[i, 2], cmd[i, 3] = res[1], res[2], res[3], res[4]
         mf[0], mf[1], mf[2], mf[3], mf[4] = res[5], res[6], res[7], res[8], res[9]
-        mf[5], mf[6], mf[7], mf[8], mf[9] = res[10], res[11], res[12], res[13], res[14]
-        s = res[22] if follows[i] else seg[i]
+        mf[5], mf[6], mf[7], mf[8], mf[9], mf[10] = res[10], res[11], res[12], res[13], res[14], res[15]
+        s = res[23] if follows[i] else seg[i]
         seg[i] = s
         f = fo[i]
-        f[0], f[1], f[2], f[3] = res[15], res[16], res[17], cruise[i]
-        f[4], f[5], f[6] = res[19], res[20], res[21]
+        f[0], f[1], f[2], f[3] = res[16], res[17], res[18], cruise[i]
+        f[4], f[5], f[6] = res[20], res[21], res[22]
         f[7] = -1.0 if (loiter[i] or mission[i] != _MISSION_PLAN) else float(s)
 
 
@@ -286,7 +297,7 @@ def warm_up() -> None:
     fcc.warm_up()
     rows = np.zeros(1, dtype=np.int64)
     i64, f64, b1 = np.zeros(1, np.int64), np.zeros(1), np.zeros(1, np.bool_)
-    nav, memf, cmd, fo = np.zeros((1, _N_NAV)), np.zeros((1, 10)), np.zeros((1, 4)), np.zeros((1, _N_FO))
+    nav, memf, cmd, fo = np.zeros((1, _N_NAV)), np.zeros((1, _N_MEM)), np.zeros((1, 4)), np.zeros((1, _N_FO))
     if _STEP_LAWS is not None:
         k = np.zeros(1, dtype=CONSTANTS_DTYPE)
         k[0]["guidance_l_m"] = k[0]["cruise_vel_mps"] = k[0]["g_mps2"] = 1.0
@@ -375,7 +386,7 @@ class _Batch:
         self.s_block = sensor_law.NORMALS_PER_STEP * SensorSuite._BLOCK_STEPS
         self.s_buf = np.zeros((n, self.s_block))
         self.s_st[:, T_I] = self.s_block  # no block drawn yet: the first step draws one
-        self.memf = np.zeros((n, 10))
+        self.memf = np.zeros((n, _N_MEM))
         self.seg = np.zeros(n, dtype=np.int64)
         self.mode = np.zeros(n, dtype=np.int64)
         self.follows = np.zeros(n, dtype=np.bool_)
@@ -450,9 +461,9 @@ class _Batch:
     def _memory(self, i: int) -> FccMemory:
         """Aircraft i's exact FccMemory: its mission, loiter state and context, its floats and segment."""
         m = self.fl[i].mem
-        si, pi_, bi, te, gvn, gve, a0n, a0e, dpn, dpe = self.memf[i].tolist()
+        si, pi_, bi, te, gvn, gve, a0n, a0e, dpn, dpe, vf = self.memf[i].tolist()
         return FccMemory(m.mission, int(self.seg[i]), si, pi_, bi, te, m.in_loiter, m.ctx, gvn, gve, a0n, a0e,
-                         dpn, dpe)
+                         dpn, dpe, vf)
 
     def _nav_state(self, i: int):
         """Aircraft i's navigation solution as the single loop hands it to the FCC: the truth itself
@@ -472,7 +483,7 @@ class _Batch:
                                self.dt)
         f.mem = mem
         self.memf[i] = (mem.speed_int_m, mem.pitch_int_rad_s, mem.bank_int_rad_s, mem.turn_eff, mem.gps_vn_mps,
-                        mem.gps_ve_mps, mem.air0_n_mps, mem.air0_e_mps, mem.dpos_n_m, mem.dpos_e_m)
+                        mem.gps_ve_mps, mem.air0_n_mps, mem.air0_e_mps, mem.dpos_n_m, mem.dpos_e_m, mem.vdot_filt_mps2)
         self.seg[i] = mem.seg_index
         self.cmd[i] = (c.aileron_rad, c.elevator_rad, c.rudder_rad, c.throttle_norm)
         seg = -1 if (out.loiter or out.mission != _MISSION_PLAN) else out.seg_index

@@ -305,3 +305,17 @@ def test_longitudinal_law_is_a_checked_scenario_choice():
     assert sc.with_overrides({"autopilot": {"longitudinal": "tecs"}}).autopilot_gains().longitudinal == "tecs"
     with pytest.raises(Exception, match="thesis.*tecs"):
         sc.with_overrides({"autopilot": {"longitudinal": "energy"}})
+
+
+def test_low_pass_has_its_time_constant_and_passes_through_at_zero():
+    """GIVEN a unit step into autopilot.low_pass WHEN stepped for one time constant THEN it holds
+    1 - 1/e within the backward-Euler discretisation's error (dt / tau = 0.2: 0.598 against 0.632),
+    never overshoots, and settles; tau 0 passes the input through in one step."""
+    y, tau, out = 0.0, 0.1, []
+    for _ in range(200):
+        y = ap.low_pass(y, 1.0, tau, DT)
+        out.append(y)
+    assert out[round(tau / DT) - 1] == pytest.approx(1.0 - 1.0 / (1.0 + DT / tau) ** round(tau / DT), rel=1e-12)
+    assert 0.55 < out[round(tau / DT) - 1] < 1.0 - math.exp(-1.0)
+    assert all(a <= b <= 1.0 for a, b in zip(out, out[1:])) and out[-1] == pytest.approx(1.0, abs=1e-12)
+    assert ap.low_pass(0.3, -2.0, 0.0, DT) == pytest.approx(-2.0, abs=1e-15)

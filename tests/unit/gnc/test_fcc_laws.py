@@ -245,7 +245,7 @@ def test_compiled_step_laws_equal_the_uncompiled_ones_on_random_inputs(mode):
              *rng.uniform(-0.6, 0.6, 2), rng.uniform(-math.pi, math.pi), *rng.normal(0.0, 0.3, 3),
              rng.uniform(8.0, 18.0), *rng.normal(0.0, 0.05, 2), rng.normal(0.5, 1.0), rng.normal(-9.8, 1.0),
              rng.uniform(-20, 20), *rng.uniform(-0.5, 0.5, 2), rng.uniform(-0.4, 0.4),
-             *rng.normal(0.0, 10.0, 4), *rng.normal(0.0, 2.0, 2))
+             *rng.normal(0.0, 10.0, 4), *rng.normal(0.0, 2.0, 2), rng.normal(0.0, 1.0))
         x = tuple(float(v) for v in x)
         got = fcc._fly_compiled(mode, x, seg, consts.record, rows, DT)
         want = fcc.step_laws(mode, *x, seg, consts.python, segs, DT, None)
@@ -351,13 +351,13 @@ def _steady_step(nav, cfg, plan, mem, gains, params, trim, dt_s):
                         nav.airspeed_mps, nav.alpha_rad, nav.beta_rad, ax, az, mem.speed_int_m, mem.pitch_int_rad_s,
                         mem.bank_int_rad_s,
                         mem.turn_eff, mem.gps_vn_mps, mem.gps_ve_mps, mem.air0_n_mps, mem.air0_e_mps, mem.dpos_n_m,
-                        mem.dpos_e_m, mem.seg_index, k, sm.forms[0], dt_s, None)
+                        mem.dpos_e_m, mem.vdot_filt_mps2, mem.seg_index, k, sm.forms[0], dt_s, None)
     if sm.follows_plan and res[-1]:
         _STEADY[-1] = False
         return fcc.step(nav, cfg, plan, mem, gains, params, trim, dt_s)
-    seg = res[22] if sm.follows_plan else mem.seg_index
-    new_mem = FccMemory(cfg.mission, seg, *res[5:9], sm.in_loiter, mem.ctx, *res[9:15])
-    out = FccOutput(cfg.mission, res[15], res[16], res[17], cfg.cruise_vel_mps, res[18], res[19], res[20], res[21],
+    seg = res[23] if sm.follows_plan else mem.seg_index
+    new_mem = FccMemory(cfg.mission, seg, *res[5:9], sm.in_loiter, mem.ctx, *res[9:16])
+    out = FccOutput(cfg.mission, res[16], res[17], res[18], cfg.cruise_vel_mps, res[19], res[20], res[21], res[22],
                     seg, sm.in_loiter)
     return SurfaceCmd(*res[1:5]), new_mem, out
 

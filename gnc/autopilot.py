@@ -39,11 +39,22 @@ class AutopilotGains:
     speed_ki_norm_per_m and beta_kp: gnc.missions.flown_gains is that one mapping.
     Longitudinal law: longitudinal "thesis" (eqs 2.1, 2.5-2.9: speed on throttle, height through
     the flight-path command on pitch) or "tecs" (tecs_step: total energy on throttle, its balance
-    on pitch). tecs_thr_ff_per_mps = g / (V X_throttle) of the JSBSim linearisation (X_throttle V
-    = 59-63 m^2/s^3 at 10-16 m/s: 0.16 throttle per m/s of energy rate); the feedback gains were
-    chosen on benchmarks/wind_flights.py's moderate-turbulence flights (height gain 0.5 -> 1.5 1/s
-    and the balance damping 0.5 -> 3 took map I from 0 deg from 13.1 to 4.8 m of altitude error;
-    thesis loops 19.7 m), not derived.
+    on pitch), the default: in moderate turbulence (5 m/s wind, mission 4, maps I and II x 8
+    directions, JSBSim, fcc sensors) it holds the altitude within 7.4 m in 16 of 16 flights, the
+    thesis's loops with the same pitch gains within 14.8 m and in none (README, "Longitudinal
+    control"). tecs_thr_ff_per_mps = g / (V X_throttle) of the JSBSim linearisation (X_throttle V
+    = 59-65 m^2/s^3 at 10-16 m/s: 0.16 throttle per m/s of energy rate). The airspeed rate is the
+    accelerometer's, low-passed with tecs_vdot_tau_s: unfiltered, the identified model's direct
+    throttle and elevator terms in V_dot close a loop of gain > 1 per 20 ms step. The feedback gains
+    (tecs_h_gain_1ps, tecs_seb_kp, tecs_v_gain_1ps, tecs_thr_kp_per_mps, tecs_vdot_tau_s) and the
+    pitch loop's pitch_kp 1.6 and pitch_kd_s 0.8 (the thesis's 0.8 and 0.06 leave its elevator
+    loop 14-34 deg of phase margin) are the search of benchmarks/autopilot_gains.py --search: the
+    loop sampled at 50 Hz with the accelerometer one step old, on the JSBSim linearisation at 10,
+    13 and 16 m/s and the identified model; of the sets with both laws stable and every elevator
+    and throttle loop at >= 45 deg phase and >= 6 dB gain margin (MIL-F-9490D), the largest height
+    gain, then the least pitch damping and gain. Elevator loop 54-101 deg at 3.2-17.2 rad/s on
+    JSBSim, 62 deg at 41.6 rad/s on the identified model; throttle loop 89-111 deg, >= 8.8 dB. The
+    model has no actuator or sensor lag beyond the 20 ms sample (JSBSim's servo is a rate limit).
     Limits: surfaces +-*_limit_rad about zero, throttle [0, 1]; |integral| of each error is held
     within *_int_limit (units of error x s), and an integral is frozen while its output saturates
     in the direction the error would push it (conditional integration). The bank integral also
@@ -60,9 +71,9 @@ class AutopilotGains:
     speed_kp_norm_per_mps: float = 0.08
     speed_ki_norm_per_m: float = 0.03
     speed_on_groundspeed: bool = False
-    pitch_kp: float = 0.8
+    pitch_kp: float = 1.6
     pitch_ki_1ps: float = 0.6
-    pitch_kd_s: float = 0.06
+    pitch_kd_s: float = 0.8
     bank_kp: float = 1.0
     bank_ki_1ps: float = 0.25
     bank_kd_s: float = 0.02
@@ -71,15 +82,15 @@ class AutopilotGains:
     rudder_ff_m: float = 5.0
     beta_ff_m: float = 0.51
     elevator_ff_m: float = 6.2
-    longitudinal: str = "thesis"
-    tecs_h_gain_1ps: float = 0.5
+    longitudinal: str = "tecs"
+    tecs_h_gain_1ps: float = 1.5
     tecs_v_gain_1ps: float = 0.25
     tecs_vdot_limit_mps2: float = 1.5
     tecs_thr_ff_per_mps: float = 0.16
     tecs_thr_kp_per_mps: float = 0.1
     tecs_thr_ki_per_m: float = 0.1
     tecs_int_limit_m: float = 10.0
-    tecs_seb_kp: float = 0.25
+    tecs_seb_kp: float = 0.5
     tecs_vdot_tau_s: float = 0.05
     aileron_limit_rad: float = math.radians(20.0)
     elevator_limit_rad: float = math.radians(20.0)

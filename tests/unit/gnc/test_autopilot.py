@@ -156,16 +156,16 @@ def test_small_errors_give_the_pid_law_exactly():
 def test_default_gains_give_the_pid_law_exactly():
     """The same identities at the default gains (the tuned values AutopilotGains documents), one
     channel at a time, numbers written out: e_th = 0.01 rad, q = 0.1 rad/s ->
-    elevator = trim + 0.8 * 0.01 + 0.6 * 0.01 * 0.02 + 0.06 * 0.1."""
+    elevator = trim + 1.6 * 0.01 + 0.6 * 0.01 * 0.02 + 0.8 * 0.1."""
     base = AttitudeCmd(0.0, 0.05, 13.0)
     cmd, _ = ap.step(_state(theta=0.06, q=0.1), base, PidState.zero(), GAINS, TRIM, DT)
-    assert cmd.elevator_rad == pytest.approx(TRIM.elevator_rad + 0.8 * 0.01 + 0.6 * 0.01 * DT + 0.06 * 0.1, abs=1e-12)
+    assert cmd.elevator_rad == pytest.approx(TRIM.elevator_rad + 1.6 * 0.01 + 0.6 * 0.01 * DT + 0.8 * 0.1, abs=1e-12)
     assert (cmd.aileron_rad, cmd.rudder_rad, cmd.throttle_norm) == (TRIM.aileron_rad, TRIM.rudder_rad,
                                                                     TRIM.throttle_norm)
     cmd, _ = ap.step(_state(phi=0.02, p=-0.1), base, PidState.zero(), GAINS, TRIM, DT)
     assert cmd.aileron_rad == pytest.approx(TRIM.aileron_rad - (1.0 * 0.02 + 0.25 * 0.02 * DT - 0.02 * 0.1), abs=1e-12)
     q_ref = 9.80665 * math.sin(0.02) * math.tan(0.02) / 13.0  # the bank's own pitch rate, damped and fed forward
-    assert cmd.elevator_rad == pytest.approx(TRIM.elevator_rad - 0.06 * q_ref - 6.2 * q_ref / 13.0, abs=1e-15)
+    assert cmd.elevator_rad == pytest.approx(TRIM.elevator_rad - 0.8 * q_ref - 6.2 * q_ref / 13.0, abs=1e-15)
     cmd, _ = ap.step(_state(airspeed=12.5), base, PidState(speed_int_m=-2.0), GAINS, TRIM, DT)
     assert cmd.throttle_norm == pytest.approx(TRIM.throttle_norm + 0.08 * 0.5 + 0.03 * (2.0 + 0.5 * DT), abs=1e-12)
     cmd, _ = ap.step(_state(beta=0.05), base, PidState.zero(), GAINS, TRIM, DT)

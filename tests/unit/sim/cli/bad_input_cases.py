@@ -207,6 +207,9 @@ SCENARIO = [
     ("autopilot-speed-kp", add("autopilot: {speed_kp_norm_per_mps: 50}\n"), L + r"autopilot.speed_kp_norm_per_mps: must be in \[0, 2\].*"),
     ("autopilot-int", add("autopilot: {speed_int_limit_m: 1e6}\n"), L + r"autopilot.speed_int_limit_m: must be in \[0, 1000\].*"),
     ("autopilot-string", add("autopilot: {bank_kp: high}\n"), L + r"autopilot.bank_kp: Input should be a valid number.*"),
+    ("autopilot-law", add("autopilot: {longitudinal: energy}\n"), L + r"autopilot.longitudinal: Input should be 'thesis' or 'tecs' \(got 'energy'\)"),
+    ("autopilot-vdot-tau", add("autopilot: {tecs_vdot_tau_s: 60}\n"), L + r"autopilot.tecs_vdot_tau_s: must be in \[0, 5\]: a filter.*\(got 60.*\)"),
+    ("autopilot-vdot-tau-negative", add("autopilot: {tecs_vdot_tau_s: -0.05}\n"), L + r"autopilot.tecs_vdot_tau_s: must be in \[0, 5\].*"),
     # ----- sensors: physical bounds -----
     ("sensor-latency", add("sensors: {gps: {latency_s: 1e6}}\n"), L + r"sensors.gps.latency_s: must be at most 2 s: .*\(got 1000000.0\)"),
     ("sensor-rate-zero", add("sensors: {gps: {rate_hz: 0}}\n"), L + r"sensors.gps.rate_hz: must be > 0 Hz or None \(got 0.0\)"),

@@ -13,10 +13,13 @@ capture (t >= 45 s, as its scenario bands), mission 3 radius error, mission 4 XT
 surrogate flies its default physical sideslip row, with the thesis's identified row beside it.
 Issue 16: the same wind table with the altitude error after capture (|h - target| from t >= 10 s)
 and issue 16's targets (moderate turbulence too: |h err| <= 8 m, XTE RMS <= 3 m, max <= 8 m, no
-zone, goal), plus 16 seeded random maps (planner.map.random_map, 6 zones; wind direction drawn
-per map) in moderate turbulence (--random-maps N); the turns table: mission 1's turn rate against
-g tan(phi)/V and mission 3's radius error RMS, on both plants (--only turns).
---override JSON deep-merges into every scenario (e.g. '{"autopilot": {"longitudinal": "tecs"}}');
+zone, goal); "nav err RMS" is the navigation estimate's horizontal error from the truth (the GPS's
+2.5 m CEP Gauss-Markov error, 60 s correlation): the XTE columns are the truth's, so a seed whose
+GPS error alone is above 3 m RMS misses the XTE target whatever the autopilot does; plus 16
+seeded random maps (planner.map.random_map, 6 zones; wind direction drawn per map) in moderate
+turbulence (--random-maps N); the turns table: mission 1's turn rate against g tan(phi)/V and
+mission 3's radius error RMS, on both plants (--only turns).
+--override JSON deep-merges into every scenario (e.g. '{"autopilot": {"longitudinal": "thesis"}}');
 --before flies issue 16's baseline: the thesis's rudder and pitch laws (the coordinated-turn
 terms 0) and no IMU bias walk.
 Run: python benchmarks/wind_flights.py [--seeds 0 1 2] [--workers 2] [--only wind|surrogate|turns|random]
@@ -72,6 +75,9 @@ def _wind_metrics(r) -> dict:
     m["xte_max_after_10s_m"] = _path_xte_max(r, late)
     after = tr["t_s"] >= ALT_CAPTURE_S
     m["alt_err_max_m"] = float(np.max(np.abs(tr["alt_m"][after] - tr["alt_cmd_m"][after]))) if after.any() else None
+    # the navigation estimate's horizontal error: the FCC can follow the path only as well as it knows where it is
+    nav_err_m = np.hypot(tr["nav_pos_n_m"] - tr["pos_n_m"], tr["nav_pos_e_m"] - tr["pos_e_m"])
+    m["nav_err_rms_m"] = float(np.sqrt(np.mean(nav_err_m ** 2)))
     return m
 
 
@@ -180,12 +186,12 @@ def _row_and_tally(label: str, t: str, m: dict, worst: dict) -> str:
     w[3] += held
     w[4] += 1
     return (f"| {label} | {t} | {_f(m['xte_rms_m'])} | {_f(m['xte_max_m'])} | {_f(m['xte_max_after_10s_m'])} | "
-            f"{_f(m['alt_err_max_m'], '.1f')} | {_f(m['min_clearance_m'], '.1f')} | "
+            f"{_f(m['alt_err_max_m'], '.1f')} | {_f(m['nav_err_rms_m'])} | {_f(m['min_clearance_m'], '.1f')} | "
             f"{'yes' if m['reached_goal'] else 'no'} | {m['status']} | {'held' if held else 'MISSED'} |")
 
 
 _HEADER = ("| map / from deg / seed | turbulence | XTE RMS m | XTE max m | max t>=10 s m | alt err max m | "
-           "min clearance m | goal | status | target |\n|---|---|---|---|---|---|---|---|---|---|")
+           "nav err RMS m | min clearance m | goal | status | target |\n|---|---|---|---|---|---|---|---|---|---|---|")
 
 
 def _summary(worst: dict) -> None:

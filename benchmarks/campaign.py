@@ -123,6 +123,16 @@ def _bare_jsbsim_rtf(n: int = 3) -> float:
     return float(np.median(out[1:])), float(np.median(cpu[1:]))  # the first loads the model files
 
 
+def _bare_jsbsim_together(workers: int = 2) -> list[float]:
+    """_bare_jsbsim_rtf in `workers` processes at once: the physics' own speed when the machine's cores
+    run together, as a campaign's workers do (on a shared host two busy cores are slower than one)."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(workers, mp_context=mp.get_context("fork")) as ex:
+        return [r for r, _ in ex.map(_bare_jsbsim_rtf, [3] * workers)]
+
+
 FIRST_FLIGHT = """\
 import json, sys
 from skyscout.sim.config.scenario import load_scenario
@@ -206,6 +216,7 @@ def main() -> int:
         lin = _run(tmp, "linear", args.linear_runs, batch=args.batch)
         one = _run(tmp, "linear", args.single_runs, batch=1) if args.single_runs else None
         bare_after, bare_cpu_after = _bare_jsbsim_rtf()
+        together = _bare_jsbsim_together(WORKERS)
         scale = None
         if args.scale:
             s, tree_mib = _run_command(tmp, args.scale, args.scale_flight_s, args.batch)
@@ -239,6 +250,13 @@ def main() -> int:
     print(
         f"bare JSBSim (reset + 150 s of 50 Hz steps, no FCC): {bare:.0f}x before, {bare_after:.0f}x after the "
         f"campaigns; ideal wall of {args.jsbsim_runs} runs on {WORKERS} workers {ideal_s:.1f} s"
+    )
+    together_rtf = float(np.mean(together))
+    print(
+        f"bare JSBSim in {WORKERS} processes at once: {', '.join(f'{r:.0f}x' for r in together)}; the campaign's "
+        f"wall against that ideal ({args.jsbsim_runs * FLIGHT_S / (WORKERS * together_rtf):.1f} s): "
+        f"{jsb['wall_s'] / (args.jsbsim_runs * FLIGHT_S / (WORKERS * together_rtf)):.2f}x (for reading the target "
+        "row: the target's ideal is the one-process speed on every worker)"
     )
     print()
     print("| target | measured | required | met |")

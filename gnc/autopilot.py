@@ -196,22 +196,22 @@ def energy_rates(hdot_mps: float, v_mps: float, vdot_mps2: float, g_mps2: float)
 
 def tecs_step(h_m: float, h_cmd_m: float, hdot_mps: float, v_mps: float, v_cmd_mps: float, vdot_mps2: float,
               alpha_rad: float, integ_m: float, gains: AutopilotGains, trim_throttle_norm: float,
-              gamma_limit_rad: float, g_mps2: float, dt_s: float) -> tuple[float, float, float, float]:
+              gamma_limit_rad: float, descent_limit_rad: float, g_mps2: float,
+              dt_s: float) -> tuple[float, float, float, float]:
     """Total-energy control: (throttle [0, 1], new integral [m], gamma_cmd, theta_cmd [rad]).
 
     After Lambregts's total energy control system as ArduPilot's AP_TECS and PX4's TECS fly it
     (our own statement of it): height and speed errors become rate demands, hdot_dem = k_h (h_cmd
-    - h) within the flight-path limit (+-gamma_limit V) and Vdot_dem = k_V (V_cmd - V) within
+    - h) within the flight-path limits (-descent_limit V, +gamma_limit V) and Vdot_dem = k_V (V_cmd - V) within
     +-tecs_vdot_limit; the throttle flies the specific total energy rate (energy_rates), fed
     forward by tecs_thr_ff (throttle per m/s of it: g / (V X_throttle) of the linearisation) plus
     PI on its error with the conditional anti-windup of _pi_channel; the pitch flies the energy
     balance rate, its demand fed forward and its error damped by tecs_seb_kp, as a flight-path
-    command (balance rate / V, within +-gamma_limit) over the vane's alpha (theta_cmd = alpha +
+    command (balance rate / V, within the same limits) over the vane's alpha (theta_cmd = alpha +
     gamma_cmd, as longitudinal_guidance). Where the throttle saturates the pitch still shares the
     energy between height and speed. h [m] up, hdot [m/s], V [m/s] airspeed, Vdot [m/s^2]."""
     v = YAW_REF_MIN_AIRSPEED_MPS if v_mps < YAW_REF_MIN_AIRSPEED_MPS else v_mps
-    climb = gamma_limit_rad * v
-    hdot_dem = _clamp(gains.tecs_h_gain_1ps * (h_cmd_m - h_m), -climb, climb)
+    hdot_dem = _clamp(gains.tecs_h_gain_1ps * (h_cmd_m - h_m), -descent_limit_rad * v, gamma_limit_rad * v)
     lim = gains.tecs_vdot_limit_mps2
     vdot_dem = _clamp(gains.tecs_v_gain_1ps * (v_cmd_mps - v_mps), -lim, lim)
     ste_dem, seb_dem = energy_rates(hdot_dem, v, vdot_dem, g_mps2)
@@ -219,7 +219,7 @@ def tecs_step(h_m: float, h_cmd_m: float, hdot_mps: float, v_mps: float, v_cmd_m
     thr, integ = _pi_channel(ste_dem - ste, integ_m, gains.tecs_thr_kp_per_mps, gains.tecs_thr_ki_per_m,
                              gains.tecs_thr_ff_per_mps * ste_dem, 1.0, trim_throttle_norm, 0.0, 1.0,
                              gains.tecs_int_limit_m, dt_s, math.inf)
-    gamma_cmd = _clamp((seb_dem + gains.tecs_seb_kp * (seb_dem - seb)) / v, -gamma_limit_rad, gamma_limit_rad)
+    gamma_cmd = _clamp((seb_dem + gains.tecs_seb_kp * (seb_dem - seb)) / v, -descent_limit_rad, gamma_limit_rad)
     return thr, integ, gamma_cmd, alpha_rad + gamma_cmd
 
 

@@ -27,7 +27,15 @@ class GuidanceParams:
     gamma_limit_rad: |gamma_cmd| limit [rad] (0..0.35). 0.25 rad (14 deg): gamma_cmd is flown
       relative to the air (theta_cmd = alpha + gamma_cmd), so holding height in a vertical gust
       w needs |gamma| = w / V: 13 deg for a 2-sigma moderate-turbulence updraft (3 m/s at 13 m/s);
-      with 0.15 rad the height error reached 36 m in moderate turbulence (19 m with 0.25).
+      with 0.15 rad the height error reached 36 m in moderate turbulence (19 m with 0.25). It
+      limits the climb: beyond ~0.3 rad at 13 m/s the airframe's full-throttle climb rate runs out
+      and the command only bleeds speed.
+    descent_limit_rad: -gamma_cmd limit [rad] (0..0.52), the descent side of gamma_limit_rad,
+      as ArduPilot's TECS_SINK_MAX beside TECS_CLMB_MAX. A descent is not limited by the energy
+      the motor has but by overspeed, so it may be steeper than the climb: 0.35 rad (20 deg, 4.5
+      m/s of sink at 13 m/s) holds height in a 5 m/s moderate-turbulence updraft, where a
+      symmetric 0.25 rad let it climb 9.7 m at idle throttle (and a symmetric 0.35 rad, climbing
+      as steeply, bled speed into the low-speed protection in the downdrafts).
     bank_limit_rad: |phi_cmd| limit [rad] (0..1.05). 40 deg: a wind-blind R = 60 m corner flown
       at 18 m/s ground speed (5 m/s tailwind) needs 29 deg steady, and turbulence and the roll-in
       need the rest (35 deg saturated there, 5 % of the flight); a steady 45 deg bank on JSBSim
@@ -55,6 +63,7 @@ class GuidanceParams:
 
     k_gamma_radpm: float = 0.05
     gamma_limit_rad: float = 0.25
+    descent_limit_rad: float = 0.35
     bank_limit_rad: float = math.radians(40.0)
     g_mps2: float = 9.80665
     min_groundspeed_mps: float = 3.0
@@ -170,13 +179,14 @@ def longitudinal_guidance(alt_m: float, alt_cmd_m: float, alpha_rad: float,
                           params: GuidanceParams) -> tuple[float, float]:
     """Flight-path and pitch commands (gamma_cmd, theta_cmd) [rad] holding the target height.
 
-    Thesis eq 2.1: gamma_cmd = -k_gamma (h - h_cmd), limited to +-gamma_limit_rad. The pitch
+    Thesis eq 2.1: gamma_cmd = -k_gamma (h - h_cmd), limited to [-descent_limit_rad,
+    gamma_limit_rad] (the thesis's limit is symmetric: set the two equal to fly it). The pitch
     command replaces eq 2.7 (theta_cmd = theta - (alpha + gamma_cmd), which is not a pitch
     attitude): with theta = alpha + gamma (wings level), theta_cmd = alpha + gamma_cmd.
     alt_m, alt_cmd_m [m] positive up; alpha_rad [rad] (vane)."""
     g = -params.k_gamma_radpm * (alt_m - alt_cmd_m)
-    lim = params.gamma_limit_rad
-    g = lim if g > lim else (-lim if g < -lim else g)
+    up, down = params.gamma_limit_rad, params.descent_limit_rad
+    g = up if g > up else (-down if g < -down else g)
     return g, alpha_rad + g
 
 

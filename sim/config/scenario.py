@@ -294,7 +294,8 @@ class BandSpec(_Strict):
 _GAIN_BOUNDS = {
     # guidance (gnc.guidance.GuidanceParams)
     "k_gamma_radpm": (0.0, True, 1.0, "1 rad/m would command the gamma limit for 0.25 m of height error"),
-    "gamma_limit_deg": (0.0, True, 30.0, "a small UAV's climb or descent beyond 30 deg stalls or overspeeds it"),
+    "gamma_limit_deg": (0.0, True, 30.0, "a small UAV's climb beyond 30 deg stalls it"),
+    "descent_limit_deg": (0.0, True, 30.0, "a small UAV's descent beyond 30 deg overspeeds it"),
     "bank_limit_deg": (0.0, True, 60.0, "a steady 60 deg bank is 2 g, the airframe's structural limit"),
     "g_mps2": (9.7, False, 9.9, "gravity at the Earth's surface is 9.78-9.83 m/s^2"),
     "min_groundspeed_mps": (0.0, True, 20.0, "a floor for the L1 law's ground velocity, below cruise speed"),

@@ -261,8 +261,10 @@ def test_pitch_loop_flies_the_turns_pitch_rate_and_elevator():
     assert level.elevator_rad == pytest.approx(TRIM.elevator_rad + GAINS.pitch_kd_s * 0.1, abs=1e-15)
 
 
-def _tecs(h=100.0, h_cmd=100.0, hdot=0.0, v=13.0, v_cmd=13.0, vdot=0.0, alpha=0.05, integ=0.0, gains=GAINS):
-    return ap.tecs_step(h, h_cmd, hdot, v, v_cmd, vdot, alpha, integ, gains, TRIM.throttle_norm, 0.25, 9.80665, DT)
+def _tecs(h=100.0, h_cmd=100.0, hdot=0.0, v=13.0, v_cmd=13.0, vdot=0.0, alpha=0.05, integ=0.0, gains=GAINS,
+          climb=0.25, descent=0.35):
+    return ap.tecs_step(h, h_cmd, hdot, v, v_cmd, vdot, alpha, integ, gains, TRIM.throttle_norm, climb, descent,
+                        9.80665, DT)
 
 
 def test_tecs_trades_and_adds_energy_with_the_right_signs():
@@ -290,8 +292,10 @@ def test_tecs_limits_and_anti_windup():
     assert gamma == 0.25 and thr == 1.0 and i == 0.0  # saturated: the integral is held
     _, i, _, _ = _tecs(hdot=-0.1, integ=0.5)
     assert i == pytest.approx(0.5 + 0.1 * DT)
-    thr, _, _, _ = _tecs(h=400.0)
-    assert thr == 0.0
+    thr, _, gamma, _ = _tecs(h=400.0)
+    assert thr == 0.0 and gamma == -0.35  # the descent limit, steeper than the climb's
+    _, _, gamma, _ = _tecs(h=400.0, descent=0.25)
+    assert gamma == -0.25
     assert ap.airspeed_rate(9.80665 * math.sin(0.05), -9.80665 * math.cos(0.05), 0.05, 0.0, 13.0, 9.80665) == \
         pytest.approx(0.0, abs=1e-12)  # level trim at alpha = theta: no acceleration
     assert ap.airspeed_rate(0.0, -9.80665, 0.0, -1.3, 13.0, 9.80665) == pytest.approx(0.980665)  # a 0.1 rad dive

@@ -194,8 +194,12 @@ def test_longitudinal_guidance_climbs_below_target_and_limits():
     assert 0.0 < g < P.gamma_limit_rad and g == pytest.approx(P.k_gamma_radpm * 2.0)
     # and the pitch command is alpha + gamma (corrected eq 2.7)
     assert th == pytest.approx(0.05 + g)
-    # far above: limited descent
-    assert gd.longitudinal_guidance(400.0, 100.0, 0.05, P)[0] == pytest.approx(-P.gamma_limit_rad)
+    # far above: the descent limit, which may differ from the climb's; far below: the climb limit
+    assert P.descent_limit_rad != P.gamma_limit_rad
+    assert gd.longitudinal_guidance(400.0, 100.0, 0.05, P)[0] == -P.descent_limit_rad
+    assert gd.longitudinal_guidance(-200.0, 100.0, 0.05, P)[0] == P.gamma_limit_rad
+    thesis = gd.GuidanceParams(descent_limit_rad=P.gamma_limit_rad)  # the thesis's symmetric limit
+    assert gd.longitudinal_guidance(400.0, 100.0, 0.05, thesis)[0] == -P.gamma_limit_rad
     assert gd.longitudinal_guidance(100.0, 100.0, 0.0, P)[0] == 0.0
 
 

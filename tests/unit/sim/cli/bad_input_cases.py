@@ -193,6 +193,7 @@ SCENARIO = [
     ("guidance-bank-limit", add("guidance: {bank_limit_deg: 80}\n"), L + r"guidance.bank_limit_deg: must be in \(0, 60\]: a steady 60 deg bank is 2 g.*\(got 80\)"),
     ("guidance-bank-zero", add("guidance: {bank_limit_deg: 0}\n"), L + r"guidance.bank_limit_deg: must be in \(0, 60\].*"),
     ("guidance-gamma", add("guidance: {gamma_limit_deg: 45}\n"), L + r"guidance.gamma_limit_deg: must be in \(0, 30\].*"),
+    ("guidance-descent", add("guidance: {descent_limit_deg: -20}\n"), L + r"guidance.descent_limit_deg: must be in \(0, 30\]: a small UAV's descent.*\(got -20\)"),
     ("guidance-k-gamma", add("guidance: {k_gamma_radpm: 5000}\n"), L + r"guidance.k_gamma_radpm: must be in \(0, 1\].*"),
     ("guidance-gravity", add("guidance: {g_mps2: 1.6}\n"), L + r"guidance.g_mps2: must be in \[9.7, 9.9\]: gravity.*"),
     ("guidance-damping", add("guidance: {loiter_damping: 9000}\n"), L + r"guidance.loiter_damping: must be in \[0.1, 2\].*"),

@@ -15,7 +15,9 @@ Issue 16: the same wind table with the altitude error after capture (|h - target
 and issue 16's targets (moderate turbulence too: |h err| <= 8 m, XTE RMS <= 3 m, max <= 8 m, no
 zone, goal); "nav err RMS" is the navigation estimate's horizontal error from the truth (the GPS's
 2.5 m CEP Gauss-Markov error, 60 s correlation): the XTE columns are the truth's, so a seed whose
-GPS error alone is above 3 m RMS misses the XTE target whatever the autopilot does; plus 16
+GPS error alone is above 3 m RMS misses the XTE target whatever the autopilot does ("FCC XTE
+RMS" is the cross-track error against the FCC's own estimate, what the autopilot controls, and the
+summary counts the flights that hold every target but the truth's XTE RMS); plus 16
 seeded random maps (planner.map.random_map, 6 zones; wind direction drawn per map) in moderate
 turbulence (--random-maps N); the turns table: mission 1's turn rate against g tan(phi)/V and
 mission 3's radius error RMS, on both plants (--only turns).
@@ -78,6 +80,11 @@ def _wind_metrics(r) -> dict:
     # the navigation estimate's horizontal error: the FCC can follow the path only as well as it knows where it is
     nav_err_m = np.hypot(tr["nav_pos_n_m"] - tr["pos_n_m"], tr["nav_pos_e_m"] - tr["pos_e_m"])
     m["nav_err_rms_m"] = float(np.sqrt(np.mean(nav_err_m ** 2)))
+    # the cross-track error as the FCC sees it (against its own navigation estimate): what the
+    # guidance and autopilot control, apart from the sensor's error
+    on_path = tr["segment_index"] >= 0
+    fcc_xte = tr["xte_m"][on_path]
+    m["fcc_xte_rms_m"] = float(np.sqrt(np.nanmean(fcc_xte ** 2))) if on_path.any() else None
     return m
 
 
@@ -177,27 +184,38 @@ def _held(m: dict) -> bool:
                 and m["alt_err_max_m"] <= 8.0)
 
 
+def _held_but_xte_rms(m: dict) -> bool:
+    """Issue 16's targets with the truth's XTE RMS left out: what holds where the GPS's error alone
+    is above the 3 m RMS target (the XTE max, altitude, zones and goal still count)."""
+    return _held({**m, "xte_rms_m": 0.0}) if m["xte_rms_m"] is not None else False
+
+
 def _row_and_tally(label: str, t: str, m: dict, worst: dict) -> str:
     held = _held(m)
-    w = worst.setdefault(t, [0.0, 0.0, 0.0, 0, 0])
+    w = worst.setdefault(t, [0.0, 0.0, 0.0, 0, 0, 0.0, 0])
     w[0] = max(w[0], m["xte_rms_m"] or math.inf)
     w[1] = max(w[1], m["xte_max_m"] or math.inf)
     w[2] = max(w[2], m["alt_err_max_m"] if m["alt_err_max_m"] is not None else math.inf)
     w[3] += held
     w[4] += 1
+    w[5] = max(w[5], m["fcc_xte_rms_m"] if m["fcc_xte_rms_m"] is not None else math.inf)
+    w[6] += _held_but_xte_rms(m)
     return (f"| {label} | {t} | {_f(m['xte_rms_m'])} | {_f(m['xte_max_m'])} | {_f(m['xte_max_after_10s_m'])} | "
-            f"{_f(m['alt_err_max_m'], '.1f')} | {_f(m['nav_err_rms_m'])} | {_f(m['min_clearance_m'], '.1f')} | "
+            f"{_f(m['alt_err_max_m'], '.1f')} | {_f(m['nav_err_rms_m'])} | {_f(m['fcc_xte_rms_m'])} | "
+            f"{_f(m['min_clearance_m'], '.1f')} | "
             f"{'yes' if m['reached_goal'] else 'no'} | {m['status']} | {'held' if held else 'MISSED'} |")
 
 
 _HEADER = ("| map / from deg / seed | turbulence | XTE RMS m | XTE max m | max t>=10 s m | alt err max m | "
-           "nav err RMS m | min clearance m | goal | status | target |\n|---|---|---|---|---|---|---|---|---|---|---|")
+           "nav err RMS m | FCC XTE RMS m | min clearance m | goal | status | target |\n"
+           "|---|---|---|---|---|---|---|---|---|---|---|---|")
 
 
 def _summary(worst: dict) -> None:
-    for t, (r, x, a, n_ok, n) in worst.items():
+    for t, (r, x, a, n_ok, n, fr, n_ok_but_rms) in worst.items():
         print(f"{t}: worst XTE RMS {r:.2f} m, worst max {x:.2f} m, worst alt err {a:.1f} m, "
-              f"targets held in {n_ok}/{n} runs")
+              f"targets held in {n_ok}/{n} runs; worst FCC XTE RMS {fr:.2f} m, "
+              f"all but the truth's XTE RMS held in {n_ok_but_rms}/{n}")
 
 
 def wind_table(seeds, workers: int, extra: dict) -> bool:

@@ -9,6 +9,8 @@ uncompiled laws here call each other uncompiled, all the way down (math.hypot in
 
 from __future__ import annotations
 
+import hashlib
+from pathlib import Path
 from types import FunctionType, SimpleNamespace
 
 try:
@@ -23,6 +25,29 @@ else:
 AVAILABLE = njit is not None
 
 
+def sources_digest(paths) -> str:
+    """A digest of the contents of the files `paths` (any order, repeats ignored)."""
+    h = hashlib.sha256()
+    for path in sorted({str(Path(p).resolve()) for p in paths}):
+        h.update(Path(path).read_bytes())
+    return h.hexdigest()
+
+
+def depends_on(kernel, paths) -> None:
+    """Make a cached kernel's machine code stale when any file of `paths` changes, not only its own.
+
+    numba's on-disk cache is checked against the stamp (mtime, size) of the file that defines the
+    kernel alone, while a kernel that calls compiled code of other files carries that code in its
+    cached machine code: edit a law in autopilot.py and the FCC step cached beside fcc.py would
+    still fly the old one. This adds the digest of `paths` to the stamp the cache is checked
+    against (and saved with). Call it before the kernel's first call. Without numba's cache (no
+    numba, NUMBA_DISABLE_JIT, a numba whose cache lacks these attributes) it does nothing."""
+    cache_file = getattr(getattr(kernel, "_cache", None), "_cache_file", None)
+    stamp = getattr(cache_file, "_source_stamp", None)
+    if stamp is not None:
+        cache_file._source_stamp = (stamp, sources_digest(paths))
+
+
 def compile_laws(module_globals: dict, names: tuple[str, ...], *imported: SimpleNamespace,
                  subset: dict | None = None) -> SimpleNamespace | None:
     """The functions `names` of a module compiled, as a namespace (None without numba).
@@ -31,9 +56,13 @@ def compile_laws(module_globals: dict, names: tuple[str, ...], *imported: Simple
     names, and the names the module imported from `imported` (other modules' compiled laws), are
     the compiled forms; so a compiled law calls only compiled laws. subset: globals replaced by
     their spelling in the numba subset (a function numba lacks, by one it has that gives the same
-    bits). Compilation is lazy (first call) and cached beside the source file."""
+    bits). Compilation is lazy (first call) and cached beside the source file, stale when that file
+    or a file of `imported`'s laws changes (depends_on); the namespace's `law_sources` lists them."""
     if njit is None:
         return None
+    sources = {module_globals["__file__"]}
+    for laws in imported:
+        sources.update(laws.law_sources)
     scope = dict(module_globals)
     scope.update(subset or {})
     for laws in imported:
@@ -46,4 +75,6 @@ def compile_laws(module_globals: dict, names: tuple[str, ...], *imported: Simple
         copy = FunctionType(fn.__code__, scope, fn.__name__, fn.__defaults__, fn.__closure__)
         copy.__qualname__ = fn.__qualname__
         scope[name] = out[name] = njit(cache=True, nogil=True)(copy)
-    return SimpleNamespace(**out)
+        if imported:
+            depends_on(out[name], sources)
+    return SimpleNamespace(**out, law_sources=tuple(sorted(sources)))

@@ -42,6 +42,7 @@ import numpy as np
 from skyscout.gnc import fcc
 from skyscout.gnc.fcc import CONSTANTS_DTYPE, SEG_DTYPE, TAPE_CAPACITY, FccMemory
 from skyscout.gnc.guidance import TAPE_ENTRY, TAPE_HEAD
+from skyscout.gnc.jit import depends_on
 from skyscout.gnc.state import AircraftState, SurfaceCmd, frozen_maker
 from skyscout.planner.map import Inflated
 from skyscout.sim.core.plant import (
@@ -284,6 +285,11 @@ def _suspects(rows, truth, cmd, floor_m, envelope, flag):
             bad = True
         flag[i] = bad
 
+
+if fcc.LAWS is not None:  # these kernels carry the compiled laws they call: stale when those files change
+    for _kernel in (_fcc_laws, _air, _sense, _record, _truth_as_nav, _screen_rows, _suspects):
+        depends_on(_kernel, {*fcc.LAWS.law_sources, *wind_law.LAWS.law_sources, *sensor_law.LAWS.law_sources,
+                             stall_speed_mps.__code__.co_filename})
 
 _WARM = False
 

@@ -229,12 +229,18 @@ def low_pass(y_prev: float, x: float, tau_s: float, dt_s: float) -> float:
     return y_prev + (x - y_prev) * (dt_s / (tau_s + dt_s))
 
 
-def airspeed_rate(ax_mps2: float, az_mps2: float, alpha_rad: float, hdot_mps: float, v_mps: float,
+def airspeed_rate(ax_mps2: float, az_mps2: float, alpha_rad: float, theta_rad: float, phi_rad: float,
                   g_mps2: float) -> float:
-    """dV/dt [m/s^2] from the accelerometer: the specific force along the air velocity (body x
-    and z at alpha, wings-level approximation) less gravity's component g hdot / V."""
-    v = YAW_REF_MIN_AIRSPEED_MPS if v_mps < YAW_REF_MIN_AIRSPEED_MPS else v_mps
-    return ax_mps2 * math.cos(alpha_rad) + az_mps2 * math.sin(alpha_rad) - g_mps2 * hdot_mps / v
+    """dV/dt [m/s^2] from the accelerometer: the specific force (body x and z [m/s^2]) and gravity,
+    both along the air velocity (body x and z at alpha, sideslip neglected). Gravity's component
+    is -g sin(gamma_a), gamma_a the air-relative flight path from the attitude and the vane:
+    sin(gamma_a) = sin(theta) cos(alpha) - cos(theta) cos(phi) sin(alpha). Not from the inertial
+    climb rate (g hdot / V): that reads a vertical gust as an acceleration (holding height in a
+    3.6 m/s downdraft at 13 m/s, +2.7 m/s^2 of airspeed rate that is not there), and the
+    total-energy law then cut the throttle in downdrafts and opened it in updrafts."""
+    ca, sa = math.cos(alpha_rad), math.sin(alpha_rad)
+    sin_gamma_a = math.sin(theta_rad) * ca - math.cos(theta_rad) * math.cos(phi_rad) * sa
+    return ax_mps2 * ca + az_mps2 * sa - g_mps2 * sin_gamma_a
 
 
 def coordinated_yaw_rate(phi_rad: float, airspeed_mps: float, g_mps2: float) -> float:

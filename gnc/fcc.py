@@ -323,7 +323,7 @@ def step_laws(mode, pn, pe, pd, vn, ve, vd, phi, theta, psi, p, q, r, airspeed, 
         accel = a + ff
         roll_cmd = bank_from_accel(accel, k)
     if k.longitudinal_tecs:  # total energy: si holds the throttle's integral of the energy-rate error [m]
-        vdot_f = low_pass(vdot_f, airspeed_rate(ax, az, alpha, -vd, airspeed, k.g_mps2), k.tecs_vdot_tau_s, dt_s)
+        vdot_f = low_pass(vdot_f, airspeed_rate(ax, az, alpha, theta, phi, k.g_mps2), k.tecs_vdot_tau_s, dt_s)
         thr, si, gamma_cmd, theta_cmd = tecs_step(-pd, k.target_height_m, -vd, airspeed, k.cruise_vel_mps, vdot_f,
                                                   alpha, si, k, k.trim_throttle_norm, k.gamma_limit_rad,
                                                   k.descent_limit_rad, k.g_mps2, dt_s)

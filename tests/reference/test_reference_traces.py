@@ -43,21 +43,21 @@ def test_trace_stays_within_its_band_of_the_pinned_reference(case):
 
 
 def test_bands_are_tight_enough_to_catch_a_behaviour_change():
-    """The bands stay far below what a gain change moves (metres and degrees): 5 mm of position and
-    1e-3 rad of attitude over the 30 s flights. In turbulence a 1-ulp start difference can take a
-    clamp or anti-windup branch one step earlier, and the drift after it is the band's (2 mm of
-    height at 30 s in map1_jsbsim_light_wind since the descent limit)."""
+    """The bands stay far below what a real change moves: 1 mm of position and 1e-4 rad of attitude
+    over the 30 s flights (a gain change moves them by metres and degrees). A 1-ulp start
+    difference that takes a clamp or anti-windup branch a step earlier can widen a band past
+    these (a trial pin of map1_jsbsim_light_wind reached 2 mm): find that branch before loosening."""
     for name in IDS:
         band = _load(HERE / f"{name}.band.csv")
         cols = {c: band[:, k] for k, c in enumerate(regen.CHANNELS)}
-        assert max(cols["pos_n_m"].max(), cols["pos_e_m"].max(), cols["alt_m"].max()) < 5e-3, name
-        assert max(cols["roll_rad"].max(), cols["pitch_rad"].max(), cols["heading_rad"].max()) < 1e-3, name
+        assert max(cols["pos_n_m"].max(), cols["pos_e_m"].max(), cols["alt_m"].max()) < 1e-3, name
+        assert max(cols["roll_rad"].max(), cols["pitch_rad"].max(), cols["heading_rad"].max()) < 1e-4, name
 
 
 @pytest.mark.jsbsim
 def test_a_small_behaviour_change_leaves_the_band():
     """The band catches a small real change: the light-wind flight with the descent limited as the
-    climb (14.3 deg, the limit before descent_limit_deg: the flight descends beyond it for 0.26 s)
+    climb (14.3 deg, the limit before descent_limit_deg: the flight descends beyond it for 0.04 s)
     leaves it."""
     name, scenario, plant, overrides = regen.CASES[0]
     ref, band = _load(HERE / f"{name}.csv"), _load(HERE / f"{name}.band.csv")

@@ -296,9 +296,26 @@ def test_tecs_limits_and_anti_windup():
     assert thr == 0.0 and gamma == -0.35  # the descent limit, steeper than the climb's
     _, _, gamma, _ = _tecs(h=400.0, descent=0.25)
     assert gamma == -0.25
-    assert ap.airspeed_rate(9.80665 * math.sin(0.05), -9.80665 * math.cos(0.05), 0.05, 0.0, 13.0, 9.80665) == \
+    assert ap.airspeed_rate(9.80665 * math.sin(0.05), -9.80665 * math.cos(0.05), 0.05, 0.05, 0.0, 9.80665) == \
         pytest.approx(0.0, abs=1e-12)  # level trim at alpha = theta: no acceleration
-    assert ap.airspeed_rate(0.0, -9.80665, 0.0, -1.3, 13.0, 9.80665) == pytest.approx(0.980665)  # a 0.1 rad dive
+    # a 0.1 rad dive with the accelerometer reading 1 g along body z: gravity along the path
+    assert ap.airspeed_rate(0.0, -9.80665, 0.0, -0.1, 0.0, 9.80665) == pytest.approx(9.80665 * math.sin(0.1))
+
+
+def test_airspeed_rate_is_the_acceleration_along_the_air_velocity_in_any_attitude():
+    """GIVEN seeded random attitudes (bank, pitch), vane alphas and accelerations a along the air
+    velocity (sideslip 0) WHEN the accelerometer reads the specific force a u - g (body axes) THEN
+    the airspeed rate is a, whatever the flight path. The attitude, not the climb rate, carries
+    gravity: the same aircraft holding height in a downdraft (climbing through the air) reads 0."""
+    g = 9.80665
+    rng = np.random.default_rng(16)
+    for _ in range(200):
+        phi, theta, alpha = rng.uniform(-1.0, 1.0), rng.uniform(-0.6, 0.6), rng.uniform(-0.1, 0.25)
+        a = rng.uniform(-3.0, 3.0)
+        g_body = g * np.array([-math.sin(theta), math.sin(phi) * math.cos(theta), math.cos(phi) * math.cos(theta)])
+        u_air = np.array([math.cos(alpha), 0.0, math.sin(alpha)])
+        fx, _, fz = a * u_air - g_body
+        assert ap.airspeed_rate(fx, fz, alpha, theta, phi, g) == pytest.approx(a, abs=1e-9)
 
 
 def test_longitudinal_law_is_a_checked_scenario_choice():

@@ -129,8 +129,8 @@ def _case(case):
         gains = AutopilotGains(aileron_limit_rad=0.02, elevator_limit_rad=0.01, rudder_limit_rad=0.001,
                                speed_int_limit_m=0.5, pitch_int_limit_rad_s=0.01, bank_int_limit_rad_s=0.01,
                                bank_int_band_rad=0.5)
-        params = GuidanceParams(bank_limit_rad=0.2, gamma_limit_rad=0.02, turn_adapt_limit=0.01,
-                                turn_adapt_band_m=100.0)
+        params = GuidanceParams(bank_limit_rad=0.2, gamma_limit_rad=0.02, descent_limit_rad=0.03,
+                                turn_adapt_limit=0.01, turn_adapt_band_m=100.0)
     elif case == "groundspeed":
         gains = AutopilotGains(speed_on_groundspeed=True)
         kw = dict(wind_ne_mps=(9.0, 9.0))  # ground speed far from the air speed
@@ -155,8 +155,8 @@ def _case(case):
         gains = AutopilotGains(aileron_limit_rad=0.02, elevator_limit_rad=0.01, rudder_limit_rad=0.001,
                                speed_int_limit_m=0.5, pitch_int_limit_rad_s=0.01, bank_int_limit_rad_s=0.01,
                                bank_int_band_rad=0.5)
-        params = GuidanceParams(bank_limit_rad=0.2, gamma_limit_rad=0.02, turn_adapt_limit=0.01,
-                                turn_adapt_band_m=100.0)
+        params = GuidanceParams(bank_limit_rad=0.2, gamma_limit_rad=0.02, descent_limit_rad=0.03,
+                                turn_adapt_limit=0.01, turn_adapt_band_m=100.0)
     elif case == "groundspeed":
         gains = AutopilotGains(speed_on_groundspeed=True)
         kw = dict(wind_ne_mps=(9.0, 9.0))  # ground speed far from the air speed
@@ -226,6 +226,7 @@ def test_compiled_step_laws_equal_the_uncompiled_ones_on_random_inputs(mode):
     """fcc.step_laws compiled (through the hypot tape) against the same source uncompiled on seeded
     random states around the plan and a loiter circle, with random gains and parameters: every
     value bit for bit, and the compiled call flies all of them (finite inputs, R >= L/2)."""
+    fcc.warm_up()  # _fly_compiled calls the entry point warm_up keeps (whatever test ran first)
     rng = np.random.default_rng(11)
     plan = guidance.compile_path(_plan())
     circle = (guidance.make_circle((20.0, -40.0), -70.0),)
@@ -309,7 +310,7 @@ def test_commands_stay_within_their_limits_over_a_flight():
             assert cmd == TRIM
             continue
         assert abs(out.roll_cmd_rad) <= params.bank_limit_rad
-        assert abs(out.gamma_cmd_rad) <= params.gamma_limit_rad
+        assert -params.descent_limit_rad <= out.gamma_cmd_rad <= params.gamma_limit_rad
         assert abs(cmd.aileron_rad) <= gains.aileron_limit_rad
         assert abs(cmd.elevator_rad) <= gains.elevator_limit_rad
         assert abs(cmd.rudder_rad) <= gains.rudder_limit_rad

@@ -33,9 +33,10 @@ class GuidanceParams:
     descent_limit_rad: -gamma_cmd limit [rad] (0..0.52), the descent side of gamma_limit_rad,
       as ArduPilot's TECS_SINK_MAX beside TECS_CLMB_MAX. A descent is not limited by the energy
       the motor has but by overspeed, so it may be steeper than the climb: 0.35 rad (20 deg, 4.5
-      m/s of sink at 13 m/s) holds height in a 5 m/s moderate-turbulence updraft, where a
-      symmetric 0.25 rad let it climb 9.7 m at idle throttle (and a symmetric 0.35 rad, climbing
-      as steeply, bled speed into the low-speed protection in the downdrafts).
+      m/s of sink at 13 m/s) holds height in a 5 m/s moderate-turbulence updraft. Measured on
+      JSBSim in moderate turbulence (benchmarks/wind_flights.py, seeds 0-3): worst height error
+      5.7 m, against 8.7-10.4 m with the descent limited as the climb (a symmetric 0.35 rad,
+      climbing as steeply, bled speed into the low-speed protection in the downdrafts).
     bank_limit_rad: |phi_cmd| limit [rad] (0..1.05). 40 deg: a wind-blind R = 60 m corner flown
       at 18 m/s ground speed (5 m/s tailwind) needs 29 deg steady, and turbulence and the roll-in
       need the rest (35 deg saturated there, 5 % of the flight); a steady 45 deg bank on JSBSim

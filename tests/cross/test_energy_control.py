@@ -41,3 +41,31 @@ def test_energy_control_holds_speed_and_height_in_a_steady_turn(plant):
     thr = tr["throttle_norm"][m]
     assert np.mean((thr <= 0.0) | (thr >= 1.0)) <= 0.02
     assert np.std(np.diff(thr)) <= 0.01  # step to step: a bang-bang throttle moves ~0.5 a step
+
+
+LINE = Path(__file__).resolve().parents[2] / "scenarios" / "mission2-line-heading0.yaml"
+
+
+@pytest.mark.parametrize("plant, alt_band_m", [("jsbsim", 3.5), ("linear", 2.5)])
+def test_energy_control_opens_the_throttle_in_a_downdraft_and_closes_it_in_an_updraft(plant, alt_band_m):
+    """GIVEN level flight on a line (calm, ideal sensors) WHEN a 1-cos vertical gust of 4 m/s peak
+    over 100 m of air path passes at t = 30 s THEN in the downdraft the throttle reaches full and
+    the height stays within the band (3.5 m JSBSim, 2.5 m surrogate), and in the updraft the
+    throttle closes and the height stays within 3.5 m. The airspeed rate read with gravity from
+    the inertial climb rate instead of the attitude (the law before) saw the downdraft as an
+    acceleration: the throttle peaked at 0.92 / 0.83 and the height fell 4.1 / 3.2 m."""
+    for vertical_mps in (-4.0, 4.0):
+        sc = load_scenario(LINE).with_overrides({"duration_s": 60.0, "wind": {"gusts": [
+            {"start_s": 30.0, "length_m": 100.0, "amplitude_mps": 0.0, "vertical_mps": vertical_mps}]}})
+        r = fly_scenario(sc, plant=plant)
+        assert r.metrics["status"] == "ok"
+        tr = r.trajectory
+        t = tr["t_s"]
+        gust, after = (t >= 30.0) & (t < 40.0), t >= 30.0
+        assert np.max(np.abs(tr["wind_d_mps"][gust])) == pytest.approx(4.0, abs=0.01)
+        err_m = np.max(np.abs(tr["alt_m"][after] - tr["alt_cmd_m"][after]))
+        thr = tr["throttle_norm"][gust]
+        if vertical_mps < 0.0:
+            assert thr.max() >= 0.99 and err_m <= alt_band_m, (thr.max(), err_m)
+        else:
+            assert thr.min() == 0.0 and err_m <= 3.5, (thr.min(), err_m)

@@ -33,19 +33,20 @@ def sources_digest(paths) -> str:
     return h.hexdigest()
 
 
-def depends_on(kernel, paths) -> None:
-    """Make a cached kernel's machine code stale when any file of `paths` changes, not only its own.
+def depends_on(kernel, digest: str) -> None:
+    """Make a cached kernel's machine code stale when any file of a sources_digest changes, not
+    only its own (take the digest once for the kernels that share the files).
 
     numba's on-disk cache is checked against the stamp (mtime, size) of the file that defines the
     kernel alone, while a kernel that calls compiled code of other files carries that code in its
     cached machine code: edit a law in autopilot.py and the FCC step cached beside fcc.py would
-    still fly the old one. This adds the digest of `paths` to the stamp the cache is checked
+    still fly the old one. This adds `digest` to the stamp the cache is checked
     against (and saved with). Call it before the kernel's first call. Without numba's cache (no
     numba, NUMBA_DISABLE_JIT, a numba whose cache lacks these attributes) it does nothing."""
     cache_file = getattr(getattr(kernel, "_cache", None), "_cache_file", None)
     stamp = getattr(cache_file, "_source_stamp", None)
     if stamp is not None:
-        cache_file._source_stamp = (stamp, sources_digest(paths))
+        cache_file._source_stamp = (stamp, digest)
 
 
 def compile_laws(module_globals: dict, names: tuple[str, ...], *imported: SimpleNamespace,
@@ -63,6 +64,7 @@ def compile_laws(module_globals: dict, names: tuple[str, ...], *imported: Simple
     sources = {module_globals["__file__"]}
     for laws in imported:
         sources.update(laws.law_sources)
+    digest = sources_digest(sources) if imported else None
     scope = dict(module_globals)
     scope.update(subset or {})
     for laws in imported:
@@ -75,6 +77,6 @@ def compile_laws(module_globals: dict, names: tuple[str, ...], *imported: Simple
         copy = FunctionType(fn.__code__, scope, fn.__name__, fn.__defaults__, fn.__closure__)
         copy.__qualname__ = fn.__qualname__
         scope[name] = out[name] = njit(cache=True, nogil=True)(copy)
-        if imported:
-            depends_on(out[name], sources)
+        if digest is not None:
+            depends_on(out[name], digest)
     return SimpleNamespace(**out, law_sources=tuple(sorted(sources)))

@@ -42,7 +42,7 @@ import numpy as np
 from skyscout.gnc import fcc
 from skyscout.gnc.fcc import CONSTANTS_DTYPE, SEG_DTYPE, TAPE_CAPACITY, FccMemory
 from skyscout.gnc.guidance import TAPE_ENTRY, TAPE_HEAD
-from skyscout.gnc.jit import depends_on
+from skyscout.gnc.jit import depends_on, sources_digest
 from skyscout.gnc.state import AircraftState, SurfaceCmd, frozen_maker
 from skyscout.planner.map import Inflated
 from skyscout.sim.core.plant import (
@@ -287,9 +287,10 @@ def _suspects(rows, truth, cmd, floor_m, envelope, flag):
 
 
 if fcc.LAWS is not None:  # these kernels carry the compiled laws they call: stale when those files change
+    _LAWS_DIGEST = sources_digest({*fcc.LAWS.law_sources, *wind_law.LAWS.law_sources, *sensor_law.LAWS.law_sources,
+                                   stall_speed_mps.__code__.co_filename})
     for _kernel in (_fcc_laws, _air, _sense, _record, _truth_as_nav, _screen_rows, _suspects):
-        depends_on(_kernel, {*fcc.LAWS.law_sources, *wind_law.LAWS.law_sources, *sensor_law.LAWS.law_sources,
-                             stall_speed_mps.__code__.co_filename})
+        depends_on(_kernel, _LAWS_DIGEST)
 
 _WARM = False
 

@@ -38,23 +38,25 @@ class AutopilotGains:
     The FCC flies the uplink's vel_kp, vel_ki and beta_gain as speed_kp_norm_per_mps,
     speed_ki_norm_per_m and beta_kp: gnc.missions.flown_gains is that one mapping.
     Longitudinal law: longitudinal "thesis" (eqs 2.1, 2.5-2.9: speed on throttle, height through
-    the flight-path command on pitch) or "tecs" (tecs_step: total energy on throttle, its balance
-    on pitch), the default: in moderate turbulence (5 m/s wind, mission 4, maps I and II x 8
-    directions, JSBSim, fcc sensors) it holds the altitude within 7.4 m in 16 of 16 flights, the
-    thesis's loops with the same pitch gains within 14.8 m and in none (README, "Longitudinal
-    control"). tecs_thr_ff_per_mps = g / (V X_throttle) of the JSBSim linearisation (X_throttle V
-    = 59-65 m^2/s^3 at 10-16 m/s: 0.16 throttle per m/s of energy rate). The airspeed rate is the
-    accelerometer's, low-passed with tecs_vdot_tau_s: unfiltered, the identified model's direct
-    throttle and elevator terms in V_dot close a loop of gain > 1 per 20 ms step. The feedback gains
-    (tecs_h_gain_1ps, tecs_seb_kp, tecs_v_gain_1ps, tecs_thr_kp_per_mps, tecs_vdot_tau_s) and the
-    pitch loop's pitch_kp 1.6 and pitch_kd_s 0.8 (the thesis's 0.8 and 0.06 leave its elevator
-    loop 14-34 deg of phase margin) are the search of benchmarks/autopilot_gains.py --search: the
-    loop sampled at 50 Hz with the accelerometer one step old, on the JSBSim linearisation at 10,
-    13 and 16 m/s and the identified model; of the sets with both laws stable and every elevator
-    and throttle loop at >= 45 deg phase and >= 6 dB gain margin (MIL-F-9490D), the largest height
-    gain, then the least pitch damping and gain. Elevator loop 54-101 deg at 3.2-17.2 rad/s on
-    JSBSim, 62 deg at 41.6 rad/s on the identified model; throttle loop 89-111 deg, >= 8.8 dB. The
-    model has no actuator or sensor lag beyond the 20 ms sample (JSBSim's servo is a rate limit).
+    the flight-path command on pitch) or "tecs" (tecs_step: total energy on throttle, its
+    balance on pitch), the default: in moderate turbulence (5 m/s wind, mission 4, maps I and II
+    x 8 directions, JSBSim, fcc sensors, seed 0) it holds the altitude within 5.6 m in 16 of 16
+    flights, the thesis's loops with the same pitch gains within 14.8 m in 6 (README,
+    "Autopilot: coordinated turns and the longitudinal law"). tecs_thr_ff_per_mps = g / (V
+    X_throttle) of the JSBSim linearisation (X_throttle V = 59-65 m^2/s^3 at 10-16 m/s: 0.16
+    throttle per m/s of energy rate). The airspeed rate is the accelerometer's (airspeed_rate),
+    low-passed with tecs_vdot_tau_s: unfiltered, the identified model's direct throttle and
+    elevator terms in V_dot close a loop of gain > 1 per 20 ms step. The feedback gains
+    (tecs_h_gain_1ps, tecs_seb_kp, tecs_v_gain_1ps, tecs_thr_kp_per_mps, tecs_vdot_tau_s) and
+    the pitch loop's pitch_kp 1.6 and pitch_kd_s 0.8 (the thesis's 0.8 and 0.06 leave its
+    elevator loop 14-34 deg of phase margin) are the search of benchmarks/autopilot_gains.py
+    --search: the loop sampled at 50 Hz with the accelerometer one step old, on the JSBSim
+    linearisation at 10, 13 and 16 m/s and the identified model; of the sets with both laws
+    stable and every elevator and throttle loop at >= 45 deg phase and >= 6 dB gain margin
+    (MIL-F-9490D), the largest height gain, then the least pitch damping and gain. Elevator loop
+    54-101 deg at 3.2-17.2 rad/s on JSBSim, 62 deg at 41.6 rad/s on the identified model;
+    throttle loop 89-111 deg, >= 8.8 dB. The model has no actuator or sensor lag beyond the 20
+    ms sample (JSBSim's servo is a rate limit).
     Limits: surfaces +-*_limit_rad about zero, throttle [0, 1]; |integral| of each error is held
     within *_int_limit (units of error x s), and an integral is frozen while its output saturates
     in the direction the error would push it (conditional integration). The bank integral also

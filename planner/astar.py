@@ -608,77 +608,30 @@ def _word_cost(pieces, roll_in: float, roll_out, params: PlannerParams, radius_m
 
 def shortcut(segs, start: Pose2D, goal, goal_heading, checker: _Checker, params: PlannerParams):
     """Replace chains of segments by a cheaper clear Dubins connection between their end poses.
-    Keeps G1 (the poses are exact) and every radius >= R_m.
-
-    From each pose: first the farthest chains (up to shortcut_tries of them, down to the goal),
-    then, if none was clear, chains growing from the next-but-one pose until two in a row fail
-    (the weaving of lattice arcs is local); the longest clear and cheaper one is taken."""
-    R, V, kphi = params.min_turn_radius_m, params.airspeed_mps, params.k_phi_m_per_rad
-    turn = _turn(params)
-    out = []
-    i, n = 0, len(segs)
-    while i < n:
-        if out:
-            p_i, h_i, r_in = out[-1].end_ne_m, out[-1].end_heading_rad, out[-1].roll_rad
-        else:
-            p_i, h_i, r_in = start.pos_ne_m, start.heading_rad, start.roll_rad
-        js = np.arange(n, i + 1, -1)  # replace segs[i:j], at least two of them
-        lb = {}
-        if len(js):
-            ends = np.array([segs[j - 1].end_ne_m for j in js])
-            ehead = np.array([segs[j - 1].end_heading_rad for j in js])
-            lbs = kernels.dubins_lengths_between(np.asarray(p_i, dtype=float), float(h_i), ends, ehead, R)
-            if goal_heading is None:
-                lbs[0] = kernels.point_lengths_lower_bound(np.asarray(p_i, dtype=float)[None], np.array([float(h_i)]),
-                                                           np.asarray(goal, dtype=float), R)[0]
-            lb = dict(zip(js.tolist(), lbs.tolist()))
-
-        def attempt(j):
-            """(tried, replacement segments or None) for the chain segs[i:j]."""
-            chain = segs[i:j]
-            r_out = segs[j].roll_rad if j < n else None
-            c_chain = path_cost(chain, r_in, kphi) + (kphi * abs(r_out - chain[-1].roll_rad)
-                                                      if r_out is not None else 0.0)
-            if lb[j] >= c_chain - 1e-6:
-                return False, None
-            pj = segs[j - 1].end_ne_m
-            hj = None if (j == n and goal_heading is None) else segs[j - 1].end_heading_rad
-            ncand, found, sign, ln = kernels.cheaper_clear_word(
-                float(p_i[0]), float(p_i[1]), float(h_i), float(r_in), _goal(pj, hj), r_out is not None,
-                0.0 if r_out is None else float(r_out), float(c_chain), turn, checker.lattice, checker.zones)
-            if not ncand:
-                return False, None
-            if not found:
-                return True, None
-            word = tuple((int(sg), float(L)) for sg, L in zip(sign, ln))
-            return True, _pieces_to_segments(p_i, h_i, word, R, V, end_ne_m=pj, end_heading=hj)
-
-        best = None
-        tries = 0
-        for j in js.tolist():
-            tried, rep = attempt(j)
-            tries += tried
-            if rep is not None:
-                best = (j, rep)
-                break
-            if tries >= params.shortcut_tries:
-                break
-        if best is None and len(js):
-            misses = 0
-            for j in range(i + 2, int(js[0]) + 1):
-                tried, rep = attempt(j)
-                if rep is not None:
-                    best, misses = (j, rep), 0
-                elif tried:
-                    misses += 1
-                    if misses >= 2:
-                        break
-        if best is not None:
-            out.extend(best[1])
-            i = best[0]
-        else:
-            out.append(segs[i])
-            i += 1
+    Keeps G1 (the poses are exact) and every radius >= R_m. Which chains: the compiled
+    planner.kernels.shortcut_plan (the order it tries them in is its docstring's); the segments of
+    each word are built here."""
+    if not segs:
+        return segs
+    R, V = params.min_turn_radius_m, params.airspeed_mps
+    n = len(segs)
+    ends = np.array([s.end_ne_m for s in segs], dtype=float).reshape(n, 2)
+    sp = kernels.shortcut_plan(
+        np.array([start.pos_ne_m[0], start.pos_ne_m[1], start.heading_rad, start.roll_rad], dtype=float),
+        ends, np.array([s.end_heading_rad for s in segs], dtype=float),
+        np.array([s.roll_rad for s in segs], dtype=float), np.array([s.length_m for s in segs], dtype=float),
+        _goal(np.asarray(goal, dtype=float), goal_heading), int(params.shortcut_tries), _turn(params),
+        checker.lattice, checker.zones)
+    out, i = [], 0
+    for k in range(sp.n):
+        first, j = int(sp.first[k]), int(sp.stop[k])
+        out.extend(segs[i:first])
+        p_i, h_i = (out[-1].end_ne_m, out[-1].end_heading_rad) if out else (start.pos_ne_m, start.heading_rad)
+        hj = None if (j == n and goal_heading is None) else segs[j - 1].end_heading_rad
+        word = tuple((int(sg), float(L)) for sg, L in zip(sp.sign[k], sp.len_m[k]))
+        out.extend(_pieces_to_segments(p_i, h_i, word, R, V, end_ne_m=segs[j - 1].end_ne_m, end_heading=hj))
+        i = j
+    out.extend(segs[i:])
     return out
 
 

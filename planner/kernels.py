@@ -31,7 +31,8 @@ from skyscout.planner.map import Zones
 
 __all__ = ["Zones", "Lattice", "Turn", "Goal", "Successors", "SearchSettings", "Nodes", "SearchResult", "WordResult",
            "GridResult", "check_prims", "exact_prims", "free_field", "dubins_lengths", "dubins_lengths_between",
-           "point_lengths_lower_bound", "grid_distance", "corridor_mask", "cheaper_clear_word", "search", "grid_astar",
+           "point_lengths_lower_bound", "grid_distance", "corridor_mask", "cheaper_clear_word", "ShortcutPlan",
+           "shortcut_plan", "search", "grid_astar",
            "warm_up"]
 
 TWO_PI = 2.0 * math.pi
@@ -335,12 +336,17 @@ def point_lengths_lower_bound(pts, chi, goal, radius_m):
     out = np.empty(k)
     tts = np.empty((2, 3))
     for i in range(k):
-        _turn_then_straight(pts[i, 0], pts[i, 1], chi[i], goal[0], goal[1], radius_m, tts)
-        if np.isnan(tts[0, 0]) or np.isnan(tts[1, 0]):
-            out[i] = math.hypot(goal[0] - pts[i, 0], goal[1] - pts[i, 1])
-        else:
-            out[i] = min(tts[0, 0] + tts[0, 1], tts[1, 0] + tts[1, 1])
+        out[i] = _point_length_lower_bound(pts[i, 0], pts[i, 1], chi[i], goal[0], goal[1], radius_m, tts)
     return out
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _point_length_lower_bound(pn, pe, chi, gn, ge, radius_m, tts):
+    """point_lengths_lower_bound for one pose; tts (2, 3) scratch."""
+    _turn_then_straight(pn, pe, chi, gn, ge, radius_m, tts)
+    if np.isnan(tts[0, 0]) or np.isnan(tts[1, 0]):
+        return math.hypot(gn - pn, ge - pe)
+    return min(tts[0, 0] + tts[0, 1], tts[1, 0] + tts[1, 1])
 
 
 # ------------------------------------------------------------------------------------------------
@@ -1054,6 +1060,125 @@ def cheaper_clear_word(pn, pe, h, roll_in, goal, has_roll_out, roll_out, max_cos
     return WordResult(ncand, False, np.zeros(3, dtype=np.int64), np.zeros(3))
 
 
+class ShortcutPlan(NamedTuple):
+    """shortcut_plan's answer: the chains of segments it replaces, in path order."""
+    n: int  # replacements
+    first: np.ndarray  # (n,) int64: word k replaces segments first[k] .. stop[k] - 1
+    stop: np.ndarray  # (n,) int64
+    sign: np.ndarray  # (n, 3) int64 word k's turn signs (+1 right, -1 left, 0 straight)
+    len_m: np.ndarray  # (n, 3) word k's piece lengths [m], <= 1e-9: no piece
+
+
+_wrap_angle = _compiled_law(geo.wrap_angle)
+
+
+@njit(cache=True, nogil=True)
+def shortcut_plan(start, end_ne_m, end_h_rad, roll_rad, length_m, goal, tries, turn, lat, zones):
+    """The shortcut pass (astar.shortcut): which chains of a path's segments a cheaper clear Dubins
+    word replaces. The path: n segments from the start pose start (4,) = (north, east [m], heading,
+    roll [rad]), segment m ending at end_ne_m[m] (n, 2) [m] with heading end_h_rad[m] [rad], flown at
+    roll_rad[m] [rad] for length_m[m] [m], the last at goal (a Goal). A chain ends on a segment's end
+    pose and roll change (the last chain: on the goal pose, any heading without one); its eq. 3.10
+    cost from the roll it is entered at must beat the word's by 1e-6 m.
+
+    From each pose: first the farthest chains, down to the goal (up to `tries` of them whose lower
+    bound does not already rule them out), then, if none was clear, chains growing from the
+    next-but-one pose until two in a row fail (the weaving of lattice arcs is local); the longest
+    clear one is taken and the pass goes on from its end, where the word's last piece sets the heading
+    and roll as astar._pieces_to_segments builds them."""
+    n = end_ne_m.shape[0]
+    r_min, kphi = turn.r_min_m, turn.k_phi_m_per_rad
+    phi_turn = math.atan(turn.airspeed_mps * turn.airspeed_mps / (_G * r_min))
+    first = np.empty(n, dtype=np.int64)
+    stop = np.empty(n, dtype=np.int64)
+    signs = np.zeros((n, 3), dtype=np.int64)
+    lens = np.zeros((n, 3))
+    lb = np.empty(n + 1)
+    tpq = np.empty((6, 3))
+    tts = np.empty((2, 3))
+    k = 0
+    pn, pe, h, r_in = start[0], start[1], start[2], start[3]
+    i = 0
+    while i < n:
+        for j in range(i + 2, n + 1):  # replace segments i .. j - 1, at least two of them
+            if j == n and not goal.has_heading:
+                lb[j] = _point_length_lower_bound(pn, pe, h, goal.ne_m[0], goal.ne_m[1], r_min, tts)
+            else:
+                lb[j] = dubins_shortest(pn, pe, h, end_ne_m[j - 1, 0], end_ne_m[j - 1, 1], end_h_rad[j - 1], r_min, tpq)
+        best_j = -1
+        best_sign = np.zeros(3, dtype=np.int64)
+        best_len = np.zeros(3)
+        tried = 0
+        for j in range(n, i + 1, -1):
+            t, res = _shortcut_attempt(i, j, n, pn, pe, h, r_in, lb[j], end_ne_m, end_h_rad, roll_rad, length_m, goal,
+                                       kphi, turn, lat, zones)
+            tried += t
+            if res.found:
+                best_j, best_sign, best_len = j, res.sign, res.len_m
+                break
+            if tried >= tries:
+                break
+        if best_j < 0:
+            misses = 0
+            for j in range(i + 2, n + 1):
+                t, res = _shortcut_attempt(i, j, n, pn, pe, h, r_in, lb[j], end_ne_m, end_h_rad, roll_rad, length_m,
+                                           goal, kphi, turn, lat, zones)
+                if res.found:
+                    best_j, best_sign, best_len, misses = j, res.sign, res.len_m, 0
+                elif t:
+                    misses += 1
+                    if misses >= 2:
+                        break
+        if best_j < 0:
+            pn, pe, h, r_in = end_ne_m[i, 0], end_ne_m[i, 1], end_h_rad[i], roll_rad[i]
+            i += 1
+            continue
+        first[k], stop[k], signs[k], lens[k] = i, best_j, best_sign, best_len
+        k += 1
+        # the pose the word ends in, as astar._pieces_to_segments builds it: the end position and
+        # (after an arc, when the chain ends on a heading) heading snapped to the chain's end
+        last = -1
+        for m in range(3):
+            if best_len[m] > 1e-9:
+                last = m
+        for m in range(3):
+            if best_len[m] <= 1e-9:
+                continue
+            if best_sign[m] == 0:
+                h = _wrap_angle(h)
+            else:
+                h = _wrap_angle(h + best_len[m] / (float(best_sign[m]) * r_min))
+        if best_sign[last] != 0 and (best_j < n or goal.has_heading):
+            h = _wrap_angle(end_h_rad[best_j - 1])
+        pn, pe = end_ne_m[best_j - 1, 0], end_ne_m[best_j - 1, 1]
+        r_in = float(best_sign[last]) * phi_turn
+        i = best_j
+    return ShortcutPlan(k, first[:k].copy(), stop[:k].copy(), signs[:k].copy(), lens[:k].copy())
+
+
+@njit(cache=True, nogil=True)
+def _shortcut_attempt(i, j, n, pn, pe, h, r_in, lb, end_ne_m, end_h_rad, roll_rad, length_m, goal, kphi, turn, lat,
+                      zones):
+    """shortcut_plan's try of the chain of segments i .. j - 1 from pose (pn, pe, h) entered at roll
+    r_in: (tried, WordResult); not tried when the lower bound lb [m] rules it out or no word is cheap
+    enough to check."""
+    cost, r = 0.0, r_in
+    for m in range(i, j):
+        cost += length_m[m] + kphi * abs(roll_rad[m] - r)
+        r = roll_rad[m]
+    has_out = j < n
+    roll_out = roll_rad[j] if has_out else 0.0
+    if has_out:
+        cost += kphi * abs(roll_out - roll_rad[j - 1])
+    none = WordResult(0, False, np.zeros(3, dtype=np.int64), np.zeros(3))
+    if lb >= cost - 1e-6:
+        return 0, none
+    has_h = has_out or goal.has_heading
+    end = Goal(end_ne_m[j - 1].copy(), has_h, end_h_rad[j - 1] if has_h else 0.0)
+    res = cheaper_clear_word(pn, pe, h, r_in, end, has_out, roll_out, cost, turn, lat, zones)
+    return (1 if res.n_candidates > 0 else 0), res
+
+
 @njit(cache=True, nogil=True)
 def _grow(a, n):
     out = np.empty((n,) + a.shape[1:], dtype=a.dtype)
@@ -1554,6 +1679,8 @@ def warm_up() -> None:
     turn = Turn(60.0, 13.0, 50.0)
     gl = Goal(goal, True, 0.0)
     cheaper_clear_word(0.0, 0.0, 0.0, 0.0, gl, True, 0.0, math.inf, turn, lat, zones)
+    shortcut_plan(np.zeros(4), np.array([[20.0, 0.0], [40.0, 0.0], [50.0, 50.0]]), np.zeros(3), np.zeros(3),
+                  np.full(3, 20.0), gl, 3, turn, lat, zones)
     point_lengths_lower_bound(pts, chi, goal, 60.0)
     gd = grid_distance(free, np.zeros(2), 20.0, goal, -1)
     corridor_mask(np.zeros((1, 2), dtype=np.int64), 6, 6, 20.0, 40.0, np.zeros((1, 2)))

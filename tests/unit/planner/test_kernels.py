@@ -317,6 +317,21 @@ def test_compiled_search_takes_the_uncompiled_steps(seed, monkeypatch):
 
 
 @compiled_only
+@pytest.mark.parametrize("seed", [1, 7, 13])
+def test_compiled_shortcut_pass_takes_the_uncompiled_steps(seed, monkeypatch):
+    """The shortcut pass (shortcut_plan, _shortcut_attempt) uncompiled replaces the same chains by
+    the same words: with a goal heading, with a free arrival heading (the last chain ends on the
+    point lower bound), and with roll changes priced and free."""
+    cases = [(_case(seed), PARAMS), (_case(seed + 50, with_heading=False), PARAMS),
+             (_case(seed + 20), dataclasses.replace(PARAMS, k_phi_m_per_rad=0.0))]
+    want = [plan(w, s, g, gh, p) for (w, s, g, gh), p in cases]
+    assert all(r.status == "ok" for r in want)
+    _uncompiled(monkeypatch, "shortcut_plan", "_shortcut_attempt")
+    for ((w, s, g, gh), p), r in zip(cases, want):
+        _same_plan(plan(w, s, g, gh, p), r)
+
+
+@compiled_only
 @pytest.mark.parametrize("heuristic,obstacle_aware", [("euclidean", True), ("thesis", False), ("dubins", False)])
 def test_compiled_search_takes_the_uncompiled_steps_with_other_heuristics(heuristic, obstacle_aware, monkeypatch):
     p = dataclasses.replace(PARAMS, heuristic=heuristic, obstacle_aware=obstacle_aware, max_expansions=1500)

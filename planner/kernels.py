@@ -31,9 +31,8 @@ from skyscout.planner.map import Zones
 
 __all__ = ["Zones", "Lattice", "Turn", "Goal", "Successors", "SearchSettings", "Nodes", "SearchResult", "WordResult",
            "GridResult", "check_prims", "exact_prims", "free_field", "dubins_lengths", "dubins_lengths_between",
-           "point_lengths_lower_bound", "grid_distance", "corridor_mask", "cheaper_clear_word", "ShortcutPlan",
-           "shortcut_plan", "search", "grid_astar",
-           "warm_up"]
+           "point_lengths_lower_bound", "shortest_words", "grid_distance", "corridor_mask", "cheaper_clear_word",
+           "ShortcutPlan", "shortcut_plan", "search", "grid_astar", "warm_up"]
 
 TWO_PI = 2.0 * math.pi
 STRAIGHT_REL = 1e-9  # as planner.geometry.STRAIGHT_REL
@@ -286,6 +285,36 @@ _dubins_mod2pi = _compiled_law(geo.dubins_mod2pi)
 dubins_tpq = _compiled_law(geo.dubins_tpq, dubins_mod2pi=_dubins_mod2pi)
 _dubins_setup = _compiled_law(geo.dubins_setup, dubins_mod2pi=_dubins_mod2pi)
 dubins_shortest = _compiled_law(geo.dubins_shortest, dubins_setup=_dubins_setup, dubins_tpq=dubins_tpq)
+
+
+@njit(cache=True, nogil=True)
+def shortest_words(p0, chi0, p1, chi1, radius_m):
+    """The shortest Dubins word from each pose p0 (K, 2) [m], chi0 (K,) [rad] to pose p1 (K, 2),
+    chi1 (K,) at radius_m [m]: turn signs (K, 3) int64 (+1 right, -1 left, 0 straight), piece lengths
+    (K, 3) [m] (zero-length pieces kept) and whether a word exists (K,) bool. Of words equally long
+    (their pieces' lengths in metres summed in order) the first of geometry's order, as
+    geometry.dubins_words sorts them."""
+    k = p0.shape[0]
+    sign = np.zeros((k, 3), dtype=np.int64)
+    lens = np.zeros((k, 3))
+    ok = np.zeros(k, dtype=np.bool_)
+    tpq = np.empty((6, 3))
+    for i in range(k):
+        alpha, beta, d = _dubins_setup(p0[i, 0], p0[i, 1], chi0[i], p1[i, 0], p1[i, 1], chi1[i], radius_m)
+        dubins_tpq(alpha, beta, d, tpq)
+        best, best_m = -1, math.inf
+        for w in range(6):
+            if np.isnan(tpq[w, 0]):
+                continue
+            total = tpq[w, 0] * radius_m + tpq[w, 1] * radius_m + tpq[w, 2] * radius_m
+            if best < 0 or total < best_m:
+                best, best_m = w, total
+        if best >= 0:
+            ok[i] = True
+            for j in range(3):
+                sign[i, j] = _SIGNS[best, j]
+                lens[i, j] = tpq[best, j] * radius_m
+    return sign, lens, ok
 
 
 @njit(cache=True, nogil=True)
@@ -1676,6 +1705,7 @@ def warm_up() -> None:
     goal = np.array([50.0, 50.0])
     dubins_lengths(pts, chi, goal, 0.0, 60.0)
     dubins_lengths_between(goal, 0.0, pts, chi, 60.0)
+    shortest_words(pts, chi, pts + 100.0, chi, 60.0)
     turn = Turn(60.0, 13.0, 50.0)
     gl = Goal(goal, True, 0.0)
     cheaper_clear_word(0.0, 0.0, 0.0, 0.0, gl, True, 0.0, math.inf, turn, lat, zones)

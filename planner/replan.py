@@ -298,19 +298,28 @@ def repair(infl: Inflated, start: Pose2D, rest: tuple, params: PlannerParams, ma
     mid_pose, _ = _cut(rest, 0.5 * (s_a + s_b))
     n = np.array([-math.sin(mid_pose.heading_rad), math.cos(mid_pose.heading_rad)])
     joins = [(s_b + extra, *_cut(rest, s_b + extra)) for extra in (1.5 * R, 3.0 * R, 6.0 * R) if s_b + extra < total]
+    # the shortest word to each via pose, and on from it to each rejoin pose (compiled, all at once)
+    vias = np.array([mid_pose.pos_ne_m + side * (d * width + infl.margin_m) * n
+                     for d in (0.5, 0.8, 1.2, 1.7, 2.4) for side in (1.0, -1.0)]).reshape(-1, 2)
+    h_via = float(mid_pose.heading_rad)
+    nv, nj = len(vias), len(joins)
+    s1, l1, ok1 = kernels.shortest_words(np.tile(np.asarray(start.pos_ne_m, dtype=float), (nv, 1)),
+                                         np.full(nv, float(start.heading_rad)), vias, np.full(nv, h_via), R)
+    ends = np.array([join.pos_ne_m for _, join, _ in joins], dtype=float).reshape(-1, 2)
+    h_join = np.array([join.heading_rad for _, join, _ in joins], dtype=float)
+    s2, l2, ok2 = kernels.shortest_words(np.repeat(vias, nj, axis=0), np.full(nv * nj, h_via), np.tile(ends, (nv, 1)),
+                                         np.tile(h_join, nv), R)
     cands = []
-    for d in (0.5, 0.8, 1.2, 1.7, 2.4):
-        for side in (1.0, -1.0):
-            via = mid_pose.pos_ne_m + side * (d * width + infl.margin_m) * n
-            w1 = geo.dubins_words(start.pos_ne_m, start.heading_rad, via, mid_pose.heading_rad, R)
-            if not w1:
-                continue
-            l1 = sum(L for _, L in w1[0][1])
-            for s_j, join, after in joins:
-                w2 = geo.dubins_words(via, mid_pose.heading_rad, join.pos_ne_m, join.heading_rad, R)
-                if w2:
-                    cands.append((l1 + sum(L for _, L in w2[0][1]) + total - s_j, len(cands), via,
-                                  w1[0][1], w2[0][1], after))
+    for v in range(nv):
+        if not ok1[v]:
+            continue
+        w1 = tuple(zip(s1[v].tolist(), l1[v].tolist()))
+        len1 = sum(L for _, L in w1)
+        for m, (s_j, _, after) in enumerate(joins):
+            q = v * nj + m
+            if ok2[q]:
+                w2 = tuple(zip(s2[q].tolist(), l2[q].tolist()))
+                cands.append((len1 + sum(L for _, L in w2) + total - s_j, len(cands), vias[v], w1, w2, after))
     cands.sort(key=lambda c: (c[0], c[1]))
     for _, _, via, p1, p2, after in cands[:max_checks]:
         segs = word_segments(start.pos_ne_m, start.heading_rad, p1, R, V)

@@ -206,6 +206,18 @@ def _heuristic(kind, pts, chi, roll, goal, goal_heading, params) -> np.ndarray:
 # budget in shut gaps; the trigger fires on ~1 plan in 6 there.
 GAP_PASS_CELLS = 0.5
 GAP_TRIGGER = 1.08
+# The same trigger marks a plan the first search may have committed wrongly in two more ways, each
+# given one more search of at most GAP_MAX_EXPANSIONS, which counts only a plan cheaper than the best
+# so far (every search after the first has that cost bound: it prunes, and a search whose start can
+# reach the known plan at once does not stop there): a start fan reaching 2 R_m + one cell (the end
+# of a minimum-radius U-turn: a start heading away from a route that threads between zones close to
+# the start needs the whole turn, which a 100 m fan at R 60 m lacks), and the first route's corridor
+# closed in PIECES equal lengths, one search each (the other side of one zone; the whole corridor
+# closed also closes the stretch both routes share). Chosen on the tuning maps of benchmarks/planner.py
+# --hard (seeds 0-398 even): 2 pieces gave the lengths of 3 at less time; a wider fan for every plan
+# instead made other plans longer (its start candidates lead the weighted search elsewhere) and cost
+# +10 % at the median; a minimum budget for the alternative searches changed no length.
+PIECES = 2
 GAP_MAX_EXPANSIONS = 150  # the third search's budget (tuning half: every shorter plan within 60)
 FIRST_SHARE = 0.5  # of a work budget, the first search's to find a path in; then the narrow-gap rescue's (_rescue)
 
@@ -299,7 +311,9 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
     1.5 x the expansions the first search took to its first path; the cheaper plan is returned
     (the weighted search commits to one side early). When the plan is still more than GAP_TRIGGER
     times the start's lower bound on its length, a third search, of at most GAP_MAX_EXPANSIONS, is
-    steered through gaps too narrow for a free lattice point (GAP_PASS_CELLS). expansions and
+    steered through gaps too narrow for a free lattice point (GAP_PASS_CELLS), then one with a
+    start fan of a whole U-turn and one round each of PIECES pieces of the first route, as many at
+    most; every search after the first counts only a plan cheaper than the best so far. expansions and
     plan_time_s count every search, first_path_expansions is that of the search whose plan is
     returned.
 
@@ -330,18 +344,51 @@ def _plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | N
         if first.expansions >= params.max_expansions:
             return first
         p2 = dataclasses.replace(p2, max_expansions=params.max_expansions - first.expansions)
-    second = _plan_once(start, p2, t0, su, avoid=first)
+    route_pts = sample_path(first.segments, 0.5 * params.grid_m)[0]
+    second = _plan_once(start, p2, t0, su, avoid=first, avoid_pts=route_pts, cost_bound_m=first.cost)
     best = second if second.status == "ok" and second.cost < first.cost - 1e-9 else first
     runs = [first, second]
     if (best.length_m > GAP_TRIGGER * _length_bound(su, start, params, decides_m=best.length_m)
             and (params.max_expansions is None or first.expansions + second.expansions < params.max_expansions)):
         p3 = p2 if params.max_expansions is None else dataclasses.replace(
             p2, max_expansions=params.max_expansions - first.expansions - second.expansions)
-        third = _plan_once(start, p3, t0, su, avoid=first, through_gaps=True)
+        third = _plan_once(start, p3, t0, su, avoid=first, through_gaps=True, cost_bound_m=best.cost)
         runs.append(third)
         best = third if third.status == "ok" and third.cost < best.cost - 1e-9 else best
+        best = _doubtful_plan_searches(start, params, p2, t0, su, first, route_pts, best, runs)
     return dataclasses.replace(best, plan_time_s=time.perf_counter() - t0,
                                expansions=sum(r.expansions for r in runs), expanded_ne_m=_expanded(runs))
+
+
+def _doubtful_plan_searches(start: Pose2D, params: PlannerParams, p2: PlannerParams, t0: float, su: _Setup,
+                            first: PlanResult, route_pts: np.ndarray, best: PlanResult, runs: list) -> PlanResult:
+    """The searches a plan still GAP_TRIGGER times its lower bound gets (see PIECES): a start fan of
+    2 R_m + one cell (unless the fan is off), then the first route's corridor closed piece by piece;
+    each appended to runs,
+    within the work budget. Returns the cheapest plan."""
+    def left(p):
+        used = sum(r.expansions for r in runs)
+        if params.max_expansions is None:
+            return p
+        if used >= params.max_expansions:
+            return None
+        return dataclasses.replace(p, max_expansions=params.max_expansions - used)
+
+    wide_m = 2.0 * params.min_turn_radius_m + params.grid_m
+    pw = left(dataclasses.replace(p2, start_fan_m=wide_m))
+    if 0.0 < params.start_fan_m < wide_m and pw is not None:  # start_fan_m 0: no fan at all
+        wide = _plan_once(start, pw, t0, su, first_path_budget=GAP_MAX_EXPANSIONS, cost_bound_m=best.cost)
+        runs.append(wide)
+        best = wide if wide.status == "ok" and wide.cost < best.cost - 1e-9 else best
+    for part in (np.array_split(route_pts, PIECES) if PIECES > 0 else ()):
+        pk = left(p2)
+        if pk is None:
+            break
+        alt = _plan_once(start, pk, t0, su, avoid=dataclasses.replace(first, cost=best.cost), avoid_pts=part,
+                         max_budget=GAP_MAX_EXPANSIONS, cost_bound_m=best.cost)
+        runs.append(alt)
+        best = alt if alt.status == "ok" and alt.cost < best.cost - 1e-9 else best
+    return best
 
 
 def _expanded(runs) -> np.ndarray | None:
@@ -395,11 +442,10 @@ def _length_bound(su: _Setup, start: Pose2D, params: PlannerParams, decides_m: f
                                            at=(-su.i_lo, -su.j_lo)))
 
 
-def _corridor(segs, origin, grid_m: float, shape, width_m: float, keep_free) -> np.ndarray:
-    """Lattice points (ni, nj) within ~width_m [m] of a path, except within width_m + 2 grid of the
-    points keep_free (the start and goal stay reachable): the cells of samples every half cell,
-    grown by the disc of offsets (compiled: planner.kernels.corridor_mask)."""
-    pts, _ = sample_path(segs, 0.5 * grid_m)
+def _corridor(pts, origin, grid_m: float, shape, width_m: float, keep_free) -> np.ndarray:
+    """Lattice points (ni, nj) within ~width_m [m] of a path sampled every half cell at pts (N, 2)
+    [m], except within width_m + 2 grid of the points keep_free (the start and goal stay reachable):
+    the samples' cells grown by the disc of offsets (compiled: planner.kernels.corridor_mask)."""
     cells = np.rint((pts - origin) / grid_m).astype(np.int64)
     keep = (np.asarray(keep_free, dtype=float).reshape(-1, 2) - origin) / grid_m
     return kernels.corridor_mask(np.ascontiguousarray(cells), int(shape[0]), int(shape[1]), float(grid_m),
@@ -424,6 +470,16 @@ class _Setup:
 
     zones: object  # map.Zones of infl
     field_key: object  # planner.tables.field_key of free (None: not cached)
+    start_memos: dict = dataclasses.field(default_factory=dict)  # successor table -> kernels.StartMemo
+
+    def start_memo(self, succ: kernels.Successors) -> kernels.StartMemo:
+        """The start's candidates as this plan's searches checked them so far (kernels.StartMemo), one
+        per successor table and start fan; sized as the kernel's candidate scratch."""
+        n = int(succ.count.max()) + 2 * (2 * succ.fan_cells + 1) ** 2
+        key = (int(succ.offsets.shape[0]), succ.heading_bins, succ.fan_cells, float(succ.max_sweep_rad))
+        if key not in self.start_memos:
+            self.start_memos[key] = kernels.new_start_memo(n)
+        return self.start_memos[key]
 
     @functools.cached_property
     def gdist_free(self) -> np.ndarray:
@@ -484,12 +540,15 @@ _HEUR_CODE = {"dubins": kernels.HEUR_DUBINS, "euclidean": kernels.HEUR_EUCLIDEAN
 
 
 def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup,
-               avoid: PlanResult | None = None, through_gaps: bool = False, first_path_budget: int = -1) -> PlanResult:
+               avoid: PlanResult | None = None, through_gaps: bool = False, first_path_budget: int = -1,
+               avoid_pts: np.ndarray | None = None, max_budget: int | None = None,
+               cost_bound_m: float = math.inf) -> PlanResult:
     """One search (see plan), run by the compiled planner.kernels.search. avoid: a plan whose
-    corridor the grid distance closes; the search is then skipped (no_path) unless that grid
-    distance at the start is below avoid's cost, and gets at most 1.5 times the expansions
-    avoid's search took to its first path (measured on the benchmark: every cheaper other side
-    was found within it; the searches that took longer found nothing cheaper)."""
+    corridor the grid distance closes (the samples avoid_pts of it, default all of it); the search
+    is then skipped (no_path) unless that grid distance at the start is below avoid's cost, and gets
+    at most 1.5 times the expansions avoid's search took to its first path (measured on the
+    benchmark: every cheaper other side was found within it; the searches that took longer found
+    nothing cheaper), and at most max_budget. cost_bound_m [m]: only a path cheaper than this counts."""
     p_start, goal, gh, infl = su.p_start, su.goal, su.goal_heading, su.infl
     i_lo, j_lo, ni, nj, origin, free, checker = su.i_lo, su.j_lo, su.ni, su.nj, su.origin, su.free, su.checker
     grid, R, V = params.grid_m, params.min_turn_radius_m, params.airspeed_mps
@@ -500,6 +559,8 @@ def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup,
         # 1.5 x what the first search needed for its first path (measured: 1.0 lost a cheaper
         # side on one benchmark map, 1.5 and 2.0 gave the same plans as no limit)
         budget = min(avoid.expansions, int(math.ceil(1.5 * avoid.first_path_expansions)))
+        if max_budget is not None:
+            budget = min(budget, max_budget)
         if not params.obstacle_aware or params.heuristic == "thesis":
             return _no_path("no alternative route without the obstacle-aware heuristic", t0)
     if through_gaps:  # steered through narrow gaps (GAP_PASS_CELLS): shorter, or any route (rescue)
@@ -514,7 +575,9 @@ def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup,
         gmode = 1
     elif avoid is not None:
         width = max(2.0 * grid, params.margin_m + grid)
-        closed_field = np.where(_corridor(avoid.segments, origin, grid, (ni, nj), width, (p_start, goal)), -1.0, free)
+        if avoid_pts is None:
+            avoid_pts = sample_path(avoid.segments, 0.5 * grid)[0]
+        closed_field = np.where(_corridor(avoid_pts, origin, grid, (ni, nj), width, (p_start, goal)), -1.0, free)
         # asked at the start first (A* towards it: a fraction of the whole field's cost); the whole
         # field, which steers the search, only when the other side could be cheaper
         at_start = grid_distance_to_goal(closed_field, origin, grid, goal, at=(-i_lo, -j_lo))
@@ -541,8 +604,8 @@ def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup,
         -i_lo, -j_lo, float(h_start), roll_start, h0, _HEUR_CODE[params.heuristic], float(params.heuristic_weight),
         np.ascontiguousarray(gdist, dtype=float), gmode, int(params.polish_expansions), int(params.batch),
         -1 if params.max_expansions is None else int(params.max_expansions), int(budget), float(shortest_from_start),
-        float(t0), float(params.time_limit_s), int(first_path_budget))
-    res = kernels.search(checker.lattice, checker.zones, succ, _turn(params), _goal(goal, gh), cfg)
+        float(t0), float(params.time_limit_s), int(first_path_budget), float(cost_bound_m))
+    res = kernels.search(checker.lattice, checker.zones, succ, _turn(params), _goal(goal, gh), cfg, su.start_memo(succ))
     code, n_exp, expanded, nd = res.code, res.expansions, res.expanded_ne_m, res.nodes
     if code == kernels.BUDGET:
         return _no_path(f"the alternative route needs more than {budget} expansions", t0, n_exp, expanded)

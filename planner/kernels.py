@@ -32,7 +32,7 @@ from skyscout.planner.map import Zones
 __all__ = ["Zones", "Lattice", "Turn", "Goal", "Successors", "SearchSettings", "Nodes", "SearchResult", "WordResult",
            "GridResult", "check_prims", "exact_prims", "free_field", "dubins_lengths", "dubins_lengths_between",
            "point_lengths_lower_bound", "shortest_words", "grid_distance", "corridor_mask", "cheaper_clear_word",
-           "ShortcutPlan", "shortcut_plan", "search", "grid_astar", "warm_up"]
+           "ShortcutPlan", "shortcut_plan", "StartMemo", "new_start_memo", "search", "grid_astar", "warm_up"]
 
 TWO_PI = 2.0 * math.pi
 STRAIGHT_REL = 1e-9  # as planner.geometry.STRAIGHT_REL
@@ -803,6 +803,7 @@ class SearchSettings(NamedTuple):
     t0_s: float  # time.perf_counter() at the start of the plan
     time_limit_s: float
     first_path_budget: int  # expansions after which a search without a path yet ends WORK_LIMIT (< 0: none)
+    cost_bound_m: float  # only a path cheaper than this counts (an alternative search's: the plan's best so far)
 
 
 class Nodes(NamedTuple):
@@ -1482,10 +1483,45 @@ def _start_search(cfg, nj, bins, best_g):
     return nd, hp
 
 
+class StartMemo(NamedTuple):
+    """The start node's successor candidates as checked by the searches of one plan so far (they all
+    start there, and with the start fan the start's candidates are a good part of a short search's
+    work): row m is the start's m-th candidate, in the order _lattice_candidates then _fan_candidates
+    make them (the same in every search of a plan: one start pose, one successor table)."""
+    clear: np.ndarray  # (C,) int8: -1 not checked yet, 0 blocked, 1 clear
+    h_m: np.ndarray  # (C,) the analytic heuristic (_heur) at the candidate's end [m]; nan: not yet
+
+
+def new_start_memo(n: int) -> StartMemo:
+    """A StartMemo of n rows, nothing checked yet (n 0: no memo; the search checks every time)."""
+    return StartMemo(np.full(n, -1, dtype=np.int8), np.full(n, np.nan))
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _start_clear(use, memo, nid, nd, cand, m, lat, zones, buf):
+    """_candidate_clear, through the memo when use (node nid is the start)."""
+    if not use:
+        return _candidate_clear(nid, nd, cand, m, lat, zones, buf)
+    if memo.clear[m] < 0:
+        memo.clear[m] = 1 if _candidate_clear(nid, nd, cand, m, lat, zones, buf) else 0
+    return memo.clear[m] == 1
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _start_heur(use, memo, m, kind, pn, pe, chi, roll, goal, turn, tpq, tts):
+    """_heur, through the memo when use (the candidate is the start's m-th)."""
+    if not use:
+        return _heur(kind, pn, pe, chi, roll, goal, turn, tpq, tts)
+    if np.isnan(memo.h_m[m]):
+        memo.h_m[m] = _heur(kind, pn, pe, chi, roll, goal, turn, tpq, tts)
+    return memo.h_m[m]
+
+
 @njit(cache=True)
-def search(lat, zones, succ, turn, goal, cfg):
+def search(lat, zones, succ, turn, goal, cfg, memo):
     """The modified A* search (astar._plan_once) over the lattice lat and zones: the successors
-    succ, turn and cost, to goal, with cfg (SearchSettings). Each step pops a batch of nodes, tries
+    succ, turn and cost, to goal, with cfg (SearchSettings); memo: the start's candidates as far as
+    the plan's searches checked them (StartMemo, filled in here). Each step pops a batch of nodes, tries
     every node's analytic connection to the goal, then expands their clear successors; after the
     first path, polish_expansions more, pruned against it. Ties as heapq. Returns a SearchResult."""
     ni, nj = lat.free_m.shape
@@ -1495,7 +1531,7 @@ def search(lat, zones, succ, turn, goal, cfg):
     nd, hp = _start_search(cfg, nj, bins, best_g)
     hsize, nn, seq, n_exp = 1, 1, 1, 0
     expanded = np.empty((1024, 2))
-    best_cost, have_sol, sol_node, first_found, polish_left = math.inf, False, -1, 0, cfg.polish_expansions
+    best_cost, have_sol, sol_node, first_found, polish_left = cfg.cost_bound_m, False, -1, 0, cfg.polish_expansions
     sol_sign, sol_len = np.zeros(3, dtype=np.int64), np.zeros(3)
     g_on = cfg.gdist_mode == 2
     phi_turn = math.atan(turn.airspeed_mps * turn.airspeed_mps / (_G * turn.r_min_m))
@@ -1546,6 +1582,7 @@ def search(lat, zones, succ, turn, goal, cfg):
             if nid == 0 and succ.fan_cells > 0:
                 nc = _fan_candidates(nid, nd, lat, succ, turn.r_min_m, cand, nc, ws.tts)
             h0 = nd.h_rad[nid]
+            use = nid == 0 and memo.clear.shape[0] >= nc  # the start's candidates: checked once a plan
             for m in range(nc):
                 i1, j1 = c_i[m], c_j[m]
                 h1 = h0 + c_sweep[m]
@@ -1561,24 +1598,27 @@ def search(lat, zones, succ, turn, goal, cfg):
                     if g1 >= best_g[key]:
                         continue
                     if have_sol:
-                        hb = _heur(hkind, o_n + grid * i1, o_e + grid * j1, h1, roll1, goal, turn, ws.tpq, ws.tts)
+                        hb = _start_heur(use, memo, m, hkind, o_n + grid * i1, o_e + grid * j1, h1, roll1, goal, turn,
+                                         ws.tpq, ws.tts)
                         hh = max(hb, gdist[i1, j1]) if g_on else hb
                         if g1 + hh >= best_cost - 1e-9:
                             continue
-                        if not _candidate_clear(nid, nd, cand, m, lat, zones, buf):
+                        if not _start_clear(use, memo, nid, nd, cand, m, lat, zones, buf):
                             continue
                     else:
-                        if not _candidate_clear(nid, nd, cand, m, lat, zones, buf):
+                        if not _start_clear(use, memo, nid, nd, cand, m, lat, zones, buf):
                             continue
-                        hb = _heur(hkind, o_n + grid * i1, o_e + grid * j1, h1, roll1, goal, turn, ws.tpq, ws.tts)
+                        hb = _start_heur(use, memo, m, hkind, o_n + grid * i1, o_e + grid * j1, h1, roll1, goal, turn,
+                                         ws.tpq, ws.tts)
                         hh = max(hb, gdist[i1, j1]) if g_on else hb
                         if g1 + hh >= best_cost - 1e-9:
                             continue
                 else:
-                    if not _candidate_clear(nid, nd, cand, m, lat, zones, buf):
+                    if not _start_clear(use, memo, nid, nd, cand, m, lat, zones, buf):
                         continue
                     g_on = True  # the first clear successor switches the grid distance on (gdist_mode 1)
-                    hb = _heur(hkind, o_n + grid * i1, o_e + grid * j1, h1, roll1, goal, turn, ws.tpq, ws.tts)
+                    hb = _start_heur(use, memo, m, hkind, o_n + grid * i1, o_e + grid * j1, h1, roll1, goal, turn,
+                                         ws.tpq, ws.tts)
                     hh = max(hb, gdist[i1, j1])
                     if g1 >= best_g[key] or g1 + hh >= best_cost - 1e-9:
                         continue
@@ -1723,7 +1763,9 @@ def warm_up() -> None:
         succ,
         turn,
         gl,
-        SearchSettings(0, 0, 0.0, 0.0, 0.0, HEUR_DUBINS, 1.5, gd, 1, 0, 4, 10, -1, math.inf, 0.0, math.inf, -1),
+        SearchSettings(0, 0, 0.0, 0.0, 0.0, HEUR_DUBINS, 1.5, gd, 1, 0, 4, 10, -1, math.inf, 0.0, math.inf, -1,
+                       math.inf),
+        new_start_memo(0),
     )
     grid_astar(np.zeros(2), 20.0, free >= 0, zones, 0, 0, goal, 0.0, math.inf)
     _WARM = True

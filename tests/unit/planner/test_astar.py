@@ -256,8 +256,11 @@ def test_alternative_route_never_costs_more_and_finds_the_other_side():
         assert b.expansions > a.expansions  # the second search ran (its count is included)
         assert 0 < a.first_path_expansions < a.expansions  # the rest polished the first path
         # the second search's budget: 1.5 x the first one's expansions to its first path, + a batch;
-        # the narrow-gap search's: GAP_MAX_EXPANSIONS + a batch
-        extra = math.ceil(1.5 * a.first_path_expansions) + astar.GAP_MAX_EXPANSIONS + 2 * PARAMS.batch
+        # the narrow-gap and the wide-fan searches': GAP_MAX_EXPANSIONS + a batch each; each piece's:
+        # the second's, at most GAP_MAX_EXPANSIONS, + a batch
+        alt = math.ceil(1.5 * a.first_path_expansions)
+        extra = (alt + 2 * astar.GAP_MAX_EXPANSIONS + astar.PIECES * min(alt, astar.GAP_MAX_EXPANSIONS)
+                 + (3 + astar.PIECES) * PARAMS.batch)
         assert b.expansions - a.expansions <= extra
         gains.append(a.cost - b.cost)
     assert max(gains) > 0.05 * 1000.0  # > 50 m of cost on at least one 1 km map
@@ -376,6 +379,54 @@ def test_the_narrow_gap_search_flies_through_gaps_the_grid_shuts(seed, bitstar_m
     monkeypatch.setattr(astar, "GAP_TRIGGER", math.inf)
     blind = plan(world, start, goal, gh, params)
     assert blind.status == "ok" and blind.length_m > 1.05 * bitstar_m
+
+
+def test_a_doubtful_plan_gets_a_whole_u_turn_at_the_start(monkeypatch):
+    """GIVEN the harder-benchmark map (seed 280) whose start heading points away from a route that
+    threads between a circle and a polygon close to the start (BIT* given 5 s: 1185.25 m at k_phi 0)
+    WHEN planned THEN the plan is valid and within 3 % of BIT*'s length by the wide-fan search alone
+    (no corridor pieces), where the 100 m start fan, too short for the 161 deg minimum-radius turn the
+    route starts with, left it 12 % longer."""
+    world, start, goal, gh, _ = _hard_case(280)
+    params = PlannerParams(max_expansions=10_000, k_phi_m_per_rad=0.0)
+    monkeypatch.setattr(astar, "PIECES", 0)
+    r = plan(world, start, goal, gh, params)
+    _check_path(world, start, goal, gh, r)
+    assert r.length_m <= 1.03 * 1185.25
+    monkeypatch.setattr(astar, "_doubtful_plan_searches", lambda *a: a[7])  # returns the best so far
+    assert plan(world, start, goal, gh, params).length_m > 1.10 * 1185.25
+
+
+@pytest.mark.parametrize("seed, bitstar_m", [(292, 1430.89), (124, 1175.01)])
+def test_a_doubtful_plan_tries_the_other_side_of_one_zone(seed, bitstar_m, monkeypatch):
+    """GIVEN harder-benchmark maps where the first route passes one zone on the longer side but shares
+    the rest with the shortest (BIT* given 5 s: bitstar_m at k_phi 0) WHEN planned THEN the plan is
+    valid and within 3 % of BIT*'s length; without the searches round the pieces of the first route's
+    corridor it is more than 2 % longer (the whole corridor closed also closes the shared stretch)."""
+    world, start, goal, gh, _ = _hard_case(seed)
+    params = PlannerParams(max_expansions=10_000, k_phi_m_per_rad=0.0)
+    r = plan(world, start, goal, gh, params)
+    _check_path(world, start, goal, gh, r)
+    assert r.length_m <= 1.03 * bitstar_m
+    monkeypatch.setattr(astar, "PIECES", 0)
+    assert plan(world, start, goal, gh, params).length_m > 1.02 * bitstar_m
+
+
+@pytest.mark.parametrize("seed", [0, 9, 11, 25])
+def test_a_search_with_a_cost_bound_returns_only_cheaper_plans(seed):
+    """The searches after a plan's first count only a plan cheaper than the best so far
+    (cost_bound_m): GIVEN the first search's plan on a benchmark map WHEN the same search runs bounded
+    just below its cost THEN it finds no plan or a cheaper one, and unbounded it finds that plan."""
+    world, start, goal, gh = _benchmark_case(seed)
+    params = dataclasses.replace(PARAMS, time_limit_s=20.0)
+    t0 = time.perf_counter()
+    su = astar._setup(world, start, goal, gh, params, t0)
+    free = astar._plan_once(start, params, t0, su)
+    assert free.status == "ok"
+    bounded = astar._plan_once(start, params, t0, su, cost_bound_m=free.cost - 1e-3)
+    assert bounded.status != "ok" or bounded.cost < free.cost - 1e-3
+    again = astar._plan_once(start, params, t0, su, cost_bound_m=math.inf)
+    assert again.status == "ok" and again.cost == free.cost
 
 
 def test_a_budget_spent_without_a_path_is_rescued_through_the_narrow_gaps(monkeypatch):

@@ -218,7 +218,7 @@ GAP_TRIGGER = 1.08
 # instead made other plans longer (its start candidates lead the weighted search elsewhere) and cost
 # +10 % at the median; a minimum budget for the alternative searches changed no length.
 PIECES = 2
-GAP_MAX_EXPANSIONS = 150  # the third search's budget (tuning half: every shorter plan within 60)
+GAP_MAX_EXPANSIONS = 150  # the budget of each search a doubtful plan gets (tuning half: every shorter plan within 60)
 FIRST_SHARE = 0.5  # of a work budget, the first search's to find a path in; then the narrow-gap rescue's (_rescue)
 
 
@@ -345,14 +345,14 @@ def _plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | N
             return first
         p2 = dataclasses.replace(p2, max_expansions=params.max_expansions - first.expansions)
     route_pts = sample_path(first.segments, 0.5 * params.grid_m)[0]
-    second = _plan_once(start, p2, t0, su, avoid=first, avoid_pts=route_pts, cost_bound_m=first.cost)
+    second = _plan_once(start, p2, t0, su, avoid=first, avoid_pts=route_pts, cost_bound_m=_bound(first))
     best = second if second.status == "ok" and second.cost < first.cost - 1e-9 else first
     runs = [first, second]
     if (best.length_m > GAP_TRIGGER * _length_bound(su, start, params, decides_m=best.length_m)
             and (params.max_expansions is None or first.expansions + second.expansions < params.max_expansions)):
         p3 = p2 if params.max_expansions is None else dataclasses.replace(
             p2, max_expansions=params.max_expansions - first.expansions - second.expansions)
-        third = _plan_once(start, p3, t0, su, avoid=first, through_gaps=True, cost_bound_m=best.cost)
+        third = _plan_once(start, p3, t0, su, avoid=first, through_gaps=True, cost_bound_m=_bound(best))
         runs.append(third)
         best = third if third.status == "ok" and third.cost < best.cost - 1e-9 else best
         best = _doubtful_plan_searches(start, params, p2, t0, su, first, route_pts, best, runs)
@@ -360,12 +360,25 @@ def _plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | N
                                expansions=sum(r.expansions for r in runs), expanded_ne_m=_expanded(runs))
 
 
+# The cost bound of a search after the first: a plan it finds counts only below BOUND_SLACK times the
+# best plan's cost. The slack because the bound meets the search's lattice costs before the shortcut
+# pass and the best plan's after it. Chosen on the tuning maps of benchmarks/planner.py --hard (seeds
+# 0-398 even, k_phi 0): no slack made 7 of 200 plans longer than unbounded searches, 3 % made 1 (and 1
+# shorter), 10 % none, while the bound cut p95 plan time by 13 % / 8 % / 3 %.
+BOUND_SLACK = 1.03
+
+
+def _bound(best: PlanResult) -> float:
+    """The cost bound [m] of a search after the first (BOUND_SLACK)."""
+    return BOUND_SLACK * best.cost
+
+
 def _doubtful_plan_searches(start: Pose2D, params: PlannerParams, p2: PlannerParams, t0: float, su: _Setup,
                             first: PlanResult, route_pts: np.ndarray, best: PlanResult, runs: list) -> PlanResult:
-    """The searches a plan still GAP_TRIGGER times its lower bound gets (see PIECES): a start fan of
-    2 R_m + one cell (unless the fan is off), then the first route's corridor closed piece by piece;
-    each appended to runs,
-    within the work budget. Returns the cheapest plan."""
+    """The searches a plan still GAP_TRIGGER times its lower bound gets (see PIECES), each appended to
+    runs, within the work budget: a start fan of 2 R_m + one cell (not when the fan is off or
+    already reaches that far), then the first route's corridor closed piece by piece; both only with
+    the obstacle-aware heuristic, as every alternative search. Returns the cheapest plan."""
     def left(p):
         used = sum(r.expansions for r in runs)
         if params.max_expansions is None:
@@ -374,10 +387,14 @@ def _doubtful_plan_searches(start: Pose2D, params: PlannerParams, p2: PlannerPar
             return None
         return dataclasses.replace(p, max_expansions=params.max_expansions - used)
 
+    if not params.obstacle_aware or params.heuristic == "thesis":
+        return best
     wide_m = 2.0 * params.min_turn_radius_m + params.grid_m
+    cells = int(math.floor(params.start_fan_m / params.grid_m + 1e-9))  # as the kernels' fan
+    wide_cells = int(math.floor(wide_m / params.grid_m + 1e-9))
     pw = left(dataclasses.replace(p2, start_fan_m=wide_m))
-    if 0.0 < params.start_fan_m < wide_m and pw is not None:  # start_fan_m 0: no fan at all
-        wide = _plan_once(start, pw, t0, su, first_path_budget=GAP_MAX_EXPANSIONS, cost_bound_m=best.cost)
+    if 0 < cells < wide_cells and pw is not None:  # start_fan_m 0: no fan at all
+        wide = _plan_once(start, pw, t0, su, first_path_budget=GAP_MAX_EXPANSIONS, cost_bound_m=_bound(best))
         runs.append(wide)
         best = wide if wide.status == "ok" and wide.cost < best.cost - 1e-9 else best
     for part in (np.array_split(route_pts, PIECES) if PIECES > 0 else ()):
@@ -385,7 +402,7 @@ def _doubtful_plan_searches(start: Pose2D, params: PlannerParams, p2: PlannerPar
         if pk is None:
             break
         alt = _plan_once(start, pk, t0, su, avoid=dataclasses.replace(first, cost=best.cost), avoid_pts=part,
-                         max_budget=GAP_MAX_EXPANSIONS, cost_bound_m=best.cost)
+                         max_budget=GAP_MAX_EXPANSIONS, cost_bound_m=_bound(best))
         runs.append(alt)
         best = alt if alt.status == "ok" and alt.cost < best.cost - 1e-9 else best
     return best
@@ -454,7 +471,8 @@ def _corridor(pts, origin, grid_m: float, shape, width_m: float, keep_free) -> n
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class _Setup:
-    """What both searches of one plan share: endpoints, inflated map, lattice and its checker."""
+    """What the searches of one plan share: endpoints, inflated map, lattice and its checker, the
+    start's checked candidates."""
 
     p_start: np.ndarray  # (2,) [m]
     goal: np.ndarray  # (2,) [m]
@@ -472,11 +490,14 @@ class _Setup:
     field_key: object  # planner.tables.field_key of free (None: not cached)
     start_memos: dict = dataclasses.field(default_factory=dict)  # successor table -> kernels.StartMemo
 
-    def start_memo(self, succ: kernels.Successors) -> kernels.StartMemo:
+    def start_memo(self, succ: kernels.Successors, turn: kernels.Turn, heuristic: str) -> kernels.StartMemo:
         """The start's candidates as this plan's searches checked them so far (kernels.StartMemo), one
         per successor table and start fan; sized as the kernel's candidate scratch."""
         n = int(succ.count.max()) + 2 * (2 * succ.fan_cells + 1) ** 2
-        key = (int(succ.offsets.shape[0]), succ.heading_bins, succ.fan_cells, float(succ.max_sweep_rad))
+        # what the start's candidates and their checks depend on (every search of a plan shares the map,
+        # lattice, start, goal and turn; the fan differs for the wide-fan search)
+        key = (succ.offsets.tobytes(), succ.heading_bins, succ.fan_cells, float(succ.max_sweep_rad), tuple(turn),
+               heuristic)
         if key not in self.start_memos:
             self.start_memos[key] = kernels.new_start_memo(n)
         return self.start_memos[key]
@@ -605,7 +626,8 @@ def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup,
         np.ascontiguousarray(gdist, dtype=float), gmode, int(params.polish_expansions), int(params.batch),
         -1 if params.max_expansions is None else int(params.max_expansions), int(budget), float(shortest_from_start),
         float(t0), float(params.time_limit_s), int(first_path_budget), float(cost_bound_m))
-    res = kernels.search(checker.lattice, checker.zones, succ, _turn(params), _goal(goal, gh), cfg, su.start_memo(succ))
+    res = kernels.search(checker.lattice, checker.zones, succ, _turn(params), _goal(goal, gh), cfg,
+                         su.start_memo(succ, _turn(params), params.heuristic))
     code, n_exp, expanded, nd = res.code, res.expansions, res.expanded_ne_m, res.nodes
     if code == kernels.BUDGET:
         return _no_path(f"the alternative route needs more than {budget} expansions", t0, n_exp, expanded)

@@ -38,9 +38,8 @@ def coordinated_roll_rad(radius_m, airspeed_mps: float, g_mps2: float = 9.80665)
     """Bank of a level coordinated turn, thesis eq. 3.12: phi = atan(V^2 / (g R)), signed like R.
 
     radius_m: signed turn radius [m] (inf for straight flight -> 0); airspeed [m/s]."""
-    if isinstance(radius_m, float):  # one number: math, ~30x cheaper than a 0-d array
-        return math.atan(airspeed_mps**2 / (g_mps2 * radius_m)) if radius_m != 0.0 else math.copysign(
-            math.pi / 2, radius_m)
+    if isinstance(radius_m, float) and radius_m != 0.0 and isinstance(airspeed_mps, (int, float)):
+        return math.atan(airspeed_mps * airspeed_mps / (g_mps2 * radius_m))  # one number: ~30x cheaper
     r = np.asarray(radius_m, dtype=float)
     with np.errstate(divide="ignore"):
         out = np.arctan(airspeed_mps**2 / (g_mps2 * r))
@@ -79,7 +78,7 @@ def tangent_arcs(p0_ne_m, chi_rad, p1_ne_m):
 
 def arc_pose(center_ne_m, rho_m, heading_rad):
     """Point on a turn circle where the heading is heading_rad: C + rho (sin h, -cos h) [m]."""
-    if isinstance(heading_rad, float) and isinstance(rho_m, float):  # one pose: math, no 0-d arrays
+    if isinstance(heading_rad, float) and isinstance(rho_m, float) and np.ndim(center_ne_m) == 1:  # one pose
         cn, ce = center_ne_m[0], center_ne_m[1]
         return np.array([cn + rho_m * math.sin(heading_rad), ce - rho_m * math.cos(heading_rad)])
     h = np.asarray(heading_rad, dtype=float)

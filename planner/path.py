@@ -193,11 +193,12 @@ class PlannerParams:
     batch how many open nodes are expanded together in one vectorised pass (1 = plain A*);
     shortcut_tries how many of the farthest chains the shortcut pass tries from each pose;
     alternative_route a second search round the other side of the first route's corridor when
-    the grid distance says it may be cheaper (the cheaper plan is kept; up to twice the time);
+    the grid distance says it may be cheaper, and a plan still long after it more searches
+    (astar.plan); the cheapest plan is kept;
     start_fan_m adds, from the start only, a minimum-radius turn then a straight line to every
     lattice point within that distance per axis [m] (0: off): the tangent-arc successors cannot
     turn tightly, and the start heading is whatever the aircraft has.
-    max_expansions a work budget per plan (both searches together): the plan is then the best found
+    max_expansions a work budget per plan (all its searches together): the plan is then the best found
     within it whatever the machine load, and time_limit_s is a hard wall-clock cap over the whole
     call, set-up included (past it the result is no_path, never a plan cut short by the clock);
     None: time_limit_s alone ends the search (anytime: the best plan found by then)."""

@@ -397,6 +397,26 @@ def test_a_doubtful_plan_gets_a_whole_u_turn_at_the_start(monkeypatch):
     assert plan(world, start, goal, gh, params).length_m > 1.10 * 1185.25
 
 
+@pytest.mark.parametrize("heuristic,obstacle_aware", [("thesis", False), ("dubins", False), ("euclidean", False)])
+def test_the_doubtful_plan_searches_need_the_obstacle_aware_heuristic(heuristic, obstacle_aware, monkeypatch):
+    """As every alternative search, the wide-fan and corridor-piece searches run only with the
+    obstacle-aware heuristic: without it (the thesis's and the ablations' settings) a plan is one
+    search. GIVEN map 280 (whose plan the wide fan shortens) WHEN planned so THEN no search runs with
+    a wider fan than the one asked for."""
+    world, start, goal, gh, _ = _hard_case(280)
+    params = PlannerParams(max_expansions=10_000, k_phi_m_per_rad=0.0, heuristic=heuristic,
+                           obstacle_aware=obstacle_aware, time_limit_s=20.0)
+    fans = []
+    orig = astar._plan_once
+
+    def spy(start, p, *a, **k):
+        fans.append(p.start_fan_m)
+        return orig(start, p, *a, **k)
+    monkeypatch.setattr(astar, "_plan_once", spy)
+    plan(world, start, goal, gh, params)
+    assert fans and max(fans) == params.start_fan_m
+
+
 @pytest.mark.parametrize("seed, bitstar_m", [(292, 1430.89), (124, 1175.01)])
 def test_a_doubtful_plan_tries_the_other_side_of_one_zone(seed, bitstar_m, monkeypatch):
     """GIVEN harder-benchmark maps where the first route passes one zone on the longer side but shares

@@ -286,7 +286,7 @@ def test_dubins_kernels_equal_their_uncompiled_form():
 def test_shortest_words_are_geometrys_shortest_dubins_words():
     """kernels.shortest_words (the replan repair's words) picks the word geometry.dubins_words sorts
     first, pieces within 1e-9 m, on 300 seeded random pose pairs, near and far (the turn-turn-turn
-    words are shortest only within 4 R), and reports no word only where geometry has none."""
+    words are shortest only within 4 R); a Dubins word always exists, and it says so."""
     rng = np.random.default_rng(31)
     p0, p1 = rng.uniform(0.0, 400.0, (300, 2)), rng.uniform(0.0, 400.0, (300, 2))
     p1[:100] = p0[:100] + rng.uniform(-90.0, 90.0, (100, 2))
@@ -294,7 +294,7 @@ def test_shortest_words_are_geometrys_shortest_dubins_words():
     sign, lens, ok = kernels.shortest_words(p0, h0, p1, h1, 60.0)
     for k in range(300):
         words = geo.dubins_words(p0[k], h0[k], p1[k], h1[k], 60.0)
-        assert ok[k] == bool(words)
+        assert ok[k] and words
         best = words[0][1]
         assert tuple(sign[k]) == tuple(s for s, _ in best), k
         np.testing.assert_allclose(lens[k], [L for _, L in best], atol=1e-9)

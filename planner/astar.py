@@ -344,7 +344,9 @@ def _plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | N
         if first.expansions >= params.max_expansions:
             return first
         p2 = dataclasses.replace(p2, max_expansions=params.max_expansions - first.expansions)
-    route_pts = sample_path(first.segments, 0.5 * params.grid_m)[0]
+    # the first route sampled once for every search round its corridor (only the obstacle-aware heuristic has them)
+    steered = params.obstacle_aware and params.heuristic != "thesis"
+    route_pts = sample_path(first.segments, 0.5 * params.grid_m)[0] if steered else None
     second = _plan_once(start, p2, t0, su, avoid=first, avoid_pts=route_pts, cost_bound_m=_bound(first))
     best = second if second.status == "ok" and second.cost < first.cost - 1e-9 else first
     runs = [first, second]

@@ -1499,22 +1499,26 @@ def new_start_memo(n: int) -> StartMemo:
 
 @njit(cache=True, nogil=True, inline="always")
 def _start_clear(use, memo, nid, nd, cand, m, lat, zones, buf):
-    """_candidate_clear, through the memo when use (node nid is the start)."""
-    if not use:
-        return _candidate_clear(nid, nd, cand, m, lat, zones, buf)
-    if memo.clear[m] < 0:
-        memo.clear[m] = 1 if _candidate_clear(nid, nd, cand, m, lat, zones, buf) else 0
-    return memo.clear[m] == 1
+    """_candidate_clear, through the memo when use (node nid is the start). One call of the inlined
+    check (two made the search kernel's compile ~2.5 x slower)."""
+    if use and memo.clear[m] >= 0:
+        return memo.clear[m] == 1
+    ok = _candidate_clear(nid, nd, cand, m, lat, zones, buf)
+    if use:
+        memo.clear[m] = 1 if ok else 0
+    return ok
 
 
 @njit(cache=True, nogil=True, inline="always")
 def _start_heur(use, memo, m, kind, pn, pe, chi, roll, goal, turn, tpq, tts):
-    """_heur, through the memo when use (the candidate is the start's m-th)."""
-    if not use:
-        return _heur(kind, pn, pe, chi, roll, goal, turn, tpq, tts)
-    if np.isnan(memo.h_m[m]):
-        memo.h_m[m] = _heur(kind, pn, pe, chi, roll, goal, turn, tpq, tts)
-    return memo.h_m[m]
+    """_heur, through the memo when use (the candidate is the start's m-th); one call of it, as
+    _start_clear."""
+    if use and not np.isnan(memo.h_m[m]):
+        return memo.h_m[m]
+    h = _heur(kind, pn, pe, chi, roll, goal, turn, tpq, tts)
+    if use:
+        memo.h_m[m] = h
+    return h
 
 
 @njit(cache=True)

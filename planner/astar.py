@@ -344,16 +344,13 @@ def _plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | N
         if first.expansions >= params.max_expansions:
             return first
         p2 = dataclasses.replace(p2, max_expansions=params.max_expansions - first.expansions)
-    # the first route sampled once for every search round its corridor (only the obstacle-aware heuristic has them)
-    steered = params.obstacle_aware and params.heuristic != "thesis"
-    route_pts = sample_path(first.segments, 0.5 * params.grid_m)[0] if steered else None
+    # the first route sampled once for every search round its corridor (only the steered ones have them)
+    route_pts = sample_path(first.segments, 0.5 * params.grid_m)[0] if _steered(params) else None
     second = _plan_once(start, p2, t0, su, avoid=first, avoid_pts=route_pts, cost_bound_m=_bound(first))
     best = second if second.status == "ok" and second.cost < first.cost - 1e-9 else first
     runs = [first, second]
-    if (best.length_m > GAP_TRIGGER * _length_bound(su, start, params, decides_m=best.length_m)
-            and (params.max_expansions is None or first.expansions + second.expansions < params.max_expansions)):
-        p3 = p2 if params.max_expansions is None else dataclasses.replace(
-            p2, max_expansions=params.max_expansions - first.expansions - second.expansions)
+    p3 = _budget_left(params, p2, runs)
+    if p3 is not None and best.length_m > GAP_TRIGGER * _length_bound(su, start, params, decides_m=best.length_m):
         third = _plan_once(start, p3, t0, su, avoid=first, through_gaps=True, cost_bound_m=_bound(best))
         runs.append(third)
         best = third if third.status == "ok" and third.cost < best.cost - 1e-9 else best
@@ -381,26 +378,18 @@ def _doubtful_plan_searches(start: Pose2D, params: PlannerParams, p2: PlannerPar
     runs, within the work budget: a start fan of 2 R_m + one cell (not when the fan is off or
     already reaches that far), then the first route's corridor closed piece by piece; both only with
     the obstacle-aware heuristic, as every alternative search. Returns the cheapest plan."""
-    def left(p):
-        used = sum(r.expansions for r in runs)
-        if params.max_expansions is None:
-            return p
-        if used >= params.max_expansions:
-            return None
-        return dataclasses.replace(p, max_expansions=params.max_expansions - used)
-
-    if not params.obstacle_aware or params.heuristic == "thesis":
+    if not _steered(params):
         return best
     wide_m = 2.0 * params.min_turn_radius_m + params.grid_m
     cells = int(math.floor(params.start_fan_m / params.grid_m + 1e-9))  # as the kernels' fan
     wide_cells = int(math.floor(wide_m / params.grid_m + 1e-9))
-    pw = left(dataclasses.replace(p2, start_fan_m=wide_m))
+    pw = _budget_left(params, dataclasses.replace(p2, start_fan_m=wide_m), runs)
     if 0 < cells < wide_cells and pw is not None:  # start_fan_m 0: no fan at all
         wide = _plan_once(start, pw, t0, su, first_path_budget=GAP_MAX_EXPANSIONS, cost_bound_m=_bound(best))
         runs.append(wide)
         best = wide if wide.status == "ok" and wide.cost < best.cost - 1e-9 else best
     for part in (np.array_split(route_pts, PIECES) if PIECES > 0 else ()):
-        pk = left(p2)
+        pk = _budget_left(params, p2, runs)
         if pk is None:
             break
         alt = _plan_once(start, pk, t0, su, avoid=dataclasses.replace(first, cost=best.cost), avoid_pts=part,
@@ -425,8 +414,25 @@ def _first_path_budget(params: PlannerParams) -> int:
     return max(1, int(FIRST_SHARE * params.max_expansions))
 
 
+def _steered(params: PlannerParams) -> bool:
+    """Whether params steer the search by the grid distance round the zones (the obstacle-aware
+    heuristic): the alternative, narrow-gap, wide-fan and corridor-piece searches need it."""
+    return params.obstacle_aware and params.heuristic != "thesis"
+
+
+def _budget_left(params: PlannerParams, p: PlannerParams, runs) -> PlannerParams | None:
+    """p with the work budget that the searches in runs left of params.max_expansions; None when
+    they spent it (no budget: p itself)."""
+    if params.max_expansions is None:
+        return p
+    used = sum(r.expansions for r in runs)
+    if used >= params.max_expansions:
+        return None
+    return dataclasses.replace(p, max_expansions=params.max_expansions - used)
+
+
 def _gap_search_possible(params: PlannerParams) -> bool:
-    return params.obstacle_aware and params.heuristic != "thesis" and params.max_expansions is not None
+    return _steered(params) and params.max_expansions is not None
 
 
 def _rescue(start: Pose2D, params: PlannerParams, t0: float, su: _Setup, first: PlanResult) -> PlanResult:
@@ -584,7 +590,7 @@ def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup,
         budget = min(avoid.expansions, int(math.ceil(1.5 * avoid.first_path_expansions)))
         if max_budget is not None:
             budget = min(budget, max_budget)
-        if not params.obstacle_aware or params.heuristic == "thesis":
+        if not _steered(params):
             return _no_path("no alternative route without the obstacle-aware heuristic", t0)
     if through_gaps:  # steered through narrow gaps (GAP_PASS_CELLS): shorter, or any route (rescue)
         gdist = su.gdist_gaps
@@ -608,7 +614,7 @@ def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup,
             return _no_path("no promising alternative route", t0)
         gdist = grid_distance_to_goal(closed_field, origin, grid, goal)
         gdist, gmode = np.where(np.isfinite(gdist), gdist, far), 2
-    elif params.obstacle_aware and params.heuristic != "thesis":
+    elif _steered(params):
         # the search switches it on at its first successor (before, the analytic connection may
         # finish the plan at once); compiled, it costs a fraction of a millisecond
         gdist, gmode = su.gdist_free, 1

@@ -109,7 +109,7 @@ def fly_run(task: RunTask) -> dict:
     return {"metrics": dict(result.metrics), "track": decimated_track(result.trajectory)}
 
 
-BATCH_SIZE = 64  # surrogate runs a worker flies in one lockstep batch (measured: benchmarks/campaign.py)
+BATCH_SIZE = 64  # runs of one plant a worker flies in one lockstep batch (measured: benchmarks/campaign.py)
 
 
 def fly_batch(tasks: tuple[RunTask, ...]) -> list[dict]:
@@ -140,9 +140,14 @@ def fly_unit(arg):
     return fly_batch(arg) if isinstance(arg, tuple) else fly_run(arg)
 
 
+def _plant(task: RunTask) -> str:
+    """The run's plant: its overrides' plant, else the base scenario's (jsbsim by default)."""
+    return task.overrides.get("plant", task.base_raw.get("plant", "jsbsim"))
+
+
 def _flies_linear(task: RunTask) -> bool:
-    """The run's plant is the surrogate (its overrides' plant, else the base scenario's; jsbsim by default)."""
-    return task.overrides.get("plant", task.base_raw.get("plant", "jsbsim")) == "linear"
+    """The run's plant is the surrogate."""
+    return _plant(task) == "linear"
 
 
 def plants_drawn(tasks: Iterable[RunTask]) -> tuple[str, ...]:
@@ -153,11 +158,11 @@ def plants_drawn(tasks: Iterable[RunTask]) -> tuple[str, ...]:
 
 def batch_units(tasks: Iterable[RunTask], batch_size: int,
                 workers: int = 1) -> tuple[list[tuple[int, Any]], dict[int, list[int]]]:
-    """The executor's tasks: surrogate runs in tuples of up to batch_size (in index order), every
-    other run alone. Returns [(key, arg)] and {key: run indices} of the batches (keys < 0; a run
-    alone keeps its index).
+    """The executor's tasks: the runs of each plant (the surrogate, JSBSim) in tuples of up to
+    batch_size (in index order), one plant a tuple. Returns [(key, arg)] and {key: run indices} of
+    the batches (keys < 0; a run alone keeps its index).
 
-    Balanced for `workers` workers: the surrogate runs fill rounds of `workers` batches of
+    Balanced for `workers` workers: each plant's runs fill rounds of `workers` batches of
     batch_size, and the rest is split evenly over the workers (batches one run apart at most, none
     below sim.flight.fly's MIN_BATCH where the rest allows), so the last round keeps every worker
     busy: 300 runs, batch_size 64, 2 workers give 64, 64, 64, 64, 22, 22 (not a last batch of 44
@@ -166,28 +171,32 @@ def batch_units(tasks: Iterable[RunTask], batch_size: int,
     tasks = list(tasks)
     workers = max(1, workers)
     batch_size = max(1, batch_size)  # 0 or 1: every run alone
-    n = sum(1 for t in tasks if batch_size > 1 and _flies_linear(t))
-    full = n // (workers * batch_size) * workers
-    rest = n - full * batch_size
-    k = max(1, min(workers, rest // MIN_BATCH), -(-rest // batch_size)) if rest else 0
-    sizes = [batch_size] * full + [rest // k + (j < rest % k) for j in range(k)]
+    kinds = {t.index: _plant(t) for t in tasks} if batch_size > 1 else {}
+    sizes: dict[str, list[int]] = {}
+    for kind in ("linear", "jsbsim"):  # each plant's runs in batches of their own
+        n = sum(1 for k in kinds.values() if k == kind)
+        full = n // (workers * batch_size) * workers
+        rest = n - full * batch_size
+        k = max(1, min(workers, rest // MIN_BATCH), -(-rest // batch_size)) if rest else 0
+        sizes[kind] = [batch_size] * full + [rest // k + (j < rest % k) for j in range(k)]
     units: list[tuple[int, Any]] = []
     members: dict[int, list[int]] = {}
-    chunk: list[RunTask] = []
-
-    def close() -> None:
-        key = -1 - len(members)
-        members[key] = [t.index for t in chunk]
-        units.append((key, tuple(chunk)))
-        chunk.clear()
+    chunks: dict[str, list[RunTask]] = {kind: [] for kind in sizes}
+    closed = dict.fromkeys(sizes, 0)
 
     for t in tasks:
-        if batch_size > 1 and _flies_linear(t):
-            chunk.append(t)
-            if len(chunk) == sizes[len(members)]:
-                close()
-        else:
+        kind = kinds.get(t.index)
+        if kind not in sizes:
             units.append((t.index, t))
+            continue
+        chunk = chunks[kind]
+        chunk.append(t)
+        if len(chunk) == sizes[kind][closed[kind]]:
+            key = -1 - len(members)
+            members[key] = [c.index for c in chunk]
+            units.append((key, tuple(chunk)))
+            chunk.clear()
+            closed[kind] += 1
     return units, members
 
 
@@ -268,14 +277,13 @@ def warm_worker(warm: WarmUp | RunTask | None) -> None:
     and fly the campaign's first run for one second on each of those plants, so every lazy
     import, numba cache load and one-off table (the linear plant's discretisation) is paid here
     and no run's clock or wall-clock limit includes it (a plant no run draws is not loaded: a
-    JSBSim campaign's workers never load the lockstep kernels, nor a surrogate's JSBSim). A bare
-    RunTask warms both plants."""
+    surrogate campaign's workers never load JSBSim). Both plants fly in lockstep batches, so the
+    lockstep kernels are loaded for either. A bare RunTask warms both plants."""
     warm = WarmUp(warm) if isinstance(warm, RunTask) else warm
     plants = warm.plants if warm is not None else ("linear", "jsbsim")
     planner_kernels.warm_up()
     fcc.warm_up()
-    if "linear" in plants:
-        lockstep.warm_up()
+    lockstep.warm_up()
     if "jsbsim" in plants:
         open_fdm(1.0 / 200.0)
     if warm is None:

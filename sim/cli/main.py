@@ -62,7 +62,7 @@ def _whole_number(high: int, why: str):
 _seed = _whole_number(SEED_MAX, "the range of a scenario's seed")
 _run_index = _whole_number(10**6, "a campaign has at most 1e6 runs")
 _workers = _whole_number(1024, "processes on one machine")
-_batch = _whole_number(4096, "surrogate runs in one lockstep batch")
+_batch = _whole_number(4096, "runs in one lockstep batch")
 
 
 _EXIT_CODES = {
@@ -185,7 +185,7 @@ def _build_parser() -> argparse.ArgumentParser:
                     help="as --resume, and fly again the runs lost to a crashed or killed worker or to the wall-clock "
                          "limit (status worker_crash or wall_timeout)")
     ca.add_argument("--batch", type=_batch, default=None, metavar="N",
-                    help="linear-surrogate runs a worker flies in one lockstep batch, each exactly as alone (default "
+                    help="runs of one plant a worker flies in one lockstep batch, each exactly as alone (default "
                          "64; 1: one by one); a batch that fails has its runs flown again one by one")
     ca.add_argument("--compare-plants", action="store_true",
                     help="fly every run (drawn once: the same seed and dispersions) on the linear surrogate and on "

@@ -12,7 +12,7 @@ from typing import Protocol
 
 import numpy as np
 
-from skyscout.gnc.state import AircraftState, SurfaceCmd
+from skyscout.gnc.state import AircraftState, SurfaceCmd, frozen_maker
 
 
 @dataclass(frozen=True, slots=True)
@@ -45,6 +45,21 @@ class AirSample:
 
 
 CALM = AirSample()
+
+# A lockstep batch's state rows (float64), the AircraftState fields in order: what
+# LinearPlantBatch and JsbsimPlantBatch step and sim.loop.batch reads.
+OUT_COLUMNS = ("pos_n_m", "pos_e_m", "pos_d_m", "vel_n_mps", "vel_e_mps", "vel_d_mps",
+               "roll_rad", "pitch_rad", "heading_rad", "p_radps", "q_radps", "r_radps",
+               "accel_x_mps2", "accel_y_mps2", "accel_z_mps2", "airspeed_mps", "alpha_rad", "beta_rad", "t_s")
+N_OUT = len(OUT_COLUMNS)
+_make_state = frozen_maker(AircraftState)  # AircraftState(...) positionally, ~2.5x faster
+
+
+def row_state(out: np.ndarray, i: int) -> AircraftState:
+    """Aircraft i's AircraftState from a batch's state rows out (N, N_OUT) (a copy of its row)."""
+    o = np.array(out[i], dtype=float)
+    f = o.tolist()
+    return _make_state(f[18], o[0:3], o[3:6], o[6:9], o[9:12], f[15], f[16], f[17], o[12:15], tuple(f[:12]))
 
 
 class Plant(Protocol):

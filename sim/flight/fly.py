@@ -30,6 +30,7 @@ from skyscout.sim.flight.planning import plan_scenario
 from skyscout.sim.loop import metrics as M
 from skyscout.sim.loop.batch import BatchFlight, batch_problem, run_batch
 from skyscout.sim.loop.closed_loop import CONTROL_DT_S, FlightSetup, LoopOutcome, run
+from skyscout.sim.plants.jsbsim.batch import JsbsimPlantBatch
 from skyscout.sim.plants.jsbsim.plant import BuiltinTurbulence, JsbsimPlant
 from skyscout.sim.plants.linear.plant import LinearPlant, LinearPlantBatch
 from skyscout.sim.viz.flight_plot import draw_flight
@@ -190,31 +191,34 @@ MIN_BATCH = 4  # fewer surrogate flights than this fly one by one: a lockstep st
 def fly_scenarios(flights: Sequence[tuple[Scenario, int, object]], plant: str | None = None,
                   min_batch: int = MIN_BATCH) -> list[FlightResult]:
     """fly_scenario(sc, plant, seed, plan) for each (sc, seed, plan) of flights, with the result of
-    each exactly as fly_scenario's (timings aside): the linear-plant flights that can
-    (sim.loop.batch.batch_problem: no pop-up threats) fly in lockstep batches, one per sideslip
-    row of at least min_batch flights, the others one by one. A batched flight's wall_time_s is
-    its preparation plus its share of the batch's loop (realtime_factor: of that share)."""
+    each exactly as fly_scenario's (timings aside): the flights that can (sim.loop.batch.batch_problem:
+    no pop-up threats) fly in lockstep batches of at least min_batch flights, one per plant (the
+    linear surrogate: per sideslip row; JSBSim: one FDM per flight), the others one by one. A batched
+    flight's wall_time_s is its preparation plus its share of the batch's loop (realtime_factor: of
+    that share)."""
     preps = [prepare_flight(sc, plant, seed, plan) for sc, seed, plan in flights]
     results: list[FlightResult | None] = [p if isinstance(p, FlightResult) else None for p in preps]
-    groups: dict[str, list[int]] = {}
+    groups: dict[tuple, list[int]] = {}
     for i, p in enumerate(preps):
         if results[i] is not None:
             continue
-        if p.plant_name == "linear" and batch_problem(p.setup) is None:
-            groups.setdefault(p.scenario.spec.linear_sideslip_row, []).append(i)
+        if p.plant_name in ("linear", "jsbsim") and batch_problem(p.setup) is None:
+            key = ("linear", p.scenario.spec.linear_sideslip_row) if p.plant_name == "linear" else ("jsbsim", None)
+            groups.setdefault(key, []).append(i)
         else:
             outcome = run(make_plant(p.plant_name, p.scenario, p.turbulence_seed), p.setup, p.wind, p.sensors)
             results[i] = finish_flight(p, outcome)
-    for row, members in groups.items():
+    for (name, row), members in groups.items():
         if len(members) < min_batch:
             for i in members:
                 p = preps[i]
-                results[i] = finish_flight(p, run(make_plant("linear", p.scenario, p.turbulence_seed), p.setup, p.wind,
+                results[i] = finish_flight(p, run(make_plant(name, p.scenario, p.turbulence_seed), p.setup, p.wind,
                                                  p.sensors))
             continue
         prep_s = {i: time.perf_counter() - preps[i].wall0 for i in members}  # the later ones waited: an upper bound
-        outcomes = run_batch(LinearPlantBatch(sideslip_row=row),
-                             [BatchFlight(preps[i].setup, preps[i].wind, preps[i].sensors) for i in members])
+        plant = (LinearPlantBatch(sideslip_row=row) if name == "linear" else
+                 JsbsimPlantBatch([make_plant(name, preps[i].scenario, preps[i].turbulence_seed) for i in members]))
+        outcomes = run_batch(plant, [BatchFlight(preps[i].setup, preps[i].wind, preps[i].sensors) for i in members])
         for i, outcome in zip(members, outcomes):
             results[i] = finish_flight(preps[i], outcome, wall_time_s=prep_s[i] + outcome.wall_time_s)
     return results

@@ -1,5 +1,5 @@
-"""Lockstep batches of linear-surrogate flights: N runs stepped together, each bit for bit the
-flight sim.loop.closed_loop.run flies alone.
+"""Lockstep batches of flights: N runs stepped together, each bit for bit the flight
+sim.loop.closed_loop.run flies alone, on the linear surrogate or on JSBSim.
 
 A Monte-Carlo campaign on the identified model flies many runs of one scenario family (the same
 or per-run plans; per-run wind, turbulence, sensor seeds and start offsets). Flown one by one, a
@@ -7,9 +7,10 @@ or per-run plans; per-run wind, turbulence, sensor seeds and start offsets). Flo
 around compiled kernels (profiled: the wind's turbulence ~40 %, the sensors, the FCC's dispatch,
 the plant call, the row, the fault check). Here one step advances all N aircraft through kernels
 over arrays: the wind (sim.environment.wind.air_step), the sensors (sensors.measure_law), the FCC
-laws (gnc.fcc.step_laws), the trajectory row, the plant (LinearPlantBatch) and the fault screen,
-each law the single source the single loop flies too (compiled by gnc.jit). Each aircraft keeps
-the single loop's order (uplinks, air, sensors, FCC, row, the zone and extent check every second,
+laws (gnc.fcc.step_laws), the trajectory row, the plant (LinearPlantBatch; or JsbsimPlantBatch, one
+FDM per aircraft: a JSBSim run's Python around the physics shrinks the same way) and the fault
+screen, each law the single source the single loop flies too (compiled by gnc.jit). Each aircraft
+keeps the single loop's order (uplinks, air, sensors, FCC, row, the zone and extent check every second,
 plant, step_fault), so its rows, events and status are those of run() on the same FlightSetup,
 WindField and SensorSuite:
 - a step the laws alone cannot fly from arrays (a mission or plan change, the plan's end, a hypot
@@ -46,6 +47,7 @@ from skyscout.gnc.jit import depends_on, sources_digest
 from skyscout.gnc.state import AircraftState, SurfaceCmd, frozen_maker
 from skyscout.planner.map import Inflated
 from skyscout.sim.core.plant import (
+    N_OUT,
     STATUS_CRASH_OBSTACLE,
     STATUS_LEFT_EXTENT,
     STATUS_OK,
@@ -66,7 +68,6 @@ from skyscout.sim.loop.closed_loop import (
     _ZoneCheck,
     extent_fence_ne_m,
 )
-from skyscout.sim.plants.linear.plant import N_OUT, LinearPlantBatch
 
 try:
     from numba import njit
@@ -337,11 +338,12 @@ class _Flight:
     (mission, loiter state, context; the floats live in the batch's arrays while the laws fly it),
     uplinks, events, packed rows, zone check and end."""
 
-    def __init__(self, flight: BatchFlight, plant: LinearPlantBatch):
+    def __init__(self, flight: BatchFlight, plant):
         s = flight.setup
         self.setup, self.wind, self.sensors = s, flight.wind, flight.sensors
         self.ic, self.terrain_m = s.ic, s.ic.terrain_alt_m
-        self.envelope = flight_envelope(plant, s.envelope)
+        self.envelope = flight_envelope(plant, s.envelope)  # plant: this aircraft's own, after its reset
+        self.trim = plant.trim_cmd()
         self.n_steps = int(round(s.duration_s / s.dt_s))
         self.cfg, self.mem = s.onboard, FccMemory.initial()
         self.segments = s.segments or None  # closed_loop._Plan's segments
@@ -360,12 +362,12 @@ class _Flight:
 class _Batch:
     """The arrays of a batch and the steps over them (run_batch)."""
 
-    def __init__(self, plant: LinearPlantBatch, flights: Sequence[BatchFlight]):
+    def __init__(self, plant, flights: Sequence[BatchFlight]):
         n = len(flights)
-        self.plant, self.trim = plant, plant.trim_cmd()
+        self.plant = plant
         self.dt = flights[0].setup.dt_s
-        self.fl = [_Flight(f, plant) for f in flights]
         self.truth = np.ascontiguousarray(plant.reset([f.setup.ic for f in flights]), dtype=np.float64)
+        self.fl = [_Flight(f, plant.aircraft(i)) for i, f in enumerate(flights)]
         self.air_vel, self.air_omega = np.zeros((n, 3)), np.zeros((n, 3))
         # the wind fields' law arrays, one row per flight (the batch flies them; the WindFields stay as given)
         laws = [f.wind.law_arrays() for f in flights]
@@ -438,7 +440,7 @@ class _Batch:
         f = self.fl[i]
         f.cfg = cfg
         self.cruise[i], self.alt_cmd[i] = cfg.cruise_vel_mps, cfg.target_height_m
-        consts = fcc._constants(cfg, f.setup.gains, f.setup.guidance, self.trim)
+        consts = fcc._constants(cfg, f.setup.gains, f.setup.guidance, f.trim)
         self.has_consts[i] = consts.record is not None and _STEP_LAWS is not None
         if self.has_consts[i]:
             self.consts[i] = consts.record[0]
@@ -476,7 +478,7 @@ class _Batch:
         """Aircraft i's navigation solution as the single loop hands it to the FCC: the truth itself
         with ideal sensors, else the suite's estimate (sensors.measure's AircraftState)."""
         if self.ideal[i]:
-            return LinearPlantBatch.state(self.truth, i)
+            return self.plant.state(self.truth, i)
         v = self.nav[i].copy()
         f = v.tolist()
         return _make_state(float(self.truth[i, 18]), v[0:3], v[3:6], v[6:9], v[9:12], f[12], f[13], f[14], v[15:18],
@@ -486,7 +488,7 @@ class _Batch:
         """gnc.fcc.step for aircraft i on its exact memory; the arrays and its steady mode follow."""
         f = self.fl[i]
         nav = self._nav_state(i)
-        c, mem, out = fcc.step(nav, f.cfg, f.segments, self._memory(i), f.setup.gains, f.setup.guidance, self.trim,
+        c, mem, out = fcc.step(nav, f.cfg, f.segments, self._memory(i), f.setup.gains, f.setup.guidance, f.trim,
                                self.dt)
         f.mem = mem
         self.memf[i] = (mem.speed_int_m, mem.pitch_int_rad_s, mem.bank_int_rad_s, mem.turn_eff, mem.gps_vn_mps,
@@ -595,7 +597,7 @@ class _Batch:
             _suspects(act, truth, self.cmd, self.floor_m, self.env, self.flag)
             for i in act[self.flag[act]].tolist():
                 f = fl[i]
-                fault = step_fault(SurfaceCmd(*self.cmd[i].tolist()), LinearPlantBatch.state(truth, i), f.ic,
+                fault = step_fault(SurfaceCmd(*self.cmd[i].tolist()), self.plant.state(truth, i), f.ic,
                                    f.envelope)
                 if fault is not None:
                     self._finish(i, fault, t)
@@ -648,12 +650,13 @@ class _Batch:
 _T_IDX, _N_IDX, _E_IDX = (COLUMNS.index(c) for c in ("t_s", "pos_n_m", "pos_e_m"))
 
 
-def run_batch(plant: LinearPlantBatch, flights: Sequence[BatchFlight]) -> list[LoopOutcome]:
-    """Fly flights in lockstep on plant (a LinearPlantBatch; reset here with their initial
-    conditions): each outcome's trajectory and status are those of
-    closed_loop.run(LinearPlant(same sideslip row), setup, wind, sensors) bit for bit. Every setup
-    must have the same dt_s and none may have threats (batch_problem). wall_time_s of a flight
-    is its share of the batch's wall time: each step's time split evenly over the aircraft it flew."""
+def run_batch(plant, flights: Sequence[BatchFlight]) -> list[LoopOutcome]:
+    """Fly flights in lockstep on plant, reset here with their initial conditions: a LinearPlantBatch
+    (each outcome's trajectory and status are those of closed_loop.run(LinearPlant(same sideslip
+    row), setup, wind, sensors) bit for bit) or a JsbsimPlantBatch of one JsbsimPlant per flight
+    (those of closed_loop.run on that plant). Every setup must have the same dt_s and none may have
+    threats (batch_problem). wall_time_s of a flight is its share of the batch's wall time: the
+    resets split evenly over the flights, each step's time over the aircraft it flew."""
     if not flights:
         return []
     for f in flights:
@@ -663,10 +666,11 @@ def run_batch(plant: LinearPlantBatch, flights: Sequence[BatchFlight]) -> list[L
     if len({f.setup.dt_s for f in flights}) != 1:
         raise ValueError("a batch's flights must share one control step dt_s")
     warm_up()  # before the clock: the compiled kernels
-    batch = _Batch(plant, flights)
-    act = np.arange(len(flights), dtype=np.int64)
     k, clock = 0, time.perf_counter
-    shares = 0.0  # each step's wall time over the aircraft it flew, summed: a flight's wall when it ends
+    t0 = clock()
+    batch = _Batch(plant, flights)  # the resets (a JSBSim trim each) are the flights' time too, as alone
+    act = np.arange(len(flights), dtype=np.int64)
+    shares = (clock() - t0) / len(flights)  # each step's wall time over the aircraft it flew, summed
     while act.size:
         t0 = clock()
         ended = batch.step(k, act)

@@ -197,11 +197,7 @@ class JsbsimPlant:
         as a calm field does every step, it is not written again."""
         if self._fdm is None:
             raise RuntimeError("step() before reset()")
-        if dt_s != self._last_dt_s:
-            n = round(dt_s / self.dt_s)
-            if n < 1 or abs(n * self.dt_s - dt_s) > 1e-9:  # 1 ns: float rounding of dt multiples
-                raise ValueError(f"dt_s {dt_s} is not a multiple of the plant step {self.dt_s}")
-            self._last_dt_s, self._n_sub = dt_s, n
+        self._set_dt(dt_s)
         a, e, r, t = cmd.aileron_rad, cmd.elevator_rad, cmd.rudder_rad, cmd.throttle_norm
         # a NaN or inf anywhere makes the sum non-finite (inf - inf is NaN): one test per vector
         if not math.isfinite(a + e + r + t):
@@ -211,14 +207,33 @@ class JsbsimPlant:
             op, oq, or_ = air.omega_frd_radps.tolist()
             if not math.isfinite(wn + we + wd + op + oq + or_):
                 return self._nan_state(self._state.t_s + dt_s)
-            sw = self._set_wind
-            sw[0](wn / FT_M)
-            sw[1](we / FT_M)
-            sw[2](wd / FT_M)
-            sw[3](op)
-            sw[4](oq)
-            sw[5](or_)
+            self._write_air(wn, we, wd, op, oq, or_)
             self._air = air
+        self._advance(a, e, r, t)
+        self._state = self._read_state()
+        return self._state
+
+    def _set_dt(self, dt_s: float) -> None:
+        """Check dt_s [s] (a multiple of the plant step) and set the sub-steps a step runs."""
+        if dt_s != self._last_dt_s:
+            n = round(dt_s / self.dt_s)
+            if n < 1 or abs(n * self.dt_s - dt_s) > 1e-9:  # 1 ns: float rounding of dt multiples
+                raise ValueError(f"dt_s {dt_s} is not a multiple of the plant step {self.dt_s}")
+            self._last_dt_s, self._n_sub = dt_s, n
+
+    def _write_air(self, wn: float, we: float, wd: float, op: float, oq: float, or_: float) -> None:
+        """The total air velocity NED [m/s] and the air rotation in body axes [rad/s], written to JSBSim."""
+        sw = self._set_wind
+        sw[0](wn / FT_M)
+        sw[1](we / FT_M)
+        sw[2](wd / FT_M)
+        sw[3](op)
+        sw[4](oq)
+        sw[5](or_)
+
+    def _advance(self, a: float, e: float, r: float, t: float) -> None:
+        """Hold the commands (aileron, elevator, rudder [rad], throttle 0..1, clipped) for the sub-steps
+        of one step (_set_dt)."""
         k = self._cmd_scale
         sa, se, sr, st = self._set_cmd
         sa(a * k)
@@ -228,8 +243,6 @@ class JsbsimPlant:
         run = self._fdm.run
         for _ in range(self._n_sub):
             run()
-        self._state = self._read_state()
-        return self._state
 
     # --- extras -------------------------------------------------------------------------
     @property
@@ -271,17 +284,23 @@ class JsbsimPlant:
         sr(cmd.rudder_rad * k)
         st(min(max(cmd.throttle_norm, 0.0), 1.0))
 
-    def _read_state(self) -> AircraftState:
+    def _state_floats(self) -> tuple:
+        """The state JSBSim holds now, local NED and SI: position, velocity, Euler angles (heading
+        wrapped to [-pi, pi)), body rates, specific force (5 x 3), airspeed, alpha, beta, time, in
+        the order of sim.core.plant.OUT_COLUMNS (a lockstep batch's state rows)."""
         (g_t, g_lat, g_lon, g_h, g_vn, g_ve, g_vd, g_phi, g_th, g_psi, g_p, g_q, g_r, g_vt, g_al, g_be,
          g_fx, g_fy, g_fz) = self._r
         lat0, m_lat, lon0, m_lon, alt0, f = self._conv
-        v = ((g_lat() - lat0) * m_lat, (g_lon() - lon0) * m_lon, alt0 - g_h() * FT_M,
-             g_vn() * FT_M, g_ve() * FT_M, g_vd() * FT_M,
-             g_phi(), g_th(), (g_psi() + _PI) % _TWO_PI - _PI, g_p(), g_q(), g_r(),
-             g_fx() * f, g_fy() * f, g_fz() * f)
+        return ((g_lat() - lat0) * m_lat, (g_lon() - lon0) * m_lon, alt0 - g_h() * FT_M,
+                g_vn() * FT_M, g_ve() * FT_M, g_vd() * FT_M,
+                g_phi(), g_th(), (g_psi() + _PI) % _TWO_PI - _PI, g_p(), g_q(), g_r(),
+                g_fx() * f, g_fy() * f, g_fz() * f, g_vt() * FT_M, g_al(), g_be(), g_t())
+
+    def _read_state(self) -> AircraftState:
+        v = self._state_floats()
         # one allocation, five views: numpy calls dominate the cost of a plant step here
         a = _fromiter(v, _FLOAT, 15)
-        return _make_state(g_t(), a[_POS], a[_VEL], a[_EUL], a[_OMG], g_vt() * FT_M, g_al(), g_be(), a[_ACC], v[:12])
+        return _make_state(v[18], a[_POS], a[_VEL], a[_EUL], a[_OMG], v[15], v[16], v[17], a[_ACC], v[:12])
 
     @staticmethod
     def _nan_state(t_s: float) -> AircraftState:

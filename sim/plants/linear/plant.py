@@ -111,7 +111,7 @@ import yaml
 
 from skyscout.gnc.state import AircraftState, SurfaceCmd, frozen_maker
 from skyscout.sim.core import resources
-from skyscout.sim.core.plant import AirSample, InitialCondition
+from skyscout.sim.core.plant import N_OUT, OUT_COLUMNS, AirSample, InitialCondition, row_state  # noqa: F401 - OUT_COLUMNS: re-exported
 
 try:
     from numba import njit
@@ -139,11 +139,7 @@ S_W = 17  # 17..19: air velocity NED seen at the last step [m/s]
 S_WSEEN = 20  # 1.0 once a step has seen the air (the first air is the trim air)
 S_V0, S_ALPHA0, S_THETA0, S_THR0, S_EL0 = 21, 22, 23, 24, 25  # trim: V0, alpha0, theta0, throttle, elevator
 N_S = 26
-# Outputs of a step (float64), the AircraftState fields in order.
-OUT_COLUMNS = ("pos_n_m", "pos_e_m", "pos_d_m", "vel_n_mps", "vel_e_mps", "vel_d_mps",
-               "roll_rad", "pitch_rad", "heading_rad", "p_radps", "q_radps", "r_radps",
-               "accel_x_mps2", "accel_y_mps2", "accel_z_mps2", "airspeed_mps", "alpha_rad", "beta_rad", "t_s")
-N_OUT = len(OUT_COLUMNS)
+# Outputs of a step: a batch's state rows (sim.core.plant.OUT_COLUMNS, N_OUT).
 
 
 # Per process, so that every plant of a campaign worker or a test session shares them: the
@@ -601,6 +597,10 @@ class LinearPlantBatch:
     def trim_cmd(self) -> SurfaceCmd:
         return self._one.trim_cmd()
 
+    def aircraft(self, i: int) -> LinearPlant:
+        """Aircraft i's plant for its trim and stall speed: one LinearPlant stands for all of them."""
+        return self._one
+
     @property
     def n(self) -> int:
         return 0 if self._s is None else self._s.shape[0]
@@ -644,9 +644,4 @@ class LinearPlantBatch:
             _advance_rows(self._s, rows, m, cmd, air_vel, air_omega, n_sub, h, out)
         return out
 
-    @staticmethod
-    def state(out: np.ndarray, i: int) -> AircraftState:
-        """Aircraft i's AircraftState from a step's (or reset's) output (a copy of its row)."""
-        o = np.array(out[i], dtype=float)
-        f = o.tolist()
-        return _make_state(f[18], o[0:3], o[3:6], o[6:9], o[9:12], f[15], f[16], f[17], o[12:15], tuple(f[:12]))
+    state = staticmethod(row_state)  # aircraft i's AircraftState from a step's (or reset's) rows

@@ -154,12 +154,13 @@ class _Stream:
         pass
 
 
-def test_batch_units_batch_the_surrogate_runs_and_leave_the_others_alone():
+def test_batch_units_batch_each_plants_runs_apart():
     base = {"plant": "jsbsim"}
     tasks = [RunTask(i, i, {"plant": "linear"} if i % 3 else {}, base, "b.yaml") for i in range(10)]
     units, members = batch_units(tasks, 3)
-    assert [k for k, _ in units if k >= 0] == [0, 3, 6, 9]  # the JSBSim runs, alone
-    assert list(members.values()) == [[1, 2, 4], [5, 7, 8]]
+    assert [k for k, _ in units if k >= 0] == []
+    # the surrogate's runs 1 2 4 5 7 8 and JSBSim's 0 3 6 9, each plant's in batches of its own, closed in run order
+    assert list(members.values()) == [[1, 2, 4], [0, 3, 6], [5, 7, 8], [9]]
     assert all(isinstance(a, tuple) and [t.index for t in a] == members[k] for k, a in units if k < 0)
     for alone in (1, 0):  # a batch size of 0 (an API caller's) flies every run alone too
         units, members = batch_units(tasks, alone, workers=2)
@@ -195,5 +196,5 @@ def test_batch_must_be_at_least_one(tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_:
         main(["campaign", c.source, "--out", str(tmp_path / "o2"), "--batch", "5000"])
     assert exit_.value.code == 2
-    assert capsys.readouterr().err.strip() == ("skyscout campaign: argument --batch: must be at most 4096 (surrogate "
-                                               "runs in one lockstep batch) (got 5000)")
+    assert capsys.readouterr().err.strip() == ("skyscout campaign: argument --batch: must be at most 4096 (runs in "
+                                               "one lockstep batch) (got 5000)")

@@ -731,8 +731,8 @@ def test_a_scheduler_that_is_not_dask_is_one_line(flown, odd_server, monkeypatch
 @pytest.mark.parametrize("plants", [("jsbsim",), ("linear",), ("linear", "jsbsim")])
 def test_a_worker_warms_up_only_the_plants_the_runs_draw(monkeypatch, plants):
     """GIVEN a campaign whose runs draw these plants WHEN a worker warms up THEN it loads the lockstep
-    kernels only for the surrogate, the JSBSim model only for JSBSim, and flies its warm-up flight
-    on those plants alone."""
+    kernels (both plants fly in lockstep batches), the JSBSim model only for JSBSim, and flies its
+    warm-up flight on those plants alone."""
     from skyscout.sim.campaign import runner
 
     calls = []
@@ -742,7 +742,7 @@ def test_a_worker_warms_up_only_the_plants_the_runs_draw(monkeypatch, plants):
     monkeypatch.setattr(runner, "run_scenario", lambda task: _Scenario())
     monkeypatch.setattr(runner, "fly_scenario", lambda sc, plant, seed: calls.append(f"fly {plant}"))
     runner.warm_worker(runner.WarmUp(runner.RunTask(0, 1, {}, {}, BASE), plants))
-    assert ("lockstep" in calls) == ("linear" in plants)
+    assert "lockstep" in calls
     assert ("jsbsim model" in calls) == ("jsbsim" in plants)
     assert [c for c in calls if c.startswith("fly")] == [f"fly {p}" for p in plants]
 

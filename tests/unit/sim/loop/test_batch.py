@@ -202,3 +202,68 @@ def test_tecs_runs_of_a_batch_are_their_single_flights_bit_for_bit():
     for k, (sc, seed, plan) in enumerate(runs):
         assert sc.spec.autopilot.longitudinal == "tecs"
         _assert_same_flight(fly_scenario(sc, seed=seed, plan=plan), batched[k], f"tecs run {k}")
+
+
+# ----- the JSBSim plant in lockstep (sim.plants.jsbsim.batch) ----------------------------------------
+@pytest.mark.jsbsim
+def test_jsbsim_runs_of_a_batch_are_their_single_flights_bit_for_bit():
+    """GIVEN seeded dispersed map-I runs on JSBSim (wind, light or moderate turbulence, gusts, fcc or
+    ideal sensors, start offsets), one with JSBSim's own turbulence (wind.model jsbsim: its plant has
+    its own seed), one in a steady wind, one a long 9 m/s downdraft puts on the ground and one that
+    runs into a zone
+    WHEN flown as one lockstep batch (one FDM each) and each alone THEN every run is its single flight
+    bit for bit, the early ends included, and the others fly on unchanged."""
+    runs = [(sc.with_overrides({"plant": "jsbsim"}), seed, plan)
+            for sc, seed, plan in _dispersed(3, seed=412, duration_s=30.0)]
+    builtin = runs[0][0].with_overrides({"wind": {"model": "jsbsim", "turbulence": "moderate"}})
+    runs.append((builtin, 5, plan_scenario(builtin)))
+    line = load_scenario(LINE).with_overrides({"plant": "jsbsim", "duration_s": 50.0, "sensors": {"profile": "fcc"},
+                                               "wind": {"speed_mps": 3.0, "from_deg": 250, "turbulence": "light"}})
+    gust = {"start_s": 2, "length_m": 900, "amplitude_mps": 0.5, "vertical_mps": -9.0}
+    down = line.with_overrides({"start": {"alt_m": 25}, "mission": {"target_height_m": 25},
+                                "wind": {"turbulence": "none", "gusts": [gust]}})
+    zone = line.with_overrides({"map": {"no_fly": [{"circle": {"center_ne_m": [250, 0], "radius_m": 40}}]}})
+    steady = line.with_overrides({"wind": {"turbulence": "none"}})  # alone, JSBSim is handed its wind once
+    runs += [(steady, 8, None), (down, 6, None), (zone, 7, None)]
+    batched = fly_scenarios(runs, min_batch=1)
+    for k, (sc, seed, plan) in enumerate(runs):
+        _assert_same_flight(fly_scenario(sc, seed=seed, plan=plan), batched[k], f"jsbsim run {k}")
+    assert [r.metrics["status"] for r in batched[-2:]] == ["crash_ground", "crash_obstacle"]
+    assert all(r.metrics["plant"] == "jsbsim" for r in batched)
+
+
+@pytest.mark.jsbsim
+def test_a_jsbsim_batch_never_writes_a_non_finite_command_and_steps_the_others_as_alone():
+    """GIVEN two JSBSim aircraft in a batch and the same two alone WHEN one is handed a NaN aileron
+    command THEN its row is NaN with the time one step on (JsbsimPlant.step's NaN state: step_fault
+    ends the run nonfinite) and the other's row is its single plant's state bit for bit."""
+    from skyscout.sim.core.plant import AirSample
+    from skyscout.sim.plants.jsbsim.batch import JsbsimPlantBatch
+    from skyscout.sim.plants.jsbsim.plant import JsbsimPlant
+
+    ic = load_scenario(MAP1).initial_condition()
+    pb = JsbsimPlantBatch([JsbsimPlant(), JsbsimPlant()])
+    rows = pb.reset([ic, ic])
+    alone = JsbsimPlant()
+    alone.reset(ic)
+    trim = alone.trim_cmd()
+    cmd = np.array([[trim.aileron_rad, trim.elevator_rad, trim.rudder_rad, trim.throttle_norm]] * 2)
+    air = np.array([[1.0, -2.0, 0.3], [1.0, -2.0, 0.3]])
+    omega = np.zeros((2, 3))
+    for k in range(25):
+        c = cmd.copy()
+        if k == 20:
+            c[0, 0] = np.nan
+        t_before = rows[0, -1]
+        rows = pb.step(c, air, omega, 0.02, out=rows)
+        s = alone.step(trim, AirSample(air[1].copy(), omega[1].copy()), 0.02)
+        assert np.array_equal(pb.state(rows, 1).pos_ned_m, s.pos_ned_m)
+        assert np.array_equal(rows[1], [*s.pos_ned_m, *s.vel_ned_mps, *s.euler_rad, *s.omega_frd_radps,
+                                        *s.accel_frd_mps2, s.airspeed_mps, s.alpha_rad, s.beta_rad, s.t_s])
+        if k == 20:
+            assert np.isnan(rows[0, :-1]).all() and rows[0, -1] == pytest.approx(t_before + 0.02)
+            assert step_fault(SurfaceCmd(*c[0]), pb.state(rows, 0), ic) == "nonfinite"
+            break
+        assert np.array_equal(rows[0], rows[1])  # the same trim, air and commands: the same FDM numbers
+    with pytest.raises(ValueError, match="not a multiple"):
+        pb.step(cmd, air, omega, 0.013, out=rows)

@@ -1,0 +1,105 @@
+"""JSBSim Skyscouts stepped in lockstep: one FGFDMExec per aircraft, each exactly its JsbsimPlant.
+
+A lockstep batch (sim.loop.batch) steps the wind, the sensors, the FCC laws and the trajectory
+rows of N aircraft per call over arrays; this class is its plant for the nonlinear model. Each
+aircraft is a JsbsimPlant of its own (its own FDM, trim, stall speed and, with the wind model
+jsbsim, its own built-in turbulence), and a step of aircraft i writes and runs exactly what
+JsbsimPlant.step writes and runs (the same methods), so its states are that plant's bit for bit:
+FDMs share no state. What a batch saves is the per-step Python around the physics, not the
+physics: the FDMs run one after another in one process.
+
+The state rows are the linear batch's (sim.core.plant.OUT_COLUMNS), so the loop reads both
+plants alike. Frames and units as JsbsimPlant (local NED, SI, radians).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from skyscout.gnc.state import SurfaceCmd
+from skyscout.sim.core.plant import N_OUT, InitialCondition, row_state
+from skyscout.sim.plants.jsbsim.plant import JsbsimPlant
+
+
+class JsbsimPlantBatch:
+    """N JsbsimPlants behind the lockstep interface of LinearPlantBatch: reset(ics) trims aircraft
+    i at ics[i] and returns the (N, N_OUT) state rows; step(cmd, air_vel_ned_mps,
+    air_omega_frd_radps, dt_s, rows=, out=) steps the aircraft rows (all: None) holding their (N, 4)
+    commands [aileron_rad, elevator_rad, rudder_rad, throttle_norm] and (N, 3) air velocity NED
+    [m/s] and air rotation [rad/s] (None: calm) and writes their rows of out; aircraft(i) is
+    aircraft i's plant (its trim and stall speed after reset). A non-finite command or air sample
+    gives that aircraft a NaN row, as JsbsimPlant.step's NaN state, and is never written to JSBSim."""
+
+    name = "jsbsim-batch"
+
+    def __init__(self, plants: Sequence[JsbsimPlant]):
+        if not plants:
+            raise ValueError("a JSBSim batch needs at least one plant")
+        self._plants = list(plants)
+        self._t_s = [0.0] * len(self._plants)  # each aircraft's time of its last finite state [s]
+
+    @property
+    def n(self) -> int:
+        return len(self._plants)
+
+    def aircraft(self, i: int) -> JsbsimPlant:
+        return self._plants[i]
+
+    def reset(self, ics: Sequence[InitialCondition]) -> np.ndarray:
+        if len(ics) != len(self._plants):
+            raise ValueError(f"reset needs one initial condition per plant ({len(self._plants)}, got {len(ics)})")
+        out = np.empty((len(ics), N_OUT))
+        for i, (p, ic) in enumerate(zip(self._plants, ics)):
+            s = p.reset(ic)
+            out[i] = (*s.pos_ned_m.tolist(), *s.vel_ned_mps.tolist(), *s.euler_rad.tolist(),
+                      *s.omega_frd_radps.tolist(), *s.accel_frd_mps2.tolist(), s.airspeed_mps, s.alpha_rad,
+                      s.beta_rad, s.t_s)
+            self._t_s[i] = s.t_s
+        return out
+
+    def step(self, cmd: np.ndarray, air_vel_ned_mps: np.ndarray | None, air_omega_frd_radps: np.ndarray | None,
+             dt_s: float, rows: Sequence[int] | np.ndarray | None = None, out: np.ndarray | None = None) -> np.ndarray:
+        n = len(self._plants)
+        cmd = np.asarray(cmd, dtype=float)
+        if cmd.shape != (n, 4):
+            raise ValueError(f"cmd must be ({n}, 4) (got {cmd.shape})")
+        calm = np.zeros((n, 3))
+        air_vel = calm if air_vel_ned_mps is None else np.asarray(air_vel_ned_mps, dtype=float)
+        air_omega = calm if air_omega_frd_radps is None else np.asarray(air_omega_frd_radps, dtype=float)
+        if air_vel.shape != (n, 3) or air_omega.shape != (n, 3):
+            raise ValueError(f"air arrays must be ({n}, 3)")
+        if out is None:
+            out = np.empty((n, N_OUT))
+        elif out.shape != (n, N_OUT) or out.dtype != np.float64:
+            raise ValueError(f"out must be a float64 ({n}, {N_OUT}) array")
+        idx = range(n) if rows is None else np.asarray(rows, dtype=np.int64).tolist()
+        cmds, vels, omegas = cmd.tolist(), air_vel.tolist(), air_omega.tolist()
+        isfinite, plants, t_s = math.isfinite, self._plants, self._t_s
+        for i in idx:
+            p = plants[i]
+            if p._fdm is None:
+                raise RuntimeError("step() before reset()")
+            p._set_dt(dt_s)
+            a, e, r, t = cmds[i]
+            wn, we, wd = vels[i]
+            op, oq, or_ = omegas[i]
+            # JsbsimPlant.step's screens: nothing non-finite reaches JSBSim
+            if not isfinite(a + e + r + t) or not isfinite(wn + we + wd + op + oq + or_):
+                out[i] = math.nan
+                out[i, N_OUT - 1] = t_s[i] + dt_s  # the time of the last finite state, one step on
+                continue
+            p._write_air(wn, we, wd, op, oq, or_)  # every step: writing the same air again changes nothing
+            p._advance(a, e, r, t)
+            v = p._state_floats()
+            out[i] = v
+            t_s[i] = v[18]
+        return out
+
+    state = staticmethod(row_state)  # aircraft i's AircraftState from a step's (or reset's) rows
+
+    def trim_cmd(self) -> SurfaceCmd:
+        """Aircraft 0's trim commands (each aircraft's own: aircraft(i).trim_cmd())."""
+        return self._plants[0].trim_cmd()

@@ -1,15 +1,16 @@
 """Campaign throughput against the physics (issue 15): prints one table, every ratio from one run.
 
-  python benchmarks/campaign.py [--jsbsim-runs 60] [--linear-runs 300] [--single-runs 100] [--batch N]
-                                [--scale 0] [--scale-flight-s 150]
+  python benchmarks/campaign.py [--jsbsim-runs 60] [--linear-runs 300] [--single-runs 100]
+                                [--jsbsim-single-runs 60] [--batch N] [--scale 0] [--scale-flight-s 150]
 
 Map I, 150 s mission-4 flights, mean wind dispersed (0..6.5 m/s, any direction), light
-turbulence, 2 workers. Targets: JSBSim campaign wall <= 2 x the bare-JSBSim ideal
-(runs x 150 s / (workers x bare JSBSim's real-time factor)); the surrogate campaign (lockstep
-batches of --batch runs, the campaign default when not given) >= 20 x the JSBSim campaign's
+turbulence, 2 workers; both plants fly in lockstep batches of --batch runs (the campaign default when
+not given). Targets: JSBSim campaign wall <= 2 x the bare-JSBSim ideal
+(runs x 150 s / (workers x bare JSBSim's real-time factor)); the surrogate campaign >= 20 x the JSBSim campaign's
 runs/s and >= 5 x the bare-JSBSim ideal's; per-run fixed cost (a run's wall in its worker less its
 flight loop) <= 10 % of a JSBSim run; the first flight of a process >= 0.9 x the steady speed.
---single-runs N also flies N surrogate runs one by one (--batch 1), for comparison. --scale N
+--single-runs N and --jsbsim-single-runs N also fly N runs of each plant one by one (--batch 1),
+for comparison. --scale N
 also flies an N-run surrogate campaign of --scale-flight-s flights (10,000 runs of 150 s: the
 3-minute target) with the `skyscout campaign` command in its own process, and reports its wall
 (report included) and the peak resident memory of that process and its workers together (the
@@ -202,7 +203,8 @@ def main() -> int:
     ap.add_argument("--jsbsim-runs", type=int, default=60)
     ap.add_argument("--linear-runs", type=int, default=300)
     ap.add_argument("--single-runs", type=int, default=100, help="surrogate runs also flown one by one (--batch 1)")
-    ap.add_argument("--batch", type=int, default=None, help="surrogate runs per lockstep batch (default: the campaign)")
+    ap.add_argument("--jsbsim-single-runs", type=int, default=60, help="JSBSim runs also flown one by one (--batch 1)")
+    ap.add_argument("--batch", type=int, default=None, help="runs per lockstep batch (default: the campaign's)")
     ap.add_argument("--scale", type=int, default=0,
                     help="also fly this many surrogate runs (10000: the 3-minute and 2 GB targets)")
     ap.add_argument("--scale-flight-s", type=float, default=FLIGHT_S, help="the --scale runs' flight length [s]")
@@ -212,7 +214,8 @@ def main() -> int:
         tmp = Path(tmp)
         first = {p: _first_flight(p) for p in ("jsbsim", "linear")}
         bare, bare_cpu = _bare_jsbsim_rtf()
-        jsb = _run(tmp, "jsbsim", args.jsbsim_runs)
+        jsb = _run(tmp, "jsbsim", args.jsbsim_runs, batch=args.batch)
+        jsb_one = _run(tmp, "jsbsim", args.jsbsim_single_runs, batch=1) if args.jsbsim_single_runs else None
         lin = _run(tmp, "linear", args.linear_runs, batch=args.batch)
         one = _run(tmp, "linear", args.single_runs, batch=1) if args.single_runs else None
         bare_after, bare_cpu_after = _bare_jsbsim_rtf()
@@ -235,7 +238,10 @@ def main() -> int:
         "| median flight loop [s] | median real-time factor | statuses |"
     )
     print("|---|---|---|---|---|---|---|---|---|---|")
-    rows = [("JSBSim", jsb), (f"linear, lockstep batches of {args.batch or BATCH_SIZE}", lin)]
+    rows = [(f"JSBSim, lockstep batches of {args.batch or BATCH_SIZE}", jsb)]
+    if jsb_one:
+        rows.append(("JSBSim, one by one (--batch 1)", jsb_one))
+    rows.append((f"linear, lockstep batches of {args.batch or BATCH_SIZE}", lin))
     if one:
         rows.append(("linear, one by one (--batch 1)", one))
     if scale:
@@ -269,6 +275,9 @@ def main() -> int:
     print(f"| JSBSim CPU a run (median in its worker {jsb['run_cpu_s']:.3f} s + campaign process {per_run:.3f} s: "
           f"dispatch, files, report) / bare-JSBSim CPU a flight ({b_cpu:.3f} s) | "
           f"{(jsb['run_cpu_s'] + per_run) / b_cpu:.2f}x | (<= 2x on idle cores) | - |")
+    if jsb_one:
+        r1 = jsb_one["wall_s"] * args.jsbsim_runs / (jsb_one["n"] * ideal_s)
+        print(f"| JSBSim campaign one by one (--batch 1) wall / bare-JSBSim ideal | {r1:.2f}x | - | - |")
     frac = fixed_s / jsb["run_wall_s"]
     print(
         f"| per-run fixed cost (run in worker less its flight loop) / JSBSim run | {fixed_s * 1e3:.0f} ms = "

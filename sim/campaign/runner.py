@@ -446,7 +446,7 @@ def run_campaign(campaign: Campaign, out_dir: Path, executor, resume: bool = Fal
     now (the rest stay for --resume). retry_crashed: also fly again the runs whose worker
     crashed or passed the wall-clock limit (implies resume). on_ready: called once the folder
     is locked and checked, before the first run (the command prints its banner there, so a
-    refusal stays one line). batch_size: surrogate runs a worker flies in one lockstep batch
+    refusal stays one line). batch_size: runs of one plant a worker flies in one lockstep batch
     (None: BATCH_SIZE; 1: each alone): the same results; a batch that fails (crash, wall limit,
     exception) has its runs flown again one by one with run_fn. batch_fn: what a worker runs on a
     batch (a tuple of RunTasks) or a run alone (default fly_unit; tests pass their own); without it

@@ -185,7 +185,7 @@ def finish_flight(prep: PreparedFlight, outcome: LoopOutcome, wall_time_s: float
                         tuple(monitor.known) if monitor is not None else ())
 
 
-MIN_BATCH = 4  # fewer surrogate flights than this fly one by one: a lockstep step costs ~25 us of Python
+MIN_BATCH = 4  # fewer flights of a plant than this fly one by one: a lockstep step costs ~25 us of Python
 
 
 def fly_scenarios(flights: Sequence[tuple[Scenario, int, object]], plant: str | None = None,

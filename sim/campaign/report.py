@@ -57,6 +57,9 @@ METRIC_LABELS = {
 BOUND_NAMES = {"clopper_pearson": "Clopper-Pearson", "wilson": "Wilson", "point": "point estimate"}
 _SCIPY_METHOD = {"clopper_pearson": "exact", "wilson": "wilson"}
 RUNS_NEEDED_MAX = 10**9  # beyond this the runs-needed search gives up (None: out of reach)
+# run counts the pass-rate plot draws its interval band at: each is a scipy interval (~4 ms), and 200 of
+# them were a fifth of a 300-run report; the band is smooth at this many
+PASS_RATE_BAND_POINTS = 60
 
 
 def metric_unit(name: str) -> str:
@@ -542,7 +545,7 @@ def _pass_rate_figure(plt, spec: CampaignSpec, records: list[dict], rate: dict):
     n = len(passed)
     fig, ax = plt.subplots(figsize=(10, 4.5))
     if n:
-        ns = np.unique(np.linspace(1, n, min(n, 200)).round().astype(int))
+        ns = np.unique(np.linspace(1, n, min(n, PASS_RATE_BAND_POINTS)).round().astype(int))
         ks = np.cumsum(passed)[ns - 1]
         band = np.array([proportion_interval(int(k), int(m), conf, band_method) for k, m in zip(ks, ns)])
         name = BOUND_NAMES[band_method] + ("" if method != "point" else " (not judged)")

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import copy
 import faulthandler
+import math
 import multiprocessing as mp
 import os
 import pickle
@@ -138,6 +139,7 @@ class _Worker:
     index: int | None = None  # the task being run
     log_path: str = ""
     tasks_done: int = 0
+    limit_s: float = math.inf  # the wall-clock limit of the task being run [s] (task_wall_limit_s)
 
     def take_log(self) -> str:
         try:
@@ -151,12 +153,19 @@ class _Worker:
         return text
 
 
+def task_wall_limit_s(wall_limit_s: float, arg: Any) -> float:
+    """The wall-clock limit [s] of one task: wall_limit_s for a run, that times its runs for a
+    lockstep batch (a tuple of runs): each run keeps its own limit, the batch flies them together."""
+    return wall_limit_s * len(arg) if isinstance(arg, tuple) and arg else wall_limit_s
+
+
 class WorkerStartError(RuntimeError):
     """Workers die or fail in their warm-up: no task could run."""
 
 
 class LocalExecutor:
-    """`workers` warm processes, each killed (and replaced) when a task passes wall_limit_s [s].
+    """`workers` warm processes, each killed (and replaced) when a task passes its wall-clock limit
+    (task_wall_limit_s of wall_limit_s [s]).
 
     context: a multiprocessing start method without fork's inherited state ('forkserver', the
       default, or 'spawn'). preload: modules the forkserver imports once for every worker.
@@ -247,6 +256,7 @@ class LocalExecutor:
         index, arg = task
         w.log_path = os.path.join(log_dir, f"task_{index}.log")
         w.index, w.state, w.since = index, _BUSY, time.monotonic()
+        w.limit_s = task_wall_limit_s(self.wall_limit_s, arg)
         try:
             w.conn.send((fn, arg, w.log_path))
         except (OSError, EOFError):
@@ -268,8 +278,8 @@ class LocalExecutor:
         """Wait for a message, a death or a deadline; yield (outcome or warm-up error text,
         the worker if it has ended, whether a warm-up succeeded (True/False) or None)."""
         now = time.monotonic()
-        limits = {_BUSY: self.wall_limit_s, _STARTING: self.warm_limit_s}
-        deadlines = [w.since + limits[w.state] for w in pool if w.state in limits]
+        limits = {_BUSY: lambda w: w.limit_s, _STARTING: lambda w: self.warm_limit_s}
+        deadlines = [w.since + limits[w.state](w) for w in pool if w.state in limits]
         timeout = max(0.0, min(deadlines) - now) if deadlines else None
         handles = [w.conn for w in pool] + [w.proc.sentinel for w in pool]
         ready = set(wait(handles, timeout=timeout))
@@ -317,12 +327,12 @@ class LocalExecutor:
                 w.conn.close()
                 yield Outcome(w.index, OUTCOME_CRASHED, error=_describe_exit(w.proc.exitcode),
                               wall_time_s=now - w.since, log=w.take_log()), w, None
-            elif now - w.since >= self.wall_limit_s:
+            elif now - w.since >= w.limit_s:
                 _dump_stack(w.proc)
                 _kill(w.proc)
                 w.conn.close()
                 yield Outcome(w.index, OUTCOME_WALL_TIMEOUT,
-                              error=f"killed after the wall-clock limit of {self.wall_limit_s:g} s",
+                              error=f"killed after the wall-clock limit of {w.limit_s:g} s",
                               wall_time_s=now - w.since, log=w.take_log()), w, None
 
 
@@ -495,7 +505,8 @@ class DaskExecutor:
         futures = []
         index_of = {}
         for index, arg in tasks:
-            fut = self.client.submit(run_isolated, fn, arg, index, self.wall_limit_s, pure=False,
+            limit = task_wall_limit_s(self.wall_limit_s, arg)
+            fut = self.client.submit(run_isolated, fn, arg, index, limit, pure=False,
                                      key=f"skyscout-run-{index}-{os.getpid()}-{time.monotonic_ns()}")
             futures.append(fut)
             index_of[fut.key] = index

@@ -113,7 +113,7 @@ BATCH_SIZE = 64  # runs of one plant a worker flies in one lockstep batch (measu
 
 
 def fly_batch(tasks: tuple[RunTask, ...]) -> list[dict]:
-    """fly_run for each of tasks in this process, the surrogate's flown in lockstep
+    """fly_run for each of tasks in this process, flown in lockstep batches per plant
     (sim.flight.fly.fly_scenarios): each value is what fly_run returns for its task, timings aside."""
     values: list[dict | None] = [None] * len(tasks)
     flights, at = [], []
@@ -145,6 +145,12 @@ def _plant(task: RunTask) -> str:
     return task.overrides.get("plant", task.base_raw.get("plant", "jsbsim"))
 
 
+def _batchable(task: RunTask) -> bool:
+    """Whether the run can fly in a lockstep batch: not with pop-up threats (sim.loop.batch.batch_problem:
+    such runs fly alone even inside a batch, so batching them would only cost their isolation)."""
+    return not (task.overrides.get("threats") or task.base_raw.get("threats"))
+
+
 def _flies_linear(task: RunTask) -> bool:
     """The run's plant is the surrogate."""
     return _plant(task) == "linear"
@@ -159,8 +165,9 @@ def plants_drawn(tasks: Iterable[RunTask]) -> tuple[str, ...]:
 def batch_units(tasks: Iterable[RunTask], batch_size: int,
                 workers: int = 1) -> tuple[list[tuple[int, Any]], dict[int, list[int]]]:
     """The executor's tasks: the runs of each plant (the surrogate, JSBSim) in tuples of up to
-    batch_size (in index order), one plant a tuple. Returns [(key, arg)] and {key: run indices} of
-    the batches (keys < 0; a run alone keeps its index).
+    batch_size (in index order), one plant a tuple; runs with pop-up threats alone (_batchable).
+    Returns [(key, arg)] and {key: run indices} of the batches (keys < 0; a run alone keeps its
+    index).
 
     Balanced for `workers` workers: each plant's runs fill rounds of `workers` batches of
     batch_size, and the rest is split evenly over the workers (batches one run apart at most, none
@@ -171,7 +178,7 @@ def batch_units(tasks: Iterable[RunTask], batch_size: int,
     tasks = list(tasks)
     workers = max(1, workers)
     batch_size = max(1, batch_size)  # 0 or 1: every run alone
-    kinds = {t.index: _plant(t) for t in tasks} if batch_size > 1 else {}
+    kinds = {t.index: _plant(t) for t in tasks if _batchable(t)} if batch_size > 1 else {}
     sizes: dict[str, list[int]] = {}
     for kind in ("linear", "jsbsim"):  # each plant's runs in batches of their own
         n = sum(1 for k in kinds.values() if k == kind)
@@ -272,13 +279,12 @@ class WarmUp(NamedTuple):
 
 
 def warm_worker(warm: WarmUp | RunTask | None) -> None:
-    """Once per worker, before its first run (LocalExecutor's warm): load the compiled planner and
-    FCC kernels, and the lockstep kernels or the JSBSim model files as the plants drawn need them,
-    and fly the campaign's first run for one second on each of those plants, so every lazy
+    """Once per worker, before its first run (LocalExecutor's warm): load the compiled planner, FCC
+    and lockstep kernels (both plants fly in lockstep batches), the JSBSim model files when JSBSim
+    is drawn, and fly the campaign's first run for one second on each plant drawn, so every lazy
     import, numba cache load and one-off table (the linear plant's discretisation) is paid here
     and no run's clock or wall-clock limit includes it (a plant no run draws is not loaded: a
-    surrogate campaign's workers never load JSBSim). Both plants fly in lockstep batches, so the
-    lockstep kernels are loaded for either. A bare RunTask warms both plants."""
+    surrogate campaign's workers never load JSBSim). A bare RunTask warms both plants."""
     warm = WarmUp(warm) if isinstance(warm, RunTask) else warm
     plants = warm.plants if warm is not None else ("linear", "jsbsim")
     planner_kernels.warm_up()

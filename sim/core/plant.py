@@ -55,6 +55,12 @@ N_OUT = len(OUT_COLUMNS)
 _make_state = frozen_maker(AircraftState)  # AircraftState(...) positionally, ~2.5x faster
 
 
+def state_row(s: AircraftState) -> tuple:
+    """The floats of state s as one batch state row (OUT_COLUMNS): row_state's inverse."""
+    return (*s.pos_ned_m.tolist(), *s.vel_ned_mps.tolist(), *s.euler_rad.tolist(), *s.omega_frd_radps.tolist(),
+            *s.accel_frd_mps2.tolist(), s.airspeed_mps, s.alpha_rad, s.beta_rad, s.t_s)
+
+
 def row_state(out: np.ndarray, i: int) -> AircraftState:
     """Aircraft i's AircraftState from a batch's state rows out (N, N_OUT) (a copy of its row)."""
     o = np.array(out[i], dtype=float)

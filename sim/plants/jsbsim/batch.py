@@ -20,7 +20,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from skyscout.gnc.state import SurfaceCmd
-from skyscout.sim.core.plant import N_OUT, InitialCondition, row_state
+from skyscout.sim.core.plant import N_OUT, InitialCondition, row_state, state_row
 from skyscout.sim.plants.jsbsim.plant import JsbsimPlant
 
 
@@ -39,7 +39,6 @@ class JsbsimPlantBatch:
         if not plants:
             raise ValueError("a JSBSim batch needs at least one plant")
         self._plants = list(plants)
-        self._t_s = [0.0] * len(self._plants)  # each aircraft's time of its last finite state [s]
 
     @property
     def n(self) -> int:
@@ -53,11 +52,7 @@ class JsbsimPlantBatch:
             raise ValueError(f"reset needs one initial condition per plant ({len(self._plants)}, got {len(ics)})")
         out = np.empty((len(ics), N_OUT))
         for i, (p, ic) in enumerate(zip(self._plants, ics)):
-            s = p.reset(ic)
-            out[i] = (*s.pos_ned_m.tolist(), *s.vel_ned_mps.tolist(), *s.euler_rad.tolist(),
-                      *s.omega_frd_radps.tolist(), *s.accel_frd_mps2.tolist(), s.airspeed_mps, s.alpha_rad,
-                      s.beta_rad, s.t_s)
-            self._t_s[i] = s.t_s
+            out[i] = state_row(p.reset(ic))
         return out
 
     def step(self, cmd: np.ndarray, air_vel_ned_mps: np.ndarray | None, air_omega_frd_radps: np.ndarray | None,
@@ -76,26 +71,20 @@ class JsbsimPlantBatch:
         elif out.shape != (n, N_OUT) or out.dtype != np.float64:
             raise ValueError(f"out must be a float64 ({n}, {N_OUT}) array")
         idx = range(n) if rows is None else np.asarray(rows, dtype=np.int64).tolist()
-        cmds, vels, omegas = cmd.tolist(), air_vel.tolist(), air_omega.tolist()
-        isfinite, plants, t_s = math.isfinite, self._plants, self._t_s
+        cmds, vels, omegas, plants = cmd.tolist(), air_vel.tolist(), air_omega.tolist(), self._plants
         for i in idx:
             p = plants[i]
             if p._fdm is None:
                 raise RuntimeError("step() before reset()")
             p._set_dt(dt_s)
             a, e, r, t = cmds[i]
-            wn, we, wd = vels[i]
-            op, oq, or_ = omegas[i]
-            # JsbsimPlant.step's screens: nothing non-finite reaches JSBSim
-            if not isfinite(a + e + r + t) or not isfinite(wn + we + wd + op + oq + or_):
+            # the air every step (writing the same air again changes nothing): JsbsimPlant.step's own step
+            v = p._step_floats(a, e, r, t, (*vels[i], *omegas[i]))
+            if v is None:  # not finite: nothing reached JSBSim, and the row is JsbsimPlant.step's NaN state
                 out[i] = math.nan
-                out[i, N_OUT - 1] = t_s[i] + dt_s  # the time of the last finite state, one step on
-                continue
-            p._write_air(wn, we, wd, op, oq, or_)  # every step: writing the same air again changes nothing
-            p._advance(a, e, r, t)
-            v = p._state_floats()
-            out[i] = v
-            t_s[i] = v[18]
+                out[i, N_OUT - 1] = p._t_last_s + dt_s
+            else:
+                out[i] = v
         return out
 
     state = staticmethod(row_state)  # aircraft i's AircraftState from a step's (or reset's) rows

@@ -149,6 +149,7 @@ class JsbsimPlant:
                       LBF_N / self._mass_kg)
         self._write_cmd(tp.cmd)
         self._state = self._read_state()
+        self._t_last_s = self._state.t_s  # the time of the last finite state [s] (a NaN state's is one step on)
         if any(wind):
             # vt/alpha/beta are JSBSim outputs of the next run(); until then report the trim's
             self._state = dataclasses.replace(self._state, airspeed_mps=tp.state.airspeed_mps,
@@ -198,20 +199,33 @@ class JsbsimPlant:
         if self._fdm is None:
             raise RuntimeError("step() before reset()")
         self._set_dt(dt_s)
-        a, e, r, t = cmd.aileron_rad, cmd.elevator_rad, cmd.rudder_rad, cmd.throttle_norm
+        # a calm or steady wind field hands the same sample every step: written once
+        air6 = None if air is self._air else (*air.vel_ned_mps.tolist(), *air.omega_frd_radps.tolist())
+        v = self._step_floats(cmd.aileron_rad, cmd.elevator_rad, cmd.rudder_rad, cmd.throttle_norm, air6)
+        if v is None:
+            return self._nan_state(self._t_last_s + dt_s)
+        self._air = air
+        self._state = self._state_of(v)
+        return self._state
+
+    def _step_floats(self, a: float, e: float, r: float, t: float, air6: tuple | None) -> tuple | None:
+        """One step (_set_dt's sub-steps) holding the commands (aileron, elevator, rudder [rad],
+        throttle 0..1) and, unless None, writing the air first (velocity NED [m/s], rotation in body
+        axes [rad/s]); the new state's floats (_state_floats). None, with nothing written to JSBSim,
+        when a command or the air is not finite: the caller's state is then NaN at _t_last_s + dt."""
         # a NaN or inf anywhere makes the sum non-finite (inf - inf is NaN): one test per vector
         if not math.isfinite(a + e + r + t):
-            return self._nan_state(self._state.t_s + dt_s)
-        if air is not self._air:  # a calm or steady wind field hands the same sample every step
-            wn, we, wd = air.vel_ned_mps.tolist()
-            op, oq, or_ = air.omega_frd_radps.tolist()
+            return None
+        if air6 is not None:
+            wn, we, wd, op, oq, or_ = air6
             if not math.isfinite(wn + we + wd + op + oq + or_):
-                return self._nan_state(self._state.t_s + dt_s)
+                return None
             self._write_air(wn, we, wd, op, oq, or_)
-            self._air = air
+            self._air = None  # written as floats: no AirSample of the caller's is what JSBSim holds
         self._advance(a, e, r, t)
-        self._state = self._read_state()
-        return self._state
+        v = self._state_floats()
+        self._t_last_s = v[18]
+        return v
 
     def _set_dt(self, dt_s: float) -> None:
         """Check dt_s [s] (a multiple of the plant step) and set the sub-steps a step runs."""
@@ -297,7 +311,11 @@ class JsbsimPlant:
                 g_fx() * f, g_fy() * f, g_fz() * f, g_vt() * FT_M, g_al(), g_be(), g_t())
 
     def _read_state(self) -> AircraftState:
-        v = self._state_floats()
+        return self._state_of(self._state_floats())
+
+    @staticmethod
+    def _state_of(v: tuple) -> AircraftState:
+        """The AircraftState of _state_floats' v."""
         # one allocation, five views: numpy calls dominate the cost of a plant step here
         a = _fromiter(v, _FLOAT, 15)
         return _make_state(v[18], a[_POS], a[_VEL], a[_EUL], a[_OMG], v[15], v[16], v[17], a[_ACC], v[:12])

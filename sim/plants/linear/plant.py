@@ -111,7 +111,7 @@ import yaml
 
 from skyscout.gnc.state import AircraftState, SurfaceCmd, frozen_maker
 from skyscout.sim.core import resources
-from skyscout.sim.core.plant import N_OUT, OUT_COLUMNS, AirSample, InitialCondition, row_state  # noqa: F401 - OUT_COLUMNS: re-exported
+from skyscout.sim.core.plant import N_OUT, AirSample, InitialCondition, row_state
 
 try:
     from numba import njit
@@ -590,7 +590,7 @@ class LinearPlantBatch:
     def __init__(self, model_path: str | Path | None = None, sideslip_row: str = "physical", **kwargs):
         self._one = LinearPlant(model_path, sideslip_row=sideslip_row, **kwargs)
         self.sideslip_row = sideslip_row
-        self.stall_airspeed_mps = self._one.stall_airspeed_mps  # for the caller's envelope check
+        self.stall_airspeed_mps = self._one.stall_airspeed_mps  # every aircraft's (aircraft(i) is the loop's source)
         self._dt_s = None
         self._s = None
 

@@ -1,7 +1,8 @@
-"""Surrogate campaigns flown in lockstep batches (runner.BATCH_SIZE, `campaign --batch N`): the run
-files equal a campaign flown run by run (timings aside), `replay` of a batched run agrees with its
-record, and a batch that crashes, hangs or raises loses only its own runs, which are then flown
-again one by one. Failure injection: the tests' own module-level batch functions (batch_fn)."""
+"""Campaigns flown in lockstep batches (runner.BATCH_SIZE, `campaign --batch N`), on the surrogate and
+on JSBSim: the run files equal a campaign flown run by run (timings aside), `replay` of a batched
+run agrees with its record, and a batch that crashes, hangs or raises loses only its own runs, which
+are then flown again one by one. Failure injection: the tests' own module-level batch functions
+(batch_fn)."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from skyscout.sim.campaign.executors import LocalExecutor
+from skyscout.sim.campaign.executors import LocalExecutor, task_wall_limit_s
 from skyscout.sim.campaign.runner import (
     TIMING_METRICS,
     RunTask,
@@ -136,7 +137,8 @@ def test_a_failed_batch_loses_only_its_runs_which_are_flown_again_alone(alone, t
     own limit, the campaign says so), and every run file equals the run-by-run campaign's."""
     c, ref = alone
     said = _Stream()
-    got = run_campaign(c, tmp_path / "out", LocalExecutor(workers=2, wall_limit_s=12.0, preload=PRELOAD),
+    # a batch's limit is its runs' together (4 x 5 s): the hanging one is killed after 20 s
+    got = run_campaign(c, tmp_path / "out", LocalExecutor(workers=2, wall_limit_s=5.0, preload=PRELOAD),
                        batch_size=4, batch_fn=batch_fn, progress_stream=said)
     _same_runs(ref, got)
     assert f"{len(lost)} runs of lockstep batches that failed are flown again one by one" in said.text
@@ -152,6 +154,48 @@ class _Stream:
 
     def flush(self) -> None:
         pass
+
+
+@pytest.mark.jsbsim
+def test_a_campaign_drawing_both_plants_flies_each_plants_batches_as_run_by_run(tmp_path, capsys):
+    """GIVEN 10 runs drawing the plant (surrogate or JSBSim) per run, fcc sensors and turbulence WHEN
+    flown in batches of 3 (each plant's runs apart) and run by run THEN every run file is the same
+    (status, metrics, track), and `skyscout replay` of a batched JSBSim run agrees with its record."""
+    from skyscout.sim.cli.main import main
+
+    text = CAMPAIGN.format(n_runs=10, duration_s=12.0, wall_limit_s=60.0)
+    text = text.replace("plant: linear, ", "")
+    text = text.replace("dispersions:\n", "dispersions:\n  plant: {choice: [linear, jsbsim]}\n")
+    (tmp_path / "c.yaml").write_text(text)
+    c = load_campaign(tmp_path / "c.yaml")
+    runs = {}
+    for batch in (1, 3):
+        runs[batch] = run_campaign(c, tmp_path / f"b{batch}", LocalExecutor(workers=2, wall_limit_s=60.0,
+                                                                            preload=PRELOAD), batch_size=batch)
+    _same_runs(runs[1], runs[3])
+    plants = [r["metrics"]["plant"] for r in runs[3].records]
+    assert {"linear", "jsbsim"} <= set(plants)
+    k = plants.index("jsbsim")
+    assert main(["replay", str(tmp_path / "b3"), "--run", str(k), "--out", str(tmp_path / "r")]) in (0, 1)
+    assert "metrics match the campaign's record" in capsys.readouterr().out
+
+
+def test_a_batch_has_its_runs_wall_clock_limits_together():
+    task = RunTask(0, 0, {}, {}, "b.yaml")
+    assert task_wall_limit_s(30.0, task) == 30.0
+    assert task_wall_limit_s(30.0, (task, task, task)) == 90.0
+
+
+def test_runs_with_popup_threats_fly_alone_not_in_batches():
+    """GIVEN runs whose base scenario or overrides have pop-up threats (they never fly in lockstep:
+    sim.loop.batch.batch_problem) WHEN cut into batches THEN they stay alone (each its own limit and
+    isolation); the others are batched."""
+    threats = {"zones": [{"appear_s": 10.0, "circle": {"center_ne_m": [0, 0], "radius_m": 50}}]}
+    tasks = [RunTask(i, i, {"plant": "linear"}, {"threats": threats} if i < 4 else {}, "b.yaml") for i in range(8)]
+    tasks.append(RunTask(8, 8, {"plant": "linear", "threats": threats}, {}, "b.yaml"))
+    units, members = batch_units(tasks, 4)
+    assert [k for k, _ in units if k >= 0] == [0, 1, 2, 3, 8]
+    assert list(members.values()) == [[4, 5, 6, 7]]
 
 
 def test_batch_units_batch_each_plants_runs_apart():

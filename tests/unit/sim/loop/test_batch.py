@@ -1,7 +1,7 @@
-"""sim.loop.batch: N linear-surrogate flights stepped in lockstep, each bit for bit the flight
-closed_loop.run flies alone (trajectory, events, status, and the metrics fly_scenario makes of
-them), over seeded dispersions, for batches of 1, 2 and 7, with runs that end early and leave the
-batch while the others fly on."""
+"""sim.loop.batch: N flights stepped in lockstep, each bit for bit the flight closed_loop.run flies
+alone (trajectory, events, status, and the metrics fly_scenario makes of them), over seeded
+dispersions, for batches of 1, 2 and 7, with runs that end early and leave the batch while the
+others fly on; on the linear surrogate and on JSBSim (one FDM per aircraft)."""
 
 from __future__ import annotations
 
@@ -233,11 +233,13 @@ def test_jsbsim_runs_of_a_batch_are_their_single_flights_bit_for_bit():
 
 
 @pytest.mark.jsbsim
-def test_a_jsbsim_batch_never_writes_a_non_finite_command_and_steps_the_others_as_alone():
-    """GIVEN two JSBSim aircraft in a batch and the same two alone WHEN one is handed a NaN aileron
-    command THEN its row is NaN with the time one step on (JsbsimPlant.step's NaN state: step_fault
-    ends the run nonfinite) and the other's row is its single plant's state bit for bit."""
-    from skyscout.sim.core.plant import AirSample
+@pytest.mark.parametrize("bad", ["command", "air"])
+def test_a_jsbsim_batch_never_writes_a_non_finite_input_and_steps_the_others_as_alone(monkeypatch, bad):
+    """GIVEN two JSBSim aircraft in a batch and the same second one alone WHEN the first is handed a NaN
+    aileron command (or a NaN air sample) THEN nothing reaches its FDM, its row is NaN with the time
+    one step on, bit for bit (JsbsimPlant.step's NaN state: step_fault ends the run nonfinite), and the
+    other's row is its single plant's state bit for bit."""
+    from skyscout.sim.core.plant import AirSample, state_row
     from skyscout.sim.plants.jsbsim.batch import JsbsimPlantBatch
     from skyscout.sim.plants.jsbsim.plant import JsbsimPlant
 
@@ -245,25 +247,29 @@ def test_a_jsbsim_batch_never_writes_a_non_finite_command_and_steps_the_others_a
     pb = JsbsimPlantBatch([JsbsimPlant(), JsbsimPlant()])
     rows = pb.reset([ic, ic])
     alone = JsbsimPlant()
-    alone.reset(ic)
+    assert np.array_equal(rows[1], state_row(alone.reset(ic)))
     trim = alone.trim_cmd()
     cmd = np.array([[trim.aileron_rad, trim.elevator_rad, trim.rudder_rad, trim.throttle_norm]] * 2)
-    air = np.array([[1.0, -2.0, 0.3], [1.0, -2.0, 0.3]])
-    omega = np.zeros((2, 3))
-    for k in range(25):
-        c = cmd.copy()
+    air, omega = np.array([[1.0, -2.0, 0.3], [1.0, -2.0, 0.3]]), np.zeros((2, 3))
+    first = pb.aircraft(0)
+    for k in range(21):
+        c, a = cmd.copy(), air.copy()
         if k == 20:
-            c[0, 0] = np.nan
+            if bad == "command":
+                c[0, 0] = np.nan
+            else:
+                a[0, 1] = np.nan
+            writes = []
+            monkeypatch.setattr(first, "_advance", lambda *x: writes.append(x))
+            monkeypatch.setattr(first, "_write_air", lambda *x: writes.append(x))
         t_before = rows[0, -1]
-        rows = pb.step(c, air, omega, 0.02, out=rows)
+        rows = pb.step(c, a, omega, 0.02, out=rows)
         s = alone.step(trim, AirSample(air[1].copy(), omega[1].copy()), 0.02)
-        assert np.array_equal(pb.state(rows, 1).pos_ned_m, s.pos_ned_m)
-        assert np.array_equal(rows[1], [*s.pos_ned_m, *s.vel_ned_mps, *s.euler_rad, *s.omega_frd_radps,
-                                        *s.accel_frd_mps2, s.airspeed_mps, s.alpha_rad, s.beta_rad, s.t_s])
-        if k == 20:
-            assert np.isnan(rows[0, :-1]).all() and rows[0, -1] == pytest.approx(t_before + 0.02)
-            assert step_fault(SurfaceCmd(*c[0]), pb.state(rows, 0), ic) == "nonfinite"
-            break
-        assert np.array_equal(rows[0], rows[1])  # the same trim, air and commands: the same FDM numbers
+        assert np.array_equal(rows[1], state_row(s))
+        if k < 20:
+            assert np.array_equal(rows[0], rows[1])  # the same trim, air and commands: the same FDM numbers
+    assert writes == []
+    assert np.isnan(rows[0, :-1]).all() and rows[0, -1] == t_before + 0.02
+    assert step_fault(SurfaceCmd(*c[0]), pb.state(rows, 0), ic) == "nonfinite"
     with pytest.raises(ValueError, match="not a multiple"):
         pb.step(cmd, air, omega, 0.013, out=rows)

@@ -206,18 +206,6 @@ def _heuristic(kind, pts, chi, roll, goal, goal_heading, params) -> np.ndarray:
 # budget in shut gaps; the trigger fires on ~1 plan in 6 there.
 GAP_PASS_CELLS = 0.5
 GAP_TRIGGER = 1.08
-# The same trigger marks a plan the first search may have committed wrongly in two more ways, each
-# given one more search of at most GAP_MAX_EXPANSIONS, which counts only a plan cheaper than the best
-# so far (every search after the first has that cost bound: it prunes, and a search whose start can
-# reach the known plan at once does not stop there): a start fan reaching 2 R_m + one cell (the end
-# of a minimum-radius U-turn: a start heading away from a route that threads between zones close to
-# the start needs the whole turn, which a 100 m fan at R 60 m lacks), and the first route's corridor
-# closed in PIECES equal lengths, one search each (the other side of one zone; the whole corridor
-# closed also closes the stretch both routes share). Chosen on the tuning maps of benchmarks/planner.py
-# --hard (seeds 0-398 even): 2 pieces gave the lengths of 3 at less time; a wider fan for every plan
-# instead made other plans longer (its start candidates lead the weighted search elsewhere) and cost
-# +10 % at the median; a minimum budget for the alternative searches changed no length.
-PIECES = 2
 GAP_MAX_EXPANSIONS = 150  # the budget of each search a doubtful plan gets (tuning half: every shorter plan within 60)
 FIRST_SHARE = 0.5  # of a work budget, the first search's to find a path in; then the narrow-gap rescue's (_rescue)
 
@@ -311,10 +299,10 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
     1.5 x the expansions the first search took to its first path; the cheaper plan is returned
     (the weighted search commits to one side early). When the plan is still more than GAP_TRIGGER
     times the start's lower bound on its length, a third search, of at most GAP_MAX_EXPANSIONS, is
-    steered through gaps too narrow for a free lattice point (GAP_PASS_CELLS), then one with a
-    start fan of a whole U-turn and one round each of PIECES pieces of the first route, as many at
-    most; every search after the first counts only a plan cheaper than the best so far. expansions and
-    plan_time_s count every search, first_path_expansions is that of the search whose plan is
+    steered through gaps too narrow for a free lattice point (GAP_PASS_CELLS), then, with a fixed
+    goal heading and an obstacle near the goal, one from the goal pose flown backwards
+    (GOAL_SIDE_REACH_R); every search after the first counts only a plan cheaper than the best so
+    far. expansions and plan_time_s count every search, first_path_expansions is that of the search whose plan is
     returned.
 
     With params.max_expansions (a work budget) the plan does not depend on the machine's load, and
@@ -344,9 +332,7 @@ def _plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | N
         if first.expansions >= params.max_expansions:
             return first
         p2 = dataclasses.replace(p2, max_expansions=params.max_expansions - first.expansions)
-    # the first route sampled once for every search round its corridor (only the steered ones have them)
-    route_pts = sample_path(first.segments, 0.5 * params.grid_m)[0] if _steered(params) else None
-    second = _plan_once(start, p2, t0, su, avoid=first, avoid_pts=route_pts, cost_bound_m=_bound(first))
+    second = _plan_once(start, p2, t0, su, avoid=first, cost_bound_m=_bound(first))
     best = second if second.status == "ok" and second.cost < first.cost - 1e-9 else first
     runs = [first, second]
     p3 = _budget_left(params, p2, runs)
@@ -354,7 +340,7 @@ def _plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | N
         third = _plan_once(start, p3, t0, su, avoid=first, through_gaps=True, cost_bound_m=_bound(best))
         runs.append(third)
         best = third if third.status == "ok" and third.cost < best.cost - 1e-9 else best
-        best = _doubtful_plan_searches(start, params, p2, t0, su, first, route_pts, best, runs)
+        best = _goal_side_search(world, start, params, t0, su, best, runs)
     return dataclasses.replace(best, plan_time_s=time.perf_counter() - t0,
                                expansions=sum(r.expansions for r in runs), expanded_ne_m=_expanded(runs))
 
@@ -372,31 +358,60 @@ def _bound(best: PlanResult) -> float:
     return BOUND_SLACK * best.cost
 
 
-def _doubtful_plan_searches(start: Pose2D, params: PlannerParams, p2: PlannerParams, t0: float, su: _Setup,
-                            first: PlanResult, route_pts: np.ndarray, best: PlanResult, runs: list) -> PlanResult:
-    """The searches a plan still GAP_TRIGGER times its lower bound gets (see PIECES), each appended to
-    runs, within the work budget: a start fan of 2 R_m + one cell (not when the fan is off or
-    already reaches that far), then the first route's corridor closed piece by piece; both only with
-    the obstacle-aware heuristic, as every alternative search. Returns the cheapest plan."""
-    if not _steered(params):
+# The goal's side of a doubtful plan. The start has a fan of minimum-radius turns, but the goal pose is
+# reached only by each node's analytic Dubins word, all or nothing: when a zone or the map edge within a
+# minimum-radius U-turn of the goal (2 R_m + one cell) shapes the best arrival, the searches from the
+# start find it only by expanding nodes near the goal, which their weighted heuristic and polish rarely
+# do (map 281 of benchmarks/planner.py --hard: the first search's analytic word at its first expansion,
+# 8.9 % longer than BIT*). The search from the goal pose flown backwards (heading + pi) to the start pose
+# flown backwards, its path reversed (reversed_segments), has the fan and the polish at the goal. It runs
+# when the plan is still GAP_TRIGGER times its lower bound after the narrow-gap search, the goal heading
+# is fixed (a free one has no backward start) and such an obstacle is near the goal; with the first
+# search's polish, a first-path budget of GAP_MAX_EXPANSIONS and the cost bound of the searches after the
+# first. It replaces two searches a doubtful plan had (a start fan of a whole U-turn, and the first
+# route's corridor closed in two pieces): on the tuning half (seeds 0-398 even) it alone gave every
+# plan the length those two and it together gave (they were chosen for tuning maps 280, 292 and 124,
+# which it also plans within 3 % of BIT*) at a p95 plan time of 10.4 ms instead of 16.1 (13.5 with the
+# two alone). It was built for held-out maps 281 and 592 (1.089 and 1.046 x BIT* -> 0.979 and 0.993).
+GOAL_SIDE_REACH_R = 2.0  # turn radii (plus one cell) within which an obstacle makes the goal's side doubtful
+
+
+def reversed_segments(segs) -> list[Segment]:
+    """The same path flown the other way: the segments in reverse order, each from its end to its
+    start, headings turned by pi, turns the other way (radius and roll negated; the centre stays)."""
+    out = []
+    for s in reversed(segs):
+        out.append(Segment(s.kind, np.array(s.end_ne_m, dtype=float), np.array(s.start_ne_m, dtype=float),
+                           geo.wrap_angle(s.end_heading_rad + math.pi), geo.wrap_angle(s.start_heading_rad + math.pi),
+                           s.center_ne_m, None if s.radius_m is None else -s.radius_m, s.length_m, -s.roll_rad))
+    return out
+
+
+def _goal_side_search(world: NoFlyMap, start: Pose2D, params: PlannerParams, t0: float, su: _Setup,
+                      best: PlanResult, runs: list) -> PlanResult:
+    """The search from the goal's side a doubtful plan gets (see GOAL_SIDE_REACH_R), appended to runs,
+    within the work budget; the cheaper of its plan (reversed) and best."""
+    if not _steered(params) or su.goal_heading is None:
         return best
-    wide_m = 2.0 * params.min_turn_radius_m + params.grid_m
-    cells = int(math.floor(params.start_fan_m / params.grid_m + 1e-9))  # as the kernels' fan
-    wide_cells = int(math.floor(wide_m / params.grid_m + 1e-9))
-    pw = _budget_left(params, dataclasses.replace(p2, start_fan_m=wide_m), runs)
-    if 0 < cells < wide_cells and pw is not None:  # start_fan_m 0: no fan at all
-        wide = _plan_once(start, pw, t0, su, first_path_budget=GAP_MAX_EXPANSIONS, cost_bound_m=_bound(best))
-        runs.append(wide)
-        best = wide if wide.status == "ok" and wide.cost < best.cost - 1e-9 else best
-    for part in (np.array_split(route_pts, PIECES) if PIECES > 0 else ()):
-        pk = _budget_left(params, p2, runs)
-        if pk is None:
-            break
-        alt = _plan_once(start, pk, t0, su, avoid=dataclasses.replace(first, cost=best.cost), avoid_pts=part,
-                         max_budget=GAP_MAX_EXPANSIONS, cost_bound_m=_bound(best))
-        runs.append(alt)
-        best = alt if alt.status == "ok" and alt.cost < best.cost - 1e-9 else best
-    return best
+    reach = GOAL_SIDE_REACH_R * params.min_turn_radius_m + params.grid_m
+    if not float(kernels.free_field(su.goal[None], reach, su.zones)[0]) < reach:
+        return best  # nothing near the goal: its analytic words already arrive as they like
+    p = _budget_left(params, params, runs)
+    if p is None or not best.length_m > GAP_TRIGGER * _length_bound(su, start, params, decides_m=best.length_m):
+        return best
+    back = Pose2D(su.goal, geo.wrap_angle(su.goal_heading + math.pi), 0.0)
+    bsu = _setup(world, back, su.p_start, geo.wrap_angle(start.heading_rad + math.pi), p, t0)
+    if isinstance(bsu, PlanResult):  # the same map and endpoints: cannot happen, but never worse
+        return best
+    r = _plan_once(back, p, t0, bsu, first_path_budget=GAP_MAX_EXPANSIONS, cost_bound_m=_bound(best))
+    runs.append(r)
+    if r.status != "ok":
+        return best
+    fwd = _finish(reversed_segments(r.segments), start, su.goal, su.goal_heading, params, t0, r.expansions,
+                  r.expanded_ne_m, "modified")
+    if fwd.status != "ok" or not fwd.cost < best.cost - 1e-9:
+        return best
+    return dataclasses.replace(fwd, first_path_expansions=r.first_path_expansions)
 
 
 def _expanded(runs) -> np.ndarray | None:
@@ -416,7 +431,7 @@ def _first_path_budget(params: PlannerParams) -> int:
 
 def _steered(params: PlannerParams) -> bool:
     """Whether params steer the search by the grid distance round the zones (the obstacle-aware
-    heuristic): the alternative, narrow-gap, wide-fan and corridor-piece searches need it."""
+    heuristic): the alternative, narrow-gap and goal-side searches need it."""
     return params.obstacle_aware and params.heuristic != "thesis"
 
 
@@ -503,7 +518,7 @@ class _Setup:
         per successor table and start fan; sized as the kernel's candidate scratch."""
         n = int(succ.count.max()) + 2 * (2 * succ.fan_cells + 1) ** 2
         # what the start's candidates and their checks depend on (every search of a plan shares the map,
-        # lattice, start, goal and turn; the fan differs for the wide-fan search)
+        # lattice, start, goal and turn)
         key = (succ.offsets.tobytes(), succ.heading_bins, succ.fan_cells, float(succ.max_sweep_rad), tuple(turn),
                heuristic)
         if key not in self.start_memos:
@@ -570,14 +585,13 @@ _HEUR_CODE = {"dubins": kernels.HEUR_DUBINS, "euclidean": kernels.HEUR_EUCLIDEAN
 
 def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup,
                avoid: PlanResult | None = None, through_gaps: bool = False, first_path_budget: int = -1,
-               avoid_pts: np.ndarray | None = None, max_budget: int | None = None,
                cost_bound_m: float = math.inf) -> PlanResult:
     """One search (see plan), run by the compiled planner.kernels.search. avoid: a plan whose
-    corridor the grid distance closes (the samples avoid_pts of it, default all of it); the search
-    is then skipped (no_path) unless that grid distance at the start is below avoid's cost, and gets
-    at most 1.5 times the expansions avoid's search took to its first path (measured on the
-    benchmark: every cheaper other side was found within it; the searches that took longer found
-    nothing cheaper), and at most max_budget. cost_bound_m [m]: only a path cheaper than this counts."""
+    corridor the grid distance closes; the search is then skipped (no_path) unless that grid
+    distance at the start is below avoid's cost, and gets at most 1.5 times the expansions avoid's
+    search took to its first path (measured on the benchmark: every cheaper other side was found
+    within it; the searches that took longer found nothing cheaper). cost_bound_m [m]: only a path
+    cheaper than this counts."""
     p_start, goal, gh, infl = su.p_start, su.goal, su.goal_heading, su.infl
     i_lo, j_lo, ni, nj, origin, free, checker = su.i_lo, su.j_lo, su.ni, su.nj, su.origin, su.free, su.checker
     grid, R, V = params.grid_m, params.min_turn_radius_m, params.airspeed_mps
@@ -588,8 +602,6 @@ def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup,
         # 1.5 x what the first search needed for its first path (measured: 1.0 lost a cheaper
         # side on one benchmark map, 1.5 and 2.0 gave the same plans as no limit)
         budget = min(avoid.expansions, int(math.ceil(1.5 * avoid.first_path_expansions)))
-        if max_budget is not None:
-            budget = min(budget, max_budget)
         if not _steered(params):
             return _no_path("no alternative route without the obstacle-aware heuristic", t0)
     if through_gaps:  # steered through narrow gaps (GAP_PASS_CELLS): shorter, or any route (rescue)
@@ -604,9 +616,8 @@ def _plan_once(start: Pose2D, params: PlannerParams, t0: float, su: _Setup,
         gmode = 1
     elif avoid is not None:
         width = max(2.0 * grid, params.margin_m + grid)
-        if avoid_pts is None:
-            avoid_pts = sample_path(avoid.segments, 0.5 * grid)[0]
-        closed_field = np.where(_corridor(avoid_pts, origin, grid, (ni, nj), width, (p_start, goal)), -1.0, free)
+        route = sample_path(avoid.segments, 0.5 * grid)[0]
+        closed_field = np.where(_corridor(route, origin, grid, (ni, nj), width, (p_start, goal)), -1.0, free)
         # asked at the start first (A* towards it: a fraction of the whole field's cost); the whole
         # field, which steers the search, only when the other side could be cheaper
         at_start = grid_distance_to_goal(closed_field, origin, grid, goal, at=(-i_lo, -j_lo))

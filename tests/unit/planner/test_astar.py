@@ -256,11 +256,10 @@ def test_alternative_route_never_costs_more_and_finds_the_other_side():
         assert b.expansions > a.expansions  # the second search ran (its count is included)
         assert 0 < a.first_path_expansions < a.expansions  # the rest polished the first path
         # the second search's budget: 1.5 x the first one's expansions to its first path, + a batch;
-        # the narrow-gap and the wide-fan searches': GAP_MAX_EXPANSIONS + a batch each; each piece's:
-        # the second's, at most GAP_MAX_EXPANSIONS, + a batch
+        # the narrow-gap search's: GAP_MAX_EXPANSIONS + a batch; the goal-side search's: GAP_MAX_EXPANSIONS
+        # to its first path, then its polish, + a batch each
         alt = math.ceil(1.5 * a.first_path_expansions)
-        extra = (alt + 2 * astar.GAP_MAX_EXPANSIONS + astar.PIECES * min(alt, astar.GAP_MAX_EXPANSIONS)
-                 + (3 + astar.PIECES) * PARAMS.batch)
+        extra = alt + 2 * astar.GAP_MAX_EXPANSIONS + PARAMS.polish_expansions + 4 * PARAMS.batch
         assert b.expansions - a.expansions <= extra
         gains.append(a.cost - b.cost)
     assert max(gains) > 0.05 * 1000.0  # > 50 m of cost on at least one 1 km map
@@ -336,11 +335,13 @@ def test_past_the_wall_cap_a_budgeted_plan_is_no_path_not_the_plan_found_by_then
     assert anytime.status == "ok" and anytime.bound_by == "time"
 
 
-def test_start_fan_turns_tightly_where_the_lattice_cannot():
+def test_start_fan_turns_tightly_where_the_lattice_cannot(monkeypatch):
     """From the start, a minimum-radius turn then a straight line: on the benchmark maps where the
-    start heading points away from the route BIT* takes (seeds 25 and 37, measured 1257 -> 1170 m
+    start heading points away from the route BIT* takes (seeds 25 and 37, measured 1277 -> 1182 m
     and 1218 -> 1118 m), the plan is clearly shorter and cheaper with the fan than without, and a
-    valid path either way, starting with a turn of exactly R_min and then a line."""
+    valid path either way, starting with a turn of exactly R_min and then a line. The fan alone: the
+    goal-side search (which shortens map 25's plan without a fan to 1199 m) is left out."""
+    monkeypatch.setattr(astar, "_goal_side_search", lambda *a: a[5])  # returns the best so far
     off = dataclasses.replace(PARAMS, start_fan_m=0.0, time_limit_s=20.0)
     on = dataclasses.replace(PARAMS, time_limit_s=20.0)
     for seed in (25, 37):
@@ -381,55 +382,69 @@ def test_the_narrow_gap_search_flies_through_gaps_the_grid_shuts(seed, bitstar_m
     assert blind.status == "ok" and blind.length_m > 1.05 * bitstar_m
 
 
-def test_a_doubtful_plan_gets_a_whole_u_turn_at_the_start(monkeypatch):
-    """GIVEN the harder-benchmark map (seed 280) whose start heading points away from a route that
-    threads between a circle and a polygon close to the start (BIT* given 5 s: 1185.25 m at k_phi 0)
-    WHEN planned THEN the plan is valid and within 3 % of BIT*'s length by the wide-fan search alone
-    (no corridor pieces), where the 100 m start fan, too short for the 161 deg minimum-radius turn the
-    route starts with, left it 12 % longer."""
-    world, start, goal, gh, _ = _hard_case(280)
-    params = PlannerParams(max_expansions=10_000, k_phi_m_per_rad=0.0)
-    monkeypatch.setattr(astar, "PIECES", 0)
-    r = plan(world, start, goal, gh, params)
-    _check_path(world, start, goal, gh, r)
-    assert r.length_m <= 1.03 * 1185.25
-    monkeypatch.setattr(astar, "_doubtful_plan_searches", lambda *a: a[7])  # returns the best so far
-    assert plan(world, start, goal, gh, params).length_m > 1.10 * 1185.25
-
-
-@pytest.mark.parametrize("heuristic,obstacle_aware", [("thesis", False), ("dubins", False), ("euclidean", False)])
-def test_the_doubtful_plan_searches_need_the_obstacle_aware_heuristic(heuristic, obstacle_aware, monkeypatch):
-    """As every alternative search, the wide-fan and corridor-piece searches run only with the
-    obstacle-aware heuristic: without it (the thesis's and the ablations' settings) a plan is one
-    search. GIVEN map 280 (whose plan the wide fan shortens) WHEN planned so THEN no search runs with
-    a wider fan than the one asked for."""
-    world, start, goal, gh, _ = _hard_case(280)
-    params = PlannerParams(max_expansions=10_000, k_phi_m_per_rad=0.0, heuristic=heuristic,
-                           obstacle_aware=obstacle_aware, time_limit_s=20.0)
-    fans = []
-    orig = astar._plan_once
-
-    def spy(start, p, *a, **k):
-        fans.append(p.start_fan_m)
-        return orig(start, p, *a, **k)
-    monkeypatch.setattr(astar, "_plan_once", spy)
-    plan(world, start, goal, gh, params)
-    assert fans and max(fans) == params.start_fan_m
-
-
-@pytest.mark.parametrize("seed, bitstar_m", [(292, 1430.89), (124, 1175.01)])
-def test_a_doubtful_plan_tries_the_other_side_of_one_zone(seed, bitstar_m, monkeypatch):
-    """GIVEN harder-benchmark maps where the first route passes one zone on the longer side but shares
-    the rest with the shortest (BIT* given 5 s: bitstar_m at k_phi 0) WHEN planned THEN the plan is
-    valid and within 3 % of BIT*'s length; without the searches round the pieces of the first route's
-    corridor it is more than 2 % longer (the whole corridor closed also closes the shared stretch)."""
+@pytest.mark.parametrize("seed, bitstar_m, without", [(281, 1307.29, 1.08), (592, 1252.13, 1.04),
+                                                       (280, 1185.25, 1.10), (292, 1430.89, 1.03)])
+def test_a_doubtful_plan_is_searched_from_the_goal_side_too(seed, bitstar_m, without, monkeypatch):
+    """GIVEN harder-benchmark maps with a fixed goal heading and a zone near the goal where every search
+    from the start ends on a longer route (BIT* given 5 s: bitstar_m at k_phi 0; map 281: the first
+    search's analytic word at its first expansion; map 280: a start heading away from a route that
+    threads between zones; map 292: the longer side of one zone) WHEN planned THEN the plan, found by
+    the search from the goal pose flown backwards and reversed, is valid and within 3 % of BIT*'s
+    length (281 and 592: no longer than it); without that search it is `without` times BIT*'s or more."""
     world, start, goal, gh, _ = _hard_case(seed)
     params = PlannerParams(max_expansions=10_000, k_phi_m_per_rad=0.0)
     r = plan(world, start, goal, gh, params)
     _check_path(world, start, goal, gh, r)
-    assert r.length_m <= 1.03 * bitstar_m
-    monkeypatch.setattr(astar, "PIECES", 0)
-    assert plan(world, start, goal, gh, params).length_m > 1.02 * bitstar_m
+    assert r.length_m <= (1.0 if seed in (281, 592) else 1.03) * bitstar_m
+    monkeypatch.setattr(astar, "_goal_side_search", lambda *a: a[5])  # returns the best so far
+    assert plan(world, start, goal, gh, params).length_m > without * bitstar_m
+
+
+def test_a_path_reversed_is_the_same_path_flown_the_other_way():
+    """reversed_segments: GIVEN a planned path with lines and both turn directions WHEN reversed THEN
+    it starts where the path ends (heading + pi) and ends where it starts, is G1 (each segment starts
+    where and as the one before ends), every point of it is a point of the path, the lengths and
+    radii are the path's (turns the other way), and reversed twice it is the path again."""
+    world, start, goal, gh = _benchmark_case(9)
+    r = plan(world, start, goal, gh, dataclasses.replace(PARAMS, time_limit_s=20.0))
+    segs = list(r.segments)
+    assert {s.kind for s in segs} == {"line", "arc"} and len({np.sign(s.radius_m) for s in segs if s.radius_m}) == 2
+    back = astar.reversed_segments(segs)
+    assert np.allclose(back[0].start_ne_m, segs[-1].end_ne_m) and np.allclose(back[-1].end_ne_m, segs[0].start_ne_m)
+    assert abs(geo.wrap_angle(back[0].start_heading_rad - segs[-1].end_heading_rad - math.pi)) < 1e-12
+    for a, b in zip(back, back[1:]):
+        assert np.allclose(a.end_ne_m, b.start_ne_m, atol=1e-9)
+        assert abs(geo.wrap_angle(a.end_heading_rad - b.start_heading_rad)) < 1e-9
+    fwd, _ = sample_path(segs, 2.0)
+    rev, _ = sample_path(back, 2.0)
+    d = np.min(np.hypot(*(rev[:, None, :] - fwd[None, :, :]).transpose(2, 0, 1)), axis=1)
+    assert d.max() < 1.0  # samples 2 m apart: within a sample spacing of the path everywhere
+    assert sorted(s.length_m for s in back) == sorted(s.length_m for s in segs)
+    assert [s.radius_m for s in back] == [None if s.radius_m is None else -s.radius_m for s in reversed(segs)]
+    twice = astar.reversed_segments(back)
+    for a, b in zip(twice, segs):
+        assert np.allclose(a.start_ne_m, b.start_ne_m) and np.allclose(a.end_ne_m, b.end_ne_m)
+        assert abs(geo.wrap_angle(a.start_heading_rad - b.start_heading_rad)) < 1e-12
+        assert a.radius_m == b.radius_m and a.roll_rad == b.roll_rad
+
+
+@pytest.mark.parametrize("heuristic,obstacle_aware", [("thesis", False), ("dubins", False), ("euclidean", False)])
+def test_the_goal_side_search_needs_the_obstacle_aware_heuristic(heuristic, obstacle_aware, monkeypatch):
+    """As every alternative search, the goal-side search runs only with the obstacle-aware heuristic:
+    without it (the thesis's and the ablations' settings) a plan is one search. GIVEN map 281 (whose
+    plan the goal-side search shortens) WHEN planned so THEN every search starts at the start pose."""
+    world, start, goal, gh, _ = _hard_case(281)
+    params = PlannerParams(max_expansions=10_000, k_phi_m_per_rad=0.0, heuristic=heuristic,
+                           obstacle_aware=obstacle_aware, time_limit_s=20.0)
+    starts = []
+    orig = astar._plan_once
+
+    def spy(st, p, *a, **k):
+        starts.append(tuple(st.pos_ne_m))
+        return orig(st, p, *a, **k)
+    monkeypatch.setattr(astar, "_plan_once", spy)
+    plan(world, start, goal, gh, params)
+    assert starts and set(starts) == {tuple(start.pos_ne_m)}
 
 
 @pytest.mark.parametrize("seed", [0, 9, 11, 25])

@@ -20,7 +20,10 @@ Departures from the thesis, each for a stated reason:
   heading is arbitrary (measured: the worst BIT* length ratio on 60 maps 1.11 -> 1.05 alone);
 - the weighted search commits to one side of a zone early (measured: up to 12 % longer than
   BIT* on the benchmark maps), so a second search is steered round the first route's corridor
-  and the cheaper plan is kept (alternative_route).
+  and the cheaper plan is kept (alternative_route);
+- a plan still long after those, with a fixed goal heading and an obstacle near the goal, is
+  searched from the goal side too: the goal pose flown backwards, the path reversed (the start has
+  its fan, the goal only all-or-nothing analytic words; GOAL_SIDE_REACH_R).
 Clearance: every piece is decided by the lattice free-distance field (1-Lipschitz bounds), then
 fine samples with exact distances, then the analytic arc/segment distance; never by samples
 alone, so a returned path keeps >= margin_m from every un-inflated zone everywhere.
@@ -372,7 +375,8 @@ def _bound(best: PlanResult) -> float:
 # route's corridor closed in two pieces): on the tuning half (seeds 0-398 even) it alone gave every
 # plan the length those two and it together gave (they were chosen for tuning maps 280, 292 and 124,
 # which it also plans within 3 % of BIT*) at a p95 plan time of 10.4 ms instead of 16.1 (13.5 with the
-# two alone). It was built for held-out maps 281 and 592 (1.089 and 1.046 x BIT* -> 0.979 and 0.993).
+# two alone; alternated in one process). It was built for held-out maps 281 and 592 (1.089 and 1.046 x
+# BIT* -> 0.979 and 0.993), which are no longer held out.
 GOAL_SIDE_REACH_R = 2.0  # turn radii (plus one cell) within which an obstacle makes the goal's side doubtful
 
 

@@ -305,8 +305,8 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
     steered through gaps too narrow for a free lattice point (GAP_PASS_CELLS), then, with a fixed
     goal heading and an obstacle near the goal, one from the goal pose flown backwards
     (GOAL_SIDE_REACH_R); every search after the first counts only a plan cheaper than the best so
-    far. expansions and plan_time_s count every search, first_path_expansions is that of the search whose plan is
-    returned.
+    far. expansions and plan_time_s count every search, first_path_expansions is that of the search
+    whose plan is returned.
 
     With params.max_expansions (a work budget) the plan does not depend on the machine's load, and
     params.time_limit_s is a hard cap over the whole call, set-up included (planner.path.within_budget);

@@ -147,7 +147,7 @@ class JsbsimPlant:
         mp = self._map  # the per-step conversions of _read_state, as plain floats
         self._conv = (mp.lat0_rad, mp.m_per_rad_lat, mp.lon0_rad, mp.m_per_rad_lon, ic.origin_alt_m,
                       LBF_N / self._mass_kg)
-        self._write_cmd(tp.cmd)
+        self._write_cmd(tp.cmd.aileron_rad, tp.cmd.elevator_rad, tp.cmd.rudder_rad, tp.cmd.throttle_norm)
         self._state = self._read_state()
         self._t_last_s = self._state.t_s  # the time of the last finite state [s] (a NaN state's is one step on)
         if any(wind):
@@ -246,14 +246,8 @@ class JsbsimPlant:
         sw[5](or_)
 
     def _advance(self, a: float, e: float, r: float, t: float) -> None:
-        """Hold the commands (aileron, elevator, rudder [rad], throttle 0..1, clipped) for the sub-steps
-        of one step (_set_dt)."""
-        k = self._cmd_scale
-        sa, se, sr, st = self._set_cmd
-        sa(a * k)
-        se(e * k)
-        sr(r * k)
-        st(min(max(t, 0.0), 1.0))
+        """Hold the commands (_write_cmd) for the sub-steps of one step (_set_dt)."""
+        self._write_cmd(a, e, r, t)
         run = self._fdm.run
         for _ in range(self._n_sub):
             run()
@@ -290,13 +284,14 @@ class JsbsimPlant:
         self._defl_rad = self._fdm[PROPS["max_deflection_rad"]]
         self._cmd_scale = 1.0 / self._defl_rad
 
-    def _write_cmd(self, cmd: SurfaceCmd) -> None:
+    def _write_cmd(self, a: float, e: float, r: float, t: float) -> None:
+        """The commands (aileron, elevator, rudder [rad], throttle 0..1, clipped) written to JSBSim."""
         k = self._cmd_scale
         sa, se, sr, st = self._set_cmd
-        sa(cmd.aileron_rad * k)
-        se(cmd.elevator_rad * k)
-        sr(cmd.rudder_rad * k)
-        st(min(max(cmd.throttle_norm, 0.0), 1.0))
+        sa(a * k)
+        se(e * k)
+        sr(r * k)
+        st(min(max(t, 0.0), 1.0))
 
     def _state_floats(self) -> tuple:
         """The state JSBSim holds now, local NED and SI: position, velocity, Euler angles (heading

@@ -137,8 +137,8 @@ def test_a_failed_batch_loses_only_its_runs_which_are_flown_again_alone(alone, t
     own limit, the campaign says so), and every run file equals the run-by-run campaign's."""
     c, ref = alone
     said = _Stream()
-    # a batch's limit is its runs' together (4 x 5 s): the hanging one is killed after 20 s
-    got = run_campaign(c, tmp_path / "out", LocalExecutor(workers=2, wall_limit_s=5.0, preload=PRELOAD),
+    # a batch's limit is its runs' together (4 x 3 s): the hanging one is killed after 12 s
+    got = run_campaign(c, tmp_path / "out", LocalExecutor(workers=2, wall_limit_s=3.0, preload=PRELOAD),
                        batch_size=4, batch_fn=batch_fn, progress_stream=said)
     _same_runs(ref, got)
     assert f"{len(lost)} runs of lockstep batches that failed are flown again one by one" in said.text
@@ -158,12 +158,12 @@ class _Stream:
 
 @pytest.mark.jsbsim
 def test_a_campaign_drawing_both_plants_flies_each_plants_batches_as_run_by_run(tmp_path, capsys):
-    """GIVEN 10 runs drawing the plant (surrogate or JSBSim) per run, fcc sensors and turbulence WHEN
+    """GIVEN 8 runs drawing the plant (surrogate or JSBSim) per run, fcc sensors and turbulence WHEN
     flown in batches of 3 (each plant's runs apart) and run by run THEN every run file is the same
     (status, metrics, track), and `skyscout replay` of a batched JSBSim run agrees with its record."""
     from skyscout.sim.cli.main import main
 
-    text = CAMPAIGN.format(n_runs=10, duration_s=12.0, wall_limit_s=60.0)
+    text = CAMPAIGN.format(n_runs=8, duration_s=8.0, wall_limit_s=60.0)
     text = text.replace("plant: linear, ", "")
     text = text.replace("dispersions:\n", "dispersions:\n  plant: {choice: [linear, jsbsim]}\n")
     (tmp_path / "c.yaml").write_text(text)

@@ -12,8 +12,12 @@ arithmetic. These loops do the same arithmetic once per element and stop at the 
 sample. Each kernel is its own oracle: its uncompiled form (kernel.py_func, the same source run
 by Python) is what tests/unit/planner/test_kernels.py holds it equal to, bit for bit.
 
-The first call compiles (a few seconds, once per machine: cache=True keeps the machine code
-beside this file); planner.kernels.warm_up() does it ahead of a timed run.
+The first call compiles (about a minute and a half, once per machine: cache=True keeps the machine
+code beside this file); planner.kernels.warm_up() does it ahead of a timed run. inline="always"
+(numba's inlining of its own IR, which the compile pays for at every call site) is kept on the leaf
+checks of the inner loops only: on the composite word, candidate and start checks too, it made that
+compile 3.3 minutes instead of 1.5, for plan times the same within the machine's noise (200 maps of
+benchmarks/planner.py --hard, alternated).
 """
 
 from __future__ import annotations
@@ -1039,7 +1043,7 @@ def _node_words(pn, pe, h, roll, goal, turn, phi_turn, ws, has_roll_out, roll_ou
     return nwords
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _word_clear(pn, pe, h, sign, lens, r_min, lat, zones, buf):
     """True when every piece (sign (3,), length (3,) [m]; pieces <= 1e-9 m skipped) of the word
     from pose (pn, pe, h) is clear; stops at the first blocked one."""
@@ -1332,7 +1336,7 @@ def _record_expanded(expanded, n_exp, batch, nb, nd, lat):
     return expanded
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _first_clear_word(nid, nd, bc0, g_on, gdist, lat, zones, turn, goal, phi_turn, ws, buf):
     """The analytic connection of node nid to the goal: (index into ws of its cheapest clear word
     cheaper than bc0 [m] in total, or -1; pieces looked at). Skipped where the grid distance
@@ -1369,7 +1373,7 @@ def _new_candidates(n):
     )
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _lattice_candidates(nid, nd, lat, succ, r_min, cand):
     """Tangent arcs and lines from node nid to the successor offsets of its heading bin that
     the exact heading can fly (radius >= r_min [m], sweep <= max): into cand; returns how many."""
@@ -1449,7 +1453,7 @@ def _candidate_cost(nid, nd, cand, m, turn, phi_turn):
     return nd.g_m[nid] + cand.len_m[m] + kphi * (abs(phi - nd.roll_rad[nid]) + abs(phi)), 0.0
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _candidate_clear(nid, nd, cand, m, lat, zones, buf):
     """Clearance of candidate m's pieces from node nid (a fan candidate: its turn, then its line)."""
     h0 = nd.h_rad[nid]
@@ -1497,10 +1501,9 @@ def new_start_memo(n: int) -> StartMemo:
     return StartMemo(np.full(n, -1, dtype=np.int8), np.full(n, np.nan))
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _start_clear(use, memo, nid, nd, cand, m, lat, zones, buf):
-    """_candidate_clear, through the memo when use (node nid is the start). One call of the inlined
-    check (two made the search kernel's compile ~2.5 x slower)."""
+    """_candidate_clear, through the memo when use (node nid is the start)."""
     if use and memo.clear[m] >= 0:
         return memo.clear[m] == 1
     ok = _candidate_clear(nid, nd, cand, m, lat, zones, buf)

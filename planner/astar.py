@@ -302,11 +302,11 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
     1.5 x the expansions the first search took to its first path; the cheaper plan is returned
     (the weighted search commits to one side early). When the plan is still more than GAP_TRIGGER
     times the start's lower bound on its length, a third search, of at most GAP_MAX_EXPANSIONS, is
-    steered through gaps too narrow for a free lattice point (GAP_PASS_CELLS), then, with a fixed
-    goal heading and an obstacle near the goal, one from the goal pose flown backwards
-    (GOAL_SIDE_REACH_R); every search after the first counts only a plan cheaper than the best so
-    far. expansions and plan_time_s count every search, first_path_expansions is that of the search
-    whose plan is returned.
+    steered through gaps too narrow for a free lattice point (GAP_PASS_CELLS); when it is still more
+    than GOAL_SIDE_TRIGGER times that bound, with a fixed goal heading and an obstacle near the goal,
+    one from the goal pose flown backwards (GOAL_SIDE_REACH_R); every search after the first counts
+    only a plan cheaper than the best so far. expansions and plan_time_s count every search,
+    first_path_expansions is that of the search whose plan is returned.
 
     With params.max_expansions (a work budget) the plan does not depend on the machine's load, and
     params.time_limit_s is a hard cap over the whole call, set-up included (planner.path.within_budget);
@@ -339,11 +339,15 @@ def _plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | N
     best = second if second.status == "ok" and second.cost < first.cost - 1e-9 else first
     runs = [first, second]
     p3 = _budget_left(params, p2, runs)
-    if p3 is not None and best.length_m > GAP_TRIGGER * _length_bound(su, start, params, decides_m=best.length_m):
-        third = _plan_once(start, p3, t0, su, avoid=first, through_gaps=True, cost_bound_m=_bound(best))
-        runs.append(third)
-        best = third if third.status == "ok" and third.cost < best.cost - 1e-9 else best
-        best = _goal_side_search(world, start, params, t0, su, best, runs)
+    if p3 is not None:
+        # one bound for both triggers (the goal side's is the lower: its early return holds for both)
+        bound_m = _length_bound(su, start, params, decides_m=best.length_m, trigger=GOAL_SIDE_TRIGGER)
+        if best.length_m > GAP_TRIGGER * bound_m:
+            third = _plan_once(start, p3, t0, su, avoid=first, through_gaps=True, cost_bound_m=_bound(best))
+            runs.append(third)
+            best = third if third.status == "ok" and third.cost < best.cost - 1e-9 else best
+        if best.length_m > GOAL_SIDE_TRIGGER * bound_m:
+            best = _goal_side_search(world, start, params, t0, su, best, runs)
     return dataclasses.replace(best, plan_time_s=time.perf_counter() - t0,
                                expansions=sum(r.expansions for r in runs), expanded_ne_m=_expanded(runs))
 
@@ -368,7 +372,7 @@ def _bound(best: PlanResult) -> float:
 # do (map 281 of benchmarks/planner.py --hard: the first search's analytic word at its first expansion,
 # 8.9 % longer than BIT*). The search from the goal pose flown backwards (heading + pi) to the start pose
 # flown backwards, its path reversed (reversed_segments), has the fan and the polish at the goal. It runs
-# when the plan is still GAP_TRIGGER times its lower bound after the narrow-gap search, the goal heading
+# when the plan is still GOAL_SIDE_TRIGGER times its lower bound after the narrow-gap search, the goal heading
 # is fixed (a free one has no backward start) and such an obstacle is near the goal; with the first
 # search's polish, a first-path budget of GAP_MAX_EXPANSIONS and the cost bound of the searches after the
 # first. It replaces two searches a doubtful plan had (a start fan of a whole U-turn, and the first
@@ -376,7 +380,12 @@ def _bound(best: PlanResult) -> float:
 # plan the length those two and it together gave (they were chosen for tuning maps 280, 292 and 124,
 # which it also plans within 3 % of BIT*) at a p95 plan time of 10.4 ms instead of 16.1 (13.5 with the
 # two alone; alternated in one process). It was built for held-out maps 281 and 592 (1.089 and 1.046 x
-# BIT* -> 0.979 and 0.993), which are no longer held out.
+# BIT* -> 0.979 and 0.993), which are no longer held out. Its trigger is lower than the narrow-gap
+# search's: an arrival the goal's obstacles shape costs a few per cent, which the lower bound (it ignores
+# the goal heading's obstacles) cannot tell from the grid's own. Chosen on the tuning half (alternated in
+# one process): 1.08 left map 224 at 1.025 x BIT*; 1.04, 1.03, 1.02 and 1.0 gave the same lengths as
+# each other (224 under 1.02) at +0.1, +0.2, +0.2 and +0.7 ms plan time p50.
+GOAL_SIDE_TRIGGER = 1.04
 GOAL_SIDE_REACH_R = 2.0  # turn radii (plus one cell) within which an obstacle makes the goal's side doubtful
 
 
@@ -393,15 +402,16 @@ def reversed_segments(segs) -> list[Segment]:
 
 def _goal_side_search(world: NoFlyMap, start: Pose2D, params: PlannerParams, t0: float, su: _Setup,
                       best: PlanResult, runs: list) -> PlanResult:
-    """The search from the goal's side a doubtful plan gets (see GOAL_SIDE_REACH_R), appended to runs,
-    within the work budget; the cheaper of its plan (reversed) and best."""
+    """The search from the goal's side a doubtful plan best gets (see GOAL_SIDE_TRIGGER; the caller
+    decides the doubt), appended to runs, within the work budget; the cheaper of its plan (reversed)
+    and best."""
     if not _steered(params) or su.goal_heading is None:
         return best
     reach = GOAL_SIDE_REACH_R * params.min_turn_radius_m + params.grid_m
     if not float(kernels.free_field(su.goal[None], reach, su.zones)[0]) < reach:
         return best  # nothing near the goal: its analytic words already arrive as they like
     p = _budget_left(params, params, runs)
-    if p is None or not best.length_m > GAP_TRIGGER * _length_bound(su, start, params, decides_m=best.length_m):
+    if p is None:
         return best
     back = Pose2D(su.goal, geo.wrap_angle(su.goal_heading + math.pi), 0.0)
     bsu = _setup(world, back, su.p_start, geo.wrap_angle(start.heading_rad + math.pi), p, t0)
@@ -469,17 +479,18 @@ def _rescue(start: Pose2D, params: PlannerParams, t0: float, su: _Setup, first: 
     return _no_path(f"work limit {params.max_expansions} expansions reached", t0, total, _expanded((first, gaps)))
 
 
-def _length_bound(su: _Setup, start: Pose2D, params: PlannerParams, decides_m: float = math.inf) -> float:
+def _length_bound(su: _Setup, start: Pose2D, params: PlannerParams, decides_m: float = math.inf,
+                  trigger: float = GAP_TRIGGER) -> float:
     """A lower bound [m] (to the grid's few per cent) on any plan's length from the start pose: the
     larger of the shortest obstacle-free word to the goal and the grid distance round the zones
     through the narrow gaps too (GAP_PASS_CELLS; the grid of free points alone would put a route
-    through a gap it shuts too far), queried at the start only. When GAP_TRIGGER times the word
-    alone reaches decides_m [m] (a plan's length, which the caller compares with GAP_TRIGGER times
-    the bound), the word is returned: the grid distance could only raise it."""
+    through a gap it shuts too far), queried at the start only. When trigger times the word alone
+    reaches decides_m [m] (a plan's length, which the caller compares with trigger times the bound),
+    the word is returned: the grid distance could only raise it."""
     h0 = geo.wrap_angle(start.heading_rad)
     words = _word_pieces(su.p_start, h0, su.goal, su.goal_heading, params.min_turn_radius_m)
     word = min((_word_length(w) for w in words), default=0.0)
-    if not params.obstacle_aware or GAP_TRIGGER * word >= decides_m:
+    if not params.obstacle_aware or trigger * word >= decides_m:
         return word
     grid = su.checker.grid
     return max(word, grid_distance_to_goal(su.free + GAP_PASS_CELLS * grid, su.origin, grid, su.goal,

@@ -203,11 +203,14 @@ def test_successor_offsets_rotate_with_the_heading_bin():
 
 def test_shortcut_never_costs_more_and_removes_weaving():
     # GIVEN the same search with and without the shortcut pass THEN the pass never raises the
-    # cost, and on these maps it removes bank reversals of the lattice arcs somewhere
+    # cost, and on these maps it removes bank reversals of the lattice arcs somewhere. One search
+    # only: which later searches run depends on the first plan's length, so a plan of several
+    # searches may pick another route with or without the pass
     better = 0
+    one = dataclasses.replace(PARAMS, alternative_route=False)
     for world, start, goal, gh in CASES[:5]:
-        a = plan(world, start, goal, gh, PARAMS)
-        b = plan(world, start, goal, gh, dataclasses.replace(PARAMS, shortcut=False))
+        a = plan(world, start, goal, gh, one)
+        b = plan(world, start, goal, gh, dataclasses.replace(one, shortcut=False))
         assert a.cost <= b.cost + 1e-9
         better += a.cost < b.cost - 1.0  # 1 m of cost: a real, not a rounding, improvement
     assert better >= 1
@@ -383,12 +386,14 @@ def test_the_narrow_gap_search_flies_through_gaps_the_grid_shuts(seed, bitstar_m
 
 
 @pytest.mark.parametrize("seed, bitstar_m, without", [(281, 1307.29, 1.08), (592, 1252.13, 1.04),
-                                                       (280, 1185.25, 1.10), (292, 1430.89, 1.03)])
+                                                       (280, 1185.25, 1.10), (292, 1430.89, 1.03),
+                                                       (548, 1110.29, 1.05), (224, 1229.99, 1.02)])
 def test_a_doubtful_plan_is_searched_from_the_goal_side_too(seed, bitstar_m, without, monkeypatch):
     """GIVEN harder-benchmark maps with a fixed goal heading and a zone near the goal where every search
     from the start ends on a longer route (BIT* given 5 s: bitstar_m at k_phi 0; map 281: the first
     search's analytic word at its first expansion; map 280: a start heading away from a route that
-    threads between zones; map 292: the longer side of one zone) WHEN planned THEN the plan, found by
+    threads between zones; map 292: the longer side of one zone; maps 548 and 224: an arrival 2-6 %
+    longer, within GAP_TRIGGER of the lower bound) WHEN planned THEN the plan, found by
     the search from the goal pose flown backwards and reversed, is valid and within 3 % of BIT*'s
     length (281 and 592: no longer than it); without that search it is `without` times BIT*'s or more."""
     world, start, goal, gh, _ = _hard_case(seed)
@@ -398,6 +403,19 @@ def test_a_doubtful_plan_is_searched_from_the_goal_side_too(seed, bitstar_m, wit
     assert r.length_m <= (1.0 if seed in (281, 592) else 1.03) * bitstar_m
     monkeypatch.setattr(astar, "_goal_side_search", lambda *a: a[5])  # returns the best so far
     assert plan(world, start, goal, gh, params).length_m > without * bitstar_m
+
+
+def test_the_goal_side_search_has_its_own_lower_trigger(monkeypatch):
+    """GIVEN map 548 of the harder benchmark, whose first plan is 5.6 % longer than BIT*'s (1110.29 m at
+    k_phi 0) but within GAP_TRIGGER of its lower bound WHEN the goal-side search had the narrow-gap
+    search's trigger THEN it would not run and the plan stays that long; with its own
+    (GOAL_SIDE_TRIGGER) the plan is within 1 % of BIT*."""
+    world, start, goal, gh, _ = _hard_case(548)
+    params = PlannerParams(max_expansions=10_000, k_phi_m_per_rad=0.0)
+    assert astar.GOAL_SIDE_TRIGGER < astar.GAP_TRIGGER
+    assert plan(world, start, goal, gh, params).length_m <= 1.01 * 1110.29
+    monkeypatch.setattr(astar, "GOAL_SIDE_TRIGGER", astar.GAP_TRIGGER)
+    assert plan(world, start, goal, gh, params).length_m > 1.05 * 1110.29
 
 
 def test_a_path_reversed_is_the_same_path_flown_the_other_way():

@@ -139,7 +139,7 @@ class _Worker:
     index: int | None = None  # the task being run
     log_path: str = ""
     tasks_done: int = 0
-    limit_s: float = math.inf  # the wall-clock limit of the task being run [s] (task_wall_limit_s)
+    limit_s: float = math.inf  # the wall-clock limit of the task being run [s] (its share of wall_limit_s)
 
     def take_log(self) -> str:
         try:
@@ -153,10 +153,12 @@ class _Worker:
         return text
 
 
-def task_wall_limit_s(wall_limit_s: float, arg: Any) -> float:
-    """The wall-clock limit [s] of one task: wall_limit_s for a run, that times its runs for a
-    lockstep batch (a tuple of runs): each run keeps its own limit, the batch flies them together."""
-    return wall_limit_s * len(arg) if isinstance(arg, tuple) and arg else wall_limit_s
+def task_parts(task: tuple) -> tuple[int, Any, float]:
+    """(index, arg, share) of a task given as (index, arg) or (index, arg, share). share: the task's
+    wall-clock limit in multiples of the executor's wall_limit_s (1 when not given; the caller's
+    to say, e.g. a task that does the work of n runs gets n)."""
+    index, arg, *rest = task
+    return index, arg, float(rest[0]) if rest else 1.0
 
 
 class WorkerStartError(RuntimeError):
@@ -165,7 +167,7 @@ class WorkerStartError(RuntimeError):
 
 class LocalExecutor:
     """`workers` warm processes, each killed (and replaced) when a task passes its wall-clock limit
-    (task_wall_limit_s of wall_limit_s [s]).
+    (wall_limit_s [s] times the task's share: task_parts).
 
     context: a multiprocessing start method without fork's inherited state ('forkserver', the
       default, or 'spawn'). preload: modules the forkserver imports once for every worker.
@@ -203,10 +205,10 @@ class LocalExecutor:
             return f"local, {self.workers} worker(s), a process per run"
         return f"local, {self.workers} warm worker(s)"
 
-    def run(self, fn: Callable[[Any], Any], tasks: Iterable[tuple[int, Any]]) -> Iterator[Outcome]:
-        """Yield one Outcome per (index, arg) task as each finishes. fn must be importable
-        (a module-level function) so a worker can find it. tasks is read lazily, as workers
-        free up. Raises WorkerStartError when START_FAILURES warm-ups in a row fail."""
+    def run(self, fn: Callable[[Any], Any], tasks: Iterable[tuple]) -> Iterator[Outcome]:
+        """Yield one Outcome per (index, arg) or (index, arg, share) task (task_parts) as each
+        finishes. fn must be importable (a module-level function) so a worker can find it. tasks is
+        read lazily, as workers free up. Raises WorkerStartError when START_FAILURES warm-ups in a row fail."""
         pending = iter(tasks)
         head = next(pending, _END)  # the next task, read ahead: no worker is started for nothing
         pool: list[_Worker] = []
@@ -252,11 +254,11 @@ class LocalExecutor:
         theirs.close()  # the worker holds the only other end: EOF on ours means it is gone
         return _Worker(proc, ours, time.monotonic(), log_path=warm_log)
 
-    def _hand(self, w: _Worker, fn, task: tuple[int, Any], log_dir: str) -> None:
-        index, arg = task
+    def _hand(self, w: _Worker, fn, task: tuple, log_dir: str) -> None:
+        index, arg, share = task_parts(task)
         w.log_path = os.path.join(log_dir, f"task_{index}.log")
         w.index, w.state, w.since = index, _BUSY, time.monotonic()
-        w.limit_s = task_wall_limit_s(self.wall_limit_s, arg)
+        w.limit_s = self.wall_limit_s * share
         try:
             w.conn.send((fn, arg, w.log_path))
         except (OSError, EOFError):
@@ -499,13 +501,14 @@ class DaskExecutor:
         n = len(self.client.scheduler_info().get("workers", {}))
         return f"dask at {self.address}, {n} worker(s), a subprocess per run"
 
-    def run(self, fn: Callable[[Any], Any], tasks: Iterable[tuple[int, Any]]) -> Iterator[Outcome]:
+    def run(self, fn: Callable[[Any], Any], tasks: Iterable[tuple]) -> Iterator[Outcome]:
         from distributed import as_completed  # heavy (dask.distributed 0.54 s): imported only where it is used
 
         futures = []
         index_of = {}
-        for index, arg in tasks:
-            limit = task_wall_limit_s(self.wall_limit_s, arg)
+        for task in tasks:
+            index, arg, share = task_parts(task)
+            limit = self.wall_limit_s * share
             fut = self.client.submit(run_isolated, fn, arg, index, limit, pure=False,
                                      key=f"skyscout-run-{index}-{os.getpid()}-{time.monotonic_ns()}")
             futures.append(fut)

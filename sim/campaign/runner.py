@@ -163,11 +163,12 @@ def plants_drawn(tasks: Iterable[RunTask]) -> tuple[str, ...]:
 
 
 def batch_units(tasks: Iterable[RunTask], batch_size: int,
-                workers: int = 1) -> tuple[list[tuple[int, Any]], dict[int, list[int]]]:
+                workers: int = 1) -> tuple[list[tuple], dict[int, list[int]]]:
     """The executor's tasks: the runs of each plant (the surrogate, JSBSim) in tuples of up to
     batch_size (in index order), one plant a tuple; runs with pop-up threats alone (_batchable).
-    Returns [(key, arg)] and {key: run indices} of the batches (keys < 0; a run alone keeps its
-    index).
+    Returns the tasks, (index, run) for a run alone and (key, runs, n) for a batch of n runs (its
+    wall-clock limit their n limits together: executors.task_parts), and {key: run indices} of the
+    batches (keys < 0).
 
     Balanced for `workers` workers: each plant's runs fill rounds of `workers` batches of
     batch_size, and the rest is split evenly over the workers (batches one run apart at most, none
@@ -186,7 +187,7 @@ def batch_units(tasks: Iterable[RunTask], batch_size: int,
         rest = n - full * batch_size
         k = max(1, min(workers, rest // MIN_BATCH), -(-rest // batch_size)) if rest else 0
         sizes[kind] = [batch_size] * full + [rest // k + (j < rest % k) for j in range(k)]
-    units: list[tuple[int, Any]] = []
+    units: list[tuple] = []
     members: dict[int, list[int]] = {}
     chunks: dict[str, list[RunTask]] = {kind: [] for kind in sizes}
     closed = dict.fromkeys(sizes, 0)
@@ -201,7 +202,7 @@ def batch_units(tasks: Iterable[RunTask], batch_size: int,
         if len(chunk) == sizes[kind][closed[kind]]:
             key = -1 - len(members)
             members[key] = [c.index for c in chunk]
-            units.append((key, tuple(chunk)))
+            units.append((key, tuple(chunk), len(chunk)))
             chunk.clear()
             closed[kind] += 1
     return units, members

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from skyscout.sim.campaign.executors import LocalExecutor, task_wall_limit_s
+from skyscout.sim.campaign.executors import LocalExecutor, task_parts
 from skyscout.sim.campaign.runner import (
     TIMING_METRICS,
     RunTask,
@@ -181,9 +181,14 @@ def test_a_campaign_drawing_both_plants_flies_each_plants_batches_as_run_by_run(
 
 
 def test_a_batch_has_its_runs_wall_clock_limits_together():
-    task = RunTask(0, 0, {}, {}, "b.yaml")
-    assert task_wall_limit_s(30.0, task) == 30.0
-    assert task_wall_limit_s(30.0, (task, task, task)) == 90.0
+    """GIVEN 7 runs in batches of 3 (one worker) THEN each batch's task asks for as many wall-clock
+    limits as it has runs (a lone run: one), as the executors read it (task_parts)."""
+    tasks = [RunTask(i, i, {}, {}, "b.yaml") for i in range(7)]
+    units, members = batch_units(tasks, 3, workers=1)
+    shares = {task_parts(u)[0]: task_parts(u)[2] for u in units}
+    assert sorted(len(m) for m in members.values()) == sorted(shares[k] for k in members)
+    assert all(shares[k] == len(members[k]) for k in members)
+    assert task_parts((5, "arg")) == (5, "arg", 1.0)
 
 
 def test_runs_with_popup_threats_fly_alone_not_in_batches():
@@ -194,7 +199,7 @@ def test_runs_with_popup_threats_fly_alone_not_in_batches():
     tasks = [RunTask(i, i, {"plant": "linear"}, {"threats": threats} if i < 4 else {}, "b.yaml") for i in range(8)]
     tasks.append(RunTask(8, 8, {"plant": "linear", "threats": threats}, {}, "b.yaml"))
     units, members = batch_units(tasks, 4)
-    assert [k for k, _ in units if k >= 0] == [0, 1, 2, 3, 8]
+    assert [u[0] for u in units if u[0] >= 0] == [0, 1, 2, 3, 8]
     assert list(members.values()) == [[4, 5, 6, 7]]
 
 
@@ -202,13 +207,14 @@ def test_batch_units_batch_each_plants_runs_apart():
     base = {"plant": "jsbsim"}
     tasks = [RunTask(i, i, {"plant": "linear"} if i % 3 else {}, base, "b.yaml") for i in range(10)]
     units, members = batch_units(tasks, 3)
-    assert [k for k, _ in units if k >= 0] == []
+    assert [u[0] for u in units if u[0] >= 0] == []
     # the surrogate's runs 1 2 4 5 7 8 and JSBSim's 0 3 6 9, each plant's in batches of its own, closed in run order
     assert list(members.values()) == [[1, 2, 4], [0, 3, 6], [5, 7, 8], [9]]
-    assert all(isinstance(a, tuple) and [t.index for t in a] == members[k] for k, a in units if k < 0)
+    batches = [u for u in units if u[0] < 0]
+    assert all(isinstance(a, tuple) and [t.index for t in a] == members[k] and n == len(a) for k, a, n in batches)
     for alone in (1, 0):  # a batch size of 0 (an API caller's) flies every run alone too
         units, members = batch_units(tasks, alone, workers=2)
-        assert members == {} and [k for k, _ in units] == list(range(10))
+        assert members == {} and [u[0] for u in units] == list(range(10))
 
 
 @pytest.mark.parametrize("n, batch, workers, sizes", [

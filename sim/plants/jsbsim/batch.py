@@ -19,7 +19,6 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from skyscout.gnc.state import SurfaceCmd
 from skyscout.sim.core.plant import N_OUT, InitialCondition, row_state, state_row
 from skyscout.sim.plants.jsbsim.plant import JsbsimPlant
 
@@ -89,6 +88,3 @@ class JsbsimPlantBatch:
 
     state = staticmethod(row_state)  # aircraft i's AircraftState from a step's (or reset's) rows
 
-    def trim_cmd(self) -> SurfaceCmd:
-        """Aircraft 0's trim commands (each aircraft's own: aircraft(i).trim_cmd())."""
-        return self._plants[0].trim_cmd()

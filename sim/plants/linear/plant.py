@@ -594,9 +594,6 @@ class LinearPlantBatch:
         self._dt_s = None
         self._s = None
 
-    def trim_cmd(self) -> SurfaceCmd:
-        return self._one.trim_cmd()
-
     def aircraft(self, i: int) -> LinearPlant:
         """Aircraft i's plant for its trim and stall speed: one LinearPlant stands for all of them."""
         return self._one

@@ -391,7 +391,7 @@ def test_batch_trim_holds():
            for h, v in ((0.0, 13.0), (1.0, 11.0), (-2.5, 15.0), (3.1, 13.0))]
     batch = LinearPlantBatch()
     out0 = batch.reset(ics)
-    t = batch.trim_cmd()
+    t = batch.aircraft(0).trim_cmd()  # one LinearPlant stands for every aircraft
     u = np.tile([t.aileron_rad, t.elevator_rad, t.rudder_rad, t.throttle_norm], (4, 1))
     for _ in range(500):
         out = batch.step(u, None, None, DT_S)
@@ -496,7 +496,7 @@ def test_batch_steps_only_the_rows_given_and_leaves_the_others():
     full, part = LinearPlantBatch(), LinearPlantBatch()
     out_full = full.reset(ics)
     out = part.reset(ics)
-    trim = full.trim_cmd()
+    trim = full.aircraft(0).trim_cmd()
     trim_v = np.array([trim.aileron_rad, trim.elevator_rad, trim.rudder_rad, trim.throttle_norm])
     frozen = out[[1, 4]].copy()
     for k in range(200):

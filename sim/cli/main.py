@@ -256,7 +256,7 @@ def _compile_notice(command: str) -> str | None:
     if not cold:
         return None
     return (f"skyscout: compiling the {', '.join(dict.fromkeys(cold))} kernels for this machine, once "
-            "(2-3 minutes on a 2-core machine); later runs load them in well under a second")
+            "(1-2 minutes on a 2-core machine); later runs load them in well under a second")
 
 
 _pending_notice: str | None = None  # the compile notice main found, said once by announce_compile

@@ -12,12 +12,11 @@ arithmetic. These loops do the same arithmetic once per element and stop at the 
 sample. Each kernel is its own oracle: its uncompiled form (kernel.py_func, the same source run
 by Python) is what tests/unit/planner/test_kernels.py holds it equal to, bit for bit.
 
-The first call compiles (about a minute and a half, once per machine: cache=True keeps the machine
-code beside this file); planner.kernels.warm_up() does it ahead of a timed run. inline="always"
-(numba's inlining of its own IR, which the compile pays for at every call site) is kept on the leaf
-checks of the inner loops only: on the composite word, candidate and start checks too, it made that
-compile 3.3 minutes instead of 1.5, for plan times the same within the machine's noise (200 maps of
-benchmarks/planner.py --hard, alternated).
+The first call compiles (once per machine: cache=True keeps the machine code beside this file);
+planner.kernels.warm_up() does it ahead of a timed run. inline="always" is numba's inlining of its
+own IR: each call site of an inlined function is a whole copy of it in its caller, compiled again.
+So the clearance check has one call site in the search loop and one in a candidate's check (a loop
+over its pieces), not three each: nine copies made the compile 3.3 minutes.
 """
 
 from __future__ import annotations
@@ -1043,7 +1042,7 @@ def _node_words(pn, pe, h, roll, goal, turn, phi_turn, ws, has_roll_out, roll_ou
     return nwords
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _word_clear(pn, pe, h, sign, lens, r_min, lat, zones, buf):
     """True when every piece (sign (3,), length (3,) [m]; pieces <= 1e-9 m skipped) of the word
     from pose (pn, pe, h) is clear; stops at the first blocked one."""
@@ -1336,7 +1335,7 @@ def _record_expanded(expanded, n_exp, batch, nb, nd, lat):
     return expanded
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _first_clear_word(nid, nd, bc0, g_on, gdist, lat, zones, turn, goal, phi_turn, ws, buf):
     """The analytic connection of node nid to the goal: (index into ws of its cheapest clear word
     cheaper than bc0 [m] in total, or -1; pieces looked at). Skipped where the grid distance
@@ -1373,7 +1372,7 @@ def _new_candidates(n):
     )
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _lattice_candidates(nid, nd, lat, succ, r_min, cand):
     """Tangent arcs and lines from node nid to the successor offsets of its heading bin that
     the exact heading can fly (radius >= r_min [m], sweep <= max): into cand; returns how many."""
@@ -1453,19 +1452,23 @@ def _candidate_cost(nid, nd, cand, m, turn, phi_turn):
     return nd.g_m[nid] + cand.len_m[m] + kphi * (abs(phi - nd.roll_rad[nid]) + abs(phi)), 0.0
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _candidate_clear(nid, nd, cand, m, lat, zones, buf):
     """Clearance of candidate m's pieces from node nid (a fan candidate: its turn, then its line)."""
     h0 = nd.h_rad[nid]
     p0n, p0e = lat.origin_ne_m[0] + lat.grid_m * nd.i[nid], lat.origin_ne_m[1] + lat.grid_m * nd.j[nid]
     rho, length, line = cand.rho_m[m], cand.len_m[m], cand.line_m[m]
-    if line == 0.0:
-        return _prim_clear(p0n, p0e, h0, rho, length, lat, zones, buf)
-    if not _prim_clear(p0n, p0e, h0, rho, length - line, lat, zones, buf):
-        return False
-    h1 = h0 + cand.sweep_rad[m]
-    cn, ce = p0n - rho * math.sin(h0), p0e + rho * math.cos(h0)
-    return _prim_clear(cn + rho * math.sin(h1), ce - rho * math.cos(h1), h1, 0.0, line, lat, zones, buf)
+    # one call site of the inlined check, in a loop over the (one or two) pieces: each site is a whole
+    # copy of the check in the search kernel, whose compile time grows with them
+    n0, e0, h, r, L = p0n, p0e, h0, rho, length - line  # the turn (line 0: the whole prim)
+    for piece in range(1 if line == 0.0 else 2):
+        if piece == 1:  # the fan candidate's line, from its turn's end
+            h = h0 + cand.sweep_rad[m]
+            cn, ce = p0n - rho * math.sin(h0), p0e + rho * math.cos(h0)
+            n0, e0, r, L = cn + rho * math.sin(h), ce - rho * math.cos(h), 0.0, line
+        if not _prim_clear(n0, e0, h, r, L, lat, zones, buf):
+            return False
+    return True
 
 
 @njit(cache=True, nogil=True)
@@ -1501,7 +1504,7 @@ def new_start_memo(n: int) -> StartMemo:
     return StartMemo(np.full(n, -1, dtype=np.int8), np.full(n, np.nan))
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _start_clear(use, memo, nid, nd, cand, m, lat, zones, buf):
     """_candidate_clear, through the memo when use (node nid is the start)."""
     if use and memo.clear[m] >= 0:
@@ -1598,36 +1601,31 @@ def search(lat, zones, succ, turn, goal, cfg, memo):
                     continue
                 n_work += 1
                 g1, roll1 = _candidate_cost(nid, nd, cand, m, turn, phi_turn)
-                if g_on or gmode != 1:
-                    # the heuristic no longer depends on which candidates are clear, so the cheap
-                    # tests go first (the same candidates pass): best_g, then with a path found the
-                    # cost bound (most polish candidates cannot beat it), then the clearance
-                    if g1 >= best_g[key]:
-                        continue
-                    if have_sol:
-                        hb = _start_heur(use, memo, m, hkind, o_n + grid * i1, o_e + grid * j1, h1, roll1, goal, turn,
-                                         ws.tpq, ws.tts)
-                        hh = max(hb, gdist[i1, j1]) if g_on else hb
-                        if g1 + hh >= best_cost - 1e-9:
-                            continue
-                        if not _start_clear(use, memo, nid, nd, cand, m, lat, zones, buf):
-                            continue
-                    else:
-                        if not _start_clear(use, memo, nid, nd, cand, m, lat, zones, buf):
-                            continue
-                        hb = _start_heur(use, memo, m, hkind, o_n + grid * i1, o_e + grid * j1, h1, roll1, goal, turn,
-                                         ws.tpq, ws.tts)
-                        hh = max(hb, gdist[i1, j1]) if g_on else hb
-                        if g1 + hh >= best_cost - 1e-9:
-                            continue
-                else:
-                    if not _start_clear(use, memo, nid, nd, cand, m, lat, zones, buf):
-                        continue
-                    g_on = True  # the first clear successor switches the grid distance on (gdist_mode 1)
+                # Once the heuristic no longer depends on which candidates are clear (gate), the cheap
+                # tests go first (the same candidates pass): best_g, then with a path found the cost
+                # bound (most polish candidates cannot beat it), then the clearance; before, the first
+                # clear successor switches the grid distance on (gdist_mode 1). The clearance has one
+                # call site: each site of an inlined check is a copy the compile pays for.
+                gate = g_on or gmode != 1
+                if gate and g1 >= best_g[key]:
+                    continue
+                early = gate and have_sol
+                hb = hh = 0.0
+                if early:
                     hb = _start_heur(use, memo, m, hkind, o_n + grid * i1, o_e + grid * j1, h1, roll1, goal, turn,
-                                         ws.tpq, ws.tts)
-                    hh = max(hb, gdist[i1, j1])
-                    if g1 >= best_g[key] or g1 + hh >= best_cost - 1e-9:
+                                     ws.tpq, ws.tts)
+                    hh = max(hb, gdist[i1, j1]) if g_on else hb
+                    if g1 + hh >= best_cost - 1e-9:
+                        continue
+                if not _start_clear(use, memo, nid, nd, cand, m, lat, zones, buf):
+                    continue
+                if not early:
+                    if not gate:
+                        g_on = True
+                    hb = _start_heur(use, memo, m, hkind, o_n + grid * i1, o_e + grid * j1, h1, roll1, goal, turn,
+                                     ws.tpq, ws.tts)
+                    hh = max(hb, gdist[i1, j1]) if g_on else hb
+                    if (not gate and g1 >= best_g[key]) or g1 + hh >= best_cost - 1e-9:
                         continue
                 best_g[key] = g1
                 _store_node(nd, nn, cand, m, h1, roll1, g1, nid, hh, hb)

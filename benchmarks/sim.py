@@ -72,7 +72,7 @@ def batch_step_rate(sc, n_aircraft: int = 1000, n: int = 200) -> float:
     aircraft in lockstep (trim commands, calm): the per-aircraft cost of a Monte-Carlo batch."""
     batch = LinearPlantBatch()
     batch.reset([sc.initial_condition()] * n_aircraft)
-    t = batch.trim_cmd()
+    t = batch.aircraft(0).trim_cmd()
     cmd = np.tile([t.aileron_rad, t.elevator_rad, t.rudder_rad, t.throttle_norm], (n_aircraft, 1))
     batch.step(cmd, None, None, CONTROL_DT_S)  # compile or load the kernel outside the timing
     t0 = time.perf_counter()

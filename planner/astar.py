@@ -302,7 +302,7 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
     1.5 x the expansions the first search took to its first path; the cheaper plan is returned
     (the weighted search commits to one side early). When the plan is still more than GAP_TRIGGER
     times the start's lower bound on its length, a third search, of at most GAP_MAX_EXPANSIONS, is
-    steered through gaps too narrow for a free lattice point (GAP_PASS_CELLS); when it is still more
+    steered through gaps too narrow for a free lattice point (GAP_PASS_CELLS); when it is (still) more
     than GOAL_SIDE_TRIGGER times that bound, with a fixed goal heading and an obstacle near the goal,
     one from the goal pose flown backwards (GOAL_SIDE_REACH_R); every search after the first counts
     only a plan cheaper than the best so far. expansions and plan_time_s count every search,
@@ -340,8 +340,9 @@ def _plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | N
     runs = [first, second]
     p3 = _budget_left(params, p2, runs)
     if p3 is not None:
-        # one bound for both triggers (the goal side's is the lower: its early return holds for both)
-        bound_m = _length_bound(su, start, params, decides_m=best.length_m, trigger=GOAL_SIDE_TRIGGER)
+        # one bound for both triggers (its early return, decided at the lower one, holds for both)
+        bound_m = _length_bound(su, start, params, decides_m=best.length_m,
+                                trigger=min(GAP_TRIGGER, GOAL_SIDE_TRIGGER))
         if best.length_m > GAP_TRIGGER * bound_m:
             third = _plan_once(start, p3, t0, su, avoid=first, through_gaps=True, cost_bound_m=_bound(best))
             runs.append(third)
@@ -372,8 +373,8 @@ def _bound(best: PlanResult) -> float:
 # do (map 281 of benchmarks/planner.py --hard: the first search's analytic word at its first expansion,
 # 8.9 % longer than BIT*). The search from the goal pose flown backwards (heading + pi) to the start pose
 # flown backwards, its path reversed (reversed_segments), has the fan and the polish at the goal. It runs
-# when the plan is still GOAL_SIDE_TRIGGER times its lower bound after the narrow-gap search, the goal heading
-# is fixed (a free one has no backward start) and such an obstacle is near the goal; with the first
+# when the plan is still GOAL_SIDE_TRIGGER times its lower bound (after the narrow-gap search, if that ran),
+# the goal heading is fixed (a free one has no backward start) and such an obstacle is near the goal; with the first
 # search's polish, a first-path budget of GAP_MAX_EXPANSIONS and the cost bound of the searches after the
 # first. It replaces two searches a doubtful plan had (a start fan of a whole U-turn, and the first
 # route's corridor closed in two pieces): on the tuning half (seeds 0-398 even) it alone gave every
@@ -485,8 +486,8 @@ def _length_bound(su: _Setup, start: Pose2D, params: PlannerParams, decides_m: f
     larger of the shortest obstacle-free word to the goal and the grid distance round the zones
     through the narrow gaps too (GAP_PASS_CELLS; the grid of free points alone would put a route
     through a gap it shuts too far), queried at the start only. When trigger times the word alone
-    reaches decides_m [m] (a plan's length, which the caller compares with trigger times the bound),
-    the word is returned: the grid distance could only raise it."""
+    reaches decides_m [m] (a plan's length, which the caller compares with trigger, or any larger
+    factor, times the bound), the word is returned: the grid distance could only raise it."""
     h0 = geo.wrap_angle(start.heading_rad)
     words = _word_pieces(su.p_start, h0, su.goal, su.goal_heading, params.min_turn_radius_m)
     word = min((_word_length(w) for w in words), default=0.0)

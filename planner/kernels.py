@@ -1732,7 +1732,7 @@ _WARM = False
 def warm_up() -> None:
     """Compile (or load from the cache) every kernel once per process, so that the time limit
     and the plan time measure the search, not the compiler. Idempotent and cheap after the first
-    call; the first ever call on a machine compiles for ~20 s, later processes load in ~0.1 s."""
+    call; the first ever call on a machine compiles for ~1.5 minutes, later processes load in ~0.1 s."""
     global _WARM
     if _WARM:
         return

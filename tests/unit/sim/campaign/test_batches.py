@@ -181,14 +181,15 @@ def test_a_campaign_drawing_both_plants_flies_each_plants_batches_as_run_by_run(
 
 
 def test_a_batch_has_its_runs_wall_clock_limits_together():
-    """GIVEN 7 runs in batches of 3 (one worker) THEN each batch's task asks for as many wall-clock
-    limits as it has runs (a lone run: one), as the executors read it (task_parts)."""
-    tasks = [RunTask(i, i, {}, {}, "b.yaml") for i in range(7)]
+    """GIVEN 7 runs in batches of 3 (one worker), one of them with a pop-up threat THEN each batch's
+    task asks for as many wall-clock limits as it has runs and the run flown alone for one, as the
+    executors read them (task_parts; that they apply it: test_runner's share test)."""
+    threats = {"zones": [{"appear_s": 10.0, "circle": {"center_ne_m": [0, 0], "radius_m": 50}}]}
+    tasks = [RunTask(i, i, {}, {"threats": threats} if i == 4 else {}, "b.yaml") for i in range(7)]
     units, members = batch_units(tasks, 3, workers=1)
     shares = {task_parts(u)[0]: task_parts(u)[2] for u in units}
-    assert sorted(len(m) for m in members.values()) == sorted(shares[k] for k in members)
-    assert all(shares[k] == len(members[k]) for k in members)
-    assert task_parts((5, "arg")) == (5, "arg", 1.0)
+    assert sorted(members) == [-2, -1] and all(shares[k] == len(members[k]) for k in members)
+    assert shares[4] == 1.0 and len(units[[task_parts(u)[0] for u in units].index(4)]) == 2
 
 
 def test_runs_with_popup_threats_fly_alone_not_in_batches():

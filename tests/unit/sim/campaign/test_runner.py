@@ -121,6 +121,16 @@ def test_warm_up_is_not_charged_to_the_wall_limit():
     assert max(o.wall_time_s for o in out) < 1.0
 
 
+def test_a_task_gets_its_share_of_the_wall_limit():
+    """GIVEN two tasks that each take 2 s under a 1 s wall limit WHEN one is given as (index, arg,
+    share 4), as a lockstep batch of 4 runs is (executors.task_parts), THEN it finishes within its
+    4 s and the other, with the default share of 1, is killed at 1 s."""
+    ex = LocalExecutor(workers=2, wall_limit_s=1.0, preload=PRELOAD)
+    out = {o.index: o for o in ex.run(slow_warm, [(0, 2.0), (1, 2.0, 4)])}
+    assert out[0].status == OUTCOME_WALL_TIMEOUT and 1.0 <= out[0].wall_time_s < 2.0
+    assert out[1].status == OUTCOME_DONE and out[1].wall_time_s >= 2.0
+
+
 def test_a_warm_up_that_always_fails_stops_the_run():
     from skyscout.sim.campaign.executors import WorkerStartError
 

@@ -4,15 +4,14 @@ Mission logic, guidance (eqs 2.1-2.4, 4.2.2) and autopilot (eqs 2.5-2.12) at 50 
 outputs in the local NED frame, SI, radians. All memory is explicit (FccMemory in, FccMemory out).
 step() does the mission logic in Python and the per-step laws in one call of step_laws, stated
 once in the numba subset over the laws of gnc.guidance and gnc.autopilot: compiled (gnc.jit) for
-every step with finite inputs, with CPython's math.hypot handed in on a tape where a law needs
-it (libm's differs in the last bit), and the same source uncompiled for the rest and for every
-step without numba. tests/unit/gnc/test_fcc_laws.py holds both bit for bit.
+every step with finite inputs (its hypot is CPython's, stated in the subset: guidance.hypot),
+and the same source uncompiled for the rest and for every step without numba.
+tests/unit/gnc/test_fcc_laws.py holds both bit for bit.
 """
 
 from __future__ import annotations
 
 import math
-import threading
 from collections import OrderedDict
 from dataclasses import dataclass, field, fields
 from typing import NamedTuple
@@ -36,8 +35,6 @@ from skyscout.gnc.autopilot import (
 from skyscout.gnc.guidance import (
     FALLBACK,
     OK,
-    TAPE_ENTRY,
-    TAPE_HEAD,
     GuidanceParams,
     PathSeg,
     bank_from_accel,
@@ -236,8 +233,8 @@ CONSTANTS_DTYPE = np.dtype([(n, np.bool_ if t is bool else np.float64)
 
 
 class StepLaws(NamedTuple):
-    """What step_laws returns: status (OK, or FALLBACK: the compiled call needs a hypot value or
-    has a non-finite input, the rest then undefined), surface commands [rad, throttle 0..1], the
+    """What step_laws returns: status (OK, or FALLBACK: the compiled call has a non-finite input
+    or flies the loiter's PD form, the rest then undefined), surface commands [rad, throttle 0..1], the
     new memory entries (FccMemory's names), the guidance commands and internals (FccOutput's
     names), the segment and whether the path's end is passed (mission 4 then flies the goal loiter
     this same step). The law returns a plain tuple in this order; step() unpacks it by position."""
@@ -270,7 +267,8 @@ class StepLaws(NamedTuple):
 
 
 def step_laws(mode, pn, pe, pd, vn, ve, vd, phi, theta, psi, p, q, r, airspeed, alpha, beta, ax, az, si, pi_, bi,
-              turn_eff, gps_vn, gps_ve, air0_n, air0_e, dpos_n, dpos_e, vdot_f, seg_index, consts, path, dt_s, tape):
+              turn_eff, gps_vn, gps_ve, air0_n, air0_e, dpos_n, dpos_e, vdot_f, seg_index, consts, path, dt_s,
+              compiled):
     """The per-step laws of one automatic-mission step, in the numba subset: GPS propagation
     (propagate_gps), the L1 distance (guidance.scheduled_l1_m), the lateral law of the mode
     (MODE_BANK: the target bank, mission 1; MODE_PATH: guidance.follow_path_law on path from
@@ -279,11 +277,11 @@ def step_laws(mode, pn, pe, pd, vn, ve, vd, phi, theta, psi, p, q, r, airspeed, 
     (eqs 2.5-2.12). NED position [m], velocity [m/s], Euler angles [rad], body rates [rad/s], air
     data [m/s, rad]; si .. vdot_f: FccMemory's entries; consts: a 1-sequence of FccConstants (or
     its record); path: PathSegs (or their records); dt_s [s]. Returns a StepLaws tuple (a plain
-    tuple in StepLaws' order). tape: None uncompiled (math.hypot itself); compiled, the hypot tape
-    (guidance._hypot), and FALLBACK for non-finite inputs and for a hypot not on the tape yet."""
+    tuple in StepLaws' order). compiled: this is the compiled law, which returns FALLBACK for
+    non-finite inputs (uncompiled, they propagate as Python does) and for the loiter's PD form."""
     nan = math.nan
     k = consts[0]
-    if tape is not None:
+    if compiled:
         total = (pn + pe + pd + vn + ve + vd + phi + theta + psi + p + q + r + airspeed + alpha + beta + ax + az + si
                  + pi_ + bi
                  + turn_eff + gps_vn + gps_ve + air0_n + air0_e + dpos_n + dpos_e + vdot_f)
@@ -310,11 +308,12 @@ def step_laws(mode, pn, pe, pd, vn, ve, vd, phi, theta, psi, p, q, r, airspeed, 
         tn = te = xte = nan
     else:
         if mode == MODE_LOITER:
-            st, a, tn, te, xte = loiter_law(pn, pe, vn, ve, path[0], l1, k, tape)
+            st, a, tn, te, xte = loiter_law(pn, pe, vn, ve, path[0], l1, k, compiled)
             radius = path[0].radius_m
         else:
-            st, a, tn, te, xte, seg_index, done = follow_path_law(pn, pe, vn, ve, path, seg_index, l1, k,
-                                                                  LOOKAHEAD_SEGMENTS, tape)
+            st = OK
+            a, tn, te, xte, seg_index, done = follow_path_law(pn, pe, vn, ve, path, seg_index, l1, k,
+                                                              LOOKAHEAD_SEGMENTS)
             radius = path[seg_index].radius_m  # NaN on lines: no feedforward, no adaptation
         if st != OK:
             return (FALLBACK, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan,
@@ -342,7 +341,6 @@ def step_laws(mode, pn, pe, pd, vn, ve, vd, phi, theta, psi, p, q, r, airspeed, 
 
 
 LAWS = jit.compile_laws(globals(), ("propagate_gps", "step_laws"), guidance.LAWS, autopilot.LAWS)
-TAPE_CAPACITY = 8  # hypot values one compiled step may ask for (a look-ahead over 4 arcs asks for 4)
 
 
 def step(nav: AircraftState, cfg: OnboardConfig, plan_segments, mem: FccMemory, gains: AutopilotGains,
@@ -456,46 +454,15 @@ _entry = None
 
 
 def _step_laws(mode: int, args: tuple, seg_index: int, consts, forms: tuple, dt_s: float) -> tuple:
-    """step_laws on one mission form (PathSegs, their records): compiled while the hypot tape
-    answers it (_fly_compiled), else uncompiled, math.hypot exact."""
+    """step_laws on one mission form (PathSegs, their records): compiled, else (the compiled law
+    refused the step, or no numba) uncompiled."""
     if consts.record is not None:
         if _entry is None:
             warm_up()
-        res = _fly_compiled(mode, args, seg_index, consts.record, forms[1], dt_s)
-        if res is not None:
-            return res
-    return step_laws(mode, *args, seg_index, consts.python, forms[0], dt_s, None)
-
-
-def _fly_compiled(mode: int, args: tuple, seg_index: int, record, rows, dt_s: float) -> tuple | None:
-    """The compiled step_laws, called again with CPython's math.hypot of each value it asks for on
-    the hypot tape (guidance._hypot) until it flies the step: its numbers are then the uncompiled
-    ones bit for bit. None when it cannot (non-finite inputs, a full tape)."""
-    tape = _TAPE.tape
-    tape[0] = tape[1] = 0.0
-    while True:
-        res = _entry(mode, *args, seg_index, record, rows, dt_s, tape)
+        res = _entry(mode, *args, seg_index, consts.record, forms[1], dt_s, True)
         if res[0] == OK:
             return res
-        given = tape[0]
-        if tape[1] != given + 1.0:  # not a hypot request: a non-finite input (or a request not recognised)
-            return None
-        i = TAPE_HEAD + TAPE_ENTRY * int(given)
-        if i + TAPE_ENTRY > len(tape):
-            return None
-        tape[i + 2] = math.hypot(tape[i], tape[i + 1])
-        tape[0] = given + 1.0
-        tape[1] = 0.0
-
-
-class _Tape(threading.local):
-    """A hypot tape per thread (the compiled laws release the GIL)."""
-
-    def __init__(self):
-        self.tape = np.zeros(TAPE_HEAD + TAPE_ENTRY * TAPE_CAPACITY)
-
-
-_TAPE = _Tape()
+    return step_laws(mode, *args, seg_index, consts.python, forms[0], dt_s, False)
 
 
 def _goal_loiter(ctx: MissionContext, cfg: OnboardConfig) -> MissionContext:
@@ -575,8 +542,7 @@ def warm_up() -> None:
     k = np.zeros(1, dtype=CONSTANTS_DTYPE)
     k[0]["guidance_l_m"] = k[0]["cruise_vel_mps"] = k[0]["g_mps2"] = 1.0
     circle = segment_rows((guidance.make_circle((0.0, 0.0), 1.0),))
-    tape = np.zeros(TAPE_HEAD + TAPE_ENTRY * TAPE_CAPACITY)
     for mode in (MODE_BANK, MODE_PATH, MODE_LOITER):
-        law(mode, *([0.0] * 28), 0, k, circle, 0.02, tape)
+        law(mode, *([0.0] * 28), 0, k, circle, 0.02, True)
     (sig,) = law.signatures  # one: step() calls it with these types only
     _entry = law.get_overload(sig)

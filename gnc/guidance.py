@@ -271,13 +271,10 @@ def bank_from_accel(accel_mps2: float, params: GuidanceParams) -> float:
 
 # ---- segment geometry and the L1 laws on lines and arcs: the numba subset, each law once ----
 # A law's `seg`/`path` is a PathSeg (a tuple of them) uncompiled, a gnc.fcc segment record (array)
-# compiled: both read the PathSeg field names. The laws that need math.hypot take `tape`: None
-# (uncompiled) calls CPython's math.hypot, the project's reference numbers; compiled, libm's hypot
-# differs from it in the last bit, so the compiled laws read CPython's values from a hypot tape
-# (see _hypot) that their caller fills, and return FALLBACK when a value is not there yet.
-OK, FALLBACK = 0, 1  # status of a law that may need math.hypot
-TAPE_HEAD, TAPE_ENTRY = 2, 3  # hypot tape: [given, read, (x, y, hypot) * capacity]
-
+# compiled: both read the PathSeg field names. `compiled` tells a law which it is: the few steps whose
+# uncompiled arithmetic numba would not reproduce bit for bit return FALLBACK compiled (the caller
+# then flies the step uncompiled).
+OK, FALLBACK = 0, 1  # status of a law that may refuse a step compiled
 
 def _fmod(x: float, y: float) -> float:
     """math.fmod uncompiled; numba, which lacks math.fmod, compiles np.fmod in its place (see LAWS):
@@ -285,29 +282,58 @@ def _fmod(x: float, y: float) -> float:
     return math.fmod(x, y)
 
 
-def _hypot(x: float, y: float, tape) -> tuple[int, float]:
-    """(status, math.hypot(x, y)) as CPython computes it.
+_SPLIT = 134217729.0  # 2**27 + 1: Veltkamp's split of a float64 into two halves of 26 bits
 
-    tape None (uncompiled): math.hypot itself. Otherwise a float array [given, read, (x, y, h)...]:
-    the read-th request of this call is answered from entry `read` if that entry (one of the
-    `given` ones) was recorded for these (x, y); else, room permitting, (x, y) is recorded there as
-    the request and the status is FALLBACK: the caller fills h = math.hypot(x, y), counts it given
-    and calls again (gnc.fcc._fly_compiled). A call's requests are a pure function of its inputs,
-    so each repeat asks the same ones in the same order, one more answered each time."""
-    if tape is None:
-        return OK, math.hypot(x, y)
-    k = int(tape[1])
-    tape[1] = k + 1
-    i = TAPE_HEAD + TAPE_ENTRY * k
-    if k < tape[0]:
-        if tape[i] == x and tape[i + 1] == y:
-            return OK, tape[i + 2]
-        tape[0] = -1.0  # not the request recorded: the tape cannot answer this call
-        return FALLBACK, 0.0
-    if i + TAPE_ENTRY <= len(tape):
-        tape[i] = x
-        tape[i + 1] = y
-    return FALLBACK, 0.0
+
+def _two_product(a: float, b: float) -> tuple[float, float]:
+    """(a b rounded, its rounding error) by Dekker's product (exact without underflow)."""
+    p = a * b
+    c = _SPLIT * a
+    ah = c - (c - a)
+    al = a - ah
+    c = _SPLIT * b
+    bh = c - (c - b)
+    bl = b - bh
+    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
+
+
+def hypot(x: float, y: float) -> float:
+    """sqrt(x^2 + y^2) as CPython's math.hypot computes it (3.10 on), in the numba subset, so that
+    the laws give the same bits compiled and uncompiled (libm's hypot differs from CPython's in the
+    last bit) and on any interpreter. Both coordinates are scaled by the power of two that brings
+    the larger into [0.5, 1); their squares are summed as an exact sum (Dekker's products, the
+    fast two-sum against a leading 1.0) whose lossy parts are kept apart; the square root of the
+    sum is then corrected once by the residual of its own square (Newton's step in that exact
+    arithmetic), and scaled back. Infinite beats NaN, as in CPython. tests/unit/gnc/test_hypot.py
+    holds it against math.hypot."""
+    ax, ay = abs(x), abs(y)
+    if math.isinf(ax) or math.isinf(ay):
+        return math.inf
+    if math.isnan(ax) or math.isnan(ay):
+        return math.nan
+    big = ax if ax > ay else ay
+    if big == 0.0:
+        return big
+    tiny = 1.0
+    if big < 2.2250738585072014e-308:  # subnormal: the scale 2**-e would overflow; CPython divides by DBL_MIN
+        tiny = 2.2250738585072014e-308
+        ax, ay, big = ax / tiny, ay / tiny, big / tiny
+    scale = math.ldexp(1.0, -math.frexp(big)[1])
+    csum, frac1, frac2 = 1.0, 0.0, 0.0
+    for v in (ax * scale, ay * scale):
+        hi, lo = _two_product(v, v)
+        s = csum + hi
+        frac2 += (csum - s) + hi
+        csum = s
+        frac1 += lo
+    h = math.sqrt(csum - 1.0 + (frac1 + frac2))
+    hi, lo = _two_product(-h, h)
+    s = csum + hi
+    frac2 += (csum - s) + hi
+    csum = s
+    frac1 += lo
+    h += (csum - 1.0 + (frac1 + frac2)) / (2.0 * h)
+    return tiny * (h / scale)
 
 
 def _line_geometry(seg: PathSeg, pn: float, pe: float) -> tuple[float, float]:
@@ -359,31 +385,29 @@ def _geometry(seg: PathSeg, pn: float, pe: float) -> tuple[float, float]:
     return _line_geometry(seg, pn, pe)
 
 
-def _intersections(seg: PathSeg, pn: float, pe: float, l1_m: float, tape):
-    """circle_intersections as (status, count 0 or 2, s0, n0, e0, s1, n1, e1)."""
+def _intersections(seg: PathSeg, pn: float, pe: float, l1_m: float):
+    """circle_intersections as (count 0 or 2, s0, n0, e0, s1, n1, e1)."""
     if not seg.is_arc:
         a, c = _line_geometry(seg, pn, pe)
         disc = l1_m * l1_m - c * c
         if disc < 0.0:
-            return OK, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+            return 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
         h = math.sqrt(disc)
         s0, s1 = a + h, a - h
-        return (OK, 2, s0, seg.start_n + s0 * seg.t_n, seg.start_e + s0 * seg.t_e,
+        return (2, s0, seg.start_n + s0 * seg.t_n, seg.start_e + s0 * seg.t_e,
                 s1, seg.start_n + s1 * seg.t_n, seg.start_e + s1 * seg.t_e)
     r = abs(seg.radius_m)
     dn, de = seg.center_n - pn, seg.center_e - pe
-    st, d = _hypot(dn, de, tape)
-    if st != OK:
-        return FALLBACK, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    d = hypot(dn, de)
     if d == 0.0 or d > r + l1_m or d < abs(r - l1_m):
-        return OK, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        return 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     x = (d * d + l1_m * l1_m - r * r) / (2.0 * d)
     h = math.sqrt(max(l1_m * l1_m - x * x, 0.0))
     un, ue = dn / d, de / d
     fn, fe = pn + x * un, pe + x * ue
     n0, e0 = fn - 1.0 * h * ue, fe + 1.0 * h * un
     n1, e1 = fn - -1.0 * h * ue, fe + -1.0 * h * un
-    return OK, 2, _arc_progress(seg, n0, e0), n0, e0, _arc_progress(seg, n1, e1), n1, e1
+    return 2, _arc_progress(seg, n0, e0), n0, e0, _arc_progress(seg, n1, e1), n1, e1
 
 
 def circle_intersections(seg: PathSeg, pn: float, pe: float, l1_m: float):
@@ -394,7 +418,7 @@ def circle_intersections(seg: PathSeg, pn: float, pe: float, l1_m: float):
     thesis eqs 4.9-4.13 (cases swapped and misprinted there). Arc: the two-circle intersection,
     replacing eqs 4.14-4.21: with D the distance to the centre, the chord foot lies at
     x = (D^2 + L^2 - R^2) / (2D) from the aircraft toward the centre, half-chord sqrt(L^2 - x^2)."""
-    _, count, s0, n0, e0, s1, n1, e1 = _intersections(seg, pn, pe, l1_m, None)
+    count, s0, n0, e0, s1, n1, e1 = _intersections(seg, pn, pe, l1_m)
     return [(s0, n0, e0), (s1, n1, e1)] if count else []
 
 
@@ -434,67 +458,60 @@ def forward_intersection(seg: PathSeg, pn: float, pe: float, l1_m: float, with_a
     return (s, n, e) if found else None
 
 
-def _nearest(seg: PathSeg, pn: float, pe: float, tape):
-    """Nearest point of the full line / circle, (status, north, east) [m]: the fallback target
-    when the L1 circle misses the segment."""
+def _nearest(seg: PathSeg, pn: float, pe: float):
+    """Nearest point of the full line / circle, (north, east) [m]: the fallback target when the
+    L1 circle misses the segment."""
     if seg.is_arc:
         dn, de = pn - seg.center_n, pe - seg.center_e
-        st, d = _hypot(dn, de, tape)
-        if st != OK:
-            return FALLBACK, 0.0, 0.0
+        d = hypot(dn, de)
         r = abs(seg.radius_m)
         if d == 0.0:
-            return OK, seg.start_n, seg.start_e
-        return OK, seg.center_n + r * dn / d, seg.center_e + r * de / d
+            return seg.start_n, seg.start_e
+        return seg.center_n + r * dn / d, seg.center_e + r * de / d
     a, _ = _line_geometry(seg, pn, pe)
-    return OK, seg.start_n + a * seg.t_n, seg.start_e + a * seg.t_e
+    return seg.start_n + a * seg.t_n, seg.start_e + a * seg.t_e
 
 
 def _nearest_point(seg: PathSeg, pn: float, pe: float) -> tuple[float, float]:
     """Nearest point [m] of the full line / circle (see _nearest)."""
-    _, n, e = _nearest(seg, pn, pe, None)
-    return n, e
+    return _nearest(seg, pn, pe)
 
 
-def _target(seg: PathSeg, pn: float, pe: float, l1_m: float, s_min: float, s_max: float, tape):
+def _target(seg: PathSeg, pn: float, pe: float, l1_m: float, s_min: float, s_max: float):
     """The intersection furthest along the segment with along-track in [s_min, s_max], as
-    (status, found, s, north, east)."""
-    st, count, s0, n0, e0, s1, n1, e1 = _intersections(seg, pn, pe, l1_m, tape)
+    (found, s, north, east)."""
+    count, s0, n0, e0, s1, n1, e1 = _intersections(seg, pn, pe, l1_m)
     found, bs, bn, be = False, 0.0, 0.0, 0.0
     if count and s_min <= s0 <= s_max:
         found, bs, bn, be = True, s0, n0, e0
     if count and s_min <= s1 <= s_max and (not found or s1 > bs):
         found, bs, bn, be = True, s1, n1, e1
-    return st, found, bs, bn, be
+    return found, bs, bn, be
 
 
 def _target_on(seg: PathSeg, pn: float, pe: float, l1_m: float, s_min: float, s_max: float):
     """(s, north, east) of _target, or None."""
-    _, found, s, n, e = _target(seg, pn, pe, l1_m, s_min, s_max, None)
+    found, s, n, e = _target(seg, pn, pe, l1_m, s_min, s_max)
     return (s, n, e) if found else None
 
 
-def _heading_fallback(vn: float, ve: float, ln: float, le: float, speed: float, tape):
-    """(status, vn, ve): a velocity of the minimum speed along the current one, or toward the
-    target (ln, le) if it is zero."""
-    st, v = _hypot(vn, ve, tape)
-    if st != OK:
-        return FALLBACK, 0.0, 0.0
+def _heading_fallback(vn: float, ve: float, ln: float, le: float, speed: float):
+    """(vn, ve): a velocity of the minimum speed along the current one, or toward the target
+    (ln, le) if it is zero."""
+    v = hypot(vn, ve)
     if v > 0.0:
-        return OK, vn / v * speed, ve / v * speed
-    st, los = _hypot(ln, le, tape)
-    if st != OK:
-        return FALLBACK, 0.0, 0.0
+        return vn / v * speed, ve / v * speed
+    los = hypot(ln, le)
     if los == 0.0:
         los = 1.0
-    return OK, ln / los * speed, le / los * speed
+    return ln / los * speed, le / los * speed
 
 
 def follow_path_law(pn: float, pe: float, vn: float, ve: float, path, seg_index: int, l1_m: float, params,
-                    lookahead_segments: int, tape):
+                    lookahead_segments: int):
     """L1 path following along a plan of lines and arcs (thesis 4.2.2, eqs 2.2-2.4; Park, Deyst &
-    How, AIAA-2004-4900, eq (1)): (status, accel [m/s^2], target n, e [m], xte [m], seg_index,
-    done). See follow_path; the other values are undefined when status is FALLBACK."""
+    How, AIAA-2004-4900, eq (1)): (accel [m/s^2], target n, e [m], xte [m], seg_index, done). See
+    follow_path."""
     last = len(path) - 1
     i = seg_index
     seg = path[i]
@@ -509,22 +526,16 @@ def follow_path_law(pn: float, pe: float, vn: float, ve: float, path, seg_index:
         found = False  # the circle leaves the current segment past its end: the target is further on
         for j in range(i + 1, min(last, i + lookahead_segments) + 1):
             s_max = path[j].length_m if j < last else math.inf
-            st, found, ts, tn, te = _target(path[j], pn, pe, l1_m, 0.0, s_max, tape)
-            if st != OK:
-                return FALLBACK, 0.0, 0.0, 0.0, 0.0, i, done
+            found, ts, tn, te = _target(path[j], pn, pe, l1_m, 0.0, s_max)
             if found:
                 break
         if not found:  # short segments all inside the circle
             ts, tn, te, found = seg.length_m, seg.end_n, seg.end_e, True
     if not found:
-        st, tn, te = _nearest(seg, pn, pe, tape)
-        if st != OK:
-            return FALLBACK, 0.0, 0.0, 0.0, 0.0, i, done
+        tn, te = _nearest(seg, pn, pe)
     if vn * vn + ve * ve < params.min_groundspeed_mps ** 2:
-        st, vn, ve = _heading_fallback(vn, ve, tn - pn, te - pe, params.min_groundspeed_mps, tape)
-        if st != OK:
-            return FALLBACK, 0.0, 0.0, 0.0, 0.0, i, done
-    return OK, l1_accel(pn, pe, vn, ve, tn, te, l1_m), tn, te, xte, i, done
+        vn, ve = _heading_fallback(vn, ve, tn - pn, te - pe, params.min_groundspeed_mps)
+    return l1_accel(pn, pe, vn, ve, tn, te, l1_m), tn, te, xte, i, done
 
 
 def follow_path(pn: float, pe: float, vn: float, ve: float, path: tuple[PathSeg, ...], seg_index: int,
@@ -547,9 +558,8 @@ def follow_path(pn: float, pe: float, vn: float, ve: float, path: tuple[PathSeg,
 def follow_path_core(pn: float, pe: float, vn: float, ve: float, path: tuple[PathSeg, ...], seg_index: int,
                      l1_m: float, params: GuidanceParams, lookahead_segments: int = 4):
     """follow_path as a plain tuple (accel [m/s^2], target n, e [m], xte [m], seg_index, done):
-    follow_path_law uncompiled, math.hypot exact."""
-    _, a, tn, te, xte, i, done = follow_path_law(pn, pe, vn, ve, path, seg_index, l1_m, params,
-                                                 lookahead_segments, None)
+    follow_path_law uncompiled."""
+    a, tn, te, xte, i, done = follow_path_law(pn, pe, vn, ve, path, seg_index, l1_m, params, lookahead_segments)
     return a, tn, te, xte, i, done
 
 
@@ -578,15 +588,13 @@ def make_circle(center_ne_m, radius_m: float) -> PathSeg:
     return PathSeg(True, n0, e0, n0, e0, math.nan, math.nan, cn, ce, r, 0.0, 0.0, TWO_PI, TWO_PI * abs(r))
 
 
-def loiter_law(pn: float, pe: float, vn: float, ve: float, circle, l1_m: float, params, tape):
+def loiter_law(pn: float, pe: float, vn: float, ve: float, circle, l1_m: float, params, compiled: bool):
     """The loiter (see loiter; Park, Deyst & How, AIAA-2004-4900) on a make_circle circle:
     (status, accel [m/s^2], target n, e [m], xte [m]); the PD form for |R| < L/2 is uncompiled only
     (FALLBACK compiled)."""
     center_n, center_e, radius_m = circle.center_n, circle.center_e, circle.radius_m
     if vn * vn + ve * ve < params.min_groundspeed_mps ** 2:
-        st, vn, ve = _heading_fallback(vn, ve, center_n - pn, center_e - pe, params.min_groundspeed_mps, tape)
-        if st != OK:
-            return FALLBACK, 0.0, 0.0, 0.0, 0.0
+        vn, ve = _heading_fallback(vn, ve, center_n - pn, center_e - pe, params.min_groundspeed_mps)
     r = abs(radius_m)
     dn, de = pn - center_n, pe - center_e
     d = math.sqrt(dn * dn + de * de)
@@ -595,11 +603,9 @@ def loiter_law(pn: float, pe: float, vn: float, ve: float, circle, l1_m: float, 
     if r >= 0.5 * l1_m:
         found, _, tn, te = _forward(circle, pn, pe, l1_m, False)
         if not found:
-            st, tn, te = _nearest(circle, pn, pe, tape)
-            if st != OK:
-                return FALLBACK, 0.0, 0.0, 0.0, 0.0
+            tn, te = _nearest(circle, pn, pe)
         return OK, l1_accel(pn, pe, vn, ve, tn, te, l1_m), tn, te, xte
-    if tape is not None:  # compiled: numba folds its V_t**2 into a multiply, CPython calls libm's pow
+    if compiled:  # numba folds its V_t**2 into a multiply, CPython calls libm's pow
         return FALLBACK, 0.0, 0.0, 0.0, 0.0
     if d == 0.0:
         dn, de, d = 1.0, 0.0, 1.0
@@ -607,14 +613,10 @@ def loiter_law(pn: float, pe: float, vn: float, ve: float, circle, l1_m: float, 
     e_rad = d - r
     e_dot = vn * un + ve * ue
     vt = direction * (-vn * ue + ve * un)  # speed along the circle in its direction of travel
-    st, v = _hypot(vn, ve, tape)
-    if st != OK:
-        return FALLBACK, 0.0, 0.0, 0.0, 0.0
+    v = hypot(vn, ve)
     wn = math.sqrt(2.0) * v / l1_m
     a_circ = direction * (max(vt, 0.0) ** 2 / r + wn * wn * e_rad + 2.0 * params.loiter_damping * wn * e_dot)
-    st, tn, te = _nearest(circle, pn, pe, tape)
-    if st != OK:
-        return FALLBACK, 0.0, 0.0, 0.0, 0.0
+    tn, te = _nearest(circle, pn, pe)
     a = a_circ
     if e_rad > r:  # well outside: near the circle the nearest point is too close to aim at
         a_cap = l1_accel(pn, pe, vn, ve, tn, te, l1_m)
@@ -625,13 +627,13 @@ def loiter_law(pn: float, pe: float, vn: float, ve: float, circle, l1_m: float, 
 
 def loiter_core(pn: float, pe: float, vn: float, ve: float, circle: PathSeg, l1_m: float, params: GuidanceParams):
     """loiter as a plain tuple (accel [m/s^2], target n, e [m], xte [m]) on a make_circle circle:
-    loiter_law uncompiled, math.hypot exact."""
-    _, a, tn, te, xte = loiter_law(pn, pe, vn, ve, circle, l1_m, params, None)
+    loiter_law uncompiled."""
+    _, a, tn, te, xte = loiter_law(pn, pe, vn, ve, circle, l1_m, params, False)
     return a, tn, te, xte
 
 
 # compiled in one namespace (gnc.jit): gnc.fcc's step calls these
 LAWS = compile_laws(globals(), (
     "longitudinal_guidance", "l1_accel", "turn_efficiency_update", "scheduled_l1_m", "bank_from_accel",
-    "_hypot", "_line_geometry", "_arc_progress", "_geometry", "_intersections", "_forward", "_nearest", "_target",
-    "_heading_fallback", "follow_path_law", "loiter_law"), subset={"_fmod": np.fmod})
+    "_two_product", "hypot", "_line_geometry", "_arc_progress", "_geometry", "_intersections", "_forward",
+    "_nearest", "_target", "_heading_fallback", "follow_path_law", "loiter_law"), subset={"_fmod": np.fmod})

@@ -13,8 +13,8 @@ screen, each law the single source the single loop flies too (compiled by gnc.ji
 keeps the single loop's order (uplinks, air, sensors, FCC, row, the zone and extent check every second,
 plant, step_fault), so its rows, events and status are those of run() on the same FlightSetup,
 WindField and SensorSuite:
-- a step the laws alone cannot fly from arrays (a mission or plan change, the plan's end, a hypot
-  the compiled laws need from CPython, non-finite inputs, mission 0) is flown by gnc.fcc.step
+- a step the laws alone cannot fly from arrays (a mission or plan change, the plan's end, the
+  loiter's PD form, non-finite inputs, mission 0) is flown by gnc.fcc.step
   itself on that aircraft's exact memory (gnc.fcc.steady_mode says which steps are the laws' alone);
 - a fault the screen suspects is judged by sim.core.plant.step_fault itself;
 - a row is inside a zone when its exact signed clearance (planner.map.Inflated.signed_clearance,
@@ -33,6 +33,7 @@ compares batches with single flights. Frames and units as closed_loop (local NED
 
 from __future__ import annotations
 
+import bisect
 import math
 import time
 from collections.abc import Sequence
@@ -41,8 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from skyscout.gnc import fcc
-from skyscout.gnc.fcc import CONSTANTS_DTYPE, SEG_DTYPE, TAPE_CAPACITY, FccMemory
-from skyscout.gnc.guidance import TAPE_ENTRY, TAPE_HEAD
+from skyscout.gnc.fcc import CONSTANTS_DTYPE, SEG_DTYPE, FccMemory
 from skyscout.gnc.jit import depends_on, sources_digest
 from skyscout.gnc.state import AircraftState, SurfaceCmd, frozen_maker
 from skyscout.planner.map import Inflated
@@ -68,6 +68,8 @@ from skyscout.sim.loop.closed_loop import (
     _ZoneCheck,
     extent_fence_ne_m,
 )
+from skyscout.sim.plants.linear import plant as linear_plant
+from skyscout.sim.plants.linear.plant import LinearPlantBatch
 
 try:
     from numba import njit
@@ -80,7 +82,7 @@ _stall_speed_mps = njit(cache=True, nogil=True)(stall_speed_mps)  # step_fault's
 _STEP_LAWS = fcc.LAWS.step_laws if fcc.LAWS is not None else None  # the compiled FCC laws (gnc.jit)
 _AIR_STEP = wind_law.LAWS.air_step if wind_law.LAWS is not None else wind_law.air_step  # the wind's law
 _MEASURE = sensor_law.LAWS.measure_law if sensor_law.LAWS is not None else sensor_law.measure_law  # the sensors'
-_TAPE_LEN = TAPE_HEAD + TAPE_ENTRY * TAPE_CAPACITY
+_ADVANCE_ROWS = linear_plant._advance_rows  # the surrogate's step over rows (LinearPlantBatch.step's kernel)
 _MISSION_PLAN = 4  # the mission whose rows carry a segment index (closed_loop._row)
 
 # The row the record kernel writes, source by source (its own order); _COLMAP places each in
@@ -142,32 +144,27 @@ _LAWS_FLEW, _LAWS_FALLBACK, _LAWS_PLAN_END, _NOT_STEADY = 0, 1, 2, 3  # _fcc_law
 
 
 @njit(cache=True, nogil=True)
-def _fcc_laws(rows, retry, steady, mode, follows, loiter, mission, cruise, nav, memf, seg, consts, pool, off, ln, dt_s,
-              tape, cmd, fo, code):
+def _fcc_laws(rows, steady, mode, follows, loiter, mission, cruise, nav, memf, seg, consts, pool, off, ln, dt_s,
+              cmd, fo, code):
     """gnc.fcc.step_laws (compiled) for each aircraft in rows that is in a steady mode
     (gnc.fcc.steady_mode; code _NOT_STEADY for the others): its navigation values nav[i], memory
     entries memf[i] (FccMemory's floats from speed_int_m on) and segment seg[i], constants
     consts[i] and mission form pool[off[i]:off[i] + ln[i]]. Where the laws flew the step
     (_LAWS_FLEW) it writes the commands, the new memory, the segment and the row's FCC outputs as
-    gnc.fcc.step would; elsewhere it leaves them: _LAWS_FALLBACK (the hypot tape asks for a value
-    from CPython, or a non-finite input), _LAWS_PLAN_END (the plan ended: gnc.fcc.step flies the
-    goal loiter). retry: call again with the hypot tape's answers so far (gnc.fcc._fly_compiled's
-    protocol), else a fresh tape."""
+    gnc.fcc.step would; elsewhere it leaves them: _LAWS_FALLBACK (the compiled law refused the
+    step: a non-finite input, the loiter's PD form), _LAWS_PLAN_END (the plan ended: gnc.fcc.step
+    flies the goal loiter)."""
     for j in range(rows.shape[0]):
         i = rows[j]
         if not steady[i]:
             code[i] = _NOT_STEADY
             continue
-        tp = tape[i]
-        if not retry:
-            tp[0] = 0.0
-        tp[1] = 0.0
         v = nav[i]
         mf = memf[i]
         res = _STEP_LAWS(mode[i], v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8], v[9], v[10], v[11], v[12],
                          v[13], v[14], v[15], v[17], mf[0], mf[1], mf[2], mf[3], mf[4], mf[5], mf[6], mf[7], mf[8],
                          mf[9], mf[10], seg[i],
-                         consts[i:i + 1], pool[off[i]:off[i] + ln[i]], dt_s, tp)
+                         consts[i:i + 1], pool[off[i]:off[i] + ln[i]], dt_s, True)
         if res[0] != 0:
             code[i] = _LAWS_FALLBACK
             continue
@@ -244,21 +241,26 @@ def _truth_as_nav(rows, truth, nav):
 
 
 @njit(cache=True, nogil=True)
-def _screen_rows(rows, chunk, n_rows, n_col, e_col, fence, zones, ref, slack_m, first_out, unsure):
+def _screen_rows(rows, chunk, n_rows, n_col, e_col, fence, zones, ref, slack_m, first_out, unsure, doubt):
     """Over each aircraft's rows since the last check: first_out[i], the first beyond its fence
     (n_min, e_min, n_max, e_max; NaN: none) or -1; unsure[i, r], row r may be inside a zone: it has
     zones and is not within ref[i]'s clearance less slack_m of ref[i]'s point (ref: north, east,
     exact signed clearance [m] of the last row checked exactly, valid flag). The signed distance to
-    the zones is 1-Lipschitz, so a row that is not unsure is outside every zone."""
+    the zones is 1-Lipschitz, so a row that is not unsure is outside every zone. doubt[i]: a row
+    is beyond the fence or unsure (unsure's entries past n_rows[i] are left from earlier checks)."""
     for j in range(rows.shape[0]):
         i = rows[j]
         first_out[i] = -1
         f, q = fence[i], ref[i]
+        d = False
         for r in range(n_rows[i]):
             pn, pe = chunk[i, r, n_col], chunk[i, r, e_col]
             if first_out[i] < 0 and (pn < f[0] or pn > f[2] or pe < f[1] or pe > f[3]):
                 first_out[i] = r
             unsure[i, r] = zones[i] and not (q[3] != 0.0 and math.hypot(pn - q[0], pe - q[1]) < q[2] - slack_m)
+            if unsure[i, r]:
+                d = True
+        doubt[i] = d or first_out[i] >= 0
 
 
 @njit(cache=True, nogil=True)
@@ -287,10 +289,46 @@ def _suspects(rows, truth, cmd, floor_m, envelope, flag):
         flag[i] = bad
 
 
+_PLAIN_DONE, _PLAIN_FCC, _PLAIN_SUSPECT = 0, 1, 2  # where _plain_steps stopped
+
+
+@njit(cache=True, nogil=True)
+def _plain_steps(k, k_stop, act, sensed, dt_s, w_st, w_c, gusts, n_gusts, w_buf, floor_m, air_vel, air_omega, s_st,
+                 s_c, queue, queue_len, s_buf, nav, steady, mode, follows, loiter, mission, cruise, memf, seg, consts,
+                 pool, off, ln, cmd, fo, code, alt_cmd, plan_id, colmap, chunk, n_rows, plant_s, plant_m, n_sub,
+                 h, truth, envelope, flag):
+    """Steps k, k + 1, ... < k_stop of the aircraft act on the surrogate, each the Python step's
+    sequence of these kernels (_Batch.step: air, navigation values, sensors of the suites sensed,
+    the FCC laws, the row, the plant's _advance_rows, the fault screen) for steps that need nothing
+    else: no uplink, no block of normals, no end, no zone check (the caller's k_stop). Returns
+    (step, where): _PLAIN_DONE at k_stop; _PLAIN_FCC when the laws did not fly some aircraft's step
+    (refused, plan end, not steady; that step is flown up to the FCC laws' call); _PLAIN_SUSPECT
+    when the screen flags an aircraft after that step (step_fault must judge it)."""
+    while k < k_stop:
+        t = k * dt_s
+        _air(act, w_st, w_c, gusts, n_gusts, w_buf, t, truth, floor_m, air_vel, air_omega)
+        _truth_as_nav(act, truth, nav)
+        if sensed.shape[0]:
+            _sense(sensed, s_st, s_c, queue, queue_len, s_buf, truth, nav)
+        _fcc_laws(act, steady, mode, follows, loiter, mission, cruise, nav, memf, seg, consts, pool, off, ln, dt_s,
+                  cmd, fo, code)
+        for j in range(act.shape[0]):
+            if code[act[j]] != _LAWS_FLEW:
+                return k, _PLAIN_FCC
+        _record(act, t, truth, cmd, fo, alt_cmd, mission, plan_id, air_vel, nav, colmap, chunk, n_rows)
+        _ADVANCE_ROWS(plant_s, act, plant_m, cmd, air_vel, air_omega, n_sub, h, truth)
+        _suspects(act, truth, cmd, floor_m, envelope, flag)
+        for j in range(act.shape[0]):
+            if flag[act[j]]:
+                return k, _PLAIN_SUSPECT
+        k += 1
+    return k, _PLAIN_DONE
+
+
 if fcc.LAWS is not None:  # these kernels carry the compiled laws they call: stale when those files change
     _LAWS_DIGEST = sources_digest({*fcc.LAWS.law_sources, *wind_law.LAWS.law_sources, *sensor_law.LAWS.law_sources,
-                                   stall_speed_mps.__code__.co_filename})
-    for _kernel in (_fcc_laws, _air, _sense, _record, _truth_as_nav, _screen_rows, _suspects):
+                                   stall_speed_mps.__code__.co_filename, linear_plant.__file__})
+    for _kernel in (_fcc_laws, _air, _sense, _record, _truth_as_nav, _screen_rows, _suspects, _plain_steps):
         depends_on(_kernel, _LAWS_DIGEST)
 
 _WARM = False
@@ -312,8 +350,17 @@ def warm_up() -> None:
         pool = fcc.segment_rows((fcc.guidance.make_circle((0.0, 0.0), 1.0),))
         mode = np.array([fcc.MODE_LOITER], dtype=np.int64)
         nav[0, 12] = 1.0
-        _fcc_laws(rows, False, np.ones(1, np.bool_), mode, b1, b1, f64, f64, nav, memf, i64.copy(), k, pool, i64,
-                  np.ones(1, np.int64), 0.02, np.zeros((1, _TAPE_LEN)), cmd, fo, i64.copy())
+        _fcc_laws(rows, np.ones(1, np.bool_), mode, b1, b1, f64, f64, nav, memf, i64.copy(), k, pool, i64,
+                  np.ones(1, np.int64), 0.02, cmd, fo, i64.copy())
+        # the surrogate's fused steps: k_stop = k flies none, the call loads (or compiles) its signature
+        _plain_steps(0, 0, rows, rows, 0.02, np.zeros((1, N_WSTATE)), np.zeros((1, N_WCONST)), np.zeros((1, 0, N_GUST)),
+                     i64, np.zeros((1, 0)), f64, np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, N_SSTATE)),
+                     np.zeros((1, N_SCONST)), np.zeros((1, 1, N_QUEUE_COLUMNS)), np.ones(1, np.int64),
+                     np.zeros((1, sensor_law.NORMALS_PER_STEP)), nav, b1, mode, b1, b1, f64, f64, memf,
+                     i64.copy(), k, pool, i64, np.ones(1, np.int64), cmd, fo, i64.copy(),
+                     f64, f64, _COLMAP, np.zeros((1, _CHUNK_ROWS, _N_COLS)), i64.copy(),
+                     np.zeros((1, linear_plant.N_S)), np.zeros((11, 15)), 1, 0.02, np.zeros((1, N_OUT)),
+                     np.zeros((1, 5)), b1.copy())
     truth = np.zeros((1, N_OUT))
     c = np.zeros((1, N_WCONST))
     c[0, wind_law.C_CALM] = 1.0
@@ -328,7 +375,7 @@ def warm_up() -> None:
     _suspects(rows, truth, cmd, f64, np.zeros((1, 4)), b1.copy())
     _truth_as_nav(rows, truth, nav)
     _screen_rows(rows, np.zeros((1, _CHUNK_ROWS, _N_COLS)), np.ones(1, np.int64), 1, 2, np.zeros((1, 4)), b1,
-                 np.zeros((1, 4)), 1e-3, i64.copy(), np.zeros((1, _CHUNK_ROWS), np.bool_))
+                 np.zeros((1, 4)), 1e-3, i64.copy(), np.zeros((1, _CHUNK_ROWS), np.bool_), b1.copy())
     _WARM = True
 
 
@@ -410,8 +457,9 @@ class _Batch:
         self.forms: list = [None] * n  # each aircraft's steady form records (pool source)
         self.pool = np.zeros(0, dtype=SEG_DTYPE)
         self.off, self.ln = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
-        self.pool_stale = True
-        self.tape = np.zeros((n, _TAPE_LEN))
+        self.pool_stale = False
+        self.pool_fresh: list[int] = []  # aircraft whose forms are not in the pool yet
+        self.pool_at: dict[int, tuple] = {}  # id(form records) -> (offset, length, the records: kept alive)
         self.cmd, self.fo, self.code = np.zeros((n, 4)), np.zeros((n, _N_FO)), np.zeros(n, dtype=np.int64)
         self.chunk = np.zeros((n, _CHUNK_ROWS, _N_COLS))
         self.n_rows = np.zeros(n, dtype=np.int64)
@@ -426,11 +474,15 @@ class _Batch:
         self.ref = np.zeros((n, 4))  # (north, east, clearance, valid) of the last row checked exactly
         self.first_out = np.zeros(n, dtype=np.int64)
         self.unsure = np.zeros((n, _CHUNK_ROWS), dtype=np.bool_)
+        self.doubt = np.zeros(n, dtype=np.bool_)
         self.next_uplink = np.array([f.uplinks.next_t_s for f in self.fl])
         self.ends_at: dict[int, list[int]] = {}  # step -> the flights whose duration ends there
         for i, f in enumerate(self.fl):
             self.ends_at.setdefault(f.n_steps, []).append(i)
+        self.end_steps = sorted(self.ends_at)
         self.w_check = self.s_check = 0  # no block of normals runs out before these steps
+        # the surrogate's steps between events run as one compiled call (_plain_steps)
+        self.fused = isinstance(plant, LinearPlantBatch) and _STEP_LAWS is not None
         for i, f in enumerate(self.fl):
             self._configure(i, f.cfg)
 
@@ -454,17 +506,30 @@ class _Batch:
             self.mode[i], self.follows[i], self.loiter[i] = steady.mode, steady.follows_plan, steady.in_loiter
             if self.forms[i] is not steady.forms[1]:
                 self.forms[i] = steady.forms[1]
+                self.pool_fresh.append(i)
                 self.pool_stale = True
 
     def _pack_pool(self) -> None:
-        """The mission forms of every aircraft in one record array (the laws read a slice each)."""
-        parts, at = [], 0
-        for i, rec in enumerate(self.forms):
-            rec = rec if rec is not None else self.pool[:0]
-            self.off[i], self.ln[i] = at, len(rec)
-            parts.append(rec)
-            at += len(rec)
-        self.pool = np.ascontiguousarray(np.concatenate(parts)) if parts else np.zeros(0, dtype=SEG_DTYPE)
+        """The mission forms of every aircraft in one record array, the laws reading a slice each
+        (off, ln): the forms that changed since the last packing are appended, each once however
+        many aircraft fly it."""
+        old, at, fresh = len(self.pool), len(self.pool), []
+        for i in self.pool_fresh:
+            rec = self.forms[i]
+            hit = self.pool_at.get(id(rec))
+            if hit is None:
+                hit = self.pool_at[id(rec)] = (at, len(rec), rec)
+                fresh.append(rec)
+                at += len(rec)
+            self.off[i], self.ln[i] = hit[0], hit[1]
+        if fresh:
+            pool = np.empty(at, dtype=SEG_DTYPE)
+            pool[:old] = self.pool
+            for rec in fresh:
+                pool[old:old + len(rec)] = rec
+                old += len(rec)
+            self.pool = pool
+        self.pool_fresh = []
         self.pool_stale = False
 
     def _memory(self, i: int) -> FccMemory:
@@ -523,53 +588,39 @@ class _Batch:
             left = self.s_block - self.s_st[sensed, T_I].max(initial=0.0)
             self.s_check = k + 1 + int(left // per) - 1
 
-    def _fly_fcc(self, act: np.ndarray) -> None:
-        """The FCC step of the aircraft act: the compiled laws over the steady ones, answering the
-        hypot tape from CPython (gnc.fcc._fly_compiled's protocol, over the aircraft at once);
-        gnc.fcc.step for the rest."""
-        rows, retry = act, False
-        while True:
+    def _fly_fcc(self, act: np.ndarray, laws_done: bool = False) -> None:
+        """The FCC step of the aircraft act: the compiled laws over the steady ones, gnc.fcc.step for
+        the rest. laws_done: the laws' call over act has run (_plain_steps stopped after it)."""
+        if not laws_done:
             if self.pool_stale:  # a flight flown by fcc.step changed its mission form
                 self._pack_pool()
-            _fcc_laws(rows, retry, self.steady, self.mode, self.follows, self.loiter, self.mission, self.cruise,
-                      self.nav, self.memf, self.seg, self.consts, self.pool, self.off, self.ln, self.dt, self.tape,
-                      self.cmd, self.fo, self.code)
-            asked = []
-            for i in rows[self.code[rows] == _LAWS_FALLBACK].tolist():
-                tp = self.tape[i]
-                given = tp[0]
-                at = TAPE_HEAD + TAPE_ENTRY * int(given)
-                if tp[1] != given + 1.0 or at + TAPE_ENTRY > _TAPE_LEN:  # not a hypot request: non-finite inputs
-                    self._fcc_alone(i)
-                    continue
-                tp[at + 2] = math.hypot(tp[at], tp[at + 1])
-                tp[0] = given + 1.0
-                asked.append(i)
-            for i in rows[self.code[rows] >= _LAWS_PLAN_END].tolist():
-                self._fcc_alone(i)
-            if not asked:
-                return
-            rows, retry = np.array(asked, dtype=np.int64), True
+            _fcc_laws(act, self.steady, self.mode, self.follows, self.loiter, self.mission, self.cruise, self.nav,
+                      self.memf, self.seg, self.consts, self.pool, self.off, self.ln, self.dt, self.cmd, self.fo,
+                      self.code)
+        for i in act[self.code[act] != _LAWS_FLEW].tolist():
+            self._fcc_alone(i)
 
-    def step(self, k: int, act: np.ndarray) -> list[int]:
-        """Step k of the aircraft act (int64); the indices of those that ended in it."""
+    def step(self, k: int, act: np.ndarray, resume: bool = False) -> list[int]:
+        """Step k of the aircraft act (int64); the indices of those that ended in it. resume: the
+        step is flown up to the FCC laws' first pass (_plain_steps stopped there)."""
         dt, t = self.dt, k * self.dt
         fl, truth = self.fl, self.truth
-        if self.next_uplink.min(initial=math.inf) <= t + 1e-9:
-            for i in act[self.next_uplink[act] <= t + 1e-9].tolist():
-                f = fl[i]
-                cfg = f.uplinks.apply(t, f.cfg, f.events)
-                self.next_uplink[i] = f.uplinks.next_t_s
-                if cfg is not f.cfg:
-                    self._configure(i, cfg)
-        self._draw_blocks(k, act)
-        _air(act, self.w_st, self.w_c, self.gusts, self.n_gusts, self.w_buf, t, truth, self.floor_m, self.air_vel,
-             self.air_omega)
-        _truth_as_nav(act, truth, self.nav)
-        sensed = act[~self.ideal[act]] if self.any_sensed else act[:0]
-        if sensed.size:
-            _sense(sensed, self.s_st, self.s_c, self.queue, self.queue_len, self.s_buf, truth, self.nav)
-        self._fly_fcc(act)
+        if not resume:
+            if self.next_uplink.min(initial=math.inf) <= t + 1e-9:
+                for i in act[self.next_uplink[act] <= t + 1e-9].tolist():
+                    f = fl[i]
+                    cfg = f.uplinks.apply(t, f.cfg, f.events)
+                    self.next_uplink[i] = f.uplinks.next_t_s
+                    if cfg is not f.cfg:
+                        self._configure(i, cfg)
+            self._draw_blocks(k, act)
+            _air(act, self.w_st, self.w_c, self.gusts, self.n_gusts, self.w_buf, t, truth, self.floor_m,
+                 self.air_vel, self.air_omega)
+            _truth_as_nav(act, truth, self.nav)
+            sensed = act[~self.ideal[act]] if self.any_sensed else act[:0]
+            if sensed.size:
+                _sense(sensed, self.s_st, self.s_c, self.queue, self.queue_len, self.s_buf, truth, self.nav)
+        self._fly_fcc(act, laws_done=resume)
         _record(act, t, truth, self.cmd, self.fo, self.alt_cmd, self.mission, self.plan_id, self.air_vel, self.nav,
                 _COLMAP, self.chunk, self.n_rows)
         ended = []
@@ -580,10 +631,10 @@ class _Batch:
         if k % _ZONE_CHECK_STEPS == 0 and k:
             live = act[[fl[i].status is None for i in act.tolist()]] if ended else act
             _screen_rows(live, self.chunk, self.n_rows, _N_IDX, _E_IDX, self.fence, self.zones, self.ref,
-                         _ZoneCheck._SLACK_M, self.first_out, self.unsure)
-            doubt = set(live[(self.first_out[live] >= 0) | self.unsure[live].any(axis=1)].tolist())
+                         _ZoneCheck._SLACK_M, self.first_out, self.unsure, self.doubt)
+            doubt = self.doubt
             for i in live.tolist():
-                fault = self._fault(i) if i in doubt else None
+                fault = self._fault(i) if doubt[i] else None
                 if fault is not None:
                     self._finish(i, fault, t)
                     ended.append(i)
@@ -595,14 +646,46 @@ class _Batch:
         if act.size:
             self.plant.step(self.cmd, self.air_vel, self.air_omega, dt, rows=act, out=truth)
             _suspects(act, truth, self.cmd, self.floor_m, self.env, self.flag)
-            for i in act[self.flag[act]].tolist():
-                f = fl[i]
-                fault = step_fault(SurfaceCmd(*self.cmd[i].tolist()), self.plant.state(truth, i), f.ic,
-                                   f.envelope)
-                if fault is not None:
-                    self._finish(i, fault, t)
-                    ended.append(i)
+            ended += self.judge_suspects(k, act)
         return ended
+
+    def judge_suspects(self, k: int, act: np.ndarray) -> list[int]:
+        """step_fault on each aircraft of act the fault screen flagged after step k; those that ended."""
+        ended = []
+        for i in act[self.flag[act]].tolist():
+            f = self.fl[i]
+            fault = step_fault(SurfaceCmd(*self.cmd[i].tolist()), self.plant.state(self.truth, i), f.ic, f.envelope)
+            if fault is not None:
+                self._finish(i, fault, k * self.dt)
+                ended.append(i)
+        return ended
+
+    # -- runs of steps that need no Python (the surrogate only: its plant is a compiled kernel too)
+    def plain_stop(self, k: int, act: np.ndarray) -> int:
+        """The first step from k on that step() must fly (k: this one): a zone check, a flight's end,
+        a step whose block of normals may run out, and (a step early) an uplink."""
+        z = _ZONE_CHECK_STEPS
+        stop = min(k if k and k % z == 0 else (k // z + 1) * z, self.w_check, self.s_check)
+        at = bisect.bisect_left(self.end_steps, k)
+        if at < len(self.end_steps):
+            stop = min(stop, self.end_steps[at])
+        u = float(self.next_uplink[act].min(initial=math.inf))
+        if u < math.inf:  # step() applies it at the first step with k dt + 1e-9 >= u: stop one before
+            stop = min(stop, max(k, math.floor((u - 1e-9) / self.dt) - 1))
+        return max(stop, k)
+
+    def plain(self, k: int, k_stop: int, act: np.ndarray) -> tuple[int, int]:
+        """_plain_steps from step k to k_stop over act: (the step it stopped at, where)."""
+        if self.pool_stale:
+            self._pack_pool()
+        sensed = act[~self.ideal[act]] if self.any_sensed else act[:0]
+        ps, pm, n_sub, h = self.plant.step_arrays(self.dt)
+        return _plain_steps(k, k_stop, act, sensed, self.dt, self.w_st, self.w_c, self.gusts, self.n_gusts,
+                            self.w_buf, self.floor_m, self.air_vel, self.air_omega, self.s_st, self.s_c, self.queue,
+                            self.queue_len, self.s_buf, self.nav, self.steady, self.mode, self.follows, self.loiter,
+                            self.mission, self.cruise, self.memf, self.seg, self.consts, self.pool, self.off, self.ln,
+                            self.cmd, self.fo, self.code, self.alt_cmd, self.plan_id, _COLMAP, self.chunk,
+                            self.n_rows, ps, pm, n_sub, h, self.truth, self.env, self.flag)
 
     # -- the rows since the last check, and the end of a flight (closed_loop._RowLog)
     def _fault(self, i: int, screened: bool = True) -> str | None:
@@ -616,7 +699,7 @@ class _Batch:
             return None
         if not screened:
             _screen_rows(np.array([i], dtype=np.int64), self.chunk, self.n_rows, _N_IDX, _E_IDX, self.fence,
-                         self.zones, self.ref, _ZoneCheck._SLACK_M, self.first_out, self.unsure)
+                         self.zones, self.ref, _ZoneCheck._SLACK_M, self.first_out, self.unsure, self.doubt)
         hit = None
         unsure = np.flatnonzero(self.unsure[i, :m])
         if unsure.size:
@@ -673,8 +756,19 @@ def run_batch(plant, flights: Sequence[BatchFlight]) -> list[LoopOutcome]:
     shares = (clock() - t0) / len(flights)  # each step's wall time over the aircraft it flew, summed
     while act.size:
         t0 = clock()
-        ended = batch.step(k, act)
-        shares += (clock() - t0) / act.size
+        k_stop = batch.plain_stop(k, act) if batch.fused else k
+        if k_stop > k:  # steps k .. k_stop - 1 need no Python, unless _plain_steps stops at one
+            k, where = batch.plain(k, k_stop, act)
+            if where == _PLAIN_FCC:
+                ended = batch.step(k, act, resume=True)
+            elif where == _PLAIN_SUSPECT:
+                ended = batch.judge_suspects(k, act)
+            else:
+                ended = []
+                k -= 1  # k_stop itself is step()'s, next
+        else:
+            ended = batch.step(k, act)
+        shares += (clock() - t0) / act.size  # each step's time over the aircraft it flew, summed
         if ended:
             for i in ended:
                 batch.fl[i].wall_s = shares

@@ -614,9 +614,7 @@ class LinearPlantBatch:
              dt_s: float, rows: Sequence[int] | np.ndarray | None = None, out: np.ndarray | None = None) -> np.ndarray:
         if self._s is None:
             raise RuntimeError("LinearPlantBatch.step before reset")
-        if dt_s != self._dt_s:
-            self._plan = self._one._plan_step(dt_s)
-            self._dt_s = dt_s
+        _, m, n_sub, h = self.step_arrays(dt_s)
         n = self._s.shape[0]
         shape = (n, 3)
         cmd = np.ascontiguousarray(cmd, dtype=float)
@@ -627,7 +625,6 @@ class LinearPlantBatch:
                      else np.ascontiguousarray(air_omega_frd_radps, dtype=float))
         if air_vel.shape != shape or air_omega.shape != shape:
             raise ValueError(f"air arrays must be ({n}, 3)")
-        m, n_sub, h = self._plan
         if out is None:
             out = np.empty((n, N_OUT))
         elif out.shape != (n, N_OUT) or out.dtype != np.float64 or not out.flags.c_contiguous:
@@ -640,5 +637,16 @@ class LinearPlantBatch:
                 raise ValueError(f"rows must be in 0..{n - 1}")
             _advance_rows(self._s, rows, m, cmd, air_vel, air_omega, n_sub, h, out)
         return out
+
+    def step_arrays(self, dt_s: float) -> tuple:
+        """What step(..., rows=r, out=o) hands _advance_rows for dt_s, for a caller that runs that
+        kernel in its own compiled loop: (the state array, the step matrix, sub-steps, sub-step [s])."""
+        if self._s is None:
+            raise RuntimeError("LinearPlantBatch.step_arrays before reset")
+        if dt_s != self._dt_s:
+            self._plan = self._one._plan_step(dt_s)
+            self._dt_s = dt_s
+        m, n_sub, h = self._plan
+        return self._s, m, n_sub, h
 
     state = staticmethod(row_state)  # aircraft i's AircraftState from a step's (or reset's) rows

@@ -48,11 +48,6 @@ def _nav(k, floats, airspeed, alpha, beta, cached=True):
                        floats if cached else None)
 
 
-def _uncompiled(monkeypatch):
-    """Every step uncompiled from now on, as without numba."""
-    monkeypatch.setattr(fcc, "_fly_compiled", lambda *a: None)
-
-
 def _fly(cfgs, gains, params, n_steps, seed, cached_floats=True, wind_ne_mps=(2.0, -3.0), gps_every=10,
          nan_at=-1, oracle=None):
     """fcc.step on one kinematic aircraft (coordinated turns, first-order attitude and speed
@@ -168,13 +163,14 @@ def _case(case):
 
 
 def _uncompiled_step(*a):
-    """fcc.step with the compiled call refused: every law uncompiled, math.hypot CPython's."""
-    compiled = fcc._fly_compiled
-    fcc._fly_compiled = lambda *_: None
+    """fcc.step with the compiled call refusing every step: every law uncompiled."""
+    fcc.warm_up()
+    compiled = fcc._entry
+    fcc._entry = lambda *_: (fcc.FALLBACK,)
     try:
         return fcc.step(*a)
     finally:
-        fcc._fly_compiled = compiled
+        fcc._entry = compiled
 
 
 @needs_numba
@@ -199,19 +195,19 @@ def test_the_oracle_comparison_can_fail(monkeypatch):
 
 @needs_numba
 def test_the_compiled_laws_fly_the_common_steps(monkeypatch):
-    """The compiled call carries lines, arcs, look-ahead targets on arcs (CPython's hypot handed in
-    on the tape) and the L1 loiter itself; only non-finite inputs (the first step: no GPS fix in
-    the memory yet) and the PD loiter (R < L/2, whose V**2 numba folds into a multiply) fly
-    uncompiled."""
+    """The compiled call flies lines, arcs, look-ahead targets on arcs (guidance.hypot compiled) and
+    the L1 loiter itself; only non-finite inputs (the first step: no GPS fix in the memory yet) and
+    the PD loiter (R < L/2, whose V**2 numba folds into a multiply) fly uncompiled."""
+    fcc.warm_up()
     results = []
-    fly = fcc._fly_compiled
+    entry = fcc._entry
 
     def counted(*a):
-        res = fly(*a)
-        results.append(res is not None)
+        res = entry(*a)
+        results.append(res[0] == fcc.OK)
         return res
 
-    monkeypatch.setattr(fcc, "_fly_compiled", counted)
+    monkeypatch.setattr(fcc, "_entry", counted)
     gains, params, _ = _case("default")
     _fly(_missions, gains, params, 4000, seed=3)  # mission 4: the plan, then the goal loiter (R 70 m > L/2)
     assert len(results) >= 4000 and results[0] is False and all(results[1:])
@@ -223,10 +219,10 @@ def test_the_compiled_laws_fly_the_common_steps(monkeypatch):
 @needs_numba
 @pytest.mark.parametrize("mode", [fcc.MODE_BANK, fcc.MODE_PATH, fcc.MODE_LOITER])
 def test_compiled_step_laws_equal_the_uncompiled_ones_on_random_inputs(mode):
-    """fcc.step_laws compiled (through the hypot tape) against the same source uncompiled on seeded
+    """fcc.step_laws compiled against the same source uncompiled on seeded
     random states around the plan and a loiter circle, with random gains and parameters: every
     value bit for bit, and the compiled call flies all of them (finite inputs, R >= L/2)."""
-    fcc.warm_up()  # _fly_compiled calls the entry point warm_up keeps (whatever test ran first)
+    fcc.warm_up()  # the entry point warm_up keeps (whatever test ran first)
     rng = np.random.default_rng(11)
     plan = guidance.compile_path(_plan())
     circle = (guidance.make_circle((20.0, -40.0), -70.0),)
@@ -248,25 +244,11 @@ def test_compiled_step_laws_equal_the_uncompiled_ones_on_random_inputs(mode):
              rng.uniform(-20, 20), *rng.uniform(-0.5, 0.5, 2), rng.uniform(-0.4, 0.4),
              *rng.normal(0.0, 10.0, 4), *rng.normal(0.0, 2.0, 2), rng.normal(0.0, 1.0))
         x = tuple(float(v) for v in x)
-        got = fcc._fly_compiled(mode, x, seg, consts.record, rows, DT)
-        want = fcc.step_laws(mode, *x, seg, consts.python, segs, DT, None)
-        assert want[0] == fcc.OK and got is not None, f"sample {i}"
+        got = fcc._entry(mode, *x, seg, consts.record, rows, DT, True)
+        want = fcc.step_laws(mode, *x, seg, consts.python, segs, DT, False)
+        assert want[0] == got[0] == fcc.OK, f"sample {i}"
         assert all(a == b or (a != a and b != b) for a, b in zip(got, want)), f"sample {i}: {got} != {want}"
         assert len(got) == len(want) == len(fcc.StepLaws._fields)
-
-
-@needs_numba
-def test_the_hypot_tape_answers_with_cpython_hypot():
-    """guidance._hypot compiled: a request is recorded and refused (FALLBACK), then answered with
-    the value the caller put there, and a different request at that entry spoils the tape."""
-    law = guidance.LAWS._hypot
-    tape = np.zeros(guidance.TAPE_HEAD + guidance.TAPE_ENTRY * 2)
-    x, y = 3.0000000000000004, 4.1
-    assert law(x, y, tape)[0] == guidance.FALLBACK and tape[1] == 1.0 and tuple(tape[2:4]) == (x, y)
-    tape[4], tape[0], tape[1] = math.hypot(x, y), 1.0, 0.0
-    assert law(x, y, tape) == (guidance.OK, math.hypot(x, y))
-    tape[1] = 0.0
-    assert law(x, 4.2, tape)[0] == guidance.FALLBACK and tape[0] == -1.0
 
 
 def _line_state(k, heading, vg, phi=0.0, p=0.0):

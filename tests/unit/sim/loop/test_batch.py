@@ -135,6 +135,33 @@ def test_every_step_flown_by_the_fcc_step_itself_gives_the_same_flights(monkeypa
         _assert_same_flight(fly_scenario(sc, seed=seed, plan=plan), b, "fcc.step only")
 
 
+def test_the_compiled_runs_of_steps_fly_most_steps_and_change_no_bit(monkeypatch):
+    """GIVEN the early-exit batch (zone entry, fence, stall, ground, timeout, uplinks, a plan and
+    its goal loiter), dispersed runs and uplinks between whole seconds WHEN flown with the
+    surrogate's runs of plain steps in one compiled call (batch._plain_steps) THEN most steps fly
+    there, and every flight is the one the step-by-step Python path flies (plain_stop made to
+    stop at every step), bit for bit."""
+    odd = load_scenario(LINE).with_overrides({"plant": "linear", "duration_s": 30, "uplink": [
+        {"t_s": 12.37, "fields": {"mission": 3, "loiter_r_m": 90}}, {"t_s": 20.01, "fields": {"mission": 1}}]})
+    runs = [(sc, seed, plan) for sc, seed, plan, _ in _early_exits()] + _dispersed(3, seed=9, duration_s=60.0)
+    runs.append((odd, 3, None))  # uplinks between the zone checks' whole seconds
+    flown = []
+    plain = batch._Batch.plain
+
+    def counted(self, k, k_stop, act):
+        out = plain(self, k, k_stop, act)
+        flown.append(out[0] - k)
+        return out
+
+    monkeypatch.setattr(batch._Batch, "plain", counted)
+    fused = fly_scenarios(runs, min_batch=1)
+    steps = max(r.metrics["flight_time_s"] for r in fused) / 0.02
+    assert sum(flown) > 0.9 * steps, (sum(flown), steps)
+    monkeypatch.setattr(batch._Batch, "plain_stop", lambda self, k, act: k)
+    for k, (a, b) in enumerate(zip(fly_scenarios(runs, min_batch=1), fused)):
+        _assert_same_flight(a, b, f"run {k}")
+
+
 def test_popup_threats_are_flown_alone():
     """GIVEN a surrogate flight with pop-up threats (its monitor replans in flight) THEN a batch
     refuses it with the reason, and fly_scenarios flies it alone, as fly_scenario does."""

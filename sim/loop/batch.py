@@ -20,10 +20,13 @@ WindField and SensorSuite:
 - a row is inside a zone when its exact signed clearance (planner.map.Inflated.signed_clearance,
   point by point, as closed_loop._ZoneCheck evaluates it) is negative; rows the 1-Lipschitz bound
   from the last row checked exactly proves outside skip the evaluation.
-A run that ends (ground, envelope, nonfinite, zone entry, left_extent, or its duration) leaves the
-batch; the others fly on. The batch takes the flights' wind fields and sensor suites over: it
-advances their states in its own arrays and draws their normals from their generators, so each
-WindField and SensorSuite flies one flight, here or alone.
+On the surrogate, whose plant is a compiled kernel too, the steps between events (an uplink, a
+block of normals that may run out, a zone check, an end) are one compiled call of the same kernels
+in the same order (_plain_steps); it hands a step back to Python where the laws refuse an aircraft's
+step or the screen suspects a fault. A run that ends (ground, envelope, nonfinite, zone entry,
+left_extent, or its duration) leaves the batch; the others fly on. The batch takes the flights'
+wind fields and sensor suites over: it advances their states in its own arrays and draws their
+normals from their generators, so each WindField and SensorSuite flies one flight, here or alone.
 
 Not batched: flights with pop-up threats (their monitor replans from the navigation solution,
 per step and per aircraft): fly them alone (batch_problem says why). numba caches a kernel beside

@@ -310,10 +310,15 @@ def main() -> int:
               f"{'yes' if per_10k <= 180 else 'NO'} |")
         print(f"| {args.scale} surrogate runs: peak RSS of the campaign command's processes together "
               f"| {tree_mib:.0f} MiB | <= 2048 MiB | {'yes' if tree_mib <= 2048 else 'NO'} |")
+        # the same ratio once the campaign's fixed start-up and report (a few seconds each) are amortised
+        r_scale = s["runs_per_s"] / jsb["runs_per_s"]
+        print(f"| surrogate at scale ({args.scale} runs, the `skyscout campaign` command) / JSBSim campaign runs/s "
+              f"| {s['runs_per_s']:.1f} / {jsb['runs_per_s']:.2f} = {r_scale:.1f}x | (>= 20x) | - |")
     print()
     print(
         "the campaign's parent writes each run's files and the report (metrics table, summary, plots, campaign.rrd): "
-        f"JSBSim {jsb['wall_s'] - jsb['n'] * jsb['run_wall_s'] / WORKERS:.1f} s of its wall is outside the runs"
+        f"JSBSim {jsb['wall_s'] - jsb['n'] * jsb['run_wall_s'] / WORKERS:.1f} s of its wall is outside the runs, "
+        f"the surrogate's {lin['wall_s'] - lin['n'] * lin['run_wall_s'] / WORKERS:.1f} s"
     )
     return 0
 

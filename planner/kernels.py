@@ -403,6 +403,28 @@ def _point_arc_dist(pn, pe, cn, ce, r, phi0, dphi):
 
 
 @njit(cache=True, nogil=True)
+def path_distances(pts, la, lb, ac, ar, ang, out):
+    """out[k]: the distance [m] from point pts[k] (north, east) to the nearest of the lines la-lb
+    and of the arcs (centre ac, radius ar > 0, start angle and signed sweep ang of the radius
+    vector); NaN for a point with a NaN coordinate (path.distance_to_path's law)."""
+    for k in range(pts.shape[0]):
+        pn, pe = pts[k, 0], pts[k, 1]
+        if math.isnan(pn) or math.isnan(pe):
+            out[k] = math.nan
+            continue
+        best = math.inf
+        for s in range(la.shape[0]):
+            d = _seg_dist(pn, pe, la[s, 0], la[s, 1], lb[s, 0], lb[s, 1])
+            if d < best:
+                best = d
+        for s in range(ac.shape[0]):
+            d = _point_arc_dist(pn, pe, ac[s, 0], ac[s, 1], ar[s], ang[s, 0], ang[s, 1])
+            if d < best:
+                best = d
+        out[k] = best
+
+
+@njit(cache=True, nogil=True)
 def _orient(pn, pe, qn, qe, rn, re):
     return (qn - pn) * (re - pe) - (qe - pe) * (rn - pn)
 

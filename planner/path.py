@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from skyscout.planner import geometry as geo
+from skyscout.planner import kernels
 
 
 @dataclass(frozen=True, eq=False)
@@ -144,26 +145,19 @@ def arc_angles(sg: Segment) -> tuple[float, float]:
     return phi0, sg.length_m / sg.radius_m
 
 
-def distance_to_path(segments, pts_ne_m, chunk: int = 4096) -> np.ndarray:
-    """Unsigned distance [m] from points (N, 2) to the nearest point of any segment; arcs exact."""
-    pts = np.atleast_2d(np.asarray(pts_ne_m, dtype=float))
+def distance_to_path(segments, pts_ne_m) -> np.ndarray:
+    """Unsigned distance [m] from points (N, 2) to the nearest point of any segment; arcs exact
+    (kernels.path_distances, compiled: a flight's cross-track error over every row)."""
+    pts = np.ascontiguousarray(np.atleast_2d(np.asarray(pts_ne_m, dtype=float)))
     lines = [s for s in segments if s.kind == "line"]
     arcs = [s for s in segments if s.kind == "arc"]
-    la = np.array([s.start_ne_m for s in lines]).reshape(-1, 2)
-    lb = np.array([s.end_ne_m for s in lines]).reshape(-1, 2)
-    ac = np.array([s.center_ne_m for s in arcs]).reshape(-1, 2)
-    ar = np.array([abs(s.radius_m) for s in arcs])
-    ang = np.array([arc_angles(s) for s in arcs]).reshape(-1, 2)
-    out = np.full(pts.shape[0], np.inf)
-    for i in range(0, pts.shape[0], chunk):
-        p = pts[i:i + chunk, None, :]
-        best = np.full(p.shape[0], np.inf)
-        if len(la):
-            best = np.minimum(best, geo.point_segment_distance(p, la[None], lb[None]).min(axis=1))
-        if len(ac):
-            d = geo.point_arc_distance(p, ac[None], ar[None], ang[None, :, 0], ang[None, :, 1])
-            best = np.minimum(best, d.min(axis=1))
-        out[i:i + chunk] = best
+    la = np.array([s.start_ne_m for s in lines], dtype=float).reshape(-1, 2)
+    lb = np.array([s.end_ne_m for s in lines], dtype=float).reshape(-1, 2)
+    ac = np.array([s.center_ne_m for s in arcs], dtype=float).reshape(-1, 2)
+    ar = np.array([abs(s.radius_m) for s in arcs], dtype=float)
+    ang = np.array([arc_angles(s) for s in arcs], dtype=float).reshape(-1, 2)
+    out = np.empty(pts.shape[0])
+    kernels.path_distances(pts, la, lb, ac, ar, ang, out)
     return out
 
 

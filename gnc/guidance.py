@@ -298,14 +298,15 @@ def _two_product(a: float, b: float) -> tuple[float, float]:
 
 
 def hypot(x: float, y: float) -> float:
-    """sqrt(x^2 + y^2) as CPython's math.hypot computes it (3.10 on), in the numba subset, so that
-    the laws give the same bits compiled and uncompiled (libm's hypot differs from CPython's in the
-    last bit) and on any interpreter. Both coordinates are scaled by the power of two that brings
+    """sqrt(x^2 + y^2) by the algorithm of CPython 3.12's math.hypot (vector_norm), in the numba
+    subset, so that the laws give the same bits compiled and uncompiled (libm's hypot differs in
+    the last bit) on any interpreter. Both coordinates are scaled by the power of two that brings
     the larger into [0.5, 1); their squares are summed as an exact sum (Dekker's products, the
     fast two-sum against a leading 1.0) whose lossy parts are kept apart; the square root of the
     sum is then corrected once by the residual of its own square (Newton's step in that exact
-    arithmetic), and scaled back. Infinite beats NaN, as in CPython. tests/unit/gnc/test_hypot.py
-    holds it against math.hypot."""
+    arithmetic), and scaled back. Infinite beats NaN, as in CPython. Correctly rounded but for
+    rare cases, within one ulp always; CPython 3.10-3.11 use an older algorithm that differs at
+    exact ties and below 2**-1022 (tests/unit/gnc/test_hypot.py: exact arithmetic the oracle)."""
     ax, ay = abs(x), abs(y)
     if math.isinf(ax) or math.isinf(ay):
         return math.inf

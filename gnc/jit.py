@@ -4,7 +4,7 @@ and leaves the module's functions themselves uncompiled, as the fallback and the
 
 Units and frames are those of the laws' own modules. Why two namespaces and not `.py_func`: a
 compiled law calls compiled laws, so `law.py_func` would still run its callees compiled; the
-uncompiled laws here call each other uncompiled, all the way down (math.hypot included).
+uncompiled laws here call each other uncompiled, all the way down.
 """
 
 from __future__ import annotations

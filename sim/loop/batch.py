@@ -293,6 +293,7 @@ def _suspects(rows, truth, cmd, floor_m, envelope, flag):
 
 
 _PLAIN_DONE, _PLAIN_FCC, _PLAIN_SUSPECT = 0, 1, 2  # where _plain_steps stopped
+_PLAIN_BACKOFF = 25  # steps flown by step() alone after a compiled run that stopped at its first step
 
 
 @njit(cache=True, nogil=True)
@@ -486,6 +487,7 @@ class _Batch:
         self.w_check = self.s_check = 0  # no block of normals runs out before these steps
         # the surrogate's steps between events run as one compiled call (_plain_steps)
         self.fused = isinstance(plant, LinearPlantBatch) and _STEP_LAWS is not None
+        self.plain_after = 0  # no compiled run of steps before this step (plain's back-off)
         for i, f in enumerate(self.fl):
             self._configure(i, f.cfg)
 
@@ -666,7 +668,10 @@ class _Batch:
     # -- runs of steps that need no Python (the surrogate only: its plant is a compiled kernel too)
     def plain_stop(self, k: int, act: np.ndarray) -> int:
         """The first step from k on that step() must fly (k: this one): a zone check, a flight's end,
-        a step whose block of normals may run out, and (a step early) an uplink."""
+        a step whose block of normals may run out, (a step early) an uplink, and every step before
+        plain_after."""
+        if k < self.plain_after:
+            return k
         z = _ZONE_CHECK_STEPS
         stop = min(k if k and k % z == 0 else (k // z + 1) * z, self.w_check, self.s_check)
         at = bisect.bisect_left(self.end_steps, k)
@@ -678,17 +683,22 @@ class _Batch:
         return max(stop, k)
 
     def plain(self, k: int, k_stop: int, act: np.ndarray) -> tuple[int, int]:
-        """_plain_steps from step k to k_stop over act: (the step it stopped at, where)."""
+        """_plain_steps from step k to k_stop over act: (the step it stopped at, where). Where it
+        stops at once for the FCC (an aircraft the laws do not fly: mission 0, the PD loiter), the
+        next _PLAIN_BACKOFF steps go to step() without trying (the flights are the same either way)."""
         if self.pool_stale:
             self._pack_pool()
         sensed = act[~self.ideal[act]] if self.any_sensed else act[:0]
         ps, pm, n_sub, h = self.plant.step_arrays(self.dt)
-        return _plain_steps(k, k_stop, act, sensed, self.dt, self.w_st, self.w_c, self.gusts, self.n_gusts,
+        out = _plain_steps(k, k_stop, act, sensed, self.dt, self.w_st, self.w_c, self.gusts, self.n_gusts,
                             self.w_buf, self.floor_m, self.air_vel, self.air_omega, self.s_st, self.s_c, self.queue,
                             self.queue_len, self.s_buf, self.nav, self.steady, self.mode, self.follows, self.loiter,
                             self.mission, self.cruise, self.memf, self.seg, self.consts, self.pool, self.off, self.ln,
                             self.cmd, self.fo, self.code, self.alt_cmd, self.plan_id, _COLMAP, self.chunk,
                             self.n_rows, ps, pm, n_sub, h, self.truth, self.env, self.flag)
+        if out[0] == k and out[1] == _PLAIN_FCC:
+            self.plain_after = k + _PLAIN_BACKOFF
+        return out
 
     # -- the rows since the last check, and the end of a flight (closed_loop._RowLog)
     def _fault(self, i: int, screened: bool = True) -> str | None:

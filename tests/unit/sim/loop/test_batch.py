@@ -70,7 +70,7 @@ def test_each_run_of_a_batch_is_its_single_flight_bit_for_bit(n):
     """GIVEN n seeded dispersed map-I runs (wind, turbulence, gusts, fcc or ideal sensors, start
     offsets) WHEN flown as one lockstep batch and each alone THEN every run is its single flight
     bit for bit: the plan's lines, arcs and the goal loiter, each step the compiled laws fly from
-    arrays and each one gnc.fcc.step flies (hypot tape, the plan's end)."""
+    arrays and each one gnc.fcc.step flies (the plan's end)."""
     runs = _dispersed(n, seed=100 + n)
     batched = fly_scenarios(runs, min_batch=1)
     for k, (sc, seed, plan) in enumerate(runs):
@@ -137,14 +137,16 @@ def test_every_step_flown_by_the_fcc_step_itself_gives_the_same_flights(monkeypa
 
 def test_the_compiled_runs_of_steps_fly_most_steps_and_change_no_bit(monkeypatch):
     """GIVEN the early-exit batch (zone entry, fence, stall, ground, timeout, uplinks, a plan and
-    its goal loiter), dispersed runs and uplinks between whole seconds WHEN flown with the
+    its goal loiter), dispersed runs, uplinks and ends between whole seconds WHEN flown with the
     surrogate's runs of plain steps in one compiled call (batch._plain_steps) THEN most steps fly
     there, and every flight is the one the step-by-step Python path flies (plain_stop made to
     stop at every step), bit for bit."""
-    odd = load_scenario(LINE).with_overrides({"plant": "linear", "duration_s": 30, "uplink": [
-        {"t_s": 12.37, "fields": {"mission": 3, "loiter_r_m": 90}}, {"t_s": 20.01, "fields": {"mission": 1}}]})
+    line = load_scenario(LINE).with_overrides({"plant": "linear"})
+    odd = [line.with_overrides({"duration_s": 30, "uplink": [{"t_s": 12.37, "fields": {"mission": 3, "loiter_r_m": 90}},
+                                                              {"t_s": 20.01, "fields": {"mission": 1}}]}),
+           line.with_overrides({"duration_s": 30.1}), line.with_overrides({"duration_s": 17.33})]
     runs = [(sc, seed, plan) for sc, seed, plan, _ in _early_exits()] + _dispersed(3, seed=9, duration_s=60.0)
-    runs.append((odd, 3, None))  # uplinks between the zone checks' whole seconds
+    runs += [(sc, 3, None) for sc in odd]  # uplinks and ends between the zone checks' whole seconds
     flown = []
     plain = batch._Batch.plain
 

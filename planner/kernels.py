@@ -31,6 +31,7 @@ from numba import njit, objmode
 
 from skyscout.planner import geometry as geo
 from skyscout.planner.map import Zones
+from skyscout.planner.path import arc_angles
 
 __all__ = ["Zones", "Lattice", "Turn", "Goal", "Successors", "SearchSettings", "Nodes", "SearchResult", "WordResult",
            "GridResult", "check_prims", "exact_prims", "free_field", "dubins_lengths", "dubins_lengths_between",
@@ -406,7 +407,7 @@ def _point_arc_dist(pn, pe, cn, ce, r, phi0, dphi):
 def path_distances(pts, la, lb, ac, ar, ang, out):
     """out[k]: the distance [m] from point pts[k] (north, east) to the nearest of the lines la-lb
     and of the arcs (centre ac, radius ar > 0, start angle and signed sweep ang of the radius
-    vector); NaN for a point with a NaN coordinate (path.distance_to_path's law)."""
+    vector); NaN for a point with a NaN coordinate (distance_to_path's law)."""
     for k in range(pts.shape[0]):
         pn, pe = pts[k, 0], pts[k, 1]
         if math.isnan(pn) or math.isnan(pe):
@@ -422,6 +423,22 @@ def path_distances(pts, la, lb, ac, ar, ang, out):
             if d < best:
                 best = d
         out[k] = best
+
+
+def distance_to_path(segments, pts_ne_m) -> np.ndarray:
+    """Unsigned distance [m] from points (N, 2) to the nearest point of any segment; arcs exact
+    (path_distances, compiled: a flight's cross-track error over every row)."""
+    pts = np.ascontiguousarray(np.atleast_2d(np.asarray(pts_ne_m, dtype=float)))
+    lines = [s for s in segments if s.kind == "line"]
+    arcs = [s for s in segments if s.kind == "arc"]
+    la = np.array([s.start_ne_m for s in lines], dtype=float).reshape(-1, 2)
+    lb = np.array([s.end_ne_m for s in lines], dtype=float).reshape(-1, 2)
+    ac = np.array([s.center_ne_m for s in arcs], dtype=float).reshape(-1, 2)
+    ar = np.array([abs(s.radius_m) for s in arcs], dtype=float)
+    ang = np.array([arc_angles(s) for s in arcs], dtype=float).reshape(-1, 2)
+    out = np.empty(pts.shape[0])
+    path_distances(pts, la, lb, ac, ar, ang, out)
+    return out
 
 
 @njit(cache=True, nogil=True)

@@ -13,7 +13,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from skyscout.planner import geometry as geo
-from skyscout.planner import kernels
 
 
 @dataclass(frozen=True, eq=False)
@@ -143,22 +142,6 @@ def arc_angles(sg: Segment) -> tuple[float, float]:
     """(phi0, dphi): start angle of the radius vector and signed sweep [rad] of an arc segment."""
     phi0 = sg.start_heading_rad - math.copysign(math.pi / 2, sg.radius_m)
     return phi0, sg.length_m / sg.radius_m
-
-
-def distance_to_path(segments, pts_ne_m) -> np.ndarray:
-    """Unsigned distance [m] from points (N, 2) to the nearest point of any segment; arcs exact
-    (kernels.path_distances, compiled: a flight's cross-track error over every row)."""
-    pts = np.ascontiguousarray(np.atleast_2d(np.asarray(pts_ne_m, dtype=float)))
-    lines = [s for s in segments if s.kind == "line"]
-    arcs = [s for s in segments if s.kind == "arc"]
-    la = np.array([s.start_ne_m for s in lines], dtype=float).reshape(-1, 2)
-    lb = np.array([s.end_ne_m for s in lines], dtype=float).reshape(-1, 2)
-    ac = np.array([s.center_ne_m for s in arcs], dtype=float).reshape(-1, 2)
-    ar = np.array([abs(s.radius_m) for s in arcs], dtype=float)
-    ang = np.array([arc_angles(s) for s in arcs], dtype=float).reshape(-1, 2)
-    out = np.empty(pts.shape[0])
-    kernels.path_distances(pts, la, lb, ac, ar, ang, out)
-    return out
 
 
 @dataclass(frozen=True)

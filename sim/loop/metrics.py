@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from skyscout.planner.kernels import distance_to_path
 from skyscout.planner.map import Inflated
-from skyscout.planner.path import distance_to_path
 from skyscout.sim.core.trajectory import Trajectory
 
 RAD = 180.0 / math.pi

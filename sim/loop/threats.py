@@ -14,8 +14,9 @@ import numpy as np
 
 from skyscout.gnc import guidance
 from skyscout.gnc.missions import goal_loiter_center
+from skyscout.planner.kernels import distance_to_path
 from skyscout.planner.map import CircleZone, NoFlyMap, PolygonZone
-from skyscout.planner.path import PlannerParams, distance_to_path
+from skyscout.planner.path import PlannerParams
 from skyscout.planner.replan import ReplanDecision, ReplanParams, commit_point, replan
 from skyscout.sim.core.trajectory import Event, Trajectory
 

@@ -14,7 +14,7 @@ import yaml
 pytest.importorskip("rerun")
 from rerun.chunk import RrdReader  # noqa: E402
 
-from skyscout.planner.path import distance_to_path  # noqa: E402
+from skyscout.planner.kernels import distance_to_path  # noqa: E402
 from skyscout.sim.cli.main import main  # noqa: E402
 from skyscout.sim.config.scenario import SCENARIO_DIR, load_scenario  # noqa: E402
 from skyscout.sim.core.trajectory import Trajectory  # noqa: E402

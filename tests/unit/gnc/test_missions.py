@@ -14,7 +14,8 @@ from skyscout.gnc.autopilot import AutopilotGains
 from skyscout.gnc.fcc import FccMemory
 from skyscout.gnc.guidance import GuidanceParams, compile_path
 from skyscout.gnc.missions import OnboardConfig, goal_loiter_center, line_north
-from skyscout.planner.path import arc_segment, distance_to_path, line_segment
+from skyscout.planner.kernels import distance_to_path
+from skyscout.planner.path import arc_segment, line_segment
 from skyscout.sim.core.plant import CALM, InitialCondition
 from skyscout.sim.plants.linear.plant import LinearPlant
 

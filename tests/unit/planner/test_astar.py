@@ -11,8 +11,9 @@ import pytest
 from skyscout.planner import astar
 from skyscout.planner import geometry as geo
 from skyscout.planner.astar import plan, successor_offsets
+from skyscout.planner.kernels import distance_to_path
 from skyscout.planner.map import CircleZone, NoFlyMap, PolygonZone, random_map
-from skyscout.planner.path import PlannerParams, Pose2D, distance_to_path, sample_path
+from skyscout.planner.path import PlannerParams, Pose2D, sample_path
 
 PARAMS = PlannerParams()
 EXT = np.array([[0.0, 0.0], [1000.0, 1000.0]])

@@ -15,8 +15,9 @@ import pytest
 from skyscout.planner import geometry as geo
 from skyscout.planner import kernels
 from skyscout.planner.astar import _Checker, plan, start_lattice
+from skyscout.planner.kernels import distance_to_path
 from skyscout.planner.map import Inflated, random_map
-from skyscout.planner.path import PlannerParams, Pose2D, arc_segment, distance_to_path, line_segment, sample_path
+from skyscout.planner.path import PlannerParams, Pose2D, arc_segment, line_segment, sample_path
 from skyscout.planner.standard import plan_standard
 
 # the suite runs on a loaded machine, and the uncompiled search is slow: a generous time limit

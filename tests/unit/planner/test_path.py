@@ -6,13 +6,13 @@ import math
 import numpy as np
 import pytest
 
+from skyscout.planner.kernels import distance_to_path
 from skyscout.planner.path import (
     PlannerParams,
     PlanResult,
     Pose2D,
     Waypoint,
     arc_segment,
-    distance_to_path,
     line_segment,
     path_cost,
     sample_path,

@@ -12,8 +12,9 @@ from skyscout.gnc import guidance
 from skyscout.gnc.guidance import GuidanceParams
 from skyscout.planner import geometry as geo
 from skyscout.planner.astar import plan
+from skyscout.planner.kernels import distance_to_path
 from skyscout.planner.map import CircleZone, Inflated, NoFlyMap, PolygonZone
-from skyscout.planner.path import PlannerParams, Pose2D, arc_segment, distance_to_path, line_segment, sample_path
+from skyscout.planner.path import PlannerParams, Pose2D, arc_segment, line_segment, sample_path
 from skyscout.planner.replan import (
     ReplanParams,
     along_segment_m,

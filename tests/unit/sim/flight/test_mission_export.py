@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from skyscout.gnc.frames import ZeroLlh, llh_to_ned
-from skyscout.planner.path import distance_to_path
+from skyscout.planner.kernels import distance_to_path
 from skyscout.sim.cli.main import main
 from skyscout.sim.config.scenario import load_scenario
 from skyscout.sim.core import resources

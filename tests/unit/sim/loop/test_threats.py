@@ -10,8 +10,9 @@ import pytest
 
 from skyscout.gnc.state import AircraftState
 from skyscout.planner.astar import plan
+from skyscout.planner.kernels import distance_to_path
 from skyscout.planner.map import CircleZone, NoFlyMap, PolygonZone
-from skyscout.planner.path import PlannerParams, Pose2D, distance_to_path
+from skyscout.planner.path import PlannerParams, Pose2D
 from skyscout.planner.replan import ReplanParams, along_segment_m
 from skyscout.sim.config.scenario import SCENARIO_DIR, load_scenario, scenario_from_dict
 from skyscout.sim.config.yamlio import InputError

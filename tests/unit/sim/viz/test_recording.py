@@ -16,8 +16,8 @@ pytest.importorskip("rerun")
 from rerun.chunk import RrdReader  # noqa: E402
 
 from skyscout.gnc.frames import ned_from_frd  # noqa: E402
+from skyscout.planner.kernels import distance_to_path  # noqa: E402
 from skyscout.planner.map import CircleZone, NoFlyMap, PolygonZone  # noqa: E402
-from skyscout.planner.path import distance_to_path  # noqa: E402
 from skyscout.sim.config.scenario import SCENARIO_DIR, load_scenario  # noqa: E402
 from skyscout.sim.core.trajectory import Event, Trajectory  # noqa: E402
 from skyscout.sim.viz import recording as viz  # noqa: E402

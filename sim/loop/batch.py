@@ -686,6 +686,8 @@ class _Batch:
         """_plain_steps from step k to k_stop over act: (the step it stopped at, where). Where it
         stops at once for the FCC (an aircraft the laws do not fly: mission 0, the PD loiter), the
         next _PLAIN_BACKOFF steps go to step() without trying (the flights are the same either way)."""
+        if int(self.n_rows[act].max(initial=0)) + (k_stop - k) + 1 > _CHUNK_ROWS:  # the kernel checks no bounds
+            raise RuntimeError(f"sim.loop.batch: steps {k}..{k_stop} would overrun the rows kept between zone checks")
         if self.pool_stale:
             self._pack_pool()
         sensed = act[~self.ideal[act]] if self.any_sensed else act[:0]

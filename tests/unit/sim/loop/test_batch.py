@@ -164,6 +164,14 @@ def test_the_compiled_runs_of_steps_fly_most_steps_and_change_no_bit(monkeypatch
         _assert_same_flight(a, b, f"run {k}")
 
 
+def test_a_compiled_run_past_a_zone_check_is_refused_not_flown(monkeypatch):
+    """The compiled run checks no array bounds: a stop past the next zone check (a defect in
+    plain_stop) raises before the kernel runs, instead of writing past the rows it keeps."""
+    monkeypatch.setattr(batch._Batch, "plain_stop", lambda self, k, act: k + batch._ZONE_CHECK_STEPS + 1)
+    with pytest.raises(RuntimeError, match="would overrun"):
+        fly_scenarios(_dispersed(2, seed=4, duration_s=10.0), min_batch=1)
+
+
 def test_popup_threats_are_flown_alone():
     """GIVEN a surrogate flight with pop-up threats (its monitor replans in flight) THEN a batch
     refuses it with the reason, and fly_scenarios flies it alone, as fly_scenario does."""

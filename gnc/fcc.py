@@ -4,7 +4,7 @@ Mission logic, guidance (eqs 2.1-2.4, 4.2.2) and autopilot (eqs 2.5-2.12) at 50 
 outputs in the local NED frame, SI, radians. All memory is explicit (FccMemory in, FccMemory out).
 step() does the mission logic in Python and the per-step laws in one call of step_laws, stated
 once in the numba subset over the laws of gnc.guidance and gnc.autopilot: compiled (gnc.jit) for
-every step with finite inputs (its hypot is CPython's, stated in the subset: guidance.hypot),
+every step with finite inputs (its hypot is CPython 3.12's algorithm in the subset: guidance.hypot),
 and the same source uncompiled for the rest and for every step without numba.
 tests/unit/gnc/test_fcc_laws.py holds both bit for bit.
 """
@@ -309,15 +309,14 @@ def step_laws(mode, pn, pe, pd, vn, ve, vd, phi, theta, psi, p, q, r, airspeed, 
     else:
         if mode == MODE_LOITER:
             st, a, tn, te, xte = loiter_law(pn, pe, vn, ve, path[0], l1, k, compiled)
+            if st != OK:  # the PD loiter, compiled
+                return (FALLBACK, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan,
+                        nan, nan, nan, nan, nan, seg_index, False)
             radius = path[0].radius_m
         else:
-            st = OK
             a, tn, te, xte, seg_index, done = follow_path_law(pn, pe, vn, ve, path, seg_index, l1, k,
                                                               LOOKAHEAD_SEGMENTS)
             radius = path[seg_index].radius_m  # NaN on lines: no feedforward, no adaptation
-        if st != OK:
-            return (FALLBACK, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan, nan,
-                    nan, nan, nan, nan, seg_index, False)
         turn_eff, ff = turn_efficiency_update(xte, radius, vg, l1, turn_eff, k, dt_s)
         accel = a + ff
         roll_cmd = bank_from_accel(accel, k)

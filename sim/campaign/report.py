@@ -470,20 +470,22 @@ def _metric_figure(plt, spec: CampaignSpec, name: str, x: np.ndarray):
 def _trajectory_figure(plt, spec: CampaignSpec, records: list[dict], tracks: dict[int, dict], world,
                        base: BaseDrawing | None):
     """Every run's ground track over the map, its zones and their margins, and the base plan."""
+    from matplotlib.collections import LineCollection  # heavy (matplotlib 0.55 s): imported only where it is used
+
     passed = {r["index"]: r["passed"] for r in records}
     fig, ax = plt.subplots(figsize=(8, 8))
     _draw_world(ax, world, base.margin_m if base is not None else 0.0)
-    n_fail = sum(1 for i in tracks if not passed.get(i, False))
-    first = {True: True, False: True}
+    # one collection per verdict, its runs in index order: a Line2D per run cost ~0.5 ms each to build and draw
+    groups: dict[bool, list[np.ndarray]] = {True: [], False: []}
     for i, tr in sorted(tracks.items()):
-        ok = passed.get(i, False)
-        label = "_nolegend_"
-        if first[ok]:
-            label = f"passed run ({len(tracks) - n_fail})" if ok else f"failed run ({n_fail})"
-            first[ok] = False
-        ln, = ax.plot(tr["pos_e_m"], tr["pos_n_m"], color="#27ae60" if ok else "#c0392b", lw=0.6,
-                      alpha=0.35 if ok else 0.8, zorder=2 if ok else 3, label=label)
-        ln.set_gid(f"run {i}")
+        groups[passed.get(i, False)].append(np.column_stack([tr["pos_e_m"], tr["pos_n_m"]]))
+    for ok, segments in groups.items():
+        if segments:
+            label = f"passed run ({len(segments)})" if ok else f"failed run ({len(segments)})"
+            ax.add_collection(LineCollection(segments, colors="#27ae60" if ok else "#c0392b", linewidths=0.6,
+                                             alpha=0.35 if ok else 0.8, zorder=2 if ok else 3, label=label,
+                                             gid="passed runs" if ok else "failed runs"), autolim=False)
+    n_fail = len(groups[False])
     if base is not None:
         if base.plan_ne_m is not None and len(base.plan_ne_m):
             ln, = ax.plot(base.plan_ne_m[:, 1], base.plan_ne_m[:, 0], color="#1f4e9c", lw=2.0, zorder=4,

@@ -167,7 +167,10 @@ def track_parquet(track: dict[str, np.ndarray]) -> bytes:
     import pyarrow.parquet as pq  # heavy (pyarrow 0.14 s): imported only where it is used
 
     sink = pa.BufferOutputStream()
-    pq.write_table(pa.table({k: pa.array(np.asarray(v, dtype=float)) for k, v in track.items()}), sink)
+    # no dictionary pages (floats seldom repeat: they only grow the file) and no column statistics (a file
+    # is read whole): half the time and 17 % less space of the defaults, Snappy-compressed as they are
+    pq.write_table(pa.table({k: pa.array(np.asarray(v, dtype=float)) for k, v in track.items()}), sink,
+                   use_dictionary=False, write_statistics=False)
     return sink.getvalue().to_pybytes()
 
 
@@ -217,7 +220,7 @@ def read_track(out_dir: Path, index: int, columns: tuple[str, ...] | None = None
     try:
         import pyarrow.parquet as pq  # heavy (pyarrow 0.14 s): imported only where it is used
 
-        with pq.ParquetFile(track_path(out_dir, index)) as f:
+        with pq.ParquetFile(track_path(out_dir, index), pre_buffer=False) as f:  # one small file: no read-ahead
             names = f.schema_arrow.names if columns is None else [c for c in columns if c in f.schema_arrow.names]
             table = f.read(columns=names, use_threads=False)
         return {name: np.array(table.column(name).to_numpy()) for name in table.column_names}

@@ -323,11 +323,16 @@ def test_plots_are_written(tmp_path, monkeypatch):
         assert limits == ({"per-run max 4 m": 4.0} if name == "xte_max_m" else {})
 
     ax = figs["trajectories.png"].axes[0]
-    assert len(ax.lines) == len(tracks)
-    for ln, (i, tr) in zip(ax.lines, sorted(tracks.items())):
-        np.testing.assert_array_equal(ln.get_xdata(), tr["pos_e_m"])
-        np.testing.assert_array_equal(ln.get_ydata(), tr["pos_n_m"])
-        assert mcolors.to_hex(ln.get_color()) == ("#27ae60" if recs[i]["passed"] else "#c0392b")
+    assert not ax.lines  # no base drawing, no margin: the runs are the collections, one per verdict
+    runs = {c.get_gid(): c for c in ax.collections}
+    assert set(runs) == {"passed runs", "failed runs"}
+    for gid, ok, colour in (("passed runs", True, "#27ae60"), ("failed runs", False, "#c0392b")):
+        mine = [tr for i, tr in sorted(tracks.items()) if recs[i]["passed"] == ok]
+        segments = runs[gid].get_segments()
+        assert len(segments) == len(mine)
+        for seg, tr in zip(segments, mine):  # east right, north up, in run order
+            np.testing.assert_array_equal(seg, np.column_stack([tr["pos_e_m"], tr["pos_n_m"]]))
+        assert [mcolors.to_hex(c) for c in runs[gid].get_colors()] == [colour]
     circles = [q for q in ax.patches if isinstance(q, Circle)]
     polys = [q for q in ax.patches if isinstance(q, Polygon)]
     assert len(circles) + len(polys) == len(world.zones) and len(circles) == 1
@@ -388,8 +393,13 @@ def test_trajectory_overlay_draws_the_plan_start_goal_zone_margins_and_a_legend(
     by_gid = {ln.get_gid(): ln for ln in ax.lines if ln.get_gid()}
     np.testing.assert_array_equal(by_gid["plan"].get_xdata(), base.plan_ne_m[:, 1])
     np.testing.assert_array_equal(by_gid["plan"].get_ydata(), base.plan_ne_m[:, 0])
-    for i, tr in tracks.items():
-        np.testing.assert_array_equal(by_gid[f"run {i}"].get_xdata(), tr["pos_e_m"])
+    runs = {c.get_gid(): c.get_segments() for c in ax.collections if c.get_gid()}
+    passed = [tr for i, tr in sorted(tracks.items()) if recs[i]["passed"]]
+    failed = [tr for i, tr in sorted(tracks.items()) if not recs[i]["passed"]]
+    for gid, mine in (("passed runs", passed), ("failed runs", failed)):
+        assert len(runs[gid]) == len(mine)
+        for seg, tr in zip(runs[gid], mine):
+            np.testing.assert_array_equal(seg[:, 0], tr["pos_e_m"])
     ring = by_gid["margin 0"]
     r = np.hypot(ring.get_xdata() - 700.0, ring.get_ydata() - 300.0)
     np.testing.assert_allclose(r, 80.0 + 15.0, rtol=1e-12)

@@ -419,7 +419,8 @@ def _limits_for(spec: CampaignSpec, name: str) -> list[tuple[str, float]]:
     return out
 
 
-def _save(fig, path: Path) -> Path:
+def _png(fig) -> bytes:
+    """The figure as PNG bytes; the figure closed and its memory given back."""
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
     import matplotlib.pyplot as plt  # heavy (matplotlib 0.55 s): imported only where it is used
@@ -427,7 +428,11 @@ def _save(fig, path: Path) -> Path:
     plt.close(fig)
     del fig
     _release_memory()  # 10,000 trajectories' lines (~0.5 GB) go before the next figure and the recording
-    return write_bytes_atomic(path, buf.getvalue())
+    return buf.getvalue()
+
+
+def _save(fig, path: Path) -> Path:
+    return write_bytes_atomic(path, _png(fig))
 
 
 def _release_memory() -> None:
@@ -573,15 +578,19 @@ def _pass_rate_figure(plt, spec: CampaignSpec, records: list[dict], rate: dict):
     return fig
 
 
-def _wind_figure(plt, spec: CampaignSpec, records: list[dict]):
-    """Max and RMS cross-track error against the mean-wind direction, coloured by wind speed."""
+def _wind_points(records: list[dict]) -> list[tuple] | None:
+    """(wind from [deg], xte_max_m, xte_rms_m, wind speed [m/s], passed) of every run with a dispersed
+    mean-wind direction and a finite xte_max_m; None when there is none (no wind figure)."""
     dirs = [(r.get("overrides", {}).get("wind", {}).get("from_deg"), r) for r in records]
     dirs = [(d, r) for d, r in dirs if isinstance(d, (int, float))]
     pts = [(d, r["metrics"].get("xte_max_m"), r["metrics"].get("xte_rms_m"),
             r.get("overrides", {}).get("wind", {}).get("speed_mps", 0.0), r["passed"]) for d, r in dirs]
     pts = [p for p in pts if isinstance(p[1], (int, float)) and math.isfinite(p[1])]
-    if not pts:
-        return None
+    return pts or None
+
+
+def _wind_figure(plt, spec: CampaignSpec, pts: list[tuple]):
+    """Max and RMS cross-track error against the mean-wind direction (_wind_points), coloured by wind speed."""
     d, xmax, xrms, spd, ok = (np.asarray(c) for c in zip(*pts))
     fig, ax = plt.subplots(figsize=(8, 4.5))
     sc = ax.scatter(d, xmax, c=spd, cmap="viridis", marker="o", s=18, label="max cross-track error")
@@ -601,33 +610,131 @@ def _wind_figure(plt, spec: CampaignSpec, records: list[dict]):
     return fig
 
 
+# the figures a PlotHelper may draw: each is ~0.25 s of one core, and their inputs are small (the trajectory
+# figure, which needs every track, is drawn by the campaign process)
+_FIGURES = {"metric": _metric_figure, "trajectories": _trajectory_figure, "pass_rate": _pass_rate_figure,
+            "wind": _wind_figure}
+_HELPER_FIGURES = ("metric", "wind")
+
+
+def draw_png(kind: str, args: tuple) -> bytes:
+    """Figure `kind` of _FIGURES drawn on args (after its plt) as PNG bytes: the same bytes in any
+    process with this matplotlib."""
+    import matplotlib  # heavy (matplotlib 0.55 s): imported only where it is used
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt  # heavy (matplotlib 0.55 s): imported only where it is used
+
+    return _png(_FIGURES[kind](plt, *args))
+
+
 def write_plots(out_dir: Path, spec: CampaignSpec, records: list[dict], tracks: dict[int, dict], world,
-                base: BaseDrawing | None = None, rate: dict | None = None) -> list[Path]:
+                base: BaseDrawing | None = None, rate: dict | None = None,
+                helper: PlotHelper | None = None) -> list[Path]:
     """PNG plots into out_dir/plots. tracks: run index -> {t_s, pos_n_m, pos_e_m, alt_m, xte_m};
     base: the base scenario's plan, start, goal and margin (None draws the runs alone); rate:
-    summary.json's pass_rate (None: computed from the records)."""
+    summary.json's pass_rate (None: computed from the records); helper: a PlotHelper that draws
+    the histograms and the wind figure meanwhile (None: all drawn here; the same files)."""
     import matplotlib  # heavy (matplotlib 0.55 s): imported only where it is used
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt  # heavy (matplotlib 0.55 s): imported only where it is used
 
     plots = out_dir / "plots"
-    written = []
-    for name in PLOT_METRICS:
-        x = metric_values(records, name)
-        if len(x):
-            written.append(_save(_metric_figure(plt, spec, name, x), plots / f"{name}.png"))
-    if tracks:
-        written.append(_save(_trajectory_figure(plt, spec, records, tracks, world, base), plots / "trajectories.png"))
     if rate is None:
         cc = spec.criteria.campaign
         rate = pass_rate_summary(sum(1 for r in records if r["passed"]), len(records), cc.pass_rate_min,
                                  cc.confidence, cc.method)
-    written.append(_save(_pass_rate_figure(plt, spec, records, rate), plots / "pass_rate.png"))
-    fig = _wind_figure(plt, spec, records)
-    if fig is not None:
-        written.append(_save(fig, plots / "xte_vs_wind_direction.png"))
-    return written
+    jobs: list[tuple[str, str, tuple]] = []  # (file name, _FIGURES kind, its arguments), in the files' order
+    for name in PLOT_METRICS:
+        x = metric_values(records, name)
+        if len(x):
+            jobs.append((f"{name}.png", "metric", (spec, name, x)))
+    if tracks:
+        jobs.append(("trajectories.png", "trajectories", (spec, records, tracks, world, base)))
+    jobs.append(("pass_rate.png", "pass_rate", (spec, records, rate)))
+    pts = _wind_points(records)
+    if pts is not None:
+        jobs.append(("xte_vs_wind_direction.png", "wind", (spec, pts)))
+    away = {file: helper.submit(kind, args) for file, kind, args in jobs
+            if helper is not None and kind in _HELPER_FIGURES}
+    away = {file: future for file, future in away.items() if future is not None}
+    written = {}
+    for file, kind, args in jobs:
+        if file not in away:
+            written[file] = _save(_FIGURES[kind](plt, *args), plots / file)
+    # then the helper's last figures it has not begun are drawn here, while it draws its first ones
+    for file, kind, args in reversed(jobs):
+        if file in away and not away[file].cancel():
+            break
+        if file in away:
+            del away[file]
+            written[file] = _save(_FIGURES[kind](plt, *args), plots / file)
+    for file, kind, args in jobs:
+        if file in away:
+            png = helper.result(away[file])
+            written[file] = (write_bytes_atomic(plots / file, png) if png is not None  # else the helper failed:
+                             else _save(_FIGURES[kind](plt, *args), plots / file))  # drawn here, the same bytes
+    return [written[file] for file, _, _ in jobs]
+
+
+def _helper_start() -> None:
+    """A PlotHelper process's start: its imports and matplotlib's font cache, before any figure."""
+    import matplotlib  # heavy (matplotlib 0.55 s): imported only where it is used
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt  # heavy (matplotlib 0.55 s): imported only where it is used
+
+    fig, ax = plt.subplots()
+    ax.plot([0.0, 1.0], label="start")
+    ax.set_title("start")
+    ax.legend()
+    _png(fig)
+
+
+class PlotHelper:
+    """A process of its own that draws some of the report's figures (_HELPER_FIGURES) while the
+    campaign process draws the others: a figure is ~0.25 s of matplotlib on one core, and the
+    campaign's cores are free once its runs are flown. Started with the campaign
+    (ReportPreparation), it imports matplotlib while the runs fly. A figure it does not deliver
+    (it died, did not start, raised, took longer than RESULT_TIMEOUT_S) is drawn by the caller
+    instead (result() gives None): the same PNG bytes, as draw_png is the same in any process."""
+
+    RESULT_TIMEOUT_S = 120.0  # [s] a figure's wait before the caller draws it itself
+
+    def __init__(self):
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor
+
+        # forkserver (the campaign's workers' own, with their imports) where there is one: not a fork of this
+        # process, which has threads (the run writer, this preparation)
+        method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
+        self._pool = ProcessPoolExecutor(1, mp_context=mp.get_context(method))
+        self._started = self._pool.submit(_helper_start)
+
+    def submit(self, kind: str, args: tuple):
+        """A future of draw_png(kind, args), or None when the helper cannot take it."""
+        try:
+            return self._pool.submit(draw_png, kind, args)
+        except Exception:  # noqa: BLE001 - a broken or shut pool: the caller draws it
+            return None
+
+    def result(self, future) -> bytes | None:
+        """The PNG of a submitted figure, or None when the helper did not deliver it."""
+        try:
+            return future.result(timeout=self.RESULT_TIMEOUT_S)
+        except Exception:  # noqa: BLE001 - died, raised, timed out: the caller draws it
+            return None
+
+    def close(self) -> None:
+        """End the process (a figure still being drawn is abandoned)."""
+        procs = list((getattr(self._pool, "_processes", None) or {}).values())
+        self._pool.shutdown(wait=False, cancel_futures=True)
+        for proc in procs:
+            proc.join(timeout=5.0)
+            if proc.is_alive():
+                proc.kill()
+                proc.join(timeout=5.0)
 
 
 # ----- everything ---------------------------------------------------------------------------------
@@ -662,17 +769,25 @@ def report_base(spec: CampaignSpec, base_raw: dict, base_source: str) -> ReportB
 
 class ReportPreparation:
     """report_base computed in a thread of its own, started while the runs fly (the campaign process
-    waits on its workers then, and a core is free while they start up); result() waits for it and
-    raises what it raised. Nothing in it depends on the runs, so the report is the same either way."""
+    waits on its workers then, and a core is free while they start up), and a PlotHelper started
+    (helper: None when it could not be); result() waits for it and raises what it raised. Nothing
+    in it depends on the runs, so the report is the same either way. close() ends the helper."""
 
-    def __init__(self, spec: CampaignSpec, base_raw: dict, base_source: str):
+    def __init__(self, spec: CampaignSpec, base_raw: dict, base_source: str, helper: bool = True):
         self._value: ReportBase | None = None
         self._error: BaseException | None = None
-        self._thread = threading.Thread(target=self._work, args=(spec, base_raw, base_source),
+        self.helper: PlotHelper | None = None
+        self._closed = False
+        self._thread = threading.Thread(target=self._work, args=(spec, base_raw, base_source, helper),
                                         name="skyscout-report-base", daemon=True)
         self._thread.start()
 
-    def _work(self, spec: CampaignSpec, base_raw: dict, base_source: str) -> None:
+    def _work(self, spec: CampaignSpec, base_raw: dict, base_source: str, helper: bool) -> None:
+        if helper and not self._closed:
+            try:
+                self.helper = PlotHelper()
+            except Exception:  # noqa: BLE001 - no helper process (none may be started here): the report draws alone
+                self.helper = None
         try:
             self._value = report_base(spec, base_raw, base_source)
         except BaseException as exc:  # noqa: BLE001 - handed to the caller of result()
@@ -687,6 +802,14 @@ class ReportPreparation:
     def wait(self) -> None:
         """Wait for the thread to end, whatever it raised (a campaign that ends without its report)."""
         self._thread.join()
+
+    def close(self) -> None:
+        """Wait for the thread, then end the helper process."""
+        self._closed = True
+        self._thread.join()
+        if self.helper is not None:
+            self.helper.close()
+            self.helper = None
 
 
 @contextmanager
@@ -709,18 +832,20 @@ def write_report(out_dir: Path, spec: CampaignSpec, records: list[dict], base_ra
     prepared: report_base already under way (ReportPreparation), else it is computed here."""
     out_dir = Path(out_dir)
     base = prepared.result() if prepared is not None else report_base(spec, base_raw, base_source)
+    helper = prepared.helper if prepared is not None else None
     with _frozen_heap():
-        return _write_report(out_dir, spec, sorted(records, key=lambda r: r["index"]), base_raw, base)
+        return _write_report(out_dir, spec, sorted(records, key=lambda r: r["index"]), base_raw, base, helper)
 
 
-def _write_report(out_dir: Path, spec: CampaignSpec, records: list[dict], base_raw: dict, rb: ReportBase) -> dict:
+def _write_report(out_dir: Path, spec: CampaignSpec, records: list[dict], base_raw: dict, rb: ReportBase,
+                  helper: PlotHelper | None = None) -> dict:
     write_metrics_table(out_dir, records)
     summary = build_summary(spec, records)
     world = rb.world
     # only the columns drawn, each track read once (10,000 runs of 150 s: ~0.36 GB, not ~3 GB with every column,
     # the plot's and the recording's copies at once)
     tracks = {r["index"]: t for r in records if (t := read_track(out_dir, r["index"], _DRAWN_COLUMNS)) is not None}
-    plots = write_plots(out_dir, spec, records, tracks, world, rb.base, summary["pass_rate"])
+    plots = write_plots(out_dir, spec, records, tracks, world, rb.base, summary["pass_rate"], helper)
     summary["plots"] = [str(p.relative_to(out_dir)) for p in plots]
     summary["recording"] = None
     worst_rank = {w["index"]: k + 1 for k, w in enumerate(summary["worst_runs"])}

@@ -507,26 +507,31 @@ def _run_locked(campaign: Campaign, out_dir: Path, executor, resume: bool, run_f
                                  getattr(executor, "workers", 1))
     again: list[int] = []  # the runs of batches that failed, flown again one by one
     # the report's imports and base drawing, in a thread while the workers start and fly (report.ReportPreparation)
+    # (and its plot helper process, which draws some of the figures beside this process: report.PlotHelper)
     prepared = ReportPreparation(spec, base_raw, base_source) if len(done) + len(tasks) == spec.n_runs else None
     try:
-        with RunWriter(out_dir) as writer:  # the run files are written beside this loop (runs.RunWriter)
-            for unit in executor.run(batch_fn if members else run_fn, units):
-                outcomes = split_outcome(unit, members)
-                if not outcomes:
-                    again.extend(members[unit.index])
-                for outcome in outcomes:
-                    _record_run(spec, tasks[outcome.index], outcome, rhash, writer, done, executed, progress)
-            if again:
-                say.write(f"{len(again)} runs of lockstep batches that failed are flown again one by one\n")
-                for outcome in executor.run(run_fn, ((i, tasks[i]) for i in sorted(again))):
-                    _record_run(spec, tasks[outcome.index], outcome, rhash, writer, done, executed, progress)
+        try:
+            with RunWriter(out_dir) as writer:  # the run files are written beside this loop (runs.RunWriter)
+                for unit in executor.run(batch_fn if members else run_fn, units):
+                    outcomes = split_outcome(unit, members)
+                    if not outcomes:
+                        again.extend(members[unit.index])
+                    for outcome in outcomes:
+                        _record_run(spec, tasks[outcome.index], outcome, rhash, writer, done, executed, progress)
+                if again:
+                    say.write(f"{len(again)} runs of lockstep batches that failed are flown again one by one\n")
+                    for outcome in executor.run(run_fn, ((i, tasks[i]) for i in sorted(again))):
+                        _record_run(spec, tasks[outcome.index], outcome, rhash, writer, done, executed, progress)
+        finally:
+            if prepared is not None:  # its thread ends with this campaign, not in a later one; its error, if any,
+                prepared.wait()  # is raised by write_report (a campaign without its report does not draw it)
+        records = [done[i] for i in range(spec.n_runs) if i in done]
+        summary = {}
+        if len(records) == spec.n_runs:
+            summary = write_report(out_dir, spec, records, base_raw, base_source, prepared)
     finally:
-        if prepared is not None:  # its thread ends with this campaign, not in a later one; its error, if any,
-            prepared.wait()  # is raised by write_report (a campaign without its report does not draw it)
-    records = [done[i] for i in range(spec.n_runs) if i in done]
-    summary = {}
-    if len(records) == spec.n_runs:
-        summary = write_report(out_dir, spec, records, base_raw, base_source, prepared)
+        if prepared is not None:
+            prepared.close()  # the plot helper ends with its campaign, reported or not
     return CampaignResult(out_dir, records, summary, executed)
 
 

@@ -490,9 +490,62 @@ def test_report_preparation_hands_back_what_its_thread_raised():
     from skyscout.sim.campaign.report import ReportPreparation
     from skyscout.sim.config.yamlio import InputError
 
-    prep = ReportPreparation(_spec(), {"no_such_key": 1}, "base.yaml")
+    prep = ReportPreparation(_spec(), {"no_such_key": 1}, "base.yaml", helper=False)
     with pytest.raises(InputError):
         prep.result()
+    prep.close()
+
+
+def _plot_inputs():
+    """Records, tracks and a map for write_plots: every figure drawn, two runs failed."""
+    from skyscout.planner.map import CircleZone, NoFlyMap
+
+    world = NoFlyMap(np.array([[0.0, 0.0], [1000.0, 1000.0]]), (CircleZone(np.array([300.0, 700.0]), 80.0),))
+    recs = [_rec(i, i not in (1, 3), xte_max_m=float(i), xte_rms_m=0.5 * i, min_clearance_m=10.0 + i,
+                 alt_err_rms_m=0.1 * i, bank_saturation_frac=0.01 * i) for i in range(8)]
+    t = np.linspace(0, 10, 50)
+    tracks = {i: {"t_s": t, "pos_n_m": 100 + 10 * t, "pos_e_m": 100 + 20 * i + 3 * t, "alt_m": 100 + 0 * t}
+              for i in range(8)}
+    return _spec(run={"bands": {"xte_max_m": {"max": 4.0}}}), recs, tracks, world
+
+
+def _pngs(folder) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted((folder / "plots").iterdir())}
+
+
+def test_the_plot_helper_draws_the_bytes_this_process_draws_and_ends_with_close(tmp_path):
+    """GIVEN a report's inputs WHEN write_plots draws them alone, with a PlotHelper process (which
+    draws the histograms and the wind figure, the caller taking back the ones it has not begun),
+    and with a helper whose process was killed THEN the three folders hold the same files, byte for
+    byte (a figure is the same PNG in any process, and a dead helper's figures are drawn by the
+    caller); close() leaves no helper process behind."""
+    import os
+    import signal
+
+    from skyscout.sim.campaign.report import PlotHelper
+
+    spec, recs, tracks, world = _plot_inputs()
+    alone = write_plots(tmp_path / "alone", spec, recs, tracks, world)
+    assert len(alone) == 8  # 5 metrics, trajectories, pass rate, wind
+    helper = PlotHelper()
+    try:
+        write_plots(tmp_path / "helped", spec, recs, tracks, world, helper=helper)
+        pids = list(helper._pool._processes)
+        assert len(pids) == 1 and pids[0] != os.getpid()
+    finally:
+        helper.close()
+    assert not any(os.path.exists(f"/proc/{pid}") and open(f"/proc/{pid}/stat").read().split()[2] != "Z"
+                   for pid in pids)
+    dead = PlotHelper()
+    try:
+        dead.result(dead._started)
+        for pid in list(dead._pool._processes):
+            os.kill(pid, signal.SIGKILL)
+        write_plots(tmp_path / "dead", spec, recs, tracks, world, helper=dead)
+    finally:
+        dead.close()
+    assert _pngs(tmp_path / "alone") == _pngs(tmp_path / "helped") == _pngs(tmp_path / "dead")
+    assert len(_pngs(tmp_path / "alone")) == 8
 
 
 def test_the_heap_is_frozen_only_inside_the_report():

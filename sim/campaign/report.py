@@ -19,6 +19,8 @@ import io
 import math
 import shlex
 import threading
+import traceback
+from collections import deque
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -656,25 +658,22 @@ def write_plots(out_dir: Path, spec: CampaignSpec, records: list[dict], tracks: 
     pts = _wind_points(records)
     if pts is not None:
         jobs.append(("xte_vs_wind_direction.png", "wind", (spec, pts)))
-    away = {file: helper.submit(kind, args) for file, kind, args in jobs
-            if helper is not None and kind in _HELPER_FIGURES}
-    away = {file: future for file, future in away.items() if future is not None}
+    away = [job for job in jobs if helper is not None and job[1] in _HELPER_FIGURES]
+    if away:
+        helper.start(away)
     written = {}
     for file, kind, args in jobs:
-        if file not in away:
+        if file not in {job[0] for job in away}:
             written[file] = _save(_FIGURES[kind](plt, *args), plots / file)
     # then the helper's last figures it has not begun are drawn here, while it draws its first ones
-    for file, kind, args in reversed(jobs):
-        if file in away and not away[file].cancel():
-            break
-        if file in away:
-            del away[file]
-            written[file] = _save(_FIGURES[kind](plt, *args), plots / file)
-    for file, kind, args in jobs:
-        if file in away:
-            png = helper.result(away[file])
-            written[file] = (write_bytes_atomic(plots / file, png) if png is not None  # else the helper failed:
-                             else _save(_FIGURES[kind](plt, *args), plots / file))  # drawn here, the same bytes
+    while away and (job := helper.take_back()) is not None:
+        written[job[0]] = _save(_FIGURES[job[1]](plt, *job[2]), plots / job[0])
+    delivered = helper.results() if away else {}
+    for file, kind, args in away:
+        if file in written:
+            continue
+        written[file] = (write_bytes_atomic(plots / file, delivered[file]) if file in delivered  # else it failed:
+                         else _save(_FIGURES[kind](plt, *args), plots / file))  # drawn here, the same bytes
     return [written[file] for file, _, _ in jobs]
 
 
@@ -696,45 +695,116 @@ class PlotHelper:
     """A process of its own that draws some of the report's figures (_HELPER_FIGURES) while the
     campaign process draws the others: a figure is ~0.25 s of matplotlib on one core, and the
     campaign's cores are free once its runs are flown. Started with the campaign
-    (ReportPreparation), it imports matplotlib while the runs fly. A figure it does not deliver
-    (it died, did not start, raised, took longer than RESULT_TIMEOUT_S) is drawn by the caller
-    instead (result() gives None): the same PNG bytes, as draw_png is the same in any process."""
+    (ReportPreparation), it imports matplotlib while the runs fly.
 
-    RESULT_TIMEOUT_S = 120.0  # [s] a figure's wait before the caller draws it itself
+    start(jobs) hands the jobs over one at a time from a thread, in order; take_back() gives the
+    caller the last one not yet handed over; results() waits for the rest. A figure the helper does
+    not deliver (it died, raised, took longer than RESULT_TIMEOUT_S) is missing from results(): the
+    caller draws it, the same PNG bytes (draw_png is the same in any process). The process ends
+    when its campaign process does (its end of the pipe closes): a killed campaign leaves none."""
+
+    RESULT_TIMEOUT_S = 120.0  # [s] a figure's wait before the helper is given up
 
     def __init__(self):
         import multiprocessing as mp
-        from concurrent.futures import ProcessPoolExecutor
 
-        # forkserver (the campaign's workers' own, with their imports) where there is one: not a fork of this
-        # process, which has threads (the run writer, this preparation)
-        method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
-        self._pool = ProcessPoolExecutor(1, mp_context=mp.get_context(method))
-        self._started = self._pool.submit(_helper_start)
+        # the forkserver (the campaign's workers' own, with their imports) where there is one: not a fork of
+        # this process, which has threads (the run writer, the report's preparation)
+        ctx = mp.get_context("forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn")
+        self._conn, theirs = ctx.Pipe(duplex=True)
+        self.process = ctx.Process(target=_helper_main, args=(theirs,), name="skyscout-plot-helper", daemon=True)
+        self.process.start()
+        theirs.close()  # the helper holds the only other end: EOF there means this process is gone
+        self._lock = threading.Lock()
+        self._end_lock = threading.Lock()
+        self._ended = False
+        self._pending: deque[tuple[str, str, tuple]] = deque()
+        self._done: dict[str, bytes] = {}
+        self._feeder: threading.Thread | None = None
 
-    def submit(self, kind: str, args: tuple):
-        """A future of draw_png(kind, args), or None when the helper cannot take it."""
-        try:
-            return self._pool.submit(draw_png, kind, args)
-        except Exception:  # noqa: BLE001 - a broken or shut pool: the caller draws it
-            return None
+    def start(self, jobs: list[tuple[str, str, tuple]]) -> None:
+        """Hand jobs [(key, draw_png kind, its args)] to the helper, in this order."""
+        self._pending.extend(jobs)
+        self._feeder = threading.Thread(target=self._feed, name="skyscout-plot-feeder", daemon=True)
+        self._feeder.start()
 
-    def result(self, future) -> bytes | None:
-        """The PNG of a submitted figure, or None when the helper did not deliver it."""
-        try:
-            return future.result(timeout=self.RESULT_TIMEOUT_S)
-        except Exception:  # noqa: BLE001 - died, raised, timed out: the caller draws it
-            return None
+    def take_back(self) -> tuple[str, str, tuple] | None:
+        """The last job not yet handed to the helper, now the caller's; None when there is none."""
+        with self._lock:
+            return self._pending.pop() if self._pending else None
+
+    def results(self) -> dict[str, bytes]:
+        """The PNG of each job the helper delivered, by key, once it has none left to draw."""
+        if self._feeder is not None:
+            self._feeder.join()
+        return dict(self._done)
+
+    def _feed(self) -> None:
+        while True:
+            with self._lock:
+                if not self._pending:
+                    return
+                key, kind, args = self._pending.popleft()
+            try:
+                self._conn.send((kind, args))
+                if not self._conn.poll(self.RESULT_TIMEOUT_S):
+                    raise TimeoutError(f"no figure in {self.RESULT_TIMEOUT_S:g} s")
+                status, value = self._conn.recv()
+            except Exception:  # noqa: BLE001 - died, hung: the caller draws what is left
+                self._end(kill=True)
+                return
+            if status == "ok":
+                self._done[key] = value  # else it raised: the caller draws it (and raises what it raises)
 
     def close(self) -> None:
-        """End the process (a figure still being drawn is abandoned)."""
-        procs = list((getattr(self._pool, "_processes", None) or {}).values())
-        self._pool.shutdown(wait=False, cancel_futures=True)
-        for proc in procs:
-            proc.join(timeout=5.0)
-            if proc.is_alive():
-                proc.kill()
-                proc.join(timeout=5.0)
+        """End the helper: no job is handed over any more, the one it draws gets 5 s, then it is killed."""
+        with self._lock:
+            self._pending.clear()
+        if self._feeder is not None:
+            self._feeder.join(timeout=5.0)
+        self._end(kill=self._feeder is not None and self._feeder.is_alive())
+        if self._feeder is not None:
+            self._feeder.join()
+
+    def _end(self, kill: bool) -> None:
+        with self._end_lock:  # the feeder (a failure) or close(), once
+            if self._ended:
+                return
+            self._ended = True
+            if not kill:
+                try:
+                    self._conn.send(None)
+                except Exception:  # noqa: BLE001 - already gone
+                    pass
+                self.process.join(timeout=5.0)
+            if self.process.is_alive():
+                self.process.kill()
+                self.process.join(timeout=5.0)
+            self._conn.close()
+
+
+def _helper_main(conn) -> None:
+    """The PlotHelper process: draw each (kind, args) it is sent and answer ("ok", PNG bytes) or
+    ("error", traceback), until it is sent None or its campaign process goes away."""
+    try:
+        _helper_start()
+    except Exception:  # noqa: BLE001 - each figure then fails on its own, and its caller draws it
+        pass
+    while True:
+        try:
+            msg = conn.recv()
+        except (EOFError, OSError):  # the campaign process is gone
+            return
+        if msg is None:
+            return
+        try:
+            answer = ("ok", draw_png(*msg))
+        except Exception:  # noqa: BLE001 - the caller draws this figure itself
+            answer = ("error", traceback.format_exc())
+        try:
+            conn.send(answer)
+        except (EOFError, OSError):
+            return
 
 
 # ----- everything ---------------------------------------------------------------------------------
@@ -783,15 +853,16 @@ class ReportPreparation:
         self._thread.start()
 
     def _work(self, spec: CampaignSpec, base_raw: dict, base_source: str, helper: bool) -> None:
+        try:
+            self._value = report_base(spec, base_raw, base_source)
+        except BaseException as exc:  # noqa: BLE001 - handed to the caller of result()
+            self._error = exc
+        # after the imports: the helper's start waits for the forkserver, which the workers' start brings up
         if helper and not self._closed:
             try:
                 self.helper = PlotHelper()
             except Exception:  # noqa: BLE001 - no helper process (none may be started here): the report draws alone
                 self.helper = None
-        try:
-            self._value = report_base(spec, base_raw, base_source)
-        except BaseException as exc:  # noqa: BLE001 - handed to the caller of result()
-            self._error = exc
 
     def result(self) -> ReportBase:
         self.wait()

@@ -530,17 +530,13 @@ def test_the_plot_helper_draws_the_bytes_this_process_draws_and_ends_with_close(
     helper = PlotHelper()
     try:
         write_plots(tmp_path / "helped", spec, recs, tracks, world, helper=helper)
-        pids = list(helper._pool._processes)
-        assert len(pids) == 1 and pids[0] != os.getpid()
+        assert helper.process.pid != os.getpid() and helper.process.is_alive()
     finally:
         helper.close()
-    assert not any(os.path.exists(f"/proc/{pid}") and open(f"/proc/{pid}/stat").read().split()[2] != "Z"
-                   for pid in pids)
+    assert not helper.process.is_alive()
     dead = PlotHelper()
     try:
-        dead.result(dead._started)
-        for pid in list(dead._pool._processes):
-            os.kill(pid, signal.SIGKILL)
+        os.kill(dead.process.pid, signal.SIGKILL)
         write_plots(tmp_path / "dead", spec, recs, tracks, world, helper=dead)
     finally:
         dead.close()

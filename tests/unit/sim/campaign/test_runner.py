@@ -326,6 +326,47 @@ def test_kill_then_resume_neither_repeats_nor_skips(tmp_path):
         assert (a["index"], a["seed"], a["overrides"], ma) == (b["index"], b["seed"], b["overrides"], mb)
 
 
+def _processes_with(mark: str) -> list[int]:
+    """The live (not zombie) processes whose environment holds mark (Linux /proc)."""
+    found = []
+    for d in Path("/proc").iterdir():  # noqa: PTH - a process may end while it is read
+        try:
+            if d.name.isdigit() and mark.encode() in (d / "environ").read_bytes() \
+                    and (d / "stat").read_text().rsplit(")", 1)[1].split()[0] != "Z":
+                found.append(int(d.name))
+        except OSError:
+            continue
+    return found
+
+
+@pytest.mark.skipif(not Path("/proc/self/environ").exists(), reason="finds the processes through /proc")
+def test_a_killed_campaign_process_leaves_no_process_behind(tmp_path):
+    """GIVEN `skyscout campaign` flying, with its forkserver, warm workers and the report's plot
+    helper, WHEN only the campaign process is killed (SIGKILL, as `kill -9 PID` does) THEN within
+    10 s none of the processes it started is left (each notices its end of a pipe close)."""
+    c = load_campaign(write_campaign(tmp_path, n_runs=60, duration_s=150.0))
+    mark = f"SKYSCOUT_TEST_MARK={os.getpid()}-{time.monotonic_ns()}"
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "skyscout.sim.cli.main", "campaign", c.source, "--out", str(out),
+                             "--workers", "2", "--batch", "1"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            env={**os.environ, mark.split("=")[0]: mark.split("=")[1]}, start_new_session=True)
+    try:
+        # the campaign, multiprocessing's resource tracker, the forkserver, two workers, the plot helper
+        deadline = time.monotonic() + 60.0
+        while time.monotonic() < deadline and len(started := _processes_with(mark)) < 6:
+            time.sleep(0.05)
+        assert len(started) == 6 and proc.poll() is None, started  # else the campaign ended before the kill
+        proc.kill()
+        proc.wait(timeout=30)
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline and _processes_with(mark):
+            time.sleep(0.05)
+        assert _processes_with(mark) == []
+    finally:
+        for pid in _processes_with(mark):
+            os.kill(pid, signal.SIGKILL)
+
+
 def test_dask_and_local_give_the_same_results(flown, tmp_path):
     distributed = pytest.importorskip("distributed")
     c, local = flown

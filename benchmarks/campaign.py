@@ -1,6 +1,6 @@
 """Campaign throughput against the physics (issue 15): prints one table, every ratio from one run.
 
-  python benchmarks/campaign.py [--jsbsim-runs 60] [--linear-runs 300] [--single-runs 100]
+  python benchmarks/campaign.py [--jsbsim-runs 60] [--linear-runs 300] [--linear-large-runs 2000] [--single-runs 100]
                                 [--jsbsim-single-runs 60] [--batch N] [--scale 0] [--scale-flight-s 150]
 
 Map I, 150 s mission-4 flights, mean wind dispersed (0..6.5 m/s, any direction), light
@@ -9,6 +9,9 @@ not given). Targets: JSBSim campaign wall <= 2 x the bare-JSBSim ideal
 (runs x 150 s / (workers x bare JSBSim's real-time factor)); the surrogate campaign >= 20 x the JSBSim campaign's
 runs/s and >= 5 x the bare-JSBSim ideal's; per-run fixed cost (a run's wall in its worker less its
 flight loop) <= 10 % of a JSBSim run; the first flight of a process >= 0.9 x the steady speed.
+--linear-large-runs N (default 2000, the size of the surrogate campaign the issue measured) also
+flies a larger surrogate campaign in this process, so the 20x ratio is given at both sizes. The first
+flight's speed is the median of three fresh interpreters.
 --single-runs N and --jsbsim-single-runs N also fly N runs of each plant one by one (--batch 1),
 for comparison. --scale N
 also flies an N-run surrogate campaign of --scale-flight-s flights (10,000 runs of 150 s: the
@@ -144,15 +147,20 @@ print(json.dumps([fly_scenario(sc, seed=k).metrics["realtime_factor"] for k in r
 """
 
 
-def _first_flight(plant: str) -> tuple[float, float]:
-    """(first flight's real-time factor, median of flights 2-5) in a fresh interpreter: `skyscout fly`'s case."""
+def _first_flight(plant: str, n: int = 3) -> tuple[float, float]:
+    """(first flight's real-time factor, median of flights 2-5) in a fresh interpreter: `skyscout fly`'s case;
+    of n fresh interpreters, the one with the median ratio (one interpreter's first flight on this shared machine
+    ranged 0.70-1.0 x its steady speed with the same code)."""
     import json
 
-    out = subprocess.run(
-        [sys.executable, "-c", FIRST_FLIGHT, str(BASE), plant], capture_output=True, text=True, check=True
-    )
-    rtf = json.loads(out.stdout.strip().splitlines()[-1])
-    return rtf[0], float(np.median(rtf[1:]))
+    pairs = []
+    for _ in range(n):
+        out = subprocess.run(
+            [sys.executable, "-c", FIRST_FLIGHT, str(BASE), plant], capture_output=True, text=True, check=True
+        )
+        rtf = json.loads(out.stdout.strip().splitlines()[-1])
+        pairs.append((rtf[0], float(np.median(rtf[1:]))))
+    return sorted(pairs, key=lambda p: p[0] / p[1])[n // 2]
 
 
 class _TreeRss:
@@ -202,6 +210,8 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--jsbsim-runs", type=int, default=60)
     ap.add_argument("--linear-runs", type=int, default=300)
+    ap.add_argument("--linear-large-runs", type=int, default=2000,
+                    help="a larger surrogate campaign also flown (the issue measured one of 2000 runs; 0: none)")
     ap.add_argument("--single-runs", type=int, default=100, help="surrogate runs also flown one by one (--batch 1)")
     ap.add_argument("--jsbsim-single-runs", type=int, default=60, help="JSBSim runs also flown one by one (--batch 1)")
     ap.add_argument("--batch", type=int, default=None, help="runs per lockstep batch (default: the campaign's)")
@@ -217,6 +227,7 @@ def main() -> int:
         jsb = _run(tmp, "jsbsim", args.jsbsim_runs, batch=args.batch)
         jsb_one = _run(tmp, "jsbsim", args.jsbsim_single_runs, batch=1) if args.jsbsim_single_runs else None
         lin = _run(tmp, "linear", args.linear_runs, batch=args.batch)
+        large = _run(tmp, "linear", args.linear_large_runs, batch=args.batch) if args.linear_large_runs else None
         one = _run(tmp, "linear", args.single_runs, batch=1) if args.single_runs else None
         bare_after, bare_cpu_after = _bare_jsbsim_rtf()
         together = _bare_jsbsim_together(WORKERS)
@@ -242,6 +253,8 @@ def main() -> int:
     if jsb_one:
         rows.append(("JSBSim, one by one (--batch 1)", jsb_one))
     rows.append((f"linear, lockstep batches of {args.batch or BATCH_SIZE}", lin))
+    if large:
+        rows.append((f"linear, lockstep batches of {args.batch or BATCH_SIZE}", large))
     if one:
         rows.append(("linear, one by one (--batch 1)", one))
     if scale:
@@ -283,13 +296,15 @@ def main() -> int:
         f"| per-run fixed cost (run in worker less its flight loop) / JSBSim run | {fixed_s * 1e3:.0f} ms = "
         f"{frac * 100:.0f} % | <= 10 % | {'yes' if frac <= 0.10 else 'NO'} |"
     )
-    lin_ratio = lin["runs_per_s"] / jsb["runs_per_s"]
-    print(f"| surrogate (batched) / JSBSim campaign runs/s | {lin_ratio:.1f}x | >= 20x | "
-          f"{'yes' if lin_ratio >= 20 else 'NO'} |")
+    for r in (lin, large) if large else (lin,):
+        lin_ratio = r["runs_per_s"] / jsb["runs_per_s"]
+        print(f"| surrogate (batched, {r['n']} runs) / JSBSim campaign runs/s | {r['runs_per_s']:.1f} / "
+              f"{jsb['runs_per_s']:.2f} = {lin_ratio:.1f}x | >= 20x | {'yes' if lin_ratio >= 20 else 'NO'} |")
     ideal_rps = WORKERS * bare_rtf / FLIGHT_S
-    q = lin["runs_per_s"] / ideal_rps
-    print(f"| surrogate (batched) runs/s / bare-JSBSim ideal runs/s | {lin['runs_per_s']:.1f} / {ideal_rps:.2f} = "
-          f"{q:.1f}x | >= 5x | {'yes' if q >= 5 else 'NO'} |")
+    for r in (lin, large) if large else (lin,):
+        q = r["runs_per_s"] / ideal_rps
+        print(f"| surrogate (batched, {r['n']} runs) runs/s / bare-JSBSim ideal runs/s | {r['runs_per_s']:.1f} / "
+              f"{ideal_rps:.2f} = {q:.1f}x | >= 5x | {'yes' if q >= 5 else 'NO'} |")
     if one:
         print(f"| surrogate batched / one by one (runs/s) | {lin['runs_per_s'] / one['runs_per_s']:.1f}x | - | - |")
     lin_fixed = lin["run_wall_s"] - lin["loop_s"]

@@ -17,6 +17,7 @@ import ctypes
 import gc
 import io
 import math
+import multiprocessing as mp
 import shlex
 import threading
 import traceback
@@ -706,8 +707,6 @@ class PlotHelper:
     RESULT_TIMEOUT_S = 120.0  # [s] a figure's wait before the helper is given up
 
     def __init__(self):
-        import multiprocessing as mp
-
         # the forkserver (the campaign's workers' own, with their imports) where there is one: not a fork of
         # this process, which has threads (the run writer, the report's preparation)
         ctx = mp.get_context("forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn")

@@ -286,7 +286,8 @@ def main() -> int:
     b_cpu = 0.5 * (bare_cpu + bare_cpu_after)
     per_run = jsb["parent_cpu_s"] / jsb["n"]
     print(f"| JSBSim CPU a run (median in its worker {jsb['run_cpu_s']:.3f} s + campaign process {per_run:.3f} s: "
-          f"dispatch, files, report) / bare-JSBSim CPU a flight ({b_cpu:.3f} s) | "
+          f"dispatch, files, report; the plot helper's figures not counted) / bare-JSBSim CPU a flight "
+          f"({b_cpu:.3f} s) | "
           f"{(jsb['run_cpu_s'] + per_run) / b_cpu:.2f}x | (<= 2x on idle cores) | - |")
     if jsb_one:
         r1 = jsb_one["wall_s"] * args.jsbsim_runs / (jsb_one["n"] * ideal_s)

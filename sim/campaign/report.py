@@ -19,6 +19,7 @@ import io
 import math
 import multiprocessing as mp
 import shlex
+import signal
 import threading
 import traceback
 from collections import deque
@@ -613,22 +614,33 @@ def _wind_figure(plt, spec: CampaignSpec, pts: list[tuple]):
     return fig
 
 
-# the figures a PlotHelper may draw: each is ~0.25 s of one core, and their inputs are small (the trajectory
-# figure, which needs every track, is drawn by the campaign process)
 _FIGURES = {"metric": _metric_figure, "trajectories": _trajectory_figure, "pass_rate": _pass_rate_figure,
             "wind": _wind_figure}
+# the figures a PlotHelper may draw: each is ~0.25 s of one core, and their inputs are small (the trajectory
+# figure, which needs every track, is drawn by the campaign process)
 _HELPER_FIGURES = ("metric", "wind")
 
 
-def draw_png(kind: str, args: tuple) -> bytes:
-    """Figure `kind` of _FIGURES drawn on args (after its plt) as PNG bytes: the same bytes in any
-    process with this matplotlib."""
+def draw_png(kind: str, args: tuple, rc: dict | None = None) -> bytes:
+    """Figure `kind` of _FIGURES drawn on args (after its plt) as PNG bytes, under matplotlib settings
+    rc (matplotlib.rcParams as they are in the caller's process; None: as they are here): the same
+    bytes in any process with this matplotlib."""
     import matplotlib  # heavy (matplotlib 0.55 s): imported only where it is used
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt  # heavy (matplotlib 0.55 s): imported only where it is used
 
-    return _png(_FIGURES[kind](plt, *args))
+    if rc is None:
+        return _png(_FIGURES[kind](plt, *args))
+    with matplotlib.rc_context(rc):
+        return _png(_FIGURES[kind](plt, *args))
+
+
+def _settings() -> dict:
+    """This process's matplotlib settings, for a helper to draw with (the backend is its own, Agg)."""
+    import matplotlib  # heavy (matplotlib 0.55 s): imported only where it is used
+
+    return {k: v for k, v in matplotlib.rcParams.items() if k != "backend"}
 
 
 def write_plots(out_dir: Path, spec: CampaignSpec, records: list[dict], tracks: dict[int, dict], world,
@@ -660,8 +672,8 @@ def write_plots(out_dir: Path, spec: CampaignSpec, records: list[dict], tracks: 
     if pts is not None:
         jobs.append(("xte_vs_wind_direction.png", "wind", (spec, pts)))
     away = [job for job in jobs if helper is not None and job[1] in _HELPER_FIGURES]
-    if away:
-        helper.start(away)
+    if away:  # drawn with this process's settings (a style a user of the API set), not the helper's defaults
+        helper.start(away, _settings())
     written = {}
     for file, kind, args in jobs:
         if file not in {job[0] for job in away}:
@@ -707,8 +719,8 @@ class PlotHelper:
     RESULT_TIMEOUT_S = 120.0  # [s] a figure's wait before the helper is given up
 
     def __init__(self):
-        # the forkserver (the campaign's workers' own, with their imports) where there is one: not a fork of
-        # this process, which has threads (the run writer, the report's preparation)
+        # this process's forkserver where there is one (the local workers' own, with their imports, when they
+        # come from one): not a fork of this process, which has threads (the run writer, the report's preparation)
         ctx = mp.get_context("forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn")
         self._conn, theirs = ctx.Pipe(duplex=True)
         self.process = ctx.Process(target=_helper_main, args=(theirs,), name="skyscout-plot-helper", daemon=True)
@@ -720,9 +732,12 @@ class PlotHelper:
         self._pending: deque[tuple[str, str, tuple]] = deque()
         self._done: dict[str, bytes] = {}
         self._feeder: threading.Thread | None = None
+        self._rc: dict | None = None
 
-    def start(self, jobs: list[tuple[str, str, tuple]]) -> None:
-        """Hand jobs [(key, draw_png kind, its args)] to the helper, in this order."""
+    def start(self, jobs: list[tuple[str, str, tuple]], rc: dict | None = None) -> None:
+        """Hand jobs [(key, draw_png kind, its args)] to the helper, in this order, drawn under
+        matplotlib settings rc (draw_png)."""
+        self._rc, self._done = rc, {}
         self._pending.extend(jobs)
         self._feeder = threading.Thread(target=self._feed, name="skyscout-plot-feeder", daemon=True)
         self._feeder.start()
@@ -733,9 +748,14 @@ class PlotHelper:
             return self._pending.pop() if self._pending else None
 
     def results(self) -> dict[str, bytes]:
-        """The PNG of each job the helper delivered, by key, once it has none left to draw."""
+        """The PNG of each job the helper delivered, by key, once it has none left to draw (after
+        take_back() gave None: one job at most is out). A job out longer than RESULT_TIMEOUT_S (a
+        hung helper, a send that never ends) ends the helper."""
         if self._feeder is not None:
-            self._feeder.join()
+            self._feeder.join(timeout=self.RESULT_TIMEOUT_S)
+            if self._feeder.is_alive():
+                self._end(kill=True)  # a blocked send or poll then fails, and the feeder returns
+                self._feeder.join()
         return dict(self._done)
 
     def _feed(self) -> None:
@@ -745,7 +765,7 @@ class PlotHelper:
                     return
                 key, kind, args = self._pending.popleft()
             try:
-                self._conn.send((kind, args))
+                self._conn.send((kind, args, self._rc))
                 if not self._conn.poll(self.RESULT_TIMEOUT_S):
                     raise TimeoutError(f"no figure in {self.RESULT_TIMEOUT_S:g} s")
                 status, value = self._conn.recv()
@@ -783,8 +803,11 @@ class PlotHelper:
 
 
 def _helper_main(conn) -> None:
-    """The PlotHelper process: draw each (kind, args) it is sent and answer ("ok", PNG bytes) or
-    ("error", traceback), until it is sent None or its campaign process goes away."""
+    """The PlotHelper process: draw each (kind, args, rc) it is sent (draw_png) and answer ("ok", PNG
+    bytes) or ("error", traceback), until it is sent None or its campaign process goes away."""
+    # Ctrl-C reaches every process of the terminal: the campaign process says it was interrupted and
+    # ends this one; a traceback from here would only be noise on its terminal
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
         _helper_start()
     except Exception:  # noqa: BLE001 - each figure then fails on its own, and its caller draws it
@@ -916,6 +939,8 @@ def _write_report(out_dir: Path, spec: CampaignSpec, records: list[dict], base_r
     # the plot's and the recording's copies at once)
     tracks = {r["index"]: t for r in records if (t := read_track(out_dir, r["index"], _DRAWN_COLUMNS)) is not None}
     plots = write_plots(out_dir, spec, records, tracks, world, rb.base, summary["pass_rate"], helper)
+    if helper is not None:
+        helper.close()  # its memory goes before the recording's buffers come
     summary["plots"] = [str(p.relative_to(out_dir)) for p in plots]
     summary["recording"] = None
     worst_rank = {w["index"]: k + 1 for k, w in enumerate(summary["worst_runs"])}

@@ -522,9 +522,12 @@ def _run_locked(campaign: Campaign, out_dir: Path, executor, resume: bool, run_f
                     say.write(f"{len(again)} runs of lockstep batches that failed are flown again one by one\n")
                     for outcome in executor.run(run_fn, ((i, tasks[i]) for i in sorted(again))):
                         _record_run(spec, tasks[outcome.index], outcome, rhash, writer, done, executed, progress)
-        finally:
-            if prepared is not None:  # its thread ends with this campaign, not in a later one; its error, if any,
-                prepared.wait()  # is raised by write_report (a campaign without its report does not draw it)
+        except BaseException:
+            if prepared is not None:  # a campaign that fails starts no plot helper (and its thread ends with it)
+                prepared.close()
+            raise
+        if prepared is not None:  # its thread ends with this campaign, not in a later one; its error, if any,
+            prepared.wait()  # is raised by write_report (a campaign without its report does not draw it)
         records = [done[i] for i in range(spec.n_runs) if i in done]
         summary = {}
         if len(records) == spec.n_runs:

@@ -568,3 +568,65 @@ def test_the_heap_is_frozen_only_inside_the_report():
     with pytest.raises(RuntimeError), _frozen_heap():
         raise RuntimeError("a figure failed")
     assert gc.get_freeze_count() == 0
+
+
+def test_the_plot_helper_draws_with_the_callers_settings_and_ignores_ctrl_c(tmp_path):
+    """GIVEN matplotlib settings changed in the campaign process (a style an API user set) WHEN the
+    report is drawn with a PlotHelper THEN every figure has those settings, as if drawn here (and
+    differs from the defaults'); AND Ctrl-C sent to the helper (the terminal's SIGINT reaches every
+    process) neither ends it nor stops it drawing."""
+    import os
+    import signal
+    import time
+
+    import matplotlib
+
+    from skyscout.sim.campaign.report import PlotHelper
+
+    spec, recs, tracks, world = _plot_inputs()
+    write_plots(tmp_path / "default", spec, recs, tracks, world)
+    helper = PlotHelper()
+    try:
+        with matplotlib.rc_context({"font.size": 13.0, "lines.linewidth": 2.5}):
+            write_plots(tmp_path / "alone", spec, recs, tracks, world)
+            write_plots(tmp_path / "helped", spec, recs, tracks, world, helper=helper)
+            assert helper.results(), "the helper drew none of the figures"
+            os.kill(helper.process.pid, signal.SIGINT)  # a helper at work (its start is over)
+            time.sleep(0.5)
+            assert helper.process.is_alive()
+            write_plots(tmp_path / "after", spec, recs, tracks, world, helper=helper)
+            assert helper.results(), "the helper drew none of the figures after the Ctrl-C"
+    finally:
+        helper.close()
+    assert _pngs(tmp_path / "helped") == _pngs(tmp_path / "alone") == _pngs(tmp_path / "after")
+    assert all(a != b for a, b in zip(_pngs(tmp_path / "alone").values(), _pngs(tmp_path / "default").values()))
+
+
+def test_a_hung_plot_helper_costs_its_timeout_and_no_figure(tmp_path, monkeypatch):
+    """GIVEN a PlotHelper that hangs (SIGSTOP: alive, reading nothing) and jobs larger than a pipe's
+    buffer (a send that never completes) WHEN the report is drawn THEN write_plots returns within
+    the helper's timeout and a little, with every figure drawn here, the bytes of drawing alone."""
+    import os
+    import signal
+    import time
+
+    from skyscout.sim.campaign.report import PlotHelper
+
+    spec, recs, tracks, world = _plot_inputs()
+    big = [dict(r, metrics=dict(r["metrics"], xte_max_m=float(k % 97))) | {"index": k} for k, r in
+           zip(range(40_000), recs * 5000)]  # ~40,000 runs: a histogram job of ~0.3 MB
+    write_plots(tmp_path / "alone", spec, big, tracks, world)
+    monkeypatch.setattr(PlotHelper, "RESULT_TIMEOUT_S", 2.0)
+    helper = PlotHelper()
+    try:
+        helper.start([("probe.png", "wind", (spec, [(0.0, 1.0, 0.5, 1.0, True)]))])
+        assert "probe.png" in helper.results()  # at work
+        os.kill(helper.process.pid, signal.SIGSTOP)
+        t0 = time.monotonic()
+        write_plots(tmp_path / "hung", spec, big, tracks, world, helper=helper)
+        took = time.monotonic() - t0
+    finally:
+        helper.close()
+    assert took < 2.0 + 15.0  # the timeout, then every figure drawn here (~0.3 s each)
+    assert not helper.process.is_alive()
+    assert _pngs(tmp_path / "hung") == _pngs(tmp_path / "alone")

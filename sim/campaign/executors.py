@@ -126,6 +126,18 @@ def _worker_main(conn, warm: tuple | None, warm_log: str) -> None:
             conn.send((OUTCOME_ERROR, traceback.format_exc(), cpu))
 
 
+def start_worker(ctx, warm: tuple | None, warm_log: str, name: str = "skyscout-worker") -> tuple[Any, Any]:
+    """A warm worker (_worker_main) started from multiprocessing context ctx: (its process, this
+    process's end of its pipe). The worker holds the pipe's only other end, so it ends when this
+    process goes away, however that happens (it reads EOF); its output goes to warm_log, then to
+    each task's log."""
+    ours, theirs = ctx.Pipe(duplex=True)
+    proc = ctx.Process(target=_worker_main, args=(theirs, warm, warm_log), name=name, daemon=True)
+    proc.start()
+    theirs.close()
+    return proc, ours
+
+
 _STARTING, _IDLE, _BUSY = "starting", "idle", "busy"
 _END = object()  # no more tasks
 
@@ -246,12 +258,8 @@ class LocalExecutor:
                     w.conn.close()
 
     def _start(self, log_dir: str) -> _Worker:
-        ours, theirs = self._ctx.Pipe(duplex=True)
         warm_log = os.path.join(log_dir, f"warm_{time.monotonic_ns()}.log")
-        proc = self._ctx.Process(target=_worker_main, args=(theirs, self.warm, warm_log), name="skyscout-worker",
-                                 daemon=True)
-        proc.start()
-        theirs.close()  # the worker holds the only other end: EOF on ours means it is gone
+        proc, ours = start_worker(self._ctx, self.warm, warm_log)
         return _Worker(proc, ours, time.monotonic(), log_path=warm_log)
 
     def _hand(self, w: _Worker, fn, task: tuple, log_dir: str) -> None:

@@ -18,10 +18,12 @@ import gc
 import io
 import math
 import multiprocessing as mp
+import os
 import shlex
-import signal
+import shutil
+import tempfile
 import threading
-import traceback
+import time
 from collections import deque
 from contextlib import contextmanager
 from pathlib import Path
@@ -29,6 +31,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from skyscout.sim.campaign.executors import OUTCOME_DONE, start_worker
 from skyscout.sim.campaign.runs import read_track
 from skyscout.sim.config.campaign_spec import BAND_METRICS, CampaignSpec
 from skyscout.sim.config.scenario import scenario_from_dict
@@ -690,8 +693,8 @@ def write_plots(out_dir: Path, spec: CampaignSpec, records: list[dict], tracks: 
     return [written[file] for file, _, _ in jobs]
 
 
-def _helper_start() -> None:
-    """A PlotHelper process's start: its imports and matplotlib's font cache, before any figure."""
+def _helper_start(_=None) -> None:
+    """A PlotHelper process's start (its worker's warm-up): its imports and matplotlib's font cache."""
     import matplotlib  # heavy (matplotlib 0.55 s): imported only where it is used
 
     matplotlib.use("Agg")
@@ -722,10 +725,12 @@ class PlotHelper:
         # this process's forkserver where there is one (the local workers' own, with their imports, when they
         # come from one): not a fork of this process, which has threads (the run writer, the report's preparation)
         ctx = mp.get_context("forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn")
-        self._conn, theirs = ctx.Pipe(duplex=True)
-        self.process = ctx.Process(target=_helper_main, args=(theirs,), name="skyscout-plot-helper", daemon=True)
-        self.process.start()
-        theirs.close()  # the helper holds the only other end: EOF there means this process is gone
+        # a campaign worker's loop (executors.start_worker): its output in a log of its own, not on the terminal
+        self._logs = tempfile.mkdtemp(prefix="skyscout-plots-")
+        self._log = os.path.join(self._logs, "figure.log")
+        self.process, self._conn = start_worker(ctx, (_helper_start, None), os.path.join(self._logs, "start.log"),
+                                                name="skyscout-plot-helper")
+        self._ready = False
         self._lock = threading.Lock()
         self._end_lock = threading.Lock()
         self._ended = False
@@ -759,21 +764,41 @@ class PlotHelper:
         return dict(self._done)
 
     def _feed(self) -> None:
+        try:
+            self._wait_ready()
+        except Exception:  # noqa: BLE001 - it did not start: the caller draws everything
+            self._end(kill=True)
+            return
         while True:
             with self._lock:
                 if not self._pending:
                     return
                 key, kind, args = self._pending.popleft()
             try:
-                self._conn.send((kind, args, self._rc))
+                self._conn.send((_draw_job, (kind, args, self._rc), self._log))
                 if not self._conn.poll(self.RESULT_TIMEOUT_S):
                     raise TimeoutError(f"no figure in {self.RESULT_TIMEOUT_S:g} s")
-                status, value = self._conn.recv()
+                status, value, _ = self._conn.recv()
             except Exception:  # noqa: BLE001 - died, hung: the caller draws what is left
                 self._end(kill=True)
                 return
-            if status == "ok":
+            if status == OUTCOME_DONE:
                 self._done[key] = value  # else it raised: the caller draws it (and raises what it raises)
+
+    def _wait_ready(self) -> None:
+        """Wait for the helper's start (imports, fonts: its worker says ("ready",)) while the caller
+        may still take every job back; raise when it failed or took longer than RESULT_TIMEOUT_S."""
+        deadline = time.monotonic() + self.RESULT_TIMEOUT_S
+        while not self._ready:
+            with self._lock:
+                if not self._pending:
+                    return
+            if self._conn.poll(0.05):
+                if self._conn.recv() != ("ready",):
+                    raise RuntimeError("the plot helper's start failed")
+                self._ready = True
+            elif time.monotonic() > deadline:
+                raise TimeoutError(f"the plot helper did not start in {self.RESULT_TIMEOUT_S:g} s")
 
     def close(self) -> None:
         """End the helper: no job is handed over any more, the one it draws gets 5 s, then it is killed."""
@@ -800,33 +825,12 @@ class PlotHelper:
                 self.process.kill()
                 self.process.join(timeout=5.0)
             self._conn.close()
+            shutil.rmtree(self._logs, ignore_errors=True)
 
 
-def _helper_main(conn) -> None:
-    """The PlotHelper process: draw each (kind, args, rc) it is sent (draw_png) and answer ("ok", PNG
-    bytes) or ("error", traceback), until it is sent None or its campaign process goes away."""
-    # Ctrl-C reaches every process of the terminal: the campaign process says it was interrupted and
-    # ends this one; a traceback from here would only be noise on its terminal
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        _helper_start()
-    except Exception:  # noqa: BLE001 - each figure then fails on its own, and its caller draws it
-        pass
-    while True:
-        try:
-            msg = conn.recv()
-        except (EOFError, OSError):  # the campaign process is gone
-            return
-        if msg is None:
-            return
-        try:
-            answer = ("ok", draw_png(*msg))
-        except Exception:  # noqa: BLE001 - the caller draws this figure itself
-            answer = ("error", traceback.format_exc())
-        try:
-            conn.send(answer)
-        except (EOFError, OSError):
-            return
+def _draw_job(job: tuple) -> bytes:
+    """draw_png(kind, args, rc) of a PlotHelper job, as a worker task (one argument)."""
+    return draw_png(*job)
 
 
 # ----- everything ---------------------------------------------------------------------------------

@@ -329,7 +329,7 @@ def test_kill_then_resume_neither_repeats_nor_skips(tmp_path):
 def _processes_with(mark: str) -> list[int]:
     """The live (not zombie) processes whose environment holds mark (Linux /proc)."""
     found = []
-    for d in Path("/proc").iterdir():  # noqa: PTH - a process may end while it is read
+    for d in Path("/proc").iterdir():  # a process may end while it is read: OSError
         try:
             if d.name.isdigit() and mark.encode() in (d / "environ").read_bytes() \
                     and (d / "stat").read_text().rsplit(")", 1)[1].split()[0] != "Z":

@@ -633,9 +633,7 @@ def draw_png(kind: str, args: tuple, rc: dict | None = None) -> bytes:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt  # heavy (matplotlib 0.55 s): imported only where it is used
 
-    if rc is None:
-        return _png(_FIGURES[kind](plt, *args))
-    with matplotlib.rc_context(rc):
+    with matplotlib.rc_context(rc):  # rc None: as they are here
         return _png(_FIGURES[kind](plt, *args))
 
 
@@ -679,7 +677,7 @@ def write_plots(out_dir: Path, spec: CampaignSpec, records: list[dict], tracks: 
         helper.start(away, _settings())
     written = {}
     for file, kind, args in jobs:
-        if file not in {job[0] for job in away}:
+        if kind not in _HELPER_FIGURES or not away:
             written[file] = _save(_FIGURES[kind](plt, *args), plots / file)
     # then the helper's last figures it has not begun are drawn here, while it draws its first ones
     while away and (job := helper.take_back()) is not None:

@@ -34,9 +34,10 @@ from skyscout.planner.map import Zones
 from skyscout.planner.path import arc_angles
 
 __all__ = ["Zones", "Lattice", "Turn", "Goal", "Successors", "SearchSettings", "Nodes", "SearchResult", "WordResult",
-           "GridResult", "check_prims", "exact_prims", "free_field", "dubins_lengths", "dubins_lengths_between",
-           "point_lengths_lower_bound", "shortest_words", "grid_distance", "corridor_mask", "cheaper_clear_word",
-           "ShortcutPlan", "shortcut_plan", "StartMemo", "new_start_memo", "search", "grid_astar", "warm_up"]
+           "GridResult", "clearance_point", "first_inside", "check_prims", "exact_prims", "free_field",
+           "dubins_lengths", "dubins_lengths_between", "point_lengths_lower_bound", "shortest_words", "grid_distance",
+           "corridor_mask", "cheaper_clear_word", "ShortcutPlan", "shortcut_plan", "StartMemo", "new_start_memo",
+           "search", "grid_astar", "warm_up"]
 
 TWO_PI = 2.0 * math.pi
 STRAIGHT_REL = 1e-9  # as planner.geometry.STRAIGHT_REL
@@ -76,18 +77,19 @@ def _seg_dist(pn, pe, an, ae, bn, be):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def free_distance_point(qn, qe, cap_m, zones):
-    """min(clearance - margin, extent distance) [m] at q, exact where < cap_m, else >= cap_m
-    (Inflated.free_distance_near for one point)."""
-    extent, margin_m, edge_a, edge_b, poly_start, poly_center, poly_radius, circ_center, circ_radius = zones
-    f = min(qn - extent[0, 0], extent[1, 0] - qn, qe - extent[0, 1], extent[1, 1] - qe, cap_m)
-    reach = margin_m + cap_m
+def clearance_point(qn, qe, reach_m, zones):
+    """Signed distance [m] from q to the union of the raw zones (negative inside; the zones'
+    margin is not applied), exact where < reach_m: a polygon whose bounding circle lies reach_m
+    or more away is not evaluated (+inf when no zone is evaluated). Inflated.signed_clearance for
+    one point; with reach_m = inf, every zone."""
+    _, _, edge_a, edge_b, poly_start, poly_center, poly_radius, circ_center, circ_radius = zones
+    c = math.inf
     npoly = poly_start.shape[0]
     ne = edge_a.shape[0]
     for k in range(npoly):
         dc = math.hypot(qn - poly_center[k, 0], qe - poly_center[k, 1])
-        if dc - poly_radius[k] >= reach:
-            continue  # every edge is >= cap_m + margin away
+        if dc - poly_radius[k] >= reach_m:
+            continue  # every edge is >= reach_m away
         s = poly_start[k]
         e = poly_start[k + 1] if k + 1 < npoly else ne
         dmin = math.inf
@@ -102,14 +104,42 @@ def free_distance_point(qn, qe, cap_m, zones):
                 xint = an + (qe - ae) * (bn - an) / (den if den != 0.0 else 1.0)
                 if qn < xint:
                     inside = not inside
-        v = (-dmin if inside else dmin) - margin_m
-        if v < f:
-            f = v
+        v = -dmin if inside else dmin
+        if v < c:
+            c = v
     for k in range(circ_radius.shape[0]):
-        v = math.hypot(qn - circ_center[k, 0], qe - circ_center[k, 1]) - circ_radius[k] - margin_m
-        if v < f:
-            f = v
-    return f
+        v = math.hypot(qn - circ_center[k, 0], qe - circ_center[k, 1]) - circ_radius[k]
+        if v < c:
+            c = v
+    return c
+
+
+@njit(cache=True, nogil=True, inline="always")
+def free_distance_point(qn, qe, cap_m, zones):
+    """min(clearance - margin, extent distance) [m] at q, exact where < cap_m, else >= cap_m
+    (Inflated.free_distance_near for one point). The margin comes off the least clearance, which
+    rounds as taking it off each zone's (rounding is monotone)."""
+    extent, margin_m = zones[0], zones[1]
+    f = min(qn - extent[0, 0], extent[1, 0] - qn, qe - extent[0, 1], extent[1, 1] - qe, cap_m)
+    v = clearance_point(qn, qe, margin_m + cap_m, zones) - margin_m
+    return v if v < f else f
+
+
+@njit(cache=True, nogil=True)
+def first_inside(pn, pe, ref, slack_m, zones):
+    """Index of the first point (pn[i], pe[i]) [m] inside a raw zone (clearance_point < 0), or -1.
+    ref (north, east, clearance, valid flag) is the last point evaluated, read and updated: the
+    clearance is 1-Lipschitz in position, so a point nearer to it than its clearance less slack_m
+    is outside every zone and is not evaluated (a NaN distance fails that test and is evaluated)."""
+    for i in range(pn.shape[0]):
+        qn, qe = pn[i], pe[i]
+        if ref[3] != 0.0 and math.hypot(qn - ref[0], qe - ref[1]) < ref[2] - slack_m:
+            continue
+        c = clearance_point(qn, qe, math.inf, zones)
+        if c < 0.0:
+            return i
+        ref[0], ref[1], ref[2], ref[3] = qn, qe, c, 1.0
+    return -1
 
 
 @njit(cache=True, nogil=True)
@@ -1785,6 +1815,7 @@ def warm_up() -> None:
     check_prims(P, np.array([0, 1], dtype=np.int64), lat, zones)
     exact_prims(P, zones)
     free_field(np.ones((1, 2)), 40.0, zones)
+    first_inside(zf, zf, np.zeros(4), 1e-3, zones)
     pts, chi = np.zeros((1, 2)), np.zeros(1)
     goal = np.array([50.0, 50.0])
     dubins_lengths(pts, chi, goal, 0.0, 60.0)

@@ -17,9 +17,10 @@ WindField and SensorSuite:
   loiter's PD form, non-finite inputs, mission 0) is flown by gnc.fcc.step
   itself on that aircraft's exact memory (gnc.fcc.steady_mode says which steps are the laws' alone);
 - a fault the screen suspects is judged by sim.core.plant.step_fault itself;
-- a row is inside a zone when its exact signed clearance (planner.map.Inflated.signed_clearance,
-  point by point, as closed_loop._ZoneCheck evaluates it) is negative; rows the 1-Lipschitz bound
-  from the last row checked exactly proves outside skip the evaluation.
+- a row is inside a zone by closed_loop._ZoneCheck's law (planner.kernels.first_inside: its exact
+  signed clearance is negative; rows the 1-Lipschitz bound from the last row checked exactly proves
+  outside skip the evaluation), here over every aircraft's rows in one compiled call (_check_rows);
+  the rows checked stay in the batch's arrays for a few checks before they are packed.
 On the surrogate, whose plant is a compiled kernel too, the steps between events (an uplink, a
 block of normals that may run out, a zone check, an end) are one compiled call of the same kernels
 in the same order (_plain_steps); it hands a step back to Python where the laws refuse an aircraft's
@@ -48,7 +49,8 @@ from skyscout.gnc import fcc
 from skyscout.gnc.fcc import CONSTANTS_DTYPE, SEG_DTYPE, FccMemory
 from skyscout.gnc.jit import depends_on, sources_digest
 from skyscout.gnc.state import AircraftState, SurfaceCmd, frozen_maker
-from skyscout.planner.map import Inflated
+from skyscout.planner import kernels as planner_kernels
+from skyscout.planner.map import Inflated, Zones
 from skyscout.sim.core.plant import (
     N_OUT,
     STATUS_CRASH_OBSTACLE,
@@ -117,7 +119,10 @@ if (tuple(f for f in FccMemory._fields if f not in ("mission", "seg_index", "in_
     raise ImportError("sim.loop.batch: _fcc_laws' memory and result positions do not match gnc.fcc's FccMemory and "
                       "StepLaws")
 _N_COLS = len(COLUMNS)
-_CHUNK_ROWS = _ZONE_CHECK_STEPS + 1  # rows between two zone checks (the first check sees 51)
+_E2, _EI, _EF = np.zeros((0, 2)), np.zeros(0, dtype=np.int64), np.zeros(0)
+_NO_ZONES = Zones(np.zeros((2, 2)), 0.0, _E2, _E2, _EI, _E2, _EF, _E2, _EF)  # a flight without zones: fence only
+_CHECKS_KEPT = 10  # zone checks whose rows stay in the chunk before they are packed (_Batch._pack_rows)
+_CHUNK_ROWS = _CHECKS_KEPT * _ZONE_CHECK_STEPS + 2  # the first check sees 51 rows, the others 50 more each
 
 # navigation values per aircraft: the 12 AircraftState.floats, then airspeed, alpha, beta, specific force
 _N_NAV = 18
@@ -244,26 +249,26 @@ def _truth_as_nav(rows, truth, nav):
 
 
 @njit(cache=True, nogil=True)
-def _screen_rows(rows, chunk, n_rows, n_col, e_col, fence, zones, ref, slack_m, first_out, unsure, doubt):
-    """Over each aircraft's rows since the last check: first_out[i], the first beyond its fence
-    (n_min, e_min, n_max, e_max; NaN: none) or -1; unsure[i, r], row r may be inside a zone: it has
-    zones and is not within ref[i]'s clearance less slack_m of ref[i]'s point (ref: north, east,
-    exact signed clearance [m] of the last row checked exactly, valid flag). The signed distance to
-    the zones is 1-Lipschitz, so a row that is not unsure is outside every zone. doubt[i]: a row
-    is beyond the fence or unsure (unsure's entries past n_rows[i] are left from earlier checks)."""
+def _check_rows(rows, chunk, checked, n_rows, n_col, e_col, fence, ref, slack_m, zones, cut, in_zone):
+    """closed_loop._RowLog's check of each aircraft's rows since its last check (rows checked[i]
+    up to n_rows[i]) against its fence (n_min, e_min, n_max, e_max; NaN: none) and zones (one zone
+    set for all the aircraft listed; planner.kernels.first_inside from ref[i]): cut[i], the first
+    row beyond the fence or inside a zone, or -1; in_zone[i], that row is inside a zone (a zone is
+    named before the fence in the same row)."""
     for j in range(rows.shape[0]):
         i = rows[j]
-        first_out[i] = -1
-        f, q = fence[i], ref[i]
-        d = False
-        for r in range(n_rows[i]):
+        f = fence[i]
+        lo, hi = checked[i], n_rows[i]
+        out = -1
+        for r in range(lo, hi):
             pn, pe = chunk[i, r, n_col], chunk[i, r, e_col]
-            if first_out[i] < 0 and (pn < f[0] or pn > f[2] or pe < f[1] or pe > f[3]):
-                first_out[i] = r
-            unsure[i, r] = zones[i] and not (q[3] != 0.0 and math.hypot(pn - q[0], pe - q[1]) < q[2] - slack_m)
-            if unsure[i, r]:
-                d = True
-        doubt[i] = d or first_out[i] >= 0
+            if pn < f[0] or pn > f[2] or pe < f[1] or pe > f[3]:
+                out = r
+                break
+        end = hi if out < 0 else out + 1
+        hit = planner_kernels.first_inside(chunk[i, lo:end, n_col], chunk[i, lo:end, e_col], ref[i], slack_m, zones)
+        cut[i] = lo + hit if hit >= 0 else out
+        in_zone[i] = hit >= 0
 
 
 @njit(cache=True, nogil=True)
@@ -331,8 +336,9 @@ def _plain_steps(k, k_stop, act, sensed, dt_s, w_st, w_c, gusts, n_gusts, w_buf,
 
 if fcc.LAWS is not None:  # these kernels carry the compiled laws they call: stale when those files change
     _LAWS_DIGEST = sources_digest({*fcc.LAWS.law_sources, *wind_law.LAWS.law_sources, *sensor_law.LAWS.law_sources,
-                                   stall_speed_mps.__code__.co_filename, linear_plant.__file__})
-    for _kernel in (_fcc_laws, _air, _sense, _record, _truth_as_nav, _screen_rows, _suspects, _plain_steps):
+                                   stall_speed_mps.__code__.co_filename, linear_plant.__file__,
+                                   planner_kernels.__file__})
+    for _kernel in (_fcc_laws, _air, _sense, _record, _truth_as_nav, _check_rows, _suspects, _plain_steps):
         depends_on(_kernel, _LAWS_DIGEST)
 
 _WARM = False
@@ -378,8 +384,8 @@ def warm_up() -> None:
             np.zeros((1, _CHUNK_ROWS, _N_COLS)), i64.copy())
     _suspects(rows, truth, cmd, f64, np.zeros((1, 4)), b1.copy())
     _truth_as_nav(rows, truth, nav)
-    _screen_rows(rows, np.zeros((1, _CHUNK_ROWS, _N_COLS)), np.ones(1, np.int64), 1, 2, np.zeros((1, 4)), b1,
-                 np.zeros((1, 4)), 1e-3, i64.copy(), np.zeros((1, _CHUNK_ROWS), np.bool_), b1.copy())
+    _check_rows(rows, np.zeros((1, _CHUNK_ROWS, _N_COLS)), i64, np.ones(1, np.int64), 1, 2, np.zeros((1, 4)),
+                np.zeros((1, 4)), 1e-3, _NO_ZONES, i64.copy(), b1.copy())
     _WARM = True
 
 
@@ -402,8 +408,9 @@ class _Flight:
         self.events = [Event(0.0, "mission", f"mission {self.cfg.mission} at take-off")]
         self.uplinks = _Uplinks(s.uplinks)
         self.blocks: list[bytes] = []
-        self.zones = s.world is not None and bool(s.world.zones)  # closed_loop._RowLog
-        self.inflated = Inflated.build(s.world, 0.0) if self.zones else None  # the raw zones, as _ZoneCheck's
+        # the raw zones, as closed_loop._ZoneCheck's (none: the rows are checked against the fence only)
+        zoned = s.world is not None and bool(s.world.zones)  # closed_loop._RowLog
+        self.zones = Inflated.build(s.world, 0.0).kernel_zones() if zoned else _NO_ZONES
         self.fence = extent_fence_ne_m(s)
         self.status: str | None = None  # set when the flight has ended
         self.trajectory: Trajectory | None = None
@@ -474,11 +481,20 @@ class _Batch:
         self.flag = np.zeros(n, dtype=np.bool_)
         self.fence = np.array([f.fence if f.fence is not None else (math.nan,) * 4 for f in self.fl],
                               dtype=np.float64).reshape(n, 4)  # NaN bounds: no comparison holds, no fence
-        self.zones = np.array([f.zones for f in self.fl], dtype=np.bool_)
+        # the flights' zone sets, each once: the aircraft of one set are checked in one call
+        sets: dict[bytes, int] = {}
+        self.zone_sets: list[Zones] = []
+        self.zone_set = np.zeros(n, dtype=np.int64)
+        for i, f in enumerate(self.fl):
+            key = b"".join(np.asarray(a).tobytes() for a in f.zones[2:])
+            if key not in sets:
+                sets[key] = len(self.zone_sets)
+                self.zone_sets.append(f.zones)
+            self.zone_set[i] = sets[key]
         self.ref = np.zeros((n, 4))  # (north, east, clearance, valid) of the last row checked exactly
-        self.first_out = np.zeros(n, dtype=np.int64)
-        self.unsure = np.zeros((n, _CHUNK_ROWS), dtype=np.bool_)
-        self.doubt = np.zeros(n, dtype=np.bool_)
+        self.checked = np.zeros(n, dtype=np.int64)  # rows of the chunk checked already
+        self.cut = np.zeros(n, dtype=np.int64)
+        self.in_zone = np.zeros(n, dtype=np.bool_)
         self.next_uplink = np.array([f.uplinks.next_t_s for f in self.fl])
         self.ends_at: dict[int, list[int]] = {}  # step -> the flights whose duration ends there
         for i, f in enumerate(self.fl):
@@ -635,17 +651,15 @@ class _Batch:
                 ended.append(i)
         if k % _ZONE_CHECK_STEPS == 0 and k:
             live = act[[fl[i].status is None for i in act.tolist()]] if ended else act
-            _screen_rows(live, self.chunk, self.n_rows, _N_IDX, _E_IDX, self.fence, self.zones, self.ref,
-                         _ZoneCheck._SLACK_M, self.first_out, self.unsure, self.doubt)
-            doubt = self.doubt
-            for i in live.tolist():
-                fault = self._fault(i) if doubt[i] else None
-                if fault is not None:
-                    self._finish(i, fault, t)
-                    ended.append(i)
-                else:
-                    fl[i].blocks.append(self.chunk[i, :self.n_rows[i]].tobytes())
-                    self.n_rows[i] = 0
+            self._check(live)
+            cut = self.cut[live] >= 0
+            for i in live[cut].tolist():
+                self._finish(i, self._fault(i), t)
+                ended.append(i)
+            live = live[~cut] if cut.any() else live
+            self.checked[live] = self.n_rows[live]
+            if int(self.n_rows[live].max(initial=0)) + _ZONE_CHECK_STEPS + 1 > _CHUNK_ROWS:
+                self._pack_rows(live)  # the next check's rows would not fit
         if ended:
             act = act[[fl[i].status is None for i in act.tolist()]]
         if act.size:
@@ -703,39 +717,34 @@ class _Batch:
         return out
 
     # -- the rows since the last check, and the end of a flight (closed_loop._RowLog)
-    def _fault(self, i: int, screened: bool = True) -> str | None:
-        """Cut aircraft i's rows since the last check after the first inside a zone or beyond the
-        fence, if any; its status. The verdicts are closed_loop._RowLog's: a row is inside when
-        the exact signed clearance (planner.map.Inflated.signed_clearance, point by point) is
-        negative; a row _screen_rows proves outside by the Lipschitz bound skips that evaluation.
-        screened: _screen_rows has run over these rows."""
-        f, m = self.fl[i], int(self.n_rows[i])
-        if m == 0:
+    def _check(self, rows: np.ndarray) -> None:
+        """_check_rows over the aircraft rows, zone set by zone set: cut and in_zone."""
+        for z, zones in enumerate(self.zone_sets):
+            members = rows if len(self.zone_sets) == 1 else rows[self.zone_set[rows] == z]
+            _check_rows(members, self.chunk, self.checked, self.n_rows, _N_IDX, _E_IDX, self.fence, self.ref,
+                        _ZoneCheck.SLACK_M, zones, self.cut, self.in_zone)
+
+    def _fault(self, i: int) -> str | None:
+        """Aircraft i's status after _check over its rows: None, or its rows cut after the first
+        inside a zone or beyond the fence (closed_loop._RowLog's verdicts)."""
+        c = int(self.cut[i])
+        if c < 0:
             return None
-        if not screened:
-            _screen_rows(np.array([i], dtype=np.int64), self.chunk, self.n_rows, _N_IDX, _E_IDX, self.fence,
-                         self.zones, self.ref, _ZoneCheck._SLACK_M, self.first_out, self.unsure, self.doubt)
-        hit = None
-        unsure = np.flatnonzero(self.unsure[i, :m])
-        if unsure.size:
-            pts = self.chunk[i, unsure][:, [_N_IDX, _E_IDX]]
-            clearance = f.inflated.signed_clearance(pts)
-            inside = clearance < 0.0
-            if inside.any():
-                hit = int(unsure[int(np.argmax(inside))])
-            else:
-                self.ref[i] = (pts[-1, 0], pts[-1, 1], clearance[-1], 1.0)
-        out = int(self.first_out[i]) if self.first_out[i] >= 0 else None
-        if hit is None and out is None:
-            return None
-        first = min(x for x in (hit, out) if x is not None)
-        self.n_rows[i] = first + 1
-        return STATUS_CRASH_OBSTACLE if first == hit else STATUS_LEFT_EXTENT
+        self.n_rows[i] = c + 1
+        return STATUS_CRASH_OBSTACLE if self.in_zone[i] else STATUS_LEFT_EXTENT
+
+    def _pack_rows(self, rows: np.ndarray) -> None:
+        """Pack the checked rows of the aircraft rows into their flights' blocks, emptying the chunk."""
+        for i in rows.tolist():
+            self.fl[i].blocks.append(self.chunk[i, :self.n_rows[i]].tobytes())
+        self.n_rows[rows] = 0
+        self.checked[rows] = 0
 
     def _finish(self, i: int, status: str, t: float) -> None:
         f = self.fl[i]
         if status == STATUS_OK:
-            status = self._fault(i, screened=False) or status
+            self._check(np.array([i], dtype=np.int64))
+            status = self._fault(i) or status
         m = int(self.n_rows[i])
         f.blocks.append(self.chunk[i, :m].tobytes())
         if status != STATUS_OK:

@@ -20,6 +20,7 @@ from skyscout.gnc.autopilot import AutopilotGains
 from skyscout.gnc.guidance import GuidanceParams
 from skyscout.gnc.missions import OnboardConfig
 from skyscout.gnc.state import state_floats
+from skyscout.planner import kernels
 from skyscout.planner.map import Inflated
 from skyscout.sim.core.plant import (
     STATUS_CRASH_OBSTACLE,
@@ -219,15 +220,17 @@ class _ZoneCheck:
     positions flown from when it became known, as the metrics count threats_entered); the compiled
     zones are rebuilt only when the known map changes (a pop-up threat), not at every check.
 
-    The signed clearance is 1-Lipschitz in position, so rows that all lie closer to the last
-    exactly checked point than its clearance cannot be inside a zone: far from the zones a check
-    costs a few distances instead of the exact clearance of every row."""
+    The verdict is the planner's compiled law (planner.kernels.first_inside: a row is inside when
+    its exact signed clearance is negative), which the lockstep batches judge their rows by too.
+    The clearance is 1-Lipschitz in position, so rows nearer to the last exactly checked point
+    than its clearance cannot be inside a zone: far from the zones a check costs a few distances
+    instead of the exact clearance of every row."""
 
-    _SLACK_M = 1e-3  # [m] kept from the bound: round-off of the clearance is ~1e-12 m
+    SLACK_M = 1e-3  # [m] kept from the bound: round-off of the clearance is ~1e-12 m
 
     def __init__(self):
-        self._key, self._inflated = None, None
-        self._ref = None  # (north, east, clearance) of the last row checked exactly, or None
+        self._key, self._zones = None, None
+        self._ref = np.zeros(4)  # (north, east, clearance, valid flag) of the last row checked exactly
 
     def first_entry(self, world, monitor, rows: list[TrajectoryRow]) -> int | None:
         if monitor is None:
@@ -249,22 +252,13 @@ class _ZoneCheck:
     def _first_entry_in(self, key: int, world, rows: list[TrajectoryRow]) -> int | None:
         """First row of rows inside world's zones (key names the zone set: world is read only when it changed)."""
         if key != self._key:
-            self._inflated = Inflated.build(world, 0.0)
-            self._key, self._ref = key, None
-        if self._ref is not None:
-            n0, e0, c0 = self._ref
-            reach = c0 - self._SLACK_M
-            hypot = math.hypot
-            # a NaN distance fails the test and falls through to the exact check
-            if all(hypot(r.pos_n_m - n0, r.pos_e_m - e0) < reach for r in rows):
-                return None
-        pts = np.array([(r.pos_n_m, r.pos_e_m) for r in rows])
-        clearance = self._inflated.signed_clearance(pts)
-        inside = clearance < 0.0
-        if inside.any():
-            return int(np.argmax(inside))
-        self._ref = (float(pts[-1, 0]), float(pts[-1, 1]), float(clearance[-1]))
-        return None
+            self._zones = Inflated.build(world, 0.0).kernel_zones()
+            self._key = key
+            self._ref[:] = 0.0
+        pn = np.array([r.pos_n_m for r in rows])
+        pe = np.array([r.pos_e_m for r in rows])
+        hit = kernels.first_inside(pn, pe, self._ref, self.SLACK_M, self._zones)
+        return None if hit < 0 else int(hit)
 
 
 def _row(t, s, cmd, out, air, nav, cfg, plan_id: int) -> TrajectoryRow:

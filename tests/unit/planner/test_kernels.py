@@ -107,6 +107,47 @@ def test_free_field_equals_numpy():
     assert (near[~exact] >= 8.0 - 1e-12).all()
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_the_compiled_clearance_is_the_numpy_one_and_first_inside_is_its_first_negative(seed):
+    """GIVEN seeded maps of polygons and circles, points all over them and on their edges and
+    vertices, and wandering tracks in 50-point blocks WHEN the compiled clearance and first_inside
+    are asked THEN the clearance is Inflated.signed_clearance's within 1e-9 m with its sign beyond
+    that (exact below a reach, at least the reach above it), and first_inside answers each
+    block's first negative numpy clearance while evaluating only a few of the points far from the
+    zones (the Lipschitz skip)."""
+    rng = np.random.default_rng(40 + seed)
+    world = random_map(rng, n_zones=7)
+    infl = Inflated.build(world, 0.0)
+    zones = infl.kernel_zones()
+    edges = rng.integers(len(infl.edge_a), size=300)
+    u = rng.random((300, 1))
+    on_edges = infl.edge_a[edges] + u * (infl.edge_b[edges] - infl.edge_a[edges])
+    q = np.concatenate([rng.uniform(-50.0, 1050.0, (2000, 2)), on_edges, infl.edge_a])
+    want = infl.signed_clearance(q)
+    got = np.array([kernels.clearance_point(a, b, math.inf, zones) for a, b in q.tolist()])
+    np.testing.assert_allclose(got, want, atol=1e-9, rtol=0)
+    assert ((got < 0.0) == (want < 0.0))[np.abs(want) > 1e-9].all()
+    assert (got[want == 0.0] == 0.0).all()  # a vertex outside the other zones is on a boundary: not inside
+    near = np.array([kernels.clearance_point(a, b, 30.0, zones) for a, b in q.tolist()])
+    assert (near[want < 30.0] == got[want < 30.0]).all() and (near[want >= 30.0] >= 30.0).all()
+    blocks = hits = evaluated = 0
+    for _ in range(8):
+        ref = np.zeros(4)
+        pos, heading = rng.uniform(0.0, 1000.0, 2), rng.uniform(-math.pi, math.pi)
+        for _ in range(20):
+            heading = heading + np.cumsum(rng.normal(0.0, 0.05, 50))
+            pts = pos + np.cumsum(0.26 * np.column_stack([np.cos(heading), np.sin(heading)]), axis=0)
+            pos, heading = pts[-1], heading[-1]
+            inside = infl.signed_clearance(pts) < 0.0
+            before = ref.copy()
+            hit = kernels.first_inside(pts[:, 0].copy(), pts[:, 1].copy(), ref, 1e-3, zones)
+            assert hit == (int(np.argmax(inside)) if inside.any() else -1)
+            blocks += 1
+            hits += hit >= 0
+            evaluated += not np.array_equal(ref, before)
+    assert hits > 0 and evaluated < blocks  # tracks do enter zones, and blocks far from them are skipped
+
+
 @pytest.mark.parametrize("seed", range(4))
 def test_grid_distance_is_the_shortest_lattice_distance(seed):
     """Bellman optimality on the 16-connected graph: no allowed move shortens any distance, every

@@ -87,12 +87,12 @@ def test_zone_check_finds_the_first_entry_of_every_block_as_the_exact_check_does
                 rows.append(_REST._replace(pos_n_m=float(pos[0]), pos_e_m=float(pos[1])))
             inside = exact.signed_clearance(np.array([(r.pos_n_m, r.pos_e_m) for r in rows])) < 0.0
             want = int(np.argmax(inside)) if inside.any() else None
-            ref_before = zc._ref
+            ref_before = zc._ref.copy()
             got = zc.first_entry(world, None, rows)
             assert got == want
             blocks += 1
             hits += want is not None
-            skipped += got is None and ref_before is not None and zc._ref is ref_before
+            skipped += got is None and ref_before[3] != 0.0 and np.array_equal(zc._ref, ref_before)
     assert hits > 0  # the tracks do enter zones
     assert skipped > blocks // 2  # and the shortcut is taken far from them
 

@@ -34,10 +34,10 @@ from skyscout.planner.map import Zones
 from skyscout.planner.path import arc_angles
 
 __all__ = ["Zones", "Lattice", "Turn", "Goal", "Successors", "SearchSettings", "Nodes", "SearchResult", "WordResult",
-           "GridResult", "clearance_point", "first_inside", "check_prims", "exact_prims", "free_field",
-           "dubins_lengths", "dubins_lengths_between", "point_lengths_lower_bound", "shortest_words", "grid_distance",
-           "corridor_mask", "cheaper_clear_word", "ShortcutPlan", "shortcut_plan", "StartMemo", "new_start_memo",
-           "search", "grid_astar", "warm_up"]
+           "GridResult", "clearance_point", "first_inside", "least_clearance", "check_prims", "exact_prims",
+           "free_field", "dubins_lengths", "dubins_lengths_between", "point_lengths_lower_bound", "shortest_words",
+           "grid_distance", "corridor_mask", "cheaper_clear_word", "ShortcutPlan", "shortcut_plan", "StartMemo",
+           "new_start_memo", "search", "grid_astar", "warm_up"]
 
 TWO_PI = 2.0 * math.pi
 STRAIGHT_REL = 1e-9  # as planner.geometry.STRAIGHT_REL
@@ -140,6 +140,28 @@ def first_inside(pn, pe, ref, slack_m, zones):
             return i
         ref[0], ref[1], ref[2], ref[3] = qn, qe, c, 1.0
     return -1
+
+
+@njit(cache=True, nogil=True)
+def least_clearance(pn, pe, slack_m, zones):
+    """min over the points (pn[i], pe[i]) [m] of clearance_point (+inf for none; NaN when a point
+    is not finite), evaluating only the points that may hold it: the clearance is 1-Lipschitz, so
+    a point whose bound from the last point evaluated (its clearance less their distance) exceeds
+    the least found by more than slack_m is skipped."""
+    best = math.inf
+    rn = re = rc = 0.0
+    have = False
+    for i in range(pn.shape[0]):
+        qn, qe = pn[i], pe[i]
+        if not (math.isfinite(qn) and math.isfinite(qe)):
+            return math.nan
+        if have and rc - math.hypot(qn - rn, qe - re) > best + slack_m:
+            continue
+        c = clearance_point(qn, qe, math.inf, zones)
+        if c < best:
+            best = c
+        rn, re, rc, have = qn, qe, c, True
+    return best
 
 
 @njit(cache=True, nogil=True)
@@ -1816,6 +1838,7 @@ def warm_up() -> None:
     exact_prims(P, zones)
     free_field(np.ones((1, 2)), 40.0, zones)
     first_inside(zf, zf, np.zeros(4), 1e-3, zones)
+    least_clearance(zf, zf, 1e-6, zones)
     pts, chi = np.zeros((1, 2)), np.zeros(1)
     goal = np.array([50.0, 50.0])
     dubins_lengths(pts, chi, goal, 0.0, 60.0)

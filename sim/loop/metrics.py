@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from skyscout.planner.kernels import distance_to_path
+from skyscout.planner.kernels import distance_to_path, least_clearance
 from skyscout.planner.map import Inflated
 from skyscout.sim.core.trajectory import Trajectory
 
@@ -72,36 +72,18 @@ def reached_goal(traj: Trajectory, goal_ne_m, goal_radius_m: float) -> bool:
     return bool(np.min(np.hypot(pos[:, 0] - goal_ne_m[0], pos[:, 1] - goal_ne_m[1])) <= goal_radius_m)
 
 
-_CLEARANCE_STRIDE = 25  # rows between the rows min_clearance_m always evaluates
 _CLEARANCE_SLACK_M = 1e-6  # [m] kept from the Lipschitz bound: round-off of a clearance is ~1e-12 m
 
 
 def min_clearance_m(world, pos_ne_m: np.ndarray) -> float:
-    """float(np.min(world.clearance_m(pos_ne_m))) [m], exactly, without evaluating every row: the
-    signed clearance is 1-Lipschitz in position, so every 25th row (and the last) is evaluated, and
-    of the others only those whose bound from their two evaluated neighbours (clearance less
-    distance) does not exceed the least clearance found; the rest cannot hold the minimum. Each
-    row's clearance is computed point by point, as in the full evaluation. A track with a
-    non-finite position, or a short one, is evaluated whole."""
+    """The least signed clearance [m] of the points (N, 2) to world's zones (NaN when one is not
+    finite), by the planner's compiled point law (planner.kernels.least_clearance, which skips the
+    points the 1-Lipschitz bound shows cannot hold the minimum): the zone checks' law, so a track
+    judged inside a zone has a negative least clearance."""
     pos = np.atleast_2d(np.asarray(pos_ne_m, dtype=float))
-    n, step = len(pos), _CLEARANCE_STRIDE
-    if n <= 4 * step or not np.isfinite(pos).all():
-        return float(np.min(world.clearance_m(pos)))
-    inflated = Inflated.build(world, 0.0)
-    at = np.arange(0, n, step)
-    if at[-1] != n - 1:
-        at = np.append(at, n - 1)
-    c = inflated.signed_clearance(pos[at])
-    best = float(np.min(c))
-    left = np.minimum(np.arange(n) // step, len(at) - 2)  # each row between evaluated rows left and left + 1
-    d0 = np.hypot(pos[:, 0] - pos[at[left], 0], pos[:, 1] - pos[at[left], 1])
-    d1 = np.hypot(pos[:, 0] - pos[at[left + 1], 0], pos[:, 1] - pos[at[left + 1], 1])
-    bound = np.maximum(c[left] - d0, c[left + 1] - d1)
-    doubt = bound <= best + _CLEARANCE_SLACK_M
-    doubt[at] = False
-    if doubt.any():
-        best = min(best, float(np.min(inflated.signed_clearance(pos[doubt]))))
-    return best
+    zones = Inflated.build(world, 0.0).kernel_zones()
+    return float(least_clearance(np.ascontiguousarray(pos[:, 0]), np.ascontiguousarray(pos[:, 1]),
+                                 _CLEARANCE_SLACK_M, zones))
 
 
 def flight_metrics(traj: Trajectory, *, status: str, xte_m: np.ndarray, path_mask: np.ndarray,

@@ -164,10 +164,11 @@ def test_the_compiled_runs_of_steps_fly_most_steps_and_change_no_bit(monkeypatch
         _assert_same_flight(a, b, f"run {k}")
 
 
-def test_a_compiled_run_past_a_zone_check_is_refused_not_flown(monkeypatch):
-    """The compiled run checks no array bounds: a stop past the next zone check (a defect in
-    plain_stop) raises before the kernel runs, instead of writing past the rows it keeps."""
-    monkeypatch.setattr(batch._Batch, "plain_stop", lambda self, k, act: k + batch._ZONE_CHECK_STEPS + 1)
+def test_a_compiled_run_past_the_rows_kept_is_refused_not_flown(monkeypatch):
+    """The compiled run checks no array bounds: a stop further than the rows the batch keeps
+    between packings (a defect in plain_stop) raises before the kernel runs, instead of writing
+    past them."""
+    monkeypatch.setattr(batch._Batch, "plain_stop", lambda self, k, act: k + batch._CHUNK_ROWS)
     with pytest.raises(RuntimeError, match="would overrun"):
         fly_scenarios(_dispersed(2, seed=4, duration_s=10.0), min_batch=1)
 

@@ -124,6 +124,11 @@ def inflated_map(world: NoFlyMap, margin_m: float) -> Inflated:
     return inflated(world, margin_m, map_digest(world))[0]
 
 
+def inflated_map_zones(world: NoFlyMap, margin_m: float) -> Zones:
+    """Inflated.build(world, margin_m).kernel_zones(), once per map and margin [m] (the map's digest taken here)."""
+    return inflated(world, margin_m, map_digest(world))[1]
+
+
 def field_key(digest: bytes | None, margin_m: float, origin, grid_m: float, ni: int, nj: int, cap_m: float):
     """The key of a lattice's free field: map, margin [m], lattice (origin (2,) [m], spacing [m],
     shape) and cap [m]; None when the map is not cached."""

@@ -50,7 +50,8 @@ from skyscout.gnc.fcc import CONSTANTS_DTYPE, SEG_DTYPE, FccMemory
 from skyscout.gnc.jit import depends_on, sources_digest
 from skyscout.gnc.state import AircraftState, SurfaceCmd, frozen_maker
 from skyscout.planner import kernels as planner_kernels
-from skyscout.planner.map import Inflated, Zones
+from skyscout.planner import tables
+from skyscout.planner.map import Zones
 from skyscout.sim.core.plant import (
     N_OUT,
     STATUS_CRASH_OBSTACLE,
@@ -121,7 +122,7 @@ if (tuple(f for f in FccMemory._fields if f not in ("mission", "seg_index", "in_
 _N_COLS = len(COLUMNS)
 _E2, _EI, _EF = np.zeros((0, 2)), np.zeros(0, dtype=np.int64), np.zeros(0)
 _NO_ZONES = Zones(np.zeros((2, 2)), 0.0, _E2, _E2, _EI, _E2, _EF, _E2, _EF)  # a flight without zones: fence only
-_CHECKS_KEPT = 10  # zone checks whose rows stay in the chunk before they are packed (_Batch._pack_rows)
+_CHECKS_KEPT = 2  # zone checks whose rows stay in the chunk before they are packed (_Batch._pack_rows)
 _CHUNK_ROWS = _CHECKS_KEPT * _ZONE_CHECK_STEPS + 2  # the first check sees 51 rows, the others 50 more each
 
 # navigation values per aircraft: the 12 AircraftState.floats, then airspeed, alpha, beta, specific force
@@ -410,7 +411,7 @@ class _Flight:
         self.blocks: list[bytes] = []
         # the raw zones, as closed_loop._ZoneCheck's (none: the rows are checked against the fence only)
         zoned = s.world is not None and bool(s.world.zones)  # closed_loop._RowLog
-        self.zones = Inflated.build(s.world, 0.0).kernel_zones() if zoned else _NO_ZONES
+        self.zones = tables.inflated_map_zones(s.world, 0.0) if zoned else _NO_ZONES
         self.fence = extent_fence_ne_m(s)
         self.status: str | None = None  # set when the flight has ended
         self.trajectory: Trajectory | None = None

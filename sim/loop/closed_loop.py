@@ -20,8 +20,7 @@ from skyscout.gnc.autopilot import AutopilotGains
 from skyscout.gnc.guidance import GuidanceParams
 from skyscout.gnc.missions import OnboardConfig
 from skyscout.gnc.state import state_floats
-from skyscout.planner import kernels
-from skyscout.planner.map import Inflated
+from skyscout.planner import kernels, tables
 from skyscout.sim.core.plant import (
     STATUS_CRASH_OBSTACLE,
     STATUS_LEFT_EXTENT,
@@ -252,7 +251,7 @@ class _ZoneCheck:
     def _first_entry_in(self, key: int, world, rows: list[TrajectoryRow]) -> int | None:
         """First row of rows inside world's zones (key names the zone set: world is read only when it changed)."""
         if key != self._key:
-            self._zones = Inflated.build(world, 0.0).kernel_zones()
+            self._zones = tables.inflated_map_zones(world, 0.0)
             self._key = key
             self._ref[:] = 0.0
         pn = np.array([r.pos_n_m for r in rows])

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from skyscout.planner import tables
 from skyscout.planner.kernels import distance_to_path, least_clearance
-from skyscout.planner.map import Inflated
 from skyscout.sim.core.trajectory import Trajectory
 
 RAD = 180.0 / math.pi
@@ -81,7 +81,7 @@ def min_clearance_m(world, pos_ne_m: np.ndarray) -> float:
     points the 1-Lipschitz bound shows cannot hold the minimum): the zone checks' law, so a track
     judged inside a zone has a negative least clearance."""
     pos = np.atleast_2d(np.asarray(pos_ne_m, dtype=float))
-    zones = Inflated.build(world, 0.0).kernel_zones()
+    zones = tables.inflated_map_zones(world, 0.0)
     return float(least_clearance(np.ascontiguousarray(pos[:, 0]), np.ascontiguousarray(pos[:, 1]),
                                  _CLEARANCE_SLACK_M, zones))
 

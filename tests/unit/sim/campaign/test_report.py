@@ -615,7 +615,9 @@ def test_a_hung_plot_helper_costs_its_timeout_and_no_figure(tmp_path, monkeypatc
     spec, recs, tracks, world = _plot_inputs()
     big = [dict(r, metrics=dict(r["metrics"], xte_max_m=float(k % 97))) | {"index": k} for k, r in
            zip(range(40_000), recs * 5000)]  # ~40,000 runs: a histogram job of ~0.3 MB
+    t0 = time.monotonic()
     write_plots(tmp_path / "alone", spec, big, tracks, world)
+    alone_s = time.monotonic() - t0  # this machine's speed now: a loaded one draws slower
     monkeypatch.setattr(PlotHelper, "RESULT_TIMEOUT_S", 2.0)
     helper = PlotHelper()
     try:
@@ -627,6 +629,6 @@ def test_a_hung_plot_helper_costs_its_timeout_and_no_figure(tmp_path, monkeypatc
         took = time.monotonic() - t0
     finally:
         helper.close()
-    assert took < 2.0 + 15.0  # the timeout, then every figure drawn here (~0.3 s each)
+    assert took < 2.0 + 2.0 * alone_s + 5.0, (took, alone_s)  # the timeout, then every figure drawn here
     assert not helper.process.is_alive()
     assert _pngs(tmp_path / "hung") == _pngs(tmp_path / "alone")

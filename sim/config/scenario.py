@@ -33,6 +33,7 @@ from skyscout.gnc.autopilot import LONGITUDINAL_LAWS, AutopilotGains
 from skyscout.gnc.frames import ZeroLlh
 from skyscout.gnc.guidance import GuidanceParams
 from skyscout.gnc.missions import OnboardConfig
+from skyscout.planner import tables
 from skyscout.planner.astar import plan
 from skyscout.planner.map import CircleZone, NoFlyMap, PolygonZone
 from skyscout.planner.path import PlannerParams, Pose2D
@@ -673,7 +674,8 @@ def _semantic_problems(sc: Scenario) -> list[Problem]:
     out.extend(_height_problems(sc))
     out.extend(_expect_problems(sc))
     world = sc.world()
-    for key, reason in world.problems():
+    digest = tables.map_digest(world)  # a campaign's runs share one map: its checks are made once
+    for key, reason in tables.map_problems(world, digest):
         out.append(sc.problem(_loc_from_path("map." + key), reason))
     if any(pr.path.startswith("map.no_fly") for pr in out):
         return out  # geometry queries on a broken polygon would only add noise
@@ -683,7 +685,7 @@ def _semantic_problems(sc: Scenario) -> list[Problem]:
         if not world.inside_extent(pt)[0]:
             out.append(sc.problem(loc, "outside map.extent_ne_m", pos, True))
             return
-        c = float(world.clearance_m(pt)[0])
+        c = float(tables.inflated(world, 0.0, digest)[0].signed_clearance(pt)[0])  # world.clearance_m
         if c < 0.0:
             out.append(sc.problem(loc, "inside a no-fly zone", pos, True))
         elif c < p.margin_m:

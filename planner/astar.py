@@ -301,7 +301,8 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
     may still use it) when that grid distance says the other side could be cheaper, with at most
     1.5 x the expansions the first search took to its first path; the cheaper plan is returned
     (the weighted search commits to one side early). When the plan is still more than GAP_TRIGGER
-    times the start's lower bound on its length, a third search, of at most GAP_MAX_EXPANSIONS, is
+    times the start's lower bound on its length, or shorter than the grid distance at the start
+    (_grid_overestimates), a third search, of at most GAP_MAX_EXPANSIONS, is
     steered through gaps too narrow for a free lattice point (GAP_PASS_CELLS); when it is (still) more
     than GOAL_SIDE_TRIGGER times that bound, with a fixed goal heading and an obstacle near the goal,
     one from the goal pose flown backwards (GOAL_SIDE_REACH_R); every search after the first counts
@@ -343,11 +344,13 @@ def _plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | N
         # one bound for both triggers (its early return, decided at the lower one, holds for both)
         bound_m = _length_bound(su, start, params, decides_m=best.length_m,
                                 trigger=min(GAP_TRIGGER, GOAL_SIDE_TRIGGER))
-        if best.length_m > GAP_TRIGGER * bound_m:
+        two = best  # the goal side's doubt is judged on this when only _grid_overestimates ran the third
+        overestimated = _grid_overestimates(su, params, best.length_m)
+        if overestimated or best.length_m > GAP_TRIGGER * bound_m:
             third = _plan_once(start, p3, t0, su, avoid=first, through_gaps=True, cost_bound_m=_bound(best))
             runs.append(third)
             best = third if third.status == "ok" and third.cost < best.cost - 1e-9 else best
-        if best.length_m > GOAL_SIDE_TRIGGER * bound_m:
+        if (two if overestimated else best).length_m > GOAL_SIDE_TRIGGER * bound_m:
             best = _goal_side_search(world, start, params, t0, su, best, runs)
     return dataclasses.replace(best, plan_time_s=time.perf_counter() - t0,
                                expansions=sum(r.expansions for r in runs), expanded_ne_m=_expanded(runs))
@@ -478,6 +481,19 @@ def _rescue(start: Pose2D, params: PlannerParams, t0: float, su: _Setup, first: 
     if gaps.status == "ok":
         return dataclasses.replace(gaps, plan_time_s=time.perf_counter() - t0, expansions=total)
     return _no_path(f"work limit {params.max_expansions} expansions reached", t0, total, _expanded((first, gaps)))
+
+
+def _grid_overestimates(su: _Setup, params: PlannerParams, plan_m: float) -> bool:
+    """Whether the grid distance through free points, which steers the first search and prunes it (a node
+    whose cost plus that distance cannot beat the plan is dropped), is longer at the start than a plan of
+    plan_m [m] the searches found: there it is no lower bound, as where it shuts a gap, so the first
+    search's polish may have pruned a shorter route. Such a plan gets the narrow-gap search, whatever
+    GAP_TRIGGER says (map 203 of benchmarks/planner.py --hard: the grid distance 1139 m at the start, the
+    plan 1125 m, 3.9 % longer than BIT*, the polish's open list pruned empty after one expansion; through
+    the gaps 1084 m). The goal-side search's doubt is then judged on the plan before that search, as if it
+    had not run: a plan only gets shorter. Chosen on the tuning half (seeds 0-598 even): asked when the plan
+    is also more than 1.02 or 1.04 times its lower bound, it shortened none of those plans; alone, 3."""
+    return _steered(params) and bool(su.gdist_free[-su.i_lo, -su.j_lo] > plan_m)
 
 
 def _length_bound(su: _Setup, start: Pose2D, params: PlannerParams, decides_m: float = math.inf,

@@ -386,6 +386,21 @@ def test_the_narrow_gap_search_flies_through_gaps_the_grid_shuts(seed, bitstar_m
     assert blind.status == "ok" and blind.length_m > 1.05 * bitstar_m
 
 
+def test_a_plan_shorter_than_the_grid_distance_gets_the_narrow_gap_search(monkeypatch):
+    """GIVEN map 203 of the harder benchmark (free goal heading; OMPL BIT* given 5 s: 1082.92 m at k_phi 0),
+    where the grid distance through free points, which prunes the first search's polish, is longer at the
+    start than the plan found (no lower bound there), and the plan is within GAP_TRIGGER of its lower
+    bound WHEN planned THEN the narrow-gap search runs and the plan is valid and within 3 % of BIT*'s
+    length; without that trigger it stays more than 3 % longer."""
+    world, start, goal, gh, _ = _hard_case(203)
+    params = PlannerParams(max_expansions=10_000, k_phi_m_per_rad=0.0)
+    r = plan(world, start, goal, gh, params)
+    _check_path(world, start, goal, gh, r)
+    assert r.length_m <= 1.03 * 1082.92
+    monkeypatch.setattr(astar, "_grid_overestimates", lambda *a: False)
+    assert plan(world, start, goal, gh, params).length_m > 1.03 * 1082.92
+
+
 @pytest.mark.parametrize("seed, bitstar_m, without", [(281, 1307.29, 1.08), (592, 1252.13, 1.04),
                                                        (280, 1185.25, 1.10), (292, 1430.89, 1.03),
                                                        (548, 1110.29, 1.05), (224, 1229.99, 1.02)])

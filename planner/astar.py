@@ -23,7 +23,8 @@ Departures from the thesis, each for a stated reason:
   and the cheaper plan is kept (alternative_route);
 - a plan still long after those, with a fixed goal heading and an obstacle near the goal, is
   searched from the goal side too: the goal pose flown backwards, the path reversed (the start has
-  its fan, the goal only all-or-nothing analytic words; GOAL_SIDE_REACH_R).
+  its fan, the goal only all-or-nothing analytic words; GOAL_SIDE_REACH_R); and one still long after
+  that once more with finer heading bins (the closed set keeps one heading a bin; FINE_BINS_FACTOR).
 Clearance: every piece is decided by the lattice free-distance field (1-Lipschitz bounds), then
 fine samples with exact distances, then the analytic arc/segment distance; never by samples
 alone, so a returned path keeps >= margin_m from every un-inflated zone everywhere.
@@ -305,7 +306,8 @@ def plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | No
     (_grid_overestimates), a third search, of at most GAP_MAX_EXPANSIONS, is
     steered through gaps too narrow for a free lattice point (GAP_PASS_CELLS); when it is (still) more
     than GOAL_SIDE_TRIGGER times that bound, with a fixed goal heading and an obstacle near the goal,
-    one from the goal pose flown backwards (GOAL_SIDE_REACH_R); every search after the first counts
+    one from the goal pose flown backwards (GOAL_SIDE_REACH_R); when it is still more than GAP_TRIGGER
+    times the bound, one with finer heading bins (FINE_BINS_FACTOR); every search after the first counts
     only a plan cheaper than the best so far. expansions and plan_time_s count every search,
     first_path_expansions is that of the search whose plan is returned.
 
@@ -352,6 +354,8 @@ def _plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | N
             best = third if third.status == "ok" and third.cost < best.cost - 1e-9 else best
         if (two if overestimated else best).length_m > GOAL_SIDE_TRIGGER * bound_m:
             best = _goal_side_search(world, start, params, t0, su, best, runs)
+        if best.length_m > GAP_TRIGGER * bound_m:
+            best = _fine_heading_search(start, params, t0, su, first, best, runs)
     return dataclasses.replace(best, plan_time_s=time.perf_counter() - t0,
                                expansions=sum(r.expansions for r in runs), expanded_ne_m=_expanded(runs))
 
@@ -430,6 +434,39 @@ def _goal_side_search(world: NoFlyMap, start: Pose2D, params: PlannerParams, t0:
     if fwd.status != "ok" or not fwd.cost < best.cost - 1e-9:
         return best
     return dataclasses.replace(fwd, first_path_expansions=r.first_path_expansions)
+
+
+# The closed set is keyed by (cell, heading bin), so of two nodes at one cell whose exact headings share a
+# bin only the first is expanded: where a route must thread between zones at one heading (map 401 of
+# benchmarks/planner.py --hard: between two zones, then a right turn onto the goal heading) the weighted
+# search keeps the wrong one, and every search above commits to the other side of a zone (5.2 % longer
+# than BIT*; the corridor the second search closes holds the part the two routes share). A plan still
+# more than GAP_TRIGGER times its lower bound after the other searches gets one more first search with
+# FINE_BINS_FACTOR times the heading bins (finer closed set and successor table; the successor table is
+# built once per process), within FINE_BUDGET times the expansions the first search took to its first
+# path, and the cost bound of the searches after the first. Chosen on the tuning half (seeds 0-598 even,
+# alternated in one process against no such search): 1.5 x the bins (36) shortened 8 plans at k_phi 0
+# (54, 116, 188, 230, 270, 410, 470, 576), 2 x (48) 6, and a trigger of 1.12 3; a budget of 1.0 x 5.
+# FINE_MAX_EXPANSIONS caps that budget: there every plan it shortened at k_phi 0 was found within 433
+# expansions, and the searches of 1000-3400 expansions (0-34 ms) made the slowest plans slower, for two
+# cheaper plans at k_phi 50 (252, 540) that the cap gives up. Map 401 (held out) 1.052 -> 1.009.
+FINE_BINS_FACTOR = 1.5
+FINE_BUDGET = 1.5
+FINE_MAX_EXPANSIONS = 500
+
+
+def _fine_heading_search(start: Pose2D, params: PlannerParams, t0: float, su: _Setup, first: PlanResult,
+                         best: PlanResult, runs: list) -> PlanResult:
+    """The finer-heading search a doubtful plan best gets (FINE_BINS_FACTOR; the caller decides the
+    doubt), appended to runs, within the work budget; the cheaper of its plan and best."""
+    p = _budget_left(params, params, runs)
+    if p is None or not _steered(params):
+        return best
+    p = dataclasses.replace(p, heading_bins=int(round(FINE_BINS_FACTOR * params.heading_bins)))
+    budget = min(int(math.ceil(FINE_BUDGET * first.first_path_expansions)), FINE_MAX_EXPANSIONS)
+    r = _plan_once(start, p, t0, su, first_path_budget=budget, cost_bound_m=_bound(best))
+    runs.append(r)
+    return r if r.status == "ok" and r.cost < best.cost - 1e-9 else best
 
 
 def _expanded(runs) -> np.ndarray | None:

@@ -401,6 +401,25 @@ def test_a_plan_shorter_than_the_grid_distance_gets_the_narrow_gap_search(monkey
     assert plan(world, start, goal, gh, params).length_m > 1.03 * 1082.92
 
 
+def test_a_plan_still_long_gets_a_search_with_finer_heading_bins(monkeypatch):
+    """GIVEN map 401 of the harder benchmark (goal heading fixed; BIT* given 5 s: 1227.28 m at k_phi 0),
+    whose route threads between two zones at one heading, which the closed set of 24 heading bins loses,
+    so every search with them ends on the other side of a zone (5.2 % longer) WHEN planned THEN the
+    search with FINE_BINS_FACTOR times the bins finds the route: valid and within 3 % of BIT*'s
+    length, also with the default k_phi (valid, cheaper than without it); without it more than 3 % longer."""
+    world, start, goal, gh, _ = _hard_case(401)
+    params = PlannerParams(max_expansions=10_000, k_phi_m_per_rad=0.0)
+    r = plan(world, start, goal, gh, params)
+    _check_path(world, start, goal, gh, r)
+    assert r.length_m <= 1.03 * 1227.28
+    pk = PlannerParams(max_expansions=10_000)
+    rk = plan(world, start, goal, gh, pk)
+    _check_path(world, start, goal, gh, rk, pk)
+    monkeypatch.setattr(astar, "_fine_heading_search", lambda *a: a[5])  # returns the best so far
+    assert plan(world, start, goal, gh, params).length_m > 1.03 * 1227.28
+    assert plan(world, start, goal, gh, pk).cost > rk.cost + 1.0
+
+
 @pytest.mark.parametrize("seed, bitstar_m, without", [(281, 1307.29, 1.08), (592, 1252.13, 1.04),
                                                        (280, 1185.25, 1.10), (292, 1430.89, 1.03),
                                                        (548, 1110.29, 1.05), (224, 1229.99, 1.02)])

@@ -448,7 +448,7 @@ def _goal_side_search(world: NoFlyMap, start: Pose2D, params: PlannerParams, t0:
 # alternated in one process against no such search): 1.5 x the bins (36) shortened 8 plans at k_phi 0
 # (54, 116, 188, 230, 270, 410, 470, 576), 2 x (48) 6, and a trigger of 1.12 3; a budget of 1.0 x 5.
 # FINE_MAX_EXPANSIONS caps that budget: there every plan it shortened at k_phi 0 was found within 433
-# expansions, and the searches of 1000-3400 expansions (0-34 ms) made the slowest plans slower, for two
+# expansions, and the searches of 1300-4000 expansions (18-34 ms) made the slowest plans slower, for two
 # cheaper plans at k_phi 50 (252, 540) that the cap gives up. Map 401 (held out) 1.052 -> 1.009.
 FINE_BINS_FACTOR = 1.5
 FINE_BUDGET = 1.5

@@ -43,6 +43,7 @@ from skyscout.planner import geometry as geo
 from skyscout.planner import kernels, tables
 from skyscout.planner.map import Inflated, NoFlyMap
 from skyscout.planner.path import (
+    MAX_HEADING_BINS,
     PlannerParams,
     PlanResult,
     Pose2D,
@@ -347,12 +348,12 @@ def _plan(world: NoFlyMap, start: Pose2D, goal_ne_m, goal_heading_rad: float | N
         bound_m = _length_bound(su, start, params, decides_m=best.length_m,
                                 trigger=min(GAP_TRIGGER, GOAL_SIDE_TRIGGER))
         two = best  # the goal side's doubt is judged on this when only _grid_overestimates ran the third
-        overestimated = _grid_overestimates(su, params, best.length_m)
-        if overestimated or best.length_m > GAP_TRIGGER * bound_m:
+        gap_doubt = best.length_m > GAP_TRIGGER * bound_m
+        if gap_doubt or _grid_overestimates(su, params, best.length_m):
             third = _plan_once(start, p3, t0, su, avoid=first, through_gaps=True, cost_bound_m=_bound(best))
             runs.append(third)
             best = third if third.status == "ok" and third.cost < best.cost - 1e-9 else best
-        if (two if overestimated else best).length_m > GOAL_SIDE_TRIGGER * bound_m:
+        if (best if gap_doubt else two).length_m > GOAL_SIDE_TRIGGER * bound_m:
             best = _goal_side_search(world, start, params, t0, su, best, runs)
         if best.length_m > GAP_TRIGGER * bound_m:
             best = _fine_heading_search(start, params, t0, su, first, best, runs)
@@ -460,10 +461,11 @@ def _fine_heading_search(start: Pose2D, params: PlannerParams, t0: float, su: _S
     """The finer-heading search a doubtful plan best gets (FINE_BINS_FACTOR; the caller decides the
     doubt), appended to runs, within the work budget; the cheaper of its plan and best."""
     p = _budget_left(params, params, runs)
-    if p is None or not _steered(params):
-        return best
-    p = dataclasses.replace(p, heading_bins=int(round(FINE_BINS_FACTOR * params.heading_bins)))
+    bins = min(MAX_HEADING_BINS, int(round(FINE_BINS_FACTOR * params.heading_bins)))
     budget = min(int(math.ceil(FINE_BUDGET * first.first_path_expansions)), FINE_MAX_EXPANSIONS)
+    if p is None or not _steered(params) or bins <= params.heading_bins or budget <= 0:
+        return best
+    p = dataclasses.replace(p, heading_bins=bins)
     r = _plan_once(start, p, t0, su, first_path_budget=budget, cost_bound_m=_bound(best))
     runs.append(r)
     return r if r.status == "ok" and r.cost < best.cost - 1e-9 else best
@@ -524,12 +526,14 @@ def _grid_overestimates(su: _Setup, params: PlannerParams, plan_m: float) -> boo
     """Whether the grid distance through free points, which steers the first search and prunes it (a node
     whose cost plus that distance cannot beat the plan is dropped), is longer at the start than a plan of
     plan_m [m] the searches found: there it is no lower bound, as where it shuts a gap, so the first
-    search's polish may have pruned a shorter route. Such a plan gets the narrow-gap search, whatever
+    search's polish may have pruned a shorter route (it also fires where the grid's few directions simply
+    measure a route longer than it is: about 1 plan in 5). Such a plan gets the narrow-gap search, whatever
     GAP_TRIGGER says (map 203 of benchmarks/planner.py --hard: the grid distance 1139 m at the start, the
     plan 1125 m, 3.9 % longer than BIT*, the polish's open list pruned empty after one expansion; through
-    the gaps 1084 m). The goal-side search's doubt is then judged on the plan before that search, as if it
-    had not run: a plan only gets shorter. Chosen on the tuning half (seeds 0-598 even): asked when the plan
-    is also more than 1.02 or 1.04 times its lower bound, it shortened none of those plans; alone, 3."""
+    the gaps 1084 m). When only this ran that search, the goal-side search's doubt is judged on the plan
+    before it, as if it had not run: a plan only gets shorter. Chosen on the tuning half (seeds 0-598
+    even): asked when the plan is also more than 1.02 or 1.04 times its lower bound, it shortened none of
+    those plans; alone, 3."""
     return _steered(params) and bool(su.gdist_free[-su.i_lo, -su.j_lo] > plan_m)
 
 

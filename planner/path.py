@@ -144,6 +144,9 @@ def arc_angles(sg: Segment) -> tuple[float, float]:
     return phi0, sg.length_m / sg.radius_m
 
 
+MAX_HEADING_BINS = 360  # the finest heading lattice PlannerParams accepts
+
+
 @dataclass(frozen=True)
 class PlannerParams:
     """Modified A* settings (thesis section 3.2). Lengths [m], angles [rad], time [s], speed [m/s].
@@ -213,8 +216,8 @@ class PlannerParams:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 out.append((f"planner.{name}", "must be a finite number >= 0"))
-        if not (isinstance(self.heading_bins, int) and 4 <= self.heading_bins <= 360):
-            out.append(("planner.heading_bins", "must be an integer in 4..360"))
+        if not (isinstance(self.heading_bins, int) and 4 <= self.heading_bins <= MAX_HEADING_BINS):
+            out.append(("planner.heading_bins", f"must be an integer in 4..{MAX_HEADING_BINS}"))
         if not (
             isinstance(self.heuristic_weight, (int, float))
             and math.isfinite(self.heuristic_weight)

@@ -243,6 +243,9 @@ class Inflated:
     circ_radius: np.ndarray  # (C,)
 
     MIN_MARGIN_M = 1e-6  # [m] smallest margin checked (see build)
+    # [m] kept from a 1-Lipschitz bound on the signed clearance when points are skipped by it (the zone
+    # checks, the least clearance): the round-off of a clearance on a map of kilometres is ~1e-11 m
+    LIPSCHITZ_SLACK_M = 1e-6
 
     @staticmethod
     def build(world: NoFlyMap, margin_m: float) -> "Inflated":

@@ -56,7 +56,7 @@ from skyscout.sim.core.resources import shipped_scenarios  # noqa: F401  (re-exp
 from skyscout.sim.core.trajectory import COLUMNS
 from skyscout.sim.environment.sensors import SensorParams
 from skyscout.sim.environment.wind import GustParams, WindField, WindParams
-from skyscout.sim.loop.metrics import SERIES_NAMES, Band
+from skyscout.sim.loop.metrics import SERIES_NAMES, Band, min_clearance_m
 from skyscout.sim.loop.threats import OnPath, Threat, ThreatSetup
 
 DEG = math.pi / 180.0
@@ -685,7 +685,7 @@ def _semantic_problems(sc: Scenario) -> list[Problem]:
         if not world.inside_extent(pt)[0]:
             out.append(sc.problem(loc, "outside map.extent_ne_m", pos, True))
             return
-        c = float(tables.inflated(world, 0.0, digest)[0].signed_clearance(pt)[0])  # world.clearance_m
+        c = min_clearance_m(world, pt)  # the zone checks' law: a start accepted here is not inside at row 0
         if c < 0.0:
             out.append(sc.problem(loc, "inside a no-fly zone", pos, True))
         elif c < p.margin_m:

@@ -235,7 +235,7 @@ def _clear_goal_loiter(onboard, segments, world, margin_m: float, min_radius_m: 
     for r in np.linspace(abs(onboard.loiter_r_m), min_radius_m, 12):
         cn, ce, rho = goal_loiter_center(path, float(r))
         pts = np.column_stack([cn + abs(rho) * np.cos(ang), ce + abs(rho) * np.sin(ang)])
-        if not world.zones or float(np.min(world.clearance_m(pts))) >= margin_m:
+        if not world.zones or M.min_clearance_m(world, pts) >= margin_m:
             return dataclasses.replace(onboard, loiter_r_m=math.copysign(float(r), onboard.loiter_r_m))
     return dataclasses.replace(onboard, loiter_r_m=math.copysign(min_radius_m, onboard.loiter_r_m))
 

@@ -51,7 +51,7 @@ from skyscout.gnc.jit import depends_on, sources_digest
 from skyscout.gnc.state import AircraftState, SurfaceCmd, frozen_maker
 from skyscout.planner import kernels as planner_kernels
 from skyscout.planner import tables
-from skyscout.planner.map import Zones
+from skyscout.planner.map import Inflated, Zones
 from skyscout.sim.core.plant import (
     N_OUT,
     STATUS_CRASH_OBSTACLE,
@@ -71,7 +71,6 @@ from skyscout.sim.loop.closed_loop import (
     FlightSetup,
     LoopOutcome,
     _Uplinks,
-    _ZoneCheck,
     extent_fence_ne_m,
 )
 from skyscout.sim.plants.linear import plant as linear_plant
@@ -123,7 +122,8 @@ _N_COLS = len(COLUMNS)
 _E2, _EI, _EF = np.zeros((0, 2)), np.zeros(0, dtype=np.int64), np.zeros(0)
 _NO_ZONES = Zones(np.zeros((2, 2)), 0.0, _E2, _E2, _EI, _E2, _EF, _E2, _EF)  # a flight without zones: fence only
 _CHECKS_KEPT = 2  # zone checks whose rows stay in the chunk before they are packed (_Batch._pack_rows)
-_CHUNK_ROWS = _CHECKS_KEPT * _ZONE_CHECK_STEPS + 2  # the first check sees 51 rows, the others 50 more each
+# the first check sees 51 rows, the others 50 more each; one row to spare, as plain()'s bound keeps one
+_CHUNK_ROWS = _CHECKS_KEPT * _ZONE_CHECK_STEPS + 2
 
 # navigation values per aircraft: the 12 AircraftState.floats, then airspeed, alpha, beta, specific force
 _N_NAV = 18
@@ -412,6 +412,8 @@ class _Flight:
         # the raw zones, as closed_loop._ZoneCheck's (none: the rows are checked against the fence only)
         zoned = s.world is not None and bool(s.world.zones)  # closed_loop._RowLog
         self.zones = tables.inflated_map_zones(s.world, 0.0) if zoned else _NO_ZONES
+        # the zone set's name in the batch: the map's content digest (or, undigestible, the zones themselves)
+        self.zone_key = (tables.map_digest(s.world) or id(self.zones)) if zoned else None
         self.fence = extent_fence_ne_m(s)
         self.status: str | None = None  # set when the flight has ended
         self.trajectory: Trajectory | None = None
@@ -483,15 +485,14 @@ class _Batch:
         self.fence = np.array([f.fence if f.fence is not None else (math.nan,) * 4 for f in self.fl],
                               dtype=np.float64).reshape(n, 4)  # NaN bounds: no comparison holds, no fence
         # the flights' zone sets, each once: the aircraft of one set are checked in one call
-        sets: dict[bytes, int] = {}
+        sets: dict = {}
         self.zone_sets: list[Zones] = []
         self.zone_set = np.zeros(n, dtype=np.int64)
         for i, f in enumerate(self.fl):
-            key = b"".join(np.asarray(a).tobytes() for a in f.zones[2:])
-            if key not in sets:
-                sets[key] = len(self.zone_sets)
+            if f.zone_key not in sets:
+                sets[f.zone_key] = len(self.zone_sets)
                 self.zone_sets.append(f.zones)
-            self.zone_set[i] = sets[key]
+            self.zone_set[i] = sets[f.zone_key]
         self.ref = np.zeros((n, 4))  # (north, east, clearance, valid) of the last row checked exactly
         self.checked = np.zeros(n, dtype=np.int64)  # rows of the chunk checked already
         self.cut = np.zeros(n, dtype=np.int64)
@@ -702,7 +703,7 @@ class _Batch:
         stops at once for the FCC (an aircraft the laws do not fly: mission 0, the PD loiter), the
         next _PLAIN_BACKOFF steps go to step() without trying (the flights are the same either way)."""
         if int(self.n_rows[act].max(initial=0)) + (k_stop - k) + 1 > _CHUNK_ROWS:  # the kernel checks no bounds
-            raise RuntimeError(f"sim.loop.batch: steps {k}..{k_stop} would overrun the rows kept between zone checks")
+            raise RuntimeError(f"sim.loop.batch: steps {k}..{k_stop} would overrun the rows kept between packings")
         if self.pool_stale:
             self._pack_pool()
         sensed = act[~self.ideal[act]] if self.any_sensed else act[:0]
@@ -720,10 +721,11 @@ class _Batch:
     # -- the rows since the last check, and the end of a flight (closed_loop._RowLog)
     def _check(self, rows: np.ndarray) -> None:
         """_check_rows over the aircraft rows, zone set by zone set: cut and in_zone."""
-        for z, zones in enumerate(self.zone_sets):
-            members = rows if len(self.zone_sets) == 1 else rows[self.zone_set[rows] == z]
+        sets = [0] if len(self.zone_sets) == 1 else np.unique(self.zone_set[rows]).tolist()
+        for z in sets:
+            members = rows if len(sets) == 1 else rows[self.zone_set[rows] == z]
             _check_rows(members, self.chunk, self.checked, self.n_rows, _N_IDX, _E_IDX, self.fence, self.ref,
-                        _ZoneCheck.SLACK_M, zones, self.cut, self.in_zone)
+                        Inflated.LIPSCHITZ_SLACK_M, self.zone_sets[z], self.cut, self.in_zone)
 
     def _fault(self, i: int) -> str | None:
         """Aircraft i's status after _check over its rows: None, or its rows cut after the first

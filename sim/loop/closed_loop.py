@@ -21,6 +21,7 @@ from skyscout.gnc.guidance import GuidanceParams
 from skyscout.gnc.missions import OnboardConfig
 from skyscout.gnc.state import state_floats
 from skyscout.planner import kernels, tables
+from skyscout.planner.map import Inflated
 from skyscout.sim.core.plant import (
     STATUS_CRASH_OBSTACLE,
     STATUS_LEFT_EXTENT,
@@ -225,8 +226,6 @@ class _ZoneCheck:
     than its clearance cannot be inside a zone: far from the zones a check costs a few distances
     instead of the exact clearance of every row."""
 
-    SLACK_M = 1e-3  # [m] kept from the bound: round-off of the clearance is ~1e-12 m
-
     def __init__(self):
         self._key, self._zones = None, None
         self._ref = np.zeros(4)  # (north, east, clearance, valid flag) of the last row checked exactly
@@ -256,7 +255,7 @@ class _ZoneCheck:
             self._ref[:] = 0.0
         pn = np.array([r.pos_n_m for r in rows])
         pe = np.array([r.pos_e_m for r in rows])
-        hit = kernels.first_inside(pn, pe, self._ref, self.SLACK_M, self._zones)
+        hit = kernels.first_inside(pn, pe, self._ref, Inflated.LIPSCHITZ_SLACK_M, self._zones)
         return None if hit < 0 else int(hit)
 
 

@@ -14,6 +14,7 @@ import numpy as np
 
 from skyscout.planner import tables
 from skyscout.planner.kernels import distance_to_path, least_clearance
+from skyscout.planner.map import Inflated
 from skyscout.sim.core.trajectory import Trajectory
 
 RAD = 180.0 / math.pi
@@ -72,18 +73,15 @@ def reached_goal(traj: Trajectory, goal_ne_m, goal_radius_m: float) -> bool:
     return bool(np.min(np.hypot(pos[:, 0] - goal_ne_m[0], pos[:, 1] - goal_ne_m[1])) <= goal_radius_m)
 
 
-_CLEARANCE_SLACK_M = 1e-6  # [m] kept from the Lipschitz bound: round-off of a clearance is ~1e-12 m
-
-
 def min_clearance_m(world, pos_ne_m: np.ndarray) -> float:
     """The least signed clearance [m] of the points (N, 2) to world's zones (NaN when one is not
     finite), by the planner's compiled point law (planner.kernels.least_clearance, which skips the
     points the 1-Lipschitz bound shows cannot hold the minimum): the zone checks' law, so a track
-    judged inside a zone has a negative least clearance."""
+    judged inside a zone has a negative least clearance (unless a row before it is not finite)."""
     pos = np.atleast_2d(np.asarray(pos_ne_m, dtype=float))
     zones = tables.inflated_map_zones(world, 0.0)
     return float(least_clearance(np.ascontiguousarray(pos[:, 0]), np.ascontiguousarray(pos[:, 1]),
-                                 _CLEARANCE_SLACK_M, zones))
+                                 Inflated.LIPSCHITZ_SLACK_M, zones))
 
 
 def flight_metrics(traj: Trajectory, *, status: str, xte_m: np.ndarray, path_mask: np.ndarray,

@@ -19,6 +19,7 @@ from skyscout.planner.map import CircleZone, NoFlyMap, PolygonZone
 from skyscout.planner.path import PlannerParams
 from skyscout.planner.replan import ReplanDecision, ReplanParams, commit_point, replan
 from skyscout.sim.core.trajectory import Event, Trajectory
+from skyscout.sim.loop.metrics import min_clearance_m
 
 _DETECT_CHECK_S = 0.1  # detection ranges are tested at 10 Hz: 1.3 m of flight at 13 m/s
 
@@ -66,7 +67,7 @@ class ThreatSetup:
 
 def _zone_distance_m(zone, pos_ne_m: np.ndarray) -> float:
     """Distance [m] from a point to a zone's boundary (negative inside)."""
-    return float(NoFlyMap(np.array([[-1e9, -1e9], [1e9, 1e9]]), (zone,)).clearance_m(pos_ne_m[None])[0])
+    return min_clearance_m(NoFlyMap(np.array([[-1e9, -1e9], [1e9, 1e9]]), (zone,)), pos_ne_m[None])
 
 
 class ThreatMonitor:
@@ -196,9 +197,10 @@ class ThreatMonitor:
             for tk, _, zone in self.known:
                 rows = t >= tk - 1e-9
                 if rows.any():
-                    c = NoFlyMap(self.setup.world.extent_ne_m, (zone,)).clearance_m(pos[rows])
-                    cmin = min(cmin, float(c.min()))
-                    entered += int(c.min() < 0.0)
+                    # the zone checks' law (metrics.min_clearance_m), so a run ended inside a threat counts it
+                    c = min_clearance_m(NoFlyMap(self.setup.world.extent_ne_m, (zone,)), pos[rows])
+                    cmin = min(cmin, c)
+                    entered += int(c < 0.0)
             out["threat_min_clearance_m"] = cmin
             out["threats_entered"] = entered
         return out

@@ -130,7 +130,7 @@ def test_the_compiled_clearance_is_the_numpy_one_and_first_inside_is_its_first_n
     assert (got[want == 0.0] == 0.0).all()  # a vertex outside the other zones is on a boundary: not inside
     near = np.array([kernels.clearance_point(a, b, 30.0, zones) for a, b in q.tolist()])
     assert (near[want < 30.0] == got[want < 30.0]).all() and (near[want >= 30.0] >= 30.0).all()
-    blocks = hits = evaluated = 0
+    far = far_skipped = hits = 0
     for _ in range(8):
         ref = np.zeros(4)
         pos, heading = rng.uniform(0.0, 1000.0, 2), rng.uniform(-math.pi, math.pi)
@@ -138,14 +138,22 @@ def test_the_compiled_clearance_is_the_numpy_one_and_first_inside_is_its_first_n
             heading = heading + np.cumsum(rng.normal(0.0, 0.05, 50))
             pts = pos + np.cumsum(0.26 * np.column_stack([np.cos(heading), np.sin(heading)]), axis=0)
             pos, heading = pts[-1], heading[-1]
-            inside = infl.signed_clearance(pts) < 0.0
+            clearance = infl.signed_clearance(pts)
+            inside = clearance < 0.0
             before = ref.copy()
-            hit = kernels.first_inside(pts[:, 0].copy(), pts[:, 1].copy(), ref, 1e-3, zones)
+            hit = kernels.first_inside(pts[:, 0].copy(), pts[:, 1].copy(), ref, Inflated.LIPSCHITZ_SLACK_M, zones)
             assert hit == (int(np.argmax(inside)) if inside.any() else -1)
-            blocks += 1
+            if hit >= 0:  # the track flies on from outside the zones (the loops end a run at its entry)
+                ref[:] = 0.0
             hits += hit >= 0
-            evaluated += not np.array_equal(ref, before)
-    assert hits > 0 and evaluated < blocks  # tracks do enter zones, and blocks far from them are skipped
+            if before[3] and clearance.min() > 20.0:  # a block 20 m or more from every zone, after a first check
+                far += 1
+                far_skipped += np.array_equal(ref, before)
+    assert hits > 0 and far > 20  # tracks do enter zones, and fly far from them
+    assert far_skipped > far // 2, (far_skipped, far)  # where most blocks are not evaluated at all
+    outside = q[want > 1.0][0]  # a finite point outside, then points with a NaN coordinate: none is inside
+    pn, pe = np.array([outside[0], np.nan, 500.0]), np.array([outside[1], 20.0, np.nan])
+    assert kernels.first_inside(pn, pe, np.zeros(4), Inflated.LIPSCHITZ_SLACK_M, zones) == -1
 
 
 @pytest.mark.parametrize("seed", range(4))

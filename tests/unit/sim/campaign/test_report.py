@@ -615,9 +615,10 @@ def test_a_hung_plot_helper_costs_its_timeout_and_no_figure(tmp_path, monkeypatc
     spec, recs, tracks, world = _plot_inputs()
     big = [dict(r, metrics=dict(r["metrics"], xte_max_m=float(k % 97))) | {"index": k} for k, r in
            zip(range(40_000), recs * 5000)]  # ~40,000 runs: a histogram job of ~0.3 MB
-    t0 = time.monotonic()
     write_plots(tmp_path / "alone", spec, big, tracks, world)
-    alone_s = time.monotonic() - t0  # this machine's speed now: a loaded one draws slower
+    t0 = time.monotonic()
+    write_plots(tmp_path / "alone", spec, big, tracks, world)  # again, timed: this machine's speed now, warm
+    alone_s = time.monotonic() - t0
     monkeypatch.setattr(PlotHelper, "RESULT_TIMEOUT_S", 2.0)
     helper = PlotHelper()
     try:

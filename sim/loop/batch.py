@@ -72,6 +72,7 @@ from skyscout.sim.loop.closed_loop import (
     LoopOutcome,
     _Uplinks,
     extent_fence_ne_m,
+    settle_heap,
 )
 from skyscout.sim.plants.linear import plant as linear_plant
 from skyscout.sim.plants.linear.plant import LinearPlantBatch
@@ -776,6 +777,7 @@ def run_batch(plant, flights: Sequence[BatchFlight]) -> list[LoopOutcome]:
     if len({f.setup.dt_s for f in flights}) != 1:
         raise ValueError("a batch's flights must share one control step dt_s")
     warm_up()  # before the clock: the compiled kernels
+    settle_heap()
     k, clock = 0, time.perf_counter
     t0 = clock()
     batch = _Batch(plant, flights)  # the resets (a JSBSim trim each) are the flights' time too, as alone

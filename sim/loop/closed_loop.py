@@ -9,6 +9,7 @@ or beyond the extent. Local NED, SI, radians.
 
 from __future__ import annotations
 
+import gc
 import math
 import time
 from dataclasses import dataclass, field
@@ -65,9 +66,25 @@ class LoopOutcome:
     monitor: object = None  # the sim.loop.threats.ThreatMonitor of the flight (replans, known zones), or None
 
 
+_HEAP_SETTLED = False
+
+
+def settle_heap() -> None:
+    """One full garbage collection per process, before the first flight's clock starts. After the
+    imports (numba, JSBSim, pydantic, the planner) the heap holds some hundred thousand objects, and
+    the first full collection a flight's own allocations set off traversed them all inside its
+    clock (46 ms of a 0.55 s JSBSim flight, measured with gc.callbacks); collected here, the next
+    one is due only once a quarter as many new long-lived objects have been made."""
+    global _HEAP_SETTLED
+    if not _HEAP_SETTLED:
+        gc.collect()
+        _HEAP_SETTLED = True
+
+
 def run(plant: Plant, setup: FlightSetup, wind: WindField, sensors: SensorSuite) -> LoopOutcome:
     """Fly setup on plant through wind, with the FCC fed by sensors. Returns the whole trajectory."""
     fcc.warm_up()  # once per process, before the clock: the FCC's compiled laws
+    settle_heap()
     wall0 = time.perf_counter()
     ic, dt, gains, guidance = setup.ic, setup.dt_s, setup.gains, setup.guidance
     truth, trim = plant.reset(ic), plant.trim_cmd()

@@ -221,3 +221,44 @@ def test_a_zone_and_the_extent_in_one_block_end_the_flight_at_whichever_comes_fi
     first_n_m = min(strip_n0_m, 150.0 + loiter_r_m)
     n = out.trajectory["pos_n_m"]
     assert out.status == status and n[-1] > first_n_m and n[-2] <= first_n_m
+
+
+_FIRST_FLIGHT_GC = """
+import gc, sys, time
+from skyscout.sim.config.scenario import load_scenario
+from skyscout.sim.flight import fly
+from skyscout.sim.loop import closed_loop
+if sys.argv[2] == "unsettled":
+    closed_loop.settle_heap = lambda: None  # the defect: no collection before the clock
+full, window = [], []
+gc.callbacks.append(lambda phase, info: full.append(time.perf_counter())
+                    if phase == "start" and info["generation"] == 2 else None)
+finish = closed_loop._RowLog.finish
+def timed_finish(self, *a, **k):
+    window.append(time.perf_counter())
+    return finish(self, *a, **k)
+closed_loop._RowLog.finish = timed_finish
+sc = load_scenario(sys.argv[1]).with_overrides({"plant": "jsbsim", "duration_s": 60.0})
+r = fly.fly_scenario(sc, seed=0)
+start = window[0] - r.metrics["flight_time_s"] / r.metrics["realtime_factor"]  # the clock started by then
+print(sum(start <= t <= window[0] for t in full))
+"""
+
+
+@pytest.mark.jsbsim
+@pytest.mark.parametrize("heap, want", [("settled", 0), ("unsettled", None)])
+def test_no_full_garbage_collection_runs_inside_a_first_flights_clock(heap, want):
+    """GIVEN a fresh interpreter that imported everything a JSBSim flight needs WHEN its first flight
+    flies THEN no full (generation 2) garbage collection starts inside the flight's clock (after the
+    imports the first one traversed every imported object: 46 ms of a 0.55 s JSBSim flight); without
+    the collection before the clock (settle_heap), one does."""
+    import subprocess
+
+    from skyscout.sim.core.processes import python_child_argv
+    from skyscout.sim.core.resources import shipped_scenarios
+
+    path = next(p for p in shipped_scenarios() if p.name == "map1-heading0.yaml")
+    out = subprocess.run(python_child_argv(_FIRST_FLIGHT_GC, str(path), heap), capture_output=True, text=True,
+                         check=True)
+    n = int(out.stdout.strip().splitlines()[-1])
+    assert n == want if want is not None else n >= 1, out.stdout

@@ -412,9 +412,10 @@ class _Flight:
         self.blocks: list[bytes] = []
         # the raw zones, as closed_loop._ZoneCheck's (none: the rows are checked against the fence only)
         zoned = s.world is not None and bool(s.world.zones)  # closed_loop._RowLog
-        self.zones = tables.inflated_map_zones(s.world, 0.0) if zoned else _NO_ZONES
+        digest = tables.map_digest(s.world) if zoned else None
+        self.zones = tables.inflated(s.world, 0.0, digest)[1] if zoned else _NO_ZONES
         # the zone set's name in the batch: the map's content digest (or, undigestible, the zones themselves)
-        self.zone_key = (tables.map_digest(s.world) or id(self.zones)) if zoned else None
+        self.zone_key = (digest or id(self.zones)) if zoned else None
         self.fence = extent_fence_ne_m(s)
         self.status: str | None = None  # set when the flight has ended
         self.trajectory: Trajectory | None = None

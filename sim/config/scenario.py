@@ -810,7 +810,7 @@ def _threat_over_start(sc: Scenario) -> list[Problem]:
         else:
             zone = (PolygonZone(np.asarray(z.polygon_ne_m, dtype=float)) if z.polygon_ne_m is not None else
                     CircleZone(np.asarray(z.circle.center_ne_m, dtype=float), float(z.circle.radius_m)))
-            inside = float(NoFlyMap(extent, (zone,)).clearance_m(start)[0]) < 0.0
+            inside = min_clearance_m(NoFlyMap(extent, (zone,)), start) < 0.0  # the zone checks' law
         if inside:
             out.append(sc.problem(("threats", "zones", i, "appear_s"), "the zone covers start.pos_ne_m from t = 0 s: "
                                   "the flight would begin inside it (appear later, or move it)", z.appear_s, True))
